@@ -1,0 +1,1 @@
+"""Gymnasium environments over gat_sim."""

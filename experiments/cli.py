@@ -1,0 +1,67 @@
+"""The ``gat-sim`` command line.
+
+Each subcommand lives in its own module ``experiments.cmd_<name>`` exposing
+``add_arguments(parser)`` and ``run(args) -> int``; modules are imported only when their command
+runs, so ``gat-sim --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import os
+import sys
+from collections.abc import Sequence
+
+from gat_sim.errors import GatSimError
+
+__all__ = ["main"]
+
+# name -> one-line help. Order is the order shown by --help.
+COMMANDS: dict[str, str] = {
+    "scene": "sample a scene and write its JSON description and compiled MJCF",
+}
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="gat-sim", description=__doc__.splitlines()[0])
+    parser.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, help_text in COMMANDS.items():
+        sub.add_parser(name, help=help_text, description=help_text)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the process exit code."""
+    # Headless rendering on CPU: EGL (Mesa). Must be chosen before mujoco is imported.
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = _build_parser()
+    # Parse once for the command name, then let the command's module add its own arguments.
+    known, _ = parser.parse_known_args(argv)
+    module = importlib.import_module(f"experiments.cmd_{known.command}")
+    command_parser = argparse.ArgumentParser(
+        prog=f"gat-sim {known.command}", description=COMMANDS[known.command]
+    )
+    command_parser.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
+    module.add_arguments(command_parser)
+    command_index = argv.index(known.command)
+    args = command_parser.parse_args(argv[command_index + 1 :])
+    logging.basicConfig(
+        level=logging.DEBUG if (args.verbose or known.verbose) else logging.INFO,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return int(module.run(args))
+    except GatSimError as err:
+        print(f"gat-sim {known.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"gat-sim {known.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""GAT and its baselines: pure planning on plain data, never an environment."""
