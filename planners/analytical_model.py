@@ -1,0 +1,250 @@
+"""The analytical model (AM) of GAT: logic → spatial → temporal.
+
+:class:`AnalyticalModel` takes a generator's candidate sequence and returns
+
+- the repaired sequence (logic level: :func:`planners.logic.repair`, which keeps the candidate's
+  object order),
+- re-ordered by the spatial level (the paper's Algorithm 2): Christofides gives ``S_chris``; when
+  it is shorter than the candidate, the local search starts from it, otherwise from the
+  candidate's order; the result replaces the best sequence ``S_new`` kept across calls only when
+  it is shorter ("whenever a superior solution is identified it is adopted");
+- fitted into the time budget by the temporal level (Algorithm 3,
+  :func:`planners.temporal.enforce_time_budget`), which may drop targets;
+- and the penalty gradients of the *candidate*: ∇L_logic (violations of the candidate, per rule
+  and in total) and ∇L_temporal (its overrun of T_max in [s]). ∇L_spatial is computed by the GAT
+  loop (Algorithm 1, ε_K).
+
+The spatial solver is ``planners.spatial`` (``christofides`` and ``local_search``). The AM is
+stateful: it remembers ``S_new``/``L_new`` and caches Christofides, since G does not change
+between iterations (a drop changes the problem, and then both are recomputed).
+"""
+
+from __future__ import annotations
+
+import logging
+import time as _time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from gat_sim.tasks import Subtask
+from planners.logic import (
+    LogicConfig,
+    Violation,
+    count_by_rule,
+    object_order,
+    order_nodes,
+    reorder_objects,
+    repair,
+    sequence_path_length_m,
+    verify,
+)
+from planners.problem import PlanningProblem
+from planners.temporal import (
+    DroppedTarget,
+    TemporalConfig,
+    TimeBreakdown,
+    enforce_time_budget,
+    sequence_time,
+)
+
+__all__ = ["AMConfig", "AMResult", "AnalyticalModel", "SpatialSolver", "default_spatial_solver"]
+
+log = logging.getLogger(__name__)
+
+
+class SpatialSolver(Protocol):
+    """The spatial level's two operations on a symmetric distance matrix (node 0 = start).
+
+    Both return ``(order, length)`` with ``order`` a list of node indices beginning with 0.
+    """
+
+    def christofides(self, dist: np.ndarray, *, closed: bool) -> list[int]:
+        """Christofides' tour from node 0, as an order (closed or open path)."""
+        ...
+
+    def local_search(
+        self, dist: np.ndarray, order: list[int], *, closed: bool, seed: int
+    ) -> list[int]:
+        """Improve an order by local search (2-opt, Or-opt, kicks); node 0 stays first."""
+        ...
+
+
+class _ModuleSolver:
+    """Adapter over ``planners.spatial`` (written by the spatial helper)."""
+
+    def __init__(self) -> None:
+        from planners import spatial  # imported here: the module is a sibling part of the project
+
+        self._spatial = spatial
+
+    def christofides(self, dist: np.ndarray, *, closed: bool) -> list[int]:
+        order, _ = self._spatial.christofides(dist, start=0)
+        return [int(i) for i in order]
+
+    def local_search(
+        self, dist: np.ndarray, order: list[int], *, closed: bool, seed: int
+    ) -> list[int]:
+        new, _ = self._spatial.local_search(dist, list(order), start=0, closed=closed, seed=seed)
+        return [int(i) for i in new]
+
+
+def default_spatial_solver() -> SpatialSolver:
+    """The project's spatial solver, ``planners.spatial``."""
+    return _ModuleSolver()
+
+
+@dataclass(frozen=True)
+class AMConfig:
+    """Configuration of the analytical model.
+
+    Attributes:
+        logic: Logic level options.
+        temporal: Temporal level constants (I_max, usage prior).
+    """
+
+    logic: LogicConfig = field(default_factory=LogicConfig)
+    temporal: TemporalConfig = field(default_factory=TemporalConfig)
+
+
+@dataclass(frozen=True)
+class AMResult:
+    """What the AM returns for one candidate.
+
+    Attributes:
+        sequence: S_am, the repaired, spatially optimized and time-fitted sequence (no logic
+            violation).
+        path_length_m: L_am, its path length along G in [m].
+        time: Its time breakdown.
+        candidate_length_m: L_nn, the path length of the candidate after logic repair (its object
+            order, forgotten targets inserted) in [m].
+        violations: The candidate's logic violations.
+        logic_by_rule: Their counts per rule (∇L_logic per rule).
+        temporal_gradient_s: ∇L_temporal of the candidate (logic-repaired, before spatial
+            optimization): max(0, total − T_max) in [s].
+        problem: The problem after temporal drops.
+        dropped: Targets the temporal level removed in this call.
+        elapsed_s: Wall time of the call in [s].
+    """
+
+    sequence: list[Subtask]
+    path_length_m: float
+    time: TimeBreakdown
+    candidate_length_m: float
+    violations: tuple[Violation, ...]
+    logic_by_rule: dict[str, int]
+    temporal_gradient_s: float
+    problem: PlanningProblem
+    dropped: tuple[DroppedTarget, ...]
+    elapsed_s: float
+
+    @property
+    def logic_gradient(self) -> int:
+        """∇L_logic: the number of logic violations of the candidate."""
+        return len(self.violations)
+
+
+class AnalyticalModel:
+    """The AM, holding the problem, the cached Christofides tour and the best sequence so far.
+
+    Args:
+        problem: The planning problem.
+        config: Its configuration.
+        solver: The spatial solver; ``planners.spatial`` by default.
+    """
+
+    def __init__(
+        self,
+        problem: PlanningProblem,
+        config: AMConfig | None = None,
+        solver: SpatialSolver | None = None,
+    ) -> None:
+        self.config = config or AMConfig()
+        self.solver = solver if solver is not None else default_spatial_solver()
+        self._set_problem(problem)
+
+    def _set_problem(self, problem: PlanningProblem) -> None:
+        self.problem = problem
+        self._chris_order = self._christofides(problem)
+        self._chris_length = problem.path_length_m(self._chris_order)
+        self._best_order: list[str] | None = None
+        self._best_length = float("inf")
+
+    def _christofides(self, problem: PlanningProblem) -> list[int]:
+        if problem.n_targets <= 2:
+            return list(range(problem.n_targets + 1))
+        return self.solver.christofides(problem.distance_m, closed=problem.closed)
+
+    @property
+    def l_approx(self) -> float:
+        """L_approx: the Christofides path length of the current problem in [m]."""
+        return self._chris_length
+
+    @property
+    def best_length_m(self) -> float:
+        """L_new: the best path length found so far in [m] (inf before the first call)."""
+        return self._best_length
+
+    def _ids(self, nodes: Sequence[int], problem: PlanningProblem) -> list[str]:
+        return [problem.targets[i - 1].object_id for i in nodes if i != 0]
+
+    def _local_search(self, nodes: list[int], problem: PlanningProblem, seed: int) -> list[int]:
+        if problem.n_targets <= 2:
+            return nodes
+        return self.solver.local_search(problem.distance_m, nodes, closed=problem.closed, seed=seed)
+
+    def spatial(self, sequence: Sequence[Subtask], seed: int) -> list[Subtask]:
+        """Algorithm 2 on a logic-valid sequence of the current problem; updates S_new."""
+        problem = self.problem
+        order = object_order(sequence, problem)
+        nodes = order_nodes(order, problem)
+        length = problem.path_length_m(nodes)
+        if self._chris_length < length:
+            nodes, length = list(self._chris_order), self._chris_length
+        nodes = self._local_search(nodes, problem, seed)
+        length = problem.path_length_m(nodes)
+        if self._best_order is None or length < self._best_length:
+            self._best_order, self._best_length = self._ids(nodes, problem), length
+        return reorder_objects(sequence, self._best_order)
+
+    def evaluate(self, candidate: Sequence[Subtask], *, seed: int = 0) -> AMResult:
+        """Run the three levels on a generator's candidate.
+
+        Args:
+            candidate: The generator's sequence (any content; it is verified, not trusted).
+            seed: Seed of this call's local search (the GAT loop passes the iteration number, so
+                successive calls explore different kicks).
+        """
+        t0 = _time.perf_counter()
+        problem = self.problem
+        violations = tuple(verify(candidate, problem, self.config.logic))
+        repaired = repair(candidate, problem, self.config.logic)
+        candidate_length = sequence_path_length_m(repaired, problem)
+        candidate_time = sequence_time(repaired, problem).total_s
+        budget = problem.time_budget_s
+        temporal_gradient = 0.0 if budget is None else max(0.0, candidate_time - budget)
+        sequence = self.spatial(repaired, seed)
+
+        def replan(seq: Sequence[Subtask], prob: PlanningProblem, i: int) -> list[Subtask]:
+            if prob is not self.problem:  # a drop: new problem, new Christofides, new S_new
+                self._set_problem(prob)
+            return self.spatial(seq, seed + 1000 * (i + 1))
+
+        result = enforce_time_budget(sequence, problem, replan, self.config.temporal)
+        if result.problem is not problem and self.problem is not result.problem:
+            self._set_problem(result.problem)
+        final = result.sequence
+        return AMResult(
+            sequence=final,
+            path_length_m=sequence_path_length_m(final, result.problem),
+            time=result.time,
+            candidate_length_m=candidate_length,
+            violations=violations,
+            logic_by_rule=count_by_rule(violations),
+            temporal_gradient_s=temporal_gradient,
+            problem=result.problem,
+            dropped=result.dropped,
+            elapsed_s=_time.perf_counter() - t0,
+        )

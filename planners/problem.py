@@ -1,0 +1,384 @@
+"""The planning problem: everything the GAT planner needs, as plain data.
+
+A :class:`PlanningProblem` holds the targets (objects with the surfaces that must be disinfected,
+or patrol waypoints), one approach pose per target, the distance matrix ``G`` between the robot's
+start (node 0) and the approach poses (node ``i + 1`` is ``targets[i]``), the robot's speed and the
+fixed durations of arm motion, lamp switching and perception, the optional time budget
+``T_max`` and the usage history the temporal level uses to decide what to drop.
+
+The planner never measures anything itself: the caller (the scene adapter in
+``experiments.problems``) fills ``G`` with geodesic lengths from the navigation grid, and the dwell
+times from the dose model (``t_UVC >= Φ_target / E_eff``, the paper's interaction level).
+:meth:`PlanningProblem.euclidean` is the fallback when no obstacle map is known: straight-line
+distances between the poses' ``(x, y)``, which underestimate travel around furniture.
+
+Node convention: an *order* is a list of node indices beginning with 0 (the start), then the
+targets' nodes in visiting order; with ``closed=True`` the path returns to node 0 at the end.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from enum import Enum
+
+import numpy as np
+
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from gat_sim.tasks import SURFACE_SEPARATOR
+
+__all__ = [
+    "DEFAULT_BASE_SPEED_M_PER_S",
+    "DEFAULT_PERCEPTION_TIME_S",
+    "PlanningProblem",
+    "ProblemKind",
+    "SurfaceTask",
+    "TargetObject",
+    "euclidean_distance_matrix",
+]
+
+# The paper gives no robot speed. 0.5 m/s is a conservative cruise speed for an indoor holonomic
+# base among people (service robots in care homes are commonly limited to 0.3-1.0 m/s); the
+# navigation helper's ruckig limits are what the executor really uses. An assumption.
+DEFAULT_BASE_SPEED_M_PER_S = 0.5
+# The paper gives no perception time. Its pipeline (YOLOv10 detection, SAM + point-cloud
+# segmentation, RANSAC plane fitting, viewpoint selection) is taken as 5 s per object on the
+# robot's NUC. An assumption.
+DEFAULT_PERCEPTION_TIME_S = 5.0
+
+_SYMMETRY_TOL_M = 1e-6
+
+
+class ProblemKind(str, Enum):
+    """DISINFECTION: objects with surfaces to irradiate. PATROL: waypoints only (experiment E1)."""
+
+    DISINFECTION = "disinfection"
+    PATROL = "patrol"
+
+
+def _finite_nonneg(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InvalidArgumentError(f"{name} must be a finite number, got {value!r}")
+    if value < 0:
+        raise InvalidArgumentError(f"{name} must be >= 0, got {value!r}")
+    return float(value)
+
+
+def _pose(name: str, pose: Sequence[float]) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in pose)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(
+            f"{name} must be (x [m], y [m], yaw [rad]), got {pose!r}"
+        ) from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InvalidArgumentError(f"{name} must be three finite numbers (x, y, yaw), got {pose!r}")
+    return values  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class SurfaceTask:
+    """One surface to disinfect.
+
+    Attributes:
+        surface_id: ``object_id/part``.
+        dwell_s: Required irradiation time in [s] from the dose model (``Φ_target / E_eff``).
+        arm_time_s: Time in [s] to bring the lamp to the surface and back to the travel pose
+            (inverse kinematics + arm trajectory), excluding the dwell itself.
+    """
+
+    surface_id: str
+    dwell_s: float
+    arm_time_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.surface_id, str) or SURFACE_SEPARATOR not in self.surface_id:
+            raise InvalidArgumentError(f"surface_id must be 'object/part', got {self.surface_id!r}")
+        dwell = _finite_nonneg(f"{self.surface_id}: dwell_s", self.dwell_s)
+        if dwell <= 0:
+            raise InvalidArgumentError(f"{self.surface_id}: dwell_s must be > 0 s, got {dwell!r}")
+        object.__setattr__(self, "dwell_s", dwell)
+        object.__setattr__(
+            self, "arm_time_s", _finite_nonneg(f"{self.surface_id}: arm_time_s", self.arm_time_s)
+        )
+
+
+@dataclass(frozen=True)
+class TargetObject:
+    """A target: an object to disinfect or a patrol waypoint.
+
+    Attributes:
+        object_id: Object id (``chair_03``) or waypoint id (``wp_007``); no ``/``.
+        approach_pose: Where the base stops to work on it: (x [m], y [m], yaw [rad]), world frame.
+        surfaces: The requested surfaces, in no particular order (empty for a waypoint).
+        known: True when the object is in the prior map (its surfaces are known); False when it
+            must be perceived before any of its surfaces is disinfected.
+        usage_history: Uses per day over the past days (counts >= 0), oldest first; empty when
+            there is no history (the temporal level then falls back on its prior).
+    """
+
+    object_id: str
+    approach_pose: tuple[float, float, float]
+    surfaces: tuple[SurfaceTask, ...] = ()
+    known: bool = True
+    usage_history: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        oid = self.object_id
+        if not isinstance(oid, str) or not oid or SURFACE_SEPARATOR in oid:
+            raise InvalidArgumentError(f"object_id must be a non-empty id without '/', got {oid!r}")
+        object.__setattr__(
+            self, "approach_pose", _pose(f"{oid}: approach_pose", self.approach_pose)
+        )
+        surfaces = tuple(self.surfaces)
+        ids = [s.surface_id for s in surfaces]
+        for s in surfaces:
+            if not isinstance(s, SurfaceTask):
+                raise InvalidArgumentError(f"{oid}: surfaces must be SurfaceTask, got {s!r}")
+            if s.surface_id.split(SURFACE_SEPARATOR, 1)[0] != oid:
+                raise InvalidArgumentError(
+                    f"{oid}: surface {s.surface_id!r} belongs to another object"
+                )
+        if len(set(ids)) != len(ids):
+            raise InvalidArgumentError(f"{oid}: duplicate surfaces in {ids}")
+        object.__setattr__(self, "surfaces", surfaces)
+        history = tuple(self.usage_history)
+        for c in history:
+            if isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 0:
+                raise InvalidArgumentError(f"{oid}: usage_history must be counts >= 0, got {c!r}")
+        object.__setattr__(self, "usage_history", tuple(int(c) for c in history))
+        object.__setattr__(self, "known", bool(self.known))
+
+    @property
+    def surface_ids(self) -> tuple[str, ...]:
+        """The requested surface ids."""
+        return tuple(s.surface_id for s in self.surfaces)
+
+
+def euclidean_distance_matrix(
+    start_xy: Sequence[float], points_xy: Iterable[Sequence[float]]
+) -> np.ndarray:
+    """Straight-line distances in [m] between the start (node 0) and the points (nodes 1..n)."""
+    pts = np.asarray([tuple(start_xy)[:2], *[tuple(p)[:2] for p in points_xy]], dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
+        raise InvalidArgumentError("points must be finite (x, y) pairs")
+    diff = pts[:, None, :] - pts[None, :, :]
+    return np.sqrt((diff**2).sum(axis=-1))
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningProblem:
+    """A disinfection (or patrol) planning problem.
+
+    Attributes:
+        targets: The targets, node ``i + 1`` of ``distance_m`` being ``targets[i]``.
+        distance_m: Symmetric matrix (n+1, n+1) of travel distances in [m]; node 0 is the start.
+            Geodesic (around obstacles) when the caller knows the map.
+        start_pose: The robot's start (x [m], y [m], yaw [rad]).
+        base_speed_m_per_s: Mean travel speed in [m/s] used to turn path length into time.
+        perception_time_s: Duration in [s] of one PERCEIVE.
+        lamp_switch_time_s: Duration in [s] of one UVC_ON or UVC_OFF (lamp warm-up/shutter);
+            0 unless the lamp model says otherwise.
+        time_budget_s: T_max in [s], or None for no time limit.
+        closed: True when the robot must return to its start (a patrol cycle); False for an
+            open path ending at the last target.
+        kind: Disinfection or patrol.
+    """
+
+    targets: tuple[TargetObject, ...]
+    distance_m: np.ndarray
+    start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    base_speed_m_per_s: float = DEFAULT_BASE_SPEED_M_PER_S
+    perception_time_s: float = DEFAULT_PERCEPTION_TIME_S
+    lamp_switch_time_s: float = 0.0
+    time_budget_s: float | None = None
+    closed: bool = False
+    kind: ProblemKind = ProblemKind.DISINFECTION
+    _index: Mapping[str, int] = field(init=False, repr=False)
+    _surfaces: Mapping[str, SurfaceTask] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        targets = tuple(self.targets)
+        for t in targets:
+            if not isinstance(t, TargetObject):
+                raise InvalidArgumentError(f"targets must be TargetObject, got {t!r}")
+        object.__setattr__(self, "targets", targets)
+        ids = [t.object_id for t in targets]
+        if len(set(ids)) != len(ids):
+            dup = sorted({i for i in ids if ids.count(i) > 1})
+            raise InvalidArgumentError(f"duplicate target ids: {dup}")
+        try:
+            kind = ProblemKind(self.kind)
+        except ValueError:
+            raise InvalidArgumentError(
+                f"kind must be one of {[k.value for k in ProblemKind]}, got {self.kind!r}"
+            ) from None
+        object.__setattr__(self, "kind", kind)
+        for t in targets:
+            if kind is ProblemKind.PATROL and t.surfaces:
+                raise InvalidArgumentError(f"patrol waypoint {t.object_id!r} cannot have surfaces")
+            if kind is ProblemKind.DISINFECTION and not t.surfaces:
+                raise InvalidArgumentError(
+                    f"disinfection target {t.object_id!r} has no requested surface"
+                )
+        n = len(targets) + 1
+        dist = np.array(self.distance_m, dtype=float, copy=True)
+        if dist.shape != (n, n):
+            raise InvalidArgumentError(
+                f"distance_m must be ({n}, {n}) for {n - 1} targets + start, got {dist.shape}"
+            )
+        if not np.all(np.isfinite(dist)) or np.any(dist < 0):
+            raise InvalidArgumentError(
+                "distance_m must be finite and >= 0 (unreachable targets "
+                "must be removed by the caller, not given inf)"
+            )
+        if np.any(np.abs(np.diag(dist)) > _SYMMETRY_TOL_M):
+            raise InvalidArgumentError("distance_m must have a zero diagonal")
+        if np.max(np.abs(dist - dist.T), initial=0.0) > _SYMMETRY_TOL_M:
+            raise InvalidArgumentError(
+                "distance_m must be symmetric (the spatial level assumes it)"
+            )
+        dist = 0.5 * (dist + dist.T)
+        dist.setflags(write=False)
+        object.__setattr__(self, "distance_m", dist)
+        object.__setattr__(self, "start_pose", _pose("start_pose", self.start_pose))
+        speed = _finite_nonneg("base_speed_m_per_s", self.base_speed_m_per_s)
+        if speed <= 0:
+            raise InvalidArgumentError(f"base_speed_m_per_s must be > 0, got {speed!r}")
+        object.__setattr__(self, "base_speed_m_per_s", speed)
+        object.__setattr__(
+            self, "perception_time_s", _finite_nonneg("perception_time_s", self.perception_time_s)
+        )
+        object.__setattr__(
+            self,
+            "lamp_switch_time_s",
+            _finite_nonneg("lamp_switch_time_s", self.lamp_switch_time_s),
+        )
+        if self.time_budget_s is not None:
+            budget = _finite_nonneg("time_budget_s", self.time_budget_s)
+            if budget <= 0:
+                raise InvalidArgumentError(f"time_budget_s must be > 0 s or None, got {budget!r}")
+            object.__setattr__(self, "time_budget_s", budget)
+        object.__setattr__(self, "closed", bool(self.closed))
+        object.__setattr__(self, "_index", {oid: i for i, oid in enumerate(ids)})
+        object.__setattr__(
+            self, "_surfaces", {s.surface_id: s for t in targets for s in t.surfaces}
+        )
+
+    # --- constructors -------------------------------------------------------------------------
+
+    @classmethod
+    def euclidean(
+        cls, targets: Sequence[TargetObject], start_pose: Sequence[float] = (0.0, 0.0, 0.0), **kw
+    ) -> PlanningProblem:
+        """A problem whose ``G`` is the straight-line distance between the poses' (x, y).
+
+        The fallback when no obstacle map is known: it underestimates travel around furniture,
+        so plans made with it are shorter on paper than when driven.
+        """
+        targets = tuple(targets)
+        dist = euclidean_distance_matrix(start_pose, [t.approach_pose for t in targets])
+        return cls(targets=targets, distance_m=dist, start_pose=tuple(start_pose), **kw)  # type: ignore[arg-type]
+
+    @classmethod
+    def patrol(
+        cls,
+        waypoints_xy: Sequence[Sequence[float]],
+        *,
+        start_pose: Sequence[float] = (0.0, 0.0, 0.0),
+        distance_m: np.ndarray | None = None,
+        closed: bool = True,
+        prefix: str = "wp",
+        base_speed_m_per_s: float = DEFAULT_BASE_SPEED_M_PER_S,
+    ) -> PlanningProblem:
+        """A patrol problem (experiment E1): visit every waypoint once, NAVIGATE-only.
+
+        Args:
+            waypoints_xy: Waypoint positions (x [m], y [m]); ids are ``{prefix}_{i:03d}``.
+            start_pose: Robot start (x, y, yaw).
+            distance_m: Geodesic matrix (n+1, n+1); Euclidean from the positions when None.
+            closed: Return to the start at the end (a patrol cycle; the default).
+            prefix: Waypoint id prefix.
+            base_speed_m_per_s: Travel speed in [m/s].
+        """
+        targets = tuple(
+            TargetObject(f"{prefix}_{i:03d}", (float(p[0]), float(p[1]), 0.0))
+            for i, p in enumerate(waypoints_xy)
+        )
+        if distance_m is None:
+            distance_m = euclidean_distance_matrix(start_pose, [t.approach_pose for t in targets])
+        return cls(
+            targets=targets,
+            distance_m=distance_m,
+            start_pose=tuple(start_pose),  # type: ignore[arg-type]
+            base_speed_m_per_s=base_speed_m_per_s,
+            perception_time_s=0.0,
+            closed=closed,
+            kind=ProblemKind.PATROL,
+        )
+
+    # --- queries ------------------------------------------------------------------------------
+
+    @property
+    def n_targets(self) -> int:
+        """Number of targets (nodes 1..n)."""
+        return len(self.targets)
+
+    @property
+    def target_ids(self) -> tuple[str, ...]:
+        """Target ids in node order."""
+        return tuple(t.object_id for t in self.targets)
+
+    def has_target(self, object_id: str) -> bool:
+        """Whether ``object_id`` is a target of this problem."""
+        return object_id in self._index
+
+    def has_surface(self, surface_id: str) -> bool:
+        """Whether ``surface_id`` is a requested surface of this problem."""
+        return surface_id in self._surfaces
+
+    def index_of(self, object_id: str) -> int:
+        """Index of a target in ``targets`` (its node is this + 1)."""
+        try:
+            return self._index[object_id]
+        except KeyError:
+            raise UnknownNameError("target", object_id, self.target_ids) from None
+
+    def node_of(self, object_id: str) -> int:
+        """Node of a target in ``distance_m``."""
+        return self.index_of(object_id) + 1
+
+    def target(self, object_id: str) -> TargetObject:
+        """The target with this id."""
+        return self.targets[self.index_of(object_id)]
+
+    def surface(self, surface_id: str) -> SurfaceTask:
+        """The requested surface with this id."""
+        try:
+            return self._surfaces[surface_id]
+        except KeyError:
+            raise UnknownNameError("surface", surface_id, tuple(self._surfaces)) from None
+
+    def path_length_m(self, order: Sequence[int]) -> float:
+        """Length in [m] of a node order (starting at 0; closed back to 0 when ``closed``)."""
+        nodes = list(order)
+        if not nodes:
+            return 0.0
+        if self.closed and len(nodes) > 1:
+            nodes = [*nodes, nodes[0]]
+        idx = np.asarray(nodes, dtype=int)
+        return float(self.distance_m[idx[:-1], idx[1:]].sum())
+
+    def without(self, object_ids: Iterable[str]) -> PlanningProblem:
+        """The same problem with some targets removed (the temporal level's drop)."""
+        drop = set(object_ids)
+        for oid in drop:
+            self.index_of(oid)
+        keep = [i for i, t in enumerate(self.targets) if t.object_id not in drop]
+        nodes = np.asarray([0, *[i + 1 for i in keep]], dtype=int)
+        return replace(
+            self,
+            targets=tuple(self.targets[i] for i in keep),
+            distance_m=self.distance_m[np.ix_(nodes, nodes)],
+        )
