@@ -35,3 +35,12 @@ class StandInSolver:
                         order[i : j + 1] = order[i : j + 1][::-1]
                         improved = True
         return order
+
+
+def solver():
+    """None (the AM's default, ``planners.spatial``) once that module exists, else the stand-in."""
+    try:
+        import planners.spatial  # noqa: F401
+    except ImportError:
+        return StandInSolver()
+    return None

@@ -1,0 +1,92 @@
+import json
+
+import numpy as np
+import pytest
+
+from _spatial_standin import solver
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.tasks import sequence_from_json
+from planners.gat import GATConfig, run_gat, run_generator_only
+from planners.generators.nn import NNGenerator
+from planners.generators.train import random_problem
+from planners.logic import verify
+from planners.problem import PlanningProblem, ProblemKind
+
+
+def _patrol(n, seed):
+    return PlanningProblem.patrol(np.random.default_rng(seed).uniform(0, 20, (n, 2)))
+
+
+def _check_e1(n, seed):
+    p = _patrol(n, seed)
+    cfg = GATConfig(seed=seed)
+    res = run_gat(p, NNGenerator.pretrained(), cfg, solver=solver())
+    assert res.converged and len(res.history) <= cfg.k_max + 1
+    assert verify(res.sequence, p) == []
+    assert res.history[-1].violations["logic"] == 0
+    base = run_generator_only(p, NNGenerator.pretrained(), res.generator_calls, seed=seed)
+    assert res.path_length_m < base.path_length_m
+    # Both curves fall: the AM's length never rises and ends below S_0's, the NN's loss ends
+    # below where it started.
+    am = [h.L_am for h in res.history]
+    assert all(b <= a + 1e-9 for a, b in zip(am, am[1:], strict=False)) and am[-1] < res.L_0
+    losses = [h.nn_loss for h in res.history]
+    assert len(losses) >= 2 and losses[-1] < losses[0]
+    return res, base
+
+
+def test_gat_converges_on_51_waypoints_and_beats_the_generator_alone():
+    _check_e1(51, seed=0)
+
+
+@pytest.mark.slow
+def test_gat_converges_on_125_waypoints_and_beats_the_generator_alone():
+    _check_e1(125, seed=1)
+
+
+def test_lambda_falls_by_theta_to_its_floor_and_epsilon_follows_algorithm_1():
+    p = _patrol(12, 3)
+    cfg = GATConfig(k_max=7, theta=0.02, lambda_min=0.9, grad_min=-1e9)  # cannot converge
+    res = run_gat(p, NNGenerator.pretrained(), cfg, solver=solver())
+    assert not res.converged and [h.k for h in res.history] == list(range(1, 9))  # K > K_max
+    assert [h.lambda_k for h in res.history] == pytest.approx(
+        [1.0, 0.98, 0.96, 0.94, 0.92, 0.9, 0.9, 0.9]
+    )
+    for h in res.history:
+        assert h.epsilon_k == pytest.approx(h.L_nn - h.lambda_k * res.L_approx)
+        assert h.violations["spatial"] == h.epsilon_k
+        assert h.grad_gat == pytest.approx(
+            h.violations["logic"] + h.epsilon_k / res.L_approx + h.violations["temporal"] / 60.0
+        )
+
+
+def test_a_disinfection_plan_over_budget_drops_targets_and_fits():
+    p = random_problem(
+        np.random.default_rng(5), ProblemKind.DISINFECTION, n_targets=6, time_budget_s=150.0
+    )
+    res = run_gat(p, NNGenerator.pretrained(), GATConfig(k_max=10), solver=solver())
+    assert res.dropped and res.time.total_s <= 150.0
+    assert verify(res.sequence, res.problem) == []
+    assert res.problem.n_targets == p.n_targets - len(res.dropped)
+
+
+def test_the_json_document_has_the_plan_command_format():
+    p = random_problem(np.random.default_rng(6), ProblemKind.DISINFECTION, n_targets=4)
+    doc = json.loads(
+        json.dumps(
+            run_gat(p, NNGenerator.pretrained(), GATConfig(k_max=3), solver=solver()).to_json()
+        )
+    )
+    assert {"sequence", "path_length_m", "planned_time_s", "history"} <= set(doc)
+    assert verify(sequence_from_json(doc), p) == []
+    assert {"k", "L_nn", "L_am", "violations", "nn_loss"} <= set(doc["history"][0])
+    assert set(doc["history"][0]["violations"]) == {"logic", "spatial", "temporal"}
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [({"theta": 1.0}, "theta"), ({"k_max": -1}, "k_max"), ({"lambda_min": 0.0}, "lambda_min")],
+)
+def test_bad_constants_are_refused(kw, message):
+    with pytest.raises(InvalidArgumentError, match=message):
+        GATConfig(**kw)

@@ -1,0 +1,71 @@
+import numpy as np
+import pytest
+
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from planners.problem import PlanningProblem, ProblemKind, SurfaceTask, TargetObject
+
+
+def _chair(oid="chair_01", xy=(1.0, 0.0), known=True):
+    return TargetObject(
+        oid,
+        (*xy, 0.0),
+        (SurfaceTask(f"{oid}/seat", 10.0, 4.0), SurfaceTask(f"{oid}/back", 12.0, 5.0)),
+        known=known,
+    )
+
+
+def test_the_euclidean_fallback_measures_straight_lines_from_the_start():
+    p = PlanningProblem.euclidean(
+        [_chair("a", (3.0, 4.0)), _chair("b", (3.0, 0.0))], (0.0, 0.0, 0.0)
+    )
+    assert p.distance_m[0, 1] == pytest.approx(5.0)
+    assert p.distance_m[1, 2] == pytest.approx(4.0)
+    assert p.node_of("b") == 2
+    assert p.path_length_m([0, 1, 2]) == pytest.approx(9.0)
+
+
+def test_a_closed_path_returns_to_the_start():
+    p = PlanningProblem.patrol([(3.0, 4.0)], closed=True)
+    assert p.kind is ProblemKind.PATROL
+    assert p.path_length_m([0, 1]) == pytest.approx(10.0)
+    assert p.target_ids == ("wp_000",)
+
+
+def test_removing_a_target_keeps_the_others_distances():
+    p = PlanningProblem.euclidean(
+        [_chair("a", (3.0, 4.0)), _chair("b", (3.0, 0.0)), _chair("c", (0.0, 1.0))]
+    )
+    q = p.without(["b"])
+    assert q.target_ids == ("a", "c")
+    assert q.distance_m[1, 2] == pytest.approx(p.distance_m[1, 3])
+    assert q.distance_m.shape == (3, 3)
+
+
+def test_unknown_names_list_the_valid_ones():
+    p = PlanningProblem.euclidean([_chair("a")])
+    with pytest.raises(UnknownNameError, match="valid: a"):
+        p.node_of("zzz")
+    with pytest.raises(UnknownNameError, match="a/seat"):
+        p.surface("a/top")
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: PlanningProblem([_chair()], np.zeros((3, 3))), r"must be \(2, 2\)"),
+        (lambda: PlanningProblem([_chair()], np.array([[0, 1.0], [2.0, 0]])), "symmetric"),
+        (lambda: PlanningProblem([_chair()], np.array([[0, np.inf], [np.inf, 0]])), "finite"),
+        (lambda: PlanningProblem([_chair(), _chair()], np.zeros((3, 3))), "duplicate target ids"),
+        (lambda: PlanningProblem.euclidean([_chair()], base_speed_m_per_s=0.0), "> 0"),
+        (lambda: PlanningProblem.euclidean([_chair()], time_budget_s=-5.0), ">= 0"),
+        (lambda: SurfaceTask("seat", 1.0), "object/part"),
+        (lambda: SurfaceTask("a/seat", 0.0), "dwell_s must be > 0"),
+        (lambda: TargetObject("a", (0, 0, 0), (SurfaceTask("b/seat", 1.0),)), "another object"),
+        (lambda: TargetObject("a", (0, 0)), "three finite numbers"),
+        (lambda: TargetObject("a", (0, 0, 0), usage_history=(1, -2)), "counts >= 0"),
+        (lambda: PlanningProblem.euclidean([TargetObject("a", (0, 0, 0))]), "no requested surface"),
+    ],
+)
+def test_bad_problems_are_refused_with_a_message_that_says_why(make, message):
+    with pytest.raises(InvalidArgumentError, match=message):
+        make()
