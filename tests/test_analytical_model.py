@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-
 from _spatial_standin import solver
+
 from gat_sim.tasks import Op, Subtask
 from planners.analytical_model import AnalyticalModel
 from planners.generators.train import random_problem

@@ -1,9 +1,10 @@
+import itertools
 import json
 
 import numpy as np
 import pytest
-
 from _spatial_standin import solver
+
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import sequence_from_json
 from planners.gat import GATConfig, run_gat, run_generator_only
@@ -29,7 +30,7 @@ def _check_e1(n, seed):
     # Both curves fall: the AM's length never rises and ends below S_0's, the NN's loss ends
     # below where it started.
     am = [h.L_am for h in res.history]
-    assert all(b <= a + 1e-9 for a, b in zip(am, am[1:], strict=False)) and am[-1] < res.L_0
+    assert all(b <= a + 1e-9 for a, b in itertools.pairwise(am)) and am[-1] < res.L_0
     losses = [h.nn_loss for h in res.history]
     assert len(losses) >= 2 and losses[-1] < losses[0]
     return res, base

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-
 from _spatial_standin import solver
+
 from gat_sim.errors import ModelError
 from planners.analytical_model import AnalyticalModel
 from planners.gat import random_permutation_sequence
@@ -74,7 +74,7 @@ def test_the_analytic_gradient_matches_finite_differences():
     gen = NNGenerator(seed=5)
     target = repair([], p)
     batch = gen.replay(p, target, hint=object_order(target, p))
-    loss, grads = gen.loss_and_grads(*batch)
+    _, grads = gen.loss_and_grads(*batch)
     rng = np.random.default_rng(0)
     for key in ("W1", "b1", "w2"):
         idx = tuple(rng.integers(0, s) for s in gen.params[key].shape)
