@@ -73,27 +73,34 @@ class SpatialSolver(Protocol):
 
 
 class _ModuleSolver:
-    """Adapter over ``planners.spatial`` (written by the spatial helper)."""
+    """Adapter over ``planners.spatial`` (the spatial level's module).
 
-    def __init__(self) -> None:
-        from planners import spatial  # imported here: the module is a sibling part of the project
+    The local search runs a fixed number of kicks (``kicks_per_node`` × nodes) with no wall-clock
+    cap, so that a GAT run is reproducible from its seed.
+    """
+
+    def __init__(self, kicks_per_node: float) -> None:
+        from planners import spatial
 
         self._spatial = spatial
+        self._config = spatial.LocalSearchConfig(kicks_per_node=kicks_per_node, time_budget_s=None)
 
     def christofides(self, dist: np.ndarray, *, closed: bool) -> list[int]:
-        order, _ = self._spatial.christofides(dist, start=0)
+        order, _ = self._spatial.christofides(dist, 0, closed=closed)
         return [int(i) for i in order]
 
     def local_search(
         self, dist: np.ndarray, order: list[int], *, closed: bool, seed: int
     ) -> list[int]:
-        new, _ = self._spatial.local_search(dist, list(order), start=0, closed=closed, seed=seed)
+        new, _ = self._spatial.local_search(
+            dist, list(order), start=0, closed=closed, seed=seed, config=self._config
+        )
         return [int(i) for i in new]
 
 
-def default_spatial_solver() -> SpatialSolver:
-    """The project's spatial solver, ``planners.spatial``."""
-    return _ModuleSolver()
+def default_spatial_solver(kicks_per_node: float = 1.0) -> SpatialSolver:
+    """The project's spatial solver, ``planners.spatial``, with a per-call kick budget."""
+    return _ModuleSolver(kicks_per_node)
 
 
 @dataclass(frozen=True)
@@ -103,10 +110,17 @@ class AMConfig:
     Attributes:
         logic: Logic level options.
         temporal: Temporal level constants (I_max, usage prior).
+        kicks_per_node: Local-search kicks per node in each AM call. The paper favours "rapid
+            iterations between the AM and NN" over one exhaustive search; 1 kick per node per
+            call (the spatial module's own default is 8 for a one-shot solve) keeps an AM call
+            on 125 targets to a fraction of a second, and the search effort accumulates over the
+            GAT iterations because each call starts from the generator's order (or Christofides'
+            when shorter) and the generator, shown the AM's best S_c, proposes near it.
     """
 
     logic: LogicConfig = field(default_factory=LogicConfig)
     temporal: TemporalConfig = field(default_factory=TemporalConfig)
+    kicks_per_node: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -162,7 +176,9 @@ class AnalyticalModel:
         solver: SpatialSolver | None = None,
     ) -> None:
         self.config = config or AMConfig()
-        self.solver = solver if solver is not None else default_spatial_solver()
+        self.solver = (
+            solver if solver is not None else default_spatial_solver(self.config.kicks_per_node)
+        )
         self._set_problem(problem)
 
     def _set_problem(self, problem: PlanningProblem) -> None:

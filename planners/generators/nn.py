@@ -2,16 +2,15 @@
 
 A sequence is built one subtask at a time. At each step *every* subtask of the problem is a
 candidate, valid or not: STOP (end the sequence), UVC_ON, UVC_OFF, NAVIGATE to each target,
-PERCEIVE each target, DISINFECT each requested surface. A small MLP scores each candidate from its
-features (:data:`FEATURES`: its kind, the lamp state, whether the robot is at the
-candidate's object,
-visited/perceived/done flags, the distance from the robot and its rank among the unvisited
-targets, whether it is the next target of the current solution S_c the generator is shown, and
-products of the kind with the lamp and position flags); the next subtask is sampled from the
-softmax of the scores divided by a temperature. Nothing is masked, so the generator can make the
-mistakes an untrained planner makes (a wrong order, a forgotten or extra lamp step, a DISINFECT
-away from its object, a long jump across the room, stopping early or looping) and the analytical
-model sees and repairs them.
+PERCEIVE each target outside the prior map, DISINFECT each requested surface. A small MLP scores
+each candidate from its features (:data:`FEATURES`: its kind, the lamp state, whether the robot is
+at the candidate's object, visited/perceived/done flags, the distance from the robot and its rank
+among the unvisited targets, whether it is the next target of the current solution S_c the
+generator is shown, and products of the kind with the lamp and position flags); the next subtask is
+sampled from the softmax of the scores divided by a temperature. Nothing is masked, so the
+generator can make the mistakes an untrained planner makes (a wrong order, a forgotten or extra
+lamp step, a DISINFECT away from its object, a long jump across the room, stopping early or
+looping) and the analytical model sees and repairs them.
 
 Learning is imitation of the AM's sequences: teacher-forced replay of the target sequence,
 cross-entropy of the target candidate at each step (mean per step), Adam. Pretraining
@@ -91,7 +90,7 @@ class NNConfig:
     hidden: int = 32
     temperature: float = 1.0
     learning_rate: float = 0.01
-    finetune_steps: int = 10
+    finetune_steps: int = 5
     max_steps_per_item: int = 4
 
     def __post_init__(self) -> None:
@@ -121,22 +120,30 @@ class _Episode:
         )
         self.n_surf = np.asarray([len(t.surfaces) for t in problem.targets], dtype=float)
         self.known = np.asarray([t.known for t in problem.targets], dtype=bool)
-        self.C = C = 3 + 2 * n + m
+        # PERCEIVE candidates exist for the objects outside the prior only: perceiving a known
+        # object is neither required nor a rule violation, just time, and would double the
+        # candidates of a patrol.
+        self.perc_obj = np.flatnonzero(~self.known)
+        self.perc_row = {int(i): 3 + n + k for k, i in enumerate(self.perc_obj)}
+        u = len(self.perc_obj)
+        self.dis0 = dis0 = 3 + n + u
+        self.surf_row = {s.surface_id: dis0 + j for j, s in enumerate(self.surfaces)}
+        self.C = C = dis0 + m
         kind = np.zeros(C, dtype=int)
         kind[_ON], kind[_OFF] = 1, 2
         kind[3 : 3 + n] = 3
-        kind[3 + n : 3 + 2 * n] = 4
-        kind[3 + 2 * n :] = 5
+        kind[3 + n : dis0] = 4
+        kind[dis0:] = 5
         self.kind = kind
         cand_obj = np.full(C, -1, dtype=int)
         cand_obj[3 : 3 + n] = np.arange(n)
-        cand_obj[3 + n : 3 + 2 * n] = np.arange(n)
-        cand_obj[3 + 2 * n :] = self.surf_obj
+        cand_obj[3 + n : dis0] = self.perc_obj
+        cand_obj[dis0:] = self.surf_obj
         self.cand_obj = cand_obj
         self.has_obj = cand_obj >= 0
         self.obj_rows = np.nonzero(self.has_obj)[0]
         self.obj_of_rows = cand_obj[self.obj_rows]
-        self.dis_rows = np.arange(3 + 2 * n, C)
+        self.dis_rows = np.arange(dis0, C)
         dist = problem.distance_m
         if n > 1:
             off = dist[1:, 1:] + np.diag(np.full(n, np.inf))
@@ -145,7 +152,7 @@ class _Episode:
             scale = float(dist[0, 1:].mean()) if n else 1.0
         self.scale = scale if scale > 1e-9 else 1.0
         self.dist = dist
-        self.static = np.zeros((C, len(FEATURES)), dtype=np.float32)
+        self.static = np.zeros((C, len(FEATURES)))
         self.static[:, _F["bias"]] = 1.0
         self.static[np.arange(C), _F["is_stop"] + kind] = 1.0
         self.hint = [problem.index_of(o) for o in hint if problem.has_target(o)]
@@ -192,7 +199,7 @@ class _Episode:
                 float(all_done),
                 float(all_visited),
             ],
-            dtype=np.float32,
+            dtype=float,
         )
         X[:, _F["lamp_on"] : _F["lamp_on"] + 5] = g
         if n:
@@ -236,7 +243,7 @@ class _Episode:
                     h2,
                 ],
                 axis=1,
-            ).astype(np.float32)
+            )
             X[self.obj_rows, _F["obj_visited"] : _F["obj_visited"] + per_obj.shape[1]] = per_obj[
                 self.obj_of_rows
             ]
@@ -262,11 +269,11 @@ class _Episode:
         if step.op is Op.NAVIGATE and step.target is not None and p.has_target(step.target):
             return 3 + p.index_of(step.target)
         if step.op is Op.PERCEIVE and p.has_target(str(step.target)):
-            return 3 + self.n + p.index_of(str(step.target))
-        if step.op is Op.DISINFECT:
-            for j, s in enumerate(self.surfaces):
-                if s.surface_id == step.target:
-                    return 3 + 2 * self.n + j
+            row = self.perc_row.get(p.index_of(str(step.target)))
+            if row is not None:
+                return row
+        if step.op is Op.DISINFECT and step.target in self.surf_row:
+            return self.surf_row[str(step.target)]
         raise InvalidArgumentError(f"{step} is not a candidate of this problem")
 
     def apply(self, row: int) -> Subtask | None:
@@ -284,11 +291,11 @@ class _Episode:
             self.cur, self.node = i, i + 1
             self.visited[i] = True
             return Subtask(Op.NAVIGATE, target=self.problem.targets[i].object_id)
-        if row < 3 + 2 * n:
-            i = row - 3 - n
+        if row < self.dis0:
+            i = int(self.perc_obj[row - 3 - n])
             self.perceived[i] = True
             return Subtask(Op.PERCEIVE, target=self.problem.targets[i].object_id)
-        j = row - 3 - 2 * n
+        j = row - self.dis0
         surf = self.surfaces[j]
         at_obj = self.cur == self.surf_obj[j]
         # The symbolic effect mirrors the logic level's: a surface counts as done only where it
