@@ -21,6 +21,7 @@ __all__ = ["main"]
 # name -> one-line help. Order is the order shown by --help.
 COMMANDS: dict[str, str] = {
     "scene": "sample a scene and write its JSON description and compiled MJCF",
+    "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
 }
 
 

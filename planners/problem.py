@@ -18,6 +18,7 @@ targets' nodes in visiting order; with ``closed=True`` the path returns to node 
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -36,6 +37,8 @@ __all__ = [
     "SurfaceTask",
     "TargetObject",
     "euclidean_distance_matrix",
+    "problem_from_json",
+    "problem_to_json",
 ]
 
 # The paper gives no robot speed. 0.5 m/s is a conservative cruise speed for an indoor holonomic
@@ -48,6 +51,8 @@ DEFAULT_BASE_SPEED_M_PER_S = 0.5
 DEFAULT_PERCEPTION_TIME_S = 5.0
 
 _SYMMETRY_TOL_M = 1e-6
+
+log = logging.getLogger(__name__)
 
 
 class ProblemKind(str, Enum):
@@ -382,3 +387,85 @@ class PlanningProblem:
             targets=tuple(self.targets[i] for i in keep),
             distance_m=self.distance_m[np.ix_(nodes, nodes)],
         )
+
+
+def problem_to_json(problem: PlanningProblem) -> dict[str, object]:
+    """The plain-JSON form of a problem (read back by :func:`problem_from_json`)."""
+    return {
+        "kind": problem.kind.value,
+        "start_pose": list(problem.start_pose),
+        "closed": problem.closed,
+        "base_speed_m_per_s": problem.base_speed_m_per_s,
+        "perception_time_s": problem.perception_time_s,
+        "lamp_switch_time_s": problem.lamp_switch_time_s,
+        "time_budget_s": problem.time_budget_s,
+        "targets": [
+            {
+                "id": t.object_id,
+                "approach_pose": list(t.approach_pose),
+                "known": t.known,
+                "usage_history": list(t.usage_history),
+                "surfaces": [
+                    {"id": s.surface_id, "dwell_s": s.dwell_s, "arm_time_s": s.arm_time_s}
+                    for s in t.surfaces
+                ],
+            }
+            for t in problem.targets
+        ],
+        "distance_m": problem.distance_m.tolist(),
+    }
+
+
+_PROBLEM_KEYS = {
+    "kind", "start_pose", "closed", "base_speed_m_per_s", "perception_time_s",
+    "lamp_switch_time_s", "time_budget_s", "targets", "distance_m",
+}  # fmt: skip
+
+
+def problem_from_json(data: Mapping[str, object]) -> PlanningProblem:
+    """Parse :func:`problem_to_json`'s form. Without ``distance_m`` the Euclidean fallback is used
+    (and logged as a warning: it ignores obstacles).
+
+    Raises:
+        InvalidArgumentError: unknown keys, missing fields or bad values, naming them.
+    """
+    if not isinstance(data, Mapping):
+        raise InvalidArgumentError(f"a problem is a JSON object, got {type(data).__name__}")
+    extra = set(data) - _PROBLEM_KEYS
+    if extra:
+        raise InvalidArgumentError(
+            f"unknown problem keys {sorted(extra)}; valid: {sorted(_PROBLEM_KEYS)}"
+        )
+    try:
+        raw_targets = data["targets"]
+        targets = tuple(
+            TargetObject(
+                str(t["id"]),
+                tuple(t["approach_pose"]),
+                tuple(
+                    SurfaceTask(str(s["id"]), s["dwell_s"], s.get("arm_time_s", 0.0))
+                    for s in t.get("surfaces", ())
+                ),
+                known=t.get("known", True),
+                usage_history=tuple(t.get("usage_history", ())),
+            )
+            for t in raw_targets  # type: ignore[attr-defined]
+        )
+    except (KeyError, TypeError) as err:
+        raise InvalidArgumentError(f"bad target entry: missing or malformed {err}") from None
+    start = tuple(data.get("start_pose", (0.0, 0.0, 0.0)))  # type: ignore[arg-type]
+    dist = data.get("distance_m")
+    if dist is None:
+        log.warning("problem has no distance_m: using straight-line distances (ignores obstacles)")
+        dist = euclidean_distance_matrix(start, [t.approach_pose for t in targets])
+    return PlanningProblem(
+        targets=targets,
+        distance_m=np.asarray(dist, dtype=float),
+        start_pose=start,  # type: ignore[arg-type]
+        base_speed_m_per_s=data.get("base_speed_m_per_s", DEFAULT_BASE_SPEED_M_PER_S),  # type: ignore[arg-type]
+        perception_time_s=data.get("perception_time_s", DEFAULT_PERCEPTION_TIME_S),  # type: ignore[arg-type]
+        lamp_switch_time_s=data.get("lamp_switch_time_s", 0.0),  # type: ignore[arg-type]
+        time_budget_s=data.get("time_budget_s"),  # type: ignore[arg-type]
+        closed=bool(data.get("closed", False)),
+        kind=data.get("kind", ProblemKind.DISINFECTION.value),  # type: ignore[arg-type]
+    )

@@ -69,3 +69,18 @@ def test_unknown_names_list_the_valid_ones():
 def test_bad_problems_are_refused_with_a_message_that_says_why(make, message):
     with pytest.raises(InvalidArgumentError, match=message):
         make()
+
+
+def test_a_problem_round_trips_through_json():
+    import json
+
+    from planners.problem import problem_from_json, problem_to_json
+
+    p = PlanningProblem.euclidean(
+        [_chair("a", (3.0, 4.0)), _chair("b", (3.0, 0.0), known=False)], time_budget_s=600.0
+    )
+    q = problem_from_json(json.loads(json.dumps(problem_to_json(p))))
+    assert q.targets == p.targets and np.array_equal(q.distance_m, p.distance_m)
+    assert q.time_budget_s == 600.0 and q.kind is ProblemKind.DISINFECTION
+    with pytest.raises(InvalidArgumentError, match="unknown problem keys"):
+        problem_from_json({"targets": [], "colour": 1})

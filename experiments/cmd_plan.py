@@ -1,0 +1,126 @@
+"""``gat-sim plan``: plan a task sequence with GAT (Algorithm 1) and write it with its history.
+
+Problem sources (exactly one):
+
+- ``--seed S`` alone: the scene ``gat-sim scene --seed S`` samples, every surface of every object
+  as a target (through the scene adapter ``experiments.problems``);
+- ``--problem FILE``: a planning problem as plain JSON (``planners.problem.problem_to_json``);
+- ``--patrol N``: an E1 patrol of N waypoints drawn uniformly in a ``--room`` metres square from
+  ``--seed`` (Euclidean distances, closed cycle).
+
+The JSON written by ``--json OUT``::
+
+    {"sequence": [...], "path_length_m": ..., "planned_time_s": ..., "converged": ...,
+     "L_approx": ..., "L_0": ..., "dropped": [...],
+     "history": [{"k", "L_nn", "L_am", "violations": {"logic", "spatial", "temporal"},
+                  "nn_loss", ...}, ...],
+     "baseline": {...}}            (only with --baseline)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from gat_sim.errors import InvalidArgumentError
+from planners.gat import GATConfig, run_gat, run_generator_only
+from planners.generators.base import Generator
+from planners.problem import PlanningProblem, problem_from_json
+
+__all__ = ["add_arguments", "load_problem", "make_generator", "run"]
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The command's arguments."""
+    parser.add_argument("--seed", type=int, default=0, help="scene / patrol / planner seed")
+    src = parser.add_mutually_exclusive_group()
+    src.add_argument("--problem", type=Path, help="planning problem JSON file")
+    src.add_argument("--patrol", type=int, metavar="N", help="random E1 patrol of N waypoints")
+    parser.add_argument("--room", type=float, default=20.0, help="patrol area side in [m]")
+    parser.add_argument("--instruction", type=str, default=None, help="narrow the targets")
+    parser.add_argument("--generator", choices=("nn", "llm"), default="nn")
+    parser.add_argument("--k-max", type=int, default=GATConfig().k_max, help="K_max")
+    parser.add_argument("--baseline", action="store_true", help="also run the generator alone")
+    parser.add_argument("--json", type=Path, default=None, help="write the plan JSON here")
+
+
+def load_problem(args: argparse.Namespace) -> PlanningProblem:
+    """The planning problem the arguments name."""
+    if args.instruction is not None and (args.problem is not None or args.patrol is not None):
+        raise InvalidArgumentError(
+            "--instruction narrows a sampled scene's targets, not a --problem file or a --patrol"
+        )
+    if args.problem is not None:
+        try:
+            data = json.loads(Path(args.problem).read_text())
+        except (OSError, json.JSONDecodeError) as err:
+            raise InvalidArgumentError(f"cannot read problem {args.problem}: {err}") from None
+        return problem_from_json(data)
+    if args.patrol is not None:
+        if args.patrol < 1 or args.room <= 0:
+            raise InvalidArgumentError(
+                f"--patrol must be >= 1 and --room > 0, got {args.patrol}, {args.room}"
+            )
+        rng = np.random.default_rng(args.seed)
+        return PlanningProblem.patrol(rng.uniform(0.0, args.room, (args.patrol, 2)))
+    try:
+        from experiments.problems import problem_from_scene
+    except ImportError as err:
+        raise InvalidArgumentError(
+            f"planning on a sampled scene needs the scene adapter experiments.problems ({err}); "
+            "use --problem FILE or --patrol N"
+        ) from None
+    return problem_from_scene(args.seed, instruction=args.instruction)
+
+
+def make_generator(name: str) -> Generator:
+    """A fresh generator by name (``nn``: the pretrained numpy network; ``llm``: the LLM one)."""
+    if name == "nn":
+        from planners.generators.nn import NNGenerator
+
+        return NNGenerator.pretrained()
+    try:
+        from planners.generators.llm import LLMConfig, LLMGenerator
+    except ImportError as err:
+        raise InvalidArgumentError(f"the LLM generator is not available: {err}") from None
+    return LLMGenerator(LLMConfig.from_env())  # type: ignore[no-any-return]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan and report."""
+    problem = load_problem(args)
+    config = GATConfig(k_max=args.k_max, seed=args.seed)
+    result = run_gat(problem, make_generator(args.generator), config)
+    doc = result.to_json()
+    if args.baseline:
+        base = run_generator_only(
+            problem, make_generator(args.generator), result.generator_calls, seed=args.seed
+        )
+        doc["baseline"] = {
+            "path_length_m": base.path_length_m,
+            "calls": len(base.lengths_m),
+            "raw_violations_of_best": base.raw_violations,
+            "violations_per_call": base.violations_per_call,
+        }
+    summary = (
+        f"{problem.n_targets} targets: path {result.path_length_m:.2f} m, planned time "
+        f"{result.time.total_s:.1f} s, {len(result.history)} iterations "
+        f"({'converged' if result.converged else 'K > K_max'})"
+    )
+    if args.baseline:
+        summary += f"; generator alone: {doc['baseline']['path_length_m']:.2f} m"
+    if result.dropped:
+        summary += f"; dropped {[d.object_id for d in result.dropped]}"
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(doc, indent=1))
+        summary += f"; wrote {args.json}"
+    print(summary, file=sys.stdout)
+    return 0
