@@ -160,6 +160,19 @@ class AMResult:
         return len(self.violations)
 
 
+def _orient_like(nodes: list[int], reference: list[int]) -> list[int]:
+    """The direction of a closed tour (same length both ways) that shares more directed edges with
+    ``reference``, so that the AM's answer reads like the candidate it came from (the generator
+    imitates it: a tour handed back reversed would look entirely wrong to it)."""
+    rev = [nodes[0], *nodes[:0:-1]]
+
+    def shared(tour: list[int]) -> int:
+        succ = {a: b for a, b in zip(reference, [*reference[1:], reference[0]], strict=True)}
+        return sum(succ.get(a) == b for a, b in zip(tour, [*tour[1:], tour[0]], strict=True))
+
+    return rev if shared(rev) > shared(nodes) else nodes
+
+
 class AnalyticalModel:
     """The AM, holding the problem, the cached Christofides tour and the best sequence so far.
 
@@ -219,7 +232,10 @@ class AnalyticalModel:
         length = problem.path_length_m(nodes)
         if self._chris_length < length:
             nodes, length = list(self._chris_order), self._chris_length
+        start_nodes = order_nodes(order, problem)
         nodes = self._local_search(nodes, problem, seed)
+        if problem.closed:
+            nodes = _orient_like(nodes, start_nodes)
         length = problem.path_length_m(nodes)
         if self._best_order is None or length < self._best_length:
             self._best_order, self._best_length = self._ids(nodes, problem), length
