@@ -36,6 +36,7 @@ def _check_e1(n, seed):
     return res, base
 
 
+@pytest.mark.slow
 def test_gat_converges_on_51_waypoints_and_beats_the_generator_alone():
     _check_e1(51, seed=0)
 
@@ -91,3 +92,14 @@ def test_the_json_document_has_the_plan_command_format():
 def test_bad_constants_are_refused(kw, message):
     with pytest.raises(InvalidArgumentError, match=message):
         GATConfig(**kw)
+
+
+def test_an_untrained_generator_learns_the_rules_from_the_am_inside_the_loop():
+    p = random_problem(np.random.default_rng(0), ProblemKind.DISINFECTION, n_targets=10)
+    res = run_gat(p, NNGenerator(seed=0), GATConfig(seed=0), solver=solver())
+    logic = [h.violations["logic"] for h in res.history]
+    losses = [h.nn_loss for h in res.history]
+    assert res.converged and logic[-1] == 0
+    assert np.mean(logic[:3]) > 10 * max(1.0, np.mean(logic[-3:]))
+    assert losses[-1] < 0.2 * losses[0]
+    assert verify(res.sequence, p) == []
