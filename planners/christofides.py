@@ -25,9 +25,9 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-from scipy.optimize import Bounds, LinearConstraint, milp
-from scipy.sparse import coo_array
-from scipy.sparse.csgraph import minimum_spanning_tree
+from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+from scipy.sparse import coo_array, csr_array, vstack
+from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 
 from gat_sim.errors import PlanningError
 from planners.tour import tour_length, validate_distance_matrix, validate_start
@@ -35,6 +35,13 @@ from planners.tour import tour_length, validate_distance_matrix, validate_start
 __all__ = ["christofides", "min_weight_perfect_matching"]
 
 _log = logging.getLogger(__name__)
+
+#: Rounds of blossom cuts on the LP relaxation before branch and bound finishes the job.
+_MAX_CUT_ROUNDS = 15
+#: An LP value farther than this from 0 and 1 counts as fractional.
+_FRAC_TOL = 1e-6
+#: A blossom inequality violated by less than this is not added as a cut.
+_VIOLATION_TOL = 1e-4
 
 
 def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tuple[int, int]]:
@@ -59,27 +66,160 @@ def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tup
     if k == 2:
         return [(int(nodes[0]), int(nodes[1]))]
     iu, ju = np.triu_indices(k, 1)
-    weights = dist[np.ix_(nodes, nodes)][iu, ju]
+    sub_dist = dist[np.ix_(nodes, nodes)]
+    weights = sub_dist[iu, ju]
     m = iu.size
     cols = np.arange(m)
-    incidence = coo_array(
+    degree_rows = coo_array(
         (np.ones(2 * m), (np.concatenate([iu, ju]), np.concatenate([cols, cols]))),
         shape=(k, m),
     ).tocsr()
-    res = milp(
-        c=weights,
-        constraints=LinearConstraint(incidence, lb=1.0, ub=1.0),
-        integrality=np.ones(m),
-        bounds=Bounds(0.0, 1.0),
-        options={"mip_rel_gap": 0.0, "presolve": True},
+    # Edge index of the pair (a, b), a < b, in the upper-triangle enumeration.
+    edge_of = np.full((k, k), -1, dtype=np.intp)
+    edge_of[iu, ju] = cols
+    edge_of[ju, iu] = cols
+    cut_rows: list[np.ndarray] = []
+    cut_ub: list[float] = []
+    x = reduced = None
+    lp_value = 0.0
+    for _ in range(_MAX_CUT_ROUNDS):
+        x, lp_value, reduced = _solve_lp(weights, _constraint_matrix(degree_rows, cut_rows, m), k, cut_ub)
+        odd_sets = _odd_fractional_components(x, iu, ju, k)
+        if odd_sets is None:
+            break  # Integral: optimal over a relaxation of the matching polytope, hence exact.
+        if not odd_sets:
+            break  # Fractional, no violated blossom found: branch and bound finishes below.
+        for s in odd_sets:
+            sub = edge_of[np.ix_(s, s)]
+            cut_rows.append(sub[np.triu_indices(len(s), 1)])
+            cut_ub.append((len(s) - 1) / 2.0)
+    if _odd_fractional_components(x, iu, ju, k) is not None:
+        # Reduced-cost fixing: an edge whose LP reduced cost exceeds (upper bound - LP bound)
+        # cannot be in any matching cheaper than the upper bound, so it is dropped before
+        # branch and bound. The upper bound is a heuristic matching's weight.
+        upper = _heuristic_matching_weight(sub_dist, reduced, iu, ju, k)
+        keep = (reduced <= upper - lp_value + _VIOLATION_TOL) | (x > _FRAC_TOL)
+        _log.debug("matching: B&B on %d of %d edges, gap %.6g", keep.sum(), m, upper - lp_value)
+        a_full = _constraint_matrix(degree_rows, cut_rows, m)
+        cols = np.flatnonzero(keep)
+        res = milp(
+            c=weights[cols],
+            constraints=LinearConstraint(
+                a_full[:, cols],
+                lb=np.concatenate([np.ones(k), np.full(len(cut_ub), -np.inf)]),
+                ub=np.concatenate([np.ones(k), np.asarray(cut_ub)]),
+            ),
+            integrality=np.ones(cols.size),
+            bounds=Bounds(0.0, 1.0),
+            options={"mip_rel_gap": 0.0},
+        )
+        if res.status != 0 or res.x is None:
+            raise PlanningError(f"matching MILP failed: status {res.status}, {res.message}")
+        x = np.zeros(m)
+        x[cols] = res.x
+    chosen = np.flatnonzero(x > 0.5)
+    pairs = [(int(nodes[iu[e]]), int(nodes[ju[e]])) for e in chosen]
+    if len(pairs) != k // 2 or len({v for p in pairs for v in p}) != k:
+        raise PlanningError(f"matching returned {len(pairs)} pairs for {k} nodes")
+    return pairs
+
+
+def _constraint_matrix(degree_rows: csr_array, cut_rows: list[np.ndarray], m: int) -> csr_array:
+    """Degree rows (= 1) stacked over blossom-cut rows (≤ (|S|-1)/2)."""
+    if not cut_rows:
+        return degree_rows
+    rows = np.concatenate([np.full(len(r), i) for i, r in enumerate(cut_rows)])
+    cols = np.concatenate(cut_rows)
+    cuts = coo_array((np.ones(cols.size), (rows, cols)), shape=(len(cut_rows), m))
+    return vstack([degree_rows, cuts], format="csr")
+
+
+def _solve_lp(
+    weights: np.ndarray, a: csr_array, k: int, cut_ub: list[float]
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """LP relaxation by HiGHS; returns (x, objective, reduced costs at the lower bound)."""
+    res = linprog(
+        weights,
+        A_ub=a[k:] if cut_ub else None,
+        b_ub=np.asarray(cut_ub) if cut_ub else None,
+        A_eq=a[:k],
+        b_eq=np.ones(k),
+        bounds=(0.0, 1.0),
+        method="highs",
     )
     if res.status != 0 or res.x is None:
-        raise PlanningError(f"matching MILP failed: status {res.status}, {res.message}")
-    chosen = np.flatnonzero(res.x > 0.5)
-    pairs = [(int(nodes[iu[e]]), int(nodes[ju[e]])) for e in chosen]
-    if len(pairs) != k // 2:
-        raise PlanningError(f"matching MILP returned {len(pairs)} pairs for {k} nodes")
-    return pairs
+        raise PlanningError(f"matching LP failed: status {res.status}, {res.message}")
+    return res.x, float(res.fun), np.asarray(res.lower.marginals)
+
+
+def _heuristic_matching_weight(
+    dmat: np.ndarray, reduced: np.ndarray, iu: np.ndarray, ju: np.ndarray, k: int
+) -> float:
+    """Weight of a good perfect matching, an upper bound for reduced-cost fixing.
+
+    Greedy on the LP's reduced costs (edges the LP likes first), then pairwise exchanges
+    {a-b, c-d} → {a-c, b-d} or {a-d, b-c} while one shortens the matching.
+    """
+    used = np.zeros(k, dtype=bool)
+    pairs = []
+    for e in np.lexsort((dmat[iu, ju], np.round(reduced, 9))):
+        a, b = iu[e], ju[e]
+        if not used[a] and not used[b]:
+            used[a] = used[b] = True
+            pairs.append((a, b))
+    pa = np.array([p[0] for p in pairs])
+    pb = np.array([p[1] for p in pairs])
+    for _ in range(10 * k):
+        cur = dmat[pa, pb]
+        base = cur[:, None] + cur[None, :]
+        alt1 = dmat[pa[:, None], pa[None, :]] + dmat[pb[:, None], pb[None, :]]
+        alt2 = dmat[pa[:, None], pb[None, :]] + dmat[pb[:, None], pa[None, :]]
+        gain1 = base - alt1
+        gain2 = base - alt2
+        np.fill_diagonal(gain1, 0.0)
+        np.fill_diagonal(gain2, 0.0)
+        g1, g2 = gain1.max(), gain2.max()
+        if max(g1, g2) <= 1e-12 * max(float(cur.mean()), 1e-300):
+            break
+        if g1 >= g2:
+            i, j = np.unravel_index(int(np.argmax(gain1)), gain1.shape)
+            pa[i], pb[i], pa[j], pb[j] = pa[i], pa[j], pb[i], pb[j]
+        else:
+            i, j = np.unravel_index(int(np.argmax(gain2)), gain2.shape)
+            pa[i], pb[i], pa[j], pb[j] = pa[i], pb[j], pb[i], pa[j]
+    return float(dmat[pa, pb].sum())
+
+
+def _odd_fractional_components(
+    x: np.ndarray, iu: np.ndarray, ju: np.ndarray, k: int
+) -> list[np.ndarray] | None:
+    """Odd node sets whose blossom inequality x(E(S)) ≤ (|S|-1)/2 the LP point ``x`` violates.
+
+    Heuristic separation: the connected components of the edges with x > t, for every distinct
+    value t the LP point takes, are the candidate sets; each is checked exactly. Returns None
+    when ``x`` is integral (then it is a perfect matching and optimal), and an empty list when
+    it is fractional but no candidate set is violated.
+    """
+    frac = (x > _FRAC_TOL) & (x < 1.0 - _FRAC_TOL)
+    if not np.any(frac):
+        return None
+    support = np.flatnonzero(x > _FRAC_TOL)
+    found: dict[tuple[int, ...], np.ndarray] = {}
+    for t in np.unique(np.round(x[frac], 6)):
+        keep = support[x[support] >= t - _FRAC_TOL]
+        graph = coo_array((np.ones(keep.size), (iu[keep], ju[keep])), shape=(k, k))
+        n_comp, labels = connected_components(graph, directed=False)
+        # x(E(S)) per component: sum of x over edges with both ends in it.
+        same = labels[iu[support]] == labels[ju[support]]
+        inside = np.bincount(
+            labels[iu[support][same]], weights=x[support][same], minlength=n_comp
+        )
+        sizes = np.bincount(labels, minlength=n_comp)
+        for lab in np.flatnonzero((sizes % 2 == 1) & (sizes >= 3)):
+            if inside[lab] > (sizes[lab] - 1) / 2.0 + _VIOLATION_TOL:
+                members = np.flatnonzero(labels == lab)
+                found.setdefault(tuple(members.tolist()), members)
+    return list(found.values())
 
 
 def _mst_edges(dist: np.ndarray) -> list[tuple[int, int]]:

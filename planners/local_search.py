@@ -67,7 +67,7 @@ class LocalSearchConfig:
     """
 
     max_kicks: int | None = None
-    kicks_per_node: float = 12.0
+    kicks_per_node: float = 8.0
     time_budget_s: float | None = 5.0
     neighbours: int = 10
     max_segment: int = 3
@@ -351,7 +351,8 @@ def local_search(
     neigh = _neighbour_lists(d, cfg.neighbours)
     if not closed:
         neigh.append([])  # The dummy's moves are found from its neighbours' side.
-    t = _Tour(dd.tolist(), cyc, neigh, fixed, dummy, eps, cfg.max_segment)
+    dl = dd.tolist()
+    t = _Tour(dl, cyc, neigh, fixed, dummy, eps, cfg.max_segment)
     for v in t.tour:
         t.push(v)
     t.descend()
@@ -370,9 +371,14 @@ def local_search(
                 break
         if ends is None:
             continue
-        u = t.tour
-        # The kick's delta, from the three changed edges.
-        kicked = tour_length(dd, u, closed=True)
+        # The kick's delta from its three removed and three added edges (ends = a0 a1 b0 b1 c0 c1:
+        # removed a0-a1, b0-b1, c0-c1; added a0-b1, c0-a1, b0-c1).
+        a0, a1, b0, b1, c0, c1 = ends
+        kicked = (
+            cur_len
+            + dl[a0][b1] + dl[c0][a1] + dl[b0][c1]
+            - dl[a0][a1] - dl[b0][b1] - dl[c0][c1]
+        )
         for v in ends:
             t.push(v)
         new_len = kicked + t.descend()
