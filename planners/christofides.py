@@ -40,6 +40,8 @@ _log = logging.getLogger(__name__)
 _MAX_CUT_ROUNDS = 15
 #: An LP value farther than this from 0 and 1 counts as fractional.
 _FRAC_TOL = 1e-6
+#: Relative slack of reduced-cost fixing, far above HiGHS' feasibility tolerances (1e-7).
+_FIX_RTOL = 1e-6
 #: A blossom inequality violated by less than this is not added as a cut.
 _VIOLATION_TOL = 1e-4
 
@@ -80,10 +82,12 @@ def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tup
     edge_of[ju, iu] = cols
     cut_rows: list[np.ndarray] = []
     cut_ub: list[float] = []
-    x = reduced = None
+    x = reduced = np.zeros(0)
     lp_value = 0.0
     for _ in range(_MAX_CUT_ROUNDS):
-        x, lp_value, reduced = _solve_lp(weights, _constraint_matrix(degree_rows, cut_rows, m), k, cut_ub)
+        x, lp_value, reduced = _solve_lp(
+            weights, _constraint_matrix(degree_rows, cut_rows, m), k, cut_ub
+        )
         odd_sets = _odd_fractional_components(x, iu, ju, k)
         if odd_sets is None:
             break  # Integral: optimal over a relaxation of the matching polytope, hence exact.
@@ -98,8 +102,14 @@ def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tup
         # cannot be in any matching cheaper than the upper bound, so it is dropped before
         # branch and bound. The upper bound is a heuristic matching's weight.
         upper = _heuristic_matching_weight(sub_dist, reduced, iu, ju, k)
-        keep = (reduced <= upper - lp_value + _VIOLATION_TOL) | (x > _FRAC_TOL)
-        _log.debug("matching: B&B on %d of %d edges, gap %.6g", keep.sum(), m, upper - lp_value)
+        slack = _FIX_RTOL * max(abs(upper), 1e-300)  # Keeps more edges when in doubt.
+        keep = (reduced <= upper - lp_value + slack) | (x > _FRAC_TOL)
+        _log.debug(
+            "matching: B&B on %d of %d edges, gap %.6g",
+            int(np.count_nonzero(keep)),
+            m,
+            upper - lp_value,
+        )
         a_full = _constraint_matrix(degree_rows, cut_rows, m)
         cols = np.flatnonzero(keep)
         res = milp(
@@ -211,9 +221,7 @@ def _odd_fractional_components(
         n_comp, labels = connected_components(graph, directed=False)
         # x(E(S)) per component: sum of x over edges with both ends in it.
         same = labels[iu[support]] == labels[ju[support]]
-        inside = np.bincount(
-            labels[iu[support][same]], weights=x[support][same], minlength=n_comp
-        )
+        inside = np.bincount(labels[iu[support][same]], weights=x[support][same], minlength=n_comp)
         sizes = np.bincount(labels, minlength=n_comp)
         for lab in np.flatnonzero((sizes % 2 == 1) & (sizes >= 3)):
             if inside[lab] > (sizes[lab] - 1) / 2.0 + _VIOLATION_TOL:
@@ -265,9 +273,7 @@ def _euler_circuit(n: int, edges: list[tuple[int, int]], start: int) -> list[int
     return circuit
 
 
-def christofides(
-    dist: object, start: int = 0, *, closed: bool = True
-) -> tuple[list[int], float]:
+def christofides(dist: object, start: int = 0, *, closed: bool = True) -> tuple[list[int], float]:
     """Christofides' tour, the GAT loop's approximate solution L_approx (Algorithm 2, line 2).
 
     Args:
@@ -287,8 +293,8 @@ def christofides(
     n = d.shape[0]
     start = validate_start(start, n)
     if n <= 2:
-        order = [start] + [v for v in range(n) if v != start]
-        return order, tour_length(d, order, closed=closed)
+        trivial = [start] + [v for v in range(n) if v != start]
+        return trivial, tour_length(d, trivial, closed=closed)
     tree = _mst_edges(d)
     degree = np.zeros(n, dtype=np.intp)
     for u, v in tree:

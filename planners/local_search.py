@@ -362,7 +362,7 @@ def local_search(
     cur_len = tour_length(dd, t.tour, closed=True)
     t0 = time.perf_counter()
     kicks = 0
-    for kicks in range(1, max_kicks + 1):  # noqa: B007 (reported below)
+    for kicks in range(1, max_kicks + 1):
         saved_tour = t.tour[:]
         ends = None
         for _ in range(10):
@@ -375,9 +375,7 @@ def local_search(
         # removed a0-a1, b0-b1, c0-c1; added a0-b1, c0-a1, b0-c1).
         a0, a1, b0, b1, c0, c1 = ends
         kicked = (
-            cur_len
-            + dl[a0][b1] + dl[c0][a1] + dl[b0][c1]
-            - dl[a0][a1] - dl[b0][b1] - dl[c0][c1]
+            cur_len + dl[a0][b1] + dl[c0][a1] + dl[b0][c1] - dl[a0][a1] - dl[b0][b1] - dl[c0][c1]
         )
         for v in ends:
             t.push(v)

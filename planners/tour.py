@@ -49,21 +49,15 @@ def validate_distance_matrix(dist: object) -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise InvalidArgumentError(f"distance matrix is not numeric: {exc}") from exc
     if d.ndim != 2 or d.shape[0] != d.shape[1]:
-        raise InvalidArgumentError(
-            f"distance matrix must be square n×n; got shape {d.shape}"
-        )
+        raise InvalidArgumentError(f"distance matrix must be square n×n; got shape {d.shape}")
     if d.shape[0] == 0:
         raise InvalidArgumentError("distance matrix must have at least one node; got 0×0")
     if not np.all(np.isfinite(d)):
         i, j = np.argwhere(~np.isfinite(d))[0]
-        raise InvalidArgumentError(
-            f"distance matrix must be finite; entry [{i}, {j}] is {d[i, j]}"
-        )
+        raise InvalidArgumentError(f"distance matrix must be finite; entry [{i}, {j}] is {d[i, j]}")
     if np.any(d < 0.0):
         i, j = np.argwhere(d < 0.0)[0]
-        raise InvalidArgumentError(
-            f"distances must be non-negative; entry [{i}, {j}] is {d[i, j]}"
-        )
+        raise InvalidArgumentError(f"distances must be non-negative; entry [{i}, {j}] is {d[i, j]}")
     diag = np.diagonal(d)
     if np.any(diag != 0.0):
         i = int(np.flatnonzero(diag != 0.0)[0])
@@ -75,8 +69,7 @@ def validate_distance_matrix(dist: object) -> np.ndarray:
     if np.any(asym > _SYMMETRY_RTOL * scale):
         i, j = np.unravel_index(int(np.argmax(asym)), asym.shape)
         raise InvalidArgumentError(
-            f"distance matrix must be symmetric; [{i}, {j}] = {d[i, j]} but "
-            f"[{j}, {i}] = {d[j, i]}"
+            f"distance matrix must be symmetric; [{i}, {j}] = {d[i, j]} but [{j}, {i}] = {d[j, i]}"
         )
     # Exact symmetry from here on, so that a move's gain is the same in both directions.
     return 0.5 * (d + d.T)
@@ -142,7 +135,7 @@ def held_karp(dist: np.ndarray, *, start: int, closed: bool) -> tuple[list[int],
     d = dist.tolist()
     full = (1 << m) - 1
     inf = float("inf")
-    # cost[mask][j]: shortest path from start through exactly the nodes in mask, ending at others[j].
+    # cost[mask][j]: shortest path from start through exactly the nodes of mask, to others[j].
     cost = [[inf] * m for _ in range(1 << m)]
     parent = [[-1] * m for _ in range(1 << m)]
     for j in range(m):

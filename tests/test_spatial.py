@@ -97,7 +97,11 @@ def test_local_search_alone_finds_the_optimum_of_small_instances(closed):
     for seed in (1, 2):
         d = random_matrix(9, seed)
         order, length = local_search(
-            d, list(range(9)), start=0, closed=closed, seed=seed,
+            d,
+            list(range(9)),
+            start=0,
+            closed=closed,
+            seed=seed,
             config=LocalSearchConfig(max_kicks=200),
         )
         assert_valid(order, length, d, 0, closed)
@@ -147,9 +151,7 @@ def brute_force_matching(d: np.ndarray, nodes: list[int]) -> float:
     if not nodes:
         return 0.0
     a, rest = nodes[0], nodes[1:]
-    return min(
-        d[a, b] + brute_force_matching(d, [v for v in rest if v != b]) for b in rest
-    )
+    return min(d[a, b] + brute_force_matching(d, [v for v in rest if v != b]) for b in rest)
 
 
 @pytest.mark.parametrize("seed", range(6))
