@@ -8,7 +8,12 @@ Ends with the mean and worst gap of each solver. Distances follow the TSPLIB EUC
 
 Usage (from the repository root)::
 
-    python benchmarks/bench_tsp.py [--tsplib DIR] [--seed 0] [--repeat 1] [--no-reference]
+    python benchmarks/bench_tsp.py [--tsplib DIR] [--seed 0] [--repeat 1] [--open]
+                                   [--no-reference]
+
+``--open`` benchmarks open paths from node 0 with a free end (what the planner mostly solves);
+TSPLIB has no proven optimum for those, so gaps are then relative to LKH-3's path (the closed
+solver run on a matrix with a dummy end node) and only printed when elkai is installed.
 
 Wall times are of this process on this machine (single thread); they include Christofides and
 the validation of the matrix. Reproducible: fixed seeds and kick budgets, not time budgets.
@@ -17,6 +22,7 @@ the validation of the matrix. Reproducible: fixed seeds and kick budgets, not ti
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import statistics
 import sys
@@ -63,27 +69,65 @@ def load_instances(folder: Path, names: list[str] | None) -> list[dict]:
     return sorted(out, key=lambda i: (i["dimension"], i["name"]))
 
 
-def run_elkai(d: np.ndarray, runs: int) -> tuple[float, float] | None:
+def with_dummy_end(d: np.ndarray, penalty: float) -> np.ndarray:
+    """Open path from node 0 as a closed tour: a dummy node at 0 from node 0, ``penalty`` else.
+
+    A tour that puts the dummy next to node 0 pays ``penalty`` once (at the path's free end);
+    any other placement pays it twice, so a good solver keeps it next to node 0.
+    """
+    n = d.shape[0]
+    out = np.full((n + 1, n + 1), penalty)
+    out[:n, :n] = d
+    out[n, n] = 0.0
+    out[n, 0] = out[0, n] = 0.0
+    return out
+
+
+def path_from_cycle_with_dummy(cycle: list[int], dummy: int) -> list[int] | None:
+    """Reads the open path out of a closed tour through the dummy; None if it is not at 0."""
+    r = cycle.index(dummy)
+    path = cycle[r + 1 :] + cycle[:r]
+    if path[0] == 0:
+        return path
+    if path[-1] == 0:
+        return path[::-1]
+    return None
+
+
+def run_elkai(d: np.ndarray, runs: int, closed: bool) -> tuple[float, float] | None:
     try:
         import elkai
     except ImportError:
         return None
+    n = d.shape[0]
+    # LKH needs integers; the penalty is kept small (4·max + 1) because large weights overflow
+    # LKH-3's fixed-point gains (an assertion in LinKernighan.c).
+    m = d if closed else with_dummy_end(d, 4.0 * float(d.max()) + 1.0)
     t0 = time.perf_counter()
-    tour = elkai.DistanceMatrix(d.astype(int).tolist()).solve_tsp(runs=runs)
+    tour = elkai.DistanceMatrix(m.astype(int).tolist()).solve_tsp(runs=runs)
     dt = time.perf_counter() - t0
     if tour[0] == tour[-1]:
         tour = tour[:-1]
-    return tour_length(d, tour, closed=True), dt
+    if closed:
+        return tour_length(d, tour, closed=True), dt
+    path = path_from_cycle_with_dummy(tour, n)
+    return None if path is None else (tour_length(d, path, closed=False), dt)
 
 
-def run_ortools(d: np.ndarray, time_limit_s: int) -> tuple[float, float] | None:
+def run_ortools(d: np.ndarray, time_limit_s: int, closed: bool) -> tuple[float, float] | None:
     try:
         from ortools.constraint_solver import pywrapcp, routing_enums_pb2
     except ImportError:
         return None
     n = d.shape[0]
     di = d.astype(int).tolist()
-    manager = pywrapcp.RoutingIndexManager(n, 1, 0)
+    if closed:
+        manager = pywrapcp.RoutingIndexManager(n, 1, 0)
+    else:  # Start at node 0, end at a dummy node n reached at zero cost from anywhere.
+        for row in di:
+            row.append(0)
+        di.append([0] * (n + 1))
+        manager = pywrapcp.RoutingIndexManager(n + 1, 1, [0], [n])
     routing = pywrapcp.RoutingModel(manager)
 
     def cost(i: int, j: int) -> int:
@@ -105,11 +149,11 @@ def run_ortools(d: np.ndarray, time_limit_s: int) -> tuple[float, float] | None:
     while not routing.IsEnd(idx):
         tour.append(manager.IndexToNode(idx))
         idx = sol.Value(routing.NextVar(idx))
-    return tour_length(d, tour, closed=True), dt
+    return tour_length(d, tour, closed=closed), dt
 
 
-def gap_pct(length: float, opt: float) -> float:
-    return 100.0 * (length / opt - 1.0)
+def fmt(value: float | None, width: int, digits: int) -> str:
+    return f"{'n/a':>{width}}" if value is None else f"{value:>{width}.{digits}f}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -119,66 +163,73 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="seed of solve_tour's kicks")
     ap.add_argument("--kicks-per-node", type=float, default=None, help="kick budget per node")
     ap.add_argument("--repeat", type=int, default=1, help="timing repeats (best time shown)")
+    ap.add_argument(
+        "--open",
+        action="store_true",
+        help="open path from node 0 (free end); gaps are then to LKH-3's path, not an optimum",
+    )
     ap.add_argument("--no-reference", action="store_true", help="skip elkai and OR-Tools")
     ap.add_argument("--elkai-runs", type=int, default=1, help="LKH runs per instance")
     ap.add_argument("--ortools-time-s", type=int, default=1, help="OR-Tools time limit [s]")
     args = ap.parse_args(argv)
 
+    closed = not args.open
     cfg = (
         LocalSearchConfig()
         if args.kicks_per_node is None
         else LocalSearchConfig(kicks_per_node=args.kicks_per_node)
     )
     instances = load_instances(args.tsplib.resolve(), args.instances)
-    have_elkai = have_ortools = not args.no_reference
+    use_lkh = not args.no_reference and importlib.util.find_spec("elkai") is not None
+    use_ort = not args.no_reference and importlib.util.find_spec("ortools") is not None
     gaps: dict[str, list[float]] = {"chris": [], "ours": [], "lkh": [], "ort": []}
     times: dict[str, list[float]] = {"ours": [], "lkh": [], "ort": []}
+    ref_name = "optimum" if closed else "LKH-3 ref"
+    print(f"{'closed tours' if closed else 'open paths from node 0'}; gaps to {ref_name}")
     header = (
-        f"{'instance':<10}{'n':>5}{'optimum':>10}{'chris':>10}{'gap%':>7}"
+        f"{'instance':<10}{'n':>5}{ref_name:>10}{'chris':>10}{'gap%':>7}"
         f"{'ours':>10}{'gap%':>7}{'time s':>8}"
     )
-    ref_header = f"{'LKH-3':>10}{'gap%':>7}{'time s':>8}{'OR-Tools':>10}{'gap%':>7}{'time s':>8}"
-    print(header + ("" if args.no_reference else ref_header))
+    if not args.no_reference:
+        header += f"{'LKH-3':>10}{'gap%':>7}{'time s':>8}{'OR-Tools':>10}{'gap%':>7}{'time s':>8}"
+    print(header)
     for inst in instances:
         d = euc_2d(np.asarray(inst["coords"], dtype=np.float64))
-        opt = float(inst["best_known_cost"])
-        _, chris_len = christofides(d, 0)
+        lkh = run_elkai(d, args.elkai_runs, closed) if use_lkh else None
+        ort = run_ortools(d, args.ortools_time_s, closed) if use_ort else None
+        ref = float(inst["best_known_cost"]) if closed else (lkh[0] if lkh else None)
+        _, chris_len = christofides(d, 0, closed=closed)
         best_t = float("inf")
         order: list[int] = []
         length = 0.0
         for _ in range(max(args.repeat, 1)):
             t0 = time.perf_counter()
-            order, length = solve_tour(d, start=0, closed=True, seed=args.seed, config=cfg)
+            order, length = solve_tour(d, start=0, closed=closed, seed=args.seed, config=cfg)
             best_t = min(best_t, time.perf_counter() - t0)
-        if abs(tour_length(d, order, closed=True) - length) > 1e-6 or sorted(order) != list(
-            range(len(d))
-        ):
+        valid = sorted(order) == list(range(len(d))) and order[0] == 0
+        if not valid or abs(tour_length(d, order, closed=closed) - length) > 1e-6:
             raise SystemExit(f"{inst['name']}: solve_tour returned an invalid tour")
-        g_ch, g = gap_pct(chris_len, opt), gap_pct(length, opt)
-        gaps["chris"].append(g_ch)
-        gaps["ours"].append(g)
+
+        def gap(value: float | None, key: str) -> float | None:
+            if value is None or ref is None:
+                return None
+            g = 100.0 * (value / ref - 1.0)
+            gaps[key].append(g)
+            return g
+
         times["ours"].append(best_t)
         line = (
-            f"{inst['name']:<10}{len(d):>5}{opt:>10.0f}{chris_len:>10.0f}{g_ch:>7.2f}"
-            f"{length:>10.0f}{g:>7.2f}{best_t:>8.3f}"
+            f"{inst['name']:<10}{len(d):>5}{fmt(ref, 10, 0)}{chris_len:>10.0f}"
+            f"{fmt(gap(chris_len, 'chris'), 7, 2)}{length:>10.0f}{fmt(gap(length, 'ours'), 7, 2)}"
+            f"{best_t:>8.3f}"
         )
         if not args.no_reference:
-            lkh = run_elkai(d, args.elkai_runs) if have_elkai else None
-            have_elkai = have_elkai and lkh is not None
-            if lkh is not None:
-                gaps["lkh"].append(gap_pct(lkh[0], opt))
-                times["lkh"].append(lkh[1])
-                line += f"{lkh[0]:>10.0f}{gaps['lkh'][-1]:>7.2f}{lkh[1]:>8.3f}"
-            else:
-                line += f"{'n/a':>10}{'':>7}{'':>8}"
-            ort = run_ortools(d, args.ortools_time_s) if have_ortools else None
-            have_ortools = have_ortools and ort is not None
-            if ort is not None:
-                gaps["ort"].append(gap_pct(ort[0], opt))
-                times["ort"].append(ort[1])
-                line += f"{ort[0]:>10.0f}{gaps['ort'][-1]:>7.2f}{ort[1]:>8.3f}"
-            else:
-                line += f"{'n/a':>10}{'':>7}{'':>8}"
+            for key, res in (("lkh", lkh), ("ort", ort)):
+                if res is None:
+                    line += f"{'n/a':>10}{'':>7}{'':>8}"
+                else:
+                    times[key].append(res[1])
+                    line += f"{res[0]:>10.0f}{fmt(gap(res[0], key), 7, 2)}{res[1]:>8.3f}"
         print(line, flush=True)
 
     print()
@@ -189,17 +240,20 @@ def main(argv: list[str] | None = None) -> int:
         "ort": "OR-Tools GLS",
     }
     for key, label in labels.items():
+        tt = times.get(key)
+        extra = f", time mean {statistics.fmean(tt):.3f} s, max {max(tt):.3f} s" if tt else ""
         if gaps[key]:
-            tt = times.get(key)
-            extra = f", time mean {statistics.fmean(tt):.3f} s, max {max(tt):.3f} s" if tt else ""
             print(
                 f"{label:<14} gap mean {statistics.fmean(gaps[key]):6.3f} %, "
                 f"worst {max(gaps[key]):6.3f} %{extra}"
             )
-        elif key in ("lkh", "ort") and not args.no_reference:
+        elif key == "lkh" and not use_lkh and not args.no_reference:
             print(f"{label:<14} not installed (pip install -e '.[bench]')")
-    ok = statistics.fmean(gaps["ours"]) <= 1.0 and max(gaps["ours"]) <= 2.0
-    print(f"quality target (mean ≤ 1 %, worst ≤ 2 %): {'met' if ok else 'NOT met'}")
+        elif key == "ort" and not use_ort and not args.no_reference:
+            print(f"{label:<14} not installed (pip install -e '.[bench]')")
+    if closed:
+        ok = statistics.fmean(gaps["ours"]) <= 1.0 and max(gaps["ours"]) <= 2.0
+        print(f"quality target (mean ≤ 1 %, worst ≤ 2 %): {'met' if ok else 'NOT met'}")
     return 0
 
 

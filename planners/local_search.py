@@ -190,6 +190,40 @@ class _Tour:
                     return delta
         return 0.0
 
+    def try_move_end(self) -> float:
+        """Best 2-opt move at the dummy node (open paths): choose a new free end.
+
+        Removing the dummy's free edge (dummy, e) and a path edge (t3, t4), and adding
+        (dummy, t3), (e, t4), makes t3 the new end: delta = d(e, t4) - d(t3, t4). Long edges
+        anywhere on the path are candidates, not just e's neighbours, so every node is scanned
+        (O(n), only when the dummy's edges changed).
+        """
+        d, eps, dummy = self.d, self.eps, self.dummy
+        for forward in (True, False):
+            e = self.succ(dummy) if forward else self.pred(dummy)
+            if self.is_fixed(dummy, e):
+                continue
+            de = d[e]
+            best, best_t3, best_t4 = -eps, -1, -1
+            for t3 in range(self.m):
+                if t3 == dummy or t3 == e:
+                    continue
+                t4 = self.succ(t3) if forward else self.pred(t3)
+                if t4 == dummy or self.is_fixed(t3, t4):
+                    continue
+                delta = de[t4] - d[t3][t4]
+                if delta < best:
+                    best, best_t3, best_t4 = delta, t3, t4
+            if best_t3 >= 0:
+                if forward:
+                    self.exchange(dummy, e, best_t3, best_t4)
+                else:
+                    self.exchange(e, dummy, best_t4, best_t3)
+                for v in (dummy, e, best_t3, best_t4):
+                    self.push(v)
+                return best
+        return 0.0
+
     def try_or_opt(self, t1: int) -> float:
         """First improving Or-opt move of a segment with t1 at one end; returns delta or 0."""
         d, eps, m = self.d, self.eps, self.m
@@ -274,6 +308,12 @@ class _Tour:
             t1 = queue.pop()
             active[t1] = False
             while True:
+                if t1 == self.dummy:
+                    delta = self.try_move_end()
+                    if delta == 0.0:
+                        break
+                    total += delta
+                    continue
                 delta = self.try_two_opt(t1)
                 if delta == 0.0:
                     delta = self.try_or_opt(t1)
