@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
         if not valid or abs(tour_length(d, order, closed=closed) - length) > 1e-6:
             raise SystemExit(f"{inst['name']}: solve_tour returned an invalid tour")
 
-        def gap(value: float | None, key: str) -> float | None:
+        def gap(value: float | None, key: str, ref: float | None = ref) -> float | None:
             if value is None or ref is None:
                 return None
             g = 100.0 * (value / ref - 1.0)
