@@ -165,21 +165,25 @@ class _Tour:
     # -- moves -----------------------------------------------------------------------------
     def try_two_opt(self, t1: int) -> float:
         """First improving 2-opt move from t1; returns its (negative) delta or 0."""
-        d, eps, dummy = self.d, self.eps, self.dummy
+        d, eps, dummy, tour, pos, m = self.d, self.eps, self.dummy, self.tour, self.pos, self.m
+        f1, f2 = self.f1, self.f2
         d1 = d[t1]
+        p1 = pos[t1]
         for forward in (True, False):
-            t2 = self.succ(t1) if forward else self.pred(t1)
-            if self.is_fixed(t1, t2):
+            t2 = tour[p1 + 1 if p1 + 1 < m else 0] if forward else tour[p1 - 1]
+            if (t1 == f1 and t2 == f2) or (t1 == f2 and t2 == f1):
                 continue
             d12 = d1[t2]
+            d2 = d[t2]
             for t3 in self.neigh[t1]:
-                g1 = d12 - d1[t3]
-                if g1 <= eps and t2 != dummy:
+                d13 = d1[t3]
+                if d12 - d13 <= eps and t2 != dummy:
                     break  # Neighbours are sorted: no later t3 passes the gain criterion.
-                t4 = self.succ(t3) if forward else self.pred(t3)
-                if t3 == t2 or t4 == t1 or self.is_fixed(t3, t4):
+                p3 = pos[t3]
+                t4 = tour[p3 + 1 if p3 + 1 < m else 0] if forward else tour[p3 - 1]
+                if t3 == t2 or t4 == t1 or (t3 == f1 and t4 == f2) or (t3 == f2 and t4 == f1):
                     continue
-                delta = d1[t3] + d[t2][t4] - d12 - d[t3][t4]
+                delta = d13 + d2[t4] - d12 - d[t3][t4]
                 if delta < -eps:
                     if forward:
                         self.exchange(t1, t2, t3, t4)
@@ -226,50 +230,52 @@ class _Tour:
 
     def try_or_opt(self, t1: int) -> float:
         """First improving Or-opt move of a segment with t1 at one end; returns delta or 0."""
-        d, eps, m = self.d, self.eps, self.m
+        d, eps, m, tour, pos = self.d, self.eps, self.m, self.tour, self.pos
+        f1, f2 = self.f1, self.f2
+        dt = d[t1]
+        neigh = self.neigh[t1]
+        p1 = pos[t1]
         for seg_len in range(1, min(self.max_segment, m - 3) + 1):
-            for t1_first in (True, False):
+            for t1_first in (True, False) if seg_len > 1 else (True,):
                 # Segment s1 → ... → s2 in successor order, with t1 at one end.
-                if t1_first:
-                    s1 = t1
-                    s2 = self.tour[(self.pos[t1] + seg_len - 1) % m]
+                ps1 = p1 if t1_first else (p1 - seg_len + 1) % m
+                if ps1 + seg_len <= m:
+                    inside = tuple(tour[ps1 : ps1 + seg_len])
                 else:
-                    s2 = t1
-                    s1 = self.tour[(self.pos[t1] - seg_len + 1) % m]
-                if seg_len == 1 and not t1_first:
-                    continue  # Same segment as the t1_first case.
-                a = self.pred(s1)
-                b = self.succ(s2)
-                if self.is_fixed(a, s1) or self.is_fixed(s2, b):
+                    inside = tuple(tour[(ps1 + k) % m] for k in range(seg_len))
+                s1, s2 = inside[0], inside[-1]
+                a = tour[ps1 - 1]
+                b = tour[(ps1 + seg_len) % m]
+                if (a == f1 or a == f2 or b == f1 or b == f2) and (
+                    self.is_fixed(a, s1) or self.is_fixed(s2, b)
+                ):
                     continue
-                # Nodes inside the segment are excluded as insertion points.
-                ps1 = self.pos[s1]
-                inside = {self.tour[(ps1 + k) % m] for k in range(seg_len)}
                 g_remove = d[a][s1] + d[s2][b] - d[a][b]
                 if g_remove <= eps:
                     continue
-                dt = d[t1]
-                for c in self.neigh[t1]:
+                ds1, ds2 = d[s1], d[s2]
+                for c in neigh:
                     if dt[c] >= g_remove:
                         break
                     if c in inside:
                         continue
-                    for p, q in ((c, self.succ(c)), (self.pred(c), c)):
-                        if p in inside or q in inside or self.is_fixed(p, q):
+                    pc = pos[c]
+                    # Insertion edges (p, q), q = succ(p), at c. Edges next to the segment
+                    # ((a, s1), (s2, b)) are excluded because s1 / s2 are inside.
+                    for p, q in ((c, tour[pc + 1 if pc + 1 < m else 0]), (tour[pc - 1], c)):
+                        if p in inside or q in inside:
                             continue
-                        if (p == a and q == s1) or (p == s2 and q == b) or (p == a and q == b):
+                        if (p == f1 and q == f2) or (p == f2 and q == f1):
                             continue
                         dpq = d[p][q]
-                        # c p-side: p s?..s? q; choose the orientation.
-                        add_rev = d[p][s2] + d[s1][q] - dpq  # p s2 .. s1 q
-                        add_fwd = d[p][s1] + d[s2][q] - dpq  # p s1 .. s2 q
-                        delta_rev = add_rev - g_remove
-                        delta_fwd = add_fwd - g_remove
-                        if min(delta_rev, delta_fwd) < -eps:
-                            self._apply_or(a, s1, s2, b, p, q, reverse=delta_rev <= delta_fwd)
+                        delta_rev = ds2[p] + ds1[q] - dpq - g_remove  # p s2 .. s1 q
+                        delta_fwd = ds1[p] + ds2[q] - dpq - g_remove  # p s1 .. s2 q
+                        if delta_rev < -eps or delta_fwd < -eps:
+                            rev = delta_rev <= delta_fwd
+                            self._apply_or(a, s1, s2, b, p, q, reverse=rev)
                             for v in (a, b, s1, s2, p, q):
                                 self.push(v)
-                            return min(delta_rev, delta_fwd)
+                            return delta_rev if rev else delta_fwd
         return 0.0
 
     def _apply_or(self, a: int, s1: int, s2: int, b: int, p: int, q: int, *, reverse: bool) -> None:
