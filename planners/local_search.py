@@ -1,8 +1,11 @@
 """Lin-Kernighan style local search: 2-opt + Or-opt with neighbour lists, don't-look bits and kicks.
 
 This is the LOCALSEARCH of the GAT paper's Algorithm 2. The paper names the Lin-Kernighan
-heuristic without further detail; what we implement is the usual practical reduction of it, an
-*iterated local search* (Johnson & McGeoch, "The TSP: a case study in local optimization", 1997):
+heuristic without further detail. What we implement is an *iterated local search* with LK's
+machinery (neighbour lists, the positive-gain criterion, don't-look bits, double-bridge kicks as
+in Chained LK; Johnson & McGeoch, "The TSP: a case study in local optimization", 1997), but with
+fixed-depth moves (2-opt, Or-opt) instead of LK's variable-depth move chains. On the TSPLIB
+benchmark (``benchmarks/bench_tsp.py``) it is within 1 % of the optimum on average:
 
 * **Moves.** 2-opt (remove two edges, reconnect by reversing a path) and Or-opt (move a segment of
   1-3 consecutive nodes elsewhere, either orientation). Both are searched from a node t1 over its
