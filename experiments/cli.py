@@ -21,6 +21,7 @@ __all__ = ["main"]
 # name -> one-line help. Order is the order shown by --help.
 COMMANDS: dict[str, str] = {
     "scene": "sample a scene and write its JSON description and compiled MJCF",
+    "view": "open a recorded rollout (.rrd) in the Rerun viewer",
 }
 
 

@@ -14,9 +14,9 @@ __all__ = [
     "PhysicsError",
     "PlanningError",
     "SamplingError",
+    "SequenceFormatError",
     "UnknownNameError",
     "UnreachableError",
-    "SequenceFormatError",
 ]
 
 

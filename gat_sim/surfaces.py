@@ -46,15 +46,26 @@ class SemanticSurface:
         for name in ("center", "normal", "u_axis"):
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (3,) or not np.all(np.isfinite(value)):
-                raise InvalidArgumentError(f"{self.id}: {name} must be 3 finite numbers, got {value}")
+                raise InvalidArgumentError(
+                    f"{self.id}: {name} must be 3 finite numbers, got {value}"
+                )
             value.setflags(write=False)
             object.__setattr__(self, name, value)
         if abs(np.linalg.norm(self.normal) - 1) > _UNIT_TOL:
-            raise InvalidArgumentError(f"{self.id}: normal must be a unit vector, got {self.normal}")
-        if abs(np.linalg.norm(self.u_axis) - 1) > _UNIT_TOL or abs(self.normal @ self.u_axis) > 1e-6:
-            raise InvalidArgumentError(f"{self.id}: u_axis must be a unit vector orthogonal to normal")
+            raise InvalidArgumentError(
+                f"{self.id}: normal must be a unit vector, got {self.normal}"
+            )
+        if (
+            abs(np.linalg.norm(self.u_axis) - 1) > _UNIT_TOL
+            or abs(self.normal @ self.u_axis) > 1e-6
+        ):
+            raise InvalidArgumentError(
+                f"{self.id}: u_axis must be a unit vector orthogonal to normal"
+            )
         if self.shape not in ("rect", "disk"):
-            raise InvalidArgumentError(f"{self.id}: shape must be 'rect' or 'disk', got {self.shape!r}")
+            raise InvalidArgumentError(
+                f"{self.id}: shape must be 'rect' or 'disk', got {self.shape!r}"
+            )
         if not (self.half_u > 0 and self.half_v > 0):
             raise InvalidArgumentError(f"{self.id}: half extents must be > 0 m")
 

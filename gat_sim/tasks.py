@@ -90,7 +90,9 @@ class Subtask:
     def __post_init__(self) -> None:
         op = self.op
         if not isinstance(op, Op):
-            raise SequenceFormatError(f"op must be an Op, got {op!r}; valid: {', '.join(_VALID_OPS)}")
+            raise SequenceFormatError(
+                f"op must be an Op, got {op!r}; valid: {', '.join(_VALID_OPS)}"
+            )
         if op in (Op.UVC_ON, Op.UVC_OFF):
             if self.target is not None or self.dwell_s is not None or self.pose is not None:
                 raise SequenceFormatError(f"{op.value} takes no target, dwell_s or pose")
@@ -144,7 +146,9 @@ class Subtask:
             raise SequenceFormatError(f"{where}expected an object, got {type(data).__name__}")
         raw_op = data.get("op")
         if not isinstance(raw_op, str) or raw_op.upper() not in _VALID_OPS:
-            raise SequenceFormatError(f"{where}unknown op {raw_op!r}; valid: {', '.join(_VALID_OPS)}")
+            raise SequenceFormatError(
+                f"{where}unknown op {raw_op!r}; valid: {', '.join(_VALID_OPS)}"
+            )
         op = Op(raw_op.upper())
         extra = set(data) - _FIELDS[op]
         if extra:
