@@ -1,0 +1,123 @@
+"""``gat-sim scene``: sample a scene, describe it, write its JSON description and MJCF."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.scene import MAX_OBJECTS, sample_scene
+
+__all__ = ["add_arguments", "run"]
+
+log = logging.getLogger(__name__)
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=_non_negative_int, required=True, help="scene seed (>= 0)")
+    parser.add_argument(
+        "--objects",
+        type=_non_negative_int,
+        default=None,
+        metavar="N",
+        help=f"number of objects, 1-{MAX_OBJECTS} (default: drawn from 10-16)",
+    )
+    parser.add_argument(
+        "--bystanders",
+        type=_non_negative_int,
+        default=2,
+        metavar="N",
+        help="people walking around, 0-8 (default 2)",
+    )
+    parser.add_argument(
+        "--prior-moved",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="objects whose pose in the prior map is outdated",
+    )
+    parser.add_argument(
+        "--prior-added",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="true objects missing from the prior map",
+    )
+    parser.add_argument(
+        "--prior-removed",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="prior-map objects that no longer exist",
+    )
+    parser.add_argument(
+        "--events",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="objects moving during the episode, 0-20",
+    )
+    parser.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="write the scene description as JSON ('-' for stdout)",
+    )
+    parser.add_argument(
+        "--xml", type=Path, default=None, metavar="PATH", help="write the compiled scene as MJCF"
+    )
+
+
+def _check_writable(path: Path, flag: str) -> None:
+    if path.exists() and path.is_dir():
+        raise InvalidArgumentError(f"{flag} {path}: is a directory, give a file path")
+    if not path.parent.exists():
+        raise InvalidArgumentError(f"{flag} {path}: directory {path.parent} does not exist")
+
+
+def run(args: argparse.Namespace) -> int:
+    json_to_stdout = args.json is not None and str(args.json) == "-"
+    if args.json is not None and not json_to_stdout:
+        _check_writable(args.json, "--json")
+    if args.xml is not None:
+        _check_writable(args.xml, "--xml")
+    scene = sample_scene(
+        args.seed,
+        n_objects=args.objects,
+        n_bystanders=args.bystanders,
+        prior_moved=args.prior_moved,
+        prior_added=args.prior_added,
+        prior_removed=args.prior_removed,
+        n_events=args.events,
+    )
+    model = scene.compile()
+    if json_to_stdout:
+        json.dump(scene.to_json(), sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(scene.describe())
+        print(
+            f"model: {model.nbody} bodies, {model.ngeom} geoms, {model.nq} qpos, "
+            f"{model.nu} actuators, {model.nmocap} mocap bodies"
+        )
+    if args.json is not None and not json_to_stdout:
+        args.json.write_text(json.dumps(scene.to_json(), indent=1) + "\n", encoding="utf-8")
+        log.info("wrote %s", args.json)
+    if args.xml is not None:
+        args.xml.write_text(scene.to_xml(), encoding="utf-8")
+        log.info("wrote %s", args.xml)
+    return 0
