@@ -3,7 +3,6 @@ import json
 
 import numpy as np
 import pytest
-from _spatial_standin import solver
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import sequence_from_json
@@ -21,7 +20,7 @@ def _patrol(n, seed):
 def _check_e1(n, seed):
     p = _patrol(n, seed)
     cfg = GATConfig(seed=seed)
-    res = run_gat(p, NNGenerator.pretrained(), cfg, solver=solver())
+    res = run_gat(p, NNGenerator.pretrained(), cfg)
     assert res.converged and len(res.history) <= cfg.k_max + 1
     assert verify(res.sequence, p) == []
     assert res.history[-1].violations["logic"] == 0
@@ -49,7 +48,7 @@ def test_gat_converges_on_125_waypoints_and_beats_the_generator_alone():
 def test_lambda_falls_by_theta_to_its_floor_and_epsilon_follows_algorithm_1():
     p = _patrol(12, 3)
     cfg = GATConfig(k_max=7, theta=0.02, lambda_min=0.9, grad_min=-1e9)  # cannot converge
-    res = run_gat(p, NNGenerator.pretrained(), cfg, solver=solver())
+    res = run_gat(p, NNGenerator.pretrained(), cfg)
     assert not res.converged and [h.k for h in res.history] == list(range(1, 9))  # K > K_max
     assert [h.lambda_k for h in res.history] == pytest.approx(
         [1.0, 0.98, 0.96, 0.94, 0.92, 0.9, 0.9, 0.9]
@@ -66,7 +65,7 @@ def test_a_disinfection_plan_over_budget_drops_targets_and_fits():
     p = random_problem(
         np.random.default_rng(5), ProblemKind.DISINFECTION, n_targets=6, time_budget_s=150.0
     )
-    res = run_gat(p, NNGenerator.pretrained(), GATConfig(k_max=10), solver=solver())
+    res = run_gat(p, NNGenerator.pretrained(), GATConfig(k_max=10))
     assert res.dropped and res.time.total_s <= 150.0
     assert verify(res.sequence, res.problem) == []
     assert res.problem.n_targets == p.n_targets - len(res.dropped)
@@ -74,11 +73,7 @@ def test_a_disinfection_plan_over_budget_drops_targets_and_fits():
 
 def test_the_json_document_has_the_plan_command_format():
     p = random_problem(np.random.default_rng(6), ProblemKind.DISINFECTION, n_targets=4)
-    doc = json.loads(
-        json.dumps(
-            run_gat(p, NNGenerator.pretrained(), GATConfig(k_max=3), solver=solver()).to_json()
-        )
-    )
+    doc = json.loads(json.dumps(run_gat(p, NNGenerator.pretrained(), GATConfig(k_max=3)).to_json()))
     assert {"sequence", "path_length_m", "planned_time_s", "history"} <= set(doc)
     assert verify(sequence_from_json(doc), p) == []
     assert {"k", "L_nn", "L_am", "violations", "nn_loss"} <= set(doc["history"][0])
@@ -96,7 +91,7 @@ def test_bad_constants_are_refused(kw, message):
 
 def test_an_untrained_generator_learns_the_rules_from_the_am_inside_the_loop():
     p = random_problem(np.random.default_rng(0), ProblemKind.DISINFECTION, n_targets=10)
-    res = run_gat(p, NNGenerator(seed=0), GATConfig(seed=0), solver=solver())
+    res = run_gat(p, NNGenerator(seed=0), GATConfig(seed=0))
     logic = [h.violations["logic"] for h in res.history]
     losses = [h.nn_loss for h in res.history]
     assert res.converged and logic[-1] == 0

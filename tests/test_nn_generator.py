@@ -1,6 +1,5 @@
 import numpy as np
 import pytest
-from _spatial_standin import solver
 
 from gat_sim.errors import ModelError
 from planners.analytical_model import AnalyticalModel
@@ -54,7 +53,7 @@ def test_the_pretrained_network_makes_fewer_mistakes_than_an_untrained_one():
 
 def test_fine_tuning_on_the_am_sequence_lowers_loss_violations_and_path_length():
     p = random_problem(np.random.default_rng(2), ProblemKind.DISINFECTION, n_targets=8)
-    am = AnalyticalModel(p, solver=solver())
+    am = AnalyticalModel(p)
     target = am.evaluate(random_permutation_sequence(p, np.random.default_rng(0)), seed=0).sequence
     gen = NNGenerator(seed=3)
     fb = Feedback(best_sequence=tuple(target))
