@@ -89,7 +89,7 @@ def test_the_time_budget_is_parsed_in_seconds():
 
 
 def test_an_unknown_object_id_is_an_error_listing_the_known_ones():
-    with pytest.raises(UnknownNameError, match="chair_09.*valid: chair_01"):
+    with pytest.raises(UnknownNameError, match=r"chair_09.*valid: chair_01"):
         ground("disinfect chair_09")
 
 
