@@ -90,7 +90,7 @@ def make_generator(name: str) -> Generator:
         from planners.generators.llm import LLMConfig, LLMGenerator
     except ImportError as err:
         raise InvalidArgumentError(f"the LLM generator is not available: {err}") from None
-    return LLMGenerator(LLMConfig.from_env())  # type: ignore[no-any-return]
+    return LLMGenerator(LLMConfig.from_env())
 
 
 def run(args: argparse.Namespace) -> int:

@@ -23,6 +23,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import Enum
+from typing import Any
 
 import numpy as np
 
@@ -79,7 +80,7 @@ def _pose(name: str, pose: Sequence[float]) -> tuple[float, float, float]:
         ) from None
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
         raise InvalidArgumentError(f"{name} must be three finite numbers (x, y, yaw), got {pose!r}")
-    return values  # type: ignore[return-value]
+    return (values[0], values[1], values[2])
 
 
 @dataclass(frozen=True)
@@ -289,7 +290,7 @@ class PlanningProblem:
     @classmethod
     def patrol(
         cls,
-        waypoints_xy: Sequence[Sequence[float]],
+        waypoints_xy: Sequence[Sequence[float]] | np.ndarray,
         *,
         start_pose: Sequence[float] = (0.0, 0.0, 0.0),
         distance_m: np.ndarray | None = None,
@@ -436,8 +437,8 @@ def problem_from_json(data: Mapping[str, object]) -> PlanningProblem:
         raise InvalidArgumentError(
             f"unknown problem keys {sorted(extra)}; valid: {sorted(_PROBLEM_KEYS)}"
         )
+    d: dict[str, Any] = dict(data)
     try:
-        raw_targets = data["targets"]
         targets = tuple(
             TargetObject(
                 str(t["id"]),
@@ -449,23 +450,23 @@ def problem_from_json(data: Mapping[str, object]) -> PlanningProblem:
                 known=t.get("known", True),
                 usage_history=tuple(t.get("usage_history", ())),
             )
-            for t in raw_targets  # type: ignore[attr-defined]
+            for t in d["targets"]
         )
-    except (KeyError, TypeError) as err:
+    except (KeyError, TypeError, AttributeError) as err:
         raise InvalidArgumentError(f"bad target entry: missing or malformed {err}") from None
-    start = tuple(data.get("start_pose", (0.0, 0.0, 0.0)))  # type: ignore[arg-type]
-    dist = data.get("distance_m")
+    start = _pose("start_pose", d.get("start_pose", (0.0, 0.0, 0.0)))
+    dist = d.get("distance_m")
     if dist is None:
         log.warning("problem has no distance_m: using straight-line distances (ignores obstacles)")
         dist = euclidean_distance_matrix(start, [t.approach_pose for t in targets])
     return PlanningProblem(
         targets=targets,
         distance_m=np.asarray(dist, dtype=float),
-        start_pose=start,  # type: ignore[arg-type]
-        base_speed_m_per_s=data.get("base_speed_m_per_s", DEFAULT_BASE_SPEED_M_PER_S),  # type: ignore[arg-type]
-        perception_time_s=data.get("perception_time_s", DEFAULT_PERCEPTION_TIME_S),  # type: ignore[arg-type]
-        lamp_switch_time_s=data.get("lamp_switch_time_s", 0.0),  # type: ignore[arg-type]
-        time_budget_s=data.get("time_budget_s"),  # type: ignore[arg-type]
-        closed=bool(data.get("closed", False)),
-        kind=data.get("kind", ProblemKind.DISINFECTION.value),  # type: ignore[arg-type]
+        start_pose=start,
+        base_speed_m_per_s=d.get("base_speed_m_per_s", DEFAULT_BASE_SPEED_M_PER_S),
+        perception_time_s=d.get("perception_time_s", DEFAULT_PERCEPTION_TIME_S),
+        lamp_switch_time_s=d.get("lamp_switch_time_s", 0.0),
+        time_budget_s=d.get("time_budget_s"),
+        closed=bool(d.get("closed", False)),
+        kind=d.get("kind", ProblemKind.DISINFECTION.value),
     )

@@ -378,12 +378,10 @@ class NNGenerator:
 
     def save(self, path: str | Path, **metadata: object) -> None:
         """Save the weights (and string metadata, e.g. the training command) to ``.npz``."""
-        np.savez_compressed(
-            path,
-            features=np.asarray(FEATURES),
-            **{k: v.astype(np.float32) for k, v in self.params.items()},
-            **{f"meta_{k}": np.asarray(str(v)) for k, v in metadata.items()},
-        )
+        arrays: dict[str, np.ndarray] = {"features": np.asarray(FEATURES)}
+        arrays.update({k: v.astype(np.float32) for k, v in self.params.items()})
+        arrays.update({f"meta_{k}": np.asarray(str(v)) for k, v in metadata.items()})
+        np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
 
     # --- the network --------------------------------------------------------------------------
 
