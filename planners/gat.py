@@ -30,9 +30,13 @@ Choices the paper leaves open (each a field of :class:`GATConfig`):
 - λ_K and θ_K. With θ_K ∈ [0, 1), ``min{λ_K − θ_K, 1}`` can only lower λ_K from 1, so ε_K asks the
   generator for a path ever shorter than Christofides': λ_K L_approx is a target that tightens
   from Christofides' length towards the optimum (which is at least L_approx / 1.5 in a metric
-  space and, in practice, 5-15 % below Christofides). We use θ_K = min(θ, λ_K − λ_min): λ_K falls
-  by θ per iteration to the floor λ_min and stays there, so the target never drops below what
-  a good tour can reach and the loop can converge.
+  space and, in practice, 0-15 % below Christofides). We use θ_K = min(θ, λ_K − λ_floor): λ_K
+  falls by θ per iteration to the floor λ_floor = max(λ_min, L_c / L_approx) and stays there. The
+  floor keeps the target reachable: it never asks for less than λ_min L_approx, nor for less
+  than the AM's best path L_c (Algorithm 2 never returns more than L_approx, so L_c / L_approx ≤
+  1); on a small problem where Christofides is already optimal the target stays at L_approx.
+  θ_K is negative (and the min{·, 1} of line 17 matters) only when the floor rises above λ_K,
+  which happens when a temporal drop changes L_approx.
 - ε_min is relative to L_approx (ε_min = ``epsilon_min_rel`` · L_approx, in [m]), so one default
   serves a 10 m room and a 300 m patrol.
 - The three terms of ∇L_GAT have different units (a count, metres, seconds). β multiplies ε_K /
@@ -87,9 +91,10 @@ class GATConfig:
         k_max: K_max. The paper's Fig. 4 converges within 10-15 iterations and keeps going; 40
             leaves room for a 125-target problem.
         theta: θ, the step by which λ_K falls per iteration (see the module docstring).
-        lambda_min: Floor of λ_K: 0.95 asks for a path 5 % shorter than Christofides', about
-            what local search gains on it on random Euclidean instances (an assumption checked
-            by the 51/125-waypoint tests).
+        lambda_min: Lowest floor of λ_K: 0.95 asks for a path up to 5 % shorter than
+            Christofides', about what local search gains on it on random Euclidean instances of
+            50-125 nodes (measured: 5-11 %); the floor is raised to L_c / L_approx when the AM's
+            best is longer than that.
         epsilon_min_rel: ε_min / L_approx. 0.02: converge once the generator's own path is within
             2 % of the target λ_K L_approx.
         alpha: α, weight of ∇L_logic [1/violation].
@@ -275,7 +280,10 @@ def run_gat(
         l_approx = am.l_approx if am.l_approx > 0 else 1.0
         eps = L_nn - lam * am.l_approx
         lam_used = lam
-        theta_k = min(config.theta, max(0.0, lam - config.lambda_min))
+        # θ_K: a step of θ down to the floor (see the module docstring); negative only when the
+        # floor rose above λ_K (after a temporal drop changed L_approx).
+        floor = max(config.lambda_min, min(1.0, L_c / l_approx))
+        theta_k = min(config.theta, lam - floor)
         lam = min(lam - theta_k, 1.0)
         g_logic = float(res.logic_gradient)
         g_temporal = res.temporal_gradient_s

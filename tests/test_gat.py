@@ -46,19 +46,35 @@ def test_gat_converges_on_125_waypoints_and_beats_the_generator_alone():
 
 
 def test_lambda_falls_by_theta_to_its_floor_and_epsilon_follows_algorithm_1():
-    p = _patrol(12, 3)
-    cfg = GATConfig(k_max=7, theta=0.02, lambda_min=0.9, grad_min=-1e9)  # cannot converge
+    p = _patrol(40, 3)
+    cfg = GATConfig(k_max=7, theta=0.02, lambda_min=0.8, grad_min=-1e9)  # cannot converge
     res = run_gat(p, NNGenerator.pretrained(), cfg)
     assert not res.converged and [h.k for h in res.history] == list(range(1, 9))  # K > K_max
-    assert [h.lambda_k for h in res.history] == pytest.approx(
-        [1.0, 0.98, 0.96, 0.94, 0.92, 0.9, 0.9, 0.9]
-    )
+    lam = [h.lambda_k for h in res.history]
+    assert lam[0] == 1.0
+    for h, nxt in zip(res.history, lam[1:], strict=False):
+        floor = max(0.8, h.L_am / res.L_approx)
+        assert nxt == pytest.approx(max(floor, h.lambda_k - 0.02))
+    assert lam[-1] < 1.0
     for h in res.history:
         assert h.epsilon_k == pytest.approx(h.L_nn - h.lambda_k * res.L_approx)
         assert h.violations["spatial"] == h.epsilon_k
         assert h.grad_gat == pytest.approx(
             h.violations["logic"] + h.epsilon_k / res.L_approx + h.violations["temporal"] / 60.0
         )
+
+
+def test_the_target_never_asks_for_less_than_the_am_has_reached():
+    # Waypoints on a circle: Christofides' tour is the optimal one, so L_c = L_approx and a
+    # target λ_K L_approx < L_c could never be met; the floor keeps λ_K at 1 and GAT converges.
+    angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+    p = PlanningProblem.patrol(
+        np.c_[5 + 4 * np.cos(angles), 5 + 4 * np.sin(angles)], start_pose=(5.0, 1.0, 0.0)
+    )
+    res = run_gat(p, NNGenerator(seed=0), GATConfig(lambda_min=0.5))
+    assert res.converged and len(res.history) > 3
+    assert res.path_length_m == pytest.approx(res.L_approx)
+    assert all(h.lambda_k * res.L_approx >= res.path_length_m - 1e-9 for h in res.history)
 
 
 def test_a_disinfection_plan_over_budget_drops_targets_and_fits():
