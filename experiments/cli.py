@@ -22,6 +22,7 @@ __all__ = ["main"]
 COMMANDS: dict[str, str] = {
     "scene": "sample a scene and write its JSON description and compiled MJCF",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
+    "e1": "experiment E1: patrol orderings by GAT and by the generator alone",
 }
 
 

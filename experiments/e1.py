@@ -1,0 +1,319 @@
+"""Experiment E1 of the paper: patrol waypoint orderings, GAT versus the generator alone.
+
+For each waypoint count N and seed s, :func:`patrol_instance` draws N reachable waypoints in the
+public area (corridor and lounge) and their geodesic distance matrix; waypoint 0 is where the
+robot starts, and a patrol is a closed tour over all N. Two methods order them:
+
+- ``gat``: Algorithm 1 with the offline neural generator (pretrained, fine-tuned online on the
+  AM's output);
+- ``generator_only``: the paper's "LLM only" baseline: the same generator, fresh from its
+  pretrained weights, called as many times as GAT called it, keeping its best (no AM, no
+  fine-tuning; see :func:`planners.gat.run_generator_only`).
+
+Each run is one line of ``e1.jsonl`` (written as it finishes, so an interrupted suite resumes where
+it stopped); :func:`write_summary` turns the file into ``e1.md`` and ``fig4.png``. The reference
+column is the best tour :func:`planners.spatial.solve_tour` finds with a long budget
+(:data:`REFERENCE_KICKS_PER_NODE` kicks per node), a near-optimal yardstick (within 0.2 % of the
+TSPLIB optima on average, ``benchmarks/bench_tsp.py``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.results import ResultsLog
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.tasks import Op
+from planners.gat import GATConfig, run_gat, run_generator_only
+from planners.generators.nn import NNGenerator
+from planners.problem import PlanningProblem
+from planners.spatial import LocalSearchConfig, solve_tour
+
+__all__ = [
+    "METHODS",
+    "PAPER_LENGTHS_M",
+    "patrol_instance",
+    "run_instance",
+    "run_suite",
+    "write_summary",
+]
+
+log = logging.getLogger(__name__)
+
+METHODS = ("gat", "generator_only")
+#: The paper's path lengths (Sec. III-C 1, Fig. 4) [m]: waypoints -> method -> length.
+PAPER_LENGTHS_M: dict[int, dict[str, float]] = {
+    51: {"gat": 77.50, "generator_only": 261.978},
+    125: {"gat": 95.489, "generator_only": 733.072},
+}
+REFERENCE_KICKS_PER_NODE = 64
+
+
+def patrol_instance(n_waypoints: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """N reachable waypoints in the public area and their geodesic distance matrix.
+
+    Returns:
+        ``(waypoints_xy (N, 2) [m], distance_m (N, N) [m])``, seeded.
+    """
+    from gat_sim.patrol import patrol_distance_matrix, sample_patrol_waypoints
+
+    waypoints = sample_patrol_waypoints(n_waypoints, seed=seed)
+    return waypoints, patrol_distance_matrix(waypoints)
+
+
+def _problem(waypoints: np.ndarray, dist: np.ndarray) -> PlanningProblem:
+    start = (float(waypoints[0, 0]), float(waypoints[0, 1]), 0.0)
+    return PlanningProblem.patrol(waypoints[1:], start_pose=start, distance_m=dist, closed=True)
+
+
+def _order(sequence: Iterable[Any], problem: PlanningProblem) -> list[int]:
+    """Node order of a NAVIGATE-only sequence, starting at the start node 0."""
+    return [0] + [problem.node_of(s.target) for s in sequence if s.op is Op.NAVIGATE]
+
+
+def _closed_length(dist: np.ndarray, order: Sequence[int]) -> float:
+    idx = np.asarray(order)
+    return float(dist[idx, np.roll(idx, -1)].sum())
+
+
+def run_instance(n_waypoints: int, seed: int, *, k_max: int | None = None) -> list[dict[str, Any]]:
+    """Run both methods on one instance; returns their two records (GAT first)."""
+    waypoints, exact = patrol_instance(n_waypoints, seed)
+    # The record stores the matrix to 0.1 mm; every length is computed on what is stored.
+    dist = np.round(exact, 4)
+    problem = _problem(waypoints, dist)
+    config = GATConfig(seed=seed) if k_max is None else GATConfig(seed=seed, k_max=k_max)
+    _, ref_len = solve_tour(
+        dist,
+        start=0,
+        closed=True,
+        seed=seed,
+        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE),
+    )
+    common = {
+        "waypoints": n_waypoints,
+        "seed": seed,
+        "waypoints_xy": np.round(waypoints, 4).tolist(),
+        "distance_matrix": dist.tolist(),
+        "reference_length_m": ref_len,
+    }
+    t0 = time.perf_counter()
+    gat = run_gat(problem, NNGenerator.pretrained(), config)
+    gat_wall = time.perf_counter() - t0
+    gat_order = _order(gat.sequence, problem)
+    t0 = time.perf_counter()
+    base = run_generator_only(problem, NNGenerator.pretrained(), gat.generator_calls, seed=seed)
+    base_wall = time.perf_counter() - t0
+    base_order = _order(base.sequence, problem)
+    return [
+        {
+            **common,
+            "method": "gat",
+            "order": gat_order,
+            "length_m": _closed_length(dist, gat_order),
+            "generator_calls": gat.generator_calls,
+            "converged": gat.converged,
+            "L_approx": gat.L_approx,
+            "L_0": gat.L_0,
+            "wall_s": gat_wall,
+            "history": [r.to_json() for r in gat.history],
+        },
+        {
+            **common,
+            "method": "generator_only",
+            "order": base_order,
+            "length_m": _closed_length(dist, base_order),
+            "generator_calls": gat.generator_calls,
+            "L_0": base.L_0,
+            "wall_s": base_wall,
+            "history": [
+                {"call": k + 1, "L_nn": length, "logic_violations": v}
+                for k, (length, v) in enumerate(
+                    zip(base.lengths_m, base.violations_per_call, strict=True)
+                )
+            ],
+        },
+    ]
+
+
+def _key(record: Mapping[str, Any]) -> tuple[int, int]:
+    return (int(record["waypoints"]), int(record["seed"]))
+
+
+def run_suite(
+    sizes: Sequence[int],
+    seeds: Sequence[int],
+    out_dir: str | Path,
+    *,
+    workers: int = 1,
+    k_max: int | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run every (size, seed) not yet in ``out_dir/e1.jsonl``; returns the file's path.
+
+    Both methods of an instance are appended together, after the instance finishes, so a killed
+    suite never leaves a GAT record without its baseline.
+    """
+    if not sizes or not seeds:
+        raise InvalidArgumentError("E1 needs at least one waypoint count and one seed")
+    for n in sizes:
+        if not isinstance(n, int) or n < 3:
+            raise InvalidArgumentError(f"waypoint counts must be integers >= 3, got {n!r}")
+    if workers < 1:
+        raise InvalidArgumentError(f"--workers must be >= 1, got {workers}")
+    out = Path(out_dir)
+    results = ResultsLog(out / "e1.jsonl", _key)
+    done = results.done()
+    todo = [(n, s) for n in sizes for s in seeds if (n, s) not in done]
+    if done:
+        log.info(
+            "resuming: %d instance(s) done, %d to run",
+            len(done & set(_grid(sizes, seeds))),
+            len(todo),
+        )
+    bar = _progress(len(todo), progress)
+    if workers == 1 or len(todo) <= 1:
+        for n, s in todo:
+            for record in run_instance(n, s, k_max=k_max):
+                results.append(record)
+            bar.update(1)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(run_instance, n, s, k_max=k_max): (n, s) for n, s in todo}
+            for future in as_completed(futures):
+                for record in future.result():
+                    results.append(record)
+                bar.update(1)
+    bar.close()
+    return results.path
+
+
+def _grid(sizes: Sequence[int], seeds: Sequence[int]) -> set[tuple[int, int]]:
+    return {(n, s) for n in sizes for s in seeds}
+
+
+def _progress(total: int, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="E1 instances", unit="inst", disable=not enabled)
+
+
+def _stats(values: Sequence[float]) -> tuple[float, float]:
+    arr = np.asarray(values, dtype=float)
+    return float(arr.mean()), float(arr.std(ddof=1)) if len(arr) > 1 else 0.0
+
+
+def write_summary(jsonl: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
+    """Write ``e1.md`` (table) and ``fig4.png`` (convergence) from the records of a suite."""
+    out = Path(out_dir)
+    records = list(ResultsLog(jsonl, _key).records())
+    if not records:
+        raise InvalidArgumentError(f"{jsonl} holds no E1 records")
+    by: dict[tuple[int, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in records:
+        by[(int(r["waypoints"]), str(r["method"]))].append(r)
+    sizes = sorted({n for n, _ in by})
+    lines = [
+        "| waypoints | method | seeds | path length mean ± sd [m] | min-max [m] | "
+        "GAT / generator-only | / reference | paper [m] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for n in sizes:
+        gat_mean = _stats([r["length_m"] for r in by.get((n, "gat"), [])] or [math.nan])[0]
+        base_mean = _stats(
+            [r["length_m"] for r in by.get((n, "generator_only"), [])] or [math.nan]
+        )[0]
+        for method in METHODS:
+            rs = sorted(by.get((n, method), []), key=lambda r: r["seed"])
+            if not rs:
+                continue
+            lengths = [r["length_m"] for r in rs]
+            mean, sd = _stats(lengths)
+            ref = np.mean([r["length_m"] / r["reference_length_m"] for r in rs])
+            ratio = f"{gat_mean / base_mean:.3f}" if method == "gat" else ""
+            paper = PAPER_LENGTHS_M.get(n, {}).get(method)
+            paper_s = f"{paper:.2f}" if paper is not None else "-"
+            if method == "gat" and n in PAPER_LENGTHS_M:
+                p = PAPER_LENGTHS_M[n]
+                paper_s += f" (ratio {p['gat'] / p['generator_only']:.3f})"
+            lines.append(
+                f"| {n} | {method} | {len(rs)} | {mean:.2f} ± {sd:.2f} | "
+                f"{min(lengths):.2f}-{max(lengths):.2f} | {ratio} | {ref:.3f} | {paper_s} |"
+            )
+    table = "\n".join(lines)
+    md = out / "e1.md"
+    md.write_text(
+        "# E1: patrol waypoint orderings (GAT vs generator only)\n\n"
+        + table
+        + "\n\n`/ reference` is the mean ratio of each run's length to the best tour "
+        "`planners.spatial.solve_tour` finds with a long budget on the same instance. "
+        "The paper's venue and waypoints are not published; its lengths are shown for scale.\n"
+    )
+    fig = out / "fig4.png"
+    _plot_convergence(by, sizes, fig)
+    return md, fig
+
+
+def _plot_convergence(
+    by: Mapping[tuple[int, str], list[dict[str, Any]]], sizes: Sequence[int], path: Path
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(sizes), figsize=(5.5 * len(sizes), 7), squeeze=False)
+    for col, n in enumerate(sizes):
+        ax, ax_loss = axes[0, col], axes[1, col]
+        for r in sorted(by.get((n, "gat"), []), key=lambda r: r["seed"]):
+            k = [h["k"] for h in r["history"]]
+            ax.plot(
+                k,
+                [h["L_am"] for h in r["history"]],
+                color="tab:blue",
+                alpha=0.8,
+                label="GAT: AM" if r["seed"] == min(x["seed"] for x in by[(n, "gat")]) else None,
+            )
+            ax.plot(
+                k,
+                [h["L_nn"] for h in r["history"]],
+                color="tab:orange",
+                alpha=0.8,
+                label="GAT: NN" if r["seed"] == min(x["seed"] for x in by[(n, "gat")]) else None,
+            )
+            losses = [h["nn_loss"] for h in r["history"]]
+            ax_loss.plot(
+                k, [np.nan if v is None else v for v in losses], color="tab:orange", alpha=0.8
+            )
+        for i, r in enumerate(sorted(by.get((n, "generator_only"), []), key=lambda r: r["seed"])):
+            calls = [h["call"] for h in r["history"]]
+            best = np.minimum.accumulate([h["L_nn"] for h in r["history"]])
+            ax.plot(
+                calls,
+                best,
+                color="tab:gray",
+                linestyle="--",
+                alpha=0.8,
+                label="generator only (best so far)" if i == 0 else None,
+            )
+        ax.set_title(f"{n} waypoints")
+        ax.set_xlabel("iteration K")
+        ax.set_ylabel("path length [m]")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        ax_loss.set_xlabel("iteration K")
+        ax_loss.set_ylabel("NN imitation loss on S_am")
+        ax_loss.grid(alpha=0.3)
+    fig.suptitle("E1 convergence (cf. the paper's Fig. 4)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
