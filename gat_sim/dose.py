@@ -1,0 +1,422 @@
+"""UV dose per surface patch, integrated over simulated time: D = ∫ E_eff dt.
+
+This is what makes "disinfected" a measured quantity: the lamp model (:mod:`gat_sim.lamp`) gives
+free-space irradiance at every patch (:mod:`gat_sim.patches`), ray casting against the MuJoCo scene
+removes what is shadowed, and the result is integrated only while the lamp is on.
+
+Time integration: samples of the per-patch irradiance are taken at ``DoseConfig.rate_hz`` (and
+at every lamp switch), and the dose between consecutive samples is the trapezoid
+(E_prev + E_now) / 2 · Δt. Switching the lamp on takes a sample at the switch time; switching it
+off takes a final sample and closes the interval, so a lamp held on over [t_on, t_off] at
+constant irradiance gives exactly E · (t_off - t_on), and the lamp off accumulates nothing.
+
+Occlusion: one batched ``mujoco.mj_multiRay`` per point emitter, from the emitter to every patch
+that the emitter lights in free space. A patch lies on the face of its own geom, so the ray targets
+a point ``ray_offset_m`` out along the patch normal; the patch is lit by that emitter when the ray
+hits nothing closer than that target. The ray then meets the patch's own geom at
+ray_offset / cos(incidence) beyond the target, never before it. Rays ignore the lamp house body
+(``bodyexclude``), so the lamp's own housing does not shadow. Occluding geom groups default to
+0-3: collision geoms (group 3), visual geoms (group 2), and group 0/1 where scene elements without a
+class live (bystanders' geoms occlude like everything else). Geoms with zero alpha are invisible
+to MuJoCo's ray casting and do not occlude. Assumption: a semantic surface lies on (or within
+``ray_offset_m`` outside) the outermost of its object's visual and collision geoms; a surface
+buried deeper inside a collision primitive is reported as shadowed.
+
+Not modelled (stated, not hidden): reflections from walls and objects (UVC reflectance of most
+indoor materials is a few percent), air absorption (negligible over metres), lamp warm-up and
+ageing, and the spectral weighting between the lamp's 270 nm and a preset's measurement
+wavelength (see :mod:`gat_sim.pathogens`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike
+
+from gat_sim.dwell import (
+    DwellResult,
+    analytic_dwell,
+    dwell_time_s,
+    lamp_pose_along_normal,
+    viewpoints_over_surface,
+)
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from gat_sim.lamp import BeamProfile, LampModel
+from gat_sim.patches import SurfacePatches
+from gat_sim.pathogens import DEFAULT_PRESET, target_dose
+
+__all__ = [
+    "BeamProfile",
+    "DoseConfig",
+    "DoseIntegrator",
+    "DwellResult",
+    "LampModel",
+    "analytic_dwell",
+    "dwell_time_s",
+    "lamp_pose_along_normal",
+    "viewpoints_over_surface",
+]
+
+logger = logging.getLogger(__name__)
+
+# Comparisons "dose >= target" forgive float rounding of a sum of trapezoids (relative).
+_DOSE_RTOL = 1e-9
+_N_GEOM_GROUPS = 6  # mjNGROUP
+
+
+@dataclass(frozen=True)
+class DoseConfig:
+    """Settings of the dose integration.
+
+    Attributes:
+        rate_hz: Irradiance sampling rate [Hz] while the lamp is on (trapezoidal rule between
+            samples). 20 Hz resolves a lamp sweeping at 0.25 m/s in 1.25 cm steps, finer than the
+            5 cm patches.
+        target_mj_per_cm2: Φ_target [mJ/cm²]; default: the default pathogen preset.
+        area_fraction_threshold: A surface is disinfected when at least this fraction of its area
+            has reached Φ_target, in (0, 1] (default 1.0: all of it).
+        occlusion: Cast rays for shadows (False: free space, as the analytic dwell model).
+        ray_offset_m: Distance [m] along the patch normal of the ray target above the patch.
+        occluder_groups: Geom groups (0-5) that block UV light.
+    """
+
+    rate_hz: float = 20.0
+    target_mj_per_cm2: float = field(default_factory=lambda: target_dose(DEFAULT_PRESET))
+    area_fraction_threshold: float = 1.0
+    occlusion: bool = True
+    ray_offset_m: float = 0.005
+    occluder_groups: tuple[int, ...] = (0, 1, 2, 3)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise InvalidArgumentError(f"rate_hz must be finite and > 0, got {self.rate_hz}")
+        if not (math.isfinite(self.target_mj_per_cm2) and self.target_mj_per_cm2 > 0):
+            raise InvalidArgumentError(
+                f"target_mj_per_cm2 must be finite and > 0, got {self.target_mj_per_cm2}"
+            )
+        if not (0 < self.area_fraction_threshold <= 1):
+            raise InvalidArgumentError(
+                f"area_fraction_threshold must be in (0, 1], got {self.area_fraction_threshold}"
+            )
+        if not (math.isfinite(self.ray_offset_m) and self.ray_offset_m > 0):
+            raise InvalidArgumentError(f"ray_offset_m must be > 0, got {self.ray_offset_m}")
+        bad = [g for g in self.occluder_groups if g not in range(_N_GEOM_GROUPS)]
+        if bad:
+            raise InvalidArgumentError(f"occluder_groups must be in 0..5, got {bad}")
+
+    def geomgroup(self) -> np.ndarray:
+        """The ``geomgroup`` mask of ``mj_multiRay`` (6 uint8)."""
+        mask = np.zeros(_N_GEOM_GROUPS, dtype=np.uint8)
+        mask[list(self.occluder_groups)] = 1
+        return mask
+
+
+class DoseIntegrator:
+    """Accumulates UV dose [mJ/cm²] on surface patches from the lamp at ``lamp_site``.
+
+    Two ways to drive it:
+
+    - Physics: call :meth:`set_lamp` at each switch and :meth:`step` after every ``mj_step``; the
+      lamp pose is read from ``data.site_xpos/xmat`` of the lamp site.
+    - Kinematic (no physics stepping): :meth:`integrate_lamp_poses` with lamp poses at given times,
+      or :meth:`integrate_qpos` with a joint trajectory (``mj_kinematics`` per sample).
+
+    Args:
+        model: The compiled scene.
+        patches: Patches of the surfaces to track.
+        lamp: The lamp model (default: the paper's lamp).
+        lamp_site_id: Id of the lamp site (its +z is the optical axis).
+        lamp_body_id: Id of the lamp house body, excluded from occlusion rays (-1: none).
+        config: Integration settings.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        patches: SurfacePatches,
+        lamp: LampModel | None = None,
+        *,
+        lamp_site_id: int,
+        lamp_body_id: int,
+        config: DoseConfig | None = None,
+    ) -> None:
+        if not 0 <= lamp_site_id < model.nsite:
+            raise InvalidArgumentError(f"lamp_site_id {lamp_site_id} not in [0, {model.nsite})")
+        if not -1 <= lamp_body_id < model.nbody:
+            raise InvalidArgumentError(f"lamp_body_id {lamp_body_id} not in [-1, {model.nbody})")
+        self.model = model
+        self.patches = patches
+        self.lamp = lamp if lamp is not None else LampModel()
+        self.config = config if config is not None else DoseConfig()
+        self.lamp_site_id = int(lamp_site_id)
+        self.lamp_body_id = int(lamp_body_id)
+        self._geomgroup = self.config.geomgroup()
+        self._period_s = 1.0 / self.config.rate_hz
+        # Ray targets sit slightly above each patch (see the module docstring).
+        self._targets = patches.centers_m + self.config.ray_offset_m * patches.normals
+        n, k = len(patches), self.lamp.emitter_count
+        self._geomid = np.empty(n, dtype=np.int32)
+        self._dist = np.empty(n, dtype=np.float64)
+        self._shape = (k, n)
+        self.reset()
+
+    @classmethod
+    def from_names(
+        cls,
+        model: mujoco.MjModel,
+        patches: SurfacePatches,
+        lamp: LampModel | None = None,
+        *,
+        lamp_site: str = "lamp_site",
+        lamp_body: str | None = "lamp_house",
+        config: DoseConfig | None = None,
+    ) -> DoseIntegrator:
+        """Resolve the lamp site and lamp house body by name (the robot's names by default).
+
+        Raises:
+            UnknownNameError: the site or body does not exist; the message lists those that do.
+        """
+        site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, lamp_site)
+        if site_id < 0:
+            names = [model.site(i).name for i in range(model.nsite)]
+            raise UnknownNameError("site", lamp_site, names)
+        body_id = -1
+        if lamp_body is not None:
+            body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, lamp_body)
+            if body_id < 0:
+                names = [model.body(i).name for i in range(model.nbody)]
+                raise UnknownNameError("body", lamp_body, names)
+        return cls(model, patches, lamp, lamp_site_id=site_id, lamp_body_id=body_id, config=config)
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Zero the dose and switch the lamp off."""
+        self._dose = np.zeros(len(self.patches))
+        self._lamp_on = False
+        self._last_t: float | None = None
+        self._last_e: np.ndarray | None = None
+        self.lamp_on_time_s = 0.0
+
+    @property
+    def lamp_on(self) -> bool:
+        return self._lamp_on
+
+    @property
+    def dose_mj_per_cm2(self) -> np.ndarray:
+        """Accumulated dose per patch [mJ/cm²], shape (n,) (a copy)."""
+        return self._dose.copy()
+
+    def surface_dose_fraction(self, target_mj_per_cm2: float | None = None) -> dict[str, float]:
+        """Per surface id, the fraction of its area at or above Φ_target (config's by default)."""
+        target = self.config.target_mj_per_cm2 if target_mj_per_cm2 is None else target_mj_per_cm2
+        reached = self._dose >= target * (1.0 - _DOSE_RTOL)
+        fractions = self.patches.area_fraction(reached)
+        return dict(zip(self.patches.surface_ids, fractions.tolist(), strict=True))
+
+    def disinfected(self, target_mj_per_cm2: float | None = None) -> dict[str, bool]:
+        """Per surface id: has at least ``area_fraction_threshold`` of its area reached Φ_target."""
+        threshold = self.config.area_fraction_threshold
+        return {
+            sid: frac >= threshold - 1e-12
+            for sid, frac in self.surface_dose_fraction(target_mj_per_cm2).items()
+        }
+
+    def surface_min_dose_mj_per_cm2(self) -> dict[str, float]:
+        """Per surface id, the lowest patch dose [mJ/cm²]."""
+        mins = np.full(len(self.patches.surface_ids), np.inf)
+        np.minimum.at(mins, self.patches.surface_index, self._dose)
+        return dict(zip(self.patches.surface_ids, mins.tolist(), strict=True))
+
+    # ------------------------------------------------------------- irradiance
+    def irradiance_at_pose_mw_per_cm2(
+        self, data: mujoco.MjData, lamp_pos: ArrayLike, lamp_rot: ArrayLike
+    ) -> np.ndarray:
+        """Irradiance [mW/cm²] per patch, shape (n,), for the lamp at a given pose, with occlusion
+        against the scene as it is in ``data`` (geom poses must be current: mj_kinematics or
+        mj_forward).
+
+        Args:
+            data: Scene state used for the occlusion rays.
+            lamp_pos: Lamp site position [m], world frame, (3,).
+            lamp_rot: Lamp site rotation, 3×3 (columns = site axes; z = optical axis).
+        """
+        pos = np.asarray(lamp_pos, dtype=float).reshape(3)
+        rot = np.asarray(lamp_rot, dtype=float).reshape(3, 3)
+        axis = rot[:, 2]
+        emitters = self.lamp.emitter_positions_m(pos, rot)
+        p = self.patches
+        per = self.lamp.per_emitter_irradiance_mw_per_cm2(emitters, axis, p.centers_m, p.normals)
+        if self.config.occlusion:
+            for k in range(len(emitters)):
+                lit = np.flatnonzero(per[k] > 0.0)
+                if lit.size:
+                    per[k, lit] *= self._visible(data, emitters[k], lit)
+        return per.sum(axis=0)
+
+    def irradiance_mw_per_cm2(self, data: mujoco.MjData) -> np.ndarray:
+        """Irradiance [mW/cm²] per patch now, from the lamp site's pose in ``data`` (lamp on or
+        not: this is what the patches would receive)."""
+        return self.irradiance_at_pose_mw_per_cm2(
+            data, data.site_xpos[self.lamp_site_id], data.site_xmat[self.lamp_site_id]
+        )
+
+    def _visible(self, data: mujoco.MjData, origin: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """1.0 where the ray from ``origin`` reaches the target above patch ``idx``, else 0.0."""
+        vec = self._targets[idx] - origin
+        length = np.linalg.norm(vec, axis=1)
+        vec /= length[:, None]
+        m = len(idx)
+        geomid = self._geomid[:m]
+        dist = self._dist[:m]
+        mujoco.mj_multiRay(
+            self.model,
+            data,
+            origin,
+            vec.ravel(),
+            self._geomgroup,
+            1,
+            self.lamp_body_id,
+            geomid,
+            dist,
+            None,
+            m,
+            float(length.max()) + 1.0,
+        )
+        blocked = (geomid >= 0) & (dist < length)
+        return (~blocked).astype(float)
+
+    # ----------------------------------------------------------- integration
+    def _accumulate(self, t: float, e_now: np.ndarray) -> None:
+        if self._last_t is not None and self._last_e is not None:
+            dt = t - self._last_t
+            if dt < 0:
+                raise InvalidArgumentError(
+                    f"time went backwards: {t} s after {self._last_t} s; call reset() first"
+                )
+            self._dose += 0.5 * (self._last_e + e_now) * dt
+            self.lamp_on_time_s += dt
+        self._last_t = t
+        self._last_e = e_now
+
+    def set_lamp(self, data: mujoco.MjData, on: bool) -> None:
+        """Switch the lamp at ``data.time``; takes a sample at the switch."""
+        on = bool(on)
+        if on == self._lamp_on:
+            return
+        if on:
+            self._lamp_on = True
+            self._last_t, self._last_e = None, None
+            self._accumulate(float(data.time), self.irradiance_mw_per_cm2(data))
+        else:
+            self._accumulate(float(data.time), self.irradiance_mw_per_cm2(data))
+            self._lamp_on = False
+            self._last_t, self._last_e = None, None
+
+    def step(self, data: mujoco.MjData) -> bool:
+        """Call after each physics step: samples when the lamp is on and a sample period has
+        passed since the last sample. Returns whether it sampled."""
+        if not self._lamp_on or self._last_t is None:
+            return False
+        if float(data.time) - self._last_t < self._period_s * (1.0 - 1e-9):
+            return False
+        self._accumulate(float(data.time), self.irradiance_mw_per_cm2(data))
+        return True
+
+    def flush(self, data: mujoco.MjData) -> None:
+        """Integrate up to ``data.time`` now (before reading the dose mid-way, e.g. at the end of
+        a subtask), whatever the sampling rate."""
+        if self._lamp_on and self._last_t is not None and float(data.time) > self._last_t:
+            self._accumulate(float(data.time), self.irradiance_mw_per_cm2(data))
+
+    def integrate_lamp_poses(
+        self,
+        data: mujoco.MjData,
+        times_s: ArrayLike,
+        lamp_positions: ArrayLike,
+        lamp_rotations: ArrayLike,
+        lamp_on: Sequence[bool] | np.ndarray | None = None,
+    ) -> None:
+        """Kinematic mode: integrate dose over given lamp poses, trapezoidal between samples.
+
+        The scene in ``data`` (objects, bystanders, robot links) stays where it is; only the lamp
+        moves. The interval between two samples counts when the lamp is on at both. The physics
+        lamp state (:meth:`set_lamp`) is neither used nor changed.
+
+        Args:
+            data: Scene state for occlusion (geom poses must be current).
+            times_s: Increasing sample times [s], shape (T,).
+            lamp_positions: Lamp site positions [m], shape (T, 3).
+            lamp_rotations: Lamp site rotations, shape (T, 3, 3) (or (T, 9), MuJoCo's xmat).
+            lamp_on: Lamp state at each sample (default: on throughout).
+        """
+        times = np.asarray(times_s, dtype=float).reshape(-1)
+        pos = np.asarray(lamp_positions, dtype=float).reshape(len(times), 3)
+        rot = np.asarray(lamp_rotations, dtype=float).reshape(len(times), 3, 3)
+        on = self._on_mask(lamp_on, len(times))
+        self._check_times(times)
+        prev_e: np.ndarray | None = None
+        for i, t in enumerate(times):
+            e = self.irradiance_at_pose_mw_per_cm2(data, pos[i], rot[i]) if on[i] else None
+            if e is not None and prev_e is not None:
+                dt = t - times[i - 1]
+                self._dose += 0.5 * (prev_e + e) * dt
+                self.lamp_on_time_s += dt
+            prev_e = e
+
+    def integrate_qpos(
+        self,
+        data: mujoco.MjData,
+        times_s: ArrayLike,
+        qpos: ArrayLike,
+        lamp_on: Sequence[bool] | np.ndarray | None = None,
+    ) -> None:
+        """Kinematic mode over a joint trajectory: for each sample, set ``data.qpos``, run
+        ``mj_kinematics``, and take the lamp pose and the occluders from the result. Leaves
+        ``data`` at the last sample.
+
+        Args:
+            data: Scene state; its ``qpos`` is overwritten.
+            times_s: Increasing sample times [s], shape (T,).
+            qpos: Joint positions, shape (T, nq).
+            lamp_on: Lamp state at each sample (default: on throughout).
+        """
+        times = np.asarray(times_s, dtype=float).reshape(-1)
+        q = np.asarray(qpos, dtype=float)
+        if q.shape != (len(times), self.model.nq):
+            raise InvalidArgumentError(
+                f"qpos must be (T={len(times)}, nq={self.model.nq}), got {q.shape}"
+            )
+        on = self._on_mask(lamp_on, len(times))
+        self._check_times(times)
+        prev_e: np.ndarray | None = None
+        for i, t in enumerate(times):
+            data.qpos[:] = q[i]
+            mujoco.mj_kinematics(self.model, data)
+            e = self.irradiance_mw_per_cm2(data) if on[i] else None
+            if e is not None and prev_e is not None:
+                dt = t - times[i - 1]
+                self._dose += 0.5 * (prev_e + e) * dt
+                self.lamp_on_time_s += dt
+            prev_e = e
+
+    @staticmethod
+    def _on_mask(lamp_on: Sequence[bool] | np.ndarray | None, n: int) -> np.ndarray:
+        if lamp_on is None:
+            return np.ones(n, dtype=bool)
+        mask = np.asarray(lamp_on, dtype=bool).reshape(-1)
+        if mask.shape != (n,):
+            raise InvalidArgumentError(
+                f"lamp_on must have one entry per sample ({n}), got {mask.shape}"
+            )
+        return mask
+
+    @staticmethod
+    def _check_times(times: np.ndarray) -> None:
+        if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+            raise InvalidArgumentError("times_s must be finite and non-decreasing")

@@ -1,0 +1,201 @@
+"""Analytic dwell time for the planner's temporal level: t_UVC ≥ Φ_target / E_eff(obj).
+
+The paper (Sec. III, interaction level) gates each disinfection on t_UVC,i ≥ Φ_target /
+E_eff(obj_i), with E_eff the effective irradiance, a function of the lamp-surface distance. Here
+E_eff comes from the same lamp model and the same patch grid as the simulation
+(:mod:`gat_sim.lamp`, :mod:`gat_sim.patches`): it is the irradiance of the limiting patch, i.e. the
+smallest one among the patches that must reach Φ_target (all of them, or the best-lit
+``area_fraction`` of the area). The model is free space (no occluders), the same as
+:class:`gat_sim.dose.DoseIntegrator` with ``occlusion=False``; a simulation that reproduces the
+pose and dwell therefore reaches Φ_target on every unshadowed patch.
+
+Pose rules:
+
+- one viewpoint on the normal (default): the lamp at ``center + standoff·normal``, its axis along
+  ``-normal`` (:func:`lamp_pose_along_normal`);
+- a set of viewpoints held one after the other, each for the same dwell (stop-and-go coverage of a
+  large surface, e.g. from :func:`viewpoints_over_surface`): the patch irradiances of all
+  viewpoints add, and the total time is the dwell times the number of viewpoints.
+
+Everything here takes and returns plain data (a :class:`SemanticSurface`, numbers, arrays), so the
+planners can call it without MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.lamp import LampModel
+from gat_sim.patches import DEFAULT_PATCH_SPACING_M, grid_surface
+from gat_sim.surfaces import SemanticSurface
+
+__all__ = [
+    "DwellResult",
+    "analytic_dwell",
+    "dwell_time_s",
+    "lamp_pose_along_normal",
+    "viewpoints_over_surface",
+]
+
+Viewpoint = tuple[ArrayLike, ArrayLike]  # (lamp position [m] (3,), unit optical axis (3,))
+
+
+@dataclass(frozen=True, eq=False)
+class DwellResult:
+    """The analytic dwell of one surface.
+
+    Attributes:
+        dwell_s: Time [s] to hold each viewpoint (``inf`` when the required area cannot be lit).
+        total_s: ``dwell_s`` times the number of viewpoints [s].
+        effective_irradiance_mw_per_cm2: E_eff [mW/cm²]: the limiting patch's irradiance, summed
+            over the viewpoints.
+        target_mj_per_cm2: Φ_target [mJ/cm²] used.
+        area_fraction: Fraction of the surface area required to reach Φ_target.
+        lamp_positions_m: Viewpoint positions [m], shape (v, 3).
+        lamp_axes: Viewpoint optical axes, shape (v, 3).
+        patch_irradiance_mw_per_cm2: Summed irradiance per patch [mW/cm²], shape (n,).
+        patch_areas_m2: Patch areas [m²], shape (n,).
+    """
+
+    dwell_s: float
+    total_s: float
+    effective_irradiance_mw_per_cm2: float
+    target_mj_per_cm2: float
+    area_fraction: float
+    lamp_positions_m: np.ndarray
+    lamp_axes: np.ndarray
+    patch_irradiance_mw_per_cm2: np.ndarray
+    patch_areas_m2: np.ndarray
+
+
+def lamp_pose_along_normal(
+    surface: SemanticSurface, standoff_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lamp position [m] ``standoff_m`` out along the surface normal from its centre, and the
+    optical axis pointing back at the surface (``-normal``)."""
+    _check_standoff(standoff_m)
+    return surface.center + standoff_m * surface.normal, -surface.normal
+
+
+def viewpoints_over_surface(
+    surface: SemanticSurface, standoff_m: float, count_u: int, count_v: int
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """A ``count_u × count_v`` grid of lamp viewpoints over the surface, at ``standoff_m`` [m]
+    along the normal, each aimed along ``-normal`` at the centre of its cell of the surface's
+    bounding rectangle."""
+    _check_standoff(standoff_m)
+    if count_u < 1 or count_v < 1:
+        raise InvalidArgumentError(f"viewpoint counts must be >= 1, got {count_u}x{count_v}")
+    su = ((np.arange(count_u) + 0.5) / count_u * 2 - 1) * surface.half_u
+    sv = ((np.arange(count_v) + 0.5) / count_v * 2 - 1) * surface.half_v
+    out = []
+    for a in su:
+        for b in sv:
+            pos = surface.center + a * surface.u_axis + b * surface.v_axis
+            out.append((pos + standoff_m * surface.normal, -surface.normal))
+    return out
+
+
+def analytic_dwell(
+    surface: SemanticSurface,
+    target_mj_per_cm2: float,
+    standoff_m: float | None = None,
+    lamp: LampModel | None = None,
+    *,
+    viewpoints: Sequence[Viewpoint] | None = None,
+    spacing_m: float = DEFAULT_PATCH_SPACING_M,
+    area_fraction: float = 1.0,
+) -> DwellResult:
+    """Minimum dwell so that the required area of ``surface`` reaches Φ_target.
+
+    Args:
+        surface: The surface to disinfect.
+        target_mj_per_cm2: Φ_target [mJ/cm²] (e.g. ``gat_sim.pathogens.target_dose()``).
+        standoff_m: Lamp distance [m] along the normal (the single-viewpoint rule); give either
+            this or ``viewpoints``.
+        lamp: Lamp model (default: the paper's lamp).
+        viewpoints: (position [m], unit axis) pairs, each held for the returned dwell.
+        spacing_m: Patch spacing [m] (use the simulation's, so the two agree patch by patch).
+        area_fraction: Fraction of the area that must reach Φ_target, in (0, 1].
+
+    Returns:
+        The dwell and the quantities behind it; ``dwell_s`` is ``inf`` when the lamp cannot light
+        the required area (e.g. every viewpoint behind the surface).
+    """
+    if not (math.isfinite(target_mj_per_cm2) and target_mj_per_cm2 > 0):
+        raise InvalidArgumentError(f"target_mj_per_cm2 must be > 0, got {target_mj_per_cm2}")
+    if not (0 < area_fraction <= 1):
+        raise InvalidArgumentError(f"area_fraction must be in (0, 1], got {area_fraction}")
+    if viewpoints is None:
+        if standoff_m is None:
+            raise InvalidArgumentError("give exactly one of standoff_m and viewpoints")
+        viewpoints = [lamp_pose_along_normal(surface, standoff_m)]
+    elif standoff_m is not None:
+        raise InvalidArgumentError("give exactly one of standoff_m and viewpoints")
+    lamp = lamp if lamp is not None else LampModel()
+    if len(viewpoints) == 0:
+        raise InvalidArgumentError("viewpoints must not be empty")
+    centers, normals, areas = grid_surface(surface, spacing_m)
+    positions = np.array([np.asarray(p, dtype=float).reshape(3) for p, _ in viewpoints])
+    axes = np.array([np.asarray(a, dtype=float).reshape(3) for _, a in viewpoints])
+    total = np.zeros(len(centers))
+    for pos, axis in zip(positions, axes, strict=True):
+        total += lamp.irradiance_mw_per_cm2(pos, axis, centers, normals)
+    e_eff = _limiting_irradiance(total, areas, area_fraction)
+    dwell = target_mj_per_cm2 / e_eff if e_eff > 0 else math.inf
+    for array in (positions, axes, total, areas):
+        array.setflags(write=False)
+    return DwellResult(
+        dwell_s=dwell,
+        total_s=dwell * len(positions),
+        effective_irradiance_mw_per_cm2=e_eff,
+        target_mj_per_cm2=float(target_mj_per_cm2),
+        area_fraction=float(area_fraction),
+        lamp_positions_m=positions,
+        lamp_axes=axes,
+        patch_irradiance_mw_per_cm2=total,
+        patch_areas_m2=areas,
+    )
+
+
+def dwell_time_s(
+    surface: SemanticSurface,
+    target_mj_per_cm2: float,
+    standoff_m: float,
+    lamp: LampModel | None = None,
+    *,
+    spacing_m: float = DEFAULT_PATCH_SPACING_M,
+    area_fraction: float = 1.0,
+) -> float:
+    """t_UVC [s] for one viewpoint on the normal at ``standoff_m`` [m].
+
+    See :func:`analytic_dwell` for the arguments.
+    """
+    return analytic_dwell(
+        surface,
+        target_mj_per_cm2,
+        standoff_m,
+        lamp,
+        spacing_m=spacing_m,
+        area_fraction=area_fraction,
+    ).dwell_s
+
+
+def _limiting_irradiance(e: np.ndarray, areas: np.ndarray, fraction: float) -> float:
+    """Largest E* such that the patches with E ≥ E* cover at least ``fraction`` of the area."""
+    order = np.argsort(-e, kind="stable")
+    covered = np.cumsum(areas[order])
+    need = fraction * covered[-1] * (1.0 - 1e-12)
+    idx = int(np.searchsorted(covered, need, side="left"))
+    return float(e[order[min(idx, len(order) - 1)]])
+
+
+def _check_standoff(standoff_m: float) -> None:
+    if not (math.isfinite(standoff_m) and standoff_m > 0):
+        raise InvalidArgumentError(f"standoff_m must be finite and > 0, got {standoff_m}")

@@ -1,0 +1,384 @@
+"""The robot's sensors: the 16-line LiDAR (ray casting) and the cameras (rendering).
+
+LiDAR: Velodyne VLP-16 geometry (VLP-16 datasheet, Velodyne LiDAR, 63-9229 Rev-C): 16 channels
+from -15° to +15° in 2° steps, 360° horizontal field of view, range up to 100 m, range accuracy
+"up to ±3 cm (typical)", 5-20 Hz rotation (0.1°-0.4° horizontal resolution). Simulated as one
+batched ``mujoco.mj_multiRay`` per scan from ``lidar_site`` (channels × azimuths rays), with:
+
+- horizontal resolution configurable (default 1°, i.e. 16 × 360 rays, coarser than the real
+  sensor's 0.2° at 10 Hz, to keep a scan cheap; set 0.2 for the real density);
+- returns outside [min_range_m, max_range_m] reported as no return (``inf``); the minimum range
+  default 0.1 m is the value the project brief gives for the VLP-16 (the datasheet states only the
+  100 m maximum);
+- gaussian range noise with standard deviation ``noise_std_m`` (default 0.03 m, the datasheet's
+  ±3 cm typical accuracy read as one standard deviation: an assumption), drawn from a seeded
+  ``np.random.Generator``; no beam divergence, intensity or multi-return;
+- the body the site is attached to excluded from the rays, and hits on any other body of the
+  robot (the kinematic tree the site belongs to) dropped as no return when ``self_filter`` is on,
+  like the self-filter of a real driver stack (the arm still blocks what is behind it);
+- its own rate: :meth:`Lidar.maybe_scan` returns a new scan only when ``1 / rate_hz`` has passed.
+
+Points are returned in the LiDAR site frame (x forward, z up): the robot frame of the sensor.
+
+Cameras: RGB (uint8), depth (float32, metres along the optical axis, linearised from the depth
+buffer by ``mujoco.Renderer``; ``inf`` where nothing is within the far clip plane or beyond
+``max_depth_m``) and segmentation (geom id per pixel, -1 for background) through
+``mujoco.Renderer``, created lazily on the first request and only then (rendering is the expensive
+part of a step). Shadows and reflections are switched off for speed. The image size is limited by
+the model's offscreen buffer (``<visual><global offwidth offheight/>``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
+
+__all__ = [
+    "VLP16_ELEVATIONS_DEG",
+    "CameraConfig",
+    "Cameras",
+    "Lidar",
+    "LidarConfig",
+    "LidarScan",
+]
+
+logger = logging.getLogger(__name__)
+
+VLP16_ELEVATIONS_DEG: tuple[float, ...] = tuple(float(e) for e in range(-15, 16, 2))
+"""The VLP-16's 16 channel elevations [deg], -15 to +15 in 2° steps (datasheet)."""
+
+_N_GEOM_GROUPS = 6
+
+
+def _resolve(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, label: str, count: int) -> int:
+    idx = mujoco.mj_name2id(model, kind, name)
+    if idx < 0:
+        names = [mujoco.mj_id2name(model, kind, i) or f"<unnamed {i}>" for i in range(count)]
+        raise UnknownNameError(label, name, names)
+    return idx
+
+
+@dataclass(frozen=True)
+class LidarConfig:
+    """LiDAR settings (defaults: VLP-16).
+
+    Attributes:
+        elevations_deg: Channel elevations [deg] above the site's xy plane.
+        horizontal_resolution_deg: Azimuth step [deg]; 360 must be a whole multiple of it.
+        min_range_m: Closest return [m].
+        max_range_m: Farthest return [m].
+        noise_std_m: Standard deviation of the gaussian range noise [m] (0: exact).
+        rate_hz: Scan rate [Hz] for :meth:`Lidar.maybe_scan`.
+        geom_groups: Geom groups (0-5) the beams hit.
+        self_filter: Drop returns from the robot's own bodies (see the module docstring).
+    """
+
+    elevations_deg: tuple[float, ...] = VLP16_ELEVATIONS_DEG
+    horizontal_resolution_deg: float = 1.0
+    min_range_m: float = 0.1
+    max_range_m: float = 100.0
+    noise_std_m: float = 0.03
+    rate_hz: float = 10.0
+    geom_groups: tuple[int, ...] = (0, 1, 2, 3)
+    self_filter: bool = True
+
+    def __post_init__(self) -> None:
+        if len(self.elevations_deg) == 0 or any(abs(e) >= 90 for e in self.elevations_deg):
+            raise InvalidArgumentError(
+                f"elevations_deg must be non-empty, each in (-90, 90), got {self.elevations_deg}"
+            )
+        res = self.horizontal_resolution_deg
+        n = 360.0 / res if res > 0 else float("nan")
+        if not (math.isfinite(n) and abs(n - round(n)) < 1e-6):
+            raise InvalidArgumentError(
+                f"horizontal_resolution_deg must divide 360, got {self.horizontal_resolution_deg}"
+            )
+        if not (0 <= self.min_range_m < self.max_range_m and math.isfinite(self.max_range_m)):
+            raise InvalidArgumentError(
+                f"need 0 <= min_range_m < max_range_m < inf, got {self.min_range_m}, "
+                f"{self.max_range_m}"
+            )
+        if not (math.isfinite(self.noise_std_m) and self.noise_std_m >= 0):
+            raise InvalidArgumentError(f"noise_std_m must be >= 0, got {self.noise_std_m}")
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise InvalidArgumentError(f"rate_hz must be > 0, got {self.rate_hz}")
+        bad = [g for g in self.geom_groups if g not in range(_N_GEOM_GROUPS)]
+        if bad:
+            raise InvalidArgumentError(f"geom_groups must be in 0..5, got {bad}")
+
+    @property
+    def azimuth_count(self) -> int:
+        return round(360.0 / self.horizontal_resolution_deg)
+
+
+@dataclass(frozen=True, eq=False)
+class LidarScan:
+    """One LiDAR revolution.
+
+    Attributes:
+        time_s: Simulation time of the scan [s].
+        ranges_m: Range per beam [m], shape (channels, azimuths); ``inf`` for no return.
+        points_m: Returns as points [m] in the LiDAR site frame, shape (N, 3), N = valid beams,
+            in row-major (channel, azimuth) order.
+        valid: Mask of beams with a return, shape (channels, azimuths).
+        geom_ids: Geom hit per beam, -1 for none (also for filtered returns).
+        elevations_rad: Channel elevations [rad], shape (channels,).
+        azimuths_rad: Beam azimuths [rad] from the site's +x towards +y, shape (azimuths,).
+    """
+
+    time_s: float
+    ranges_m: np.ndarray
+    points_m: np.ndarray
+    valid: np.ndarray
+    geom_ids: np.ndarray
+    elevations_rad: np.ndarray
+    azimuths_rad: np.ndarray
+
+
+class Lidar:
+    """A spinning multi-channel LiDAR at a site, by ray casting.
+
+    Args:
+        model: The compiled model.
+        site_id: Id of the LiDAR site (its frame is the sensor frame, z up).
+        config: Sensor settings.
+        rng: Generator for the range noise, or a seed (required when ``noise_std_m > 0`` so that
+            scans are reproducible).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        site_id: int,
+        config: LidarConfig | None = None,
+        rng: np.random.Generator | int | None = None,
+    ) -> None:
+        if not 0 <= site_id < model.nsite:
+            raise InvalidArgumentError(f"site_id {site_id} not in [0, {model.nsite})")
+        self.model = model
+        self.site_id = int(site_id)
+        self.config = config if config is not None else LidarConfig()
+        if self.config.noise_std_m > 0 and rng is None:
+            raise InvalidArgumentError("noise_std_m > 0 needs an rng (np.random.Generator or seed)")
+        self._rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        cfg = self.config
+        self.elevations_rad = np.deg2rad(np.asarray(cfg.elevations_deg, dtype=float))
+        self.azimuths_rad = np.deg2rad(np.arange(cfg.azimuth_count) * cfg.horizontal_resolution_deg)
+        el, az = np.meshgrid(self.elevations_rad, self.azimuths_rad, indexing="ij")
+        self._dirs_local = np.stack(
+            [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1
+        ).reshape(-1, 3)
+        self._shape = el.shape
+        self._geomgroup = np.zeros(_N_GEOM_GROUPS, dtype=np.uint8)
+        self._geomgroup[list(cfg.geom_groups)] = 1
+        self.body_id = int(model.site_bodyid[self.site_id])
+        root = model.body_rootid[self.body_id]
+        # Bodies of the robot: the kinematic tree the sensor is mounted on (none if on the world).
+        robot_bodies = (model.body_rootid == root) if root != 0 else np.zeros(model.nbody, bool)
+        self._robot_geom = robot_bodies[model.geom_bodyid]
+        n = len(self._dirs_local)
+        self._geomid = np.empty(n, dtype=np.int32)
+        self._dist = np.empty(n, dtype=np.float64)
+        self._vec = np.empty(3 * n, dtype=np.float64)
+        self.last_scan_time_s: float | None = None
+
+    @classmethod
+    def from_names(
+        cls,
+        model: mujoco.MjModel,
+        site: str = "lidar_site",
+        config: LidarConfig | None = None,
+        rng: np.random.Generator | int | None = None,
+    ) -> Lidar:
+        """Resolve the site by name (the robot's ``lidar_site`` by default)."""
+        site_id = _resolve(model, mujoco.mjtObj.mjOBJ_SITE, site, "site", model.nsite)
+        return cls(model, site_id, config, rng)
+
+    @property
+    def ray_count(self) -> int:
+        return len(self._dirs_local)
+
+    def scan(self, data: mujoco.MjData) -> LidarScan:
+        """Cast one full revolution now (site and geom poses must be current)."""
+        cfg = self.config
+        rot = data.site_xmat[self.site_id].reshape(3, 3)
+        origin = data.site_xpos[self.site_id].copy()
+        self._vec[:] = (self._dirs_local @ rot.T).ravel()
+        mujoco.mj_multiRay(
+            self.model,
+            data,
+            origin,
+            self._vec,
+            self._geomgroup,
+            1,
+            self.body_id,
+            self._geomid,
+            self._dist,
+            None,
+            self.ray_count,
+            cfg.max_range_m,
+        )
+        geom = self._geomid.copy()
+        dist = self._dist.copy()
+        hit = geom >= 0
+        if cfg.self_filter:
+            hit &= ~self._robot_geom[np.maximum(geom, 0)]
+        if cfg.noise_std_m > 0:
+            dist[hit] += self._rng.normal(0.0, cfg.noise_std_m, int(hit.sum()))
+        valid = hit & (dist >= cfg.min_range_m) & (dist <= cfg.max_range_m)
+        ranges = np.where(valid, dist, np.inf)
+        geom[~valid] = -1
+        points = self._dirs_local[valid] * ranges[valid, None]
+        self.last_scan_time_s = float(data.time)
+        return LidarScan(
+            time_s=float(data.time),
+            ranges_m=ranges.reshape(self._shape),
+            points_m=points,
+            valid=valid.reshape(self._shape),
+            geom_ids=geom.reshape(self._shape),
+            elevations_rad=self.elevations_rad,
+            azimuths_rad=self.azimuths_rad,
+        )
+
+    def maybe_scan(self, data: mujoco.MjData) -> LidarScan | None:
+        """A new scan when one period (1 / rate_hz) has passed since the last, else ``None``."""
+        last = self.last_scan_time_s
+        if last is not None and float(data.time) - last < (1.0 / self.config.rate_hz) * (1 - 1e-9):
+            return None
+        return self.scan(data)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """Rendering settings of one camera.
+
+    Attributes:
+        width: Image width [px].
+        height: Image height [px].
+        max_depth_m: Depth beyond this [m] is reported as ``inf`` (the pmd flexx2 works to about
+            4 m); ``None``: up to the far clip plane.
+    """
+
+    width: int = 320
+    height: int = 240
+    max_depth_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.width < 1 or self.height < 1:
+            raise InvalidArgumentError(
+                f"image size must be >= 1 px, got {self.width}x{self.height}"
+            )
+        if self.max_depth_m is not None and not self.max_depth_m > 0:
+            raise InvalidArgumentError(f"max_depth_m must be > 0, got {self.max_depth_m}")
+
+
+class Cameras:
+    """RGB, depth and segmentation images of named cameras, rendered on request only.
+
+    Args:
+        model: The compiled model.
+        configs: Per camera name, its settings; cameras not listed use ``default``.
+        default: Settings for the other cameras.
+
+    Use as a context manager (or call :meth:`close`) to free the GL contexts.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        configs: Mapping[str, CameraConfig] | None = None,
+        default: CameraConfig | None = None,
+    ) -> None:
+        self.model = model
+        self.default = default if default is not None else CameraConfig()
+        self.configs = dict(configs or {})
+        for name, cfg in {"<default>": self.default, **self.configs}.items():
+            if name != "<default>":
+                self.camera_id(name)
+            limit = (model.vis.global_.offwidth, model.vis.global_.offheight)
+            if cfg.width > limit[0] or cfg.height > limit[1]:
+                raise InvalidArgumentError(
+                    f"camera {name}: {cfg.width}x{cfg.height} exceeds the model's offscreen buffer "
+                    f"{limit[0]}x{limit[1]}; raise <visual><global offwidth offheight/>"
+                )
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._option = mujoco.MjvOption()
+
+    def camera_id(self, name: str) -> int:
+        """Id of camera ``name``; :class:`UnknownNameError` lists the cameras otherwise."""
+        return _resolve(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name, "camera", self.model.ncam)
+
+    def config(self, name: str) -> CameraConfig:
+        return self.configs.get(name, self.default)
+
+    def _render(
+        self, data: mujoco.MjData, name: str, mode: Literal["rgb", "depth", "segmentation"]
+    ) -> np.ndarray:
+        cam = self.camera_id(name)
+        cfg = self.config(name)
+        key = (cfg.width, cfg.height)
+        renderer = self._renderers.get(key)
+        if renderer is None:
+            renderer = mujoco.Renderer(self.model, height=cfg.height, width=cfg.width)
+            self._renderers[key] = renderer
+        if mode == "depth":
+            renderer.enable_depth_rendering()
+        elif mode == "segmentation":
+            renderer.enable_segmentation_rendering()
+        try:
+            renderer.update_scene(data, camera=cam, scene_option=self._option)
+            flags = renderer.scene.flags
+            flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+            return renderer.render()
+        finally:
+            renderer.disable_depth_rendering()
+            renderer.disable_segmentation_rendering()
+
+    def rgb(self, data: mujoco.MjData, name: str) -> np.ndarray:
+        """RGB image, uint8, shape (height, width, 3)."""
+        return self._render(data, name, "rgb")
+
+    def depth_m(self, data: mujoco.MjData, name: str) -> np.ndarray:
+        """Depth along the optical axis [m], float32, shape (height, width); ``inf`` where
+        nothing is in range."""
+        depth = self._render(data, name, "depth").astype(np.float32)
+        far = self.model.vis.map.zfar * self.model.stat.extent
+        limit = far * (1 - 1e-4)
+        max_depth = self.config(name).max_depth_m
+        if max_depth is not None:
+            limit = min(limit, max_depth)
+        depth[depth > limit] = np.inf
+        return depth
+
+    def segmentation(self, data: mujoco.MjData, name: str) -> np.ndarray:
+        """Geom id per pixel, int32, shape (height, width); -1 for background."""
+        seg = self._render(data, name, "segmentation")
+        ids = seg[..., 0].astype(np.int32)
+        ids[seg[..., 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
+        return ids
+
+    def close(self) -> None:
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+
+    def __enter__(self) -> Cameras:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
