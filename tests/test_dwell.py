@@ -1,0 +1,70 @@
+import math
+
+import numpy as np
+import pytest
+
+from gat_sim.dose import LampModel, analytic_dwell, dwell_time_s, viewpoints_over_surface
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.surfaces import SemanticSurface
+
+TINY = SemanticSurface("cup_01/lid", "lid", [0, 0, 1], [0, 0, 1], [1, 0, 0], 0.01, 0.01)
+TOP = SemanticSurface("table_01/top", "top", [2, 1, 0.75], [0, -1, 0], [1, 0, 0], 0.3, 0.2)
+
+
+def test_the_dwell_of_a_small_patch_on_axis_is_target_over_rated_irradiance():
+    # One patch on the axis at the reference distance: t = Φ / 11.2.
+    assert dwell_time_s(TINY, 25.0, standoff_m=0.10) == pytest.approx(25.0 / 11.2, rel=1e-9)
+    # Three times further: nine times longer.
+    assert dwell_time_s(TINY, 25.0, standoff_m=0.30) == pytest.approx(9 * 25.0 / 11.2, rel=1e-9)
+
+
+def test_the_limiting_patch_of_a_large_surface_is_a_corner():
+    plan = analytic_dwell(TOP, 25.0, standoff_m=0.3)
+    k = int(np.argmin(plan.patch_irradiance_mw_per_cm2))
+    assert plan.effective_irradiance_mw_per_cm2 == plan.patch_irradiance_mw_per_cm2[k]
+    # Corner patch centre at (±0.275, ±0.175) in the plane: E = E_ref·d_ref²·cos²θ / r²
+    # (Lambertian beam and Lambert's cosine, cos θ = 0.3 / r).
+    r2 = 0.275**2 + 0.175**2 + 0.3**2
+    expected = 11.2 * 0.01 * (0.3**2 / r2) / r2
+    assert plan.effective_irradiance_mw_per_cm2 == pytest.approx(expected, rel=1e-9)
+    assert plan.dwell_s == pytest.approx(25.0 / expected, rel=1e-9)
+    np.testing.assert_allclose(plan.lamp_positions_m[0], [2, 0.7, 0.75])
+    np.testing.assert_allclose(plan.lamp_axes[0], [0, 1, 0])
+
+
+def test_a_smaller_area_fraction_needs_a_shorter_dwell():
+    full = analytic_dwell(TOP, 25.0, standoff_m=0.3)
+    most = analytic_dwell(TOP, 25.0, standoff_m=0.3, area_fraction=0.5)
+    assert most.dwell_s < full.dwell_s
+    lit = most.patch_irradiance_mw_per_cm2 * most.dwell_s >= 25.0 * (1 - 1e-9)
+    assert most.patch_areas_m2[lit].sum() >= 0.5 * 0.24 - 1e-12
+
+
+def test_several_viewpoints_add_up_and_cut_the_dwell_of_each():
+    views = viewpoints_over_surface(TOP, 0.3, 2, 2)
+    assert len(views) == 4
+    plan = analytic_dwell(TOP, 25.0, viewpoints=views)
+    single = analytic_dwell(TOP, 25.0, standoff_m=0.3)
+    assert plan.dwell_s < single.dwell_s
+    assert plan.total_s == pytest.approx(4 * plan.dwell_s)
+    # Sum of the four viewpoints, patch by patch.
+    lamp = LampModel()
+    from gat_sim.patches import grid_surface
+
+    c, n, _ = grid_surface(TOP)
+    total = sum(lamp.irradiance_mw_per_cm2(p, a, c, n) for p, a in views)
+    np.testing.assert_allclose(plan.patch_irradiance_mw_per_cm2, total, rtol=1e-12)
+
+
+def test_a_lamp_behind_the_surface_can_never_disinfect_it():
+    plan = analytic_dwell(TOP, 25.0, viewpoints=[([2, 1.5, 0.75], [0, -1, 0])])
+    assert math.isinf(plan.dwell_s)
+
+
+def test_bad_dwell_arguments_are_refused():
+    with pytest.raises(InvalidArgumentError, match="exactly one"):
+        analytic_dwell(TOP, 25.0)
+    with pytest.raises(InvalidArgumentError, match="standoff_m"):
+        analytic_dwell(TOP, 25.0, standoff_m=-0.1)
+    with pytest.raises(InvalidArgumentError, match="target_mj_per_cm2"):
+        analytic_dwell(TOP, 0.0, standoff_m=0.3)
