@@ -301,15 +301,9 @@ class Cameras:
         self.model = model
         self.default = default if default is not None else CameraConfig()
         self.configs = dict(configs or {})
-        for name, cfg in {"<default>": self.default, **self.configs}.items():
-            if name != "<default>":
-                self.camera_id(name)
-            limit = (model.vis.global_.offwidth, model.vis.global_.offheight)
-            if cfg.width > limit[0] or cfg.height > limit[1]:
-                raise InvalidArgumentError(
-                    f"camera {name}: {cfg.width}x{cfg.height} exceeds the model's offscreen buffer "
-                    f"{limit[0]}x{limit[1]}; raise <visual><global offwidth offheight/>"
-                )
+        for name, cfg in self.configs.items():
+            self.camera_id(name)
+            self._check_size(name, cfg)
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._option = mujoco.MjvOption()
 
@@ -320,6 +314,14 @@ class Cameras:
     def config(self, name: str) -> CameraConfig:
         return self.configs.get(name, self.default)
 
+    def _check_size(self, name: str, cfg: CameraConfig) -> None:
+        limit = (self.model.vis.global_.offwidth, self.model.vis.global_.offheight)
+        if cfg.width > limit[0] or cfg.height > limit[1]:
+            raise InvalidArgumentError(
+                f"camera {name}: {cfg.width}x{cfg.height} exceeds the model's offscreen buffer "
+                f"{limit[0]}x{limit[1]}; raise <visual><global offwidth offheight/>"
+            )
+
     def _render(
         self, data: mujoco.MjData, name: str, mode: Literal["rgb", "depth", "segmentation"]
     ) -> np.ndarray:
@@ -328,6 +330,7 @@ class Cameras:
         key = (cfg.width, cfg.height)
         renderer = self._renderers.get(key)
         if renderer is None:
+            self._check_size(name, cfg)
             renderer = mujoco.Renderer(self.model, height=cfg.height, width=cfg.width)
             self._renderers[key] = renderer
         if mode == "depth":

@@ -9,12 +9,16 @@ from gat_sim.surfaces import SemanticSurface
 
 
 def table_top(half_u=0.3, half_v=0.2):
-    return SemanticSurface("table_01/top", "top", [1, 2, 0.75], [0, 0, 1], [1, 0, 0], half_u, half_v)
+    return SemanticSurface(
+        "table_01/top", "top", [1, 2, 0.75], [0, 0, 1], [1, 0, 0], half_u, half_v
+    )
 
 
 def stool_seat(radius=0.17):
     n = np.array([0.0, 0.6, 0.8])
-    return SemanticSurface("stool_02/seat", "seat", [0, 0, 0.45], n, [1, 0, 0], radius, radius, "disk")
+    return SemanticSurface(
+        "stool_02/seat", "seat", [0, 0, 0.45], n, [1, 0, 0], radius, radius, "disk"
+    )
 
 
 def test_a_rectangle_becomes_a_grid_of_5_cm_cells_whose_areas_sum_to_its_area():

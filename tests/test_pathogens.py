@@ -27,5 +27,7 @@ def test_spores_need_more_dose_than_vegetative_bacteria():
 
 
 def test_an_unknown_preset_lists_the_valid_ones():
-    with pytest.raises(UnknownNameError, match="unknown pathogen preset 'ebola'; valid: .*sars_cov_2"):
+    with pytest.raises(
+        UnknownNameError, match=r"unknown pathogen preset 'ebola'; valid: .*sars_cov_2"
+    ):
         pathogen_preset("ebola")

@@ -23,7 +23,9 @@ def test_irradiance_times_time_is_dose_in_matching_units():
     # 11.2 mW/cm² for 2 s is 22.4 mJ/cm², which is 224 J/m² = 112 W/m² · 2 s.
     dose = units.dose_mj_per_cm2(11.2, 2.0)
     assert dose == pytest.approx(22.4)
-    assert units.mj_per_cm2_to_j_per_m2(dose) == pytest.approx(units.mw_per_cm2_to_w_per_m2(11.2) * 2)
+    assert units.mj_per_cm2_to_j_per_m2(dose) == pytest.approx(
+        units.mw_per_cm2_to_w_per_m2(11.2) * 2
+    )
 
 
 def test_microwatt_seconds_per_cm2_from_old_tables_convert_to_mj_per_cm2():
