@@ -44,7 +44,14 @@ from numpy.typing import ArrayLike
 
 from gat_sim.errors import InvalidArgumentError
 
-__all__ = ["BeamProfile", "LampModel", "frame_from_axis"]
+__all__ = [
+    "DEFAULT_REFERENCE_DISTANCE_M",
+    "PAPER_PEAK_WAVELENGTH_NM",
+    "PAPER_RATED_IRRADIANCE_MW_PER_CM2",
+    "BeamProfile",
+    "LampModel",
+    "frame_from_axis",
+]
 
 PAPER_RATED_IRRADIANCE_MW_PER_CM2 = 11.2  # GAT paper, Sec. IV-A (hardware system).
 PAPER_PEAK_WAVELENGTH_NM = 270.0  # GAT paper, Sec. IV-A.

@@ -43,6 +43,7 @@ import numpy as np
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 
 __all__ = [
+    "NATIVE_CAMERA_CONFIGS",
     "VLP16_ELEVATIONS_DEG",
     "CameraConfig",
     "Cameras",
@@ -279,6 +280,16 @@ class CameraConfig:
             )
         if self.max_depth_m is not None and not self.max_depth_m > 0:
             raise InvalidArgumentError(f"max_depth_m must be > 0, got {self.max_depth_m}")
+
+
+NATIVE_CAMERA_CONFIGS: dict[str, CameraConfig] = {
+    # Paper, Sec. IV-A: top and lamp RGB cameras 1920x1080 (2.7 mm lens).
+    "top_camera": CameraConfig(1920, 1080),
+    "lamp_rgb_camera": CameraConfig(1920, 1080),
+    # pmd flexx2 ToF: 224x172 (paper); 0.1-4 m measurement range (pmd flexx2 datasheet).
+    "lamp_depth_camera": CameraConfig(224, 172, max_depth_m=4.0),
+}
+"""The robot cameras at their real resolutions (for figures; tests and training use smaller)."""
 
 
 class Cameras:
