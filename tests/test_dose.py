@@ -217,3 +217,17 @@ def test_names_and_bad_settings_are_checked(world):
     with pytest.raises(InvalidArgumentError, match="occluder_groups"):
         DoseConfig(occluder_groups=(7,))
     assert math.isclose(DoseConfig().target_mj_per_cm2, 25.0)
+
+
+def test_a_finite_lamp_casts_soft_shadows_with_one_ray_batch_per_emitter(world):
+    model, data = world
+    data.mocap_pos[1] = [0.0, 0.0, 0.15]
+    mujoco.mj_forward(model, data)
+    patches = SurfacePatches.from_surfaces([SURFACE])
+    lamp = LampModel.ring(0.04, count=6)
+    dose = DoseIntegrator.from_names(model, patches, lamp)
+    e = dose.irradiance_mw_per_cm2(data)
+    free = lamp.irradiance_mw_per_cm2([0, 0, 0.3], [0, 0, -1], patches.centers_m, patches.normals)
+    penumbra = (e > 0) & (e < free * (1 - 1e-9))
+    assert penumbra.any()  # lit by some emitters, shadowed from others
+    assert (e == 0).any()  # umbra under the blocker's centre
