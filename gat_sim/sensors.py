@@ -24,7 +24,8 @@ Cameras: RGB (uint8), depth (float32, metres along the optical axis, linearised 
 buffer by ``mujoco.Renderer``; ``inf`` where nothing is within the far clip plane or beyond
 ``max_depth_m``) and segmentation (geom id per pixel, -1 for background) through
 ``mujoco.Renderer``, created lazily on the first request and only then (rendering is the expensive
-part of a step). Shadows and reflections are switched off for speed. The image size is limited by
+part of a step). Images show geom groups 0-2 (MuJoCo's default visibility: visual geoms, not the
+group 3 collision geoms). Shadows and reflections are switched off for speed. The image size is limited by
 the model's offscreen buffer (``<visual><global offwidth offheight/>``).
 """
 
