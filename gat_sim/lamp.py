@@ -28,9 +28,10 @@ same way. It softens shadow edges (each emitter casts its own occlusion rays) an
 at short range: for a ring of radius a the on-axis irradiance is lower than a point source's by
 about (1 + a²/d²)⁻² at distance d.
 
-Beam profile (default): Lambertian, P = cos θ_e, cut off at 90°. Surface-mount UVC LEDs of 265-280
-nm are specified with a 120° full viewing angle at half intensity (e.g. the datasheets of the Seoul
-Viosys and LG Innotek UVC LED series), which is the Lambertian pattern (cos 60° = 0.5). Use
+Beam profile (default): Lambertian, P = cos θ_e, cut off at 90°. The paper does not describe the
+lamp's optics; a 270 nm peak points to UVC LEDs, whose bare surface-mount packages are typically
+specified with a viewing angle (full angle at half intensity) of about 120°, which is the
+Lambertian pattern (cos 60° = 0.5). This is an assumption; use
 :meth:`BeamProfile.from_half_intensity_angle` for a lamp with a reflector or lens.
 """
 

@@ -1,6 +1,6 @@
 """The robot's sensors: the 16-line LiDAR (ray casting) and the cameras (rendering).
 
-LiDAR: Velodyne VLP-16 geometry (VLP-16 datasheet, Velodyne LiDAR, 63-9229 Rev-C): 16 channels
+LiDAR: Velodyne VLP-16 geometry (Velodyne VLP-16 datasheet): 16 channels
 from -15° to +15° in 2° steps, 360° horizontal field of view, range up to 100 m, range accuracy
 "up to ±3 cm (typical)", 5-20 Hz rotation (0.1°-0.4° horizontal resolution). Simulated as one
 batched ``mujoco.mj_multiRay`` per scan from ``lidar_site`` (channels × azimuths rays), with:
