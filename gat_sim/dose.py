@@ -160,10 +160,9 @@ class DoseIntegrator:
         self._period_s = 1.0 / self.config.rate_hz
         # Ray targets sit slightly above each patch (see the module docstring).
         self._targets = patches.centers_m + self.config.ray_offset_m * patches.normals
-        n, k = len(patches), self.lamp.emitter_count
+        n = len(patches)
         self._geomid = np.empty(n, dtype=np.int32)
         self._dist = np.empty(n, dtype=np.float64)
-        self._shape = (k, n)
         self.reset()
 
     @classmethod
@@ -320,7 +319,12 @@ class DoseIntegrator:
 
     def step(self, data: mujoco.MjData) -> bool:
         """Call after each physics step: samples when the lamp is on and a sample period has
-        passed since the last sample. Returns whether it sampled."""
+        passed since the last sample. Returns whether it sampled.
+
+        After ``mj_step`` the geom and site poses in ``data`` are those computed at the start of
+        that step (MuJoCo integrates after computing kinematics), so the sampled pose lags
+        ``data.time`` by one physics timestep; negligible at 2 ms.
+        """
         if not self._lamp_on or self._last_t is None:
             return False
         if float(data.time) - self._last_t < self._period_s * (1.0 - 1e-9):
