@@ -127,6 +127,9 @@ class DoseIntegrator:
     - Kinematic (no physics stepping): :meth:`integrate_lamp_poses` with lamp poses at given times,
       or :meth:`integrate_qpos` with a joint trajectory (``mj_kinematics`` per sample).
 
+    Patches are fixed in the world frame unless :meth:`track_bodies` attaches them to their
+    objects' bodies (needed when objects move during an episode).
+
     Args:
         model: The compiled scene.
         patches: Patches of the surfaces to track.
@@ -158,8 +161,9 @@ class DoseIntegrator:
         self.lamp_body_id = int(lamp_body_id)
         self._geomgroup = self.config.geomgroup()
         self._period_s = 1.0 / self.config.rate_hz
-        # Ray targets sit slightly above each patch (see the module docstring).
-        self._targets = patches.centers_m + self.config.ray_offset_m * patches.normals
+        self._patch_body: np.ndarray | None = None
+        self._local_centers = np.empty((0, 3))
+        self._local_normals = np.empty((0, 3))
         n = len(patches)
         self._geomid = np.empty(n, dtype=np.int32)
         self._dist = np.empty(n, dtype=np.float64)
@@ -249,14 +253,66 @@ class DoseIntegrator:
         rot = np.asarray(lamp_rot, dtype=float).reshape(3, 3)
         axis = rot[:, 2]
         emitters = self.lamp.emitter_positions_m(pos, rot)
-        p = self.patches
-        per = self.lamp.per_emitter_irradiance_mw_per_cm2(emitters, axis, p.centers_m, p.normals)
+        centers, normals = self.patch_geometry(data)
+        per = self.lamp.per_emitter_irradiance_mw_per_cm2(emitters, axis, centers, normals)
         if self.config.occlusion:
+            # Ray targets sit slightly above each patch (see the module docstring).
+            targets = centers + self.config.ray_offset_m * normals
             for k in range(len(emitters)):
                 lit = np.flatnonzero(per[k] > 0.0)
                 if lit.size:
-                    per[k, lit] *= self._visible(data, emitters[k], lit)
+                    per[k, lit] *= self._visible(data, emitters[k], targets[lit])
         return per.sum(axis=0)
+
+    def patch_geometry(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Patch centres [m] (n, 3) and unit normals (n, 3) in the world frame now: fixed, or
+        following their bodies after :meth:`track_bodies`."""
+        if self._patch_body is None:
+            return self.patches.centers_m, self.patches.normals
+        rot = data.xmat[self._patch_body].reshape(-1, 3, 3)
+        centers = data.xpos[self._patch_body] + np.einsum("nij,nj->ni", rot, self._local_centers)
+        normals = np.einsum("nij,nj->ni", rot, self._local_normals)
+        return centers, normals
+
+    def track_bodies(self, data: mujoco.MjData, body_ids: Sequence[int] | None = None) -> None:
+        """Make each surface's patches move with a body (an object moved during the episode
+        keeps the dose it has received, on the same patches).
+
+        The patches' current world poses (as given in :attr:`patches`) are expressed in the
+        frames of the bodies as they are in ``data`` now (body poses must be current).
+
+        Args:
+            data: State in which the patches' world poses hold.
+            body_ids: Body id per surface, in :attr:`SurfacePatches.surface_ids` order; default:
+                the body named by each surface's object id (``chair_03`` for ``chair_03/seat``),
+                the scene's naming rule.
+
+        Raises:
+            UnknownNameError: a surface's object has no body of that name.
+            InvalidArgumentError: ``body_ids`` has the wrong length or an id out of range.
+        """
+        ids = self.patches.surface_ids
+        if body_ids is None:
+            resolved = []
+            for sid in ids:
+                name = sid.split("/", 1)[0]
+                bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+                if bid < 0:
+                    names = [self.model.body(i).name for i in range(self.model.nbody)]
+                    raise UnknownNameError("body", name, names)
+                resolved.append(bid)
+            body_ids = resolved
+        bodies = np.asarray(body_ids, dtype=np.intp).reshape(-1)
+        if bodies.shape != (len(ids),) or np.any((bodies < 0) | (bodies >= self.model.nbody)):
+            raise InvalidArgumentError(
+                f"body_ids must be {len(ids)} ids in [0, {self.model.nbody}), got {body_ids!r}"
+            )
+        patch_body = bodies[self.patches.surface_index]
+        rot = data.xmat[patch_body].reshape(-1, 3, 3)
+        rel = self.patches.centers_m - data.xpos[patch_body]
+        self._local_centers = np.einsum("nji,nj->ni", rot, rel)
+        self._local_normals = np.einsum("nji,nj->ni", rot, self.patches.normals)
+        self._patch_body = patch_body
 
     def irradiance_mw_per_cm2(self, data: mujoco.MjData) -> np.ndarray:
         """Irradiance [mW/cm²] per patch now, from the lamp site's pose in ``data`` (lamp on or
@@ -265,12 +321,12 @@ class DoseIntegrator:
             data, data.site_xpos[self.lamp_site_id], data.site_xmat[self.lamp_site_id]
         )
 
-    def _visible(self, data: mujoco.MjData, origin: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """1.0 where the ray from ``origin`` reaches the target above patch ``idx``, else 0.0."""
-        vec = self._targets[idx] - origin
+    def _visible(self, data: mujoco.MjData, origin: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """1.0 where the ray from ``origin`` reaches each target point (m, 3), else 0.0."""
+        vec = targets - origin
         length = np.linalg.norm(vec, axis=1)
         vec /= length[:, None]
-        m = len(idx)
+        m = len(targets)
         geomid = self._geomid[:m]
         dist = self._dist[:m]
         mujoco.mj_multiRay(

@@ -231,3 +231,53 @@ def test_a_finite_lamp_casts_soft_shadows_with_one_ray_batch_per_emitter(world):
     penumbra = (e > 0) & (e < free * (1 - 1e-9))
     assert penumbra.any()  # lit by some emitters, shadowed from others
     assert (e == 0).any()  # umbra under the blocker's centre
+
+
+MOVING_XML = """
+<mujoco>
+  <worldbody>
+    <body name="lamp_house" mocap="true" pos="0 0 0.3">
+      <site name="lamp_site" zaxis="0 0 -1"/>
+    </body>
+    <body name="table_01" mocap="true" pos="0 0 0">
+      <geom name="table_01/top" type="box" size="0.3 0.2 0.02" pos="0 0 -0.02" group="2"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_tracked_patches_move_with_their_object_and_keep_their_dose():
+    model = mujoco.MjModel.from_xml_string(MOVING_XML)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    patches = SurfacePatches.from_surfaces([SURFACE])
+    dose = DoseIntegrator.from_names(model, patches)
+    dose.track_bodies(data)
+    before = dose.irradiance_mw_per_cm2(data)
+    np.testing.assert_allclose(before, free_space(dose), rtol=1e-12)
+    # Move the table 2 m away and turn it upside down: nothing is lit any more.
+    data.mocap_pos[1] = [2.0, 0.0, 0.0]
+    data.mocap_quat[1] = [0.0, 1.0, 0.0, 0.0]
+    mujoco.mj_forward(model, data)
+    centers, normals = dose.patch_geometry(data)
+    np.testing.assert_allclose(centers[:, 0].mean(), 2.0, atol=1e-12)
+    np.testing.assert_allclose(normals, np.tile([0, 0, -1.0], (len(patches), 1)), atol=1e-12)
+    np.testing.assert_array_equal(dose.irradiance_mw_per_cm2(data), 0.0)
+    # Moved back under the lamp (a mocap teleport), the same patches are lit again.
+    data.mocap_pos[1] = [0.0, 0.0, 0.0]
+    data.mocap_quat[1] = [1.0, 0.0, 0.0, 0.0]
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(dose.irradiance_mw_per_cm2(data), before, rtol=1e-12)
+
+
+def test_tracking_needs_a_body_per_object():
+    model = mujoco.MjModel.from_xml_string(MOVING_XML)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    other = SemanticSurface("shelf_09/top", "top", [0, 0, 0], [0, 0, 1], [1, 0, 0], 0.1, 0.1)
+    dose = DoseIntegrator.from_names(model, SurfacePatches.from_surfaces([other]))
+    with pytest.raises(UnknownNameError, match="unknown body 'shelf_09'"):
+        dose.track_bodies(data)
+    with pytest.raises(InvalidArgumentError, match="body_ids must be 1 ids"):
+        dose.track_bodies(data, [0, 1])

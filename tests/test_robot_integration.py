@@ -106,6 +106,7 @@ def test_every_surface_of_a_sampled_scene_reaches_its_dwell_dose_except_where_co
     surfaces = scene.surfaces()
     patches = SurfacePatches.from_surfaces(surfaces)
     dose = DoseIntegrator.from_names(model, patches, config=DoseConfig(target_mj_per_cm2=25.0))
+    dose.track_bodies(data)  # the scene names each object's body by its id
     for surface in surfaces:
         pos, axis = lamp_pose_along_normal(surface, 0.3)
         dwell = analytic_dwell(surface, 25.0, standoff_m=0.3).dwell_s
