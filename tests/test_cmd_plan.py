@@ -30,3 +30,17 @@ def test_plan_reads_a_problem_file(tmp_path):
 def test_plan_refuses_an_unreadable_problem_with_a_message(tmp_path, capsys):
     assert main(["plan", "--problem", str(tmp_path / "missing.json")]) == 2
     assert "cannot read problem" in capsys.readouterr().err
+
+
+def test_plan_on_a_sampled_scene_targets_the_scene_objects(tmp_path):
+    import pytest
+
+    pytest.importorskip("gat_sim.navigation", reason="the navigation part is not merged yet")
+    from gat_sim.scene import sample_scene
+
+    out = tmp_path / "plan.json"
+    assert main(["plan", "--seed", "0", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    navigated = [s["target"] for s in doc["sequence"] if s["op"] == "NAVIGATE"]
+    assert sorted(navigated) == sorted(o.id for o in sample_scene(0).objects)
+    assert doc["planned_time_s"] > doc["path_length_m"]  # dwell dominates
