@@ -26,7 +26,10 @@ Dimensions are typical values, not one product. Sources:
   (Neufert, *Architects' Data*, dining/work tables 0.72-0.76 m high; 0.8 m depth, 0.6 m width
   per place).
 - Racks: open steel shelving 0.9 m wide, 0.4 m deep, 1.0 / 1.35 / 1.6 m high with 3 / 4 / 5
-  shelves, lowest shelf 0.10 m above the floor (typical boltless shelving catalogue sizes).
+  shelves (typical boltless shelving catalogue sizes); the lowest shelf is 0.30 m above the floor
+  because health-care storage keeps supplies at least 8-10 in (0.20-0.25 m) off the floor
+  (AAMI ST79 storage guidance). Only the top shelf is open from above; the lower ones are seen
+  from the front, between the shelves above them.
 - Hand training devices: an arm-crank ergometer (column with the crank axle at 1.05 m, within the
   0.8-1.3 m adjustment range typical of upper-body ergometers) and a hand-therapy table (0.78 m
   top with a raised grip bar).
@@ -432,8 +435,8 @@ def _chair(variant: str) -> tuple[list[Part], list[SurfaceDecl]]:
     ]
     if armrests:
         arm_top, arm_t, arm_w, arm_half_len = seat_top + 0.22, 0.025, 0.025, 0.2
-        for side, sy in (("left", 1.0), ("right", -1.0)):
-            y = sy * (half + arm_w)
+        for side, sign in (("left", 1.0), ("right", -1.0)):
+            y = sign * (half + arm_w)
             parts.append(
                 Part(
                     f"armrest_{side}",
@@ -503,7 +506,7 @@ def _rack(variant: str) -> tuple[list[Part], list[SurfaceDecl]]:
             )
         )
     surfaces = []
-    for k, z in enumerate(np.linspace(0.10, height, n)):
+    for k, z in enumerate(np.linspace(0.30, height, n)):
         z = float(z)
         parts.append(
             Part(

@@ -218,7 +218,7 @@ class RobotLimits:
 LIMITS = RobotLimits()
 
 #: The ``home`` keyframe's arm configuration (stowed; lamp level, inside the footprint).
-HOME_ARM = {"lift_joint": 0.1, "shoulder_joint": 1.3, "wrist_joint": -1.3}
+HOME_ARM = {"lift_joint": 0.1, "shoulder_joint": 1.45, "wrist_joint": -1.45}
 
 
 def robot_xml_path() -> str:

@@ -44,6 +44,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -635,7 +636,7 @@ class Scene:
         spec.compile()
         return spec.to_xml()
 
-    def to_json(self) -> dict[str, object]:
+    def to_json(self) -> dict[str, Any]:
         """The scene description (objects, surfaces, usage, robot, room, people, prior, events)."""
         return {
             "format": "gat_sim.scene/1",
@@ -770,6 +771,7 @@ def sample_scene(
     added = sorted(order[int(i)] for i in picked[:prior_added])
     moved = sorted(order[int(i)] for i in picked[prior_added : prior_added + prior_moved])
     prior_objs = {o.id: o for o in objects if o.id not in added}
+    truth_by_id = {o.id: o for o in objects}
     for oid in moved:
         o = prior_objs[oid]
         # The prior pose must be free of the true objects too, so the belief is self-consistent.
@@ -777,7 +779,13 @@ def sample_scene(
         for other in objects:
             if other.id != oid:
                 prior_placer.add(other.id, other.geometry, other.pose)
+        for other_id in moved:
+            if other_id != oid and prior_objs[other_id] is not truth_by_id[other_id]:
+                prior_placer.add(
+                    f"{other_id}@prior", prior_objs[other_id].geometry, prior_objs[other_id].pose
+                )
         prior_objs[oid] = o.moved_to(prior_placer.place(oid, o.geometry))
+        placer.add(f"{oid}@prior", o.geometry, prior_objs[oid].pose)
     removed = []
     for _ in range(prior_removed):
         cats = list(Category)

@@ -26,12 +26,12 @@
         <velocity kv="300" ctrlrange="-1.2 1.2" forcerange="-80 80"/>
       </default>
       <default class="lift">
-        <joint type="slide" axis="0 0 1" range="0 1.25" damping="50" armature="1"/>
-        <position kp="20000" dampratio="1" ctrlrange="0 1.25" forcerange="-600 600"/>
+        <joint type="slide" axis="0 0 1" range="0 1.3" damping="50" armature="1"/>
+        <position kp="20000" dampratio="1" ctrlrange="0 1.3" forcerange="-600 600"/>
       </default>
       <default class="shoulder">
-        <joint type="hinge" axis="0 -1 0" range="-1.4 1.45" damping="5" armature="0.5"/>
-        <position kp="600" dampratio="1" ctrlrange="-1.4 1.45" forcerange="-80 80"/>
+        <joint type="hinge" axis="0 -1 0" range="-1.4 1.5" damping="5" armature="0.5"/>
+        <position kp="600" dampratio="1" ctrlrange="-1.4 1.5" forcerange="-80 80"/>
       </default>
       <default class="wrist">
         <joint type="hinge" axis="0 -1 0" range="-2.4 1.6" damping="0.5" armature="0.05"/>
@@ -60,19 +60,21 @@
       <joint name="base_yaw_joint" class="base_yaw" axis="0 0 1"/>
       <!-- 46 kg chassis (drives, batteries, PCs) + 5 kg mast, lumped. -->
       <inertial pos="-0.02 0 0.25" mass="51" diaginertia="2.6 2.6 2.1"/>
-      <geom name="chassis_visual" class="visual" type="cylinder" size="0.3 0.145" pos="0 0 0.205"
+      <geom name="chassis_visual" class="visual" type="cylinder" size="0.3 0.12" pos="0 0 0.23"
         material="chassis_white"/>
-      <geom name="bumper_visual" class="visual" type="cylinder" size="0.302 0.02" pos="0 0 0.08"
+      <geom name="bumper_visual" class="visual" type="cylinder" size="0.302 0.02" pos="0 0 0.13"
         material="trim_dark"/>
       <geom name="top_plate_visual" class="visual" type="cylinder" size="0.29 0.005" pos="0 0 0.355"
         material="trim_dark"/>
-      <geom name="chassis_collision" class="collision" type="cylinder" size="0.3 0.15" pos="0 0 0.21"/>
-      <geom name="wheel_0_visual" class="visual" type="cylinder" size="0.06 0.025" pos="0.22 0 0.06"
+      <geom name="chassis_collision" class="collision" type="cylinder" size="0.3 0.12" pos="0 0 0.23"/>
+      <!-- Omni wheels (152 mm), 120 deg apart, axles radial: drawn only; the base's motion is the
+           planar joints'. -->
+      <geom name="wheel_0_visual" class="visual" type="cylinder" size="0.076 0.025" pos="0.21 0 0.076"
         zaxis="1 0 0" material="wheel_black"/>
-      <geom name="wheel_1_visual" class="visual" type="cylinder" size="0.06 0.025"
-        pos="-0.11 0.190526 0.06" zaxis="-0.5 0.866025 0" material="wheel_black"/>
-      <geom name="wheel_2_visual" class="visual" type="cylinder" size="0.06 0.025"
-        pos="-0.11 -0.190526 0.06" zaxis="-0.5 -0.866025 0" material="wheel_black"/>
+      <geom name="wheel_1_visual" class="visual" type="cylinder" size="0.076 0.025"
+        pos="-0.105 0.181865 0.076" zaxis="-0.5 0.866025 0" material="wheel_black"/>
+      <geom name="wheel_2_visual" class="visual" type="cylinder" size="0.076 0.025"
+        pos="-0.105 -0.181865 0.076" zaxis="-0.5 -0.866025 0" material="wheel_black"/>
       <geom name="mast_visual" class="visual" size="0.04 0.06 0.7" pos="-0.1 0 1.06" material="aluminium"/>
       <geom name="mast_collision" class="collision" size="0.04 0.06 0.7" pos="-0.1 0 1.06"/>
       <geom name="lidar_visual" class="visual" type="cylinder" size="0.0515 0.03585" pos="0.17 0 0.39585"
@@ -102,11 +104,11 @@
             <joint name="wrist_joint" class="wrist"/>
             <!-- Lamp frame: +x is the optical axis at wrist_joint = 0. -->
             <inertial pos="0.1 0 0" mass="2" diaginertia="0.008 0.008 0.012"/>
-            <geom name="lamp_housing_visual" class="visual" size="0.09 0.12 0.06" pos="0.11 0 0"
+            <geom name="lamp_housing_visual" class="visual" size="0.09 0.1 0.06" pos="0.11 0 0"
               material="lamp_grey"/>
-            <geom name="lamp_emitter_visual" class="visual" size="0.003 0.1 0.045" pos="0.197 0 0"
+            <geom name="lamp_emitter_visual" class="visual" size="0.003 0.085 0.045" pos="0.197 0 0"
               material="uvc_violet"/>
-            <geom name="lamp_housing_collision" class="collision" size="0.09 0.12 0.06" pos="0.11 0 0"/>
+            <geom name="lamp_housing_collision" class="collision" size="0.09 0.1 0.06" pos="0.11 0 0"/>
             <site name="lamp_site" pos="0.2 0 0" zaxis="1 0 0" size="0.01" group="4"/>
             <camera name="lamp_rgb_camera" pos="0.205 0.06 0.07" xyaxes="0 -1 0 0 0 1" fovy="61.93"/>
             <camera name="lamp_depth_camera" pos="0.205 -0.06 0.07" xyaxes="0 -1 0 0 0 1" fovy="44"/>
@@ -128,6 +130,6 @@
   <keyframe>
     <!-- Stowed: arm folded up in front of the mast, lamp level, everything inside the base's
          0.30 m footprint radius. -->
-    <key name="home" qpos="0 0 0 0.1 1.3 -1.3" ctrl="0 0 0 0.1 1.3 -1.3"/>
+    <key name="home" qpos="0 0 0 0.1 1.45 -1.45" ctrl="0 0 0 0.1 1.45 -1.45"/>
   </keyframe>
 </mujoco>
