@@ -408,23 +408,51 @@ def _route(room: Room, a: tuple[float, float], b: tuple[float, float]) -> list[t
     return there if ra == "room" else list(reversed(there))
 
 
+class _Obstacles:
+    """Rectangles grown by a margin, tested against many points at once (numpy)."""
+
+    def __init__(self, footprints: Sequence[Footprint], margin: float) -> None:
+        self.center = np.array([f.center_xy for f in footprints], dtype=float).reshape(-1, 2)
+        self.half = np.array([f.half_xy for f in footprints], dtype=float).reshape(-1, 2) + margin
+        yaw = np.array([f.yaw for f in footprints], dtype=float)
+        self.cos, self.sin = np.cos(yaw), np.sin(yaw)
+
+    def hit(self, points: np.ndarray) -> bool:
+        """Whether any of ``points`` (shape (n, 2)) is inside any grown rectangle."""
+        d = points[:, None, :] - self.center[None, :, :]
+        lx = self.cos * d[..., 0] + self.sin * d[..., 1]
+        ly = -self.sin * d[..., 0] + self.cos * d[..., 1]
+        return bool(np.any((np.abs(lx) <= self.half[:, 0]) & (np.abs(ly) <= self.half[:, 1])))
+
+
+def _walkable(room: Room, points: np.ndarray) -> bool:
+    """Whether every point lies in some walkable rectangle."""
+    inside = np.zeros(len(points), dtype=bool)
+    for r in room.walkable:
+        inside |= (
+            (points[:, 0] >= r.xmin)
+            & (points[:, 0] <= r.xmax)
+            & (points[:, 1] >= r.ymin)
+            & (points[:, 1] <= r.ymax)
+        )
+    return bool(inside.all())
+
+
 def _segment_clear(
-    room: Room, obstacles: Sequence[Footprint], a: tuple[float, float], b: tuple[float, float]
+    room: Room, obstacles: _Obstacles, a: tuple[float, float], b: tuple[float, float]
 ) -> bool:
+    """Whether a person can walk the straight segment a-b (checked every 5 cm)."""
     n = max(2, int(math.dist(a, b) / 0.05) + 1)
-    for t in np.linspace(0.0, 1.0, n):
-        x, y = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
-        if not room.is_walkable(x, y, 0.0):
-            return False
-        if any(f.contains(x, y, PERSON_RADIUS_M + 0.05) for f in obstacles):
-            return False
-    return True
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    points = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
+    return _walkable(room, points) and not obstacles.hit(points)
 
 
 def _sample_bystander(
     k: int, room: Room, obstacles: Sequence[Footprint], rng: np.random.Generator
 ) -> Bystander:
     regions = (room.training_room, room.corridor, room.lounge)
+    grown = _Obstacles(obstacles, PERSON_RADIUS_M + 0.05)
     areas = np.array([r.area_m2 for r in regions])
     for _ in range(50):
         n_corners = int(rng.integers(3, 6))
@@ -448,7 +476,7 @@ def _sample_bystander(
             loop.append(a)
             loop += _route(room, a, b)
         pts = loop + loop[:1]
-        if all(_segment_clear(room, obstacles, pts[i], pts[i + 1]) for i in range(len(loop))):
+        if all(_segment_clear(room, grown, pts[i], pts[i + 1]) for i in range(len(loop))):
             speed = float(rng.uniform(0.5, 1.2))
             person = Bystander(f"person_{k}", tuple(loop), speed)
             phase = float(rng.uniform(0.0, person.loop_length_m))
