@@ -41,12 +41,8 @@ def main() -> None:
         f"scenes: {args.seeds} seeds, {min(objects)}-{max(objects)} objects, "
         f"last model {model.ngeom} geoms, {model.nbody} bodies"
     )
-    print(
-        f"sample_scene : median {statistics.median(sample_ms):6.2f} ms  p90 {p90(sample_ms):6.2f} ms"
-    )
-    print(
-        f"compile      : median {statistics.median(compile_ms):6.2f} ms  p90 {p90(compile_ms):6.2f} ms"
-    )
+    for label, values in (("sample_scene  ", sample_ms), ("compile       ", compile_ms)):
+        print(f"{label}: median {statistics.median(values):6.2f} ms  p90 {p90(values):6.2f} ms")
     med = statistics.median(total)
     print(
         f"sample+compile: median {med:6.2f} ms  p90 {p90(total):6.2f} ms  "
