@@ -353,6 +353,16 @@ class RobotIndex:
     def lamp_house_body_id(self) -> int:
         return self.body["lamp_house"]
 
+    @property
+    def lidar_exclude_body_id(self) -> int:
+        """Body to pass as ``bodyexclude`` to ``mj_ray``/``mj_multiRay`` from ``lidar_site``.
+
+        The LiDAR's own housing (a collision geom of ``base``) encloses ``lidar_site``; without
+        excluding ``base`` every ray would stop at 5 cm. The arm links stay visible to the rays
+        (real self-occlusion).
+        """
+        return self.body["base"]
+
     def range_of(self, joint: str) -> tuple[float, float]:
         """(lower, upper) limit of a joint by name [m or rad]."""
         if joint not in JOINTS:

@@ -44,7 +44,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Any
+from typing import Any, Literal
 
 import mujoco
 import numpy as np
@@ -123,6 +123,7 @@ _PLACE_ORDER = (
 ROBOT_START = Pose2D(9.0, 7.2, -math.pi / 2)
 PERSON_RADIUS_M = 0.18
 PERSON_HEIGHT_M = 1.68
+PointRegion = Literal["patrol", "training_room", "walkable"]
 _STREAMS = {"objects": 0, "usage": 1, "bystanders": 2, "prior": 3, "events": 4}
 
 
@@ -575,6 +576,68 @@ class Scene:
         for o in objs:
             out.extend(o.footprints())
         return tuple(out)
+
+    def sample_free_points(
+        self,
+        n: int,
+        seed: int,
+        *,
+        region: PointRegion = "patrol",
+        clearance_m: float = LIMITS.footprint_radius_m + 0.1,
+        min_spacing_m: float = 0.5,
+    ) -> np.ndarray:
+        """Seeded points where the robot's base can stand, e.g. the waypoints of patrol task E1.
+
+        Args:
+            n: Number of points (1-1000).
+            seed: Seed of the draw (independent of the scene's seed).
+            region: ``"patrol"`` (corridor and lounge, the public area of E1),
+                ``"training_room"`` or ``"walkable"`` (all three).
+            clearance_m: Minimum distance from walls, the door leaf and objects (their whole
+                footprint rectangles) [m]; default the robot's footprint radius + 0.1 m.
+            min_spacing_m: Minimum distance between points [m].
+
+        Returns:
+            Points (x, y) [m], shape (n, 2), in the order drawn.
+
+        Raises:
+            InvalidArgumentError: bad ``n``, ``region`` or distances.
+            SamplingError: not enough room for ``n`` points within 200·n attempts.
+        """
+        _check_count("n", n, 1, 1000)
+        regions = {
+            "patrol": self.room.patrol_area,
+            "training_room": (self.room.training_room,),
+            "walkable": (self.room.training_room, self.room.corridor, self.room.lounge),
+        }
+        if region not in regions:
+            raise UnknownNameError("point region", region, list(regions))
+        if not (clearance_m >= 0 and min_spacing_m >= 0):
+            raise InvalidArgumentError(
+                f"clearance_m and min_spacing_m must be >= 0 m, got {clearance_m}, {min_spacing_m}"
+            )
+        rects = [r.shrunk(clearance_m) for r in regions[region]]
+        areas = np.array([r.area_m2 for r in rects])
+        obstacles = _Obstacles(
+            [self.room.door_leaf.footprint("door")] + [_obb_footprint(o) for o in self.objects],
+            clearance_m,
+        )
+        rng = np.random.default_rng([seed, 99])
+        points: list[tuple[float, float]] = []
+        for _ in range(200 * n):
+            r = rects[int(rng.choice(len(rects), p=areas / areas.sum()))]
+            p = (float(rng.uniform(r.xmin, r.xmax)), float(rng.uniform(r.ymin, r.ymax)))
+            if obstacles.hit(np.array([p])):
+                continue
+            if any(math.dist(p, q) < min_spacing_m for q in points):
+                continue
+            points.append(p)
+            if len(points) == n:
+                return np.array(points)
+        raise SamplingError(
+            f"found only {len(points)} of {n} points in {region!r} with spacing "
+            f"{min_spacing_m} m after {200 * n} attempts"
+        )
 
     # ---- MuJoCo ------------------------------------------------------------------------------
 

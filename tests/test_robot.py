@@ -244,3 +244,38 @@ def test_cameras_render_rgb_and_depth_headless(model):
     assert depth.shape == (43, 56) and np.all(np.isfinite(depth))
     # The lamp looks level over an empty floor: the lower rows see the floor a few metres away.
     assert 0.5 < float(np.median(depth[-5:])) < 20.0
+
+
+def test_lidar_rays_see_the_world_once_the_base_body_is_excluded(model):
+    index = RobotIndex.from_model(model)
+    d = _home(model)
+    origin = d.site_xpos[index.site["lidar_site"]].copy()
+    down = np.array([math.cos(math.radians(-15)), 0.0, math.sin(math.radians(-15))])
+    groups = np.array([1, 0, 0, 1, 0, 0], dtype=np.uint8)  # floor (0) and collision geoms (3)
+    geom = np.array([-1], dtype=np.int32)
+    own = mujoco.mj_ray(model, d, origin, down, groups, 1, -1, geom)
+    assert own == pytest.approx(0.0515 / math.cos(math.radians(15)), abs=1e-4)  # own housing
+    dist = mujoco.mj_ray(model, d, origin, down, groups, 1, index.lidar_exclude_body_id, geom)
+    assert model.geom(int(geom[0])).name == "floor"
+    assert dist == pytest.approx(origin[2] / math.sin(math.radians(15)), rel=1e-6)
+
+
+def test_the_base_stops_at_a_wall_without_warnings():
+    xml = mjcf_path("robot/robot.xml").read_text()
+    spec = mujoco.MjSpec.from_string(xml)
+    spec.worldbody.add_geom(
+        name="wall",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.05, 2, 1],
+        pos=[1.0, 0, 1],
+        contype=2,
+        conaffinity=1,
+    )
+    m = spec.compile()
+    d = _home(m)
+    d.ctrl[RobotIndex.from_model(m).actuator_ids[0]] = 0.5
+    for _ in range(2000):
+        mujoco.mj_step(m, d)
+    assert 0.6 < d.qpos[0] < 0.66  # chassis radius 0.30 against the wall face at 0.95
+    assert abs(d.qvel[0]) < 1e-2 and d.ncon > 0
+    assert all(w.number == 0 for w in d.warning)
