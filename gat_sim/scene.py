@@ -57,7 +57,7 @@ from gat_sim.catalog import (
     UsageHistory,
     make_geometry,
 )
-from gat_sim.errors import InvalidArgumentError, SamplingError, UnknownNameError
+from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, UnknownNameError
 from gat_sim.footprints import Footprint, FootprintKind, Pose2D, Rect, obb_gap_ok, obb_overlap
 from gat_sim.robot import CAMERAS, HOME_ARM, LIDAR, LIMITS, robot_xml_path
 from gat_sim.room import Room, default_room
@@ -81,6 +81,8 @@ log = logging.getLogger(__name__)
 #: the robot's footprint diameter (2 × 0.30 m) plus 0.14 m margin.
 CLEARANCE_M = 2 * LIMITS.footprint_radius_m + 0.14
 MAX_ATTEMPTS_PER_OBJECT = 200
+#: Objects tried per move event before giving up.
+MAX_EVENT_CANDIDATES = 8
 #: Whole layouts tried (each from a fresh sub-stream) before giving up.
 MAX_LAYOUTS = 20
 #: Probability that an object stands with its back against a wall (assumption: racks mostly do,
@@ -717,6 +719,41 @@ class Scene:
         key.ctrl = [0.0, 0.0, 0.0, *HOME_ARM.values()]
         return spec
 
+    def mocap_ids(self, model: mujoco.MjModel) -> dict[str, int]:
+        """Mocap index (into ``data.mocap_pos``) of every object and person, by id.
+
+        Raises:
+            ModelError: the model was not compiled from this scene.
+        """
+        out = {}
+        for name in [o.id for o in self.objects] + [p.id for p in self.bystanders]:
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+            if body < 0 or model.body_mocapid[body] < 0:
+                raise ModelError(f"model has no mocap body {name!r}: not compiled from this scene")
+            out[name] = int(model.body_mocapid[body])
+        return out
+
+    def set_dynamic_state(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        t_s: float,
+        mocap_ids: dict[str, int] | None = None,
+    ) -> None:
+        """Put every object (after the events up to ``t_s``) and every person (on their loop at
+        ``t_s``) where they are at time ``t_s`` [s]. Pass ``mocap_ids`` (from :meth:`mocap_ids`)
+        in loops to skip the name look-ups. Takes effect at the next step or forward."""
+        ids = self.mocap_ids(model) if mocap_ids is None else mocap_ids
+        for o in self.objects_at(t_s):
+            m = ids[o.id]
+            data.mocap_pos[m] = (o.pose.x, o.pose.y, 0.0)
+            data.mocap_quat[m] = (math.cos(o.pose.yaw / 2), 0.0, 0.0, math.sin(o.pose.yaw / 2))
+        for p in self.bystanders:
+            x, y, heading = p.position_at(t_s)
+            m = ids[p.id]
+            data.mocap_pos[m] = (x, y, 0.0)
+            data.mocap_quat[m] = (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
+
     def compile(self) -> mujoco.MjModel:
         """Compile :meth:`build_spec` into an ``MjModel``."""
         return self.build_spec().compile()
@@ -793,6 +830,89 @@ def _check_count(name: str, value: int, lo: int, hi: int) -> None:
         raise InvalidArgumentError(f"{name} must be an integer in [{lo}, {hi}], got {value!r}")
 
 
+def _sample_prior(
+    room: Room,
+    seed: int,
+    objects: Sequence[ObjectInstance],
+    ids: _Ids,
+    n_moved: int,
+    n_added: int,
+    n_removed: int,
+    history_days: int,
+) -> PriorMap:
+    """The prior map: a self-consistent belief (clearance rules hold among its own objects).
+
+    Its outdated poses and removed objects need clearance only from the other prior objects: in
+    the real room their places may since have been taken by the added objects.
+    """
+    rng = _rng(seed, "prior")
+    order = [o.id for o in objects]
+    picked = [int(i) for i in rng.permutation(len(order))]
+    added = sorted(order[i] for i in picked[:n_added])
+    moved = sorted(order[i] for i in picked[n_added : n_added + n_moved])
+    truth = {o.id: o for o in objects}
+    cats = list(Category)
+    weights = np.array([CATEGORY_WEIGHTS[c] for c in cats])
+    ghosts: list[ObjectInstance] = []
+    for _ in range(n_removed):
+        cat = cats[int(rng.choice(len(cats), p=weights / weights.sum()))]
+        geom = make_geometry(cat, VARIANTS[cat][int(rng.integers(len(VARIANTS[cat])))])
+        ghost_pose = Pose2D(0.0, 0.0)  # placed below
+        ghosts.append(
+            ObjectInstance(ids.next(cat), geom, ghost_pose, _usage(cat, rng, history_days))
+        )
+    to_place = [truth[oid] for oid in moved] + ghosts
+    last: SamplingError | None = None
+    for attempt in range(MAX_LAYOUTS):
+        placer = _Placer(room, np.random.default_rng([seed, _STREAMS["prior"], 1, attempt]))
+        for o in objects:
+            if o.id not in added and o.id not in moved:
+                placer.add(o.id, o.geometry, o.pose)
+        try:
+            placed = [o.moved_to(placer.place(o.id, o.geometry)) for o in to_place]
+        except SamplingError as err:
+            last = err
+            continue
+        kept = [o for o in objects if o.id not in added and o.id not in moved]
+        return PriorMap(
+            objects=tuple(sorted(kept + placed, key=lambda o: o.id)),
+            moved=tuple(moved),
+            added=tuple(added),
+            removed=tuple(sorted(o.id for o in ghosts)),
+        )
+    raise SamplingError(f"no prior map found in {MAX_LAYOUTS} tries; last failure: {last}")
+
+
+def _sample_events(
+    room: Room, seed: int, objects: Sequence[ObjectInstance], n_events: int, episode_s: float
+) -> tuple[MoveEvent, ...]:
+    """Objects moving at seeded times; each new pose keeps clearance from the state then."""
+    rng = _rng(seed, "events")
+    order = [o.id for o in objects]
+    placer = _Placer(room, rng)
+    current = {o.id: o for o in objects}
+    for o in objects:
+        placer.add(o.id, o.geometry, o.pose)
+    events: list[MoveEvent] = []
+    for t in sorted(float(v) for v in rng.uniform(0.0, episode_s, size=n_events)):
+        # If the drawn object finds no free pose, another one moves instead (capped).
+        for _ in range(MAX_EVENT_CANDIDATES):
+            oid = order[int(rng.integers(len(order)))]
+            o = current[oid]
+            try:
+                new_pose = placer.place(oid, o.geometry, ignore=oid)
+            except SamplingError:
+                continue
+            events.append(MoveEvent(t, oid, o.pose, new_pose))
+            current[oid] = o.moved_to(new_pose)
+            break
+        else:
+            raise SamplingError(
+                f"no object could move at t = {t:.1f} s after {MAX_EVENT_CANDIDATES} candidates"
+            )
+    return tuple(events)
+
+
 def sample_scene(
     seed: int,
     *,
@@ -846,7 +966,7 @@ def sample_scene(
     for cat in _draw_categories(n, rng):
         geom = make_geometry(cat, VARIANTS[cat][int(rng.integers(len(VARIANTS[cat])))])
         kinds.append((ids.next(cat), geom))
-    placer, poses = _layout(room, seed, kinds)
+    _, poses = _layout(room, seed, kinds)
     usage_rng = _rng(seed, "usage")
     objects = [
         ObjectInstance(oid, geom, poses[oid], _usage(geom.category, usage_rng, history_days))
@@ -854,59 +974,10 @@ def sample_scene(
     ]
     objects.sort(key=lambda o: o.id)
 
-    # Prior map.
-    prior_rng = _rng(seed, "prior")
-    placer.rng = prior_rng
-    order = [o.id for o in objects]
-    picked = list(prior_rng.permutation(len(order)))
-    added = sorted(order[int(i)] for i in picked[:prior_added])
-    moved = sorted(order[int(i)] for i in picked[prior_added : prior_added + prior_moved])
-    prior_objs = {o.id: o for o in objects if o.id not in added}
-    truth_by_id = {o.id: o for o in objects}
-    for oid in moved:
-        o = prior_objs[oid]
-        # The prior pose must be free of the true objects too, so the belief is self-consistent.
-        prior_placer = _Placer(room, prior_rng)
-        for other in objects:
-            if other.id != oid:
-                prior_placer.add(other.id, other.geometry, other.pose)
-        for other_id in moved:
-            if other_id != oid and prior_objs[other_id] is not truth_by_id[other_id]:
-                prior_placer.add(
-                    f"{other_id}@prior", prior_objs[other_id].geometry, prior_objs[other_id].pose
-                )
-        prior_objs[oid] = o.moved_to(prior_placer.place(oid, o.geometry))
-        placer.add(f"{oid}@prior", o.geometry, prior_objs[oid].pose)
-    removed = []
-    for _ in range(prior_removed):
-        cats = list(Category)
-        w = np.array([CATEGORY_WEIGHTS[c] for c in cats])
-        cat = cats[int(prior_rng.choice(len(cats), p=w / w.sum()))]
-        geom = make_geometry(cat, VARIANTS[cat][int(prior_rng.integers(len(VARIANTS[cat])))])
-        oid = ids.next(cat)
-        pose = placer.place(oid, geom)
-        prior_objs[oid] = ObjectInstance(oid, geom, pose, _usage(cat, prior_rng, history_days))
-        removed.append(oid)
-    prior = PriorMap(
-        objects=tuple(sorted(prior_objs.values(), key=lambda o: o.id)),
-        moved=tuple(moved),
-        added=tuple(added),
-        removed=tuple(sorted(removed)),
+    prior = _sample_prior(
+        room, seed, objects, ids, prior_moved, prior_added, prior_removed, history_days
     )
-
-    # Event schedule.
-    ev_rng = _rng(seed, "events")
-    events: list[MoveEvent] = []
-    state_placer = _Placer(room, ev_rng)
-    current = {o.id: o for o in objects}
-    for o in objects:
-        state_placer.add(o.id, o.geometry, o.pose)
-    for t in sorted(float(v) for v in ev_rng.uniform(0.0, episode_s, size=n_events)):
-        oid = order[int(ev_rng.integers(len(order)))]
-        o = current[oid]
-        new_pose = state_placer.place(oid, o.geometry, ignore=oid)
-        events.append(MoveEvent(t, oid, o.pose, new_pose))
-        current[oid] = o.moved_to(new_pose)
+    events = _sample_events(room, seed, objects, n_events, episode_s)
 
     # Bystanders, avoiding the true objects and the door leaf.
     by_rng = _rng(seed, "bystanders")
@@ -920,7 +991,7 @@ def sample_scene(
         robot_start=ROBOT_START,
         bystanders=bystanders,
         prior=prior,
-        events=tuple(events),
+        events=events,
         history_days=history_days,
     )
     log.debug("sampled scene seed %d with %d objects", seed, len(objects))

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import ModelError, UnknownNameError
-from gat_sim.paths import mjcf_path
+from gat_sim.paths import MJCF_DIR, mjcf_path
 from gat_sim.robot import (
     ACTUATORS,
     CAMERAS,
@@ -17,7 +17,8 @@ from gat_sim.robot import (
     fovy_deg_from_sensor,
 )
 
-ROBOT_FILES = ["robot/robot.xml", "robot/scene.xml"]
+# Every MJCF file shipped (robot.xml, scene.xml and whatever is added later).
+ROBOT_FILES = sorted(str(p.relative_to(MJCF_DIR)) for p in MJCF_DIR.rglob("*.xml"))
 
 
 @pytest.fixture(scope="module")
@@ -27,13 +28,14 @@ def model() -> mujoco.MjModel:
 
 def _home(model: mujoco.MjModel) -> mujoco.MjData:
     data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     mujoco.mj_forward(model, data)
     return data
 
 
 @pytest.mark.parametrize("relative", ROBOT_FILES)
-def test_every_robot_file_compiles_and_simulates_one_second_without_warnings(relative):
+def test_every_mjcf_file_compiles_and_simulates_one_second_without_warnings(relative):
     m = mujoco.MjModel.from_xml_path(str(mjcf_path(relative)))
     d = _home(m)
     for _ in range(round(1.0 / m.opt.timestep)):

@@ -8,7 +8,7 @@ import pytest
 
 import gat_sim.scene as scene_mod
 from gat_sim.catalog import Category
-from gat_sim.errors import InvalidArgumentError, SamplingError, UnknownNameError
+from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, UnknownNameError
 from gat_sim.footprints import Pose2D, obb_gap_ok, obb_overlap
 from gat_sim.robot import LIMITS, RobotIndex
 from gat_sim.scene import (
@@ -313,3 +313,23 @@ def test_patrol_waypoints_lie_in_the_public_area_clear_of_walls_and_objects(scen
         s.sample_free_points(3, seed=0, region="garden")
     with pytest.raises(SamplingError, match="found only"):
         s.sample_free_points(40, seed=0, min_spacing_m=3.0)
+
+
+def test_the_dynamic_state_moves_people_along_their_loops_and_objects_after_events():
+    s = sample_scene(8, n_events=2, episode_s=100.0)
+    model = s.compile()
+    data = mujoco.MjData(model)
+    reset_data(model, data)
+    ids = s.mocap_ids(model)
+    t = s.events[-1].time_s + 1.0
+    s.set_dynamic_state(model, data, t, ids)
+    mujoco.mj_forward(model, data)
+    for p in s.bystanders:
+        x, y, _ = p.position_at(t)
+        np.testing.assert_allclose(data.xpos[model.body(p.id).id][:2], (x, y), atol=1e-12)
+    moved = s.events[-1]
+    np.testing.assert_allclose(
+        data.xpos[model.body(moved.object_id).id][:2], (moved.after.x, moved.after.y), atol=1e-12
+    )
+    with pytest.raises(ModelError, match="not compiled from this scene"):
+        sample_scene(9).mocap_ids(model)
