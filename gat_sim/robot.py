@@ -15,7 +15,9 @@ optical axis is horizontal along the base heading; lamp pitch = shoulder + wrist
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import mujoco
 import numpy as np
@@ -189,15 +191,29 @@ class RobotLimits:
     yaw_rate_radps: float = 1.2
     yaw_accel_radps2: float = 1.5
     yaw_jerk_radps3: float = 5.0
-    arm_velocity: dict[str, float] = field(
-        default_factory=lambda: {"lift_joint": 0.15, "shoulder_joint": 1.0, "wrist_joint": 1.5}
+    arm_velocity: Mapping[str, float] = field(
+        default_factory=lambda: MappingProxyType(
+            {"lift_joint": 0.15, "shoulder_joint": 1.0, "wrist_joint": 1.5}
+        )
     )
-    arm_accel: dict[str, float] = field(
-        default_factory=lambda: {"lift_joint": 0.3, "shoulder_joint": 2.0, "wrist_joint": 3.0}
+    arm_accel: Mapping[str, float] = field(
+        default_factory=lambda: MappingProxyType(
+            {"lift_joint": 0.3, "shoulder_joint": 2.0, "wrist_joint": 3.0}
+        )
     )
-    arm_jerk: dict[str, float] = field(
-        default_factory=lambda: {"lift_joint": 1.5, "shoulder_joint": 10.0, "wrist_joint": 15.0}
+    arm_jerk: Mapping[str, float] = field(
+        default_factory=lambda: MappingProxyType(
+            {"lift_joint": 1.5, "shoulder_joint": 10.0, "wrist_joint": 15.0}
+        )
     )
+
+    def arm_array(self, kind: str) -> np.ndarray:
+        """Arm limits as an array ordered lift, shoulder, wrist; ``kind`` is ``velocity``,
+        ``accel`` or ``jerk``."""
+        table = {"velocity": self.arm_velocity, "accel": self.arm_accel, "jerk": self.arm_jerk}
+        if kind not in table:
+            raise UnknownNameError("limit kind", kind, list(table))
+        return np.array([table[kind][j] for j in ARM_JOINTS])
 
     def to_json(self) -> dict[str, object]:
         return {
@@ -218,7 +234,9 @@ class RobotLimits:
 LIMITS = RobotLimits()
 
 #: The ``home`` keyframe's arm configuration (stowed; lamp level, inside the footprint).
-HOME_ARM = {"lift_joint": 0.1, "shoulder_joint": 1.45, "wrist_joint": -1.45}
+HOME_ARM: Mapping[str, float] = MappingProxyType(
+    {"lift_joint": 0.1, "shoulder_joint": 1.45, "wrist_joint": -1.45}
+)
 
 
 def robot_xml_path() -> str:

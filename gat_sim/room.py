@@ -21,11 +21,14 @@ Plan view (interior dimensions, metres; walls 0.15 m thick outside these rectang
 - Door of the training room 1.2 m wide, 2.1 m high (clear width of doors on accessible routes
   ≥ 0.815 m, ADA 2010 §404.2.3; 1.2 m suits beds and wheelchairs); its leaf is drawn standing
   open against the room side of the wall. Windows 1.5 m wide, sill 0.9 m, head 2.1 m.
+- The lounge has fixed furniture (two sofas, an armchair, a coffee table): obstacles for the
+  patrol task, not disinfection targets.
 - Walls 2.8 m high, 0.15 m thick. No ceiling is modelled (so cameras can look from above): the
   LiDAR's upward beams (+15°) from 0.40 m would meet a 2.8 m ceiling only beyond 9 m anyway.
 
 The room is added to a spec by :meth:`Room.add_to_spec`: floor ``floor``, wall boxes
-``wall_<side>_<k>``, glass panes ``window_<k>/glass`` (visual only), the door leaf ``door_leaf``.
+``wall_<side>_<k>``, glass panes ``window_<k>/glass`` (visual only), the door leaf ``door_leaf``,
+the lounge furniture ``lounge_<piece>_<k>`` (each box also has a ``<name>/visual`` twin).
 Walls and the door leaf use the object collision bits (``contype=2, conaffinity=1``: they collide
 with the robot only).
 """
@@ -91,6 +94,8 @@ class Room:
         walls: Wall boxes (windows and doors are gaps between them).
         openings: Doors, the lounge opening and windows.
         door_leaf: The open door leaf, an obstacle along the wall.
+        furniture: Fixed lounge furniture (sofas, armchair, coffee table) as boxes: obstacles of
+            the patrol area, not disinfection targets.
         door_keepout: Region in front of the door kept free of objects [m].
     """
 
@@ -101,6 +106,7 @@ class Room:
     openings: tuple[Opening, ...]
     door_leaf: WallBox
     door_keepout: Rect
+    furniture: tuple[WallBox, ...] = ()
 
     @property
     def bounds(self) -> Rect:
@@ -133,7 +139,15 @@ class Room:
 
     def footprints(self) -> tuple[Footprint, ...]:
         """Walls and the door leaf as footprints (see :class:`gat_sim.footprints.Footprint`)."""
-        return (*(w.footprint() for w in self.walls), self.door_leaf.footprint("door"))
+        return (
+            *(w.footprint() for w in self.walls),
+            self.door_leaf.footprint("door"),
+            *(f.footprint("furniture") for f in self.furniture),
+        )
+
+    def fixed_obstacles(self) -> tuple[Footprint, ...]:
+        """The door leaf and the lounge furniture (the footprints that are not walls)."""
+        return tuple(f for f in self.footprints() if f.source != "wall")
 
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
         """Add floor, walls, window glass and door leaf to the spec's world body."""
@@ -154,8 +168,14 @@ class Room:
             conaffinity=OBJECT_CONAFFINITY,
             group=0,  # visual and collision at once (menagerie floors use group 0)
         )
-        for w in (*self.walls, self.door_leaf):
-            material = "door_wood" if w is self.door_leaf else "wall_paint"
+        spec.add_material(name="upholstery", rgba=[0.45, 0.3, 0.35, 1.0])
+        for w in (*self.walls, self.door_leaf, *self.furniture):
+            if w is self.door_leaf:
+                material = "door_wood"
+            elif w in self.furniture:
+                material = "door_wood" if "table" in w.name else "upholstery"
+            else:
+                material = "wall_paint"
             world.add_geom(
                 name=w.name,
                 type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -284,4 +304,16 @@ def default_room() -> Room:
         "door_leaf", (door[1] + 0.02, 8.0 - leaf_w / 2, DOOR_H / 2), (0.02, leaf_w / 2, DOOR_H / 2)
     )
     keepout = Rect(door[0] - 0.4, 8.0 - 1.8, room.xmax, 8.0)
-    return Room(room, corridor, lounge, tuple(walls), tuple(openings), door_leaf, keepout)
+    # Lounge furniture, simplified to boxes: a 3-seat sofa (2.0 × 0.9 × 0.85 m) on the south wall
+    # with a coffee table (1.1 × 0.6 × 0.45 m) in front, a second sofa on the east wall and an
+    # armchair (0.8 × 0.8 × 0.9 m); typical upholstered-furniture sizes.
+    x0 = lounge.xmin
+    furniture = (
+        WallBox("lounge_sofa_0", (x0 + 3.0, 0.47, 0.425), (1.0, 0.45, 0.425)),
+        WallBox("lounge_coffee_table_0", (x0 + 3.0, 1.75, 0.225), (0.55, 0.3, 0.225)),
+        WallBox("lounge_sofa_1", (lounge.xmax - 0.47, 4.5, 0.425), (0.45, 1.0, 0.425)),
+        WallBox("lounge_armchair_0", (x0 + 1.0, 2.0, 0.45), (0.4, 0.4, 0.45)),
+    )
+    return Room(
+        room, corridor, lounge, tuple(walls), tuple(openings), door_leaf, keepout, furniture
+    )

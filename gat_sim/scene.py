@@ -621,7 +621,7 @@ class Scene:
         rects = [r.shrunk(clearance_m) for r in regions[region]]
         areas = np.array([r.area_m2 for r in rects])
         obstacles = _Obstacles(
-            [self.room.door_leaf.footprint("door")] + [_obb_footprint(o) for o in self.objects],
+            [*self.room.fixed_obstacles()] + [_obb_footprint(o) for o in self.objects],
             clearance_m,
         )
         rng = np.random.default_rng([seed, 99])
@@ -979,9 +979,9 @@ def sample_scene(
     )
     events = _sample_events(room, seed, objects, n_events, episode_s)
 
-    # Bystanders, avoiding the true objects and the door leaf.
+    # Bystanders, avoiding the true objects, the door leaf and the lounge furniture.
     by_rng = _rng(seed, "bystanders")
-    obstacles = [room.door_leaf.footprint("door")] + [_obb_footprint(o) for o in objects]
+    obstacles = [*room.fixed_obstacles()] + [_obb_footprint(o) for o in objects]
     bystanders = tuple(_sample_bystander(k, room, obstacles, by_rng) for k in range(n_bystanders))
 
     scene = Scene(

@@ -9,6 +9,7 @@ from gat_sim.paths import MJCF_DIR, mjcf_path
 from gat_sim.robot import (
     ACTUATORS,
     CAMERAS,
+    HOME_ARM,
     JOINTS,
     LIDAR,
     LIMITS,
@@ -281,3 +282,17 @@ def test_the_base_stops_at_a_wall_without_warnings():
     assert 0.6 < d.qpos[0] < 0.66  # chassis radius 0.30 against the wall face at 0.95
     assert abs(d.qvel[0]) < 1e-2 and d.ncon > 0
     assert all(w.number == 0 for w in d.warning)
+
+
+def test_limits_are_read_only_data_ordered_like_the_arm_joints():
+    np.testing.assert_allclose(LIMITS.arm_array("velocity"), [0.15, 1.0, 1.5])
+    with pytest.raises(TypeError):
+        LIMITS.arm_velocity["lift_joint"] = 9.0  # type: ignore[index]
+    with pytest.raises(UnknownNameError, match="valid: velocity, accel, jerk"):
+        LIMITS.arm_array("snap")
+
+
+def test_the_home_keyframe_matches_the_stowed_arm_constant(model):
+    key = model.key("home")
+    np.testing.assert_allclose(key.qpos[3:], list(HOME_ARM.values()))
+    np.testing.assert_allclose(key.ctrl[3:], list(HOME_ARM.values()))

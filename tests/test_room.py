@@ -53,3 +53,12 @@ def test_the_room_alone_compiles_with_named_static_geoms(room):
     glass = [n for n in names if n.endswith("/glass")]
     assert len(glass) == 5
     assert np.all(model.geom_contype[[model.geom(n).id for n in glass]] == 0)
+
+
+def test_the_lounge_furniture_is_an_obstacle_inside_the_lounge(room):
+    assert len(room.furniture) == 4
+    for piece in room.furniture:
+        x, y, _ = piece.center
+        assert room.lounge.contains(x, y)
+        assert any(f.name == piece.name and f.source == "furniture" for f in room.footprints())
+    assert {f.source for f in room.fixed_obstacles()} == {"door", "furniture"}
