@@ -4,12 +4,14 @@
 
 - **Objects**: 10-16 by default (uniform), at least one of each category when there are five or
   more, the rest drawn with :data:`CATEGORY_WEIGHTS`; variants uniform; poses uniform in the
-  training room with a uniform yaw, except racks, which stand with their back against a wall half
-  of the time. Placement is collision-free *with robot clearance*: the footprint rectangles of
-  any two objects are at least :data:`CLEARANCE_M` apart (the robot's footprint diameter plus a
-  margin), and free-standing objects keep that distance from the walls, so the robot's base can
-  stand on every free side of every object and pass between any two. Racks against a wall keep
-  it on their front and sides. Objects also stay out of the keep-out zone in front of the door,
+  training room with a uniform yaw, or, with a per-category probability
+  (:data:`AGAINST_WALL_PROBABILITY`: racks mostly, chairs and devices sometimes), with the back
+  against a wall and the front facing into the room. Placement is collision-free *with robot
+  clearance*: the footprint rectangles of any two objects are at least :data:`CLEARANCE_M` apart
+  (the robot's footprint diameter plus a margin), and free-standing objects keep that distance
+  from the walls, so the robot's base can stand on every free side of every object and pass
+  between any two. Objects against a wall keep it on their front and sides. A layout that gets
+  stuck is restarted from a fresh sub-stream (:data:`MAX_LAYOUTS`). Objects also stay out of the keep-out zone in front of the door,
   where the robot starts. Each object gets ``MAX_ATTEMPTS_PER_OBJECT`` tries, then
   :class:`~gat_sim.errors.SamplingError`.
 - **Usage history**: per object a true Poisson rate (category mean × log-normal factor, σ = 0.5)

@@ -312,7 +312,7 @@ def test_patrol_waypoints_lie_in_the_public_area_clear_of_walls_and_objects(scen
     with pytest.raises(UnknownNameError, match="valid: patrol, training_room, walkable"):
         s.sample_free_points(3, seed=0, region="garden")
     with pytest.raises(SamplingError, match="found only"):
-        s.sample_free_points(40, seed=0, min_spacing_m=3.0)
+        s.sample_free_points(15, seed=0, min_spacing_m=4.0)
 
 
 def test_the_dynamic_state_moves_people_along_their_loops_and_objects_after_events():
