@@ -68,8 +68,13 @@ from gat_sim.surfaces import SemanticSurface
 __all__ = [
     "CATEGORY_WEIGHTS",
     "CLEARANCE_M",
+    "MAX_OBJECTS",
+    "PERSON_HEIGHT_M",
+    "PERSON_RADIUS_M",
+    "ROBOT_START",
     "Bystander",
     "MoveEvent",
+    "PointRegion",
     "PriorMap",
     "Scene",
     "apply_object_pose",
@@ -98,7 +103,7 @@ AGAINST_WALL_PROBABILITY: dict[Category, float] = {
 }
 WALL_GAP_M = 0.02  # gap between a wall and the back of an object standing against it [m]
 DEFAULT_N_OBJECTS = (10, 16)
-MAX_OBJECTS = 24
+MAX_OBJECTS = 20  # 20 placed for every seed tried (0-19); 24 failed for 1 seed in 4
 #: Relative frequency of categories beyond the first of each (assumption: chairs dominate).
 CATEGORY_WEIGHTS: dict[Category, float] = {
     Category.CHAIR: 0.4,
@@ -931,7 +936,7 @@ def sample_scene(
 
     Args:
         seed: Non-negative integer seed.
-        n_objects: Number of true objects (1-24); default uniform in 10-16.
+        n_objects: Number of true objects (1-20); default uniform in 10-16.
         n_bystanders: People walking around (0-8).
         prior_moved: Objects whose prior pose is wrong (≤ n_objects - prior_added).
         prior_added: True objects missing from the prior (≤ n_objects).

@@ -36,7 +36,7 @@ def test_scene_passes_the_prior_and_event_options_through(tmp_path):
 
 def test_too_many_objects_is_a_clear_error(capsys):
     assert main(["scene", "--seed", "0", "--objects", "99"]) == 2
-    assert "n_objects must be an integer in [1, 24], got 99" in capsys.readouterr().err
+    assert "n_objects must be an integer in [1, 20], got 99" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("bad", [["--seed", "abc"], ["--seed", "-1"], []])

@@ -257,7 +257,7 @@ def test_the_json_carries_the_fields_of_the_issue(scenes):
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"n_objects": 0}, r"n_objects must be an integer in \[1, 24\], got 0"),
+        ({"n_objects": 0}, r"n_objects must be an integer in \[1, 20\], got 0"),
         ({"n_objects": 30}, "got 30"),
         ({"n_objects": 2.5}, "got 2.5"),
         ({"n_bystanders": -1}, "n_bystanders"),
@@ -277,7 +277,7 @@ def test_placement_gives_up_with_a_sampling_error_after_capped_attempts(monkeypa
     monkeypatch.setattr(scene_mod, "MAX_ATTEMPTS_PER_OBJECT", 1)
     monkeypatch.setattr(scene_mod, "MAX_LAYOUTS", 2)
     with pytest.raises(SamplingError, match="no layout found in 2 tries"):
-        sample_scene(0, n_objects=24)
+        sample_scene(0, n_objects=20)
 
 
 def test_the_cameras_render_rgb_and_depth_in_a_sampled_scene(scenes):
