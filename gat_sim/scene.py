@@ -789,6 +789,7 @@ class Scene:
             "bystanders": [b.to_json() for b in self.bystanders],
             "prior": self.prior.to_json(),
             "events": [e.to_json() for e in self.events],
+            "footprints": [f.to_json() for f in self.footprints()],
         }
 
     def describe(self) -> str:

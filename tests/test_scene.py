@@ -333,3 +333,21 @@ def test_the_dynamic_state_moves_people_along_their_loops_and_objects_after_even
     )
     with pytest.raises(ModelError, match="not compiled from this scene"):
         sample_scene(9).mocap_ids(model)
+
+
+def test_the_robot_collides_with_objects_while_objects_touch_nothing_else(scenes):
+    s = scenes[2]
+    model = s.compile()
+    data = mujoco.MjData(model)
+    reset_data(model, data)
+    index = RobotIndex.from_model(model)
+    target = s.objects[0]
+    data.qpos[index.base_qpos_adr[:2]] = (target.pose.x, target.pose.y)
+    mujoco.mj_forward(model, data)
+    robot = set(index.robot_geom_ids.tolist())
+    pairs = [(int(c.geom1), int(c.geom2)) for c in data.contact[: data.ncon]]
+    assert pairs, "the base standing inside an object must touch it"
+    for g1, g2 in pairs:
+        assert (g1 in robot) != (g2 in robot), "every contact is robot vs world"
+        other = model.geom(g2 if g1 in robot else g1).name
+        assert other.startswith(target.id + "/"), other
