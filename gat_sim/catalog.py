@@ -422,7 +422,9 @@ def _chair(variant: str) -> tuple[list[Part], list[SurfaceDecl]]:
         )
     )
     surfaces = [
-        _top("seat", (0.0, 0.0, seat_top), half, half),
+        # The seat in front of the back rest (the back stands on the seat's rear strip, which is
+        # covered and cannot be irradiated).
+        _top("seat", (back_t / 2, 0.0, seat_top), half - back_t / 2, half),
         # Front face of the back rest; u along y, v = normal × u = up.
         SurfaceDecl(
             "back",

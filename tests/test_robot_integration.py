@@ -88,13 +88,9 @@ def test_the_three_robot_cameras_render(robot_world):
     assert np.nanmin(depth) == pytest.approx(STANDOFF_M, abs=0.05)
 
 
-def test_every_surface_of_a_sampled_scene_reaches_its_dwell_dose_except_where_covered():
-    """The lamp on each surface's normal at 0.3 m for the analytic dwell, in a sampled scene.
-
-    Every patch reaches Φ_target, except the rear row of each chair seat, which the world's
-    catalog puts under the chair back (the back stands on the seat): those are shadowed by the
-    back, as they would be physically. The check pins that exception down to exactly the patches
-    inside the back's footprint.
+def test_every_surface_of_a_sampled_scene_reaches_its_dwell_dose():
+    """The lamp on each surface's normal at 0.3 m for the analytic dwell, in a sampled scene:
+    every patch of every surface reaches Φ_target (no semantic surface lies under another part).
     """
     from gat_sim.dose import DoseConfig, analytic_dwell, lamp_pose_along_normal
     from gat_sim.scene import reset_data, sample_scene
@@ -115,12 +111,4 @@ def test_every_surface_of_a_sampled_scene_reaches_its_dwell_dose_except_where_co
     reached = dose.dose_mj_per_cm2 >= 25.0 * (1 - 1e-9)
     for i, surface in enumerate(surfaces):
         short = ~reached & (patches.surface_index == i)
-        if surface.part != "seat" or not short.any():
-            assert not short.any(), surface.id
-            continue
-        back = model.geom(f"{surface.object_id}/back").id
-        half = model.geom_size[back]
-        local = (patches.centers_m[short] - data.geom_xpos[back]) @ data.geom_xmat[back].reshape(
-            3, 3
-        )
-        assert np.all(np.abs(local) <= half + 0.005 + 1e-9), surface.id
+        assert not short.any(), surface.id
