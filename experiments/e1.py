@@ -61,13 +61,19 @@ REFERENCE_KICKS_PER_NODE = 64
 def patrol_instance(n_waypoints: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """N reachable waypoints in the public area and their geodesic distance matrix.
 
-    Returns:
-        ``(waypoints_xy (N, 2) [m], distance_m (N, N) [m])``, seeded.
-    """
-    from gat_sim.patrol import patrol_distance_matrix, sample_patrol_waypoints
+    The waypoints are those of ``gat_sim/Patrol-v0`` for the same seed and count
+    (:func:`gat_sim.patrol.sample_patrol_waypoints` on the default venue).
 
-    waypoints = sample_patrol_waypoints(n_waypoints, seed=seed)
-    return waypoints, patrol_distance_matrix(waypoints)
+    Returns:
+        ``(waypoints_xy (N, 2) [m], distance_m (N, N) [m])``.
+    """
+    from gat_sim.patrol import patrol_distance_matrix, patrol_grid, sample_patrol_waypoints
+    from gat_sim.room import default_room
+
+    room = default_room()
+    grid = patrol_grid(room)
+    waypoints = sample_patrol_waypoints(room, n_waypoints, seed, grid)
+    return waypoints, patrol_distance_matrix(grid, waypoints)
 
 
 def _problem(waypoints: np.ndarray, dist: np.ndarray) -> PlanningProblem:
