@@ -51,10 +51,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     module.add_arguments(command_parser)
     command_index = argv.index(known.command)
     args = command_parser.parse_args(argv[command_index + 1 :])
-    logging.basicConfig(
-        level=logging.DEBUG if (args.verbose or known.verbose) else logging.INFO,
-        format="%(levelname)s %(name)s: %(message)s",
-    )
+    # Third-party libraries log at WARNING and above; the project's own packages at INFO.
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    for package in ("gat_sim", "planners", "envs", "experiments"):
+        logging.getLogger(package).setLevel(
+            logging.DEBUG if (args.verbose or known.verbose) else logging.INFO
+        )
     try:
         return int(module.run(args))
     except GatSimError as err:
