@@ -4,12 +4,14 @@
 
 - **Objects**: 10-16 by default (uniform), at least one of each category when there are five or
   more, the rest drawn with :data:`CATEGORY_WEIGHTS`; variants uniform; poses uniform in the
-  training room with a uniform yaw, except racks, which stand with their back against a wall half
-  of the time. Placement is collision-free *with robot clearance*: the footprint rectangles of
-  any two objects are at least :data:`CLEARANCE_M` apart (the robot's footprint diameter plus a
-  margin), and free-standing objects keep that distance from the walls, so the robot's base can
-  stand on every free side of every object and pass between any two. Racks against a wall keep
-  it on their front and sides. Objects also stay out of the keep-out zone in front of the door,
+  training room with a uniform yaw, or, with a per-category probability
+  (:data:`AGAINST_WALL_PROBABILITY`: racks mostly, chairs and devices sometimes), with the back
+  against a wall and the front facing into the room. Placement is collision-free *with robot
+  clearance*: the footprint rectangles of any two objects are at least :data:`CLEARANCE_M` apart
+  (the robot's footprint diameter plus a margin), and free-standing objects keep that distance
+  from the walls, so the robot's base can stand on every free side of every object and pass
+  between any two. Objects against a wall keep it on their front and sides. A layout that gets
+  stuck is restarted from a fresh sub-stream (:data:`MAX_LAYOUTS`). Objects also stay out of the keep-out zone in front of the door,
   where the robot starts. Each object gets ``MAX_ATTEMPTS_PER_OBJECT`` tries, then
   :class:`~gat_sim.errors.SamplingError`.
 - **Usage history**: per object a true Poisson rate (category mean × log-normal factor, σ = 0.5)
@@ -44,6 +46,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from typing import Any, Literal
 
 import mujoco
 import numpy as np
@@ -56,7 +59,7 @@ from gat_sim.catalog import (
     UsageHistory,
     make_geometry,
 )
-from gat_sim.errors import InvalidArgumentError, SamplingError, UnknownNameError
+from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, UnknownNameError
 from gat_sim.footprints import Footprint, FootprintKind, Pose2D, Rect, obb_gap_ok, obb_overlap
 from gat_sim.robot import CAMERAS, HOME_ARM, LIDAR, LIMITS, robot_xml_path
 from gat_sim.room import Room, default_room
@@ -65,8 +68,13 @@ from gat_sim.surfaces import SemanticSurface
 __all__ = [
     "CATEGORY_WEIGHTS",
     "CLEARANCE_M",
+    "MAX_OBJECTS",
+    "PERSON_HEIGHT_M",
+    "PERSON_RADIUS_M",
+    "ROBOT_START",
     "Bystander",
     "MoveEvent",
+    "PointRegion",
     "PriorMap",
     "Scene",
     "apply_object_pose",
@@ -80,6 +88,8 @@ log = logging.getLogger(__name__)
 #: the robot's footprint diameter (2 × 0.30 m) plus 0.14 m margin.
 CLEARANCE_M = 2 * LIMITS.footprint_radius_m + 0.14
 MAX_ATTEMPTS_PER_OBJECT = 200
+#: Objects tried per move event before giving up.
+MAX_EVENT_CANDIDATES = 8
 #: Whole layouts tried (each from a fresh sub-stream) before giving up.
 MAX_LAYOUTS = 20
 #: Probability that an object stands with its back against a wall (assumption: racks mostly do,
@@ -93,7 +103,7 @@ AGAINST_WALL_PROBABILITY: dict[Category, float] = {
 }
 WALL_GAP_M = 0.02  # gap between a wall and the back of an object standing against it [m]
 DEFAULT_N_OBJECTS = (10, 16)
-MAX_OBJECTS = 24
+MAX_OBJECTS = 20  # 20 placed for every seed tried (0-19); 24 failed for 1 seed in 4
 #: Relative frequency of categories beyond the first of each (assumption: chairs dominate).
 CATEGORY_WEIGHTS: dict[Category, float] = {
     Category.CHAIR: 0.4,
@@ -122,6 +132,7 @@ _PLACE_ORDER = (
 ROBOT_START = Pose2D(9.0, 7.2, -math.pi / 2)
 PERSON_RADIUS_M = 0.18
 PERSON_HEIGHT_M = 1.68
+PointRegion = Literal["patrol", "training_room", "walkable"]
 _STREAMS = {"objects": 0, "usage": 1, "bystanders": 2, "prior": 3, "events": 4}
 
 
@@ -407,23 +418,51 @@ def _route(room: Room, a: tuple[float, float], b: tuple[float, float]) -> list[t
     return there if ra == "room" else list(reversed(there))
 
 
+class _Obstacles:
+    """Rectangles grown by a margin, tested against many points at once (numpy)."""
+
+    def __init__(self, footprints: Sequence[Footprint], margin: float) -> None:
+        self.center = np.array([f.center_xy for f in footprints], dtype=float).reshape(-1, 2)
+        self.half = np.array([f.half_xy for f in footprints], dtype=float).reshape(-1, 2) + margin
+        yaw = np.array([f.yaw for f in footprints], dtype=float)
+        self.cos, self.sin = np.cos(yaw), np.sin(yaw)
+
+    def hit(self, points: np.ndarray) -> bool:
+        """Whether any of ``points`` (shape (n, 2)) is inside any grown rectangle."""
+        d = points[:, None, :] - self.center[None, :, :]
+        lx = self.cos * d[..., 0] + self.sin * d[..., 1]
+        ly = -self.sin * d[..., 0] + self.cos * d[..., 1]
+        return bool(np.any((np.abs(lx) <= self.half[:, 0]) & (np.abs(ly) <= self.half[:, 1])))
+
+
+def _walkable(room: Room, points: np.ndarray) -> bool:
+    """Whether every point lies in some walkable rectangle."""
+    inside = np.zeros(len(points), dtype=bool)
+    for r in room.walkable:
+        inside |= (
+            (points[:, 0] >= r.xmin)
+            & (points[:, 0] <= r.xmax)
+            & (points[:, 1] >= r.ymin)
+            & (points[:, 1] <= r.ymax)
+        )
+    return bool(inside.all())
+
+
 def _segment_clear(
-    room: Room, obstacles: Sequence[Footprint], a: tuple[float, float], b: tuple[float, float]
+    room: Room, obstacles: _Obstacles, a: tuple[float, float], b: tuple[float, float]
 ) -> bool:
+    """Whether a person can walk the straight segment a-b (checked every 5 cm)."""
     n = max(2, int(math.dist(a, b) / 0.05) + 1)
-    for t in np.linspace(0.0, 1.0, n):
-        x, y = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
-        if not room.is_walkable(x, y, 0.0):
-            return False
-        if any(f.contains(x, y, PERSON_RADIUS_M + 0.05) for f in obstacles):
-            return False
-    return True
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    points = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
+    return _walkable(room, points) and not obstacles.hit(points)
 
 
 def _sample_bystander(
     k: int, room: Room, obstacles: Sequence[Footprint], rng: np.random.Generator
 ) -> Bystander:
     regions = (room.training_room, room.corridor, room.lounge)
+    grown = _Obstacles(obstacles, PERSON_RADIUS_M + 0.05)
     areas = np.array([r.area_m2 for r in regions])
     for _ in range(50):
         n_corners = int(rng.integers(3, 6))
@@ -447,7 +486,7 @@ def _sample_bystander(
             loop.append(a)
             loop += _route(room, a, b)
         pts = loop + loop[:1]
-        if all(_segment_clear(room, obstacles, pts[i], pts[i + 1]) for i in range(len(loop))):
+        if all(_segment_clear(room, grown, pts[i], pts[i + 1]) for i in range(len(loop))):
             speed = float(rng.uniform(0.5, 1.2))
             person = Bystander(f"person_{k}", tuple(loop), speed)
             phase = float(rng.uniform(0.0, person.loop_length_m))
@@ -547,6 +586,68 @@ class Scene:
             out.extend(o.footprints())
         return tuple(out)
 
+    def sample_free_points(
+        self,
+        n: int,
+        seed: int,
+        *,
+        region: PointRegion = "patrol",
+        clearance_m: float = LIMITS.footprint_radius_m + 0.1,
+        min_spacing_m: float = 0.5,
+    ) -> np.ndarray:
+        """Seeded points where the robot's base can stand, e.g. the waypoints of patrol task E1.
+
+        Args:
+            n: Number of points (1-1000).
+            seed: Seed of the draw (independent of the scene's seed).
+            region: ``"patrol"`` (corridor and lounge, the public area of E1),
+                ``"training_room"`` or ``"walkable"`` (all three).
+            clearance_m: Minimum distance from walls, the door leaf and objects (their whole
+                footprint rectangles) [m]; default the robot's footprint radius + 0.1 m.
+            min_spacing_m: Minimum distance between points [m].
+
+        Returns:
+            Points (x, y) [m], shape (n, 2), in the order drawn.
+
+        Raises:
+            InvalidArgumentError: bad ``n``, ``region`` or distances.
+            SamplingError: not enough room for ``n`` points within 200·n attempts.
+        """
+        _check_count("n", n, 1, 1000)
+        regions = {
+            "patrol": self.room.patrol_area,
+            "training_room": (self.room.training_room,),
+            "walkable": (self.room.training_room, self.room.corridor, self.room.lounge),
+        }
+        if region not in regions:
+            raise UnknownNameError("point region", region, list(regions))
+        if not (clearance_m >= 0 and min_spacing_m >= 0):
+            raise InvalidArgumentError(
+                f"clearance_m and min_spacing_m must be >= 0 m, got {clearance_m}, {min_spacing_m}"
+            )
+        rects = [r.shrunk(clearance_m) for r in regions[region]]
+        areas = np.array([r.area_m2 for r in rects])
+        obstacles = _Obstacles(
+            [*self.room.fixed_obstacles()] + [_obb_footprint(o) for o in self.objects],
+            clearance_m,
+        )
+        rng = np.random.default_rng([seed, 99])
+        points: list[tuple[float, float]] = []
+        for _ in range(200 * n):
+            r = rects[int(rng.choice(len(rects), p=areas / areas.sum()))]
+            p = (float(rng.uniform(r.xmin, r.xmax)), float(rng.uniform(r.ymin, r.ymax)))
+            if obstacles.hit(np.array([p])):
+                continue
+            if any(math.dist(p, q) < min_spacing_m for q in points):
+                continue
+            points.append(p)
+            if len(points) == n:
+                return np.array(points)
+        raise SamplingError(
+            f"found only {len(points)} of {n} points in {region!r} with spacing "
+            f"{min_spacing_m} m after {200 * n} attempts"
+        )
+
     # ---- MuJoCo ------------------------------------------------------------------------------
 
     def build_spec(self) -> mujoco.MjSpec:
@@ -625,6 +726,41 @@ class Scene:
         key.ctrl = [0.0, 0.0, 0.0, *HOME_ARM.values()]
         return spec
 
+    def mocap_ids(self, model: mujoco.MjModel) -> dict[str, int]:
+        """Mocap index (into ``data.mocap_pos``) of every object and person, by id.
+
+        Raises:
+            ModelError: the model was not compiled from this scene.
+        """
+        out = {}
+        for name in [o.id for o in self.objects] + [p.id for p in self.bystanders]:
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+            if body < 0 or model.body_mocapid[body] < 0:
+                raise ModelError(f"model has no mocap body {name!r}: not compiled from this scene")
+            out[name] = int(model.body_mocapid[body])
+        return out
+
+    def set_dynamic_state(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        t_s: float,
+        mocap_ids: dict[str, int] | None = None,
+    ) -> None:
+        """Put every object (after the events up to ``t_s``) and every person (on their loop at
+        ``t_s``) where they are at time ``t_s`` [s]. Pass ``mocap_ids`` (from :meth:`mocap_ids`)
+        in loops to skip the name look-ups. Takes effect at the next step or forward."""
+        ids = self.mocap_ids(model) if mocap_ids is None else mocap_ids
+        for o in self.objects_at(t_s):
+            m = ids[o.id]
+            data.mocap_pos[m] = (o.pose.x, o.pose.y, 0.0)
+            data.mocap_quat[m] = (math.cos(o.pose.yaw / 2), 0.0, 0.0, math.sin(o.pose.yaw / 2))
+        for p in self.bystanders:
+            x, y, heading = p.position_at(t_s)
+            m = ids[p.id]
+            data.mocap_pos[m] = (x, y, 0.0)
+            data.mocap_quat[m] = (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
+
     def compile(self) -> mujoco.MjModel:
         """Compile :meth:`build_spec` into an ``MjModel``."""
         return self.build_spec().compile()
@@ -635,7 +771,7 @@ class Scene:
         spec.compile()
         return spec.to_xml()
 
-    def to_json(self) -> dict[str, object]:
+    def to_json(self) -> dict[str, Any]:
         """The scene description (objects, surfaces, usage, robot, room, people, prior, events)."""
         return {
             "format": "gat_sim.scene/1",
@@ -653,6 +789,7 @@ class Scene:
             "bystanders": [b.to_json() for b in self.bystanders],
             "prior": self.prior.to_json(),
             "events": [e.to_json() for e in self.events],
+            "footprints": [f.to_json() for f in self.footprints()],
         }
 
     def describe(self) -> str:
@@ -701,6 +838,89 @@ def _check_count(name: str, value: int, lo: int, hi: int) -> None:
         raise InvalidArgumentError(f"{name} must be an integer in [{lo}, {hi}], got {value!r}")
 
 
+def _sample_prior(
+    room: Room,
+    seed: int,
+    objects: Sequence[ObjectInstance],
+    ids: _Ids,
+    n_moved: int,
+    n_added: int,
+    n_removed: int,
+    history_days: int,
+) -> PriorMap:
+    """The prior map: a self-consistent belief (clearance rules hold among its own objects).
+
+    Its outdated poses and removed objects need clearance only from the other prior objects: in
+    the real room their places may since have been taken by the added objects.
+    """
+    rng = _rng(seed, "prior")
+    order = [o.id for o in objects]
+    picked = [int(i) for i in rng.permutation(len(order))]
+    added = sorted(order[i] for i in picked[:n_added])
+    moved = sorted(order[i] for i in picked[n_added : n_added + n_moved])
+    truth = {o.id: o for o in objects}
+    cats = list(Category)
+    weights = np.array([CATEGORY_WEIGHTS[c] for c in cats])
+    ghosts: list[ObjectInstance] = []
+    for _ in range(n_removed):
+        cat = cats[int(rng.choice(len(cats), p=weights / weights.sum()))]
+        geom = make_geometry(cat, VARIANTS[cat][int(rng.integers(len(VARIANTS[cat])))])
+        ghost_pose = Pose2D(0.0, 0.0)  # placed below
+        ghosts.append(
+            ObjectInstance(ids.next(cat), geom, ghost_pose, _usage(cat, rng, history_days))
+        )
+    to_place = [truth[oid] for oid in moved] + ghosts
+    last: SamplingError | None = None
+    for attempt in range(MAX_LAYOUTS):
+        placer = _Placer(room, np.random.default_rng([seed, _STREAMS["prior"], 1, attempt]))
+        for o in objects:
+            if o.id not in added and o.id not in moved:
+                placer.add(o.id, o.geometry, o.pose)
+        try:
+            placed = [o.moved_to(placer.place(o.id, o.geometry)) for o in to_place]
+        except SamplingError as err:
+            last = err
+            continue
+        kept = [o for o in objects if o.id not in added and o.id not in moved]
+        return PriorMap(
+            objects=tuple(sorted(kept + placed, key=lambda o: o.id)),
+            moved=tuple(moved),
+            added=tuple(added),
+            removed=tuple(sorted(o.id for o in ghosts)),
+        )
+    raise SamplingError(f"no prior map found in {MAX_LAYOUTS} tries; last failure: {last}")
+
+
+def _sample_events(
+    room: Room, seed: int, objects: Sequence[ObjectInstance], n_events: int, episode_s: float
+) -> tuple[MoveEvent, ...]:
+    """Objects moving at seeded times; each new pose keeps clearance from the state then."""
+    rng = _rng(seed, "events")
+    order = [o.id for o in objects]
+    placer = _Placer(room, rng)
+    current = {o.id: o for o in objects}
+    for o in objects:
+        placer.add(o.id, o.geometry, o.pose)
+    events: list[MoveEvent] = []
+    for t in sorted(float(v) for v in rng.uniform(0.0, episode_s, size=n_events)):
+        # If the drawn object finds no free pose, another one moves instead (capped).
+        for _ in range(MAX_EVENT_CANDIDATES):
+            oid = order[int(rng.integers(len(order)))]
+            o = current[oid]
+            try:
+                new_pose = placer.place(oid, o.geometry, ignore=oid)
+            except SamplingError:
+                continue
+            events.append(MoveEvent(t, oid, o.pose, new_pose))
+            current[oid] = o.moved_to(new_pose)
+            break
+        else:
+            raise SamplingError(
+                f"no object could move at t = {t:.1f} s after {MAX_EVENT_CANDIDATES} candidates"
+            )
+    return tuple(events)
+
+
 def sample_scene(
     seed: int,
     *,
@@ -717,7 +937,7 @@ def sample_scene(
 
     Args:
         seed: Non-negative integer seed.
-        n_objects: Number of true objects (1-24); default uniform in 10-16.
+        n_objects: Number of true objects (1-20); default uniform in 10-16.
         n_bystanders: People walking around (0-8).
         prior_moved: Objects whose prior pose is wrong (≤ n_objects - prior_added).
         prior_added: True objects missing from the prior (≤ n_objects).
@@ -754,7 +974,7 @@ def sample_scene(
     for cat in _draw_categories(n, rng):
         geom = make_geometry(cat, VARIANTS[cat][int(rng.integers(len(VARIANTS[cat])))])
         kinds.append((ids.next(cat), geom))
-    placer, poses = _layout(room, seed, kinds)
+    _, poses = _layout(room, seed, kinds)
     usage_rng = _rng(seed, "usage")
     objects = [
         ObjectInstance(oid, geom, poses[oid], _usage(geom.category, usage_rng, history_days))
@@ -762,56 +982,14 @@ def sample_scene(
     ]
     objects.sort(key=lambda o: o.id)
 
-    # Prior map.
-    prior_rng = _rng(seed, "prior")
-    placer.rng = prior_rng
-    order = [o.id for o in objects]
-    picked = list(prior_rng.permutation(len(order)))
-    added = sorted(order[int(i)] for i in picked[:prior_added])
-    moved = sorted(order[int(i)] for i in picked[prior_added : prior_added + prior_moved])
-    prior_objs = {o.id: o for o in objects if o.id not in added}
-    for oid in moved:
-        o = prior_objs[oid]
-        # The prior pose must be free of the true objects too, so the belief is self-consistent.
-        prior_placer = _Placer(room, prior_rng)
-        for other in objects:
-            if other.id != oid:
-                prior_placer.add(other.id, other.geometry, other.pose)
-        prior_objs[oid] = o.moved_to(prior_placer.place(oid, o.geometry))
-    removed = []
-    for _ in range(prior_removed):
-        cats = list(Category)
-        w = np.array([CATEGORY_WEIGHTS[c] for c in cats])
-        cat = cats[int(prior_rng.choice(len(cats), p=w / w.sum()))]
-        geom = make_geometry(cat, VARIANTS[cat][int(prior_rng.integers(len(VARIANTS[cat])))])
-        oid = ids.next(cat)
-        pose = placer.place(oid, geom)
-        prior_objs[oid] = ObjectInstance(oid, geom, pose, _usage(cat, prior_rng, history_days))
-        removed.append(oid)
-    prior = PriorMap(
-        objects=tuple(sorted(prior_objs.values(), key=lambda o: o.id)),
-        moved=tuple(moved),
-        added=tuple(added),
-        removed=tuple(sorted(removed)),
+    prior = _sample_prior(
+        room, seed, objects, ids, prior_moved, prior_added, prior_removed, history_days
     )
+    events = _sample_events(room, seed, objects, n_events, episode_s)
 
-    # Event schedule.
-    ev_rng = _rng(seed, "events")
-    events: list[MoveEvent] = []
-    state_placer = _Placer(room, ev_rng)
-    current = {o.id: o for o in objects}
-    for o in objects:
-        state_placer.add(o.id, o.geometry, o.pose)
-    for t in sorted(float(v) for v in ev_rng.uniform(0.0, episode_s, size=n_events)):
-        oid = order[int(ev_rng.integers(len(order)))]
-        o = current[oid]
-        new_pose = state_placer.place(oid, o.geometry, ignore=oid)
-        events.append(MoveEvent(t, oid, o.pose, new_pose))
-        current[oid] = o.moved_to(new_pose)
-
-    # Bystanders, avoiding the true objects and the door leaf.
+    # Bystanders, avoiding the true objects, the door leaf and the lounge furniture.
     by_rng = _rng(seed, "bystanders")
-    obstacles = [room.door_leaf.footprint("door")] + [_obb_footprint(o) for o in objects]
+    obstacles = [*room.fixed_obstacles()] + [_obb_footprint(o) for o in objects]
     bystanders = tuple(_sample_bystander(k, room, obstacles, by_rng) for k in range(n_bystanders))
 
     scene = Scene(
@@ -821,7 +999,7 @@ def sample_scene(
         robot_start=ROBOT_START,
         bystanders=bystanders,
         prior=prior,
-        events=tuple(events),
+        events=events,
         history_days=history_days,
     )
     log.debug("sampled scene seed %d with %d objects", seed, len(objects))
