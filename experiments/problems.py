@@ -14,13 +14,15 @@
   the planner's by the choice of side.
 - **G**: ``gat_sim.navigation.distance_matrix`` between the start and the approach poses
   (geodesic: lengths of the smoothed A* paths the executor drives).
-- **Dwell**: the dose model's analytic dwell (``gat_sim.dwell``), Φ_target of the pathogen preset
-  (``gat_sim.pathogens``), the lamp at the executor's stand-off on the normal, over the best grid
-  of 1×1 to 3×3 viewpoints (the sweep planner's range, ``gat_sim.sweep.SweepConfig.max_grid``),
-  the grid with the least dwell plus arm-move time; the dwell of a surface is the total over its
-  viewpoints.
-- **Arm time**: ``MOVE_ESTIMATE_S`` per arm move (the sweep planner's own ranking estimate,
-  ``SweepConfig.move_estimate_s``), one move to each viewpoint and one back to the stowed pose.
+- **Dwell**: the dose model's analytic dwell (``gat_sim.dwell``) for Φ_target of the pathogen
+  preset (``gat_sim.pathogens``), over the sweep planner's stand-offs and viewpoint grids, the
+  candidate it would rank first (:func:`surface_dwell_s`); the dwell of a surface is the total
+  over its viewpoints, with the sweep's dwell margin. The executor plans the sweep exactly (IK,
+  collisions) and may fall back on a lower-ranked candidate; its ``SweepPlan.planned_time_s`` is
+  then the exact time, which this plain-data adapter does not compute (it needs the MuJoCo
+  model).
+- **Arm time**: the sweep planner's move estimate (``SweepConfig.move_estimate_s``) per move:
+  one to each viewpoint and one back to the stowed pose.
 - **Speed**: half the base's speed limit (``gat_sim.robot.LIMITS.base_speed_mps``): the
   trajectories are jerk-limited and stop at every target, so the mean speed over a leg of a few
   metres is well below the peak (an assumption, not a measurement).
@@ -42,32 +44,37 @@ from gat_sim.surfaces import SemanticSurface
 from planners.interaction import GroundingObject, ground_instruction
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
-__all__ = ["MOVE_ESTIMATE_S", "problem_from_scene", "surface_dwell_s"]
+__all__ = ["problem_from_scene", "surface_dwell_s"]
 
 log = logging.getLogger(__name__)
 
-#: Time of one arm move in [s]: the sweep planner's ranking estimate (SweepConfig.move_estimate_s).
-MOVE_ESTIMATE_S = 3.0
-#: Largest viewpoint grid per surface axis (SweepConfig.max_grid).
-MAX_VIEWPOINT_GRID = 3
 #: Mean travel speed as a fraction of the base's speed limit (see the module docstring).
 MEAN_SPEED_FRACTION = 0.5
 
 
-def surface_dwell_s(
-    surface: SemanticSurface, target_mj_per_cm2: float, standoff_m: float
-) -> tuple[float, int]:
-    """(Total dwell [s], number of viewpoints) of the best 1×1..3×3 viewpoint grid."""
-    from gat_sim.dwell import analytic_dwell, viewpoints_over_surface
+def surface_dwell_s(surface: SemanticSurface, target_mj_per_cm2: float) -> tuple[float, int]:
+    """(Total dwell [s], number of viewpoints) of a surface, as the sweep planner ranks them.
 
-    best = (math.inf, 1)
-    for cu in range(1, MAX_VIEWPOINT_GRID + 1):
-        for cv in range(1, MAX_VIEWPOINT_GRID + 1):
-            vps = viewpoints_over_surface(surface, standoff_m, cu, cv)
-            total = analytic_dwell(surface, target_mj_per_cm2, viewpoints=vps).total_s
-            if total + (cu * cv) * MOVE_ESTIMATE_S < best[0] + best[1] * MOVE_ESTIMATE_S:
-                best = (total, cu * cv)
-    return best
+    Over the sweep planner's stand-offs and 1×1..max_grid² viewpoint grids
+    (``gat_sim.sweep.SweepConfig``), the candidate with the least ``n · dwell · (1 + margin) +
+    n · move_estimate`` (its ranking rule, without its IK and collision checks, which need the
+    MuJoCo model); the dwell is the executed one (analytic dwell times the dwell margin).
+    """
+    from gat_sim.dwell import analytic_dwell, viewpoints_over_surface
+    from gat_sim.sweep import SweepConfig
+
+    cfg = SweepConfig()
+    best = (math.inf, 1, math.inf)  # total dwell, viewpoints, rank
+    for standoff in cfg.standoffs_m:
+        for cu in range(1, cfg.max_grid + 1):
+            for cv in range(1, cfg.max_grid + 1):
+                vps = viewpoints_over_surface(surface, standoff, cu, cv)
+                total = analytic_dwell(surface, target_mj_per_cm2, viewpoints=vps).total_s
+                total *= 1.0 + cfg.dwell_margin
+                rank = total + cu * cv * cfg.move_estimate_s
+                if rank < best[2]:
+                    best = (total, cu * cv, rank)
+    return best[0], best[1]
 
 
 def problem_from_scene(
@@ -103,6 +110,7 @@ def problem_from_scene(
     )
     from gat_sim.pathogens import DEFAULT_PRESET, target_dose
     from gat_sim.robot import LIMITS
+    from gat_sim.sweep import SweepConfig
 
     if prior not in ("instance", "none"):
         raise InvalidArgumentError(f"prior must be 'instance' or 'none', got {prior!r}")
@@ -135,6 +143,7 @@ def problem_from_scene(
     start = scene.robot_start
     start_pose = (float(start.x), float(start.y), float(start.yaw))
     phi = target_dose(pathogen or DEFAULT_PRESET)
+    move_s = SweepConfig().move_estimate_s
     targets: list[TargetObject] = []
     for o in objects:
         surfaces = [s for s in o.surfaces() if s.id in wanted]
@@ -149,10 +158,10 @@ def problem_from_scene(
         )
         tasks = []
         for s in surfaces:
-            dwell, n_vp = surface_dwell_s(s, phi, cfg.approach_standoff_m)
+            dwell, n_vp = surface_dwell_s(s, phi)
             if not math.isfinite(dwell):
                 raise UnreachableError(f"{s.id}: the lamp cannot light it from any viewpoint grid")
-            tasks.append(SurfaceTask(s.id, dwell, (n_vp + 1) * MOVE_ESTIMATE_S))
+            tasks.append(SurfaceTask(s.id, dwell, (n_vp + 1) * move_s))
         targets.append(
             TargetObject(
                 o.id,
