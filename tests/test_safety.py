@@ -1,0 +1,62 @@
+"""Tests of gat_sim.safety: the bystander and motion interlock."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gat_sim.fsm import ExecutionFSM, Rule
+from gat_sim.safety import (
+    DEFAULT_SAFETY_RADIUS_M,
+    SafetyConfig,
+    SafetyInterlock,
+    exposure_limited_radius_m,
+    time_to_limit_s,
+)
+
+
+def test_the_interlock_turns_the_lamp_off_when_a_bystander_enters_the_radius():
+    fsm = ExecutionFSM(step=4)
+    lock = SafetyInterlock(SafetyConfig(radius_m=2.0, hysteresis_m=0.1))
+    far = lock.update((0, 0), np.array([[3.0, 0.0]]), plan_lamp_on=True, base_speed_m_s=0, fsm=fsm)
+    assert far.lamp_allowed and not far.pause and far.nearest_m == pytest.approx(3.0)
+    near = lock.update((0, 0), np.array([[1.9, 0.0]]), plan_lamp_on=True, base_speed_m_s=0, fsm=fsm)
+    assert not near.lamp_allowed and near.pause and near.entered
+    (v,) = fsm.violations
+    assert v.rule is Rule.LAMP_OFF_NEAR_BYSTANDER and v.step == 4
+    # Inside the hysteresis band the lamp stays off; no second violation for the same intrusion.
+    band = lock.update(
+        (0, 0), np.array([[2.05, 0.0]]), plan_lamp_on=True, base_speed_m_s=0, fsm=fsm
+    )
+    assert not band.lamp_allowed and len(fsm.violations) == 1
+    gone = lock.update((0, 0), np.array([[2.2, 0.0]]), plan_lamp_on=True, base_speed_m_s=0, fsm=fsm)
+    assert gone.lamp_allowed and gone.cleared and not gone.pause
+
+
+def test_no_violation_when_the_plan_had_the_lamp_off_but_execution_still_pauses():
+    fsm = ExecutionFSM()
+    lock = SafetyInterlock()
+    d = lock.update(
+        (0, 0), np.array([[0.5, 0.5], [9, 9]]), plan_lamp_on=False, base_speed_m_s=0, fsm=fsm
+    )
+    assert d.pause and not d.lamp_allowed and fsm.violations == []
+
+
+def test_the_lamp_is_off_while_the_base_moves_unless_allowed():
+    fsm = ExecutionFSM(step=2)
+    lock = SafetyInterlock()
+    none = np.zeros((0, 2))
+    for _ in range(3):
+        d = lock.update((0, 0), none, plan_lamp_on=True, base_speed_m_s=0.3, fsm=fsm)
+        assert not d.lamp_allowed and not d.pause
+    assert [v.rule for v in fsm.violations] == [Rule.LAMP_OFF_WHILE_MOVING]
+    allowed = SafetyInterlock(SafetyConfig(allow_lamp_while_moving=True))
+    assert allowed.update((0, 0), none, plan_lamp_on=True, base_speed_m_s=0.3).lamp_allowed
+
+
+def test_the_default_radius_keeps_on_axis_exposure_below_the_limit_for_over_100_s():
+    assert DEFAULT_SAFETY_RADIUS_M == 2.0
+    # 11.2 mW/cm² at 0.1 m -> 0.028 mW/cm² at 2 m -> 3 mJ/cm² in 107 s.
+    assert time_to_limit_s(2.0) == pytest.approx(3.0 / 0.028)
+    assert exposure_limited_radius_m(time_to_limit_s(2.0)) == pytest.approx(2.0)
+    assert exposure_limited_radius_m(8 * 3600) == pytest.approx(0.1 * math.sqrt(11.2 * 28800 / 3))
