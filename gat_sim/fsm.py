@@ -232,7 +232,7 @@ class ExecutionFSM:
         """Apply an event; returns the new state.
 
         Raises:
-            InvalidArgumentError: the event is not valid in the current state (lists the valid ones).
+            InvalidArgumentError: the event is not valid in the current state (lists valid ones).
         """
         if time_s is not None:
             self.time_s = float(time_s)

@@ -1,4 +1,4 @@
-"""Navigation of the holonomic base: occupancy grid, path planning, geodesic distances, approach poses.
+"""Navigation of the holonomic base: occupancy grid, paths, geodesic distances, approach poses.
 
 The room is a 2D grid of square cells of ``resolution_m`` (default 5 cm). Each cell stores its
 *clearance*: the distance [m] from its center to the nearest obstacle (the exact signed distance to

@@ -19,10 +19,11 @@ ICNIRP (2004, "Guidelines on limits of exposure to ultraviolet radiation of wave
 IEC 62471:2006 (photobiological safety of lamps), is 30 J/m² = 3 mJ/cm² of *effective* radiant
 exposure per 8 h; the spectral weighting S(λ) is 1.0 at 270 nm (the paper's lamp peak) and 0.5 at
 254 nm (hence the often-quoted 6 mJ/cm² at 254 nm). The lamp (:mod:`gat_sim.lamp`) gives
-11.2 mW/cm² on axis at 0.10 m and falls off as 1/r², so on the optical axis at 2.0 m the irradiance is
-11.2 · (0.10 / 2.0)² = 0.028 mW/cm² and the daily limit is reached after 3 / 0.028 ≈ 107 s of
-continuous on-axis exposure (:func:`time_to_limit_s`). A bystander who walks past the boundary at
-1 m/s is near it for a few seconds, a few percent of the daily limit in the worst (on-axis) case.
+11.2 mW/cm² on axis at 0.10 m and falls off as 1/r², so on the optical axis at 2.0 m the
+irradiance is 11.2 · (0.10 / 2.0)² = 0.028 mW/cm² and the daily limit is reached after
+3 / 0.028 ≈ 107 s of continuous on-axis exposure (:func:`time_to_limit_s`). A bystander who walks
+past the boundary at 1 m/s is near it for a few seconds, a few percent of the daily limit in the
+worst (on-axis) case.
 The strict reading of the limit, an 8-hour stay on the axis, would need
 :func:`exposure_limited_radius_m` (8 h) ≈ 33 m, larger than the room: that is why commercial UVC
 robots clear the room; 2.0 m is a conservative *practice* value for a walk-through interlock, not a
@@ -186,7 +187,7 @@ class SafetyInterlock:
                 fsm.record(
                     Rule.LAMP_OFF_NEAR_BYSTANDER,
                     Level.LOGIC,
-                    f"bystander at {nearest:.2f} m (< {cfg.radius_m} m) with the lamp on; forced off",
+                    f"bystander at {nearest:.2f} m (< {cfg.radius_m} m), lamp on; forced off",
                 )
         elif self.bystander_near and nearest > cfg.radius_m + cfg.hysteresis_m:
             self.bystander_near = False

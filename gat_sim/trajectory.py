@@ -264,7 +264,7 @@ def base_trajectory(
     goal_yaw: float,
     limits: BaseLimits = DEFAULT_BASE_LIMITS,
 ) -> PiecewiseTrajectory:
-    """The base's trajectory (x [m], y [m], yaw [rad]) along a polyline, rest to rest at each corner.
+    """The base trajectory (x [m], y [m], yaw [rad]) along a polyline, at rest at each corner.
 
     Args:
         waypoints_xy: (n, 2) path in [m] (e.g. ``Path2D.waypoints``), n >= 1.

@@ -1,5 +1,6 @@
 """Tests of gat_sim.navigation: grid, A*, smoothing, distance matrix, approach poses."""
 
+import itertools
 import math
 
 import numpy as np
@@ -35,7 +36,7 @@ def random_room(seed: int, n: int = 8) -> OccupancyGrid:
 
 
 def path_is_collision_free(grid: OccupancyGrid, pts: np.ndarray) -> bool:
-    return all(grid.line_of_sight(a, b) for a, b in zip(pts[:-1], pts[1:], strict=True))
+    return all(grid.line_of_sight(a, b) for a, b in itertools.pairwise(pts))
 
 
 def test_clearance_is_the_exact_distance_to_a_rotated_rectangle():
@@ -163,7 +164,7 @@ def test_approach_pose_turns_aside_when_the_front_is_blocked_and_fails_clearly()
     blocker = RectFootprint((3.0, 1.0), (0.3, 0.2))
     grid = OccupancyGrid.from_footprints([chair, blocker], BOUNDS, R)
     back = surface([3.0, 1.75, 0.7], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0])
-    x, y, yaw = approach_pose(grid, back, 0.3, reach_m=0.4)
+    x, y, _ = approach_pose(grid, back, 0.3, reach_m=0.4)
     assert grid.is_free((x, y))
     direction = np.array([x - 3.0, y - 1.75])
     assert np.degrees(np.arccos(-direction[1] / np.linalg.norm(direction))) <= 60 + 1e-6

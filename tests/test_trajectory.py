@@ -27,7 +27,7 @@ def test_base_trajectory_follows_the_polyline_and_ends_at_rest_at_the_goal():
     traj = base_trajectory(pts, 0.0, 3.0, LIMITS)
     assert traj.segment_count == 2
     assert np.allclose(traj.final, [2.0, 1.5, 3.0])
-    _, p, v, _, _ = derivatives(traj)
+    _, p, _, _, _ = derivatives(traj)
     # Every sample lies on one of the two straight pieces.
     on_first = (np.abs(p[:, 1]) < 1e-9) & (p[:, 0] <= 2 + 1e-9)
     on_second = (np.abs(p[:, 0] - 2) < 1e-9) & (p[:, 1] >= -1e-9)
