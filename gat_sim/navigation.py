@@ -49,8 +49,11 @@ __all__ = [
     "OccupancyGrid",
     "Path2D",
     "RectFootprint",
+    "approach_candidates",
     "approach_pose",
     "distance_matrix",
+    "object_approach_pose",
+    "obstacles_from_footprints",
     "plan_path",
     "smooth_path",
 ]
@@ -635,7 +638,7 @@ def distance_matrix(
     return out
 
 
-def approach_pose(
+def approach_candidates(
     grid: OccupancyGrid,
     surface: SemanticSurface,
     standoff_m: float,
@@ -645,16 +648,16 @@ def approach_pose(
     n_directions: int = 24,
     max_extra_m: float = 0.6,
     step_m: float = 0.05,
-) -> tuple[float, float, float]:
-    """A free base pose in front of a surface, facing it.
+) -> list[tuple[float, float, float]]:
+    """Every free base pose in front of a surface, facing it, best first (one per direction).
 
     The base stands on the surface's outward side at horizontal distance
     ``standoff_m * |n_h| + reach_m`` from the surface center (``n_h`` the horizontal part of the
     outward normal; ``reach_m`` the horizontal distance from the base center to the lamp when the
     arm points forward), with yaw such that the base's +x axis (the arm's plane) points at the
-    surface center. Candidate directions are tried in order of their angle to the outward normal
-    (for a horizontal surface, whose normal has no horizontal part, to the direction of
-    ``prefer_xy``, e.g. the robot or the room center); if none is free, the distance grows by
+    surface center. Directions are ranked by their angle to the outward normal (for a horizontal
+    surface, whose normal has no horizontal part, to the direction of ``prefer_xy``, e.g. the
+    robot or the room center); in each direction the nearest free distance is taken, growing by
     ``step_m`` up to ``max_extra_m``. Directions more than 60° from a non-vertical normal are not
     tried (the lamp could not face the surface).
 
@@ -669,10 +672,7 @@ def approach_pose(
         step_m: Distance increment [m].
 
     Returns:
-        (x [m], y [m], yaw [rad]).
-
-    Raises:
-        UnreachableError: no candidate pose is free; the message names the surface.
+        (x [m], y [m], yaw [rad]) poses, possibly empty.
     """
     if not (math.isfinite(standoff_m) and standoff_m > 0):
         raise InvalidArgumentError(f"standoff_m must be > 0 m, got {standoff_m}")
@@ -686,28 +686,107 @@ def approach_pose(
         max_angle = math.radians(60.0)
     else:
         p = np.asarray(prefer_xy[:2], dtype=float) - c_xy if prefer_xy is not None else None
-        pref = (
-            p / np.linalg.norm(p)
-            if p is not None and np.linalg.norm(p) > 1e-9
-            else np.array([1, 0])
-        )
+        if p is not None and np.linalg.norm(p) > 1e-9:
+            pref = p / np.linalg.norm(p)
+        else:
+            pref = np.array([1.0, 0.0])
         max_angle = math.pi
     base_angle = math.atan2(pref[1], pref[0])
-    offsets = sorted(
+    offsets = [
         (2 * math.pi * k / n_directions + math.pi) % (2 * math.pi) - math.pi
         for k in range(n_directions)
-    )
+    ]
     offsets = sorted((o for o in offsets if abs(o) <= max_angle + 1e-9), key=abs)
     nominal = standoff_m * horiz + reach_m
-    for extra in np.arange(0.0, max_extra_m + 1e-9, step_m):
-        for off in offsets:
-            a = base_angle + off
-            direction = np.array([math.cos(a), math.sin(a)])
+    out = []
+    for off in offsets:
+        a = base_angle + off
+        direction = np.array([math.cos(a), math.sin(a)])
+        for extra in np.arange(0.0, max_extra_m + 1e-9, step_m):
             xy = c_xy + (nominal + extra) * direction
             if grid.is_free(xy):
                 yaw = math.atan2(-direction[1], -direction[0])
-                return float(xy[0]), float(xy[1]), float(yaw)
-    raise UnreachableError(
-        f"no free approach pose for surface {surface.id}: tried {len(offsets)} directions at "
-        f"{nominal:.2f}-{nominal + max_extra_m:.2f} m from its center"
+                out.append((float(xy[0]), float(xy[1]), float(yaw)))
+                break
+    return out
+
+
+def approach_pose(
+    grid: OccupancyGrid,
+    surface: SemanticSurface,
+    standoff_m: float,
+    *,
+    reach_m: float = 0.0,
+    prefer_xy: Sequence[float] | None = None,
+    n_directions: int = 24,
+    max_extra_m: float = 0.6,
+    step_m: float = 0.05,
+) -> tuple[float, float, float]:
+    """The best free base pose in front of a surface, facing it (see :func:`approach_candidates`).
+
+    Returns:
+        (x [m], y [m], yaw [rad]).
+
+    Raises:
+        UnreachableError: no candidate pose is free; the message names the surface.
+    """
+    poses = approach_candidates(
+        grid,
+        surface,
+        standoff_m,
+        reach_m=reach_m,
+        prefer_xy=prefer_xy,
+        n_directions=n_directions,
+        max_extra_m=max_extra_m,
+        step_m=step_m,
     )
+    if not poses:
+        nominal = standoff_m * float(np.linalg.norm(surface.normal[:2])) + reach_m
+        raise UnreachableError(
+            f"no free approach pose for surface {surface.id}: tried {n_directions} directions at "
+            f"{nominal:.2f}-{nominal + max_extra_m:.2f} m from its center"
+        )
+    return poses[0]
+
+
+def object_approach_pose(
+    grid: OccupancyGrid,
+    surfaces: Sequence[SemanticSurface],
+    standoff_m: float,
+    *,
+    reach_m: float = 0.0,
+    prefer_xy: Sequence[float] | None = None,
+) -> tuple[float, float, float]:
+    """The approach pose of an object (the NAVIGATE goal, a node of the distance matrix).
+
+    The object's reference surface is its largest surface with a horizontal normal (a chair's
+    back: the robot stands on the seat side) or, when it has none, its largest surface (a table
+    top, a shelf), approached from the ``prefer_xy`` side. Sweeps of the other surfaces start from
+    this pose and move the base locally (:mod:`gat_sim.sweep`).
+
+    Raises:
+        InvalidArgumentError: no surfaces.
+        UnreachableError: no free pose in front of the reference surface.
+    """
+    if not surfaces:
+        raise InvalidArgumentError("an object needs at least one surface for an approach pose")
+    vertical = [s for s in surfaces if float(np.linalg.norm(s.normal[:2])) > 0.2]
+    ref = max(vertical or list(surfaces), key=lambda s: s.area_m2)
+    return approach_pose(grid, ref, standoff_m, reach_m=reach_m, prefer_xy=prefer_xy)
+
+
+def obstacles_from_footprints(footprints: Sequence[object]) -> list[Footprint]:
+    """Convert the scene's :class:`gat_sim.footprints.Footprint` records to grid obstacles."""
+    out: list[Footprint] = []
+    for fp in footprints:
+        kind = getattr(getattr(fp, "kind", None), "value", getattr(fp, "kind", None))
+        center = tuple(float(v) for v in fp.center_xy)  # type: ignore[attr-defined]
+        half = tuple(float(v) for v in fp.half_xy)  # type: ignore[attr-defined]
+        name = str(getattr(fp, "name", ""))
+        if kind == "circle":
+            out.append(CircleFootprint(center, half[0], name))  # type: ignore[arg-type]
+        elif kind == "rect":
+            out.append(RectFootprint(center, half, float(fp.yaw), name))  # type: ignore[arg-type, attr-defined]
+        else:
+            raise InvalidArgumentError(f"footprint kind must be 'rect' or 'circle', got {kind!r}")
+    return out

@@ -202,6 +202,25 @@ class PiecewiseTrajectory:
             np.asarray([o[2] for o in out]).reshape(-1, self.dofs),
         )
 
+    def segment_at(self, t_s: float) -> tuple[float, float, bool]:
+        """(start [s], end [s], is_hold) of the segment running at time ``t_s``."""
+        t = min(max(float(t_s), 0.0), self.duration_s)
+        k = max(0, bisect.bisect_right(self._starts, t) - 1)
+        seg = self._segments[k]
+        if t >= seg.t0 + seg.duration and k + 1 < len(self._segments):
+            seg = self._segments[k + 1]
+        return seg.t0, seg.t0 + seg.duration, seg.traj is None
+
+    def extended(self, constant: np.ndarray) -> PiecewiseTrajectory:
+        """This trajectory with extra output coordinates held at ``constant`` (appended)."""
+        extra = np.asarray(constant, dtype=float).reshape(-1)
+        k = len(extra)
+        segments = []
+        for s in self._segments:
+            m = np.vstack([s.matrix, np.zeros((k, s.matrix.shape[1]))])
+            segments.append(_Segment(s.t0, s.duration, s.traj, np.concatenate([s.offset, extra]), m))
+        return PiecewiseTrajectory(self.dofs + k, segments)
+
     @property
     def final(self) -> np.ndarray:
         """The final position."""
@@ -229,6 +248,7 @@ def _solve(
     vmax: Sequence[float],
     amax: Sequence[float],
     jmax: Sequence[float],
+    phase_sync: bool = False,
 ) -> Trajectory:
     dofs = len(start)
     otg = Ruckig(dofs)
@@ -242,7 +262,7 @@ def _solve(
     inp.max_velocity = list(map(float, vmax))
     inp.max_acceleration = list(map(float, amax))
     inp.max_jerk = list(map(float, jmax))
-    inp.synchronization = Synchronization.Time
+    inp.synchronization = Synchronization.Phase if phase_sync else Synchronization.Time
     traj = Trajectory(dofs)
     result = otg.calculate(inp, traj)
     if result not in (Result.Working, Result.Finished):
@@ -308,13 +328,15 @@ def base_trajectory(
 
 
 def joint_trajectory(
-    waypoints: Sequence[Sequence[float]], limits: JointLimits
+    waypoints: Sequence[Sequence[float]], limits: JointLimits, *, phase_sync: bool = False
 ) -> PiecewiseTrajectory:
     """Rest-to-rest moves through joint configurations, one ruckig problem per move.
 
     Args:
         waypoints: (n, dofs) joint configurations in [m] / [rad], n >= 1.
         limits: The joints' limits.
+        phase_sync: Phase synchronisation (all joints on the straight line in joint space;
+            ruckig falls back to time synchronisation when that is impossible).
 
     Raises:
         InvalidArgumentError: a configuration is outside the position limits or has the wrong size.

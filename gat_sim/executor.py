@@ -1,0 +1,662 @@
+"""Execution of a task sequence, one subtask at a time, through the FSM, on a MuJoCo scene.
+
+:class:`Executor` owns the scene's ``MjModel``/``MjData``, the occupancy grid, the lamp IK, the
+dose integrator, the FSM (:mod:`gat_sim.fsm`) and the safety interlock (:mod:`gat_sim.safety`).
+:meth:`Executor.execute` runs one :class:`~gat_sim.tasks.Subtask` to its end and returns a
+:class:`SubtaskResult`; the env wraps exactly this.
+
+Subtasks:
+
+* NAVIGATE: fold the arm if it is out, plan a path on the grid (A* + shortcutting) to the
+  object's approach pose (:func:`~gat_sim.navigation.object_approach_pose`) or to the given pose,
+  and drive the ruckig base trajectory. Unreachable -> ``PATH_BLOCKED`` (REPLANNING).
+* PERCEIVE: hold still for ``perceive_s`` (a LiDAR revolution and a camera frame; rendering and
+  perception are the env's business, so here it is a time cost) and mark the object as perceived.
+* UVC_ON / UVC_OFF: switch the planned lamp state (instant).
+* DISINFECT: plan the sweep (:func:`~gat_sim.sweep.plan_sweep`) from where the robot stands; if
+  no sweep works from there, from the surface's own approach poses (reached by a short drive);
+  none -> ``IK_FAILED`` (REPLANNING). Then follow it: moves with the lamp shuttered, dwells with
+  the lamp on (if the plan has it on and the interlock allows), fold at the end. A ``dwell_s``
+  given in the subtask replaces the sweep's analytic total dwell (split evenly over the
+  viewpoints): a plan with too short a dwell leaves the surface under-dosed, which the dose shows.
+
+Two modes, same plan, same dose model:
+
+* ``physics``: every control step (``control_dt_s``) the base's velocity actuators get the
+  trajectory's velocity (rotated into the base frame) plus a proportional correction of the
+  position error, the arm's position servos get the reference, and ``mj_step`` runs
+  ``control_dt_s / timestep`` times; dose is sampled at the dose integrator's rate while the lamp
+  is on. NaN/Inf or a MuJoCo instability warning raises :class:`~gat_sim.errors.PhysicsError`.
+* ``kinematic``: ``qpos`` is set exactly along the trajectory and ``mj_kinematics`` run at
+  ``kinematic_dt_s``; dose (with occlusion) is sampled at the integrator's rate while the lamp is
+  on *and the robot moves*, and at both ends of every static hold (the irradiance of a static lamp
+  is constant, so the trapezoid is exact). Not seen in kinematic mode: a bystander crossing a beam
+  in the middle of a hold (the interlock keeps people ``radius_m`` from the lamp, beyond the
+  beams that reach the target surface).
+
+Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
+(``Bystander.position_at``) on their mocap bodies. The time budget is checked every control step
+(``TIME_BUDGET_EXCEEDED`` -> FAILED).
+
+Map: the executor plans on the grid of the *true* objects (as a LiDAR-updated map would give);
+scene events (objects moved during the episode) are applied to the mocap bodies when their time
+comes, the grid is rebuilt, and a move of the current target object fires ``OBJECT_MOVED``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from enum import Enum
+
+import mujoco
+import numpy as np
+
+from gat_sim.dose import DoseConfig, DoseIntegrator
+from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
+from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Violation
+from gat_sim.ik import LampIK
+from gat_sim.navigation import (
+    OccupancyGrid,
+    approach_candidates,
+    obstacles_from_footprints,
+    object_approach_pose,
+    plan_path,
+)
+from gat_sim.patches import SurfacePatches
+from gat_sim.robot import LIMITS, RobotIndex
+from gat_sim.safety import SafetyConfig, SafetyInterlock
+from gat_sim.scene import Scene, apply_object_pose
+from gat_sim.sweep import (
+    STOWED_ARM,
+    SweepConfig,
+    SweepPlan,
+    plan_sweep,
+    robot_joint_limits,
+    safe_move,
+)
+from gat_sim.tasks import Op, Subtask
+from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
+
+__all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "SubtaskResult"]
+
+logger = logging.getLogger(__name__)
+
+#: Longest drive [m] a DISINFECT makes on its own to reach a better approach pose of its surface.
+LOCAL_MOVE_MAX_M = 3.0
+
+
+class ExecutionMode(str, Enum):
+    """How the robot follows its trajectories."""
+
+    PHYSICS = "physics"
+    KINEMATIC = "kinematic"
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Settings of the executor.
+
+    Attributes:
+        mode: Physics or kinematic.
+        control_dt_s: Control period in physics mode [s]; a whole multiple of the timestep.
+        kinematic_dt_s: Sampling period of motions in kinematic mode [s].
+        base_gain_per_s: Proportional gain of the base's position correction [1/s].
+        safety: The interlock's settings.
+        sweep: How sweeps are planned.
+        dose: Dose integration settings (rate, Φ_target, occlusion).
+        approach_standoff_m: Stand-off used to place approach poses [m].
+        approach_reach_m: Horizontal distance from the base center to the lamp with the arm
+            forward [m] (0.65 m upper arm + 0.2 m lamp house of the MJCF, rounded up).
+        grid_resolution_m: Occupancy grid cell [m].
+        perceive_s: Duration of a PERCEIVE [s] (assumption: one 10 Hz LiDAR revolution plus a
+            camera frame and the vision pipeline, about 1 s).
+        time_budget_s: Episode time budget [s] (inf: none).
+        max_pause_s: Longest safety pause per subtask before it gives up with
+            ``TIME_BUDGET_EXCEEDED`` [s].
+    """
+
+    mode: ExecutionMode = ExecutionMode.KINEMATIC
+    control_dt_s: float = 0.01
+    kinematic_dt_s: float = 0.05
+    base_gain_per_s: float = 4.0
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
+    dose: DoseConfig = field(default_factory=DoseConfig)
+    approach_standoff_m: float = 0.2
+    approach_reach_m: float = 0.9
+    grid_resolution_m: float = 0.05
+    perceive_s: float = 1.0
+    time_budget_s: float = math.inf
+    max_pause_s: float = 600.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mode, ExecutionMode):
+            valid = [m.value for m in ExecutionMode]
+            raise InvalidArgumentError(
+                f"mode must be an ExecutionMode ({valid}), got {self.mode!r}"
+            )
+        for name in ("control_dt_s", "kinematic_dt_s", "perceive_s", "max_pause_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidArgumentError(f"{name} must be finite and > 0, got {v}")
+        if not self.time_budget_s > 0:
+            raise InvalidArgumentError(f"time_budget_s must be > 0, got {self.time_budget_s}")
+
+
+@dataclass
+class SubtaskResult:
+    """What one subtask did.
+
+    Attributes:
+        step: Index in the sequence.
+        subtask: The subtask.
+        accepted: False when the FSM rejected it (a violation says why).
+        state: FSM state after it.
+        start_time_s / end_time_s: Simulation time [s].
+        planned_time_s: The motion's planned duration [s] (0 for instant subtasks).
+        events: FSM events fired, in order.
+        violations: Violations recorded during it.
+        lamp_on_s: Time the physical lamp was on [s].
+        paused_s: Time spent paused for safety [s].
+        sweep: The sweep plan of a DISINFECT (None otherwise).
+        message: A note on a failure.
+    """
+
+    step: int
+    subtask: Subtask
+    accepted: bool
+    state: ExecState
+    start_time_s: float
+    end_time_s: float
+    planned_time_s: float = 0.0
+    events: list[ExecEvent] = field(default_factory=list)
+    violations: list[Violation] = field(default_factory=list)
+    lamp_on_s: float = 0.0
+    paused_s: float = 0.0
+    sweep: SweepPlan | None = None
+    message: str = ""
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_time_s - self.start_time_s
+
+
+class _Abort(Exception):
+    """Internal: the running subtask ended early with an FSM event."""
+
+    def __init__(self, event: ExecEvent, message: str) -> None:
+        super().__init__(message)
+        self.event = event
+
+
+class Executor:
+    """Runs subtasks on one scene.
+
+    Args:
+        scene: The sampled scene (true objects, bystanders, events).
+        config: Settings.
+        model: The compiled scene (default: ``scene.compile()``).
+        data: Its data (default: a new one reset to the ``home`` keyframe).
+        surfaces_tracked: Surface ids whose dose is integrated (default: all of the scene's).
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        config: ExecutorConfig | None = None,
+        *,
+        model: mujoco.MjModel | None = None,
+        data: mujoco.MjData | None = None,
+        surfaces_tracked: Sequence[str] | None = None,
+    ) -> None:
+        self.scene = scene
+        self.config = cfg = config or ExecutorConfig()
+        self.model = model if model is not None else scene.compile()
+        if data is None:
+            data = mujoco.MjData(self.model)
+            mujoco.mj_resetDataKeyframe(self.model, data, self.model.key("home").id)
+            mujoco.mj_forward(self.model, data)
+        self.data = data
+        m = self.model
+        self.index = RobotIndex.from_model(m)
+        self._n_sub = round(cfg.control_dt_s / m.opt.timestep)
+        if abs(self._n_sub * m.opt.timestep - cfg.control_dt_s) > 1e-9 or self._n_sub < 1:
+            raise InvalidArgumentError(
+                f"control_dt_s {cfg.control_dt_s} must be a whole multiple of the timestep "
+                f"{m.opt.timestep}"
+            )
+        self.ik = LampIK(m)
+        self.base_limits, self.arm_limits = robot_joint_limits(self.index.joint_range)
+        surfaces = scene.surfaces()
+        if surfaces_tracked is not None:
+            wanted = set(surfaces_tracked)
+            surfaces = tuple(s for s in surfaces if s.id in wanted)
+        self.patches = SurfacePatches.from_surfaces(surfaces, cfg.sweep.patch_spacing_m)
+        dose_cfg = cfg.dose
+        if cfg.sweep.target_mj_per_cm2 is not None:
+            dose_cfg = DoseConfig(
+                rate_hz=dose_cfg.rate_hz,
+                target_mj_per_cm2=cfg.sweep.target_mj_per_cm2,
+                area_fraction_threshold=dose_cfg.area_fraction_threshold,
+                occlusion=dose_cfg.occlusion,
+                ray_offset_m=dose_cfg.ray_offset_m,
+                occluder_groups=dose_cfg.occluder_groups,
+            )
+        self.dose = DoseIntegrator.from_names(m, self.patches, cfg.sweep.lamp, config=dose_cfg)
+        self.fsm = ExecutionFSM()
+        self.interlock = SafetyInterlock(cfg.safety)
+        self._bystanders = list(scene.bystanders)
+        self._bystander_mocap = np.array(
+            [m.body_mocapid[m.body(b.id).id] for b in self._bystanders], dtype=np.int64
+        )
+        self._lamp_site = self.index.site["lamp_site"]
+        self._qadr = self.index.qpos_adr
+        self._dadr = self.index.dof_adr
+        self._aadr = self.index.actuator_ids
+        self._events = sorted(scene.events, key=lambda e: e.time_s)
+        self._next_event = 0
+        self._approach: dict[str, tuple[float, float, float]] = {}
+        self.perceived: set[str] = set()
+        self._lamp_physical = False
+        self._pause_ref = self.robot_q()
+        self._t0 = float(self.data.time)
+        self.grid = self._build_grid()
+
+    # ------------------------------------------------------------------ world state
+    def _build_grid(self) -> OccupancyGrid:
+        b = self.scene.room.bounds
+        objects = self.scene.objects_at(self.time_s)
+        fps = obstacles_from_footprints(self.scene.footprints(objects=objects))
+        return OccupancyGrid.from_footprints(
+            fps,
+            (b.xmin, b.ymin, b.xmax, b.ymax),
+            LIMITS.footprint_radius_m,
+            self.config.grid_resolution_m,
+        )
+
+    @property
+    def time_s(self) -> float:
+        """Episode time [s] (simulation time since the executor was made)."""
+        return float(self.data.time) - self._t0
+
+    def robot_q(self) -> np.ndarray:
+        """The robot's joints now (x, y, yaw, lift, shoulder, wrist)."""
+        return self.data.qpos[self._qadr].copy()
+
+    def approach_pose_of(self, object_id: str) -> tuple[float, float, float]:
+        """The approach pose of an object (cached until the object moves)."""
+        if object_id not in self._approach:
+            surfaces = [s for s in self._current_surfaces() if s.object_id == object_id]
+            if not surfaces:
+                valid = sorted({s.object_id for s in self._current_surfaces()})
+                raise UnreachableError(f"unknown object {object_id!r}; objects: {valid}")
+            q = self.robot_q()
+            self._approach[object_id] = object_approach_pose(
+                self.grid,
+                surfaces,
+                self.config.approach_standoff_m,
+                reach_m=self.config.approach_reach_m,
+                prefer_xy=(q[0], q[1]),
+            )
+        return self._approach[object_id]
+
+    def _current_surfaces(self) -> list:
+        objects = self.scene.objects_at(self.time_s)
+        return [s for o in objects for s in o.surfaces()]
+
+    def _apply_due_events(self) -> None:
+        while (
+            self._next_event < len(self._events)
+            and self._events[self._next_event].time_s <= self.time_s
+        ):
+            ev = self._events[self._next_event]
+            self._next_event += 1
+            apply_object_pose(self.model, self.data, ev.object_id, ev.after)
+            self._approach.pop(ev.object_id, None)
+            self.perceived.discard(ev.object_id)
+            self.grid = self._build_grid()
+            logger.info("t=%.1f s: %s moved", self.time_s, ev.object_id)
+            cur = self.fsm.current
+            if cur is not None and cur.object_id == ev.object_id:
+                raise _Abort(ExecEvent.OBJECT_MOVED, f"{ev.object_id} moved during the subtask")
+            if self.fsm.at_object == ev.object_id:
+                self.fsm.at_object = None
+
+    # ------------------------------------------------------------------ stepping
+    def _bystanders_xy(self, t: float) -> np.ndarray:
+        if not self._bystanders:
+            return np.zeros((0, 2))
+        out = np.empty((len(self._bystanders), 2))
+        for k, b in enumerate(self._bystanders):
+            x, y, _ = b.position_at(t)
+            out[k] = (x, y)
+        return out
+
+    def _update_bystanders(self, xy: np.ndarray) -> None:
+        if len(xy):
+            self.data.mocap_pos[self._bystander_mocap, :2] = xy
+
+    def _set_lamp(self, on: bool) -> None:
+        if on != self._lamp_physical:
+            mujoco.mj_kinematics(self.model, self.data)
+            self.dose.set_lamp(self.data, on)
+            self._lamp_physical = on
+
+    def _check_physics(self) -> None:
+        d = self.data
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            raise PhysicsError(f"NaN/Inf in the state at t = {d.time:.3f} s")
+        for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS):
+            if d.warning[w].number > 0:
+                raise PhysicsError(f"MuJoCo warning {w.name} at t = {d.time:.3f} s")
+
+    def _follow(
+        self,
+        traj: PiecewiseTrajectory,
+        *,
+        result: SubtaskResult,
+        t_from: float = 0.0,
+        t_to: float | None = None,
+        lamp_intervals: Sequence[tuple[float, float]] = (),
+        drive: bool = False,
+        on_lamp: Callable[[], None] | None = None,
+    ) -> None:
+        """Follow a 6-joint robot trajectory from ``t_from`` to ``t_to`` (trajectory time [s]).
+
+        The lamp is on where the plan has it on (``fsm.lamp_on`` and trajectory time inside one
+        of ``lamp_intervals``) and the interlock allows it. ``drive``: a NAVIGATE, where a lamp
+        the plan left on counts as "on while moving". Bystanders pause the trajectory time.
+        """
+        cfg = self.config
+        physics = cfg.mode is ExecutionMode.PHYSICS
+        dt = cfg.control_dt_s if physics else cfg.kinematic_dt_s
+        d, m, fsm = self.data, self.model, self.fsm
+        end = traj.duration_s if t_to is None else min(t_to, traj.duration_s)
+        tau = max(0.0, t_from)
+        paused_since: float | None = None
+        was_static = False
+        while True:
+            t = self.time_s
+            if t > cfg.time_budget_s:
+                raise _Abort(
+                    ExecEvent.TIME_BUDGET_EXCEEDED, f"time budget {cfg.time_budget_s} s exceeded"
+                )
+            self._apply_due_events()
+            people = self._bystanders_xy(t)
+            self._update_bystanders(people)
+            in_interval = any(a <= tau < b for a, b in lamp_intervals)
+            plan_on = fsm.lamp_on and in_interval
+            q_ref, v_ref, _ = traj.sample(tau)
+            moving = paused_since is None and tau < end
+            base_speed = float(np.linalg.norm(v_ref[:2])) if moving else 0.0
+            decision = self.interlock.update(
+                d.site_xpos[self._lamp_site, :2],
+                people,
+                plan_lamp_on=fsm.lamp_on if drive else plan_on,
+                base_speed_m_s=base_speed,
+                fsm=fsm,
+            )
+            if decision.entered:
+                if fsm.state is not ExecState.PAUSED_FOR_SAFETY:
+                    fsm.fire(ExecEvent.BYSTANDER_ENTERED, self.time_s)
+                paused_since = t
+                self._pause_ref = q_ref.copy()
+            elif decision.cleared and paused_since is not None:
+                if fsm.state is ExecState.PAUSED_FOR_SAFETY:
+                    fsm.fire(ExecEvent.BYSTANDER_CLEARED, self.time_s)
+                result.paused_s += t - paused_since
+                paused_since = None
+            if paused_since is not None and t - paused_since > cfg.max_pause_s:
+                raise _Abort(
+                    ExecEvent.TIME_BUDGET_EXCEEDED, f"paused for safety over {cfg.max_pause_s} s"
+                )
+            lamp = plan_on and decision.lamp_allowed and paused_since is None
+            if lamp and not self._lamp_physical and on_lamp is not None:
+                on_lamp()
+            self._set_lamp(lamp)
+            if tau >= end and paused_since is None:
+                break
+            seg_start, seg_end, is_hold = traj.segment_at(tau)
+            static = paused_since is not None or (is_hold and tau >= seg_start)
+            if paused_since is not None:
+                step = dt
+            else:
+                # Land exactly on segment ends, where the lamp intervals begin and end.
+                limit = min(end, seg_end) if seg_end > tau else end
+                step = max(min(dt, limit - tau), 1e-9)
+            if physics:
+                self._physics_step(q_ref, v_ref, paused_since is not None)
+            else:
+                if paused_since is None:
+                    d.qpos[self._qadr] = traj.sample(tau + step)[0]
+                d.time += step
+                if not static:
+                    mujoco.mj_kinematics(m, d)
+                elif was_static is False and self._lamp_physical:
+                    # Entering a static hold lit: make sure the last motion sample is taken.
+                    self.dose.flush(d)
+            if paused_since is None:
+                tau += step
+            if self._lamp_physical:
+                result.lamp_on_s += step
+            if physics or not static:
+                self.dose.step(d)
+            was_static = static
+        if self._lamp_physical:
+            mujoco.mj_kinematics(m, d)
+            self.dose.flush(d)
+
+    def _physics_step(self, q_ref: np.ndarray, v_ref: np.ndarray, paused: bool) -> None:
+        d, m, cfg = self.data, self.model, self.config
+        q = d.qpos[self._qadr]
+        if paused:
+            v_ref = np.zeros(6)
+            q_ref = self._pause_ref
+        err = q_ref[:3] - q[:3]
+        err[2] = math.remainder(err[2], 2 * math.pi)
+        vw = v_ref[:3] + cfg.base_gain_per_s * err
+        c, s = math.cos(q[2]), math.sin(q[2])
+        a = self._aadr
+        d.ctrl[a[0]] = c * vw[0] + s * vw[1]
+        d.ctrl[a[1]] = -s * vw[0] + c * vw[1]
+        d.ctrl[a[2]] = vw[2]
+        d.ctrl[a[3:]] = q_ref[3:]
+        mujoco.mj_step(m, d, self._n_sub)
+        self._check_physics()
+
+    # ------------------------------------------------------------------ subtasks
+    def execute(self, subtask: Subtask, step: int) -> SubtaskResult:
+        """Run one subtask to its end (or its failure event)."""
+        fsm = self.fsm
+        n_viol = len(fsm.violations)
+        n_hist = len(fsm.history)
+        t0 = self.time_s
+        result = SubtaskResult(step, subtask, True, fsm.state, t0, t0)
+        try:
+            self._apply_due_events()
+        except _Abort:  # no subtask running: nothing to abort
+            pass
+        accepted = fsm.submit(subtask, step, self.time_s)
+        result.accepted = accepted
+        if accepted:
+            try:
+                if subtask.op is Op.NAVIGATE:
+                    self._navigate(subtask, result)
+                elif subtask.op is Op.PERCEIVE:
+                    self._perceive(subtask, result)
+                elif subtask.op is Op.DISINFECT:
+                    self._disinfect(subtask, result)
+            except _Abort as abort:
+                self._set_lamp(False)
+                result.message = str(abort)
+                if fsm.state is not ExecState.FAILED:
+                    fsm.fire(abort.event, self.time_s)
+            except PhysicsError as err:
+                self._set_lamp(False)
+                result.message = str(err)
+                fsm.fire(ExecEvent.PHYSICS_ERROR, self.time_s)
+                raise
+        result.events = [tr.event for tr in fsm.history[n_hist:]]
+        result.violations = fsm.violations[n_viol:]
+        result.state = fsm.state
+        result.end_time_s = self.time_s
+        return result
+
+    def run(self, sequence: Sequence[Subtask]) -> list[SubtaskResult]:
+        """Run a whole sequence (stops at FAILED), then :meth:`finish`."""
+        out = []
+        for k, sub in enumerate(sequence):
+            out.append(self.execute(sub, k))
+            if self.fsm.terminal:
+                break
+        self.finish()
+        return out
+
+    def finish(self) -> ExecState:
+        """End of the task: the FSM checks the lamp is off; the dose is flushed."""
+        self._set_lamp(False)
+        return self.fsm.finish(self.time_s)
+
+    # ---- NAVIGATE
+    def _drive(self, goal: tuple[float, float, float], name: str, result: SubtaskResult) -> None:
+        q = self.robot_q()
+        if np.max(np.abs(q[3:] - np.asarray(STOWED_ARM))) > 1e-3:
+            stow = safe_move(
+                self.ik,
+                self.data.qpos.copy(),
+                q,
+                np.concatenate([q[:3], STOWED_ARM]),
+                self.base_limits,
+                self.arm_limits,
+                self.config.sweep.collision_check_dt_s,
+            )
+            if stow is None:
+                raise _Abort(ExecEvent.PATH_BLOCKED, f"cannot fold the arm at {q[:3].round(2)}")
+            result.planned_time_s += stow.duration_s
+            self._follow(stow, result=result, drive=True)
+            q = self.robot_q()
+        try:
+            path = plan_path(self.grid, q[:3], goal, goal_name=name)
+        except UnreachableError as err:
+            raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
+        base = base_trajectory(path.waypoints, float(q[2]), goal[2], self.base_limits)
+        traj = _with_fixed_arm(base, q[3:])
+        result.planned_time_s += traj.duration_s
+        self._follow(traj, result=result, drive=True)
+
+    def _navigate(self, sub: Subtask, result: SubtaskResult) -> None:
+        if sub.pose is not None:
+            goal = sub.pose
+            name = f"pose {tuple(round(v, 2) for v in sub.pose)}"
+        else:
+            assert sub.target is not None
+            try:
+                goal = self.approach_pose_of(sub.object_id or sub.target)
+            except UnreachableError as err:
+                raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
+            name = sub.target
+        self._drive(goal, name, result)
+        self.fsm.fire(ExecEvent.ARRIVED, self.time_s)
+
+    # ---- PERCEIVE
+    def _perceive(self, sub: Subtask, result: SubtaskResult) -> None:
+        traj = hold(self.robot_q(), self.config.perceive_s)
+        result.planned_time_s += traj.duration_s
+        self._follow(traj, result=result)
+        if sub.object_id is not None:
+            self.perceived.add(sub.object_id)
+        self.fsm.fire(ExecEvent.PERCEIVED, self.time_s)
+
+    # ---- DISINFECT
+    def plan_disinfection(
+        self,
+        surface_id: str,
+        qpos: np.ndarray | None = None,
+        *,
+        total_dwell_s: float | None = None,
+    ) -> SweepPlan:
+        """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError."""
+        surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
+        if surface is None:
+            raise UnreachableError(f"unknown surface {surface_id!r}")
+        q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
+        return plan_sweep(
+            self.ik,
+            q,
+            surface,
+            self.config.sweep,
+            base_limits=self.base_limits,
+            arm_limits=self.arm_limits,
+            total_dwell_s=total_dwell_s,
+        )
+
+    def _disinfect(self, sub: Subtask, result: SubtaskResult) -> None:
+        target = str(sub.target)
+        try:
+            plan = self.plan_disinfection(target, total_dwell_s=sub.dwell_s)
+        except UnreachableError as first:
+            plan = self._sweep_elsewhere(target, result, first, sub.dwell_s)
+        result.sweep = plan
+        result.planned_time_s += plan.planned_time_s
+        fsm = self.fsm
+
+        def on_lamp() -> None:
+            if fsm.state is ExecState.POSITIONING:
+                fsm.fire(ExecEvent.POSITIONED, self.time_s)
+
+        t_prev = 0.0
+        for k, (a, b) in enumerate(plan.lamp_intervals_s):
+            if k > 0 and fsm.state is ExecState.IRRADIATING:
+                fsm.fire(ExecEvent.NEXT_VIEWPOINT, self.time_s)
+            self._follow(
+                plan.trajectory,
+                result=result,
+                t_from=t_prev,
+                t_to=b,
+                lamp_intervals=[(a, b)],
+                on_lamp=on_lamp,
+            )
+            if fsm.state is ExecState.POSITIONING:  # the lamp never came on (plan had it off)
+                fsm.fire(ExecEvent.POSITIONED, self.time_s)
+            t_prev = b
+        self._follow(plan.trajectory, result=result, t_from=t_prev)
+        fsm.fire(ExecEvent.DOSE_REACHED, self.time_s)
+
+    def _sweep_elsewhere(
+        self, surface_id: str, result: SubtaskResult, first: Exception, dwell_s: float | None
+    ) -> SweepPlan:
+        """Drive a short way to another approach pose of the surface and sweep from there."""
+        surface = next(s for s in self._current_surfaces() if s.id == surface_id)
+        q = self.robot_q()
+        poses = approach_candidates(
+            self.grid,
+            surface,
+            self.config.approach_standoff_m,
+            reach_m=self.config.approach_reach_m,
+            prefer_xy=(q[0], q[1]),
+        )
+        for pose in poses[:6]:
+            qpos = self.data.qpos.copy()
+            qpos[self._qadr] = [*pose, *STOWED_ARM]
+            try:
+                path = plan_path(self.grid, q[:3], pose)
+                plan = self.plan_disinfection(surface_id, qpos, total_dwell_s=dwell_s)
+            except UnreachableError:
+                continue
+            if path.length_m > LOCAL_MOVE_MAX_M:
+                continue
+            self._drive(pose, surface_id, result)
+            # Re-plan from where the drive really ended (physics tracking is not exact).
+            try:
+                return self.plan_disinfection(surface_id, total_dwell_s=dwell_s)
+            except UnreachableError:
+                return plan
+        raise _Abort(ExecEvent.IK_FAILED, str(first))
+
+
+def _with_fixed_arm(base: PiecewiseTrajectory, arm_q: np.ndarray) -> PiecewiseTrajectory:
+    """A 6-joint trajectory: the base's 3-DOF trajectory with the arm held at ``arm_q``."""
+    return base.extended(np.asarray(arm_q, dtype=float))

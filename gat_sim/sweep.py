@@ -1,0 +1,444 @@
+"""Sweeps: the viewpoints, dwell times and robot trajectory that disinfect one surface.
+
+A sweep is stop-and-go: the robot moves (lamp shuttered) to a viewpoint, holds it with the lamp on
+for the dwell, moves to the next, and at the end folds the arm back to its stowed pose so the next
+NAVIGATE drives with the arm inside the base footprint. The lamp is shuttered during every move
+because the base moves in most of them (the interlock's "no lamp while the base moves" rule); this
+costs the irradiation during arm-only moves, which is a small share of a dwell-dominated sweep.
+
+Choosing the viewpoints. For each stand-off in :attr:`SweepConfig.standoffs_m` and each grid of
+``nu × nv`` viewpoints (1 to :attr:`SweepConfig.max_grid` along each surface axis; the dose helper's
+:func:`~gat_sim.dwell.viewpoints_over_surface`, lamp axis along ``-normal`` at every viewpoint),
+the analytic dwell (:func:`~gat_sim.dwell.analytic_dwell`, the same lamp and patch model as the
+simulation) gives the per-viewpoint dwell so that *every* patch reaches Φ_target. Candidates are
+ranked by the estimated time ``n · dwell + n · move estimate`` and the first one whose viewpoints
+all pass the IK (:class:`~gat_sim.ik.LampIK`: 1 cm, 2°, limits, no collision) and whose moves are
+collision free is planned exactly with ruckig; its duration is :attr:`SweepPlan.planned_time_s`,
+the number the planner's temporal level uses.
+
+Dwell margin: the executed dwell is the analytic one times ``1 + dwell_margin`` (default 2 %),
+which covers the trapezoid sampling of the dose integrator at a switch and the physics mode's
+tracking error of a few millimetres; it is a stated safety factor, not a fudge of the dose.
+
+Moves: every move is one rest-to-rest ruckig problem over the six robot joints with phase
+synchronisation (a straight line in joint space, so the base drives straight), the base's x/y
+limits scaled to the move's direction so that the planar *speed* stays within the base limit. A
+move is sampled every ``collision_check_dt_s`` and checked with ``mj_collision``; if the direct
+move collides, "arm first, then base" and "base first, then arm" are tried.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gat_sim.dwell import analytic_dwell, viewpoints_over_surface
+from gat_sim.errors import InvalidArgumentError, UnreachableError
+from gat_sim.ik import LampIK
+from gat_sim.lamp import LampModel
+from gat_sim.patches import DEFAULT_PATCH_SPACING_M
+from gat_sim.pathogens import target_dose
+from gat_sim.robot import ARM_JOINTS, HOME_ARM, LIMITS, RobotLimits
+from gat_sim.surfaces import SemanticSurface
+from gat_sim.trajectory import (
+    BaseLimits,
+    JointLimits,
+    PiecewiseTrajectory,
+    hold,
+    joint_trajectory,
+    wrap_angle,
+)
+
+__all__ = [
+    "STOWED_ARM",
+    "SweepConfig",
+    "SweepPlan",
+    "SweepViewpoint",
+    "base_limits_of",
+    "plan_sweep",
+    "robot_joint_limits",
+    "robot_move",
+]
+
+logger = logging.getLogger(__name__)
+
+#: The stowed arm (lift, shoulder, wrist): the ``home`` keyframe, inside the base footprint.
+STOWED_ARM = tuple(float(HOME_ARM[j]) for j in ARM_JOINTS)
+
+
+def base_limits_of(limits: RobotLimits = LIMITS) -> BaseLimits:
+    """The base's :class:`BaseLimits` from the robot's limits (:data:`gat_sim.robot.LIMITS`)."""
+    return BaseLimits(
+        limits.base_speed_mps,
+        limits.base_accel_mps2,
+        limits.base_jerk_mps3,
+        limits.yaw_rate_radps,
+        limits.yaw_accel_radps2,
+        limits.yaw_jerk_radps3,
+    )
+
+
+def robot_joint_limits(
+    joint_range: np.ndarray, limits: RobotLimits = LIMITS
+) -> tuple[BaseLimits, JointLimits]:
+    """Base limits and the arm's :class:`JointLimits` (ranges from the model's ``joint_range``)."""
+    arm = JointLimits(
+        tuple(limits.arm_velocity[j] for j in ARM_JOINTS),
+        tuple(limits.arm_accel[j] for j in ARM_JOINTS),
+        tuple(limits.arm_jerk[j] for j in ARM_JOINTS),
+        tuple(float(v) for v in joint_range[3:, 0]),
+        tuple(float(v) for v in joint_range[3:, 1]),
+        ARM_JOINTS,
+    )
+    return base_limits_of(limits), arm
+
+
+def robot_move(
+    q_from: Sequence[float], q_to: Sequence[float], base: BaseLimits, arm: JointLimits
+) -> PiecewiseTrajectory:
+    """One rest-to-rest move of the six robot joints (x, y, yaw, lift, shoulder, wrist).
+
+    Phase-synchronised, so the joints move along the straight line in joint space; the x/y limits
+    are the planar limits projected on the move's direction, so the speed |v| <= the base limit.
+    The yaw turns the short way.
+    """
+    q0 = np.asarray(q_from, dtype=float)
+    q1 = np.asarray(q_to, dtype=float).copy()
+    q1[2] = q0[2] + float(wrap_angle(q1[2] - q0[2]))
+    d = q1[:2] - q0[:2]
+    length = float(np.linalg.norm(d))
+    ux, uy = (abs(d[0]) / length, abs(d[1]) / length) if length > 1e-9 else (1.0, 1.0)
+    # ruckig needs positive limits; a DOF that does not move gets the full limit.
+    ux, uy = max(ux, 1e-3), max(uy, 1e-3)
+    lim = JointLimits(
+        (
+            base.max_speed_m_s * ux,
+            base.max_speed_m_s * uy,
+            base.max_yaw_rate_rad_s,
+            *arm.max_velocity,
+        ),
+        (
+            base.max_accel_m_s2 * ux,
+            base.max_accel_m_s2 * uy,
+            base.max_yaw_accel_rad_s2,
+            *arm.max_acceleration,
+        ),
+        (base.max_jerk_m_s3 * ux, base.max_jerk_m_s3 * uy, base.max_yaw_jerk_rad_s3, *arm.max_jerk),
+        None if arm.lower is None else (-math.inf, -math.inf, -math.inf, *arm.lower),
+        None if arm.upper is None else (math.inf, math.inf, math.inf, *arm.upper),
+    )
+    return joint_trajectory([q0, q1], lim, phase_sync=True)
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """How sweeps are planned.
+
+    Attributes:
+        standoffs_m: Lamp-to-surface distances tried along the normal [m]. The lamp house keeps
+            at least ~0.1 m from a surface it faces without touching it; beyond ~0.4 m the 1/r²
+            law makes dwells long.
+        max_grid: Largest number of viewpoints along each surface axis.
+        target_mj_per_cm2: Φ_target [mJ/cm²]; None: the default pathogen preset
+            (:func:`gat_sim.pathogens.target_dose`).
+        area_fraction: Fraction of the area that must reach Φ_target (1.0: every patch).
+        patch_spacing_m: Patch spacing [m] (the dose integrator's).
+        dwell_margin: Relative extra dwell (see the module docstring).
+        move_estimate_s: Time per move used only to rank candidates [s].
+        collision_check_dt_s: Sampling period of the collision check of moves [s].
+        max_candidates: How many of the best-ranked candidates are tried before giving up.
+        lamp: Lamp model (default: the paper's lamp).
+    """
+
+    standoffs_m: tuple[float, ...] = (0.15, 0.2, 0.3)
+    max_grid: int = 3
+    target_mj_per_cm2: float | None = None
+    area_fraction: float = 1.0
+    patch_spacing_m: float = DEFAULT_PATCH_SPACING_M
+    dwell_margin: float = 0.02
+    move_estimate_s: float = 3.0
+    collision_check_dt_s: float = 0.05
+    max_candidates: int = 8
+    lamp: LampModel = field(default_factory=LampModel)
+
+    def __post_init__(self) -> None:
+        if not self.standoffs_m or not all(s > 0 and math.isfinite(s) for s in self.standoffs_m):
+            raise InvalidArgumentError(f"standoffs_m must be positive, got {self.standoffs_m}")
+        if self.max_grid < 1:
+            raise InvalidArgumentError(f"max_grid must be >= 1, got {self.max_grid}")
+        if not (0 <= self.dwell_margin < 1):
+            raise InvalidArgumentError(f"dwell_margin must be in [0, 1), got {self.dwell_margin}")
+        if not (0 < self.area_fraction <= 1):
+            raise InvalidArgumentError(f"area_fraction must be in (0, 1], got {self.area_fraction}")
+
+    @property
+    def target(self) -> float:
+        """Φ_target in [mJ/cm²]."""
+        return target_dose() if self.target_mj_per_cm2 is None else float(self.target_mj_per_cm2)
+
+
+@dataclass(frozen=True)
+class SweepViewpoint:
+    """One viewpoint of a sweep.
+
+    Attributes:
+        lamp_position: Target lamp position [m], world frame.
+        lamp_axis: Target optical axis (unit), world frame.
+        q: Robot joints there (x, y, yaw, lift, shoulder, wrist).
+        dwell_s: Time with the lamp on [s].
+    """
+
+    lamp_position: np.ndarray
+    lamp_axis: np.ndarray
+    q: np.ndarray
+    dwell_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class SweepPlan:
+    """The plan of one DISINFECT.
+
+    Attributes:
+        surface_id: The surface.
+        standoff_m: Stand-off used [m].
+        grid: (nu, nv) viewpoint grid.
+        viewpoints: The viewpoints, in order.
+        trajectory: Robot joints (6-DOF) over the whole sweep, from the start configuration to
+            the stowed end.
+        lamp_intervals_s: (start, end) times [s] of the sweep during which the lamp is on.
+        analytic_dwell_s: Per-viewpoint dwell of the dose model, before the margin [s].
+        effective_irradiance_mw_per_cm2: E_eff of the limiting patch summed over viewpoints.
+        target_mj_per_cm2: Φ_target [mJ/cm²].
+    """
+
+    surface_id: str
+    standoff_m: float
+    grid: tuple[int, int]
+    viewpoints: tuple[SweepViewpoint, ...]
+    trajectory: PiecewiseTrajectory
+    lamp_intervals_s: tuple[tuple[float, float], ...]
+    analytic_dwell_s: float
+    effective_irradiance_mw_per_cm2: float
+    target_mj_per_cm2: float
+
+    @property
+    def planned_time_s(self) -> float:
+        """Total time of the sweep [s] (moves + dwells + stow): the temporal level's number."""
+        return self.trajectory.duration_s
+
+    @property
+    def irradiation_time_s(self) -> float:
+        """Time with the lamp on [s]."""
+        return float(sum(b - a for a, b in self.lamp_intervals_s))
+
+    @property
+    def q_end(self) -> np.ndarray:
+        return self.trajectory.final
+
+    def lamp_on_at(self, t_s: float) -> bool:
+        """Whether the plan has the lamp on at sweep time ``t_s`` [s]."""
+        return any(a <= t_s < b for a, b in self.lamp_intervals_s)
+
+
+def _move_collides(ik: LampIK, qpos: np.ndarray, traj: PiecewiseTrajectory, dt: float) -> bool:
+    adr = ik.index.qpos_adr
+    q = qpos.copy()
+    n = max(2, math.ceil(traj.duration_s / dt) + 1)
+    for t in np.linspace(0.0, traj.duration_s, n):
+        q[adr] = traj.sample(t)[0]
+        if ik.contacts(q):
+            return True
+    return False
+
+
+def safe_move(
+    ik: LampIK,
+    qpos: np.ndarray,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    base: BaseLimits,
+    arm: JointLimits,
+    dt: float,
+    retreat_m: float = 0.3,
+) -> PiecewiseTrajectory | None:
+    """A collision-free move from ``q_from`` to ``q_to`` (robot joints), or None.
+
+    Tried in order: the direct move; arm first, then base; base first, then arm; and, for a
+    cramped spot, backing the base off by ``retreat_m`` along its heading (arm as it is), folding
+    the arm there, then the rest. Each is sampled every ``dt`` [s] and checked with
+    ``mj_collision``.
+    """
+    q_from = np.asarray(q_from, dtype=float)
+    q_to = np.asarray(q_to, dtype=float)
+    plans: list[list[np.ndarray]] = [
+        [q_to],
+        [np.concatenate([q_from[:3], q_to[3:]]), q_to],
+        [np.concatenate([q_to[:3], q_from[3:]]), q_to],
+    ]
+    for q_ref in (q_from, q_to):
+        heading = np.array([math.cos(q_ref[2]), math.sin(q_ref[2])])
+        back = q_ref.copy()
+        back[:2] -= retreat_m * heading
+        folded = np.concatenate([back[:3], STOWED_ARM])
+        if q_ref is q_from:
+            plans.append([back, folded, np.concatenate([q_to[:3], STOWED_ARM]), q_to])
+        else:
+            plans.append([np.concatenate([q_from[:3], STOWED_ARM]), folded, back, q_to])
+    for waypoints in plans:
+        traj: PiecewiseTrajectory | None = None
+        q = q_from
+        for w in waypoints:
+            if np.allclose(w, q, atol=1e-9):
+                continue
+            leg = robot_move(q, w, base, arm)
+            traj = leg if traj is None else traj.then(leg)
+            q = leg.final
+        if traj is None:
+            return hold(q_from, 0.0)
+        if not _move_collides(ik, qpos, traj, dt):
+            return traj
+    return None
+
+
+def plan_sweep(
+    ik: LampIK,
+    qpos: np.ndarray,
+    surface: SemanticSurface,
+    config: SweepConfig | None = None,
+    *,
+    base_limits: BaseLimits | None = None,
+    arm_limits: JointLimits | None = None,
+    total_dwell_s: float | None = None,
+) -> SweepPlan:
+    """Plan the sweep of one surface from the configuration ``qpos``.
+
+    Args:
+        ik: The lamp IK of the scene's model.
+        qpos: Full ``qpos`` now (the robot at its approach pose, usually stowed).
+        surface: The surface.
+        config: Sweep settings.
+        base_limits: Base limits (default: the robot's).
+        arm_limits: Arm limits (default: the robot's, ranges from the model).
+        total_dwell_s: Impose the total dwell [s] (split evenly over the viewpoints) instead of
+            the analytic one, e.g. the ``dwell_s`` a plan gave; the viewpoints are still chosen
+            by the analytic model.
+
+    Raises:
+        UnreachableError: no candidate's viewpoints can all be reached without collision; the
+            message names the surface and the last IK failure.
+    """
+    cfg = config or SweepConfig()
+    default_base, default_arm = robot_joint_limits(ik.index.joint_range)
+    base = base_limits or default_base
+    arm = arm_limits or default_arm
+    target = cfg.target
+    candidates = []
+    for standoff in cfg.standoffs_m:
+        for nu in range(1, cfg.max_grid + 1):
+            for nv in range(1, cfg.max_grid + 1):
+                vps = viewpoints_over_surface(surface, standoff, nu, nv)
+                res = analytic_dwell(
+                    surface,
+                    target,
+                    lamp=cfg.lamp,
+                    viewpoints=vps,
+                    spacing_m=cfg.patch_spacing_m,
+                    area_fraction=cfg.area_fraction,
+                )
+                if not math.isfinite(res.dwell_s):
+                    continue
+                n = len(vps)
+                estimate = n * res.dwell_s + (n + 1) * cfg.move_estimate_s
+                candidates.append((estimate, standoff, (nu, nv), vps, res))
+    candidates.sort(key=lambda c: c[0])
+    candidates = candidates[: cfg.max_candidates]
+    adr = ik.index.qpos_adr
+    qpos = np.asarray(qpos, dtype=float)
+    q_start = qpos[adr].copy()
+    last_error = "no candidate viewpoints light the surface"
+    for _, standoff, grid, vps, res in candidates:
+        dwell = res.dwell_s * (1.0 + cfg.dwell_margin)
+        if total_dwell_s is not None:
+            dwell = total_dwell_s / len(vps)
+        work = qpos.copy()
+        viewpoints: list[SweepViewpoint] = []
+        try:
+            for pos, axis in _serpentine(vps, grid):
+                sol = ik.solve(work, pos, axis, name=surface.id)
+                work[adr] = sol.q
+                viewpoints.append(SweepViewpoint(np.asarray(pos), np.asarray(axis), sol.q, dwell))
+        except UnreachableError as err:
+            last_error = str(err)
+            continue
+        traj = _assemble(ik, qpos, q_start, viewpoints, base, arm, cfg)
+        if traj is None:
+            last_error = f"no collision-free move between the viewpoints of {surface.id}"
+            continue
+        trajectory, intervals = traj
+        logger.debug(
+            "%s: standoff %.2f m, grid %s, dwell %.1f s, planned %.1f s",
+            surface.id,
+            standoff,
+            grid,
+            dwell,
+            trajectory.duration_s,
+        )
+        return SweepPlan(
+            surface.id,
+            standoff,
+            grid,
+            tuple(viewpoints),
+            trajectory,
+            tuple(intervals),
+            res.dwell_s,
+            res.effective_irradiance_mw_per_cm2,
+            target,
+        )
+    raise UnreachableError(f"no sweep of {surface.id} is feasible: {last_error}")
+
+
+def _serpentine(vps: list, grid: tuple[int, int]) -> list:
+    """Order a row-major grid of viewpoints as a serpentine (boustrophedon): shorter moves."""
+    nu, nv = grid
+    out = []
+    for i in range(nu):
+        row = vps[i * nv : (i + 1) * nv]
+        out.extend(row if i % 2 == 0 else row[::-1])
+    return out
+
+
+def _assemble(
+    ik: LampIK,
+    qpos: np.ndarray,
+    q_start: np.ndarray,
+    viewpoints: list[SweepViewpoint],
+    base: BaseLimits,
+    arm: JointLimits,
+    cfg: SweepConfig,
+) -> tuple[PiecewiseTrajectory, list[tuple[float, float]]] | None:
+    dt = cfg.collision_check_dt_s
+    traj: PiecewiseTrajectory | None = None
+    intervals: list[tuple[float, float]] = []
+    q = q_start.copy()
+    for vp in viewpoints:
+        target = vp.q.copy()
+        target[2] = q[2] + float(wrap_angle(target[2] - q[2]))
+        move = safe_move(ik, qpos, q, target, base, arm, dt)
+        if move is None:
+            return None
+        traj = move if traj is None else traj.then(move)
+        t_on = traj.duration_s
+        traj = traj.then(hold(traj.final, vp.dwell_s))
+        intervals.append((t_on, traj.duration_s))
+        q = traj.final
+    if traj is None:
+        return None
+    stow = np.concatenate([q[:3], STOWED_ARM])
+    move = safe_move(ik, qpos, q, stow, base, arm, dt)
+    if move is None:
+        return None
+    return traj.then(move), intervals
