@@ -61,13 +61,13 @@ from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     OccupancyGrid,
     approach_candidates,
-    obstacles_from_footprints,
     object_approach_pose,
+    obstacles_from_footprints,
     plan_path,
 )
 from gat_sim.patches import SurfacePatches
 from gat_sim.robot import LIMITS, RobotIndex
-from gat_sim.safety import SafetyConfig, SafetyInterlock
+from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sweep import (
     STOWED_ARM,
@@ -116,6 +116,8 @@ class ExecutorConfig:
         time_budget_s: Episode time budget [s] (inf: none).
         max_pause_s: Longest safety pause per subtask before it gives up with
             ``TIME_BUDGET_EXCEEDED`` [s].
+        record_trace: Keep :attr:`Executor.trace`, one (time [s], lamp on, nearest bystander
+            [m], base speed [m/s]) row per control step (for tests and plots).
     """
 
     mode: ExecutionMode = ExecutionMode.KINEMATIC
@@ -131,6 +133,7 @@ class ExecutorConfig:
     perceive_s: float = 1.0
     time_budget_s: float = math.inf
     max_pause_s: float = 600.0
+    record_trace: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.mode, ExecutionMode):
@@ -262,6 +265,7 @@ class Executor:
         self.perceived: set[str] = set()
         self._lamp_physical = False
         self._pause_ref = self.robot_q()
+        self.trace: list[tuple[float, bool, float, float]] = []
         self._t0 = float(self.data.time)
         self.grid = self._build_grid()
 
@@ -349,7 +353,11 @@ class Executor:
         d = self.data
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             raise PhysicsError(f"NaN/Inf in the state at t = {d.time:.3f} s")
-        for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS):
+        for w in (
+            mujoco.mjtWarning.mjWARN_BADQACC,
+            mujoco.mjtWarning.mjWARN_BADQPOS,
+            mujoco.mjtWarning.mjWARN_BADQVEL,
+        ):
             if d.warning[w].number > 0:
                 raise PhysicsError(f"MuJoCo warning {w.name} at t = {d.time:.3f} s")
 
@@ -362,6 +370,7 @@ class Executor:
         t_to: float | None = None,
         lamp_intervals: Sequence[tuple[float, float]] = (),
         drive: bool = False,
+        lamp_task: bool = False,
         on_lamp: Callable[[], None] | None = None,
     ) -> None:
         """Follow a 6-joint robot trajectory from ``t_from`` to ``t_to`` (trajectory time [s]).
@@ -399,12 +408,15 @@ class Executor:
                 base_speed_m_s=base_speed,
                 fsm=fsm,
             )
-            if decision.entered:
+            want_pause = decision.pause and (
+                lamp_task or (drive and fsm.lamp_on) or cfg.safety.pause_scope is PauseScope.ALWAYS
+            )
+            if want_pause and paused_since is None:
                 if fsm.state is not ExecState.PAUSED_FOR_SAFETY:
                     fsm.fire(ExecEvent.BYSTANDER_ENTERED, self.time_s)
                 paused_since = t
                 self._pause_ref = q_ref.copy()
-            elif decision.cleared and paused_since is not None:
+            elif not want_pause and paused_since is not None:
                 if fsm.state is ExecState.PAUSED_FOR_SAFETY:
                     fsm.fire(ExecEvent.BYSTANDER_CLEARED, self.time_s)
                 result.paused_s += t - paused_since
@@ -417,6 +429,8 @@ class Executor:
             if lamp and not self._lamp_physical and on_lamp is not None:
                 on_lamp()
             self._set_lamp(lamp)
+            if cfg.record_trace:
+                self.trace.append((t, lamp, decision.nearest_m, base_speed))
             if tau >= end and paused_since is None:
                 break
             seg_start, seg_end, is_hold = traj.segment_at(tau)
@@ -552,9 +566,8 @@ class Executor:
             goal = sub.pose
             name = f"pose {tuple(round(v, 2) for v in sub.pose)}"
         else:
-            assert sub.target is not None
             try:
-                goal = self.approach_pose_of(sub.object_id or sub.target)
+                goal = self.approach_pose_of(str(sub.object_id))
             except UnreachableError as err:
                 raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
             name = sub.target
@@ -617,12 +630,13 @@ class Executor:
                 t_from=t_prev,
                 t_to=b,
                 lamp_intervals=[(a, b)],
+                lamp_task=True,
                 on_lamp=on_lamp,
             )
             if fsm.state is ExecState.POSITIONING:  # the lamp never came on (plan had it off)
                 fsm.fire(ExecEvent.POSITIONED, self.time_s)
             t_prev = b
-        self._follow(plan.trajectory, result=result, t_from=t_prev)
+        self._follow(plan.trajectory, result=result, t_from=t_prev, lamp_task=True)
         fsm.fire(ExecEvent.DOSE_REACHED, self.time_s)
 
     def _sweep_elsewhere(

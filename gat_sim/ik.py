@@ -1,7 +1,7 @@
-"""Lamp positioning: inverse kinematics of the base (x, y, yaw) and the arm (lift, shoulder, wrist).
+"""Lamp positioning: inverse kinematics of the base (x, y, yaw) and arm (lift, shoulder, wrist).
 
-Goal: put ``lamp_site`` at ``point + standoff · n`` with its +z axis (the optical axis) along ``-n``,
-``n`` the surface's outward normal, within the joint limits and without collision.
+Goal: put ``lamp_site`` at ``point + standoff · n`` with its +z axis (the optical axis) along
+``-n``, ``n`` the surface's outward normal, within the joint limits and without collision.
 
 Method. The arm moves in the vertical plane of the base heading (lift slides along z, shoulder and
 wrist pitch about the base's y axis), so a target axis fixes the yaw (the heading is the axis's
@@ -226,7 +226,7 @@ class LampIK:
     def _candidates(
         self, position: np.ndarray, axis: np.ndarray, base_xy: np.ndarray
     ) -> list[np.ndarray]:
-        """Closed-form robot configurations that reach the target, best (least base motion) first."""
+        """Closed-form robot configurations reaching the target, least base motion first."""
         horiz = math.hypot(axis[0], axis[1])
         if horiz > 1e-3:
             yaws = [math.atan2(axis[1], axis[0])]
@@ -352,6 +352,13 @@ class LampIK:
             sol = self._refine(qpos.copy(), position, axis, freeze_base=freeze_base)
             if isinstance(sol, IKSolution):
                 return sol
+            if not seeds and not freeze_base:
+                sol = (
+                    sol[0],
+                    sol[1],
+                    "no configuration within the joint ranges reaches it "
+                    "(closed form), and mink from the current pose did not converge",
+                )
             best = min(best, sol)
         if tried == 0 and seeds:
             best = (best[0], best[1], f"all {len(seeds)} closed-form seeds collide")
@@ -376,7 +383,7 @@ class LampIK:
         constraints = [mink.DofFreezingTask(self.model, frozen)] if frozen else None
         tasks = [self._position_task, self._axis_task, self._posture_task]
         it = 0
-        for it in range(cfg.max_iterations + 1):  # noqa: B007 (it is reported)
+        for it in range(cfg.max_iterations + 1):
             pe, ae = self._errors(conf.q, position, axis)
             if pe <= 0.5 * cfg.position_tol_m and ae <= 0.5 * cfg.angle_tol_deg:
                 break

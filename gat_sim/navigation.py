@@ -64,6 +64,9 @@ _SQRT2 = math.sqrt(2.0)
 # 8-connected moves (dx, dy) and their lengths in cells.
 _MOVES = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 _MOVE_COST = (1.0, 1.0, 1.0, 1.0, _SQRT2, _SQRT2, _SQRT2, _SQRT2)
+# Clearances beyond this are stored as this value [m]: planning only needs small clearances, and the
+# cap lets each obstacle update only the cells near it.
+MAX_CLEARANCE_M = 2.0
 # How far a start pose that lies in an inflated cell may be snapped to the nearest free cell [m].
 DEFAULT_SNAP_RADIUS_M = 0.15
 
@@ -130,6 +133,12 @@ class CircleFootprint:
 Footprint = RectFootprint | CircleFootprint
 
 
+def _bounding_radius(fp: RectFootprint | CircleFootprint) -> float:
+    if isinstance(fp, CircleFootprint):
+        return fp.radius
+    return math.hypot(*fp.half_sizes)
+
+
 def _check_xy(name: str, value: Sequence[float]) -> None:
     if len(value) != 2 or not all(math.isfinite(float(v)) for v in value):
         raise InvalidArgumentError(f"{name} must be two finite numbers, got {value!r}")
@@ -167,7 +176,8 @@ class OccupancyGrid:
         origin_xy: World position of the grid's lower-left corner in [m].
         resolution_m: Cell side in [m].
         clearance_m: (nx, ny) distance from each cell center to the nearest obstacle in [m]
-            (<= 0 inside an obstacle or outside the room).
+            (<= 0 inside an obstacle or outside the room; capped at ``MAX_CLEARANCE_M`` = 2 m
+            when built from footprints).
         robot_radius_m: Radius of the robot's footprint disk in [m].
     """
 
@@ -224,8 +234,20 @@ class OccupancyGrid:
         xmin, ymin, xmax, ymax = bounds
         x, y = centers[..., 0], centers[..., 1]
         clearance = np.minimum.reduce([x - xmin, xmax - x, y - ymin, ymax - y])
+        clearance = np.minimum(clearance, MAX_CLEARANCE_M)
+        nx, ny = clearance.shape
         for fp in footprints:
-            clearance = np.minimum(clearance, fp.signed_distance(centers))
+            # Only cells within MAX_CLEARANCE_M of the footprint's bounding box can change.
+            r = _bounding_radius(fp) + MAX_CLEARANCE_M
+            cx, cy = fp.center_xy
+            i0 = max(0, math.floor((cx - r - xmin) / resolution_m))
+            i1 = min(nx, math.ceil((cx + r - xmin) / resolution_m) + 1)
+            j0 = max(0, math.floor((cy - r - ymin) / resolution_m))
+            j1 = min(ny, math.ceil((cy + r - ymin) / resolution_m) + 1)
+            if i0 >= i1 or j0 >= j1:
+                continue
+            window = clearance[i0:i1, j0:j1]
+            np.minimum(window, fp.signed_distance(centers[i0:i1, j0:j1]), out=window)
         return cls(origin, resolution_m, clearance, robot_radius_m)
 
     @classmethod

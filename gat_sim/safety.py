@@ -7,8 +7,10 @@ physical lamp may be on:
   person's vertical axis), the lamp is forced off and execution pauses (the FSM gets
   ``BYSTANDER_ENTERED``); it resumes when every bystander is beyond ``radius_m + hysteresis_m``
   (``BYSTANDER_CLEARED``; the hysteresis stops the lamp chattering at the boundary). If the plan
-  had the lamp on when the bystander entered, one ``lamp_off_near_bystander`` violation is
-  recorded per intrusion;
+  wants the lamp on during an intrusion, one ``lamp_off_near_bystander`` violation is recorded
+  per intrusion. By default only subtasks that use the lamp pause (``PauseScope.LAMP_TASKS``):
+  a NAVIGATE with the lamp off carries no UV hazard, and pausing it would deadlock the robot
+  beside a person who lingers near its path (``PauseScope.ALWAYS`` gives the literal reading);
 * unless ``allow_lamp_while_moving``, the lamp is forced off while the base moves (speed above
   ``moving_speed_m_s``); if the plan had it on, one ``lamp_off_while_moving`` violation is recorded
   per subtask in which it happened.
@@ -35,6 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 
@@ -45,6 +48,7 @@ __all__ = [
     "DEFAULT_SAFETY_RADIUS_M",
     "UV_EXPOSURE_LIMIT_270NM_MJ_PER_CM2",
     "InterlockDecision",
+    "PauseScope",
     "SafetyConfig",
     "SafetyInterlock",
     "exposure_limited_radius_m",
@@ -97,6 +101,13 @@ def time_to_limit_s(
     return limit_mj_per_cm2 / irradiance
 
 
+class PauseScope(str, Enum):
+    """Which subtasks a near bystander pauses (see :class:`SafetyConfig`)."""
+
+    LAMP_TASKS = "lamp_tasks"
+    ALWAYS = "always"
+
+
 @dataclass(frozen=True)
 class SafetyConfig:
     """Configuration of the interlock.
@@ -106,12 +117,16 @@ class SafetyConfig:
         hysteresis_m: Extra distance [m] a bystander must go beyond ``radius_m`` to clear.
         allow_lamp_while_moving: Whether the lamp may stay on while the base drives.
         moving_speed_m_s: Base speed [m/s] above which the base counts as moving.
+        pause_scope: When a near bystander pauses execution: ``LAMP_TASKS`` (default) pauses
+            the subtasks that use the lamp (a DISINFECT, or any motion while the plan has the
+            lamp on); ``ALWAYS`` pauses every motion. The lamp is forced off in both.
     """
 
     radius_m: float = DEFAULT_SAFETY_RADIUS_M
     hysteresis_m: float = 0.1
     allow_lamp_while_moving: bool = False
     moving_speed_m_s: float = 0.01
+    pause_scope: PauseScope = PauseScope.LAMP_TASKS
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.radius_m) and self.radius_m > 0):
@@ -150,10 +165,12 @@ class SafetyInterlock:
     def __init__(self, config: SafetyConfig | None = None) -> None:
         self.config = config or SafetyConfig()
         self.bystander_near = False
+        self._intrusion_recorded = False
         self._moving_violation_step: int | None = None
 
     def reset(self) -> None:
         self.bystander_near = False
+        self._intrusion_recorded = False
         self._moving_violation_step = None
 
     def update(
@@ -183,15 +200,23 @@ class SafetyInterlock:
         entered = cleared = False
         if not self.bystander_near and nearest < cfg.radius_m:
             self.bystander_near = entered = True
-            if plan_lamp_on and fsm is not None:
-                fsm.record(
-                    Rule.LAMP_OFF_NEAR_BYSTANDER,
-                    Level.LOGIC,
-                    f"bystander at {nearest:.2f} m (< {cfg.radius_m} m), lamp on; forced off",
-                )
+            self._intrusion_recorded = False
         elif self.bystander_near and nearest > cfg.radius_m + cfg.hysteresis_m:
             self.bystander_near = False
             cleared = True
+        if (
+            self.bystander_near
+            and plan_lamp_on
+            and not self._intrusion_recorded
+            and fsm is not None
+        ):
+            # Once per intrusion, whenever in it the plan wants the lamp on.
+            self._intrusion_recorded = True
+            fsm.record(
+                Rule.LAMP_OFF_NEAR_BYSTANDER,
+                Level.LOGIC,
+                f"bystander at {nearest:.2f} m (< {cfg.radius_m} m), lamp on; forced off",
+            )
         moving = base_speed_m_s > cfg.moving_speed_m_s
         lamp_allowed = not self.bystander_near and (cfg.allow_lamp_while_moving or not moving)
         if (

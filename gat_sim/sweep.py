@@ -20,9 +20,9 @@ Dwell margin: the executed dwell is the analytic one times ``1 + dwell_margin`` 
 which covers the trapezoid sampling of the dose integrator at a switch and the physics mode's
 tracking error of a few millimetres; it is a stated safety factor, not a fudge of the dose.
 
-Moves: every move is one rest-to-rest ruckig problem over the six robot joints with phase
-synchronisation (a straight line in joint space, so the base drives straight), the base's x/y
-limits scaled to the move's direction so that the planar *speed* stays within the base limit. A
+Moves: every move is one rest-to-rest ruckig problem on the straight line in joint space (exact
+phase synchronisation, so the base drives straight), with the planar speed, acceleration and jerk
+of the base bounded as norms. A
 move is sampled every ``collision_check_dt_s`` and checked with ``mj_collision``; if the direct
 move collides, "arm first, then base" and "base first, then arm" are tried.
 """
@@ -49,7 +49,7 @@ from gat_sim.trajectory import (
     JointLimits,
     PiecewiseTrajectory,
     hold,
-    joint_trajectory,
+    linear_move,
     wrap_angle,
 )
 
@@ -102,36 +102,33 @@ def robot_move(
 ) -> PiecewiseTrajectory:
     """One rest-to-rest move of the six robot joints (x, y, yaw, lift, shoulder, wrist).
 
-    Phase-synchronised, so the joints move along the straight line in joint space; the x/y limits
-    are the planar limits projected on the move's direction, so the speed |v| <= the base limit.
-    The yaw turns the short way.
+    A straight line in joint space (:func:`~gat_sim.trajectory.linear_move`), so the base
+    drives straight, with the planar speed, acceleration and jerk bounded as norms by the base
+    limits. The yaw turns the short way.
     """
     q0 = np.asarray(q_from, dtype=float)
     q1 = np.asarray(q_to, dtype=float).copy()
     q1[2] = q0[2] + float(wrap_angle(q1[2] - q0[2]))
-    d = q1[:2] - q0[:2]
-    length = float(np.linalg.norm(d))
-    ux, uy = (abs(d[0]) / length, abs(d[1]) / length) if length > 1e-9 else (1.0, 1.0)
-    # ruckig needs positive limits; a DOF that does not move gets the full limit.
-    ux, uy = max(ux, 1e-3), max(uy, 1e-3)
-    lim = JointLimits(
+    for k in range(3):
+        lo = -math.inf if arm.lower is None else arm.lower[k]
+        hi = math.inf if arm.upper is None else arm.upper[k]
+        for q in (q0, q1):
+            if not (lo - 1e-6 <= q[3 + k] <= hi + 1e-6):
+                name = ARM_JOINTS[k]
+                raise InvalidArgumentError(f"{name} = {q[3 + k]:.4f} outside [{lo:.4f}, {hi:.4f}]")
+    return linear_move(
+        q0,
+        q1,
+        (base.max_speed_m_s, base.max_speed_m_s, base.max_yaw_rate_rad_s, *arm.max_velocity),
         (
-            base.max_speed_m_s * ux,
-            base.max_speed_m_s * uy,
-            base.max_yaw_rate_rad_s,
-            *arm.max_velocity,
-        ),
-        (
-            base.max_accel_m_s2 * ux,
-            base.max_accel_m_s2 * uy,
+            base.max_accel_m_s2,
+            base.max_accel_m_s2,
             base.max_yaw_accel_rad_s2,
             *arm.max_acceleration,
         ),
-        (base.max_jerk_m_s3 * ux, base.max_jerk_m_s3 * uy, base.max_yaw_jerk_rad_s3, *arm.max_jerk),
-        None if arm.lower is None else (-math.inf, -math.inf, -math.inf, *arm.lower),
-        None if arm.upper is None else (math.inf, math.inf, math.inf, *arm.upper),
+        (base.max_jerk_m_s3, base.max_jerk_m_s3, base.max_yaw_jerk_rad_s3, *arm.max_jerk),
+        norm_groups=((0, 1),),
     )
-    return joint_trajectory([q0, q1], lim, phase_sync=True)
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ __all__ = [
     "base_trajectory",
     "hold",
     "joint_trajectory",
+    "linear_move",
     "wrap_angle",
 ]
 
@@ -218,7 +219,9 @@ class PiecewiseTrajectory:
         segments = []
         for s in self._segments:
             m = np.vstack([s.matrix, np.zeros((k, s.matrix.shape[1]))])
-            segments.append(_Segment(s.t0, s.duration, s.traj, np.concatenate([s.offset, extra]), m))
+            segments.append(
+                _Segment(s.t0, s.duration, s.traj, np.concatenate([s.offset, extra]), m)
+            )
         return PiecewiseTrajectory(self.dofs + k, segments)
 
     @property
@@ -248,7 +251,6 @@ def _solve(
     vmax: Sequence[float],
     amax: Sequence[float],
     jmax: Sequence[float],
-    phase_sync: bool = False,
 ) -> Trajectory:
     dofs = len(start)
     otg = Ruckig(dofs)
@@ -262,7 +264,7 @@ def _solve(
     inp.max_velocity = list(map(float, vmax))
     inp.max_acceleration = list(map(float, amax))
     inp.max_jerk = list(map(float, jmax))
-    inp.synchronization = Synchronization.Phase if phase_sync else Synchronization.Time
+    inp.synchronization = Synchronization.Time
     traj = Trajectory(dofs)
     result = otg.calculate(inp, traj)
     if result not in (Result.Working, Result.Finished):
@@ -327,16 +329,67 @@ def base_trajectory(
     return PiecewiseTrajectory(3, segments)
 
 
+def linear_move(
+    q_from: Sequence[float],
+    q_to: Sequence[float],
+    max_velocity: Sequence[float],
+    max_acceleration: Sequence[float],
+    max_jerk: Sequence[float],
+    *,
+    norm_groups: Sequence[Sequence[int]] = (),
+) -> PiecewiseTrajectory:
+    """The time-optimal rest-to-rest move along the straight line from ``q_from`` to ``q_to``.
+
+    One 1-DOF ruckig problem on the path parameter s in [0, 1], q(t) = q_from + s(t)·Δq, with the
+    tightest of the per-coordinate limits divided by |Δq_k|, so every coordinate stays within its
+    limits and all of them move in proportion (exact phase synchronisation). Coordinates in one
+    of ``norm_groups`` (e.g. the base's x and y) share a limit on the *norm* of their velocity,
+    acceleration and jerk (the group's first coordinate's limit).
+    """
+    q0 = np.asarray(q_from, dtype=float)
+    q1 = np.asarray(q_to, dtype=float)
+    n = len(q0)
+    if q1.shape != (n,) or not (np.all(np.isfinite(q0)) and np.all(np.isfinite(q1))):
+        raise InvalidArgumentError(
+            f"q_from and q_to must be finite and of equal size, got {q0}, {q1}"
+        )
+    delta = q1 - q0
+    limits = [
+        _positive(name, v)
+        for name, v in (
+            ("max_velocity", max_velocity),
+            ("max_acceleration", max_acceleration),
+            ("max_jerk", max_jerk),
+        )
+    ]
+    if any(len(lim) != n for lim in limits):
+        raise InvalidArgumentError(f"limits must have {n} entries each")
+    spans = np.abs(delta)
+    grouped = set()
+    groups = []
+    for g in norm_groups:
+        idx = [int(i) for i in g]
+        grouped.update(idx)
+        groups.append((idx[0], float(np.linalg.norm(delta[idx]))))
+    items = [(k, float(spans[k])) for k in range(n) if k not in grouped] + groups
+    bounds = []
+    for lim in limits:
+        ratios = [lim[k] / span for k, span in items if span > 1e-12]
+        bounds.append(min(ratios) if ratios else 1.0)
+    if not any(span > 1e-12 for _, span in items):
+        return hold(q0, 0.0)
+    traj = _solve((0.0,), (1.0,), (bounds[0],), (bounds[1],), (bounds[2],))
+    return PiecewiseTrajectory(n, [_Segment(0.0, traj.duration, traj, q0, delta.reshape(n, 1))])
+
+
 def joint_trajectory(
-    waypoints: Sequence[Sequence[float]], limits: JointLimits, *, phase_sync: bool = False
+    waypoints: Sequence[Sequence[float]], limits: JointLimits
 ) -> PiecewiseTrajectory:
     """Rest-to-rest moves through joint configurations, one ruckig problem per move.
 
     Args:
         waypoints: (n, dofs) joint configurations in [m] / [rad], n >= 1.
         limits: The joints' limits.
-        phase_sync: Phase synchronisation (all joints on the straight line in joint space;
-            ruckig falls back to time synchronisation when that is impossible).
 
     Raises:
         InvalidArgumentError: a configuration is outside the position limits or has the wrong size.

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.trajectory import BaseLimits, JointLimits, base_trajectory, hold, joint_trajectory
+from gat_sim.trajectory import (
+    BaseLimits,
+    JointLimits,
+    base_trajectory,
+    hold,
+    joint_trajectory,
+    linear_move,
+)
 
 LIMITS = BaseLimits(0.6, 0.4, 0.8, 1.0, 1.2, 2.5)
 ARM = JointLimits(
@@ -99,3 +106,16 @@ def test_a_hold_stays_put_and_chains_with_a_move():
     assert traj.final == pytest.approx([0.4, 0.3, -0.1])
     with pytest.raises(InvalidArgumentError, match="gap"):
         hold(q, 1.0).then(hold([0, 0, 0], 1.0))
+
+
+def test_a_linear_move_keeps_every_coordinate_in_proportion_and_within_its_limits():
+    q0, q1 = np.array([0.0, 0.0, 1.0]), np.array([3.0, 4.0, 0.5])
+    vmax, amax, jmax = (0.5, 0.5, 0.2), (1.0, 1.0, 0.3), (2.0, 2.0, 1.0)
+    move = linear_move(q0, q1, vmax, amax, jmax, norm_groups=((0, 1),))
+    _, p, v, a, _ = derivatives(move)
+    s = (p - q0) / (q1 - q0)
+    assert np.allclose(s, s[:, :1], atol=1e-9)
+    assert np.linalg.norm(v[:, :2], axis=1).max() == pytest.approx(0.5, rel=1e-6)  # the norm binds
+    assert np.abs(v[:, 2]).max() <= 0.2 + TOL and np.abs(a[:, 2]).max() <= 0.3 + TOL
+    assert np.allclose(move.final, q1)
+    assert linear_move(q0, q0, vmax, amax, jmax).duration_s == 0.0

@@ -1,0 +1,143 @@
+"""Tests of gat_sim.executor: subtasks through the FSM on a sampled scene, both modes."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gat_sim.errors import PhysicsError
+from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig
+from gat_sim.fsm import ExecEvent, ExecState, Rule
+from gat_sim.safety import SafetyConfig
+from gat_sim.scene import Bystander, sample_scene
+from gat_sim.tasks import Op, Subtask
+
+CHAIR = "chair_00"
+BACK = f"{CHAIR}/back"
+TRACKED = (BACK, f"{CHAIR}/seat")
+SEQUENCE = [
+    Subtask(Op.NAVIGATE, target=CHAIR),
+    Subtask(Op.UVC_ON),
+    Subtask(Op.DISINFECT, target=BACK),
+    Subtask(Op.UVC_OFF),
+]
+
+
+@pytest.fixture(scope="module")
+def scene():
+    s = sample_scene(0, n_objects=12, n_bystanders=0)
+    assert s.object(CHAIR).category.value == "chair"
+    return s
+
+
+def make(scene, **kwargs) -> Executor:
+    return Executor(scene, ExecutorConfig(**kwargs), surfaces_tracked=TRACKED)
+
+
+def back_dose(ex: Executor) -> np.ndarray:
+    return ex.dose.dose_mj_per_cm2[ex.patches.mask(BACK)]
+
+
+def test_a_full_sweep_of_a_chair_back_brings_every_patch_to_the_target_dose(scene):
+    ex = make(scene)
+    results = ex.run(SEQUENCE)
+    assert [r.accepted for r in results] == [True] * 4
+    assert ex.fsm.state is ExecState.DONE and ex.fsm.violations == []
+    target = ex.dose.config.target_mj_per_cm2
+    assert back_dose(ex).min() >= target
+    assert ex.dose.disinfected()[BACK]
+    sweep = results[2].sweep
+    # Executed time is the planned time (no pauses), and the lamp was on for the dwells only.
+    assert results[2].duration_s == pytest.approx(sweep.planned_time_s, abs=1e-6)
+    assert results[2].lamp_on_s == pytest.approx(sweep.irradiation_time_s, abs=1e-6)
+    assert results[0].lamp_on_s == 0.0
+    events = results[2].events
+    assert events[0] is ExecEvent.DISINFECT and events[-1] is ExecEvent.DOSE_REACHED
+    assert events.count(ExecEvent.POSITIONED) == len(sweep.viewpoints)
+
+
+@pytest.mark.slow
+def test_physics_and_kinematic_modes_give_the_same_dose_on_the_same_plan(scene):
+    kin = make(scene, mode=ExecutionMode.KINEMATIC)
+    phy = make(scene, mode=ExecutionMode.PHYSICS)
+    kin.run(SEQUENCE)
+    phy.run(SEQUENCE)
+    a, b = back_dose(kin), back_dose(phy)
+    assert np.max(np.abs(a - b) / a) < 0.02
+    # Physics rounds each followed piece up to whole control steps (10 ms).
+    assert abs(kin.time_s - phy.time_s) < 0.2
+    assert phy.dose.disinfected()[BACK]
+    # The physics base tracked the plan: it ends where the kinematic one does.
+    assert np.linalg.norm(kin.robot_q()[:2] - phy.robot_q()[:2]) < 0.02
+
+
+def test_the_interlock_turns_the_lamp_off_while_a_bystander_is_within_the_radius(scene):
+    # A person pacing along y = 2.1 m passes within 2 m of the lamp at the chair (y ~ 0.3 m).
+    walker = Bystander("person_0", ((5.5, 2.1), (9.5, 2.1)), 1.0, 0.0)
+    crowded = dataclasses.replace(scene, bystanders=(walker,))
+    ex = Executor(crowded, ExecutorConfig(record_trace=True), surfaces_tracked=TRACKED)
+    results = ex.run(SEQUENCE)
+    dis = results[2]
+    radius = ex.config.safety.radius_m
+    assert ExecEvent.BYSTANDER_ENTERED in dis.events and ExecEvent.BYSTANDER_CLEARED in dis.events
+    assert dis.paused_s > 0
+    near = [row for row in ex.trace if row[2] < radius]
+    assert near and not any(lamp for _, lamp, _, _ in near)
+    assert any(v.rule is Rule.LAMP_OFF_NEAR_BYSTANDER for v in dis.violations)
+    # Paused dwell resumes: the back still gets its dose, and the lamp time is the planned one.
+    assert back_dose(ex).min() >= ex.dose.config.target_mj_per_cm2
+    assert dis.lamp_on_s == pytest.approx(dis.sweep.irradiation_time_s, abs=1e-6)
+    assert dis.duration_s == pytest.approx(dis.sweep.planned_time_s + dis.paused_s, abs=0.2)
+
+
+def test_disinfect_before_navigate_is_rejected_and_nothing_is_irradiated(scene):
+    ex = make(scene)
+    r_on = ex.execute(Subtask(Op.UVC_ON), 0)
+    r = ex.execute(Subtask(Op.DISINFECT, target=BACK), 1)
+    assert r_on.accepted and not r.accepted
+    (v,) = r.violations
+    assert (v.rule, v.step) == (Rule.NAVIGATE_BEFORE_DISINFECT, 1)
+    assert back_dose(ex).max() == 0.0 and r.duration_s == 0.0
+
+
+def test_driving_with_the_lamp_on_is_a_violation_and_doses_nothing(scene):
+    ex = make(scene)
+    ex.execute(Subtask(Op.UVC_ON), 0)
+    r = ex.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1)
+    assert r.state is ExecState.IDLE and r.lamp_on_s == 0.0
+    assert [v.rule for v in r.violations] == [Rule.LAMP_OFF_WHILE_MOVING]
+    allowed = make(scene, safety=SafetyConfig(allow_lamp_while_moving=True))
+    allowed.execute(Subtask(Op.UVC_ON), 0)
+    assert allowed.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1).violations == []
+
+
+def test_an_unreachable_goal_becomes_a_path_blocked_event(scene):
+    ex = make(scene)
+    chair = scene.object(CHAIR).pose
+    r = ex.execute(Subtask(Op.NAVIGATE, pose=(chair.x, chair.y, 0.0)), 0)
+    assert r.events[-1] is ExecEvent.PATH_BLOCKED and r.state is ExecState.REPLANNING
+    assert "unreachable" in r.message
+    # The planner reacts with the next subtask.
+    assert ex.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1).state is ExecState.IDLE
+
+
+def test_exceeding_the_time_budget_fails_the_episode(scene):
+    ex = make(scene, time_budget_s=5.0)
+    r = ex.execute(Subtask(Op.NAVIGATE, target=CHAIR), 0)
+    assert r.state is ExecState.FAILED and r.events[-1] is ExecEvent.TIME_BUDGET_EXCEEDED
+    assert 5.0 < r.end_time_s < 5.2
+
+
+def test_nan_in_the_physics_raises_a_physics_error(scene):
+    ex = make(scene, mode=ExecutionMode.PHYSICS)
+    ex.data.qvel[ex.index.dof_adr[3]] = np.nan
+    with pytest.raises(PhysicsError, match="t ="):
+        ex.execute(Subtask(Op.PERCEIVE, target=CHAIR), 0)
+    assert ex.fsm.state is ExecState.FAILED
+
+
+def test_kinematic_execution_is_deterministic(scene):
+    a, b = make(scene), make(scene)
+    for ex in (a, b):
+        ex.execute(SEQUENCE[0], 0)
+    assert np.array_equal(a.data.qpos, b.data.qpos) and a.time_s == b.time_s

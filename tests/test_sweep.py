@@ -1,0 +1,110 @@
+"""Tests of gat_sim.sweep: viewpoints, dwells and the robot trajectory of one surface."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from gat_sim.dwell import analytic_dwell
+from gat_sim.errors import UnreachableError
+from gat_sim.ik import LampIK
+from gat_sim.navigation import OccupancyGrid, object_approach_pose, obstacles_from_footprints
+from gat_sim.robot import LIMITS
+from gat_sim.scene import sample_scene
+from gat_sim.surfaces import SemanticSurface
+from gat_sim.sweep import STOWED_ARM, SweepConfig, plan_sweep, robot_joint_limits, robot_move
+
+TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def setup():
+    scene = sample_scene(0, n_objects=12, n_bystanders=0)
+    model = scene.compile()
+    ik = LampIK(model)
+    b = scene.room.bounds
+    grid = OccupancyGrid.from_footprints(
+        obstacles_from_footprints(scene.footprints()),
+        (b.xmin, b.ymin, b.xmax, b.ymax),
+        LIMITS.footprint_radius_m,
+    )
+    chair = [s for s in scene.surfaces() if s.object_id == "chair_00"]
+    pose = object_approach_pose(grid, chair, 0.2, reach_m=0.9)
+    q = model.qpos0.copy()
+    q[:6] = [*pose, *STOWED_ARM]
+    return scene, ik, q
+
+
+def test_the_sweep_of_a_chair_back_doses_every_patch_by_the_analytic_model(setup):
+    scene, ik, q = setup
+    back = scene.surface("chair_00/back")
+    plan = plan_sweep(ik, q, back)
+    vps = [(vp.lamp_position, vp.lamp_axis) for vp in plan.viewpoints]
+    res = analytic_dwell(back, plan.target_mj_per_cm2, viewpoints=vps)
+    dwell = plan.viewpoints[0].dwell_s
+    assert dwell == pytest.approx(plan.analytic_dwell_s * 1.02)
+    assert np.all(res.patch_irradiance_mw_per_cm2 * dwell >= plan.target_mj_per_cm2)
+    for vp in plan.viewpoints:
+        full = q.copy()
+        full[:6] = vp.q
+        p, a = ik.lamp_pose(full)
+        assert np.linalg.norm(p - vp.lamp_position) <= 0.01
+        assert np.degrees(np.arccos(np.clip(a @ vp.lamp_axis, -1, 1))) <= 2.0
+    assert plan.irradiation_time_s == pytest.approx(dwell * len(plan.viewpoints))
+    assert plan.planned_time_s == pytest.approx(plan.trajectory.duration_s)
+    assert plan.planned_time_s > plan.irradiation_time_s
+    assert plan.q_end[3:] == pytest.approx(STOWED_ARM)
+
+
+def test_the_sweep_trajectory_holds_still_while_lit_and_respects_the_limits(setup):
+    scene, ik, q = setup
+    plan = plan_sweep(ik, q, scene.surface("chair_00/back"))
+    base, arm = robot_joint_limits(ik.index.joint_range)
+    t = np.linspace(0.0, plan.planned_time_s, 3000)
+    p, v, _ = plan.trajectory.sample_many(t)
+    lit = np.array([plan.lamp_on_at(x) for x in t])
+    assert lit.any() and np.allclose(v[lit], 0.0)
+    assert np.linalg.norm(v[:, :2], axis=1).max() <= base.max_speed_m_s + TOL
+    assert np.all(np.abs(v[:, 3:]) <= np.asarray(arm.max_velocity) + TOL)
+    assert np.all(p[:, 3:] >= np.asarray(arm.lower) - TOL)
+    assert np.all(p[:, 3:] <= np.asarray(arm.upper) + TOL)
+    for x in t[::30]:
+        full = q.copy()
+        full[:6] = plan.trajectory.sample(x)[0]
+        assert ik.contacts(full) == []
+
+
+def test_an_imposed_total_dwell_replaces_the_analytic_one(setup):
+    scene, ik, q = setup
+    plan = plan_sweep(ik, q, scene.surface("chair_00/back"), total_dwell_s=12.0)
+    assert plan.irradiation_time_s == pytest.approx(12.0)
+
+
+def test_a_robot_move_is_a_straight_line_within_the_planar_speed_limit():
+    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    del model
+    base, arm = robot_joint_limits(
+        np.array([[-np.inf, np.inf]] * 3 + [[0, 1.25], [-1.4, 1.45], [-2.4, 1.6]])
+    )
+    q0 = np.array([0.0, 0.0, 0.0, 0.1, 1.3, -1.3])
+    q1 = np.array([0.6, 0.6, 0.5, 0.5, 0.2, -0.4])
+    move = robot_move(q0, q1, base, arm)
+    t = np.linspace(0, move.duration_s, 500)
+    p, v, _ = move.sample_many(t)
+    s = (p - q0) / (q1 - q0)
+    assert np.allclose(s, s[:, :1], atol=1e-6)  # phase synchronised: one path parameter
+    assert np.linalg.norm(v[:, :2], axis=1).max() <= base.max_speed_m_s + TOL
+
+
+def test_a_surface_out_of_reach_is_reported_by_name(setup):
+    _, ik, q = setup
+    ceiling = SemanticSurface(
+        "lamp_00/shade",
+        "shade",
+        np.array([q[0] + 0.8, q[1], 2.9]),
+        np.array([0, 0, 1.0]),
+        np.array([1.0, 0, 0]),
+        0.1,
+        0.1,
+    )
+    with pytest.raises(UnreachableError, match="lamp_00/shade"):
+        plan_sweep(ik, q, ceiling, SweepConfig(max_candidates=3))
