@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
@@ -61,6 +62,7 @@ from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     OccupancyGrid,
     approach_candidates,
+    distance_matrix,
     object_approach_pose,
     obstacles_from_footprints,
     plan_path,
@@ -86,6 +88,8 @@ logger = logging.getLogger(__name__)
 
 #: Longest drive [m] a DISINFECT makes on its own to reach a better approach pose of its surface.
 LOCAL_MOVE_MAX_M = 3.0
+#: How many other approach poses of a surface a DISINFECT tries when none works from where it is.
+ALTERNATIVE_POSES = 3
 
 
 class ExecutionMode(str, Enum):
@@ -116,6 +120,9 @@ class ExecutorConfig:
         time_budget_s: Episode time budget [s] (inf: none).
         max_pause_s: Longest safety pause per subtask before it gives up with
             ``TIME_BUDGET_EXCEEDED`` [s].
+        hold_dose_period_s: Physics mode: dose sampling period [s] while the robot holds a
+            viewpoint (the servos keep the lamp within a fraction of a millimetre, so its
+            irradiance is constant; moves are sampled at the dose integrator's own rate).
         record_trace: Keep :attr:`Executor.trace`, one (time [s], lamp on, nearest bystander
             [m], base speed [m/s]) row per control step (for tests and plots).
     """
@@ -134,6 +141,7 @@ class ExecutorConfig:
     time_budget_s: float = math.inf
     max_pause_s: float = 600.0
     record_trace: bool = False
+    hold_dose_period_s: float = 1.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.mode, ExecutionMode):
@@ -266,6 +274,8 @@ class Executor:
         self._lamp_physical = False
         self._pause_ref = self.robot_q()
         self.trace: list[tuple[float, bool, float, float]] = []
+        #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
+        self.planning_wall_s = 0.0
         self._t0 = float(self.data.time)
         self.grid = self._build_grid()
 
@@ -306,6 +316,21 @@ class Executor:
                 prefer_xy=(q[0], q[1]),
             )
         return self._approach[object_id]
+
+    def distance_matrix(
+        self, object_ids: Sequence[str], *, include_robot: bool = True
+    ) -> tuple[list[str], np.ndarray]:
+        """Geodesic distances [m] between the robot and the approach poses of objects.
+
+        Returns the node names (``"robot"`` first when ``include_robot``, then the object ids)
+        and the matrix (``inf`` where no path exists; an object without a free approach pose
+        raises :class:`UnreachableError`). This is the graph G of the planner's spatial level.
+        """
+        names = (["robot"] if include_robot else []) + list(object_ids)
+        poses = ([tuple(self.robot_q()[:3])] if include_robot else []) + [
+            self.approach_pose_of(o) for o in object_ids
+        ]
+        return names, distance_matrix(self.grid, poses, names=names)
 
     def _current_surfaces(self) -> list:
         objects = self.scene.objects_at(self.time_s)
@@ -387,6 +412,7 @@ class Executor:
         tau = max(0.0, t_from)
         paused_since: float | None = None
         was_static = False
+        last_hold_sample = -math.inf
         while True:
             t = self.time_s
             if t > cfg.time_budget_s:
@@ -456,8 +482,13 @@ class Executor:
                 tau += step
             if self._lamp_physical:
                 result.lamp_on_s += step
-            if physics or not static:
+            if not static:
                 self.dose.step(d)
+            elif physics and self._lamp_physical and t - last_hold_sample >= cfg.hold_dose_period_s:
+                # Physics mode, robot held by its servos: sample the (nearly constant) irradiance
+                # at a lower rate; the trapezoid over a constant is exact.
+                self.dose.flush(d)
+                last_hold_sample = t
             was_static = static
         if self._lamp_physical:
             mujoco.mj_kinematics(m, d)
@@ -535,7 +566,17 @@ class Executor:
         return self.fsm.finish(self.time_s)
 
     # ---- NAVIGATE
-    def _drive(self, goal: tuple[float, float, float], name: str, result: SubtaskResult) -> None:
+    def _drive(
+        self,
+        goal: tuple[float, float, float],
+        name: str,
+        result: SubtaskResult,
+        *,
+        planned: bool = True,
+    ) -> None:
+        """Fold the arm if needed and drive to ``goal``. ``planned``: a NAVIGATE of the plan
+        (a lamp the plan left on counts as on while moving); False for the executor's own
+        repositioning inside a DISINFECT (the lamp is shuttered, no violation)."""
         q = self.robot_q()
         if np.max(np.abs(q[3:] - np.asarray(STOWED_ARM))) > 1e-3:
             stow = safe_move(
@@ -550,7 +591,7 @@ class Executor:
             if stow is None:
                 raise _Abort(ExecEvent.PATH_BLOCKED, f"cannot fold the arm at {q[:3].round(2)}")
             result.planned_time_s += stow.duration_s
-            self._follow(stow, result=result, drive=True)
+            self._follow(stow, result=result, drive=planned, lamp_task=not planned)
             q = self.robot_q()
         try:
             path = plan_path(self.grid, q[:3], goal, goal_name=name)
@@ -559,7 +600,7 @@ class Executor:
         base = base_trajectory(path.waypoints, float(q[2]), goal[2], self.base_limits)
         traj = _with_fixed_arm(base, q[3:])
         result.planned_time_s += traj.duration_s
-        self._follow(traj, result=result, drive=True)
+        self._follow(traj, result=result, drive=planned, lamp_task=not planned)
 
     def _navigate(self, sub: Subtask, result: SubtaskResult) -> None:
         if sub.pose is not None:
@@ -596,15 +637,19 @@ class Executor:
         if surface is None:
             raise UnreachableError(f"unknown surface {surface_id!r}")
         q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
-        return plan_sweep(
-            self.ik,
-            q,
-            surface,
-            self.config.sweep,
-            base_limits=self.base_limits,
-            arm_limits=self.arm_limits,
-            total_dwell_s=total_dwell_s,
-        )
+        started = time.perf_counter()
+        try:
+            return plan_sweep(
+                self.ik,
+                q,
+                surface,
+                self.config.sweep,
+                base_limits=self.base_limits,
+                arm_limits=self.arm_limits,
+                total_dwell_s=total_dwell_s,
+            )
+        finally:
+            self.planning_wall_s += time.perf_counter() - started
 
     def _disinfect(self, sub: Subtask, result: SubtaskResult) -> None:
         target = str(sub.target)
@@ -652,7 +697,7 @@ class Executor:
             reach_m=self.config.approach_reach_m,
             prefer_xy=(q[0], q[1]),
         )
-        for pose in poses[:6]:
+        for pose in poses[:ALTERNATIVE_POSES]:
             qpos = self.data.qpos.copy()
             qpos[self._qadr] = [*pose, *STOWED_ARM]
             try:
@@ -662,7 +707,7 @@ class Executor:
                 continue
             if path.length_m > LOCAL_MOVE_MAX_M:
                 continue
-            self._drive(pose, surface_id, result)
+            self._drive(pose, surface_id, result, planned=False)
             # Re-plan from where the drive really ended (physics tracking is not exact).
             try:
                 return self.plan_disinfection(surface_id, total_dwell_s=dwell_s)

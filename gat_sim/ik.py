@@ -54,6 +54,9 @@ class IKConfig:
         max_iterations: mink iterations at most.
         dt_s: Integration step of the differential IK [s] (a unitless step size in practice).
         shoulder_samples: Shoulder angles scanned for the closed-form seed.
+        max_seeds_checked: Closed-form seeds (nearest first) checked for collision at most;
+            neighbours in the ranking differ little, so many colliding seeds mean the target is
+            boxed in.
         collision_margin_m: Minimum distance kept by mink's collision avoidance [m].
         contact_tolerance_m: Penetration [m] tolerated by the final contact check.
         posture_cost: Weight of staying near the seed (regularises the redundancy).
@@ -63,7 +66,8 @@ class IKConfig:
     angle_tol_deg: float = 2.0
     max_iterations: int = 60
     dt_s: float = 0.5
-    shoulder_samples: int = 41
+    shoulder_samples: int = 25
+    max_seeds_checked: int = 80
     collision_margin_m: float = 0.01
     contact_tolerance_m: float = 1e-3
     posture_cost: float = 1e-3
@@ -152,6 +156,8 @@ class LampIK:
             obstacle_geoms = [g for g in range(model.ngeom) if collidable[g] and g not in robot]
         self.obstacle_geoms = [int(g) for g in obstacle_geoms]
         self._robot_geom_set = robot
+        self._robot_mask = np.zeros(model.ngeom, dtype=bool)
+        self._robot_mask[list(robot)] = True
         self._obstacle_set = set(self.obstacle_geoms)
         self._measure_geometry()
         self._lamp_site = idx.site["lamp_site"]
@@ -239,60 +245,76 @@ class LampIK:
         total = pitch - self._axis_pitch0  # shoulder + wrist pitch
         lamp_rel = _rot_xz(self._lamp_xz, total)
         (lo_l, hi_l), (lo_s, hi_s), (lo_w, hi_w) = self._ranges[3], self._ranges[4], self._ranges[5]
+        theta_s = np.linspace(lo_s, hi_s, self.config.shoulder_samples)
+        p_s = self._sign_sh * theta_s
+        theta_w = (total - p_s) * self._sign_wr
+        # Equivalent wrist angles differ by 2π; keep one in range where there is one.
+        for shift in (-2 * math.pi, 2 * math.pi):
+            fix = (theta_w < lo_w) | (theta_w > hi_w)
+            alt = theta_w + shift
+            theta_w = np.where(fix & (alt >= lo_w) & (alt <= hi_w), alt, theta_w)
+        c, s = np.cos(p_s), np.sin(p_s)
+        upper_x = c * self._upper_xz[0] - s * self._upper_xz[1]
+        upper_z = s * self._upper_xz[0] + c * self._upper_xz[1]
+        reach_x = self._shoulder_xz[0] + upper_x + lamp_rel[0]
+        lift = position[2] - self._origin_z - (self._shoulder_xz[1] + upper_z + lamp_rel[1])
+        ok = (theta_w >= lo_w) & (theta_w <= hi_w) & (lift >= lo_l) & (lift <= hi_l)
+        if not ok.any():
+            return []
+        theta_s, theta_w, reach_x, lift = theta_s[ok], theta_w[ok], reach_x[ok], lift[ok]
         out: list[tuple[float, np.ndarray]] = []
-        for theta_s in np.linspace(lo_s, hi_s, self.config.shoulder_samples):
-            p_s = self._sign_sh * theta_s
-            theta_w = (total - p_s) * self._sign_wr
-            # Equivalent wrist angles differ by 2π; keep the one in range.
-            for k in (-1, 0, 1):
-                tw = theta_w + 2 * math.pi * k
-                if lo_w <= tw <= hi_w:
-                    break
-            else:
-                continue
-            upper = _rot_xz(self._upper_xz, p_s)
-            reach_x = self._shoulder_xz[0] + upper[0] + lamp_rel[0]
-            lift = position[2] - self._origin_z - (self._shoulder_xz[1] + upper[1] + lamp_rel[1])
-            if not (lo_l <= lift <= hi_l):
-                continue
-            for yaw in yaws:
-                heading = np.array([math.cos(yaw), math.sin(yaw)])
-                xy = position[:2] - reach_x * heading
+        for yaw in yaws:
+            heading = np.array([math.cos(yaw), math.sin(yaw)])
+            xy = position[:2] - reach_x[:, None] * heading  # (k, 2)
+            dist = np.linalg.norm(xy - base_xy, axis=1)
+            for k in range(len(theta_s)):
                 # The slides move the base body's origin away from where it sits at zero.
                 q = np.array(
                     [
-                        xy[0] - self._base_origin_local[0],
-                        xy[1] - self._base_origin_local[1],
-                        float(wrap_yaw(yaw)),
-                        lift,
-                        theta_s,
-                        tw,
+                        xy[k, 0] - self._base_origin_local[0],
+                        xy[k, 1] - self._base_origin_local[1],
+                        wrap_yaw(yaw),
+                        lift[k],
+                        theta_s[k],
+                        theta_w[k],
                     ]
                 )
-                out.append((float(np.linalg.norm(xy - base_xy)), q))
+                out.append((float(dist[k]), q))
         out.sort(key=lambda c: c[0])
         return [q for _, q in out]
 
     # ------------------------------------------------------------------ checks
+    def _robot_contact_rows(self, qpos: np.ndarray) -> np.ndarray:
+        """Indices of the contacts involving the robot deeper than the tolerance at ``qpos``."""
+        m, d = self.model, self._data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        n = d.ncon
+        if n == 0:
+            return np.zeros(0, dtype=np.int64)
+        geoms = d.contact.geom[:n]
+        deep = d.contact.dist[:n] <= -self.config.contact_tolerance_m
+        robot = self._robot_mask[geoms[:, 0]] | self._robot_mask[geoms[:, 1]]
+        return np.flatnonzero(deep & robot)
+
+    def collides(self, qpos: np.ndarray) -> bool:
+        """Whether the robot touches anything (or itself) deeper than the tolerance at ``qpos``."""
+        return len(self._robot_contact_rows(qpos)) > 0
+
     def contacts(self, qpos: np.ndarray) -> list[tuple[str, str, float]]:
         """Robot contacts (robot-obstacle and robot-robot) deeper than the tolerance at ``qpos``.
 
         Returns (geom name, geom name, distance [m]) for each.
         """
+        rows = self._robot_contact_rows(qpos)
         m, d = self.model, self._data
-        d.qpos[:] = qpos
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
         out = []
-        tol = self.config.contact_tolerance_m
-        for c in d.contact[: d.ncon]:
-            g1, g2 = int(c.geom1), int(c.geom2)
-            r1, r2 = g1 in self._robot_geom_set, g2 in self._robot_geom_set
-            if not (r1 or r2) or c.dist > -tol:
-                continue
+        for r in rows:
+            g1, g2 = (int(g) for g in d.contact.geom[r])
             n1 = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g1) or str(g1)
             n2 = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g2) or str(g2)
-            out.append((n1, n2, float(c.dist)))
+            out.append((n1, n2, float(d.contact.dist[r])))
         return out
 
     def _errors(
@@ -336,10 +358,10 @@ class LampIK:
         seeds = [] if freeze_base else self._candidates(position, axis, base_xy)
         best: tuple[float, float, str] = (math.inf, math.inf, "no closed-form seed within limits")
         tried = 0
-        for q_robot in seeds:
+        for q_robot in seeds[: cfg.max_seeds_checked]:
             q_seed = qpos.copy()
             q_seed[self.index.qpos_adr] = q_robot
-            if self.contacts(q_seed):
+            if self.collides(q_seed):
                 continue
             tried += 1
             sol = self._refine(q_seed, position, axis, freeze_base=False)
@@ -361,7 +383,8 @@ class LampIK:
                 )
             best = min(best, sol)
         if tried == 0 and seeds:
-            best = (best[0], best[1], f"all {len(seeds)} closed-form seeds collide")
+            n_checked = min(len(seeds), cfg.max_seeds_checked)
+            best = (best[0], best[1], f"the {n_checked} nearest closed-form seeds collide")
         raise UnreachableError(
             f"lamp pose for {name} is unreachable: best position error {best[0] * 100:.1f} cm, "
             f"axis error {best[1]:.1f} deg (tolerances {cfg.position_tol_m * 100:.1f} cm, "

@@ -1,8 +1,9 @@
 """Sweeps: the viewpoints, dwell times and robot trajectory that disinfect one surface.
 
 A sweep is stop-and-go: the robot moves (lamp shuttered) to a viewpoint, holds it with the lamp on
-for the dwell, moves to the next, and at the end folds the arm back to its stowed pose so the next
-NAVIGATE drives with the arm inside the base footprint. The lamp is shuttered during every move
+for the dwell, moves to the next, and at the end returns the base to where the sweep began (a free
+cell of the navigation grid) with the arm folded to its stowed pose, so the next NAVIGATE starts
+free, with the arm inside the base footprint. The lamp is shuttered during every move
 because the base moves in most of them (the interlock's "no lamp while the base moves" rule); this
 costs the irradiation during arm-only moves, which is a small share of a dwell-dominated sweep.
 
@@ -158,7 +159,7 @@ class SweepConfig:
     patch_spacing_m: float = DEFAULT_PATCH_SPACING_M
     dwell_margin: float = 0.02
     move_estimate_s: float = 3.0
-    collision_check_dt_s: float = 0.05
+    collision_check_dt_s: float = 0.1
     max_candidates: int = 8
     lamp: LampModel = field(default_factory=LampModel)
 
@@ -247,7 +248,7 @@ def _move_collides(ik: LampIK, qpos: np.ndarray, traj: PiecewiseTrajectory, dt: 
     n = max(2, math.ceil(traj.duration_s / dt) + 1)
     for t in np.linspace(0.0, traj.duration_s, n):
         q[adr] = traj.sample(t)[0]
-        if ik.contacts(q):
+        if ik.collides(q):
             return True
     return False
 
@@ -357,6 +358,7 @@ def plan_sweep(
     qpos = np.asarray(qpos, dtype=float)
     q_start = qpos[adr].copy()
     last_error = "no candidate viewpoints light the surface"
+    failed: dict[tuple[float, ...], str] = {}
     for _, standoff, grid, vps, res in candidates:
         dwell = res.dwell_s * (1.0 + cfg.dwell_margin)
         if total_dwell_s is not None:
@@ -365,7 +367,16 @@ def plan_sweep(
         viewpoints: list[SweepViewpoint] = []
         try:
             for pos, axis in _serpentine(vps, grid):
-                sol = ik.solve(work, pos, axis, name=surface.id)
+                key = tuple(np.round(np.concatenate([pos, axis]), 4))
+                if key in failed:
+                    # The same viewpoint failed in a cheaper candidate (its seeds do not depend
+                    # on the previous viewpoint except for the heading of horizontal surfaces).
+                    raise UnreachableError(failed[key])
+                try:
+                    sol = ik.solve(work, pos, axis, name=surface.id)
+                except UnreachableError as err:
+                    failed[key] = str(err)
+                    raise
                 work[adr] = sol.q
                 viewpoints.append(SweepViewpoint(np.asarray(pos), np.asarray(axis), sol.q, dwell))
         except UnreachableError as err:
@@ -434,7 +445,9 @@ def _assemble(
         q = traj.final
     if traj is None:
         return None
-    stow = np.concatenate([q[:3], STOWED_ARM])
+    # Back to where the sweep began (a free cell of the navigation grid), arm stowed.
+    stow = np.concatenate([q_start[:3], STOWED_ARM])
+    stow[2] = q[2] + float(wrap_angle(stow[2] - q[2]))
     move = safe_move(ik, qpos, q, stow, base, arm, dt)
     if move is None:
         return None

@@ -1,0 +1,126 @@
+"""Real-time factor of executing a full disinfection plan, physics mode and kinematic mode.
+
+The plan: on a sampled 12-object scene (seed 0 by default, no cameras rendered), visit every object
+in nearest-neighbour order over the geodesic distance matrix of the approach poses (the spatial
+level's graph G, from the robot's start), and at each one NAVIGATE, PERCEIVE, UVC_ON, DISINFECT
+each of its surfaces (analytic dwell), UVC_OFF. The same plan is executed in both modes from the
+same start; the script prints, per mode, simulated time, wall time, the real-time factor
+(simulated / wall), the same without the sweep planning (IK and sweep planning happen inside
+DISINFECT, during execution), the surfaces disinfected, the subtasks that failed, and the ratio of the real-time
+factor to the issue's aim (physics 50x, kinematic 500x). Wall times are of this process on this
+machine, single thread: with other jobs on the machine they are noisy.
+
+Usage (from the repository root)::
+
+    python benchmarks/bench_execution.py [--seed 0] [--objects 12] [--bystanders 2]
+                                         [--modes physics kinematic]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig
+from gat_sim.fsm import ExecState
+from gat_sim.scene import sample_scene
+from gat_sim.tasks import Op, Subtask
+
+AIM = {ExecutionMode.PHYSICS: 50.0, ExecutionMode.KINEMATIC: 500.0}
+
+
+def nearest_neighbour(names: list[str], dist: np.ndarray) -> list[str]:
+    """Visit order from node 0 (the robot), always to the nearest unvisited reachable node."""
+    left = set(range(1, len(names)))
+    order, cur = [], 0
+    while left:
+        nxt = min(left, key=lambda j: dist[cur, j])
+        if not math.isfinite(dist[cur, nxt]):
+            break
+        order.append(names[nxt])
+        left.remove(nxt)
+        cur = nxt
+    return order
+
+
+def full_plan(ex: Executor) -> list[Subtask]:
+    objects = [o.id for o in ex.scene.objects]
+    reachable = []
+    for oid in objects:
+        try:
+            ex.approach_pose_of(oid)
+            reachable.append(oid)
+        except Exception:
+            print(f"  (no approach pose for {oid}; left out of the plan)")
+    names, dist = ex.distance_matrix(reachable)
+    seq: list[Subtask] = []
+    for oid in nearest_neighbour(names, dist):
+        seq.append(Subtask(Op.NAVIGATE, target=oid))
+        seq.append(Subtask(Op.PERCEIVE, target=oid))
+        seq.append(Subtask(Op.UVC_ON))
+        for s in ex.scene.object(oid).surfaces():
+            seq.append(Subtask(Op.DISINFECT, target=s.id))
+        seq.append(Subtask(Op.UVC_OFF))
+    return seq
+
+
+def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> None:
+    scene = sample_scene(seed, n_objects=n_objects, n_bystanders=n_bystanders)
+    t0 = time.perf_counter()
+    ex = Executor(scene, ExecutorConfig(mode=mode))
+    setup = time.perf_counter() - t0
+    plan = full_plan(ex)
+    t1 = time.perf_counter()
+    results = []
+    for k, sub in enumerate(plan):
+        results.append(ex.execute(sub, k))
+        if ex.fsm.terminal:
+            break
+    ex.finish()
+    wall = time.perf_counter() - t1
+    planning = ex.planning_wall_s
+    sim = ex.time_s
+    done = ex.dose.disinfected()
+    n_dis = sum(1 for sub in plan if sub.op is Op.DISINFECT)
+    failed = [r for r in results if r.state in (ExecState.REPLANNING, ExecState.FAILED)]
+    rtf = sim / wall
+    rtf_exec = sim / max(wall - planning, 1e-9)
+    print(
+        f"{mode.value:9s}  sim {sim:7.1f} s  wall {wall:6.2f} s (of which sweep planning"
+        f" {planning:5.2f} s; setup {setup:4.2f} s)  RTF {rtf:7.1f}x  (execution only"
+        f" {rtf_exec:7.1f}x)  aim {AIM[mode]:.0f}x  ratio {rtf / AIM[mode]:5.2f}"
+        f" ({rtf_exec / AIM[mode]:5.2f})"
+    )
+    print(
+        f"           subtasks {len(results)}/{len(plan)}, failed {len(failed)}"
+        f" ({', '.join(sorted({str(r.subtask.target) for r in failed})) or '-'}),"
+        f" surfaces disinfected {sum(done.values())}/{n_dis},"
+        f" violations {len(ex.fsm.violations)}, final state {ex.fsm.state.value}"
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--objects", type=int, default=12)
+    parser.add_argument("--bystanders", type=int, default=2)
+    parser.add_argument(
+        "--modes",
+        nargs="+",
+        default=["kinematic", "physics"],
+        choices=[m.value for m in ExecutionMode],
+    )
+    args = parser.parse_args()
+    print(
+        f"scene seed {args.seed}, {args.objects} objects, {args.bystanders} bystanders, no cameras"
+    )
+    for m in args.modes:
+        run(ExecutionMode(m), args.seed, args.objects, args.bystanders)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
