@@ -611,7 +611,7 @@ class Executor:
                 goal = self.approach_pose_of(str(sub.object_id))
             except UnreachableError as err:
                 raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
-            name = sub.target
+            name = str(sub.target)
         self._drive(goal, name, result)
         self.fsm.fire(ExecEvent.ARRIVED, self.time_s)
 

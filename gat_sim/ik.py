@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import mink
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 
 from gat_sim.errors import InvalidArgumentError, ModelError, UnreachableError
 from gat_sim.robot import RobotIndex
@@ -328,8 +329,8 @@ class LampIK:
     def solve(
         self,
         qpos: np.ndarray,
-        position: Sequence[float],
-        axis: Sequence[float],
+        position: ArrayLike,
+        axis: ArrayLike,
         *,
         freeze_base: bool = False,
         name: str = "target",
@@ -349,13 +350,13 @@ class LampIK:
                 collision; the message gives the best position and angle errors found.
         """
         cfg = self.config
-        position = np.asarray(position, dtype=float)
-        axis = np.asarray(axis, dtype=float)
-        axis = axis / np.linalg.norm(axis)
+        target_p = np.asarray(position, dtype=float).reshape(3)
+        target_a = np.asarray(axis, dtype=float).reshape(3)
+        target_a = target_a / np.linalg.norm(target_a)
         qpos = np.asarray(qpos, dtype=float)
         base_adr = self.index.base_qpos_adr
         base_xy = qpos[base_adr[:2]] + self._base_origin_local[:2]
-        seeds = [] if freeze_base else self._candidates(position, axis, base_xy)
+        seeds = [] if freeze_base else self._candidates(target_p, target_a, base_xy)
         best: tuple[float, float, str] = (math.inf, math.inf, "no closed-form seed within limits")
         tried = 0
         for q_robot in seeds[: cfg.max_seeds_checked]:
@@ -364,14 +365,14 @@ class LampIK:
             if self.collides(q_seed):
                 continue
             tried += 1
-            sol = self._refine(q_seed, position, axis, freeze_base=False)
+            sol = self._refine(q_seed, target_p, target_a, freeze_base=False)
             if isinstance(sol, IKSolution):
                 return sol
             best = min(best, sol)
             if tried >= 4:
                 break
         if freeze_base or not seeds:
-            sol = self._refine(qpos.copy(), position, axis, freeze_base=freeze_base)
+            sol = self._refine(qpos.copy(), target_p, target_a, freeze_base=freeze_base)
             if isinstance(sol, IKSolution):
                 return sol
             if not seeds and not freeze_base:

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -401,10 +402,9 @@ class OccupancyGrid:
             )
         return self._graph
 
-    def nearest_free_cell(
-        self, xy: Sequence[float], max_distance_m: float
-    ) -> tuple[int, int] | None:
+    def nearest_free_cell(self, xy: ArrayLike, max_distance_m: float) -> tuple[int, int] | None:
         """The free cell nearest to ``xy`` within ``max_distance_m``, or None."""
+        xy = np.asarray(xy, dtype=float)
         cx, cy = self.cell_of(xy)
         r = math.ceil(max_distance_m / self.resolution_m)
         nx, ny = self.shape
@@ -421,17 +421,20 @@ class OccupancyGrid:
         return int(ii[k] + x0), int(jj[k] + y0)
 
 
-def _pose_xy(pose: Sequence[float]) -> np.ndarray:
+def _pose_xy(pose: ArrayLike) -> np.ndarray:
+    pose = np.asarray(pose, dtype=float).reshape(-1)
     if len(pose) < 2 or not all(math.isfinite(float(v)) for v in pose):
         raise InvalidArgumentError(f"pose must be (x, y[, yaw]) finite numbers, got {pose!r}")
     return np.asarray([float(pose[0]), float(pose[1])])
 
 
-def _yaw(pose: Sequence[float]) -> float:
-    return float(pose[2]) if len(pose) > 2 else 0.0
+def _yaw(pose: ArrayLike) -> float:
+    p = np.asarray(pose, dtype=float).reshape(-1)
+    return float(p[2]) if len(p) > 2 else 0.0
 
 
-def _goal_name(goal: Sequence[float], name: str | None) -> str:
+def _goal_name(goal: ArrayLike, name: str | None) -> str:
+    goal = np.asarray(goal, dtype=float).reshape(-1)
     where = f"({float(goal[0]):.3f}, {float(goal[1]):.3f}) m"
     return f"{name} at {where}" if name else where
 
@@ -532,8 +535,8 @@ def _collinear_prune(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
 
 def plan_path(
     grid: OccupancyGrid,
-    start: Sequence[float],
-    goal: Sequence[float],
+    start: ArrayLike,
+    goal: ArrayLike,
     *,
     goal_name: str | None = None,
     smooth: bool = True,

@@ -32,10 +32,10 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from gat_sim.dwell import analytic_dwell, viewpoints_over_surface
 from gat_sim.errors import InvalidArgumentError, UnreachableError
@@ -99,7 +99,7 @@ def robot_joint_limits(
 
 
 def robot_move(
-    q_from: Sequence[float], q_to: Sequence[float], base: BaseLimits, arm: JointLimits
+    q_from: ArrayLike, q_to: ArrayLike, base: BaseLimits, arm: JointLimits
 ) -> PiecewiseTrajectory:
     """One rest-to-rest move of the six robot joints (x, y, yaw, lift, shoulder, wrist).
 

@@ -31,6 +31,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
 
 from gat_sim.errors import InvalidArgumentError, PlanningError
@@ -272,7 +273,7 @@ def _solve(
     return traj
 
 
-def hold(q: Sequence[float], duration_s: float) -> PiecewiseTrajectory:
+def hold(q: ArrayLike, duration_s: float) -> PiecewiseTrajectory:
     """Stay at ``q`` for ``duration_s`` [s] (a dwell)."""
     if not (math.isfinite(duration_s) and duration_s >= 0):
         raise InvalidArgumentError(f"duration_s must be >= 0 s, got {duration_s}")
@@ -330,8 +331,8 @@ def base_trajectory(
 
 
 def linear_move(
-    q_from: Sequence[float],
-    q_to: Sequence[float],
+    q_from: ArrayLike,
+    q_to: ArrayLike,
     max_velocity: Sequence[float],
     max_acceleration: Sequence[float],
     max_jerk: Sequence[float],
