@@ -38,9 +38,14 @@ Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
 (``Bystander.position_at``) on their mocap bodies. The time budget is checked every control step
 (``TIME_BUDGET_EXCEEDED`` -> FAILED).
 
-Map: the executor plans on the grid of the *true* objects (as a LiDAR-updated map would give);
-scene events (objects moved during the episode) are applied to the mocap bodies when their time
-comes, the grid is rebuilt, and a move of the current target object fires ``OBJECT_MOVED``.
+Map: by default the executor plans on the grid of the *true* objects (what a LiDAR-updated map
+converges to); ``MapSource.PRIOR`` uses the planner's prior map, and ``PRIOR_AND_LIDAR`` adds the
+hits of a LiDAR scan (:class:`gat_sim.sensors.Lidar`, bystanders filtered) before every drive.
+The LiDAR sits 0.40 m above the floor with ±15° beams, so it sees legs and bases but may miss an
+overhang (a table top) near the robot: the prior map covers those. Scene events (objects moved
+during the episode) are applied to the mocap bodies when their time comes, the grid is rebuilt,
+the moved object's patches move with it (``DoseIntegrator.track_bodies``), and a move of the
+current target object fires ``OBJECT_MOVED``.
 """
 
 from __future__ import annotations
@@ -71,6 +76,7 @@ from gat_sim.patches import SurfacePatches
 from gat_sim.robot import LIMITS, RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
+from gat_sim.sensors import Lidar
 from gat_sim.sweep import (
     STOWED_ARM,
     SweepConfig,
@@ -82,7 +88,7 @@ from gat_sim.sweep import (
 from gat_sim.tasks import Op, Subtask
 from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
 
-__all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "SubtaskResult"]
+__all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "MapSource", "SubtaskResult"]
 
 logger = logging.getLogger(__name__)
 
@@ -90,6 +96,21 @@ logger = logging.getLogger(__name__)
 LOCAL_MOVE_MAX_M = 3.0
 #: How many other approach poses of a surface a DISINFECT tries when none works from where it is.
 ALTERNATIVE_POSES = 3
+_LIDAR_STREAM = 101  # RNG stream of the executor's LiDAR noise, apart from the scene's streams
+
+
+class MapSource(str, Enum):
+    """What the navigation grid is built from.
+
+    TRUE: the true objects as they are now (what a LiDAR-updated map converges to).
+    PRIOR: the prior map the planner was given (moved or added objects are not in it).
+    PRIOR_AND_LIDAR: the prior map, plus the obstacles a LiDAR scan sees before every drive
+    (bystanders filtered out: they move).
+    """
+
+    TRUE = "true"
+    PRIOR = "prior"
+    PRIOR_AND_LIDAR = "prior_and_lidar"
 
 
 class ExecutionMode(str, Enum):
@@ -105,6 +126,7 @@ class ExecutorConfig:
 
     Attributes:
         mode: Physics or kinematic.
+        map_source: What the navigation grid is built from (see :class:`MapSource`).
         control_dt_s: Control period in physics mode [s]; a whole multiple of the timestep.
         kinematic_dt_s: Sampling period of motions in kinematic mode [s].
         base_gain_per_s: Proportional gain of the base's position correction [1/s].
@@ -128,6 +150,7 @@ class ExecutorConfig:
     """
 
     mode: ExecutionMode = ExecutionMode.KINEMATIC
+    map_source: MapSource = MapSource.TRUE
     control_dt_s: float = 0.01
     kinematic_dt_s: float = 0.05
     base_gain_per_s: float = 4.0
@@ -277,12 +300,22 @@ class Executor:
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
         self._t0 = float(self.data.time)
+        # Range noise seeded from the scene (a stream of its own), so runs are reproducible.
+        self._lidar = Lidar.from_names(m, rng=np.random.default_rng([scene.seed, _LIDAR_STREAM]))
+        person_bodies = [m.body(b.id).id for b in self._bystanders]
+        self._person_geom = np.isin(m.geom_bodyid, person_bodies)
         self.grid = self._build_grid()
+        # Patches ride on their objects' bodies, so moved objects carry their dose along.
+        mujoco.mj_kinematics(m, self.data)
+        self.dose.track_bodies(self.data)
 
     # ------------------------------------------------------------------ world state
     def _build_grid(self) -> OccupancyGrid:
         b = self.scene.room.bounds
-        objects = self.scene.objects_at(self.time_s)
+        if self.config.map_source is MapSource.TRUE:
+            objects = self.scene.objects_at(self.time_s)
+        else:
+            objects = self.scene.prior.objects
         fps = obstacles_from_footprints(self.scene.footprints(objects=objects))
         return OccupancyGrid.from_footprints(
             fps,
@@ -290,6 +323,20 @@ class Executor:
             LIMITS.footprint_radius_m,
             self.config.grid_resolution_m,
         )
+
+    def update_map_from_lidar(self) -> int:
+        """Add the obstacles of one LiDAR scan from where the robot is to the grid.
+
+        Returns the number of grid cells hit. Hits on bystanders are dropped (they move).
+        """
+        mujoco.mj_kinematics(self.model, self.data)
+        scan = self._lidar.scan(self.data)
+        geoms = scan.geom_ids[scan.valid]
+        keep = ~self._person_geom[geoms]
+        site = self._lidar.site_id
+        rot = self.data.site_xmat[site].reshape(3, 3)
+        points = self.data.site_xpos[site] + scan.points_m[keep] @ rot.T
+        return self.grid.add_points(points)
 
     @property
     def time_s(self) -> float:
@@ -593,6 +640,8 @@ class Executor:
             result.planned_time_s += stow.duration_s
             self._follow(stow, result=result, drive=planned, lamp_task=not planned)
             q = self.robot_q()
+        if self.config.map_source is MapSource.PRIOR_AND_LIDAR:
+            self.update_map_from_lidar()
         try:
             path = plan_path(self.grid, q[:3], goal, goal_name=name)
         except UnreachableError as err:

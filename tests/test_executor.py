@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import PhysicsError
-from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig
+from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, MapSource
+from gat_sim.footprints import Pose2D
 from gat_sim.fsm import ExecEvent, ExecState, Rule
 from gat_sim.safety import SafetyConfig
-from gat_sim.scene import Bystander, sample_scene
+from gat_sim.scene import Bystander, MoveEvent, sample_scene
 from gat_sim.tasks import Op, Subtask
 
 CHAIR = "chair_00"
@@ -141,3 +142,38 @@ def test_kinematic_execution_is_deterministic(scene):
     for ex in (a, b):
         ex.execute(SEQUENCE[0], 0)
     assert np.array_equal(a.data.qpos, b.data.qpos) and a.time_s == b.time_s
+
+
+def test_an_object_moving_during_its_disinfection_becomes_an_object_moved_event(scene):
+    chair = scene.object(CHAIR)
+    after = Pose2D(chair.pose.x + 0.6, chair.pose.y + 0.8, chair.pose.yaw)
+    moving = dataclasses.replace(scene, events=(MoveEvent(40.0, CHAIR, chair.pose, after),))
+    ex = Executor(moving, ExecutorConfig(), surfaces_tracked=TRACKED)
+    results = ex.run(SEQUENCE[:3])
+    dis = results[2]
+    assert dis.events[-1] is ExecEvent.OBJECT_MOVED and dis.state is ExecState.REPLANNING
+    assert 40.0 <= dis.end_time_s < 40.2
+    assert ex.fsm.at_object is None  # the robot must navigate to it again
+    # The dose received so far moved with the chair: its back patches are now near the new pose.
+    centers, _ = ex.dose.patch_geometry(ex.data)
+    back = centers[ex.patches.mask(BACK)]
+    assert np.linalg.norm(back[:, :2].mean(axis=0) - (after.x, after.y)) < 0.4
+    assert back_dose(ex).max() > 0
+
+
+def test_a_lidar_scan_adds_an_object_missing_from_the_prior_map():
+    scene = sample_scene(0, n_objects=12, n_bystanders=2, prior_added=1)
+    (missing,) = scene.prior.added
+    obj = scene.object(missing)
+    ex = Executor(
+        scene, ExecutorConfig(map_source=MapSource.PRIOR_AND_LIDAR), surfaces_tracked=TRACKED
+    )
+    feet = [(f.center_xy, f.name) for f in obj.footprints()]
+    before = ex.grid.free.copy()
+    # Drive next to it; the NAVIGATE scans before planning, and scans again on the way back.
+    ex.execute(Subtask(Op.NAVIGATE, target=missing), 0)
+    hits = ex.update_map_from_lidar()
+    assert hits > 0
+    newly_blocked = before & ~ex.grid.free
+    cells = [ex.grid.cell_of(c) for c, _ in feet]
+    assert any(newly_blocked[c] for c in cells)

@@ -13,8 +13,11 @@ from gat_sim.navigation import (
     RectFootprint,
     approach_pose,
     distance_matrix,
+    obstacles_from_footprints,
     plan_path,
 )
+from gat_sim.robot import LIMITS
+from gat_sim.scene import sample_scene
 from gat_sim.surfaces import SemanticSurface
 
 BOUNDS = (0.0, 0.0, 6.0, 4.0)
@@ -187,3 +190,32 @@ def test_approach_pose_of_a_horizontal_surface_prefers_the_given_side():
     )
     x, y, _ = approach_pose(grid, top, 0.3, reach_m=0.8, prefer_xy=(3.0, 0.0))
     assert x == pytest.approx(3.0) and y < 2.0
+
+
+def test_on_a_sampled_scene_a_path_exists_between_free_cells_or_the_planner_says_none():
+    scene = sample_scene(7, n_objects=12)
+    b = scene.room.bounds
+    grid = OccupancyGrid.from_footprints(
+        obstacles_from_footprints(scene.footprints()),
+        (b.xmin, b.ymin, b.xmax, b.ymax),
+        LIMITS.footprint_radius_m,
+    )
+    rng = np.random.default_rng(7)
+    free = np.argwhere(grid.free)
+    labels = grid.labels()
+    outcomes = set()
+    for _ in range(12):
+        a, b_ = (tuple(free[i]) for i in rng.integers(len(free), size=2))
+        start, goal = grid.center_of(a), grid.center_of(b_)
+        try:
+            path = plan_path(grid, start, goal)
+        except UnreachableError:
+            assert labels[a] != labels[b_]
+            outcomes.add("none")
+            continue
+        assert labels[a] == labels[b_]
+        assert path_is_collision_free(grid, path.waypoints)
+        # Never through an obstacle footprint: every waypoint keeps the robot's radius.
+        assert np.all(grid.clearance_at(path.waypoints) > LIMITS.footprint_radius_m)
+        outcomes.add("path")
+    assert "path" in outcomes
