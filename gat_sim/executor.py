@@ -299,6 +299,7 @@ class Executor:
         self.trace: list[tuple[float, bool, float, float]] = []
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
+        self._sweep_cache: dict[tuple[object, ...], SweepPlan | str] = {}
         self._t0 = float(self.data.time)
         # Range noise seeded from the scene (a stream of its own), so runs are reproducible.
         self._lidar = Lidar.from_names(m, rng=np.random.default_rng([scene.seed, _LIDAR_STREAM]))
@@ -391,7 +392,9 @@ class Executor:
             ev = self._events[self._next_event]
             self._next_event += 1
             apply_object_pose(self.model, self.data, ev.object_id, ev.after)
-            self._approach.pop(ev.object_id, None)
+            mujoco.mj_kinematics(self.model, self.data)
+            self._approach.clear()  # a moved object may block another's approach pose
+            self._sweep_cache.clear()
             self.perceived.discard(ev.object_id)
             self.grid = self._build_grid()
             logger.info("t=%.1f s: %s moved", self.time_s, ev.object_id)
@@ -681,14 +684,27 @@ class Executor:
         *,
         total_dwell_s: float | None = None,
     ) -> SweepPlan:
-        """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError."""
+        """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError.
+
+        Plans (and failures) are cached per surface, robot configuration and dwell until an
+        object moves, so the temporal level's estimate and the execution share one plan.
+        """
         surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
         if surface is None:
             raise UnreachableError(f"unknown surface {surface_id!r}")
         q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
+        q_key = q[self._qadr].copy()
+        q_key[2] = math.remainder(q_key[2], 2 * math.pi)  # the same heading, whatever its turns
+        key = (surface_id, tuple(np.round(q_key, 4)), total_dwell_s)
+        cached = self._sweep_cache.get(key)
+        if isinstance(cached, SweepPlan):
+            return cached
+        if isinstance(cached, str):
+            raise UnreachableError(cached)
         started = time.perf_counter()
+        self.ik.sync_mocap(self.data)
         try:
-            return plan_sweep(
+            plan = plan_sweep(
                 self.ik,
                 q,
                 surface,
@@ -697,8 +713,21 @@ class Executor:
                 arm_limits=self.arm_limits,
                 total_dwell_s=total_dwell_s,
             )
+        except UnreachableError as err:
+            self._sweep_cache[key] = str(err)
+            raise
         finally:
             self.planning_wall_s += time.perf_counter() - started
+        self._sweep_cache[key] = plan
+        return plan
+
+    def planned_sweep(self, surface_id: str, *, total_dwell_s: float | None = None) -> SweepPlan:
+        """The sweep of a surface from its object's approach pose, arm stowed: what the
+        planner's temporal level uses (``planned_time_s``). Raises UnreachableError."""
+        pose = self.approach_pose_of(surface_id.split("/", 1)[0])
+        q = self.data.qpos.copy()
+        q[self._qadr] = [*pose, *STOWED_ARM]
+        return self.plan_disinfection(surface_id, q, total_dwell_s=total_dwell_s)
 
     def _disinfect(self, sub: Subtask, result: SubtaskResult) -> None:
         target = str(sub.target)

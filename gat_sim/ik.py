@@ -68,7 +68,7 @@ class IKConfig:
     max_iterations: int = 60
     dt_s: float = 0.5
     shoulder_samples: int = 25
-    max_seeds_checked: int = 80
+    max_seeds_checked: int = 40
     collision_margin_m: float = 0.01
     contact_tolerance_m: float = 1e-3
     posture_cost: float = 1e-3
@@ -221,6 +221,13 @@ class LampIK:
         self._lamp_xz = np.array([lamp[0] - wrist[0], lamp[2] - wrist[2]])
         self._axis_pitch0 = math.atan2(axis[2], axis[0])
         self._ranges = idx.joint_range.copy()
+
+    def sync_mocap(self, data: mujoco.MjData) -> None:
+        """Copy the mocap poses (scene objects, bystanders) of a live ``data`` into the IK's own
+        data, so collision checks see objects where they are now (e.g. after a move event)."""
+        for d in (self._data, self._configuration.data):
+            d.mocap_pos[:] = data.mocap_pos
+            d.mocap_quat[:] = data.mocap_quat
 
     def lamp_pose(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lamp position [m] and optical axis of a full ``qpos`` (forward kinematics)."""

@@ -52,6 +52,8 @@ def test_a_full_sweep_of_a_chair_back_brings_every_patch_to_the_target_dose(scen
     assert results[2].duration_s == pytest.approx(sweep.planned_time_s, abs=1e-6)
     assert results[2].lamp_on_s == pytest.approx(sweep.irradiation_time_s, abs=1e-6)
     assert results[0].lamp_on_s == 0.0
+    # The temporal level's estimate (from the approach pose) is the executed plan's time.
+    assert ex.planned_sweep(BACK).planned_time_s == pytest.approx(sweep.planned_time_s, rel=1e-6)
     events = results[2].events
     assert events[0] is ExecEvent.DISINFECT and events[-1] is ExecEvent.DOSE_REACHED
     assert events.count(ExecEvent.POSITIONED) == len(sweep.viewpoints)
