@@ -62,7 +62,7 @@ import numpy as np
 
 from gat_sim.dose import DoseConfig, DoseIntegrator
 from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
-from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Violation
+from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Level, Rule, Violation
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     OccupancyGrid,
@@ -216,6 +216,34 @@ class SubtaskResult:
     @property
     def duration_s(self) -> float:
         return self.end_time_s - self.start_time_s
+
+    def to_json(self) -> dict[str, object]:
+        """A JSON-ready summary (for the env's ``info`` and the results log)."""
+        out: dict[str, object] = {
+            "step": self.step,
+            "subtask": self.subtask.to_json(),
+            "accepted": self.accepted,
+            "state": self.state.value,
+            "start_time_s": round(self.start_time_s, 6),
+            "end_time_s": round(self.end_time_s, 6),
+            "planned_time_s": round(self.planned_time_s, 6),
+            "events": [e.value for e in self.events],
+            "violations": [v.to_json() for v in self.violations],
+            "lamp_on_s": round(self.lamp_on_s, 6),
+            "paused_s": round(self.paused_s, 6),
+            "message": self.message,
+        }
+        if self.sweep is not None:
+            out["sweep"] = {
+                "surface_id": self.sweep.surface_id,
+                "standoff_m": self.sweep.standoff_m,
+                "grid": list(self.sweep.grid),
+                "viewpoints": len(self.sweep.viewpoints),
+                "dwell_s": round(self.sweep.viewpoints[0].dwell_s, 6),
+                "planned_time_s": round(self.sweep.planned_time_s, 6),
+                "irradiation_time_s": round(self.sweep.irradiation_time_s, 6),
+            }
+        return out
 
 
 class _Abort(Exception):
@@ -574,7 +602,12 @@ class Executor:
             self._apply_due_events()
         except _Abort:  # no subtask running: nothing to abort
             pass
-        accepted = fsm.submit(subtask, step, self.time_s)
+        unknown = self._unknown_target(subtask)
+        if unknown is not None:
+            fsm.record(Rule.UNKNOWN_TARGET, Level.LOGIC, unknown, step=step)
+            accepted = False
+        else:
+            accepted = fsm.submit(subtask, step, self.time_s)
         result.accepted = accepted
         if accepted:
             try:
@@ -599,6 +632,21 @@ class Executor:
         result.state = fsm.state
         result.end_time_s = self.time_s
         return result
+
+    def _unknown_target(self, subtask: Subtask) -> str | None:
+        """Why the subtask's target does not exist in the scene now, or None."""
+        if subtask.target is None or (subtask.op is Op.NAVIGATE and subtask.pose is not None):
+            return None
+        surfaces = self._current_surfaces()
+        if subtask.op is Op.DISINFECT:
+            ids = sorted(s.id for s in surfaces)
+            if subtask.target not in ids:
+                return f"{subtask.op.value} {subtask.target!r}: no such surface; surfaces: {ids}"
+            return None
+        objects = sorted({s.object_id for s in surfaces})
+        if subtask.object_id not in objects:
+            return f"{subtask.op.value} {subtask.target!r}: no such object; objects: {objects}"
+        return None
 
     def run(self, sequence: Sequence[Subtask]) -> list[SubtaskResult]:
         """Run a whole sequence (stops at FAILED), then :meth:`finish`."""
@@ -672,6 +720,8 @@ class Executor:
         traj = hold(self.robot_q(), self.config.perceive_s)
         result.planned_time_s += traj.duration_s
         self._follow(traj, result=result)
+        if self.config.map_source is MapSource.PRIOR_AND_LIDAR:
+            self.update_map_from_lidar()
         if sub.object_id is not None:
             self.perceived.add(sub.object_id)
         self.fsm.fire(ExecEvent.PERCEIVED, self.time_s)

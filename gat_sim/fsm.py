@@ -19,7 +19,8 @@ subtask; an exceeded time budget or a physics error is terminal (``FAILED``).
 Rule names match the logic level of the planners (``planners.logic``) so that runtime and plan-time
 violations can be counted together: ``navigate_before_disinfect``, ``lamp_on_before_disinfect``,
 ``lamp_off_at_end``; the safety interlock adds ``lamp_off_near_bystander`` and
-``lamp_off_while_moving`` (see :mod:`gat_sim.safety`).
+``lamp_off_while_moving`` (see :mod:`gat_sim.safety`); the executor adds ``unknown_target`` (a
+subtask naming an object or surface the scene does not have; rejected).
 """
 
 from __future__ import annotations
@@ -111,6 +112,7 @@ class Rule(str, Enum):
     LAMP_OFF_NEAR_BYSTANDER = "lamp_off_near_bystander"
     LAMP_OFF_WHILE_MOVING = "lamp_off_while_moving"
     TIME_BUDGET = "time_budget"
+    UNKNOWN_TARGET = "unknown_target"
 
 
 @dataclass(frozen=True)

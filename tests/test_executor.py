@@ -1,6 +1,7 @@
 """Tests of gat_sim.executor: subtasks through the FSM on a sampled scene, both modes."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -57,6 +58,9 @@ def test_a_full_sweep_of_a_chair_back_brings_every_patch_to_the_target_dose(scen
     events = results[2].events
     assert events[0] is ExecEvent.DISINFECT and events[-1] is ExecEvent.DOSE_REACHED
     assert events.count(ExecEvent.POSITIONED) == len(sweep.viewpoints)
+    summary = json.loads(json.dumps(results[2].to_json()))
+    assert summary["sweep"]["viewpoints"] == len(sweep.viewpoints)
+    assert summary["events"][-1] == "dose_reached"
 
 
 @pytest.mark.slow
@@ -179,3 +183,15 @@ def test_a_lidar_scan_adds_an_object_missing_from_the_prior_map():
     newly_blocked = before & ~ex.grid.free
     cells = [ex.grid.cell_of(c) for c, _ in feet]
     assert any(newly_blocked[c] for c in cells)
+
+
+def test_unknown_targets_are_rejected_with_a_logic_violation_naming_the_valid_ones(scene):
+    ex = make(scene)
+    r = ex.execute(Subtask(Op.NAVIGATE, target="sofa_09"), 0)
+    assert not r.accepted and r.violations[0].rule is Rule.UNKNOWN_TARGET
+    assert "chair_00" in r.violations[0].message
+    ex.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1)
+    ex.execute(Subtask(Op.UVC_ON), 2)
+    r = ex.execute(Subtask(Op.DISINFECT, target=f"{CHAIR}/cushion"), 3)
+    assert not r.accepted and "chair_00/back" in r.violations[0].message
+    assert r.to_json()["violations"][0]["rule"] == "unknown_target"
