@@ -10,7 +10,7 @@ from gat_sim.errors import PhysicsError
 from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, MapSource
 from gat_sim.footprints import Pose2D
 from gat_sim.fsm import ExecEvent, ExecState, Rule
-from gat_sim.safety import SafetyConfig
+from gat_sim.safety import PauseScope, SafetyConfig
 from gat_sim.scene import Bystander, MoveEvent, sample_scene
 from gat_sim.tasks import Op, Subtask
 
@@ -195,3 +195,15 @@ def test_unknown_targets_are_rejected_with_a_logic_violation_naming_the_valid_on
     r = ex.execute(Subtask(Op.DISINFECT, target=f"{CHAIR}/cushion"), 3)
     assert not r.accepted and "chair_00/back" in r.violations[0].message
     assert r.to_json()["violations"][0]["rule"] == "unknown_target"
+
+
+def test_a_bystander_pauses_driving_only_when_the_pause_scope_says_always(scene):
+    walker = Bystander("person_0", ((5.5, 2.1), (9.5, 2.1)), 1.0, 0.0)
+    crowded = dataclasses.replace(scene, bystanders=(walker,))
+    drive = Subtask(Op.NAVIGATE, target=CHAIR)
+    default = Executor(crowded, ExecutorConfig(), surfaces_tracked=TRACKED).execute(drive, 0)
+    assert ExecEvent.BYSTANDER_ENTERED not in default.events and default.paused_s == 0.0
+    strict = ExecutorConfig(safety=SafetyConfig(pause_scope=PauseScope.ALWAYS), max_pause_s=20.0)
+    r = Executor(crowded, strict, surfaces_tracked=TRACKED).execute(drive, 0)
+    assert ExecEvent.BYSTANDER_ENTERED in r.events
+    assert r.paused_s > 0 or r.events[-1] is ExecEvent.TIME_BUDGET_EXCEEDED
