@@ -137,9 +137,9 @@ class SweepConfig:
     """How sweeps are planned.
 
     Attributes:
-        standoffs_m: Lamp-to-surface distances tried along the normal [m]. The lamp house keeps
-            at least ~0.1 m from a surface it faces without touching it; beyond ~0.4 m the 1/r²
-            law makes dwells long.
+        standoffs_m: Lamp-to-surface distances tried along the normal [m]. 0.10 m is the lamp's
+            rated distance (:mod:`gat_sim.lamp`) and what fits between rack shelves ~0.4 m apart
+            (the lamp house is 0.18 m deep); beyond ~0.4 m the 1/r² law makes dwells long.
         max_grid: Largest number of viewpoints along each surface axis.
         target_mj_per_cm2: Φ_target [mJ/cm²]; None: the default pathogen preset
             (:func:`gat_sim.pathogens.target_dose`).
@@ -152,7 +152,7 @@ class SweepConfig:
         lamp: Lamp model (default: the paper's lamp).
     """
 
-    standoffs_m: tuple[float, ...] = (0.15, 0.2, 0.3)
+    standoffs_m: tuple[float, ...] = (0.1, 0.15, 0.2, 0.3)
     max_grid: int = 3
     target_mj_per_cm2: float | None = None
     area_fraction: float = 1.0
@@ -160,7 +160,7 @@ class SweepConfig:
     dwell_margin: float = 0.02
     move_estimate_s: float = 3.0
     collision_check_dt_s: float = 0.1
-    max_candidates: int = 8
+    max_candidates: int = 12
     lamp: LampModel = field(default_factory=LampModel)
 
     def __post_init__(self) -> None:
@@ -261,13 +261,14 @@ def safe_move(
     base: BaseLimits,
     arm: JointLimits,
     dt: float,
-    retreat_m: float = 0.3,
+    retreats_m: tuple[float, ...] = (0.3, 0.5),
 ) -> PiecewiseTrajectory | None:
     """A collision-free move from ``q_from`` to ``q_to`` (robot joints), or None.
 
     Tried in order: the direct move; arm first, then base; base first, then arm; and, for a
-    cramped spot, backing the base off by ``retreat_m`` along its heading (arm as it is), folding
-    the arm there, then the rest. Each is sampled every ``dt`` [s] and checked with
+    cramped spot (between rack shelves), backing the base off by each of ``retreats_m`` along its
+    heading with the arm as it is, folding the arm there, then the rest (leaving), or the same in
+    reverse (entering: unfold outside, then slide in along the heading). Each is sampled every ``dt`` [s] and checked with
     ``mj_collision``.
     """
     q_from = np.asarray(q_from, dtype=float)
@@ -277,15 +278,16 @@ def safe_move(
         [np.concatenate([q_from[:3], q_to[3:]]), q_to],
         [np.concatenate([q_to[:3], q_from[3:]]), q_to],
     ]
-    for q_ref in (q_from, q_to):
-        heading = np.array([math.cos(q_ref[2]), math.sin(q_ref[2])])
-        back = q_ref.copy()
-        back[:2] -= retreat_m * heading
-        folded = np.concatenate([back[:3], STOWED_ARM])
-        if q_ref is q_from:
-            plans.append([back, folded, np.concatenate([q_to[:3], STOWED_ARM]), q_to])
-        else:
-            plans.append([np.concatenate([q_from[:3], STOWED_ARM]), folded, back, q_to])
+    for retreat in retreats_m:
+        for q_ref in (q_from, q_to):
+            heading = np.array([math.cos(q_ref[2]), math.sin(q_ref[2])])
+            back = q_ref.copy()
+            back[:2] -= retreat * heading
+            folded = np.concatenate([back[:3], STOWED_ARM])
+            if q_ref is q_from:
+                plans.append([back, folded, np.concatenate([q_to[:3], STOWED_ARM]), q_to])
+            else:
+                plans.append([np.concatenate([q_from[:3], STOWED_ARM]), folded, back, q_to])
     for waypoints in plans:
         traj: PiecewiseTrajectory | None = None
         q = q_from
