@@ -59,7 +59,10 @@ class IKConfig:
             neighbours in the ranking differ little, so many colliding seeds mean the target is
             boxed in.
         collision_margin_m: Minimum distance kept by mink's collision avoidance [m].
-        contact_tolerance_m: Penetration [m] tolerated by the final contact check.
+        contact_tolerance_m: Penetration [m] tolerated by the contact checks of seeds and moves.
+        clearance_m: Minimum distance [m] between the robot and the obstacles at a solution
+            (``mj_geomDistance``); a pose that grazes an object would be pushed off by contact
+            forces in the physics mode.
         posture_cost: Weight of staying near the seed (regularises the redundancy).
     """
 
@@ -71,6 +74,7 @@ class IKConfig:
     max_seeds_checked: int = 40
     collision_margin_m: float = 0.01
     contact_tolerance_m: float = 1e-3
+    clearance_m: float = 0.01
     posture_cost: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -160,6 +164,7 @@ class LampIK:
         self._robot_mask = np.zeros(model.ngeom, dtype=bool)
         self._robot_mask[list(robot)] = True
         self._obstacle_set = set(self.obstacle_geoms)
+        self._obstacle_ids = np.asarray(self.obstacle_geoms, dtype=np.int64)
         self._measure_geometry()
         self._lamp_site = idx.site["lamp_site"]
         self._robot_dofs = [int(d) for d in idx.dof_adr]
@@ -306,6 +311,31 @@ class LampIK:
         robot = self._robot_mask[geoms[:, 0]] | self._robot_mask[geoms[:, 1]]
         return np.flatnonzero(deep & robot)
 
+    def clearance_m(self, qpos: np.ndarray, limit_m: float) -> float:
+        """Smallest distance [m] between the robot's collision geoms and the obstacles at
+        ``qpos``, exact (``mj_geomDistance``) below ``limit_m``; ``limit_m`` if all are farther.
+
+        Pairs whose bounding spheres are farther apart than ``limit_m`` are skipped.
+        """
+        m, d = self.model, self._data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        best = float(limit_m)
+        obst = self._obstacle_ids
+        if len(obst) == 0:
+            return best
+        for g in self.robot_collision_geoms:
+            gap = (
+                np.linalg.norm(d.geom_xpos[obst] - d.geom_xpos[g], axis=1)
+                - m.geom_rbound[obst]
+                - m.geom_rbound[g]
+            )
+            # Planes have rbound 0 (infinite extent): always check them.
+            near = obst[(gap < best) | (m.geom_type[obst] == mujoco.mjtGeom.mjGEOM_PLANE)]
+            for o in near:
+                best = min(best, mujoco.mj_geomDistance(m, d, int(g), int(o), best, None))
+        return best
+
     def collides(self, qpos: np.ndarray) -> bool:
         """Whether the robot touches anything (or itself) deeper than the tolerance at ``qpos``."""
         return len(self._robot_contact_rows(qpos)) > 0
@@ -445,5 +475,9 @@ class LampIK:
         if hits:
             a, b, dist = hits[0]
             return (pe, ae, f"collision {a} / {b} ({dist * 1000:.1f} mm)")
+        gap = self.clearance_m(q, cfg.clearance_m)
+        if gap < cfg.clearance_m:
+            # A grazing pose: the physics would push the lamp off its pose by the contact.
+            return (pe, ae, f"clearance {gap * 1000:.1f} mm < {cfg.clearance_m * 1000:.0f} mm")
         p, a_vec = self.lamp_pose(q)
         return IKSolution(qr.copy(), p, a_vec, pe, ae, it)

@@ -72,6 +72,7 @@ def test_ik_places_the_lamp_within_1_cm_and_2_degrees_without_collision(ik, poin
     assert np.linalg.norm(reached - position) <= 0.01
     assert axis_angle_deg(reached_axis, axis) <= 2.0
     assert ik.contacts(full) == []
+    assert ik.clearance_m(full, 0.05) >= ik.config.clearance_m  # not grazing anything
     lo, hi = ik.index.joint_range[:, 0], ik.index.joint_range[:, 1]
     assert np.all(sol.q >= lo - 1e-9) and np.all(sol.q <= hi + 1e-9)
     # The optical axis points at the surface: the surface point lies on it, 0.2 m ahead.
