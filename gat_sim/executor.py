@@ -11,12 +11,16 @@ Subtasks:
   object's approach pose (:func:`~gat_sim.navigation.object_approach_pose`) or to the given pose,
   and drive the ruckig base trajectory. Unreachable -> ``PATH_BLOCKED`` (REPLANNING).
 * PERCEIVE: hold still for ``perceive_s`` (a LiDAR revolution and a camera frame; rendering and
-  perception are the env's business, so here it is a time cost) and mark the object as perceived.
+  perception are the env's business, so here it is a time cost; with ``PRIOR_AND_LIDAR`` the scan
+  updates the grid) and mark the object as perceived.
 * UVC_ON / UVC_OFF: switch the planned lamp state (instant).
 * DISINFECT: plan the sweep (:func:`~gat_sim.sweep.plan_sweep`) from where the robot stands; if
   no sweep works from there, from the surface's own approach poses (reached by a short drive);
   none -> ``IK_FAILED`` (REPLANNING). Then follow it: moves with the lamp shuttered, dwells with
-  the lamp on (if the plan has it on and the interlock allows), fold at the end. A ``dwell_s``
+  the lamp on (if the plan has it on and the interlock allows), then back to where the sweep began
+  with the arm folded. The FSM sees POSITIONING -> IRRADIATING per viewpoint (NEXT_VIEWPOINT
+  between them) and DOSE_REACHED at the end. A near bystander pauses the sweep (the trajectory
+  time stops; the dwell resumes where it stopped). A ``dwell_s``
   given in the subtask replaces the sweep's analytic total dwell (split evenly over the
   viewpoints): a plan with too short a dwell leaves the surface under-dosed, which the dose shows.
 
@@ -26,13 +30,18 @@ Two modes, same plan, same dose model:
   trajectory's velocity (rotated into the base frame) plus a proportional correction of the
   position error, the arm's position servos get the reference, and ``mj_step`` runs
   ``control_dt_s / timestep`` times; dose is sampled at the dose integrator's rate while the lamp
-  is on. NaN/Inf or a MuJoCo instability warning raises :class:`~gat_sim.errors.PhysicsError`.
+  is on and the robot moves, and every ``hold_dose_period_s`` (1 s) while the servos hold a
+  viewpoint. A pause brakes to a stop (a velocity step, outside the jerk limit: an emergency
+  stop). NaN/Inf or a MuJoCo instability warning raises :class:`~gat_sim.errors.PhysicsError`.
 * ``kinematic``: ``qpos`` is set exactly along the trajectory and ``mj_kinematics`` run at
   ``kinematic_dt_s``; dose (with occlusion) is sampled at the integrator's rate while the lamp is
   on *and the robot moves*, and at both ends of every static hold (the irradiance of a static lamp
   is constant, so the trapezoid is exact). Not seen in kinematic mode: a bystander crossing a beam
   in the middle of a hold (the interlock keeps people ``radius_m`` from the lamp, beyond the
   beams that reach the target surface).
+
+Bad targets: a subtask naming an object or surface the scene does not have is rejected with an
+``unknown_target`` violation (logic level), like the FSM's own precondition checks.
 
 Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
 (``Bystander.position_at``) on their mocap bodies. The time budget is checked every control step
@@ -377,19 +386,23 @@ class Executor:
         return self.data.qpos[self._qadr].copy()
 
     def approach_pose_of(self, object_id: str) -> tuple[float, float, float]:
-        """The approach pose of an object (cached until the object moves)."""
+        """The approach pose of an object (cached until an object moves).
+
+        Objects with only horizontal surfaces are approached from the side of the robot's start
+        pose (deterministic, whatever the order of the queries).
+        """
         if object_id not in self._approach:
             surfaces = [s for s in self._current_surfaces() if s.object_id == object_id]
             if not surfaces:
                 valid = sorted({s.object_id for s in self._current_surfaces()})
                 raise UnreachableError(f"unknown object {object_id!r}; objects: {valid}")
-            q = self.robot_q()
+            start = self.scene.robot_start
             self._approach[object_id] = object_approach_pose(
                 self.grid,
                 surfaces,
                 self.config.approach_standoff_m,
                 reach_m=self.config.approach_reach_m,
-                prefer_xy=(q[0], q[1]),
+                prefer_xy=(start.x, start.y),
             )
         return self._approach[object_id]
 
