@@ -58,11 +58,13 @@ class IKConfig:
         max_seeds_checked: Closed-form seeds (nearest first) checked for collision at most;
             neighbours in the ranking differ little, so many colliding seeds mean the target is
             boxed in.
+        max_refines: Collision-free seeds refined and verified at most (a seed can still fail
+            the clearance check).
         collision_margin_m: Minimum distance kept by mink's collision avoidance [m].
         contact_tolerance_m: Penetration [m] tolerated by the contact checks of seeds and moves.
         clearance_m: Minimum distance [m] between the robot and the obstacles at a solution
             (``mj_geomDistance``); a pose that grazes an object would be pushed off by contact
-            forces in the physics mode.
+            forces in the physics mode (the servos hold a viewpoint to well under 1 mm).
         posture_cost: Weight of staying near the seed (regularises the redundancy).
     """
 
@@ -72,9 +74,10 @@ class IKConfig:
     dt_s: float = 0.5
     shoulder_samples: int = 25
     max_seeds_checked: int = 40
+    max_refines: int = 12
     collision_margin_m: float = 0.01
     contact_tolerance_m: float = 1e-3
-    clearance_m: float = 0.01
+    clearance_m: float = 0.003
     posture_cost: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -406,7 +409,7 @@ class LampIK:
             if isinstance(sol, IKSolution):
                 return sol
             best = min(best, sol)
-            if tried >= 4:
+            if tried >= cfg.max_refines:
                 break
         if freeze_base or not seeds:
             sol = self._refine(qpos.copy(), target_p, target_a, freeze_base=freeze_base)
