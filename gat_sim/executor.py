@@ -337,6 +337,7 @@ class Executor:
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
         self._sweep_cache: dict[tuple[object, ...], SweepPlan | str] = {}
+        self._candidate_cache: dict = {}
         self._t0 = float(self.data.time)
         # Range noise seeded from the scene (a stream of its own), so runs are reproducible.
         self._lidar = Lidar.from_names(m, rng=np.random.default_rng([scene.seed, _LIDAR_STREAM]))
@@ -775,6 +776,7 @@ class Executor:
                 base_limits=self.base_limits,
                 arm_limits=self.arm_limits,
                 total_dwell_s=total_dwell_s,
+                candidate_cache=self._candidate_cache,
             )
         except UnreachableError as err:
             self._sweep_cache[key] = str(err)

@@ -63,6 +63,7 @@ __all__ = [
     "plan_sweep",
     "robot_joint_limits",
     "robot_move",
+    "viewpoint_candidates",
 ]
 
 logger = logging.getLogger(__name__)
@@ -304,6 +305,34 @@ def safe_move(
     return None
 
 
+def viewpoint_candidates(surface: SemanticSurface, config: SweepConfig) -> list[tuple]:
+    """The ranked candidates of a surface, best first: (estimated time [s], stand-off [m],
+    (nu, nv), viewpoints, :class:`~gat_sim.dwell.DwellResult`), the best
+    :attr:`SweepConfig.max_candidates` by ``n · dwell + (n + 1) · move_estimate_s``. They depend
+    only on the surface and the config, not on the robot."""
+    cfg = config
+    candidates = []
+    for standoff in cfg.standoffs_m:
+        for nu in range(1, cfg.max_grid + 1):
+            for nv in range(1, cfg.max_grid + 1):
+                vps = viewpoints_over_surface(surface, standoff, nu, nv)
+                res = analytic_dwell(
+                    surface,
+                    cfg.target,
+                    lamp=cfg.lamp,
+                    viewpoints=vps,
+                    spacing_m=cfg.patch_spacing_m,
+                    area_fraction=cfg.area_fraction,
+                )
+                if not math.isfinite(res.dwell_s):
+                    continue
+                n = len(vps)
+                estimate = n * res.dwell_s + (n + 1) * cfg.move_estimate_s
+                candidates.append((estimate, standoff, (nu, nv), vps, res))
+    candidates.sort(key=lambda c: c[0])
+    return candidates[: cfg.max_candidates]
+
+
 def plan_sweep(
     ik: LampIK,
     qpos: np.ndarray,
@@ -313,6 +342,7 @@ def plan_sweep(
     base_limits: BaseLimits | None = None,
     arm_limits: JointLimits | None = None,
     total_dwell_s: float | None = None,
+    candidate_cache: dict | None = None,
 ) -> SweepPlan:
     """Plan the sweep of one surface from the configuration ``qpos``.
 
@@ -326,6 +356,8 @@ def plan_sweep(
         total_dwell_s: Impose the total dwell [s] (split evenly over the viewpoints) instead of
             the analytic one, e.g. the ``dwell_s`` a plan gave; the viewpoints are still chosen
             by the analytic model.
+        candidate_cache: A dict the caller keeps to reuse :func:`viewpoint_candidates` across
+            calls (keyed by surface id and pose; use one dict per config).
 
     Raises:
         UnreachableError: no candidate's viewpoints can all be reached without collision; the
@@ -336,26 +368,13 @@ def plan_sweep(
     base = base_limits or default_base
     arm = arm_limits or default_arm
     target = cfg.target
-    candidates = []
-    for standoff in cfg.standoffs_m:
-        for nu in range(1, cfg.max_grid + 1):
-            for nv in range(1, cfg.max_grid + 1):
-                vps = viewpoints_over_surface(surface, standoff, nu, nv)
-                res = analytic_dwell(
-                    surface,
-                    target,
-                    lamp=cfg.lamp,
-                    viewpoints=vps,
-                    spacing_m=cfg.patch_spacing_m,
-                    area_fraction=cfg.area_fraction,
-                )
-                if not math.isfinite(res.dwell_s):
-                    continue
-                n = len(vps)
-                estimate = n * res.dwell_s + (n + 1) * cfg.move_estimate_s
-                candidates.append((estimate, standoff, (nu, nv), vps, res))
-    candidates.sort(key=lambda c: c[0])
-    candidates = candidates[: cfg.max_candidates]
+    key = (surface.id, tuple(np.round(surface.center, 6)), tuple(np.round(surface.normal, 6)))
+    if candidate_cache is not None and key in candidate_cache:
+        candidates = candidate_cache[key]
+    else:
+        candidates = viewpoint_candidates(surface, cfg)
+        if candidate_cache is not None:
+            candidate_cache[key] = candidates
     adr = ik.index.qpos_adr
     qpos = np.asarray(qpos, dtype=float)
     q_start = qpos[adr].copy()
