@@ -368,13 +368,17 @@ def plan_sweep(
     base = base_limits or default_base
     arm = arm_limits or default_arm
     target = cfg.target
-    key = (surface.id, tuple(np.round(surface.center, 6)), tuple(np.round(surface.normal, 6)))
-    if candidate_cache is not None and key in candidate_cache:
-        candidates = candidate_cache[key]
+    surface_key = (
+        surface.id,
+        tuple(np.round(surface.center, 6)),
+        tuple(np.round(surface.normal, 6)),
+    )
+    if candidate_cache is not None and surface_key in candidate_cache:
+        candidates = candidate_cache[surface_key]
     else:
         candidates = viewpoint_candidates(surface, cfg)
         if candidate_cache is not None:
-            candidate_cache[key] = candidates
+            candidate_cache[surface_key] = candidates
     adr = ik.index.qpos_adr
     qpos = np.asarray(qpos, dtype=float)
     q_start = qpos[adr].copy()
