@@ -41,7 +41,7 @@ Two modes, same plan, same dose model:
   beams that reach the target surface).
 
 Bad targets: a subtask naming an object or surface the scene does not have is rejected with an
-``unknown_target`` violation (logic level), like the FSM's own precondition checks.
+``known_target`` violation (logic level), like the FSM's own precondition checks.
 
 Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
 (``Bystander.position_at``) on their mocap bodies. The time budget is checked every control step
@@ -618,7 +618,7 @@ class Executor:
             pass
         unknown = self._unknown_target(subtask)
         if unknown is not None:
-            fsm.record(Rule.UNKNOWN_TARGET, Level.LOGIC, unknown, step=step)
+            fsm.record(Rule.KNOWN_TARGET, Level.LOGIC, unknown, step=step)
             accepted = False
         else:
             accepted = fsm.submit(subtask, step, self.time_s)

@@ -16,11 +16,12 @@ lamp must be off. Failures while a subtask runs (blocked path, object moved, IK 
 events that move the FSM to ``REPLANNING``, where the planner reacts by submitting the next
 subtask; an exceeded time budget or a physics error is terminal (``FAILED``).
 
-Rule names match the logic level of the planners (``planners.logic``) so that runtime and plan-time
-violations can be counted together: ``navigate_before_disinfect``, ``lamp_on_before_disinfect``,
-``lamp_off_at_end``; the safety interlock adds ``lamp_off_near_bystander`` and
-``lamp_off_while_moving`` (see :mod:`gat_sim.safety`); the executor adds ``unknown_target`` (a
-subtask naming an object or surface the scene does not have; rejected).
+Rule names are those of the planners' logic level (``planners.logic.RuleName``) where the rule is
+the same, so that runtime and plan-time violations can be counted together:
+``navigate_before_disinfect``, ``lamp_on_before_disinfect``, ``lamp_off_at_end``,
+``lamp_off_while_navigating`` (recorded by the safety interlock, :mod:`gat_sim.safety`) and
+``known_target`` (recorded by the executor: a subtask naming an object or surface the scene does
+not have; rejected). The interlock adds one runtime-only rule, ``lamp_off_near_bystander``.
 """
 
 from __future__ import annotations
@@ -110,9 +111,9 @@ class Rule(str, Enum):
     LAMP_ON_BEFORE_DISINFECT = "lamp_on_before_disinfect"
     LAMP_OFF_AT_END = "lamp_off_at_end"
     LAMP_OFF_NEAR_BYSTANDER = "lamp_off_near_bystander"
-    LAMP_OFF_WHILE_MOVING = "lamp_off_while_moving"
+    LAMP_OFF_WHILE_NAVIGATING = "lamp_off_while_navigating"
     TIME_BUDGET = "time_budget"
-    UNKNOWN_TARGET = "unknown_target"
+    KNOWN_TARGET = "known_target"
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,9 @@ physical lamp may be on:
   a NAVIGATE with the lamp off carries no UV hazard, and pausing it would deadlock the robot
   beside a person who lingers near its path (``PauseScope.ALWAYS`` gives the literal reading);
 * unless ``allow_lamp_while_moving``, the lamp is forced off while the base moves (speed above
-  ``moving_speed_m_s``); if the plan had it on, one ``lamp_off_while_moving`` violation is recorded
-  per subtask in which it happened.
+  ``moving_speed_m_s``); if the plan had it on, one ``lamp_off_while_navigating`` violation is
+  recorded per subtask in which it happened (the interlock counts a plan's NAVIGATE with the lamp
+  on; the executor's own repositioning inside a DISINFECT shutters the lamp and is no violation).
 
 Default radius (:data:`DEFAULT_SAFETY_RADIUS_M` = 2.0 m), and why. The actinic UV exposure limit of
 ICNIRP (2004, "Guidelines on limits of exposure to ultraviolet radiation of wavelengths between
@@ -228,7 +229,7 @@ class SafetyInterlock:
         ):
             self._moving_violation_step = fsm.step
             fsm.record(
-                Rule.LAMP_OFF_WHILE_MOVING,
+                Rule.LAMP_OFF_WHILE_NAVIGATING,
                 Level.LOGIC,
                 f"lamp on while the base moves at {base_speed_m_s:.2f} m/s; forced off",
             )

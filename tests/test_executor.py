@@ -112,7 +112,7 @@ def test_driving_with_the_lamp_on_is_a_violation_and_doses_nothing(scene):
     ex.execute(Subtask(Op.UVC_ON), 0)
     r = ex.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1)
     assert r.state is ExecState.IDLE and r.lamp_on_s == 0.0
-    assert [v.rule for v in r.violations] == [Rule.LAMP_OFF_WHILE_MOVING]
+    assert [v.rule for v in r.violations] == [Rule.LAMP_OFF_WHILE_NAVIGATING]
     allowed = make(scene, safety=SafetyConfig(allow_lamp_while_moving=True))
     allowed.execute(Subtask(Op.UVC_ON), 0)
     assert allowed.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1).violations == []
@@ -188,13 +188,13 @@ def test_a_lidar_scan_adds_an_object_missing_from_the_prior_map():
 def test_unknown_targets_are_rejected_with_a_logic_violation_naming_the_valid_ones(scene):
     ex = make(scene)
     r = ex.execute(Subtask(Op.NAVIGATE, target="sofa_09"), 0)
-    assert not r.accepted and r.violations[0].rule is Rule.UNKNOWN_TARGET
+    assert not r.accepted and r.violations[0].rule is Rule.KNOWN_TARGET
     assert "chair_00" in r.violations[0].message
     ex.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1)
     ex.execute(Subtask(Op.UVC_ON), 2)
     r = ex.execute(Subtask(Op.DISINFECT, target=f"{CHAIR}/cushion"), 3)
     assert not r.accepted and "chair_00/back" in r.violations[0].message
-    assert r.to_json()["violations"][0]["rule"] == "unknown_target"
+    assert r.to_json()["violations"][0]["rule"] == "known_target"
 
 
 def test_a_bystander_pauses_driving_only_when_the_pause_scope_says_always(scene):

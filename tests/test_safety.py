@@ -49,7 +49,7 @@ def test_the_lamp_is_off_while_the_base_moves_unless_allowed():
     for _ in range(3):
         d = lock.update((0, 0), none, plan_lamp_on=True, base_speed_m_s=0.3, fsm=fsm)
         assert not d.lamp_allowed and not d.pause
-    assert [v.rule for v in fsm.violations] == [Rule.LAMP_OFF_WHILE_MOVING]
+    assert [v.rule for v in fsm.violations] == [Rule.LAMP_OFF_WHILE_NAVIGATING]
     allowed = SafetyInterlock(SafetyConfig(allow_lamp_while_moving=True))
     assert allowed.update((0, 0), none, plan_lamp_on=True, base_speed_m_s=0.3).lamp_allowed
 
