@@ -334,6 +334,9 @@ class Executor:
         self._lamp_physical = False
         self._pause_ref = self.robot_q()
         self.trace: list[tuple[float, bool, float, float]] = []
+        #: Called with the executor after every control (or kinematic) step of a motion, e.g.
+        #: :meth:`gat_sim.recording.RolloutRecorder.observe`. Empty by default (no cost).
+        self.observers: list[Callable[[Executor], None]] = []
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
         self._sweep_cache: dict[tuple[object, ...], SweepPlan | str] = {}
@@ -376,6 +379,11 @@ class Executor:
         rot = self.data.site_xmat[site].reshape(3, 3)
         points = self.data.site_xpos[site] + scan.points_m[keep] @ rot.T
         return self.grid.add_points(points)
+
+    @property
+    def lamp_on(self) -> bool:
+        """Whether the physical lamp is on now (after the interlock)."""
+        return self._lamp_physical
 
     @property
     def time_s(self) -> float:
@@ -582,6 +590,8 @@ class Executor:
                 self.dose.flush(d)
                 last_hold_sample = t
             was_static = static
+            for observer in self.observers:
+                observer(self)
         if self._lamp_physical:
             mujoco.mj_kinematics(m, d)
             self.dose.flush(d)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -29,6 +29,10 @@ import rerun as rr
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.rotations import quat_wxyz_to_xyzw
 from gat_sim.surfaces import SemanticSurface
+
+if TYPE_CHECKING:
+    from gat_sim.executor import Executor
+    from gat_sim.sensors import Cameras, Lidar
 
 __all__ = ["RolloutRecorder", "dose_colors"]
 
@@ -314,6 +318,56 @@ class RolloutRecorder:
                         if isinstance(count, (int, float)) and not isinstance(count, bool):
                             self.rec.log(f"gat/{_entity(key)}/{_entity(sub)}", rr.Scalars(count))
 
+    def attach(
+        self,
+        executor: Executor,
+        *,
+        lidar: Lidar | None = None,
+        cameras: Cameras | None = None,
+        dose_period_s: float = 0.5,
+    ) -> None:
+        """Record an executor's rollout as it runs (registers an observer on it).
+
+        After every control step the observer logs, each at its own rate on simulated time: the
+        bodies' poses (``state_period_s``), the lamp and FSM state and the current subtask (when
+        they change), the dose fraction of every tracked surface (``dose_period_s``), a LiDAR scan
+        in the world frame (at the LiDAR's own rate, if ``lidar`` is given) and one frame of every
+        camera of ``cameras`` (``image_period_s``).
+        """
+        if dose_period_s <= 0:
+            raise InvalidArgumentError(f"dose_period_s must be > 0 s, got {dose_period_s}")
+        surfaces = {s.id: s for s in executor.scene.surfaces()}
+        tracked = [surfaces[sid] for sid in executor.patches.surface_ids if sid in surfaces]
+        self.set_surfaces(tracked)
+        status: list[tuple[bool, str, str | None]] = []
+        last_dose = [-np.inf]
+
+        def observe(ex: Executor) -> None:
+            data = ex.data
+            t = float(data.time)
+            self.log_state(data)
+            current = ex.fsm.current
+            now = (ex.lamp_on, ex.fsm.state.value, None if current is None else _describe(current))
+            if not status or status[0] != now:
+                status[:] = [now]
+                self.log_robot_status(t, lamp_on=now[0], fsm_state=now[1], subtask=now[2])
+            if t - last_dose[0] >= dose_period_s:
+                last_dose[0] = t
+                fractions = ex.dose.surface_dose_fraction()
+                self.log_dose(t, np.array([fractions[s.id] for s in tracked]))
+            if lidar is not None:
+                scan = lidar.maybe_scan(data)
+                if scan is not None:
+                    site = lidar.site_id
+                    rot = data.site_xmat[site].reshape(3, 3)
+                    self.log_lidar(t, data.site_xpos[site] + scan.points_m @ rot.T)
+            if cameras is not None:
+                for name in cameras.configs:
+                    if t - self._last_image_s.get(name, -np.inf) >= self.image_period_s:
+                        self.log_image(t, name, cameras.rgb(data, name))
+
+        executor.observers.append(observe)
+
     def close(self) -> None:
         """Flush and close the file."""
         self.rec.flush()
@@ -324,6 +378,13 @@ class RolloutRecorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _describe(subtask: Any) -> str:
+    parts = [subtask.op.value]
+    if subtask.target is not None:
+        parts.append(subtask.target)
+    return " ".join(parts)
 
 
 def _matrix_to_quat_xyzw(rot: np.ndarray) -> np.ndarray:

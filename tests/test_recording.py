@@ -112,3 +112,35 @@ def test_a_recording_is_a_valid_rrd_file(tmp_path: Path):
         [str(rerun), "rrd", "verify", str(path)], capture_output=True, text=True
     )
     assert result.returncode == 0, result.stderr
+
+
+def test_an_attached_recorder_follows_an_executed_plan(tmp_path: Path):
+    from gat_sim.executor import Executor, ExecutorConfig
+    from gat_sim.scene import sample_scene
+    from gat_sim.tasks import Op, Subtask
+
+    scene = sample_scene(0, n_objects=12, n_bystanders=0)
+    ex = Executor(scene, ExecutorConfig(), surfaces_tracked=("chair_00/back",))
+    path = tmp_path / "exec.rrd"
+    rec = RolloutRecorder(ex.model, path, state_period_s=0.5)
+    rec.attach(ex, dose_period_s=1.0)
+    logged_dose: list[float] = []
+    original = rec.log_dose
+    rec.log_dose = lambda t, f: (logged_dose.append(float(f[0])), original(t, f))  # type: ignore[method-assign]
+    ex.run(
+        [
+            Subtask(Op.NAVIGATE, target="chair_00"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target="chair_00/back"),
+            Subtask(Op.UVC_OFF),
+        ]
+    )
+    rec.close()
+    # The dose fraction of the back was logged rising from 0 to 1 as the sweep ran.
+    assert logged_dose[0] == 0.0 and max(logged_dose) == pytest.approx(1.0)
+    assert np.all(np.diff(logged_dose) >= -1e-12)
+    rerun = Path(sys.executable).with_name("rerun")
+    result = subprocess.run(
+        [str(rerun), "rrd", "verify", str(path)], capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stderr
