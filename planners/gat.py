@@ -100,10 +100,13 @@ class GATConfig:
         alpha: α, weight of ∇L_logic [1/violation].
         beta: β, weight of ε_K / L_approx [-].
         gamma: γ, weight of ∇L_temporal [1/s]: one minute over T_max weighs one violation.
-        grad_min: ∇L_min.
+        grad_min: ∇L_min: 0.5, i.e. no logic violation left and the spatial and temporal terms
+            together under half a violation (see the module docstring).
         learn: Fine-tune the generator on the AM's sequence each iteration (expert-knowledge
             transfer). False gives the ablation "AM without feedback to the NN".
         seed: Seed of S_0 and of the generator's sampling.
+        am: The analytical model's configuration (logic options, I_max and the usage prior,
+            local-search kicks per AM call).
     """
 
     k_max: int = 40
