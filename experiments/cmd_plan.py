@@ -3,7 +3,9 @@
 Problem sources (exactly one):
 
 - ``--seed S`` alone: the scene ``gat-sim scene --seed S`` samples, every surface of every object
-  as a target (through the scene adapter ``experiments.problems``);
+  as a target unless ``--instruction`` narrows them (through the scene adapter
+  ``experiments.problems``; ``--exact-sweeps`` times each surface by the executor's sweep plan
+  instead of the analytic estimate);
 - ``--problem FILE``: a planning problem as plain JSON (``planners.problem.problem_to_json``);
 - ``--patrol N``: an E1 patrol of N waypoints drawn uniformly in a ``--room`` metres square from
   ``--seed`` (Euclidean distances, closed cycle).
@@ -45,6 +47,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument("--patrol", type=int, metavar="N", help="random E1 patrol of N waypoints")
     parser.add_argument("--room", type=float, default=20.0, help="patrol area side in [m]")
     parser.add_argument("--instruction", type=str, default=None, help="narrow the targets")
+    parser.add_argument(
+        "--exact-sweeps",
+        action="store_true",
+        help="scene: time each surface by the executor's IK-checked sweep plan (slower)",
+    )
     parser.add_argument("--generator", choices=("nn", "llm"), default="nn")
     parser.add_argument("--k-max", type=int, default=GATConfig().k_max, help="K_max")
     parser.add_argument("--baseline", action="store_true", help="also run the generator alone")
@@ -77,7 +84,13 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
             f"planning on a sampled scene needs the scene adapter experiments.problems ({err}); "
             "use --problem FILE or --patrol N"
         ) from None
-    return problem_from_scene(args.seed, instruction=args.instruction)
+    executor = None
+    if args.exact_sweeps:
+        from gat_sim.executor import Executor
+        from gat_sim.scene import sample_scene
+
+        executor = Executor(sample_scene(args.seed))
+    return problem_from_scene(args.seed, instruction=args.instruction, executor=executor)
 
 
 def make_generator(name: str) -> Generator:

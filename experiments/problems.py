@@ -34,7 +34,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -43,6 +43,9 @@ from gat_sim.scene import Scene, sample_scene
 from gat_sim.surfaces import SemanticSurface
 from planners.interaction import GroundingObject, ground_instruction
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
+
+if TYPE_CHECKING:
+    from gat_sim.executor import Executor
 
 __all__ = ["problem_from_scene", "surface_dwell_s"]
 
@@ -84,6 +87,7 @@ def problem_from_scene(
     prior: Literal["instance", "none"] = "instance",
     pathogen: str | None = None,
     time_budget_s: float | None = None,
+    executor: Executor | None = None,
 ) -> PlanningProblem:
     """The planning problem of a sampled scene (see the module docstring).
 
@@ -96,6 +100,12 @@ def problem_from_scene(
             perceived before it is disinfected.
         pathogen: Pathogen preset name for Φ_target (default preset when None).
         time_budget_s: T_max [s]; overrides a time limit in the instruction.
+        executor: An executor on this scene (``gat_sim.executor.Executor``). When given, the
+            approach poses, G (from the robot's current pose) and the times come from it: each
+            surface's dwell and arm time are those of the exact sweep it will execute
+            (``Executor.planned_sweep``: the lamp-on time, and the rest of ``planned_time_s``),
+            with its own dose target (``pathogen`` is then ignored). Exact, and slower (an
+            IK-checked sweep plan per surface, which the executor caches for execution).
 
     Raises:
         UnknownNameError, GroundingError: the instruction names things the scene lacks.
@@ -114,7 +124,10 @@ def problem_from_scene(
 
     if prior not in ("instance", "none"):
         raise InvalidArgumentError(f"prior must be 'instance' or 'none', got {prior!r}")
-    scene = seed if isinstance(seed, Scene) else sample_scene(seed)
+    if executor is not None and not isinstance(seed, Scene):
+        scene = executor.scene
+    else:
+        scene = seed if isinstance(seed, Scene) else sample_scene(seed)
     objects = scene.prior.objects
     grounding = [
         GroundingObject(
@@ -132,36 +145,49 @@ def problem_from_scene(
     spec = ground_instruction(instruction, grounding, landmarks=landmarks)
     wanted = set(spec.surface_ids)
     budget = time_budget_s if time_budget_s is not None else spec.time_budget_s
-    cfg = ExecutorConfig()
-    b = scene.room.bounds
-    grid = OccupancyGrid.from_footprints(
-        obstacles_from_footprints(scene.footprints(objects=objects)),
-        (b.xmin, b.ymin, b.xmax, b.ymax),
-        LIMITS.footprint_radius_m,
-        cfg.grid_resolution_m,
-    )
-    start = scene.robot_start
-    start_pose = (float(start.x), float(start.y), float(start.yaw))
-    phi = target_dose(pathogen or DEFAULT_PRESET)
-    move_s = SweepConfig().move_estimate_s
+    if executor is not None:
+        if executor.scene is not scene:
+            raise InvalidArgumentError("the executor runs another scene than the one given")
+        q = executor.robot_q()
+        start_pose = (float(q[0]), float(q[1]), float(q[2]))
+    else:
+        start = scene.robot_start
+        start_pose = (float(start.x), float(start.y), float(start.yaw))
+        cfg = ExecutorConfig()
+        b = scene.room.bounds
+        grid = OccupancyGrid.from_footprints(
+            obstacles_from_footprints(scene.footprints(objects=objects)),
+            (b.xmin, b.ymin, b.xmax, b.ymax),
+            LIMITS.footprint_radius_m,
+            cfg.grid_resolution_m,
+        )
+        phi = target_dose(pathogen or DEFAULT_PRESET)
+        move_s = SweepConfig().move_estimate_s
     targets: list[TargetObject] = []
     for o in objects:
         surfaces = [s for s in o.surfaces() if s.id in wanted]
         if not surfaces:
             continue
-        pose = object_approach_pose(
-            grid,
-            list(o.surfaces()),
-            cfg.approach_standoff_m,
-            reach_m=cfg.approach_reach_m,
-            prefer_xy=start_pose[:2],
-        )
         tasks = []
-        for s in surfaces:
-            dwell, n_vp = surface_dwell_s(s, phi)
-            if not math.isfinite(dwell):
-                raise UnreachableError(f"{s.id}: the lamp cannot light it from any viewpoint grid")
-            tasks.append(SurfaceTask(s.id, dwell, (n_vp + 1) * move_s))
+        if executor is not None:
+            pose = executor.approach_pose_of(o.id)
+            for s in surfaces:
+                plan = executor.planned_sweep(s.id)
+                lamp_on = plan.irradiation_time_s
+                tasks.append(SurfaceTask(s.id, lamp_on, max(0.0, plan.planned_time_s - lamp_on)))
+        else:
+            pose = object_approach_pose(
+                grid,
+                list(o.surfaces()),
+                cfg.approach_standoff_m,
+                reach_m=cfg.approach_reach_m,
+                prefer_xy=start_pose[:2],
+            )
+            for s in surfaces:
+                dwell, n_vp = surface_dwell_s(s, phi)
+                if not math.isfinite(dwell):
+                    raise UnreachableError(f"{s.id}: the lamp cannot light it from any viewpoint")
+                tasks.append(SurfaceTask(s.id, dwell, (n_vp + 1) * move_s))
         targets.append(
             TargetObject(
                 o.id,
@@ -171,10 +197,14 @@ def problem_from_scene(
                 usage_history=tuple(o.usage.counts),
             )
         )
-    poses: Sequence[Sequence[float]] = [start_pose, *[t.approach_pose for t in targets]]
-    dist = distance_matrix(grid, poses, names=["start", *[t.object_id for t in targets]])
+    ids = [t.object_id for t in targets]
+    if executor is not None:
+        _, dist = executor.distance_matrix(ids)
+    else:
+        poses: Sequence[Sequence[float]] = [start_pose, *[t.approach_pose for t in targets]]
+        dist = distance_matrix(grid, poses, names=["start", *ids])
     if not np.all(np.isfinite(dist)):
-        bad = sorted({targets[j - 1].object_id for j in np.argwhere(~np.isfinite(dist))[:, 1] if j})
+        bad = sorted({ids[j - 1] for j in np.argwhere(~np.isfinite(dist))[:, 1] if j})
         raise UnreachableError(f"no path to the approach poses of {bad}")
     log.info(
         "problem of scene %d: %d targets, %d surfaces",

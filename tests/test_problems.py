@@ -34,3 +34,18 @@ def test_an_instruction_narrows_the_targets_and_sets_the_budget():
     assert not any(t.known for t in p.targets)
     seq = repair([], p)
     assert verify(seq, p) == [] and sequence_time(seq, p).perception_s > 0
+
+
+def test_with_an_executor_the_times_are_those_of_the_sweeps_it_will_execute():
+    from gat_sim.executor import Executor
+
+    scene = sample_scene(0)
+    ex = Executor(scene)
+    p = problem_from_scene(scene, executor=ex, instruction="disinfect all chairs")
+    estimate = problem_from_scene(scene, instruction="disinfect all chairs")
+    assert np.allclose(p.distance_m, estimate.distance_m)
+    for t in p.targets:
+        for s in t.surfaces:
+            plan = ex.planned_sweep(s.surface_id)
+            assert s.dwell_s == pytest.approx(plan.irradiation_time_s)
+            assert s.dwell_s + s.arm_time_s == pytest.approx(plan.planned_time_s)
