@@ -1,5 +1,7 @@
 import json
 
+import pytest
+
 from experiments.cli import main
 from gat_sim.tasks import sequence_from_json
 from planners.logic import verify
@@ -32,9 +34,8 @@ def test_plan_refuses_an_unreadable_problem_with_a_message(tmp_path, capsys):
     assert "cannot read problem" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_plan_on_a_sampled_scene_targets_the_scene_objects(tmp_path):
-    import pytest
-
     pytest.importorskip("gat_sim.navigation", reason="the navigation part is not merged yet")
     from gat_sim.scene import sample_scene
 

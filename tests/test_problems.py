@@ -10,6 +10,7 @@ from planners.logic import repair, verify
 from planners.temporal import sequence_time
 
 
+@pytest.mark.slow
 def test_every_surface_of_every_prior_object_is_a_target_with_a_dose_dwell():
     scene = sample_scene(0)
     p = problem_from_scene(scene)
@@ -36,6 +37,7 @@ def test_an_instruction_narrows_the_targets_and_sets_the_budget():
     assert verify(seq, p) == [] and sequence_time(seq, p).perception_s > 0
 
 
+@pytest.mark.slow
 def test_with_an_executor_the_times_are_those_of_the_sweeps_it_will_execute():
     from gat_sim.executor import Executor
 
