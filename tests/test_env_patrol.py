@@ -1,0 +1,162 @@
+"""Tests of gat_sim/Patrol-v0."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import envs  # noqa: F401  (registers the ids)
+from envs.patrol import PatrolEnv
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.patrol import tour_length_m
+
+N = 8
+
+
+def make(**kwargs):
+    return gym.make("gat_sim/Patrol-v0", n_waypoints=N, **kwargs)
+
+
+@pytest.mark.slow
+def test_check_env_passes_without_any_warning():
+    env = make(render_mode="rgb_array")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    env.close()
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.slow
+def test_make_with_default_arguments_works_headless():
+    env = gym.make("gat_sim/Patrol-v0")
+    obs, info = env.reset(seed=0)
+    assert env.unwrapped.n_waypoints == 51
+    assert obs["waypoints_m"].shape == (51, 2)
+    assert info["distance_matrix_m"].shape == (51, 51)
+    env.close()
+
+
+def test_a_closed_tour_terminates_and_its_length_is_the_tour_on_the_distance_matrix():
+    env = make()
+    _, info = env.reset(seed=5)
+    matrix = info["distance_matrix_m"]
+    order = [0, 3, 1, 7, 2, 6, 4, 5]
+    total = 0.0
+    for k, a in enumerate([*order[1:], 0]):
+        _obs, reward, terminated, truncated, info = env.step(a)
+        assert reward == sum(info["reward_terms"].values())
+        total += reward
+        assert terminated == (k == len(order) - 1)
+        assert not truncated
+    assert -total == pytest.approx(tour_length_m(matrix, order), abs=1e-9)
+    m = info["metrics"]
+    assert m["path_length_m"] == pytest.approx(-total)
+    assert m["order"] == [*order, 0]
+    assert m["complete"] and m["revisits"] == 0
+    # Driving at most 0.8 m/s, the drive takes at least length / v_max.
+    assert m["sim_time_s"] >= m["path_length_m"] / 0.8
+    env.close()
+
+
+def test_an_open_tour_terminates_at_the_last_new_waypoint():
+    env = make(return_to_start=False)
+    env.reset(seed=1)
+    for a in range(1, N):
+        _, _, terminated, _, _ = env.step(a)
+    assert terminated
+    env.close()
+
+
+def test_observation_tracks_position_visits_and_distances():
+    env = make()
+    obs, _ = env.reset(seed=2)
+    assert obs["current"] == 0 and obs["visited"].tolist() == [1] + [0] * (N - 1)
+    obs, _, _, _, _info = env.step(4)
+    assert obs["current"] == 4 and obs["visited"][4] == 1
+    np.testing.assert_allclose(obs["position_m"], obs["waypoints_m"][4])
+    np.testing.assert_allclose(
+        obs["distances_m"], env.unwrapped.geodesic.matrix_m[4].astype(np.float32)
+    )
+    assert obs["distances_m"][4] == 0
+    q = env.unwrapped.data.qpos[env.unwrapped.index.base_qpos_adr]
+    np.testing.assert_allclose(q[:2], env.unwrapped.geodesic.waypoints[4])
+    env.close()
+
+
+def test_revisits_are_counted_and_the_step_cap_truncates():
+    env = make(max_steps=3)
+    env.reset(seed=3)
+    env.step(1)
+    _, _, _, truncated, info = env.step(0)
+    assert info["revisits"] == 1 and not truncated
+    _, reward, terminated, truncated, info = env.step(0)  # staying put: zero length
+    assert reward == 0.0 and info["revisits"] == 2
+    assert truncated and not terminated and not info["metrics"]["complete"]
+    env.close()
+
+
+def test_same_seed_gives_identical_rollouts_and_different_seeds_differ():
+    def rollout(seed):
+        env = make()
+        obs, info = env.reset(seed=seed)
+        out = [(obs, info)]
+        for a in [2, 5, 1]:
+            obs, r, te, tr, info = env.step(a)
+            out.append((obs, r, te, tr, info))
+        env.close()
+        return out
+
+    a, b, c = rollout(11), rollout(11), rollout(12)
+    assert gym.utils.env_checker.data_equivalence(a, b, exact=True)
+    assert not np.allclose(a[0][0]["waypoints_m"], c[0][0]["waypoints_m"])
+
+
+def test_explicit_waypoints_and_start_index_are_used():
+    env = make()
+    wp = np.array([[1.0 + 1.5 * k, 9.3] for k in range(N)])
+    obs, info = env.reset(options={"waypoints": wp, "start_index": 2})
+    np.testing.assert_allclose(obs["waypoints_m"], wp.astype(np.float32))
+    assert obs["current"] == 2
+    # Along the straight corridor the geodesic distance is the straight-line distance.
+    assert info["distance_matrix_m"][0, N - 1] == pytest.approx(1.5 * (N - 1), abs=1e-9)
+    env.close()
+
+
+def test_bad_arguments_and_options_are_refused():
+    with pytest.raises(InvalidArgumentError, match="n_waypoints"):
+        PatrolEnv(1)
+    with pytest.raises(InvalidArgumentError, match="render_camera"):
+        PatrolEnv(4, render_camera="ceiling")
+    env = PatrolEnv(4)
+    with pytest.raises(InvalidArgumentError, match="unknown reset options"):
+        env.reset(options={"n": 3})
+    with pytest.raises(InvalidArgumentError, match="shape"):
+        env.reset(options={"waypoints": np.zeros((3, 2))})
+    env.reset(seed=0)
+    with pytest.raises(InvalidArgumentError, match="waypoint index"):
+        env.step(4)
+
+
+@pytest.mark.parametrize("camera", ["overview", "top", "lamp"])
+def test_render_gives_a_small_rgb_frame_from_the_chosen_camera(camera):
+    env = make(render_mode="rgb_array", render_camera=camera, render_size=(64, 48))
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    assert frame.std() > 0  # not a blank image
+    env.close()
+
+
+@pytest.mark.parametrize("vector_mode", ["sync", "async"])
+def test_vector_envs_run(vector_mode):
+    venv = gym.make_vec(
+        "gat_sim/Patrol-v0", num_envs=2, vectorization_mode=vector_mode, n_waypoints=4
+    )
+    obs, _ = venv.reset(seed=[0, 1])
+    assert obs["waypoints_m"].shape == (2, 4, 2)
+    obs, reward, _terminated, _truncated, _ = venv.step(np.array([1, 2]))
+    assert reward.shape == (2,) and np.all(reward < 0)
+    venv.close()
