@@ -23,8 +23,9 @@ are sampled here:
   :func:`patrol_distance_matrix` returns the matrix only (it calls the navigation module).
 
 Assumptions the paper leaves open: waypoints are 2D positions (no yaw: the base is holonomic and
-patrolling has no heading requirement); the public area has no furniture (scenes place objects in
-the training room only), so its occupancy is the walls' and the door leaf's.
+patrolling has no heading requirement). The public area's obstacles are the walls, the door leaf
+and the fixed lounge furniture (:attr:`gat_sim.room.Room.furniture`); scenes place their sampled
+objects in the training room only, so the default grid is the room's own footprints.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
@@ -47,7 +49,7 @@ from gat_sim.navigation import (
     smooth_path,
 )
 from gat_sim.robot import LIMITS
-from gat_sim.room import Room
+from gat_sim.room import Room, default_room
 
 __all__ = [
     "DEFAULT_GRID_RESOLUTION_M",
@@ -107,16 +109,22 @@ def _as_rng(rng: np.random.Generator | int) -> np.random.Generator:
 
 
 def sample_patrol_waypoints(
-    room: Room,
-    n: int,
-    rng: np.random.Generator | int,
-    grid: OccupancyGrid,
-    *,
+    *args: Any,
+    seed: int | None = None,
+    room: Room | None = None,
+    grid: OccupancyGrid | None = None,
     min_spacing_m: float = DEFAULT_MIN_SPACING_M,
     max_attempts: int | None = None,
     regions: Sequence[Rect] | None = None,
 ) -> np.ndarray:
     """``n`` reachable waypoints in the public area, at least ``min_spacing_m`` apart.
+
+    Two call forms, the same sampler::
+
+        sample_patrol_waypoints(room, n, rng, grid)        # explicit venue, generator and grid
+        sample_patrol_waypoints(n, seed=7)                 # the default venue and its grid
+
+    (``sample_patrol_waypoints(n, rng)`` and keyword ``room=``/``grid=`` work too.)
 
     Proposals are uniform over the union of the regions (a region is picked with probability
     proportional to its area, then a point uniform in it) and accepted when the robot may stand
@@ -124,10 +132,12 @@ def sample_patrol_waypoints(
     and it is at least ``min_spacing_m`` from every accepted waypoint.
 
     Args:
-        room: The venue (its ``patrol_area``: corridor and lounge).
+        room: The venue (its ``patrol_area``: corridor and lounge); default
+            :func:`gat_sim.room.default_room`.
         n: Number of waypoints (>= 1).
-        rng: A ``np.random.Generator`` (e.g. an env's ``np_random``) or an integer seed.
-        grid: The occupancy grid the robot navigates on (:func:`patrol_grid`).
+        rng: A ``np.random.Generator`` (e.g. an env's ``np_random``) or an integer seed; or pass
+            ``seed=``.
+        grid: The occupancy grid the robot navigates on (default :func:`patrol_grid` of the room).
         min_spacing_m: Minimum distance between two waypoints [m] (>= 0).
         max_attempts: Cap on proposals in total (default ``200 · n``).
         regions: Regions to sample in (default ``room.patrol_area``).
@@ -136,9 +146,30 @@ def sample_patrol_waypoints(
         (n, 2) float64 positions [m], world frame, in the order they were drawn.
 
     Raises:
-        InvalidArgumentError: bad ``n``, spacing or attempts.
+        InvalidArgumentError: bad ``n``, spacing, attempts, or call form.
         SamplingError: fewer than ``n`` waypoints were accepted within ``max_attempts``.
     """
+    rest = list(args)
+    if rest and isinstance(rest[0], Room):
+        if room is not None:
+            raise InvalidArgumentError("room given twice (positionally and as room=)")
+        room = rest.pop(0)
+    if not rest:
+        raise InvalidArgumentError("sample_patrol_waypoints needs n, the number of waypoints")
+    n = rest.pop(0)
+    rng: np.random.Generator | int | None = rest.pop(0) if rest else None
+    if rest:
+        if grid is not None:
+            raise InvalidArgumentError("grid given twice (positionally and as grid=)")
+        grid = rest.pop(0)
+    if rest:
+        raise InvalidArgumentError(
+            "too many positional arguments; the forms are (room, n, rng, grid) and (n, seed=...)"
+        )
+    if (rng is None) == (seed is None):
+        raise InvalidArgumentError("give exactly one of rng (positional) and seed=")
+    room = default_room() if room is None else room
+    grid = patrol_grid(room) if grid is None else grid
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise InvalidArgumentError(f"n must be an integer >= 1, got {n!r}")
     if not (isinstance(min_spacing_m, (int, float)) and math.isfinite(min_spacing_m)):
@@ -148,7 +179,7 @@ def sample_patrol_waypoints(
     attempts = DEFAULT_ATTEMPTS_PER_WAYPOINT * int(n) if max_attempts is None else max_attempts
     if isinstance(attempts, bool) or not isinstance(attempts, (int, np.integer)) or attempts < n:
         raise InvalidArgumentError(f"max_attempts must be an integer >= n ({n}), got {attempts!r}")
-    gen = _as_rng(rng)
+    gen = _as_rng(rng if rng is not None else seed)  # type: ignore[arg-type]
     rects = tuple(room.patrol_area if regions is None else regions)
     if not rects:
         raise InvalidArgumentError("regions must hold at least one rectangle")
@@ -192,13 +223,18 @@ def _free_area_m2(grid: OccupancyGrid, rects: Sequence[Rect]) -> float:
     return float(np.sum(inside & grid.free)) * grid.resolution_m**2
 
 
-def patrol_distance_matrix(grid: OccupancyGrid, waypoints: np.ndarray) -> np.ndarray:
+def patrol_distance_matrix(waypoints: np.ndarray, grid: OccupancyGrid | None = None) -> np.ndarray:
     """Geodesic distances [m] between waypoints: :func:`gat_sim.navigation.distance_matrix`
     (``method="smoothed"``), the graph G of the planner's spatial level for E1.
+
+    Args:
+        waypoints: (n, 2) positions [m].
+        grid: The occupancy grid (default: :func:`patrol_grid` of the default venue).
 
     Raises:
         UnreachableError: a waypoint is blocked (names it).
     """
+    grid = patrol_grid(default_room()) if grid is None else grid
     pts = _check_points(waypoints)
     names = [f"waypoint {k}" for k in range(len(pts))]
     return distance_matrix(grid, list(pts), method="smoothed", names=names)

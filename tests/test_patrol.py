@@ -51,6 +51,22 @@ def test_the_same_seed_gives_the_same_waypoints_and_another_seed_others(room, gr
     assert not np.allclose(a, c)
 
 
+def test_the_short_form_with_a_seed_uses_the_default_venue(room, grid):
+    a = sample_patrol_waypoints(15, seed=9)
+    b = sample_patrol_waypoints(room, 15, 9, grid)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_allclose(patrol_distance_matrix(a), patrol_distance_matrix(a, grid))
+    with pytest.raises(InvalidArgumentError, match="exactly one of rng"):
+        sample_patrol_waypoints(15)
+
+
+def test_waypoints_avoid_the_lounge_furniture(room, grid):
+    wp = sample_patrol_waypoints(room, 125, 5, grid)
+    for f in room.furniture:
+        fp = f.footprint()
+        assert not any(fp.contains(x, y, margin=0.3) for x, y in wp)
+
+
 def test_impossible_spacing_raises_sampling_error_after_capped_attempts(room, grid):
     with pytest.raises(SamplingError, match="placed only"):
         sample_patrol_waypoints(room, 125, 0, grid, min_spacing_m=2.0, max_attempts=2000)
@@ -75,7 +91,7 @@ def test_geodesic_paths_agree_with_the_navigation_distance_matrix(room, grid):
     gp = geodesic_paths(grid, wp)
     nav = distance_matrix(grid, list(wp), method="smoothed")
     np.testing.assert_allclose(gp.matrix_m, nav, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(patrol_distance_matrix(grid, wp), nav, atol=1e-9)
+    np.testing.assert_allclose(patrol_distance_matrix(wp, grid), nav, atol=1e-9)
     assert np.array_equal(gp.matrix_m, gp.matrix_m.T)
     assert np.all(np.diag(gp.matrix_m) == 0)
 
@@ -95,7 +111,7 @@ def test_paths_start_and_end_at_their_waypoints_and_stay_free(room, grid):
 
 
 def test_a_path_from_the_corridor_to_the_lounge_goes_through_the_opening(room, grid):
-    wp = np.array([[2.0, 9.3], [13.0, 2.0]])  # corridor west end, lounge south
+    wp = np.array([[2.0, 9.3], [12.0, 3.5]])  # corridor west end, lounge
     gp = geodesic_paths(grid, wp)
     opening = next(o for o in room.openings if o.name == "lounge_opening").rect
     p = gp.path(0, 1)
