@@ -1,0 +1,223 @@
+"""One action = one subtask: the Gymnasium encoding of the task vocabulary and its inverse.
+
+The action space of ``gat_sim/Disinfection-v0`` is a ``Dict``:
+
+- ``op``: ``Discrete(6)``: 0 NAVIGATE, 1 PERCEIVE, 2 UVC_ON, 3 DISINFECT, 4 UVC_OFF
+  (:data:`OPS`, the order of :class:`gat_sim.tasks.Op`), and 5 END: the task sequence is over
+  (the env runs the end-of-task checks, such as the lamp being off, and terminates);
+- ``target``: ``Discrete(TARGET_SLOTS)``: a slot of the episode's :class:`TargetTable`, 0 for
+  none (UVC_ON, UVC_OFF, END, and NAVIGATE to an explicit pose);
+- ``dwell``: ``Box(0, 1, (1,))`` float64: DISINFECT's ``dwell_s`` as a fraction of
+  :data:`MAX_DWELL_S`; 0 leaves the dwell to the executor (the dose model's analytic dwell);
+- ``pose``: ``Box(-1, 1, (3,))`` float64: a NAVIGATE goal (x, y, yaw) normalised to the venue's
+  bounds and [-π, π], used when ``target`` is 0.
+
+Fields an op does not use are ignored. The table lists the known objects (knowledge view, sorted
+by id), each followed by its surfaces: it is fixed for an episode and given in ``info`` at reset.
+:class:`ActionCodec` turns a :class:`~gat_sim.tasks.Subtask` (or its JSON object) into an action
+and back; float64 keeps a planner's dwell and pose through the round trip to ~1e-12 relative.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from gat_sim.errors import InvalidArgumentError, SequenceFormatError, UnknownNameError
+from gat_sim.footprints import Rect
+from gat_sim.knowledge import KnowledgeView
+from gat_sim.tasks import SURFACE_SEPARATOR, Op, Subtask
+
+__all__ = [
+    "END_OP",
+    "MAX_DWELL_S",
+    "OPS",
+    "TARGET_SLOTS",
+    "ActionCodec",
+    "TargetTable",
+    "action_space",
+]
+
+#: Ops by action index; index ``len(OPS)`` is END.
+OPS: tuple[Op, ...] = (Op.NAVIGATE, Op.PERCEIVE, Op.UVC_ON, Op.DISINFECT, Op.UVC_OFF)
+END_OP = len(OPS)
+#: Target slots, slot 0 meaning none. A knowledge view holds at most 20 true objects plus 8
+#: removed ones (``gat_sim.scene``: MAX_OBJECTS, prior_removed <= 8), each with at most 6
+#: surfaces (the catalog's recumbent bike): 1 + 28 · 7 = 197 slots; 256 leaves headroom.
+TARGET_SLOTS = 256
+#: Largest dwell an action can carry [s] (1 h: far above any one surface's need).
+MAX_DWELL_S = 3600.0
+
+
+@dataclass(frozen=True)
+class TargetTable:
+    """The ids an action's ``target`` slot refers to: slot ``k`` (1-based) is ``ids[k - 1]``."""
+
+    ids: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.ids) > TARGET_SLOTS - 1:
+            raise InvalidArgumentError(
+                f"{len(self.ids)} targets exceed the {TARGET_SLOTS - 1} action slots"
+            )
+        if len(set(self.ids)) != len(self.ids):
+            raise InvalidArgumentError("target ids must be unique")
+
+    @classmethod
+    def from_knowledge(cls, view: KnowledgeView) -> TargetTable:
+        """Every known object (by id), each followed by its surfaces."""
+        ids: list[str] = []
+        for o in view.objects:
+            ids.append(o.id)
+            ids.extend(s.id for s in o.instance.surfaces())
+        return cls(tuple(ids))
+
+    def slot_of(self, target_id: str) -> int:
+        """The slot of ``target_id``; :class:`UnknownNameError` lists the table otherwise."""
+        try:
+            return self.ids.index(target_id) + 1
+        except ValueError:
+            raise UnknownNameError("target", target_id, self.ids) from None
+
+    def id_of(self, slot: int) -> str | None:
+        """The id in ``slot`` (None for slot 0); :class:`UnknownNameError` for an empty slot."""
+        slot = int(slot)
+        if slot == 0:
+            return None
+        if not 1 <= slot <= len(self.ids):
+            raise UnknownNameError("target slot", slot, [f"1..{len(self.ids)} (0 = none)"])
+        return self.ids[slot - 1]
+
+    def surface_slots(self) -> np.ndarray:
+        """Slots holding surface ids, shape (k,)."""
+        return np.array(
+            [k + 1 for k, t in enumerate(self.ids) if SURFACE_SEPARATOR in t], dtype=np.int64
+        )
+
+
+def action_space() -> spaces.Dict:
+    """The action space (see the module docstring)."""
+    return spaces.Dict(
+        {
+            "op": spaces.Discrete(len(OPS) + 1),
+            "target": spaces.Discrete(TARGET_SLOTS),
+            "dwell": spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float64),
+            "pose": spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float64),
+        }
+    )
+
+
+class ActionCodec:
+    """Subtask <-> action for one episode's target table and venue bounds.
+
+    Args:
+        table: The episode's target table.
+        bounds: The venue's bounds [m] (for the pose normalisation).
+    """
+
+    def __init__(self, table: TargetTable, bounds: Rect) -> None:
+        self.table = table
+        self.bounds = bounds
+
+    # ---- poses
+    def _pose_to_unit(self, pose: Sequence[float]) -> np.ndarray:
+        x, y, yaw = (float(v) for v in pose)
+        b = self.bounds
+        if not (b.xmin <= x <= b.xmax and b.ymin <= y <= b.ymax):
+            raise InvalidArgumentError(
+                f"pose ({x:.3f}, {y:.3f}) m is outside the venue "
+                f"[{b.xmin}, {b.xmax}] x [{b.ymin}, {b.ymax}] m"
+            )
+        yaw = math.remainder(yaw, 2 * math.pi)
+        return np.array(
+            [
+                2 * (x - b.xmin) / (b.xmax - b.xmin) - 1,
+                2 * (y - b.ymin) / (b.ymax - b.ymin) - 1,
+                yaw / math.pi,
+            ]
+        ).clip(-1.0, 1.0)
+
+    def _unit_to_pose(self, unit: np.ndarray) -> tuple[float, float, float]:
+        u = np.clip(np.asarray(unit, dtype=float).reshape(3), -1.0, 1.0)
+        b = self.bounds
+        return (
+            float(b.xmin + (u[0] + 1) / 2 * (b.xmax - b.xmin)),
+            float(b.ymin + (u[1] + 1) / 2 * (b.ymax - b.ymin)),
+            float(u[2] * math.pi),
+        )
+
+    # ---- encode / decode
+    def encode(self, subtask: Subtask | Mapping[str, Any] | None) -> dict[str, Any]:
+        """The action of a subtask (a :class:`Subtask` or its JSON object); None gives END.
+
+        Raises:
+            SequenceFormatError: malformed JSON subtask.
+            UnknownNameError: the target is not in the table (lists the table).
+            InvalidArgumentError: dwell above :data:`MAX_DWELL_S`, pose outside the venue.
+        """
+        action = {
+            "op": np.int64(END_OP),
+            "target": np.int64(0),
+            "dwell": np.zeros(1),
+            "pose": np.zeros(3),
+        }
+        if subtask is None:
+            return action
+        sub = subtask if isinstance(subtask, Subtask) else Subtask.from_json(subtask)
+        action["op"] = np.int64(OPS.index(sub.op))
+        if sub.target is not None:
+            action["target"] = np.int64(self.table.slot_of(sub.target))
+        if sub.pose is not None:
+            action["pose"] = self._pose_to_unit(sub.pose)
+        if sub.dwell_s is not None:
+            if sub.dwell_s > MAX_DWELL_S:
+                raise InvalidArgumentError(
+                    f"dwell_s {sub.dwell_s} s exceeds the action's maximum {MAX_DWELL_S} s"
+                )
+            action["dwell"] = np.array([sub.dwell_s / MAX_DWELL_S])
+        return action
+
+    def decode(self, action: Mapping[str, Any]) -> Subtask | None:
+        """The subtask of an action (None for END).
+
+        Raises:
+            UnknownNameError: the target slot is empty (rule ``known_target``).
+            SequenceFormatError: the op and target do not make a subtask (rule
+                ``subtask_form``), e.g. DISINFECT of an object, PERCEIVE with no target.
+        """
+        try:
+            op_index = int(action["op"])
+            slot = int(action["target"])
+            dwell = float(np.asarray(action["dwell"], dtype=float).reshape(-1)[0])
+            pose = np.asarray(action["pose"], dtype=float)
+        except (KeyError, TypeError, ValueError, IndexError) as err:
+            raise SequenceFormatError(
+                f"an action is a dict with op, target, dwell and pose; got {action!r} ({err})"
+            ) from None
+        if op_index == END_OP:
+            return None
+        if not 0 <= op_index < END_OP:
+            raise SequenceFormatError(f"op index must be in [0, {END_OP}], got {op_index}")
+        op = OPS[op_index]
+        if op in (Op.UVC_ON, Op.UVC_OFF):
+            return Subtask(op)
+        target = self.table.id_of(slot)
+        if op is Op.NAVIGATE:
+            if target is None:
+                return Subtask(op, pose=self._unit_to_pose(pose))
+            return Subtask(op, target=target)
+        if target is None:
+            raise SequenceFormatError(f"{op.value} needs a target (slot 0 is none)")
+        if op is Op.PERCEIVE:
+            return Subtask(op, target=target)
+        if SURFACE_SEPARATOR not in target:
+            raise SequenceFormatError(
+                f"DISINFECT target must be a surface 'object/part', slot {slot} is {target!r}"
+            )
+        dwell_s = min(max(dwell, 0.0), 1.0) * MAX_DWELL_S
+        return Subtask(op, target=target, dwell_s=dwell_s if dwell_s > 0 else None)

@@ -1,0 +1,220 @@
+"""What the planner may know: the scenario and the knowledge view of an episode.
+
+The paper's E2 runs three scenarios (Sec. III-B): *with prior knowledge* (a map of the targets is
+given, possibly out of date), *without prior knowledge* and *zero-shot* (the robot must perceive
+the objects, in the zero-shot case of types it has never seen). A :class:`KnowledgeView` is what a
+planner is allowed to see in the chosen scenario: the prior map and what has been perceived so
+far, never the hidden true scene (true poses of moved objects, objects added since the map was
+made, the bystanders' paths, the event schedule).
+
+Only :attr:`Scenario.WITH_PRIOR` can run today. The other two need perception (object detection,
+segmentation and plane fitting from the cameras and the LiDAR: the vision system of the paper's
+Sec. III-A), which is a later issue; :func:`check_scenario` refuses them with
+:class:`ScenarioUnavailableError` rather than silently running them as with-prior.
+
+Perception in the with-prior scenario, as modelled here: a PERCEIVE of a known object reveals
+the object's *true current* pose (or that it is gone), whatever the distance and line of sight.
+That is a ground-truth stand-in for the vision pipeline, stated as such; objects added since the
+prior cannot be discovered (that needs the perception of a region, the later issue).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
+from enum import Enum
+from typing import Any
+
+from gat_sim.catalog import ObjectInstance
+from gat_sim.errors import GatSimError, UnknownNameError
+from gat_sim.footprints import Footprint, Pose2D
+from gat_sim.room import Room
+from gat_sim.scene import Scene
+from gat_sim.surfaces import SemanticSurface
+
+__all__ = [
+    "AVAILABLE_SCENARIOS",
+    "KnowledgeView",
+    "KnownObject",
+    "Scenario",
+    "ScenarioUnavailableError",
+    "check_scenario",
+    "knowledge_from_prior",
+]
+
+
+class Scenario(str, Enum):
+    """The paper's three E2 scenarios."""
+
+    WITH_PRIOR = "with_prior"
+    NO_PRIOR = "no_prior"
+    ZERO_SHOT = "zero_shot"
+
+
+#: Scenarios that can run now (the others need perception, a later issue).
+AVAILABLE_SCENARIOS: tuple[Scenario, ...] = (Scenario.WITH_PRIOR,)
+
+
+class ScenarioUnavailableError(GatSimError, NotImplementedError):
+    """A scenario that needs a part of the system that does not exist yet (perception)."""
+
+
+def check_scenario(value: Scenario | str) -> Scenario:
+    """The scenario named ``value``, if it can run.
+
+    Raises:
+        UnknownNameError: no such scenario (lists the valid names).
+        ScenarioUnavailableError: ``no_prior`` or ``zero_shot``: they need perception.
+    """
+    try:
+        scenario = Scenario(value)
+    except ValueError:
+        raise UnknownNameError("scenario", value, [s.value for s in Scenario]) from None
+    if scenario not in AVAILABLE_SCENARIOS:
+        raise ScenarioUnavailableError(
+            f"scenario {scenario.value!r} needs perception (object detection, segmentation and "
+            f"surface estimation from the cameras and the LiDAR), which is a later issue and not "
+            f"implemented yet; it is refused rather than run as 'with_prior'. Available: "
+            f"{[s.value for s in AVAILABLE_SCENARIOS]}"
+        )
+    return scenario
+
+
+@dataclass(frozen=True)
+class KnownObject:
+    """An object as the planner knows it.
+
+    Attributes:
+        instance: The object with the pose the planner believes (prior pose, or the perceived one).
+        source: ``"prior"`` (from the prior map) or ``"perceived"`` (updated by a PERCEIVE).
+        perceived_at_s: Episode time of the last PERCEIVE of it [s] (None: never).
+        absent: A PERCEIVE found it gone (it was removed since the prior map was made).
+    """
+
+    instance: ObjectInstance
+    source: str = "prior"
+    perceived_at_s: float | None = None
+    absent: bool = False
+
+    @property
+    def id(self) -> str:
+        return self.instance.id
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            **self.instance.to_json(),
+            "source": self.source,
+            "perceived_at_s": None
+            if self.perceived_at_s is None
+            else round(self.perceived_at_s, 6),
+            "absent": self.absent,
+        }
+
+
+@dataclass(frozen=True)
+class KnowledgeView:
+    """Everything a planner may use in one episode (see the module docstring).
+
+    Attributes:
+        scenario: The scenario.
+        room: The venue (walls, doors, fixed furniture: known in every scenario).
+        robot_start: The robot's start pose.
+        objects: Known objects, ordered by id.
+        instruction: The user's instruction, as given (grounding is the planner's job).
+        requested: Surface ids to disinfect, when the caller listed them (else empty: the
+            instruction says what to do).
+        time_budget_s: The time budget of the task [s].
+        target_mj_per_cm2: Φ_target [mJ/cm²].
+    """
+
+    scenario: Scenario
+    room: Room
+    robot_start: Pose2D
+    objects: tuple[KnownObject, ...]
+    instruction: str = ""
+    requested: tuple[str, ...] = ()
+    time_budget_s: float = float("inf")
+    target_mj_per_cm2: float = 0.0
+
+    @property
+    def object_ids(self) -> tuple[str, ...]:
+        return tuple(o.id for o in self.objects)
+
+    def object(self, object_id: str) -> KnownObject:
+        """The known object ``object_id``; :class:`UnknownNameError` lists the known ids."""
+        for o in self.objects:
+            if o.id == object_id:
+                return o
+        raise UnknownNameError("known object", object_id, self.object_ids)
+
+    def present_objects(self) -> tuple[ObjectInstance, ...]:
+        """The known objects not found absent, with their believed poses."""
+        return tuple(o.instance for o in self.objects if not o.absent)
+
+    def surfaces(self) -> tuple[SemanticSurface, ...]:
+        """The surfaces of the known, present objects (believed poses), world frame."""
+        return tuple(s for o in self.present_objects() for s in o.surfaces())
+
+    def surface_ids(self) -> tuple[str, ...]:
+        return tuple(s.id for s in self.surfaces())
+
+    def footprints(self, *, include_room: bool = True) -> tuple[Footprint, ...]:
+        """Obstacle footprints as the planner believes them (for its navigation grid)."""
+        out: list[Footprint] = list(self.room.footprints()) if include_room else []
+        for o in self.present_objects():
+            out.extend(o.footprints())
+        return tuple(out)
+
+    def perceived(
+        self, object_id: str, true_object: ObjectInstance | None, time_s: float
+    ) -> KnowledgeView:
+        """The view after a PERCEIVE of ``object_id`` at ``time_s`` [s]: the object takes its
+        true pose (``true_object``), or is marked absent when ``true_object`` is None."""
+        known = self.object(object_id)
+        if true_object is None:
+            new = replace(known, source="perceived", perceived_at_s=float(time_s), absent=True)
+        else:
+            new = KnownObject(true_object, "perceived", float(time_s), False)
+        return replace(self, objects=tuple(new if o.id == object_id else o for o in self.objects))
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready description (plain lists and numbers; a new object on every call)."""
+        return {
+            "format": "gat_sim.knowledge/1",
+            "scenario": self.scenario.value,
+            "instruction": self.instruction,
+            "requested": list(self.requested),
+            "time_budget_s": self.time_budget_s,
+            "target_mj_per_cm2": self.target_mj_per_cm2,
+            "room": self.room.to_json(),
+            "robot_start": self.robot_start.to_json(),
+            "objects": [o.to_json() for o in self.objects],
+        }
+
+
+def knowledge_from_prior(
+    scene: Scene,
+    scenario: Scenario | str = Scenario.WITH_PRIOR,
+    *,
+    instruction: str = "",
+    requested: Sequence[str] | Iterable[str] = (),
+    time_budget_s: float = float("inf"),
+    target_mj_per_cm2: float = 0.0,
+) -> KnowledgeView:
+    """The knowledge at the start of an episode: the scene's prior map (with-prior scenario).
+
+    Raises:
+        ScenarioUnavailableError / UnknownNameError: see :func:`check_scenario`.
+    """
+    sc = check_scenario(scenario)
+    objects = tuple(KnownObject(o) for o in sorted(scene.prior.objects, key=lambda o: o.id))
+    return KnowledgeView(
+        scenario=sc,
+        room=scene.room,
+        robot_start=scene.robot_start,
+        objects=objects,
+        instruction=str(instruction),
+        requested=tuple(requested),
+        time_budget_s=float(time_budget_s),
+        target_mj_per_cm2=float(target_mj_per_cm2),
+    )
