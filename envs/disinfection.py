@@ -569,7 +569,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         if not terminated and not truncated and self._step >= self.max_subtasks:
             truncated = True
         if terminated or truncated:
-            self._finish()
+            # End-of-sequence checks sit at position len(sequence), as in the planner's logic.
+            self._finish(self._step - 1 if end else self._step)
         step_violations = self._violations[n_viol:]
         success = (terminated or truncated) and self._success()
 
@@ -685,15 +686,19 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         )
         log.info("violation %s at step %d: %s", rule, step, message)
 
-    def _finish(self) -> None:
+    def _finish(self, position: int) -> None:
+        """End of the task: the FSM's end checks (lamp off), recorded at ``position``."""
         if self._finished:
             return
         self._finished = True
         ex = self.executor
         assert ex is not None
+        n = len(self._violations)
         if ex.fsm.state is not ExecState.FAILED:
             ex.finish()
         self._absorb_fsm_violations()
+        for v in self._violations[n:]:
+            v["step"] = int(position)
 
     # ================================================================== metrics
     def _task_time_s(self) -> float:

@@ -1,0 +1,312 @@
+"""Tests of gat_sim/Disinfection-v0."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env, data_equivalence
+
+import envs  # noqa: F401  (registers the ids)
+from envs.disinfection import DisinfectionEnv
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from gat_sim.knowledge import ScenarioUnavailableError
+from gat_sim.tasks import Op, Subtask
+
+# Scene seed 0 with 3 objects: chair_00 (2 surfaces), chair_01 (4), rack_00 (3).
+SMALL = {"scene_seed": 0, "n_objects": 3}
+CHAIR = ["chair_01/seat", "chair_01/back", "chair_01/armrest_left", "chair_01/armrest_right"]
+
+
+def make(**kwargs):
+    kwargs.setdefault("lidar", False)
+    return gym.make("gat_sim/Disinfection-v0", **kwargs)
+
+
+def chair_sequence(surfaces=CHAIR):
+    return [
+        Subtask(Op.NAVIGATE, target="chair_01"),
+        Subtask(Op.UVC_ON),
+        *(Subtask(Op.DISINFECT, target=s) for s in surfaces),
+        Subtask(Op.UVC_OFF),
+    ]
+
+
+def run(env, sequence, *, end=True):
+    """Step a sequence (then END); returns the list of (reward, terminated, truncated, info)."""
+    out = []
+    for sub in [*sequence, *([None] if end else [])]:
+        action = env.unwrapped.encode(sub)
+        _, reward, terminated, truncated, info = env.step(action)
+        assert reward == sum(info["reward_terms"].values())
+        out.append((reward, terminated, truncated, info))
+        if terminated or truncated:
+            break
+    return out
+
+
+def rules(info):
+    return [(v["rule"], v["level"], v["step"]) for v in info["metrics"]["violations"]]
+
+
+@pytest.mark.slow
+def test_check_env_passes_without_any_warning_with_default_arguments():
+    env = gym.make("gat_sim/Disinfection-v0", render_mode="rgb_array")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    env.close()
+    assert [str(w.message) for w in caught] == []
+
+
+def test_make_with_default_arguments_works_headless_and_observes_the_lidar():
+    env = gym.make("gat_sim/Disinfection-v0")
+    obs, info = env.reset(seed=0, options=SMALL)
+    assert obs in env.observation_space
+    scan = obs["lidar_m"]
+    assert scan.shape == (16, 180)
+    # Indoors every horizontal beam hits a wall or an object well within 100 m.
+    assert np.all(scan[8] < 20.0) and np.all(scan > 0.0)
+    assert info["scenario"] == "with_prior" and info["target_table"][0] == "chair_00"
+    env.close()
+
+
+def test_a_correct_sequence_disinfects_every_requested_surface_with_zero_violations():
+    env = make()
+    _, info = env.reset(seed=0, options={**SMALL, "surfaces": CHAIR})
+    assert info["requested"] == CHAIR
+    steps = run(env, chair_sequence(), end=False)
+    _, terminated, truncated, info = steps[-1]
+    assert terminated and not truncated  # all requested done and the lamp off
+    m = info["metrics"]
+    assert m["success"] and m["rule_violation_count"] == 0
+    assert all(s["disinfected"] and s["dose_min_mj_per_cm2"] >= 25.0 for s in m["surfaces"])
+    assert sum(r for r, *_ in steps) == pytest.approx(
+        4 * 1.0 + 4 * 1.0 + 10.0 - 0.05 * m["task_time_min"], abs=1e-9
+    )
+    assert m["task_time_min"] == pytest.approx(m["execution_time_min"])
+    assert 1.0 < m["task_time_min"] < 10.0
+    env.close()
+
+
+def test_lamp_left_on_is_a_lamp_off_at_end_violation_and_not_a_success():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(env, chair_sequence(CHAIR[:1])[:-1])  # no UVC_OFF, then END
+    info = steps[-1][3]
+    assert rules(info) == [("lamp_off_at_end", "logic", 3)]
+    assert info["violations_by_rule"]["lamp_off_at_end"] == 1
+    assert info["violations_by_level"]["logic"] == 1
+    assert not info["metrics"]["success"]
+    assert steps[-1][3]["reward_terms"]["violations"] == -1.0
+    env.close()
+
+
+def test_disinfect_before_navigate_is_rejected_and_counted():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(
+        env,
+        [Subtask(Op.UVC_ON), Subtask(Op.DISINFECT, target=CHAIR[0]), Subtask(Op.UVC_OFF)],
+    )
+    second = steps[1][3]
+    assert not second["accepted"]
+    assert [(v["rule"], v["level"], v["step"]) for v in second["violations"]] == [
+        ("navigate_before_disinfect", "logic", 1)
+    ]
+    assert second["dose_map"][CHAIR[0]]["fraction"] == 0.0
+    assert rules(steps[-1][3]) == [("navigate_before_disinfect", "logic", 1)]
+    env.close()
+
+
+def test_disinfect_with_the_lamp_off_is_a_lamp_on_before_disinfect_violation():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(
+        env, [Subtask(Op.NAVIGATE, target="chair_01"), Subtask(Op.DISINFECT, target=CHAIR[0])]
+    )
+    assert rules(steps[-1][3]) == [("lamp_on_before_disinfect", "logic", 1)]
+    env.close()
+
+
+def test_unknown_targets_and_malformed_actions_are_counted_not_executed():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    u = env.unwrapped
+    empty_slot = {"op": 0, "target": 250, "dwell": np.zeros(1), "pose": np.zeros(3)}
+    _, reward, _, _, info = env.step(empty_slot)
+    assert [v["rule"] for v in info["violations"]] == ["known_target"]
+    assert reward == pytest.approx(-1.0) and info["execution_time_s"] == 0.0
+    object_slot = u.table.slot_of("chair_00")
+    _, _, _, _, info = env.step(
+        {"op": 3, "target": object_slot, "dwell": np.zeros(1), "pose": np.zeros(3)}
+    )
+    assert [(v["rule"], v["level"]) for v in info["violations"]] == [
+        ("subtask_form", "interaction")
+    ]
+    assert info["violations_by_level"]["interaction"] == 1
+    env.close()
+
+
+def test_a_disinfection_repeated_and_one_too_short_are_counted():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:2]})
+    steps = run(
+        env,
+        [
+            Subtask(Op.NAVIGATE, target="chair_01"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target=CHAIR[1], dwell_s=1.0),  # far below the dose's dwell
+            Subtask(Op.DISINFECT, target=CHAIR[0]),
+            Subtask(Op.DISINFECT, target=CHAIR[0]),
+            Subtask(Op.UVC_OFF),
+        ],
+    )
+    assert rules(steps[-1][3]) == [
+        ("dwell_meets_dose", "temporal", 2),
+        ("each_surface_once", "logic", 4),
+    ]
+    assert steps[-1][3]["violations_by_level"]["temporal"] == 1
+    env.close()
+
+
+def test_a_removed_object_is_a_known_target_violation_and_its_surfaces_are_missing():
+    env = make()
+    _, info = env.reset(seed=4, options={"scene_seed": 4, "n_objects": 4, "prior_removed": 1})
+    u = env.unwrapped
+    gone = u.scene.prior.removed[0]
+    assert gone in info["target_table"]
+    assert any(s.startswith(gone + "/") for s in info["requested_missing"])
+    _, _, _, _, info = env.step(u.encode(Subtask(Op.NAVIGATE, target=gone)))
+    assert [v["rule"] for v in info["violations"]] == ["known_target"]
+    assert info["events"][0]["kind"] == "object_missing"
+    assert u.knowledge.object(gone).absent
+    env.close()
+
+
+def test_perceive_reveals_the_true_pose_of_a_moved_object():
+    env = make()
+    env.reset(seed=0, options={"scene_seed": 3, "n_objects": 3, "prior_moved": 1})
+    u = env.unwrapped
+    moved = u.scene.prior.moved[0]
+    assert u.knowledge.object(moved).instance.pose != u.scene.object(moved).pose
+    _, _, _, _, info = env.step(u.encode(Subtask(Op.PERCEIVE, target=moved)))
+    assert info["accepted"] and "perceived" in info["fsm_events"]
+    assert u.knowledge.object(moved).instance.pose == u.scene.object(moved).pose
+    assert info["execution_time_s"] == pytest.approx(1.0)  # ExecutorConfig.perceive_s
+    env.close()
+
+
+def test_the_time_budget_truncates_and_is_a_temporal_violation():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1], "time_budget_min": 0.05})
+    _, _, terminated, truncated, info = env.step(env.unwrapped.encode(chair_sequence()[0]))
+    assert truncated and not terminated
+    assert "time_budget_exceeded" in info["fsm_events"]
+    assert ("time_budget", "temporal", 0) in rules(info)
+    assert not info["metrics"]["success"]
+    env.close()
+
+
+def test_planning_time_counts_in_the_task_time_and_the_budget():
+    env = make()
+    _, info = env.reset(seed=0, options={**SMALL, "planning_time_s": 30.0, "time_budget_min": 1.0})
+    assert info["task_time_min"] == pytest.approx(0.5)
+    env.unwrapped.add_planning_time(45.0)
+    _, reward, _, truncated, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    assert truncated and info["planning_time_s"] == 75.0
+    assert info["reward_terms"]["time"] == pytest.approx(-0.05 * 45.0 / 60.0)
+    assert info["metrics"]["planning_time_min"] == pytest.approx(1.25)
+    assert ("time_budget", "temporal", 0) in rules(info)
+    env.close()
+
+
+def test_instruction_and_requested_surfaces_are_stored_and_set_after_grounding():
+    env = make()
+    _, info = env.reset(seed=0, options={**SMALL, "instruction": "Disinfect the chair seats."})
+    assert info["instruction"] == "Disinfect the chair seats."
+    assert env.unwrapped.knowledge.instruction == "Disinfect the chair seats."
+    env.unwrapped.set_requested(["chair_00/seat", "chair_01/seat"])
+    obs = env.unwrapped._obs()
+    table = env.unwrapped.table
+    assert np.flatnonzero(obs["requested"]).tolist() == sorted(
+        [table.slot_of("chair_00/seat"), table.slot_of("chair_01/seat")]
+    )
+    with pytest.raises(UnknownNameError, match="chair_00/seat"):
+        env.unwrapped.set_requested(["chair_00/lid"])
+    env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    with pytest.raises(InvalidArgumentError, match="before the first step"):
+        env.unwrapped.set_requested(["chair_00/seat"])
+    env.close()
+
+
+def test_no_prior_and_zero_shot_are_refused_until_perception_exists():
+    env = make()
+    for scenario in ("no_prior", "zero_shot"):
+        with pytest.raises(ScenarioUnavailableError, match="perception"):
+            env.reset(seed=0, options={**SMALL, "scenario": scenario})
+    env.close()
+
+
+def test_bad_options_are_refused_with_the_valid_ones_named():
+    env = make()
+    with pytest.raises(InvalidArgumentError, match="unknown reset options"):
+        env.reset(options={"objects": 3})
+    with pytest.raises(InvalidArgumentError, match="time_budget_min"):
+        env.reset(options={**SMALL, "time_budget_min": 0})
+    with pytest.raises(UnknownNameError, match="known surface"):
+        env.reset(options={**SMALL, "surfaces": ["table_07/top"]})
+    with pytest.raises(InvalidArgumentError, match="mode"):
+        DisinfectionEnv(mode="teleport")
+
+
+def test_same_seed_gives_identical_rollouts_and_different_seeds_differ():
+    def rollout(seed):
+        env = make(lidar=True)
+        obs, info = env.reset(seed=seed, options={"n_objects": 3})
+        out = [(obs, info)]
+        env.action_space.seed(seed)
+        first = env.unwrapped.table.ids[0]
+        seq = [
+            env.unwrapped.encode(Subtask(Op.NAVIGATE, target=first)),
+            env.unwrapped.encode(Subtask(Op.UVC_ON)),
+            env.action_space.sample(),
+        ]
+        for a in seq:
+            obs, r, te, tr, info = env.step(a)
+            out.append((obs, r, te, tr, info))
+            if te or tr:
+                break
+        env.close()
+        return out
+
+    a, b, c = rollout(5), rollout(5), rollout(6)
+    assert data_equivalence(a, b, exact=True)
+    assert a[0][1]["scene_seed"] != c[0][1]["scene_seed"]
+    assert not np.array_equal(a[1][0]["base_pose"], c[1][0]["base_pose"])
+
+
+@pytest.mark.parametrize("vector_mode", ["sync", "async"])
+def test_vector_envs_run(vector_mode):
+    venv = gym.make_vec(
+        "gat_sim/Disinfection-v0", num_envs=2, vectorization_mode=vector_mode, lidar=False
+    )
+    obs, _ = venv.reset(seed=[0, 1], options={"n_objects": 2})
+    assert obs["base_pose"].shape == (2, 3)
+    action = {
+        "op": np.array([2, 2]),  # UVC_ON in both
+        "target": np.array([0, 0]),
+        "dwell": np.zeros((2, 1)),
+        "pose": np.zeros((2, 3)),
+    }
+    obs, reward, _, _, _ = venv.step(action)
+    assert obs["lamp"][:, 0].tolist() == [1, 1] and reward.shape == (2,)
+    venv.close()
+
+
+def test_render_draws_a_small_frame():
+    env = make(render_mode="rgb_array", render_size=(80, 60))
+    env.reset(seed=0, options=SMALL)
+    frame = env.render()
+    assert frame.shape == (60, 80, 3) and frame.dtype == np.uint8 and frame.std() > 0
+    env.close()

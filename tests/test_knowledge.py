@@ -1,0 +1,61 @@
+"""Tests of gat_sim.knowledge: scenarios and the knowledge view."""
+
+import pytest
+
+from gat_sim.errors import UnknownNameError
+from gat_sim.knowledge import (
+    Scenario,
+    ScenarioUnavailableError,
+    check_scenario,
+    knowledge_from_prior,
+)
+from gat_sim.scene import sample_scene
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return sample_scene(
+        4, n_objects=5, n_bystanders=0, prior_moved=1, prior_added=1, prior_removed=1
+    )
+
+
+def test_with_prior_is_the_only_scenario_that_runs():
+    assert check_scenario("with_prior") is Scenario.WITH_PRIOR
+    for name in ("no_prior", "zero_shot"):
+        with pytest.raises(ScenarioUnavailableError, match="perception"):
+            check_scenario(name)
+    with pytest.raises(UnknownNameError, match="with_prior"):
+        check_scenario("oracle")
+
+
+def test_the_view_holds_the_prior_map_never_the_truth(scene):
+    view = knowledge_from_prior(scene)
+    assert set(view.object_ids) == {o.id for o in scene.prior.objects}
+    added = scene.prior.added[0]
+    assert added not in view.object_ids  # in the room, unknown to the planner
+    assert scene.prior.removed[0] in view.object_ids  # known, but gone
+    moved = scene.prior.moved[0]
+    assert view.object(moved).instance.pose != scene.object(moved).pose
+    assert "bystanders" not in view.to_json() and "events" not in view.to_json()
+
+
+def test_perceiving_reveals_the_true_pose_or_absence(scene):
+    view = knowledge_from_prior(scene)
+    moved = scene.prior.moved[0]
+    after = view.perceived(moved, scene.object(moved), 12.0)
+    known = after.object(moved)
+    assert known.instance.pose == scene.object(moved).pose
+    assert known.source == "perceived" and known.perceived_at_s == 12.0
+    gone = scene.prior.removed[0]
+    after = after.perceived(gone, None, 20.0)
+    assert after.object(gone).absent
+    assert gone not in {o.id for o in after.present_objects()}
+    assert not any(s.startswith(gone + "/") for s in after.surface_ids())
+    # The original view is unchanged (views are values).
+    assert not view.object(gone).absent
+
+
+def test_footprints_are_the_room_and_the_believed_objects(scene):
+    view = knowledge_from_prior(scene)
+    sources = {f.source for f in view.footprints()}
+    assert "wall" in sources and set(view.object_ids) <= sources
