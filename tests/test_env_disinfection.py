@@ -213,7 +213,7 @@ def test_planning_time_counts_in_the_task_time_and_the_budget():
     _, info = env.reset(seed=0, options={**SMALL, "planning_time_s": 30.0, "time_budget_min": 1.0})
     assert info["task_time_min"] == pytest.approx(0.5)
     env.unwrapped.add_planning_time(45.0)
-    _, reward, _, truncated, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    _, _, _, truncated, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
     assert truncated and info["planning_time_s"] == 75.0
     assert info["reward_terms"]["time"] == pytest.approx(-0.05 * 45.0 / 60.0)
     assert info["metrics"]["planning_time_min"] == pytest.approx(1.25)
