@@ -15,7 +15,13 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.actions import TARGET_SLOTS, ActionCodec, TargetTable, action_space
-from envs.rendering import DEFAULT_RENDER_SIZE, Marker, SceneRenderer, check_render_args
+from envs.rendering import (
+    DEFAULT_RENDER_SIZE,
+    Marker,
+    SceneRenderer,
+    check_render_args,
+    update_poses,
+)
 from gat_sim.errors import (
     InvalidArgumentError,
     PhysicsError,
@@ -527,7 +533,14 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
                     f"{subtask.op.value} {subtask.target}: {oid} is not in the room (removed "
                     f"since the prior map was made)",
                 )
-                events.append({"kind": "object_missing", "object_id": oid, "time_s": ex.time_s})
+                events.append(
+                    {
+                        "kind": "object_missing",
+                        "source": "env",
+                        "object_id": oid,
+                        "time_s": ex.time_s,
+                    }
+                )
                 if oid in self.knowledge.object_ids:  # type: ignore[union-attr]
                     self.knowledge = self.knowledge.perceived(oid, None, ex.time_s)  # type: ignore[union-attr]
             else:
@@ -537,7 +550,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         # Scene events (objects moved) that came due.
         due = [e for e in self.scene.events if e.time_s <= ex.time_s]
         for e in due[self._reported_events :]:
-            events.append({"kind": "object_moved", "time_s": e.time_s, **e.to_json()})
+            events.append({"kind": "object_moved", "source": "scene", **e.to_json()})
         self._reported_events = len(due)
 
         # Dose and termination.
@@ -614,27 +627,38 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         remaining = self.time_budget_s - self._planning_s
         ex.config = dataclasses.replace(self._exec_config, time_budget_s=max(remaining, 1e-9))
         truncated = False
+        n_hist = len(ex.fsm.history)
         try:
             result = ex.execute(subtask, step)
         except PhysicsError as err:
             events.append(
-                {"kind": ExecEvent.PHYSICS_ERROR.value, "time_s": ex.time_s, "message": str(err)}
+                {
+                    "kind": ExecEvent.PHYSICS_ERROR.value,
+                    "source": "fsm",
+                    "time_s": ex.time_s,
+                    "step": step,
+                    "target": subtask.target,
+                    "message": str(err),
+                }
             )
             self._failed = True
             self._absorb_fsm_violations()
             return None, False
         self._absorb_fsm_violations()
-        for ev in result.events:
-            if ev in _REPORTED_EVENTS:
+        for tr in ex.fsm.history[n_hist:]:
+            if tr.event in _REPORTED_EVENTS:
+                failure = tr.event not in (ExecEvent.BYSTANDER_ENTERED, ExecEvent.BYSTANDER_CLEARED)
                 events.append(
                     {
-                        "kind": ev.value,
-                        "time_s": result.end_time_s,
+                        "kind": tr.event.value,
+                        "source": "fsm",
+                        "time_s": tr.time_s,
                         "step": step,
                         "target": subtask.target,
-                        "message": result.message,
+                        "message": result.message if failure else "",
                     }
                 )
+        for ev in result.events:
             if ev in (ExecEvent.PATH_BLOCKED, ExecEvent.IK_FAILED):
                 self._record(
                     EpisodeRule.TARGET_REACHABLE.value,
@@ -781,7 +805,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             "fsm_state": np.int64(_FSM_STATES.index(ex.fsm.state)),
         }
         if self._lidar is not None or self._cameras is not None:
-            mujoco.mj_kinematics(ex.model, ex.data)
+            update_poses(ex.model, ex.data)
         if self._lidar is not None:
             scan = self._lidar.scan(ex.data)
             top = self._lidar.config.max_range_m
@@ -871,7 +895,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
                     rot=tuple(float(v) for v in rot.ravel()),
                 )
             )
-        mujoco.mj_kinematics(ex.model, ex.data)
+        update_poses(ex.model, ex.data)
         return self._renderer.render(ex.data, markers)
 
     def close(self) -> None:

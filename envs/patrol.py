@@ -10,7 +10,13 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from envs.rendering import DEFAULT_RENDER_SIZE, Marker, SceneRenderer, check_render_args
+from envs.rendering import (
+    DEFAULT_RENDER_SIZE,
+    Marker,
+    SceneRenderer,
+    check_render_args,
+    update_poses,
+)
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.navigation import OccupancyGrid
 from gat_sim.patrol import (
@@ -327,7 +333,7 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
         q[adr[0]], q[adr[1]], q[adr[2]] = x, y, self._yaw
         for k, joint in enumerate(("lift_joint", "shoulder_joint", "wrist_joint")):
             q[adr[3 + k]] = HOME_ARM[joint]
-        mujoco.mj_kinematics(self.model, self.data)
+        update_poses(self.model, self.data)
 
     def _obs(self) -> dict[str, Any]:
         assert self.geodesic is not None

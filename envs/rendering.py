@@ -26,7 +26,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 
-__all__ = ["RENDER_CAMERAS", "Marker", "RenderCamera", "SceneRenderer"]
+__all__ = ["RENDER_CAMERAS", "Marker", "RenderCamera", "SceneRenderer", "update_poses"]
 
 RenderCamera = Literal["overview", "top", "lamp"]
 RENDER_CAMERAS: tuple[str, ...] = get_args(RenderCamera)
@@ -45,6 +45,15 @@ class Marker:
     rgba: tuple[float, float, float, float]
     box: bool = False
     rot: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def update_poses(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Body, site and camera poses from ``qpos`` and the mocap state, without dynamics
+    (kinematic execution sets ``qpos`` only; robot cameras need ``mj_camlight`` on top of
+    ``mj_kinematics``)."""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_camlight(model, data)
 
 
 def check_render_args(

@@ -310,3 +310,112 @@ def test_render_draws_a_small_frame():
     frame = env.render()
     assert frame.shape == (60, 80, 3) and frame.dtype == np.uint8 and frame.std() > 0
     env.close()
+
+
+def test_bystanders_pause_the_lamp_and_are_reported_as_events():
+    env = make()
+    env.reset(
+        seed=0,
+        options={
+            "scene_seed": 1826701614,
+            "n_objects": 5,
+            "n_bystanders": 3,
+            "n_events": 4,
+            "time_budget_min": 20,
+            "surfaces": ["rack_00/shelf_4"],
+        },
+    )
+    steps = run(
+        env,
+        [
+            Subtask(Op.NAVIGATE, target="rack_00"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target="rack_00/shelf_4"),
+        ],
+        end=False,
+    )
+    info = steps[-1][3]
+    kinds = [e["kind"] for e in info["events"]]
+    assert "bystander_entered" in kinds and "bystander_cleared" in kinds
+    assert all(e["source"] == "fsm" for e in info["events"])
+    assert info["subtask_result"]["paused_s"] > 0
+    assert {v["rule"] for v in info["violations"]} == {"lamp_off_near_bystander"}
+    env.close()
+
+
+def test_objects_moving_during_the_episode_are_reported_once_and_hidden_from_the_knowledge():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "n_events": 3, "time_budget_min": 2.0})
+    u = env.unwrapped
+    first = u.scene.events[0]
+    believed = u.knowledge.object(first.object_id).instance.pose
+    reported = []
+    for target in ["chair_00", "rack_00", "chair_01", "chair_00", "rack_00", "chair_01"]:
+        _, _, te, tr, info = env.step(u.encode(Subtask(Op.NAVIGATE, target=target)))
+        reported += [e for e in info["events"] if e["source"] == "scene"]
+        if te or tr or info["execution_time_s"] > first.time_s:
+            break
+    assert info["execution_time_s"] >= first.time_s
+    assert reported[0]["object_id"] == first.object_id
+    assert reported[0]["time_s"] == pytest.approx(first.time_s, abs=1e-6)
+    assert len({(e["object_id"], e["time_s"]) for e in reported}) == len(reported)
+    assert u.knowledge.object(first.object_id).instance.pose == believed
+    env.close()
+
+
+def test_camera_observations_follow_the_robot():
+    env = make(cameras=("top_camera", "lamp_depth_camera"), camera_size=(32, 24))
+    obs0, _ = env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    assert obs0["image_top_camera"].shape == (24, 32, 3)
+    assert obs0["image_top_camera"].dtype == np.uint8
+    depth = obs0["image_lamp_depth_camera"]
+    assert depth.shape == (24, 32) and depth.dtype == np.float32
+    assert np.all((depth >= 0) & (depth <= 4.0))
+    obs1, *_ = env.step(env.unwrapped.encode(Subtask(Op.NAVIGATE, target="chair_01")))
+    assert obs1 in env.observation_space
+    assert not np.array_equal(obs0["image_top_camera"], obs1["image_top_camera"])
+    env.close()
+
+
+@pytest.mark.slow
+def test_physics_mode_runs_the_same_plan_to_the_same_dose():
+    doses = {}
+    for mode in ("kinematic", "physics"):
+        env = make(mode=mode)
+        env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:2]})
+        steps = run(env, chair_sequence(CHAIR[:2]), end=False)
+        m = steps[-1][3]["metrics"]
+        assert m["success"] and m["rule_violation_count"] == 0
+        doses[mode] = np.array([s["dose_min_mj_per_cm2"] for s in m["surfaces"]])
+        env.close()
+    np.testing.assert_allclose(doses["physics"], doses["kinematic"], rtol=0.02)
+
+
+def test_metrics_carry_the_fields_of_the_demo_summary():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(env, chair_sequence(CHAIR[:1]))
+    m = steps[-1][3]["metrics"]
+    assert isinstance(m["success"], bool) and isinstance(m["task_time_min"], float)
+    assert isinstance(m["rule_violation_count"], int)
+    assert all({"rule", "level", "step"} <= set(v) for v in m["violations"])
+    assert {"id", "requested", "dose_min_mj_per_cm2", "target_mj_per_cm2", "disinfected"} <= set(
+        m["surfaces"][0]
+    )
+    assert m["surfaces"][0]["target_mj_per_cm2"] == 25.0  # the sars_cov_2 preset
+    assert set(m["violations_by_level"]) == {
+        "interaction",
+        "logic",
+        "spatial",
+        "temporal",
+        "control",
+    }
+    env.close()
+
+
+def test_another_pathogen_preset_sets_the_target_dose():
+    env = make(pathogen="s_aureus")
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    assert env.unwrapped.target_mj_per_cm2 == 6.0
+    assert env.unwrapped.knowledge.target_mj_per_cm2 == 6.0
+    env.close()

@@ -160,3 +160,13 @@ def test_vector_envs_run(vector_mode):
     obs, reward, _terminated, _truncated, _ = venv.step(np.array([1, 2]))
     assert reward.shape == (2,) and np.all(reward < 0)
     venv.close()
+
+
+def test_the_robot_top_camera_moves_with_the_robot():
+    env = make(render_mode="rgb_array", render_camera="top", render_size=(48, 36))
+    env.reset(seed=0)
+    a = env.render()
+    env.step(5)
+    b = env.render()
+    assert not np.array_equal(a, b)
+    env.close()
