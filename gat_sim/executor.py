@@ -38,15 +38,21 @@ Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
 (``Bystander.position_at``) on their mocap bodies. The time budget is checked every control step
 (``TIME_BUDGET_EXCEEDED`` -> FAILED).
 
-Map: the executor plans on the grid of the *true* objects (as a LiDAR-updated map would give);
-scene events (objects moved during the episode) are applied to the mocap bodies when their time
-comes, the grid is rebuilt, and a move of the current target object fires ``OBJECT_MOVED``.
+Map: by default the executor plans on the grid of the *true* objects (what a LiDAR-updated map
+converges to); ``MapSource.PRIOR`` uses the planner's prior map, and ``PRIOR_AND_LIDAR`` adds the
+hits of a LiDAR scan (:class:`gat_sim.sensors.Lidar`, bystanders filtered) before every drive.
+The LiDAR sits 0.40 m above the floor with ±15° beams, so it sees legs and bases but may miss an
+overhang (a table top) near the robot: the prior map covers those. Scene events (objects moved
+during the episode) are applied to the mocap bodies when their time comes, the grid is rebuilt,
+the moved object's patches move with it (``DoseIntegrator.track_bodies``), and a move of the
+current target object fires ``OBJECT_MOVED``.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
@@ -56,11 +62,12 @@ import numpy as np
 
 from gat_sim.dose import DoseConfig, DoseIntegrator
 from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
-from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Violation
+from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Level, Rule, Violation
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     OccupancyGrid,
     approach_candidates,
+    distance_matrix,
     object_approach_pose,
     obstacles_from_footprints,
     plan_path,
@@ -69,6 +76,7 @@ from gat_sim.patches import SurfacePatches
 from gat_sim.robot import LIMITS, RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
+from gat_sim.sensors import Lidar
 from gat_sim.sweep import (
     STOWED_ARM,
     SweepConfig,
@@ -80,12 +88,29 @@ from gat_sim.sweep import (
 from gat_sim.tasks import Op, Subtask
 from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
 
-__all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "SubtaskResult"]
+__all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "MapSource", "SubtaskResult"]
 
 logger = logging.getLogger(__name__)
 
 #: Longest drive [m] a DISINFECT makes on its own to reach a better approach pose of its surface.
 LOCAL_MOVE_MAX_M = 3.0
+#: How many other approach poses of a surface a DISINFECT tries when none works from where it is.
+ALTERNATIVE_POSES = 3
+_LIDAR_STREAM = 101  # RNG stream of the executor's LiDAR noise, apart from the scene's streams
+
+
+class MapSource(str, Enum):
+    """What the navigation grid is built from.
+
+    TRUE: the true objects as they are now (what a LiDAR-updated map converges to).
+    PRIOR: the prior map the planner was given (moved or added objects are not in it).
+    PRIOR_AND_LIDAR: the prior map, plus the obstacles a LiDAR scan sees before every drive
+    (bystanders filtered out: they move).
+    """
+
+    TRUE = "true"
+    PRIOR = "prior"
+    PRIOR_AND_LIDAR = "prior_and_lidar"
 
 
 class ExecutionMode(str, Enum):
@@ -101,6 +126,7 @@ class ExecutorConfig:
 
     Attributes:
         mode: Physics or kinematic.
+        map_source: What the navigation grid is built from (see :class:`MapSource`).
         control_dt_s: Control period in physics mode [s]; a whole multiple of the timestep.
         kinematic_dt_s: Sampling period of motions in kinematic mode [s].
         base_gain_per_s: Proportional gain of the base's position correction [1/s].
@@ -116,11 +142,15 @@ class ExecutorConfig:
         time_budget_s: Episode time budget [s] (inf: none).
         max_pause_s: Longest safety pause per subtask before it gives up with
             ``TIME_BUDGET_EXCEEDED`` [s].
+        hold_dose_period_s: Physics mode: dose sampling period [s] while the robot holds a
+            viewpoint (the servos keep the lamp within a fraction of a millimetre, so its
+            irradiance is constant; moves are sampled at the dose integrator's own rate).
         record_trace: Keep :attr:`Executor.trace`, one (time [s], lamp on, nearest bystander
             [m], base speed [m/s]) row per control step (for tests and plots).
     """
 
     mode: ExecutionMode = ExecutionMode.KINEMATIC
+    map_source: MapSource = MapSource.TRUE
     control_dt_s: float = 0.01
     kinematic_dt_s: float = 0.05
     base_gain_per_s: float = 4.0
@@ -134,6 +164,7 @@ class ExecutorConfig:
     time_budget_s: float = math.inf
     max_pause_s: float = 600.0
     record_trace: bool = False
+    hold_dose_period_s: float = 1.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.mode, ExecutionMode):
@@ -185,6 +216,34 @@ class SubtaskResult:
     @property
     def duration_s(self) -> float:
         return self.end_time_s - self.start_time_s
+
+    def to_json(self) -> dict[str, object]:
+        """A JSON-ready summary (for the env's ``info`` and the results log)."""
+        out: dict[str, object] = {
+            "step": self.step,
+            "subtask": self.subtask.to_json(),
+            "accepted": self.accepted,
+            "state": self.state.value,
+            "start_time_s": round(self.start_time_s, 6),
+            "end_time_s": round(self.end_time_s, 6),
+            "planned_time_s": round(self.planned_time_s, 6),
+            "events": [e.value for e in self.events],
+            "violations": [v.to_json() for v in self.violations],
+            "lamp_on_s": round(self.lamp_on_s, 6),
+            "paused_s": round(self.paused_s, 6),
+            "message": self.message,
+        }
+        if self.sweep is not None:
+            out["sweep"] = {
+                "surface_id": self.sweep.surface_id,
+                "standoff_m": self.sweep.standoff_m,
+                "grid": list(self.sweep.grid),
+                "viewpoints": len(self.sweep.viewpoints),
+                "dwell_s": round(self.sweep.viewpoints[0].dwell_s, 6),
+                "planned_time_s": round(self.sweep.planned_time_s, 6),
+                "irradiation_time_s": round(self.sweep.irradiation_time_s, 6),
+            }
+        return out
 
 
 class _Abort(Exception):
@@ -266,13 +325,26 @@ class Executor:
         self._lamp_physical = False
         self._pause_ref = self.robot_q()
         self.trace: list[tuple[float, bool, float, float]] = []
+        #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
+        self.planning_wall_s = 0.0
+        self._sweep_cache: dict[tuple[object, ...], SweepPlan | str] = {}
         self._t0 = float(self.data.time)
+        # Range noise seeded from the scene (a stream of its own), so runs are reproducible.
+        self._lidar = Lidar.from_names(m, rng=np.random.default_rng([scene.seed, _LIDAR_STREAM]))
+        person_bodies = [m.body(b.id).id for b in self._bystanders]
+        self._person_geom = np.isin(m.geom_bodyid, person_bodies)
         self.grid = self._build_grid()
+        # Patches ride on their objects' bodies, so moved objects carry their dose along.
+        mujoco.mj_kinematics(m, self.data)
+        self.dose.track_bodies(self.data)
 
     # ------------------------------------------------------------------ world state
     def _build_grid(self) -> OccupancyGrid:
         b = self.scene.room.bounds
-        objects = self.scene.objects_at(self.time_s)
+        if self.config.map_source is MapSource.TRUE:
+            objects = self.scene.objects_at(self.time_s)
+        else:
+            objects = self.scene.prior.objects
         fps = obstacles_from_footprints(self.scene.footprints(objects=objects))
         return OccupancyGrid.from_footprints(
             fps,
@@ -280,6 +352,20 @@ class Executor:
             LIMITS.footprint_radius_m,
             self.config.grid_resolution_m,
         )
+
+    def update_map_from_lidar(self) -> int:
+        """Add the obstacles of one LiDAR scan from where the robot is to the grid.
+
+        Returns the number of grid cells hit. Hits on bystanders are dropped (they move).
+        """
+        mujoco.mj_kinematics(self.model, self.data)
+        scan = self._lidar.scan(self.data)
+        geoms = scan.geom_ids[scan.valid]
+        keep = ~self._person_geom[geoms]
+        site = self._lidar.site_id
+        rot = self.data.site_xmat[site].reshape(3, 3)
+        points = self.data.site_xpos[site] + scan.points_m[keep] @ rot.T
+        return self.grid.add_points(points)
 
     @property
     def time_s(self) -> float:
@@ -307,6 +393,21 @@ class Executor:
             )
         return self._approach[object_id]
 
+    def distance_matrix(
+        self, object_ids: Sequence[str], *, include_robot: bool = True
+    ) -> tuple[list[str], np.ndarray]:
+        """Geodesic distances [m] between the robot and the approach poses of objects.
+
+        Returns the node names (``"robot"`` first when ``include_robot``, then the object ids)
+        and the matrix (``inf`` where no path exists; an object without a free approach pose
+        raises :class:`UnreachableError`). This is the graph G of the planner's spatial level.
+        """
+        names = (["robot"] if include_robot else []) + list(object_ids)
+        poses = ([tuple(self.robot_q()[:3])] if include_robot else []) + [
+            self.approach_pose_of(o) for o in object_ids
+        ]
+        return names, distance_matrix(self.grid, poses, names=names)
+
     def _current_surfaces(self) -> list:
         objects = self.scene.objects_at(self.time_s)
         return [s for o in objects for s in o.surfaces()]
@@ -319,7 +420,9 @@ class Executor:
             ev = self._events[self._next_event]
             self._next_event += 1
             apply_object_pose(self.model, self.data, ev.object_id, ev.after)
-            self._approach.pop(ev.object_id, None)
+            mujoco.mj_kinematics(self.model, self.data)
+            self._approach.clear()  # a moved object may block another's approach pose
+            self._sweep_cache.clear()
             self.perceived.discard(ev.object_id)
             self.grid = self._build_grid()
             logger.info("t=%.1f s: %s moved", self.time_s, ev.object_id)
@@ -387,6 +490,7 @@ class Executor:
         tau = max(0.0, t_from)
         paused_since: float | None = None
         was_static = False
+        last_hold_sample = -math.inf
         while True:
             t = self.time_s
             if t > cfg.time_budget_s:
@@ -456,8 +560,13 @@ class Executor:
                 tau += step
             if self._lamp_physical:
                 result.lamp_on_s += step
-            if physics or not static:
+            if not static:
                 self.dose.step(d)
+            elif physics and self._lamp_physical and t - last_hold_sample >= cfg.hold_dose_period_s:
+                # Physics mode, robot held by its servos: sample the (nearly constant) irradiance
+                # at a lower rate; the trapezoid over a constant is exact.
+                self.dose.flush(d)
+                last_hold_sample = t
             was_static = static
         if self._lamp_physical:
             mujoco.mj_kinematics(m, d)
@@ -493,7 +602,12 @@ class Executor:
             self._apply_due_events()
         except _Abort:  # no subtask running: nothing to abort
             pass
-        accepted = fsm.submit(subtask, step, self.time_s)
+        unknown = self._unknown_target(subtask)
+        if unknown is not None:
+            fsm.record(Rule.UNKNOWN_TARGET, Level.LOGIC, unknown, step=step)
+            accepted = False
+        else:
+            accepted = fsm.submit(subtask, step, self.time_s)
         result.accepted = accepted
         if accepted:
             try:
@@ -519,6 +633,21 @@ class Executor:
         result.end_time_s = self.time_s
         return result
 
+    def _unknown_target(self, subtask: Subtask) -> str | None:
+        """Why the subtask's target does not exist in the scene now, or None."""
+        if subtask.target is None or (subtask.op is Op.NAVIGATE and subtask.pose is not None):
+            return None
+        surfaces = self._current_surfaces()
+        if subtask.op is Op.DISINFECT:
+            ids = sorted(s.id for s in surfaces)
+            if subtask.target not in ids:
+                return f"{subtask.op.value} {subtask.target!r}: no such surface; surfaces: {ids}"
+            return None
+        objects = sorted({s.object_id for s in surfaces})
+        if subtask.object_id not in objects:
+            return f"{subtask.op.value} {subtask.target!r}: no such object; objects: {objects}"
+        return None
+
     def run(self, sequence: Sequence[Subtask]) -> list[SubtaskResult]:
         """Run a whole sequence (stops at FAILED), then :meth:`finish`."""
         out = []
@@ -535,7 +664,17 @@ class Executor:
         return self.fsm.finish(self.time_s)
 
     # ---- NAVIGATE
-    def _drive(self, goal: tuple[float, float, float], name: str, result: SubtaskResult) -> None:
+    def _drive(
+        self,
+        goal: tuple[float, float, float],
+        name: str,
+        result: SubtaskResult,
+        *,
+        planned: bool = True,
+    ) -> None:
+        """Fold the arm if needed and drive to ``goal``. ``planned``: a NAVIGATE of the plan
+        (a lamp the plan left on counts as on while moving); False for the executor's own
+        repositioning inside a DISINFECT (the lamp is shuttered, no violation)."""
         q = self.robot_q()
         if np.max(np.abs(q[3:] - np.asarray(STOWED_ARM))) > 1e-3:
             stow = safe_move(
@@ -550,8 +689,10 @@ class Executor:
             if stow is None:
                 raise _Abort(ExecEvent.PATH_BLOCKED, f"cannot fold the arm at {q[:3].round(2)}")
             result.planned_time_s += stow.duration_s
-            self._follow(stow, result=result, drive=True)
+            self._follow(stow, result=result, drive=planned, lamp_task=not planned)
             q = self.robot_q()
+        if self.config.map_source is MapSource.PRIOR_AND_LIDAR:
+            self.update_map_from_lidar()
         try:
             path = plan_path(self.grid, q[:3], goal, goal_name=name)
         except UnreachableError as err:
@@ -559,7 +700,7 @@ class Executor:
         base = base_trajectory(path.waypoints, float(q[2]), goal[2], self.base_limits)
         traj = _with_fixed_arm(base, q[3:])
         result.planned_time_s += traj.duration_s
-        self._follow(traj, result=result, drive=True)
+        self._follow(traj, result=result, drive=planned, lamp_task=not planned)
 
     def _navigate(self, sub: Subtask, result: SubtaskResult) -> None:
         if sub.pose is not None:
@@ -570,7 +711,7 @@ class Executor:
                 goal = self.approach_pose_of(str(sub.object_id))
             except UnreachableError as err:
                 raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
-            name = sub.target
+            name = str(sub.target)
         self._drive(goal, name, result)
         self.fsm.fire(ExecEvent.ARRIVED, self.time_s)
 
@@ -579,6 +720,8 @@ class Executor:
         traj = hold(self.robot_q(), self.config.perceive_s)
         result.planned_time_s += traj.duration_s
         self._follow(traj, result=result)
+        if self.config.map_source is MapSource.PRIOR_AND_LIDAR:
+            self.update_map_from_lidar()
         if sub.object_id is not None:
             self.perceived.add(sub.object_id)
         self.fsm.fire(ExecEvent.PERCEIVED, self.time_s)
@@ -591,20 +734,50 @@ class Executor:
         *,
         total_dwell_s: float | None = None,
     ) -> SweepPlan:
-        """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError."""
+        """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError.
+
+        Plans (and failures) are cached per surface, robot configuration and dwell until an
+        object moves, so the temporal level's estimate and the execution share one plan.
+        """
         surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
         if surface is None:
             raise UnreachableError(f"unknown surface {surface_id!r}")
         q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
-        return plan_sweep(
-            self.ik,
-            q,
-            surface,
-            self.config.sweep,
-            base_limits=self.base_limits,
-            arm_limits=self.arm_limits,
-            total_dwell_s=total_dwell_s,
-        )
+        q_key = q[self._qadr].copy()
+        q_key[2] = math.remainder(q_key[2], 2 * math.pi)  # the same heading, whatever its turns
+        key = (surface_id, tuple(np.round(q_key, 4)), total_dwell_s)
+        cached = self._sweep_cache.get(key)
+        if isinstance(cached, SweepPlan):
+            return cached
+        if isinstance(cached, str):
+            raise UnreachableError(cached)
+        started = time.perf_counter()
+        self.ik.sync_mocap(self.data)
+        try:
+            plan = plan_sweep(
+                self.ik,
+                q,
+                surface,
+                self.config.sweep,
+                base_limits=self.base_limits,
+                arm_limits=self.arm_limits,
+                total_dwell_s=total_dwell_s,
+            )
+        except UnreachableError as err:
+            self._sweep_cache[key] = str(err)
+            raise
+        finally:
+            self.planning_wall_s += time.perf_counter() - started
+        self._sweep_cache[key] = plan
+        return plan
+
+    def planned_sweep(self, surface_id: str, *, total_dwell_s: float | None = None) -> SweepPlan:
+        """The sweep of a surface from its object's approach pose, arm stowed: what the
+        planner's temporal level uses (``planned_time_s``). Raises UnreachableError."""
+        pose = self.approach_pose_of(surface_id.split("/", 1)[0])
+        q = self.data.qpos.copy()
+        q[self._qadr] = [*pose, *STOWED_ARM]
+        return self.plan_disinfection(surface_id, q, total_dwell_s=total_dwell_s)
 
     def _disinfect(self, sub: Subtask, result: SubtaskResult) -> None:
         target = str(sub.target)
@@ -652,7 +825,7 @@ class Executor:
             reach_m=self.config.approach_reach_m,
             prefer_xy=(q[0], q[1]),
         )
-        for pose in poses[:6]:
+        for pose in poses[:ALTERNATIVE_POSES]:
             qpos = self.data.qpos.copy()
             qpos[self._qadr] = [*pose, *STOWED_ARM]
             try:
@@ -662,7 +835,7 @@ class Executor:
                 continue
             if path.length_m > LOCAL_MOVE_MAX_M:
                 continue
-            self._drive(pose, surface_id, result)
+            self._drive(pose, surface_id, result, planned=False)
             # Re-plan from where the drive really ended (physics tracking is not exact).
             try:
                 return self.plan_disinfection(surface_id, total_dwell_s=dwell_s)

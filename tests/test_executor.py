@@ -1,15 +1,17 @@
 """Tests of gat_sim.executor: subtasks through the FSM on a sampled scene, both modes."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
 
 from gat_sim.errors import PhysicsError
-from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig
+from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, MapSource
+from gat_sim.footprints import Pose2D
 from gat_sim.fsm import ExecEvent, ExecState, Rule
-from gat_sim.safety import SafetyConfig
-from gat_sim.scene import Bystander, sample_scene
+from gat_sim.safety import PauseScope, SafetyConfig
+from gat_sim.scene import Bystander, MoveEvent, sample_scene
 from gat_sim.tasks import Op, Subtask
 
 CHAIR = "chair_00"
@@ -51,9 +53,14 @@ def test_a_full_sweep_of_a_chair_back_brings_every_patch_to_the_target_dose(scen
     assert results[2].duration_s == pytest.approx(sweep.planned_time_s, abs=1e-6)
     assert results[2].lamp_on_s == pytest.approx(sweep.irradiation_time_s, abs=1e-6)
     assert results[0].lamp_on_s == 0.0
+    # The temporal level's estimate (from the approach pose) is the executed plan's time.
+    assert ex.planned_sweep(BACK).planned_time_s == pytest.approx(sweep.planned_time_s, rel=1e-6)
     events = results[2].events
     assert events[0] is ExecEvent.DISINFECT and events[-1] is ExecEvent.DOSE_REACHED
     assert events.count(ExecEvent.POSITIONED) == len(sweep.viewpoints)
+    summary = json.loads(json.dumps(results[2].to_json()))
+    assert summary["sweep"]["viewpoints"] == len(sweep.viewpoints)
+    assert summary["events"][-1] == "dose_reached"
 
 
 @pytest.mark.slow
@@ -141,3 +148,62 @@ def test_kinematic_execution_is_deterministic(scene):
     for ex in (a, b):
         ex.execute(SEQUENCE[0], 0)
     assert np.array_equal(a.data.qpos, b.data.qpos) and a.time_s == b.time_s
+
+
+def test_an_object_moving_during_its_disinfection_becomes_an_object_moved_event(scene):
+    chair = scene.object(CHAIR)
+    after = Pose2D(chair.pose.x + 0.6, chair.pose.y + 0.8, chair.pose.yaw)
+    moving = dataclasses.replace(scene, events=(MoveEvent(40.0, CHAIR, chair.pose, after),))
+    ex = Executor(moving, ExecutorConfig(), surfaces_tracked=TRACKED)
+    results = ex.run(SEQUENCE[:3])
+    dis = results[2]
+    assert dis.events[-1] is ExecEvent.OBJECT_MOVED and dis.state is ExecState.REPLANNING
+    assert 40.0 <= dis.end_time_s < 40.2
+    assert ex.fsm.at_object is None  # the robot must navigate to it again
+    # The dose received so far moved with the chair: its back patches are now near the new pose.
+    centers, _ = ex.dose.patch_geometry(ex.data)
+    back = centers[ex.patches.mask(BACK)]
+    assert np.linalg.norm(back[:, :2].mean(axis=0) - (after.x, after.y)) < 0.4
+    assert back_dose(ex).max() > 0
+
+
+def test_a_lidar_scan_adds_an_object_missing_from_the_prior_map():
+    scene = sample_scene(0, n_objects=12, n_bystanders=2, prior_added=1)
+    (missing,) = scene.prior.added
+    obj = scene.object(missing)
+    ex = Executor(
+        scene, ExecutorConfig(map_source=MapSource.PRIOR_AND_LIDAR), surfaces_tracked=TRACKED
+    )
+    feet = [(f.center_xy, f.name) for f in obj.footprints()]
+    before = ex.grid.free.copy()
+    # Drive next to it; the NAVIGATE scans before planning, and scans again on the way back.
+    ex.execute(Subtask(Op.NAVIGATE, target=missing), 0)
+    hits = ex.update_map_from_lidar()
+    assert hits > 0
+    newly_blocked = before & ~ex.grid.free
+    cells = [ex.grid.cell_of(c) for c, _ in feet]
+    assert any(newly_blocked[c] for c in cells)
+
+
+def test_unknown_targets_are_rejected_with_a_logic_violation_naming_the_valid_ones(scene):
+    ex = make(scene)
+    r = ex.execute(Subtask(Op.NAVIGATE, target="sofa_09"), 0)
+    assert not r.accepted and r.violations[0].rule is Rule.UNKNOWN_TARGET
+    assert "chair_00" in r.violations[0].message
+    ex.execute(Subtask(Op.NAVIGATE, target=CHAIR), 1)
+    ex.execute(Subtask(Op.UVC_ON), 2)
+    r = ex.execute(Subtask(Op.DISINFECT, target=f"{CHAIR}/cushion"), 3)
+    assert not r.accepted and "chair_00/back" in r.violations[0].message
+    assert r.to_json()["violations"][0]["rule"] == "unknown_target"
+
+
+def test_a_bystander_pauses_driving_only_when_the_pause_scope_says_always(scene):
+    walker = Bystander("person_0", ((5.5, 2.1), (9.5, 2.1)), 1.0, 0.0)
+    crowded = dataclasses.replace(scene, bystanders=(walker,))
+    drive = Subtask(Op.NAVIGATE, target=CHAIR)
+    default = Executor(crowded, ExecutorConfig(), surfaces_tracked=TRACKED).execute(drive, 0)
+    assert ExecEvent.BYSTANDER_ENTERED not in default.events and default.paused_s == 0.0
+    strict = ExecutorConfig(safety=SafetyConfig(pause_scope=PauseScope.ALWAYS), max_pause_s=20.0)
+    r = Executor(crowded, strict, surfaces_tracked=TRACKED).execute(drive, 0)
+    assert ExecEvent.BYSTANDER_ENTERED in r.events
+    assert r.paused_s > 0 or r.events[-1] is ExecEvent.TIME_BUDGET_EXCEEDED
