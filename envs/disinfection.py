@@ -480,6 +480,36 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         _check_seconds("seconds", seconds)
         self._planning_s += float(seconds)
 
+    def planning_graph(
+        self, object_ids: Sequence[str] | None = None
+    ) -> tuple[list[str], np.ndarray, dict[str, tuple[float, float, float]]]:
+        """The graph G of the planner's spatial level, on the believed map only.
+
+        Node 0 is the robot where it stands now, then the approach poses of ``object_ids``
+        (default: the known, present objects with a requested surface), computed on the
+        knowledge view's grid with the executor's stand-off and reach
+        (:meth:`gat_sim.knowledge.KnowledgeView.distance_matrix`). The true scene is not used:
+        a moved object's approach pose is where the planner believes it is.
+
+        Returns:
+            ``(names, distance matrix [m], approach poses by object id)``.
+        """
+        if self.knowledge is None or self.executor is None:
+            raise InvalidArgumentError("call reset() first")
+        view = self.knowledge
+        if object_ids is None:
+            present = {o.id for o in view.present_objects()}
+            wanted = {s.split("/", 1)[0] for s in self.requested}
+            object_ids = [o for o in view.object_ids if o in present and o in wanted]
+        cfg = self._exec_config
+        return view.distance_matrix(
+            tuple(self.executor.robot_q()[:3]),
+            list(object_ids),
+            standoff_m=cfg.approach_standoff_m,
+            reach_m=cfg.approach_reach_m,
+            resolution_m=cfg.grid_resolution_m,
+        )
+
     # ================================================================== encoding
     def encode(self, subtask: Subtask | Mapping[str, Any] | None) -> dict[str, Any]:
         """The action of a subtask (or its JSON object); None gives END. See :mod:`envs.actions`."""

@@ -25,9 +25,18 @@ from dataclasses import dataclass, replace
 from enum import Enum
 from typing import Any
 
+import numpy as np
+
 from gat_sim.catalog import ObjectInstance
 from gat_sim.errors import GatSimError, UnknownNameError
 from gat_sim.footprints import Footprint, Pose2D
+from gat_sim.navigation import (
+    OccupancyGrid,
+    distance_matrix,
+    object_approach_pose,
+    obstacles_from_footprints,
+)
+from gat_sim.robot import LIMITS
 from gat_sim.room import Room
 from gat_sim.scene import Scene
 from gat_sim.surfaces import SemanticSurface
@@ -164,6 +173,68 @@ class KnowledgeView:
         for o in self.present_objects():
             out.extend(o.footprints())
         return tuple(out)
+
+    def grid(self, resolution_m: float = 0.05) -> OccupancyGrid:
+        """The occupancy grid of the believed map (room plus known, present objects)."""
+        b = self.room.bounds
+        return OccupancyGrid.from_footprints(
+            obstacles_from_footprints(self.footprints()),
+            (b.xmin, b.ymin, b.xmax, b.ymax),
+            LIMITS.footprint_radius_m,
+            resolution_m,
+        )
+
+    def approach_poses(
+        self,
+        object_ids: Sequence[str],
+        *,
+        standoff_m: float,
+        reach_m: float,
+        grid: OccupancyGrid | None = None,
+        prefer_xy: Sequence[float] | None = None,
+    ) -> dict[str, tuple[float, float, float]]:
+        """Approach poses (x [m], y [m], yaw [rad]) of known objects on the believed map
+        (:func:`gat_sim.navigation.object_approach_pose`, the executor's rule).
+
+        Raises:
+            UnknownNameError: an id that is not a known, present object.
+            UnreachableError: no free approach pose for an object (names it).
+        """
+        g = self.grid() if grid is None else grid
+        out = {}
+        for oid in object_ids:
+            known = self.object(oid)
+            if known.absent:
+                present = [o.id for o in self.present_objects()]
+                raise UnknownNameError("present object", oid, present)
+            out[oid] = object_approach_pose(
+                g, known.instance.surfaces(), standoff_m, reach_m=reach_m, prefer_xy=prefer_xy
+            )
+        return out
+
+    def distance_matrix(
+        self,
+        start: Sequence[float],
+        object_ids: Sequence[str],
+        *,
+        standoff_m: float,
+        reach_m: float,
+        resolution_m: float = 0.05,
+    ) -> tuple[list[str], np.ndarray, dict[str, tuple[float, float, float]]]:
+        """The planner's graph G on the believed map: node 0 the robot at ``start`` (x, y[, yaw]),
+        then the objects' approach poses; geodesic lengths [m]
+        (:func:`gat_sim.navigation.distance_matrix`, ``inf`` where no path exists).
+
+        Returns:
+            ``(names, matrix (n+1, n+1) [m], approach poses by object id)``.
+        """
+        g = self.grid(resolution_m)
+        poses = self.approach_poses(
+            object_ids, standoff_m=standoff_m, reach_m=reach_m, grid=g, prefer_xy=start[:2]
+        )
+        names = ["robot", *object_ids]
+        nodes = [tuple(float(v) for v in start), *(poses[o] for o in object_ids)]
+        return names, distance_matrix(g, nodes, names=names), poses
 
     def perceived(
         self, object_id: str, true_object: ObjectInstance | None, time_s: float

@@ -12,7 +12,10 @@ Ids shared with the planner's logic level (``planners.logic.RuleName``) are the 
 that plan-time and run-time violations can be counted together: ``navigate_before_disinfect``,
 ``lamp_on_before_disinfect``, ``lamp_off_at_end``, ``known_target``, ``each_surface_once``,
 ``dwell_meets_dose``. The FSM's ``lamp_off_while_moving`` is the run-time side of the planner's
-``lamp_off_while_navigating`` (:data:`PLANNER_EQUIVALENT` maps it).
+``lamp_off_while_navigating``, and the executor's ``unknown_target`` that of ``known_target``
+(:data:`PLANNER_EQUIVALENT` maps them; the environment checks targets itself, as
+``known_target``, before the executor sees them, so ``unknown_target`` only appears when the
+executor is driven directly).
 
 Env-side rules (:class:`EpisodeRule`):
 
@@ -65,6 +68,7 @@ RULE_LEVELS: dict[str, Level] = {
     Rule.LAMP_OFF_NEAR_BYSTANDER.value: Level.LOGIC,
     Rule.LAMP_OFF_WHILE_MOVING.value: Level.LOGIC,
     Rule.TIME_BUDGET.value: Level.TEMPORAL,
+    Rule.UNKNOWN_TARGET.value: Level.LOGIC,
     EpisodeRule.SUBTASK_FORM.value: Level.INTERACTION,
     EpisodeRule.KNOWN_TARGET.value: Level.LOGIC,
     EpisodeRule.EACH_SURFACE_ONCE.value: Level.LOGIC,
@@ -84,6 +88,7 @@ REPORTED_LEVELS: tuple[Level, ...] = (
 #: Runtime ids whose plan-time counterpart in ``planners.logic`` has another name.
 PLANNER_EQUIVALENT: dict[str, str] = {
     Rule.LAMP_OFF_WHILE_MOVING.value: "lamp_off_while_navigating",
+    Rule.UNKNOWN_TARGET.value: "known_target",
 }
 
 #: Lamp-safety rules: an episode with any of them broken is not a success (the paper's SR counts a

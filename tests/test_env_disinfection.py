@@ -419,3 +419,12 @@ def test_another_pathogen_preset_sets_the_target_dose():
     assert env.unwrapped.target_mj_per_cm2 == 6.0
     assert env.unwrapped.knowledge.target_mj_per_cm2 == 6.0
     env.close()
+
+
+def test_the_planning_graph_covers_the_requested_objects_from_the_robot():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": [*CHAIR[:1], "rack_00/shelf_0"]})
+    names, matrix, poses = env.unwrapped.planning_graph()
+    assert names == ["robot", "chair_01", "rack_00"] and set(poses) == {"chair_01", "rack_00"}
+    assert matrix[0, 1] > 0 and np.allclose(matrix, matrix.T)
+    env.close()

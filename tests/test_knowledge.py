@@ -1,5 +1,6 @@
 """Tests of gat_sim.knowledge: scenarios and the knowledge view."""
 
+import numpy as np
 import pytest
 
 from gat_sim.errors import UnknownNameError
@@ -59,3 +60,26 @@ def test_footprints_are_the_room_and_the_believed_objects(scene):
     view = knowledge_from_prior(scene)
     sources = {f.source for f in view.footprints()}
     assert "wall" in sources and set(view.object_ids) <= sources
+
+
+def test_the_planning_graph_is_built_on_the_believed_map(scene):
+    view = knowledge_from_prior(scene)
+    present = [o.id for o in view.present_objects()]
+    names, matrix, poses = view.distance_matrix(
+        (9.0, 7.2, 0.0), present, standoff_m=0.2, reach_m=0.9
+    )
+    assert names == ["robot", *present]
+    assert matrix.shape == (len(present) + 1,) * 2
+    assert np.allclose(matrix, matrix.T) and np.all(np.isfinite(matrix))
+    grid = view.grid()
+    assert all(grid.is_free(p[:2]) for p in poses.values())
+    # The moved object's approach pose is near its believed pose, not its true one.
+    moved = scene.prior.moved[0]
+    believed = view.object(moved).instance.pose
+    true = scene.object(moved).pose
+    p = np.array(poses[moved][:2])
+    assert np.linalg.norm(p - [believed.x, believed.y]) < np.linalg.norm(p - [true.x, true.y])
+    # A removed object found absent is no longer a node.
+    gone = scene.prior.removed[0]
+    with pytest.raises(UnknownNameError, match="present object"):
+        view.perceived(gone, None, 1.0).approach_poses([gone], standoff_m=0.2, reach_m=0.9)

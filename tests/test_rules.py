@@ -28,7 +28,10 @@ def test_ids_shared_with_the_planners_logic_level_are_its_strings():
         "dwell_meets_dose",
     }
     assert shared <= set(RULE_LEVELS)
-    assert PLANNER_EQUIVALENT == {"lamp_off_while_moving": "lamp_off_while_navigating"}
+    assert PLANNER_EQUIVALENT == {
+        "lamp_off_while_moving": "lamp_off_while_navigating",
+        "unknown_target": "known_target",
+    }
 
 
 def test_safety_rules_are_the_lamp_rules():
