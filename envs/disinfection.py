@@ -28,7 +28,13 @@ from gat_sim.errors import (
     SequenceFormatError,
     UnknownNameError,
 )
-from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, SubtaskResult
+from gat_sim.executor import (
+    ExecutionMode,
+    Executor,
+    ExecutorConfig,
+    MapSource,
+    SubtaskResult,
+)
 from gat_sim.fsm import ExecEvent, ExecState
 from gat_sim.knowledge import KnowledgeView, Scenario, check_scenario, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, target_dose
@@ -188,6 +194,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     - ``mode`` ("kinematic" | "physics", default "kinematic"): how the robot follows its
       trajectories (:class:`gat_sim.executor.ExecutionMode`; the dose model is the same).
+    - ``map_source`` ("true" | "prior" | "prior_and_lidar", default "true"): what the executor's
+      navigation grid is built from (:class:`gat_sim.executor.MapSource`): the true objects, the
+      prior map, or the prior map plus a LiDAR scan before every drive.
     - ``lidar`` (bool, default True), ``lidar_resolution_deg`` (float, default 2.0).
     - ``cameras`` (tuple of robot camera names, default ()), ``camera_size`` ((w, h), (64, 48)).
     - ``pathogen`` (preset name, default "sars_cov_2"): Φ_target (:mod:`gat_sim.pathogens`).
@@ -232,6 +241,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self,
         *,
         mode: str = "kinematic",
+        map_source: str = "true",
         lidar: bool = True,
         lidar_resolution_deg: float = DEFAULT_LIDAR_RESOLUTION_DEG,
         cameras: Sequence[str] = (),
@@ -251,8 +261,16 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             raise InvalidArgumentError(
                 f"mode must be one of {[m.value for m in ExecutionMode]}, got {mode!r}"
             ) from None
+        try:
+            source = MapSource(map_source)
+        except ValueError:
+            raise InvalidArgumentError(
+                f"map_source must be one of {[m.value for m in MapSource]}, got {map_source!r}"
+            ) from None
         self.target_mj_per_cm2 = target_dose(pathogen)
-        base = executor if executor is not None else ExecutorConfig(mode=exec_mode)
+        base = (
+            executor if executor is not None else ExecutorConfig(mode=exec_mode, map_source=source)
+        )
         self._exec_config = dataclasses.replace(
             base,
             sweep=dataclasses.replace(base.sweep, target_mj_per_cm2=self.target_mj_per_cm2),

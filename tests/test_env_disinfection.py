@@ -428,3 +428,22 @@ def test_the_planning_graph_covers_the_requested_objects_from_the_robot():
     assert names == ["robot", "chair_01", "rack_00"] and set(poses) == {"chair_01", "rack_00"}
     assert matrix[0, 1] > 0 and np.allclose(matrix, matrix.T)
     env.close()
+
+
+def test_step_accepts_a_subtask_or_its_json_object_as_the_same_action():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    obs, *_, info = env.step({"op": "NAVIGATE", "target": "chair_01"})
+    assert info["subtask"] == {"op": "NAVIGATE", "target": "chair_01"} and info["accepted"]
+    obs, *_, info = env.step(Subtask(Op.UVC_ON))
+    assert obs["lamp"].tolist() == [1, 0]  # planned on, physically off until a DISINFECT
+    env.close()
+
+
+@pytest.mark.parametrize("source", ["prior", "prior_and_lidar"])
+def test_the_executor_map_source_is_selectable(source):
+    env = make(map_source=source)
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(env, chair_sequence(CHAIR[:1]), end=False)
+    assert steps[-1][3]["metrics"]["success"]
+    env.close()
