@@ -134,6 +134,21 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     planner sees the :class:`gat_sim.knowledge.KnowledgeView` (``env.unwrapped.knowledge``, and
     ``info["knowledge"]`` at reset): the prior map and what it has perceived, never the true scene.
 
+    Violations are counted by rule and by level (:mod:`gat_sim.rules`): the FSM's and the
+    interlock's (``navigate_before_disinfect``, ``lamp_on_before_disinfect``, ``lamp_off_at_end``,
+    ``lamp_off_near_bystander``, ``lamp_off_while_moving``, ``time_budget``) and the env's
+    (``subtask_form``, ``known_target``, ``each_surface_once``, ``dwell_meets_dose``,
+    ``target_reachable``). A subtask the FSM rejects, or one whose target is unknown or
+    malformed, is not executed and takes no time.
+
+    Assumptions (the paper leaves them open; stated here, not hidden): PERCEIVE reveals the true
+    pose of the named known object, whatever the distance (a ground-truth stand-in for the vision
+    pipeline, which is a later issue), so objects added since the prior cannot be discovered; a
+    NAVIGATE / PERCEIVE / DISINFECT of an object that was removed since the prior is refused as
+    ``known_target`` at once (the robot is not sent to the empty spot) and the object is marked
+    absent in the knowledge; planning time counts in the task time and the budget but does not
+    advance the simulation clock (the room does not move while the planner thinks).
+
     ## Action Space
 
     ``Dict(op=Discrete(6), target=Discrete(256), dwell=Box(0, 1, (1,)), pose=Box(-1, 1, (3,)))``:
@@ -222,13 +237,26 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     (wall-clock of the planner, or an LLM's recorded latency); it counts in the task time and the
     budget but does not advance the simulation clock.
 
-    ``info`` every step: ``step``, ``subtask`` (JSON or None), ``accepted``, ``fsm_state``,
-    ``fsm_events``, ``violations`` (this step), ``violations_by_rule``, ``violations_by_level``,
-    ``rule_violation_count`` (so far), ``events`` (object moved, bystander entered / cleared,
-    failures, object missing), ``dose_map`` (per tracked surface: fraction, min dose, disinfected),
-    ``subtask_result``, ``execution_time_s``, ``planning_time_s``, ``task_time_min``,
-    ``reward_terms``; at reset also ``knowledge``, ``target_table``, ``requested``,
-    ``requested_missing``, ``instruction``, ``scenario``, ``scene_seed``.
+    ``info`` every step: ``step`` (steps taken so far), ``subtask`` (its JSON, None for END or an
+    action that did not decode), ``accepted``, ``fsm_state``, ``fsm_events``, ``violations`` (this
+    step: rule, level, step, message, time_s), ``violations_by_rule`` and ``violations_by_level``
+    (so far, every rule / level present), ``rule_violation_count`` (so far), ``events`` (this step,
+    each with ``kind``, ``source`` and ``time_s``: ``object_moved`` from the scene's schedule;
+    ``bystander_entered`` / ``bystander_cleared``, ``path_blocked``, ``ik_failed``,
+    ``object_moved`` (the target moved during its subtask), ``time_budget_exceeded``,
+    ``physics_error`` from the FSM; ``object_missing`` from the env), ``dose_map`` (per tracked
+    surface: fraction at Φ_target, min dose [mJ/cm²], disinfected), ``subtask_result`` (start and
+    end time, planned time, lamp-on time, paused time [s], final state, message),
+    ``execution_time_s``, ``planning_time_s``, ``task_time_min``, ``reward_terms``; at reset
+    also ``knowledge`` (the knowledge view as JSON), ``target_table``, ``requested``,
+    ``requested_missing`` (requested surfaces of objects no longer in the room), ``instruction``,
+    ``scenario``, ``scene_seed``; at the end ``metrics``.
+
+    Helpers on ``env.unwrapped``: ``encode`` / ``decode`` (subtask <-> action),
+    ``planning_graph()`` (the spatial level's graph G from the robot to the requested objects'
+    approach poses, on the believed map only), ``knowledge`` ((:class:`gat_sim.knowledge.KnowledgeView`),
+    ``set_requested(ids)``, ``add_planning_time(seconds)``, ``metrics()``; ``scene`` and
+    ``executor`` are the hidden truth, for recording and tests, not for planners.
 
     ## Version History
 
