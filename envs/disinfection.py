@@ -448,22 +448,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self._finished = False
         self._ended = False
         self._failed = False
+        # The LiDAR's noise seed is drawn once per episode (sensors are rebuilt with the executor).
+        self._lidar_seed = int(self.np_random.integers(0, 2**63 - 1))
         self._set_requested(opts.get("surfaces"), rebuild=True)
         self._last_task_s = self._task_time_s()
-
-        # Sensors and rendering are per model.
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-        if self._cameras is not None:
-            self._cameras.close()
-        assert self.executor is not None
-        model = self.executor.model
-        self._cameras = Cameras(model, self._camera_configs) if self._camera_names else None
-        self._lidar = None
-        if self._lidar_config is not None:
-            lidar_seed = int(self.np_random.integers(0, 2**63 - 1))
-            self._lidar = Lidar.from_names(model, config=self._lidar_config, rng=lidar_seed)
 
         info = self._info(None, None, [], [], {})
         info.update(
@@ -501,12 +489,27 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             self._tracked = tracked
             self.executor = Executor(self.scene, self._exec_config, surfaces_tracked=tracked)
             self.index = self.executor.index
+            self._build_sensors()
         self._fraction = dict.fromkeys(tracked, 0.0)
         self._disinfected = dict.fromkeys(tracked, False)
         assert self.table is not None
         self._requested_mask = np.zeros(TARGET_SLOTS, dtype=np.int8)
         for s in requested:
             self._requested_mask[self.table.slot_of(s)] = 1
+
+    def _build_sensors(self) -> None:
+        """LiDAR, cameras and the renderer are bound to the executor's model."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._cameras is not None:
+            self._cameras.close()
+        assert self.executor is not None
+        model = self.executor.model
+        self._cameras = Cameras(model, self._camera_configs) if self._camera_names else None
+        self._lidar = None
+        if self._lidar_config is not None:
+            self._lidar = Lidar.from_names(model, config=self._lidar_config, rng=self._lidar_seed)
 
     def set_requested(self, surface_ids: Sequence[str]) -> None:
         """Set the requested surfaces after grounding the instruction (before the first step).

@@ -222,7 +222,7 @@ def test_planning_time_counts_in_the_task_time_and_the_budget():
 
 
 def test_instruction_and_requested_surfaces_are_stored_and_set_after_grounding():
-    env = make()
+    env = make(lidar=True)
     _, info = env.reset(seed=0, options={**SMALL, "instruction": "Disinfect the chair seats."})
     assert info["instruction"] == "Disinfect the chair seats."
     assert env.unwrapped.knowledge.instruction == "Disinfect the chair seats."
@@ -234,7 +234,9 @@ def test_instruction_and_requested_surfaces_are_stored_and_set_after_grounding()
     )
     with pytest.raises(UnknownNameError, match="chair_00/seat"):
         env.unwrapped.set_requested(["chair_00/lid"])
-    env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    obs, *_, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    assert set(info["dose_map"]) == {"chair_00/seat", "chair_01/seat"}
+    assert obs in env.observation_space  # the LiDAR follows the rebuilt executor
     with pytest.raises(InvalidArgumentError, match="before the first step"):
         env.unwrapped.set_requested(["chair_00/seat"])
     env.close()
