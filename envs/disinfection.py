@@ -7,7 +7,7 @@ import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import mujoco
@@ -263,7 +263,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     - v0: first version.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
+    # Gymnasium declares metadata on Env as a plain class attribute; it is not mutated.
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012
 
     def __init__(
         self,
@@ -374,6 +375,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             else:
                 obs[f"image_{c}"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
         self.observation_space = spaces.Dict(obs)
+        self._boxes: dict[str, spaces.Box] = {
+            k: v for k, v in obs.items() if isinstance(v, spaces.Box)
+        }
         self.action_space = action_space()
 
         # Episode state (set by reset).
@@ -388,6 +392,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self._cameras: Cameras | None = None
         self._lidar: Lidar | None = None
         self._ended = True
+        self._tracked: tuple[str, ...] = ()
 
     # ================================================================== reset
     def reset(
@@ -862,7 +867,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     def _obs(self) -> dict[str, Any]:
         ex = self.executor
         assert ex is not None and self.table is not None
-        space = self.observation_space
+        space = self._boxes
         q = ex.robot_q()
         pose = np.array([q[0], q[1], math.remainder(q[2], 2 * math.pi)])
         vel = ex.data.qvel[ex.index.base_dof_adr]
