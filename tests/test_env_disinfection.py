@@ -449,3 +449,13 @@ def test_the_executor_map_source_is_selectable(source):
     steps = run(env, chair_sequence(CHAIR[:1]), end=False)
     assert steps[-1][3]["metrics"]["success"]
     env.close()
+
+
+def test_the_readme_environment_snippet_runs_and_succeeds(capsys):
+    from pathlib import Path
+
+    readme = (Path(__file__).parent.parent / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## Environments", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    exec(compile(code, "README.md", "exec"), {})
+    assert capsys.readouterr().out.startswith("True ")
