@@ -19,9 +19,18 @@ def make(**kwargs):
     return gym.make("gat_sim/Patrol-v0", n_waypoints=N, **kwargs)
 
 
-@pytest.mark.slow
 def test_check_env_passes_without_any_warning():
     env = make(render_mode="rgb_array")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    env.close()
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.slow
+def test_check_env_passes_without_any_warning_with_default_arguments():
+    env = gym.make("gat_sim/Patrol-v0", render_mode="rgb_array")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
