@@ -15,7 +15,8 @@ from gat_sim.tasks import Op, Subtask
 
 # Scene seed 0 with 3 objects: chair_00 (2 surfaces), chair_01 (4), rack_00 (3).
 SMALL = {"scene_seed": 0, "n_objects": 3}
-CHAIR = ["chair_01/seat", "chair_01/back", "chair_01/armrest_left", "chair_01/armrest_right"]
+CHAIR_ID = "chair_00"
+CHAIR = ["chair_00/seat", "chair_00/back"]
 
 
 def make(**kwargs):
@@ -25,7 +26,7 @@ def make(**kwargs):
 
 def chair_sequence(surfaces=CHAIR):
     return [
-        Subtask(Op.NAVIGATE, target="chair_01"),
+        Subtask(Op.NAVIGATE, target=CHAIR_ID),
         Subtask(Op.UVC_ON),
         *(Subtask(Op.DISINFECT, target=s) for s in surfaces),
         Subtask(Op.UVC_OFF),
@@ -82,7 +83,7 @@ def test_a_correct_sequence_disinfects_every_requested_surface_with_zero_violati
     assert m["success"] and m["rule_violation_count"] == 0
     assert all(s["disinfected"] and s["dose_min_mj_per_cm2"] >= 25.0 for s in m["surfaces"])
     assert sum(r for r, *_ in steps) == pytest.approx(
-        4 * 1.0 + 4 * 1.0 + 10.0 - 0.05 * m["task_time_min"], abs=1e-9
+        len(CHAIR) * 1.0 + len(CHAIR) * 1.0 + 10.0 - 0.05 * m["task_time_min"], abs=1e-9
     )
     assert m["task_time_min"] == pytest.approx(m["execution_time_min"])
     assert 1.0 < m["task_time_min"] < 10.0
@@ -123,7 +124,7 @@ def test_disinfect_with_the_lamp_off_is_a_lamp_on_before_disinfect_violation():
     env = make()
     env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
     steps = run(
-        env, [Subtask(Op.NAVIGATE, target="chair_01"), Subtask(Op.DISINFECT, target=CHAIR[0])]
+        env, [Subtask(Op.NAVIGATE, target=CHAIR_ID), Subtask(Op.DISINFECT, target=CHAIR[0])]
     )
     assert rules(steps[-1][3]) == [("lamp_on_before_disinfect", "logic", 1)]
     env.close()
@@ -154,7 +155,7 @@ def test_a_disinfection_repeated_and_one_too_short_are_counted():
     steps = run(
         env,
         [
-            Subtask(Op.NAVIGATE, target="chair_01"),
+            Subtask(Op.NAVIGATE, target=CHAIR_ID),
             Subtask(Op.UVC_ON),
             Subtask(Op.DISINFECT, target=CHAIR[1], dwell_s=1.0),  # far below the dose's dwell
             Subtask(Op.DISINFECT, target=CHAIR[0]),
@@ -373,7 +374,7 @@ def test_camera_observations_follow_the_robot():
     depth = obs0["image_lamp_depth_camera"]
     assert depth.shape == (24, 32) and depth.dtype == np.float32
     assert np.all((depth >= 0) & (depth <= 4.0))
-    obs1, *_ = env.step(env.unwrapped.encode(Subtask(Op.NAVIGATE, target="chair_01")))
+    obs1, *_ = env.step(env.unwrapped.encode(Subtask(Op.NAVIGATE, target="rack_00")))
     assert obs1 in env.observation_space
     assert not np.array_equal(obs0["image_top_camera"], obs1["image_top_camera"])
     env.close()
@@ -427,7 +428,7 @@ def test_the_planning_graph_covers_the_requested_objects_from_the_robot():
     env = make()
     env.reset(seed=0, options={**SMALL, "surfaces": [*CHAIR[:1], "rack_00/shelf_0"]})
     names, matrix, poses = env.unwrapped.planning_graph()
-    assert names == ["robot", "chair_01", "rack_00"] and set(poses) == {"chair_01", "rack_00"}
+    assert names == ["robot", CHAIR_ID, "rack_00"] and set(poses) == {CHAIR_ID, "rack_00"}
     assert matrix[0, 1] > 0 and np.allclose(matrix, matrix.T)
     env.close()
 
