@@ -16,6 +16,10 @@ Perception in the with-prior scenario, as modelled here: a PERCEIVE of a known o
 the object's *true current* pose (or that it is gone), whatever the distance and line of sight.
 That is a ground-truth stand-in for the vision pipeline, stated as such; objects added since the
 prior cannot be discovered (that needs the perception of a region, the later issue).
+
+Usage histories (the data of the temporal level's Poisson prior) are known for the prior's
+objects, as daily counts; the true rate the counts were drawn from is hidden (the view's
+``rate_per_day`` is the counts' mean, and the JSON omits the true rate).
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from gat_sim.catalog import ObjectInstance
+from gat_sim.catalog import ObjectInstance, UsageHistory
 from gat_sim.errors import GatSimError, UnknownNameError
 from gat_sim.footprints import Footprint, Pose2D
 from gat_sim.navigation import (
@@ -110,8 +114,10 @@ class KnownObject:
         return self.instance.id
 
     def to_json(self) -> dict[str, Any]:
+        out = self.instance.to_json()
+        out.pop("usage_rate_true_per_day", None)  # ground truth, not planner knowledge
         return {
-            **self.instance.to_json(),
+            **out,
             "source": self.source,
             "perceived_at_s": None
             if self.perceived_at_s is None
@@ -245,7 +251,11 @@ class KnowledgeView:
         if true_object is None:
             new = replace(known, source="perceived", perceived_at_s=float(time_s), absent=True)
         else:
-            new = KnownObject(true_object, "perceived", float(time_s), False)
+            # Perception gives the pose; the usage history stays what the planner had.
+            seen = ObjectInstance(
+                true_object.id, true_object.geometry, true_object.pose, known.instance.usage
+            )
+            new = KnownObject(seen, "perceived", float(time_s), False)
         return replace(self, objects=tuple(new if o.id == object_id else o for o in self.objects))
 
     def to_json(self) -> dict[str, Any]:
@@ -263,6 +273,13 @@ class KnowledgeView:
         }
 
 
+def _planner_copy(o: ObjectInstance) -> ObjectInstance:
+    """The object with its true usage rate hidden: ``rate_per_day`` becomes the maximum-likelihood
+    estimate from the counts (what a planner could compute itself); the counts are kept."""
+    usage = UsageHistory(rate_per_day=o.usage.mean_per_day, counts=o.usage.counts)
+    return ObjectInstance(o.id, o.geometry, o.pose, usage)
+
+
 def knowledge_from_prior(
     scene: Scene,
     scenario: Scenario | str = Scenario.WITH_PRIOR,
@@ -278,7 +295,9 @@ def knowledge_from_prior(
         ScenarioUnavailableError / UnknownNameError: see :func:`check_scenario`.
     """
     sc = check_scenario(scenario)
-    objects = tuple(KnownObject(o) for o in sorted(scene.prior.objects, key=lambda o: o.id))
+    objects = tuple(
+        KnownObject(_planner_copy(o)) for o in sorted(scene.prior.objects, key=lambda o: o.id)
+    )
     return KnowledgeView(
         scenario=sc,
         room=scene.room,

@@ -83,3 +83,15 @@ def test_the_planning_graph_is_built_on_the_believed_map(scene):
     gone = scene.prior.removed[0]
     with pytest.raises(UnknownNameError, match="present object"):
         view.perceived(gone, None, 1.0).approach_poses([gone], standoff_m=0.2, reach_m=0.9)
+
+
+def test_the_true_usage_rate_is_hidden_and_the_counts_kept(scene):
+    view = knowledge_from_prior(scene)
+    for known in view.objects:
+        truth = next(o for o in scene.prior.objects if o.id == known.id)
+        assert known.instance.usage.counts == truth.usage.counts
+        assert known.instance.usage.rate_per_day == pytest.approx(truth.usage.mean_per_day)
+        assert "usage_rate_true_per_day" not in known.to_json()
+    moved = scene.prior.moved[0]
+    after = view.perceived(moved, scene.object(moved), 3.0).object(moved)
+    assert after.instance.usage == view.object(moved).instance.usage
