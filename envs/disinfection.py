@@ -249,8 +249,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     end time, planned time, lamp-on time, paused time [s], final state, message),
     ``execution_time_s``, ``planning_time_s``, ``task_time_min``, ``reward_terms``; at reset
     also ``knowledge`` (the knowledge view as JSON), ``target_table``, ``requested``,
-    ``requested_missing`` (requested surfaces of objects no longer in the room), ``instruction``,
-    ``scenario``, ``scene_seed``; at the end ``metrics``.
+    ``instruction``, ``scenario``, ``scene_seed`` (for logs: a planner must read ``knowledge``
+    only, since the seed regenerates the hidden scene); at the end ``metrics`` (whose
+    ``requested_missing`` lists the requested surfaces of objects no longer in the room).
 
     Helpers on ``env.unwrapped``: ``encode`` / ``decode`` (subtask <-> action),
     ``planning_graph()`` (the spatial level's graph G from the robot to the requested objects'
@@ -463,7 +464,6 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             knowledge=view.to_json(),
             target_table=list(self.table.ids),
             requested=list(self.requested),
-            requested_missing=list(self._requested_missing),
             instruction=self.instruction,
             scenario=scenario.value,
             scene_seed=int(scene_seed),

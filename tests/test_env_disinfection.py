@@ -177,11 +177,16 @@ def test_a_removed_object_is_a_known_target_violation_and_its_surfaces_are_missi
     u = env.unwrapped
     gone = u.scene.prior.removed[0]
     assert gone in info["target_table"]
-    assert any(s.startswith(gone + "/") for s in info["requested_missing"])
+    assert "requested_missing" not in info  # hidden truth: only in the final metrics
     _, _, _, _, info = env.step(u.encode(Subtask(Op.NAVIGATE, target=gone)))
     assert [v["rule"] for v in info["violations"]] == ["known_target"]
     assert info["events"][0]["kind"] == "object_missing"
     assert u.knowledge.object(gone).absent
+    _, _, terminated, _, info = env.step(u.encode(None))
+    assert terminated
+    missing = info["metrics"]["requested_missing"]
+    assert missing and all(s.startswith(gone + "/") for s in missing)
+    assert all(not s["exists"] for s in info["metrics"]["surfaces"] if s["id"] in missing)
     env.close()
 
 
