@@ -244,14 +244,18 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     each with ``kind``, ``source`` and ``time_s``: ``object_moved`` from the scene's schedule;
     ``bystander_entered`` / ``bystander_cleared``, ``path_blocked``, ``ik_failed``,
     ``object_moved`` (the target moved during its subtask), ``time_budget_exceeded``,
-    ``physics_error`` from the FSM; ``object_missing`` from the env), ``dose_map`` (per tracked
-    surface: fraction at Φ_target, min dose [mJ/cm²], disinfected), ``subtask_result`` (start and
+    ``physics_error`` from the FSM; ``object_missing`` from the env), ``dose_map`` (per requested
+    or tracked surface: fraction at Φ_target, min dose [mJ/cm²], disinfected), ``subtask_result`` (start and
     end time, planned time, lamp-on time, paused time [s], final state, message),
     ``execution_time_s``, ``planning_time_s``, ``task_time_min``, ``reward_terms``; at reset
     also ``knowledge`` (the knowledge view as JSON), ``target_table``, ``requested``,
     ``instruction``, ``scenario``, ``scene_seed`` (for logs: a planner must read ``knowledge``
     only, since the seed regenerates the hidden scene); at the end ``metrics`` (whose
     ``requested_missing`` lists the requested surfaces of objects no longer in the room).
+
+    ``info`` is the evaluator's view and holds ground truth (scene events with the new poses,
+    doses); the planner's view is ``knowledge`` (plus what the robot itself observes: the FSM's
+    events and the observation).
 
     Helpers on ``env.unwrapped``: ``encode`` / ``decode`` (subtask <-> action),
     ``planning_graph()`` (the spatial level's graph G from the robot to the requested objects'
@@ -928,11 +932,11 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             "events": [dict(e) for e in events],
             "dose_map": {
                 sid: {
-                    "fraction": float(self._fraction[sid]),
+                    "fraction": float(self._fraction.get(sid, 0.0)),
                     "min_mj_per_cm2": float(mins.get(sid, 0.0)),
-                    "disinfected": bool(self._disinfected[sid]),
+                    "disinfected": bool(self._disinfected.get(sid, False)),
                 }
-                for sid in self._tracked
+                for sid in dict.fromkeys((*self.requested, *self._tracked))
             },
             "subtask_result": None
             if result is None
