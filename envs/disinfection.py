@@ -7,7 +7,7 @@ import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import mujoco
@@ -18,6 +18,7 @@ from envs.actions import TARGET_SLOTS, ActionCodec, TargetTable, action_space
 from envs.rendering import (
     DEFAULT_RENDER_SIZE,
     Marker,
+    RenderCamera,
     SceneRenderer,
     check_render_args,
     update_poses,
@@ -43,7 +44,7 @@ from gat_sim.robot import LIMITS, RobotIndex, robot_xml_path
 from gat_sim.room import default_room
 from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, EpisodeRule, Rule
 from gat_sim.scene import Scene, sample_scene
-from gat_sim.sensors import CameraConfig, Cameras, Lidar, LidarConfig
+from gat_sim.sensors import NATIVE_CAMERA_CONFIGS, CameraConfig, Cameras, Lidar, LidarConfig
 from gat_sim.tasks import Op, Subtask
 
 __all__ = ["DEFAULT_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
@@ -60,6 +61,9 @@ DEFAULT_CAMERA_SIZE = (64, 48)
 #: Default LiDAR azimuth step [deg] (16 × 180 beams; the VLP-16 has 0.2°, see gat_sim.sensors).
 DEFAULT_LIDAR_RESOLUTION_DEG = 2.0
 _FSM_STATES = tuple(ExecState)
+_DEPTH_CAMERA = "lamp_depth_camera"
+#: Depth observations are clipped to the pmd flexx2's range (datasheet: 0.1-4 m; gat_sim.sensors).
+_DEPTH_MAX_M = float(NATIVE_CAMERA_CONFIGS[_DEPTH_CAMERA].max_depth_m or 4.0)
 _RESET_OPTIONS = (
     "scenario",
     "scene_seed",
@@ -274,8 +278,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     def __init__(
         self,
         *,
-        mode: str = "kinematic",
-        map_source: str = "true",
+        mode: Literal["kinematic", "physics"] = "kinematic",
+        map_source: Literal["true", "prior", "prior_and_lidar"] = "true",
         lidar: bool = True,
         lidar_resolution_deg: float = DEFAULT_LIDAR_RESOLUTION_DEG,
         cameras: Sequence[str] = (),
@@ -285,8 +289,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         max_subtasks: int = 500,
         reward: RewardConfig | None = None,
         executor: ExecutorConfig | None = None,
-        render_mode: str | None = None,
-        render_camera: str = "overview",
+        render_mode: Literal["rgb_array"] | None = None,
+        render_camera: RenderCamera = "overview",
         render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
     ) -> None:
         try:
@@ -334,8 +338,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         w, h = check_render_args(None, "overview", camera_size, ())
         self._camera_names = cams
         self._camera_configs = {
-            c: CameraConfig(w, h, max_depth_m=4.0 if c == "lamp_depth_camera" else None)
-            for c in cams
+            c: CameraConfig(w, h, max_depth_m=NATIVE_CAMERA_CONFIGS[c].max_depth_m) for c in cams
         }
 
         # Spaces (fixed; the venue is the same in every scene).
@@ -375,8 +378,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
                 dtype=np.float32,
             )
         for c in cams:
-            if c == "lamp_depth_camera":
-                obs[f"image_{c}"] = spaces.Box(0.0, 4.0, shape=(h, w), dtype=np.float32)
+            if c == _DEPTH_CAMERA:
+                obs[f"image_{c}"] = spaces.Box(
+                    0.0, np.float32(_DEPTH_MAX_M), shape=(h, w), dtype=np.float32
+                )
             else:
                 obs[f"image_{c}"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
         self.observation_space = spaces.Dict(obs)
@@ -900,9 +905,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             obs["lidar_m"] = np.minimum(scan.ranges_m, top).astype(np.float32)
         if self._cameras is not None:
             for c in self._camera_names:
-                if c == "lamp_depth_camera":
+                if c == _DEPTH_CAMERA:
                     d = self._cameras.depth_m(ex.data, c)
-                    obs[f"image_{c}"] = np.minimum(d, 4.0).astype(np.float32)
+                    obs[f"image_{c}"] = np.minimum(d, _DEPTH_MAX_M).astype(np.float32)
                 else:
                     obs[f"image_{c}"] = self._cameras.rgb(ex.data, c).copy()
         return obs

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import mujoco
@@ -13,6 +13,7 @@ from gymnasium import spaces
 from envs.rendering import (
     DEFAULT_RENDER_SIZE,
     Marker,
+    RenderCamera,
     SceneRenderer,
     check_render_args,
     update_poses,
@@ -148,8 +149,8 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
         return_to_start: bool = True,
         max_steps: int | None = None,
         grid_resolution_m: float = DEFAULT_GRID_RESOLUTION_M,
-        render_mode: str | None = None,
-        render_camera: str = "overview",
+        render_mode: Literal["rgb_array"] | None = None,
+        render_camera: RenderCamera = "overview",
         render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
     ) -> None:
         if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)):
