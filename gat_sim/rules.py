@@ -26,6 +26,7 @@ Env-side rules (:class:`EpisodeRule`):
 ``known_target``            logic         the target is not in the knowledge view, or does not exist
                                           in the true scene (removed since the prior); not executed
 ``each_surface_once``       logic         DISINFECT of a surface that was already disinfected
+                                          (surfaces whose dose is tracked)
 ``dwell_meets_dose``        temporal      a DISINFECT ended with its surface below Φ_target
 ``target_reachable``        spatial       the path was blocked or no lamp pose reached the surface
                                           (the FSM's PATH_BLOCKED / IK_FAILED events)

@@ -465,3 +465,40 @@ def test_the_readme_environment_snippet_runs_and_succeeds(capsys):
     code = section.split("```python\n", 1)[1].split("```", 1)[0]
     exec(compile(code, "README.md", "exec"), {})
     assert capsys.readouterr().out.startswith("True ")
+
+
+def test_the_subtask_cap_truncates_and_runs_the_end_checks():
+    env = make(max_subtasks=2)
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(env, [Subtask(Op.NAVIGATE, target=CHAIR_ID), Subtask(Op.UVC_ON)], end=False)
+    _, terminated, truncated, info = steps[-1]
+    assert truncated and not terminated
+    assert rules(info) == [("lamp_off_at_end", "logic", 2)]  # the lamp was left on
+    with pytest.raises(InvalidArgumentError, match="call reset"):
+        env.step(env.unwrapped.encode(Subtask(Op.UVC_OFF)))
+    env.close()
+
+
+def test_tracking_all_surfaces_reports_the_dose_that_spills_onto_others():
+    env = make(track_all_surfaces=True)
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(env, chair_sequence(CHAIR[:1]), end=False)
+    dose_map = steps[-1][3]["dose_map"]
+    assert set(dose_map) == set(env.unwrapped.table.ids) & {
+        s.id for s in env.unwrapped.scene.surfaces()
+    }
+    assert dose_map[CHAIR[0]]["disinfected"]
+    assert dose_map[CHAIR[1]]["min_mj_per_cm2"] >= 0.0
+    env.close()
+
+
+def test_reward_weights_are_checked():
+    from envs.disinfection import RewardConfig
+
+    with pytest.raises(InvalidArgumentError, match="time_per_min"):
+        RewardConfig(time_per_min=-1.0)
+    env = make(reward=RewardConfig(success=0.0, time_per_min=0.0))
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    steps = run(env, chair_sequence(CHAIR[:1]), end=False)
+    assert sum(r for r, *_ in steps) == pytest.approx(2.0)  # dose progress 1 + surface done 1
+    env.close()
