@@ -21,8 +21,8 @@ Env-side rules (:class:`EpisodeRule`):
 
 ==========================  ============  =============================================================
 ``subtask_form``            interaction   the action does not decode to a well-formed subtask (e.g. a
-                                          DISINFECT of an object id, a NAVIGATE with neither target
-                                          nor pose); the subtask is not executed
+                                          DISINFECT of an object id, a PERCEIVE with no target); the
+                                          subtask is not executed
 ``known_target``            logic         the target is not in the knowledge view, or does not exist
                                           in the true scene (removed since the prior); not executed
 ``each_surface_once``       logic         DISINFECT of a surface that was already disinfected
@@ -30,7 +30,8 @@ Env-side rules (:class:`EpisodeRule`):
 ``dwell_meets_dose``        temporal      a DISINFECT ended with its surface below Φ_target
 ``target_reachable``        spatial       the path was blocked or no lamp pose reached the surface
                                           (the FSM's PATH_BLOCKED / IK_FAILED events)
-``time_budget``             temporal      the time budget ran out (execution plus planning time)
+``time_budget``             temporal      the time budget ran out (execution plus planning time);
+                                          the FSM's id, recorded by the env, which owns the budget
 ==========================  ============  =============================================================
 """
 
