@@ -41,7 +41,7 @@ Two modes, same plan, same dose model:
   beams that reach the target surface).
 
 Bad targets: a subtask naming an object or surface the scene does not have is rejected with an
-``unknown_target`` violation (logic level), like the FSM's own precondition checks.
+``known_target`` violation (logic level), like the FSM's own precondition checks.
 
 Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
 (``Bystander.position_at``) on their mocap bodies. The time budget is checked every control step
@@ -337,6 +337,7 @@ class Executor:
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
         self._sweep_cache: dict[tuple[object, ...], SweepPlan | str] = {}
+        self._candidate_cache: dict = {}
         self._t0 = float(self.data.time)
         # Range noise seeded from the scene (a stream of its own), so runs are reproducible.
         self._lidar = Lidar.from_names(m, rng=np.random.default_rng([scene.seed, _LIDAR_STREAM]))
@@ -617,7 +618,7 @@ class Executor:
             pass
         unknown = self._unknown_target(subtask)
         if unknown is not None:
-            fsm.record(Rule.UNKNOWN_TARGET, Level.LOGIC, unknown, step=step)
+            fsm.record(Rule.KNOWN_TARGET, Level.LOGIC, unknown, step=step)
             accepted = False
         else:
             accepted = fsm.submit(subtask, step, self.time_s)
@@ -775,6 +776,7 @@ class Executor:
                 base_limits=self.base_limits,
                 arm_limits=self.arm_limits,
                 total_dwell_s=total_dwell_s,
+                candidate_cache=self._candidate_cache,
             )
         except UnreachableError as err:
             self._sweep_cache[key] = str(err)
