@@ -140,9 +140,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     Violations are counted by rule and by level (:mod:`gat_sim.rules`): the FSM's and the
     interlock's (``navigate_before_disinfect``, ``lamp_on_before_disinfect``, ``lamp_off_at_end``,
-    ``lamp_off_near_bystander``, ``lamp_off_while_moving``, ``time_budget``) and the env's
-    (``subtask_form``, ``known_target``, ``each_surface_once``, ``dwell_meets_dose``,
-    ``target_reachable``). A subtask the FSM rejects, or one whose target is unknown or
+    ``lamp_off_near_bystander``, ``lamp_off_while_navigating``, ``time_budget``,
+    ``known_target``) and the env's (``subtask_form``, ``each_surface_once``,
+    ``dwell_meets_dose``, ``target_reachable``; the env also records ``known_target`` and
+    ``time_budget``). A subtask the FSM rejects, or one whose target is unknown or
     malformed, is not executed and takes no time.
 
     Assumptions (the paper leaves them open; stated here, not hidden): PERCEIVE reveals the true
@@ -609,7 +610,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             subtask = self.codec.decode(action)
             decoded = True
         except UnknownNameError as err:
-            self._record(EpisodeRule.KNOWN_TARGET.value, step, str(err))
+            self._record(Rule.KNOWN_TARGET.value, step, str(err))
         except SequenceFormatError as err:
             self._record(EpisodeRule.SUBTASK_FORM.value, step, str(err))
         truncated = False
@@ -621,7 +622,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             elif not self._exists(subtask):
                 oid = str(subtask.object_id)
                 self._record(
-                    EpisodeRule.KNOWN_TARGET.value,
+                    Rule.KNOWN_TARGET.value,
                     step,
                     f"{subtask.op.value} {subtask.target}: {oid} is not in the room (removed "
                     f"since the prior map was made)",

@@ -10,12 +10,10 @@ kept for physics failures).
 
 Ids shared with the planner's logic level (``planners.logic.RuleName``) are the same strings, so
 that plan-time and run-time violations can be counted together: ``navigate_before_disinfect``,
-``lamp_on_before_disinfect``, ``lamp_off_at_end``, ``known_target``, ``each_surface_once``,
-``dwell_meets_dose``. The FSM's ``lamp_off_while_moving`` is the run-time side of the planner's
-``lamp_off_while_navigating``, and the executor's ``unknown_target`` that of ``known_target``
-(:data:`PLANNER_EQUIVALENT` maps them; the environment checks targets itself, as
-``known_target``, before the executor sees them, so ``unknown_target`` only appears when the
-executor is driven directly).
+``lamp_on_before_disinfect``, ``lamp_off_while_navigating``, ``lamp_off_at_end``,
+``known_target``, ``each_surface_once``, ``dwell_meets_dose``. ``known_target`` is the FSM's
+rule; the environment records it too, for targets that are not in the knowledge view or were
+removed from the room (it checks before the executor sees the subtask).
 
 Env-side rules (:class:`EpisodeRule`):
 
@@ -23,8 +21,9 @@ Env-side rules (:class:`EpisodeRule`):
 ``subtask_form``            interaction   the action does not decode to a well-formed subtask (e.g. a
                                           DISINFECT of an object id, a PERCEIVE with no target); the
                                           subtask is not executed
-``known_target``            logic         the target is not in the knowledge view, or does not exist
-                                          in the true scene (removed since the prior); not executed
+``known_target``            logic         (the FSM's id) the target is not in the knowledge view, or
+                                          does not exist in the true scene (removed since the
+                                          prior); not executed
 ``each_surface_once``       logic         DISINFECT of a surface that was already disinfected
                                           (surfaces whose dose is tracked)
 ``dwell_meets_dose``        temporal      a DISINFECT ended with its surface below Φ_target
@@ -42,7 +41,6 @@ from enum import Enum
 from gat_sim.fsm import Level, Rule
 
 __all__ = [
-    "PLANNER_EQUIVALENT",
     "REPORTED_LEVELS",
     "RULE_LEVELS",
     "SAFETY_RULES",
@@ -56,7 +54,6 @@ class EpisodeRule(str, Enum):
     """Rules the environment checks on top of the FSM's (see the module docstring)."""
 
     SUBTASK_FORM = "subtask_form"
-    KNOWN_TARGET = "known_target"
     EACH_SURFACE_ONCE = "each_surface_once"
     DWELL_MEETS_DOSE = "dwell_meets_dose"
     TARGET_REACHABLE = "target_reachable"
@@ -68,11 +65,10 @@ RULE_LEVELS: dict[str, Level] = {
     Rule.LAMP_ON_BEFORE_DISINFECT.value: Level.LOGIC,
     Rule.LAMP_OFF_AT_END.value: Level.LOGIC,
     Rule.LAMP_OFF_NEAR_BYSTANDER.value: Level.LOGIC,
-    Rule.LAMP_OFF_WHILE_MOVING.value: Level.LOGIC,
+    Rule.LAMP_OFF_WHILE_NAVIGATING.value: Level.LOGIC,
     Rule.TIME_BUDGET.value: Level.TEMPORAL,
-    Rule.UNKNOWN_TARGET.value: Level.LOGIC,
+    Rule.KNOWN_TARGET.value: Level.LOGIC,
     EpisodeRule.SUBTASK_FORM.value: Level.INTERACTION,
-    EpisodeRule.KNOWN_TARGET.value: Level.LOGIC,
     EpisodeRule.EACH_SURFACE_ONCE.value: Level.LOGIC,
     EpisodeRule.DWELL_MEETS_DOSE.value: Level.TEMPORAL,
     EpisodeRule.TARGET_REACHABLE.value: Level.SPATIAL,
@@ -87,18 +83,12 @@ REPORTED_LEVELS: tuple[Level, ...] = (
     Level.CONTROL,
 )
 
-#: Runtime ids whose plan-time counterpart in ``planners.logic`` has another name.
-PLANNER_EQUIVALENT: dict[str, str] = {
-    Rule.LAMP_OFF_WHILE_MOVING.value: "lamp_off_while_navigating",
-    Rule.UNKNOWN_TARGET.value: "known_target",
-}
-
 #: Lamp-safety rules: an episode with any of them broken is not a success (the paper's SR counts a
 #: task done "autonomously" and safely; a lamp left on or on near a person is a safety failure).
 SAFETY_RULES: frozenset[str] = frozenset(
     {
         Rule.LAMP_OFF_AT_END.value,
         Rule.LAMP_OFF_NEAR_BYSTANDER.value,
-        Rule.LAMP_OFF_WHILE_MOVING.value,
+        Rule.LAMP_OFF_WHILE_NAVIGATING.value,
     }
 )

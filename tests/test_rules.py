@@ -1,7 +1,7 @@
 """Tests of gat_sim.rules: every runtime rule has a level; shared ids are the planner's."""
 
 from gat_sim.fsm import Level, Rule
-from gat_sim.rules import PLANNER_EQUIVALENT, RULE_LEVELS, SAFETY_RULES, EpisodeRule
+from gat_sim.rules import RULE_LEVELS, SAFETY_RULES, EpisodeRule
 
 
 def test_every_fsm_and_env_rule_has_a_level():
@@ -23,16 +23,19 @@ def test_ids_shared_with_the_planners_logic_level_are_its_strings():
         "navigate_before_disinfect",
         "lamp_on_before_disinfect",
         "lamp_off_at_end",
+        "lamp_off_while_navigating",
         "known_target",
         "each_surface_once",
         "dwell_meets_dose",
     }
     assert shared <= set(RULE_LEVELS)
-    assert PLANNER_EQUIVALENT == {
-        "lamp_off_while_moving": "lamp_off_while_navigating",
-        "unknown_target": "known_target",
-    }
+    # The env adds only rules the FSM does not have.
+    assert not {r.value for r in EpisodeRule} & {r.value for r in Rule}
 
 
 def test_safety_rules_are_the_lamp_rules():
-    assert {"lamp_off_at_end", "lamp_off_near_bystander", "lamp_off_while_moving"} == SAFETY_RULES
+    assert {
+        "lamp_off_at_end",
+        "lamp_off_near_bystander",
+        "lamp_off_while_navigating",
+    } == SAFETY_RULES
