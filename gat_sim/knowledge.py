@@ -235,8 +235,14 @@ class KnowledgeView:
             ``(names, matrix (n+1, n+1) [m], approach poses by object id)``.
         """
         g = self.grid(resolution_m)
+        # Horizontal-only objects are approached from the side of the robot's start pose, as the
+        # executor does, so that the planner's nodes are the poses the robot will drive to.
         poses = self.approach_poses(
-            object_ids, standoff_m=standoff_m, reach_m=reach_m, grid=g, prefer_xy=start[:2]
+            object_ids,
+            standoff_m=standoff_m,
+            reach_m=reach_m,
+            grid=g,
+            prefer_xy=(self.robot_start.x, self.robot_start.y),
         )
         names = ["robot", *object_ids]
         nodes = [tuple(float(v) for v in start), *(poses[o] for o in object_ids)]

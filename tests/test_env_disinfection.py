@@ -502,3 +502,13 @@ def test_reward_weights_are_checked():
     steps = run(env, chair_sequence(CHAIR[:1]), end=False)
     assert sum(r for r, *_ in steps) == pytest.approx(2.0)  # dose progress 1 + surface done 1
     env.close()
+
+
+def test_with_an_exact_prior_the_planning_graph_uses_the_executors_approach_poses():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": [*CHAIR, "rack_00/shelf_2"]})
+    u = env.unwrapped
+    _, _, poses = u.planning_graph()
+    for oid, pose in poses.items():
+        np.testing.assert_allclose(pose, u.executor.approach_pose_of(oid), atol=1e-9)
+    env.close()
