@@ -28,6 +28,7 @@ from gat_sim.errors import (
     PhysicsError,
     SequenceFormatError,
     UnknownNameError,
+    UnreachableError,
 )
 from gat_sim.executor import (
     ExecutionMode,
@@ -264,7 +265,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     Helpers on ``env.unwrapped``: ``encode`` / ``decode`` (subtask <-> action),
     ``planning_graph()`` (the spatial level's graph G from the robot to the requested objects'
-    approach poses, on the believed map only), ``knowledge`` ((:class:`gat_sim.knowledge.KnowledgeView`),
+    approach poses, on the believed map only), ``sweep_estimates()`` (per requested surface the
+    planned sweep's irradiation and total time, on the believed room: the temporal level's
+    inputs), ``knowledge`` ((:class:`gat_sim.knowledge.KnowledgeView`),
     ``set_requested(ids)``, ``add_planning_time(seconds)``, ``metrics()``; ``scene`` and
     ``executor`` are the hidden truth, for recording and tests, not for planners.
 
@@ -404,6 +407,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self._lidar: Lidar | None = None
         self._ended = True
         self._tracked: tuple[str, ...] = ()
+        self._believed: tuple[KnowledgeView, Executor] | None = None
 
     # ================================================================== reset
     def reset(
@@ -502,7 +506,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             tracked = self._requested_true
         if rebuild or tracked != self._tracked:
             self._tracked = tracked
-            self.executor = Executor(self.scene, self._exec_config, surfaces_tracked=tracked)
+            # The executor needs at least one surface to integrate; with nothing requested it
+            # integrates one it does not report.
+            integrated = tracked or (self.scene.surfaces()[0].id,)
+            self.executor = Executor(self.scene, self._exec_config, surfaces_tracked=integrated)
             self.index = self.executor.index
             self._build_sensors()
         self._fraction = dict.fromkeys(tracked, 0.0)
@@ -573,6 +580,66 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             reach_m=cfg.approach_reach_m,
             resolution_m=cfg.grid_resolution_m,
         )
+
+    def sweep_estimates(
+        self, surface_ids: Sequence[str] | None = None
+    ) -> dict[str, dict[str, Any]]:
+        """Planning-time estimates of each DISINFECT, on the believed room only.
+
+        An executor is built on :meth:`gat_sim.knowledge.KnowledgeView.believed_scene` (the
+        known objects at their believed poses, no people) and plans the sweep of each surface
+        from its object's approach pose with the arm stowed
+        (:meth:`gat_sim.executor.Executor.planned_sweep`): the temporal level's inputs, without
+        any hidden truth. Rebuilt when the knowledge changes (a PERCEIVE).
+
+        Args:
+            surface_ids: Surfaces to estimate (default: the requested ones that are known and
+                present).
+
+        Returns:
+            Per surface id: ``{"reachable": bool, "dwell_s": total irradiation time [s],
+            "planned_time_s": the sweep's duration [s], "viewpoints": int, "standoff_m": [m],
+            "message": why not, when unreachable}``.
+        """
+        if self.knowledge is None:
+            raise InvalidArgumentError("call reset() first")
+        view = self.knowledge
+        known = set(view.surface_ids())
+        ids = (
+            [s for s in self.requested if s in known] if surface_ids is None else list(surface_ids)
+        )
+        for sid in ids:
+            if sid not in known:
+                raise UnknownNameError("known surface", sid, sorted(known))
+        if self._believed is None or self._believed[0] is not view:
+            scene = view.believed_scene()
+            # Dose is not integrated there; the executor wants one surface to hold patches.
+            one = (scene.surfaces()[0].id,)
+            self._believed = (view, Executor(scene, self._exec_config, surfaces_tracked=one))
+        ex = self._believed[1]
+        out: dict[str, dict[str, Any]] = {}
+        for sid in ids:
+            try:
+                plan = ex.planned_sweep(sid)
+            except UnreachableError as err:
+                out[sid] = {
+                    "reachable": False,
+                    "dwell_s": float("inf"),
+                    "planned_time_s": float("inf"),
+                    "viewpoints": 0,
+                    "standoff_m": float("nan"),
+                    "message": str(err),
+                }
+                continue
+            out[sid] = {
+                "reachable": True,
+                "dwell_s": float(plan.irradiation_time_s),
+                "planned_time_s": float(plan.planned_time_s),
+                "viewpoints": len(plan.viewpoints),
+                "standoff_m": float(plan.standoff_m),
+                "message": "",
+            }
+        return out
 
     # ================================================================== encoding
     def encode(self, subtask: Subtask | Mapping[str, Any] | None) -> dict[str, Any]:

@@ -42,7 +42,7 @@ from gat_sim.navigation import (
 )
 from gat_sim.robot import LIMITS
 from gat_sim.room import Room
-from gat_sim.scene import Scene
+from gat_sim.scene import PriorMap, Scene
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
@@ -247,6 +247,23 @@ class KnowledgeView:
         names = ["robot", *object_ids]
         nodes = [tuple(float(v) for v in start), *(poses[o] for o in object_ids)]
         return names, distance_matrix(g, nodes, names=names), poses
+
+    def believed_scene(self, seed: int = 0) -> Scene:
+        """The room as the planner believes it: the known, present objects at their believed
+        poses, no people, no scheduled moves (for planning-time estimates such as sweep plans
+        on a model that holds no hidden truth)."""
+        objects = tuple(sorted(self.present_objects(), key=lambda o: o.id))
+        days = max((len(o.usage.counts) for o in objects), default=1)
+        return Scene(
+            seed=int(seed),
+            room=self.room,
+            objects=objects,
+            robot_start=self.robot_start,
+            bystanders=(),
+            prior=PriorMap(objects=objects),
+            events=(),
+            history_days=max(days, 1),
+        )
 
     def perceived(
         self, object_id: str, true_object: ObjectInstance | None, time_s: float

@@ -512,3 +512,33 @@ def test_with_an_exact_prior_the_planning_graph_uses_the_executors_approach_pose
     for oid, pose in poses.items():
         np.testing.assert_allclose(pose, u.executor.approach_pose_of(oid), atol=1e-9)
     env.close()
+
+
+def test_sweep_estimates_come_from_the_believed_room():
+    env = make()
+    env.reset(seed=0, options={"scene_seed": 3, "n_objects": 3, "prior_moved": 1})
+    u = env.unwrapped
+    moved = u.scene.prior.moved[0]
+    surfaces = [s for s in u.requested if s.startswith(moved + "/")]
+    est = u.sweep_estimates(surfaces)
+    assert set(est) == set(surfaces)
+    for e in est.values():
+        if e["reachable"]:
+            assert 0 < e["dwell_s"] < e["planned_time_s"] and e["viewpoints"] >= 1
+        else:
+            assert e["message"]
+    believed = u._believed[1].scene.object(moved).pose
+    assert believed == u.knowledge.object(moved).instance.pose != u.scene.object(moved).pose
+    with pytest.raises(UnknownNameError):
+        u.sweep_estimates(["chair_09/seat"])
+    env.close()
+
+
+def test_an_empty_request_ends_once_the_lamp_is_off():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": []})
+    _, _, terminated, _, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    assert not terminated and info["dose_map"] == {}
+    _, reward, terminated, _, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_OFF)))
+    assert terminated and info["metrics"]["success"] and reward == pytest.approx(10.0)
+    env.close()
