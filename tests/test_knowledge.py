@@ -95,3 +95,16 @@ def test_the_true_usage_rate_is_hidden_and_the_counts_kept(scene):
     moved = scene.prior.moved[0]
     after = view.perceived(moved, scene.object(moved), 3.0).object(moved)
     assert after.instance.usage == view.object(moved).instance.usage
+
+
+def test_the_believed_scene_holds_only_what_the_planner_knows(scene):
+    view = knowledge_from_prior(scene)
+    gone = scene.prior.removed[0]
+    view = view.perceived(gone, None, 1.0)
+    believed = view.believed_scene()
+    assert believed.object_ids == tuple(sorted(o.id for o in view.present_objects()))
+    assert gone not in believed.object_ids and scene.prior.added[0] not in believed.object_ids
+    assert believed.bystanders == () and believed.events == ()
+    moved = scene.prior.moved[0]
+    assert believed.object(moved).pose == view.object(moved).instance.pose
+    assert believed.compile().nbody > 0
