@@ -61,7 +61,7 @@ REFERENCE_KICKS_PER_NODE = 64
 def patrol_instance(n_waypoints: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """N reachable waypoints in the public area and their geodesic distance matrix.
 
-    The waypoints are those of ``gat_sim/Patrol-v0`` for the same seed and count
+    The waypoints come from the sampler ``gat_sim/Patrol-v0`` uses
     (:func:`gat_sim.patrol.sample_patrol_waypoints` on the default venue).
 
     Returns:
@@ -73,7 +73,7 @@ def patrol_instance(n_waypoints: int, seed: int) -> tuple[np.ndarray, np.ndarray
     room = default_room()
     grid = patrol_grid(room)
     waypoints = sample_patrol_waypoints(room, n_waypoints, seed, grid)
-    return waypoints, patrol_distance_matrix(grid, waypoints)
+    return waypoints, patrol_distance_matrix(waypoints, grid)
 
 
 def _problem(waypoints: np.ndarray, dist: np.ndarray) -> PlanningProblem:

@@ -39,15 +39,17 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, UnreachableError
+from gat_sim.catalog import ObjectInstance
+from gat_sim.room import Room
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.surfaces import SemanticSurface
-from planners.interaction import GroundingObject, ground_instruction
+from planners.interaction import GroundingObject, TaskSpec, ground_instruction
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
 if TYPE_CHECKING:
     from gat_sim.executor import Executor
 
-__all__ = ["problem_from_scene", "surface_dwell_s"]
+__all__ = ["ground_on_objects", "problem_from_scene", "surface_dwell_s"]
 
 log = logging.getLogger(__name__)
 
@@ -78,6 +80,27 @@ def surface_dwell_s(surface: SemanticSurface, target_mj_per_cm2: float) -> tuple
                 if rank < best[2]:
                     best = (total, cu * cv, rank)
     return best[0], best[1]
+
+
+def ground_on_objects(
+    instruction: str | None, objects: Sequence[ObjectInstance], room: Room
+) -> TaskSpec:
+    """Ground an instruction on known objects (``planners.interaction``), with the room's doors
+    and windows as the landmarks of "near"."""
+    grounding = [
+        GroundingObject(
+            o.id,
+            o.category.value,
+            tuple(s.id.split("/", 1)[1] for s in o.surfaces()),
+            (float(o.pose.x), float(o.pose.y)),
+        )
+        for o in objects
+    ]
+    landmarks: dict[str, list[tuple[float, float]]] = {}
+    for op in room.openings:
+        r = op.rect
+        landmarks.setdefault(op.kind, []).append((0.5 * (r.xmin + r.xmax), 0.5 * (r.ymin + r.ymax)))
+    return ground_instruction(instruction, grounding, landmarks=landmarks)
 
 
 def problem_from_scene(
@@ -129,20 +152,7 @@ def problem_from_scene(
     else:
         scene = seed if isinstance(seed, Scene) else sample_scene(seed)
     objects = scene.prior.objects
-    grounding = [
-        GroundingObject(
-            o.id,
-            o.category.value,
-            tuple(s.id.split("/", 1)[1] for s in o.surfaces()),
-            (float(o.pose.x), float(o.pose.y)),
-        )
-        for o in objects
-    ]
-    landmarks: dict[str, list[tuple[float, float]]] = {}
-    for op in scene.room.openings:
-        r = op.rect
-        landmarks.setdefault(op.kind, []).append((0.5 * (r.xmin + r.xmax), 0.5 * (r.ymin + r.ymax)))
-    spec = ground_instruction(instruction, grounding, landmarks=landmarks)
+    spec = ground_on_objects(instruction, objects, scene.room)
     wanted = set(spec.surface_ids)
     budget = time_budget_s if time_budget_s is not None else spec.time_budget_s
     if executor is not None:

@@ -34,7 +34,6 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
@@ -109,22 +108,16 @@ def _as_rng(rng: np.random.Generator | int) -> np.random.Generator:
 
 
 def sample_patrol_waypoints(
-    *args: Any,
-    seed: int | None = None,
-    room: Room | None = None,
-    grid: OccupancyGrid | None = None,
+    room: Room,
+    n: int,
+    rng: np.random.Generator | int,
+    grid: OccupancyGrid,
+    *,
     min_spacing_m: float = DEFAULT_MIN_SPACING_M,
     max_attempts: int | None = None,
     regions: Sequence[Rect] | None = None,
 ) -> np.ndarray:
     """``n`` reachable waypoints in the public area, at least ``min_spacing_m`` apart.
-
-    Two call forms, the same sampler::
-
-        sample_patrol_waypoints(room, n, rng, grid)        # explicit venue, generator and grid
-        sample_patrol_waypoints(n, seed=7)                 # the default venue and its grid
-
-    (``sample_patrol_waypoints(n, rng)`` and keyword ``room=``/``grid=`` work too.)
 
     Proposals are uniform over the union of the regions (a region is picked with probability
     proportional to its area, then a point uniform in it) and accepted when the robot may stand
@@ -132,12 +125,10 @@ def sample_patrol_waypoints(
     and it is at least ``min_spacing_m`` from every accepted waypoint.
 
     Args:
-        room: The venue (its ``patrol_area``: corridor and lounge); default
-            :func:`gat_sim.room.default_room`.
+        room: The venue (its ``patrol_area``: corridor and lounge).
         n: Number of waypoints (>= 1).
-        rng: A ``np.random.Generator`` (e.g. an env's ``np_random``) or an integer seed; or pass
-            ``seed=``.
-        grid: The occupancy grid the robot navigates on (default :func:`patrol_grid` of the room).
+        rng: A ``np.random.Generator`` (e.g. an env's ``np_random``) or an integer seed.
+        grid: The occupancy grid the robot navigates on (:func:`patrol_grid` of the room).
         min_spacing_m: Minimum distance between two waypoints [m] (>= 0).
         max_attempts: Cap on proposals in total (default ``200 · n``).
         regions: Regions to sample in (default ``room.patrol_area``).
@@ -146,30 +137,9 @@ def sample_patrol_waypoints(
         (n, 2) float64 positions [m], world frame, in the order they were drawn.
 
     Raises:
-        InvalidArgumentError: bad ``n``, spacing, attempts, or call form.
+        InvalidArgumentError: bad ``n``, spacing or attempts.
         SamplingError: fewer than ``n`` waypoints were accepted within ``max_attempts``.
     """
-    rest = list(args)
-    if rest and isinstance(rest[0], Room):
-        if room is not None:
-            raise InvalidArgumentError("room given twice (positionally and as room=)")
-        room = rest.pop(0)
-    if not rest:
-        raise InvalidArgumentError("sample_patrol_waypoints needs n, the number of waypoints")
-    n = rest.pop(0)
-    rng: np.random.Generator | int | None = rest.pop(0) if rest else None
-    if rest:
-        if grid is not None:
-            raise InvalidArgumentError("grid given twice (positionally and as grid=)")
-        grid = rest.pop(0)
-    if rest:
-        raise InvalidArgumentError(
-            "too many positional arguments; the forms are (room, n, rng, grid) and (n, seed=...)"
-        )
-    if (rng is None) == (seed is None):
-        raise InvalidArgumentError("give exactly one of rng (positional) and seed=")
-    room = default_room() if room is None else room
-    grid = patrol_grid(room) if grid is None else grid
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise InvalidArgumentError(f"n must be an integer >= 1, got {n!r}")
     if not (isinstance(min_spacing_m, (int, float)) and math.isfinite(min_spacing_m)):
@@ -179,7 +149,7 @@ def sample_patrol_waypoints(
     attempts = DEFAULT_ATTEMPTS_PER_WAYPOINT * int(n) if max_attempts is None else max_attempts
     if isinstance(attempts, bool) or not isinstance(attempts, (int, np.integer)) or attempts < n:
         raise InvalidArgumentError(f"max_attempts must be an integer >= n ({n}), got {attempts!r}")
-    gen = _as_rng(rng if rng is not None else seed)  # type: ignore[arg-type]
+    gen = _as_rng(rng)
     rects = tuple(room.patrol_area if regions is None else regions)
     if not rects:
         raise InvalidArgumentError("regions must hold at least one rectangle")

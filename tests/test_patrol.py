@@ -51,15 +51,6 @@ def test_the_same_seed_gives_the_same_waypoints_and_another_seed_others(room, gr
     assert not np.allclose(a, c)
 
 
-def test_the_short_form_with_a_seed_uses_the_default_venue(room, grid):
-    a = sample_patrol_waypoints(15, seed=9)
-    b = sample_patrol_waypoints(room, 15, 9, grid)
-    np.testing.assert_array_equal(a, b)
-    np.testing.assert_allclose(patrol_distance_matrix(a), patrol_distance_matrix(a, grid))
-    with pytest.raises(InvalidArgumentError, match="exactly one of rng"):
-        sample_patrol_waypoints(15)
-
-
 def test_waypoints_avoid_the_lounge_furniture(room, grid):
     wp = sample_patrol_waypoints(room, 125, 5, grid)
     for f in room.furniture:

@@ -1,0 +1,204 @@
+"""The GAT-enhanced embodied framework on ``gat_sim/Disinfection-v0``: plan, then execute.
+
+:func:`plan_episode` is the planner's side of one episode. It reads only what the scenario lets a
+planner know (``env.knowledge``: the prior map and what was perceived), grounds the instruction
+(the interaction level), asks the environment for the two inputs it computes on that believed map
+(``planning_graph``: the geodesic graph G between the robot and the approach poses;
+``sweep_estimates``: the IK-checked sweep of each surface, giving its dwell and arm time), builds
+the :class:`planners.problem.PlanningProblem` and runs GAT (Algorithm 1). Surfaces for which no
+sweep is feasible (the lamp cannot be placed without collision) cannot be planned: they stay
+requested, so the episode reports them as not disinfected, and are listed in ``unplanned`` with
+the reason.
+
+:func:`execute_plan` is the execution side: one ``env.step`` per subtask, then END, with a
+progress bar. :func:`episode_summary` writes what ``summary.json`` holds.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from envs.disinfection import DisinfectionEnv
+from experiments.problems import MEAN_SPEED_FRACTION, ground_on_objects
+from gat_sim.errors import PlanningError
+from gat_sim.robot import LIMITS
+from gat_sim.tasks import Subtask, sequence_to_json
+from planners.gat import GATConfig, GATResult, run_gat
+from planners.generators.base import Generator
+from planners.interaction import TaskSpec
+from planners.problem import PlanningProblem, SurfaceTask, TargetObject
+
+__all__ = ["PlannedEpisode", "episode_summary", "execute_plan", "plan_episode"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class PlannedEpisode:
+    """The planner's output for one episode.
+
+    Attributes:
+        spec: The grounded instruction.
+        problem: The planning problem GAT solved.
+        result: GAT's result (sequence, path length, planned time, history).
+        unplanned: Requested surfaces no feasible sweep exists for: ``{"id", "reason"}``.
+        planning_wall_s: Wall-clock time of grounding, problem building and GAT [s].
+    """
+
+    spec: TaskSpec
+    problem: PlanningProblem
+    result: GATResult
+    unplanned: list[dict[str, str]] = field(default_factory=list)
+    planning_wall_s: float = 0.0
+
+    @property
+    def sequence(self) -> list[Subtask]:
+        return list(self.result.sequence)
+
+
+def plan_episode(
+    env: DisinfectionEnv,
+    generator: Generator,
+    *,
+    instruction: str | None = None,
+    config: GATConfig | None = None,
+) -> PlannedEpisode:
+    """Ground, build the problem and run GAT on a freshly reset environment.
+
+    The planning wall time is added to the episode's task time (``env.add_planning_time``), as the
+    paper's average task time runs "from command input to the completion of the last subtask".
+
+    Raises:
+        GroundingError, UnknownNameError: the instruction names nothing known.
+        PlanningError: no requested surface can be planned.
+    """
+    t0 = time.perf_counter()
+    view = env.knowledge
+    if view is None:
+        raise PlanningError("reset the environment before planning")
+    text = instruction if instruction is not None else view.instruction
+    spec = ground_on_objects(text or None, view.present_objects(), view.room)
+    env.set_requested(spec.surface_ids)
+    sweeps = env.sweep_estimates(spec.surface_ids)
+    unplanned = [
+        {"id": sid, "reason": est["message"]} for sid, est in sweeps.items() if not est["reachable"]
+    ]
+    for item in unplanned:
+        log.warning("cannot plan %s: %s", item["id"], item["reason"])
+    plannable: dict[str, list[SurfaceTask]] = {}
+    for sid in spec.surface_ids:
+        est = sweeps[sid]
+        if est["reachable"]:
+            arm_s = max(0.0, est["planned_time_s"] - est["dwell_s"])
+            plannable.setdefault(sid.split("/", 1)[0], []).append(
+                SurfaceTask(sid, est["dwell_s"], arm_s)
+            )
+    if not plannable:
+        raise PlanningError(
+            f"none of the {len(spec.surface_ids)} requested surfaces has a feasible sweep"
+        )
+    names, dist, poses = env.planning_graph(list(plannable))
+    targets = tuple(
+        TargetObject(
+            oid,
+            poses[oid],
+            tuple(plannable[oid]),
+            known=True,
+            usage_history=tuple(view.object(oid).instance.usage.counts),
+        )
+        for oid in names[1:]
+    )
+    start = robot_pose(env)
+    budget = spec.time_budget_s if spec.time_budget_s is not None else view.time_budget_s
+    problem = PlanningProblem(
+        targets=targets,
+        distance_m=dist,
+        start_pose=start,
+        base_speed_m_per_s=MEAN_SPEED_FRACTION * LIMITS.base_speed_mps,
+        time_budget_s=budget,
+        closed=False,
+    )
+    result = run_gat(problem, generator, config)
+    wall = time.perf_counter() - t0
+    env.add_planning_time(wall)
+    return PlannedEpisode(spec, problem, result, unplanned, wall)
+
+
+def robot_pose(env: DisinfectionEnv) -> tuple[float, float, float]:
+    """The robot's pose now (node 0 of the planning graph)."""
+    if env.executor is None:
+        raise PlanningError("reset the environment before planning")
+    q = env.executor.robot_q()
+    return (float(q[0]), float(q[1]), float(q[2]))
+
+
+def execute_plan(
+    env: DisinfectionEnv,
+    sequence: Sequence[Subtask],
+    *,
+    progress: bool = True,
+    on_step: Callable[[int, Subtask, dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
+    """Step the environment through a sequence, then END; returns the last ``info``.
+
+    Stops early when the episode terminates or is truncated (a failure, the time budget).
+    """
+    from tqdm import tqdm
+
+    info: dict[str, Any] = {}
+    done = False
+    with tqdm(total=len(sequence), desc="executing", unit="subtask", disable=not progress) as bar:
+        for k, subtask in enumerate(sequence):
+            _, _, terminated, truncated, info = env.step(env.encode(subtask))
+            bar.set_postfix_str(f"{subtask.op.value} {subtask.target or ''}".strip(), refresh=False)
+            bar.update(1)
+            if on_step is not None:
+                on_step(k, subtask, info)
+            if terminated or truncated:
+                done = True
+                break
+    if not done:
+        _, _, _, _, info = env.step(env.encode(None))
+    return info
+
+
+def episode_summary(
+    metrics: dict[str, Any],
+    plan: Sequence[Subtask],
+    *,
+    gat_history: Sequence[dict[str, Any]] = (),
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The ``summary.json`` of a rollout (the fields of issue 7's public API first)."""
+    return {
+        "success": bool(metrics["success"]),
+        "task_time_min": float(metrics["task_time_min"]),
+        "rule_violation_count": int(metrics["rule_violation_count"]),
+        "violations": [
+            {"rule": v["rule"], "level": v["level"], "step": int(v["step"]), **_rest(v)}
+            for v in metrics["violations"]
+        ],
+        "surfaces": [
+            {
+                "id": s["id"],
+                "requested": bool(s["requested"]),
+                "dose_min_mj_per_cm2": float(s["dose_min_mj_per_cm2"]),
+                "target_mj_per_cm2": float(s["target_mj_per_cm2"]),
+                "disinfected": bool(s["disinfected"]),
+                "exists": bool(s.get("exists", True)),
+            }
+            for s in metrics["surfaces"]
+        ],
+        "plan": sequence_to_json(plan),
+        "gat_history": list(gat_history),
+        "metrics": metrics,
+        **(extra or {}),
+    }
+
+
+def _rest(violation: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in violation.items() if k not in ("rule", "level", "step")}
