@@ -38,8 +38,8 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.catalog import ObjectInstance
+from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.room import Room
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.surfaces import SemanticSurface
