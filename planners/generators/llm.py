@@ -86,7 +86,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from enum import Enum
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -97,6 +97,7 @@ from planners.generators.llm_prompt import (
     PromptFeedback,
     PromptScene,
     ReplyError,
+    SceneTarget,
     compact_sequence,
     parse_reply,
     response_format,
@@ -115,7 +116,13 @@ __all__ = [
     "LLMReplyError",
     "LLMRequestError",
     "LLMUnavailableError",
+    "prompt_feedback",
+    "prompt_scene",
 ]
+
+if TYPE_CHECKING:  # the protocol's types; imported for annotations only
+    from planners.generators.base import Feedback
+    from planners.problem import PlanningProblem
 
 log = logging.getLogger(__name__)
 
@@ -412,6 +419,65 @@ class _FormatRefused(Exception):
     """The server rejected the request's response_format."""
 
 
+# --------------------------------------------------------------------------- adapters
+
+# Violation lines quoted per prompt: enough to show the model where it went wrong, few enough to
+# keep a 125-target prompt compact (the per-rule counts carry the rest).
+_MAX_VIOLATION_NOTES = 8
+
+
+def prompt_scene(problem: PlanningProblem, instruction: str | None = None) -> PromptScene:
+    """The prompt's view of a :class:`planners.problem.PlanningProblem`.
+
+    Approach poses become (x, y) positions, surfaces keep their dose-model dwell times, ``G`` is
+    passed unchanged (node 0 the start), and unknown objects are flagged.
+    """
+    targets = tuple(
+        SceneTarget(
+            id=t.object_id,
+            position_xy_m=(float(t.approach_pose[0]), float(t.approach_pose[1])),
+            surfaces=tuple((s.surface_id, float(s.dwell_s)) for s in t.surfaces),
+            known=bool(t.known),
+        )
+        for t in problem.targets
+    )
+    return PromptScene(
+        start_xy_m=(float(problem.start_pose[0]), float(problem.start_pose[1])),
+        targets=targets,
+        distances_m=np.asarray(problem.distance_m, dtype=float),
+        closed=bool(problem.closed),
+        time_budget_s=problem.time_budget_s,
+        instruction=instruction,
+    )
+
+
+def prompt_feedback(feedback: Feedback) -> PromptFeedback | None:
+    """The prompt's view of the GAT loop's :class:`planners.generators.base.Feedback`.
+
+    None before the first AM evaluation (nothing to report yet). Violations are counted by rule
+    and the first few quoted with their positions; the temporal gradient (overrun in [s]) and the
+    dropped targets are passed on.
+    """
+    if feedback.iteration == 0 and not feedback.last_sequence and not feedback.last_violations:
+        return None
+    counts = Counter(v.rule for v in feedback.last_violations)
+    notes = tuple(
+        (f"position {v.position}: " if v.position is not None else "") + v.message
+        for v in feedback.last_violations[:_MAX_VIOLATION_NOTES]
+    )
+    if len(feedback.last_violations) > _MAX_VIOLATION_NOTES:
+        notes = (*notes, f"... and {len(feedback.last_violations) - _MAX_VIOLATION_NOTES} more")
+    over = feedback.gradients.get("temporal")
+    return PromptFeedback(
+        iteration=feedback.iteration,
+        proposal_length_m=feedback.last_length_m,
+        violations=dict(counts),
+        violation_notes=notes,
+        time_over_budget_s=float(over) if over else None,
+        dropped_targets=tuple(f"{oid} ({why})" for oid, why in feedback.dropped.items()),
+    )
+
+
 # --------------------------------------------------------------------------- generator
 
 
@@ -444,6 +510,7 @@ class LLMGenerator:
         self._format_index = 0
         self._occurrences: Counter[str] = Counter()
         self._examples: deque[tuple[str, str]] = deque(maxlen=max(self.config.max_examples, 1))
+        self._example_of: LLMProposal | None = None
         self.last_proposal: LLMProposal | None = None
         self.total_latency_s = 0.0
 
@@ -561,6 +628,33 @@ class LLMGenerator:
             return proposal
         raise LLMError("unreachable: the re-prompt loop returns or raises")  # pragma: no cover
 
+    def propose(
+        self, problem: PlanningProblem, feedback: Feedback, rng: np.random.Generator
+    ) -> list[Subtask]:
+        """A candidate sequence for ``problem`` (the :class:`planners.generators.base.Generator`
+        protocol): :meth:`plan` on :func:`prompt_scene` and :func:`prompt_feedback`, with S_c and
+        L_c from ``feedback``. The full record of the call is :attr:`last_proposal`.
+        """
+        proposal = self.plan(
+            prompt_scene(problem),
+            feedback=prompt_feedback(feedback),
+            best_sequence=feedback.best_sequence or None,
+            best_length_m=feedback.best_length_m,
+            rng=rng,
+        )
+        return list(proposal.sequence)
+
+    def learn(self, problem: PlanningProblem, target: list[Subtask]) -> None:
+        """Expert knowledge transfer, in context: keep (last proposal, ``target``) as an example.
+
+        The next prompts show it under "Corrections the analytical model made". A second call for
+        the same proposal (the GAT loop calls again on a reduced problem after the temporal level
+        dropped targets) replaces the first. Returns None: nothing is trained, so there is no loss.
+        """
+        del problem  # the example is self-contained (ids and order)
+        self.add_example(target)
+        return None
+
     def add_example(self, repaired: Sequence[Subtask]) -> None:
         """Store the AM's repair of the last proposal as an in-context example (knowledge transfer).
 
@@ -569,12 +663,12 @@ class LLMGenerator:
         """
         if not self.config.max_examples:
             return
-        proposal = (
-            compact_sequence(self.last_proposal.sequence)
-            if self.last_proposal is not None
-            else "(no proposal)"
-        )
+        last = self.last_proposal
+        proposal = compact_sequence(last.sequence) if last is not None else "(no proposal)"
+        if last is not None and self._example_of is last and self._examples:
+            self._examples.pop()  # a second repair of the same proposal replaces the first
         self._examples.append((proposal, compact_sequence(repaired)))
+        self._example_of = last
 
     # ----------------------------------------------------------------- internals
 
@@ -606,10 +700,12 @@ class LLMGenerator:
 
     def _complete(
         self, messages: list[dict[str, str]], seed: int | None
-    ) -> tuple[CacheEntry, bool, int, float, list[str]]:
+    ) -> tuple[CacheEntry, int, int, float, list[str]]:
         """One reply, falling back through the response formats; returns
-        (entry, served from cache, calls, summed latency [s], keys)."""
-        calls, latency, keys, refusals = 0, 0.0, [], []
+        (entry, calls served from the cache, calls, summed latency [s], keys)."""
+        hits, calls, latency = 0, 0, 0.0
+        keys: list[str] = []
+        refusals: list[str] = []
         while True:
             material = self._material(messages, seed)
             base = request_key(material)
@@ -628,9 +724,10 @@ class LLMGenerator:
                     self._cache.put(entry)
             self._occurrences[base] += 1
             calls += 1
+            hits += hit
             latency += entry.latency_s
             if entry.outcome == "reply":
-                return entry, hit, calls, latency, keys
+                return entry, hits, calls, latency, keys
             kind = self.config.response_formats[self._format_index]
             refusals.append(f"{kind}: {entry.error}")
             if self._format_index + 1 >= len(self.config.response_formats):

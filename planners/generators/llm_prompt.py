@@ -56,26 +56,27 @@ __all__ = [
 ]
 
 # Rule ids and their text. The ids are the names the logic level reports violations by
-# (``planners.logic``); the AM's feedback is printed under these names so the model can look the
-# rule up in the system prompt.
+# (``planners.logic.RuleName``; a test keeps the two in step), so the AM's feedback, printed under
+# these names, can be looked up in the system prompt.
 RULES: dict[str, str] = {
+    "known_target": "Use only the ids listed in the scene, spelled exactly.",
     "navigate_before_disinfect": (
-        "DISINFECT a surface of object X only right after NAVIGATE to X (and its PERCEIVE, UVC_ON), "
+        "DISINFECT a surface of object X only while the robot is at X: after NAVIGATE to X and "
         "before navigating anywhere else."
     ),
-    "uvc_on_before_disinfect": "The lamp must be on (UVC_ON earlier, no UVC_OFF since) at every DISINFECT.",
+    "lamp_on_before_disinfect": "The lamp must be on (UVC_ON earlier, no UVC_OFF since) at every DISINFECT.",
     "lamp_off_while_navigating": "The lamp must be off at every NAVIGATE: UVC_OFF before driving on.",
     "lamp_off_at_end": "The sequence ends with the lamp off.",
-    "existing_targets": "Use only the ids listed in the scene, spelled exactly.",
     "each_surface_once": "DISINFECT every listed surface exactly once, and no other surface.",
-    "perceive_unknown_first": (
+    "visit_each_target_once": "NAVIGATE to every listed object or waypoint exactly once.",
+    "perceive_before_disinfect_unknown": (
         "An object marked 'unknown' must be PERCEIVEd (after NAVIGATE to it) before any of its "
         "surfaces is disinfected."
     ),
-    "each_waypoint_once": "NAVIGATE to every listed waypoint exactly once (patrols).",
+    "dwell_meets_dose": "A DISINFECT's dwell_s must be at least the surface's dwell listed in the scene.",
 }
-_DISINFECTION_RULES = tuple(k for k in RULES if k != "each_waypoint_once")
-_PATROL_RULES = ("existing_targets", "each_waypoint_once")
+_PATROL_RULES = ("known_target", "visit_each_target_once")
+_DISINFECTION_RULES = tuple(RULES)
 
 _OUTPUT_EXAMPLE = (
     '{"sequence":[{"op":"NAVIGATE","target":"chair_03"},{"op":"PERCEIVE","target":"chair_03"},'
@@ -486,17 +487,19 @@ def _scene_text(scene: PromptScene, *, matrix_max_nodes: int, neighbours_k: int)
         lines.append(f"Waypoints ({len(scene.targets)}), id (x,y) [m]:")
         lines.extend(f"{t.id} {_fmt_xy(t.position_xy_m)}" for t in scene.targets)
     else:
+        typed = any(t.kind for t in scene.targets)
         lines.append(
-            f"Objects ({len(scene.targets)}), id | type | approach (x,y) [m] | known/unknown | "
-            "surfaces to disinfect with dwell_s [s]:"
+            f"Objects ({len(scene.targets)}), id{' | type' if typed else ''} | approach (x,y) [m] | "
+            "known/unknown | surfaces to disinfect with dwell_s [s]:"
         )
         for t in scene.targets:
             surf = ", ".join(
                 f"{sid} {dwell:.1f}" if dwell is not None else f"{sid} (dwell by executor)"
                 for sid, dwell in t.surfaces
             )
+            kind = f" | {t.kind or '-'}" if typed else ""
             lines.append(
-                f"{t.id} | {t.kind or '-'} | {_fmt_xy(t.position_xy_m)} | "
+                f"{t.id}{kind} | {_fmt_xy(t.position_xy_m)} | "
                 f"{'known' if t.known else 'unknown'} | {surf or '(none requested)'}"
             )
     d = scene.distances_m
