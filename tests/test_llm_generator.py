@@ -8,6 +8,8 @@ bounded by the generator's own limits. Nothing here reaches beyond loopback.
 
 from __future__ import annotations
 
+import importlib.util
+import itertools
 import json
 import sys
 import threading
@@ -31,7 +33,7 @@ from planners.generators.llm import (
     LLMRequestError,
     LLMUnavailableError,
 )
-from planners.generators.llm_prompt import PromptFeedback, PromptScene, SceneTarget
+from planners.generators.llm_prompt import RULES, PromptFeedback, PromptScene, SceneTarget
 
 Step = dict[str, Any] | Callable[[dict[str, Any]], dict[str, Any]]
 
@@ -391,3 +393,137 @@ def test_bad_configuration_is_refused_with_the_valid_values(env, overrides, mess
     with pytest.raises(PlanningError) as info:
         LLMConfig.from_env(env, **overrides)
     assert message in str(info.value)
+
+
+# --------------------------------------------------------------------------- the GAT protocol
+# These need the gat helper's planners.problem/logic/generators.base/gat; until that branch is on
+# main they are skipped (the skip goes once it is merged).
+needs_gat = pytest.mark.skipif(
+    importlib.util.find_spec("planners.generators.base") is None,
+    reason="planners.generators.base (gat branch) not merged yet",
+)
+
+
+def problem_of_scene():
+    from planners.problem import PlanningProblem, SurfaceTask, TargetObject
+
+    targets = (
+        TargetObject(
+            "chair_03",
+            (1.0, 2.0, 0.0),
+            (SurfaceTask("chair_03/back", 12.5), SurfaceTask("chair_03/seat", 8.0)),
+        ),
+        TargetObject(
+            "table_01", (4.0, 0.5, 0.0), (SurfaceTask("table_01/top", 20.0),), known=False
+        ),
+    )
+    return PlanningProblem.euclidean(targets)
+
+
+@needs_gat
+def test_the_generator_implements_the_gat_protocol_on_a_planning_problem(stub):
+    from planners.generators.base import Feedback, Generator
+    from planners.logic import verify
+
+    problem = problem_of_scene()
+    server = stub([reply(GOOD_TEXT.replace('"table_01/top"', '"table_01/legs"'))])
+    gen = generator(server, max_reprompts=0)
+    assert isinstance(gen, Generator)
+    feedback = Feedback(iteration=0, best_sequence=tuple(GOOD[5:] + GOOD[:5]), best_length_m=9.9)
+    proposal = gen.propose(problem, feedback, np.random.default_rng(0))
+    assert proposal[8] == Subtask(Op.DISINFECT, target="table_01/legs", dwell_s=20.0)
+    assert gen.last_proposal.unknown_targets == ("table_01/legs",)
+    # The unknown surface is the logic level's to count, by the rule name the prompt uses.
+    assert {v.rule for v in verify(proposal, problem)} >= {"known_target"}
+    user = server.requests[0]["messages"][1]["content"]
+    assert "table_01 | (4.00,0.50) | unknown | table_01/top 20.0" in user
+    assert "Distance matrix G [m], rows and columns: start chair_03 table_01" in user
+    assert "L_c = 9.90 m" in user and "S_c" in user and "Feedback" not in user
+
+
+@needs_gat
+def test_feedback_of_the_loop_is_shown_by_rule_with_positions(stub):
+    from planners.generators.base import Feedback
+    from planners.logic import verify
+
+    problem = problem_of_scene()
+    bad = [s for s in GOOD if s.op is not Op.UVC_OFF]  # lamp left on while driving and at the end
+    violations = tuple(verify(bad, problem))
+    server = stub([reply(GOOD_TEXT)])
+    fb = Feedback(
+        iteration=2,
+        best_sequence=tuple(GOOD),
+        best_length_m=7.7,
+        last_sequence=tuple(bad),
+        last_length_m=8.1,
+        last_violations=violations,
+        gradients={"logic": float(len(violations)), "temporal": 30.0},
+        dropped={"rack_02": "time budget"},
+    )
+    generator(server).propose(problem, fb, np.random.default_rng(0))
+    user = server.requests[0]["messages"][1]["content"]
+    assert "lamp_off_while_navigating x1" in user and "lamp_off_at_end x1" in user
+    assert "position 4:" in user
+    assert "over the time budget by 30 s" in user and "rack_02 (time budget)" in user
+
+
+@needs_gat
+def test_learn_keeps_the_repair_in_context_and_reports_no_loss(stub):
+    from planners.generators.base import Feedback
+
+    problem = problem_of_scene()
+    shuffled = [*GOOD[5:], *GOOD[:5]]
+    server = stub([reply(json.dumps({"sequence": sequence_to_json(shuffled)})), reply(GOOD_TEXT)])
+    gen = generator(server)
+    rng = np.random.default_rng(0)
+    gen.propose(problem, Feedback(), rng)
+    assert gen.learn(problem, GOOD) is None
+    assert gen.learn(problem, GOOD[:5]) is None  # the same proposal repaired again: replaces
+    assert gen.examples == (
+        (
+            "NAVIGATE table_01; PERCEIVE table_01; UVC_ON; DISINFECT table_01/top 20; UVC_OFF; "
+            "NAVIGATE chair_03; UVC_ON; DISINFECT chair_03/back 12.5; DISINFECT chair_03/seat 8; UVC_OFF",
+            "NAVIGATE chair_03; UVC_ON; DISINFECT chair_03/back 12.5; DISINFECT chair_03/seat 8; UVC_OFF",
+        ),
+    )
+    gen.propose(problem, Feedback(iteration=1), rng)
+    assert (
+        "repaired to: NAVIGATE chair_03; UVC_ON; DISINFECT chair_03/back 12.5"
+        in (server.requests[1]["messages"][1]["content"])
+    )
+
+
+@needs_gat
+def test_the_prompt_rules_are_the_logic_levels_rules():
+    from planners.logic import RuleName
+
+    assert set(RULES) == {r.value for r in RuleName}
+
+
+class ExactSolver:
+    """Brute-force spatial level for tiny problems, so this test does not depend on planners.spatial."""
+
+    @staticmethod
+    def _length(dist, order, closed):
+        nodes = [*order, order[0]] if closed else list(order)
+        return sum(dist[a, b] for a, b in itertools.pairwise(nodes))
+
+    def christofides(self, dist, *, closed):
+        return list(range(len(dist)))
+
+    def local_search(self, dist, order, *, closed, seed):
+        tails = itertools.permutations(range(1, len(dist)))
+        return min(([0, *t] for t in tails), key=lambda o: self._length(dist, o, closed))
+
+
+@needs_gat
+def test_the_gat_loop_runs_on_the_llm_generator_and_reaches_zero_logic_violations(stub):
+    from planners.gat import GATConfig, run_gat
+
+    problem = problem_of_scene()
+    bad = [s for s in GOOD if s.op is not Op.UVC_OFF]
+    server = stub([reply(json.dumps({"sequence": sequence_to_json(bad)}))] + [reply(GOOD_TEXT)] * 5)
+    result = run_gat(problem, generator(server), GATConfig(k_max=3, seed=0), solver=ExactSolver())
+    assert result.history[0].violations["logic"] > 0
+    assert result.history[-1].violations["logic"] == 0
+    assert len(server.requests) == len(result.history) <= 4
