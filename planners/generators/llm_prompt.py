@@ -415,7 +415,13 @@ def _closest_hints(unknown: Sequence[str], valid: frozenset[str], limit: int = 5
 
 
 def compact_sequence(sequence: Sequence[Subtask]) -> str:
-    """A sequence in one line: ``NAVIGATE chair_03; UVC_ON; DISINFECT chair_03/back 12.5; ...``."""
+    """A sequence in one line: ``NAVIGATE chair_03; UVC_ON; DISINFECT chair_03/back 12.5; ...``.
+
+    A sequence of NAVIGATEs to targets only (a patrol) is written ``NAVIGATE in order: wp_003,
+    wp_017, ...``, which halves the length of a 125-waypoint prompt.
+    """
+    if sequence and all(s.op is Op.NAVIGATE and s.target is not None for s in sequence):
+        return "NAVIGATE in order: " + ", ".join(str(s.target) for s in sequence)
     parts = []
     for s in sequence:
         if s.pose is not None:
@@ -470,8 +476,28 @@ def _fmt_xy(xy: tuple[float, float]) -> str:
     return f"({xy[0]:.2f},{xy[1]:.2f})"
 
 
+def _neighbours(d: np.ndarray, names: Sequence[str], k: int) -> list[str]:
+    """Per node, its k nearest other nodes with their G distances (``near wp_004 1.2, ...``)."""
+    out = []
+    for i in range(len(names)):
+        row = d[i].copy()
+        row[i] = np.inf
+        nearest = np.argsort(row, kind="stable")[:k]
+        out.append(" | near " + ", ".join(f"{names[j]} {d[i, j]:.1f}" for j in nearest))
+    return out
+
+
 def _scene_text(scene: PromptScene, *, matrix_max_nodes: int, neighbours_k: int) -> str:
-    lines = [f"Start: {_fmt_xy(scene.start_xy_m)}"]
+    d = scene.distances_m
+    n = len(scene.targets) + 1
+    names = ["start", *(t.id for t in scene.targets)]
+    full_matrix = d is not None and n <= matrix_max_nodes
+    near = (
+        _neighbours(d, names, min(neighbours_k, n - 1))
+        if d is not None and not full_matrix and neighbours_k > 0 and n > 1
+        else [""] * n
+    )
+    lines = [f"Start: {_fmt_xy(scene.start_xy_m)}{near[0]}"]
     lines.append(
         "Tour: closed (return to the start at the end)."
         if scene.closed
@@ -483,16 +509,21 @@ def _scene_text(scene: PromptScene, *, matrix_max_nodes: int, neighbours_k: int)
         )
     if scene.instruction:
         lines.append(f"Instruction: {scene.instruction}")
+    near_note = (
+        f" | its {min(neighbours_k, n - 1)} nearest places with distance G [m]" if near[0] else ""
+    )
     if scene.is_patrol:
-        lines.append(f"Waypoints ({len(scene.targets)}), id (x,y) [m]:")
-        lines.extend(f"{t.id} {_fmt_xy(t.position_xy_m)}" for t in scene.targets)
+        lines.append(f"Waypoints ({len(scene.targets)}), id (x,y) [m]{near_note}:")
+        lines.extend(
+            f"{t.id} {_fmt_xy(t.position_xy_m)}{near[i]}" for i, t in enumerate(scene.targets, 1)
+        )
     else:
         typed = any(t.kind for t in scene.targets)
         lines.append(
             f"Objects ({len(scene.targets)}), id{' | type' if typed else ''} | approach (x,y) [m] | "
-            "known/unknown | surfaces to disinfect with dwell_s [s]:"
+            f"known/unknown | surfaces to disinfect with dwell_s [s]{near_note}:"
         )
-        for t in scene.targets:
+        for i, t in enumerate(scene.targets, 1):
             surf = ", ".join(
                 f"{sid} {dwell:.1f}" if dwell is not None else f"{sid} (dwell by executor)"
                 for sid, dwell in t.surfaces
@@ -500,25 +531,13 @@ def _scene_text(scene: PromptScene, *, matrix_max_nodes: int, neighbours_k: int)
             kind = f" | {t.kind or '-'}" if typed else ""
             lines.append(
                 f"{t.id}{kind} | {_fmt_xy(t.position_xy_m)} | "
-                f"{'known' if t.known else 'unknown'} | {surf or '(none requested)'}"
+                f"{'known' if t.known else 'unknown'} | {surf or '(none requested)'}{near[i]}"
             )
-    d = scene.distances_m
-    n = len(scene.targets) + 1
-    if d is not None and n <= matrix_max_nodes:
-        names = ["start", *(t.id for t in scene.targets)]
+    if full_matrix and d is not None:
         lines.append(f"Distance matrix G [m], rows and columns: {' '.join(names)}")
         lines.extend(f"{names[i]}: {' '.join(f'{v:.1f}' for v in d[i])}" for i in range(n))
-    elif d is not None and neighbours_k > 0:
-        names = ["start", *(t.id for t in scene.targets)]
-        k = min(neighbours_k, n - 1)
-        lines.append(
-            f"Distances G [m] to each place's {k} nearest places (others: roughly the straight line):"
-        )
-        for i in range(n):
-            row = d[i].copy()
-            row[i] = np.inf
-            nearest = np.argsort(row, kind="stable")[:k]
-            lines.append(f"{names[i]}: " + ", ".join(f"{names[j]} {d[i, j]:.1f}" for j in nearest))
+    elif d is not None:
+        lines.append("Distances not listed: roughly the straight line between positions.")
     return "\n".join(lines)
 
 
