@@ -380,7 +380,12 @@ def test_config_reads_gat_sim_variables_before_openai_ones_and_overrides_win(tmp
         ({"GAT_SIM_LLM_MODEL": "m", "GAT_SIM_LLM_MODE": "tape"}, {}, "valid: live, record, replay"),
         ({"GAT_SIM_LLM_MODEL": "m", "GAT_SIM_LLM_MODE": "record"}, {}, "needs cache_dir"),
         ({"GAT_SIM_LLM_MODEL": "m", "GAT_SIM_LLM_TIMEOUT_S": "soon"}, {}, "'soon' is not a number"),
-        ({"GAT_SIM_LLM_MODEL": "m"}, {"temperature": 3.0}, "in [0, 2]"),
+        ({"GAT_SIM_LLM_MODEL": "m"}, {}, "no base_url and no api_key"),
+        (
+            {"GAT_SIM_LLM_MODEL": "m"},
+            {"base_url": "http://127.0.0.1:1/v1", "temperature": 3.0},
+            "in [0, 2]",
+        ),
         (
             {"GAT_SIM_LLM_MODEL": "m"},
             {"response_formats": ("xml",)},

@@ -339,6 +339,11 @@ class LLMConfig:
                 f"response_formats {kinds!r} must be distinct kinds from: {', '.join(_FORMAT_KINDS)}"
             )
         object.__setattr__(self, "response_formats", kinds)
+        if self.mode is not CacheMode.REPLAY and self.base_url is None and not self.api_key:
+            raise LLMConfigError(
+                "no base_url and no api_key: set GAT_SIM_LLM_BASE_URL for a local server, or "
+                "GAT_SIM_LLM_API_KEY for the hosted OpenAI endpoint"
+            )
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: Any) -> LLMConfig:
@@ -589,6 +594,12 @@ class LLMGenerator:
                 sequence = parse_reply(entry.content, scene)
                 unknown: tuple[str, ...] = ()
             except ReplyError as err:
+                if entry.finish_reason == "length":
+                    err = ReplyError(
+                        f"{err} (the reply was cut off at the token limit: write it more compactly)",
+                        unknown_targets=err.unknown_targets,
+                        sequence=err.sequence,
+                    )
                 errors.append(str(err))
                 last = attempt == self.config.max_reprompts
                 if last and err.sequence is not None:

@@ -75,8 +75,8 @@ RULES: dict[str, str] = {
     ),
     "dwell_meets_dose": "A DISINFECT's dwell_s must be at least the surface's dwell listed in the scene.",
 }
-_PATROL_RULES = ("known_target", "visit_each_target_once")
-_DISINFECTION_RULES = tuple(RULES)
+_PATROL_RULES: tuple[str, ...] = ("known_target", "visit_each_target_once")
+_DISINFECTION_RULES: tuple[str, ...] = tuple(RULES)
 
 _OUTPUT_EXAMPLE = (
     '{"sequence":[{"op":"NAVIGATE","target":"chair_03"},{"op":"PERCEIVE","target":"chair_03"},'
