@@ -340,6 +340,15 @@ def test_learned_repairs_are_shown_as_corrections_in_the_next_prompt(stub):
     gen.add_example(GOOD)
     gen.plan(SCENE)
     user = server.requests[1]["messages"][1]["content"]
+    gen.add_example(GOOD)
+    assert gen.examples == (
+        (
+            "NAVIGATE chair_03; UVC_ON; DISINFECT chair_03/back 12.5; "
+            "DISINFECT chair_03/seat 8; UVC_OFF; NAVIGATE table_01; PERCEIVE table_01; "
+            "UVC_ON; DISINFECT table_01/top 20; UVC_OFF",
+        )
+        * 2,
+    )
     assert "you proposed: NAVIGATE table_01; PERCEIVE table_01" in user
     assert "repaired to: NAVIGATE chair_03; UVC_ON" in user
     assert len(gen.examples) == 1
@@ -468,7 +477,9 @@ def test_feedback_of_the_loop_is_shown_by_rule_with_positions(stub):
     generator(server).propose(problem, fb, np.random.default_rng(0))
     user = server.requests[0]["messages"][1]["content"]
     assert "lamp_off_while_navigating x1" in user and "lamp_off_at_end x1" in user
-    assert "position 4:" in user
+    assert (
+        "  - lamp_off_while_navigating: position 4: NAVIGATE to 'table_01' with the lamp on" in user
+    )
     assert "over the time budget by 30 s" in user and "rack_02 (time budget)" in user
 
 

@@ -428,7 +428,8 @@ class _FormatRefused(Exception):
 
 # Violation lines quoted per prompt: enough to show the model where it went wrong, few enough to
 # keep a 125-target prompt compact (the per-rule counts carry the rest).
-_MAX_VIOLATION_NOTES = 8
+_MAX_VIOLATION_NOTES = 12
+_NOTES_PER_RULE = 2
 
 
 def prompt_scene(problem: PlanningProblem, instruction: str | None = None) -> PromptScene:
@@ -460,18 +461,23 @@ def prompt_feedback(feedback: Feedback) -> PromptFeedback | None:
     """The prompt's view of the GAT loop's :class:`planners.generators.base.Feedback`.
 
     None before the first AM evaluation (nothing to report yet). Violations are counted by rule
-    and the first few quoted with their positions; the temporal gradient (overrun in [s]) and the
+    and the first two of each rule quoted with their positions; the temporal gradient (overrun in [s]) and the
     dropped targets are passed on.
     """
     if feedback.iteration == 0 and not feedback.last_sequence and not feedback.last_violations:
         return None
     counts = Counter(v.rule for v in feedback.last_violations)
-    notes = tuple(
-        (f"position {v.position}: " if v.position is not None else "") + v.message
-        for v in feedback.last_violations[:_MAX_VIOLATION_NOTES]
-    )
-    if len(feedback.last_violations) > _MAX_VIOLATION_NOTES:
-        notes = (*notes, f"... and {len(feedback.last_violations) - _MAX_VIOLATION_NOTES} more")
+    # Quote a few of each rule rather than the first few overall: one forgotten-target rule can
+    # produce fifty identical lines that would hide a single lamp error.
+    quoted: list[str] = []
+    for rule in counts:
+        of_rule = [v for v in feedback.last_violations if v.rule == rule]
+        for v in of_rule[:_NOTES_PER_RULE]:
+            where = f"position {v.position}: " if v.position is not None else ""
+            quoted.append(f"{rule}: {where}{v.message}")
+        if len(of_rule) > _NOTES_PER_RULE:
+            quoted.append(f"{rule}: ... and {len(of_rule) - _NOTES_PER_RULE} more")
+    notes = tuple(quoted[:_MAX_VIOLATION_NOTES])
     over = feedback.gradients.get("temporal")
     return PromptFeedback(
         iteration=feedback.iteration,
@@ -678,7 +684,10 @@ class LLMGenerator:
         proposal = compact_sequence(last.sequence) if last is not None else "(no proposal)"
         if last is not None and self._example_of is last and self._examples:
             self._examples.pop()  # a second repair of the same proposal replaces the first
-        self._examples.append((proposal, compact_sequence(repaired)))
+        example = (proposal, compact_sequence(repaired))
+        if example in self._examples:
+            self._examples.remove(example)  # shown once, as the most recent
+        self._examples.append(example)
         self._example_of = last
 
     # ----------------------------------------------------------------- internals
