@@ -1,0 +1,222 @@
+"""The scene → planning-problem adapter: what the planner is told about a sampled scene.
+
+:func:`problem_from_scene` turns ``gat_sim.scene.sample_scene(seed)`` into a
+:class:`planners.problem.PlanningProblem` on plain data:
+
+- **Targets**: the objects of the *prior map* (what the planner knows), every semantic surface of
+  each, unless an instruction narrows them (``planners.interaction.ground_instruction``, with the
+  room's doors and windows as landmarks for "near"; an instruction's time limit becomes T_max). Objects are "known" (no PERCEIVE needed) unless
+  ``prior="none"`` (the paper's no-prior scenario: every object must be perceived first).
+- **Approach poses**: ``gat_sim.navigation.object_approach_pose`` on the occupancy grid of the
+  prior map, with the executor's stand-off, reach and grid resolution
+  (``gat_sim.executor.ExecutorConfig``) and the robot's start as the preferred side. The executor
+  recomputes the pose from wherever the robot is when it gets there, so its pose can differ from
+  the planner's by the choice of side.
+- **G**: ``gat_sim.navigation.distance_matrix`` between the start and the approach poses
+  (geodesic: lengths of the smoothed A* paths the executor drives).
+- **Dwell**: the dose model's analytic dwell (``gat_sim.dwell``) for Φ_target of the pathogen
+  preset (``gat_sim.pathogens``), over the sweep planner's stand-offs and viewpoint grids, the
+  candidate it would rank first (:func:`surface_dwell_s`); the dwell of a surface is the total
+  over its viewpoints, with the sweep's dwell margin. The executor plans the sweep exactly (IK,
+  collisions) and may fall back on a lower-ranked candidate; its ``SweepPlan.planned_time_s`` is
+  then the exact time, which this plain-data adapter does not compute (it needs the MuJoCo
+  model).
+- **Arm time**: the sweep planner's move estimate (``SweepConfig.move_estimate_s``) per move:
+  one to each viewpoint and one back to the stowed pose.
+- **Speed**: half the base's speed limit (``gat_sim.robot.LIMITS.base_speed_mps``): the
+  trajectories are jerk-limited and stop at every target, so the mean speed over a leg of a few
+  metres is well below the peak (an assumption, not a measurement).
+- **Usage history**: the scene's daily counts per object.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+
+from gat_sim.errors import InvalidArgumentError, UnreachableError
+from gat_sim.scene import Scene, sample_scene
+from gat_sim.surfaces import SemanticSurface
+from planners.interaction import GroundingObject, ground_instruction
+from planners.problem import PlanningProblem, SurfaceTask, TargetObject
+
+if TYPE_CHECKING:
+    from gat_sim.executor import Executor
+
+__all__ = ["problem_from_scene", "surface_dwell_s"]
+
+log = logging.getLogger(__name__)
+
+#: Mean travel speed as a fraction of the base's speed limit (see the module docstring).
+MEAN_SPEED_FRACTION = 0.5
+
+
+def surface_dwell_s(surface: SemanticSurface, target_mj_per_cm2: float) -> tuple[float, int]:
+    """(Total dwell [s], number of viewpoints) of a surface, as the sweep planner ranks them.
+
+    Over the sweep planner's stand-offs and 1×1..max_grid² viewpoint grids
+    (``gat_sim.sweep.SweepConfig``), the candidate with the least ``n · dwell · (1 + margin) +
+    n · move_estimate`` (its ranking rule, without its IK and collision checks, which need the
+    MuJoCo model); the dwell is the executed one (analytic dwell times the dwell margin).
+    """
+    from gat_sim.dwell import analytic_dwell, viewpoints_over_surface
+    from gat_sim.sweep import SweepConfig
+
+    cfg = SweepConfig()
+    best = (math.inf, 1, math.inf)  # total dwell, viewpoints, rank
+    for standoff in cfg.standoffs_m:
+        for cu in range(1, cfg.max_grid + 1):
+            for cv in range(1, cfg.max_grid + 1):
+                vps = viewpoints_over_surface(surface, standoff, cu, cv)
+                total = analytic_dwell(surface, target_mj_per_cm2, viewpoints=vps).total_s
+                total *= 1.0 + cfg.dwell_margin
+                rank = total + cu * cv * cfg.move_estimate_s
+                if rank < best[2]:
+                    best = (total, cu * cv, rank)
+    return best[0], best[1]
+
+
+def problem_from_scene(
+    seed: int | Scene,
+    *,
+    instruction: str | None = None,
+    prior: Literal["instance", "none"] = "instance",
+    pathogen: str | None = None,
+    time_budget_s: float | None = None,
+    executor: Executor | None = None,
+) -> PlanningProblem:
+    """The planning problem of a sampled scene (see the module docstring).
+
+    Args:
+        seed: Scene seed (``sample_scene(seed)`` with its defaults, as ``gat-sim scene --seed``),
+            or a scene.
+        instruction: Text narrowing the targets ("disinfect the chair backs near the window");
+            None: every surface of every object.
+        prior: ``"instance"``: the prior map's objects are known; ``"none"``: each must be
+            perceived before it is disinfected.
+        pathogen: Pathogen preset name for Φ_target (default preset when None).
+        time_budget_s: T_max [s]; overrides a time limit in the instruction.
+        executor: An executor on this scene (``gat_sim.executor.Executor``). When given, the
+            approach poses, G (from the robot's current pose) and the times come from it: each
+            surface's dwell and arm time are those of the exact sweep it will execute
+            (``Executor.planned_sweep``: the lamp-on time, and the rest of ``planned_time_s``),
+            with its own dose target (``pathogen`` is then ignored). Exact, and slower (an
+            IK-checked sweep plan per surface, which the executor caches for execution).
+
+    Raises:
+        UnknownNameError, GroundingError: the instruction names things the scene lacks.
+        UnreachableError: an object has no free approach pose or cannot be reached.
+    """
+    from gat_sim.executor import ExecutorConfig
+    from gat_sim.navigation import (
+        OccupancyGrid,
+        distance_matrix,
+        object_approach_pose,
+        obstacles_from_footprints,
+    )
+    from gat_sim.pathogens import DEFAULT_PRESET, target_dose
+    from gat_sim.robot import LIMITS
+    from gat_sim.sweep import SweepConfig
+
+    if prior not in ("instance", "none"):
+        raise InvalidArgumentError(f"prior must be 'instance' or 'none', got {prior!r}")
+    if executor is not None and not isinstance(seed, Scene):
+        scene = executor.scene
+    else:
+        scene = seed if isinstance(seed, Scene) else sample_scene(seed)
+    objects = scene.prior.objects
+    grounding = [
+        GroundingObject(
+            o.id,
+            o.category.value,
+            tuple(s.id.split("/", 1)[1] for s in o.surfaces()),
+            (float(o.pose.x), float(o.pose.y)),
+        )
+        for o in objects
+    ]
+    landmarks: dict[str, list[tuple[float, float]]] = {}
+    for op in scene.room.openings:
+        r = op.rect
+        landmarks.setdefault(op.kind, []).append((0.5 * (r.xmin + r.xmax), 0.5 * (r.ymin + r.ymax)))
+    spec = ground_instruction(instruction, grounding, landmarks=landmarks)
+    wanted = set(spec.surface_ids)
+    budget = time_budget_s if time_budget_s is not None else spec.time_budget_s
+    if executor is not None:
+        if executor.scene is not scene:
+            raise InvalidArgumentError("the executor runs another scene than the one given")
+        q = executor.robot_q()
+        start_pose = (float(q[0]), float(q[1]), float(q[2]))
+    else:
+        start = scene.robot_start
+        start_pose = (float(start.x), float(start.y), float(start.yaw))
+        cfg = ExecutorConfig()
+        b = scene.room.bounds
+        grid = OccupancyGrid.from_footprints(
+            obstacles_from_footprints(scene.footprints(objects=objects)),
+            (b.xmin, b.ymin, b.xmax, b.ymax),
+            LIMITS.footprint_radius_m,
+            cfg.grid_resolution_m,
+        )
+        phi = target_dose(pathogen or DEFAULT_PRESET)
+        move_s = SweepConfig().move_estimate_s
+    targets: list[TargetObject] = []
+    for o in objects:
+        surfaces = [s for s in o.surfaces() if s.id in wanted]
+        if not surfaces:
+            continue
+        tasks = []
+        if executor is not None:
+            pose = executor.approach_pose_of(o.id)
+            for s in surfaces:
+                plan = executor.planned_sweep(s.id)
+                lamp_on = plan.irradiation_time_s
+                tasks.append(SurfaceTask(s.id, lamp_on, max(0.0, plan.planned_time_s - lamp_on)))
+        else:
+            pose = object_approach_pose(
+                grid,
+                list(o.surfaces()),
+                cfg.approach_standoff_m,
+                reach_m=cfg.approach_reach_m,
+                prefer_xy=start_pose[:2],
+            )
+            for s in surfaces:
+                dwell, n_vp = surface_dwell_s(s, phi)
+                if not math.isfinite(dwell):
+                    raise UnreachableError(f"{s.id}: the lamp cannot light it from any viewpoint")
+                tasks.append(SurfaceTask(s.id, dwell, (n_vp + 1) * move_s))
+        targets.append(
+            TargetObject(
+                o.id,
+                pose,
+                tuple(tasks),
+                known=(prior == "instance"),
+                usage_history=tuple(o.usage.counts),
+            )
+        )
+    ids = [t.object_id for t in targets]
+    if executor is not None:
+        _, dist = executor.distance_matrix(ids)
+    else:
+        poses: Sequence[Sequence[float]] = [start_pose, *[t.approach_pose for t in targets]]
+        dist = distance_matrix(grid, poses, names=["start", *ids])
+    if not np.all(np.isfinite(dist)):
+        bad = sorted({ids[j - 1] for j in np.argwhere(~np.isfinite(dist))[:, 1] if j})
+        raise UnreachableError(f"no path to the approach poses of {bad}")
+    log.info(
+        "problem of scene %d: %d targets, %d surfaces",
+        scene.seed,
+        len(targets),
+        sum(len(t.surfaces) for t in targets),
+    )
+    return PlanningProblem(
+        targets=tuple(targets),
+        distance_m=dist,
+        start_pose=start_pose,
+        base_speed_m_per_s=MEAN_SPEED_FRACTION * LIMITS.base_speed_mps,
+        time_budget_s=budget,
+        closed=False,
+    )
