@@ -8,7 +8,6 @@ bounded by the generator's own limits. Nothing here reaches beyond loopback.
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 import json
 import sys
@@ -410,12 +409,6 @@ def test_bad_configuration_is_refused_with_the_valid_values(env, overrides, mess
 
 
 # --------------------------------------------------------------------------- the GAT protocol
-# These need the gat helper's planners.problem/logic/generators.base/gat; until that branch is on
-# main they are skipped (the skip goes once it is merged).
-needs_gat = pytest.mark.skipif(
-    importlib.util.find_spec("planners.generators.base") is None,
-    reason="planners.generators.base (gat branch) not merged yet",
-)
 
 
 def problem_of_scene():
@@ -434,7 +427,6 @@ def problem_of_scene():
     return PlanningProblem.euclidean(targets)
 
 
-@needs_gat
 def test_the_generator_implements_the_gat_protocol_on_a_planning_problem(stub):
     from planners.generators.base import Feedback, Generator
     from planners.logic import verify
@@ -455,7 +447,6 @@ def test_the_generator_implements_the_gat_protocol_on_a_planning_problem(stub):
     assert "L_c = 9.90 m" in user and "S_c" in user and "Feedback" not in user
 
 
-@needs_gat
 def test_feedback_of_the_loop_is_shown_by_rule_with_positions(stub):
     from planners.generators.base import Feedback
     from planners.logic import verify
@@ -483,7 +474,6 @@ def test_feedback_of_the_loop_is_shown_by_rule_with_positions(stub):
     assert "over the time budget by 30 s" in user and "rack_02 (time budget)" in user
 
 
-@needs_gat
 def test_learn_keeps_the_repair_in_context_and_reports_no_loss(stub):
     from planners.generators.base import Feedback
 
@@ -509,7 +499,6 @@ def test_learn_keeps_the_repair_in_context_and_reports_no_loss(stub):
     )
 
 
-@needs_gat
 def test_the_prompt_rules_are_the_logic_levels_rules():
     from planners.logic import RuleName
 
@@ -532,7 +521,6 @@ class ExactSolver:
         return min(([0, *t] for t in tails), key=lambda o: self._length(dist, o, closed))
 
 
-@needs_gat
 def test_the_gat_loop_runs_on_the_llm_generator_and_reaches_zero_logic_violations(stub):
     from planners.gat import GATConfig, run_gat
 
