@@ -136,6 +136,21 @@ class StubServer:
         self.httpd.server_close()
 
 
+@pytest.fixture(autouse=True)
+def _no_proxies(monkeypatch):
+    """Loopback only: a proxy set in the environment must not carry the stub's traffic elsewhere."""
+    for name in (
+        "HTTP_PROXY",
+        "HTTPS_PROXY",
+        "ALL_PROXY",
+        "http_proxy",
+        "https_proxy",
+        "all_proxy",
+    ):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
+
+
 @pytest.fixture
 def stub() -> Iterator[Callable[[list[Step]], StubServer]]:
     servers: list[StubServer] = []
