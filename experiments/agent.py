@@ -153,7 +153,7 @@ def execute_plan(
     done = False
     with tqdm(total=len(sequence), desc="executing", unit="subtask", disable=not progress) as bar:
         for k, subtask in enumerate(sequence):
-            _, _, terminated, truncated, info = env.step(env.encode(subtask))
+            _, _, terminated, truncated, info = env.step(env.unwrapped.encode(subtask))
             bar.set_postfix_str(f"{subtask.op.value} {subtask.target or ''}".strip(), refresh=False)
             bar.update(1)
             if on_step is not None:
@@ -162,7 +162,7 @@ def execute_plan(
                 done = True
                 break
     if not done:
-        _, _, _, _, info = env.step(env.encode(None))
+        _, _, _, _, info = env.step(env.unwrapped.encode(None))
     return info
 
 

@@ -20,6 +20,8 @@ __all__ = ["main"]
 
 # name -> one-line help. Order is the order shown by --help.
 COMMANDS: dict[str, str] = {
+    "demo": "plan a disinfection with GAT, execute it in Disinfection-v0, record it (main job)",
+    "rollout": "execute and record a given plan (PLAN.json) on a sampled scene",
     "scene": "sample a scene and write its JSON description and compiled MJCF",
     "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
@@ -52,12 +54,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     module.add_arguments(command_parser)
     command_index = argv.index(known.command)
     args = command_parser.parse_args(argv[command_index + 1 :])
-    # Third-party libraries log at WARNING and above; the project's own packages at INFO.
+    # Everything logs at WARNING and above, the experiments (the commands' own progress) at INFO;
+    # -v shows the library's INFO and DEBUG lines too (FSM transitions, violations as they happen).
+    verbose = args.verbose or known.verbose
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     for package in ("gat_sim", "planners", "envs", "experiments"):
-        logging.getLogger(package).setLevel(
-            logging.DEBUG if (args.verbose or known.verbose) else logging.INFO
-        )
+        level = logging.INFO if package == "experiments" else logging.WARNING
+        logging.getLogger(package).setLevel(logging.DEBUG if verbose else level)
     try:
         return int(module.run(args))
     except GatSimError as err:

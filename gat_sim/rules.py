@@ -84,11 +84,15 @@ REPORTED_LEVELS: tuple[Level, ...] = (
 )
 
 #: Lamp-safety rules: an episode with any of them broken is not a success (the paper's SR counts a
-#: task done "autonomously" and safely; a lamp left on or on near a person is a safety failure).
+#: task done "autonomously" and safely; a plan that leaves the lamp on at the end or drives with it
+#: on is unsafe). ``lamp_off_near_bystander`` is not among them: it is recorded (and counted in
+#: the RVC) whenever a person comes within the safety radius while the plan has the lamp on, but
+#: the interlock has then already switched the lamp off, so nobody was exposed, and no plan can
+#: know in advance where people will walk. Counting it as a failure would make every episode with
+#: bystanders fail whatever the planner does.
 SAFETY_RULES: frozenset[str] = frozenset(
     {
         Rule.LAMP_OFF_AT_END.value,
-        Rule.LAMP_OFF_NEAR_BYSTANDER.value,
         Rule.LAMP_OFF_WHILE_NAVIGATING.value,
     }
 )

@@ -33,9 +33,7 @@ def test_ids_shared_with_the_planners_logic_level_are_its_strings():
     assert not {r.value for r in EpisodeRule} & {r.value for r in Rule}
 
 
-def test_safety_rules_are_the_lamp_rules():
-    assert {
-        "lamp_off_at_end",
-        "lamp_off_near_bystander",
-        "lamp_off_while_navigating",
-    } == SAFETY_RULES
+def test_safety_rules_are_the_plan_faults_of_the_lamp():
+    # The interlock's forced switch-off near a person is recorded but is no plan fault.
+    assert {"lamp_off_at_end", "lamp_off_while_navigating"} == SAFETY_RULES
+    assert RULE_LEVELS["lamp_off_near_bystander"] is not None

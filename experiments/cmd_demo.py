@@ -1,0 +1,37 @@
+"""``gat-sim demo``: the main job. Plan a disinfection with GAT and execute it, recorded.
+
+On the embedded default (a sampled training room, the with-prior scenario, GAT with the offline
+neural generator) it plans, executes in ``gat_sim/Disinfection-v0`` and writes
+``OUT/summary.json`` (success, task time, rule violations, per-surface dose, the plan, the GAT
+history) and ``OUT/rollout.rrd`` (watch it with ``gat-sim view OUT/rollout.rrd``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from experiments.rollout import RolloutOptions, add_rollout_arguments, run_rollout
+
+#: The demo's instruction: the kinds of target the paper's E2 instructions name (chairs and
+#: their parts, tables, training devices). Rack shelves are left out because the sweep planner
+#: finds no collision-free lamp pose for most lower shelves (``gat-sim plan`` lists them).
+DEFAULT_INSTRUCTION = (
+    "disinfect the seats, backs and armrests of all chairs, the table tops, "
+    "and the handles and pedals of the training devices"
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, default=0, help="scene and planner seed")
+    parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
+    parser.add_argument(
+        "--instruction", type=str, default=DEFAULT_INSTRUCTION, help="what to disinfect"
+    )
+    add_rollout_arguments(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    options = RolloutOptions.from_args(args)
+    summary = run_rollout(options, plan_path=None)
+    return 0 if summary["success"] else 1

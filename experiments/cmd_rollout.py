@@ -1,0 +1,36 @@
+"""``gat-sim rollout --seed S --plan PLAN.json [--out DIR] [--record FILE.rrd]``: execute a plan.
+
+``PLAN.json`` is the subtask JSON list of a planner, or the whole output of ``gat-sim plan``. The
+requested surfaces are the plan file's ``requested`` list when it has one, else the known surfaces
+its DISINFECT subtasks name. Writes ``DIR/summary.json`` and the recording.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from experiments.rollout import RolloutOptions, add_rollout_arguments, run_rollout
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, required=True, help="scene seed")
+    parser.add_argument("--plan", type=Path, required=True, help="plan JSON file")
+    parser.add_argument("--out", type=Path, default=Path("out/rollout"), help="output folder")
+    parser.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        help="write the recording here (default OUT/rollout.rrd)",
+    )
+    add_rollout_arguments(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    args.instruction = None
+    options = RolloutOptions.from_args(args)
+    if args.record is not None:
+        options = dataclasses.replace(options, recording=args.record)
+    summary = run_rollout(options, plan_path=args.plan)
+    return 0 if summary["success"] else 1

@@ -1,0 +1,254 @@
+"""One recorded rollout on ``gat_sim/Disinfection-v0``: the engine of ``demo`` and ``rollout``.
+
+:func:`run_rollout` resets the environment on a scene seed, gets a plan (from GAT, or from a plan
+file), executes it subtask by subtask with a Rerun recorder attached to the executor, and writes
+``summary.json`` (and ``rollout.rrd`` unless recording is off) to the output folder. The summary
+is written even when the episode fails; a crash in the middle leaves the recording readable up to
+that point (the recorder streams to the file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from experiments.agent import episode_summary, execute_plan, plan_episode
+from gat_sim.errors import InvalidArgumentError, SequenceFormatError
+from gat_sim.executor import ExecutionMode
+from gat_sim.recording import RolloutRecorder
+from gat_sim.sensors import CameraConfig, Cameras, Lidar, LidarConfig
+from gat_sim.tasks import Op, Subtask, sequence_from_json
+
+__all__ = ["RolloutOptions", "add_rollout_arguments", "load_plan", "run_rollout"]
+
+log = logging.getLogger(__name__)
+
+#: Recorded camera and its image size [px] (a 16:9 frame of the 1920x1080 top camera).
+RECORDED_CAMERA = "top_camera"
+RECORDED_CAMERA_SIZE = (320, 180)
+
+
+@dataclass(frozen=True)
+class RolloutOptions:
+    """What one rollout runs.
+
+    Attributes:
+        seed: Scene seed (``gat-sim scene --seed``) and planner seed.
+        out: Output folder.
+        instruction: What to disinfect (grounded by the interaction level).
+        mode: ``kinematic`` or ``physics`` execution.
+        bystanders: People walking in the room.
+        record: Write ``rollout.rrd``.
+        image_period_s: Simulated seconds between recorded camera frames.
+        time_budget_min: The task's time budget [min].
+        k_max: GAT's K_max (None: the default).
+        progress: Show progress bars.
+        recording: Where to write the recording (default ``out/rollout.rrd``).
+    """
+
+    seed: int
+    out: Path
+    instruction: str | None
+    mode: str = "kinematic"
+    bystanders: int = 2
+    record: bool = True
+    image_period_s: float = 10.0
+    time_budget_min: float = 60.0
+    k_max: int | None = None
+    progress: bool = True
+    recording: Path | None = None
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> RolloutOptions:
+        return cls(
+            seed=args.seed,
+            out=args.out,
+            instruction=args.instruction,
+            mode=args.mode,
+            bystanders=args.bystanders,
+            record=not args.no_record,
+            image_period_s=args.image_period,
+            time_budget_min=args.time_budget,
+            k_max=args.k_max,
+            progress=not args.no_progress,
+        )
+
+
+def add_rollout_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments shared by ``demo`` and ``rollout``."""
+    parser.add_argument(
+        "--mode",
+        choices=[m.value for m in ExecutionMode],
+        default="kinematic",
+        help="kinematic (exact trajectories, fast) or physics (actuators, mj_step)",
+    )
+    parser.add_argument("--bystanders", type=int, default=2, help="people walking in the room")
+    parser.add_argument("--time-budget", type=float, default=60.0, help="time budget [min]")
+    parser.add_argument("--k-max", type=int, default=None, help="override GAT's K_max")
+    parser.add_argument(
+        "--image-period",
+        type=float,
+        default=10.0,
+        help="simulated seconds between recorded camera frames",
+    )
+    parser.add_argument("--no-record", action="store_true", help="do not write rollout.rrd")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def load_plan(path: Path) -> tuple[list[Subtask], dict[str, Any]]:
+    """A plan file: the subtask JSON list, or the whole output of ``gat-sim plan``.
+
+    Returns the sequence and the rest of the file (``{}`` for a bare list).
+    """
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as err:
+        raise InvalidArgumentError(f"cannot read plan {path}: {err}") from None
+    except json.JSONDecodeError as err:
+        raise SequenceFormatError(f"{path}: not valid JSON: {err}") from None
+    sequence = sequence_from_json(data)
+    return sequence, (dict(data) if isinstance(data, dict) else {})
+
+
+def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str, Any]:
+    """Reset, plan (GAT, or the plan file), execute with recording, write the summary."""
+    import envs  # noqa: F401  (registers the environments)
+    from planners.gat import GATConfig
+    from planners.generators.nn import NNGenerator
+
+    out = Path(options.out)
+    out.mkdir(parents=True, exist_ok=True)
+    env = gym.make(
+        "gat_sim/Disinfection-v0", mode=options.mode, track_all_surfaces=True, lidar=False
+    )
+    u = env.unwrapped
+    env.reset(
+        seed=options.seed,
+        options={
+            "scene_seed": options.seed,
+            "n_bystanders": options.bystanders,
+            "time_budget_min": options.time_budget_min,
+            "instruction": options.instruction or "",
+        },
+    )
+    extra: dict[str, Any] = {"seed": options.seed, "mode": options.mode}
+    history: list[dict[str, Any]] = []
+    if plan_path is None:
+        config = GATConfig(seed=options.seed)
+        if options.k_max is not None:
+            config = GATConfig(seed=options.seed, k_max=options.k_max)
+        planned = plan_episode(u, NNGenerator.pretrained(), config=config)
+        sequence = planned.sequence
+        history = [r.to_json() for r in planned.result.history]
+        extra.update(
+            instruction=planned.spec.instruction,
+            grounding_notes=list(planned.spec.notes),
+            requested=list(planned.spec.surface_ids),
+            unplanned=planned.unplanned,
+            dropped=[dataclasses.asdict(d) for d in planned.result.dropped],
+            path_length_m=planned.result.path_length_m,
+            planned_time_s=planned.result.time.total_s,
+            planning_wall_s=planned.planning_wall_s,
+            converged=planned.result.converged,
+        )
+        _say(
+            f"planned {len(sequence)} subtasks for {len(planned.spec.surface_ids)} surfaces of "
+            f"{len(planned.problem.targets)} objects in {planned.planning_wall_s:.1f} s "
+            f"({len(history)} GAT iterations, path {planned.result.path_length_m:.1f} m, "
+            f"planned {planned.result.time.total_s / 60:.1f} min)"
+            + (
+                f"; {len(planned.unplanned)} surface(s) have no feasible sweep"
+                if planned.unplanned
+                else ""
+            ),
+            options.progress,
+        )
+    else:
+        sequence, plan_file = load_plan(plan_path)
+        history = list(plan_file.get("history", []))
+        requested = plan_file.get("requested") or _disinfect_targets(sequence, u.knowledge)
+        u.set_requested(requested)
+        extra.update(plan_file=str(plan_path), requested=list(requested))
+    recorder = None
+    rrd = options.recording or out / "rollout.rrd"
+    if options.record:
+        recorder = _recorder(u, rrd, options)
+        recorder.log_gat_history(history)
+    try:
+        info = execute_plan(
+            env, sequence, progress=options.progress, on_step=_step_logger(recorder)
+        )
+    finally:
+        if recorder is not None:
+            recorder.close()
+    summary = episode_summary(info["metrics"], sequence, gat_history=history, extra=extra)
+    if recorder is not None:
+        summary["recording"] = str(rrd)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    _say(_human_summary(summary, out), True)
+    env.close()
+    return summary
+
+
+def _disinfect_targets(sequence: list[Subtask], knowledge: Any) -> list[str]:
+    known = set(knowledge.surface_ids())
+    return list(
+        dict.fromkeys(s.target for s in sequence if s.op is Op.DISINFECT and s.target in known)
+    )
+
+
+def _recorder(u: Any, path: Path, options: RolloutOptions) -> RolloutRecorder:
+    ex = u.executor
+    recorder = RolloutRecorder(ex.model, path, image_period_s=options.image_period_s)
+    lidar = Lidar.from_names(
+        ex.model, config=LidarConfig(), rng=np.random.default_rng(options.seed)
+    )
+    cameras = Cameras(ex.model, {RECORDED_CAMERA: CameraConfig(*RECORDED_CAMERA_SIZE)})
+    recorder.attach(ex, lidar=lidar, cameras=cameras)
+    return recorder
+
+
+def _step_logger(recorder: RolloutRecorder | None) -> Any:
+    if recorder is None:
+        return None
+
+    def on_step(k: int, subtask: Subtask, info: dict[str, Any]) -> None:
+        t = float(info["execution_time_s"])
+        for v in info["violations"]:
+            recorder.log_violation(t, v["rule"], v["level"], v.get("message", ""))
+        for e in info["events"]:
+            recorder.log_event(t, json.dumps(e), level="WARN")
+
+    return on_step
+
+
+def _human_summary(summary: dict[str, Any], out: Path) -> str:
+    requested = [s for s in summary["surfaces"] if s["requested"]]
+    done = sum(s["disinfected"] for s in requested)
+    lines = [
+        f"success: {summary['success']}",
+        f"task time: {summary['task_time_min']:.1f} min (simulated execution + planning)",
+        f"surfaces disinfected: {done}/{len(requested)} requested",
+        f"rule violations: {summary['rule_violation_count']}",
+    ]
+    for v in summary["violations"][:10]:
+        lines.append(f"  - step {v['step']}: {v['rule']} ({v['level']})")
+    lines.append(
+        f"wrote {out / 'summary.json'}"
+        + (f" and {summary['recording']}" if "recording" in summary else "")
+    )
+    return "\n".join(lines)
+
+
+def _say(text: str, enabled: bool) -> None:
+    if enabled:
+        print(text, file=sys.stdout, flush=True)
