@@ -240,8 +240,14 @@ def _human_summary(summary: dict[str, Any], out: Path) -> str:
         f"surfaces disinfected: {done}/{len(requested)} requested",
         f"rule violations: {summary['rule_violation_count']}",
     ]
-    for v in summary["violations"][:10]:
-        lines.append(f"  - step {v['step']}: {v['rule']} ({v['level']})")
+    by_rule: dict[tuple[str, str], list[int]] = {}
+    for v in summary["violations"]:
+        by_rule.setdefault((v["rule"], v["level"]), []).append(v["step"])
+    for (rule, level), steps in sorted(by_rule.items()):
+        lines.append(f"  - {rule} ({level}): {len(steps)}x, at steps {sorted(set(steps))}")
+    missing = [s["id"] for s in requested if not s["disinfected"]]
+    if missing:
+        lines.append(f"not disinfected: {', '.join(missing)}")
     lines.append(
         f"wrote {out / 'summary.json'}"
         + (f" and {summary['recording']}" if "recording" in summary else "")

@@ -42,6 +42,8 @@ _COLLISION_GROUP = 3
 _SURFACE_THICKNESS_M = 0.004  # drawn 4 mm thick, lifted 3 mm off the part so it is not z-fighting
 _SURFACE_LIFT_M = 0.003
 _PLANE_HALF_EXTENT_M = 10.0  # an infinite MuJoCo plane (size 0) is drawn 20 m x 20 m
+_POSE_EPS = 1e-6  # [m] and quaternion units: a body that moved less is not logged again
+_JPEG_QUALITY = 80  # camera frames are stored JPEG-compressed (about 10x smaller than raw RGB)
 _ENTITY_CHARS = re.compile(r"[^A-Za-z0-9_\-.]")
 
 
@@ -104,6 +106,8 @@ class RolloutRecorder:
             ],
             dtype=int,
         )
+        # Poses last logged (NaN: never), so that bodies at rest are not logged again.
+        self._last_pose = np.full((len(self._moving_bodies), 7), np.nan)
         self._surfaces: list[SemanticSurface] = []
         self._log_static_geometry()
 
@@ -224,8 +228,11 @@ class RolloutRecorder:
             return False
         self._last_state_s = t
         self._set_time(t)
-        for body in self._moving_bodies:
+        pose = np.concatenate([data.xpos[self._moving_bodies], data.xquat[self._moving_bodies]], 1)
+        changed = np.any(np.abs(pose - self._last_pose) > _POSE_EPS, axis=1)
+        for body in self._moving_bodies[changed]:
             self._log_body_pose(int(body), data)
+        self._last_pose[changed] = pose[changed]
         return True
 
     def log_lidar(self, t_s: float, points_world: np.ndarray) -> None:
@@ -245,7 +252,8 @@ class RolloutRecorder:
         if depth:
             self.rec.log(path, rr.DepthImage(np.asarray(image, dtype=np.float32), meter=1.0))
         else:
-            self.rec.log(path, rr.Image(np.asarray(image, dtype=np.uint8)))
+            frame = rr.Image(np.asarray(image, dtype=np.uint8)).compress(jpeg_quality=_JPEG_QUALITY)
+            self.rec.log(path, frame)
         return True
 
     def set_surfaces(self, surfaces: Sequence[SemanticSurface]) -> None:
@@ -324,23 +332,28 @@ class RolloutRecorder:
         *,
         lidar: Lidar | None = None,
         cameras: Cameras | None = None,
-        dose_period_s: float = 0.5,
+        dose_period_s: float = 1.0,
+        lidar_period_s: float = 10.0,
     ) -> None:
         """Record an executor's rollout as it runs (registers an observer on it).
 
         After every control step the observer logs, each at its own rate on simulated time: the
         bodies' poses (``state_period_s``), the lamp and FSM state and the current subtask (when
         they change), the dose fraction of every tracked surface (``dose_period_s``), a LiDAR scan
-        in the world frame (at the LiDAR's own rate, if ``lidar`` is given) and one frame of every
-        camera of ``cameras`` (``image_period_s``).
+        in the world frame (every ``lidar_period_s``, if ``lidar`` is given) and one frame of every
+        camera of ``cameras`` (``image_period_s``). The dose map is logged only when it changed.
         """
-        if dose_period_s <= 0:
-            raise InvalidArgumentError(f"dose_period_s must be > 0 s, got {dose_period_s}")
+        if dose_period_s <= 0 or lidar_period_s <= 0:
+            raise InvalidArgumentError(
+                f"periods must be > 0 s, got dose {dose_period_s}, lidar {lidar_period_s}"
+            )
         surfaces = {s.id: s for s in executor.scene.surfaces()}
         tracked = [surfaces[sid] for sid in executor.patches.surface_ids if sid in surfaces]
         self.set_surfaces(tracked)
         status: list[tuple[bool, str, str | None]] = []
         last_dose = [-np.inf]
+        last_fractions: list[np.ndarray] = []
+        last_scan = [-np.inf]
 
         def observe(ex: Executor) -> None:
             data = ex.data
@@ -353,14 +366,17 @@ class RolloutRecorder:
                 self.log_robot_status(t, lamp_on=now[0], fsm_state=now[1], subtask=now[2])
             if t - last_dose[0] >= dose_period_s:
                 last_dose[0] = t
-                fractions = ex.dose.surface_dose_fraction()
-                self.log_dose(t, np.array([fractions[s.id] for s in tracked]))
-            if lidar is not None:
-                scan = lidar.maybe_scan(data)
-                if scan is not None:
-                    site = lidar.site_id
-                    rot = data.site_xmat[site].reshape(3, 3)
-                    self.log_lidar(t, data.site_xpos[site] + scan.points_m @ rot.T)
+                by_id = ex.dose.surface_dose_fraction()
+                fractions = np.array([by_id[s.id] for s in tracked])
+                if not last_fractions or not np.array_equal(fractions, last_fractions[0]):
+                    last_fractions[:] = [fractions]
+                    self.log_dose(t, fractions)
+            if lidar is not None and t - last_scan[0] >= lidar_period_s:
+                last_scan[0] = t
+                scan = lidar.scan(data)
+                site = lidar.site_id
+                rot = data.site_xmat[site].reshape(3, 3)
+                self.log_lidar(t, data.site_xpos[site] + scan.points_m @ rot.T)
             if cameras is not None:
                 for name in cameras.configs:
                     if t - self._last_image_s.get(name, -np.inf) >= self.image_period_s:
