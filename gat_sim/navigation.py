@@ -52,6 +52,7 @@ __all__ = [
     "RectFootprint",
     "approach_candidates",
     "approach_pose",
+    "collinear_prune",
     "distance_matrix",
     "object_approach_pose",
     "obstacles_from_footprints",
@@ -519,7 +520,7 @@ def smooth_path(grid: OccupancyGrid, waypoints: np.ndarray) -> np.ndarray:
     return np.asarray(out)
 
 
-def _collinear_prune(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
+def collinear_prune(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
     """Keep only the cells where the grid path changes direction (cheaper smoothing)."""
     if len(cells) <= 2:
         return cells
@@ -584,7 +585,7 @@ def plan_path(
     cells = _astar(grid, s_cell, g_cell)
     if not cells:  # Cannot happen when the labels agree; kept as a guard, not a loop.
         raise UnreachableError(f"goal {_goal_name(goal, goal_name)} is unreachable (A* exhausted)")
-    cells = _collinear_prune(cells)
+    cells = collinear_prune(cells)
     pts = np.asarray([grid.center_of(c) for c in cells])
     pts[0], pts[-1] = s_xy, g_xy
     if smooth:
@@ -653,7 +654,7 @@ def distance_matrix(
             chain = [int(flat[j])]
             while chain[-1] != flat[i]:
                 chain.append(int(pred[i, chain[-1]]))
-            path_cells = _collinear_prune([(c // ny, c % ny) for c in chain[::-1]])
+            path_cells = collinear_prune([(c // ny, c % ny) for c in chain[::-1]])
             pts = np.asarray([grid.center_of(c) for c in path_cells])
             pts[0], pts[-1] = xys[i], xys[j]
             out[i, j] = Path2D(smooth_path(grid, pts)).length_m

@@ -43,6 +43,7 @@ from gat_sim.footprints import Footprint, Rect
 from gat_sim.navigation import (
     OccupancyGrid,
     Path2D,
+    collinear_prune,
     distance_matrix,
     obstacles_from_footprints,
     smooth_path,
@@ -217,20 +218,6 @@ def _check_points(waypoints: np.ndarray) -> np.ndarray:
     return pts
 
 
-def _collinear_prune(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
-    """Keep the cells where a grid path changes direction (as the navigation module does)."""
-    if len(cells) <= 2:
-        return cells
-    out = [cells[0]]
-    for k in range(1, len(cells) - 1):
-        d0 = (cells[k][0] - cells[k - 1][0], cells[k][1] - cells[k - 1][1])
-        d1 = (cells[k + 1][0] - cells[k][0], cells[k + 1][1] - cells[k][1])
-        if d0 != d1:
-            out.append(cells[k])
-    out.append(cells[-1])
-    return out
-
-
 @dataclass(frozen=True, eq=False)
 class GeodesicPaths:
     """The driven paths between every pair of waypoints and their lengths.
@@ -290,7 +277,7 @@ def geodesic_paths(grid: OccupancyGrid, waypoints: np.ndarray) -> GeodesicPaths:
             chain = [int(flat[j])]
             while chain[-1] != flat[i]:
                 chain.append(int(pred[i, chain[-1]]))
-            path_cells = _collinear_prune([(c // ny, c % ny) for c in chain[::-1]])
+            path_cells = collinear_prune([(c // ny, c % ny) for c in chain[::-1]])
             poly = np.asarray([grid.center_of(c) for c in path_cells])
             poly[0], poly[-1] = pts[i], pts[j]
             poly = smooth_path(grid, poly)
