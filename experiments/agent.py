@@ -20,7 +20,9 @@ import logging
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
+
+import gymnasium as gym
 
 from envs.disinfection import DisinfectionEnv
 from experiments.problems import MEAN_SPEED_FRACTION, ground_on_objects
@@ -137,23 +139,25 @@ def robot_pose(env: DisinfectionEnv) -> tuple[float, float, float]:
 
 
 def execute_plan(
-    env: DisinfectionEnv,
+    env: gym.Env[Any, Any],
     sequence: Sequence[Subtask],
     *,
     progress: bool = True,
     on_step: Callable[[int, Subtask, dict[str, Any]], None] | None = None,
 ) -> dict[str, Any]:
-    """Step the environment through a sequence, then END; returns the last ``info``.
+    """Step the environment (``gat_sim/Disinfection-v0``, wrapped or not) through a sequence,
+    then END; returns the last ``info``.
 
     Stops early when the episode terminates or is truncated (a failure, the time budget).
     """
     from tqdm import tqdm
 
+    codec = cast(DisinfectionEnv, env.unwrapped)
     info: dict[str, Any] = {}
     done = False
     with tqdm(total=len(sequence), desc="executing", unit="subtask", disable=not progress) as bar:
         for k, subtask in enumerate(sequence):
-            _, _, terminated, truncated, info = env.step(env.unwrapped.encode(subtask))
+            _, _, terminated, truncated, info = env.step(codec.encode(subtask))
             bar.set_postfix_str(f"{subtask.op.value} {subtask.target or ''}".strip(), refresh=False)
             bar.update(1)
             if on_step is not None:
@@ -162,7 +166,7 @@ def execute_plan(
                 done = True
                 break
     if not done:
-        _, _, _, _, info = env.step(env.unwrapped.encode(None))
+        _, _, _, _, info = env.step(codec.encode(None))
     return info
 
 

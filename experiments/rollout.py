@@ -16,11 +16,12 @@ import logging
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
 
+from envs.disinfection import DisinfectionEnv
 from experiments.agent import episode_summary, execute_plan, plan_episode
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
@@ -121,7 +122,6 @@ def load_plan(path: Path) -> tuple[list[Subtask], dict[str, Any]]:
 
 def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str, Any]:
     """Reset, plan (GAT, or the plan file), execute with recording, write the summary."""
-    import envs  # noqa: F401  (registers the environments)
     from planners.gat import GATConfig
     from planners.generators.nn import NNGenerator
 
@@ -130,7 +130,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     env = gym.make(
         "gat_sim/Disinfection-v0", mode=options.mode, track_all_surfaces=True, lidar=False
     )
-    u = env.unwrapped
+    u = cast(DisinfectionEnv, env.unwrapped)
     env.reset(
         seed=options.seed,
         options={
@@ -202,7 +202,11 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
 def _disinfect_targets(sequence: list[Subtask], knowledge: Any) -> list[str]:
     known = set(knowledge.surface_ids())
     return list(
-        dict.fromkeys(s.target for s in sequence if s.op is Op.DISINFECT and s.target in known)
+        dict.fromkeys(
+            s.target
+            for s in sequence
+            if s.op is Op.DISINFECT and s.target is not None and s.target in known
+        )
     )
 
 

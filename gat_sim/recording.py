@@ -143,7 +143,8 @@ class RolloutRecorder:
             self.rec.log(
                 path,
                 rr.Transform3D(
-                    translation=m.geom_pos[g], quaternion=quat_wxyz_to_xyzw(m.geom_quat[g])
+                    translation=m.geom_pos[g],
+                    quaternion=rr.Quaternion(xyzw=quat_wxyz_to_xyzw(m.geom_quat[g])),
                 ),
                 static=True,
             )
@@ -161,7 +162,7 @@ class RolloutRecorder:
         size = m.geom_size[g]
         color = [self._geom_color(g)]
         kind = m.geom_type[g]
-        solid = "solid"
+        solid = rr.components.FillMode.Solid
         if kind == mujoco.mjtGeom.mjGEOM_BOX:
             return rr.Boxes3D(half_sizes=[size], colors=color, fill_mode=solid)
         if kind == mujoco.mjtGeom.mjGEOM_PLANE:
@@ -212,7 +213,8 @@ class RolloutRecorder:
         self.rec.log(
             self._body_paths[body],
             rr.Transform3D(
-                translation=data.xpos[body], quaternion=quat_wxyz_to_xyzw(data.xquat[body])
+                translation=data.xpos[body],
+                quaternion=rr.Quaternion(xyzw=quat_wxyz_to_xyzw(data.xquat[body])),
             ),
             static=static,
         )
@@ -288,7 +290,7 @@ class RolloutRecorder:
                     f"{s.id} {100 * min(f, 9.99):.0f}%"
                     for s, f in zip(self._surfaces, fraction, strict=True)
                 ],
-                fill_mode="solid",
+                fill_mode=rr.components.FillMode.Solid,
                 show_labels=False,
             ),
         )

@@ -163,7 +163,7 @@ class Subtask:
                 op=op,
                 target=data.get("target"),
                 dwell_s=data.get("dwell_s"),
-                pose=None if pose is None else tuple(pose),  # type: ignore[arg-type]
+                pose=None if pose is None else tuple(pose),
             )
         except SequenceFormatError as err:
             raise SequenceFormatError(f"{where}{err}") from None
