@@ -280,29 +280,31 @@ def _plot_convergence(
     fig, axes = plt.subplots(2, len(sizes), figsize=(5.5 * len(sizes), 7), squeeze=False)
     for col, n in enumerate(sizes):
         ax, ax_loss = axes[0, col], axes[1, col]
+        first = min((x["seed"] for x in by.get((n, "gat"), [])), default=None)
         for r in sorted(by.get((n, "gat"), []), key=lambda r: r["seed"]):
             k = [h["k"] for h in r["history"]]
+            # K = 0 is S_0, the random permutation both methods start from (Algorithm 1, line 4).
             ax.plot(
-                k,
-                [h["L_am"] for h in r["history"]],
+                [0, *k],
+                [r["L_0"]] + [h["L_am"] for h in r["history"]],
                 color="tab:blue",
                 alpha=0.8,
-                label="GAT: AM" if r["seed"] == min(x["seed"] for x in by[(n, "gat")]) else None,
+                label="GAT: AM" if r["seed"] == first else None,
             )
             ax.plot(
                 k,
                 [h["L_nn"] for h in r["history"]],
                 color="tab:orange",
                 alpha=0.8,
-                label="GAT: NN" if r["seed"] == min(x["seed"] for x in by[(n, "gat")]) else None,
+                label="GAT: NN" if r["seed"] == first else None,
             )
             losses = [h["nn_loss"] for h in r["history"]]
             ax_loss.plot(
                 k, [np.nan if v is None else v for v in losses], color="tab:orange", alpha=0.8
             )
         for i, r in enumerate(sorted(by.get((n, "generator_only"), []), key=lambda r: r["seed"])):
-            calls = [h["call"] for h in r["history"]]
-            best = np.minimum.accumulate([h["L_nn"] for h in r["history"]])
+            calls = [0] + [h["call"] for h in r["history"]]
+            best = np.minimum.accumulate([r["L_0"]] + [h["L_nn"] for h in r["history"]])
             ax.plot(
                 calls,
                 best,
@@ -313,7 +315,8 @@ def _plot_convergence(
             )
         ax.set_title(f"{n} waypoints")
         ax.set_xlabel("iteration K")
-        ax.set_ylabel("path length [m]")
+        ax.set_ylabel("path length [m] (log scale)")
+        ax.set_yscale("log")
         ax.grid(alpha=0.3)
         ax.legend()
         ax_loss.set_xlabel("iteration K")
