@@ -16,6 +16,8 @@ Pose rules:
 - a set of viewpoints held one after the other, each for the same dwell (stop-and-go coverage of a
   large surface, e.g. from :func:`viewpoints_over_surface`): the patch irradiances of all
   viewpoints add, and the total time is the dwell times the number of viewpoints.
+- tilted viewpoints (:func:`viewpoints_over_surface` with ``tilt_rad``): the lamp looks at the
+  surface obliquely; nothing is approximated, the irradiance is the lamp model's at that pose.
 
 Everything here takes and returns plain data (a :class:`SemanticSurface`, numbers, arrays), so the
 planners can call it without MuJoCo.
@@ -84,21 +86,51 @@ def lamp_pose_along_normal(
 
 
 def viewpoints_over_surface(
-    surface: SemanticSurface, standoff_m: float, count_u: int, count_v: int
+    surface: SemanticSurface,
+    standoff_m: float,
+    count_u: int,
+    count_v: int,
+    *,
+    tilt_rad: float = 0.0,
+    tilt_toward: ArrayLike | None = None,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """A ``count_u × count_v`` grid of lamp viewpoints over the surface, at ``standoff_m`` [m]
-    along the normal, each aimed along ``-normal`` at the centre of its cell of the surface's
-    bounding rectangle."""
+    """A ``count_u × count_v`` grid of lamp viewpoints over the surface, each aimed at the centre
+    of its cell of the surface's bounding rectangle from ``standoff_m`` [m] away.
+
+    With ``tilt_rad = 0`` (default) the lamp sits on the normal through the cell centre and its
+    axis is ``-normal``. A tilted viewpoint (``tilt_rad`` in [0, π/2) [rad]) moves the lamp along
+    the direction ``d = cos(tilt)·normal + sin(tilt)·t``, ``t`` the unit in-plane direction
+    ``tilt_toward`` (projected onto the surface plane), and aims it back along ``-d`` at the same
+    cell centre: the lamp looks at the surface obliquely, e.g. into a rack shelf from its open
+    front, where a lamp pointing straight down does not fit under the shelf above. The dose of a
+    tilted viewpoint is not approximated here: :func:`analytic_dwell` evaluates the lamp model
+    (Lambert cosine at the patch, beam profile at the lamp, 1/r²) at the true pose, so its dwell
+    is longer (about ``1/cos(tilt)`` at the aimed patch).
+    """
     _check_standoff(standoff_m)
     if count_u < 1 or count_v < 1:
         raise InvalidArgumentError(f"viewpoint counts must be >= 1, got {count_u}x{count_v}")
+    if not (math.isfinite(tilt_rad) and 0.0 <= tilt_rad < math.pi / 2):
+        raise InvalidArgumentError(f"tilt_rad must be in [0, pi/2), got {tilt_rad}")
+    direction = surface.normal
+    if tilt_rad > 0.0:
+        if tilt_toward is None:
+            raise InvalidArgumentError("a tilted viewpoint needs tilt_toward (in-plane direction)")
+        t = np.asarray(tilt_toward, dtype=float).reshape(3)
+        t = t - (t @ surface.normal) * surface.normal
+        norm = float(np.linalg.norm(t))
+        if not (math.isfinite(norm) and norm > 1e-9):
+            raise InvalidArgumentError(
+                f"tilt_toward must have a component in the surface plane, got {tilt_toward!r}"
+            )
+        direction = math.cos(tilt_rad) * surface.normal + math.sin(tilt_rad) * (t / norm)
     su = ((np.arange(count_u) + 0.5) / count_u * 2 - 1) * surface.half_u
     sv = ((np.arange(count_v) + 0.5) / count_v * 2 - 1) * surface.half_v
     out = []
     for a in su:
         for b in sv:
             pos = surface.center + a * surface.u_axis + b * surface.v_axis
-            out.append((pos + standoff_m * surface.normal, -surface.normal))
+            out.append((pos + standoff_m * direction, -direction))
     return out
 
 

@@ -230,6 +230,12 @@ class LampIK:
         self._axis_pitch0 = math.atan2(axis[2], axis[0])
         self._ranges = idx.joint_range.copy()
 
+    @property
+    def base_origin_xy(self) -> np.ndarray:
+        """Where the base body's origin sits in the world at zero base joints [m], (x, y): add it
+        to the base slides' values to get the base's position."""
+        return self._base_origin_local[:2].copy()
+
     def sync_mocap(self, data: mujoco.MjData) -> None:
         """Copy the mocap poses (scene objects, bystanders) of a live ``data`` into the IK's own
         data, so collision checks see objects where they are now (e.g. after a move event)."""

@@ -11,8 +11,12 @@ Choosing the viewpoints. For each stand-off in :attr:`SweepConfig.standoffs_m` a
 ``nu × nv`` viewpoints (1 to :attr:`SweepConfig.max_grid` along each surface axis; the dose helper's
 :func:`~gat_sim.dwell.viewpoints_over_surface`, lamp axis along ``-normal`` at every viewpoint),
 the analytic dwell (:func:`~gat_sim.dwell.analytic_dwell`, the same lamp and patch model as the
-simulation) gives the per-viewpoint dwell so that *every* patch reaches Φ_target. Candidates are
-ranked by the estimated time ``n · dwell + n · move estimate`` and the first one whose viewpoints
+simulation) gives the per-viewpoint dwell so that *every* patch reaches Φ_target. The same grids
+are also tried with the lamp tilted by each of :attr:`SweepConfig.tilts_deg` away from the normal,
+leaning toward the robot's side of the surface (:func:`tilt_directions`): a lamp pointing
+straight down does not fit between rack shelves, a tilted one reaches in from the open front. The
+dwell of a tilted grid is the lamp model's at those poses (Lambert cosine and beam profile), so it
+is longer and such grids rank after the untilted ones of the same size. Candidates are ranked by the estimated time ``n · dwell + n · move estimate`` and the first one whose viewpoints
 all pass the IK (:class:`~gat_sim.ik.LampIK`: 1 cm, 2°, limits, no collision) and whose moves are
 collision free is planned exactly with ruckig; its duration is :attr:`SweepPlan.planned_time_s`,
 the number the planner's temporal level uses.
@@ -63,6 +67,7 @@ __all__ = [
     "plan_sweep",
     "robot_joint_limits",
     "robot_move",
+    "tilt_directions",
     "viewpoint_candidates",
 ]
 
@@ -149,7 +154,15 @@ class SweepConfig:
         dwell_margin: Relative extra dwell (see the module docstring).
         move_estimate_s: Time per move used only to rank candidates [s].
         collision_check_dt_s: Sampling period of the collision check of moves [s].
-        max_candidates: How many of the best-ranked candidates are tried before giving up.
+        max_candidates: How many of the best-ranked candidates of each tilt and tilt direction
+            are tried before giving up.
+        tilts_deg: Angles between the lamp axis and ``-normal`` tried [deg] (0: on the normal).
+            A tilted viewpoint (:func:`~gat_sim.dwell.viewpoints_over_surface`) leans the lamp
+            toward the robot's side of the surface, so the lamp house fits where a lamp pointing
+            straight down does not (rack shelves 0.3 m apart, under a table's overhang) and the
+            arm reaches less far; its dwell is the lamp model's at the real pose (longer). 55° keeps
+            the lamp house's lower edge above a shelf at the 0.15 m stand-off (the house is
+            0.12 m thick: 0.15·cos 55° − 0.06·sin 55° ≈ 0.037 m).
         lamp: Lamp model (default: the paper's lamp).
     """
 
@@ -162,6 +175,7 @@ class SweepConfig:
     move_estimate_s: float = 3.0
     collision_check_dt_s: float = 0.1
     max_candidates: int = 12
+    tilts_deg: tuple[float, ...] = (0.0, 35.0, 55.0)
     lamp: LampModel = field(default_factory=LampModel)
 
     def __post_init__(self) -> None:
@@ -173,6 +187,10 @@ class SweepConfig:
             raise InvalidArgumentError(f"dwell_margin must be in [0, 1), got {self.dwell_margin}")
         if not (0 < self.area_fraction <= 1):
             raise InvalidArgumentError(f"area_fraction must be in (0, 1], got {self.area_fraction}")
+        if not self.tilts_deg or not all(
+            math.isfinite(t) and 0.0 <= t <= 75.0 for t in self.tilts_deg
+        ):
+            raise InvalidArgumentError(f"tilts_deg must be in [0, 75], got {self.tilts_deg}")
 
     @property
     def target(self) -> float:
@@ -212,6 +230,8 @@ class SweepPlan:
         analytic_dwell_s: Per-viewpoint dwell of the dose model, before the margin [s].
         effective_irradiance_mw_per_cm2: E_eff of the limiting patch summed over viewpoints.
         target_mj_per_cm2: Φ_target [mJ/cm²].
+        tilt_deg: Angle between the lamp axis and the surface's ``-normal`` [deg] (0: on the
+            normal; see :attr:`SweepConfig.tilts_deg`).
     """
 
     surface_id: str
@@ -223,6 +243,7 @@ class SweepPlan:
     analytic_dwell_s: float
     effective_irradiance_mw_per_cm2: float
     target_mj_per_cm2: float
+    tilt_deg: float = 0.0
 
     @property
     def planned_time_s(self) -> float:
@@ -305,17 +326,32 @@ def safe_move(
     return None
 
 
-def viewpoint_candidates(surface: SemanticSurface, config: SweepConfig) -> list[tuple]:
-    """The ranked candidates of a surface, best first: (estimated time [s], stand-off [m],
-    (nu, nv), viewpoints, :class:`~gat_sim.dwell.DwellResult`), the best
+def viewpoint_candidates(
+    surface: SemanticSurface,
+    config: SweepConfig,
+    *,
+    tilt_deg: float = 0.0,
+    tilt_toward: ArrayLike | None = None,
+) -> list[tuple]:
+    """The ranked candidates of a surface for one tilt, best first: (estimated time [s],
+    stand-off [m], (nu, nv), viewpoints, :class:`~gat_sim.dwell.DwellResult`), the best
     :attr:`SweepConfig.max_candidates` by ``n · dwell + (n + 1) · move_estimate_s``. They depend
-    only on the surface and the config, not on the robot."""
+    only on the surface, the config and the tilt (``tilt_deg`` [deg] toward the in-plane
+    direction ``tilt_toward``, see :func:`~gat_sim.dwell.viewpoints_over_surface`), not on the
+    robot."""
     cfg = config
     candidates = []
     for standoff in cfg.standoffs_m:
         for nu in range(1, cfg.max_grid + 1):
             for nv in range(1, cfg.max_grid + 1):
-                vps = viewpoints_over_surface(surface, standoff, nu, nv)
+                vps = viewpoints_over_surface(
+                    surface,
+                    standoff,
+                    nu,
+                    nv,
+                    tilt_rad=math.radians(tilt_deg),
+                    tilt_toward=tilt_toward if tilt_deg > 0 else None,
+                )
                 res = analytic_dwell(
                     surface,
                     cfg.target,
@@ -331,6 +367,29 @@ def viewpoint_candidates(surface: SemanticSurface, config: SweepConfig) -> list[
                 candidates.append((estimate, standoff, (nu, nv), vps, res))
     candidates.sort(key=lambda c: c[0])
     return candidates[: cfg.max_candidates]
+
+
+def tilt_directions(surface: SemanticSurface, base_xy: ArrayLike) -> list[np.ndarray]:
+    """In-plane directions (among ±u, ±v of the surface) a tilted lamp may lean toward, for a
+    robot whose base stands at ``base_xy`` [m]: those within ~70° of the horizontal direction from
+    the surface to the base (the lamp leans toward the robot, so the arm reaches in from its own
+    side), and, for a surface that is not horizontal, the one pointing most upward (the lamp
+    above, looking down at it)."""
+    axes = [surface.u_axis, -surface.u_axis, surface.v_axis, -surface.v_axis]
+    to_base = np.zeros(3)
+    to_base[:2] = np.asarray(base_xy, dtype=float)[:2] - surface.center[:2]
+    to_base -= (to_base @ surface.normal) * surface.normal
+    out: list[np.ndarray] = []
+    norm = float(np.linalg.norm(to_base))
+    if norm > 1e-6:
+        w = to_base / norm
+        ranked = sorted(axes, key=lambda t: -float(t @ w))
+        out = [t for t in ranked if float(t @ w) > 0.35]
+    if abs(surface.normal[2]) < 0.9:
+        up = max(axes, key=lambda t: float(t[2]))
+        if up[2] > 0.35 and not any(np.allclose(up, t) for t in out):
+            out.append(up)
+    return [np.asarray(t, dtype=float) for t in out]
 
 
 def plan_sweep(
@@ -373,15 +432,29 @@ def plan_sweep(
         tuple(np.round(surface.center, 6)),
         tuple(np.round(surface.normal, 6)),
     )
-    if candidate_cache is not None and surface_key in candidate_cache:
-        candidates = candidate_cache[surface_key]
-    else:
-        candidates = viewpoint_candidates(surface, cfg)
-        if candidate_cache is not None:
-            candidate_cache[surface_key] = candidates
     adr = ik.index.qpos_adr
     qpos = np.asarray(qpos, dtype=float)
     q_start = qpos[adr].copy()
+    base_xy = q_start[:2] + ik.base_origin_xy
+    candidates: list[tuple] = []
+    for tilt in cfg.tilts_deg:
+        directions: list[np.ndarray | None] = (
+            [None] if tilt == 0 else list(tilt_directions(surface, base_xy))
+        )
+        for direction in directions:
+            tag = None if direction is None else tuple(np.round(direction, 6))
+            key = (*surface_key, float(tilt), tag)
+            if candidate_cache is not None and key in candidate_cache:
+                found = candidate_cache[key]
+            else:
+                found = viewpoint_candidates(
+                    surface, cfg, tilt_deg=float(tilt), tilt_toward=direction
+                )
+                if candidate_cache is not None:
+                    candidate_cache[key] = found
+            candidates.extend(found)
+    # Stable: at equal estimates the smaller tilt (listed first) is tried first.
+    candidates.sort(key=lambda c: c[0])
     last_error = "no candidate viewpoints light the surface"
     failed: dict[tuple[float, ...], str] = {}
     for _, standoff, grid, vps, res in candidates:
@@ -413,10 +486,11 @@ def plan_sweep(
             continue
         trajectory, intervals = traj
         logger.debug(
-            "%s: standoff %.2f m, grid %s, dwell %.1f s, planned %.1f s",
+            "%s: standoff %.2f m, grid %s, tilt %.0f deg, dwell %.1f s, planned %.1f s",
             surface.id,
             standoff,
             grid,
+            math.degrees(math.acos(float(np.clip(-(vps[0][1] @ surface.normal), -1.0, 1.0)))),
             dwell,
             trajectory.duration_s,
         )
@@ -430,6 +504,7 @@ def plan_sweep(
             res.dwell_s,
             res.effective_irradiance_mw_per_cm2,
             target,
+            math.degrees(math.acos(float(np.clip(-(vps[0][1] @ surface.normal), -1.0, 1.0)))),
         )
     raise UnreachableError(f"no sweep of {surface.id} is feasible: {last_error}")
 

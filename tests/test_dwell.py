@@ -68,3 +68,20 @@ def test_bad_dwell_arguments_are_refused():
         analytic_dwell(TOP, 25.0, standoff_m=-0.1)
     with pytest.raises(InvalidArgumentError, match="target_mj_per_cm2"):
         analytic_dwell(TOP, 0.0, standoff_m=0.3)
+
+
+def test_a_tilted_viewpoint_aims_at_the_cell_obliquely_and_pays_lamberts_cosine():
+    tilt = math.radians(50.0)
+    ((pos, axis),) = viewpoints_over_surface(TINY, 0.1, 1, 1, tilt_rad=tilt, tilt_toward=[1, 0, 0])
+    np.testing.assert_allclose(pos, [0.1 * math.sin(tilt), 0.0, 1.0 + 0.1 * math.cos(tilt)])
+    np.testing.assert_allclose(axis, [-math.sin(tilt), 0.0, -math.cos(tilt)])
+    # On the axis (beam profile 1) at the reference distance, incidence 50°: E = 11.2·cos 50°.
+    plan = analytic_dwell(TINY, 25.0, viewpoints=[(pos, axis)])
+    assert plan.dwell_s == pytest.approx(25.0 / (11.2 * math.cos(tilt)), rel=1e-9)
+    # A direction out of the plane is projected onto it; one along the normal has no direction.
+    ((pos2, _),) = viewpoints_over_surface(TINY, 0.1, 1, 1, tilt_rad=tilt, tilt_toward=[1, 0, 5])
+    np.testing.assert_allclose(pos2, pos)
+    with pytest.raises(InvalidArgumentError, match="tilt_toward"):
+        viewpoints_over_surface(TINY, 0.1, 1, 1, tilt_rad=tilt, tilt_toward=[0, 0, 1])
+    with pytest.raises(InvalidArgumentError, match="tilt_rad"):
+        viewpoints_over_surface(TINY, 0.1, 1, 1, tilt_rad=math.pi / 2, tilt_toward=[1, 0, 0])

@@ -108,3 +108,57 @@ def test_a_surface_out_of_reach_is_reported_by_name(setup):
     )
     with pytest.raises(UnreachableError, match="lamp_00/shade"):
         plan_sweep(ik, q, ceiling, SweepConfig(max_candidates=3))
+
+
+@pytest.fixture(scope="module")
+def rack_scene():
+    # A room with one four-shelf rack (shelves 0.35 m apart, 0.33 m clear between them).
+    scene = sample_scene(0, n_objects=1, n_bystanders=0)
+    assert [o.id for o in scene.objects] == ["rack_00"]
+    return scene
+
+
+def test_a_lower_rack_shelf_is_unreachable_with_the_lamp_on_the_normal(rack_scene):
+    from gat_sim.executor import Executor, ExecutorConfig
+
+    ex = Executor(rack_scene, ExecutorConfig(sweep=SweepConfig(tilts_deg=(0.0,))))
+    with pytest.raises(UnreachableError, match="rack_00/shelf_0"):
+        ex.planned_sweep("rack_00/shelf_0")
+
+
+def test_a_lower_rack_shelf_is_swept_with_a_tilted_lamp_to_the_target_dose_everywhere(rack_scene):
+    from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig
+    from gat_sim.fsm import ExecState
+    from gat_sim.tasks import Op, Subtask
+
+    shelf = "rack_00/shelf_0"
+    ex = Executor(
+        rack_scene, ExecutorConfig(mode=ExecutionMode.KINEMATIC), surfaces_tracked=(shelf,)
+    )
+    plan = ex.planned_sweep(shelf)
+    surface = rack_scene.surface(shelf)
+    assert plan.tilt_deg > 10.0
+    for vp in plan.viewpoints:
+        angle = np.degrees(np.arccos(np.clip(-vp.lamp_axis @ surface.normal, -1, 1)))
+        assert angle == pytest.approx(plan.tilt_deg, abs=1e-6)
+        # The lamp is between this shelf and the one above.
+        assert surface.center[2] < vp.lamp_position[2] < surface.center[2] + 0.33
+    # The dwell is the lamp model's at the tilted poses: every patch gets Φ_target.
+    vps = [(vp.lamp_position, vp.lamp_axis) for vp in plan.viewpoints]
+    res = analytic_dwell(surface, plan.target_mj_per_cm2, viewpoints=vps)
+    assert plan.analytic_dwell_s == pytest.approx(res.dwell_s)
+    results = ex.run(
+        [
+            Subtask(Op.NAVIGATE, target="rack_00"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target=shelf),
+            Subtask(Op.UVC_OFF),
+        ]
+    )
+    assert [r.accepted for r in results] == [True] * 4
+    assert ex.fsm.state is ExecState.DONE and ex.fsm.violations == []
+    # The executor's dose integrator (with occlusion by the rack) agrees.
+    dose = ex.dose.dose_mj_per_cm2[ex.patches.mask(shelf)]
+    assert dose.min() >= ex.dose.config.target_mj_per_cm2
+    assert ex.dose.disinfected()[shelf]
+    assert results[2].sweep.tilt_deg == pytest.approx(plan.tilt_deg)
