@@ -15,7 +15,8 @@ Subtasks:
   updates the grid) and mark the object as perceived.
 * UVC_ON / UVC_OFF: switch the planned lamp state (instant).
 * DISINFECT: plan the sweep (:func:`~gat_sim.sweep.plan_sweep`) from where the robot stands; if
-  no sweep works from there, from the surface's own approach poses (reached by a short drive);
+  no sweep works from there, from the surface's own approach poses (reached by a short drive;
+  :meth:`Executor.planned_sweep`, the temporal level's estimate, includes that drive);
   none -> ``IK_FAILED`` (REPLANNING). Then follow it: moves with the lamp shuttered, dwells with
   the lamp on (if the plan has it on and the interlock allows), then back to where the sweep began
   with the arm folded. The FSM sees POSITIONING -> IRRADIATING per viewpoint (NEXT_VIEWPOINT
@@ -59,6 +60,7 @@ current target object fires ``OBJECT_MOVED``.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -798,11 +800,72 @@ class Executor:
 
     def planned_sweep(self, surface_id: str, *, total_dwell_s: float | None = None) -> SweepPlan:
         """The sweep of a surface from its object's approach pose, arm stowed: what the
-        planner's temporal level uses (``planned_time_s``). Raises UnreachableError."""
+        planner's temporal level uses (``planned_time_s``). Raises UnreachableError.
+
+        When no sweep works from the object's approach pose, a DISINFECT drives a short way to
+        another approach pose of the surface and sweeps from there (:meth:`_sweep_elsewhere`);
+        the plan returned is then that drive (lamp shuttered, arm stowed; its duration in
+        :attr:`~gat_sim.sweep.SweepPlan.reposition_s`) followed by the sweep from there, so
+        ``planned_time_s`` is what the DISINFECT takes. (Its yaw at the start may differ from
+        the approach pose's by whole turns; it is an estimate, the execution re-plans.)
+        """
         pose = self.approach_pose_of(surface_id.split("/", 1)[0])
         q = self.data.qpos.copy()
         q[self._qadr] = [*pose, *STOWED_ARM]
-        return self.plan_disinfection(surface_id, q, total_dwell_s=total_dwell_s)
+        try:
+            return self.plan_disinfection(surface_id, q, total_dwell_s=total_dwell_s)
+        except UnreachableError:
+            found = self._alternative_sweep(surface_id, np.asarray(pose, dtype=float), q)
+            if found is None:
+                raise
+        _, path, plan = found
+        start = plan.trajectory.sample(0.0)[0]
+        drive = base_trajectory(path.waypoints, float(pose[2]), float(start[2]), self.base_limits)
+        turns = float(start[2] - drive.final[2])
+        if abs(turns) > 1e-6:  # whole turns: start the estimate that many turns off
+            drive = base_trajectory(
+                path.waypoints, float(pose[2]) + turns, float(start[2]), self.base_limits
+            )
+        lead = _with_fixed_arm(drive, np.asarray(STOWED_ARM))
+        t0 = lead.duration_s
+        return dataclasses.replace(
+            plan,
+            trajectory=lead.then(plan.trajectory),
+            lamp_intervals_s=tuple((a + t0, b + t0) for a, b in plan.lamp_intervals_s),
+            reposition_s=t0,
+        )
+
+    def _alternative_sweep(
+        self,
+        surface_id: str,
+        base_pose: np.ndarray,
+        qpos: np.ndarray,
+        dwell_s: float | None = None,
+    ) -> tuple[tuple[float, float, float], object, SweepPlan] | None:
+        """Another approach pose of the surface (the first :data:`ALTERNATIVE_POSES`, nearest
+        the base pose (x, y, yaw) first, within a path of :data:`LOCAL_MOVE_MAX_M`) from which
+        a sweep works: (pose, grid path to it, plan from it, arm stowed), or None. ``qpos``
+        gives the non-robot DOFs."""
+        surface = next(s for s in self._current_surfaces() if s.id == surface_id)
+        poses = approach_candidates(
+            self.grid,
+            surface,
+            self.config.approach_standoff_m,
+            reach_m=self.config.approach_reach_m,
+            prefer_xy=(base_pose[0], base_pose[1]),
+        )
+        for pose in poses[:ALTERNATIVE_POSES]:
+            q = np.asarray(qpos, dtype=float).copy()
+            q[self._qadr] = [*pose, *STOWED_ARM]
+            try:
+                path = plan_path(self.grid, base_pose[:3], pose)
+                plan = self.plan_disinfection(surface_id, q, total_dwell_s=dwell_s)
+            except UnreachableError:
+                continue
+            if path.length_m > LOCAL_MOVE_MAX_M:
+                continue
+            return pose, path, plan
+        return None
 
     def _disinfect(self, sub: Subtask, result: SubtaskResult) -> None:
         target = str(sub.target)
@@ -841,32 +904,17 @@ class Executor:
         self, surface_id: str, result: SubtaskResult, first: Exception, dwell_s: float | None
     ) -> SweepPlan:
         """Drive a short way to another approach pose of the surface and sweep from there."""
-        surface = next(s for s in self._current_surfaces() if s.id == surface_id)
         q = self.robot_q()
-        poses = approach_candidates(
-            self.grid,
-            surface,
-            self.config.approach_standoff_m,
-            reach_m=self.config.approach_reach_m,
-            prefer_xy=(q[0], q[1]),
-        )
-        for pose in poses[:ALTERNATIVE_POSES]:
-            qpos = self.data.qpos.copy()
-            qpos[self._qadr] = [*pose, *STOWED_ARM]
-            try:
-                path = plan_path(self.grid, q[:3], pose)
-                plan = self.plan_disinfection(surface_id, qpos, total_dwell_s=dwell_s)
-            except UnreachableError:
-                continue
-            if path.length_m > LOCAL_MOVE_MAX_M:
-                continue
-            self._drive(pose, surface_id, result, planned=False)
-            # Re-plan from where the drive really ended (physics tracking is not exact).
-            try:
-                return self.plan_disinfection(surface_id, total_dwell_s=dwell_s)
-            except UnreachableError:
-                return plan
-        raise _Abort(ExecEvent.IK_FAILED, str(first))
+        found = self._alternative_sweep(surface_id, q, self.data.qpos.copy(), dwell_s)
+        if found is None:
+            raise _Abort(ExecEvent.IK_FAILED, str(first))
+        pose, _, plan = found
+        self._drive(pose, surface_id, result, planned=False)
+        # Re-plan from where the drive really ended (physics tracking is not exact).
+        try:
+            return self.plan_disinfection(surface_id, total_dwell_s=dwell_s)
+        except UnreachableError:
+            return plan
 
 
 def _with_fixed_arm(base: PiecewiseTrajectory, arm_q: np.ndarray) -> PiecewiseTrajectory:

@@ -232,6 +232,10 @@ class SweepPlan:
         target_mj_per_cm2: Φ_target [mJ/cm²].
         tilt_deg: Angle between the lamp axis and the surface's ``-normal`` [deg] (0: on the
             normal; see :attr:`SweepConfig.tilts_deg`).
+        reposition_s: Time [s] at the start of ``trajectory`` spent driving the base (lamp
+            shuttered, arm stowed) to another approach pose of the surface, when the sweep does
+            not work from where it was asked (:meth:`gat_sim.executor.Executor.planned_sweep`);
+            0 for a sweep planned where it starts.
     """
 
     surface_id: str
@@ -244,6 +248,7 @@ class SweepPlan:
     effective_irradiance_mw_per_cm2: float
     target_mj_per_cm2: float
     tilt_deg: float = 0.0
+    reposition_s: float = 0.0
 
     @property
     def planned_time_s(self) -> float:

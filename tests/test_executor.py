@@ -6,12 +6,13 @@ import json
 import numpy as np
 import pytest
 
-from gat_sim.errors import PhysicsError
+from gat_sim.errors import PhysicsError, UnreachableError
 from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, MapSource
 from gat_sim.footprints import Pose2D
 from gat_sim.fsm import ExecEvent, ExecState, Rule
 from gat_sim.safety import PauseScope, SafetyConfig
 from gat_sim.scene import Bystander, MoveEvent, sample_scene
+from gat_sim.sweep import STOWED_ARM
 from gat_sim.tasks import Op, Subtask
 
 CHAIR = "chair_00"
@@ -207,3 +208,32 @@ def test_a_bystander_pauses_driving_only_when_the_pause_scope_says_always(scene)
     r = Executor(crowded, strict, surfaces_tracked=TRACKED).execute(drive, 0)
     assert ExecEvent.BYSTANDER_ENTERED in r.events
     assert r.paused_s > 0 or r.events[-1] is ExecEvent.TIME_BUDGET_EXCEEDED
+
+
+def test_a_seat_unreachable_from_the_approach_pose_is_planned_and_swept_from_another_one():
+    # A recumbent bike: from its approach pose (facing the backrest) the seat behind it is boxed
+    # in; the estimate includes the short drive to another approach pose, as the DISINFECT does.
+    scene = sample_scene(8, n_objects=2, n_bystanders=0)
+    seat = "leg_trainer_00/seat"
+    ex = Executor(scene, ExecutorConfig(), surfaces_tracked=(seat,))
+    q = ex.data.qpos.copy()
+    q[:6] = [*ex.approach_pose_of("leg_trainer_00"), *STOWED_ARM]
+    with pytest.raises(UnreachableError, match=seat):
+        ex.plan_disinfection(seat, q)
+    estimate = ex.planned_sweep(seat)
+    assert 0.0 < estimate.reposition_s < estimate.planned_time_s
+    assert estimate.lamp_intervals_s[0][0] > estimate.reposition_s
+    results = ex.run(
+        [
+            Subtask(Op.NAVIGATE, target="leg_trainer_00"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target=seat),
+            Subtask(Op.UVC_OFF),
+        ]
+    )
+    assert [r.accepted for r in results] == [True] * 4
+    assert ex.fsm.violations == []
+    assert results[2].duration_s == pytest.approx(estimate.planned_time_s, abs=1e-6)
+    assert results[2].lamp_on_s == pytest.approx(estimate.irradiation_time_s, abs=1e-6)
+    dose = ex.dose.dose_mj_per_cm2[ex.patches.mask(seat)]
+    assert dose.min() >= ex.dose.config.target_mj_per_cm2
