@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.lamp import LampModel
+from gat_sim.lamp import LampModel, frame_from_axis
 from gat_sim.patches import DEFAULT_PATCH_SPACING_M, grid_surface
 from gat_sim.surfaces import SemanticSurface
 
@@ -126,10 +126,11 @@ def viewpoints_over_surface(
         direction = math.cos(tilt_rad) * surface.normal + math.sin(tilt_rad) * (t / norm)
     su = ((np.arange(count_u) + 0.5) / count_u * 2 - 1) * surface.half_u
     sv = ((np.arange(count_v) + 0.5) / count_v * 2 - 1) * surface.half_v
+    u, v = surface.u_axis, surface.v_axis  # v_axis is a cross product: compute it once
     out = []
     for a in su:
         for b in sv:
-            pos = surface.center + a * surface.u_axis + b * surface.v_axis
+            pos = surface.center + a * u + b * v
             out.append((pos + standoff_m * direction, -direction))
     return out
 
@@ -177,8 +178,12 @@ def analytic_dwell(
     positions = np.array([np.asarray(p, dtype=float).reshape(3) for p, _ in viewpoints])
     axes = np.array([np.asarray(a, dtype=float).reshape(3) for _, a in viewpoints])
     total = np.zeros(len(centers))
+    frames: dict[tuple[float, ...], np.ndarray] = {}  # a grid's viewpoints share one axis
     for pos, axis in zip(positions, axes, strict=True):
-        total += lamp.irradiance_mw_per_cm2(pos, axis, centers, normals)
+        key = tuple(axis)
+        if key not in frames:
+            frames[key] = frame_from_axis(axis / np.linalg.norm(axis))
+        total += lamp.irradiance_mw_per_cm2(pos, axis, centers, normals, lamp_rot=frames[key])
     e_eff = _limiting_irradiance(total, areas, area_fraction)
     dwell = target_mj_per_cm2 / e_eff if e_eff > 0 else math.inf
     for array in (positions, axes, total, areas):
