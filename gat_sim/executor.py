@@ -16,7 +16,8 @@ Subtasks:
 * UVC_ON / UVC_OFF: switch the planned lamp state (instant).
 * DISINFECT: plan the sweep (:func:`~gat_sim.sweep.plan_sweep`) from where the robot stands; if
   no sweep works from there, from the surface's own approach poses (reached by a short drive;
-  :meth:`Executor.planned_sweep`, the temporal level's estimate, includes that drive);
+  :meth:`Executor.planned_sweep`, the temporal level's estimate, includes that drive and the
+  drive back at the end);
   none -> ``IK_FAILED`` (REPLANNING). Then follow it: moves with the lamp shuttered, dwells with
   the lamp on (if the plan has it on and the interlock allows), then back to where the sweep began
   with the arm folded. The FSM sees POSITIONING -> IRRADIATING per viewpoint (NEXT_VIEWPOINT
@@ -803,10 +804,11 @@ class Executor:
         planner's temporal level uses (``planned_time_s``). Raises UnreachableError.
 
         When no sweep works from the object's approach pose, a DISINFECT drives a short way to
-        another approach pose of the surface and sweeps from there (:meth:`_sweep_elsewhere`);
-        the plan returned is then that drive (lamp shuttered, arm stowed; its duration in
-        :attr:`~gat_sim.sweep.SweepPlan.reposition_s`) followed by the sweep from there, so
-        ``planned_time_s`` is what the DISINFECT takes. (Its yaw at the start may differ from
+        another approach pose of the surface, sweeps from there (:meth:`_sweep_elsewhere`) and
+        drives back; the plan returned is then that drive (lamp shuttered, arm stowed), the sweep
+        from there and the drive back (the two drives' time in
+        :attr:`~gat_sim.sweep.SweepPlan.reposition_s`), so ``planned_time_s`` is what the
+        DISINFECT takes and it ends where it began. (Its yaw at the start may differ from
         the approach pose's by whole turns; it is an estimate, the execution re-plans.)
         """
         pose = self.approach_pose_of(surface_id.split("/", 1)[0])
@@ -827,12 +829,19 @@ class Executor:
                 path.waypoints, float(pose[2]) + turns, float(start[2]), self.base_limits
             )
         lead = _with_fixed_arm(drive, np.asarray(STOWED_ARM))
+        # ... and back to the approach pose at the end, as the DISINFECT does.
+        end = plan.trajectory.final
+        back_path = plan_path(self.grid, end[:3], pose)
+        back = _with_fixed_arm(
+            base_trajectory(back_path.waypoints, float(end[2]), float(pose[2]), self.base_limits),
+            np.asarray(STOWED_ARM),
+        )
         t0 = lead.duration_s
         return dataclasses.replace(
             plan,
-            trajectory=lead.then(plan.trajectory),
+            trajectory=lead.then(plan.trajectory).then(back),
             lamp_intervals_s=tuple((a + t0, b + t0) for a, b in plan.lamp_intervals_s),
-            reposition_s=t0,
+            reposition_s=t0 + back.duration_s,
         )
 
     def _alternative_sweep(
@@ -869,9 +878,12 @@ class Executor:
 
     def _disinfect(self, sub: Subtask, result: SubtaskResult) -> None:
         target = str(sub.target)
+        start_pose: tuple[float, float, float] | None = None
         try:
             plan = self.plan_disinfection(target, total_dwell_s=sub.dwell_s)
         except UnreachableError as first:
+            q0 = self.robot_q()
+            start_pose = (float(q0[0]), float(q0[1]), float(q0[2]))
             plan = self._sweep_elsewhere(target, result, first, sub.dwell_s)
         result.sweep = plan
         result.planned_time_s += plan.planned_time_s
@@ -898,6 +910,10 @@ class Executor:
                 fsm.fire(ExecEvent.POSITIONED, self.time_s)
             t_prev = b
         self._follow(plan.trajectory, result=result, t_from=t_prev, lamp_task=True)
+        if start_pose is not None:
+            # Back to where the DISINFECT began (the object's approach pose after a NAVIGATE), as
+            # a sweep planned there would end: the next sweep's estimate starts there too.
+            self._drive(start_pose, target, result, planned=False)
         fsm.fire(ExecEvent.DOSE_REACHED, self.time_s)
 
     def _sweep_elsewhere(

@@ -232,10 +232,11 @@ class SweepPlan:
         target_mj_per_cm2: Φ_target [mJ/cm²].
         tilt_deg: Angle between the lamp axis and the surface's ``-normal`` [deg] (0: on the
             normal; see :attr:`SweepConfig.tilts_deg`).
-        reposition_s: Time [s] at the start of ``trajectory`` spent driving the base (lamp
-            shuttered, arm stowed) to another approach pose of the surface, when the sweep does
-            not work from where it was asked (:meth:`gat_sim.executor.Executor.planned_sweep`);
-            0 for a sweep planned where it starts.
+        reposition_s: Time [s] of ``trajectory`` spent driving the base (lamp shuttered, arm
+            stowed) to another approach pose of the surface at the start and back at the end,
+            when the sweep does not work from where it was asked
+            (:meth:`gat_sim.executor.Executor.planned_sweep`); 0 for a sweep planned where it
+            starts.
     """
 
     surface_id: str

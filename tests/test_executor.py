@@ -222,7 +222,8 @@ def test_a_seat_unreachable_from_the_approach_pose_is_planned_and_swept_from_ano
         ex.plan_disinfection(seat, q)
     estimate = ex.planned_sweep(seat)
     assert 0.0 < estimate.reposition_s < estimate.planned_time_s
-    assert estimate.lamp_intervals_s[0][0] > estimate.reposition_s
+    assert estimate.lamp_intervals_s[0][0] > 0.0
+    assert estimate.q_end[:3] == pytest.approx(q[:3], abs=1e-6)
     results = ex.run(
         [
             Subtask(Op.NAVIGATE, target="leg_trainer_00"),
@@ -235,5 +236,7 @@ def test_a_seat_unreachable_from_the_approach_pose_is_planned_and_swept_from_ano
     assert ex.fsm.violations == []
     assert results[2].duration_s == pytest.approx(estimate.planned_time_s, abs=1e-6)
     assert results[2].lamp_on_s == pytest.approx(estimate.irradiation_time_s, abs=1e-6)
+    # It ends back at the approach pose, where the next surface's sweep is estimated from.
+    assert ex.robot_q()[:2] == pytest.approx(q[:2], abs=1e-6)
     dose = ex.dose.dose_mj_per_cm2[ex.patches.mask(seat)]
     assert dose.min() >= ex.dose.config.target_mj_per_cm2
