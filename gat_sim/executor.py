@@ -78,6 +78,7 @@ from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Level, Rule, Violati
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     OccupancyGrid,
+    Path2D,
     approach_candidates,
     distance_matrix,
     object_approach_pose,
@@ -850,7 +851,7 @@ class Executor:
         base_pose: np.ndarray,
         qpos: np.ndarray,
         dwell_s: float | None = None,
-    ) -> tuple[tuple[float, float, float], object, SweepPlan] | None:
+    ) -> tuple[tuple[float, float, float], Path2D, SweepPlan] | None:
         """Another approach pose of the surface (the first :data:`ALTERNATIVE_POSES`, nearest
         the base pose (x, y, yaw) first, within a path of :data:`LOCAL_MOVE_MAX_M`) from which
         a sweep works: (pose, grid path to it, plan from it, arm stowed), or None. ``qpos``

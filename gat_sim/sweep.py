@@ -449,15 +449,15 @@ def plan_sweep(
         )
         for direction in directions:
             tag = None if direction is None else tuple(np.round(direction, 6))
-            key = (*surface_key, float(tilt), tag)
-            if candidate_cache is not None and key in candidate_cache:
-                found = candidate_cache[key]
+            cache_key = (*surface_key, float(tilt), tag)
+            if candidate_cache is not None and cache_key in candidate_cache:
+                found = candidate_cache[cache_key]
             else:
                 found = viewpoint_candidates(
                     surface, cfg, tilt_deg=float(tilt), tilt_toward=direction
                 )
                 if candidate_cache is not None:
-                    candidate_cache[key] = found
+                    candidate_cache[cache_key] = found
             candidates.extend(found)
     # Stable: at equal estimates the smaller tilt (listed first) is tried first.
     candidates.sort(key=lambda c: c[0])
