@@ -912,10 +912,31 @@ class Executor:
             t_prev = b
         self._follow(plan.trajectory, result=result, t_from=t_prev, lamp_task=True)
         if start_pose is not None:
-            # Back to where the DISINFECT began (the object's approach pose after a NAVIGATE), as
-            # a sweep planned there would end: the next sweep's estimate starts there too.
-            self._drive(start_pose, target, result, planned=False)
+            self._drive_back(start_pose, target, result)
         fsm.fire(ExecEvent.DOSE_REACHED, self.time_s)
+
+    def _drive_back(
+        self, start_pose: tuple[float, float, float], surface_id: str, result: SubtaskResult
+    ) -> None:
+        """After a sweep from another approach pose: back to where the DISINFECT began (the
+        object's approach pose after a NAVIGATE), as a sweep planned there would end, so the
+        next sweep's estimate starts there too. A start the physics left a few millimetres
+        inside the grid's clearance falls back to the object's nominal approach pose; when
+        neither has a path the robot stays (the sweep ended on a free cell)."""
+        goals = [start_pose]
+        try:
+            goals.append(self.approach_pose_of(surface_id.split("/", 1)[0]))
+        except UnreachableError:
+            pass
+        q = self.robot_q()
+        for goal in goals:
+            try:
+                plan_path(self.grid, q[:3], goal)
+            except UnreachableError:
+                continue
+            self._drive(goal, surface_id, result, planned=False)
+            return
+        logger.info("%s: no path back to %s; staying", surface_id, np.round(start_pose, 3))
 
     def _sweep_elsewhere(
         self, surface_id: str, result: SubtaskResult, first: Exception, dwell_s: float | None

@@ -240,3 +240,23 @@ def test_a_seat_unreachable_from_the_approach_pose_is_planned_and_swept_from_ano
     assert ex.robot_q()[:2] == pytest.approx(q[:2], abs=1e-6)
     dose = ex.dose.dose_mj_per_cm2[ex.patches.mask(seat)]
     assert dose.min() >= ex.dose.config.target_mj_per_cm2
+
+
+@pytest.mark.slow
+def test_in_physics_mode_a_repositioned_sweep_doses_the_seat_and_returns_to_a_free_pose():
+    scene = sample_scene(8, n_objects=2, n_bystanders=0)
+    seat = "leg_trainer_00/seat"
+    ex = Executor(scene, ExecutorConfig(mode=ExecutionMode.PHYSICS), surfaces_tracked=(seat,))
+    results = ex.run(
+        [
+            Subtask(Op.NAVIGATE, target="leg_trainer_00"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target=seat),
+            Subtask(Op.UVC_OFF),
+        ]
+    )
+    assert [r.accepted for r in results] == [True] * 4
+    assert ex.fsm.state is ExecState.DONE and ex.fsm.violations == []
+    assert ex.dose.dose_mj_per_cm2[ex.patches.mask(seat)].min() >= ex.dose.config.target_mj_per_cm2
+    pose = ex.approach_pose_of("leg_trainer_00")
+    assert np.linalg.norm(ex.robot_q()[:2] - np.asarray(pose[:2])) < 0.05
