@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gat_sim.dwell import analytic_dwell
-from gat_sim.errors import UnreachableError
+from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.ik import LampIK
 from gat_sim.navigation import OccupancyGrid, object_approach_pose, obstacles_from_footprints
 from gat_sim.robot import LIMITS
@@ -162,3 +162,26 @@ def test_a_lower_rack_shelf_is_swept_with_a_tilted_lamp_to_the_target_dose_every
     assert dose.min() >= ex.dose.config.target_mj_per_cm2
     assert ex.dose.disinfected()[shelf]
     assert results[2].sweep.tilt_deg == pytest.approx(plan.tilt_deg)
+
+
+def test_tilted_lamps_lean_toward_the_robot_and_above_a_vertical_surface():
+    from gat_sim.sweep import tilt_directions
+
+    shelf = SemanticSurface(
+        "rack_00/shelf_0", "shelf_0", [0, 0, 0.3], [0, 0, 1], [1, 0, 0], 0.2, 0.4
+    )
+    dirs = tilt_directions(shelf, [1.2, 0.1])
+    assert len(dirs) == 1 and dirs[0] == pytest.approx([1, 0, 0])
+    # Diagonal: both axes within ~70° of the way to the robot, nearest first.
+    dirs = tilt_directions(shelf, [1.0, -0.9])
+    assert [tuple(np.round(d, 6)) for d in dirs] == [(1, 0, 0), (0, -1, 0)]
+    back = SemanticSurface("chair_00/back", "back", [0, 0, 0.8], [1, 0, 0], [0, 1, 0], 0.2, 0.25)
+    dirs = tilt_directions(back, [1.0, 0.0])
+    assert len(dirs) == 1 and dirs[0] == pytest.approx([0, 0, 1])
+
+
+def test_a_tilt_out_of_range_is_rejected_by_name():
+    with pytest.raises(InvalidArgumentError, match="tilts_deg"):
+        SweepConfig(tilts_deg=(0.0, 80.0))
+    with pytest.raises(InvalidArgumentError, match="tilts_deg"):
+        SweepConfig(tilts_deg=())
