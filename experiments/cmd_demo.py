@@ -14,8 +14,9 @@ from pathlib import Path
 from experiments.rollout import RolloutOptions, add_rollout_arguments, run_rollout
 
 #: The demo's instruction: the kinds of target the paper's E2 instructions name (chairs and
-#: their parts, tables, training devices). Rack shelves are left out because the sweep planner
-#: finds no collision-free lamp pose for most lower shelves (``gat-sim plan`` lists them).
+#: their parts, tables, training devices). Rack shelves are left out to keep the demo within its
+#: 60 min budget: on seed 0, "disinfect everything" (45 surfaces) plans to 56.6 min and the
+#: pauses for the two bystanders push execution past the budget (``--instruction`` to try it).
 DEFAULT_INSTRUCTION = (
     "disinfect the seats, backs and armrests of all chairs, the table tops, "
     "and the handles and pedals of the training devices"
