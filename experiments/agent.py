@@ -34,7 +34,13 @@ from planners.generators.base import Generator
 from planners.interaction import TaskSpec
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
-__all__ = ["PlannedEpisode", "episode_summary", "execute_plan", "plan_episode"]
+__all__ = [
+    "PlannedEpisode",
+    "episode_summary",
+    "execute_plan",
+    "plan_episode",
+    "planning_time_s",
+]
 
 log = logging.getLogger(__name__)
 
@@ -126,8 +132,21 @@ def plan_episode(
     )
     result = run_gat(problem, generator, config)
     wall = time.perf_counter() - t0
-    env.add_planning_time(wall)
+    env.add_planning_time(planning_time_s(wall, generator))
     return PlannedEpisode(spec, problem, result, unplanned, wall)
+
+
+def planning_time_s(wall_s: float, generator: Generator) -> float:
+    """The planning time an episode counts [s].
+
+    The measured wall time, except that a generator calling a model service (the LLM generator:
+    attributes ``total_latency_s`` and ``total_wall_s``) counts each call's *recorded* latency
+    instead of the time spent waiting here, so a run replayed from the record/replay cache costs
+    what the live run cost (the paper reports 5-12 s of API latency per call).
+    """
+    latency = float(getattr(generator, "total_latency_s", 0.0))
+    waited = float(getattr(generator, "total_wall_s", 0.0))
+    return max(0.0, wall_s - waited) + latency
 
 
 def robot_pose(env: DisinfectionEnv) -> tuple[float, float, float]:

@@ -52,6 +52,8 @@ class RolloutOptions:
         image_period_s: Simulated seconds between recorded camera frames.
         time_budget_min: The task's time budget [min].
         k_max: GAT's K_max (None: the default).
+        generator: ``nn`` (the pretrained numpy network) or ``llm`` (an OpenAI-compatible
+            endpoint configured by ``GAT_SIM_LLM_*`` environment variables).
         progress: Show progress bars.
         recording: Where to write the recording (default ``out/rollout.rrd``).
     """
@@ -65,6 +67,7 @@ class RolloutOptions:
     image_period_s: float = 10.0
     time_budget_min: float = 60.0
     k_max: int | None = None
+    generator: str = "nn"
     progress: bool = True
     recording: Path | None = None
 
@@ -80,6 +83,7 @@ class RolloutOptions:
             image_period_s=args.image_period,
             time_budget_min=args.time_budget,
             k_max=args.k_max,
+            generator=args.generator,
             progress=not args.no_progress,
         )
 
@@ -95,6 +99,9 @@ def add_rollout_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bystanders", type=int, default=2, help="people walking in the room")
     parser.add_argument("--time-budget", type=float, default=60.0, help="time budget [min]")
     parser.add_argument("--k-max", type=int, default=None, help="override GAT's K_max")
+    parser.add_argument(
+        "--generator", choices=("nn", "llm"), default="nn", help="the NN of GAT (demo only)"
+    )
     parser.add_argument(
         "--image-period",
         type=float,
@@ -122,8 +129,8 @@ def load_plan(path: Path) -> tuple[list[Subtask], dict[str, Any]]:
 
 def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str, Any]:
     """Reset, plan (GAT, or the plan file), execute with recording, write the summary."""
+    from experiments.cmd_plan import make_generator
     from planners.gat import GATConfig
-    from planners.generators.nn import NNGenerator
 
     out = Path(options.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -140,13 +147,17 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             "instruction": options.instruction or "",
         },
     )
-    extra: dict[str, Any] = {"seed": options.seed, "mode": options.mode}
+    extra: dict[str, Any] = {
+        "seed": options.seed,
+        "mode": options.mode,
+        "generator": options.generator,
+    }
     history: list[dict[str, Any]] = []
     if plan_path is None:
         config = GATConfig(seed=options.seed)
         if options.k_max is not None:
             config = GATConfig(seed=options.seed, k_max=options.k_max)
-        planned = plan_episode(u, NNGenerator.pretrained(), config=config)
+        planned = plan_episode(u, make_generator(options.generator), config=config)
         sequence = planned.sequence
         history = [r.to_json() for r in planned.result.history]
         extra.update(

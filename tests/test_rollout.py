@@ -93,3 +93,13 @@ def test_the_demo_plans_executes_and_writes_the_summary(tmp_path):
     assert not {v["rule"] for v in summary["violations"]} - {"lamp_off_near_bystander"}
     assert summary["gat_history"][-1]["violations"]["logic"] >= 0
     assert summary["path_length_m"] > 0 and summary["planned_time_s"] > 0
+
+
+def test_planning_time_counts_a_model_services_recorded_latency_not_the_replay_wait():
+    from types import SimpleNamespace
+
+    from experiments.agent import planning_time_s
+
+    assert planning_time_s(2.0, SimpleNamespace()) == 2.0  # an in-process generator: wall time
+    replayed = SimpleNamespace(total_latency_s=30.0, total_wall_s=0.1)  # 5 calls of 6 s, replayed
+    assert planning_time_s(2.0, replayed) == pytest.approx(1.9 + 30.0)

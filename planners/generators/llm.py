@@ -524,6 +524,8 @@ class LLMGenerator:
         self._example_of: LLMProposal | None = None
         self.last_proposal: LLMProposal | None = None
         self.total_latency_s = 0.0
+        #: Wall-clock time spent in proposals [s] (a replay's is near zero; its latency is not).
+        self.total_wall_s = 0.0
 
     def __repr__(self) -> str:
         c = self.config
@@ -642,6 +644,7 @@ class LLMGenerator:
             )
             self.last_proposal = proposal
             self.total_latency_s += latency
+            self.total_wall_s += proposal.wall_s
             return proposal
         raise LLMError("unreachable: the re-prompt loop returns or raises")  # pragma: no cover
 
