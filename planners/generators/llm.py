@@ -420,10 +420,6 @@ class _Transient(Exception):
     """A failure worth retrying (timeout, connection, HTTP 429, 5xx)."""
 
 
-class _FormatRefused(Exception):
-    """The server rejected the request's response_format."""
-
-
 # --------------------------------------------------------------------------- adapters
 
 # Violation lines quoted per prompt: enough to show the model where it went wrong, few enough to
