@@ -25,9 +25,8 @@ from typing import Any, cast
 import gymnasium as gym
 
 from envs.disinfection import DisinfectionEnv
-from experiments.problems import MEAN_SPEED_FRACTION, ground_on_objects
+from experiments.problems import executor_pose, ground_on_objects, open_problem, sweep_task
 from gat_sim.errors import PlanningError
-from gat_sim.robot import LIMITS
 from gat_sim.tasks import Subtask, sequence_to_json
 from planners.gat import GATConfig, GATResult, run_gat
 from planners.generators.base import Generator
@@ -101,9 +100,8 @@ def plan_episode(
     for sid in spec.surface_ids:
         est = sweeps[sid]
         if est["reachable"]:
-            arm_s = max(0.0, est["planned_time_s"] - est["dwell_s"])
             plannable.setdefault(sid.split("/", 1)[0], []).append(
-                SurfaceTask(sid, est["dwell_s"], arm_s)
+                sweep_task(sid, est["dwell_s"], est["planned_time_s"])
             )
     if not plannable:
         raise PlanningError(
@@ -120,16 +118,8 @@ def plan_episode(
         )
         for oid in names[1:]
     )
-    start = robot_pose(env)
     budget = spec.time_budget_s if spec.time_budget_s is not None else view.time_budget_s
-    problem = PlanningProblem(
-        targets=targets,
-        distance_m=dist,
-        start_pose=start,
-        base_speed_m_per_s=MEAN_SPEED_FRACTION * LIMITS.base_speed_mps,
-        time_budget_s=budget,
-        closed=False,
-    )
+    problem = open_problem(targets, dist, robot_pose(env), budget)
     result = run_gat(problem, generator, config)
     wall = time.perf_counter() - t0
     env.add_planning_time(planning_time_s(wall, generator))
@@ -153,8 +143,7 @@ def robot_pose(env: DisinfectionEnv) -> tuple[float, float, float]:
     """The robot's pose now (node 0 of the planning graph)."""
     if env.executor is None:
         raise PlanningError("reset the environment before planning")
-    q = env.executor.robot_q()
-    return (float(q[0]), float(q[1]), float(q[2]))
+    return executor_pose(env.executor)
 
 
 def execute_plan(

@@ -49,7 +49,14 @@ from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 if TYPE_CHECKING:
     from gat_sim.executor import Executor
 
-__all__ = ["ground_on_objects", "problem_from_scene", "surface_dwell_s"]
+__all__ = [
+    "executor_pose",
+    "ground_on_objects",
+    "open_problem",
+    "problem_from_scene",
+    "surface_dwell_s",
+    "sweep_task",
+]
 
 log = logging.getLogger(__name__)
 
@@ -80,6 +87,38 @@ def surface_dwell_s(surface: SemanticSurface, target_mj_per_cm2: float) -> tuple
                 if rank < best[2]:
                     best = (total, cu * cv, rank)
     return best[0], best[1]
+
+
+def sweep_task(surface_id: str, lamp_on_s: float, planned_time_s: float) -> SurfaceTask:
+    """A surface's task from an exact sweep plan: the lamp-on time is the dwell, the rest of the
+    planned time (moves between viewpoints, drives of a repositioned sweep) the arm time [s]."""
+    return SurfaceTask(surface_id, lamp_on_s, max(0.0, planned_time_s - lamp_on_s))
+
+
+def executor_pose(executor: Executor) -> tuple[float, float, float]:
+    """The robot's base pose ``(x [m], y [m], yaw [rad])`` in an executor now."""
+    q = executor.robot_q()
+    return (float(q[0]), float(q[1]), float(q[2]))
+
+
+def open_problem(
+    targets: Sequence[TargetObject],
+    distance_m: np.ndarray,
+    start_pose: tuple[float, float, float],
+    time_budget_s: float | None,
+) -> PlanningProblem:
+    """A disinfection problem: an open path from the robot's pose, at the assumed mean speed
+    (:data:`MEAN_SPEED_FRACTION` of the base's speed limit)."""
+    from gat_sim.robot import LIMITS
+
+    return PlanningProblem(
+        targets=tuple(targets),
+        distance_m=distance_m,
+        start_pose=start_pose,
+        base_speed_m_per_s=MEAN_SPEED_FRACTION * LIMITS.base_speed_mps,
+        time_budget_s=time_budget_s,
+        closed=False,
+    )
 
 
 def ground_on_objects(
@@ -158,8 +197,7 @@ def problem_from_scene(
     if executor is not None:
         if executor.scene is not scene:
             raise InvalidArgumentError("the executor runs another scene than the one given")
-        q = executor.robot_q()
-        start_pose = (float(q[0]), float(q[1]), float(q[2]))
+        start_pose = executor_pose(executor)
     else:
         start = scene.robot_start
         start_pose = (float(start.x), float(start.y), float(start.yaw))
@@ -183,8 +221,7 @@ def problem_from_scene(
             pose = executor.approach_pose_of(o.id)
             for s in surfaces:
                 plan = executor.planned_sweep(s.id)
-                lamp_on = plan.irradiation_time_s
-                tasks.append(SurfaceTask(s.id, lamp_on, max(0.0, plan.planned_time_s - lamp_on)))
+                tasks.append(sweep_task(s.id, plan.irradiation_time_s, plan.planned_time_s))
         else:
             pose = object_approach_pose(
                 grid,
@@ -222,11 +259,4 @@ def problem_from_scene(
         len(targets),
         sum(len(t.surfaces) for t in targets),
     )
-    return PlanningProblem(
-        targets=tuple(targets),
-        distance_m=dist,
-        start_pose=start_pose,
-        base_speed_m_per_s=MEAN_SPEED_FRACTION * LIMITS.base_speed_mps,
-        time_budget_s=budget,
-        closed=False,
-    )
+    return open_problem(targets, dist, start_pose, budget)
