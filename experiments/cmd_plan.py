@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError
 from planners.gat import GATConfig, run_gat, run_generator_only
 from planners.generators.base import Generator
@@ -108,8 +109,8 @@ def make_generator(name: str) -> Generator:
 
 def run(args: argparse.Namespace) -> int:
     """Plan and report."""
+    config = GATConfig(k_max=args.k_max, seed=args.seed)  # checked before the problem is built
     problem = load_problem(args)
-    config = GATConfig(k_max=args.k_max, seed=args.seed)
     result = run_gat(problem, make_generator(args.generator), config)
     doc = result.to_json()
     if args.baseline:
@@ -132,8 +133,11 @@ def run(args: argparse.Namespace) -> int:
     if result.dropped:
         summary += f"; dropped {[d.object_id for d in result.dropped]}"
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(doc, indent=1))
+        output_dir(args.json.parent)
+        try:
+            args.json.write_text(json.dumps(doc, indent=1))
+        except OSError as err:
+            raise InvalidArgumentError(f"cannot write --json {args.json}: {err.strerror}") from None
         summary += f"; wrote {args.json}"
     print(summary, file=sys.stdout)
     return 0

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.results import ResultsLog
+from experiments.results import ResultsLog, output_dir
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Op
 from planners.gat import GATConfig, run_gat, run_generator_only
@@ -176,7 +176,12 @@ def run_suite(
             raise InvalidArgumentError(f"waypoint counts must be integers >= 3, got {n!r}")
     if workers < 1:
         raise InvalidArgumentError(f"--workers must be >= 1, got {workers}")
-    out = Path(out_dir)
+    for s in seeds:
+        if not isinstance(s, int) or s < 0:
+            raise InvalidArgumentError(f"seeds must be non-negative integers, got {s!r}")
+    if k_max is not None:
+        GATConfig(k_max=k_max)  # refuse a bad K_max before any run starts
+    out = output_dir(out_dir)
     results = ResultsLog(out / "e1.jsonl", _key)
     done = results.done()
     todo = [(n, s) for n in sizes for s in seeds if (n, s) not in done]

@@ -15,9 +15,26 @@ from collections.abc import Callable, Hashable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ResultsLog"]
+from gat_sim.errors import InvalidArgumentError
+
+__all__ = ["ResultsLog", "output_dir"]
 
 log = logging.getLogger(__name__)
+
+
+def output_dir(path: str | Path) -> Path:
+    """Create an output folder with its parents and return it.
+
+    Raises:
+        InvalidArgumentError: the folder cannot be created (a file in the way, no permission);
+            the message names the path, so a command's ``--out`` error is one line.
+    """
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InvalidArgumentError(f"cannot create output folder {out}: {err.strerror}") from None
+    return out
 
 
 class ResultsLog:

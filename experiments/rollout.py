@@ -23,6 +23,7 @@ import numpy as np
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import episode_summary, execute_plan, plan_episode
+from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
 from gat_sim.recording import RolloutRecorder
@@ -132,8 +133,12 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     from experiments.cmd_plan import make_generator
     from planners.gat import GATConfig
 
-    out = Path(options.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if options.seed < 0:
+        raise InvalidArgumentError(f"--seed must be a non-negative integer, got {options.seed}")
+    out = output_dir(options.out)
+    config = GATConfig(seed=options.seed)
+    if options.k_max is not None:
+        config = GATConfig(seed=options.seed, k_max=options.k_max)
     env = gym.make(
         "gat_sim/Disinfection-v0", mode=options.mode, track_all_surfaces=True, lidar=False
     )
@@ -154,9 +159,6 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     }
     history: list[dict[str, Any]] = []
     if plan_path is None:
-        config = GATConfig(seed=options.seed)
-        if options.k_max is not None:
-            config = GATConfig(seed=options.seed, k_max=options.k_max)
         planned = plan_episode(u, make_generator(options.generator), config=config)
         sequence = planned.sequence
         history = [r.to_json() for r in planned.result.history]

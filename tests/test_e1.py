@@ -59,3 +59,7 @@ def test_bad_suite_arguments_are_refused():
         e1.run_suite([2], [0], "/tmp/unused", progress=False)
     with pytest.raises(InvalidArgumentError, match="workers"):
         e1.run_suite([10], [0], "/tmp/unused", workers=0, progress=False)
+    with pytest.raises(InvalidArgumentError, match="seeds"):
+        e1.run_suite([10], [-1], "/tmp/unused", progress=False)
+    with pytest.raises(InvalidArgumentError, match="k_max"):
+        e1.run_suite([10], [0], "/tmp/unused", k_max=-1, progress=False)
