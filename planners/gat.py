@@ -291,6 +291,7 @@ def run_gat(
         g_logic = float(res.logic_gradient)
         g_temporal = res.temporal_gradient_s
         grad = config.alpha * g_logic + config.beta * eps / l_approx + config.gamma * g_temporal
+        violations = {"logic": g_logic, "spatial": eps, "temporal": g_temporal}
         elapsed = _time.perf_counter() - t0
         history.append(
             IterationRecord(
@@ -300,7 +301,7 @@ def run_gat(
                 lambda_k=lam_used,
                 epsilon_k=eps,
                 grad_gat=grad,
-                violations={"logic": g_logic, "spatial": eps, "temporal": g_temporal},
+                violations=violations,
                 logic_by_rule=res.logic_by_rule,
                 nn_loss=nn_loss,
                 time_s=elapsed,
@@ -317,7 +318,7 @@ def run_gat(
             nn_loss,
         )
         last_seq, last_len, last_viol = tuple(s_nn), L_nn, res.violations
-        grads = {"logic": g_logic, "spatial": eps, "temporal": g_temporal}
+        grads = dict(violations)
         if eps <= config.epsilon_min_rel * am.l_approx and grad <= config.grad_min:
             converged = True
             break
@@ -376,8 +377,8 @@ def run_generator_only(
         raise InvalidArgumentError(f"n_calls must be an int >= 1, got {n_calls!r}")
     rng = np.random.default_rng(seed)
     s0 = random_permutation_sequence(problem, rng)
-    best = s0
-    best_len = sequence_path_length_m(s0, problem)
+    L0 = sequence_path_length_m(s0, problem)
+    best, best_len = s0, L0
     best_raw = 0
     lengths: list[float] = []
     viols: list[int] = []
@@ -391,6 +392,4 @@ def run_generator_only(
         viols.append(n_viol)
         if length < best_len:
             best, best_len, best_raw = fixed, length, n_viol
-    return BaselineResult(
-        best, best_len, best_raw, lengths, viols, sequence_path_length_m(s0, problem)
-    )
+    return BaselineResult(best, best_len, best_raw, lengths, viols, L0)
