@@ -54,6 +54,10 @@ __all__ = ["AMConfig", "AMResult", "AnalyticalModel", "SpatialSolver", "default_
 
 log = logging.getLogger(__name__)
 
+#: Seed offset of the temporal level's i-th re-plan within one call: ``seed + stride · (i + 1)``
+#: stays clear of the seeds the GAT loop gives its calls (the iteration numbers, < K_max + 2).
+_REPLAN_SEED_STRIDE = 1000
+
 
 class SpatialSolver(Protocol):
     """The spatial level's two operations on a symmetric distance matrix (node 0 = start).
@@ -227,12 +231,10 @@ class AnalyticalModel:
     def spatial(self, sequence: Sequence[Subtask], seed: int) -> list[Subtask]:
         """Algorithm 2 on a logic-valid sequence of the current problem; updates S_new."""
         problem = self.problem
-        order = object_order(sequence, problem)
-        nodes = order_nodes(order, problem)
-        length = problem.path_length_m(nodes)
-        if self._chris_length < length:
-            nodes, length = list(self._chris_order), self._chris_length
-        start_nodes = order_nodes(order, problem)
+        start_nodes = order_nodes(object_order(sequence, problem), problem)
+        nodes = list(start_nodes)
+        if self._chris_length < problem.path_length_m(nodes):
+            nodes = list(self._chris_order)
         nodes = self._local_search(nodes, problem, seed)
         if problem.closed:
             nodes = _orient_like(nodes, start_nodes)
@@ -262,7 +264,7 @@ class AnalyticalModel:
         def replan(seq: Sequence[Subtask], prob: PlanningProblem, i: int) -> list[Subtask]:
             if prob is not self.problem:  # a drop: new problem, new Christofides, new S_new
                 self._set_problem(prob)
-            return self.spatial(seq, seed + 1000 * (i + 1))
+            return self.spatial(seq, seed + _REPLAN_SEED_STRIDE * (i + 1))
 
         result = enforce_time_budget(sequence, problem, replan, self.config.temporal)
         if result.problem is not problem and self.problem is not result.problem:
