@@ -364,7 +364,7 @@ def _cheapest_insertion(
 ) -> list[str]:
     """Insert each missing target where it lengthens the path least (keeps the others' order)."""
     dist = problem.distance_m
-    nodes = [0, *[problem.node_of(o) for o in order]]
+    nodes = order_nodes(order, problem)
     ids = [None, *order]
     for oid in missing:
         m = problem.node_of(oid)
@@ -432,7 +432,8 @@ def repair(
     """
     del config  # the canonical form satisfies the rules under any LogicConfig
     order = object_order(sequence, problem)
-    missing = [oid for oid in problem.target_ids if oid not in set(order)]
+    present = set(order)
+    missing = [oid for oid in problem.target_ids if oid not in present]
     if missing:
         order = _cheapest_insertion(order, missing, problem) if insert_missing else order + missing
     surface_order: dict[str, list[str]] = {}
