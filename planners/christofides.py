@@ -44,6 +44,11 @@ _FRAC_TOL = 1e-6
 _FIX_RTOL = 1e-6
 #: A blossom inequality violated by less than this is not added as a cut.
 _VIOLATION_TOL = 1e-4
+#: Pairwise-exchange rounds per matched node of the heuristic upper bound (it stops earlier, at
+#: a local optimum; the cap only bounds its cost).
+_EXCHANGE_ROUNDS_PER_NODE = 10
+#: An exchange that shortens the matching by less than this times the mean pair length is noise.
+_GAIN_RTOL = 1e-12
 
 
 def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tuple[int, int]]:
@@ -179,7 +184,7 @@ def _heuristic_matching_weight(
             pairs.append((a, b))
     pa = np.array([p[0] for p in pairs])
     pb = np.array([p[1] for p in pairs])
-    for _ in range(10 * k):
+    for _ in range(_EXCHANGE_ROUNDS_PER_NODE * k):
         cur = dmat[pa, pb]
         base = cur[:, None] + cur[None, :]
         alt1 = dmat[pa[:, None], pa[None, :]] + dmat[pb[:, None], pb[None, :]]
@@ -189,7 +194,7 @@ def _heuristic_matching_weight(
         np.fill_diagonal(gain1, 0.0)
         np.fill_diagonal(gain2, 0.0)
         g1, g2 = gain1.max(), gain2.max()
-        if max(g1, g2) <= 1e-12 * max(float(cur.mean()), 1e-300):
+        if max(g1, g2) <= _GAIN_RTOL * max(float(cur.mean()), 1e-300):
             break
         if g1 >= g2:
             i, j = np.unravel_index(int(np.argmax(gain1)), gain1.shape)
