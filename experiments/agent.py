@@ -27,7 +27,7 @@ import gymnasium as gym
 from envs.disinfection import DisinfectionEnv
 from experiments.problems import executor_pose, ground_on_objects, open_problem, sweep_task
 from gat_sim.errors import PlanningError
-from gat_sim.tasks import Subtask, sequence_to_json
+from gat_sim.tasks import Subtask, object_of, sequence_to_json
 from planners.gat import GATConfig, GATResult, run_gat
 from planners.generators.base import Generator
 from planners.interaction import TaskSpec
@@ -100,7 +100,7 @@ def plan_episode(
     for sid in spec.surface_ids:
         est = sweeps[sid]
         if est["reachable"]:
-            plannable.setdefault(sid.split("/", 1)[0], []).append(
+            plannable.setdefault(object_of(sid), []).append(
                 sweep_task(sid, est["dwell_s"], est["planned_time_s"])
             )
     if not plannable:

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gat_sim.errors import PlanningError, UnknownNameError
+from gat_sim.tasks import object_of
 
 __all__ = ["NEAR_M", "GroundingError", "GroundingObject", "TaskSpec", "ground_instruction"]
 
@@ -158,7 +159,7 @@ class TaskSpec:
 
     @property
     def object_ids(self) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(s.split("/", 1)[0] for s in self.surface_ids))
+        return tuple(dict.fromkeys(object_of(s) for s in self.surface_ids))
 
 
 def _find_phrases(text: str, phrases: Sequence[str]) -> list[tuple[int, int, str]]:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
-from gat_sim.tasks import SURFACE_SEPARATOR
+from gat_sim.tasks import SURFACE_SEPARATOR, object_of
 
 __all__ = [
     "DEFAULT_BASE_SPEED_M_PER_S",
@@ -142,7 +142,7 @@ class TargetObject:
         for s in surfaces:
             if not isinstance(s, SurfaceTask):
                 raise InvalidArgumentError(f"{oid}: surfaces must be SurfaceTask, got {s!r}")
-            if s.surface_id.split(SURFACE_SEPARATOR, 1)[0] != oid:
+            if object_of(s.surface_id) != oid:
                 raise InvalidArgumentError(
                     f"{oid}: surface {s.surface_id!r} belongs to another object"
                 )

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, ModelError
-from gat_sim.tasks import Op, Subtask
+from gat_sim.tasks import Op, Subtask, object_of
 from planners.generators.base import Feedback
 from planners.logic import object_order
 from planners.problem import PlanningProblem
@@ -116,7 +116,7 @@ class _Episode:
         self.surfaces = [s for t in problem.targets for s in t.surfaces]
         self.m = m = len(self.surfaces)
         self.surf_obj = np.asarray(
-            [problem.index_of(s.surface_id.split("/", 1)[0]) for s in self.surfaces], dtype=int
+            [problem.index_of(object_of(s.surface_id)) for s in self.surfaces], dtype=int
         )
         self.n_surf = np.asarray([len(t.surfaces) for t in problem.targets], dtype=float)
         self.known = np.asarray([t.known for t in problem.targets], dtype=bool)
