@@ -155,7 +155,7 @@ def problem_from_scene(
 
     Args:
         seed: Scene seed (``sample_scene(seed)`` with its defaults, as ``gat-sim scene --seed``),
-            or a scene.
+            or a scene. With an executor, a seed must be that of the executor's scene.
         instruction: Text narrowing the targets ("disinfect the chair backs near the window");
             None: every surface of every object.
         prior: ``"instance"``: the prior map's objects are known; ``"none"``: each must be
@@ -170,6 +170,7 @@ def problem_from_scene(
             IK-checked sweep plan per surface, which the executor caches for execution).
 
     Raises:
+        InvalidArgumentError: a bad ``prior``, or an executor on another scene.
         UnknownNameError, GroundingError: the instruction names things the scene lacks.
         UnreachableError: an object has no free approach pose or cannot be reached.
     """
@@ -187,6 +188,10 @@ def problem_from_scene(
     if prior not in ("instance", "none"):
         raise InvalidArgumentError(f"prior must be 'instance' or 'none', got {prior!r}")
     if executor is not None and not isinstance(seed, Scene):
+        if seed != executor.scene.seed:
+            raise InvalidArgumentError(
+                f"seed {seed} names another scene than the executor's (seed {executor.scene.seed})"
+            )
         scene = executor.scene
     else:
         scene = seed if isinstance(seed, Scene) else sample_scene(seed)

@@ -5,6 +5,7 @@ pytest.importorskip("gat_sim.navigation", reason="the navigation part is not mer
 pytest.importorskip("gat_sim.executor", reason="the executor part is not merged yet")
 
 from experiments.problems import problem_from_scene
+from gat_sim.errors import InvalidArgumentError
 from gat_sim.scene import sample_scene
 from planners.logic import repair, verify
 from planners.temporal import sequence_time
@@ -51,3 +52,11 @@ def test_with_an_executor_the_times_are_those_of_the_sweeps_it_will_execute():
             plan = ex.planned_sweep(s.surface_id)
             assert s.dwell_s == pytest.approx(plan.irradiation_time_s)
             assert s.dwell_s + s.arm_time_s == pytest.approx(plan.planned_time_s)
+
+
+def test_a_seed_of_another_scene_than_the_executors_is_refused():
+    from gat_sim.executor import Executor
+
+    ex = Executor(sample_scene(0))
+    with pytest.raises(InvalidArgumentError, match="seed 1 names another scene"):
+        problem_from_scene(1, executor=ex)
