@@ -136,6 +136,11 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     if options.seed < 0:
         raise InvalidArgumentError(f"--seed must be a non-negative integer, got {options.seed}")
     out = output_dir(options.out)
+    rrd = Path(options.recording or out / "rollout.rrd")
+    if options.record:
+        if rrd.is_dir():
+            raise InvalidArgumentError(f"recording {rrd} is a directory; give a .rrd file path")
+        output_dir(rrd.parent)
     config = GATConfig(seed=options.seed)
     if options.k_max is not None:
         config = GATConfig(seed=options.seed, k_max=options.k_max)
@@ -192,7 +197,6 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         u.set_requested(requested)
         extra.update(plan_file=str(plan_path), requested=list(requested))
     recorder = None
-    rrd = options.recording or out / "rollout.rrd"
     if options.record:
         recorder = _recorder(u, rrd, options)
         recorder.log_gat_history(history)

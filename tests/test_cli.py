@@ -72,3 +72,12 @@ def test_a_negative_k_max_is_refused_before_any_planning(tmp_path, capsys, argv)
     assert "error: k_max must be an int >= 0, got -3" in err
     assert "Traceback" not in err
     assert not (tmp_path / "summary.json").exists() and not (tmp_path / "e1.jsonl").exists()
+
+
+def test_a_recording_path_that_is_a_folder_is_refused_before_the_episode(tmp_path, capsys):
+    argv = ["rollout", "--seed", "0", "--plan", "plan.json", "--no-progress"]
+    assert main([*argv, "--out", str(tmp_path), "--record", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"gat-sim rollout: error: recording {tmp_path} is a directory; give a .rrd file path"
+    )
