@@ -284,11 +284,10 @@ def ground_instruction(
             for p in o.parts:
                 if clause.parts and not _part_matches(p, clause.parts):
                     continue
-                (
+                if clause.excluded:
                     removed.add(f"{o.id}/{p}")
-                    if clause.excluded
-                    else selected.setdefault(f"{o.id}/{p}")
-                )
+                else:
+                    selected.setdefault(f"{o.id}/{p}")
     surface_ids = tuple(s for s in everything if s in selected and s not in removed)
     if not surface_ids:
         raise GroundingError(
