@@ -78,13 +78,8 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
             )
         rng = np.random.default_rng(args.seed)
         return PlanningProblem.patrol(rng.uniform(0.0, args.room, (args.patrol, 2)))
-    try:
-        from experiments.problems import problem_from_scene
-    except ImportError as err:
-        raise InvalidArgumentError(
-            f"planning on a sampled scene needs the scene adapter experiments.problems ({err}); "
-            "use --problem FILE or --patrol N"
-        ) from None
+    from experiments.problems import problem_from_scene
+
     executor = None
     if args.exact_sweeps:
         from gat_sim.executor import Executor
@@ -100,10 +95,8 @@ def make_generator(name: str) -> Generator:
         from planners.generators.nn import NNGenerator
 
         return NNGenerator.pretrained()
-    try:
-        from planners.generators.llm import LLMConfig, LLMGenerator
-    except ImportError as err:
-        raise InvalidArgumentError(f"the LLM generator is not available: {err}") from None
+    from planners.generators.llm import LLMConfig, LLMGenerator
+
     return LLMGenerator(LLMConfig.from_env())
 
 

@@ -36,7 +36,6 @@ def test_plan_refuses_an_unreadable_problem_with_a_message(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_plan_on_a_sampled_scene_targets_the_scene_objects(tmp_path):
-    pytest.importorskip("gat_sim.navigation", reason="the navigation part is not merged yet")
     from gat_sim.scene import sample_scene
 
     out = tmp_path / "plan.json"

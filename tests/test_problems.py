@@ -1,9 +1,6 @@
 import numpy as np
 import pytest
 
-pytest.importorskip("gat_sim.navigation", reason="the navigation part is not merged yet")
-pytest.importorskip("gat_sim.executor", reason="the executor part is not merged yet")
-
 from experiments.problems import problem_from_scene
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.scene import sample_scene
