@@ -105,6 +105,7 @@ def test_bad_constants_are_refused(kw, message):
         GATConfig(**kw)
 
 
+@pytest.mark.slow
 def test_an_untrained_generator_learns_the_rules_from_the_am_inside_the_loop():
     p = random_problem(np.random.default_rng(0), ProblemKind.DISINFECTION, n_targets=10)
     res = run_gat(p, NNGenerator(seed=0), GATConfig(seed=0))

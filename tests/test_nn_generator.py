@@ -51,6 +51,7 @@ def test_the_pretrained_network_makes_fewer_mistakes_than_an_untrained_one():
     assert np.mean(pretrained) < 0.2 * np.mean(untrained)
 
 
+@pytest.mark.slow
 def test_fine_tuning_on_the_am_sequence_lowers_loss_violations_and_path_length():
     p = random_problem(np.random.default_rng(2), ProblemKind.DISINFECTION, n_targets=8)
     am = AnalyticalModel(p)
