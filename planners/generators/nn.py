@@ -68,7 +68,11 @@ FEATURES: tuple[str, ...] = (
     *(f"{k}_x_all_visited" for k in _KINDS),
 )
 _F = {name: i for i, name in enumerate(FEATURES)}
+# Candidate rows: STOP, UVC_ON, UVC_OFF, then NAVIGATE per target from row _NAV0, PERCEIVE per
+# object outside the prior, DISINFECT per surface. A row's kind code is its index in _KINDS.
 _STOP, _ON, _OFF = 0, 1, 2
+_NAV0 = 3
+_KIND = {k: i for i, k in enumerate(_KINDS)}
 _ADAM_B1, _ADAM_B2, _ADAM_EPS = 0.9, 0.999, 1e-8  # Kingma & Ba (2015) defaults
 
 
@@ -124,20 +128,20 @@ class _Episode:
         # object is neither required nor a rule violation, just time, and would double the
         # candidates of a patrol.
         self.perc_obj = np.flatnonzero(~self.known)
-        self.perc_row = {int(i): 3 + n + k for k, i in enumerate(self.perc_obj)}
+        self.perc_row = {int(i): _NAV0 + n + k for k, i in enumerate(self.perc_obj)}
         u = len(self.perc_obj)
-        self.dis0 = dis0 = 3 + n + u
+        self.dis0 = dis0 = _NAV0 + n + u
         self.surf_row = {s.surface_id: dis0 + j for j, s in enumerate(self.surfaces)}
         self.C = C = dis0 + m
         kind = np.zeros(C, dtype=int)
-        kind[_ON], kind[_OFF] = 1, 2
-        kind[3 : 3 + n] = 3
-        kind[3 + n : dis0] = 4
-        kind[dis0:] = 5
+        kind[_ON], kind[_OFF] = _KIND["uvc_on"], _KIND["uvc_off"]
+        kind[_NAV0 : _NAV0 + n] = _KIND["navigate"]
+        kind[_NAV0 + n : dis0] = _KIND["perceive"]
+        kind[dis0:] = _KIND["disinfect"]
         self.kind = kind
         cand_obj = np.full(C, -1, dtype=int)
-        cand_obj[3 : 3 + n] = np.arange(n)
-        cand_obj[3 + n : dis0] = self.perc_obj
+        cand_obj[_NAV0 : _NAV0 + n] = np.arange(n)
+        cand_obj[_NAV0 + n : dis0] = self.perc_obj
         cand_obj[dis0:] = self.surf_obj
         self.cand_obj = cand_obj
         self.has_obj = cand_obj >= 0
@@ -267,7 +271,7 @@ class _Episode:
         if step.op is Op.UVC_OFF:
             return _OFF
         if step.op is Op.NAVIGATE and step.target is not None and p.has_target(step.target):
-            return 3 + p.index_of(step.target)
+            return _NAV0 + p.index_of(step.target)
         if step.op is Op.PERCEIVE and p.has_target(str(step.target)):
             row = self.perc_row.get(p.index_of(str(step.target)))
             if row is not None:
@@ -286,13 +290,13 @@ class _Episode:
         if row == _OFF:
             self.lamp = False
             return Subtask(Op.UVC_OFF)
-        if row < 3 + n:
-            i = row - 3
+        if row < _NAV0 + n:
+            i = row - _NAV0
             self.cur, self.node = i, i + 1
             self.visited[i] = True
             return Subtask(Op.NAVIGATE, target=self.problem.targets[i].object_id)
         if row < self.dis0:
-            i = int(self.perc_obj[row - 3 - n])
+            i = int(self.perc_obj[row - _NAV0 - n])
             self.perceived[i] = True
             return Subtask(Op.PERCEIVE, target=self.problem.targets[i].object_id)
         j = row - self.dis0
