@@ -16,7 +16,7 @@ import logging
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, Literal, cast
 
 import gymnasium as gym
 import numpy as np
@@ -62,13 +62,13 @@ class RolloutOptions:
     seed: int
     out: Path
     instruction: str | None
-    mode: str = "kinematic"
+    mode: Literal["kinematic", "physics"] = "kinematic"
     bystanders: int = 2
     record: bool = True
     image_period_s: float = 10.0
     time_budget_min: float = 60.0
     k_max: int | None = None
-    generator: str = "nn"
+    generator: Literal["nn", "llm"] = "nn"
     progress: bool = True
     recording: Path | None = None
 
