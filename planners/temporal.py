@@ -182,9 +182,12 @@ def _service_time_s(sequence: Sequence[Subtask], problem: PlanningProblem, oid: 
     return before - after
 
 
-def _least_used(sequence: Sequence[Subtask], problem: PlanningProblem, config: TemporalConfig):
+def _least_used(
+    sequence: Sequence[Subtask], problem: PlanningProblem, config: TemporalConfig
+) -> tuple[tuple[float, float, str], TargetObject, float, float] | None:
+    """(sort key, target, P(used), rate) of the target to drop first, or None when none is left."""
     present = {object_of(s.target) for s in sequence if s.target is not None}
-    best = None
+    best: tuple[tuple[float, float, str], TargetObject, float, float] | None = None
     for t in problem.targets:
         if t.object_id not in present:
             continue
