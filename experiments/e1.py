@@ -103,7 +103,9 @@ def run_instance(n_waypoints: int, seed: int, *, k_max: int | None = None) -> li
         start=0,
         closed=True,
         seed=seed,
-        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE),
+        # No wall-clock cap: the kick budget alone ends the search, so the reference is the same
+        # on any machine (about 2 s at 125 waypoints).
+        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE, time_budget_s=None),
     )
     common = {
         "waypoints": n_waypoints,
