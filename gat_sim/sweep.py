@@ -16,10 +16,13 @@ are also tried with the lamp tilted by each of :attr:`SweepConfig.tilts_deg` awa
 leaning toward the robot's side of the surface (:func:`tilt_directions`): a lamp pointing
 straight down does not fit between rack shelves, a tilted one reaches in from the open front. The
 dwell of a tilted grid is the lamp model's at those poses (Lambert cosine and beam profile), so it
-is longer and such grids rank after the untilted ones of the same size. Candidates are ranked by the estimated time ``n · dwell + n · move estimate`` and the first one whose viewpoints
-all pass the IK (:class:`~gat_sim.ik.LampIK`: 1 cm, 2°, limits, no collision) and whose moves are
-collision free is planned exactly with ruckig; its duration is :attr:`SweepPlan.planned_time_s`,
-the number the planner's temporal level uses.
+is longer and such grids rank after the untilted ones of the same size. Candidates are ranked by
+the estimated time ``n · dwell + (n + 1) · move_estimate_s`` (:func:`viewpoint_candidates`) and
+the first one whose viewpoints all pass the IK (:class:`~gat_sim.ik.LampIK`: 1 cm, 2°, limits,
+no collision) and whose moves are collision free is planned exactly with ruckig; its duration is
+:attr:`SweepPlan.planned_time_s`, the number the planner's temporal level uses. When no candidate
+works from where the robot stands, the executor tries other approach poses of the surface
+(:meth:`gat_sim.executor.Executor.planned_sweep`, :attr:`SweepPlan.reposition_s`).
 
 Dwell margin: the executed dwell is the analytic one times ``1 + dwell_margin`` (default 2 %),
 which covers the trapezoid sampling of the dose integrator at a switch and the physics mode's
@@ -27,9 +30,9 @@ tracking error of a few millimetres; it is a stated safety factor, not a fudge o
 
 Moves: every move is one rest-to-rest ruckig problem on the straight line in joint space (exact
 phase synchronisation, so the base drives straight), with the planar speed, acceleration and jerk
-of the base bounded as norms. A
-move is sampled every ``collision_check_dt_s`` and checked with ``mj_collision``; if the direct
-move collides, "arm first, then base" and "base first, then arm" are tried.
+of the base bounded as norms. A move is sampled every ``collision_check_dt_s`` and checked with
+``mj_collision``; if the direct move collides, "arm first, then base", "base first, then arm" and
+backing out along the heading are tried (:func:`safe_move`).
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ from gat_sim.trajectory import (
 )
 
 __all__ = [
+    "MAX_TILT_DEG",
     "STOWED_ARM",
     "SweepConfig",
     "SweepPlan",
@@ -67,11 +71,21 @@ __all__ = [
     "plan_sweep",
     "robot_joint_limits",
     "robot_move",
+    "safe_move",
     "tilt_directions",
     "viewpoint_candidates",
 ]
 
 logger = logging.getLogger(__name__)
+
+#: Largest tilt [deg] a :class:`SweepConfig` accepts (Lambert cosine there: cos 75° ≈ 0.26, a
+#: dwell about 4x the one on the normal).
+MAX_TILT_DEG = 75.0
+#: A tilt direction is used when its cosine with the direction to the robot (or with +z, for the
+#: "from above" direction) exceeds this: within ~70° (cos 70° ≈ 0.34).
+_TILT_TOWARD_MIN_COS = 0.35
+#: A surface whose normal's |z| is at least this is horizontal: no "from above" tilt direction.
+_HORIZONTAL_MIN_NORMAL_Z = 0.9
 
 #: The stowed arm (lift, shoulder, wrist): the ``home`` keyframe, inside the base footprint.
 STOWED_ARM = tuple(float(HOME_ARM[j]) for j in ARM_JOINTS)
@@ -188,9 +202,12 @@ class SweepConfig:
         if not (0 < self.area_fraction <= 1):
             raise InvalidArgumentError(f"area_fraction must be in (0, 1], got {self.area_fraction}")
         if not self.tilts_deg or not all(
-            math.isfinite(t) and 0.0 <= t <= 75.0 for t in self.tilts_deg
+            math.isfinite(t) and 0.0 <= t <= MAX_TILT_DEG for t in self.tilts_deg
         ):
-            raise InvalidArgumentError(f"tilts_deg must be in [0, 75], got {self.tilts_deg}")
+            raise InvalidArgumentError(
+                f"tilts_deg must be a non-empty tuple of angles in [0, {MAX_TILT_DEG:g}] deg, "
+                f"got {self.tilts_deg}"
+            )
 
     @property
     def target(self) -> float:
@@ -294,10 +311,10 @@ def safe_move(
     """A collision-free move from ``q_from`` to ``q_to`` (robot joints), or None.
 
     Tried in order: the direct move; arm first, then base; base first, then arm; and, for a
-    cramped spot (between rack shelves), backing the base off by each of ``retreats_m`` along its
-    heading with the arm as it is, folding the arm there, then the rest (leaving), or the same in
-    reverse (entering: unfold outside, then slide in along the heading). Each is sampled every ``dt`` [s] and checked with
-    ``mj_collision``.
+    cramped spot (between rack shelves), backing the base off by each of ``retreats_m`` [m] along
+    its heading with the arm as it is, folding the arm there, then the rest (leaving), or the same
+    in reverse (entering: unfold outside, then slide in along the heading). Each is sampled every
+    ``dt`` [s] and checked with ``mj_collision``.
     """
     q_from = np.asarray(q_from, dtype=float)
     q_to = np.asarray(q_to, dtype=float)
@@ -390,10 +407,10 @@ def tilt_directions(surface: SemanticSurface, base_xy: ArrayLike) -> list[np.nda
     if norm > 1e-6:
         w = to_base / norm
         ranked = sorted(axes, key=lambda t: -float(t @ w))
-        out = [t for t in ranked if float(t @ w) > 0.35]
-    if abs(surface.normal[2]) < 0.9:
+        out = [t for t in ranked if float(t @ w) > _TILT_TOWARD_MIN_COS]
+    if abs(surface.normal[2]) < _HORIZONTAL_MIN_NORMAL_Z:
         up = max(axes, key=lambda t: float(t[2]))
-        if up[2] > 0.35 and not any(np.allclose(up, t) for t in out):
+        if up[2] > _TILT_TOWARD_MIN_COS and not any(np.allclose(up, t) for t in out):
             out.append(up)
     return [np.asarray(t, dtype=float) for t in out]
 
@@ -491,12 +508,13 @@ def plan_sweep(
             last_error = f"no collision-free move between the viewpoints of {surface.id}"
             continue
         trajectory, intervals = traj
+        tilt_deg = math.degrees(math.acos(float(np.clip(-(vps[0][1] @ surface.normal), -1.0, 1.0))))
         logger.debug(
             "%s: standoff %.2f m, grid %s, tilt %.0f deg, dwell %.1f s, planned %.1f s",
             surface.id,
             standoff,
             grid,
-            math.degrees(math.acos(float(np.clip(-(vps[0][1] @ surface.normal), -1.0, 1.0)))),
+            tilt_deg,
             dwell,
             trajectory.duration_s,
         )
@@ -510,7 +528,7 @@ def plan_sweep(
             res.dwell_s,
             res.effective_irradiance_mw_per_cm2,
             target,
-            math.degrees(math.acos(float(np.clip(-(vps[0][1] @ surface.normal), -1.0, 1.0)))),
+            tilt_deg,
         )
     raise UnreachableError(f"no sweep of {surface.id} is feasible: {last_error}")
 
