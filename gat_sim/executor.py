@@ -379,10 +379,7 @@ class Executor:
         scan = self._lidar.scan(self.data)
         geoms = scan.geom_ids[scan.valid]
         keep = ~self._person_geom[geoms]
-        site = self._lidar.site_id
-        rot = self.data.site_xmat[site].reshape(3, 3)
-        points = self.data.site_xpos[site] + scan.points_m[keep] @ rot.T
-        return self.grid.add_points(points)
+        return self.grid.add_points(self._lidar.to_world(self.data, scan.points_m[keep]))
 
     @property
     def lamp_on(self) -> bool:

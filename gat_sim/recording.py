@@ -375,10 +375,7 @@ class RolloutRecorder:
                     self.log_dose(t, fractions)
             if lidar is not None and t - last_scan[0] >= lidar_period_s:
                 last_scan[0] = t
-                scan = lidar.scan(data)
-                site = lidar.site_id
-                rot = data.site_xmat[site].reshape(3, 3)
-                self.log_lidar(t, data.site_xpos[site] + scan.points_m @ rot.T)
+                self.log_lidar(t, lidar.to_world(data, lidar.scan(data).points_m))
             if cameras is not None:
                 for name in cameras.configs:
                     if t - self._last_image_s.get(name, -np.inf) >= self.image_period_s:

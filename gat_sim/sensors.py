@@ -251,6 +251,12 @@ class Lidar:
             azimuths_rad=self.azimuths_rad,
         )
 
+    def to_world(self, data: mujoco.MjData, points_m: np.ndarray) -> np.ndarray:
+        """Points [m] in the LiDAR site frame (e.g. :attr:`LidarScan.points_m`) in the world frame,
+        at the site's pose in ``data`` (which must be current), shape (N, 3)."""
+        rot = data.site_xmat[self.site_id].reshape(3, 3)
+        return data.site_xpos[self.site_id] + np.asarray(points_m, dtype=float) @ rot.T
+
     def maybe_scan(self, data: mujoco.MjData) -> LidarScan | None:
         """A new scan when one period (1 / rate_hz) has passed since the last, else ``None``."""
         last = self.last_scan_time_s

@@ -84,6 +84,20 @@ def test_points_stay_in_the_robot_frame_when_the_robot_turns(world):
     assert np.isinf(scan.ranges_m[channel, 0])
 
 
+def test_to_world_puts_the_returns_of_a_turned_robot_on_the_wall_face(world):
+    model, data = world
+    data.qpos[0] = math.pi / 2
+    mujoco.mj_forward(model, data)
+    lidar = Lidar.from_names(model, config=exact())
+    scan = lidar.scan(data)
+    wall_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall/face")
+    on_wall = scan.geom_ids[scan.valid] == wall_id
+    world_points = lidar.to_world(data, scan.points_m[on_wall])
+    assert world_points.shape == (int(on_wall.sum()), 3)
+    # The wall's near face is at world x = 2.9 whatever the robot's yaw.
+    np.testing.assert_allclose(world_points[:, 0], 2.9, atol=1e-9)
+
+
 def test_the_robots_own_links_are_filtered_out(world):
     model, data = world
     mast = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "mast/pole")
