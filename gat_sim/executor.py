@@ -90,6 +90,7 @@ from gat_sim.robot import LIMITS, RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
+from gat_sim.surfaces import object_id_of
 from gat_sim.sweep import (
     STOWED_ARM,
     SweepConfig,
@@ -809,7 +810,7 @@ class Executor:
         DISINFECT takes and it ends where it began. (Its yaw at the start may differ from
         the approach pose's by whole turns; it is an estimate, the execution re-plans.)
         """
-        pose = self.approach_pose_of(surface_id.split("/", 1)[0])
+        pose = self.approach_pose_of(object_id_of(surface_id))
         q = self.data.qpos.copy()
         q[self._qadr] = [*pose, *STOWED_ARM]
         try:
@@ -922,7 +923,7 @@ class Executor:
         neither has a path the robot stays (the sweep ended on a free cell)."""
         goals = [start_pose]
         try:
-            goals.append(self.approach_pose_of(surface_id.split("/", 1)[0]))
+            goals.append(self.approach_pose_of(object_id_of(surface_id)))
         except UnreachableError:
             pass
         q = self.robot_q()

@@ -9,9 +9,14 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 
-__all__ = ["SemanticSurface"]
+__all__ = ["SemanticSurface", "object_id_of"]
 
 _UNIT_TOL = 1e-6
+
+
+def object_id_of(surface_id: str) -> str:
+    """The object id of a surface id ``object_id/part`` (``"chair_03"`` for ``"chair_03/back"``)."""
+    return surface_id.split("/", 1)[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,14 +65,17 @@ class SemanticSurface:
             or abs(self.normal @ self.u_axis) > 1e-6
         ):
             raise InvalidArgumentError(
-                f"{self.id}: u_axis must be a unit vector orthogonal to normal"
+                f"{self.id}: u_axis must be a unit vector orthogonal to normal {self.normal}, "
+                f"got {self.u_axis}"
             )
         if self.shape not in ("rect", "disk"):
             raise InvalidArgumentError(
                 f"{self.id}: shape must be 'rect' or 'disk', got {self.shape!r}"
             )
         if not (self.half_u > 0 and self.half_v > 0):
-            raise InvalidArgumentError(f"{self.id}: half extents must be > 0 m")
+            raise InvalidArgumentError(
+                f"{self.id}: half extents must be > 0 m, got {self.half_u}, {self.half_v}"
+            )
 
     @property
     def v_axis(self) -> np.ndarray:
@@ -83,7 +91,8 @@ class SemanticSurface:
 
     @property
     def object_id(self) -> str:
-        return self.id.split("/", 1)[0]
+        """The object the surface belongs to (:func:`object_id_of` its id)."""
+        return object_id_of(self.id)
 
     def to_json(self) -> dict[str, object]:
         return {
