@@ -42,7 +42,7 @@ Two modes, same plan, same dose model:
   in the middle of a hold (the interlock keeps people ``radius_m`` from the lamp, beyond the
   beams that reach the target surface).
 
-Bad targets: a subtask naming an object or surface the scene does not have is rejected with an
+Bad targets: a subtask naming an object or surface the scene does not have is rejected with a
 ``known_target`` violation (logic level), like the FSM's own precondition checks.
 
 Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
@@ -313,14 +313,7 @@ class Executor:
         self.patches = SurfacePatches.from_surfaces(surfaces, cfg.sweep.patch_spacing_m)
         dose_cfg = cfg.dose
         if cfg.sweep.target_mj_per_cm2 is not None:
-            dose_cfg = DoseConfig(
-                rate_hz=dose_cfg.rate_hz,
-                target_mj_per_cm2=cfg.sweep.target_mj_per_cm2,
-                area_fraction_threshold=dose_cfg.area_fraction_threshold,
-                occlusion=dose_cfg.occlusion,
-                ray_offset_m=dose_cfg.ray_offset_m,
-                occluder_groups=dose_cfg.occluder_groups,
-            )
+            dose_cfg = dataclasses.replace(dose_cfg, target_mj_per_cm2=cfg.sweep.target_mj_per_cm2)
         self.dose = DoseIntegrator.from_names(m, self.patches, cfg.sweep.lamp, config=dose_cfg)
         self.fsm = ExecutionFSM()
         self.interlock = SafetyInterlock(cfg.safety)
@@ -339,8 +332,9 @@ class Executor:
         self._lamp_physical = False
         self._pause_ref = self.robot_q()
         self.trace: list[tuple[float, bool, float, float]] = []
-        #: Called with the executor after every control (or kinematic) step of a motion, e.g.
-        #: :meth:`gat_sim.recording.RolloutRecorder.observe`. Empty by default (no cost).
+        #: Called with the executor after every control (or kinematic) step of a motion, e.g. the
+        #: observer :meth:`gat_sim.recording.RolloutRecorder.attach` registers. Empty by default
+        #: (no cost).
         self.observers: list[Callable[[Executor], None]] = []
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
@@ -505,6 +499,7 @@ class Executor:
         The lamp is on where the plan has it on (``fsm.lamp_on`` and trajectory time inside one
         of ``lamp_intervals``) and the interlock allows it. ``drive``: a NAVIGATE, where a lamp
         the plan left on counts as "on while moving". Bystanders pause the trajectory time.
+        After every step, each of :attr:`observers` is called with the executor.
         """
         cfg = self.config
         physics = cfg.mode is ExecutionMode.PHYSICS
@@ -765,9 +760,11 @@ class Executor:
         Plans (and failures) are cached per surface, robot configuration and dwell until an
         object moves, so the temporal level's estimate and the execution share one plan.
         """
-        surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
+        surfaces = self._current_surfaces()
+        surface = next((s for s in surfaces if s.id == surface_id), None)
         if surface is None:
-            raise UnreachableError(f"unknown surface {surface_id!r}")
+            valid = sorted(s.id for s in surfaces)
+            raise UnreachableError(f"unknown surface {surface_id!r}; surfaces: {valid}")
         q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
         q_key = q[self._qadr].copy()
         q_key[2] = math.remainder(q_key[2], 2 * math.pi)  # the same heading, whatever its turns
@@ -854,7 +851,9 @@ class Executor:
         the base pose (x, y, yaw) first, within a path of :data:`LOCAL_MOVE_MAX_M`) from which
         a sweep works: (pose, grid path to it, plan from it, arm stowed), or None. ``qpos``
         gives the non-robot DOFs."""
-        surface = next(s for s in self._current_surfaces() if s.id == surface_id)
+        surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
+        if surface is None:
+            return None
         poses = approach_candidates(
             self.grid,
             surface,

@@ -198,6 +198,14 @@ def test_unknown_targets_are_rejected_with_a_logic_violation_naming_the_valid_on
     assert r.to_json()["violations"][0]["rule"] == "known_target"
 
 
+def test_planning_an_unknown_part_of_a_known_object_raises_unreachable_naming_the_surfaces(scene):
+    ex = make(scene)
+    with pytest.raises(UnreachableError, match="chair_00/back"):
+        ex.planned_sweep(f"{CHAIR}/cushion")
+    with pytest.raises(UnreachableError, match="chair_00/back"):
+        ex.plan_disinfection(f"{CHAIR}/cushion")
+
+
 def test_a_bystander_pauses_driving_only_when_the_pause_scope_says_always(scene):
     walker = Bystander("person_0", ((5.5, 2.1), (9.5, 2.1)), 1.0, 0.0)
     crowded = dataclasses.replace(scene, bystanders=(walker,))
