@@ -66,7 +66,8 @@ class TargetTable:
                 f"{len(self.ids)} targets exceed the {TARGET_SLOTS - 1} action slots"
             )
         if len(set(self.ids)) != len(self.ids):
-            raise InvalidArgumentError("target ids must be unique")
+            repeated = sorted({i for i in self.ids if self.ids.count(i) > 1})
+            raise InvalidArgumentError(f"target ids must be unique, repeated: {repeated}")
 
     @classmethod
     def from_knowledge(cls, view: KnowledgeView) -> TargetTable:

@@ -479,5 +479,10 @@ class DoseIntegrator:
 
     @staticmethod
     def _check_times(times: np.ndarray) -> None:
-        if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
-            raise InvalidArgumentError("times_s must be finite and non-decreasing")
+        bad = ~np.isfinite(times)
+        bad[1:] |= np.diff(times) < 0
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise InvalidArgumentError(
+                f"times_s must be finite and non-decreasing, got {times[k]} at index {k}"
+            )

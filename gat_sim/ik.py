@@ -84,8 +84,12 @@ class IKConfig:
         for name in ("position_tol_m", "angle_tol_deg", "dt_s", "collision_margin_m"):
             if not getattr(self, name) > 0:
                 raise InvalidArgumentError(f"{name} must be > 0, got {getattr(self, name)}")
-        if self.max_iterations < 0 or self.shoulder_samples < 2:
-            raise InvalidArgumentError("max_iterations must be >= 0 and shoulder_samples >= 2")
+        if self.max_iterations < 0:
+            raise InvalidArgumentError(f"max_iterations must be >= 0, got {self.max_iterations}")
+        if self.shoulder_samples < 2:
+            raise InvalidArgumentError(
+                f"shoulder_samples must be >= 2, got {self.shoulder_samples}"
+            )
 
 
 @dataclass(frozen=True)

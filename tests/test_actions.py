@@ -88,3 +88,8 @@ def test_decoding_reports_empty_slots_and_malformed_combinations(codec):
 def test_a_table_larger_than_the_slots_is_refused():
     with pytest.raises(InvalidArgumentError, match="slots"):
         TargetTable(tuple(f"obj_{k}" for k in range(TARGET_SLOTS)))
+
+
+def test_a_table_with_a_repeated_id_is_refused_naming_it():
+    with pytest.raises(InvalidArgumentError, match=r"repeated: \['chair_00'\]"):
+        TargetTable(("chair_00", "table_01", "chair_00"))

@@ -190,6 +190,17 @@ def test_kinematic_lamp_poses_give_the_same_dose_as_physics(world):
     np.testing.assert_allclose(dose.dose_mj_per_cm2, 1.0 * free_space(dose), rtol=1e-9)
 
 
+def test_sample_times_that_go_back_are_refused_naming_the_first_bad_one(world):
+    model, data = world
+    dose = integrator(model)
+    rot = data.site_xmat[dose.lamp_site_id].reshape(3, 3)
+    positions = np.tile([0.0, 0.0, 0.3], (3, 1))
+    with pytest.raises(InvalidArgumentError, match=r"non-decreasing, got 0\.5 at index 2"):
+        dose.integrate_lamp_poses(data, [0.0, 1.0, 0.5], positions, np.tile(rot, (3, 1, 1)))
+    with pytest.raises(InvalidArgumentError, match="got nan at index 1"):
+        dose.integrate_lamp_poses(data, [0.0, np.nan, 2.0], positions, np.tile(rot, (3, 1, 1)))
+
+
 def test_kinematic_qpos_trajectory_moves_the_lamp_with_the_joints(world):
     model, data = world
     patches = SurfacePatches.from_surfaces([SURFACE])

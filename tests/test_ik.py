@@ -125,6 +125,10 @@ def test_bad_targets_and_settings_are_refused():
         lamp_target([0, 0, 0], [0, 0, 1], -0.1)
     with pytest.raises(InvalidArgumentError):
         IKConfig(position_tol_m=0.0)
+    with pytest.raises(InvalidArgumentError, match="shoulder_samples must be >= 2, got 1"):
+        IKConfig(shoulder_samples=1)
+    with pytest.raises(InvalidArgumentError, match="max_iterations must be >= 0, got -1"):
+        IKConfig(max_iterations=-1)
 
 
 @pytest.mark.slow
