@@ -42,6 +42,8 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from gat_sim.errors import InvalidArgumentError, UnreachableError
+from gat_sim.footprints import Footprint as SceneFootprint
+from gat_sim.footprints import FootprintKind
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
@@ -71,6 +73,12 @@ _MOVE_COST = (1.0, 1.0, 1.0, 1.0, _SQRT2, _SQRT2, _SQRT2, _SQRT2)
 MAX_CLEARANCE_M = 2.0
 # How far a start pose that lies in an inflated cell may be snapped to the nearest free cell [m].
 DEFAULT_SNAP_RADIUS_M = 0.15
+# A surface whose outward normal has a horizontal part longer than this (tilted over ~12° from
+# horizontal) faces sideways: it is approached along its normal, not from a preferred side.
+_SIDEWAYS_MIN_NORMAL_XY = 0.2
+# Approach directions farther than this from a sideways normal are not tried: the lamp could not
+# face the surface from there [deg].
+_MAX_APPROACH_ANGLE_DEG = 60.0
 
 
 @dataclass(frozen=True)
@@ -707,9 +715,9 @@ def approach_candidates(
     c_xy = np.asarray(surface.center[:2], dtype=float)
     n_h = np.asarray(surface.normal[:2], dtype=float)
     horiz = float(np.linalg.norm(n_h))
-    if horiz > 0.2:
+    if horiz > _SIDEWAYS_MIN_NORMAL_XY:
         pref = n_h / horiz
-        max_angle = math.radians(60.0)
+        max_angle = math.radians(_MAX_APPROACH_ANGLE_DEG)
     else:
         p = np.asarray(prefer_xy[:2], dtype=float) - c_xy if prefer_xy is not None else None
         if p is not None and np.linalg.norm(p) > 1e-9:
@@ -796,23 +804,24 @@ def object_approach_pose(
     """
     if not surfaces:
         raise InvalidArgumentError("an object needs at least one surface for an approach pose")
-    vertical = [s for s in surfaces if float(np.linalg.norm(s.normal[:2])) > 0.2]
+    vertical = [
+        s for s in surfaces if float(np.linalg.norm(s.normal[:2])) > _SIDEWAYS_MIN_NORMAL_XY
+    ]
     ref = max(vertical or list(surfaces), key=lambda s: s.area_m2)
     return approach_pose(grid, ref, standoff_m, reach_m=reach_m, prefer_xy=prefer_xy)
 
 
-def obstacles_from_footprints(footprints: Sequence[object]) -> list[Footprint]:
+def obstacles_from_footprints(footprints: Sequence[SceneFootprint]) -> list[Footprint]:
     """Convert the scene's :class:`gat_sim.footprints.Footprint` records to grid obstacles."""
     out: list[Footprint] = []
     for fp in footprints:
-        kind = getattr(getattr(fp, "kind", None), "value", getattr(fp, "kind", None))
-        center = tuple(float(v) for v in fp.center_xy)  # type: ignore[attr-defined]
-        half = tuple(float(v) for v in fp.half_xy)  # type: ignore[attr-defined]
-        name = str(getattr(fp, "name", ""))
-        if kind == "circle":
-            out.append(CircleFootprint(center, half[0], name))  # type: ignore[arg-type]
-        elif kind == "rect":
-            out.append(RectFootprint(center, half, float(fp.yaw), name))  # type: ignore[arg-type, attr-defined]
+        center = (float(fp.center_xy[0]), float(fp.center_xy[1]))
+        half = (float(fp.half_xy[0]), float(fp.half_xy[1]))
+        if fp.kind == FootprintKind.CIRCLE:
+            out.append(CircleFootprint(center, half[0], fp.name))
+        elif fp.kind == FootprintKind.RECT:
+            out.append(RectFootprint(center, half, float(fp.yaw), fp.name))
         else:
-            raise InvalidArgumentError(f"footprint kind must be 'rect' or 'circle', got {kind!r}")
+            valid = [k.value for k in FootprintKind]
+            raise InvalidArgumentError(f"footprint kind must be one of {valid}, got {fp.kind!r}")
     return out
