@@ -181,6 +181,17 @@ def _axes(yaw: float) -> tuple[tuple[float, float], tuple[float, float]]:
     return (c, s), (-s, c)
 
 
+def _projected_radius(
+    half: tuple[float, float],
+    axes: tuple[tuple[float, float], tuple[float, float]],
+    axis: tuple[float, float],
+) -> float:
+    """Half the length of a rectangle's projection on ``axis`` [m]."""
+    return half[0] * abs(axis[0] * axes[0][0] + axis[1] * axes[0][1]) + half[1] * abs(
+        axis[0] * axes[1][0] + axis[1] * axes[1][1]
+    )
+
+
 def obb_overlap(
     c1: tuple[float, float],
     h1: tuple[float, float],
@@ -200,12 +211,8 @@ def obb_overlap(
     a2 = _axes(yaw2)
     d = (c2[0] - c1[0], c2[1] - c1[1])
     for axis in (*a1, *a2):
-        r1 = h1[0] * abs(axis[0] * a1[0][0] + axis[1] * a1[0][1]) + h1[1] * abs(
-            axis[0] * a1[1][0] + axis[1] * a1[1][1]
-        )
-        r2 = h2[0] * abs(axis[0] * a2[0][0] + axis[1] * a2[0][1]) + h2[1] * abs(
-            axis[0] * a2[1][0] + axis[1] * a2[1][1]
-        )
+        r1 = _projected_radius(h1, a1, axis)
+        r2 = _projected_radius(h2, a2, axis)
         if abs(d[0] * axis[0] + d[1] * axis[1]) > r1 + r2:
             return False
     return True
