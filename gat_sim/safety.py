@@ -44,6 +44,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.fsm import ExecutionFSM, Level, Rule
+from gat_sim.lamp import DEFAULT_REFERENCE_DISTANCE_M, PAPER_RATED_IRRADIANCE_MW_PER_CM2
 
 __all__ = [
     "DEFAULT_SAFETY_RADIUS_M",
@@ -60,8 +61,6 @@ __all__ = [
 UV_EXPOSURE_LIMIT_270NM_MJ_PER_CM2 = 3.0
 #: The same limit at 254 nm (S = 0.5).
 UV_EXPOSURE_LIMIT_254NM_MJ_PER_CM2 = 6.0
-_LAMP_RATED_MW_PER_CM2 = 11.2  # GAT paper, Sec. IV-A (gat_sim.lamp)
-_LAMP_REFERENCE_M = 0.10  # gat_sim.lamp.DEFAULT_REFERENCE_DISTANCE_M (assumption, documented there)
 #: Conservative practice value; see the module docstring for the derivation.
 DEFAULT_SAFETY_RADIUS_M = 2.0
 
@@ -69,8 +68,8 @@ DEFAULT_SAFETY_RADIUS_M = 2.0
 def exposure_limited_radius_m(
     exposure_s: float,
     limit_mj_per_cm2: float = UV_EXPOSURE_LIMIT_270NM_MJ_PER_CM2,
-    rated_irradiance_mw_per_cm2: float = _LAMP_RATED_MW_PER_CM2,
-    reference_distance_m: float = _LAMP_REFERENCE_M,
+    rated_irradiance_mw_per_cm2: float = PAPER_RATED_IRRADIANCE_MW_PER_CM2,
+    reference_distance_m: float = DEFAULT_REFERENCE_DISTANCE_M,
 ) -> float:
     """Distance [m] beyond which ``exposure_s`` [s] on the lamp's axis stays within the limit.
 
@@ -92,8 +91,8 @@ def exposure_limited_radius_m(
 def time_to_limit_s(
     distance_m: float,
     limit_mj_per_cm2: float = UV_EXPOSURE_LIMIT_270NM_MJ_PER_CM2,
-    rated_irradiance_mw_per_cm2: float = _LAMP_RATED_MW_PER_CM2,
-    reference_distance_m: float = _LAMP_REFERENCE_M,
+    rated_irradiance_mw_per_cm2: float = PAPER_RATED_IRRADIANCE_MW_PER_CM2,
+    reference_distance_m: float = DEFAULT_REFERENCE_DISTANCE_M,
 ) -> float:
     """Time [s] of continuous on-axis exposure at ``distance_m`` [m] that reaches the limit."""
     if not (math.isfinite(distance_m) and distance_m > 0):
