@@ -77,6 +77,7 @@ from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
 from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Level, Rule, Violation
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
+    DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     Path2D,
     approach_candidates,
@@ -173,7 +174,7 @@ class ExecutorConfig:
     dose: DoseConfig = field(default_factory=DoseConfig)
     approach_standoff_m: float = 0.2
     approach_reach_m: float = 0.9
-    grid_resolution_m: float = 0.05
+    grid_resolution_m: float = DEFAULT_GRID_RESOLUTION_M
     perceive_s: float = 1.0
     time_budget_s: float = math.inf
     max_pause_s: float = 600.0

@@ -35,6 +35,7 @@ from gat_sim.catalog import ObjectInstance, UsageHistory
 from gat_sim.errors import GatSimError, UnknownNameError
 from gat_sim.footprints import Footprint, Pose2D
 from gat_sim.navigation import (
+    DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     distance_matrix,
     object_approach_pose,
@@ -180,7 +181,7 @@ class KnowledgeView:
             out.extend(o.footprints())
         return tuple(out)
 
-    def grid(self, resolution_m: float = 0.05) -> OccupancyGrid:
+    def grid(self, resolution_m: float = DEFAULT_GRID_RESOLUTION_M) -> OccupancyGrid:
         """The occupancy grid of the believed map (room plus known, present objects)."""
         b = self.room.bounds
         return OccupancyGrid.from_footprints(
@@ -225,7 +226,7 @@ class KnowledgeView:
         *,
         standoff_m: float,
         reach_m: float,
-        resolution_m: float = 0.05,
+        resolution_m: float = DEFAULT_GRID_RESOLUTION_M,
     ) -> tuple[list[str], np.ndarray, dict[str, tuple[float, float, float]]]:
         """The planner's graph G on the believed map: node 0 the robot at ``start`` (x, y[, yaw]),
         then the objects' approach poses; geodesic lengths [m]

@@ -47,6 +47,7 @@ from gat_sim.footprints import FootprintKind
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
+    "DEFAULT_GRID_RESOLUTION_M",
     "CircleFootprint",
     "Footprint",
     "OccupancyGrid",
@@ -71,6 +72,9 @@ _MOVE_COST = (1.0, 1.0, 1.0, 1.0, _SQRT2, _SQRT2, _SQRT2, _SQRT2)
 # Clearances beyond this are stored as this value [m]: planning only needs small clearances, and the
 # cap lets each obstacle update only the cells near it.
 MAX_CLEARANCE_M = 2.0
+#: Default occupancy grid cell [m] of the executor's, the planner's and the patrol's grids (the
+#: robot's 0.30 m footprint radius is 6 cells).
+DEFAULT_GRID_RESOLUTION_M = 0.05
 # How far a start pose that lies in an inflated cell may be snapped to the nearest free cell [m].
 DEFAULT_SNAP_RADIUS_M = 0.15
 # A surface whose outward normal has a horizontal part longer than this (tilted over ~12° from

@@ -41,6 +41,7 @@ from scipy.sparse.csgraph import dijkstra
 from gat_sim.errors import InvalidArgumentError, SamplingError, UnreachableError
 from gat_sim.footprints import Footprint, Rect
 from gat_sim.navigation import (
+    DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     Path2D,
     collinear_prune,
@@ -68,8 +69,6 @@ log = logging.getLogger(__name__)
 DEFAULT_MIN_SPACING_M = LIMITS.footprint_radius_m
 #: Default proposals per waypoint before :class:`SamplingError`.
 DEFAULT_ATTEMPTS_PER_WAYPOINT = 200
-#: Default occupancy grid cell [m] (the navigation module's default).
-DEFAULT_GRID_RESOLUTION_M = 0.05
 
 
 def patrol_grid(
