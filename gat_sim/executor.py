@@ -83,11 +83,11 @@ from gat_sim.navigation import (
     approach_candidates,
     distance_matrix,
     object_approach_pose,
-    obstacles_from_footprints,
     plan_path,
 )
 from gat_sim.patches import SurfacePatches
-from gat_sim.robot import LIMITS, RobotIndex
+from gat_sim.patrol import patrol_grid
+from gat_sim.robot import RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
@@ -353,17 +353,14 @@ class Executor:
 
     # ------------------------------------------------------------------ world state
     def _build_grid(self) -> OccupancyGrid:
-        b = self.scene.room.bounds
         if self.config.map_source is MapSource.TRUE:
             objects = self.scene.objects_at(self.time_s)
         else:
             objects = self.scene.prior.objects
-        fps = obstacles_from_footprints(self.scene.footprints(objects=objects))
-        return OccupancyGrid.from_footprints(
-            fps,
-            (b.xmin, b.ymin, b.xmax, b.ymax),
-            LIMITS.footprint_radius_m,
-            self.config.grid_resolution_m,
+        return patrol_grid(
+            self.scene.room,
+            self.scene.footprints(objects=objects),
+            resolution_m=self.config.grid_resolution_m,
         )
 
     def update_map_from_lidar(self) -> int:

@@ -39,9 +39,8 @@ from gat_sim.navigation import (
     OccupancyGrid,
     distance_matrix,
     object_approach_pose,
-    obstacles_from_footprints,
 )
-from gat_sim.robot import LIMITS
+from gat_sim.patrol import patrol_grid
 from gat_sim.room import Room
 from gat_sim.scene import PriorMap, Scene
 from gat_sim.surfaces import SemanticSurface
@@ -183,13 +182,7 @@ class KnowledgeView:
 
     def grid(self, resolution_m: float = DEFAULT_GRID_RESOLUTION_M) -> OccupancyGrid:
         """The occupancy grid of the believed map (room plus known, present objects)."""
-        b = self.room.bounds
-        return OccupancyGrid.from_footprints(
-            obstacles_from_footprints(self.footprints()),
-            (b.xmin, b.ymin, b.xmax, b.ymax),
-            LIMITS.footprint_radius_m,
-            resolution_m,
-        )
+        return patrol_grid(self.room, self.footprints(), resolution_m=resolution_m)
 
     def approach_poses(
         self,

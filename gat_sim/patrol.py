@@ -78,7 +78,8 @@ def patrol_grid(
     resolution_m: float = DEFAULT_GRID_RESOLUTION_M,
     robot_radius_m: float = LIMITS.footprint_radius_m,
 ) -> OccupancyGrid:
-    """The occupancy grid of the venue for patrolling.
+    """The occupancy grid of the venue: for patrolling, and the grid the executor
+    (:class:`gat_sim.executor.Executor`) and the planner's knowledge view build from a scene.
 
     Args:
         room: The venue.
