@@ -49,6 +49,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.footprints import Footprint, FootprintKind, Pose2D
+from gat_sim.rotations import yaw_to_quat_wxyz
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
@@ -230,10 +231,6 @@ class UsageHistory:
         return float(np.mean(self.counts)) if self.counts else 0.0
 
 
-def _yaw_quat(yaw: float) -> list[float]:
-    return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-
-
 _AXIS_QUAT = {
     "z": [1.0, 0.0, 0.0, 0.0],
     "x": [math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0],
@@ -330,7 +327,7 @@ class ObjectInstance:
         body = spec.worldbody.add_body(
             name=self.id,
             pos=[self.pose.x, self.pose.y, 0.0],
-            quat=_yaw_quat(self.pose.yaw),
+            quat=yaw_to_quat_wxyz(self.pose.yaw),
             mocap=True,
         )
         for p in self.geometry.parts:

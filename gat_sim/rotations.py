@@ -5,6 +5,8 @@ MuJoCo stores quaternions as (w, x, y, z); rerun and SciPy use (x, y, z, w).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["quat_wxyz_to_xyzw", "quat_xyzw_to_wxyz", "yaw_to_quat_wxyz"]
@@ -24,5 +26,5 @@ def quat_xyzw_to_wxyz(quat: np.ndarray) -> np.ndarray:
 
 def yaw_to_quat_wxyz(yaw_rad: float) -> np.ndarray:
     """Quaternion (w, x, y, z) of a rotation by ``yaw_rad`` [rad] about world +z."""
-    half = 0.5 * float(yaw_rad)
-    return np.array([np.cos(half), 0.0, 0.0, np.sin(half)])
+    half = float(yaw_rad) / 2
+    return np.array([math.cos(half), 0.0, 0.0, math.sin(half)])

@@ -63,6 +63,7 @@ from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, Unkn
 from gat_sim.footprints import Footprint, FootprintKind, Pose2D, Rect, obb_gap_ok, obb_overlap
 from gat_sim.robot import CAMERAS, HOME_ARM, LIDAR, LIMITS, robot_xml_path
 from gat_sim.room import Room, default_room
+from gat_sim.rotations import yaw_to_quat_wxyz
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
@@ -677,7 +678,7 @@ class Scene:
             body = world.add_body(
                 name=p.id,
                 pos=[x, y, 0.0],
-                quat=[math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)],
+                quat=yaw_to_quat_wxyz(heading),
                 mocap=True,
             )
             torso_half = (PERSON_HEIGHT_M - 0.22) / 2
@@ -754,12 +755,12 @@ class Scene:
         for o in self.objects_at(t_s):
             m = ids[o.id]
             data.mocap_pos[m] = (o.pose.x, o.pose.y, 0.0)
-            data.mocap_quat[m] = (math.cos(o.pose.yaw / 2), 0.0, 0.0, math.sin(o.pose.yaw / 2))
+            data.mocap_quat[m] = yaw_to_quat_wxyz(o.pose.yaw)
         for p in self.bystanders:
             x, y, heading = p.position_at(t_s)
             m = ids[p.id]
             data.mocap_pos[m] = (x, y, 0.0)
-            data.mocap_quat[m] = (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
+            data.mocap_quat[m] = yaw_to_quat_wxyz(heading)
 
     def compile(self) -> mujoco.MjModel:
         """Compile :meth:`build_spec` into an ``MjModel``."""
@@ -830,7 +831,7 @@ def apply_object_pose(
         raise UnknownNameError("mocap object", object_id, [])
     m = model.body_mocapid[body]
     data.mocap_pos[m] = (pose.x, pose.y, 0.0)
-    data.mocap_quat[m] = (math.cos(pose.yaw / 2), 0.0, 0.0, math.sin(pose.yaw / 2))
+    data.mocap_quat[m] = yaw_to_quat_wxyz(pose.yaw)
 
 
 def _check_count(name: str, value: int, lo: int, hi: int) -> None:
