@@ -133,6 +133,7 @@ _PLACE_ORDER = (
 ROBOT_START = Pose2D(9.0, 7.2, -math.pi / 2)
 PERSON_RADIUS_M = 0.18
 PERSON_HEIGHT_M = 1.68
+_PERSON_RGB = (0.8, 0.55, 0.45)  # skin-like colour of the bystander geoms
 PointRegion = Literal["patrol", "training_room", "walkable"]
 _STREAMS = {"objects": 0, "usage": 1, "bystanders": 2, "prior": 3, "events": 4}
 
@@ -697,30 +698,21 @@ class Scene:
                 ),
             )
             for part, gtype, size, pos in shapes:
-                body.add_geom(
-                    name=f"{p.id}/{part}",
-                    type=gtype,
-                    size=size,
-                    pos=pos,
-                    group=2,
-                    contype=0,
-                    conaffinity=0,
-                    density=0,
-                    rgba=[0.8, 0.55, 0.45, 1.0],
-                )
-                # Group 3 so LiDAR rays (which filter by group) see people; no contacts, since a
-                # mocap body would push the robot with unbounded force.
-                body.add_geom(
-                    name=f"{p.id}/{part}/collision",
-                    type=gtype,
-                    size=size,
-                    pos=pos,
-                    group=3,
-                    contype=0,
-                    conaffinity=0,
-                    density=0,
-                    rgba=[0.8, 0.55, 0.45, 0.3],
-                )
+                # A visual geom (group 2) and a group-3 copy so LiDAR rays (which filter by group)
+                # see people; no contacts, since a mocap body would push the robot with unbounded
+                # force.
+                for suffix, group, alpha in (("", 2, 1.0), ("/collision", 3, 0.3)):
+                    body.add_geom(
+                        name=f"{p.id}/{part}{suffix}",
+                        type=gtype,
+                        size=size,
+                        pos=pos,
+                        group=group,
+                        contype=0,
+                        conaffinity=0,
+                        density=0,
+                        rgba=[*_PERSON_RGB, alpha],
+                    )
         key = spec.key("home")
         s = self.robot_start
         key.qpos = [s.x, s.y, s.yaw, *HOME_ARM.values()]
