@@ -33,6 +33,11 @@ RENDER_CAMERAS: tuple[str, ...] = get_args(RenderCamera)
 _ROBOT_CAMERA = {"top": "top_camera", "lamp": "lamp_rgb_camera"}
 #: Default image size [px]: small, for speed (the robot's real cameras are 1920×1080).
 DEFAULT_RENDER_SIZE = (320, 240)
+# The overview camera looks down at the venue from the south, 15° off vertical [deg], and leaves
+# a 10 % margin around the venue's extent.
+_OVERVIEW_ELEVATION_DEG = -75.0
+_OVERVIEW_AZIMUTH_DEG = 90.0
+_OVERVIEW_MARGIN = 1.1
 
 
 @dataclass(frozen=True)
@@ -100,16 +105,19 @@ class SceneRenderer:
             cam.type = mujoco.mjtCamera.mjCAMERA_FREE
             center = model.stat.center
             cam.lookat[:] = (center[0], center[1], 0.0)
-            cam.elevation = -75.0
-            cam.azimuth = 90.0
-            # Fit the venue's extent (stat.extent ~ its size) in the vertical field of view.
-            cam.distance = 1.1 * float(model.stat.extent) / math.tan(math.radians(45.0 / 2))
+            cam.elevation = _OVERVIEW_ELEVATION_DEG
+            cam.azimuth = _OVERVIEW_AZIMUTH_DEG
+            # Fit the venue's extent (stat.extent ~ its size) in the free camera's vertical field
+            # of view (the model's visual/global fovy, MuJoCo's default 45°).
+            half_fovy = math.radians(float(model.vis.global_.fovy) / 2)
+            cam.distance = _OVERVIEW_MARGIN * float(model.stat.extent) / math.tan(half_fovy)
             self._camera: mujoco.MjvCamera | int = cam
         else:
             name = _ROBOT_CAMERA[camera]
             cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
             if cid < 0:
-                raise InvalidArgumentError(f"the model has no camera {name!r}")
+                valid = [model.camera(i).name for i in range(model.ncam)]
+                raise InvalidArgumentError(f"the model has no camera {name!r}; cameras: {valid}")
             self._camera = int(cid)
 
     def render(self, data: mujoco.MjData, markers: Sequence[Marker] = ()) -> np.ndarray:
