@@ -90,7 +90,10 @@ _REPORTED_EVENTS = {
     ExecEvent.TIME_BUDGET_EXCEEDED,
     ExecEvent.PHYSICS_ERROR,
 }
+# Dose markers drawn over requested surfaces: half thickness [m] of the box, and the gap [m]
+# between its underside and the surface, so the part does not show through it.
 _SURFACE_MARKER_THICKNESS_M = 0.004
+_SURFACE_MARKER_LIFT_M = 0.002
 
 
 @dataclass(frozen=True)
@@ -1047,7 +1050,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         for sid, rgba in zip(ids, colors, strict=True):
             s = surfaces[sid]
             rot = np.column_stack([s.u_axis, s.v_axis, s.normal])
-            pos = s.center + s.normal * (_SURFACE_MARKER_THICKNESS_M + 0.002)
+            pos = s.center + s.normal * (_SURFACE_MARKER_THICKNESS_M + _SURFACE_MARKER_LIFT_M)
             markers.append(
                 Marker(
                     tuple(float(v) for v in pos),  # type: ignore[arg-type]
