@@ -46,6 +46,11 @@ class PathogenPreset:
     source: str
 
 
+_FREEMAN_2022 = (
+    "Freeman S. et al., Systematic evaluating and modeling of SARS-CoV-2 UVC "
+    "disinfection, Sci. Rep. 12 (2022), doi:10.1038/s41598-022-09930-2"
+)
+
 PATHOGEN_PRESETS: dict[str, PathogenPreset] = {
     p.name: p
     for p in (
@@ -56,10 +61,7 @@ PATHOGEN_PRESETS: dict[str, PathogenPreset] = {
             log_reduction=3.0,
             wavelength_nm="254",
             medium="EMEM culture medium with 2 % (v/v) FBS (protein load)",
-            source=(
-                "Freeman S. et al., Systematic evaluating and modeling of SARS-CoV-2 UVC "
-                "disinfection, Sci. Rep. 12 (2022), doi:10.1038/s41598-022-09930-2"
-            ),
+            source=_FREEMAN_2022,
         ),
         PathogenPreset(
             name="sars_cov_2_buffer",
@@ -68,10 +70,7 @@ PATHOGEN_PRESETS: dict[str, PathogenPreset] = {
             log_reduction=3.0,
             wavelength_nm="254",
             medium="phosphate-buffered saline (no protein load)",
-            source=(
-                "Freeman S. et al., Systematic evaluating and modeling of SARS-CoV-2 UVC "
-                "disinfection, Sci. Rep. 12 (2022), doi:10.1038/s41598-022-09930-2"
-            ),
+            source=_FREEMAN_2022,
         ),
         PathogenPreset(
             name="s_aureus",
