@@ -8,10 +8,10 @@ because the base moves in most of them (the interlock's "no lamp while the base 
 costs the irradiation during arm-only moves, which is a small share of a dwell-dominated sweep.
 
 Choosing the viewpoints. For each stand-off in :attr:`SweepConfig.standoffs_m` and each grid of
-``nu × nv`` viewpoints (1 to :attr:`SweepConfig.max_grid` along each surface axis; the dose helper's
-:func:`~gat_sim.dwell.viewpoints_over_surface`, lamp axis along ``-normal`` at every viewpoint),
-the analytic dwell (:func:`~gat_sim.dwell.analytic_dwell`, the same lamp and patch model as the
-simulation) gives the per-viewpoint dwell so that *every* patch reaches Φ_target. The same grids
+``nu × nv`` viewpoints (1 to :attr:`SweepConfig.max_grid` along each surface axis; the dose
+helper's :func:`~gat_sim.dwell.viewpoints_over_surface`, lamp axis along ``-normal`` at every
+viewpoint), the analytic dwell (:func:`~gat_sim.dwell.analytic_dwell`, the same lamp and patch
+model as the simulation) gives the per-viewpoint dwell so that *every* patch reaches Φ_target. The same grids
 are also tried with the lamp tilted by each of :attr:`SweepConfig.tilts_deg` away from the normal,
 leaning toward the robot's side of the surface (:func:`tilt_directions`): a lamp pointing
 straight down does not fit between rack shelves, a tilted one reaches in from the open front. The
@@ -158,8 +158,8 @@ class SweepConfig:
 
     Attributes:
         standoffs_m: Lamp-to-surface distances tried along the normal [m]. 0.10 m is the lamp's
-            rated distance (:mod:`gat_sim.lamp`) and what fits between rack shelves ~0.4 m apart
-            (the lamp house is 0.18 m deep); beyond ~0.4 m the 1/r² law makes dwells long.
+            rated distance (:mod:`gat_sim.lamp`) and what fits between rack shelves 0.33-0.35 m
+            apart (:mod:`gat_sim.catalog`; the lamp house is 0.18 m deep); beyond ~0.4 m the 1/r² law makes dwells long.
         max_grid: Largest number of viewpoints along each surface axis.
         target_mj_per_cm2: Φ_target [mJ/cm²]; None: the default pathogen preset
             (:func:`gat_sim.pathogens.target_dose`).
@@ -173,10 +173,11 @@ class SweepConfig:
         tilts_deg: Angles between the lamp axis and ``-normal`` tried [deg] (0: on the normal).
             A tilted viewpoint (:func:`~gat_sim.dwell.viewpoints_over_surface`) leans the lamp
             toward the robot's side of the surface, so the lamp house fits where a lamp pointing
-            straight down does not (rack shelves 0.3 m apart, under a table's overhang) and the
-            arm reaches less far; its dwell is the lamp model's at the real pose (longer). 55° keeps
-            the lamp house's lower edge above a shelf at the 0.15 m stand-off (the house is
-            0.12 m thick: 0.15·cos 55° − 0.06·sin 55° ≈ 0.037 m).
+            straight down does not (rack shelves 0.33-0.35 m apart, under a table's overhang)
+            and the arm reaches less far; its dwell is the lamp model's at the real pose
+            (longer). 55° keeps the lamp house's lower edge above a shelf at the 0.15 m
+            stand-off (the house is 0.12 m thick: 0.15·cos 55° − 0.06·sin 55° ≈ 0.037 m).
+            At most :data:`MAX_TILT_DEG`.
         lamp: Lamp model (default: the paper's lamp).
     """
 
