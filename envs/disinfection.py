@@ -46,6 +46,7 @@ from gat_sim.room import default_room
 from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, EpisodeRule, Rule
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.sensors import NATIVE_CAMERA_CONFIGS, CameraConfig, Cameras, Lidar, LidarConfig
+from gat_sim.surfaces import object_id_of
 from gat_sim.tasks import Op, Subtask
 
 __all__ = ["DEFAULT_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
@@ -89,7 +90,10 @@ _REPORTED_EVENTS = {
     ExecEvent.TIME_BUDGET_EXCEEDED,
     ExecEvent.PHYSICS_ERROR,
 }
+# Dose markers drawn over requested surfaces: half thickness [m] of the box, and the gap [m]
+# between its underside and the surface, so the part does not show through it.
 _SURFACE_MARKER_THICKNESS_M = 0.004
+_SURFACE_MARKER_LIFT_M = 0.002
 
 
 @dataclass(frozen=True)
@@ -570,7 +574,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         view = self.knowledge
         if object_ids is None:
             present = {o.id for o in view.present_objects()}
-            wanted = {s.split("/", 1)[0] for s in self.requested}
+            wanted = {object_id_of(s) for s in self.requested}
             object_ids = [o for o in view.object_ids if o in present and o in wanted]
         cfg = self._exec_config
         return view.distance_matrix(
@@ -1046,7 +1050,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         for sid, rgba in zip(ids, colors, strict=True):
             s = surfaces[sid]
             rot = np.column_stack([s.u_axis, s.v_axis, s.normal])
-            pos = s.center + s.normal * (_SURFACE_MARKER_THICKNESS_M + 0.002)
+            pos = s.center + s.normal * (_SURFACE_MARKER_THICKNESS_M + _SURFACE_MARKER_LIFT_M)
             markers.append(
                 Marker(
                     tuple(float(v) for v in pos),  # type: ignore[arg-type]

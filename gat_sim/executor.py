@@ -42,7 +42,7 @@ Two modes, same plan, same dose model:
   in the middle of a hold (the interlock keeps people ``radius_m`` from the lamp, beyond the
   beams that reach the target surface).
 
-Bad targets: a subtask naming an object or surface the scene does not have is rejected with an
+Bad targets: a subtask naming an object or surface the scene does not have is rejected with a
 ``known_target`` violation (logic level), like the FSM's own precondition checks.
 
 Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
@@ -77,19 +77,21 @@ from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
 from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Level, Rule, Violation
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
+    DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     Path2D,
     approach_candidates,
     distance_matrix,
     object_approach_pose,
-    obstacles_from_footprints,
     plan_path,
 )
 from gat_sim.patches import SurfacePatches
-from gat_sim.robot import LIMITS, RobotIndex
+from gat_sim.patrol import patrol_grid
+from gat_sim.robot import RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
+from gat_sim.surfaces import object_id_of
 from gat_sim.sweep import (
     STOWED_ARM,
     SweepConfig,
@@ -172,7 +174,7 @@ class ExecutorConfig:
     dose: DoseConfig = field(default_factory=DoseConfig)
     approach_standoff_m: float = 0.2
     approach_reach_m: float = 0.9
-    grid_resolution_m: float = 0.05
+    grid_resolution_m: float = DEFAULT_GRID_RESOLUTION_M
     perceive_s: float = 1.0
     time_budget_s: float = math.inf
     max_pause_s: float = 600.0
@@ -312,14 +314,7 @@ class Executor:
         self.patches = SurfacePatches.from_surfaces(surfaces, cfg.sweep.patch_spacing_m)
         dose_cfg = cfg.dose
         if cfg.sweep.target_mj_per_cm2 is not None:
-            dose_cfg = DoseConfig(
-                rate_hz=dose_cfg.rate_hz,
-                target_mj_per_cm2=cfg.sweep.target_mj_per_cm2,
-                area_fraction_threshold=dose_cfg.area_fraction_threshold,
-                occlusion=dose_cfg.occlusion,
-                ray_offset_m=dose_cfg.ray_offset_m,
-                occluder_groups=dose_cfg.occluder_groups,
-            )
+            dose_cfg = dataclasses.replace(dose_cfg, target_mj_per_cm2=cfg.sweep.target_mj_per_cm2)
         self.dose = DoseIntegrator.from_names(m, self.patches, cfg.sweep.lamp, config=dose_cfg)
         self.fsm = ExecutionFSM()
         self.interlock = SafetyInterlock(cfg.safety)
@@ -338,8 +333,9 @@ class Executor:
         self._lamp_physical = False
         self._pause_ref = self.robot_q()
         self.trace: list[tuple[float, bool, float, float]] = []
-        #: Called with the executor after every control (or kinematic) step of a motion, e.g.
-        #: :meth:`gat_sim.recording.RolloutRecorder.observe`. Empty by default (no cost).
+        #: Called with the executor after every control (or kinematic) step of a motion, e.g. the
+        #: observer :meth:`gat_sim.recording.RolloutRecorder.attach` registers. Empty by default
+        #: (no cost).
         self.observers: list[Callable[[Executor], None]] = []
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
@@ -357,17 +353,14 @@ class Executor:
 
     # ------------------------------------------------------------------ world state
     def _build_grid(self) -> OccupancyGrid:
-        b = self.scene.room.bounds
         if self.config.map_source is MapSource.TRUE:
             objects = self.scene.objects_at(self.time_s)
         else:
             objects = self.scene.prior.objects
-        fps = obstacles_from_footprints(self.scene.footprints(objects=objects))
-        return OccupancyGrid.from_footprints(
-            fps,
-            (b.xmin, b.ymin, b.xmax, b.ymax),
-            LIMITS.footprint_radius_m,
-            self.config.grid_resolution_m,
+        return patrol_grid(
+            self.scene.room,
+            self.scene.footprints(objects=objects),
+            resolution_m=self.config.grid_resolution_m,
         )
 
     def update_map_from_lidar(self) -> int:
@@ -379,10 +372,7 @@ class Executor:
         scan = self._lidar.scan(self.data)
         geoms = scan.geom_ids[scan.valid]
         keep = ~self._person_geom[geoms]
-        site = self._lidar.site_id
-        rot = self.data.site_xmat[site].reshape(3, 3)
-        points = self.data.site_xpos[site] + scan.points_m[keep] @ rot.T
-        return self.grid.add_points(points)
+        return self.grid.add_points(self._lidar.to_world(self.data, scan.points_m[keep]))
 
     @property
     def lamp_on(self) -> bool:
@@ -507,6 +497,7 @@ class Executor:
         The lamp is on where the plan has it on (``fsm.lamp_on`` and trajectory time inside one
         of ``lamp_intervals``) and the interlock allows it. ``drive``: a NAVIGATE, where a lamp
         the plan left on counts as "on while moving". Bystanders pause the trajectory time.
+        After every step, each of :attr:`observers` is called with the executor.
         """
         cfg = self.config
         physics = cfg.mode is ExecutionMode.PHYSICS
@@ -767,9 +758,11 @@ class Executor:
         Plans (and failures) are cached per surface, robot configuration and dwell until an
         object moves, so the temporal level's estimate and the execution share one plan.
         """
-        surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
+        surfaces = self._current_surfaces()
+        surface = next((s for s in surfaces if s.id == surface_id), None)
         if surface is None:
-            raise UnreachableError(f"unknown surface {surface_id!r}")
+            valid = sorted(s.id for s in surfaces)
+            raise UnreachableError(f"unknown surface {surface_id!r}; surfaces: {valid}")
         q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
         q_key = q[self._qadr].copy()
         q_key[2] = math.remainder(q_key[2], 2 * math.pi)  # the same heading, whatever its turns
@@ -812,7 +805,7 @@ class Executor:
         DISINFECT takes and it ends where it began. (Its yaw at the start may differ from
         the approach pose's by whole turns; it is an estimate, the execution re-plans.)
         """
-        pose = self.approach_pose_of(surface_id.split("/", 1)[0])
+        pose = self.approach_pose_of(object_id_of(surface_id))
         q = self.data.qpos.copy()
         q[self._qadr] = [*pose, *STOWED_ARM]
         try:
@@ -856,7 +849,9 @@ class Executor:
         the base pose (x, y, yaw) first, within a path of :data:`LOCAL_MOVE_MAX_M`) from which
         a sweep works: (pose, grid path to it, plan from it, arm stowed), or None. ``qpos``
         gives the non-robot DOFs."""
-        surface = next(s for s in self._current_surfaces() if s.id == surface_id)
+        surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
+        if surface is None:
+            return None
         poses = approach_candidates(
             self.grid,
             surface,
@@ -925,7 +920,7 @@ class Executor:
         neither has a path the robot stays (the sweep ended on a free cell)."""
         goals = [start_pose]
         try:
-            goals.append(self.approach_pose_of(surface_id.split("/", 1)[0]))
+            goals.append(self.approach_pose_of(object_id_of(surface_id)))
         except UnreachableError:
             pass
         q = self.robot_q()

@@ -63,6 +63,7 @@ from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, Unkn
 from gat_sim.footprints import Footprint, FootprintKind, Pose2D, Rect, obb_gap_ok, obb_overlap
 from gat_sim.robot import CAMERAS, HOME_ARM, LIDAR, LIMITS, robot_xml_path
 from gat_sim.room import Room, default_room
+from gat_sim.rotations import yaw_to_quat_wxyz
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
@@ -132,6 +133,7 @@ _PLACE_ORDER = (
 ROBOT_START = Pose2D(9.0, 7.2, -math.pi / 2)
 PERSON_RADIUS_M = 0.18
 PERSON_HEIGHT_M = 1.68
+_PERSON_RGB = (0.8, 0.55, 0.45)  # skin-like colour of the bystander geoms
 PointRegion = Literal["patrol", "training_room", "walkable"]
 _STREAMS = {"objects": 0, "usage": 1, "bystanders": 2, "prior": 3, "events": 4}
 
@@ -677,7 +679,7 @@ class Scene:
             body = world.add_body(
                 name=p.id,
                 pos=[x, y, 0.0],
-                quat=[math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)],
+                quat=yaw_to_quat_wxyz(heading),
                 mocap=True,
             )
             torso_half = (PERSON_HEIGHT_M - 0.22) / 2
@@ -696,30 +698,21 @@ class Scene:
                 ),
             )
             for part, gtype, size, pos in shapes:
-                body.add_geom(
-                    name=f"{p.id}/{part}",
-                    type=gtype,
-                    size=size,
-                    pos=pos,
-                    group=2,
-                    contype=0,
-                    conaffinity=0,
-                    density=0,
-                    rgba=[0.8, 0.55, 0.45, 1.0],
-                )
-                # Group 3 so LiDAR rays (which filter by group) see people; no contacts, since a
-                # mocap body would push the robot with unbounded force.
-                body.add_geom(
-                    name=f"{p.id}/{part}/collision",
-                    type=gtype,
-                    size=size,
-                    pos=pos,
-                    group=3,
-                    contype=0,
-                    conaffinity=0,
-                    density=0,
-                    rgba=[0.8, 0.55, 0.45, 0.3],
-                )
+                # A visual geom (group 2) and a group-3 copy so LiDAR rays (which filter by group)
+                # see people; no contacts, since a mocap body would push the robot with unbounded
+                # force.
+                for suffix, group, alpha in (("", 2, 1.0), ("/collision", 3, 0.3)):
+                    body.add_geom(
+                        name=f"{p.id}/{part}{suffix}",
+                        type=gtype,
+                        size=size,
+                        pos=pos,
+                        group=group,
+                        contype=0,
+                        conaffinity=0,
+                        density=0,
+                        rgba=[*_PERSON_RGB, alpha],
+                    )
         key = spec.key("home")
         s = self.robot_start
         key.qpos = [s.x, s.y, s.yaw, *HOME_ARM.values()]
@@ -754,12 +747,12 @@ class Scene:
         for o in self.objects_at(t_s):
             m = ids[o.id]
             data.mocap_pos[m] = (o.pose.x, o.pose.y, 0.0)
-            data.mocap_quat[m] = (math.cos(o.pose.yaw / 2), 0.0, 0.0, math.sin(o.pose.yaw / 2))
+            data.mocap_quat[m] = yaw_to_quat_wxyz(o.pose.yaw)
         for p in self.bystanders:
             x, y, heading = p.position_at(t_s)
             m = ids[p.id]
             data.mocap_pos[m] = (x, y, 0.0)
-            data.mocap_quat[m] = (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
+            data.mocap_quat[m] = yaw_to_quat_wxyz(heading)
 
     def compile(self) -> mujoco.MjModel:
         """Compile :meth:`build_spec` into an ``MjModel``."""
@@ -830,7 +823,7 @@ def apply_object_pose(
         raise UnknownNameError("mocap object", object_id, [])
     m = model.body_mocapid[body]
     data.mocap_pos[m] = (pose.x, pose.y, 0.0)
-    data.mocap_quat[m] = (math.cos(pose.yaw / 2), 0.0, 0.0, math.sin(pose.yaw / 2))
+    data.mocap_quat[m] = yaw_to_quat_wxyz(pose.yaw)
 
 
 def _check_count(name: str, value: int, lo: int, hi: int) -> None:
