@@ -46,8 +46,7 @@ from gat_sim.room import default_room
 from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, EpisodeRule, Rule
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.sensors import NATIVE_CAMERA_CONFIGS, CameraConfig, Cameras, Lidar, LidarConfig
-from gat_sim.surfaces import object_id_of
-from gat_sim.tasks import Op, Subtask
+from gat_sim.tasks import Op, Subtask, object_of
 
 __all__ = ["DEFAULT_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
 
@@ -574,7 +573,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         view = self.knowledge
         if object_ids is None:
             present = {o.id for o in view.present_objects()}
-            wanted = {object_id_of(s) for s in self.requested}
+            wanted = {object_of(s) for s in self.requested}
             object_ids = [o for o in view.object_ids if o in present and o in wanted]
         cfg = self._exec_config
         return view.distance_matrix(

@@ -50,7 +50,7 @@ from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.lamp import BeamProfile, LampModel
 from gat_sim.patches import SurfacePatches
 from gat_sim.pathogens import DEFAULT_PRESET, target_dose
-from gat_sim.surfaces import object_id_of
+from gat_sim.tasks import object_of
 
 __all__ = [
     "BeamProfile",
@@ -296,7 +296,7 @@ class DoseIntegrator:
         if body_ids is None:
             resolved = []
             for sid in ids:
-                name = object_id_of(sid)
+                name = object_of(sid)
                 bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
                 if bid < 0:
                     names = [self.model.body(i).name for i in range(self.model.nbody)]

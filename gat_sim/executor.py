@@ -91,7 +91,6 @@ from gat_sim.robot import RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
-from gat_sim.surfaces import object_id_of
 from gat_sim.sweep import (
     STOWED_ARM,
     SweepConfig,
@@ -100,7 +99,7 @@ from gat_sim.sweep import (
     robot_joint_limits,
     safe_move,
 )
-from gat_sim.tasks import Op, Subtask
+from gat_sim.tasks import Op, Subtask, object_of
 from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
 
 __all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "MapSource", "SubtaskResult"]
@@ -805,7 +804,7 @@ class Executor:
         DISINFECT takes and it ends where it began. (Its yaw at the start may differ from
         the approach pose's by whole turns; it is an estimate, the execution re-plans.)
         """
-        pose = self.approach_pose_of(object_id_of(surface_id))
+        pose = self.approach_pose_of(object_of(surface_id))
         q = self.data.qpos.copy()
         q[self._qadr] = [*pose, *STOWED_ARM]
         try:
@@ -920,7 +919,7 @@ class Executor:
         neither has a path the robot stays (the sweep ended on a free cell)."""
         goals = [start_pose]
         try:
-            goals.append(self.approach_pose_of(object_id_of(surface_id)))
+            goals.append(self.approach_pose_of(object_of(surface_id)))
         except UnreachableError:
             pass
         q = self.robot_q()

@@ -8,15 +8,11 @@ from typing import Literal
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.tasks import object_of
 
-__all__ = ["SemanticSurface", "object_id_of"]
+__all__ = ["SemanticSurface"]
 
 _UNIT_TOL = 1e-6
-
-
-def object_id_of(surface_id: str) -> str:
-    """The object id of a surface id ``object_id/part`` (``"chair_03"`` for ``"chair_03/back"``)."""
-    return surface_id.split("/", 1)[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,8 +87,8 @@ class SemanticSurface:
 
     @property
     def object_id(self) -> str:
-        """The object the surface belongs to (:func:`object_id_of` its id)."""
-        return object_id_of(self.id)
+        """The object the surface belongs to (:func:`gat_sim.tasks.object_of` of its id)."""
+        return object_of(self.id)
 
     def to_json(self) -> dict[str, object]:
         return {

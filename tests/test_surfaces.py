@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.surfaces import SemanticSurface, object_id_of
+from gat_sim.surfaces import SemanticSurface
+from gat_sim.tasks import object_of
 
 
 def seat(**kw):
@@ -20,8 +21,8 @@ def seat(**kw):
 
 
 def test_the_object_id_is_the_part_of_the_surface_id_before_the_first_slash():
-    assert object_id_of("chair_03/back") == "chair_03"
-    assert object_id_of("rack_01/shelf_2/front") == "rack_01"
+    assert object_of("chair_03/back") == "chair_03"
+    assert object_of("rack_01/shelf_2/front") == "rack_01"
     assert seat().object_id == "chair_03"
 
 
