@@ -19,13 +19,12 @@ from envs.rendering import (
     update_poses,
 )
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.navigation import OccupancyGrid
+from gat_sim.navigation import OccupancyGrid, room_grid
 from gat_sim.patrol import (
     DEFAULT_GRID_RESOLUTION_M,
     DEFAULT_MIN_SPACING_M,
     GeodesicPaths,
     geodesic_paths,
-    patrol_grid,
     sample_patrol_waypoints,
 )
 from gat_sim.robot import HOME_ARM, LIMITS, RobotIndex
@@ -171,7 +170,7 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
 
         self.scene = venue_scene()
         self.room = self.scene.room
-        self.grid: OccupancyGrid = patrol_grid(self.room, resolution_m=grid_resolution_m)
+        self.grid: OccupancyGrid = room_grid(self.room, resolution_m=grid_resolution_m)
         self.model = self.scene.compile()
         self.data = mujoco.MjData(self.model)
         reset_data(self.model, self.data)

@@ -67,11 +67,12 @@ def patrol_instance(n_waypoints: int, seed: int) -> tuple[np.ndarray, np.ndarray
     Returns:
         ``(waypoints_xy (N, 2) [m], distance_m (N, N) [m])``.
     """
-    from gat_sim.patrol import patrol_distance_matrix, patrol_grid, sample_patrol_waypoints
+    from gat_sim.navigation import room_grid
+    from gat_sim.patrol import patrol_distance_matrix, sample_patrol_waypoints
     from gat_sim.room import default_room
 
     room = default_room()
-    grid = patrol_grid(room)
+    grid = room_grid(room)
     waypoints = sample_patrol_waypoints(room, n_waypoints, seed, grid)
     return waypoints, patrol_distance_matrix(waypoints, grid)
 

@@ -175,14 +175,8 @@ def problem_from_scene(
         UnreachableError: an object has no free approach pose or cannot be reached.
     """
     from gat_sim.executor import ExecutorConfig
-    from gat_sim.navigation import (
-        OccupancyGrid,
-        distance_matrix,
-        object_approach_pose,
-        obstacles_from_footprints,
-    )
+    from gat_sim.navigation import distance_matrix, object_approach_pose, room_grid
     from gat_sim.pathogens import DEFAULT_PRESET, target_dose
-    from gat_sim.robot import LIMITS
     from gat_sim.sweep import SweepConfig
 
     if prior not in ("instance", "none"):
@@ -207,12 +201,8 @@ def problem_from_scene(
         start = scene.robot_start
         start_pose = (float(start.x), float(start.y), float(start.yaw))
         cfg = ExecutorConfig()
-        b = scene.room.bounds
-        grid = OccupancyGrid.from_footprints(
-            obstacles_from_footprints(scene.footprints(objects=objects)),
-            (b.xmin, b.ymin, b.xmax, b.ymax),
-            LIMITS.footprint_radius_m,
-            cfg.grid_resolution_m,
+        grid = room_grid(
+            scene.room, scene.footprints(objects=objects), resolution_m=cfg.grid_resolution_m
         )
         phi = target_dose(pathogen or DEFAULT_PRESET)
         move_s = SweepConfig().move_estimate_s

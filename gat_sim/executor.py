@@ -84,9 +84,9 @@ from gat_sim.navigation import (
     distance_matrix,
     object_approach_pose,
     plan_path,
+    room_grid,
 )
 from gat_sim.patches import SurfacePatches
-from gat_sim.patrol import patrol_grid
 from gat_sim.robot import RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
@@ -356,7 +356,7 @@ class Executor:
             objects = self.scene.objects_at(self.time_s)
         else:
             objects = self.scene.prior.objects
-        return patrol_grid(
+        return room_grid(
             self.scene.room,
             self.scene.footprints(objects=objects),
             resolution_m=self.config.grid_resolution_m,

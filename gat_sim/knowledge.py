@@ -39,8 +39,8 @@ from gat_sim.navigation import (
     OccupancyGrid,
     distance_matrix,
     object_approach_pose,
+    room_grid,
 )
-from gat_sim.patrol import patrol_grid
 from gat_sim.room import Room
 from gat_sim.scene import PriorMap, Scene
 from gat_sim.surfaces import SemanticSurface
@@ -182,7 +182,7 @@ class KnowledgeView:
 
     def grid(self, resolution_m: float = DEFAULT_GRID_RESOLUTION_M) -> OccupancyGrid:
         """The occupancy grid of the believed map (room plus known, present objects)."""
-        return patrol_grid(self.room, self.footprints(), resolution_m=resolution_m)
+        return room_grid(self.room, self.footprints(), resolution_m=resolution_m)
 
     def approach_poses(
         self,

@@ -44,6 +44,8 @@ from scipy.sparse.csgraph import dijkstra
 from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.footprints import Footprint as SceneFootprint
 from gat_sim.footprints import FootprintKind
+from gat_sim.robot import LIMITS
+from gat_sim.room import Room
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
@@ -60,6 +62,7 @@ __all__ = [
     "object_approach_pose",
     "obstacles_from_footprints",
     "plan_path",
+    "room_grid",
     "smooth_path",
 ]
 
@@ -674,6 +677,33 @@ def distance_matrix(
         upper = np.triu(out, 1)
         out = upper + upper.T
     return out
+
+
+def room_grid(
+    room: Room,
+    footprints: Sequence[SceneFootprint] | None = None,
+    *,
+    resolution_m: float = DEFAULT_GRID_RESOLUTION_M,
+    robot_radius_m: float = LIMITS.footprint_radius_m,
+) -> OccupancyGrid:
+    """The occupancy grid of a venue and its obstacles: the grid of patrols (E1), of the
+    executor (:class:`gat_sim.executor.Executor`) and of the planner's knowledge view.
+
+    Args:
+        room: The venue.
+        footprints: Obstacles (default: the room's walls and door leaf; pass
+            ``scene.footprints()`` to include the objects of a scene).
+        resolution_m: Cell side [m].
+        robot_radius_m: Radius of the robot's footprint disk [m].
+    """
+    fps = room.footprints() if footprints is None else tuple(footprints)
+    b = room.bounds
+    return OccupancyGrid.from_footprints(
+        obstacles_from_footprints(fps),
+        (b.xmin, b.ymin, b.xmax, b.ymax),
+        robot_radius_m,
+        resolution_m,
+    )
 
 
 def approach_candidates(

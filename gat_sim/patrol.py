@@ -39,14 +39,14 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from gat_sim.errors import InvalidArgumentError, SamplingError, UnreachableError
-from gat_sim.footprints import Footprint, Rect
+from gat_sim.footprints import Rect
 from gat_sim.navigation import (
     DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     Path2D,
     collinear_prune,
     distance_matrix,
-    obstacles_from_footprints,
+    room_grid,
     smooth_path,
 )
 from gat_sim.robot import LIMITS
@@ -58,7 +58,6 @@ __all__ = [
     "GeodesicPaths",
     "geodesic_paths",
     "patrol_distance_matrix",
-    "patrol_grid",
     "sample_patrol_waypoints",
     "tour_length_m",
 ]
@@ -69,33 +68,6 @@ log = logging.getLogger(__name__)
 DEFAULT_MIN_SPACING_M = LIMITS.footprint_radius_m
 #: Default proposals per waypoint before :class:`SamplingError`.
 DEFAULT_ATTEMPTS_PER_WAYPOINT = 200
-
-
-def patrol_grid(
-    room: Room,
-    footprints: Sequence[Footprint] | None = None,
-    *,
-    resolution_m: float = DEFAULT_GRID_RESOLUTION_M,
-    robot_radius_m: float = LIMITS.footprint_radius_m,
-) -> OccupancyGrid:
-    """The occupancy grid of the venue: for patrolling, and the grid the executor
-    (:class:`gat_sim.executor.Executor`) and the planner's knowledge view build from a scene.
-
-    Args:
-        room: The venue.
-        footprints: Obstacles (default: the room's walls and door leaf; pass
-            ``scene.footprints()`` to include the objects of a scene).
-        resolution_m: Cell side [m].
-        robot_radius_m: Radius of the robot's footprint disk [m].
-    """
-    fps = room.footprints() if footprints is None else tuple(footprints)
-    b = room.bounds
-    return OccupancyGrid.from_footprints(
-        obstacles_from_footprints(fps),
-        (b.xmin, b.ymin, b.xmax, b.ymax),
-        robot_radius_m,
-        resolution_m,
-    )
 
 
 def _as_rng(rng: np.random.Generator | int) -> np.random.Generator:
@@ -129,7 +101,7 @@ def sample_patrol_waypoints(
         room: The venue (its ``patrol_area``: corridor and lounge).
         n: Number of waypoints (>= 1).
         rng: A ``np.random.Generator`` (e.g. an env's ``np_random``) or an integer seed.
-        grid: The occupancy grid the robot navigates on (:func:`patrol_grid` of the room).
+        grid: The occupancy grid the robot navigates on (:func:`gat_sim.navigation.room_grid` of the room).
         min_spacing_m: Minimum distance between two waypoints [m] (>= 0).
         max_attempts: Cap on proposals in total (default ``200 · n``).
         regions: Regions to sample in (default ``room.patrol_area``).
@@ -200,12 +172,12 @@ def patrol_distance_matrix(waypoints: np.ndarray, grid: OccupancyGrid | None = N
 
     Args:
         waypoints: (n, 2) positions [m].
-        grid: The occupancy grid (default: :func:`patrol_grid` of the default venue).
+        grid: The occupancy grid (default: :func:`gat_sim.navigation.room_grid` of the default venue).
 
     Raises:
         UnreachableError: a waypoint is blocked (names it).
     """
-    grid = patrol_grid(default_room()) if grid is None else grid
+    grid = room_grid(default_room()) if grid is None else grid
     pts = _check_points(waypoints)
     names = [f"waypoint {k}" for k in range(len(pts))]
     return distance_matrix(grid, list(pts), method="smoothed", names=names)

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import InvalidArgumentError, SamplingError, UnreachableError
-from gat_sim.navigation import distance_matrix
+from gat_sim.navigation import distance_matrix, room_grid
 from gat_sim.patrol import (
     geodesic_paths,
     patrol_distance_matrix,
-    patrol_grid,
     sample_patrol_waypoints,
     tour_length_m,
 )
@@ -24,7 +23,7 @@ def room():
 
 @pytest.fixture(scope="module")
 def grid(room):
-    return patrol_grid(room)
+    return room_grid(room)
 
 
 def test_waypoints_lie_on_free_cells_of_the_public_area_and_respect_the_spacing(room, grid):
