@@ -74,12 +74,7 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
     setup = time.perf_counter() - t0
     plan = full_plan(ex)
     t1 = time.perf_counter()
-    results = []
-    for k, sub in enumerate(plan):
-        results.append(ex.execute(sub, k))
-        if ex.fsm.terminal:
-            break
-    ex.finish()
+    results = ex.run(plan)
     wall = time.perf_counter() - t1
     planning = ex.planning_wall_s
     sim = ex.time_s

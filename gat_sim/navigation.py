@@ -64,6 +64,7 @@ __all__ = [
     "plan_path",
     "room_grid",
     "smooth_path",
+    "tree_path",
 ]
 
 logger = logging.getLogger(__name__)
@@ -608,6 +609,37 @@ def plan_path(
     return Path2D(pts, start_yaw=_yaw(start), goal_yaw=_yaw(goal))
 
 
+def tree_path(
+    grid: OccupancyGrid,
+    predecessors: np.ndarray,
+    source: int,
+    target: int,
+    source_xy: np.ndarray,
+    target_xy: np.ndarray,
+) -> np.ndarray:
+    """The smoothed path the base drives between two poses, from a Dijkstra shortest-path tree.
+
+    Args:
+        grid: The occupancy grid.
+        predecessors: One row of ``scipy.sparse.csgraph.dijkstra``'s predecessors, rooted at
+            ``source`` (flat cell indices).
+        source, target: Flat cell indices of the two poses' cells (``x * ny + y``).
+        source_xy, target_xy: The poses themselves [m]; they replace their cells' centers as
+            the path's end points.
+
+    Returns:
+        (k, 2) polyline [m]: the grid path, collinear cells pruned, line-of-sight shortcut.
+    """
+    ny = grid.shape[1]
+    chain = [target]
+    while chain[-1] != source:
+        chain.append(int(predecessors[chain[-1]]))
+    cells = collinear_prune([(c // ny, c % ny) for c in chain[::-1]])
+    pts = np.asarray([grid.center_of(c) for c in cells])
+    pts[0], pts[-1] = source_xy, target_xy
+    return smooth_path(grid, pts)
+
+
 def distance_matrix(
     grid: OccupancyGrid,
     poses: Sequence[Sequence[float]],
@@ -666,13 +698,8 @@ def distance_matrix(
             if method == "grid" or j < i:
                 out[i, j] = d_grid
                 continue
-            chain = [int(flat[j])]
-            while chain[-1] != flat[i]:
-                chain.append(int(pred[i, chain[-1]]))
-            path_cells = collinear_prune([(c // ny, c % ny) for c in chain[::-1]])
-            pts = np.asarray([grid.center_of(c) for c in path_cells])
-            pts[0], pts[-1] = xys[i], xys[j]
-            out[i, j] = Path2D(smooth_path(grid, pts)).length_m
+            path = tree_path(grid, pred[i], int(flat[i]), int(flat[j]), xys[i], xys[j])
+            out[i, j] = Path2D(path).length_m
     if method == "smoothed":
         upper = np.triu(out, 1)
         out = upper + upper.T

@@ -44,10 +44,9 @@ from gat_sim.navigation import (
     DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     Path2D,
-    collinear_prune,
     distance_matrix,
     room_grid,
-    smooth_path,
+    tree_path,
 )
 from gat_sim.robot import LIMITS
 from gat_sim.room import Room, default_room
@@ -246,13 +245,7 @@ def geodesic_paths(grid: OccupancyGrid, waypoints: np.ndarray) -> GeodesicPaths:
         for j in range(i + 1, n):
             if not np.isfinite(dist[i, flat[j]]):
                 raise UnreachableError(f"waypoints {i} and {j} are not connected on the grid")
-            chain = [int(flat[j])]
-            while chain[-1] != flat[i]:
-                chain.append(int(pred[i, chain[-1]]))
-            path_cells = collinear_prune([(c // ny, c % ny) for c in chain[::-1]])
-            poly = np.asarray([grid.center_of(c) for c in path_cells])
-            poly[0], poly[-1] = pts[i], pts[j]
-            poly = smooth_path(grid, poly)
+            poly = tree_path(grid, pred[i], int(flat[i]), int(flat[j]), pts[i], pts[j])
             poly.setflags(write=False)
             row.append(poly)
             matrix[i, j] = matrix[j, i] = Path2D(poly).length_m
