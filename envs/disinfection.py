@@ -23,6 +23,7 @@ from envs.rendering import (
     check_render_args,
     update_poses,
 )
+from gat_sim.budget import DEFAULT_TIME_BUDGET_S, MAX_TIME_BUDGET_S, SECONDS_PER_MINUTE
 from gat_sim.errors import (
     InvalidArgumentError,
     PhysicsError,
@@ -39,7 +40,7 @@ from gat_sim.executor import (
 )
 from gat_sim.fsm import ExecEvent, ExecState
 from gat_sim.knowledge import KnowledgeView, Scenario, check_scenario, knowledge_from_prior
-from gat_sim.pathogens import DEFAULT_PRESET, target_dose
+from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.recording import dose_colors
 from gat_sim.robot import LIMITS, RobotIndex, robot_xml_path
 from gat_sim.room import default_room
@@ -54,9 +55,9 @@ log = logging.getLogger(__name__)
 
 #: Default time budget [min]. The paper reports average task times of 37-63 min (Table I) and
 #: no budget; one hour is used.
-DEFAULT_TIME_BUDGET_MIN = 60.0
+DEFAULT_TIME_BUDGET_MIN = DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE
 #: Longest time budget an episode accepts [min] (one day); observations are bounded by twice it.
-MAX_TIME_BUDGET_MIN = 1440.0
+MAX_TIME_BUDGET_MIN = MAX_TIME_BUDGET_S / SECONDS_PER_MINUTE
 #: Image size of observation cameras [px] (small: rendering is the expensive part of a step).
 DEFAULT_CAMERA_SIZE = (64, 48)
 #: Default LiDAR azimuth step [deg] (16 × 180 beams; the VLP-16 has 0.2°, see gat_sim.sensors).
@@ -312,15 +313,13 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             raise InvalidArgumentError(
                 f"map_source must be one of {[m.value for m in MapSource]}, got {map_source!r}"
             ) from None
-        self.target_mj_per_cm2 = target_dose(pathogen)
+        #: When a surface counts as disinfected: the one value the executor plans and judges by
+        #: and the knowledge view tells the planner.
+        self.criterion = DoseCriterion.for_pathogen(pathogen)
         base = (
             executor if executor is not None else ExecutorConfig(mode=exec_mode, map_source=source)
         )
-        self._exec_config = dataclasses.replace(
-            base,
-            sweep=dataclasses.replace(base.sweep, target_mj_per_cm2=self.target_mj_per_cm2),
-            dose=dataclasses.replace(base.dose, target_mj_per_cm2=self.target_mj_per_cm2),
-        )
+        self._exec_config = dataclasses.replace(base, criterion=self.criterion)
         if isinstance(max_subtasks, bool) or not isinstance(max_subtasks, int) or max_subtasks < 1:
             raise InvalidArgumentError(
                 f"max_subtasks must be an integer >= 1, got {max_subtasks!r}"
@@ -457,7 +456,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             scenario,
             instruction=self.instruction,
             time_budget_s=self.time_budget_s,
-            target_mj_per_cm2=self.target_mj_per_cm2,
+            criterion=self.criterion,
         )
         self.table = TargetTable.from_knowledge(view)
         self.codec = ActionCodec(self.table, self._bounds)
@@ -849,7 +848,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
                     EpisodeRule.DWELL_MEETS_DOSE.value,
                     step,
                     f"DISINFECT {subtask.target} ended with {100 * frac:.1f} % of its area at "
-                    f"{self.target_mj_per_cm2} mJ/cm²",
+                    f"{self.criterion.target_mj_per_cm2} mJ/cm²",
                 )
         return result, truncated
 
@@ -923,7 +922,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
                     "exists": sid in self._true_surface_ids,
                     "dose_min_mj_per_cm2": float(mins.get(sid, 0.0)),
                     "dose_fraction": float(self._fraction.get(sid, 0.0)),
-                    "target_mj_per_cm2": float(self.target_mj_per_cm2),
+                    "target_mj_per_cm2": float(self.criterion.target_mj_per_cm2),
                     "disinfected": bool(self._disinfected.get(sid, False)),
                 }
             )

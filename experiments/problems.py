@@ -40,6 +40,7 @@ import numpy as np
 
 from gat_sim.catalog import ObjectInstance
 from gat_sim.errors import InvalidArgumentError, UnreachableError
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.room import Room
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.surfaces import SemanticSurface
@@ -64,7 +65,7 @@ log = logging.getLogger(__name__)
 MEAN_SPEED_FRACTION = 0.5
 
 
-def surface_dwell_s(surface: SemanticSurface, target_mj_per_cm2: float) -> tuple[float, int]:
+def surface_dwell_s(surface: SemanticSurface, criterion: DoseCriterion) -> tuple[float, int]:
     """(Total dwell [s], number of viewpoints) of a surface, as the sweep planner ranks them.
 
     Over the sweep planner's stand-offs and 1×1..max_grid² viewpoint grids
@@ -81,7 +82,12 @@ def surface_dwell_s(surface: SemanticSurface, target_mj_per_cm2: float) -> tuple
         for cu in range(1, cfg.max_grid + 1):
             for cv in range(1, cfg.max_grid + 1):
                 vps = viewpoints_over_surface(surface, standoff, cu, cv)
-                total = analytic_dwell(surface, target_mj_per_cm2, viewpoints=vps).total_s
+                total = analytic_dwell(
+                    surface,
+                    criterion.target_mj_per_cm2,
+                    viewpoints=vps,
+                    area_fraction=criterion.area_fraction,
+                ).total_s
                 total *= 1.0 + cfg.dwell_margin
                 rank = total + cu * cv * cfg.move_estimate_s
                 if rank < best[2]:
@@ -147,7 +153,7 @@ def problem_from_scene(
     *,
     instruction: str | None = None,
     prior: Literal["instance", "none"] = "instance",
-    pathogen: str | None = None,
+    criterion: DoseCriterion | None = None,
     time_budget_s: float | None = None,
     executor: Executor | None = None,
 ) -> PlanningProblem:
@@ -160,13 +166,14 @@ def problem_from_scene(
             None: every surface of every object.
         prior: ``"instance"``: the prior map's objects are known; ``"none"``: each must be
             perceived before it is disinfected.
-        pathogen: Pathogen preset name for Φ_target (default preset when None).
+        criterion: Φ_target and the area fraction (default: the default pathogen preset, all
+            of the area).
         time_budget_s: T_max [s]; overrides a time limit in the instruction.
         executor: An executor on this scene (``gat_sim.executor.Executor``). When given, the
             approach poses, G (from the robot's current pose) and the times come from it: each
             surface's dwell and arm time are those of the exact sweep it will execute
             (``Executor.planned_sweep``: the lamp-on time, and the rest of ``planned_time_s``),
-            with its own dose target (``pathogen`` is then ignored). Exact, and slower (an
+            with its own criterion (``ExecutorConfig.criterion``; giving another one is an error). Exact, and slower (an
             IK-checked sweep plan per surface, which the executor caches for execution).
 
     Raises:
@@ -176,11 +183,15 @@ def problem_from_scene(
     """
     from gat_sim.executor import ExecutorConfig
     from gat_sim.navigation import distance_matrix, object_approach_pose, room_grid
-    from gat_sim.pathogens import DEFAULT_PRESET, target_dose
     from gat_sim.sweep import SweepConfig
 
     if prior not in ("instance", "none"):
         raise InvalidArgumentError(f"prior must be 'instance' or 'none', got {prior!r}")
+    if executor is not None and criterion is not None and criterion != executor.config.criterion:
+        raise InvalidArgumentError(
+            f"criterion {criterion} differs from the executor's {executor.config.criterion}; "
+            "the executor plans its sweeps for its own"
+        )
     if executor is not None and not isinstance(seed, Scene):
         if seed != executor.scene.seed:
             raise InvalidArgumentError(
@@ -204,7 +215,7 @@ def problem_from_scene(
         grid = room_grid(
             scene.room, scene.footprints(objects=objects), resolution_m=cfg.grid_resolution_m
         )
-        phi = target_dose(pathogen or DEFAULT_PRESET)
+        crit = criterion if criterion is not None else DoseCriterion()
         move_s = SweepConfig().move_estimate_s
     targets: list[TargetObject] = []
     for o in objects:
@@ -226,7 +237,7 @@ def problem_from_scene(
                 prefer_xy=start_pose[:2],
             )
             for s in surfaces:
-                dwell, n_vp = surface_dwell_s(s, phi)
+                dwell, n_vp = surface_dwell_s(s, crit)
                 if not math.isfinite(dwell):
                     raise UnreachableError(f"{s.id}: the lamp cannot light it from any viewpoint")
                 tasks.append(SurfaceTask(s.id, dwell, (n_vp + 1) * move_s))

@@ -33,7 +33,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -49,7 +49,7 @@ from gat_sim.dwell import (
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.lamp import BeamProfile, LampModel
 from gat_sim.patches import SurfacePatches
-from gat_sim.pathogens import DEFAULT_PRESET, target_dose
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.tasks import object_of
 
 __all__ = [
@@ -79,17 +79,12 @@ class DoseConfig:
         rate_hz: Irradiance sampling rate [Hz] while the lamp is on (trapezoidal rule between
             samples). 20 Hz resolves a lamp sweeping at 0.25 m/s in 1.25 cm steps, finer than the
             5 cm patches.
-        target_mj_per_cm2: Φ_target [mJ/cm²]; default: the default pathogen preset.
-        area_fraction_threshold: A surface is disinfected when at least this fraction of its area
-            has reached Φ_target, in (0, 1] (default 1.0: all of it).
         occlusion: Cast rays for shadows (False: free space, as the analytic dwell model).
         ray_offset_m: Distance [m] along the patch normal of the ray target above the patch.
         occluder_groups: Geom groups (0-5) that block UV light.
     """
 
     rate_hz: float = 20.0
-    target_mj_per_cm2: float = field(default_factory=lambda: target_dose(DEFAULT_PRESET))
-    area_fraction_threshold: float = 1.0
     occlusion: bool = True
     ray_offset_m: float = 0.005
     occluder_groups: tuple[int, ...] = (0, 1, 2, 3)
@@ -97,14 +92,6 @@ class DoseConfig:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
             raise InvalidArgumentError(f"rate_hz must be finite and > 0, got {self.rate_hz}")
-        if not (math.isfinite(self.target_mj_per_cm2) and self.target_mj_per_cm2 > 0):
-            raise InvalidArgumentError(
-                f"target_mj_per_cm2 must be finite and > 0, got {self.target_mj_per_cm2}"
-            )
-        if not (0 < self.area_fraction_threshold <= 1):
-            raise InvalidArgumentError(
-                f"area_fraction_threshold must be in (0, 1], got {self.area_fraction_threshold}"
-            )
         if not (math.isfinite(self.ray_offset_m) and self.ray_offset_m > 0):
             raise InvalidArgumentError(f"ray_offset_m must be > 0, got {self.ray_offset_m}")
         bad = [g for g in self.occluder_groups if g not in range(_N_GEOM_GROUPS)]
@@ -138,6 +125,7 @@ class DoseIntegrator:
         lamp_site_id: Id of the lamp site (its +z is the optical axis).
         lamp_body_id: Id of the lamp house body, excluded from occlusion rays (-1: none).
         config: Integration settings.
+        criterion: When a surface counts as disinfected (Φ_target, area fraction).
     """
 
     def __init__(
@@ -149,6 +137,7 @@ class DoseIntegrator:
         lamp_site_id: int,
         lamp_body_id: int,
         config: DoseConfig | None = None,
+        criterion: DoseCriterion | None = None,
     ) -> None:
         if not 0 <= lamp_site_id < model.nsite:
             raise InvalidArgumentError(f"lamp_site_id {lamp_site_id} not in [0, {model.nsite})")
@@ -158,6 +147,7 @@ class DoseIntegrator:
         self.patches = patches
         self.lamp = lamp if lamp is not None else LampModel()
         self.config = config if config is not None else DoseConfig()
+        self.criterion = criterion if criterion is not None else DoseCriterion()
         self.lamp_site_id = int(lamp_site_id)
         self.lamp_body_id = int(lamp_body_id)
         self._geomgroup = self.config.geomgroup()
@@ -180,6 +170,7 @@ class DoseIntegrator:
         lamp_site: str = "lamp_site",
         lamp_body: str | None = "lamp_house",
         config: DoseConfig | None = None,
+        criterion: DoseCriterion | None = None,
     ) -> DoseIntegrator:
         """Resolve the lamp site and lamp house body by name (the robot's names by default).
 
@@ -196,7 +187,15 @@ class DoseIntegrator:
             if body_id < 0:
                 names = [model.body(i).name for i in range(model.nbody)]
                 raise UnknownNameError("body", lamp_body, names)
-        return cls(model, patches, lamp, lamp_site_id=site_id, lamp_body_id=body_id, config=config)
+        return cls(
+            model,
+            patches,
+            lamp,
+            lamp_site_id=site_id,
+            lamp_body_id=body_id,
+            config=config,
+            criterion=criterion,
+        )
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -217,15 +216,18 @@ class DoseIntegrator:
         return self._dose.copy()
 
     def surface_dose_fraction(self, target_mj_per_cm2: float | None = None) -> dict[str, float]:
-        """Per surface id, the fraction of its area at or above Φ_target (config's by default)."""
-        target = self.config.target_mj_per_cm2 if target_mj_per_cm2 is None else target_mj_per_cm2
+        """Per surface id, the fraction of its area at or above Φ_target (the criterion's by
+        default)."""
+        target = (
+            self.criterion.target_mj_per_cm2 if target_mj_per_cm2 is None else target_mj_per_cm2
+        )
         reached = self._dose >= target * (1.0 - _DOSE_RTOL)
         fractions = self.patches.area_fraction(reached)
         return dict(zip(self.patches.surface_ids, fractions.tolist(), strict=True))
 
     def disinfected(self, target_mj_per_cm2: float | None = None) -> dict[str, bool]:
-        """Per surface id: has at least ``area_fraction_threshold`` of its area reached Φ_target."""
-        threshold = self.config.area_fraction_threshold
+        """Per surface id: has at least the criterion's area fraction reached Φ_target."""
+        threshold = self.criterion.area_fraction
         return {
             sid: frac >= threshold - 1e-12
             for sid, frac in self.surface_dose_fraction(target_mj_per_cm2).items()

@@ -72,6 +72,7 @@ from enum import Enum
 import mujoco
 import numpy as np
 
+from gat_sim.budget import check_time_budget_s
 from gat_sim.dose import DoseConfig, DoseIntegrator
 from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
 from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Level, Rule, Violation
@@ -87,6 +88,7 @@ from gat_sim.navigation import (
     room_grid,
 )
 from gat_sim.patches import SurfacePatches
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.robot import RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
@@ -146,14 +148,16 @@ class ExecutorConfig:
         base_gain_per_s: Proportional gain of the base's position correction [1/s].
         safety: The interlock's settings.
         sweep: How sweeps are planned.
-        dose: Dose integration settings (rate, Φ_target, occlusion).
+        dose: Dose integration settings (rate, occlusion).
+        criterion: When a surface counts as disinfected (Φ_target, area fraction): the one value
+            sweep planning plans the dwell for and the dose integrator judges by.
         approach_standoff_m: Stand-off used to place approach poses [m].
         approach_reach_m: Horizontal distance from the base center to the lamp with the arm
             forward [m] (0.65 m upper arm + 0.2 m lamp house of the MJCF, rounded up).
         grid_resolution_m: Occupancy grid cell [m].
         perceive_s: Duration of a PERCEIVE [s] (assumption: one 10 Hz LiDAR revolution plus a
             camera frame and the vision pipeline, about 1 s).
-        time_budget_s: Episode time budget [s] (inf: none).
+        time_budget_s: Episode time budget [s]; None: no budget (:mod:`gat_sim.budget`).
         max_pause_s: Longest safety pause per subtask before it gives up with
             ``TIME_BUDGET_EXCEEDED`` [s].
         hold_dose_period_s: Physics mode: dose sampling period [s] while the robot holds a
@@ -171,11 +175,12 @@ class ExecutorConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
     dose: DoseConfig = field(default_factory=DoseConfig)
+    criterion: DoseCriterion = field(default_factory=DoseCriterion)
     approach_standoff_m: float = 0.2
     approach_reach_m: float = 0.9
     grid_resolution_m: float = DEFAULT_GRID_RESOLUTION_M
     perceive_s: float = 1.0
-    time_budget_s: float = math.inf
+    time_budget_s: float | None = None
     max_pause_s: float = 600.0
     record_trace: bool = False
     hold_dose_period_s: float = 1.0
@@ -190,8 +195,7 @@ class ExecutorConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidArgumentError(f"{name} must be finite and > 0, got {v}")
-        if not self.time_budget_s > 0:
-            raise InvalidArgumentError(f"time_budget_s must be > 0, got {self.time_budget_s}")
+        check_time_budget_s(self.time_budget_s)
 
 
 @dataclass
@@ -311,10 +315,9 @@ class Executor:
             wanted = set(surfaces_tracked)
             surfaces = tuple(s for s in surfaces if s.id in wanted)
         self.patches = SurfacePatches.from_surfaces(surfaces, cfg.sweep.patch_spacing_m)
-        dose_cfg = cfg.dose
-        if cfg.sweep.target_mj_per_cm2 is not None:
-            dose_cfg = dataclasses.replace(dose_cfg, target_mj_per_cm2=cfg.sweep.target_mj_per_cm2)
-        self.dose = DoseIntegrator.from_names(m, self.patches, cfg.sweep.lamp, config=dose_cfg)
+        self.dose = DoseIntegrator.from_names(
+            m, self.patches, cfg.sweep.lamp, config=cfg.dose, criterion=cfg.criterion
+        )
         self.fsm = ExecutionFSM()
         self.interlock = SafetyInterlock(cfg.safety)
         self._bystanders = list(scene.bystanders)
@@ -509,7 +512,7 @@ class Executor:
         last_hold_sample = -math.inf
         while True:
             t = self.time_s
-            if t > cfg.time_budget_s:
+            if cfg.time_budget_s is not None and t > cfg.time_budget_s:
                 raise _Abort(
                     ExecEvent.TIME_BUDGET_EXCEEDED, f"time budget {cfg.time_budget_s} s exceeded"
                 )
@@ -779,6 +782,7 @@ class Executor:
                 q,
                 surface,
                 self.config.sweep,
+                self.config.criterion,
                 base_limits=self.base_limits,
                 arm_limits=self.arm_limits,
                 total_dwell_s=total_dwell_s,

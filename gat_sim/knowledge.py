@@ -25,12 +25,13 @@ objects, as daily counts; the true rate the counts were drawn from is hidden (th
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any
 
 import numpy as np
 
+from gat_sim.budget import check_time_budget_s
 from gat_sim.catalog import ObjectInstance, UsageHistory
 from gat_sim.errors import GatSimError, UnknownNameError
 from gat_sim.footprints import Footprint, Pose2D
@@ -41,6 +42,7 @@ from gat_sim.navigation import (
     object_approach_pose,
     room_grid,
 )
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.room import Room
 from gat_sim.scene import PriorMap, Scene
 from gat_sim.surfaces import SemanticSurface
@@ -138,8 +140,8 @@ class KnowledgeView:
         instruction: The user's instruction, as given (grounding is the planner's job).
         requested: Surface ids to disinfect, when the caller listed them (else empty: the
             instruction says what to do).
-        time_budget_s: The time budget of the task [s].
-        target_mj_per_cm2: Φ_target [mJ/cm²].
+        time_budget_s: The time budget of the task [s]; None: no budget (:mod:`gat_sim.budget`).
+        criterion: When a surface counts as disinfected (Φ_target, area fraction).
     """
 
     scenario: Scenario
@@ -148,8 +150,8 @@ class KnowledgeView:
     objects: tuple[KnownObject, ...]
     instruction: str = ""
     requested: tuple[str, ...] = ()
-    time_budget_s: float = float("inf")
-    target_mj_per_cm2: float = 0.0
+    time_budget_s: float | None = None
+    criterion: DoseCriterion = field(default_factory=DoseCriterion)
 
     @property
     def object_ids(self) -> tuple[str, ...]:
@@ -283,7 +285,8 @@ class KnowledgeView:
             "instruction": self.instruction,
             "requested": list(self.requested),
             "time_budget_s": self.time_budget_s,
-            "target_mj_per_cm2": self.target_mj_per_cm2,
+            "target_mj_per_cm2": self.criterion.target_mj_per_cm2,
+            "area_fraction": self.criterion.area_fraction,
             "room": self.room.to_json(),
             "robot_start": self.robot_start.to_json(),
             "objects": [o.to_json() for o in self.objects],
@@ -303,8 +306,8 @@ def knowledge_from_prior(
     *,
     instruction: str = "",
     requested: Sequence[str] | Iterable[str] = (),
-    time_budget_s: float = float("inf"),
-    target_mj_per_cm2: float = 0.0,
+    time_budget_s: float | None = None,
+    criterion: DoseCriterion | None = None,
 ) -> KnowledgeView:
     """The knowledge at the start of an episode: the scene's prior map (with-prior scenario).
 
@@ -322,6 +325,6 @@ def knowledge_from_prior(
         objects=objects,
         instruction=str(instruction),
         requested=tuple(requested),
-        time_budget_s=float(time_budget_s),
-        target_mj_per_cm2=float(target_mj_per_cm2),
+        time_budget_s=check_time_budget_s(time_budget_s),
+        criterion=criterion if criterion is not None else DoseCriterion(),
     )

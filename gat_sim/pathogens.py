@@ -16,11 +16,19 @@ on a surface than buffer, so it is the more conservative of that paper's two val
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
-from gat_sim.errors import UnknownNameError
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
 
-__all__ = ["DEFAULT_PRESET", "PATHOGEN_PRESETS", "PathogenPreset", "pathogen_preset", "target_dose"]
+__all__ = [
+    "DEFAULT_PRESET",
+    "PATHOGEN_PRESETS",
+    "DoseCriterion",
+    "PathogenPreset",
+    "pathogen_preset",
+    "target_dose",
+]
 
 
 @dataclass(frozen=True)
@@ -131,3 +139,40 @@ def pathogen_preset(name: str = DEFAULT_PRESET) -> PathogenPreset:
 def target_dose(name: str = DEFAULT_PRESET) -> float:
     """Φ_target [mJ/cm²] of the preset called ``name``."""
     return pathogen_preset(name).dose_mj_per_cm2
+
+
+@dataclass(frozen=True)
+class DoseCriterion:
+    """When a surface counts as disinfected: the one owner of Φ_target and the area fraction.
+
+    Sweep planning (the dwell it plans), the dose integrator (what it judges), the knowledge view
+    (what the planner is told) and the planning problem's dwell estimates all read this one value;
+    none of them has a default of its own.
+
+    Attributes:
+        target_mj_per_cm2: Φ_target [mJ/cm²]; default: the default pathogen preset's dose.
+        area_fraction: Fraction of a surface's area that must reach Φ_target, in (0, 1]
+            (1.0: every patch).
+    """
+
+    target_mj_per_cm2: float = field(default_factory=lambda: target_dose(DEFAULT_PRESET))
+    area_fraction: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.target_mj_per_cm2) and self.target_mj_per_cm2 > 0):
+            raise InvalidArgumentError(
+                f"target_mj_per_cm2 must be finite and > 0, got {self.target_mj_per_cm2}"
+            )
+        if not (0 < self.area_fraction <= 1):
+            raise InvalidArgumentError(f"area_fraction must be in (0, 1], got {self.area_fraction}")
+
+    @classmethod
+    def for_pathogen(
+        cls, name: str = DEFAULT_PRESET, *, area_fraction: float = 1.0
+    ) -> DoseCriterion:
+        """The criterion of the preset called ``name``.
+
+        Raises:
+            UnknownNameError: no such preset; the message lists the valid names.
+        """
+        return cls(target_dose(name), area_fraction)

@@ -49,7 +49,7 @@ from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.ik import LampIK
 from gat_sim.lamp import LampModel
 from gat_sim.patches import DEFAULT_PATCH_SPACING_M
-from gat_sim.pathogens import target_dose
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.robot import ARM_JOINTS, HOME_ARM, LIMITS, RobotLimits
 from gat_sim.surfaces import SemanticSurface
 from gat_sim.trajectory import (
@@ -161,9 +161,6 @@ class SweepConfig:
             rated distance (:mod:`gat_sim.lamp`) and what fits between rack shelves 0.33-0.35 m
             apart (:mod:`gat_sim.catalog`; the lamp house is 0.18 m deep); beyond ~0.4 m the 1/r² law makes dwells long.
         max_grid: Largest number of viewpoints along each surface axis.
-        target_mj_per_cm2: Φ_target [mJ/cm²]; None: the default pathogen preset
-            (:func:`gat_sim.pathogens.target_dose`).
-        area_fraction: Fraction of the area that must reach Φ_target (1.0: every patch).
         patch_spacing_m: Patch spacing [m] (the dose integrator's).
         dwell_margin: Relative extra dwell (see the module docstring).
         move_estimate_s: Time per move used only to rank candidates [s].
@@ -183,8 +180,6 @@ class SweepConfig:
 
     standoffs_m: tuple[float, ...] = (0.1, 0.15, 0.2, 0.3)
     max_grid: int = 3
-    target_mj_per_cm2: float | None = None
-    area_fraction: float = 1.0
     patch_spacing_m: float = DEFAULT_PATCH_SPACING_M
     dwell_margin: float = 0.02
     move_estimate_s: float = 3.0
@@ -200,8 +195,6 @@ class SweepConfig:
             raise InvalidArgumentError(f"max_grid must be >= 1, got {self.max_grid}")
         if not (0 <= self.dwell_margin < 1):
             raise InvalidArgumentError(f"dwell_margin must be in [0, 1), got {self.dwell_margin}")
-        if not (0 < self.area_fraction <= 1):
-            raise InvalidArgumentError(f"area_fraction must be in (0, 1], got {self.area_fraction}")
         if not self.tilts_deg or not all(
             math.isfinite(t) and 0.0 <= t <= MAX_TILT_DEG for t in self.tilts_deg
         ):
@@ -209,11 +202,6 @@ class SweepConfig:
                 f"tilts_deg must be a non-empty tuple of angles in [0, {MAX_TILT_DEG:g}] deg, "
                 f"got {self.tilts_deg}"
             )
-
-    @property
-    def target(self) -> float:
-        """Φ_target in [mJ/cm²]."""
-        return target_dose() if self.target_mj_per_cm2 is None else float(self.target_mj_per_cm2)
 
 
 @dataclass(frozen=True)
@@ -353,6 +341,7 @@ def safe_move(
 def viewpoint_candidates(
     surface: SemanticSurface,
     config: SweepConfig,
+    criterion: DoseCriterion,
     *,
     tilt_deg: float = 0.0,
     tilt_toward: ArrayLike | None = None,
@@ -378,11 +367,11 @@ def viewpoint_candidates(
                 )
                 res = analytic_dwell(
                     surface,
-                    cfg.target,
+                    criterion.target_mj_per_cm2,
                     lamp=cfg.lamp,
                     viewpoints=vps,
                     spacing_m=cfg.patch_spacing_m,
-                    area_fraction=cfg.area_fraction,
+                    area_fraction=criterion.area_fraction,
                 )
                 if not math.isfinite(res.dwell_s):
                     continue
@@ -421,6 +410,7 @@ def plan_sweep(
     qpos: np.ndarray,
     surface: SemanticSurface,
     config: SweepConfig | None = None,
+    criterion: DoseCriterion | None = None,
     *,
     base_limits: BaseLimits | None = None,
     arm_limits: JointLimits | None = None,
@@ -434,13 +424,15 @@ def plan_sweep(
         qpos: Full ``qpos`` now (the robot at its approach pose, usually stowed).
         surface: The surface.
         config: Sweep settings.
+        criterion: Φ_target and the area fraction the dwell must achieve (default: the default
+            pathogen preset, all of the area).
         base_limits: Base limits (default: the robot's).
         arm_limits: Arm limits (default: the robot's, ranges from the model).
         total_dwell_s: Impose the total dwell [s] (split evenly over the viewpoints) instead of
             the analytic one, e.g. the ``dwell_s`` a plan gave; the viewpoints are still chosen
             by the analytic model.
         candidate_cache: A dict the caller keeps to reuse :func:`viewpoint_candidates` across
-            calls (keyed by surface id and pose; use one dict per config).
+            calls (keyed by surface id and pose; use one dict per config and criterion).
 
     Raises:
         UnreachableError: no candidate's viewpoints can all be reached without collision; the
@@ -450,7 +442,7 @@ def plan_sweep(
     default_base, default_arm = robot_joint_limits(ik.index.joint_range)
     base = base_limits or default_base
     arm = arm_limits or default_arm
-    target = cfg.target
+    crit = criterion if criterion is not None else DoseCriterion()
     surface_key = (
         surface.id,
         tuple(np.round(surface.center, 6)),
@@ -472,7 +464,7 @@ def plan_sweep(
                 found = candidate_cache[cache_key]
             else:
                 found = viewpoint_candidates(
-                    surface, cfg, tilt_deg=float(tilt), tilt_toward=direction
+                    surface, cfg, crit, tilt_deg=float(tilt), tilt_toward=direction
                 )
                 if candidate_cache is not None:
                     candidate_cache[cache_key] = found
@@ -528,7 +520,7 @@ def plan_sweep(
             tuple(intervals),
             res.dwell_s,
             res.effective_irradiance_mw_per_cm2,
-            target,
+            crit.target_mj_per_cm2,
             tilt_deg,
         )
     raise UnreachableError(f"no sweep of {surface.id} is feasible: {last_error}")

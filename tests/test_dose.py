@@ -7,6 +7,7 @@ import pytest
 from gat_sim.dose import DoseConfig, DoseIntegrator, LampModel, analytic_dwell
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.patches import SurfacePatches
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.surfaces import SemanticSurface
 
 # A table top (surface at z = 0, normal +z) under a lamp house on a mocap body at 0.3 m pointing
@@ -48,9 +49,11 @@ def world():
     return model, data
 
 
-def integrator(model, **config):
+def integrator(model, criterion=None, **config):
     patches = SurfacePatches.from_surfaces([SURFACE])
-    return DoseIntegrator.from_names(model, patches, config=DoseConfig(**config))
+    return DoseIntegrator.from_names(
+        model, patches, config=DoseConfig(**config), criterion=criterion
+    )
 
 
 def free_space(dose: DoseIntegrator, pos=(0, 0, 0.3)):
@@ -150,7 +153,7 @@ def test_a_surface_held_for_the_analytic_dwell_reaches_the_target_in_simulation(
     target = 25.0
     plan = analytic_dwell(SURFACE, target, standoff_m=0.3)
     np.testing.assert_allclose(plan.lamp_positions_m[0], [0, 0, 0.3])
-    dose = integrator(model, target_mj_per_cm2=target)
+    dose = integrator(model, DoseCriterion(target))
     dose.set_lamp(data, True)
     for _ in run_physics(model, data, plan.dwell_s):
         dose.step(data)
@@ -164,7 +167,7 @@ def test_a_surface_held_for_the_analytic_dwell_reaches_the_target_in_simulation(
 def test_half_the_dwell_leaves_the_surface_not_disinfected_unless_the_threshold_allows(world):
     model, data = world
     plan = analytic_dwell(SURFACE, 25.0, standoff_m=0.3)
-    dose = integrator(model, target_mj_per_cm2=25.0, area_fraction_threshold=0.3)
+    dose = integrator(model, DoseCriterion(25.0, area_fraction=0.3))
     dose.set_lamp(data, True)
     for _ in run_physics(model, data, 0.5 * plan.dwell_s):
         dose.step(data)
@@ -223,11 +226,12 @@ def test_names_and_bad_settings_are_checked(world):
         DoseIntegrator.from_names(model, patches, lamp_site="uv_site")
     with pytest.raises(UnknownNameError, match="unknown body 'lamp'"):
         DoseIntegrator.from_names(model, patches, lamp_body="lamp")
-    with pytest.raises(InvalidArgumentError, match="area_fraction_threshold"):
-        DoseConfig(area_fraction_threshold=1.5)
+    with pytest.raises(InvalidArgumentError, match="area_fraction must be in"):
+        DoseCriterion(area_fraction=1.5)
     with pytest.raises(InvalidArgumentError, match="occluder_groups"):
         DoseConfig(occluder_groups=(7,))
-    assert math.isclose(DoseConfig().target_mj_per_cm2, 25.0)
+    assert math.isclose(DoseCriterion().target_mj_per_cm2, 25.0)
+    assert math.isclose(DoseCriterion.for_pathogen("c_difficile_spores").target_mj_per_cm2, 45.9)
 
 
 def test_a_finite_lamp_casts_soft_shadows_with_one_ray_batch_per_emitter(world):

@@ -424,8 +424,10 @@ def test_metrics_carry_the_fields_of_the_demo_summary():
 def test_another_pathogen_preset_sets_the_target_dose():
     env = make(pathogen="s_aureus")
     env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
-    assert env.unwrapped.target_mj_per_cm2 == 6.0
-    assert env.unwrapped.knowledge.target_mj_per_cm2 == 6.0
+    assert env.unwrapped.criterion.target_mj_per_cm2 == 6.0
+    assert env.unwrapped.knowledge.criterion.target_mj_per_cm2 == 6.0
+    # The executor plans and judges by the same one value.
+    assert env.unwrapped.executor.config.criterion is env.unwrapped.criterion
     env.close()
 
 

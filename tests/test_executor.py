@@ -46,7 +46,7 @@ def test_a_full_sweep_of_a_chair_back_brings_every_patch_to_the_target_dose(scen
     results = ex.run(SEQUENCE)
     assert [r.accepted for r in results] == [True] * 4
     assert ex.fsm.state is ExecState.DONE and ex.fsm.violations == []
-    target = ex.dose.config.target_mj_per_cm2
+    target = ex.dose.criterion.target_mj_per_cm2
     assert back_dose(ex).min() >= target
     assert ex.dose.disinfected()[BACK]
     sweep = results[2].sweep
@@ -93,7 +93,7 @@ def test_the_interlock_turns_the_lamp_off_while_a_bystander_is_within_the_radius
     assert near and not any(lamp for _, lamp, _, _ in near)
     assert any(v.rule is Rule.LAMP_OFF_NEAR_BYSTANDER for v in dis.violations)
     # Paused dwell resumes: the back still gets its dose, and the lamp time is the planned one.
-    assert back_dose(ex).min() >= ex.dose.config.target_mj_per_cm2
+    assert back_dose(ex).min() >= ex.dose.criterion.target_mj_per_cm2
     assert dis.lamp_on_s == pytest.approx(dis.sweep.irradiation_time_s, abs=1e-6)
     assert dis.duration_s == pytest.approx(dis.sweep.planned_time_s + dis.paused_s, abs=0.2)
 
@@ -247,7 +247,7 @@ def test_a_seat_unreachable_from_the_approach_pose_is_planned_and_swept_from_ano
     # It ends back at the approach pose, where the next surface's sweep is estimated from.
     assert ex.robot_q()[:2] == pytest.approx(q[:2], abs=1e-6)
     dose = ex.dose.dose_mj_per_cm2[ex.patches.mask(seat)]
-    assert dose.min() >= ex.dose.config.target_mj_per_cm2
+    assert dose.min() >= ex.dose.criterion.target_mj_per_cm2
 
 
 @pytest.mark.slow
@@ -265,6 +265,8 @@ def test_in_physics_mode_a_repositioned_sweep_doses_the_seat_and_returns_to_a_fr
     )
     assert [r.accepted for r in results] == [True] * 4
     assert ex.fsm.state is ExecState.DONE and ex.fsm.violations == []
-    assert ex.dose.dose_mj_per_cm2[ex.patches.mask(seat)].min() >= ex.dose.config.target_mj_per_cm2
+    assert (
+        ex.dose.dose_mj_per_cm2[ex.patches.mask(seat)].min() >= ex.dose.criterion.target_mj_per_cm2
+    )
     pose = ex.approach_pose_of("leg_trainer_00")
     assert np.linalg.norm(ex.robot_q()[:2] - np.asarray(pose[:2])) < 0.05

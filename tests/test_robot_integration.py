@@ -7,6 +7,7 @@ import pytest
 from gat_sim.dose import DoseIntegrator, LampModel
 from gat_sim.lamp import frame_from_axis
 from gat_sim.patches import SurfacePatches
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.paths import mjcf_path
 from gat_sim.sensors import CameraConfig, Cameras, Lidar, LidarConfig
 from gat_sim.surfaces import SemanticSurface
@@ -92,7 +93,7 @@ def test_every_surface_of_a_sampled_scene_reaches_its_dwell_dose():
     """The lamp on each surface's normal at 0.3 m for the analytic dwell, in a sampled scene:
     every patch of every surface reaches Φ_target (no semantic surface lies under another part).
     """
-    from gat_sim.dose import DoseConfig, analytic_dwell, lamp_pose_along_normal
+    from gat_sim.dose import analytic_dwell, lamp_pose_along_normal
     from gat_sim.scene import reset_data, sample_scene
 
     scene = sample_scene(0, n_bystanders=0)
@@ -101,7 +102,7 @@ def test_every_surface_of_a_sampled_scene_reaches_its_dwell_dose():
     reset_data(model, data)
     surfaces = scene.surfaces()
     patches = SurfacePatches.from_surfaces(surfaces)
-    dose = DoseIntegrator.from_names(model, patches, config=DoseConfig(target_mj_per_cm2=25.0))
+    dose = DoseIntegrator.from_names(model, patches, criterion=DoseCriterion(25.0))
     dose.track_bodies(data)  # the scene names each object's body by its id
     for surface in surfaces:
         pos, axis = lamp_pose_along_normal(surface, 0.3)

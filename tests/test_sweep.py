@@ -159,7 +159,7 @@ def test_a_lower_rack_shelf_is_swept_with_a_tilted_lamp_to_the_target_dose_every
     assert ex.fsm.state is ExecState.DONE and ex.fsm.violations == []
     # The executor's dose integrator (with occlusion by the rack) agrees.
     dose = ex.dose.dose_mj_per_cm2[ex.patches.mask(shelf)]
-    assert dose.min() >= ex.dose.config.target_mj_per_cm2
+    assert dose.min() >= ex.dose.criterion.target_mj_per_cm2
     assert ex.dose.disinfected()[shelf]
     assert results[2].sweep.tilt_deg == pytest.approx(plan.tilt_deg)
 
