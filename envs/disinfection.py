@@ -42,11 +42,18 @@ from gat_sim.fsm import ExecEvent, ExecState
 from gat_sim.knowledge import KnowledgeView, Scenario, check_scenario, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.recording import dose_colors
-from gat_sim.robot import LIMITS, RobotIndex, robot_xml_path
+from gat_sim.robot import CAMERA_NAMES, DEPTH_RANGE_M, LIMITS, RobotIndex, robot_xml_path
 from gat_sim.room import default_room
 from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, EpisodeRule, Rule
 from gat_sim.scene import Scene, sample_scene
-from gat_sim.sensors import NATIVE_CAMERA_CONFIGS, CameraConfig, Cameras, Lidar, LidarConfig
+from gat_sim.sensors import (
+    DEFAULT_AZIMUTH_STEP_DEG,
+    NATIVE_CAMERA_CONFIGS,
+    CameraConfig,
+    Cameras,
+    Lidar,
+    LidarConfig,
+)
 from gat_sim.tasks import Op, Subtask, object_of
 
 __all__ = ["DEFAULT_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
@@ -60,12 +67,10 @@ DEFAULT_TIME_BUDGET_MIN = DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE
 MAX_TIME_BUDGET_MIN = MAX_TIME_BUDGET_S / SECONDS_PER_MINUTE
 #: Image size of observation cameras [px] (small: rendering is the expensive part of a step).
 DEFAULT_CAMERA_SIZE = (64, 48)
-#: Default LiDAR azimuth step [deg] (16 × 180 beams; the VLP-16 has 0.2°, see gat_sim.sensors).
-DEFAULT_LIDAR_RESOLUTION_DEG = 2.0
 _FSM_STATES = tuple(ExecState)
 _DEPTH_CAMERA = "lamp_depth_camera"
 #: Depth observations are clipped to the pmd flexx2's range (datasheet: 0.1-4 m; gat_sim.sensors).
-_DEPTH_MAX_M = float(NATIVE_CAMERA_CONFIGS[_DEPTH_CAMERA].max_depth_m or 4.0)
+_DEPTH_MAX_M = DEPTH_RANGE_M[1]
 _RESET_OPTIONS = (
     "scenario",
     "scene_seed",
@@ -289,7 +294,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         mode: Literal["kinematic", "physics"] = "kinematic",
         map_source: Literal["true", "prior", "prior_and_lidar"] = "true",
         lidar: bool = True,
-        lidar_resolution_deg: float = DEFAULT_LIDAR_RESOLUTION_DEG,
+        lidar_resolution_deg: float = DEFAULT_AZIMUTH_STEP_DEG,
         cameras: Sequence[str] = (),
         camera_size: tuple[int, int] = DEFAULT_CAMERA_SIZE,
         pathogen: str = DEFAULT_PRESET,
@@ -319,7 +324,13 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         base = (
             executor if executor is not None else ExecutorConfig(mode=exec_mode, map_source=source)
         )
-        self._exec_config = dataclasses.replace(base, criterion=self.criterion)
+        self._lidar_config = (
+            LidarConfig(horizontal_resolution_deg=float(lidar_resolution_deg)) if lidar else None
+        )
+        # One LiDAR per episode, the executor's: the observation reads its scans.
+        self._exec_config = dataclasses.replace(
+            base, criterion=self.criterion, lidar=self._lidar_config or base.lidar
+        )
         if isinstance(max_subtasks, bool) or not isinstance(max_subtasks, int) or max_subtasks < 1:
             raise InvalidArgumentError(
                 f"max_subtasks must be an integer >= 1, got {max_subtasks!r}"
@@ -333,14 +344,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self.render_mode = render_mode
         self.render_camera = render_camera
 
-        self._lidar_config = (
-            LidarConfig(horizontal_resolution_deg=float(lidar_resolution_deg)) if lidar else None
-        )
         cams = tuple(cameras)
-        valid_cams = ("top_camera", "lamp_rgb_camera", "lamp_depth_camera")
         for c in cams:
-            if c not in valid_cams:
-                raise UnknownNameError("camera", c, valid_cams)
+            if c not in CAMERA_NAMES:
+                raise UnknownNameError("camera", c, CAMERA_NAMES)
         w, h = check_render_args(None, "overview", camera_size, ())
         self._camera_names = cams
         self._camera_configs = {
@@ -470,8 +477,6 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self._finished = False
         self._ended = False
         self._failed = False
-        # The LiDAR's noise seed is drawn once per episode (sensors are rebuilt with the executor).
-        self._lidar_seed = int(self.np_random.integers(0, 2**63 - 1))
         self._set_requested(opts.get("surfaces"), rebuild=True)
         self._last_task_s = self._task_time_s()
 
@@ -531,9 +536,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         assert self.executor is not None
         model = self.executor.model
         self._cameras = Cameras(model, self._camera_configs) if self._camera_names else None
-        self._lidar = None
-        if self._lidar_config is not None:
-            self._lidar = Lidar.from_names(model, config=self._lidar_config, rng=self._lidar_seed)
+        self._lidar = self.executor.lidar if self._lidar_config is not None else None
 
     def set_requested(self, surface_ids: Sequence[str]) -> None:
         """Set the requested surfaces after grounding the instruction (before the first step).

@@ -92,7 +92,8 @@ from gat_sim.pathogens import DoseCriterion
 from gat_sim.robot import RobotIndex
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
-from gat_sim.sensors import Lidar
+from gat_sim.sensors import Lidar, LidarConfig
+from gat_sim.streams import Stream, stream_rng
 from gat_sim.sweep import (
     STOWED_ARM,
     SweepConfig,
@@ -112,7 +113,6 @@ logger = logging.getLogger(__name__)
 LOCAL_MOVE_MAX_M = 3.0
 #: How many other approach poses of a surface a DISINFECT tries when none works from where it is.
 ALTERNATIVE_POSES = 3
-_LIDAR_STREAM = 101  # RNG stream of the executor's LiDAR noise, apart from the scene's streams
 
 
 class MapSource(str, Enum):
@@ -149,6 +149,7 @@ class ExecutorConfig:
         safety: The interlock's settings.
         sweep: How sweeps are planned.
         dose: Dose integration settings (rate, occlusion).
+        lidar: The robot's LiDAR (:class:`gat_sim.sensors.LidarConfig`; one per episode).
         criterion: When a surface counts as disinfected (Φ_target, area fraction): the one value
             sweep planning plans the dwell for and the dose integrator judges by.
         approach_standoff_m: Stand-off used to place approach poses [m].
@@ -176,6 +177,7 @@ class ExecutorConfig:
     sweep: SweepConfig = field(default_factory=SweepConfig)
     dose: DoseConfig = field(default_factory=DoseConfig)
     criterion: DoseCriterion = field(default_factory=DoseCriterion)
+    lidar: LidarConfig = field(default_factory=LidarConfig)
     approach_standoff_m: float = 0.2
     approach_reach_m: float = 0.9
     grid_resolution_m: float = DEFAULT_GRID_RESOLUTION_M
@@ -345,7 +347,9 @@ class Executor:
         self._candidate_cache: dict = {}
         self._t0 = float(self.data.time)
         # Range noise seeded from the scene (a stream of its own), so runs are reproducible.
-        self._lidar = Lidar.from_names(m, rng=np.random.default_rng([scene.seed, _LIDAR_STREAM]))
+        #: The robot's one LiDAR of the episode: the map updates, the env's observation and the
+        #: recording all read its scans. Range noise from the scene's LiDAR stream.
+        self.lidar = Lidar.from_names(m, config=cfg.lidar, rng=stream_rng(scene.seed, Stream.LIDAR))
         person_bodies = [m.body(b.id).id for b in self._bystanders]
         self._person_geom = np.isin(m.geom_bodyid, person_bodies)
         self.grid = self._build_grid()
@@ -371,10 +375,10 @@ class Executor:
         Returns the number of grid cells hit. Hits on bystanders are dropped (they move).
         """
         mujoco.mj_kinematics(self.model, self.data)
-        scan = self._lidar.scan(self.data)
+        scan = self.lidar.scan(self.data)
         geoms = scan.geom_ids[scan.valid]
         keep = ~self._person_geom[geoms]
-        return self.grid.add_points(self._lidar.to_world(self.data, scan.points_m[keep]))
+        return self.grid.add_points(self.lidar.to_world(self.data, scan.points_m[keep]))
 
     @property
     def lamp_on(self) -> bool:

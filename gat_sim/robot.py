@@ -29,6 +29,8 @@ __all__ = [
     "ARM_JOINTS",
     "BASE_JOINTS",
     "CAMERAS",
+    "CAMERA_NAMES",
+    "DEPTH_RANGE_M",
     "JOINTS",
     "LIDAR",
     "LIMITS",
@@ -45,7 +47,6 @@ ARM_JOINTS = ("lift_joint", "shoulder_joint", "wrist_joint")
 JOINTS = BASE_JOINTS + ARM_JOINTS
 ACTUATORS = tuple(j.removesuffix("_joint") for j in JOINTS)
 SITES = ("base_site", "lidar_site", "lamp_site")
-CAMERA_NAMES = ("top_camera", "lamp_rgb_camera", "lamp_depth_camera")
 #: Bodies of the robot, base first.
 BODIES = ("base", "lift_link", "upper_arm", "lamp_house")
 
@@ -100,6 +101,8 @@ class CameraSpec:
         }
 
 
+#: The pmd flexx2's depth measurement range (min, max) [m] (datasheet: 0.1-4 m).
+DEPTH_RANGE_M: tuple[float, float] = (0.1, 4.0)
 _RGB_SOURCE = (
     'paper Sec. III-A (1920x1080, 2.7 mm); assumed 1/2.7" sensor, 3.0 um pixels (OV2710): '
     "fovy = 2 atan(3.24 mm / (2 * 2.7 mm))"
@@ -115,10 +118,12 @@ CAMERAS: tuple[CameraSpec, ...] = (
         172,
         44.0,
         56.0,
-        (0.1, 4.0),
+        DEPTH_RANGE_M,
         "pmd flexx2 datasheet: 224x172 px, 56 x 44 deg, 0.1-4 m",
     ),
 )
+#: The robot's camera names (MJCF), in the order of :data:`CAMERAS`.
+CAMERA_NAMES: tuple[str, ...] = tuple(c.name for c in CAMERAS)
 
 
 @dataclass(frozen=True)

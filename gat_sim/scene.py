@@ -46,7 +46,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Any, Literal
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -64,6 +64,7 @@ from gat_sim.footprints import Footprint, FootprintKind, Pose2D, Rect, obb_gap_o
 from gat_sim.robot import CAMERAS, HOME_ARM, LIDAR, LIMITS, robot_xml_path
 from gat_sim.room import Room, default_room
 from gat_sim.rotations import yaw_to_quat_wxyz
+from gat_sim.streams import Stream, stream_rng
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
@@ -75,7 +76,6 @@ __all__ = [
     "ROBOT_START",
     "Bystander",
     "MoveEvent",
-    "PointRegion",
     "PriorMap",
     "Scene",
     "apply_object_pose",
@@ -134,12 +134,6 @@ ROBOT_START = Pose2D(9.0, 7.2, -math.pi / 2)
 PERSON_RADIUS_M = 0.18
 PERSON_HEIGHT_M = 1.68
 _PERSON_RGB = (0.8, 0.55, 0.45)  # skin-like colour of the bystander geoms
-PointRegion = Literal["patrol", "training_room", "walkable"]
-_STREAMS = {"objects": 0, "usage": 1, "bystanders": 2, "prior": 3, "events": 4}
-
-
-def _rng(seed: int, stream: str) -> np.random.Generator:
-    return np.random.default_rng([seed, _STREAMS[stream]])
 
 
 # --------------------------------------------------------------------------------------------
@@ -345,7 +339,7 @@ def _layout(
     """Place the objects in order; on failure restart the whole layout (capped)."""
     last: SamplingError | None = None
     for attempt in range(MAX_LAYOUTS):
-        placer = _Placer(room, np.random.default_rng([seed, _STREAMS["objects"], 1, attempt]))
+        placer = _Placer(room, stream_rng(seed, Stream.OBJECTS, 1, attempt))
         try:
             poses = {oid: placer.place(oid, geom) for oid, geom in kinds}
         except SamplingError as err:
@@ -588,70 +582,6 @@ class Scene:
             out.extend(o.footprints())
         return tuple(out)
 
-    def sample_free_points(
-        self,
-        n: int,
-        seed: int,
-        *,
-        region: PointRegion = "patrol",
-        clearance_m: float = LIMITS.footprint_radius_m + 0.1,
-        min_spacing_m: float = 0.5,
-    ) -> np.ndarray:
-        """Seeded points where the robot's base can stand, e.g. the waypoints of patrol task E1.
-
-        Args:
-            n: Number of points (1-1000).
-            seed: Seed of the draw (independent of the scene's seed).
-            region: ``"patrol"`` (corridor and lounge, the public area of E1),
-                ``"training_room"`` or ``"walkable"`` (all three).
-            clearance_m: Minimum distance from walls, the door leaf and objects (their whole
-                footprint rectangles) [m]; default the robot's footprint radius + 0.1 m.
-            min_spacing_m: Minimum distance between points [m].
-
-        Returns:
-            Points (x, y) [m], shape (n, 2), in the order drawn.
-
-        Raises:
-            InvalidArgumentError: bad ``n``, ``region`` or distances.
-            SamplingError: not enough room for ``n`` points within 200·n attempts.
-        """
-        _check_count("n", n, 1, 1000)
-        regions = {
-            "patrol": self.room.patrol_area,
-            "training_room": (self.room.training_room,),
-            "walkable": (self.room.training_room, self.room.corridor, self.room.lounge),
-        }
-        if region not in regions:
-            raise UnknownNameError("point region", region, list(regions))
-        if not (clearance_m >= 0 and min_spacing_m >= 0):
-            raise InvalidArgumentError(
-                f"clearance_m and min_spacing_m must be >= 0 m, got {clearance_m}, {min_spacing_m}"
-            )
-        rects = [r.shrunk(clearance_m) for r in regions[region]]
-        areas = np.array([r.area_m2 for r in rects])
-        obstacles = _Obstacles(
-            [*self.room.fixed_obstacles()] + [_obb_footprint(o) for o in self.objects],
-            clearance_m,
-        )
-        rng = np.random.default_rng([seed, 99])
-        points: list[tuple[float, float]] = []
-        for _ in range(200 * n):
-            r = rects[int(rng.choice(len(rects), p=areas / areas.sum()))]
-            p = (float(rng.uniform(r.xmin, r.xmax)), float(rng.uniform(r.ymin, r.ymax)))
-            if obstacles.hit(np.array([p])):
-                continue
-            if any(math.dist(p, q) < min_spacing_m for q in points):
-                continue
-            points.append(p)
-            if len(points) == n:
-                return np.array(points)
-        raise SamplingError(
-            f"found only {len(points)} of {n} points in {region!r} with spacing "
-            f"{min_spacing_m} m after {200 * n} attempts"
-        )
-
-    # ---- MuJoCo ------------------------------------------------------------------------------
-
     def build_spec(self) -> mujoco.MjSpec:
         """The scene as an ``MjSpec``: robot, room, objects (mocap), people (mocap), lights."""
         spec = mujoco.MjSpec.from_string(_robot_xml())
@@ -846,7 +776,7 @@ def _sample_prior(
     Its outdated poses and removed objects need clearance only from the other prior objects: in
     the real room their places may since have been taken by the added objects.
     """
-    rng = _rng(seed, "prior")
+    rng = stream_rng(seed, Stream.PRIOR)
     order = [o.id for o in objects]
     picked = [int(i) for i in rng.permutation(len(order))]
     added = sorted(order[i] for i in picked[:n_added])
@@ -865,7 +795,7 @@ def _sample_prior(
     to_place = [truth[oid] for oid in moved] + ghosts
     last: SamplingError | None = None
     for attempt in range(MAX_LAYOUTS):
-        placer = _Placer(room, np.random.default_rng([seed, _STREAMS["prior"], 1, attempt]))
+        placer = _Placer(room, stream_rng(seed, Stream.PRIOR, 1, attempt))
         for o in objects:
             if o.id not in added and o.id not in moved:
                 placer.add(o.id, o.geometry, o.pose)
@@ -888,7 +818,7 @@ def _sample_events(
     room: Room, seed: int, objects: Sequence[ObjectInstance], n_events: int, episode_s: float
 ) -> tuple[MoveEvent, ...]:
     """Objects moving at seeded times; each new pose keeps clearance from the state then."""
-    rng = _rng(seed, "events")
+    rng = stream_rng(seed, Stream.EVENTS)
     order = [o.id for o in objects]
     placer = _Placer(room, rng)
     current = {o.id: o for o in objects}
@@ -953,7 +883,7 @@ def sample_scene(
     if not (isinstance(episode_s, (int, float)) and math.isfinite(episode_s) and episode_s > 0):
         raise InvalidArgumentError(f"episode_s must be a finite number > 0 s, got {episode_s!r}")
     room = default_room()
-    rng = _rng(seed, "objects")
+    rng = stream_rng(seed, Stream.OBJECTS)
     n = (
         int(rng.integers(DEFAULT_N_OBJECTS[0], DEFAULT_N_OBJECTS[1] + 1))
         if n_objects is None
@@ -968,7 +898,7 @@ def sample_scene(
         geom = make_geometry(cat, VARIANTS[cat][int(rng.integers(len(VARIANTS[cat])))])
         kinds.append((ids.next(cat), geom))
     _, poses = _layout(room, seed, kinds)
-    usage_rng = _rng(seed, "usage")
+    usage_rng = stream_rng(seed, Stream.USAGE)
     objects = [
         ObjectInstance(oid, geom, poses[oid], _usage(geom.category, usage_rng, history_days))
         for oid, geom in kinds
@@ -981,7 +911,7 @@ def sample_scene(
     events = _sample_events(room, seed, objects, n_events, episode_s)
 
     # Bystanders, avoiding the true objects, the door leaf and the lounge furniture.
-    by_rng = _rng(seed, "bystanders")
+    by_rng = stream_rng(seed, Stream.BYSTANDERS)
     obstacles = [*room.fixed_obstacles()] + [_obb_footprint(o) for o in objects]
     bystanders = tuple(_sample_bystander(k, room, obstacles, by_rng) for k in range(n_bystanders))
 

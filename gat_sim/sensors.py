@@ -5,8 +5,10 @@ from -15° to +15° in 2° steps, 360° horizontal field of view, range up to 10
 "up to ±3 cm (typical)", 5-20 Hz rotation (0.1°-0.4° horizontal resolution). Simulated as one
 batched ``mujoco.mj_multiRay`` per scan from ``lidar_site`` (channels × azimuths rays), with:
 
-- horizontal resolution configurable (default 1°, i.e. 16 × 360 rays, coarser than the real
-  sensor's 0.2° at 10 Hz, to keep a scan cheap; set 0.2 for the real density);
+- horizontal resolution configurable (default :data:`DEFAULT_AZIMUTH_STEP_DEG` = 2°, i.e.
+  16 × 180 rays, coarser than the real sensor's 0.2° at 10 Hz, to keep a scan cheap: 2° still
+  puts a beam every 10 cm at 3 m, finer than a person's 0.36 m width or the 5 cm map cells at
+  the ranges the robot maps at; set 0.2 for the real density);
 - returns outside [min_range_m, max_range_m] reported as no return (``inf``); the minimum range
   default 0.1 m is the value the project brief gives for the VLP-16 (the datasheet states only the
   100 m maximum);
@@ -42,8 +44,10 @@ import mujoco
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from gat_sim.robot import CAMERAS, LIDAR
 
 __all__ = [
+    "DEFAULT_AZIMUTH_STEP_DEG",
     "NATIVE_CAMERA_CONFIGS",
     "VLP16_ELEVATIONS_DEG",
     "CameraConfig",
@@ -55,8 +59,11 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-VLP16_ELEVATIONS_DEG: tuple[float, ...] = tuple(float(e) for e in range(-15, 16, 2))
-"""The VLP-16's 16 channel elevations [deg], -15 to +15 in 2° steps (datasheet)."""
+VLP16_ELEVATIONS_DEG: tuple[float, ...] = LIDAR.elevation_deg
+"""The VLP-16's 16 channel elevations [deg], -15 to +15 in 2° steps (:data:`gat_sim.robot.LIDAR`)."""
+#: Simulated azimuth step [deg] (the datasheet's 0.2° is :data:`gat_sim.robot.LIDAR`'s; see the
+#: module docstring for why the simulator defaults to a coarser one).
+DEFAULT_AZIMUTH_STEP_DEG = 2.0
 
 _N_GEOM_GROUPS = 6
 
@@ -71,7 +78,8 @@ def _resolve(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, label: str, 
 
 @dataclass(frozen=True)
 class LidarConfig:
-    """LiDAR settings (defaults: VLP-16).
+    """LiDAR settings (defaults: the robot's VLP-16, :data:`gat_sim.robot.LIDAR`, at the simulated
+    azimuth step :data:`DEFAULT_AZIMUTH_STEP_DEG`).
 
     Attributes:
         elevations_deg: Channel elevations [deg] above the site's xy plane.
@@ -85,11 +93,11 @@ class LidarConfig:
     """
 
     elevations_deg: tuple[float, ...] = VLP16_ELEVATIONS_DEG
-    horizontal_resolution_deg: float = 1.0
-    min_range_m: float = 0.1
-    max_range_m: float = 100.0
+    horizontal_resolution_deg: float = DEFAULT_AZIMUTH_STEP_DEG
+    min_range_m: float = LIDAR.range_m[0]
+    max_range_m: float = LIDAR.range_m[1]
     noise_std_m: float = 0.03
-    rate_hz: float = 10.0
+    rate_hz: float = LIDAR.rate_hz
     geom_groups: tuple[int, ...] = (0, 1, 2, 3)
     self_filter: bool = True
 
@@ -290,11 +298,8 @@ class CameraConfig:
 
 
 NATIVE_CAMERA_CONFIGS: dict[str, CameraConfig] = {
-    # Paper, Sec. IV-A: top and lamp RGB cameras 1920x1080 (2.7 mm lens).
-    "top_camera": CameraConfig(1920, 1080),
-    "lamp_rgb_camera": CameraConfig(1920, 1080),
-    # pmd flexx2 ToF: 224x172 (paper); 0.1-4 m measurement range (pmd flexx2 datasheet).
-    "lamp_depth_camera": CameraConfig(224, 172, max_depth_m=4.0),
+    c.name: CameraConfig(c.width, c.height, max_depth_m=c.range_m[1] if c.range_m else None)
+    for c in CAMERAS
 }
 """The robot cameras at their real resolutions (for figures; tests and training use smaller)."""
 

@@ -295,26 +295,6 @@ def test_the_cameras_render_rgb_and_depth_in_a_sampled_scene(scenes):
     assert np.all(np.isfinite(depth)) and 0.1 < float(depth.min()) < 17.0
 
 
-def test_patrol_waypoints_lie_in_the_public_area_clear_of_walls_and_objects(scenes):
-    s = scenes[0]
-    pts = s.sample_free_points(125, seed=1)
-    assert pts.shape == (125, 2)
-    np.testing.assert_array_equal(pts, s.sample_free_points(125, seed=1))
-    assert not np.array_equal(pts, s.sample_free_points(125, seed=2))
-    r = LIMITS.footprint_radius_m
-    for x, y in pts:
-        assert any(a.contains(x, y, margin=r) for a in s.room.patrol_area)
-        assert not any(f.contains(x, y, margin=r) for f in s.footprints())
-    gaps = np.linalg.norm(pts[:, None] - pts[None], axis=-1) + np.eye(len(pts)) * 9
-    assert gaps.min() >= 0.5
-    room_pts = s.sample_free_points(20, seed=0, region="training_room")
-    assert all(s.room.training_room.contains(x, y) for x, y in room_pts)
-    with pytest.raises(UnknownNameError, match="valid: patrol, training_room, walkable"):
-        s.sample_free_points(3, seed=0, region="garden")
-    with pytest.raises(SamplingError, match="found only"):
-        s.sample_free_points(15, seed=0, min_spacing_m=4.0)
-
-
 def test_the_dynamic_state_moves_people_along_their_loops_and_objects_after_events():
     s = sample_scene(8, n_events=2, episode_s=100.0)
     model = s.compile()

@@ -44,15 +44,17 @@ def world():
 
 
 def exact(**kw):
-    return LidarConfig(noise_std_m=0.0, **kw)
+    """Noise-free, one beam per degree (the tests index azimuths in degrees)."""
+    return LidarConfig(**{"noise_std_m": 0.0, "horizontal_resolution_deg": 1.0, **kw})
 
 
 def test_the_default_lidar_has_the_vlp16_geometry():
     cfg = LidarConfig()
     assert VLP16_ELEVATIONS_DEG == tuple(range(-15, 16, 2))
     assert len(cfg.elevations_deg) == 16
-    assert cfg.azimuth_count == 360
+    assert cfg.azimuth_count == 180  # the simulated 2° step (the datasheet's is 0.2°)
     assert (cfg.min_range_m, cfg.max_range_m) == (0.1, 100.0)
+    assert cfg.rate_hz == 10.0
 
 
 def test_a_scan_of_a_wall_at_a_known_distance_returns_that_distance(world):
