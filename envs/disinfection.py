@@ -44,7 +44,7 @@ from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.recording import dose_colors
 from gat_sim.robot import CAMERA_NAMES, DEPTH_RANGE_M, LIMITS, RobotIndex, robot_xml_path
 from gat_sim.room import default_room
-from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, EpisodeRule, Rule
+from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, Rule
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.sensors import (
     DEFAULT_AZIMUTH_STEP_DEG,
@@ -684,7 +684,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         except UnknownNameError as err:
             self._record(Rule.KNOWN_TARGET.value, step, str(err))
         except SequenceFormatError as err:
-            self._record(EpisodeRule.SUBTASK_FORM.value, step, str(err))
+            self._record(Rule.SUBTASK_FORM.value, step, str(err))
         truncated = False
         if decoded and subtask is None:
             end = True
@@ -786,7 +786,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         assert ex is not None and self.scene is not None
         if subtask.op is Op.DISINFECT and self._disinfected.get(str(subtask.target), False):
             self._record(
-                EpisodeRule.EACH_SURFACE_ONCE.value,
+                Rule.EACH_SURFACE_ONCE.value,
                 step,
                 f"DISINFECT {subtask.target}: the surface was already disinfected",
             )
@@ -827,7 +827,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         for ev in result.events:
             if ev in (ExecEvent.PATH_BLOCKED, ExecEvent.IK_FAILED):
                 self._record(
-                    EpisodeRule.TARGET_REACHABLE.value,
+                    Rule.TARGET_REACHABLE.value,
                     step,
                     f"{subtask.op.value} {subtask.target or subtask.pose}: {result.message}",
                 )
@@ -848,7 +848,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             if not ex.dose.disinfected()[str(subtask.target)]:
                 frac = ex.dose.surface_dose_fraction()[str(subtask.target)]
                 self._record(
-                    EpisodeRule.DWELL_MEETS_DOSE.value,
+                    Rule.DWELL_MEETS_DOSE.value,
                     step,
                     f"DISINFECT {subtask.target} ended with {100 * frac:.1f} % of its area at "
                     f"{self.criterion.target_mj_per_cm2} mJ/cm²",

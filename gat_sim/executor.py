@@ -75,7 +75,7 @@ import numpy as np
 from gat_sim.budget import check_time_budget_s
 from gat_sim.dose import DoseConfig, DoseIntegrator
 from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
-from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Level, Rule, Violation
+from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Violation
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     DEFAULT_GRID_RESOLUTION_M,
@@ -90,6 +90,7 @@ from gat_sim.navigation import (
 from gat_sim.patches import SurfacePatches
 from gat_sim.pathogens import DoseCriterion
 from gat_sim.robot import RobotIndex
+from gat_sim.rules import Rule
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar, LidarConfig
@@ -629,7 +630,7 @@ class Executor:
             pass
         unknown = self._unknown_target(subtask)
         if unknown is not None:
-            fsm.record(Rule.KNOWN_TARGET, Level.LOGIC, unknown, step=step)
+            fsm.record(Rule.KNOWN_TARGET, unknown, step=step)
             accepted = False
         else:
             accepted = fsm.submit(subtask, step, self.time_s)

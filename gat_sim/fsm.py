@@ -16,8 +16,8 @@ lamp must be off. Failures while a subtask runs (blocked path, object moved, IK 
 events that move the FSM to ``REPLANNING``, where the planner reacts by submitting the next
 subtask; an exceeded time budget or a physics error is terminal (``FAILED``).
 
-Rule names are those of the planners' logic level (``planners.logic.RuleName``) where the rule is
-the same, so that runtime and plan-time violations can be counted together:
+Rule ids and their levels are :mod:`gat_sim.rules`' (shared with the planner's logic level, so
+that runtime and plan-time violations can be counted together):
 ``navigate_before_disinfect``, ``lamp_on_before_disinfect``, ``lamp_off_at_end``,
 ``lamp_off_while_navigating`` (recorded by the safety interlock, :mod:`gat_sim.safety`) and
 ``known_target`` (recorded by the executor: a subtask naming an object or surface the scene does
@@ -32,6 +32,7 @@ from enum import Enum
 from typing import cast
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.rules import Level, Rule, level_of
 from gat_sim.tasks import Op, Subtask
 
 __all__ = [
@@ -39,8 +40,6 @@ __all__ = [
     "ExecEvent",
     "ExecState",
     "ExecutionFSM",
-    "Level",
-    "Rule",
     "Transition",
     "Violation",
 ]
@@ -92,28 +91,6 @@ class ExecEvent(str, Enum):
     REPLANNED = "replanned"
     REPLAN_FAILED = "replan_failed"
     SEQUENCE_DONE = "sequence_done"
-
-
-class Level(str, Enum):
-    """The paper's five levels (Sec. II-B); violations are counted per level (Fig. 5)."""
-
-    INTERACTION = "interaction"
-    LOGIC = "logic"
-    SPATIAL = "spatial"
-    TEMPORAL = "temporal"
-    CONTROL = "control"
-
-
-class Rule(str, Enum):
-    """Runtime rules the FSM and the safety interlock check."""
-
-    NAVIGATE_BEFORE_DISINFECT = "navigate_before_disinfect"
-    LAMP_ON_BEFORE_DISINFECT = "lamp_on_before_disinfect"
-    LAMP_OFF_AT_END = "lamp_off_at_end"
-    LAMP_OFF_NEAR_BYSTANDER = "lamp_off_near_bystander"
-    LAMP_OFF_WHILE_NAVIGATING = "lamp_off_while_navigating"
-    TIME_BUDGET = "time_budget"
-    KNOWN_TARGET = "known_target"
 
 
 @dataclass(frozen=True)
@@ -273,8 +250,10 @@ class ExecutionFSM:
             self.current = None
 
     # ------------------------------------------------------------------ subtasks
-    def record(self, rule: Rule, level: Level, message: str, step: int | None = None) -> Violation:
-        """Record a violation (used by the FSM and by the safety interlock)."""
+    def record(self, rule: Rule, message: str, step: int | None = None) -> Violation:
+        """Record a violation (used by the FSM and by the safety interlock); its level is the
+        rule's (:data:`gat_sim.rules.RULE_LEVELS`)."""
+        level = level_of(rule)
         v = Violation(rule, level, self.step if step is None else step, message, self.time_s)
         self.violations.append(v)
         logger.info("violation %s (%s) at step %d: %s", rule.value, level.value, v.step, message)
@@ -307,14 +286,12 @@ class ExecutionFSM:
                 where = self.at_object or "no object"
                 self.record(
                     Rule.NAVIGATE_BEFORE_DISINFECT,
-                    Level.LOGIC,
                     f"DISINFECT {subtask.target} before NAVIGATE to {obj} (robot is at {where})",
                 )
                 return False
             if not self.lamp_on:
                 self.record(
                     Rule.LAMP_ON_BEFORE_DISINFECT,
-                    Level.LOGIC,
                     f"DISINFECT {subtask.target} with the lamp off (UVC_ON missing)",
                 )
                 return False
@@ -334,9 +311,7 @@ class ExecutionFSM:
         if self.state is ExecState.REPLANNING:
             self.fire(ExecEvent.REPLANNED)
         if self.lamp_on:
-            self.record(
-                Rule.LAMP_OFF_AT_END, Level.LOGIC, "the lamp is still on at the end of the task"
-            )
+            self.record(Rule.LAMP_OFF_AT_END, "the lamp is still on at the end of the task")
             self.lamp_on = False
         if self.state is ExecState.IDLE:
             self.fire(ExecEvent.SEQUENCE_DONE)

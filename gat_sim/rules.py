@@ -1,78 +1,120 @@
-"""Runtime rule ids and their levels: every violation an episode can record, in one table.
+"""The rule vocabulary: the paper's levels and every rule id with its level, in one table.
 
-Execution records violations in two places: the execution FSM and its safety interlock
-(:class:`gat_sim.fsm.Rule`: the paper's logic constraints checked when a subtask is submitted, and
-the lamp interlock), and the environment, which checks what the FSM cannot see (an action naming
-a target that does not exist, a DISINFECT that leaves its surface under Φ_target, ...):
-:class:`EpisodeRule`. :data:`RULE_LEVELS` maps every id of both to the level it is counted under
-(the paper's Fig. 5 counts errors per level: interaction, logic, spatial, temporal; control is
-kept for physics failures).
+One owner for the ids that violations are counted by, at plan time and at run time, so that the
+two can be counted together (the paper's Fig. 5 counts errors per level: interaction, logic,
+spatial, temporal; control is kept for physics failures):
 
-Ids shared with the planner's logic level (``planners.logic.RuleName``) are the same strings, so
-that plan-time and run-time violations can be counted together: ``navigate_before_disinfect``,
-``lamp_on_before_disinfect``, ``lamp_off_while_navigating``, ``lamp_off_at_end``,
-``known_target``, ``each_surface_once``, ``dwell_meets_dose``. ``known_target`` is the FSM's
-rule; the environment records it too, for targets that are not in the knowledge view or were
-removed from the room (it checks before the executor sees the subtask).
+- the planner's logic level (``planners.logic``) checks :data:`PLAN_RULES` on a task sequence;
+- the execution FSM (:mod:`gat_sim.fsm`), the executor and the safety interlock
+  (:mod:`gat_sim.safety`) record run-time violations;
+- the environment records what the FSM cannot see (an action that does not decode, a DISINFECT
+  that leaves its surface under Φ_target, ...).
 
-Env-side rules (:class:`EpisodeRule`):
+A violation's level is always :data:`RULE_LEVELS` of its rule, never given apart from it.
 
-==========================  ============  =============================================================
-``subtask_form``            interaction   the action does not decode to a well-formed subtask (e.g. a
-                                          DISINFECT of an object id, a PERCEIVE with no target); the
-                                          subtask is not executed
-``known_target``            logic         (the FSM's id) the target is not in the knowledge view, or
-                                          does not exist in the true scene (removed since the
-                                          prior); not executed
-``each_surface_once``       logic         DISINFECT of a surface that was already disinfected
-                                          (surfaces whose dose is tracked)
-``dwell_meets_dose``        temporal      a DISINFECT ended with its surface below Φ_target
-``target_reachable``        spatial       the path was blocked or no lamp pose reached the surface
-                                          (the FSM's PATH_BLOCKED / IK_FAILED events)
-``time_budget``             temporal      the time budget ran out (execution plus planning time);
-                                          the FSM's id, recorded by the env, which owns the budget
-==========================  ============  =============================================================
+==================================  ============  ==================================================
+``known_target``                    logic         the target is not in the knowledge view / the
+                                                  problem, or no longer in the room; not executed
+``navigate_before_disinfect``       logic         DISINFECT of a surface of an object the robot is
+                                                  not at
+``lamp_on_before_disinfect``        logic         DISINFECT with the lamp off
+``lamp_off_while_navigating``       logic         NAVIGATE with the lamp on (the interlock
+                                                  switches it off)
+``lamp_off_at_end``                 logic         the lamp is still on at the end
+``each_surface_once``               logic         a surface disinfected twice, or a requested one
+                                                  never
+``visit_each_target_once``          logic         an object navigated to twice, or never (plan
+                                                  time)
+``perceive_before_disinfect_unknown`` logic       a surface of an unknown object disinfected
+                                                  before PERCEIVE (plan time)
+``lamp_off_near_bystander``         logic         the interlock switched the lamp off for a person
+                                                  within the safety radius (run time)
+``subtask_form``                    interaction   the action does not decode to a well-formed
+                                                  subtask; not executed (run time)
+``target_reachable``                spatial       the path was blocked or no lamp pose reached the
+                                                  surface (run time)
+``dwell_meets_dose``                temporal      a dwell shorter than the dose needs (plan time),
+                                                  a DISINFECT that ended below Φ_target (run time)
+``time_budget``                     temporal      the time budget ran out (execution plus planning)
+==================================  ============  ==================================================
 """
 
 from __future__ import annotations
 
 from enum import Enum
 
-from gat_sim.fsm import Level, Rule
+from gat_sim.errors import UnknownNameError
 
 __all__ = [
+    "PLAN_RULES",
     "REPORTED_LEVELS",
     "RULE_LEVELS",
     "SAFETY_RULES",
-    "EpisodeRule",
     "Level",
     "Rule",
+    "level_of",
 ]
 
 
-class EpisodeRule(str, Enum):
-    """Rules the environment checks on top of the FSM's (see the module docstring)."""
+class Level(str, Enum):
+    """The paper's five levels (Sec. II-B); violations are counted per level (Fig. 5)."""
 
-    SUBTASK_FORM = "subtask_form"
+    INTERACTION = "interaction"
+    LOGIC = "logic"
+    SPATIAL = "spatial"
+    TEMPORAL = "temporal"
+    CONTROL = "control"
+
+
+class Rule(str, Enum):
+    """Every rule id (see the module docstring for what each means and where it is checked)."""
+
+    KNOWN_TARGET = "known_target"
+    NAVIGATE_BEFORE_DISINFECT = "navigate_before_disinfect"
+    LAMP_ON_BEFORE_DISINFECT = "lamp_on_before_disinfect"
+    LAMP_OFF_WHILE_NAVIGATING = "lamp_off_while_navigating"
+    LAMP_OFF_AT_END = "lamp_off_at_end"
     EACH_SURFACE_ONCE = "each_surface_once"
+    VISIT_EACH_TARGET_ONCE = "visit_each_target_once"
+    PERCEIVE_BEFORE_DISINFECT_UNKNOWN = "perceive_before_disinfect_unknown"
     DWELL_MEETS_DOSE = "dwell_meets_dose"
+    LAMP_OFF_NEAR_BYSTANDER = "lamp_off_near_bystander"
+    SUBTASK_FORM = "subtask_form"
     TARGET_REACHABLE = "target_reachable"
+    TIME_BUDGET = "time_budget"
 
 
-#: Level of every runtime rule id (FSM, interlock and env rules).
+#: Level of every rule id, keyed by the id string (as violations are recorded and serialized;
+#: a ``str`` enum member hashes by its name, not its value, so the keys are the values).
 RULE_LEVELS: dict[str, Level] = {
+    Rule.KNOWN_TARGET.value: Level.LOGIC,
     Rule.NAVIGATE_BEFORE_DISINFECT.value: Level.LOGIC,
     Rule.LAMP_ON_BEFORE_DISINFECT.value: Level.LOGIC,
-    Rule.LAMP_OFF_AT_END.value: Level.LOGIC,
-    Rule.LAMP_OFF_NEAR_BYSTANDER.value: Level.LOGIC,
     Rule.LAMP_OFF_WHILE_NAVIGATING.value: Level.LOGIC,
+    Rule.LAMP_OFF_AT_END.value: Level.LOGIC,
+    Rule.EACH_SURFACE_ONCE.value: Level.LOGIC,
+    Rule.VISIT_EACH_TARGET_ONCE.value: Level.LOGIC,
+    Rule.PERCEIVE_BEFORE_DISINFECT_UNKNOWN.value: Level.LOGIC,
+    Rule.LAMP_OFF_NEAR_BYSTANDER.value: Level.LOGIC,
+    Rule.SUBTASK_FORM.value: Level.INTERACTION,
+    Rule.TARGET_REACHABLE.value: Level.SPATIAL,
+    Rule.DWELL_MEETS_DOSE.value: Level.TEMPORAL,
     Rule.TIME_BUDGET.value: Level.TEMPORAL,
-    Rule.KNOWN_TARGET.value: Level.LOGIC,
-    EpisodeRule.SUBTASK_FORM.value: Level.INTERACTION,
-    EpisodeRule.EACH_SURFACE_ONCE.value: Level.LOGIC,
-    EpisodeRule.DWELL_MEETS_DOSE.value: Level.TEMPORAL,
-    EpisodeRule.TARGET_REACHABLE.value: Level.SPATIAL,
 }
+
+#: The rules the planner's logic level verifies and repairs on a task sequence, in the order it
+#: checks them.
+PLAN_RULES: tuple[Rule, ...] = (
+    Rule.KNOWN_TARGET,
+    Rule.NAVIGATE_BEFORE_DISINFECT,
+    Rule.LAMP_ON_BEFORE_DISINFECT,
+    Rule.LAMP_OFF_WHILE_NAVIGATING,
+    Rule.LAMP_OFF_AT_END,
+    Rule.EACH_SURFACE_ONCE,
+    Rule.VISIT_EACH_TARGET_ONCE,
+    Rule.PERCEIVE_BEFORE_DISINFECT_UNKNOWN,
+    Rule.DWELL_MEETS_DOSE,
+)
 
 #: The levels violations are reported under, in order (all five of the paper's Sec. II-B).
 REPORTED_LEVELS: tuple[Level, ...] = (
@@ -96,3 +138,15 @@ SAFETY_RULES: frozenset[str] = frozenset(
         Rule.LAMP_OFF_WHILE_NAVIGATING.value,
     }
 )
+
+
+def level_of(rule: Rule | str) -> Level:
+    """The level of ``rule`` (a :class:`Rule` or its id string).
+
+    Raises:
+        UnknownNameError: not a rule id; the message lists the valid ones.
+    """
+    try:
+        return RULE_LEVELS[Rule(rule).value]
+    except ValueError:
+        raise UnknownNameError("rule", str(rule), [r.value for r in Rule]) from None

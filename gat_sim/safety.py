@@ -43,8 +43,9 @@ from enum import Enum
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.fsm import ExecutionFSM, Level, Rule
+from gat_sim.fsm import ExecutionFSM
 from gat_sim.lamp import DEFAULT_REFERENCE_DISTANCE_M, PAPER_RATED_IRRADIANCE_MW_PER_CM2
+from gat_sim.rules import Rule
 
 __all__ = [
     "DEFAULT_SAFETY_RADIUS_M",
@@ -214,7 +215,6 @@ class SafetyInterlock:
             self._intrusion_recorded = True
             fsm.record(
                 Rule.LAMP_OFF_NEAR_BYSTANDER,
-                Level.LOGIC,
                 f"bystander at {nearest:.2f} m (< {cfg.radius_m} m), lamp on; forced off",
             )
         moving = base_speed_m_s > cfg.moving_speed_m_s
@@ -229,7 +229,6 @@ class SafetyInterlock:
             self._moving_violation_step = fsm.step
             fsm.record(
                 Rule.LAMP_OFF_WHILE_NAVIGATING,
-                Level.LOGIC,
                 f"lamp on while the base moves at {base_speed_m_s:.2f} m/s; forced off",
             )
         return InterlockDecision(lamp_allowed, self.bystander_near, nearest, entered, cleared)

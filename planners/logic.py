@@ -10,7 +10,7 @@ fixed (:func:`_apply`):
 - ``UVC_ON`` / ``UVC_OFF``: the lamp is on / off.
 - ``DISINFECT(obj/part)``: the surface's count goes up by one.
 
-Each :class:`Rule` adds a *precondition* checked before a step and, for some, a condition on the
+Each :class:`LogicRule` adds a *precondition* checked before a step and, for some, a condition on the
 final state. :func:`verify` returns every failure as a :class:`Violation` (rule, level, position,
 message); the counts per rule are the logic penalty ∇L_logic of Algorithm 1. :func:`repair` turns
 any sequence into one with no violation, keeping every requested target and, as far as possible,
@@ -18,7 +18,7 @@ the input's order of objects and of surfaces within an object (so that the gener
 spatial level's orders matter).
 
 Rules (the paper's logic constraints (i) spatial reachability and (ii) lamp safety, plus the
-issue's bookkeeping rules):
+issue's bookkeeping rules; the ids and their level are :mod:`gat_sim.rules`' :data:`PLAN_RULES`):
 
 ========================================  =========================================================
 ``known_target``                          NAVIGATE/PERCEIVE/DISINFECT only existing targets
@@ -45,20 +45,18 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from enum import Enum
 
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.rules import Level, Rule, level_of
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.problem import PlanningProblem
 
 __all__ = [
     "RULES",
-    "Level",
     "LogicConfig",
-    "Rule",
-    "RuleName",
+    "LogicRule",
     "Violation",
     "count_by_rule",
     "object_order",
@@ -74,28 +72,6 @@ __all__ = [
 # Relative tolerance on dwell comparisons, so that a dwell serialized to JSON and read back is
 # not a violation.
 _DWELL_RTOL = 1e-9
-
-
-class Level(str, Enum):
-    """The level of the analytical model that found a violation."""
-
-    LOGIC = "logic"
-    SPATIAL = "spatial"
-    TEMPORAL = "temporal"
-
-
-class RuleName(str, Enum):
-    """Names of the logic rules (see the module docstring)."""
-
-    KNOWN_TARGET = "known_target"
-    NAVIGATE_BEFORE_DISINFECT = "navigate_before_disinfect"
-    LAMP_ON_BEFORE_DISINFECT = "lamp_on_before_disinfect"
-    LAMP_OFF_WHILE_NAVIGATING = "lamp_off_while_navigating"
-    LAMP_OFF_AT_END = "lamp_off_at_end"
-    EACH_SURFACE_ONCE = "each_surface_once"
-    VISIT_EACH_TARGET_ONCE = "visit_each_target_once"
-    PERCEIVE_BEFORE_DISINFECT_UNKNOWN = "perceive_before_disinfect_unknown"
-    DWELL_MEETS_DOSE = "dwell_meets_dose"
 
 
 @dataclass(frozen=True)
@@ -116,7 +92,7 @@ class Violation:
     """One rule failure.
 
     Attributes:
-        rule: The rule's name (a :class:`RuleName` value for logic rules).
+        rule: The rule's name (a :class:`gat_sim.rules.Rule` value).
         level: The level that found it.
         position: Index of the offending step; ``len(sequence)`` for end-of-sequence conditions;
             None when the violation concerns the sequence as a whole (temporal).
@@ -170,18 +146,18 @@ EndCheck = Callable[[_State, PlanningProblem, LogicConfig], "list[str]"]
 
 
 @dataclass(frozen=True)
-class Rule:
+class LogicRule:
     """A declarative rule.
 
     Attributes:
-        name: Its name.
+        name: Its id (one of :data:`gat_sim.rules.PLAN_RULES`).
         description: One sentence for people and for the LLM generator's prompt.
         precondition: Checked before each step (on existing targets); returns a message when the
             step breaks the rule, else None.
         final: Checked on the state after the last step; returns one message per failure.
     """
 
-    name: RuleName
+    name: Rule
     description: str
     precondition: StepCheck | None = None
     final: EndCheck | None = None
@@ -255,48 +231,48 @@ def _dwell_meets_dose(step, state, problem, config):
     return None
 
 
-RULES: tuple[Rule, ...] = (
-    Rule(
-        RuleName.KNOWN_TARGET,
+RULES: tuple[LogicRule, ...] = (
+    LogicRule(
+        Rule.KNOWN_TARGET,
         "Only targets of the task exist: navigate to, perceive and "
         "disinfect only the listed objects and requested surfaces.",
     ),
-    Rule(
-        RuleName.NAVIGATE_BEFORE_DISINFECT,
+    LogicRule(
+        Rule.NAVIGATE_BEFORE_DISINFECT,
         "NAVIGATE to an object before disinfecting its "
         "surfaces; the robot is at the object of its last NAVIGATE.",
         _nav_before_disinfect,
     ),
-    Rule(
-        RuleName.LAMP_ON_BEFORE_DISINFECT, "UVC_ON before any DISINFECT.", _lamp_on_before_disinfect
+    LogicRule(
+        Rule.LAMP_ON_BEFORE_DISINFECT, "UVC_ON before any DISINFECT.", _lamp_on_before_disinfect
     ),
-    Rule(
-        RuleName.LAMP_OFF_WHILE_NAVIGATING,
+    LogicRule(
+        Rule.LAMP_OFF_WHILE_NAVIGATING,
         "UVC_OFF before every NAVIGATE (the lamp is off while the robot drives).",
         _lamp_off_while_navigating,
     ),
-    Rule(
-        RuleName.LAMP_OFF_AT_END, "The lamp is off at the end of the task.", None, _lamp_off_at_end
+    LogicRule(
+        Rule.LAMP_OFF_AT_END, "The lamp is off at the end of the task.", None, _lamp_off_at_end
     ),
-    Rule(
-        RuleName.EACH_SURFACE_ONCE,
+    LogicRule(
+        Rule.EACH_SURFACE_ONCE,
         "DISINFECT each requested surface exactly once.",
         _surface_once_step,
         _surface_once_end,
     ),
-    Rule(
-        RuleName.VISIT_EACH_TARGET_ONCE,
+    LogicRule(
+        Rule.VISIT_EACH_TARGET_ONCE,
         "NAVIGATE to each target exactly once.",
         _visit_once_step,
         _visit_once_end,
     ),
-    Rule(
-        RuleName.PERCEIVE_BEFORE_DISINFECT_UNKNOWN,
+    LogicRule(
+        Rule.PERCEIVE_BEFORE_DISINFECT_UNKNOWN,
         "PERCEIVE an object that is not in the prior map before disinfecting any of its surfaces.",
         _perceive_unknown,
     ),
-    Rule(
-        RuleName.DWELL_MEETS_DOSE,
+    LogicRule(
+        Rule.DWELL_MEETS_DOSE,
         "A DISINFECT's dwell_s is at least the dwell the dose model requires.",
         _dwell_meets_dose,
     ),
@@ -316,8 +292,8 @@ def verify(
             kind = "surface" if step.op is Op.DISINFECT else "target"
             out.append(
                 Violation(
-                    RuleName.KNOWN_TARGET.value,
-                    Level.LOGIC,
+                    Rule.KNOWN_TARGET.value,
+                    level_of(Rule.KNOWN_TARGET),
                     pos,
                     f"{step.op.value} {what!r}: not a requested {kind}",
                 )
@@ -327,13 +303,13 @@ def verify(
                 if rule.precondition is not None:
                     msg = rule.precondition(step, state, problem, config)
                     if msg is not None:
-                        out.append(Violation(rule.name.value, Level.LOGIC, pos, msg))
+                        out.append(Violation(rule.name.value, level_of(rule.name), pos, msg))
         _apply(step, state, problem)
     end = len(sequence)
     for rule in RULES:
         if rule.final is not None:
             out.extend(
-                Violation(rule.name.value, Level.LOGIC, end, m)
+                Violation(rule.name.value, level_of(rule.name), end, m)
                 for m in rule.final(state, problem, config)
             )
     return out

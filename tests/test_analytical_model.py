@@ -1,10 +1,11 @@
 import numpy as np
 import pytest
 
+from gat_sim.rules import Rule
 from gat_sim.tasks import Op, Subtask
 from planners.analytical_model import AnalyticalModel
 from planners.generators.train import random_problem
-from planners.logic import RuleName, verify
+from planners.logic import verify
 from planners.problem import PlanningProblem, ProblemKind
 
 
@@ -14,9 +15,9 @@ def test_the_am_repairs_and_shortens_a_bad_candidate_and_reports_its_violations(
     bad = [Subtask(Op.DISINFECT, target=p.targets[0].surfaces[0].surface_id), Subtask(Op.UVC_ON)]
     res = am.evaluate(bad, seed=0)
     assert verify(res.sequence, p) == []
-    assert res.logic_by_rule[RuleName.NAVIGATE_BEFORE_DISINFECT.value] == 1
-    assert res.logic_by_rule[RuleName.LAMP_ON_BEFORE_DISINFECT.value] == 1
-    assert res.logic_by_rule[RuleName.LAMP_OFF_AT_END.value] == 1
+    assert res.logic_by_rule[Rule.NAVIGATE_BEFORE_DISINFECT.value] == 1
+    assert res.logic_by_rule[Rule.LAMP_ON_BEFORE_DISINFECT.value] == 1
+    assert res.logic_by_rule[Rule.LAMP_OFF_AT_END.value] == 1
     assert res.logic_gradient == len(res.violations) >= 3
     assert res.path_length_m <= am.l_approx + 1e-9
     assert res.path_length_m <= res.candidate_length_m + 1e-9

@@ -3,7 +3,8 @@
 import pytest
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.fsm import TRANSITIONS, ExecEvent, ExecState, ExecutionFSM, Level, Rule
+from gat_sim.fsm import TRANSITIONS, ExecEvent, ExecState, ExecutionFSM
+from gat_sim.rules import Level, Rule
 from gat_sim.tasks import Op, Subtask
 
 NAV = Subtask(Op.NAVIGATE, target="chair_03")

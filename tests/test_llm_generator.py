@@ -515,9 +515,9 @@ def test_learn_keeps_the_repair_in_context_and_reports_no_loss(stub):
 
 
 def test_the_prompt_rules_are_the_logic_levels_rules():
-    from planners.logic import RuleName
+    from gat_sim.rules import PLAN_RULES
 
-    assert set(RULES) == {r.value for r in RuleName}
+    assert set(RULES) == {r.value for r in PLAN_RULES}
 
 
 class ExactSolver:

@@ -2,11 +2,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gat_sim.rules import Rule
 from gat_sim.tasks import Op, Subtask
 from planners.generators.train import random_problem
 from planners.logic import (
     LogicConfig,
-    RuleName,
     count_by_rule,
     object_order,
     repair,
@@ -54,7 +54,7 @@ def test_a_correct_sequence_has_no_violation():
 
 def test_disinfecting_away_from_the_object_is_a_navigation_violation():
     seq = [Subtask(N, target="rack"), Subtask(ON), _d("chair/seat"), *GOOD[3:]]
-    assert (RuleName.NAVIGATE_BEFORE_DISINFECT.value, 2) in _rules(seq)
+    assert (Rule.NAVIGATE_BEFORE_DISINFECT.value, 2) in _rules(seq)
 
 
 def test_disinfecting_with_the_lamp_off_and_driving_with_it_on_are_lamp_violations():
@@ -68,9 +68,9 @@ def test_disinfecting_with_the_lamp_off_and_driving_with_it_on_are_lamp_violatio
         _d("rack/shelf_1"),
     ]
     rules = _rules(seq)
-    assert (RuleName.LAMP_ON_BEFORE_DISINFECT.value, 1) in rules
-    assert (RuleName.LAMP_OFF_WHILE_NAVIGATING.value, 4) in rules
-    assert (RuleName.LAMP_OFF_AT_END.value, len(seq)) in rules
+    assert (Rule.LAMP_ON_BEFORE_DISINFECT.value, 1) in rules
+    assert (Rule.LAMP_OFF_WHILE_NAVIGATING.value, 4) in rules
+    assert (Rule.LAMP_OFF_AT_END.value, len(seq)) in rules
 
 
 def test_the_lamp_may_stay_on_while_driving_when_the_config_allows_it():
@@ -81,36 +81,36 @@ def test_the_lamp_may_stay_on_while_driving_when_the_config_allows_it():
         _d("rack/shelf_1"),
         Subtask(OFF),
     ]
-    assert RuleName.LAMP_OFF_WHILE_NAVIGATING.value in [r for r, _ in _rules(seq)]
+    assert Rule.LAMP_OFF_WHILE_NAVIGATING.value in [r for r, _ in _rules(seq)]
     assert _rules(seq, config=LogicConfig(allow_lamp_on_while_navigating=True)) == []
 
 
 def test_missing_and_repeated_surfaces_are_each_counted():
     seq = [*GOOD[:3], _d("chair/seat"), *GOOD[4:]]  # seat twice, back never
     rules = _rules(seq)
-    assert (RuleName.EACH_SURFACE_ONCE.value, 3) in rules
-    assert (RuleName.EACH_SURFACE_ONCE.value, len(seq)) in rules
-    assert count_by_rule(verify(seq, _problem()))[RuleName.EACH_SURFACE_ONCE.value] == 2
+    assert (Rule.EACH_SURFACE_ONCE.value, 3) in rules
+    assert (Rule.EACH_SURFACE_ONCE.value, len(seq)) in rules
+    assert count_by_rule(verify(seq, _problem()))[Rule.EACH_SURFACE_ONCE.value] == 2
 
 
 def test_an_object_outside_the_prior_must_be_perceived_first():
     seq = [*GOOD[:6], *GOOD[7:]]  # no PERCEIVE rack
-    assert _rules(seq) == [(RuleName.PERCEIVE_BEFORE_DISINFECT_UNKNOWN.value, 7)]
+    assert _rules(seq) == [(Rule.PERCEIVE_BEFORE_DISINFECT_UNKNOWN.value, 7)]
 
 
 def test_unknown_targets_are_reported_once_and_otherwise_ignored():
     seq = [*GOOD, Subtask(N, target="sofa"), _d("chair/armrest"), Subtask(N, pose=(0.0, 0.0, 0.0))]
     assert _rules(seq) == [
-        (RuleName.KNOWN_TARGET.value, 10),
-        (RuleName.KNOWN_TARGET.value, 11),
-        (RuleName.KNOWN_TARGET.value, 12),
+        (Rule.KNOWN_TARGET.value, 10),
+        (Rule.KNOWN_TARGET.value, 11),
+        (Rule.KNOWN_TARGET.value, 12),
     ]
 
 
 def test_a_dwell_shorter_than_the_dose_needs_is_a_violation():
     seq = list(GOOD)
     seq[2] = _d("chair/seat", 9.0)
-    assert _rules(seq) == [(RuleName.DWELL_MEETS_DOSE.value, 2)]
+    assert _rules(seq) == [(Rule.DWELL_MEETS_DOSE.value, 2)]
     seq[2] = _d("chair/seat", 10.0)
     assert _rules(seq) == []
 
@@ -119,8 +119,8 @@ def test_a_patrol_must_visit_every_waypoint_exactly_once():
     p = PlanningProblem.patrol([(1, 0), (2, 0), (3, 0)])
     seq = [Subtask(N, target="wp_000"), Subtask(N, target="wp_002"), Subtask(N, target="wp_000")]
     assert _rules(seq, p) == [
-        (RuleName.VISIT_EACH_TARGET_ONCE.value, 2),
-        (RuleName.VISIT_EACH_TARGET_ONCE.value, 3),
+        (Rule.VISIT_EACH_TARGET_ONCE.value, 2),
+        (Rule.VISIT_EACH_TARGET_ONCE.value, 3),
     ]
 
 

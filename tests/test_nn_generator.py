@@ -2,13 +2,13 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import ModelError
+from gat_sim.rules import Rule
 from planners.analytical_model import AnalyticalModel
 from planners.gat import random_permutation_sequence
 from planners.generators.base import Feedback, Generator
 from planners.generators.nn import FEATURES, NNGenerator
 from planners.generators.train import random_problem
 from planners.logic import (
-    RuleName,
     count_by_rule,
     object_order,
     repair,
@@ -35,10 +35,10 @@ def test_an_untrained_network_makes_the_mistakes_of_an_untrained_planner():
     _, _, seqs = _mean_violations(NNGenerator(seed=0), p, seed=0)
     counts = count_by_rule(v for s in seqs for v in verify(s, p))
     for rule in (
-        RuleName.NAVIGATE_BEFORE_DISINFECT,
-        RuleName.LAMP_ON_BEFORE_DISINFECT,
-        RuleName.EACH_SURFACE_ONCE,
-        RuleName.VISIT_EACH_TARGET_ONCE,
+        Rule.NAVIGATE_BEFORE_DISINFECT,
+        Rule.LAMP_ON_BEFORE_DISINFECT,
+        Rule.EACH_SURFACE_ONCE,
+        Rule.VISIT_EACH_TARGET_ONCE,
     ):
         assert counts[rule.value] > 0, rule
 

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
+from gat_sim.rules import Rule
 from gat_sim.tasks import Op, Subtask, sequence_from_json
 
 __all__ = [
@@ -55,9 +56,9 @@ __all__ = [
     "user_prompt",
 ]
 
-# Rule ids and their text. The ids are the names the logic level reports violations by
-# (``planners.logic.RuleName``; a test keeps the two in step), so the AM's feedback, printed under
-# these names, can be looked up in the system prompt.
+# Rule ids and their text. The ids are the logic level's (``gat_sim.rules.PLAN_RULES``; a test
+# keeps the two in step), so the AM's feedback, printed under these names, can be looked up in the
+# system prompt.
 RULES: dict[str, str] = {
     "known_target": "Use only the ids listed in the scene, spelled exactly.",
     "navigate_before_disinfect": (
@@ -75,7 +76,7 @@ RULES: dict[str, str] = {
     ),
     "dwell_meets_dose": "A DISINFECT's dwell_s must be at least the surface's dwell listed in the scene.",
 }
-_PATROL_RULES: tuple[str, ...] = ("known_target", "visit_each_target_once")
+_PATROL_RULES: tuple[str, ...] = (Rule.KNOWN_TARGET.value, Rule.VISIT_EACH_TARGET_ONCE.value)
 _DISINFECTION_RULES: tuple[str, ...] = tuple(RULES)
 
 _OUTPUT_EXAMPLE = (
