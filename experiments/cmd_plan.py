@@ -32,10 +32,10 @@ import numpy as np
 from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError
 from planners.gat import GATConfig, run_gat, run_generator_only
-from planners.generators.base import Generator
+from planners.generators.registry import GENERATOR_NAMES, make_generator
 from planners.problem import PlanningProblem, problem_from_json
 
-__all__ = ["add_arguments", "load_problem", "make_generator", "run"]
+__all__ = ["add_arguments", "load_problem", "run"]
 
 log = logging.getLogger(__name__)
 
@@ -53,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="scene: time each surface by the executor's IK-checked sweep plan (slower)",
     )
-    parser.add_argument("--generator", choices=("nn", "llm"), default="nn")
+    parser.add_argument("--generator", choices=GENERATOR_NAMES, default=GENERATOR_NAMES[0])
     parser.add_argument("--k-max", type=int, default=GATConfig().k_max, help="K_max")
     parser.add_argument("--baseline", action="store_true", help="also run the generator alone")
     parser.add_argument("--json", type=Path, default=None, help="write the plan JSON here")
@@ -87,17 +87,6 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
 
         executor = Executor(sample_scene(args.seed))
     return problem_from_scene(args.seed, instruction=args.instruction, executor=executor)
-
-
-def make_generator(name: str) -> Generator:
-    """A fresh generator by name (``nn``: the pretrained numpy network; ``llm``: the LLM one)."""
-    if name == "nn":
-        from planners.generators.nn import NNGenerator
-
-        return NNGenerator.pretrained()
-    from planners.generators.llm import LLMConfig, LLMGenerator
-
-    return LLMGenerator(LLMConfig.from_env())
 
 
 def run(args: argparse.Namespace) -> int:

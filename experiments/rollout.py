@@ -21,7 +21,7 @@ from typing import Any, Literal, cast
 import gymnasium as gym
 import numpy as np
 
-from envs.disinfection import DisinfectionEnv
+from envs.disinfection import DEFAULT_TIME_BUDGET_MIN, DisinfectionEnv
 from experiments.agent import episode_summary, execute_plan, plan_episode
 from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
@@ -29,6 +29,7 @@ from gat_sim.executor import ExecutionMode
 from gat_sim.recording import RolloutRecorder
 from gat_sim.sensors import CameraConfig, Cameras, Lidar, LidarConfig
 from gat_sim.tasks import Op, Subtask, sequence_from_json
+from planners.generators.registry import GENERATOR_NAMES, GeneratorName
 
 __all__ = ["RolloutOptions", "add_rollout_arguments", "load_plan", "run_rollout"]
 
@@ -66,9 +67,9 @@ class RolloutOptions:
     bystanders: int = 2
     record: bool = True
     image_period_s: float = 10.0
-    time_budget_min: float = 60.0
+    time_budget_min: float = DEFAULT_TIME_BUDGET_MIN
     k_max: int | None = None
-    generator: Literal["nn", "llm"] = "nn"
+    generator: GeneratorName = "nn"
     progress: bool = True
     recording: Path | None = None
 
@@ -98,10 +99,15 @@ def add_rollout_arguments(parser: argparse.ArgumentParser) -> None:
         help="kinematic (exact trajectories, fast) or physics (actuators, mj_step)",
     )
     parser.add_argument("--bystanders", type=int, default=2, help="people walking in the room")
-    parser.add_argument("--time-budget", type=float, default=60.0, help="time budget [min]")
+    parser.add_argument(
+        "--time-budget", type=float, default=DEFAULT_TIME_BUDGET_MIN, help="time budget [min]"
+    )
     parser.add_argument("--k-max", type=int, default=None, help="override GAT's K_max")
     parser.add_argument(
-        "--generator", choices=("nn", "llm"), default="nn", help="the NN of GAT (demo only)"
+        "--generator",
+        choices=GENERATOR_NAMES,
+        default=GENERATOR_NAMES[0],
+        help="the NN of GAT (demo only)",
     )
     parser.add_argument(
         "--image-period",
@@ -130,8 +136,8 @@ def load_plan(path: Path) -> tuple[list[Subtask], dict[str, Any]]:
 
 def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str, Any]:
     """Reset, plan (GAT, or the plan file), execute with recording, write the summary."""
-    from experiments.cmd_plan import make_generator
     from planners.gat import GATConfig
+    from planners.generators.registry import make_generator
 
     if options.seed < 0:
         raise InvalidArgumentError(f"--seed must be a non-negative integer, got {options.seed}")

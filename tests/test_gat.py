@@ -115,3 +115,14 @@ def test_an_untrained_generator_learns_the_rules_from_the_am_inside_the_loop():
     assert np.mean(logic[:3]) > 10 * max(1.0, np.mean(logic[-3:]))
     assert losses[-1] < 0.2 * losses[0]
     assert verify(res.sequence, p) == []
+
+
+def test_the_generator_registry_makes_each_name_and_refuses_others():
+    from gat_sim.errors import UnknownNameError
+    from planners.generators.nn import NNGenerator
+    from planners.generators.registry import GENERATOR_NAMES, make_generator
+
+    assert GENERATOR_NAMES == ("nn", "llm")
+    assert isinstance(make_generator("nn"), NNGenerator)
+    with pytest.raises(UnknownNameError, match=r"unknown generator 'gpt'; valid: nn, llm"):
+        make_generator("gpt")
