@@ -42,7 +42,7 @@ from gat_sim.fsm import ExecEvent, ExecState
 from gat_sim.knowledge import KnowledgeView, Scenario, check_scenario, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.recording import dose_colors
-from gat_sim.robot import CAMERA_NAMES, DEPTH_RANGE_M, LIMITS, RobotIndex, robot_xml_path
+from gat_sim.robot import ARM, BASE, CAMERA_NAMES, DEPTH_RANGE_M, LIMITS, RobotIndex, robot_xml_path
 from gat_sim.room import default_room
 from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, Rule
 from gat_sim.scene import Scene, sample_scene
@@ -359,7 +359,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self._bounds = b
         speed, yaw_rate = LIMITS.base_speed_mps, LIMITS.yaw_rate_radps
         # Joint ranges from the robot's MJCF (the same in every scene).
-        jr = RobotIndex.from_model(mujoco.MjModel.from_xml_path(robot_xml_path())).joint_range[3:]
+        jr = RobotIndex.from_model(mujoco.MjModel.from_xml_path(robot_xml_path())).joint_range[ARM]
         obs: dict[str, spaces.Space[Any]] = {
             "base_pose": spaces.Box(
                 np.array([b.xmin, b.ymin, -math.pi], dtype=np.float32),
@@ -579,7 +579,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             object_ids = [o for o in view.object_ids if o in present and o in wanted]
         cfg = self._exec_config
         return view.distance_matrix(
-            tuple(self.executor.robot_q()[:3]),
+            tuple(self.executor.robot_q()[BASE]),
             list(object_ids),
             standoff_m=cfg.approach_standoff_m,
             reach_m=cfg.approach_reach_m,
@@ -960,7 +960,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         obs: dict[str, Any] = {
             "base_pose": _clip(pose, space["base_pose"]),
             "base_velocity": _clip(vel, space["base_velocity"]),
-            "arm_joints": _clip(q[3:], space["arm_joints"]),
+            "arm_joints": _clip(q[ARM], space["arm_joints"]),
             "lamp": np.array([ex.fsm.lamp_on, ex.dose.lamp_on], dtype=np.int8),
             "dose_fraction": np.clip(dose, 0.0, 1.0),
             "requested": self._requested_mask.copy(),

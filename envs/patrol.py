@@ -27,10 +27,9 @@ from gat_sim.patrol import (
     geodesic_paths,
     sample_patrol_waypoints,
 )
-from gat_sim.robot import HOME_ARM, LIMITS, RobotIndex
+from gat_sim.robot import HOME_ARM, LIMITS, RobotIndex, base_limits_of
 from gat_sim.room import default_room
 from gat_sim.scene import ROBOT_START, PriorMap, Scene, reset_data
-from gat_sim.sweep import base_limits_of
 from gat_sim.trajectory import base_trajectory
 
 __all__ = ["PatrolEnv", "venue_scene"]

@@ -89,18 +89,16 @@ from gat_sim.navigation import (
 )
 from gat_sim.patches import SurfacePatches
 from gat_sim.pathogens import DoseCriterion
-from gat_sim.robot import RobotIndex
+from gat_sim.robot import ARM, BASE, BASE_XY, STOWED_ARM, YAW, RobotIndex, robot_joint_limits
 from gat_sim.rules import Rule
 from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar, LidarConfig
 from gat_sim.streams import Stream, stream_rng
 from gat_sim.sweep import (
-    STOWED_ARM,
     SweepConfig,
     SweepPlan,
     plan_sweep,
-    robot_joint_limits,
     safe_move,
 )
 from gat_sim.tasks import Op, Subtask, object_of
@@ -426,7 +424,7 @@ class Executor:
         raises :class:`UnreachableError`). This is the graph G of the planner's spatial level.
         """
         names = (["robot"] if include_robot else []) + list(object_ids)
-        poses = ([tuple(self.robot_q()[:3])] if include_robot else []) + [
+        poses = ([tuple(self.robot_q()[BASE])] if include_robot else []) + [
             self.approach_pose_of(o) for o in object_ids
         ]
         return names, distance_matrix(self.grid, poses, names=names)
@@ -528,7 +526,7 @@ class Executor:
             plan_on = fsm.lamp_on and in_interval
             q_ref, v_ref, _ = traj.sample(tau)
             moving = paused_since is None and tau < end
-            base_speed = float(np.linalg.norm(v_ref[:2])) if moving else 0.0
+            base_speed = float(np.linalg.norm(v_ref[BASE_XY])) if moving else 0.0
             decision = self.interlock.update(
                 d.site_xpos[self._lamp_site, :2],
                 people,
@@ -604,15 +602,15 @@ class Executor:
         if paused:
             v_ref = np.zeros(6)
             q_ref = self._pause_ref
-        err = q_ref[:3] - q[:3]
+        err = q_ref[BASE] - q[BASE]
         err[2] = math.remainder(err[2], 2 * math.pi)
-        vw = v_ref[:3] + cfg.base_gain_per_s * err
-        c, s = math.cos(q[2]), math.sin(q[2])
+        vw = v_ref[BASE] + cfg.base_gain_per_s * err
+        c, s = math.cos(q[YAW]), math.sin(q[YAW])
         a = self._aadr
         d.ctrl[a[0]] = c * vw[0] + s * vw[1]
         d.ctrl[a[1]] = -s * vw[0] + c * vw[1]
         d.ctrl[a[2]] = vw[2]
-        d.ctrl[a[3:]] = q_ref[3:]
+        d.ctrl[a[ARM]] = q_ref[ARM]
         mujoco.mj_step(m, d, self._n_sub)
         self._check_physics()
 
@@ -702,29 +700,29 @@ class Executor:
         (a lamp the plan left on counts as on while moving); False for the executor's own
         repositioning inside a DISINFECT (the lamp is shuttered, no violation)."""
         q = self.robot_q()
-        if np.max(np.abs(q[3:] - np.asarray(STOWED_ARM))) > 1e-3:
+        if np.max(np.abs(q[ARM] - np.asarray(STOWED_ARM))) > 1e-3:
             stow = safe_move(
                 self.ik,
                 self.data.qpos.copy(),
                 q,
-                np.concatenate([q[:3], STOWED_ARM]),
+                np.concatenate([q[BASE], STOWED_ARM]),
                 self.base_limits,
                 self.arm_limits,
                 self.config.sweep.collision_check_dt_s,
             )
             if stow is None:
-                raise _Abort(ExecEvent.PATH_BLOCKED, f"cannot fold the arm at {q[:3].round(2)}")
+                raise _Abort(ExecEvent.PATH_BLOCKED, f"cannot fold the arm at {q[BASE].round(2)}")
             result.planned_time_s += stow.duration_s
             self._follow(stow, result=result, drive=planned, lamp_task=not planned)
             q = self.robot_q()
         if self.config.map_source is MapSource.PRIOR_AND_LIDAR:
             self.update_map_from_lidar()
         try:
-            path = plan_path(self.grid, q[:3], goal, goal_name=name)
+            path = plan_path(self.grid, q[BASE], goal, goal_name=name)
         except UnreachableError as err:
             raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
-        base = base_trajectory(path.waypoints, float(q[2]), goal[2], self.base_limits)
-        traj = _with_fixed_arm(base, q[3:])
+        base = base_trajectory(path.waypoints, float(q[YAW]), goal[2], self.base_limits)
+        traj = _with_fixed_arm(base, q[ARM])
         result.planned_time_s += traj.duration_s
         self._follow(traj, result=result, drive=planned, lamp_task=not planned)
 
@@ -833,7 +831,7 @@ class Executor:
         lead = _with_fixed_arm(drive, np.asarray(STOWED_ARM))
         # ... and back to the approach pose at the end, as the DISINFECT does.
         end = plan.trajectory.final
-        back_path = plan_path(self.grid, end[:3], pose)
+        back_path = plan_path(self.grid, end[BASE], pose)
         back = _with_fixed_arm(
             base_trajectory(back_path.waypoints, float(end[2]), float(pose[2]), self.base_limits),
             np.asarray(STOWED_ARM),
@@ -871,7 +869,7 @@ class Executor:
             q = np.asarray(qpos, dtype=float).copy()
             q[self._qadr] = [*pose, *STOWED_ARM]
             try:
-                path = plan_path(self.grid, base_pose[:3], pose)
+                path = plan_path(self.grid, base_pose[BASE], pose)
                 plan = self.plan_disinfection(surface_id, q, total_dwell_s=dwell_s)
             except UnreachableError:
                 continue
@@ -934,7 +932,7 @@ class Executor:
         q = self.robot_q()
         for goal in goals:
             try:
-                plan_path(self.grid, q[:3], goal)
+                plan_path(self.grid, q[BASE], goal)
             except UnreachableError:
                 continue
             self._drive(goal, surface_id, result, planned=False)

@@ -24,21 +24,29 @@ import numpy as np
 
 from gat_sim.errors import ModelError, UnknownNameError
 from gat_sim.paths import mjcf_path
+from gat_sim.trajectory import BaseLimits, JointLimits
 
 __all__ = [
+    "ARM",
     "ARM_JOINTS",
+    "BASE",
     "BASE_JOINTS",
+    "BASE_XY",
     "CAMERAS",
     "CAMERA_NAMES",
     "DEPTH_RANGE_M",
     "JOINTS",
     "LIDAR",
     "LIMITS",
+    "STOWED_ARM",
+    "YAW",
     "CameraSpec",
     "LidarSpec",
     "RobotIndex",
     "RobotLimits",
+    "base_limits_of",
     "fovy_deg_from_sensor",
+    "robot_joint_limits",
     "robot_xml_path",
 ]
 
@@ -243,6 +251,45 @@ HOME_ARM: Mapping[str, float] = MappingProxyType(
     {"lift_joint": 0.1, "shoulder_joint": 1.45, "wrist_joint": -1.45}
 )
 
+#: The robot's joint vector, ``q`` = (x, y, yaw, lift, shoulder, wrist) in :data:`JOINTS` order,
+#: sliced by name: its base part (x [m], y [m], yaw [rad]), the base's position (x, y), the yaw's
+#: index, and its
+#: arm part (lift [m], shoulder [rad], wrist [rad]). Use these instead of ``q[:3]`` / ``q[3:]``.
+BASE = slice(0, len(BASE_JOINTS))
+BASE_XY = slice(0, 2)
+YAW = BASE_JOINTS.index("base_yaw_joint")
+ARM = slice(len(BASE_JOINTS), len(JOINTS))
+
+#: The stowed arm (lift, shoulder, wrist): the ``home`` keyframe, inside the base footprint.
+STOWED_ARM = tuple(float(HOME_ARM[j]) for j in ARM_JOINTS)
+
+
+def base_limits_of(limits: RobotLimits = LIMITS) -> BaseLimits:
+    """The base's :class:`BaseLimits` from the robot's limits (:data:`gat_sim.robot.LIMITS`)."""
+    return BaseLimits(
+        limits.base_speed_mps,
+        limits.base_accel_mps2,
+        limits.base_jerk_mps3,
+        limits.yaw_rate_radps,
+        limits.yaw_accel_radps2,
+        limits.yaw_jerk_radps3,
+    )
+
+
+def robot_joint_limits(
+    joint_range: np.ndarray, limits: RobotLimits = LIMITS
+) -> tuple[BaseLimits, JointLimits]:
+    """Base limits and the arm's :class:`JointLimits` (ranges from the model's ``joint_range``)."""
+    arm = JointLimits(
+        tuple(limits.arm_velocity[j] for j in ARM_JOINTS),
+        tuple(limits.arm_accel[j] for j in ARM_JOINTS),
+        tuple(limits.arm_jerk[j] for j in ARM_JOINTS),
+        tuple(float(v) for v in joint_range[ARM, 0]),
+        tuple(float(v) for v in joint_range[ARM, 1]),
+        ARM_JOINTS,
+    )
+    return base_limits_of(limits), arm
+
 
 def robot_xml_path() -> str:
     """Path of ``robot.xml``."""
@@ -350,27 +397,27 @@ class RobotIndex:
 
     @property
     def base_qpos_adr(self) -> np.ndarray:
-        return self.qpos_adr[:3]
+        return self.qpos_adr[BASE]
 
     @property
     def arm_qpos_adr(self) -> np.ndarray:
-        return self.qpos_adr[3:]
+        return self.qpos_adr[ARM]
 
     @property
     def base_dof_adr(self) -> np.ndarray:
-        return self.dof_adr[:3]
+        return self.dof_adr[BASE]
 
     @property
     def arm_dof_adr(self) -> np.ndarray:
-        return self.dof_adr[3:]
+        return self.dof_adr[ARM]
 
     @property
     def base_actuator_ids(self) -> np.ndarray:
-        return self.actuator_ids[:3]
+        return self.actuator_ids[BASE]
 
     @property
     def arm_actuator_ids(self) -> np.ndarray:
-        return self.actuator_ids[3:]
+        return self.actuator_ids[ARM]
 
     @property
     def lamp_house_body_id(self) -> int:

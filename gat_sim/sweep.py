@@ -50,7 +50,7 @@ from gat_sim.ik import LampIK
 from gat_sim.lamp import LampModel
 from gat_sim.patches import DEFAULT_PATCH_SPACING_M
 from gat_sim.pathogens import DoseCriterion
-from gat_sim.robot import ARM_JOINTS, HOME_ARM, LIMITS, RobotLimits
+from gat_sim.robot import ARM, ARM_JOINTS, BASE, BASE_XY, STOWED_ARM, YAW, robot_joint_limits
 from gat_sim.surfaces import SemanticSurface
 from gat_sim.trajectory import (
     BaseLimits,
@@ -63,13 +63,10 @@ from gat_sim.trajectory import (
 
 __all__ = [
     "MAX_TILT_DEG",
-    "STOWED_ARM",
     "SweepConfig",
     "SweepPlan",
     "SweepViewpoint",
-    "base_limits_of",
     "plan_sweep",
-    "robot_joint_limits",
     "robot_move",
     "safe_move",
     "tilt_directions",
@@ -87,36 +84,6 @@ _TILT_TOWARD_MIN_COS = 0.35
 #: A surface whose normal's |z| is at least this is horizontal: no "from above" tilt direction.
 _HORIZONTAL_MIN_NORMAL_Z = 0.9
 
-#: The stowed arm (lift, shoulder, wrist): the ``home`` keyframe, inside the base footprint.
-STOWED_ARM = tuple(float(HOME_ARM[j]) for j in ARM_JOINTS)
-
-
-def base_limits_of(limits: RobotLimits = LIMITS) -> BaseLimits:
-    """The base's :class:`BaseLimits` from the robot's limits (:data:`gat_sim.robot.LIMITS`)."""
-    return BaseLimits(
-        limits.base_speed_mps,
-        limits.base_accel_mps2,
-        limits.base_jerk_mps3,
-        limits.yaw_rate_radps,
-        limits.yaw_accel_radps2,
-        limits.yaw_jerk_radps3,
-    )
-
-
-def robot_joint_limits(
-    joint_range: np.ndarray, limits: RobotLimits = LIMITS
-) -> tuple[BaseLimits, JointLimits]:
-    """Base limits and the arm's :class:`JointLimits` (ranges from the model's ``joint_range``)."""
-    arm = JointLimits(
-        tuple(limits.arm_velocity[j] for j in ARM_JOINTS),
-        tuple(limits.arm_accel[j] for j in ARM_JOINTS),
-        tuple(limits.arm_jerk[j] for j in ARM_JOINTS),
-        tuple(float(v) for v in joint_range[3:, 0]),
-        tuple(float(v) for v in joint_range[3:, 1]),
-        ARM_JOINTS,
-    )
-    return base_limits_of(limits), arm
-
 
 def robot_move(
     q_from: ArrayLike, q_to: ArrayLike, base: BaseLimits, arm: JointLimits
@@ -129,14 +96,14 @@ def robot_move(
     """
     q0 = np.asarray(q_from, dtype=float)
     q1 = np.asarray(q_to, dtype=float).copy()
-    q1[2] = q0[2] + float(wrap_angle(q1[2] - q0[2]))
-    for k in range(3):
+    q1[YAW] = q0[YAW] + float(wrap_angle(q1[YAW] - q0[YAW]))
+    for k, name in enumerate(ARM_JOINTS):
         lo = -math.inf if arm.lower is None else arm.lower[k]
         hi = math.inf if arm.upper is None else arm.upper[k]
         for q in (q0, q1):
-            if not (lo - 1e-6 <= q[3 + k] <= hi + 1e-6):
-                name = ARM_JOINTS[k]
-                raise InvalidArgumentError(f"{name} = {q[3 + k]:.4f} outside [{lo:.4f}, {hi:.4f}]")
+            value = q[ARM][k]
+            if not (lo - 1e-6 <= value <= hi + 1e-6):
+                raise InvalidArgumentError(f"{name} = {value:.4f} outside [{lo:.4f}, {hi:.4f}]")
     return linear_move(
         q0,
         q1,
@@ -309,19 +276,19 @@ def safe_move(
     q_to = np.asarray(q_to, dtype=float)
     plans: list[list[np.ndarray]] = [
         [q_to],
-        [np.concatenate([q_from[:3], q_to[3:]]), q_to],
-        [np.concatenate([q_to[:3], q_from[3:]]), q_to],
+        [np.concatenate([q_from[BASE], q_to[ARM]]), q_to],
+        [np.concatenate([q_to[BASE], q_from[ARM]]), q_to],
     ]
     for retreat in retreats_m:
         for q_ref in (q_from, q_to):
             heading = np.array([math.cos(q_ref[2]), math.sin(q_ref[2])])
             back = q_ref.copy()
-            back[:2] -= retreat * heading
-            folded = np.concatenate([back[:3], STOWED_ARM])
+            back[BASE_XY] -= retreat * heading
+            folded = np.concatenate([back[BASE], STOWED_ARM])
             if q_ref is q_from:
-                plans.append([back, folded, np.concatenate([q_to[:3], STOWED_ARM]), q_to])
+                plans.append([back, folded, np.concatenate([q_to[BASE], STOWED_ARM]), q_to])
             else:
-                plans.append([np.concatenate([q_from[:3], STOWED_ARM]), folded, back, q_to])
+                plans.append([np.concatenate([q_from[BASE], STOWED_ARM]), folded, back, q_to])
     for waypoints in plans:
         traj: PiecewiseTrajectory | None = None
         q = q_from
@@ -451,7 +418,7 @@ def plan_sweep(
     adr = ik.index.qpos_adr
     qpos = np.asarray(qpos, dtype=float)
     q_start = qpos[adr].copy()
-    base_xy = q_start[:2] + ik.base_origin_xy
+    base_xy = q_start[BASE_XY] + ik.base_origin_xy
     candidates: list[tuple] = []
     for tilt in cfg.tilts_deg:
         directions: list[np.ndarray | None] = (
@@ -551,7 +518,7 @@ def _assemble(
     q = q_start.copy()
     for vp in viewpoints:
         target = vp.q.copy()
-        target[2] = q[2] + float(wrap_angle(target[2] - q[2]))
+        target[YAW] = q[YAW] + float(wrap_angle(target[YAW] - q[YAW]))
         move = safe_move(ik, qpos, q, target, base, arm, dt)
         if move is None:
             return None
@@ -563,8 +530,8 @@ def _assemble(
     if traj is None:
         return None
     # Back to where the sweep began (a free cell of the navigation grid), arm stowed.
-    stow = np.concatenate([q_start[:3], STOWED_ARM])
-    stow[2] = q[2] + float(wrap_angle(stow[2] - q[2]))
+    stow = np.concatenate([q_start[BASE], STOWED_ARM])
+    stow[YAW] = q[YAW] + float(wrap_angle(stow[YAW] - q[YAW]))
     move = safe_move(ik, qpos, q, stow, base, arm, dt)
     if move is None:
         return None

@@ -9,8 +9,8 @@ import pytest
 from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.ik import IKConfig, LampIK, lamp_target
 from gat_sim.paths import mjcf_path
+from gat_sim.robot import STOWED_ARM
 from gat_sim.scene import sample_scene
-from gat_sim.sweep import STOWED_ARM
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 

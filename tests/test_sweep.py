@@ -8,10 +8,10 @@ from gat_sim.dwell import analytic_dwell
 from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.ik import LampIK
 from gat_sim.navigation import OccupancyGrid, object_approach_pose, obstacles_from_footprints
-from gat_sim.robot import LIMITS
+from gat_sim.robot import LIMITS, STOWED_ARM, robot_joint_limits
 from gat_sim.scene import sample_scene
 from gat_sim.surfaces import SemanticSurface
-from gat_sim.sweep import STOWED_ARM, SweepConfig, plan_sweep, robot_joint_limits, robot_move
+from gat_sim.sweep import SweepConfig, plan_sweep, robot_move
 
 TOL = 1e-6
 
