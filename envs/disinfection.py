@@ -23,6 +23,7 @@ from envs.rendering import (
     check_render_args,
     update_poses,
 )
+from gat_sim.approach import PlanningGraph
 from gat_sim.budget import DEFAULT_TIME_BUDGET_S, MAX_TIME_BUDGET_S, SECONDS_PER_MINUTE
 from gat_sim.errors import (
     InvalidArgumentError,
@@ -556,15 +557,13 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         _check_seconds("seconds", seconds)
         self._planning_s += float(seconds)
 
-    def planning_graph(
-        self, object_ids: Sequence[str] | None = None
-    ) -> tuple[list[str], np.ndarray, dict[str, tuple[float, float, float]]]:
+    def planning_graph(self, object_ids: Sequence[str] | None = None) -> PlanningGraph:
         """The graph G of the planner's spatial level, on the believed map only.
 
         Node 0 is the robot where it stands now, then the approach poses of ``object_ids``
         (default: the known, present objects with a requested surface), computed on the
         knowledge view's grid with the executor's stand-off and reach
-        (:meth:`gat_sim.knowledge.KnowledgeView.distance_matrix`). The true scene is not used:
+        (:meth:`gat_sim.knowledge.KnowledgeView.planning_graph`). The true scene is not used:
         a moved object's approach pose is where the planner believes it is.
 
         Returns:
@@ -578,7 +577,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             wanted = {object_of(s) for s in self.requested}
             object_ids = [o for o in view.object_ids if o in present and o in wanted]
         cfg = self._exec_config
-        return view.distance_matrix(
+        return view.planning_graph(
             tuple(self.executor.robot_q()[BASE]),
             list(object_ids),
             standoff_m=cfg.approach_standoff_m,

@@ -7,7 +7,7 @@
   each, unless an instruction narrows them (``planners.interaction.ground_instruction``, with the
   room's doors and windows as landmarks for "near"; an instruction's time limit becomes T_max). Objects are "known" (no PERCEIVE needed) unless
   ``prior="none"`` (the paper's no-prior scenario: every object must be perceived first).
-- **Approach poses**: ``gat_sim.navigation.object_approach_pose`` on the occupancy grid of the
+- **Approach poses**: ``gat_sim.approach.object_approach_pose`` on the occupancy grid of the
   prior map, with the executor's stand-off, reach and grid resolution
   (``gat_sim.executor.ExecutorConfig``) and the robot's start as the preferred side. The executor
   recomputes the pose from wherever the robot is when it gets there, so its pose can differ from
@@ -182,7 +182,7 @@ def problem_from_scene(
         UnreachableError: an object has no free approach pose or cannot be reached.
     """
     from gat_sim.executor import ExecutorConfig
-    from gat_sim.navigation import distance_matrix, object_approach_pose, room_grid
+    from gat_sim.knowledge import knowledge_from_prior
     from gat_sim.sweep import SweepConfig
 
     if prior not in ("instance", "none"):
@@ -212,8 +212,12 @@ def problem_from_scene(
         start = scene.robot_start
         start_pose = (float(start.x), float(start.y), float(start.yaw))
         cfg = ExecutorConfig()
-        grid = room_grid(
-            scene.room, scene.footprints(objects=objects), resolution_m=cfg.grid_resolution_m
+        graph = knowledge_from_prior(scene).planning_graph(
+            start_pose,
+            [o.id for o in objects if any(s.id in wanted for s in o.surfaces())],
+            standoff_m=cfg.approach_standoff_m,
+            reach_m=cfg.approach_reach_m,
+            resolution_m=cfg.grid_resolution_m,
         )
         crit = criterion if criterion is not None else DoseCriterion()
         move_s = SweepConfig().move_estimate_s
@@ -229,13 +233,7 @@ def problem_from_scene(
                 plan = executor.planned_sweep(s.id)
                 tasks.append(sweep_task(s.id, plan.irradiation_time_s, plan.planned_time_s))
         else:
-            pose = object_approach_pose(
-                grid,
-                list(o.surfaces()),
-                cfg.approach_standoff_m,
-                reach_m=cfg.approach_reach_m,
-                prefer_xy=start_pose[:2],
-            )
+            pose = graph.poses[o.id]
             for s in surfaces:
                 dwell, n_vp = surface_dwell_s(s, crit)
                 if not math.isfinite(dwell):
@@ -251,11 +249,7 @@ def problem_from_scene(
             )
         )
     ids = [t.object_id for t in targets]
-    if executor is not None:
-        _, dist = executor.distance_matrix(ids)
-    else:
-        poses: Sequence[Sequence[float]] = [start_pose, *[t.approach_pose for t in targets]]
-        dist = distance_matrix(grid, poses, names=["start", *ids])
+    dist = (executor.planning_graph(ids) if executor is not None else graph).distance_m
     if not np.all(np.isfinite(dist)):
         bad = sorted({ids[j - 1] for j in np.argwhere(~np.isfinite(dist))[:, 1] if j})
         raise UnreachableError(f"no path to the approach poses of {bad}")

@@ -8,7 +8,7 @@ dose integrator, the FSM (:mod:`gat_sim.fsm`) and the safety interlock (:mod:`ga
 Subtasks:
 
 * NAVIGATE: fold the arm if it is out, plan a path on the grid (A* + shortcutting) to the
-  object's approach pose (:func:`~gat_sim.navigation.object_approach_pose`) or to the given pose,
+  object's approach pose (:func:`~gat_sim.approach.object_approach_pose`) or to the given pose,
   and drive the ruckig base trajectory. Unreachable -> ``PATH_BLOCKED`` (REPLANNING).
 * PERCEIVE: hold still for ``perceive_s`` (a LiDAR revolution and a camera frame; rendering and
   perception are the env's business, so here it is a time cost; with ``PRIOR_AND_LIDAR`` the scan
@@ -72,6 +72,12 @@ from enum import Enum
 import mujoco
 import numpy as np
 
+from gat_sim.approach import (
+    PlanningGraph,
+    approach_candidates,
+    object_approach_pose,
+    planning_graph,
+)
 from gat_sim.budget import check_time_budget_s
 from gat_sim.dose import DoseConfig, DoseIntegrator
 from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
@@ -81,9 +87,6 @@ from gat_sim.navigation import (
     DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     Path2D,
-    approach_candidates,
-    distance_matrix,
-    object_approach_pose,
     plan_path,
     room_grid,
 )
@@ -414,20 +417,32 @@ class Executor:
             )
         return self._approach[object_id]
 
-    def distance_matrix(
-        self, object_ids: Sequence[str], *, include_robot: bool = True
-    ) -> tuple[list[str], np.ndarray]:
-        """Geodesic distances [m] between the robot and the approach poses of objects.
-
-        Returns the node names (``"robot"`` first when ``include_robot``, then the object ids)
-        and the matrix (``inf`` where no path exists; an object without a free approach pose
-        raises :class:`UnreachableError`). This is the graph G of the planner's spatial level.
+    def planning_graph(self, object_ids: Sequence[str]) -> PlanningGraph:
+        """The graph G of the planner's spatial level on the true room
+        (:func:`gat_sim.approach.planning_graph`): node 0 the robot where it stands, then the
+        approach poses of ``object_ids``, which become their NAVIGATE goals (cached until an
+        object moves). ``inf`` where no path exists; an object without a free approach pose
+        raises :class:`UnreachableError`.
         """
-        names = (["robot"] if include_robot else []) + list(object_ids)
-        poses = ([tuple(self.robot_q()[BASE])] if include_robot else []) + [
-            self.approach_pose_of(o) for o in object_ids
-        ]
-        return names, distance_matrix(self.grid, poses, names=names)
+        surfaces_of: dict[str, list] = {oid: [] for oid in object_ids}
+        for s in self._current_surfaces():
+            if s.object_id in surfaces_of:
+                surfaces_of[s.object_id].append(s)
+        missing = sorted(oid for oid, surfaces in surfaces_of.items() if not surfaces)
+        if missing:
+            valid = sorted({s.object_id for s in self._current_surfaces()})
+            raise UnreachableError(f"unknown objects {missing}; objects: {valid}")
+        start = self.scene.robot_start
+        graph = planning_graph(
+            self.grid,
+            tuple(self.robot_q()[BASE]),
+            surfaces_of,
+            standoff_m=self.config.approach_standoff_m,
+            reach_m=self.config.approach_reach_m,
+            prefer_xy=(start.x, start.y),
+        )
+        self._approach.update(graph.poses)
+        return graph
 
     def _current_surfaces(self) -> list:
         objects = self.scene.objects_at(self.time_s)

@@ -20,6 +20,7 @@ import numpy as np
 from gat_sim.errors import InvalidArgumentError
 
 __all__ = [
+    "FULL_HEIGHT_M",
     "Footprint",
     "FootprintKind",
     "Pose2D",
@@ -28,6 +29,11 @@ __all__ = [
     "obb_overlap",
     "wrap_angle",
 ]
+
+
+#: Top [m] of an obstacle given without a height (:meth:`Footprint.rect`, :meth:`Footprint.circle`):
+#: unbounded, i.e. it blocks the robot at every height.
+FULL_HEIGHT_M = math.inf
 
 
 def wrap_angle(angle: float) -> float:
@@ -133,6 +139,78 @@ class Footprint:
     z_min: float
     z_max: float
     source: str
+
+    def __post_init__(self) -> None:
+        for name, v in (("center_xy", self.center_xy), ("half_xy", self.half_xy)):
+            if len(v) != 2 or not all(math.isfinite(float(c)) for c in v):
+                raise InvalidArgumentError(f"{name} must be two finite numbers [m], got {v}")
+        if min(self.half_xy) <= 0:
+            raise InvalidArgumentError(f"half_xy must be > 0 m, got {self.half_xy}")
+        if not math.isfinite(self.yaw):
+            raise InvalidArgumentError(f"yaw must be finite, got {self.yaw}")
+
+    @classmethod
+    def rect(
+        cls,
+        center_xy: tuple[float, float],
+        half_xy: tuple[float, float],
+        yaw: float = 0.0,
+        name: str = "",
+        *,
+        z_range_m: tuple[float, float] = (0.0, FULL_HEIGHT_M),
+    ) -> Footprint:
+        """An oriented rectangle obstacle (``z_range_m`` default: floor to ceiling)."""
+        return cls(
+            name,
+            FootprintKind.RECT,
+            (float(center_xy[0]), float(center_xy[1])),
+            (float(half_xy[0]), float(half_xy[1])),
+            float(yaw),
+            float(z_range_m[0]),
+            float(z_range_m[1]),
+            name,
+        )
+
+    @classmethod
+    def circle(
+        cls,
+        center_xy: tuple[float, float],
+        radius_m: float,
+        name: str = "",
+        *,
+        z_range_m: tuple[float, float] = (0.0, FULL_HEIGHT_M),
+    ) -> Footprint:
+        """A disk obstacle (a person, a round table, a pole)."""
+        r = float(radius_m)
+        return cls(
+            name,
+            FootprintKind.CIRCLE,
+            (float(center_xy[0]), float(center_xy[1])),
+            (r, r),
+            0.0,
+            float(z_range_m[0]),
+            float(z_range_m[1]),
+            name,
+        )
+
+    @property
+    def bounding_radius_m(self) -> float:
+        """Radius of the smallest disk about the center that holds the footprint [m]."""
+        if self.kind is FootprintKind.CIRCLE:
+            return self.half_xy[0]
+        return math.hypot(*self.half_xy)
+
+    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
+        """Exact signed distance [m] from points ``xy`` (..., 2) to the footprint (< 0 inside)."""
+        d = np.asarray(xy, dtype=float) - np.asarray(self.center_xy)
+        if self.kind is FootprintKind.CIRCLE:
+            return np.linalg.norm(d, axis=-1) - self.half_xy[0]
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        local = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+        q = np.abs(local) - np.asarray(self.half_xy)
+        outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+        inside = np.minimum(np.max(q, axis=-1), 0.0)
+        return outside + inside
 
     def corners(self) -> np.ndarray:
         """Corners of the rectangle (or of the circle's bounding square), shape (4, 2) [m]."""

@@ -29,19 +29,12 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any
 
-import numpy as np
-
+from gat_sim.approach import PlanningGraph, planning_graph
 from gat_sim.budget import check_time_budget_s
 from gat_sim.catalog import ObjectInstance, UsageHistory
 from gat_sim.errors import GatSimError, UnknownNameError
 from gat_sim.footprints import Footprint, Pose2D
-from gat_sim.navigation import (
-    DEFAULT_GRID_RESOLUTION_M,
-    OccupancyGrid,
-    distance_matrix,
-    object_approach_pose,
-    room_grid,
-)
+from gat_sim.navigation import DEFAULT_GRID_RESOLUTION_M, OccupancyGrid, room_grid
 from gat_sim.pathogens import DoseCriterion
 from gat_sim.room import Room
 from gat_sim.scene import PriorMap, Scene
@@ -186,35 +179,7 @@ class KnowledgeView:
         """The occupancy grid of the believed map (room plus known, present objects)."""
         return room_grid(self.room, self.footprints(), resolution_m=resolution_m)
 
-    def approach_poses(
-        self,
-        object_ids: Sequence[str],
-        *,
-        standoff_m: float,
-        reach_m: float,
-        grid: OccupancyGrid | None = None,
-        prefer_xy: Sequence[float] | None = None,
-    ) -> dict[str, tuple[float, float, float]]:
-        """Approach poses (x [m], y [m], yaw [rad]) of known objects on the believed map
-        (:func:`gat_sim.navigation.object_approach_pose`, the executor's rule).
-
-        Raises:
-            UnknownNameError: an id that is not a known, present object.
-            UnreachableError: no free approach pose for an object (names it).
-        """
-        g = self.grid() if grid is None else grid
-        out = {}
-        for oid in object_ids:
-            known = self.object(oid)
-            if known.absent:
-                present = [o.id for o in self.present_objects()]
-                raise UnknownNameError("present object", oid, present)
-            out[oid] = object_approach_pose(
-                g, known.instance.surfaces(), standoff_m, reach_m=reach_m, prefer_xy=prefer_xy
-            )
-        return out
-
-    def distance_matrix(
+    def planning_graph(
         self,
         start: Sequence[float],
         object_ids: Sequence[str],
@@ -222,27 +187,32 @@ class KnowledgeView:
         standoff_m: float,
         reach_m: float,
         resolution_m: float = DEFAULT_GRID_RESOLUTION_M,
-    ) -> tuple[list[str], np.ndarray, dict[str, tuple[float, float, float]]]:
-        """The planner's graph G on the believed map: node 0 the robot at ``start`` (x, y[, yaw]),
-        then the objects' approach poses; geodesic lengths [m]
-        (:func:`gat_sim.navigation.distance_matrix`, ``inf`` where no path exists).
+    ) -> PlanningGraph:
+        """The planner's graph G on the believed map (:func:`gat_sim.approach.planning_graph`):
+        node 0 the robot at ``start`` (x, y[, yaw]), then the approach poses of the known,
+        present objects ``object_ids``. Objects with only horizontal surfaces are approached from
+        the side of the robot's start pose, as the executor does, so that the planner's nodes are
+        the poses the robot will drive to.
 
-        Returns:
-            ``(names, matrix (n+1, n+1) [m], approach poses by object id)``.
+        Raises:
+            UnknownNameError: an id that is not a known, present object.
+            UnreachableError: no free approach pose for an object (names it).
         """
-        g = self.grid(resolution_m)
-        # Horizontal-only objects are approached from the side of the robot's start pose, as the
-        # executor does, so that the planner's nodes are the poses the robot will drive to.
-        poses = self.approach_poses(
-            object_ids,
+        surfaces_of = {}
+        for oid in object_ids:
+            known = self.object(oid)
+            if known.absent:
+                present = [o.id for o in self.present_objects()]
+                raise UnknownNameError("present object", oid, present)
+            surfaces_of[oid] = known.instance.surfaces()
+        return planning_graph(
+            self.grid(resolution_m),
+            start,
+            surfaces_of,
             standoff_m=standoff_m,
             reach_m=reach_m,
-            grid=g,
             prefer_xy=(self.robot_start.x, self.robot_start.y),
         )
-        names = ["robot", *object_ids]
-        nodes = [tuple(float(v) for v in start), *(poses[o] for o in object_ids)]
-        return names, distance_matrix(g, nodes, names=names), poses
 
     def believed_scene(self, seed: int = 0) -> Scene:
         """The room as the planner believes it: the known, present objects at their believed

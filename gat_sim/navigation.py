@@ -1,4 +1,7 @@
-"""Navigation of the holonomic base: occupancy grid, paths, geodesic distances, approach poses.
+"""Navigation of the holonomic base: occupancy grid, paths, geodesic distances.
+
+Where the base stands to irradiate a surface (approach poses) and the planner's graph G between
+them are :mod:`gat_sim.approach`'s.
 
 The room is a 2D grid of square cells of ``resolution_m`` (default 5 cm). Each cell stores its
 *clearance*: the distance [m] from its center to the nearest obstacle (the exact signed distance to
@@ -42,25 +45,16 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from gat_sim.errors import InvalidArgumentError, UnreachableError
-from gat_sim.footprints import Footprint as SceneFootprint
-from gat_sim.footprints import FootprintKind
+from gat_sim.footprints import Footprint
 from gat_sim.robot import LIMITS
 from gat_sim.room import Room
-from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
     "DEFAULT_GRID_RESOLUTION_M",
-    "CircleFootprint",
-    "Footprint",
     "OccupancyGrid",
     "Path2D",
-    "RectFootprint",
-    "approach_candidates",
-    "approach_pose",
     "collinear_prune",
     "distance_matrix",
-    "object_approach_pose",
-    "obstacles_from_footprints",
     "plan_path",
     "room_grid",
     "smooth_path",
@@ -81,80 +75,6 @@ MAX_CLEARANCE_M = 2.0
 DEFAULT_GRID_RESOLUTION_M = 0.05
 # How far a start pose that lies in an inflated cell may be snapped to the nearest free cell [m].
 DEFAULT_SNAP_RADIUS_M = 0.15
-# A surface whose outward normal has a horizontal part longer than this (tilted over ~12° from
-# horizontal) faces sideways: it is approached along its normal, not from a preferred side.
-_SIDEWAYS_MIN_NORMAL_XY = 0.2
-# Approach directions farther than this from a sideways normal are not tried: the lamp could not
-# face the surface from there [deg].
-_MAX_APPROACH_ANGLE_DEG = 60.0
-
-
-@dataclass(frozen=True)
-class RectFootprint:
-    """An oriented rectangle obstacle on the floor.
-
-    Attributes:
-        center_xy: Center (x, y) in [m], world frame.
-        half_sizes: Half extents (along the rectangle's own x, y) in [m].
-        yaw: Rotation of the rectangle's x axis from the world x axis in [rad].
-        name: Optional label (the object id), for messages and plots.
-    """
-
-    center_xy: tuple[float, float]
-    half_sizes: tuple[float, float]
-    yaw: float = 0.0
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        _check_xy("center_xy", self.center_xy)
-        _check_xy("half_sizes", self.half_sizes)
-        if min(self.half_sizes) <= 0:
-            raise InvalidArgumentError(f"half_sizes must be > 0 m, got {self.half_sizes}")
-        if not math.isfinite(self.yaw):
-            raise InvalidArgumentError(f"yaw must be finite, got {self.yaw}")
-
-    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
-        """Exact signed distance [m] from points ``xy`` (..., 2) to the rectangle (< 0 inside)."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        d = xy - np.asarray(self.center_xy)
-        local = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
-        q = np.abs(local) - np.asarray(self.half_sizes)
-        outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
-        inside = np.minimum(np.max(q, axis=-1), 0.0)
-        return outside + inside
-
-
-@dataclass(frozen=True)
-class CircleFootprint:
-    """A disk obstacle on the floor (a person, a round table, a pole).
-
-    Attributes:
-        center_xy: Center (x, y) in [m], world frame.
-        radius: Radius in [m].
-        name: Optional label.
-    """
-
-    center_xy: tuple[float, float]
-    radius: float
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        _check_xy("center_xy", self.center_xy)
-        if not (math.isfinite(self.radius) and self.radius > 0):
-            raise InvalidArgumentError(f"radius must be > 0 m, got {self.radius}")
-
-    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
-        """Exact signed distance [m] from points ``xy`` (..., 2) to the disk (< 0 inside)."""
-        return np.linalg.norm(xy - np.asarray(self.center_xy), axis=-1) - self.radius
-
-
-Footprint = RectFootprint | CircleFootprint
-
-
-def _bounding_radius(fp: RectFootprint | CircleFootprint) -> float:
-    if isinstance(fp, CircleFootprint):
-        return fp.radius
-    return math.hypot(*fp.half_sizes)
 
 
 def _check_xy(name: str, value: Sequence[float]) -> None:
@@ -256,7 +176,7 @@ class OccupancyGrid:
         nx, ny = clearance.shape
         for fp in footprints:
             # Only cells within MAX_CLEARANCE_M of the footprint's bounding box can change.
-            r = _bounding_radius(fp) + MAX_CLEARANCE_M
+            r = fp.bounding_radius_m + MAX_CLEARANCE_M
             cx, cy = fp.center_xy
             i0 = max(0, math.floor((cx - r - xmin) / resolution_m))
             i1 = min(nx, math.ceil((cx + r - xmin) / resolution_m) + 1)
@@ -708,7 +628,7 @@ def distance_matrix(
 
 def room_grid(
     room: Room,
-    footprints: Sequence[SceneFootprint] | None = None,
+    footprints: Sequence[Footprint] | None = None,
     *,
     resolution_m: float = DEFAULT_GRID_RESOLUTION_M,
     robot_radius_m: float = LIMITS.footprint_radius_m,
@@ -726,163 +646,8 @@ def room_grid(
     fps = room.footprints() if footprints is None else tuple(footprints)
     b = room.bounds
     return OccupancyGrid.from_footprints(
-        obstacles_from_footprints(fps),
+        fps,
         (b.xmin, b.ymin, b.xmax, b.ymax),
         robot_radius_m,
         resolution_m,
     )
-
-
-def approach_candidates(
-    grid: OccupancyGrid,
-    surface: SemanticSurface,
-    standoff_m: float,
-    *,
-    reach_m: float = 0.0,
-    prefer_xy: Sequence[float] | None = None,
-    n_directions: int = 24,
-    max_extra_m: float = 0.6,
-    step_m: float = 0.05,
-) -> list[tuple[float, float, float]]:
-    """Every free base pose in front of a surface, facing it, best first (one per direction).
-
-    The base stands on the surface's outward side at horizontal distance
-    ``standoff_m * |n_h| + reach_m`` from the surface center (``n_h`` the horizontal part of the
-    outward normal; ``reach_m`` the horizontal distance from the base center to the lamp when the
-    arm points forward), with yaw such that the base's +x axis (the arm's plane) points at the
-    surface center. Directions are ranked by their angle to the outward normal (for a horizontal
-    surface, whose normal has no horizontal part, to the direction of ``prefer_xy``, e.g. the
-    robot or the room center); in each direction the nearest free distance is taken, growing by
-    ``step_m`` up to ``max_extra_m``. Directions more than 60° from a non-vertical normal are not
-    tried (the lamp could not face the surface).
-
-    Args:
-        grid: The occupancy grid.
-        surface: The surface to irradiate.
-        standoff_m: Lamp-to-surface distance along the normal in [m].
-        reach_m: Horizontal distance from the base center to the lamp face in [m].
-        prefer_xy: Preferred side for horizontal surfaces (world xy in [m]); default +x.
-        n_directions: Number of candidate directions around the surface.
-        max_extra_m: How much farther than nominal the base may stand [m].
-        step_m: Distance increment [m].
-
-    Returns:
-        (x [m], y [m], yaw [rad]) poses, possibly empty.
-    """
-    if not (math.isfinite(standoff_m) and standoff_m > 0):
-        raise InvalidArgumentError(f"standoff_m must be > 0 m, got {standoff_m}")
-    if n_directions < 1:
-        raise InvalidArgumentError(f"n_directions must be >= 1, got {n_directions}")
-    c_xy = np.asarray(surface.center[:2], dtype=float)
-    n_h = np.asarray(surface.normal[:2], dtype=float)
-    horiz = float(np.linalg.norm(n_h))
-    if horiz > _SIDEWAYS_MIN_NORMAL_XY:
-        pref = n_h / horiz
-        max_angle = math.radians(_MAX_APPROACH_ANGLE_DEG)
-    else:
-        p = np.asarray(prefer_xy[:2], dtype=float) - c_xy if prefer_xy is not None else None
-        if p is not None and np.linalg.norm(p) > 1e-9:
-            pref = p / np.linalg.norm(p)
-        else:
-            pref = np.array([1.0, 0.0])
-        max_angle = math.pi
-    base_angle = math.atan2(pref[1], pref[0])
-    offsets = [
-        (2 * math.pi * k / n_directions + math.pi) % (2 * math.pi) - math.pi
-        for k in range(n_directions)
-    ]
-    offsets = sorted((o for o in offsets if abs(o) <= max_angle + 1e-9), key=abs)
-    nominal = standoff_m * horiz + reach_m
-    out = []
-    for off in offsets:
-        a = base_angle + off
-        direction = np.array([math.cos(a), math.sin(a)])
-        for extra in np.arange(0.0, max_extra_m + 1e-9, step_m):
-            xy = c_xy + (nominal + extra) * direction
-            if grid.is_free(xy):
-                yaw = math.atan2(-direction[1], -direction[0])
-                out.append((float(xy[0]), float(xy[1]), float(yaw)))
-                break
-    return out
-
-
-def approach_pose(
-    grid: OccupancyGrid,
-    surface: SemanticSurface,
-    standoff_m: float,
-    *,
-    reach_m: float = 0.0,
-    prefer_xy: Sequence[float] | None = None,
-    n_directions: int = 24,
-    max_extra_m: float = 0.6,
-    step_m: float = 0.05,
-) -> tuple[float, float, float]:
-    """The best free base pose in front of a surface, facing it (see :func:`approach_candidates`).
-
-    Returns:
-        (x [m], y [m], yaw [rad]).
-
-    Raises:
-        UnreachableError: no candidate pose is free; the message names the surface.
-    """
-    poses = approach_candidates(
-        grid,
-        surface,
-        standoff_m,
-        reach_m=reach_m,
-        prefer_xy=prefer_xy,
-        n_directions=n_directions,
-        max_extra_m=max_extra_m,
-        step_m=step_m,
-    )
-    if not poses:
-        nominal = standoff_m * float(np.linalg.norm(surface.normal[:2])) + reach_m
-        raise UnreachableError(
-            f"no free approach pose for surface {surface.id}: tried {n_directions} directions at "
-            f"{nominal:.2f}-{nominal + max_extra_m:.2f} m from its center"
-        )
-    return poses[0]
-
-
-def object_approach_pose(
-    grid: OccupancyGrid,
-    surfaces: Sequence[SemanticSurface],
-    standoff_m: float,
-    *,
-    reach_m: float = 0.0,
-    prefer_xy: Sequence[float] | None = None,
-) -> tuple[float, float, float]:
-    """The approach pose of an object (the NAVIGATE goal, a node of the distance matrix).
-
-    The object's reference surface is its largest surface with a horizontal normal (a chair's
-    back: the robot stands on the seat side) or, when it has none, its largest surface (a table
-    top, a shelf), approached from the ``prefer_xy`` side. Sweeps of the other surfaces start from
-    this pose and move the base locally (:mod:`gat_sim.sweep`).
-
-    Raises:
-        InvalidArgumentError: no surfaces.
-        UnreachableError: no free pose in front of the reference surface.
-    """
-    if not surfaces:
-        raise InvalidArgumentError("an object needs at least one surface for an approach pose")
-    vertical = [
-        s for s in surfaces if float(np.linalg.norm(s.normal[:2])) > _SIDEWAYS_MIN_NORMAL_XY
-    ]
-    ref = max(vertical or list(surfaces), key=lambda s: s.area_m2)
-    return approach_pose(grid, ref, standoff_m, reach_m=reach_m, prefer_xy=prefer_xy)
-
-
-def obstacles_from_footprints(footprints: Sequence[SceneFootprint]) -> list[Footprint]:
-    """Convert the scene's :class:`gat_sim.footprints.Footprint` records to grid obstacles."""
-    out: list[Footprint] = []
-    for fp in footprints:
-        center = (float(fp.center_xy[0]), float(fp.center_xy[1]))
-        half = (float(fp.half_xy[0]), float(fp.half_xy[1]))
-        if fp.kind == FootprintKind.CIRCLE:
-            out.append(CircleFootprint(center, half[0], fp.name))
-        elif fp.kind == FootprintKind.RECT:
-            out.append(RectFootprint(center, half, float(fp.yaw), fp.name))
-        else:
-            valid = [k.value for k in FootprintKind]
-            raise InvalidArgumentError(f"footprint kind must be one of {valid}, got {fp.kind!r}")
-    return out

@@ -65,7 +65,7 @@ def test_footprints_are_the_room_and_the_believed_objects(scene):
 def test_the_planning_graph_is_built_on_the_believed_map(scene):
     view = knowledge_from_prior(scene)
     present = [o.id for o in view.present_objects()]
-    names, matrix, poses = view.distance_matrix(
+    names, matrix, poses = view.planning_graph(
         (9.0, 7.2, 0.0), present, standoff_m=0.2, reach_m=0.9
     )
     assert names == ["robot", *present]
@@ -82,7 +82,9 @@ def test_the_planning_graph_is_built_on_the_believed_map(scene):
     # A removed object found absent is no longer a node.
     gone = scene.prior.removed[0]
     with pytest.raises(UnknownNameError, match="present object"):
-        view.perceived(gone, None, 1.0).approach_poses([gone], standoff_m=0.2, reach_m=0.9)
+        view.perceived(gone, None, 1.0).planning_graph(
+            (9.0, 7.2), [gone], standoff_m=0.2, reach_m=0.9
+        )
 
 
 def test_the_true_usage_rate_is_hidden_and_the_counts_kept(scene):

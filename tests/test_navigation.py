@@ -1,4 +1,4 @@
-"""Tests of gat_sim.navigation: grid, A*, smoothing, distance matrix, approach poses."""
+"""Tests of gat_sim.navigation (grid, A*, smoothing, distance matrix) and gat_sim.approach."""
 
 import itertools
 import math
@@ -6,16 +6,10 @@ import math
 import numpy as np
 import pytest
 
+from gat_sim.approach import approach_pose
 from gat_sim.errors import InvalidArgumentError, UnreachableError
-from gat_sim.navigation import (
-    CircleFootprint,
-    OccupancyGrid,
-    RectFootprint,
-    approach_pose,
-    distance_matrix,
-    obstacles_from_footprints,
-    plan_path,
-)
+from gat_sim.footprints import Footprint
+from gat_sim.navigation import OccupancyGrid, distance_matrix, plan_path
 from gat_sim.robot import LIMITS
 from gat_sim.scene import sample_scene
 from gat_sim.surfaces import SemanticSurface
@@ -31,10 +25,10 @@ def random_room(seed: int, n: int = 8) -> OccupancyGrid:
         c = (float(rng.uniform(0.5, 5.5)), float(rng.uniform(0.5, 3.5)))
         if k % 2:
             fps.append(
-                RectFootprint(c, (float(rng.uniform(0.1, 0.5)), 0.2), float(rng.uniform(-3, 3)))
+                Footprint.rect(c, (float(rng.uniform(0.1, 0.5)), 0.2), float(rng.uniform(-3, 3)))
             )
         else:
-            fps.append(CircleFootprint(c, float(rng.uniform(0.1, 0.3))))
+            fps.append(Footprint.circle(c, float(rng.uniform(0.1, 0.3))))
     return OccupancyGrid.from_footprints(fps, BOUNDS, R, resolution_m=0.05)
 
 
@@ -43,7 +37,7 @@ def path_is_collision_free(grid: OccupancyGrid, pts: np.ndarray) -> bool:
 
 
 def test_clearance_is_the_exact_distance_to_a_rotated_rectangle():
-    fp = RectFootprint((3.0, 2.0), (0.5, 0.2), yaw=math.pi / 2)
+    fp = Footprint.rect((3.0, 2.0), (0.5, 0.2), yaw=math.pi / 2)
     grid = OccupancyGrid.from_footprints([fp], BOUNDS, R, resolution_m=0.1)
     # (3.0, 2.95) is 0.45 m above the center along world y, the rectangle's long axis: inside.
     assert fp.signed_distance(np.array([3.0, 2.45])) == pytest.approx(-0.05)
@@ -53,7 +47,7 @@ def test_clearance_is_the_exact_distance_to_a_rotated_rectangle():
 
 
 def test_cells_within_robot_radius_of_an_obstacle_or_wall_are_not_free():
-    grid = OccupancyGrid.from_footprints([CircleFootprint((3.0, 2.0), 0.2)], BOUNDS, R)
+    grid = OccupancyGrid.from_footprints([Footprint.circle((3.0, 2.0), 0.2)], BOUNDS, R)
     assert not grid.is_free((3.0, 2.0 + 0.2 + R - 0.01))
     assert grid.is_free((3.0, 2.0 + 0.2 + R + 0.1))
     assert not grid.is_free((0.2, 2.0))  # 0.2 m from the wall < robot radius
@@ -92,10 +86,10 @@ def test_a_path_exists_between_free_cells_iff_they_are_connected(seed):
 
 def test_an_enclosed_goal_is_reported_unreachable_by_name():
     walls = [
-        RectFootprint((4.5, 2.0), (0.05, 1.0)),
-        RectFootprint((5.5, 2.0), (0.05, 1.0)),
-        RectFootprint((5.0, 1.0), (0.55, 0.05)),
-        RectFootprint((5.0, 3.0), (0.55, 0.05)),
+        Footprint.rect((4.5, 2.0), (0.05, 1.0)),
+        Footprint.rect((5.5, 2.0), (0.05, 1.0)),
+        Footprint.rect((5.0, 1.0), (0.55, 0.05)),
+        Footprint.rect((5.0, 3.0), (0.55, 0.05)),
     ]
     grid = OccupancyGrid.from_footprints(walls, (0, 0, 7, 4), 0.2)
     assert grid.is_free((5.0, 2.0))
@@ -113,7 +107,7 @@ def test_smoothing_gives_a_straight_line_in_an_empty_room():
 
 
 def test_a_wall_with_a_gap_is_passed_through_the_gap():
-    wall = [RectFootprint((3.0, 1.2), (0.1, 1.2)), RectFootprint((3.0, 3.7), (0.1, 0.3))]
+    wall = [Footprint.rect((3.0, 1.2), (0.1, 1.2)), Footprint.rect((3.0, 3.7), (0.1, 0.3))]
     grid = OccupancyGrid.from_footprints(wall, BOUNDS, 0.2)
     path = plan_path(grid, (1.0, 1.0), (5.0, 1.0))
     crossing = [p for p in path.waypoints if 2.7 < p[0] < 3.3]
@@ -153,7 +147,7 @@ def surface(center, normal, u_axis):
 
 
 def test_approach_pose_stands_in_front_of_a_vertical_surface_facing_it():
-    chair = RectFootprint((3.0, 2.0), (0.25, 0.25))
+    chair = Footprint.rect((3.0, 2.0), (0.25, 0.25))
     grid = OccupancyGrid.from_footprints([chair], BOUNDS, R)
     back = surface([3.0, 1.75, 0.7], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0])
     x, y, yaw = approach_pose(grid, back, 0.3, reach_m=0.4)
@@ -163,21 +157,23 @@ def test_approach_pose_stands_in_front_of_a_vertical_surface_facing_it():
 
 
 def test_approach_pose_turns_aside_when_the_front_is_blocked_and_fails_clearly():
-    chair = RectFootprint((3.0, 2.0), (0.25, 0.25))
-    blocker = RectFootprint((3.0, 1.0), (0.3, 0.2))
+    chair = Footprint.rect((3.0, 2.0), (0.25, 0.25))
+    blocker = Footprint.rect((3.0, 1.0), (0.3, 0.2))
     grid = OccupancyGrid.from_footprints([chair, blocker], BOUNDS, R)
     back = surface([3.0, 1.75, 0.7], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0])
     x, y, _ = approach_pose(grid, back, 0.3, reach_m=0.4)
     assert grid.is_free((x, y))
     direction = np.array([x - 3.0, y - 1.75])
     assert np.degrees(np.arccos(-direction[1] / np.linalg.norm(direction))) <= 60 + 1e-6
-    boxed = OccupancyGrid.from_footprints([chair, RectFootprint((3.0, 0.8), (2.0, 0.6))], BOUNDS, R)
+    boxed = OccupancyGrid.from_footprints(
+        [chair, Footprint.rect((3.0, 0.8), (2.0, 0.6))], BOUNDS, R
+    )
     with pytest.raises(UnreachableError, match="chair_01/back"):
         approach_pose(boxed, back, 0.3, reach_m=0.4)
 
 
 def test_approach_pose_of_a_horizontal_surface_prefers_the_given_side():
-    table = RectFootprint((3.0, 2.0), (0.4, 0.4))
+    table = Footprint.rect((3.0, 2.0), (0.4, 0.4))
     grid = OccupancyGrid.from_footprints([table], BOUNDS, R)
     top = SemanticSurface(
         "table_01/top",
@@ -196,7 +192,7 @@ def test_on_a_sampled_scene_a_path_exists_between_free_cells_or_the_planner_says
     scene = sample_scene(7, n_objects=12)
     b = scene.room.bounds
     grid = OccupancyGrid.from_footprints(
-        obstacles_from_footprints(scene.footprints()),
+        scene.footprints(),
         (b.xmin, b.ymin, b.xmax, b.ymax),
         LIMITS.footprint_radius_m,
     )

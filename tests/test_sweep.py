@@ -4,10 +4,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from gat_sim.approach import object_approach_pose
 from gat_sim.dwell import analytic_dwell
 from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.ik import LampIK
-from gat_sim.navigation import OccupancyGrid, object_approach_pose, obstacles_from_footprints
+from gat_sim.navigation import OccupancyGrid
 from gat_sim.robot import LIMITS, STOWED_ARM, robot_joint_limits
 from gat_sim.scene import sample_scene
 from gat_sim.surfaces import SemanticSurface
@@ -23,7 +24,7 @@ def setup():
     ik = LampIK(model)
     b = scene.room.bounds
     grid = OccupancyGrid.from_footprints(
-        obstacles_from_footprints(scene.footprints()),
+        scene.footprints(),
         (b.xmin, b.ymin, b.xmax, b.ymax),
         LIMITS.footprint_radius_m,
     )
