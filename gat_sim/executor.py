@@ -26,7 +26,8 @@ Subtasks:
   given in the subtask replaces the sweep's analytic total dwell (split evenly over the
   viewpoints): a plan with too short a dwell leaves the surface under-dosed, which the dose shows.
 
-Two modes, same plan, same dose model:
+Two modes, same plan, same dose model (the control level, :mod:`gat_sim.control`, follows the
+trajectories):
 
 * ``physics``: every control step (``control_dt_s``) the base's velocity actuators get the
   trajectory's velocity (rotated into the base frame) plus a proportional correction of the
@@ -66,8 +67,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from enum import Enum
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -78,28 +78,26 @@ from gat_sim.approach import (
     object_approach_pose,
     planning_graph,
 )
-from gat_sim.budget import check_time_budget_s
-from gat_sim.dose import DoseConfig, DoseIntegrator
-from gat_sim.errors import InvalidArgumentError, PhysicsError, UnreachableError
-from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM, Violation
+from gat_sim.control import ControlAbort, ExecutionMode, TrajectoryFollower
+from gat_sim.dose import DoseIntegrator
+from gat_sim.errors import PhysicsError, UnreachableError
+from gat_sim.execution_config import ExecutorConfig, MapSource, SubtaskResult
+from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
-    DEFAULT_GRID_RESOLUTION_M,
     OccupancyGrid,
     Path2D,
     plan_path,
     room_grid,
 )
 from gat_sim.patches import SurfacePatches
-from gat_sim.pathogens import DoseCriterion
-from gat_sim.robot import ARM, BASE, BASE_XY, STOWED_ARM, YAW, RobotIndex, robot_joint_limits
+from gat_sim.robot import ARM, BASE, STOWED_ARM, YAW, RobotIndex, robot_joint_limits
 from gat_sim.rules import Rule
-from gat_sim.safety import PauseScope, SafetyConfig, SafetyInterlock
+from gat_sim.safety import SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
-from gat_sim.sensors import Lidar, LidarConfig
+from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
 from gat_sim.sweep import (
-    SweepConfig,
     SweepPlan,
     plan_sweep,
     safe_move,
@@ -109,171 +107,15 @@ from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
 
 __all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "MapSource", "SubtaskResult"]
 
+# The executor's settings and results live in gat_sim.execution_config; they are part of this
+# module's API, so they are named here too.
+
 logger = logging.getLogger(__name__)
 
 #: Longest drive [m] a DISINFECT makes on its own to reach a better approach pose of its surface.
 LOCAL_MOVE_MAX_M = 3.0
 #: How many other approach poses of a surface a DISINFECT tries when none works from where it is.
 ALTERNATIVE_POSES = 3
-
-
-class MapSource(str, Enum):
-    """What the navigation grid is built from.
-
-    TRUE: the true objects as they are now (what a LiDAR-updated map converges to).
-    PRIOR: the prior map the planner was given (moved or added objects are not in it).
-    PRIOR_AND_LIDAR: the prior map, plus the obstacles a LiDAR scan sees before every drive
-    (bystanders filtered out: they move).
-    """
-
-    TRUE = "true"
-    PRIOR = "prior"
-    PRIOR_AND_LIDAR = "prior_and_lidar"
-
-
-class ExecutionMode(str, Enum):
-    """How the robot follows its trajectories."""
-
-    PHYSICS = "physics"
-    KINEMATIC = "kinematic"
-
-
-@dataclass(frozen=True)
-class ExecutorConfig:
-    """Settings of the executor.
-
-    Attributes:
-        mode: Physics or kinematic.
-        map_source: What the navigation grid is built from (see :class:`MapSource`).
-        control_dt_s: Control period in physics mode [s]; a whole multiple of the timestep.
-        kinematic_dt_s: Sampling period of motions in kinematic mode [s].
-        base_gain_per_s: Proportional gain of the base's position correction [1/s].
-        safety: The interlock's settings.
-        sweep: How sweeps are planned.
-        dose: Dose integration settings (rate, occlusion).
-        lidar: The robot's LiDAR (:class:`gat_sim.sensors.LidarConfig`; one per episode).
-        criterion: When a surface counts as disinfected (Φ_target, area fraction): the one value
-            sweep planning plans the dwell for and the dose integrator judges by.
-        approach_standoff_m: Stand-off used to place approach poses [m].
-        approach_reach_m: Horizontal distance from the base center to the lamp with the arm
-            forward [m] (0.65 m upper arm + 0.2 m lamp house of the MJCF, rounded up).
-        grid_resolution_m: Occupancy grid cell [m].
-        perceive_s: Duration of a PERCEIVE [s] (assumption: one 10 Hz LiDAR revolution plus a
-            camera frame and the vision pipeline, about 1 s).
-        time_budget_s: Episode time budget [s]; None: no budget (:mod:`gat_sim.budget`).
-        max_pause_s: Longest safety pause per subtask before it gives up with
-            ``TIME_BUDGET_EXCEEDED`` [s].
-        hold_dose_period_s: Physics mode: dose sampling period [s] while the robot holds a
-            viewpoint (the servos keep the lamp within a fraction of a millimetre, so its
-            irradiance is constant; moves are sampled at the dose integrator's own rate).
-        record_trace: Keep :attr:`Executor.trace`, one (time [s], lamp on, nearest bystander
-            [m], base speed [m/s]) row per control step (for tests and plots).
-    """
-
-    mode: ExecutionMode = ExecutionMode.KINEMATIC
-    map_source: MapSource = MapSource.TRUE
-    control_dt_s: float = 0.01
-    kinematic_dt_s: float = 0.05
-    base_gain_per_s: float = 4.0
-    safety: SafetyConfig = field(default_factory=SafetyConfig)
-    sweep: SweepConfig = field(default_factory=SweepConfig)
-    dose: DoseConfig = field(default_factory=DoseConfig)
-    criterion: DoseCriterion = field(default_factory=DoseCriterion)
-    lidar: LidarConfig = field(default_factory=LidarConfig)
-    approach_standoff_m: float = 0.2
-    approach_reach_m: float = 0.9
-    grid_resolution_m: float = DEFAULT_GRID_RESOLUTION_M
-    perceive_s: float = 1.0
-    time_budget_s: float | None = None
-    max_pause_s: float = 600.0
-    record_trace: bool = False
-    hold_dose_period_s: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.mode, ExecutionMode):
-            valid = [m.value for m in ExecutionMode]
-            raise InvalidArgumentError(
-                f"mode must be an ExecutionMode ({valid}), got {self.mode!r}"
-            )
-        for name in ("control_dt_s", "kinematic_dt_s", "perceive_s", "max_pause_s"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise InvalidArgumentError(f"{name} must be finite and > 0, got {v}")
-        check_time_budget_s(self.time_budget_s)
-
-
-@dataclass
-class SubtaskResult:
-    """What one subtask did.
-
-    Attributes:
-        step: Index in the sequence.
-        subtask: The subtask.
-        accepted: False when the FSM rejected it (a violation says why).
-        state: FSM state after it.
-        start_time_s / end_time_s: Simulation time [s].
-        planned_time_s: The motion's planned duration [s] (0 for instant subtasks).
-        events: FSM events fired, in order.
-        violations: Violations recorded during it.
-        lamp_on_s: Time the physical lamp was on [s].
-        paused_s: Time spent paused for safety [s].
-        sweep: The sweep plan of a DISINFECT (None otherwise).
-        message: A note on a failure.
-    """
-
-    step: int
-    subtask: Subtask
-    accepted: bool
-    state: ExecState
-    start_time_s: float
-    end_time_s: float
-    planned_time_s: float = 0.0
-    events: list[ExecEvent] = field(default_factory=list)
-    violations: list[Violation] = field(default_factory=list)
-    lamp_on_s: float = 0.0
-    paused_s: float = 0.0
-    sweep: SweepPlan | None = None
-    message: str = ""
-
-    @property
-    def duration_s(self) -> float:
-        return self.end_time_s - self.start_time_s
-
-    def to_json(self) -> dict[str, object]:
-        """A JSON-ready summary (for the env's ``info`` and the results log)."""
-        out: dict[str, object] = {
-            "step": self.step,
-            "subtask": self.subtask.to_json(),
-            "accepted": self.accepted,
-            "state": self.state.value,
-            "start_time_s": round(self.start_time_s, 6),
-            "end_time_s": round(self.end_time_s, 6),
-            "planned_time_s": round(self.planned_time_s, 6),
-            "events": [e.value for e in self.events],
-            "violations": [v.to_json() for v in self.violations],
-            "lamp_on_s": round(self.lamp_on_s, 6),
-            "paused_s": round(self.paused_s, 6),
-            "message": self.message,
-        }
-        if self.sweep is not None:
-            out["sweep"] = {
-                "surface_id": self.sweep.surface_id,
-                "standoff_m": self.sweep.standoff_m,
-                "grid": list(self.sweep.grid),
-                "viewpoints": len(self.sweep.viewpoints),
-                "dwell_s": round(self.sweep.viewpoints[0].dwell_s, 6),
-                "planned_time_s": round(self.sweep.planned_time_s, 6),
-                "irradiation_time_s": round(self.sweep.irradiation_time_s, 6),
-            }
-        return out
-
-
-class _Abort(Exception):
-    """Internal: the running subtask ended early with an FSM event."""
-
-    def __init__(self, event: ExecEvent, message: str) -> None:
-        super().__init__(message)
-        self.event = event
 
 
 class Executor:
@@ -306,12 +148,6 @@ class Executor:
         self.data = data
         m = self.model
         self.index = RobotIndex.from_model(m)
-        self._n_sub = round(cfg.control_dt_s / m.opt.timestep)
-        if abs(self._n_sub * m.opt.timestep - cfg.control_dt_s) > 1e-9 or self._n_sub < 1:
-            raise InvalidArgumentError(
-                f"control_dt_s {cfg.control_dt_s} must be a whole multiple of the timestep "
-                f"{m.opt.timestep}"
-            )
         self.ik = LampIK(m)
         self.base_limits, self.arm_limits = robot_joint_limits(self.index.joint_range)
         surfaces = scene.surfaces()
@@ -324,21 +160,11 @@ class Executor:
         )
         self.fsm = ExecutionFSM()
         self.interlock = SafetyInterlock(cfg.safety)
-        self._bystanders = list(scene.bystanders)
-        self._bystander_mocap = np.array(
-            [m.body_mocapid[m.body(b.id).id] for b in self._bystanders], dtype=np.int64
-        )
-        self._lamp_site = self.index.site["lamp_site"]
         self._qadr = self.index.qpos_adr
-        self._dadr = self.index.dof_adr
-        self._aadr = self.index.actuator_ids
         self._events = sorted(scene.events, key=lambda e: e.time_s)
         self._next_event = 0
         self._approach: dict[str, tuple[float, float, float]] = {}
         self.perceived: set[str] = set()
-        self._lamp_physical = False
-        self._pause_ref = self.robot_q()
-        self.trace: list[tuple[float, bool, float, float]] = []
         #: Called with the executor after every control (or kinematic) step of a motion, e.g. the
         #: observer :meth:`gat_sim.recording.RolloutRecorder.attach` registers. Empty by default
         #: (no cost).
@@ -348,11 +174,23 @@ class Executor:
         self._sweep_cache: dict[tuple[object, ...], SweepPlan | str] = {}
         self._candidate_cache: dict = {}
         self._t0 = float(self.data.time)
+        #: The control level: follows trajectories, runs the interlock and the dose per step.
+        self.control = TrajectoryFollower(
+            m,
+            self.data,
+            self.index,
+            dose=self.dose,
+            interlock=self.interlock,
+            fsm=self.fsm,
+            bystanders=scene.bystanders,
+            control_dt_s=cfg.control_dt_s,
+            t0_s=self._t0,
+        )
         # Range noise seeded from the scene (a stream of its own), so runs are reproducible.
         #: The robot's one LiDAR of the episode: the map updates, the env's observation and the
         #: recording all read its scans. Range noise from the scene's LiDAR stream.
         self.lidar = Lidar.from_names(m, config=cfg.lidar, rng=stream_rng(scene.seed, Stream.LIDAR))
-        person_bodies = [m.body(b.id).id for b in self._bystanders]
+        person_bodies = [m.body(b.id).id for b in scene.bystanders]
         self._person_geom = np.isin(m.geom_bodyid, person_bodies)
         self.grid = self._build_grid()
         # Patches ride on their objects' bodies, so moved objects carry their dose along.
@@ -385,7 +223,7 @@ class Executor:
     @property
     def lamp_on(self) -> bool:
         """Whether the physical lamp is on now (after the interlock)."""
-        return self._lamp_physical
+        return self.control.lamp_on
 
     @property
     def time_s(self) -> float:
@@ -464,170 +302,34 @@ class Executor:
             logger.info("t=%.1f s: %s moved", self.time_s, ev.object_id)
             cur = self.fsm.current
             if cur is not None and cur.object_id == ev.object_id:
-                raise _Abort(ExecEvent.OBJECT_MOVED, f"{ev.object_id} moved during the subtask")
+                raise ControlAbort(
+                    ExecEvent.OBJECT_MOVED, f"{ev.object_id} moved during the subtask"
+                )
             if self.fsm.at_object == ev.object_id:
                 self.fsm.at_object = None
 
     # ------------------------------------------------------------------ stepping
-    def _bystanders_xy(self, t: float) -> np.ndarray:
-        if not self._bystanders:
-            return np.zeros((0, 2))
-        out = np.empty((len(self._bystanders), 2))
-        for k, b in enumerate(self._bystanders):
-            x, y, _ = b.position_at(t)
-            out[k] = (x, y)
-        return out
+    @property
+    def trace(self) -> list[tuple[float, bool, float, float]]:
+        """One (time [s], lamp on, nearest bystander [m], base speed [m/s]) row per control step
+        (with ``record_trace``)."""
+        return self.control.trace
 
-    def _update_bystanders(self, xy: np.ndarray) -> None:
-        if len(xy):
-            self.data.mocap_pos[self._bystander_mocap, :2] = xy
+    def _follow(self, traj: PiecewiseTrajectory, *, result: SubtaskResult, **kwargs: Any) -> None:
+        """Follow ``traj`` on the control level (:meth:`TrajectoryFollower.follow`), with this
+        executor's config, scene events and observers."""
+        self.control.follow(
+            traj,
+            self.config,
+            tally=result,
+            tick=self._apply_due_events,
+            after_step=self._notify_observers,
+            **kwargs,
+        )
 
-    def _set_lamp(self, on: bool) -> None:
-        if on != self._lamp_physical:
-            mujoco.mj_kinematics(self.model, self.data)
-            self.dose.set_lamp(self.data, on)
-            self._lamp_physical = on
-
-    def _check_physics(self) -> None:
-        d = self.data
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            raise PhysicsError(f"NaN/Inf in the state at t = {d.time:.3f} s")
-        for w in (
-            mujoco.mjtWarning.mjWARN_BADQACC,
-            mujoco.mjtWarning.mjWARN_BADQPOS,
-            mujoco.mjtWarning.mjWARN_BADQVEL,
-        ):
-            if d.warning[w].number > 0:
-                raise PhysicsError(f"MuJoCo warning {w.name} at t = {d.time:.3f} s")
-
-    def _follow(
-        self,
-        traj: PiecewiseTrajectory,
-        *,
-        result: SubtaskResult,
-        t_from: float = 0.0,
-        t_to: float | None = None,
-        lamp_intervals: Sequence[tuple[float, float]] = (),
-        drive: bool = False,
-        lamp_task: bool = False,
-        on_lamp: Callable[[], None] | None = None,
-    ) -> None:
-        """Follow a 6-joint robot trajectory from ``t_from`` to ``t_to`` (trajectory time [s]).
-
-        The lamp is on where the plan has it on (``fsm.lamp_on`` and trajectory time inside one
-        of ``lamp_intervals``) and the interlock allows it. ``drive``: a NAVIGATE, where a lamp
-        the plan left on counts as "on while moving". Bystanders pause the trajectory time.
-        After every step, each of :attr:`observers` is called with the executor.
-        """
-        cfg = self.config
-        physics = cfg.mode is ExecutionMode.PHYSICS
-        dt = cfg.control_dt_s if physics else cfg.kinematic_dt_s
-        d, m, fsm = self.data, self.model, self.fsm
-        end = traj.duration_s if t_to is None else min(t_to, traj.duration_s)
-        tau = max(0.0, t_from)
-        paused_since: float | None = None
-        was_static = False
-        last_hold_sample = -math.inf
-        while True:
-            t = self.time_s
-            if cfg.time_budget_s is not None and t > cfg.time_budget_s:
-                raise _Abort(
-                    ExecEvent.TIME_BUDGET_EXCEEDED, f"time budget {cfg.time_budget_s} s exceeded"
-                )
-            self._apply_due_events()
-            people = self._bystanders_xy(t)
-            self._update_bystanders(people)
-            in_interval = any(a <= tau < b for a, b in lamp_intervals)
-            plan_on = fsm.lamp_on and in_interval
-            q_ref, v_ref, _ = traj.sample(tau)
-            moving = paused_since is None and tau < end
-            base_speed = float(np.linalg.norm(v_ref[BASE_XY])) if moving else 0.0
-            decision = self.interlock.update(
-                d.site_xpos[self._lamp_site, :2],
-                people,
-                plan_lamp_on=fsm.lamp_on if drive else plan_on,
-                base_speed_m_s=base_speed,
-                fsm=fsm,
-            )
-            want_pause = decision.pause and (
-                lamp_task or (drive and fsm.lamp_on) or cfg.safety.pause_scope is PauseScope.ALWAYS
-            )
-            if want_pause and paused_since is None:
-                if fsm.state is not ExecState.PAUSED_FOR_SAFETY:
-                    fsm.fire(ExecEvent.BYSTANDER_ENTERED, self.time_s)
-                paused_since = t
-                self._pause_ref = q_ref.copy()
-            elif not want_pause and paused_since is not None:
-                if fsm.state is ExecState.PAUSED_FOR_SAFETY:
-                    fsm.fire(ExecEvent.BYSTANDER_CLEARED, self.time_s)
-                result.paused_s += t - paused_since
-                paused_since = None
-            if paused_since is not None and t - paused_since > cfg.max_pause_s:
-                raise _Abort(
-                    ExecEvent.TIME_BUDGET_EXCEEDED, f"paused for safety over {cfg.max_pause_s} s"
-                )
-            lamp = plan_on and decision.lamp_allowed and paused_since is None
-            if lamp and not self._lamp_physical and on_lamp is not None:
-                on_lamp()
-            self._set_lamp(lamp)
-            if cfg.record_trace:
-                self.trace.append((t, lamp, decision.nearest_m, base_speed))
-            if tau >= end and paused_since is None:
-                break
-            seg_start, seg_end, is_hold = traj.segment_at(tau)
-            static = paused_since is not None or (is_hold and tau >= seg_start)
-            if paused_since is not None:
-                step = dt
-            else:
-                # Land exactly on segment ends, where the lamp intervals begin and end.
-                limit = min(end, seg_end) if seg_end > tau else end
-                step = max(min(dt, limit - tau), 1e-9)
-            if physics:
-                self._physics_step(q_ref, v_ref, paused_since is not None)
-            else:
-                if paused_since is None:
-                    d.qpos[self._qadr] = traj.sample(tau + step)[0]
-                d.time += step
-                if not static:
-                    mujoco.mj_kinematics(m, d)
-                elif was_static is False and self._lamp_physical:
-                    # Entering a static hold lit: make sure the last motion sample is taken.
-                    self.dose.flush(d)
-            if paused_since is None:
-                tau += step
-            if self._lamp_physical:
-                result.lamp_on_s += step
-            if not static:
-                self.dose.step(d)
-            elif physics and self._lamp_physical and t - last_hold_sample >= cfg.hold_dose_period_s:
-                # Physics mode, robot held by its servos: sample the (nearly constant) irradiance
-                # at a lower rate; the trapezoid over a constant is exact.
-                self.dose.flush(d)
-                last_hold_sample = t
-            was_static = static
-            for observer in self.observers:
-                observer(self)
-        if self._lamp_physical:
-            mujoco.mj_kinematics(m, d)
-            self.dose.flush(d)
-
-    def _physics_step(self, q_ref: np.ndarray, v_ref: np.ndarray, paused: bool) -> None:
-        d, m, cfg = self.data, self.model, self.config
-        q = d.qpos[self._qadr]
-        if paused:
-            v_ref = np.zeros(6)
-            q_ref = self._pause_ref
-        err = q_ref[BASE] - q[BASE]
-        err[2] = math.remainder(err[2], 2 * math.pi)
-        vw = v_ref[BASE] + cfg.base_gain_per_s * err
-        c, s = math.cos(q[YAW]), math.sin(q[YAW])
-        a = self._aadr
-        d.ctrl[a[0]] = c * vw[0] + s * vw[1]
-        d.ctrl[a[1]] = -s * vw[0] + c * vw[1]
-        d.ctrl[a[2]] = vw[2]
-        d.ctrl[a[ARM]] = q_ref[ARM]
-        mujoco.mj_step(m, d, self._n_sub)
-        self._check_physics()
+    def _notify_observers(self) -> None:
+        for observer in self.observers:
+            observer(self)
 
     # ------------------------------------------------------------------ subtasks
     def execute(self, subtask: Subtask, step: int) -> SubtaskResult:
@@ -639,7 +341,7 @@ class Executor:
         result = SubtaskResult(step, subtask, True, fsm.state, t0, t0)
         try:
             self._apply_due_events()
-        except _Abort:  # no subtask running: nothing to abort
+        except ControlAbort:  # no subtask running: nothing to abort
             pass
         unknown = self._unknown_target(subtask)
         if unknown is not None:
@@ -656,13 +358,13 @@ class Executor:
                     self._perceive(subtask, result)
                 elif subtask.op is Op.DISINFECT:
                     self._disinfect(subtask, result)
-            except _Abort as abort:
-                self._set_lamp(False)
+            except ControlAbort as abort:
+                self.control.set_lamp(False)
                 result.message = str(abort)
                 if fsm.state is not ExecState.FAILED:
                     fsm.fire(abort.event, self.time_s)
             except PhysicsError as err:
-                self._set_lamp(False)
+                self.control.set_lamp(False)
                 result.message = str(err)
                 fsm.fire(ExecEvent.PHYSICS_ERROR, self.time_s)
                 raise
@@ -699,7 +401,7 @@ class Executor:
 
     def finish(self) -> ExecState:
         """End of the task: the FSM checks the lamp is off; the dose is flushed."""
-        self._set_lamp(False)
+        self.control.set_lamp(False)
         return self.fsm.finish(self.time_s)
 
     # ---- NAVIGATE
@@ -726,7 +428,9 @@ class Executor:
                 self.config.sweep.collision_check_dt_s,
             )
             if stow is None:
-                raise _Abort(ExecEvent.PATH_BLOCKED, f"cannot fold the arm at {q[BASE].round(2)}")
+                raise ControlAbort(
+                    ExecEvent.PATH_BLOCKED, f"cannot fold the arm at {q[BASE].round(2)}"
+                )
             result.planned_time_s += stow.duration_s
             self._follow(stow, result=result, drive=planned, lamp_task=not planned)
             q = self.robot_q()
@@ -735,7 +439,7 @@ class Executor:
         try:
             path = plan_path(self.grid, q[BASE], goal, goal_name=name)
         except UnreachableError as err:
-            raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
+            raise ControlAbort(ExecEvent.PATH_BLOCKED, str(err)) from None
         base = base_trajectory(path.waypoints, float(q[YAW]), goal[2], self.base_limits)
         traj = _with_fixed_arm(base, q[ARM])
         result.planned_time_s += traj.duration_s
@@ -749,7 +453,7 @@ class Executor:
             try:
                 goal = self.approach_pose_of(str(sub.object_id))
             except UnreachableError as err:
-                raise _Abort(ExecEvent.PATH_BLOCKED, str(err)) from None
+                raise ControlAbort(ExecEvent.PATH_BLOCKED, str(err)) from None
             name = str(sub.target)
         self._drive(goal, name, result)
         self.fsm.fire(ExecEvent.ARRIVED, self.time_s)
@@ -961,7 +665,7 @@ class Executor:
         q = self.robot_q()
         found = self._alternative_sweep(surface_id, q, self.data.qpos.copy(), dwell_s)
         if found is None:
-            raise _Abort(ExecEvent.IK_FAILED, str(first))
+            raise ControlAbort(ExecEvent.IK_FAILED, str(first))
         pose, _, plan = found
         self._drive(pose, surface_id, result, planned=False)
         # Re-plan from where the drive really ended (physics tracking is not exact).

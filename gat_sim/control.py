@@ -1,0 +1,296 @@
+"""The control level: following a 6-joint robot trajectory in simulated time.
+
+:class:`TrajectoryFollower` is what turns a planned motion (a ruckig base trajectory, a sweep)
+into simulated time on the scene's ``MjData``: every step it moves the people along their loops,
+asks the safety interlock (:mod:`gat_sim.safety`) whether the lamp may be on and whether the robot
+must pause, switches the lamp, advances the robot, and feeds the dose integrator. The executor
+(:mod:`gat_sim.executor`) owns it and decides *what* to follow; the follower decides nothing about
+the task.
+
+Two modes (:class:`ExecutionMode`), same plan, same dose model:
+
+* ``physics``: every control step (``control_dt_s``) the base's velocity actuators get the
+  trajectory's velocity (rotated into the base frame) plus a proportional correction of the
+  position error, the arm's position servos get the reference, and ``mj_step`` runs
+  ``control_dt_s / timestep`` times. A pause brakes to a stop (a velocity step, outside the jerk
+  limit: an emergency stop). NaN/Inf or a MuJoCo instability warning raises
+  :class:`~gat_sim.errors.PhysicsError`.
+* ``kinematic``: ``qpos`` is set exactly along the trajectory and ``mj_kinematics`` run at
+  ``kinematic_dt_s``.
+
+A step that ends the running subtask early (the time budget, a pause beyond ``max_pause_s``, a
+scene event the caller's ``tick`` reports) raises :class:`ControlAbort` with the FSM event.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from enum import Enum
+from typing import TYPE_CHECKING, Protocol
+
+import mujoco
+import numpy as np
+
+from gat_sim.dose import DoseIntegrator
+from gat_sim.errors import InvalidArgumentError, PhysicsError
+from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM
+from gat_sim.robot import ARM, BASE, BASE_XY, YAW, RobotIndex
+from gat_sim.safety import PauseScope, SafetyInterlock
+from gat_sim.scene import Bystander
+from gat_sim.trajectory import PiecewiseTrajectory
+
+if TYPE_CHECKING:  # the config module imports ExecutionMode from here
+    from gat_sim.execution_config import ExecutorConfig
+
+__all__ = ["ControlAbort", "ExecutionMode", "FollowTally", "TrajectoryFollower"]
+
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+)
+
+
+class ExecutionMode(str, Enum):
+    """How the robot follows its trajectories."""
+
+    PHYSICS = "physics"
+    KINEMATIC = "kinematic"
+
+
+class ControlAbort(Exception):
+    """The running subtask ended early with an FSM event (caught by the executor)."""
+
+    def __init__(self, event: ExecEvent, message: str) -> None:
+        super().__init__(message)
+        self.event = event
+
+
+class FollowTally(Protocol):
+    """What a follow adds to the subtask's result: time paused and time lit [s]."""
+
+    paused_s: float
+    lamp_on_s: float
+
+
+class TrajectoryFollower:
+    """Follows robot trajectories on one scene's ``MjData`` (see the module docstring).
+
+    Args:
+        model, data: The scene.
+        index: The robot's joint, actuator and site ids in ``model``.
+        dose: The dose integrator the lamp feeds.
+        interlock: The lamp and motion interlock.
+        fsm: The execution FSM (pauses are its events).
+        bystanders: The people, each on the mocap body named by its id.
+        control_dt_s: Control period in physics mode [s]; a whole multiple of the timestep.
+        t0_s: ``data.time`` at the start of the episode [s].
+
+    Raises:
+        InvalidArgumentError: ``control_dt_s`` is not a whole multiple of the model's timestep.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        index: RobotIndex,
+        *,
+        dose: DoseIntegrator,
+        interlock: SafetyInterlock,
+        fsm: ExecutionFSM,
+        bystanders: Sequence[Bystander],
+        control_dt_s: float,
+        t0_s: float,
+    ) -> None:
+        self.model, self.data = model, data
+        self.dose, self.interlock, self.fsm = dose, interlock, fsm
+        self._n_sub = round(control_dt_s / model.opt.timestep)
+        if abs(self._n_sub * model.opt.timestep - control_dt_s) > 1e-9 or self._n_sub < 1:
+            raise InvalidArgumentError(
+                f"control_dt_s {control_dt_s} must be a whole multiple of the timestep "
+                f"{model.opt.timestep}"
+            )
+        self._bystanders = list(bystanders)
+        self._bystander_mocap = np.array(
+            [model.body_mocapid[model.body(b.id).id] for b in self._bystanders], dtype=np.int64
+        )
+        self._lamp_site = index.site["lamp_site"]
+        self._qadr = index.qpos_adr
+        self._aadr = index.actuator_ids
+        self._t0 = float(t0_s)
+        #: Whether the lamp is physically on now (the plan's wish, after the interlock).
+        self.lamp_on = False
+        self._pause_ref = data.qpos[self._qadr].copy()
+        #: One (time [s], lamp on, nearest bystander [m], base speed [m/s]) row per step, when
+        #: :meth:`follow` is asked to record it.
+        self.trace: list[tuple[float, bool, float, float]] = []
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time since the start of the episode [s]."""
+        return float(self.data.time) - self._t0
+
+    def bystanders_xy(self, t_s: float) -> np.ndarray:
+        """The people's positions (n, 2) [m] at episode time ``t_s`` [s]."""
+        if not self._bystanders:
+            return np.zeros((0, 2))
+        out = np.empty((len(self._bystanders), 2))
+        for k, b in enumerate(self._bystanders):
+            x, y, _ = b.position_at(t_s)
+            out[k] = (x, y)
+        return out
+
+    def set_lamp(self, on: bool) -> None:
+        """Switch the lamp (the dose integrator takes a sample at the switch)."""
+        if on != self.lamp_on:
+            mujoco.mj_kinematics(self.model, self.data)
+            self.dose.set_lamp(self.data, on)
+            self.lamp_on = on
+
+    def follow(
+        self,
+        traj: PiecewiseTrajectory,
+        cfg: ExecutorConfig,
+        *,
+        tally: FollowTally,
+        tick: Callable[[], None],
+        after_step: Callable[[], None],
+        t_from: float = 0.0,
+        t_to: float | None = None,
+        lamp_intervals: Sequence[tuple[float, float]] = (),
+        drive: bool = False,
+        lamp_task: bool = False,
+        on_lamp: Callable[[], None] | None = None,
+    ) -> None:
+        """Follow a 6-joint robot trajectory from ``t_from`` to ``t_to`` (trajectory time [s]).
+
+        The lamp is on where the plan has it on (``fsm.lamp_on`` and trajectory time inside one
+        of ``lamp_intervals``) and the interlock allows it. ``drive``: a NAVIGATE, where a lamp
+        the plan left on counts as "on while moving". Bystanders pause the trajectory time.
+        ``tick`` runs before every step (the executor applies due scene events there and may
+        raise :class:`ControlAbort`), ``after_step`` after it (the executor's observers).
+
+        Raises:
+            ControlAbort: the time budget ran out, or a pause lasted over ``cfg.max_pause_s``.
+            PhysicsError: physics mode went unstable.
+        """
+        physics = cfg.mode is ExecutionMode.PHYSICS
+        dt = cfg.control_dt_s if physics else cfg.kinematic_dt_s
+        d, m, fsm = self.data, self.model, self.fsm
+        end = traj.duration_s if t_to is None else min(t_to, traj.duration_s)
+        tau = max(0.0, t_from)
+        paused_since: float | None = None
+        was_static = False
+        last_hold_sample = -math.inf
+        while True:
+            t = self.time_s
+            if cfg.time_budget_s is not None and t > cfg.time_budget_s:
+                raise ControlAbort(
+                    ExecEvent.TIME_BUDGET_EXCEEDED, f"time budget {cfg.time_budget_s} s exceeded"
+                )
+            tick()
+            people = self.bystanders_xy(t)
+            if len(people):
+                d.mocap_pos[self._bystander_mocap, :2] = people
+            in_interval = any(a <= tau < b for a, b in lamp_intervals)
+            plan_on = fsm.lamp_on and in_interval
+            q_ref, v_ref, _ = traj.sample(tau)
+            moving = paused_since is None and tau < end
+            base_speed = float(np.linalg.norm(v_ref[BASE_XY])) if moving else 0.0
+            decision = self.interlock.update(
+                d.site_xpos[self._lamp_site, :2],
+                people,
+                plan_lamp_on=fsm.lamp_on if drive else plan_on,
+                base_speed_m_s=base_speed,
+                fsm=fsm,
+            )
+            want_pause = decision.pause and (
+                lamp_task or (drive and fsm.lamp_on) or cfg.safety.pause_scope is PauseScope.ALWAYS
+            )
+            if want_pause and paused_since is None:
+                if fsm.state is not ExecState.PAUSED_FOR_SAFETY:
+                    fsm.fire(ExecEvent.BYSTANDER_ENTERED, self.time_s)
+                paused_since = t
+                self._pause_ref = q_ref.copy()
+            elif not want_pause and paused_since is not None:
+                if fsm.state is ExecState.PAUSED_FOR_SAFETY:
+                    fsm.fire(ExecEvent.BYSTANDER_CLEARED, self.time_s)
+                tally.paused_s += t - paused_since
+                paused_since = None
+            if paused_since is not None and t - paused_since > cfg.max_pause_s:
+                raise ControlAbort(
+                    ExecEvent.TIME_BUDGET_EXCEEDED, f"paused for safety over {cfg.max_pause_s} s"
+                )
+            lamp = plan_on and decision.lamp_allowed and paused_since is None
+            if lamp and not self.lamp_on and on_lamp is not None:
+                on_lamp()
+            self.set_lamp(lamp)
+            if cfg.record_trace:
+                self.trace.append((t, lamp, decision.nearest_m, base_speed))
+            if tau >= end and paused_since is None:
+                break
+            seg_start, seg_end, is_hold = traj.segment_at(tau)
+            static = paused_since is not None or (is_hold and tau >= seg_start)
+            if paused_since is not None:
+                step = dt
+            else:
+                # Land exactly on segment ends, where the lamp intervals begin and end.
+                limit = min(end, seg_end) if seg_end > tau else end
+                step = max(min(dt, limit - tau), 1e-9)
+            if physics:
+                self._physics_step(cfg, q_ref, v_ref, paused_since is not None)
+            else:
+                if paused_since is None:
+                    d.qpos[self._qadr] = traj.sample(tau + step)[0]
+                d.time += step
+                if not static:
+                    mujoco.mj_kinematics(m, d)
+                elif was_static is False and self.lamp_on:
+                    # Entering a static hold lit: make sure the last motion sample is taken.
+                    self.dose.flush(d)
+            if paused_since is None:
+                tau += step
+            if self.lamp_on:
+                tally.lamp_on_s += step
+            if not static:
+                self.dose.step(d)
+            elif physics and self.lamp_on and t - last_hold_sample >= cfg.hold_dose_period_s:
+                # Physics mode, robot held by its servos: sample the (nearly constant) irradiance
+                # at a lower rate; the trapezoid over a constant is exact.
+                self.dose.flush(d)
+                last_hold_sample = t
+            was_static = static
+            after_step()
+        if self.lamp_on:
+            mujoco.mj_kinematics(m, d)
+            self.dose.flush(d)
+
+    def _physics_step(
+        self, cfg: ExecutorConfig, q_ref: np.ndarray, v_ref: np.ndarray, paused: bool
+    ) -> None:
+        d, m = self.data, self.model
+        q = d.qpos[self._qadr]
+        if paused:
+            v_ref = np.zeros(6)
+            q_ref = self._pause_ref
+        err = q_ref[BASE] - q[BASE]
+        err[YAW] = math.remainder(err[YAW], 2 * math.pi)
+        vw = v_ref[BASE] + cfg.base_gain_per_s * err
+        c, s = math.cos(q[YAW]), math.sin(q[YAW])
+        a = self._aadr
+        d.ctrl[a[0]] = c * vw[0] + s * vw[1]
+        d.ctrl[a[1]] = -s * vw[0] + c * vw[1]
+        d.ctrl[a[2]] = vw[2]
+        d.ctrl[a[ARM]] = q_ref[ARM]
+        mujoco.mj_step(m, d, self._n_sub)
+        self._check_physics()
+
+    def _check_physics(self) -> None:
+        d = self.data
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            raise PhysicsError(f"NaN/Inf in the state at t = {d.time:.3f} s")
+        for w in _INSTABILITY_WARNINGS:
+            if d.warning[w].number > 0:
+                raise PhysicsError(f"MuJoCo warning {w.name} at t = {d.time:.3f} s")
