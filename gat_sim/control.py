@@ -32,12 +32,12 @@ from typing import TYPE_CHECKING, Protocol
 import mujoco
 import numpy as np
 
+from gat_sim.bystanders import Bystander
 from gat_sim.dose import DoseIntegrator
 from gat_sim.errors import InvalidArgumentError, PhysicsError
 from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM
 from gat_sim.robot import ARM, BASE, BASE_XY, YAW, RobotIndex
 from gat_sim.safety import PauseScope, SafetyInterlock
-from gat_sim.scene import Bystander
 from gat_sim.trajectory import PiecewiseTrajectory
 
 if TYPE_CHECKING:  # the config module imports ExecutionMode from here

@@ -11,17 +11,15 @@
   (the robot's footprint diameter plus a margin), and free-standing objects keep that distance
   from the walls, so the robot's base can stand on every free side of every object and pass
   between any two. Objects against a wall keep it on their front and sides. A layout that gets
-  stuck is restarted from a fresh sub-stream (:data:`MAX_LAYOUTS`). Objects also stay out of the keep-out zone in front of the door,
+  stuck is restarted from a fresh sub-stream (:data:`gat_sim.placement.MAX_LAYOUTS`; placement
+  is :mod:`gat_sim.placement`'s). Objects also stay out of the keep-out zone in front of the door,
   where the robot starts. Each object gets ``MAX_ATTEMPTS_PER_OBJECT`` tries, then
   :class:`~gat_sim.errors.SamplingError`.
 - **Usage history**: per object a true Poisson rate (category mean × log-normal factor, σ = 0.5)
   and ``history_days`` daily counts drawn from it: the data of the temporal level's Poisson prior
   (paper, Algorithm 3). The paper publishes no usage data; the category means are assumptions
   (chairs are used most, racks least).
-- **Bystanders**: mocap people ``person_<k>`` walking closed loops of waypoints at constant speed
-  (0.5-1.2 m/s: older adults' comfortable gait speed is about 1.1-1.3 m/s in community samples,
-  Bohannon 1997, *Age Ageing* 26:15-19; care-home residents walk slower), routed through the
-  door and the lounge opening, avoiding objects.
+- **Bystanders**: mocap people ``person_<k>`` walking closed loops (:mod:`gat_sim.bystanders`).
 - **Prior map**: what the planner is told. It differs from the true scene on request: ``added``
   objects exist in the truth but not in the prior, ``removed`` ones exist only in the prior,
   ``moved`` ones have another (older) pose in the prior (paper, Sec. III-B: "unknown number of
@@ -30,8 +28,8 @@
   respects the same clearance rule against the state at that time). The env applies an event with
   :func:`apply_object_pose`; it should check the robot is not in the way.
 
-Random streams: objects, usage, bystanders, prior and events each use their own generator seeded
-from ``(seed, stream)``, so asking for more bystanders does not change the furniture.
+Random streams: objects, usage, bystanders, prior and events each use their own generator
+(:mod:`gat_sim.streams`), so asking for more bystanders does not change the furniture.
 
 The MuJoCo model (:meth:`Scene.build_spec`) is the robot (``robot.xml``) plus the room, one mocap
 body per object and per person, lights and a ``home`` keyframe putting the robot at its start
@@ -44,23 +42,38 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from gat_sim.bystanders import (
+    PERSON_HEIGHT_M,
+    PERSON_RADIUS_M,
+    Bystander,
+    object_footprint,
+    sample_bystander,
+)
 from gat_sim.catalog import (
     VARIANTS,
     Category,
-    ObjectGeometry,
     ObjectInstance,
-    UsageHistory,
     make_geometry,
 )
 from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, UnknownNameError
-from gat_sim.footprints import Footprint, FootprintKind, Pose2D, Rect, obb_gap_ok, obb_overlap
+from gat_sim.footprints import Footprint, Pose2D
+from gat_sim.placement import (
+    CATEGORY_WEIGHTS,
+    CLEARANCE_M,
+    MAX_LAYOUTS,
+    ObjectIds,
+    Placer,
+    draw_categories,
+    draw_usage,
+    place_layout,
+)
 from gat_sim.robot import CAMERAS, HOME_ARM, LIDAR, LIMITS, robot_xml_path
 from gat_sim.room import Room, default_room
 from gat_sim.rotations import yaw_to_quat_wxyz
@@ -68,13 +81,8 @@ from gat_sim.streams import Stream, stream_rng
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
-    "CATEGORY_WEIGHTS",
-    "CLEARANCE_M",
     "MAX_OBJECTS",
-    "PERSON_HEIGHT_M",
-    "PERSON_RADIUS_M",
     "ROBOT_START",
-    "Bystander",
     "MoveEvent",
     "PriorMap",
     "Scene",
@@ -85,109 +93,17 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: Minimum gap between object footprints, and between free-standing objects and walls [m]:
-#: the robot's footprint diameter (2 × 0.30 m) plus 0.14 m margin.
-CLEARANCE_M = 2 * LIMITS.footprint_radius_m + 0.14
-MAX_ATTEMPTS_PER_OBJECT = 200
 #: Objects tried per move event before giving up.
 MAX_EVENT_CANDIDATES = 8
-#: Whole layouts tried (each from a fresh sub-stream) before giving up.
-MAX_LAYOUTS = 20
-#: Probability that an object stands with its back against a wall (assumption: racks mostly do,
-#: in care-home training rooms chairs and devices often line the walls too).
-AGAINST_WALL_PROBABILITY: dict[Category, float] = {
-    Category.CHAIR: 0.4,
-    Category.TABLE: 0.3,
-    Category.RACK: 0.8,
-    Category.HAND_TRAINER: 0.3,
-    Category.LEG_TRAINER: 0.3,
-}
-WALL_GAP_M = 0.02  # gap between a wall and the back of an object standing against it [m]
 DEFAULT_N_OBJECTS = (10, 16)
 MAX_OBJECTS = 20  # 20 placed for every seed tried (0-19); 24 failed for 1 seed in 4
-#: Relative frequency of categories beyond the first of each (assumption: chairs dominate).
-CATEGORY_WEIGHTS: dict[Category, float] = {
-    Category.CHAIR: 0.4,
-    Category.TABLE: 0.15,
-    Category.RACK: 0.15,
-    Category.HAND_TRAINER: 0.15,
-    Category.LEG_TRAINER: 0.15,
-}
-#: Mean uses per day by category (assumption; the paper gives no usage data).
-USAGE_MEAN_PER_DAY: dict[Category, float] = {
-    Category.CHAIR: 6.0,
-    Category.TABLE: 4.0,
-    Category.RACK: 1.5,
-    Category.HAND_TRAINER: 3.0,
-    Category.LEG_TRAINER: 3.0,
-}
-#: Placement order: large objects first, which makes packing succeed more often.
-_PLACE_ORDER = (
-    Category.TABLE,
-    Category.LEG_TRAINER,
-    Category.RACK,
-    Category.HAND_TRAINER,
-    Category.CHAIR,
-)
 #: Robot start: in front of the training-room door, facing into the room.
 ROBOT_START = Pose2D(9.0, 7.2, -math.pi / 2)
-PERSON_RADIUS_M = 0.18
-PERSON_HEIGHT_M = 1.68
 _PERSON_RGB = (0.8, 0.55, 0.45)  # skin-like colour of the bystander geoms
 
 
 # --------------------------------------------------------------------------------------------
 # Data
-
-
-@dataclass(frozen=True)
-class Bystander:
-    """A person walking a closed loop of waypoints at constant speed.
-
-    Attributes:
-        id: Mocap body name, ``person_<k>``.
-        waypoints: Loop corners (x, y) [m]; the last connects back to the first.
-        speed_mps: Walking speed [m/s].
-        phase_m: Distance along the loop at t = 0 [m].
-    """
-
-    id: str
-    waypoints: tuple[tuple[float, float], ...]
-    speed_mps: float
-    phase_m: float = 0.0
-    _cum: np.ndarray = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        pts = np.array(self.waypoints + self.waypoints[:1], dtype=float)
-        seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        object.__setattr__(self, "_cum", np.concatenate([[0.0], np.cumsum(seg)]))
-
-    @property
-    def loop_length_m(self) -> float:
-        return float(self._cum[-1])
-
-    def position_at(self, t_s: float) -> tuple[float, float, float]:
-        """(x [m], y [m], heading [rad]) at time ``t_s`` [s]."""
-        pts = self.waypoints + self.waypoints[:1]
-        s = (self.phase_m + self.speed_mps * t_s) % self.loop_length_m
-        k = int(np.searchsorted(self._cum, s, side="right") - 1)
-        k = min(k, len(self.waypoints) - 1)
-        a, b = np.array(pts[k]), np.array(pts[k + 1])
-        seg = self._cum[k + 1] - self._cum[k]
-        p = a + (b - a) * ((s - self._cum[k]) / seg if seg > 0 else 0.0)
-        heading = math.atan2(b[1] - a[1], b[0] - a[0])
-        return float(p[0]), float(p[1]), heading
-
-    def to_json(self) -> dict[str, object]:
-        return {
-            "id": self.id,
-            "waypoints": [[round(x, 6), round(y, 6)] for x, y in self.waypoints],
-            "speed_mps": round(self.speed_mps, 6),
-            "phase_m": round(self.phase_m, 6),
-            "loop_length_m": round(self.loop_length_m, 6),
-            "radius_m": PERSON_RADIUS_M,
-            "height_m": PERSON_HEIGHT_M,
-        }
 
 
 @dataclass(frozen=True)
@@ -231,263 +147,6 @@ class MoveEvent:
             "before": self.before.to_json(),
             "after": self.after.to_json(),
         }
-
-
-# --------------------------------------------------------------------------------------------
-# Placement
-
-
-def _obb(
-    geom: ObjectGeometry, pose: Pose2D
-) -> tuple[tuple[float, float], tuple[float, float], float]:
-    c = pose.transform(np.array(geom.bbox_center))
-    return (float(c[0]), float(c[1])), geom.bbox_half, pose.yaw
-
-
-def _rect_inside(corners: np.ndarray, rect: Rect) -> bool:
-    return bool(
-        np.all(corners[:, 0] >= rect.xmin)
-        and np.all(corners[:, 0] <= rect.xmax)
-        and np.all(corners[:, 1] >= rect.ymin)
-        and np.all(corners[:, 1] <= rect.ymax)
-    )
-
-
-def _corners(
-    geom: ObjectGeometry, pose: Pose2D, grow_front: float, grow_back: float, grow_side: float
-) -> np.ndarray:
-    cx, cy = geom.bbox_center
-    hx, hy = geom.bbox_half
-    x0, x1 = cx - hx - grow_back, cx + hx + grow_front
-    y0, y1 = cy - hy - grow_side, cy + hy + grow_side
-    return pose.transform(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]))
-
-
-class _Placer:
-    """Rejection sampler of object poses under the clearance rules (capped attempts)."""
-
-    def __init__(self, room: Room, rng: np.random.Generator) -> None:
-        self.room = room
-        self.rng = rng
-        self.placed: dict[str, tuple[tuple[float, float], tuple[float, float], float]] = {}
-        ko = room.door_keepout
-        self.keepout = (ko.center, (ko.width / 2, ko.depth / 2), 0.0)
-
-    def free(
-        self, geom: ObjectGeometry, pose: Pose2D, against_wall: bool, ignore: str = ""
-    ) -> bool:
-        interior = self.room.training_room
-        if against_wall:
-            corners = _corners(geom, pose, CLEARANCE_M, 0.0, CLEARANCE_M)
-        else:
-            corners = _corners(geom, pose, CLEARANCE_M, CLEARANCE_M, CLEARANCE_M)
-        if not _rect_inside(corners, interior):
-            return False
-        c, h, yaw = _obb(geom, pose)
-        kc, kh, kyaw = self.keepout
-        if obb_overlap(c, (h[0] + 0.05, h[1] + 0.05), yaw, kc, kh, kyaw):
-            return False
-        for oid, (oc, oh, oyaw) in self.placed.items():
-            if oid != ignore and not obb_gap_ok(c, h, yaw, oc, oh, oyaw, CLEARANCE_M):
-                return False
-        return True
-
-    def propose(self, geom: ObjectGeometry) -> tuple[Pose2D, bool]:
-        rng = self.rng
-        interior = self.room.training_room
-        if rng.random() < AGAINST_WALL_PROBABILITY[geom.category]:
-            # Back against a wall, front into the room; racks not under the south windows.
-            walls = 3 if geom.category is Category.RACK else 4
-            wall = int(rng.integers(walls))
-            depth = geom.bbox_half[0] - geom.bbox_center[0] + WALL_GAP_M
-            if wall == 0:
-                y = float(rng.uniform(interior.ymin, interior.ymax))
-                return Pose2D(interior.xmin + depth, y, 0.0), True
-            if wall == 1:
-                x = float(rng.uniform(interior.xmin, interior.xmax))
-                return Pose2D(x, interior.ymax - depth, -math.pi / 2), True
-            if wall == 2:
-                y = float(rng.uniform(interior.ymin, interior.ymax))
-                return Pose2D(interior.xmax - depth, y, math.pi), True
-            x = float(rng.uniform(interior.xmin, interior.xmax))
-            return Pose2D(x, interior.ymin + depth, math.pi / 2), True
-        x = float(rng.uniform(interior.xmin, interior.xmax))
-        y = float(rng.uniform(interior.ymin, interior.ymax))
-        yaw = float(rng.uniform(-math.pi, math.pi))
-        return Pose2D(x, y, yaw), False
-
-    def place(self, oid: str, geom: ObjectGeometry, ignore: str = "") -> Pose2D:
-        for _ in range(MAX_ATTEMPTS_PER_OBJECT):
-            pose, wall = self.propose(geom)
-            if self.free(geom, pose, wall, ignore):
-                self.placed.pop(ignore, None)
-                self.placed[oid] = _obb(geom, pose)
-                return pose
-        raise SamplingError(
-            f"could not place {oid} ({geom.category.value}/{geom.variant}) after "
-            f"{MAX_ATTEMPTS_PER_OBJECT} attempts with {len(self.placed)} objects placed; "
-            f"ask for fewer objects"
-        )
-
-    def add(self, oid: str, geom: ObjectGeometry, pose: Pose2D) -> None:
-        self.placed[oid] = _obb(geom, pose)
-
-
-def _layout(
-    room: Room, seed: int, kinds: Sequence[tuple[str, ObjectGeometry]]
-) -> tuple[_Placer, dict[str, Pose2D]]:
-    """Place the objects in order; on failure restart the whole layout (capped)."""
-    last: SamplingError | None = None
-    for attempt in range(MAX_LAYOUTS):
-        placer = _Placer(room, stream_rng(seed, Stream.OBJECTS, 1, attempt))
-        try:
-            poses = {oid: placer.place(oid, geom) for oid, geom in kinds}
-        except SamplingError as err:
-            last = err
-            continue
-        return placer, poses
-    raise SamplingError(f"no layout found in {MAX_LAYOUTS} tries; last failure: {last}")
-
-
-def _usage(category: Category, rng: np.random.Generator, days: int) -> UsageHistory:
-    rate = USAGE_MEAN_PER_DAY[category] * float(rng.lognormal(0.0, 0.5))
-    counts = tuple(int(c) for c in rng.poisson(rate, size=days))
-    return UsageHistory(rate_per_day=rate, counts=counts)
-
-
-def _draw_categories(n: int, rng: np.random.Generator) -> list[Category]:
-    cats = list(Category)
-    chosen = list(cats) if n >= len(cats) else []
-    weights = np.array([CATEGORY_WEIGHTS[c] for c in cats])
-    extra = rng.choice(len(cats), size=n - len(chosen), p=weights / weights.sum())
-    chosen += [cats[int(i)] for i in extra]
-    return sorted(chosen, key=_PLACE_ORDER.index)
-
-
-class _Ids:
-    def __init__(self) -> None:
-        self.counts: dict[Category, int] = {}
-
-    def next(self, cat: Category) -> str:
-        k = self.counts.get(cat, 0)
-        self.counts[cat] = k + 1
-        return f"{cat.value}_{k:02d}"
-
-
-# --------------------------------------------------------------------------------------------
-# Bystanders
-
-
-def _obb_footprint(o: ObjectInstance) -> Footprint:
-    """The whole object's footprint rectangle (people do not walk under tables)."""
-    c, h, yaw = o.obb()
-    return Footprint(o.id, FootprintKind.RECT, c, h, yaw, 0.0, o.geometry.height, o.id)
-
-
-_DOOR_PORTAL = ((9.2, 7.45), (9.2, 8.75))  # room side, corridor side
-_LOUNGE_PORTAL = ((13.0, 7.45), (13.0, 8.75))
-
-
-def _region_of(room: Room, x: float, y: float) -> str:
-    if room.training_room.contains(x, y):
-        return "room"
-    if room.lounge.contains(x, y):
-        return "lounge"
-    return "corridor"
-
-
-def _route(room: Room, a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, float]]:
-    """Intermediate points from a to b through the door / lounge opening (excluding a, b)."""
-    ra, rb = _region_of(room, *a), _region_of(room, *b)
-    if ra == rb:
-        return []
-    legs = {
-        ("room", "corridor"): [_DOOR_PORTAL[0], _DOOR_PORTAL[1]],
-        ("lounge", "corridor"): [_LOUNGE_PORTAL[0], _LOUNGE_PORTAL[1]],
-    }
-    if (ra, rb) in legs:
-        return list(legs[(ra, rb)])
-    if (rb, ra) in legs:
-        return list(reversed(legs[(rb, ra)]))
-    # room <-> lounge through the corridor
-    there = legs[("room", "corridor")] + list(reversed(legs[("lounge", "corridor")]))
-    return there if ra == "room" else list(reversed(there))
-
-
-class _Obstacles:
-    """Rectangles grown by a margin, tested against many points at once (numpy)."""
-
-    def __init__(self, footprints: Sequence[Footprint], margin: float) -> None:
-        self.center = np.array([f.center_xy for f in footprints], dtype=float).reshape(-1, 2)
-        self.half = np.array([f.half_xy for f in footprints], dtype=float).reshape(-1, 2) + margin
-        yaw = np.array([f.yaw for f in footprints], dtype=float)
-        self.cos, self.sin = np.cos(yaw), np.sin(yaw)
-
-    def hit(self, points: np.ndarray) -> bool:
-        """Whether any of ``points`` (shape (n, 2)) is inside any grown rectangle."""
-        d = points[:, None, :] - self.center[None, :, :]
-        lx = self.cos * d[..., 0] + self.sin * d[..., 1]
-        ly = -self.sin * d[..., 0] + self.cos * d[..., 1]
-        return bool(np.any((np.abs(lx) <= self.half[:, 0]) & (np.abs(ly) <= self.half[:, 1])))
-
-
-def _walkable(room: Room, points: np.ndarray) -> bool:
-    """Whether every point lies in some walkable rectangle."""
-    inside = np.zeros(len(points), dtype=bool)
-    for r in room.walkable:
-        inside |= (
-            (points[:, 0] >= r.xmin)
-            & (points[:, 0] <= r.xmax)
-            & (points[:, 1] >= r.ymin)
-            & (points[:, 1] <= r.ymax)
-        )
-    return bool(inside.all())
-
-
-def _segment_clear(
-    room: Room, obstacles: _Obstacles, a: tuple[float, float], b: tuple[float, float]
-) -> bool:
-    """Whether a person can walk the straight segment a-b (checked every 5 cm)."""
-    n = max(2, int(math.dist(a, b) / 0.05) + 1)
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    points = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
-    return _walkable(room, points) and not obstacles.hit(points)
-
-
-def _sample_bystander(
-    k: int, room: Room, obstacles: Sequence[Footprint], rng: np.random.Generator
-) -> Bystander:
-    regions = (room.training_room, room.corridor, room.lounge)
-    grown = _Obstacles(obstacles, PERSON_RADIUS_M + 0.05)
-    areas = np.array([r.area_m2 for r in regions])
-    for _ in range(50):
-        n_corners = int(rng.integers(3, 6))
-        corners: list[tuple[float, float]] = []
-        for _ in range(100):
-            r = regions[int(rng.choice(3, p=areas / areas.sum()))]
-            m = PERSON_RADIUS_M + 0.1
-            p = (
-                float(rng.uniform(r.xmin + m, r.xmax - m)),
-                float(rng.uniform(r.ymin + m, r.ymax - m)),
-            )
-            if not any(f.contains(*p, PERSON_RADIUS_M + 0.1) for f in obstacles):
-                corners.append(p)
-                if len(corners) == n_corners:
-                    break
-        if len(corners) < 2:
-            continue
-        loop: list[tuple[float, float]] = []
-        for i, a in enumerate(corners):
-            b = corners[(i + 1) % len(corners)]
-            loop.append(a)
-            loop += _route(room, a, b)
-        pts = loop + loop[:1]
-        if all(_segment_clear(room, grown, pts[i], pts[i + 1]) for i in range(len(loop))):
-            speed = float(rng.uniform(0.5, 1.2))
-            person = Bystander(f"person_{k}", tuple(loop), speed)
-            phase = float(rng.uniform(0.0, person.loop_length_m))
-            return Bystander(person.id, person.waypoints, speed, phase)
-    raise SamplingError(f"could not find a walking loop for person_{k} after 50 attempts")
 
 
 # --------------------------------------------------------------------------------------------
@@ -765,7 +424,7 @@ def _sample_prior(
     room: Room,
     seed: int,
     objects: Sequence[ObjectInstance],
-    ids: _Ids,
+    ids: ObjectIds,
     n_moved: int,
     n_added: int,
     n_removed: int,
@@ -790,12 +449,12 @@ def _sample_prior(
         geom = make_geometry(cat, VARIANTS[cat][int(rng.integers(len(VARIANTS[cat])))])
         ghost_pose = Pose2D(0.0, 0.0)  # placed below
         ghosts.append(
-            ObjectInstance(ids.next(cat), geom, ghost_pose, _usage(cat, rng, history_days))
+            ObjectInstance(ids.next(cat), geom, ghost_pose, draw_usage(cat, rng, history_days))
         )
     to_place = [truth[oid] for oid in moved] + ghosts
     last: SamplingError | None = None
     for attempt in range(MAX_LAYOUTS):
-        placer = _Placer(room, stream_rng(seed, Stream.PRIOR, 1, attempt))
+        placer = Placer(room, stream_rng(seed, Stream.PRIOR, 1, attempt))
         for o in objects:
             if o.id not in added and o.id not in moved:
                 placer.add(o.id, o.geometry, o.pose)
@@ -820,7 +479,7 @@ def _sample_events(
     """Objects moving at seeded times; each new pose keeps clearance from the state then."""
     rng = stream_rng(seed, Stream.EVENTS)
     order = [o.id for o in objects]
-    placer = _Placer(room, rng)
+    placer = Placer(room, rng)
     current = {o.id: o for o in objects}
     for o in objects:
         placer.add(o.id, o.geometry, o.pose)
@@ -892,15 +551,15 @@ def sample_scene(
     _check_count("prior_added", prior_added, 0, n)
     _check_count("prior_moved", prior_moved, 0, n - prior_added)
 
-    ids = _Ids()
+    ids = ObjectIds()
     kinds = []
-    for cat in _draw_categories(n, rng):
+    for cat in draw_categories(n, rng):
         geom = make_geometry(cat, VARIANTS[cat][int(rng.integers(len(VARIANTS[cat])))])
         kinds.append((ids.next(cat), geom))
-    _, poses = _layout(room, seed, kinds)
+    _, poses = place_layout(room, seed, kinds)
     usage_rng = stream_rng(seed, Stream.USAGE)
     objects = [
-        ObjectInstance(oid, geom, poses[oid], _usage(geom.category, usage_rng, history_days))
+        ObjectInstance(oid, geom, poses[oid], draw_usage(geom.category, usage_rng, history_days))
         for oid, geom in kinds
     ]
     objects.sort(key=lambda o: o.id)
@@ -912,8 +571,8 @@ def sample_scene(
 
     # Bystanders, avoiding the true objects, the door leaf and the lounge furniture.
     by_rng = stream_rng(seed, Stream.BYSTANDERS)
-    obstacles = [*room.fixed_obstacles()] + [_obb_footprint(o) for o in objects]
-    bystanders = tuple(_sample_bystander(k, room, obstacles, by_rng) for k in range(n_bystanders))
+    obstacles = [*room.fixed_obstacles()] + [object_footprint(o) for o in objects]
+    bystanders = tuple(sample_bystander(k, room, obstacles, by_rng) for k in range(n_bystanders))
 
     scene = Scene(
         seed=int(seed),

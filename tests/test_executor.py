@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from gat_sim.bystanders import Bystander
 from gat_sim.errors import PhysicsError, UnreachableError
 from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, MapSource
 from gat_sim.footprints import Pose2D
@@ -13,7 +14,7 @@ from gat_sim.fsm import ExecEvent, ExecState
 from gat_sim.robot import STOWED_ARM
 from gat_sim.rules import Rule
 from gat_sim.safety import PauseScope, SafetyConfig
-from gat_sim.scene import Bystander, MoveEvent, sample_scene
+from gat_sim.scene import MoveEvent, sample_scene
 from gat_sim.tasks import Op, Subtask
 
 CHAIR = "chair_00"

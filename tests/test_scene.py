@@ -6,13 +6,14 @@ import mujoco
 import numpy as np
 import pytest
 
-import gat_sim.scene as scene_mod
+import gat_sim.placement as placement
+from gat_sim.bystanders import PERSON_RADIUS_M
 from gat_sim.catalog import Category
 from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, UnknownNameError
 from gat_sim.footprints import Pose2D, obb_gap_ok, obb_overlap
+from gat_sim.placement import CLEARANCE_M
 from gat_sim.robot import LIMITS, RobotIndex
 from gat_sim.scene import (
-    CLEARANCE_M,
     apply_object_pose,
     reset_data,
     sample_scene,
@@ -153,7 +154,7 @@ def test_bystanders_walk_loops_that_avoid_objects_and_walls(scenes):
         for t in np.arange(0.0, p.loop_length_m / p.speed_mps, 0.05):
             x, y, _ = p.position_at(float(t))
             assert s.room.is_walkable(x, y)
-            r = scene_mod.PERSON_RADIUS_M
+            r = PERSON_RADIUS_M
             for c, h, yaw in objects:
                 assert not obb_overlap((x, y), (0.0, 0.0), 0.0, c, (h[0] + r, h[1] + r), yaw)
         # Loops are closed and continuous: a small time step moves at most speed x dt.
@@ -274,8 +275,8 @@ def test_bad_arguments_get_a_clear_error(kwargs, message):
 
 
 def test_placement_gives_up_with_a_sampling_error_after_capped_attempts(monkeypatch):
-    monkeypatch.setattr(scene_mod, "MAX_ATTEMPTS_PER_OBJECT", 1)
-    monkeypatch.setattr(scene_mod, "MAX_LAYOUTS", 2)
+    monkeypatch.setattr(placement, "MAX_ATTEMPTS_PER_OBJECT", 1)
+    monkeypatch.setattr(placement, "MAX_LAYOUTS", 2)
     with pytest.raises(SamplingError, match="no layout found in 2 tries"):
         sample_scene(0, n_objects=20)
 
