@@ -1,20 +1,41 @@
-"""``gat_sim/Disinfection-v0``: one action is one subtask of a UVC disinfection task sequence."""
+"""``gat_sim/Disinfection-v0``: one action is one subtask of a UVC disinfection task sequence.
+
+The env is the Gymnasium face of the executor; the parts it is made of live beside it:
+:mod:`envs.actions` (subtask <-> action), :mod:`envs.episode` (the state a reset creates),
+:mod:`envs.ledger` (violations, dose bookkeeping, task time, metrics), :mod:`envs.rewards`
+(the reward terms), :mod:`envs.observations` (the observation space and the observation) and
+:mod:`envs.planner_inputs` (the planning graph and sweep estimates on the believed room).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any, Literal
 
 import gymnasium as gym
-import mujoco
 import numpy as np
-from gymnasium import spaces
 
-from envs.actions import TARGET_SLOTS, ActionCodec, TargetTable, action_space
+from envs import planner_inputs
+from envs.actions import ActionCodec, TargetTable, action_space
+from envs.episode import Episode
+from envs.execution import execute, scene_events
+from envs.info import step_info
+from envs.ledger import DoseUpdate, EpisodeLedger, RequestedSurfaces
+from envs.observations import (
+    OBSERVATION_CAMERAS,
+    build_sensors,
+    camera_configs,
+    observation_space,
+    observe,
+)
+from envs.options import (
+    DEFAULT_TIME_BUDGET_MIN,
+    MAX_TIME_BUDGET_MIN,
+    ResetOptions,
+    check_seconds,
+)
 from envs.rendering import (
     DEFAULT_RENDER_SIZE,
     Marker,
@@ -23,110 +44,54 @@ from envs.rendering import (
     check_render_args,
     update_poses,
 )
+from envs.rewards import RewardConfig, reward_terms
 from gat_sim.errors import (
     InvalidArgumentError,
-    PhysicsError,
     SequenceFormatError,
     UnknownNameError,
-    UnreachableError,
 )
 from gat_sim.executor import (
     ExecutionMode,
     Executor,
     ExecutorConfig,
     MapSource,
-    SubtaskResult,
 )
-from gat_sim.fsm import ExecEvent, ExecState
-from gat_sim.knowledge import KnowledgeView, Scenario, check_scenario, knowledge_from_prior
+from gat_sim.fsm import ExecState
+from gat_sim.knowledge import KnowledgeView, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, target_dose
 from gat_sim.recording import dose_colors
-from gat_sim.robot import LIMITS, RobotIndex, robot_xml_path
+from gat_sim.robot import RobotIndex
 from gat_sim.room import default_room
-from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES, EpisodeRule, Rule
+from gat_sim.rules import EpisodeRule, Rule
 from gat_sim.scene import Scene, sample_scene
-from gat_sim.sensors import NATIVE_CAMERA_CONFIGS, CameraConfig, Cameras, Lidar, LidarConfig
-from gat_sim.tasks import Op, Subtask, object_of
+from gat_sim.sensors import LidarConfig
+from gat_sim.tasks import Subtask
 
-__all__ = ["DEFAULT_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
+__all__ = ["DEFAULT_TIME_BUDGET_MIN", "MAX_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
 
 log = logging.getLogger(__name__)
 
-#: Default time budget [min]. The paper reports average task times of 37-63 min (Table I) and
-#: no budget; one hour is used.
-DEFAULT_TIME_BUDGET_MIN = 60.0
-#: Longest time budget an episode accepts [min] (one day); observations are bounded by twice it.
-MAX_TIME_BUDGET_MIN = 1440.0
 #: Image size of observation cameras [px] (small: rendering is the expensive part of a step).
 DEFAULT_CAMERA_SIZE = (64, 48)
 #: Default LiDAR azimuth step [deg] (16 × 180 beams; the VLP-16 has 0.2°, see gat_sim.sensors).
 DEFAULT_LIDAR_RESOLUTION_DEG = 2.0
-_FSM_STATES = tuple(ExecState)
-_DEPTH_CAMERA = "lamp_depth_camera"
-#: Depth observations are clipped to the pmd flexx2's range (datasheet: 0.1-4 m; gat_sim.sensors).
-_DEPTH_MAX_M = float(NATIVE_CAMERA_CONFIGS[_DEPTH_CAMERA].max_depth_m or 4.0)
-_RESET_OPTIONS = (
-    "scenario",
-    "scene_seed",
-    "n_objects",
-    "n_bystanders",
-    "prior_moved",
-    "prior_added",
-    "prior_removed",
-    "n_events",
-    "instruction",
-    "surfaces",
-    "time_budget_min",
-    "planning_time_s",
-)
-#: FSM events reported in ``info["events"]`` (the others are progress within a subtask).
-_REPORTED_EVENTS = {
-    ExecEvent.BYSTANDER_ENTERED,
-    ExecEvent.BYSTANDER_CLEARED,
-    ExecEvent.PATH_BLOCKED,
-    ExecEvent.OBJECT_MOVED,
-    ExecEvent.IK_FAILED,
-    ExecEvent.TIME_BUDGET_EXCEEDED,
-    ExecEvent.PHYSICS_ERROR,
-}
 # Dose markers drawn over requested surfaces: half thickness [m] of the box, and the gap [m]
 # between its underside and the surface, so the part does not show through it.
 _SURFACE_MARKER_THICKNESS_M = 0.004
 _SURFACE_MARKER_LIFT_M = 0.002
 
 
-@dataclass(frozen=True)
-class RewardConfig:
-    """Weights of the reward terms (``info["reward_terms"]`` holds each weighted term).
+def _executor_config(base: ExecutorConfig, target_mj_per_cm2: float) -> ExecutorConfig:
+    """``base`` with Φ_target [mJ/cm²] written into both of its owners (sweep and dose).
 
-    Attributes:
-        dose_progress: Per requested surface, per unit of its area fraction newly at Φ_target.
-        surface_done: Per requested surface that becomes disinfected.
-        time_per_min: Penalty per minute of task time (execution plus planning) [1/min].
-        violation: Penalty per rule violation.
-        success: Bonus when the episode ends successfully.
+    The one place the env reconciles the two copies of Φ_target; it goes once Φ_target has a
+    single owner (issue 10).
     """
-
-    dose_progress: float = 1.0
-    surface_done: float = 1.0
-    time_per_min: float = 0.05
-    violation: float = 1.0
-    success: float = 10.0
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise InvalidArgumentError(
-                    f"reward weight {f.name} must be finite and >= 0, got {v!r}"
-                )
-
-
-def _count(options: Mapping[str, Any], name: str, default: int) -> int:
-    v = options.get(name, default)
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-        raise InvalidArgumentError(f"options[{name!r}] must be a non-negative integer, got {v!r}")
-    return int(v)
+    return dataclasses.replace(
+        base,
+        sweep=dataclasses.replace(base.sweep, target_mj_per_cm2=target_mj_per_cm2),
+        dose=dataclasses.replace(base.dose, target_mj_per_cm2=target_mj_per_cm2),
+    )
 
 
 class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
@@ -246,25 +211,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     (wall-clock of the planner, or an LLM's recorded latency); it counts in the task time and the
     budget but does not advance the simulation clock.
 
-    ``info`` every step: ``step`` (steps taken so far), ``subtask`` (its JSON, None for END or an
-    action that did not decode), ``accepted``, ``fsm_state``, ``fsm_events``, ``violations`` (this
-    step: rule, level, step, message, time_s), ``violations_by_rule`` and ``violations_by_level``
-    (so far, every rule / level present), ``rule_violation_count`` (so far), ``events`` (this step,
-    each with ``kind``, ``source`` and ``time_s``: ``object_moved`` from the scene's schedule;
-    ``bystander_entered`` / ``bystander_cleared``, ``path_blocked``, ``ik_failed``,
-    ``object_moved`` (the target moved during its subtask), ``time_budget_exceeded``,
-    ``physics_error`` from the FSM; ``object_missing`` from the env), ``dose_map`` (per requested
-    or tracked surface: fraction at Φ_target, min dose [mJ/cm²], disinfected), ``subtask_result`` (start and
-    end time, planned time, lamp-on time, paused time [s], final state, message),
-    ``execution_time_s``, ``planning_time_s``, ``task_time_min``, ``reward_terms``; at reset
-    also ``knowledge`` (the knowledge view as JSON), ``target_table``, ``requested``,
-    ``instruction``, ``scenario``, ``scene_seed`` (for logs: a planner must read ``knowledge``
-    only, since the seed regenerates the hidden scene); at the end ``metrics`` (whose
-    ``requested_missing`` lists the requested surfaces of objects no longer in the room).
-
-    ``info`` is the evaluator's view and holds ground truth (scene events with the new poses,
-    doses); the planner's view is ``knowledge`` (plus what the robot itself observes: the FSM's
-    events and the observation).
+    ``info``: see :mod:`envs.info` (the evaluator's view, with ground truth; the planner's view
+    is ``knowledge``).
 
     Helpers on ``env.unwrapped``: ``encode`` / ``decode`` (subtask <-> action),
     ``planning_graph()`` (the spatial level's graph G from the robot to the requested objects'
@@ -316,11 +264,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         base = (
             executor if executor is not None else ExecutorConfig(mode=exec_mode, map_source=source)
         )
-        self._exec_config = dataclasses.replace(
-            base,
-            sweep=dataclasses.replace(base.sweep, target_mj_per_cm2=self.target_mj_per_cm2),
-            dose=dataclasses.replace(base.dose, target_mj_per_cm2=self.target_mj_per_cm2),
-        )
+        self._exec_config = _executor_config(base, self.target_mj_per_cm2)
         if isinstance(max_subtasks, bool) or not isinstance(max_subtasks, int) or max_subtasks < 1:
             raise InvalidArgumentError(
                 f"max_subtasks must be an integer >= 1, got {max_subtasks!r}"
@@ -338,221 +282,190 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             LidarConfig(horizontal_resolution_deg=float(lidar_resolution_deg)) if lidar else None
         )
         cams = tuple(cameras)
-        valid_cams = ("top_camera", "lamp_rgb_camera", "lamp_depth_camera")
         for c in cams:
-            if c not in valid_cams:
-                raise UnknownNameError("camera", c, valid_cams)
-        w, h = check_render_args(None, "overview", camera_size, ())
+            if c not in OBSERVATION_CAMERAS:
+                raise UnknownNameError("camera", c, OBSERVATION_CAMERAS)
+        size = check_render_args(None, "overview", camera_size, ())
         self._camera_names = cams
-        self._camera_configs = {
-            c: CameraConfig(w, h, max_depth_m=NATIVE_CAMERA_CONFIGS[c].max_depth_m) for c in cams
-        }
-
-        # Spaces (fixed; the venue is the same in every scene).
-        b = default_room().bounds
-        self._bounds = b
-        speed, yaw_rate = LIMITS.base_speed_mps, LIMITS.yaw_rate_radps
-        # Joint ranges from the robot's MJCF (the same in every scene).
-        jr = RobotIndex.from_model(mujoco.MjModel.from_xml_path(robot_xml_path())).joint_range[3:]
-        obs: dict[str, spaces.Space[Any]] = {
-            "base_pose": spaces.Box(
-                np.array([b.xmin, b.ymin, -math.pi], dtype=np.float32),
-                np.array([b.xmax, b.ymax, math.pi], dtype=np.float32),
-                dtype=np.float32,
-            ),
-            "base_velocity": spaces.Box(
-                np.array([-speed, -speed, -yaw_rate], dtype=np.float32),
-                np.array([speed, speed, yaw_rate], dtype=np.float32),
-                dtype=np.float32,
-            ),
-            "arm_joints": spaces.Box(
-                jr[:, 0].astype(np.float32), jr[:, 1].astype(np.float32), dtype=np.float32
-            ),
-            "lamp": spaces.MultiBinary(2),
-            "dose_fraction": spaces.Box(0.0, 1.0, shape=(TARGET_SLOTS,), dtype=np.float32),
-            "requested": spaces.MultiBinary(TARGET_SLOTS),
-            "time_min": spaces.Box(
-                0.0, np.float32(2 * MAX_TIME_BUDGET_MIN), shape=(2,), dtype=np.float32
-            ),
-            "fsm_state": spaces.Discrete(len(_FSM_STATES)),
-        }
-        if self._lidar_config is not None:
-            lc = self._lidar_config
-            obs["lidar_m"] = spaces.Box(
-                0.0,
-                np.float32(lc.max_range_m),
-                shape=(len(lc.elevations_deg), lc.azimuth_count),
-                dtype=np.float32,
-            )
-        for c in cams:
-            if c == _DEPTH_CAMERA:
-                obs[f"image_{c}"] = spaces.Box(
-                    0.0, np.float32(_DEPTH_MAX_M), shape=(h, w), dtype=np.float32
-                )
-            else:
-                obs[f"image_{c}"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
-        self.observation_space = spaces.Dict(obs)
-        self._boxes: dict[str, spaces.Box] = {
-            k: v for k, v in obs.items() if isinstance(v, spaces.Box)
-        }
+        self._camera_configs = camera_configs(cams, size)
+        # The spaces are fixed: the venue and the robot are the same in every scene.
+        self._bounds = default_room().bounds
+        self._observation_dict = observation_space(self._lidar_config, cams, size)
+        self.observation_space = self._observation_dict
         self.action_space = action_space()
 
-        # Episode state (set by reset).
-        self.scene: Scene | None = None
-        self.executor: Executor | None = None
-        self.knowledge: KnowledgeView | None = None
-        self.table: TargetTable | None = None
-        self.codec: ActionCodec | None = None
-        self.requested: tuple[str, ...] = ()
-        self.instruction = ""
+        self._episode: Episode | None = None
         self._renderer: SceneRenderer | None = None
-        self._cameras: Cameras | None = None
-        self._lidar: Lidar | None = None
-        self._ended = True
-        self._tracked: tuple[str, ...] = ()
-        self._believed: tuple[KnowledgeView, Executor] | None = None
+
+    # ================================================================== episode state
+    @property
+    def episode(self) -> Episode:
+        """The current episode's state (hidden truth included: for recording and tests)."""
+        if self._episode is None:
+            raise InvalidArgumentError("call reset() first")
+        return self._episode
+
+    @property
+    def scene(self) -> Scene | None:
+        """The true scene (hidden from planners; None before the first reset)."""
+        return None if self._episode is None else self._episode.scene
+
+    @property
+    def executor(self) -> Executor | None:
+        """The executor on the true scene (hidden from planners; None before the first reset)."""
+        return None if self._episode is None else self._episode.executor
+
+    @property
+    def index(self) -> RobotIndex | None:
+        """The robot's index in the executor's model (None before the first reset)."""
+        return None if self._episode is None else self._episode.executor.index
+
+    @property
+    def knowledge(self) -> KnowledgeView | None:
+        """The planner's view: the prior map and what was perceived (None before reset)."""
+        return None if self._episode is None else self._episode.knowledge
+
+    @property
+    def table(self) -> TargetTable | None:
+        """The episode's target table (None before the first reset)."""
+        return None if self._episode is None else self._episode.table
+
+    @property
+    def codec(self) -> ActionCodec | None:
+        """Subtask <-> action for the episode's target table (None before the first reset)."""
+        return None if self._episode is None else self._episode.codec
+
+    @property
+    def requested(self) -> tuple[str, ...]:
+        """The requested surface ids (empty before the first reset)."""
+        return () if self._episode is None else self._episode.requested
+
+    @property
+    def instruction(self) -> str:
+        """The instruction text of the reset options."""
+        return "" if self._episode is None else self._episode.instruction
+
+    @property
+    def time_budget_s(self) -> float:
+        """The episode's time budget [s]."""
+        return self.episode.ledger.time_budget_s
 
     # ================================================================== reset
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         super().reset(seed=seed)
-        opts = dict(options or {})
-        unknown = sorted(set(opts) - set(_RESET_OPTIONS))
-        if unknown:
-            raise InvalidArgumentError(
-                f"unknown reset options {unknown}; valid: {list(_RESET_OPTIONS)}"
-            )
-        scenario = check_scenario(opts.get("scenario", Scenario.WITH_PRIOR))
-        budget_min = opts.get("time_budget_min", DEFAULT_TIME_BUDGET_MIN)
-        if not (
-            isinstance(budget_min, (int, float))
-            and not isinstance(budget_min, bool)
-            and 0 < budget_min <= MAX_TIME_BUDGET_MIN
-        ):
-            raise InvalidArgumentError(
-                f"options['time_budget_min'] must be in (0, {MAX_TIME_BUDGET_MIN}] min, "
-                f"got {budget_min!r}"
-            )
-        planning_s = opts.get("planning_time_s", 0.0)
-        _check_seconds("options['planning_time_s']", planning_s)
-        scene_seed = opts.get("scene_seed")
+        if self._episode is not None:
+            self._episode.close()
+            self._episode = None
+        opts = ResetOptions.parse(options)
+        scene_seed = opts.scene_seed
         if scene_seed is None:
             scene_seed = int(self.np_random.integers(0, 2**31 - 1))
-        n_objects = opts.get("n_objects")
-        self.scene = scene = sample_scene(
+        time_budget_s = 60.0 * opts.time_budget_min
+        scene = sample_scene(
             int(scene_seed),
-            n_objects=n_objects,
-            n_bystanders=_count(opts, "n_bystanders", 0),
-            prior_moved=_count(opts, "prior_moved", 0),
-            prior_added=_count(opts, "prior_added", 0),
-            prior_removed=_count(opts, "prior_removed", 0),
-            n_events=_count(opts, "n_events", 0),
-            episode_s=60.0 * float(budget_min),
+            n_objects=opts.n_objects,
+            n_bystanders=opts.n_bystanders,
+            prior_moved=opts.prior_moved,
+            prior_added=opts.prior_added,
+            prior_removed=opts.prior_removed,
+            n_events=opts.n_events,
+            episode_s=time_budget_s,
         )
-        self.time_budget_s = 60.0 * float(budget_min)
-        self.instruction = str(opts.get("instruction", ""))
-        view = knowledge_from_prior(
+        instruction = opts.instruction
+        prior_view = knowledge_from_prior(
             scene,
-            scenario,
-            instruction=self.instruction,
-            time_budget_s=self.time_budget_s,
+            opts.scenario,
+            instruction=instruction,
+            time_budget_s=time_budget_s,
             target_mj_per_cm2=self.target_mj_per_cm2,
         )
-        self.table = TargetTable.from_knowledge(view)
-        self.codec = ActionCodec(self.table, self._bounds)
-        self.knowledge = view
-        self._true_surface_ids = {s.id for s in scene.surfaces()}
-        self._step = 0
-        self._planning_s = float(planning_s)
-        self._violations: list[dict[str, Any]] = []
-        self._fsm_seen = 0
-        self._reported_events = 0
-        self._finished = False
-        self._ended = False
-        self._failed = False
+        table = TargetTable.from_knowledge(prior_view)
         # The LiDAR's noise seed is drawn once per episode (sensors are rebuilt with the executor).
-        self._lidar_seed = int(self.np_random.integers(0, 2**63 - 1))
-        self._set_requested(opts.get("surfaces"), rebuild=True)
-        self._last_task_s = self._task_time_s()
+        lidar_seed = int(self.np_random.integers(0, 2**63 - 1))
+        request = self._select(opts.surfaces, prior_view, scene, table)
+        ledger = EpisodeLedger(
+            request,
+            true_surface_ids=frozenset(s.id for s in scene.surfaces()),
+            target_mj_per_cm2=self.target_mj_per_cm2,
+            time_budget_s=time_budget_s,
+            planning_s=opts.planning_time_s,
+        )
+        ep = Episode(
+            scene=scene,
+            scenario=opts.scenario,
+            scene_seed=int(scene_seed),
+            instruction=instruction,
+            knowledge=dataclasses.replace(prior_view, requested=request.ids),
+            table=table,
+            codec=ActionCodec(table, self._bounds),
+            executor=self._build_executor(scene, request.tracked),
+            ledger=ledger,
+            lidar_seed=lidar_seed,
+        )
+        self._bind_sensors(ep)
+        ep.last_task_s = ep.task_time_s()
+        self._episode = ep
 
-        info = self._info(None, None, [], [], {})
+        info = step_info(ep, None, None, [], [], {}, accepted=False)
         info.update(
-            knowledge=view.to_json(),
-            target_table=list(self.table.ids),
-            requested=list(self.requested),
-            instruction=self.instruction,
-            scenario=scenario.value,
+            knowledge=prior_view.to_json(),
+            target_table=list(table.ids),
+            requested=list(ep.requested),
+            instruction=instruction,
+            scenario=opts.scenario.value,
             scene_seed=int(scene_seed),
         )
-        return self._obs(), info
+        return self._get_obs(ep), info
 
-    def _set_requested(self, surfaces: Sequence[str] | None, *, rebuild: bool) -> None:
-        assert self.knowledge is not None and self.scene is not None
-        known = self.knowledge.surface_ids()
-        if surfaces is None:
-            requested = tuple(known)
-        else:
-            if isinstance(surfaces, str):
-                raise InvalidArgumentError("surfaces must be a list of surface ids, not a string")
-            requested = tuple(dict.fromkeys(str(s) for s in surfaces))
-            for s in requested:
-                if s not in known:
-                    raise UnknownNameError("known surface", s, known)
-        self.requested = requested
-        self.knowledge = dataclasses.replace(self.knowledge, requested=requested)
-        self._requested_missing = tuple(s for s in requested if s not in self._true_surface_ids)
-        self._requested_true = tuple(s for s in requested if s in self._true_surface_ids)
-        if self.track_all_surfaces:
-            tracked = tuple(s.id for s in self.scene.surfaces())
-        else:
-            tracked = self._requested_true
-        if rebuild or tracked != self._tracked:
-            self._tracked = tracked
-            # The executor needs at least one surface to integrate; with nothing requested it
-            # integrates one it does not report.
-            integrated = tracked or (self.scene.surfaces()[0].id,)
-            self.executor = Executor(self.scene, self._exec_config, surfaces_tracked=integrated)
-            self.index = self.executor.index
-            self._build_sensors()
-        self._fraction = dict.fromkeys(tracked, 0.0)
-        self._disinfected = dict.fromkeys(tracked, False)
-        assert self.table is not None
-        self._requested_mask = np.zeros(TARGET_SLOTS, dtype=np.int8)
-        for s in requested:
-            self._requested_mask[self.table.slot_of(s)] = 1
+    def _select(
+        self,
+        surfaces: Sequence[str] | None,
+        view: KnowledgeView,
+        scene: Scene,
+        table: TargetTable,
+    ) -> RequestedSurfaces:
+        return RequestedSurfaces.select(
+            surfaces, knowledge=view, scene=scene, table=table, track_all=self.track_all_surfaces
+        )
 
-    def _build_sensors(self) -> None:
+    def _build_executor(self, scene: Scene, tracked: tuple[str, ...]) -> Executor:
+        # The executor needs at least one surface to integrate; with nothing requested it
+        # integrates one it does not report.
+        integrated = tracked or (scene.surfaces()[0].id,)
+        return Executor(scene, self._exec_config, surfaces_tracked=integrated)
+
+    def _bind_sensors(self, ep: Episode) -> None:
         """LiDAR, cameras and the renderer are bound to the executor's model."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        if self._cameras is not None:
-            self._cameras.close()
-        assert self.executor is not None
-        model = self.executor.model
-        self._cameras = Cameras(model, self._camera_configs) if self._camera_names else None
-        self._lidar = None
-        if self._lidar_config is not None:
-            self._lidar = Lidar.from_names(model, config=self._lidar_config, rng=self._lidar_seed)
+        build_sensors(ep, self._lidar_config, self._camera_configs)
 
     def set_requested(self, surface_ids: Sequence[str]) -> None:
         """Set the requested surfaces after grounding the instruction (before the first step).
 
         Raises:
-            InvalidArgumentError: a step was already taken.
+            InvalidArgumentError: no episode is running, or a step was already taken.
             UnknownNameError: a surface not in the knowledge view (lists the known ones).
         """
-        if self._ended or self.scene is None:
+        ep = self._episode
+        if ep is None or ep.ended:
             raise InvalidArgumentError("call reset() before set_requested()")
-        if self._step > 0:
+        if ep.steps > 0:
             raise InvalidArgumentError("set_requested() is only allowed before the first step")
-        self._set_requested(surface_ids, rebuild=False)
+        request = self._select(surface_ids, ep.knowledge, ep.scene, ep.table)
+        ep.knowledge = dataclasses.replace(ep.knowledge, requested=request.ids)
+        if request.tracked != ep.ledger.request.tracked:
+            ep.executor = self._build_executor(ep.scene, request.tracked)
+            self._bind_sensors(ep)
+        ep.ledger.track(request)
 
     def add_planning_time(self, seconds: float) -> None:
         """Count ``seconds`` [s] of planning (planner wall clock, LLM latency) in the task time."""
-        _check_seconds("seconds", seconds)
-        self._planning_s += float(seconds)
+        check_seconds("seconds", seconds)
+        self.episode.ledger.planning_s += float(seconds)
 
     def planning_graph(
         self, object_ids: Sequence[str] | None = None
@@ -560,492 +473,164 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         """The graph G of the planner's spatial level, on the believed map only.
 
         Node 0 is the robot where it stands now, then the approach poses of ``object_ids``
-        (default: the known, present objects with a requested surface), computed on the
-        knowledge view's grid with the executor's stand-off and reach
-        (:meth:`gat_sim.knowledge.KnowledgeView.distance_matrix`). The true scene is not used:
-        a moved object's approach pose is where the planner believes it is.
+        (default: the known, present objects with a requested surface): see
+        :func:`envs.planner_inputs.planning_graph`. The true scene is not used: a moved
+        object's approach pose is where the planner believes it is.
 
         Returns:
             ``(names, distance matrix [m], approach poses by object id)``.
         """
-        if self.knowledge is None or self.executor is None:
-            raise InvalidArgumentError("call reset() first")
-        view = self.knowledge
-        if object_ids is None:
-            present = {o.id for o in view.present_objects()}
-            wanted = {object_of(s) for s in self.requested}
-            object_ids = [o for o in view.object_ids if o in present and o in wanted]
-        cfg = self._exec_config
-        return view.distance_matrix(
-            tuple(self.executor.robot_q()[:3]),
-            list(object_ids),
-            standoff_m=cfg.approach_standoff_m,
-            reach_m=cfg.approach_reach_m,
-            resolution_m=cfg.grid_resolution_m,
-        )
+        return planner_inputs.planning_graph(self.episode, self._exec_config, object_ids)
 
     def sweep_estimates(
         self, surface_ids: Sequence[str] | None = None
     ) -> dict[str, dict[str, Any]]:
         """Planning-time estimates of each DISINFECT, on the believed room only.
 
-        An executor is built on :meth:`gat_sim.knowledge.KnowledgeView.believed_scene` (the
-        known objects at their believed poses, no people) and plans the sweep of each surface
-        from its object's approach pose with the arm stowed
-        (:meth:`gat_sim.executor.Executor.planned_sweep`): the temporal level's inputs, without
-        any hidden truth. Rebuilt when the knowledge changes (a PERCEIVE).
-
-        Args:
-            surface_ids: Surfaces to estimate (default: the requested ones that are known and
-                present).
-
-        Returns:
-            Per surface id: ``{"reachable": bool, "dwell_s": total irradiation time [s],
-            "planned_time_s": the sweep's duration [s], "viewpoints": int, "standoff_m": [m],
-            "message": why not, when unreachable}``.
+        See :func:`envs.planner_inputs.sweep_estimates` (the temporal level's inputs, without
+        any hidden truth; default: the requested surfaces that are known).
         """
-        if self.knowledge is None:
-            raise InvalidArgumentError("call reset() first")
-        view = self.knowledge
-        known = set(view.surface_ids())
-        ids = (
-            [s for s in self.requested if s in known] if surface_ids is None else list(surface_ids)
-        )
-        for sid in ids:
-            if sid not in known:
-                raise UnknownNameError("known surface", sid, sorted(known))
-        if self._believed is None or self._believed[0] is not view:
-            scene = view.believed_scene()
-            # Dose is not integrated there; the executor wants one surface to hold patches.
-            one = (scene.surfaces()[0].id,)
-            self._believed = (view, Executor(scene, self._exec_config, surfaces_tracked=one))
-        ex = self._believed[1]
-        out: dict[str, dict[str, Any]] = {}
-        for sid in ids:
-            try:
-                plan = ex.planned_sweep(sid)
-            except UnreachableError as err:
-                out[sid] = {
-                    "reachable": False,
-                    "dwell_s": float("inf"),
-                    "planned_time_s": float("inf"),
-                    "viewpoints": 0,
-                    "standoff_m": float("nan"),
-                    "message": str(err),
-                }
-                continue
-            out[sid] = {
-                "reachable": True,
-                "dwell_s": float(plan.irradiation_time_s),
-                "planned_time_s": float(plan.planned_time_s),
-                "viewpoints": len(plan.viewpoints),
-                "standoff_m": float(plan.standoff_m),
-                "message": "",
-            }
-        return out
+        return planner_inputs.sweep_estimates(self.episode, self._exec_config, surface_ids)
 
     # ================================================================== encoding
     def encode(self, subtask: Subtask | Mapping[str, Any] | None) -> dict[str, Any]:
         """The action of a subtask (or its JSON object); None gives END. See :mod:`envs.actions`."""
-        if self.codec is None:
+        if self._episode is None:
             raise InvalidArgumentError("call reset() first: the target table is per episode")
-        return self.codec.encode(subtask)
+        return self._episode.codec.encode(subtask)
 
     def decode(self, action: Mapping[str, Any]) -> Subtask | None:
         """The subtask of an action (None for END). See :mod:`envs.actions`."""
-        if self.codec is None:
+        if self._episode is None:
             raise InvalidArgumentError("call reset() first: the target table is per episode")
-        return self.codec.decode(action)
+        return self._episode.codec.decode(action)
 
     # ================================================================== step
     def step(
         self, action: Mapping[str, Any] | Subtask
     ) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        if self._ended or self.executor is None:
+        ep = self._episode
+        if ep is None or ep.ended:
             raise InvalidArgumentError("the episode has ended (or never began): call reset()")
-        assert self.codec is not None and self.scene is not None
+        step, n_viol = ep.steps, len(ep.ledger.violations)
+        events: list[dict[str, Any]] = []
+        # Decode.
+        subtask, decoded = self._decode(ep, action, step)
+        end = decoded and subtask is None
+        # Execute.
+        result, truncated = (
+            (None, False) if subtask is None else execute(ep, self._exec_config, subtask, events)
+        )
+        ep.steps += 1
+        # Ledger: scene events that came due, the dose.
+        events.extend(scene_events(ep))
+        dose = ep.ledger.update_dose(ep.executor)
+        # Termination (and the end-of-task checks, whose violations count in this step).
+        terminated, truncated = self._termination(ep, step, n_viol, end, truncated, dose)
+        # Reward terms.
+        reward, reward_info = self._get_rew(ep, dose, n_viol, terminated or truncated)
+        accepted = bool(result.accepted) if result is not None else end
+        info = step_info(
+            ep, subtask, result, events, ep.ledger.violations[n_viol:], reward_info, accepted
+        )
+        if terminated or truncated:
+            ep.ended = True
+            info["metrics"] = self.metrics()
+        return self._get_obs(ep), reward, terminated, truncated, info
+
+    def _decode(
+        self, ep: Episode, action: Mapping[str, Any] | Subtask, step: int
+    ) -> tuple[Subtask | None, bool]:
+        """The action's subtask (None for END or a refused action) and whether it decoded.
+
+        A subtask (or its JSON object) is encoded first, so it is judged as its action is; an
+        action that does not decode is a ``known_target`` or ``subtask_form`` violation.
+        """
         if isinstance(action, Subtask) or (
             isinstance(action, Mapping) and isinstance(action.get("op"), str)
         ):
-            action = self.codec.encode(action)
-        ex = self.executor
-        step = self._step
-        n_viol = len(self._violations)
-        events: list[dict[str, Any]] = []
-        subtask: Subtask | None = None
-        result: SubtaskResult | None = None
-        end = False
-        decoded = False
+            action = ep.codec.encode(action)
         try:
-            subtask = self.codec.decode(action)
-            decoded = True
+            return ep.codec.decode(action), True
         except UnknownNameError as err:
-            self._record(Rule.KNOWN_TARGET.value, step, str(err))
+            ep.ledger.record(Rule.KNOWN_TARGET.value, step, str(err), ep.executor.time_s)
         except SequenceFormatError as err:
-            self._record(EpisodeRule.SUBTASK_FORM.value, step, str(err))
-        truncated = False
-        if decoded and subtask is None:
-            end = True
-        elif subtask is not None:
-            if self._task_time_s() >= self.time_budget_s:
-                truncated = True
-            elif not self._exists(subtask):
-                oid = str(subtask.object_id)
-                self._record(
-                    Rule.KNOWN_TARGET.value,
-                    step,
-                    f"{subtask.op.value} {subtask.target}: {oid} is not in the room (removed "
-                    f"since the prior map was made)",
-                )
-                events.append(
-                    {
-                        "kind": "object_missing",
-                        "source": "env",
-                        "object_id": oid,
-                        "time_s": ex.time_s,
-                    }
-                )
-                if oid in self.knowledge.object_ids:  # type: ignore[union-attr]
-                    self.knowledge = self.knowledge.perceived(oid, None, ex.time_s)  # type: ignore[union-attr]
-            else:
-                result, truncated = self._execute(subtask, step, events)
-        self._step += 1
+            ep.ledger.record(EpisodeRule.SUBTASK_FORM.value, step, str(err), ep.executor.time_s)
+        return None, False
 
-        # Scene events (objects moved) that came due.
-        due = [e for e in self.scene.events if e.time_s <= ex.time_s]
-        for e in due[self._reported_events :]:
-            events.append({"kind": "object_moved", "source": "scene", **e.to_json()})
-        self._reported_events = len(due)
-
-        # Dose and termination.
-        fractions = ex.dose.surface_dose_fraction() if self._tracked else {}
-        disinfected = ex.dose.disinfected() if self._tracked else {}
-        req = set(self._requested_true)
-        progress = sum(max(0.0, min(fractions[s], 1.0) - min(self._fraction[s], 1.0)) for s in req)
-        newly_done = sum(1 for s in req if disinfected[s] and not self._disinfected[s])
-        self._fraction, self._disinfected = fractions, disinfected
-        all_done = all(disinfected[s] for s in req)
+    def _termination(
+        self, ep: Episode, step: int, n_viol: int, end: bool, truncated: bool, dose: DoseUpdate
+    ) -> tuple[bool, bool]:
+        """(terminated, truncated) after a step; runs the end-of-task checks at an end."""
+        ex, ledger = ep.executor, ep.ledger
         if ex.fsm.state is ExecState.FAILED and not truncated:
-            self._failed = True
-        if self._task_time_s() >= self.time_budget_s and not self._failed:
+            ledger.failed = True
+        if ledger.over_budget(ex) and not ledger.failed:
             truncated = True
         if truncated and not any(
-            v["rule"] == Rule.TIME_BUDGET.value for v in self._violations[n_viol:]
+            v["rule"] == Rule.TIME_BUDGET.value for v in ledger.violations[n_viol:]
         ):
-            self._record(
+            ledger.record(
                 Rule.TIME_BUDGET.value,
                 step,
-                f"task time {self._task_time_s() / 60:.2f} min reached the budget "
-                f"{self.time_budget_s / 60:.2f} min",
+                f"task time {ep.task_time_s() / 60:.2f} min reached the budget "
+                f"{ledger.time_budget_s / 60:.2f} min",
+                ex.time_s,
             )
         terminated = (
             end
-            or self._failed
-            or (all_done and not ex.fsm.lamp_on and ex.fsm.state is ExecState.IDLE)
+            or ledger.failed
+            or (dose.all_done and not ex.fsm.lamp_on and ex.fsm.state is ExecState.IDLE)
         )
-        if not terminated and not truncated and self._step >= self.max_subtasks:
+        if not terminated and not truncated and ep.steps >= self.max_subtasks:
             truncated = True
         if terminated or truncated:
             # End-of-sequence checks sit at position len(sequence), as in the planner's logic.
-            self._finish(self._step - 1 if end else self._step)
-        step_violations = self._violations[n_viol:]
-        success = (terminated or truncated) and self._success()
+            ledger.finish(ex, ep.steps - 1 if end else ep.steps)
+        return bool(terminated), bool(truncated)
 
-        # Reward terms (their sum is the reward).
-        rc = self.reward_config
-        task_s = self._task_time_s()
-        terms = {
-            "dose_progress": rc.dose_progress * progress,
-            "surface_done": rc.surface_done * newly_done,
-            "time": 0.0 - rc.time_per_min * (task_s - self._last_task_s) / 60.0,
-            "violations": 0.0 - rc.violation * len(step_violations),
-            "success": rc.success if success else 0.0,
-        }
-        self._last_task_s = task_s
-        reward = float(sum(terms.values()))
-        info = self._info(subtask, result, events, step_violations, terms)
-        info["accepted"] = bool(result.accepted) if result is not None else end
-        if terminated or truncated:
-            self._ended = True
-            info["metrics"] = self.metrics()
-        return self._obs(), reward, bool(terminated), bool(truncated), info
-
-    def _exists(self, subtask: Subtask) -> bool:
-        """Whether the subtask's object exists in the true scene now (poses aside)."""
-        if subtask.target is None:
-            return True
-        assert self.scene is not None
-        return subtask.object_id in self.scene.object_ids
-
-    def _execute(
-        self, subtask: Subtask, step: int, events: list[dict[str, Any]]
-    ) -> tuple[SubtaskResult | None, bool]:
-        ex = self.executor
-        assert ex is not None and self.scene is not None
-        if subtask.op is Op.DISINFECT and self._disinfected.get(str(subtask.target), False):
-            self._record(
-                EpisodeRule.EACH_SURFACE_ONCE.value,
-                step,
-                f"DISINFECT {subtask.target}: the surface was already disinfected",
-            )
-        remaining = self.time_budget_s - self._planning_s
-        ex.config = dataclasses.replace(self._exec_config, time_budget_s=max(remaining, 1e-9))
-        truncated = False
-        n_hist = len(ex.fsm.history)
-        try:
-            result = ex.execute(subtask, step)
-        except PhysicsError as err:
-            events.append(
-                {
-                    "kind": ExecEvent.PHYSICS_ERROR.value,
-                    "source": "fsm",
-                    "time_s": ex.time_s,
-                    "step": step,
-                    "target": subtask.target,
-                    "message": str(err),
-                }
-            )
-            self._failed = True
-            self._absorb_fsm_violations()
-            return None, False
-        self._absorb_fsm_violations()
-        for tr in ex.fsm.history[n_hist:]:
-            if tr.event in _REPORTED_EVENTS:
-                failure = tr.event not in (ExecEvent.BYSTANDER_ENTERED, ExecEvent.BYSTANDER_CLEARED)
-                events.append(
-                    {
-                        "kind": tr.event.value,
-                        "source": "fsm",
-                        "time_s": tr.time_s,
-                        "step": step,
-                        "target": subtask.target,
-                        "message": result.message if failure else "",
-                    }
-                )
-        for ev in result.events:
-            if ev in (ExecEvent.PATH_BLOCKED, ExecEvent.IK_FAILED):
-                self._record(
-                    EpisodeRule.TARGET_REACHABLE.value,
-                    step,
-                    f"{subtask.op.value} {subtask.target or subtask.pose}: {result.message}",
-                )
-            if ev is ExecEvent.TIME_BUDGET_EXCEEDED:
-                truncated = True
-                self._record(Rule.TIME_BUDGET.value, step, result.message or "time budget exceeded")
-        if subtask.op is Op.PERCEIVE and ExecEvent.PERCEIVED in result.events:
-            oid = str(subtask.object_id)
-            if self.knowledge is not None and oid in self.knowledge.object_ids:
-                true = {o.id: o for o in self.scene.objects_at(ex.time_s)}.get(oid)
-                self.knowledge = self.knowledge.perceived(oid, true, ex.time_s)
-        if (
-            subtask.op is Op.DISINFECT
-            and ExecEvent.DOSE_REACHED in result.events
-            and str(subtask.target) in self._fraction
-        ):
-            ex.dose.flush(ex.data)
-            if not ex.dose.disinfected()[str(subtask.target)]:
-                frac = ex.dose.surface_dose_fraction()[str(subtask.target)]
-                self._record(
-                    EpisodeRule.DWELL_MEETS_DOSE.value,
-                    step,
-                    f"DISINFECT {subtask.target} ended with {100 * frac:.1f} % of its area at "
-                    f"{self.target_mj_per_cm2} mJ/cm²",
-                )
-        return result, truncated
-
-    def _absorb_fsm_violations(self) -> None:
-        """Copy the FSM's new violations (FSM and interlock rules) into the episode's list."""
-        ex = self.executor
-        assert ex is not None
-        for v in ex.fsm.violations[self._fsm_seen :]:
-            self._violations.append(v.to_json())
-        self._fsm_seen = len(ex.fsm.violations)
-
-    def _record(self, rule: str, step: int, message: str) -> None:
-        ex = self.executor
-        self._violations.append(
-            {
-                "rule": rule,
-                "level": RULE_LEVELS[rule].value,
-                "step": int(step),
-                "message": message,
-                "time_s": round(ex.time_s if ex is not None else 0.0, 6),
-            }
+    def _get_rew(
+        self, ep: Episode, dose: DoseUpdate, n_viol: int, ended: bool
+    ) -> tuple[float, dict[str, float]]:
+        """The step's reward and its terms (:func:`envs.rewards.reward_terms`; they sum to it)."""
+        task_s = ep.task_time_s()
+        terms = reward_terms(
+            self.reward_config,
+            dose_progress=dose.progress,
+            surfaces_done=dose.newly_done,
+            task_time_spent_s=task_s - ep.last_task_s,
+            violations=len(ep.ledger.violations) - n_viol,
+            success=ended and ep.ledger.success(ep.executor),
         )
-        log.info("violation %s at step %d: %s", rule, step, message)
+        ep.last_task_s = task_s
+        return float(sum(terms.values())), terms
 
-    def _finish(self, position: int) -> None:
-        """End of the task: the FSM's end checks (lamp off), recorded at ``position``."""
-        if self._finished:
-            return
-        self._finished = True
-        ex = self.executor
-        assert ex is not None
-        n = len(self._violations)
-        if ex.fsm.state is not ExecState.FAILED:
-            ex.finish()
-        self._absorb_fsm_violations()
-        for v in self._violations[n:]:
-            v["step"] = int(position)
-
-    # ================================================================== metrics
-    def _task_time_s(self) -> float:
-        ex = self.executor
-        return (ex.time_s if ex is not None else 0.0) + self._planning_s
-
-    def _counts(self) -> tuple[dict[str, int], dict[str, int]]:
-        by_rule = dict.fromkeys(RULE_LEVELS, 0)
-        by_level = {lv.value: 0 for lv in REPORTED_LEVELS}
-        for v in self._violations:
-            by_rule[v["rule"]] = by_rule.get(v["rule"], 0) + 1
-            by_level[v["level"]] = by_level.get(v["level"], 0) + 1
-        return by_rule, by_level
-
-    def _success(self) -> bool:
-        safe = not any(v["rule"] in SAFETY_RULES for v in self._violations)
-        within = self._task_time_s() <= self.time_budget_s
-        done = all(self._disinfected.get(s, False) for s in self._requested_true)
-        return bool(done and safe and within and not self._failed)
-
+    # ================================================================== metrics / obs / info
     def metrics(self) -> dict[str, Any]:
         """The episode's metrics so far (see the class docstring; final in ``info`` at the end)."""
-        ex = self.executor
-        if ex is None:
-            raise InvalidArgumentError("call reset() first")
-        by_rule, by_level = self._counts()
-        mins = ex.dose.surface_min_dose_mj_per_cm2() if self._tracked else {}
-        surfaces = []
-        for sid in dict.fromkeys((*self.requested, *self._tracked)):
-            surfaces.append(
-                {
-                    "id": sid,
-                    "requested": sid in self.requested,
-                    "exists": sid in self._true_surface_ids,
-                    "dose_min_mj_per_cm2": float(mins.get(sid, 0.0)),
-                    "dose_fraction": float(self._fraction.get(sid, 0.0)),
-                    "target_mj_per_cm2": float(self.target_mj_per_cm2),
-                    "disinfected": bool(self._disinfected.get(sid, False)),
-                }
-            )
-        return {
-            "success": self._success() if self._ended or self._finished else False,
-            "task_time_min": self._task_time_s() / 60.0,
-            "execution_time_min": ex.time_s / 60.0,
-            "planning_time_min": self._planning_s / 60.0,
-            "time_budget_min": self.time_budget_s / 60.0,
-            "rule_violation_count": len(self._violations),
-            "violations_by_rule": by_rule,
-            "violations_by_level": by_level,
-            "violations": [dict(v) for v in self._violations],
-            "surfaces": surfaces,
-            "requested_missing": list(self._requested_missing),
-            "subtasks": int(self._step),
-            "fsm_state": ex.fsm.state.value,
-        }
+        ep = self.episode
+        return ep.ledger.metrics(
+            ep.executor, subtasks=ep.steps, final=ep.ended or ep.ledger.finished
+        )
 
-    # ================================================================== obs / info
-    def _obs(self) -> dict[str, Any]:
-        ex = self.executor
-        assert ex is not None and self.table is not None
-        space = self._boxes
-        q = ex.robot_q()
-        pose = np.array([q[0], q[1], math.remainder(q[2], 2 * math.pi)])
-        vel = ex.data.qvel[ex.index.base_dof_adr]
-        dose = np.zeros(TARGET_SLOTS, dtype=np.float32)
-        for sid, frac in self._fraction.items():
-            if sid in self.table.ids:
-                dose[self.table.slot_of(sid)] = frac
-        obs: dict[str, Any] = {
-            "base_pose": _clip(pose, space["base_pose"]),
-            "base_velocity": _clip(vel, space["base_velocity"]),
-            "arm_joints": _clip(q[3:], space["arm_joints"]),
-            "lamp": np.array([ex.fsm.lamp_on, ex.dose.lamp_on], dtype=np.int8),
-            "dose_fraction": np.clip(dose, 0.0, 1.0),
-            "requested": self._requested_mask.copy(),
-            "time_min": _clip(
-                np.array([self._task_time_s() / 60.0, self.time_budget_s / 60.0]),
-                space["time_min"],
-            ),
-            "fsm_state": np.int64(_FSM_STATES.index(ex.fsm.state)),
-        }
-        if self._lidar is not None or self._cameras is not None:
-            update_poses(ex.model, ex.data)
-        if self._lidar is not None:
-            scan = self._lidar.scan(ex.data)
-            top = self._lidar.config.max_range_m
-            obs["lidar_m"] = np.minimum(scan.ranges_m, top).astype(np.float32)
-        if self._cameras is not None:
-            for c in self._camera_names:
-                if c == _DEPTH_CAMERA:
-                    d = self._cameras.depth_m(ex.data, c)
-                    obs[f"image_{c}"] = np.minimum(d, _DEPTH_MAX_M).astype(np.float32)
-                else:
-                    obs[f"image_{c}"] = self._cameras.rgb(ex.data, c).copy()
-        return obs
-
-    def _info(
-        self,
-        subtask: Subtask | None,
-        result: SubtaskResult | None,
-        events: list[dict[str, Any]],
-        violations: list[dict[str, Any]],
-        terms: dict[str, float],
-    ) -> dict[str, Any]:
-        ex = self.executor
-        assert ex is not None
-        by_rule, by_level = self._counts()
-        mins = ex.dose.surface_min_dose_mj_per_cm2() if self._tracked else {}
-        return {
-            "step": int(self._step),
-            "subtask": None if subtask is None else subtask.to_json(),
-            "accepted": False,
-            "fsm_state": ex.fsm.state.value,
-            "fsm_events": [] if result is None else [e.value for e in result.events],
-            "violations": [dict(v) for v in violations],
-            "violations_by_rule": by_rule,
-            "violations_by_level": by_level,
-            "rule_violation_count": len(self._violations),
-            "events": [dict(e) for e in events],
-            "dose_map": {
-                sid: {
-                    "fraction": float(self._fraction.get(sid, 0.0)),
-                    "min_mj_per_cm2": float(mins.get(sid, 0.0)),
-                    "disinfected": bool(self._disinfected.get(sid, False)),
-                }
-                for sid in dict.fromkeys((*self.requested, *self._tracked))
-            },
-            "subtask_result": None
-            if result is None
-            else {
-                "start_time_s": result.start_time_s,
-                "end_time_s": result.end_time_s,
-                "planned_time_s": result.planned_time_s,
-                "lamp_on_s": result.lamp_on_s,
-                "paused_s": result.paused_s,
-                "state": result.state.value,
-                "message": result.message,
-            },
-            "execution_time_s": ex.time_s,
-            "planning_time_s": self._planning_s,
-            "task_time_min": self._task_time_s() / 60.0,
-            "reward_terms": dict(terms),
-        }
+    def _get_obs(self, ep: Episode) -> dict[str, Any]:
+        return observe(self._observation_dict, ep, self._camera_names)
 
     # ================================================================== render
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
             return None
-        ex = self.executor
-        if ex is None:
+        if self._episode is None:
             raise InvalidArgumentError("call reset() before render()")
+        ep = self._episode
+        ex = ep.executor
         if self._renderer is None:
             self._renderer = SceneRenderer(ex.model, self.render_camera, *self._render_size)
         markers = []
-        assert self.scene is not None
-        surfaces = {s.id: s for o in self.scene.objects_at(ex.time_s) for s in o.surfaces()}
-        ids = [s for s in self.requested if s in surfaces]
-        colors = dose_colors(np.array([self._fraction.get(s, 0.0) for s in ids])) / 255.0
+        surfaces = {s.id: s for o in ep.scene.objects_at(ex.time_s) for s in o.surfaces()}
+        ids = [s for s in ep.requested if s in surfaces]
+        colors = dose_colors(np.array([ep.ledger.fraction.get(s, 0.0) for s in ids])) / 255.0
         for sid, rgba in zip(ids, colors, strict=True):
             s = surfaces[sid]
             rot = np.column_stack([s.u_axis, s.v_axis, s.normal])
@@ -1066,17 +651,5 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        if self._cameras is not None:
-            self._cameras.close()
-            self._cameras = None
-
-
-def _clip(values: np.ndarray, space: spaces.Box) -> np.ndarray:
-    return np.clip(np.asarray(values, dtype=np.float32), space.low, space.high)
-
-
-def _check_seconds(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InvalidArgumentError(f"{name} must be a number of seconds >= 0, got {value!r}")
-    if not (math.isfinite(value) and value >= 0):
-        raise InvalidArgumentError(f"{name} must be a number of seconds >= 0, got {value!r}")
+        if self._episode is not None:
+            self._episode.close()

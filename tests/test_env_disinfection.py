@@ -233,14 +233,13 @@ def test_instruction_and_requested_surfaces_are_stored_and_set_after_grounding()
     assert info["instruction"] == "Disinfect the chair seats."
     assert env.unwrapped.knowledge.instruction == "Disinfect the chair seats."
     env.unwrapped.set_requested(["chair_00/seat", "chair_01/seat"])
-    obs = env.unwrapped._obs()
     table = env.unwrapped.table
-    assert np.flatnonzero(obs["requested"]).tolist() == sorted(
-        [table.slot_of("chair_00/seat"), table.slot_of("chair_01/seat")]
-    )
     with pytest.raises(UnknownNameError, match="chair_00/seat"):
         env.unwrapped.set_requested(["chair_00/lid"])
     obs, *_, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    assert np.flatnonzero(obs["requested"]).tolist() == sorted(
+        [table.slot_of("chair_00/seat"), table.slot_of("chair_01/seat")]
+    )
     assert set(info["dose_map"]) == {"chair_00/seat", "chair_01/seat"}
     assert obs in env.observation_space  # the LiDAR follows the rebuilt executor
     with pytest.raises(InvalidArgumentError, match="before the first step"):
@@ -527,7 +526,7 @@ def test_sweep_estimates_come_from_the_believed_room():
             assert 0 < e["dwell_s"] < e["planned_time_s"] and e["viewpoints"] >= 1
         else:
             assert e["message"]
-    believed = u._believed[1].scene.object(moved).pose
+    believed = u.episode.believed.executor.scene.object(moved).pose
     assert believed == u.knowledge.object(moved).instance.pose != u.scene.object(moved).pose
     with pytest.raises(UnknownNameError):
         u.sweep_estimates(["chair_09/seat"])

@@ -1,0 +1,92 @@
+"""The state of one ``gat_sim/Disinfection-v0`` episode, created whole by ``reset``.
+
+:class:`Episode` holds everything a reset builds and a step changes: the hidden truth (the sampled
+scene and the executor that simulates it), the planner's view (the knowledge view and the
+episode's target table with its action codec), the sensors bound to the executor's model, the
+ledger (:class:`envs.ledger.EpisodeLedger`), and the step counters. The env holds one episode or
+none, so no attribute is half set between two resets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from envs.actions import ActionCodec, TargetTable
+from envs.ledger import EpisodeLedger
+from gat_sim.executor import Executor
+from gat_sim.knowledge import KnowledgeView, Scenario
+from gat_sim.scene import Scene
+from gat_sim.sensors import Cameras, Lidar
+
+__all__ = ["BelievedRoom", "Episode"]
+
+
+@dataclass(frozen=True)
+class BelievedRoom:
+    """An executor on the room as a knowledge view believes it (no hidden truth, no people).
+
+    Attributes:
+        view: The knowledge view it was built from (rebuilt when the view changes).
+        executor: The executor on :meth:`KnowledgeView.believed_scene`.
+    """
+
+    view: KnowledgeView
+    executor: Executor
+
+
+@dataclass(eq=False)
+class Episode:
+    """One episode's state (see the module docstring).
+
+    Attributes:
+        scene: The true scene (hidden from planners).
+        scenario: The knowledge scenario of the reset.
+        scene_seed: The seed the scene was sampled from.
+        instruction: The instruction text of the reset options.
+        knowledge: The planner's view: the prior map and what was perceived.
+        table: The episode's target table (action slots).
+        codec: Subtask <-> action for ``table``.
+        executor: The executor on the true scene (rebuilt when the tracked surfaces change).
+        ledger: Violations, dose, task time and metrics.
+        lidar_seed: The LiDAR's noise seed, drawn once per episode.
+        lidar: The LiDAR on the executor's model (None without LiDAR observations).
+        cameras: The observation cameras on the executor's model (None without cameras).
+        steps: Steps taken so far.
+        ended: The episode terminated or was truncated.
+        reported_events: Scene events already reported in ``info["events"]``.
+        last_task_s: Task time at the end of the previous step [s] (for the time term).
+        believed: The executor on the believed room (built on demand by ``sweep_estimates``).
+    """
+
+    scene: Scene
+    scenario: Scenario
+    scene_seed: int
+    instruction: str
+    knowledge: KnowledgeView
+    table: TargetTable
+    codec: ActionCodec
+    executor: Executor
+    ledger: EpisodeLedger
+    lidar_seed: int
+    lidar: Lidar | None = None
+    cameras: Cameras | None = None
+    steps: int = 0
+    ended: bool = False
+    reported_events: int = 0
+    last_task_s: float = 0.0
+    believed: BelievedRoom | None = None
+
+    @property
+    def requested(self) -> tuple[str, ...]:
+        """The requested surface ids."""
+        return self.ledger.request.ids
+
+    def task_time_s(self) -> float:
+        """Task time so far [s] (execution plus planning)."""
+        return self.ledger.task_time_s(self.executor)
+
+    def close(self) -> None:
+        """Free the cameras' renderers."""
+        if self.cameras is not None:
+            self.cameras.close()
+            self.cameras = None

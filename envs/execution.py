@@ -1,0 +1,165 @@
+"""The env's side of executing one subtask: the executor call, its events, the env's rules.
+
+:func:`execute` runs a decoded subtask through :meth:`gat_sim.executor.Executor.execute` on the
+episode's true scene, unless the time budget is spent or the subtask's object was removed since
+the prior map (``known_target``, not executed). It copies the FSM's violations into the ledger,
+turns the FSM's reported transitions into ``info["events"]``, and checks the env's rules on the
+result (:data:`gat_sim.rules.EpisodeRule`: ``each_surface_once``, ``target_reachable``,
+``dwell_meets_dose``; and ``time_budget``). A PERCEIVE updates the knowledge view with the true
+pose (the ground-truth stand-in for perception).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from envs.episode import Episode
+from gat_sim.errors import PhysicsError
+from gat_sim.executor import ExecutorConfig, SubtaskResult
+from gat_sim.fsm import ExecEvent
+from gat_sim.rules import EpisodeRule, Rule
+from gat_sim.tasks import Op, Subtask
+
+__all__ = ["REPORTED_FSM_EVENTS", "execute", "scene_events"]
+
+#: FSM events reported in ``info["events"]`` (the others are progress within a subtask).
+REPORTED_FSM_EVENTS = frozenset(
+    {
+        ExecEvent.BYSTANDER_ENTERED,
+        ExecEvent.BYSTANDER_CLEARED,
+        ExecEvent.PATH_BLOCKED,
+        ExecEvent.OBJECT_MOVED,
+        ExecEvent.IK_FAILED,
+        ExecEvent.TIME_BUDGET_EXCEEDED,
+        ExecEvent.PHYSICS_ERROR,
+    }
+)
+_NOT_FAILURES = (ExecEvent.BYSTANDER_ENTERED, ExecEvent.BYSTANDER_CLEARED)
+
+
+def execute(
+    ep: Episode, config: ExecutorConfig, subtask: Subtask, events: list[dict[str, Any]]
+) -> tuple[SubtaskResult | None, bool]:
+    """Run ``subtask`` in the episode (see the module docstring).
+
+    Args:
+        ep: The episode (its step counter is the subtask's position).
+        config: The executor's configuration (its time budget is set to what remains).
+        subtask: The decoded subtask.
+        events: ``info["events"]`` of the step, appended to.
+
+    Returns:
+        ``(result, truncated)``: the executor's result (None when the subtask was not run) and
+        whether the time budget ran out.
+    """
+    ex, ledger, step = ep.executor, ep.ledger, ep.steps
+    if ledger.over_budget(ex):
+        return None, True
+    if subtask.object_id is not None and subtask.object_id not in ep.scene.object_ids:
+        _refuse_missing(ep, subtask, events)
+        return None, False
+    if subtask.op is Op.DISINFECT and ledger.disinfected.get(str(subtask.target), False):
+        ledger.record(
+            EpisodeRule.EACH_SURFACE_ONCE.value,
+            step,
+            f"DISINFECT {subtask.target}: the surface was already disinfected",
+            ex.time_s,
+        )
+    remaining = ledger.time_budget_s - ledger.planning_s
+    ex.config = dataclasses.replace(config, time_budget_s=max(remaining, 1e-9))
+    n_hist = len(ex.fsm.history)
+    try:
+        result = ex.execute(subtask, step)
+    except PhysicsError as err:
+        events.append(
+            {
+                "kind": ExecEvent.PHYSICS_ERROR.value,
+                "source": "fsm",
+                "time_s": ex.time_s,
+                "step": step,
+                "target": subtask.target,
+                "message": str(err),
+            }
+        )
+        ledger.failed = True
+        ledger.absorb_fsm(ex.fsm)
+        return None, False
+    ledger.absorb_fsm(ex.fsm)
+    for tr in ex.fsm.history[n_hist:]:
+        if tr.event in REPORTED_FSM_EVENTS:
+            events.append(
+                {
+                    "kind": tr.event.value,
+                    "source": "fsm",
+                    "time_s": tr.time_s,
+                    "step": step,
+                    "target": subtask.target,
+                    "message": result.message if tr.event not in _NOT_FAILURES else "",
+                }
+            )
+    return result, _judge(ep, subtask, result)
+
+
+def scene_events(ep: Episode) -> list[dict[str, Any]]:
+    """Scene events (objects moved) that came due since the last report."""
+    due = [e for e in ep.scene.events if e.time_s <= ep.executor.time_s]
+    new = [{"kind": "object_moved", "source": "scene", **e.to_json()} for e in due]
+    ep.reported_events, new = len(due), new[ep.reported_events :]
+    return new
+
+
+def _refuse_missing(ep: Episode, subtask: Subtask, events: list[dict[str, Any]]) -> None:
+    """A subtask on an object removed since the prior: ``known_target``, not executed."""
+    oid, t = str(subtask.object_id), ep.executor.time_s
+    ep.ledger.record(
+        Rule.KNOWN_TARGET.value,
+        ep.steps,
+        f"{subtask.op.value} {subtask.target}: {oid} is not in the room (removed "
+        f"since the prior map was made)",
+        t,
+    )
+    events.append({"kind": "object_missing", "source": "env", "object_id": oid, "time_s": t})
+    if oid in ep.knowledge.object_ids:
+        ep.knowledge = ep.knowledge.perceived(oid, None, t)
+
+
+def _judge(ep: Episode, subtask: Subtask, result: SubtaskResult) -> bool:
+    """The env's rules on an executed subtask; whether it ran out of the time budget."""
+    ex, ledger, step = ep.executor, ep.ledger, ep.steps
+    truncated = False
+    for ev in result.events:
+        if ev in (ExecEvent.PATH_BLOCKED, ExecEvent.IK_FAILED):
+            ledger.record(
+                EpisodeRule.TARGET_REACHABLE.value,
+                step,
+                f"{subtask.op.value} {subtask.target or subtask.pose}: {result.message}",
+                ex.time_s,
+            )
+        if ev is ExecEvent.TIME_BUDGET_EXCEEDED:
+            truncated = True
+            ledger.record(
+                Rule.TIME_BUDGET.value, step, result.message or "time budget exceeded", ex.time_s
+            )
+    if subtask.op is Op.PERCEIVE and ExecEvent.PERCEIVED in result.events:
+        oid = str(subtask.object_id)
+        if oid in ep.knowledge.object_ids:
+            true = {o.id: o for o in ep.scene.objects_at(ex.time_s)}.get(oid)
+            ep.knowledge = ep.knowledge.perceived(oid, true, ex.time_s)
+    target = str(subtask.target)
+    if (
+        subtask.op is Op.DISINFECT
+        and ExecEvent.DOSE_REACHED in result.events
+        and target in ledger.fraction
+    ):
+        ex.dose.flush(ex.data)
+        if not ex.dose.disinfected()[target]:
+            frac = ex.dose.surface_dose_fraction()[target]
+            ledger.record(
+                EpisodeRule.DWELL_MEETS_DOSE.value,
+                step,
+                f"DISINFECT {target} ended with {100 * frac:.1f} % of its area at "
+                f"{ledger.target_mj_per_cm2} mJ/cm²",
+                ex.time_s,
+            )
+    return truncated
