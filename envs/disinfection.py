@@ -21,7 +21,7 @@ from envs import planner_inputs
 from envs.actions import ActionCodec, TargetTable, action_space
 from envs.episode import Episode
 from envs.execution import execute, scene_events
-from envs.info import step_info
+from envs.info import episode_info
 from envs.ledger import DoseUpdate, EpisodeLedger, RequestedSurfaces
 from envs.observations import (
     OBSERVATION_CAMERAS,
@@ -224,7 +224,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     ## Version History
 
-    - v0: first version.
+    - v0: first version. Since then, without a change to observations or rewards (so the id
+      stands): ``info`` has one schema at reset and at every step (:mod:`envs.info`), the
+      action's ``Box``es are float32, and malformed actions and reset options raise
+      :class:`gat_sim.errors.InvalidArgumentError`.
     """
 
     # Gymnasium declares metadata on Env as a plain class attribute; it is not mutated.
@@ -408,16 +411,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         ep.last_task_s = ep.task_time_s()
         self._episode = ep
 
-        info = step_info(ep, None, None, [], [], {}, accepted=False)
-        info.update(
-            knowledge=prior_view.to_json(),
-            target_table=list(table.ids),
-            requested=list(ep.requested),
-            instruction=instruction,
-            scenario=opts.scenario.value,
-            scene_seed=int(scene_seed),
-        )
-        return self._get_obs(ep), info
+        return self._get_obs(ep), episode_info(ep)
 
     def _select(
         self,
@@ -530,8 +524,14 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         # Reward terms.
         reward, reward_info = self._get_rew(ep, dose, n_viol, terminated or truncated)
         accepted = bool(result.accepted) if result is not None else end
-        info = step_info(
-            ep, subtask, result, events, ep.ledger.violations[n_viol:], reward_info, accepted
+        info = episode_info(
+            ep,
+            subtask=subtask,
+            result=result,
+            events=events,
+            violations=ep.ledger.violations[n_viol:],
+            terms=reward_info,
+            accepted=accepted,
         )
         if terminated or truncated:
             ep.ended = True
