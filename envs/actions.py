@@ -7,15 +7,24 @@ The action space of ``gat_sim/Disinfection-v0`` is a ``Dict``:
   (the env runs the end-of-task checks, such as the lamp being off, and terminates);
 - ``target``: ``Discrete(TARGET_SLOTS)``: a slot of the episode's :class:`TargetTable`, 0 for
   none (UVC_ON, UVC_OFF, END, and NAVIGATE to an explicit pose);
-- ``dwell``: ``Box(0, 1, (1,))`` float64: DISINFECT's ``dwell_s`` as a fraction of
+- ``dwell``: ``Box(0, 1, (1,))`` float32: DISINFECT's ``dwell_s`` as a fraction of
   :data:`MAX_DWELL_S`; 0 leaves the dwell to the executor (the dose model's analytic dwell);
-- ``pose``: ``Box(-1, 1, (3,))`` float64: a NAVIGATE goal (x, y, yaw) normalised to the venue's
+- ``pose``: ``Box(-1, 1, (3,))`` float32: a NAVIGATE goal (x, y, yaw) normalised to the venue's
   bounds and [-π, π], used when ``target`` is 0.
 
 Fields an op does not use are ignored. The table lists the known objects (knowledge view, sorted
 by id), each followed by its surfaces: it is fixed for an episode and given in ``info`` at reset.
 :class:`ActionCodec` turns a :class:`~gat_sim.tasks.Subtask` (or its JSON object) into an action
-and back; float64 keeps a planner's dwell and pose through the round trip to ~1e-12 relative.
+and back. The Boxes are float32 (Gymnasium's convention): a dwell and a pose survive the round
+trip to float32's resolution, :data:`ACTION_RESOLUTION` relative to :data:`MAX_DWELL_S` and to
+the venue's half extent (about 0.2 ms and 0.5 µm); ``DisinfectionEnv.step`` executes a
+:class:`~gat_sim.tasks.Subtask` given directly at full precision.
+
+An action that is not of the space's form (a missing key, a ``dwell`` or ``pose`` of the wrong
+shape, a value that is not a finite number) is refused with
+:class:`~gat_sim.errors.InvalidArgumentError` naming the bad value; an action of the right form
+that names no subtask (an empty slot, DISINFECT of an object) raises :class:`UnknownNameError` or
+:class:`SequenceFormatError`, which the env counts as rule violations.
 """
 
 from __future__ import annotations
@@ -34,6 +43,7 @@ from gat_sim.knowledge import KnowledgeView
 from gat_sim.tasks import SURFACE_SEPARATOR, Op, Subtask
 
 __all__ = [
+    "ACTION_RESOLUTION",
     "END_OP",
     "MAX_DWELL_S",
     "OPS",
@@ -52,6 +62,11 @@ END_OP = len(OPS)
 TARGET_SLOTS = 256
 #: Largest dwell an action can carry [s] (1 h: far above any one surface's need).
 MAX_DWELL_S = 3600.0
+#: Resolution of the float32 ``dwell`` and ``pose`` entries, relative to their full scale
+#: (float32's unit roundoff, 2^-24).
+ACTION_RESOLUTION = float(np.finfo(np.float32).eps) / 2
+#: The shape of each Box entry of an action.
+_BOX_SHAPES = {"dwell": (1,), "pose": (3,)}
 
 
 @dataclass(frozen=True)
@@ -107,8 +122,8 @@ def action_space() -> spaces.Dict:
         {
             "op": spaces.Discrete(len(OPS) + 1),
             "target": spaces.Discrete(TARGET_SLOTS),
-            "dwell": spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float64),
-            "pose": spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float64),
+            "dwell": spaces.Box(0.0, 1.0, shape=_BOX_SHAPES["dwell"], dtype=np.float32),
+            "pose": spaces.Box(-1.0, 1.0, shape=_BOX_SHAPES["pose"], dtype=np.float32),
         }
     )
 
@@ -135,16 +150,20 @@ class ActionCodec:
                 f"[{b.xmin}, {b.xmax}] x [{b.ymin}, {b.ymax}] m"
             )
         yaw = math.remainder(yaw, 2 * math.pi)
-        return np.array(
-            [
-                2 * (x - b.xmin) / (b.xmax - b.xmin) - 1,
-                2 * (y - b.ymin) / (b.ymax - b.ymin) - 1,
-                yaw / math.pi,
-            ]
-        ).clip(-1.0, 1.0)
+        return (
+            np.array(
+                [
+                    2 * (x - b.xmin) / (b.xmax - b.xmin) - 1,
+                    2 * (y - b.ymin) / (b.ymax - b.ymin) - 1,
+                    yaw / math.pi,
+                ]
+            )
+            .clip(-1.0, 1.0)
+            .astype(np.float32)
+        )
 
     def _unit_to_pose(self, unit: np.ndarray) -> tuple[float, float, float]:
-        u = np.clip(np.asarray(unit, dtype=float).reshape(3), -1.0, 1.0)
+        u = np.clip(unit, -1.0, 1.0)
         b = self.bounds
         return (
             float(b.xmin + (u[0] + 1) / 2 * (b.xmax - b.xmin)),
@@ -164,8 +183,8 @@ class ActionCodec:
         action = {
             "op": np.int64(END_OP),
             "target": np.int64(0),
-            "dwell": np.zeros(1),
-            "pose": np.zeros(3),
+            "dwell": np.zeros(_BOX_SHAPES["dwell"], dtype=np.float32),
+            "pose": np.zeros(_BOX_SHAPES["pose"], dtype=np.float32),
         }
         if subtask is None:
             return action
@@ -180,26 +199,20 @@ class ActionCodec:
                 raise InvalidArgumentError(
                     f"dwell_s {sub.dwell_s} s exceeds the action's maximum {MAX_DWELL_S} s"
                 )
-            action["dwell"] = np.array([sub.dwell_s / MAX_DWELL_S])
+            action["dwell"] = np.array([sub.dwell_s / MAX_DWELL_S], dtype=np.float32)
         return action
 
     def decode(self, action: Mapping[str, Any]) -> Subtask | None:
         """The subtask of an action (None for END).
 
         Raises:
+            InvalidArgumentError: the action is not of the action space's form (see the module
+                docstring), e.g. a ``pose`` of shape (7,).
             UnknownNameError: the target slot is empty (rule ``known_target``).
             SequenceFormatError: the op and target do not make a subtask (rule
                 ``subtask_form``), e.g. DISINFECT of an object, PERCEIVE with no target.
         """
-        try:
-            op_index = int(action["op"])
-            slot = int(action["target"])
-            dwell = float(np.asarray(action["dwell"], dtype=float).reshape(-1)[0])
-            pose = np.asarray(action["pose"], dtype=float)
-        except (KeyError, TypeError, ValueError, IndexError) as err:
-            raise SequenceFormatError(
-                f"an action is a dict with op, target, dwell and pose; got {action!r} ({err})"
-            ) from None
+        op_index, slot, dwell, pose = _check_action(action)
         if op_index == END_OP:
             return None
         if not 0 <= op_index < END_OP:
@@ -222,3 +235,40 @@ class ActionCodec:
             )
         dwell_s = min(max(dwell, 0.0), 1.0) * MAX_DWELL_S
         return Subtask(op, target=target, dwell_s=dwell_s if dwell_s > 0 else None)
+
+
+def _check_action(action: object) -> tuple[int, int, float, np.ndarray]:
+    """``(op index, target slot, dwell fraction, unit pose (3,))`` of an action of the space's form.
+
+    Raises:
+        InvalidArgumentError: not a mapping with the keys op, target, dwell and pose; op or
+            target not an integer; dwell or pose of the wrong shape or not finite numbers.
+    """
+    form = "an action is a dict with op, target (integers), dwell (1,) and pose (3,)"
+    if not isinstance(action, Mapping):
+        raise InvalidArgumentError(f"{form}; got {action!r}")
+    missing = [k for k in ("op", "target", *_BOX_SHAPES) if k not in action]
+    if missing:
+        raise InvalidArgumentError(f"{form}; {action!r} lacks {missing}")
+    ints = []
+    for key in ("op", "target"):
+        v = np.asarray(action[key])
+        if v.shape != () or v.dtype.kind not in "iu":
+            raise InvalidArgumentError(f"action[{key!r}] must be an integer, got {action[key]!r}")
+        ints.append(int(v))
+    boxes = []
+    for key, shape in _BOX_SHAPES.items():
+        try:
+            v = np.asarray(action[key], dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(
+                f"action[{key!r}] must be {shape[0]} number(s), got {action[key]!r}"
+            ) from None
+        if v.shape != shape:
+            raise InvalidArgumentError(
+                f"action[{key!r}] must have shape {shape}, got shape {v.shape}: {action[key]!r}"
+            )
+        if not np.all(np.isfinite(v)):
+            raise InvalidArgumentError(f"action[{key!r}] must be finite, got {action[key]!r}")
+        boxes.append(v)
+    return ints[0], ints[1], float(boxes[0][0]), boxes[1]

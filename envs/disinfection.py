@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
@@ -125,13 +126,17 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     ## Action Space
 
-    ``Dict(op=Discrete(6), target=Discrete(256), dwell=Box(0, 1, (1,)), pose=Box(-1, 1, (3,)))``:
-    see :mod:`envs.actions`. ``op`` 0-4 are NAVIGATE, PERCEIVE, UVC_ON, DISINFECT, UVC_OFF; 5 is
-    END (the sequence is over). ``target`` is a slot of the episode's target table
-    (``info["target_table"]`` at reset: slot k is ``table[k - 1]``, 0 is none).
-    ``env.unwrapped.encode(subtask)`` turns a :class:`~gat_sim.tasks.Subtask` or its JSON object
-    into an action (``encode(None)`` is END) and ``decode(action)`` back; ``step`` also accepts a
-    ``Subtask`` or its JSON object directly and encodes it the same way.
+    ``Dict(op=Discrete(6), target=Discrete(256), dwell=Box(0, 1, (1,), float32),
+    pose=Box(-1, 1, (3,), float32))``: see :mod:`envs.actions`. ``op`` 0-4 are NAVIGATE,
+    PERCEIVE, UVC_ON, DISINFECT, UVC_OFF; 5 is END (the sequence is over). ``target`` is a slot
+    of the episode's target table (``info["target_table"]``: slot k is ``table[k - 1]``, 0 is
+    none). ``env.unwrapped.encode(subtask)`` turns a :class:`~gat_sim.tasks.Subtask` or its JSON
+    object into an action (``encode(None)`` is END) and ``decode(action)`` back. ``step`` also
+    accepts a ``Subtask`` or its JSON object directly: it is judged as its action would be and
+    executed as given, with its float64 dwell and pose (an action carries them to float32's
+    resolution, :data:`envs.actions.ACTION_RESOLUTION`). An action not of the space's form (a
+    ``pose`` of shape (7,), a missing key, a NaN) raises
+    :class:`~gat_sim.errors.InvalidArgumentError` and takes no step.
 
     ## Observation Space
 
@@ -200,13 +205,16 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     Reset options (all optional): ``scenario`` ("with_prior"; "no_prior" and "zero_shot" raise
     :class:`gat_sim.knowledge.ScenarioUnavailableError`: they need perception, a later issue),
-    ``scene_seed`` (default drawn from ``np_random``), ``n_objects`` (1-20, default 10-16),
+    ``scene_seed`` (a non-negative integer; a float such as 1.7 is refused, not truncated;
+    default drawn from ``np_random``), ``n_objects`` (1-20, default 10-16),
     dynamics ``n_bystanders`` (default 0), ``prior_moved``, ``prior_added``, ``prior_removed``
     (the prior map out of date), ``n_events`` (objects moving during the episode; all default
     0), ``instruction`` (plain text, stored and passed on: grounding is the planner's job),
     ``surfaces`` (requested surface ids, from the knowledge view; default every known surface;
     ``env.unwrapped.set_requested(ids)`` before the first step sets them after grounding),
-    ``time_budget_min`` (default 60), ``planning_time_s`` (planning before the first step [s]).
+    ``time_budget_min`` (default 60), ``planning_time_s`` (planning before the first step [s]);
+    a bad value raises :class:`gat_sim.errors.InvalidArgumentError` naming it
+    (:class:`envs.options.ResetOptions`).
     Planning during the episode is reported with ``env.unwrapped.add_planning_time(seconds)``
     (wall-clock of the planner, or an LLM's recorded latency); it counts in the task time and the
     budget but does not advance the simulation clock.
@@ -543,20 +551,32 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     ) -> tuple[Subtask | None, bool]:
         """The action's subtask (None for END or a refused action) and whether it decoded.
 
-        A subtask (or its JSON object) is encoded first, so it is judged as its action is; an
-        action that does not decode is a ``known_target`` or ``subtask_form`` violation.
+        A subtask (or its JSON object) is judged as its action would be (encoded, then decoded)
+        and executed as given, at full precision. What does not make a subtask is recorded: an
+        unknown target as ``known_target``, anything else as ``subtask_form``. An action that is
+        not of the action space's form raises (:meth:`envs.actions.ActionCodec.decode`).
         """
-        if isinstance(action, Subtask) or (
-            isinstance(action, Mapping) and isinstance(action.get("op"), str)
-        ):
-            action = ep.codec.encode(action)
+        given: Subtask | None = None
         try:
-            return ep.codec.decode(action), True
+            if isinstance(action, Subtask) or (
+                isinstance(action, Mapping) and isinstance(action.get("op"), str)
+            ):
+                given = action if isinstance(action, Subtask) else Subtask.from_json(action)
+                try:
+                    action = ep.codec.encode(given)
+                except InvalidArgumentError as err:  # a pose outside the venue, a long dwell
+                    raise SequenceFormatError(str(err)) from None
+            decoded = ep.codec.decode(action)
         except UnknownNameError as err:
             ep.ledger.record(Rule.KNOWN_TARGET.value, step, str(err), ep.executor.time_s)
+            return None, False
         except SequenceFormatError as err:
             ep.ledger.record(EpisodeRule.SUBTASK_FORM.value, step, str(err), ep.executor.time_s)
-        return None, False
+            return None, False
+        if given is not None and given.pose is not None:
+            x, y, yaw = given.pose
+            given = dataclasses.replace(given, pose=(x, y, math.remainder(yaw, 2 * math.pi)))
+        return (decoded if given is None else given), True
 
     def _termination(
         self, ep: Episode, step: int, n_viol: int, end: bool, truncated: bool, dose: DoseUpdate

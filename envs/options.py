@@ -93,7 +93,7 @@ class ResetOptions:
         check_seconds("options['planning_time_s']", planning_s)
         return cls(
             scenario=scenario,
-            scene_seed=opts.get("scene_seed"),
+            scene_seed=_seed(opts.get("scene_seed")),
             n_objects=opts.get("n_objects"),
             n_bystanders=_count(opts, "n_bystanders"),
             prior_moved=_count(opts, "prior_moved"),
@@ -113,6 +113,18 @@ def check_seconds(name: str, value: object) -> None:
         raise InvalidArgumentError(f"{name} must be a number of seconds >= 0, got {value!r}")
     if not (math.isfinite(value) and value >= 0):
         raise InvalidArgumentError(f"{name} must be a number of seconds >= 0, got {value!r}")
+
+
+def _seed(value: object) -> int | None:
+    """A scene seed: None (drawn from the env's ``np_random``) or an integer (range checked by
+    :func:`gat_sim.scene.sample_scene`); a float, even 2.0, is refused, not truncated."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidArgumentError(
+            f"options['scene_seed'] must be a non-negative integer, got {value!r}"
+        )
+    return int(value)
 
 
 def _count(options: Mapping[str, Any], name: str) -> int:

@@ -223,7 +223,13 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
             )
         n = self.n_waypoints
         if options.get("waypoints") is not None:
-            wp = np.asarray(options["waypoints"], dtype=float)
+            try:
+                wp = np.asarray(options["waypoints"], dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidArgumentError(
+                    f"options['waypoints'] must be ({n}, 2) numbers [m], "
+                    f"got {options['waypoints']!r}"
+                ) from None
             if wp.shape != (n, 2):
                 raise InvalidArgumentError(
                     f"options['waypoints'] must have shape ({n}, 2), got {wp.shape}"

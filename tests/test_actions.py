@@ -5,7 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from envs.actions import END_OP, MAX_DWELL_S, TARGET_SLOTS, ActionCodec, TargetTable, action_space
+from envs.actions import (
+    ACTION_RESOLUTION,
+    END_OP,
+    MAX_DWELL_S,
+    TARGET_SLOTS,
+    ActionCodec,
+    TargetTable,
+    action_space,
+)
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError, UnknownNameError
 from gat_sim.knowledge import knowledge_from_prior
 from gat_sim.room import default_room
@@ -47,9 +55,50 @@ def test_every_subtask_round_trips_through_an_action_in_the_space(codec, subtask
     if subtask.dwell_s is None:
         assert back.dwell_s is None
     else:
-        assert back.dwell_s == pytest.approx(subtask.dwell_s, rel=1e-12)
+        assert abs(back.dwell_s - subtask.dwell_s) <= ACTION_RESOLUTION * subtask.dwell_s
     if subtask.pose is not None:
-        np.testing.assert_allclose(back.pose, subtask.pose, rtol=0, atol=1e-12)
+        b = codec.bounds
+        half = np.array([(b.xmax - b.xmin) / 2, (b.ymax - b.ymin) / 2, math.pi])
+        yaw = math.remainder(subtask.pose[2], 2 * math.pi)
+        err = np.abs(np.subtract(back.pose, (*subtask.pose[:2], yaw)))
+        assert np.all(err <= ACTION_RESOLUTION * half)
+
+
+def test_the_action_boxes_are_float32_and_encoded_actions_are_too(codec):
+    space = action_space()
+    assert space["dwell"].dtype == np.float32 and space["pose"].dtype == np.float32
+    a = codec.encode(Subtask(Op.DISINFECT, target="chair_00/seat", dwell_s=12.5))
+    assert a["dwell"].dtype == np.float32 and a["pose"].dtype == np.float32
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("pose", np.zeros(7), r"action\['pose'\] must have shape \(3,\), got shape \(7,\)"),
+        (
+            "dwell",
+            np.zeros((1, 2)),
+            r"action\['dwell'\] must have shape \(1,\), got shape \(1, 2\)",
+        ),
+        ("pose", ["a", "b", "c"], r"action\['pose'\] must be 3 number\(s\), got \['a', 'b', 'c'\]"),
+        ("dwell", np.array([np.nan]), r"action\['dwell'\] must be finite, got array\(\[nan\]"),
+        ("op", 2.5, r"action\['op'\] must be an integer, got 2.5"),
+        ("target", "chair_00", r"action\['target'\] must be an integer, got 'chair_00'"),
+    ],
+)
+def test_an_action_not_of_the_space_form_is_refused_naming_the_bad_value(
+    codec, field, value, message
+):
+    action = {**codec.encode(Subtask(Op.UVC_ON)), field: value}
+    with pytest.raises(InvalidArgumentError, match=message):
+        codec.decode(action)
+
+
+def test_an_action_missing_a_key_is_refused_naming_it(codec):
+    action = codec.encode(Subtask(Op.UVC_ON))
+    del action["pose"]
+    with pytest.raises(InvalidArgumentError, match=r"lacks \['pose'\]"):
+        codec.decode(action)
 
 
 def test_json_subtasks_are_encoded_and_none_is_end(codec):

@@ -541,3 +541,59 @@ def test_an_empty_request_ends_once_the_lamp_is_off():
     _, reward, terminated, _, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_OFF)))
     assert terminated and info["metrics"]["success"] and reward == pytest.approx(10.0)
     env.close()
+
+
+@pytest.mark.parametrize("seed", ["abc", 1.7, 2.0, True])
+def test_a_scene_seed_that_is_not_an_integer_is_refused_not_truncated(seed):
+    env = make()
+    with pytest.raises(InvalidArgumentError, match=rf"scene_seed.*got {seed!r}"):
+        env.reset(options={**SMALL, "scene_seed": seed})
+    with pytest.raises(InvalidArgumentError, match="seed"):
+        env.reset(options={**SMALL, "scene_seed": -1})
+    env.close()
+
+
+def test_a_pose_action_of_the_wrong_shape_is_refused_and_the_episode_goes_on():
+    env = make()
+    env.reset(seed=0, options=SMALL)
+    bad = {"op": 0, "target": 0, "dwell": np.zeros(1, np.float32), "pose": np.zeros(7)}
+    with pytest.raises(InvalidArgumentError, match=r"shape \(3,\), got shape \(7,\)"):
+        env.step(bad)
+    _, _, _, _, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
+    assert info["step"] == 1 and info["accepted"] and info["rule_violation_count"] == 0
+    env.close()
+
+
+def test_a_subtask_given_directly_is_executed_at_full_precision():
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    dwell_s = 12.345678901234567
+    for sub in chair_sequence(CHAIR[:1])[:2]:
+        env.step(sub)
+    _, _, _, _, info = env.step(Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=dwell_s))
+    assert info["subtask"]["dwell_s"] == dwell_s and info["accepted"]
+    env.close()
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    u = env.unwrapped
+    for sub in chair_sequence(CHAIR[:1])[:2]:
+        env.step(u.encode(sub))
+    action = u.encode(Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=dwell_s))
+    _, _, _, _, info = env.step(action)
+    # The float32 action carries the dwell to its resolution, not exactly.
+    assert info["subtask"]["dwell_s"] == pytest.approx(dwell_s, rel=1e-7)
+    env.close()
+
+
+def test_subtasks_given_directly_that_name_nothing_are_counted_not_raised():
+    env = make()
+    env.reset(seed=0, options=SMALL)
+    _, reward, _, _, info = env.step(Subtask(Op.NAVIGATE, target="chair_09"))
+    assert [v["rule"] for v in info["violations"]] == ["known_target"] and not info["accepted"]
+    assert reward == pytest.approx(-1.0) and info["subtask"] == {}
+    _, _, _, _, info = env.step({"op": "FLY"})
+    assert [v["rule"] for v in info["violations"]] == ["subtask_form"]
+    _, _, _, _, info = env.step(Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=1e6))
+    assert [v["rule"] for v in info["violations"]] == ["subtask_form"]
+    assert "exceeds" in info["violations"][0]["message"]
+    env.close()

@@ -144,6 +144,10 @@ def test_bad_arguments_and_options_are_refused():
         env.reset(options={"n": 3})
     with pytest.raises(InvalidArgumentError, match="shape"):
         env.reset(options={"waypoints": np.zeros((3, 2))})
+    with pytest.raises(InvalidArgumentError, match=r"waypoints.*got 'abc'"):
+        env.reset(options={"waypoints": "abc"})
+    with pytest.raises(InvalidArgumentError, match=r"start_index.*got 1\.7"):
+        env.reset(options={"start_index": 1.7})
     env.reset(seed=0)
     with pytest.raises(InvalidArgumentError, match="waypoint index"):
         env.step(4)
