@@ -165,7 +165,9 @@ def execute_plan(
     done = False
     with tqdm(total=len(sequence), desc="executing", unit="subtask", disable=not progress) as bar:
         for k, subtask in enumerate(sequence):
-            _, _, terminated, truncated, info = env.step(codec.encode(subtask))
+            codec.encode(subtask)  # refuses a subtask the action space cannot carry
+            # The subtask itself, at full precision (an action is float32).
+            _, _, terminated, truncated, info = env.step(subtask)
             bar.set_postfix_str(f"{subtask.op.value} {subtask.target or ''}".strip(), refresh=False)
             bar.update(1)
             if on_step is not None:
