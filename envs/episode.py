@@ -9,7 +9,9 @@ none, so no attribute is half set between two resets.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import dataclass, field
+from typing import Any
 
 from envs.actions import ActionCodec, TargetTable
 from envs.ledger import EpisodeLedger
@@ -75,11 +77,20 @@ class Episode:
     reported_events: int = 0
     last_task_s: float = 0.0
     believed: BelievedRoom | None = None
+    _knowledge_json: tuple[KnowledgeView, str] | None = field(default=None, repr=False)
 
     @property
     def requested(self) -> tuple[str, ...]:
         """The requested surface ids."""
         return self.ledger.request.ids
+
+    def knowledge_json(self) -> dict[str, Any]:
+        """A fresh copy of ``knowledge.to_json()`` (serialised once per view: a step's
+        ``to_json`` of a 13-object view costs about 10 ms, its copy about 0.1 ms)."""
+        if self._knowledge_json is None or self._knowledge_json[0] is not self.knowledge:
+            self._knowledge_json = (self.knowledge, json.dumps(self.knowledge.to_json()))
+        out: dict[str, Any] = json.loads(self._knowledge_json[1])
+        return out
 
     def task_time_s(self) -> float:
         """Task time so far [s] (execution plus planning)."""

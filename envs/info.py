@@ -129,7 +129,7 @@ def episode_info(
         "planning_time_s": float(ledger.planning_s),
         "task_time_min": ep.task_time_s() / 60.0,
         "reward_terms": {k: float((terms or {}).get(k, 0.0)) for k in REWARD_TERMS},
-        "knowledge": ep.knowledge.to_json(),
+        "knowledge": ep.knowledge_json(),
         "target_table": list(ep.table.ids),
         "requested": list(ep.requested),
         "instruction": ep.instruction,

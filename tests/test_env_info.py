@@ -141,3 +141,22 @@ def test_a_single_env_wrapped_flat_with_statistics_reports_its_return():
     env.close()
     assert terminated and obs in env.observation_space
     assert info["episode"]["r"] == pytest.approx(total) and info["episode"]["l"] == 2
+
+
+def test_info_knowledge_is_the_view_now_and_each_info_has_its_own_copy():
+    env = make()
+    _, info = env.reset(seed=0, options={"scene_seed": 3, "n_objects": 3, "prior_moved": 1})
+    u = env.unwrapped
+    moved = u.scene.prior.moved[0]
+    assert info["knowledge"] == u.knowledge.to_json()
+    info["knowledge"]["objects"].clear()  # a consumer's edit does not reach the next info
+    _, _, _, _, info = env.step(u.encode(Subtask(Op.UVC_ON)))
+    before = {o["id"]: o["pose"] for o in info["knowledge"]["objects"]}
+    _, _, _, _, info = env.step(u.encode(Subtask(Op.PERCEIVE, target=moved)))
+    after = {o["id"]: o["pose"] for o in info["knowledge"]["objects"]}
+    env.close()
+    assert info["knowledge"] == u.knowledge.to_json()
+    assert after[moved] != before[moved]
+    assert {k: v for k, v in after.items() if k != moved} == {
+        k: v for k, v in before.items() if k != moved
+    }
