@@ -597,3 +597,17 @@ def test_subtasks_given_directly_that_name_nothing_are_counted_not_raised():
     assert [v["rule"] for v in info["violations"]] == ["subtask_form"]
     assert "exceeds" in info["violations"][0]["message"]
     env.close()
+
+
+def test_a_failed_reset_leaves_no_half_built_episode_behind():
+    env = make()
+    env.reset(seed=0, options=SMALL)
+    with pytest.raises(UnknownNameError, match="table_07/top"):
+        env.reset(options={**SMALL, "surfaces": ["table_07/top"]})
+    u = env.unwrapped
+    assert u.executor is None and u.knowledge is None and u.requested == ()
+    with pytest.raises(InvalidArgumentError, match="call reset"):
+        env.step(Subtask(Op.UVC_ON))
+    with pytest.raises(InvalidArgumentError, match="call reset"):
+        u.metrics()
+    env.close()
