@@ -7,7 +7,9 @@ each of its surfaces (analytic dwell), UVC_OFF. The same plan is executed in bot
 same start; the script prints, per mode, simulated time, wall time, the real-time factor
 (simulated / wall), the same without the sweep planning (IK and sweep planning happen inside
 DISINFECT, during execution), the surfaces disinfected, the subtasks that failed, and the ratio of the real-time
-factor to the issue's aim (physics 50x, kinematic 500x). Wall times are of this process on this
+factor to the issue's aim (physics 50x, kinematic 500x), and in physics mode the overhead of the
+execution loop over a replay of the same ``mj_step`` calls with the same controls, bare, in the
+same run (``overhead vs bare mj_step``). Wall times are of this process on this
 machine, single thread: with other jobs on the machine they are noisy.
 
 Usage (from the repository root)::
@@ -22,6 +24,7 @@ import argparse
 import math
 import time
 
+import mujoco
 import numpy as np
 
 from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig
@@ -67,12 +70,29 @@ def full_plan(ex: Executor) -> list[Subtask]:
     return seq
 
 
+def bare_replay_s(ex: Executor, log: list[tuple[np.ndarray, int]]) -> float:
+    """Wall time [s] of the same ``mj_step`` calls with the same controls on a fresh ``MjData``
+    of the same model, from the ``home`` keyframe, with no Python around them."""
+    m = ex.model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    t0 = time.perf_counter()
+    for ctrl, n in log:
+        d.ctrl[:] = ctrl
+        mujoco.mj_step(m, d, n)
+    return time.perf_counter() - t0
+
+
 def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> None:
     scene = sample_scene(seed, n_objects=n_objects, n_bystanders=n_bystanders)
     t0 = time.perf_counter()
     ex = Executor(scene, ExecutorConfig(mode=mode))
     setup = time.perf_counter() - t0
     plan = full_plan(ex)
+    log: list[tuple[np.ndarray, int]] = []
+    if mode is ExecutionMode.PHYSICS:
+        ex.control.ctrl_log = log
     t1 = time.perf_counter()
     results = ex.run(plan)
     wall = time.perf_counter() - t1
@@ -95,6 +115,14 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
         f" surfaces disinfected {sum(done.values())}/{n_dis},"
         f" violations {len(ex.fsm.violations)}, final state {ex.fsm.state.value}"
     )
+    if log:
+        bare = bare_replay_s(ex, log)
+        calls = sum(n for _, n in log)
+        print(
+            f"           {len(log)} control calls ({calls} mj_step substeps): execution"
+            f" {wall - planning:.2f} s, bare mj_step replay {bare:.2f} s;"
+            f" overhead vs bare mj_step: {(wall - planning) / bare:.2f}"
+        )
 
 
 def main() -> int:

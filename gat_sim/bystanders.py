@@ -9,6 +9,7 @@ avoiding objects (:func:`sample_bystander`). The scene gives each one a mocap bo
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -49,28 +50,33 @@ class Bystander:
     waypoints: tuple[tuple[float, float], ...]
     speed_mps: float
     phase_m: float = 0.0
-    _cum: np.ndarray = field(init=False, repr=False, compare=False)
+    # Cumulative loop length at each corner [m] and the closed loop's corners, as plain floats:
+    # position_at runs every control step for every person, where numpy's per-call cost is most
+    # of the time (same arithmetic, same results).
+    _cum: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _loop: tuple[tuple[float, float], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         pts = np.array(self.waypoints + self.waypoints[:1], dtype=float)
         seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        object.__setattr__(self, "_cum", np.concatenate([[0.0], np.cumsum(seg)]))
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        object.__setattr__(self, "_cum", tuple(float(c) for c in cum))
+        loop = tuple((float(x), float(y)) for x, y in self.waypoints + self.waypoints[:1])
+        object.__setattr__(self, "_loop", loop)
 
     @property
     def loop_length_m(self) -> float:
-        return float(self._cum[-1])
+        return self._cum[-1]
 
     def position_at(self, t_s: float) -> tuple[float, float, float]:
         """(x [m], y [m], heading [rad]) at time ``t_s`` [s]."""
-        pts = self.waypoints + self.waypoints[:1]
-        s = (self.phase_m + self.speed_mps * t_s) % self.loop_length_m
-        k = int(np.searchsorted(self._cum, s, side="right") - 1)
-        k = min(k, len(self.waypoints) - 1)
-        a, b = np.array(pts[k]), np.array(pts[k + 1])
-        seg = self._cum[k + 1] - self._cum[k]
-        p = a + (b - a) * ((s - self._cum[k]) / seg if seg > 0 else 0.0)
-        heading = math.atan2(b[1] - a[1], b[0] - a[0])
-        return float(p[0]), float(p[1]), heading
+        cum = self._cum
+        s = (self.phase_m + self.speed_mps * t_s) % cum[-1]
+        k = min(bisect.bisect_right(cum, s) - 1, len(self.waypoints) - 1)
+        (ax, ay), (bx, by) = self._loop[k], self._loop[k + 1]
+        seg = cum[k + 1] - cum[k]
+        frac = (s - cum[k]) / seg if seg > 0 else 0.0
+        return ax + (bx - ax) * frac, ay + (by - ay) * frac, math.atan2(by - ay, bx - ax)
 
     def to_json(self) -> dict[str, object]:
         return {

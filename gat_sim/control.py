@@ -43,13 +43,25 @@ from gat_sim.trajectory import PiecewiseTrajectory
 if TYPE_CHECKING:  # the config module imports ExecutionMode from here
     from gat_sim.execution_config import ExecutorConfig
 
-__all__ = ["ControlAbort", "ExecutionMode", "FollowTally", "TrajectoryFollower"]
+__all__ = [
+    "MAX_MERGED_HOLD_S",
+    "ControlAbort",
+    "ExecutionMode",
+    "FollowTally",
+    "TrajectoryFollower",
+]
 
 _INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
 )
+
+
+#: Longest stretch of a physics-mode hold run as one ``mj_step`` call [s] (see
+#: :meth:`TrajectoryFollower.hold_calls`): 0.5 s, in which the fastest simulated person (1.2 m/s)
+#: walks 0.6 m; merging only happens when everyone is farther than that from the safety radius.
+MAX_MERGED_HOLD_S = 0.5
 
 
 class ExecutionMode(str, Enum):
@@ -113,6 +125,7 @@ class TrajectoryFollower:
                 f"{model.opt.timestep}"
             )
         self._bystanders = list(bystanders)
+        self._max_person_speed_m_s = max((b.speed_mps for b in self._bystanders), default=0.0)
         self._bystander_mocap = np.array(
             [model.body_mocapid[model.body(b.id).id] for b in self._bystanders], dtype=np.int64
         )
@@ -120,12 +133,17 @@ class TrajectoryFollower:
         self._qadr = index.qpos_adr
         self._aadr = index.actuator_ids
         self._t0 = float(t0_s)
+        self._qpos, self._qvel = data.qpos, data.qvel  # views of MjData's fixed buffers
+        self._warning_ids = np.array([int(w) for w in _INSTABILITY_WARNINGS], dtype=np.intp)
         #: Whether the lamp is physically on now (the plan's wish, after the interlock).
         self.lamp_on = False
         self._pause_ref = data.qpos[self._qadr].copy()
         #: One (time [s], lamp on, nearest bystander [m], base speed [m/s]) row per step, when
         #: :meth:`follow` is asked to record it.
         self.trace: list[tuple[float, bool, float, float]] = []
+        #: When a list: every physics-mode control call is appended as (ctrl copy, substeps), so a
+        #: benchmark can replay the same ``mj_step`` calls bare (``benchmarks/bench_execution.py``).
+        self.ctrl_log: list[tuple[np.ndarray, int]] | None = None
 
     @property
     def time_s(self) -> float:
@@ -157,6 +175,7 @@ class TrajectoryFollower:
         tally: FollowTally,
         tick: Callable[[], None],
         after_step: Callable[[], None],
+        next_event_s: Callable[[], float] = lambda: math.inf,
         t_from: float = 0.0,
         t_to: float | None = None,
         lamp_intervals: Sequence[tuple[float, float]] = (),
@@ -170,7 +189,9 @@ class TrajectoryFollower:
         of ``lamp_intervals``) and the interlock allows it. ``drive``: a NAVIGATE, where a lamp
         the plan left on counts as "on while moving". Bystanders pause the trajectory time.
         ``tick`` runs before every step (the executor applies due scene events there and may
-        raise :class:`ControlAbort`), ``after_step`` after it (the executor's observers).
+        raise :class:`ControlAbort`), ``after_step`` after it (the executor's observers);
+        ``next_event_s`` gives the episode time [s] of the next scene event (a merged hold stops
+        before it, see :meth:`hold_calls`).
 
         Raises:
             ControlAbort: the time budget ran out, or a pause lasted over ``cfg.max_pause_s``.
@@ -240,7 +261,19 @@ class TrajectoryFollower:
                 limit = min(end, seg_end) if seg_end > tau else end
                 step = max(min(dt, limit - tau), 1e-9)
             if physics:
-                self._physics_step(cfg, q_ref, v_ref, paused_since is not None)
+                calls = 1
+                if static and paused_since is None and not decision.pause:
+                    edges = [e for ab in lamp_intervals for e in ab if e > tau]
+                    calls = self.hold_calls(
+                        cfg,
+                        t,
+                        min([limit, *edges]) - tau,
+                        decision.nearest_m,
+                        next_event_s() - t,
+                        last_hold_sample + cfg.hold_dose_period_s - t if self.lamp_on else math.inf,
+                    )
+                    step = calls * dt
+                self._physics_step(cfg, q_ref, v_ref, paused_since is not None, calls)
             else:
                 if paused_since is None:
                     d.qpos[self._qadr] = traj.sample(tau + step)[0]
@@ -267,8 +300,43 @@ class TrajectoryFollower:
             mujoco.mj_kinematics(m, d)
             self.dose.flush(d)
 
+    def hold_calls(
+        self,
+        cfg: ExecutorConfig,
+        t_s: float,
+        hold_left_s: float,
+        nearest_m: float,
+        to_event_s: float,
+        to_dose_sample_s: float,
+    ) -> int:
+        """How many control periods of a physics-mode hold may run as one ``mj_step`` call.
+
+        While the robot holds a pose its references are constant, so the control period only
+        matters for the interlock. Periods are merged (up to :data:`MAX_MERGED_HOLD_S`) only when
+        nothing can happen inside them that a single period would have seen: every person is so
+        far from the lamp that walking at the fastest person's speed they cannot reach the safety
+        radius, and the hold, the next scene event, the next dose sample and the time budget all
+        lie beyond them (``hold_left_s`` ends at the hold's end or the next lamp-interval edge,
+        whichever is first). Otherwise 1 (every period checked, the interlock's one-step reaction).
+        """
+        dt = cfg.control_dt_s
+        horizon = min(MAX_MERGED_HOLD_S, hold_left_s, to_event_s, to_dose_sample_s)
+        if cfg.time_budget_s is not None:
+            horizon = min(horizon, cfg.time_budget_s - t_s)
+        if self._max_person_speed_m_s > 0:
+            reach = (nearest_m - cfg.safety.radius_m) / self._max_person_speed_m_s
+            horizon = min(horizon, reach)
+        if not horizon >= 2 * dt:
+            return 1
+        return int(horizon / dt + 1e-9)
+
     def _physics_step(
-        self, cfg: ExecutorConfig, q_ref: np.ndarray, v_ref: np.ndarray, paused: bool
+        self,
+        cfg: ExecutorConfig,
+        q_ref: np.ndarray,
+        v_ref: np.ndarray,
+        paused: bool,
+        calls: int = 1,
     ) -> None:
         d, m = self.data, self.model
         q = d.qpos[self._qadr]
@@ -284,13 +352,21 @@ class TrajectoryFollower:
         d.ctrl[a[1]] = -s * vw[0] + c * vw[1]
         d.ctrl[a[2]] = vw[2]
         d.ctrl[a[ARM]] = q_ref[ARM]
-        mujoco.mj_step(m, d, self._n_sub)
-        self._check_physics()
+        if self.ctrl_log is not None:
+            self.ctrl_log.append((d.ctrl.copy(), self._n_sub * calls))
+        mujoco.mj_step(m, d, self._n_sub * calls)
+        self.check_physics()
 
-    def _check_physics(self) -> None:
+    def check_physics(self) -> None:
+        """Raise :class:`PhysicsError` on NaN/Inf in the state or a MuJoCo instability warning.
+
+        Runs after every control step, so it costs two sums and one array read: a NaN or an Inf
+        anywhere in ``qpos`` / ``qvel`` makes their sum non-finite.
+        """
         d = self.data
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        if not math.isfinite(float(self._qpos.sum()) + float(self._qvel.sum())):
             raise PhysicsError(f"NaN/Inf in the state at t = {d.time:.3f} s")
-        for w in _INSTABILITY_WARNINGS:
-            if d.warning[w].number > 0:
-                raise PhysicsError(f"MuJoCo warning {w.name} at t = {d.time:.3f} s")
+        counts = d.warning.number[self._warning_ids]
+        if counts.any():
+            w = _INSTABILITY_WARNINGS[int(np.flatnonzero(counts)[0])]
+            raise PhysicsError(f"MuJoCo warning {w.name} at t = {d.time:.3f} s")

@@ -286,6 +286,12 @@ class Executor:
         objects = self.scene.objects_at(self.time_s)
         return [s for o in objects for s in o.surfaces()]
 
+    def _next_event_time_s(self) -> float:
+        """Episode time [s] of the next scene event (``inf`` when none is left)."""
+        if self._next_event < len(self._events):
+            return self._events[self._next_event].time_s
+        return math.inf
+
     def _apply_due_events(self) -> None:
         while (
             self._next_event < len(self._events)
@@ -324,6 +330,7 @@ class Executor:
             tally=result,
             tick=self._apply_due_events,
             after_step=self._notify_observers,
+            next_event_s=self._next_event_time_s,
             **kwargs,
         )
 

@@ -55,6 +55,7 @@ __all__ = [
     "SafetyConfig",
     "SafetyInterlock",
     "exposure_limited_radius_m",
+    "nearest_distance_m",
     "time_to_limit_s",
 ]
 
@@ -64,6 +65,18 @@ UV_EXPOSURE_LIMIT_270NM_MJ_PER_CM2 = 3.0
 UV_EXPOSURE_LIMIT_254NM_MJ_PER_CM2 = 6.0
 #: Conservative practice value; see the module docstring for the derivation.
 DEFAULT_SAFETY_RADIUS_M = 2.0
+
+
+def nearest_distance_m(xy: Sequence[float] | np.ndarray, people_xy: np.ndarray) -> float:
+    """Horizontal distance [m] from ``xy`` to the nearest of ``people_xy`` ((k, 2) [m]; ``inf``
+    when k = 0). Plain floats: it runs every control step, where numpy's per-call cost is most of
+    the time for a handful of people."""
+    x, y = float(xy[0]), float(xy[1])
+    nearest = math.inf
+    for px, py in np.asarray(people_xy, dtype=float).reshape(-1, 2).tolist():
+        dx, dy = px - x, py - y
+        nearest = min(nearest, math.sqrt(dx * dx + dy * dy))
+    return nearest
 
 
 def exposure_limited_radius_m(
@@ -193,11 +206,7 @@ class SafetyInterlock:
             fsm: Where to record violations (its ``step`` and ``time_s`` are used).
         """
         cfg = self.config
-        people = np.asarray(bystanders_xy, dtype=float).reshape(-1, 2)
-        if len(people):
-            nearest = float(np.min(np.linalg.norm(people - np.asarray(lamp_xy[:2]), axis=1)))
-        else:
-            nearest = math.inf
+        nearest = nearest_distance_m(lamp_xy, bystanders_xy)
         entered = cleared = False
         if not self.bystander_near and nearest < cfg.radius_m:
             self.bystander_near = entered = True
