@@ -408,6 +408,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self._renderer: SceneRenderer | None = None
         self._cameras: Cameras | None = None
         self._lidar: Lidar | None = None
+        #: The returns of the LiDAR scan of the last observation in the world frame [m], (N, 3)
+        #: (None without a LiDAR): what the recorder shows.
+        self.last_lidar_world_m: np.ndarray | None = None
         self._ended = True
         self._tracked: tuple[str, ...] = ()
         self._believed: tuple[KnowledgeView, Executor] | None = None
@@ -972,6 +975,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             update_poses(ex.model, ex.data)
         if self._lidar is not None:
             scan = self._lidar.scan(ex.data)
+            self.last_lidar_world_m = self._lidar.to_world(ex.data, scan.points_m)
             top = self._lidar.config.max_range_m
             obs["lidar_m"] = np.minimum(scan.ranges_m, top).astype(np.float32)
         if self._cameras is not None:

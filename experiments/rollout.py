@@ -14,21 +14,23 @@ import dataclasses
 import json
 import logging
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, cast
 
 import gymnasium as gym
-import numpy as np
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import episode_summary, execute_plan, plan_episode
+from experiments.overview import write_overview
 from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
 from gat_sim.recording import RolloutRecorder
-from gat_sim.sensors import CameraConfig, Cameras, Lidar, LidarConfig
+from gat_sim.sensors import CameraConfig, Cameras
 from gat_sim.tasks import Op, Subtask, sequence_from_json
+from gat_sim.tracks import Tracks, planned_route
 
 __all__ = ["RolloutOptions", "add_rollout_arguments", "load_plan", "run_rollout"]
 
@@ -144,8 +146,9 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     config = GATConfig(seed=options.seed)
     if options.k_max is not None:
         config = GATConfig(seed=options.seed, k_max=options.k_max)
+    # The LiDAR of the observations is on when recording: the recording shows those scans.
     env = gym.make(
-        "gat_sim/Disinfection-v0", mode=options.mode, track_all_surfaces=True, lidar=False
+        "gat_sim/Disinfection-v0", mode=options.mode, track_all_surfaces=True, lidar=options.record
     )
     u = cast(DisinfectionEnv, env.unwrapped)
     env.reset(
@@ -196,13 +199,20 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         requested = plan_file.get("requested") or _disinfect_targets(sequence, u.knowledge)
         u.set_requested(requested)
         extra.update(plan_file=str(plan_path), requested=list(requested))
+    ex, scene = u.executor, u.scene
+    if ex is None or scene is None:
+        raise InvalidArgumentError("the environment was not reset")  # reset above: cannot happen
+    route = planned_route(ex, sequence)
+    tracks = Tracks(ex.model, [b.id for b in ex.scene.bystanders])
+    tracks.attach(ex)
     recorder = None
     if options.record:
         recorder = _recorder(u, rrd, options)
         recorder.log_gat_history(history)
+        recorder.log_planned_path(route)
     try:
         info = execute_plan(
-            env, sequence, progress=options.progress, on_step=_step_logger(recorder)
+            env, sequence, progress=options.progress, on_step=_step_logger(u, recorder)
         )
     finally:
         if recorder is not None:
@@ -210,6 +220,11 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     summary = episode_summary(info["metrics"], sequence, gat_history=history, extra=extra)
     if recorder is not None:
         summary["recording"] = str(rrd)
+    t0 = time.perf_counter()
+    summary["overview"] = str(
+        write_overview(out / "overview.png", scene, summary, tracks=tracks, route=route)
+    )
+    log.info("overview.png in %.2f s", time.perf_counter() - t0)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
     _say(_human_summary(summary, out), True)
     env.close()
@@ -230,20 +245,19 @@ def _disinfect_targets(sequence: list[Subtask], knowledge: Any) -> list[str]:
 def _recorder(u: Any, path: Path, options: RolloutOptions) -> RolloutRecorder:
     ex = u.executor
     recorder = RolloutRecorder(ex.model, path, image_period_s=options.image_period_s)
-    lidar = Lidar.from_names(
-        ex.model, config=LidarConfig(), rng=np.random.default_rng(options.seed)
-    )
     cameras = Cameras(ex.model, {RECORDED_CAMERA: CameraConfig(*RECORDED_CAMERA_SIZE)})
-    recorder.attach(ex, lidar=lidar, cameras=cameras)
+    recorder.attach(ex, cameras=cameras, requested=u.requested)
     return recorder
 
 
-def _step_logger(recorder: RolloutRecorder | None) -> Any:
+def _step_logger(u: Any, recorder: RolloutRecorder | None) -> Any:
     if recorder is None:
         return None
 
     def on_step(k: int, subtask: Subtask, info: dict[str, Any]) -> None:
-        t = float(info["execution_time_s"])
+        t = float(u.executor.data.time)
+        if u.last_lidar_world_m is not None:  # the scan of the observation this step returned
+            recorder.log_lidar(t, u.last_lidar_world_m)
         for v in info["violations"]:
             recorder.log_violation(t, v["rule"], v["level"], v.get("message", ""))
         for e in info["events"]:

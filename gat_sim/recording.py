@@ -1,23 +1,39 @@
-"""Recording of rollouts to Rerun (``.rrd``), headless.
+"""Recording of rollouts to Rerun (``.rrd``), headless, with a default layout.
 
 One :class:`RolloutRecorder` owns an explicit ``rerun.RecordingStream`` that writes to a file, so
-tests and parallel runs never share global state. What it logs:
+tests and parallel runs never share global state. What it logs (entity paths are the constants
+below):
 
 - ``world/bodies/<body>/<geom>``: every visible geom of the model, once, as static geometry in its
-  body's frame; bodies that can move (joints or mocap) get a transform per :meth:`log_state` on the
-  ``sim_time`` timeline (seconds of simulated time), fixed bodies one static transform.
-- ``world/lidar``: LiDAR points in the world frame.
+  body's frame. Every body that can move (joints or mocap: the robot's links, the objects, the
+  people) gets a world-frame transform on the ``sim_time`` timeline (seconds of simulated time)
+  at its first :meth:`~RolloutRecorder.log_state` and again whenever it moved; fixed bodies one
+  static transform.
+- ``world/paths/planned``: the route the plan implies (grid paths between its NAVIGATE goals),
+  static; ``world/paths/driven``: the base's driven path, one segment per logged move (the default
+  layout shows all segments up to the time cursor); ``world/tracks/<person>``: people's tracks,
+  the same way (the layout shows the last :data:`PERSON_TRAIL_S`).
 - ``world/surfaces``: each semantic surface as a thin box coloured by its dose fraction
-  (red = no dose, green = Φ_target reached).
+  (red = no dose, green = Φ_target reached; grey = not requested), riding on its object's body.
+- ``world/bodies/lamp_house/beam/cone``: the lamp's half-intensity cone while the lamp is on.
+- ``world/lidar``: the LiDAR scan the environment produced (:meth:`~RolloutRecorder.log_lidar`).
 - ``cameras/<name>``: camera images at a low, configurable rate.
-- ``robot/lamp_on``, ``robot/fsm_state``, ``robot/subtask``: scalar and text state.
+- ``robot/lamp_on`` (0/1, a step plot), ``robot/fsm_state`` (state timeline), ``robot/subtask``
+  (text log) and ``robot/status`` (a text document: subtask, FSM state, lamp, time).
+- ``dose/disinfected_requested`` (count) and ``dose/current_surface`` (fraction of the surface
+  being disinfected): scalars on ``sim_time``.
 - ``log/events``, ``log/violations``: text logs.
-- ``gat/*``: the GAT convergence curves as scalars on the ``gat_iteration`` timeline.
+- ``gat/*``: the GAT convergence curves as scalars on the ``gat_iteration`` timeline only.
+
+:func:`gat_sim.recording_layout.default_blueprint` is the layout sent with the recording: the
+room from above, a view that follows the robot, the camera, the status, the events and violations
+log, and tabs of plots. The entity paths are named in :mod:`gat_sim.recording_layout`.
 """
 
 from __future__ import annotations
 
-import re
+import logging
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -25,30 +41,46 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.recording_layout import (
+    BODIES,
+    DRIVEN_PATH,
+    GAT_TIMELINE,
+    LIDAR,
+    PLANNED_PATH,
+    SIM_TIMELINE,
+    SURFACES,
+    TRACKS,
+    default_blueprint,
+    entity,
+    person_color,
+)
 from gat_sim.rotations import quat_wxyz_to_xyzw
 from gat_sim.surfaces import SemanticSurface
+from gat_sim.tasks import Op
+from gat_sim.tracks import BASE_BODY
 
 if TYPE_CHECKING:
     from gat_sim.executor import Executor
-    from gat_sim.sensors import Cameras, Lidar
+    from gat_sim.sensors import Cameras
 
-__all__ = ["RolloutRecorder", "dose_colors"]
+__all__ = ["UNREQUESTED_RGBA", "RolloutRecorder", "dose_colors"]
 
-SIM_TIMELINE = "sim_time"
-GAT_TIMELINE = "gat_iteration"
+logger = logging.getLogger(__name__)
+
+UNREQUESTED_RGBA = (150, 150, 150, 255)
 _COLLISION_GROUP = 3
 _SURFACE_THICKNESS_M = 0.004  # drawn 4 mm thick, lifted 3 mm off the part so it is not z-fighting
 _SURFACE_LIFT_M = 0.003
 _PLANE_HALF_EXTENT_M = 10.0  # an infinite MuJoCo plane (size 0) is drawn 20 m x 20 m
 _POSE_EPS = 1e-6  # [m] and quaternion units: a body that moved less is not logged again
+_PATH_STEP_M = 0.02  # a path or track gets a new segment once it moved this far [m]
+_PATH_Z_M = {"planned": 0.015, "driven": 0.03, "track": 0.02}  # drawn just above the floor [m]
 _JPEG_QUALITY = 80  # camera frames are stored JPEG-compressed (about 10x smaller than raw RGB)
-_ENTITY_CHARS = re.compile(r"[^A-Za-z0-9_\-.]")
-
-
-def _entity(name: str) -> str:
-    return _ENTITY_CHARS.sub("_", name)
+_FLUSH_ROWS = 2000  # poses and segments sent as columns once this many wait
+_BEAM_RGBA = (140, 77, 242, 255)  # the emitter's uvc_violet (robot.xml)
 
 
 def dose_colors(fraction: np.ndarray) -> np.ndarray:
@@ -77,7 +109,7 @@ class RolloutRecorder:
         path: str | Path,
         *,
         image_period_s: float = 2.0,
-        state_period_s: float = 1.0 / 15.0,
+        state_period_s: float = 0.1,
         application_id: str = "gat_sim",
     ) -> None:
         if image_period_s <= 0 or state_period_s <= 0:
@@ -94,7 +126,7 @@ class RolloutRecorder:
         self._last_image_s: dict[str, float] = {}
         self._last_state_s = -np.inf
         self._body_paths = [
-            f"world/bodies/{_entity(model.body(i).name or f'body_{i}')}" for i in range(model.nbody)
+            f"{BODIES}/{entity(model.body(i).name or f'body_{i}')}" for i in range(model.nbody)
         ]
         self._moving_bodies = np.array(
             [
@@ -106,9 +138,27 @@ class RolloutRecorder:
             ],
             dtype=int,
         )
-        # Poses last logged (NaN: never), so that bodies at rest are not logged again.
-        self._last_pose = np.full((len(self._moving_bodies), 7), np.nan)
+        # Poses last logged (inf: never, so that every moving body is logged the first time).
+        self._last_pose = np.full((len(self._moving_bodies), 7), np.inf)
+        # Mocap bodies (children of the world) are read from mocap_pos/quat, which are current
+        # even where the executor skips the kinematics (static holds) while people walk on.
+        mocap = model.body_mocapid[self._moving_bodies]
+        self._mocap_rows = np.flatnonzero(mocap >= 0)
+        self._mocap_ids = mocap[self._mocap_rows]
+        # Body poses and path segments wait here and go out as columns (one message per entity
+        # instead of one per row: logging row by row cost more than the rollout itself).
+        self._pending_t: dict[int, list[float]] = {}
+        self._pending_pose: dict[int, list[np.ndarray]] = {}
+        self._pending_seg_t: dict[str, list[float]] = {}
+        self._pending_seg: dict[str, list[np.ndarray]] = {}
+        self._pending_rows = 0
+        # Paths and tracks: row of the moving body -> (entity path, last point drawn or None).
+        self._trails: dict[int, tuple[str, np.ndarray | None]] = {}
         self._surfaces: list[SemanticSurface] = []
+        self._requested: np.ndarray = np.zeros(0, dtype=bool)
+        self._surface_body = np.zeros(0, dtype=int)  # body each surface rides on (-1: world)
+        self._surface_local: list[tuple[np.ndarray, np.ndarray]] = []  # (center, rotation) local
+        self._geometry_pending = False  # surfaces declared without a state: log at first dose
         self._log_static_geometry()
 
     def _has_moving_ancestor(self, body: int) -> bool:
@@ -139,7 +189,7 @@ class RolloutRecorder:
         for body in sorted(fixed):
             self._log_body_pose(body, data, static=True)
         for g in self._visible_geoms():
-            path = f"{self._body_paths[m.geom_bodyid[g]]}/{_entity(m.geom(g).name or f'geom_{g}')}"
+            path = f"{self._body_paths[m.geom_bodyid[g]]}/{entity(m.geom(g).name or f'geom_{g}')}"
             self.rec.log(
                 path,
                 rr.Transform3D(
@@ -205,6 +255,25 @@ class RolloutRecorder:
             )
         return None  # heightfields and SDFs are not drawn
 
+    def send_blueprint(self, blueprint: rrb.Blueprint) -> None:
+        """Send a layout with the recording (the default one the viewer opens with)."""
+        self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
+
+    def log_planned_path(self, legs: Sequence[np.ndarray]) -> None:
+        """The planned route, one (n, 2) polyline [m] per leg (:func:`planned_route`), static."""
+        strips = [
+            np.column_stack(
+                [np.asarray(leg, dtype=float)[:, :2], np.full(len(leg), _PATH_Z_M["planned"])]
+            )
+            for leg in legs
+            if len(leg) >= 2
+        ]
+        self.rec.log(
+            PLANNED_PATH,
+            rr.LineStrips3D(strips, radii=0.015, colors=[(70, 130, 255, 255)]),
+            static=True,
+        )
+
     # ------------------------------------------------------------------ time-varying state
     def _set_time(self, t_s: float) -> None:
         self.rec.set_time(SIM_TIMELINE, duration=float(t_s))
@@ -219,8 +288,25 @@ class RolloutRecorder:
             static=static,
         )
 
+    def _poses(self, data: mujoco.MjData) -> np.ndarray:
+        """(x, y, z, qw, qx, qy, qz) of every moving body now, shape (n, 7)."""
+        bodies = self._moving_bodies
+        pose = np.concatenate([data.xpos[bodies], data.xquat[bodies]], 1)
+        pose[self._mocap_rows, :3] = data.mocap_pos[self._mocap_ids]
+        pose[self._mocap_rows, 3:] = data.mocap_quat[self._mocap_ids]
+        return pose
+
+    def track(self, body: str, path: str) -> None:
+        """Draw the path of a moving body as segments under the entity ``path``, a segment
+        whenever it moved :data:`_PATH_STEP_M` (checked at each :meth:`log_state`)."""
+        rows = np.flatnonzero(self._moving_bodies == self.model.body(body).id)
+        if len(rows) == 0:
+            raise InvalidArgumentError(f"body {body!r} does not move; it has no path to draw")
+        self._trails[int(rows[0])] = (path, None)
+
     def log_state(self, data: mujoco.MjData, *, force: bool = False) -> bool:
-        """Log the poses of all moving bodies at ``data.time``, at most once per state period.
+        """Log the poses of the moving bodies that moved at ``data.time`` (all of them the first
+        time), at most once per state period, and extend the tracked paths.
 
         Returns:
             True if the state was logged.
@@ -230,18 +316,58 @@ class RolloutRecorder:
             return False
         self._last_state_s = t
         self._set_time(t)
-        pose = np.concatenate([data.xpos[self._moving_bodies], data.xquat[self._moving_bodies]], 1)
+        pose = self._poses(data)
         changed = np.any(np.abs(pose - self._last_pose) > _POSE_EPS, axis=1)
-        for body in self._moving_bodies[changed]:
-            self._log_body_pose(int(body), data)
+        for moved in np.flatnonzero(changed):
+            self._pending_t.setdefault(int(moved), []).append(t)
+            self._pending_pose.setdefault(int(moved), []).append(pose[moved])
+        self._pending_rows += int(changed.sum())
         self._last_pose[changed] = pose[changed]
+        if len(self._surfaces) and np.isin(self._surface_body, self._moving_bodies[changed]).any():
+            self._log_surface_geometry(data)
+        for row, (path, last) in self._trails.items():
+            xy = pose[row, :2].copy()  # row: of the moving body (an int key)
+            if last is None:
+                self._trails[row] = (path, xy)
+            elif np.hypot(*(xy - last)) >= _PATH_STEP_M:
+                z = _PATH_Z_M["driven" if path == DRIVEN_PATH else "track"]
+                self._pending_seg_t.setdefault(path, []).append(t)
+                self._pending_seg.setdefault(path, []).append(
+                    np.array([[last[0], last[1], z], [xy[0], xy[1], z]])
+                )
+                self._pending_rows += 1
+                self._trails[row] = (path, xy)
+        if self._pending_rows >= _FLUSH_ROWS:
+            self.flush_state()
         return True
+
+    def flush_state(self) -> None:
+        """Send the poses and path segments that wait (:meth:`close` does it too)."""
+        for row, times in self._pending_t.items():
+            poses = np.array(self._pending_pose[row])
+            xyzw = np.column_stack([poses[:, 4:7], poses[:, 3]])
+            self.rec.send_columns(
+                self._body_paths[int(self._moving_bodies[row])],
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=times)],
+                columns=rr.Transform3D.columns(translation=poses[:, :3], quaternion=xyzw),
+            )
+        for path, times in self._pending_seg_t.items():
+            self.rec.send_columns(
+                path,
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=times)],
+                columns=rr.LineStrips3D.columns(strips=self._pending_seg[path]),
+            )
+        self._pending_t.clear()
+        self._pending_pose.clear()
+        self._pending_seg_t.clear()
+        self._pending_seg.clear()
+        self._pending_rows = 0
 
     def log_lidar(self, t_s: float, points_world: np.ndarray) -> None:
         """LiDAR returns in the world frame, shape (n, 3) in [m]."""
         self._set_time(t_s)
         pts = np.asarray(points_world, dtype=np.float32).reshape(-1, 3)
-        self.rec.log("world/lidar", rr.Points3D(pts, radii=0.01, colors=[[80, 160, 255]]))
+        self.rec.log(LIDAR, rr.Points3D(pts, radii=0.01, colors=[[80, 160, 255]]))
 
     def log_image(self, t_s: float, camera: str, image: np.ndarray, *, depth: bool = False) -> bool:
         """A camera frame (RGB uint8 HxWx3, or depth in [m] HxW), at most once per image period."""
@@ -250,7 +376,7 @@ class RolloutRecorder:
             return False
         self._last_image_s[camera] = t_s
         self._set_time(t_s)
-        path = f"cameras/{_entity(camera)}"
+        path = f"cameras/{entity(camera)}"
         if depth:
             self.rec.log(path, rr.DepthImage(np.asarray(image, dtype=np.float32), meter=1.0))
         else:
@@ -258,12 +384,67 @@ class RolloutRecorder:
             self.rec.log(path, frame)
         return True
 
-    def set_surfaces(self, surfaces: Sequence[SemanticSurface]) -> None:
-        """Declare the semantic surfaces whose dose fraction :meth:`log_dose` colours."""
+    def set_surfaces(
+        self,
+        surfaces: Sequence[SemanticSurface],
+        *,
+        requested: Iterable[str] | None = None,
+        data: mujoco.MjData | None = None,
+    ) -> None:
+        """Declare the semantic surfaces whose dose fraction :meth:`log_dose` colours.
+
+        Args:
+            surfaces: The surfaces, world frame, as they are in ``data``.
+            requested: Ids of the requested surfaces (None: all); the others are drawn grey.
+            data: The state the surfaces are in; when given, each surface rides on the body of
+                its object (a body named after the object id) when that body moves, and the
+                geometry is logged now.
+        """
         self._surfaces = list(surfaces)
+        wanted = None if requested is None else set(requested)
+        self._requested = np.array([wanted is None or s.id in wanted for s in self._surfaces])
+        self._surface_body = np.full(len(self._surfaces), -1, dtype=int)
+        self._surface_local = []
+        for k, s in enumerate(self._surfaces):
+            rot = np.column_stack([s.u_axis, s.v_axis, s.normal])
+            center = s.center + _SURFACE_LIFT_M * s.normal
+            body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, s.id.split("/")[0])
+            if data is not None and body > 0:
+                self._surface_body[k] = body
+                frame = data.xmat[body].reshape(3, 3)
+                self._surface_local.append((frame.T @ (center - data.xpos[body]), frame.T @ rot))
+            else:
+                self._surface_local.append((center, rot))
+        self._geometry_pending = data is None
+        if data is not None and self._surfaces:
+            self._set_time(float(data.time))
+            self._log_surface_geometry(data)
+
+    def _log_surface_geometry(self, data: mujoco.MjData | None) -> None:
+        self._geometry_pending = False
+        centers, quats = [], []
+        for body, (center, rot) in zip(self._surface_body, self._surface_local, strict=True):
+            if body > 0 and data is not None:
+                frame = data.xmat[body].reshape(3, 3)
+                center, rot = data.xpos[body] + frame @ center, frame @ rot
+            centers.append(center)
+            quats.append(_matrix_to_quat_xyzw(rot))
+        self.rec.log(
+            SURFACES,
+            rr.Boxes3D(
+                centers=centers,
+                half_sizes=[
+                    [s.half_u, s.half_v, 0.5 * _SURFACE_THICKNESS_M] for s in self._surfaces
+                ],
+                quaternions=quats,
+                fill_mode=rr.components.FillMode.Solid,
+                show_labels=False,
+            ),
+        )
 
     def log_dose(self, t_s: float, fraction: np.ndarray) -> None:
-        """Colour every declared surface by its dose fraction (dose / Φ_target, per surface)."""
+        """Colour every declared surface by its dose fraction (dose / Φ_target, per surface);
+        surfaces that are not requested are grey whatever their dose."""
         fraction = np.asarray(fraction, dtype=float)
         if fraction.shape != (len(self._surfaces),):
             raise InvalidArgumentError(
@@ -273,37 +454,75 @@ class RolloutRecorder:
         if not self._surfaces:
             return
         self._set_time(t_s)
-        centers, half_sizes, quats = [], [], []
-        for s in self._surfaces:
-            centers.append(s.center + _SURFACE_LIFT_M * s.normal)
-            half_sizes.append([s.half_u, s.half_v, 0.5 * _SURFACE_THICKNESS_M])
-            rot = np.column_stack([s.u_axis, s.v_axis, s.normal])
-            quats.append(_matrix_to_quat_xyzw(rot))
+        if self._geometry_pending:
+            self._log_surface_geometry(None)
+        colors = dose_colors(fraction)
+        colors[~self._requested] = UNREQUESTED_RGBA
         self.rec.log(
-            "world/surfaces",
-            rr.Boxes3D(
-                centers=centers,
-                half_sizes=half_sizes,
-                quaternions=quats,
-                colors=dose_colors(fraction),
+            SURFACES,
+            rr.Boxes3D.from_fields(
+                colors=colors,
                 labels=[
-                    f"{s.id} {100 * min(f, 9.99):.0f}%"
-                    for s, f in zip(self._surfaces, fraction, strict=True)
+                    f"{s.id} {100 * min(f, 9.99):.0f}%" + ("" if req else " (not requested)")
+                    for s, f, req in zip(self._surfaces, fraction, self._requested, strict=True)
                 ],
-                fill_mode=rr.components.FillMode.Solid,
-                show_labels=False,
+            ),
+        )
+        done = int(np.sum((fraction >= 1.0) & self._requested))
+        self.rec.log("dose/disinfected_requested", rr.Scalars(float(done)))
+
+    def log_robot_status(
+        self,
+        t_s: float,
+        *,
+        lamp_on: bool,
+        fsm_state: str,
+        subtask: str | None = None,
+    ) -> None:
+        """Lamp state (0/1, plotted as steps), FSM state (state timeline), current subtask (text)
+        and a status document."""
+        self._set_time(t_s)
+        self.rec.log("robot/lamp_on", rr.Scalars(1.0 if lamp_on else 0.0))
+        self.rec.log("robot/fsm_state", rr.StateChange(state=[fsm_state]))
+        if subtask is not None:
+            self.rec.log("robot/subtask", rr.TextLog(subtask, level="INFO"))
+        minutes, seconds = divmod(t_s, 60.0)
+        self.rec.log(
+            "robot/status",
+            rr.TextDocument(
+                f"### {subtask or '(no subtask)'}\n\n"
+                f"- FSM state: **{fsm_state}**\n- lamp: **{'on' if lamp_on else 'off'}**\n"
+                f"- sim time: {int(minutes)} min {seconds:04.1f} s",
+                media_type=rr.MediaType.MARKDOWN,
             ),
         )
 
-    def log_robot_status(
-        self, t_s: float, *, lamp_on: bool, fsm_state: str, subtask: str | None = None
+    def log_lamp_beam(
+        self, t_s: float, on: bool, *, length_m: float, half_angle_rad: float
     ) -> None:
-        """Lamp state (scalar 0/1), FSM state and the current subtask (text)."""
+        """The lamp's cone (apex at ``lamp_site``, along its +z) while on; cleared when off."""
         self._set_time(t_s)
-        self.rec.log("robot/lamp_on", rr.Scalars(1.0 if lamp_on else 0.0))
-        self.rec.log("robot/fsm_state", rr.TextLog(fsm_state, level="INFO"))
-        if subtask is not None:
-            self.rec.log("robot/subtask", rr.TextLog(subtask, level="INFO"))
+        path = f"{BODIES}/lamp_house/beam/cone"
+        if not on:
+            self.rec.log(path, rr.Clear(recursive=False))
+            return
+        r = length_m * math.tan(half_angle_rad)
+        ang = np.linspace(0.0, 2 * math.pi, 25)
+        rim = np.column_stack([r * np.cos(ang), r * np.sin(ang), np.full(len(ang), length_m)])
+        spokes = [[[0.0, 0.0, 0.0], rim[k].tolist()] for k in range(0, 24, 3)]
+        self.rec.log(path, rr.LineStrips3D([rim, *spokes], radii=0.004, colors=[_BEAM_RGBA]))
+
+    def _log_beam_frame(self) -> None:
+        m = self.model
+        site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "lamp_site")
+        self.rec.log(
+            f"{BODIES}/lamp_house/beam",
+            rr.Transform3D(
+                translation=m.site_pos[site],
+                quaternion=rr.Quaternion(xyzw=quat_wxyz_to_xyzw(m.site_quat[site])),
+            ),
+            static=True,
+        )
 
     def log_event(self, t_s: float, text: str, *, level: str = "INFO") -> None:
         """An event (object moved, bystander, failure) as a text log line."""
@@ -316,75 +535,140 @@ class RolloutRecorder:
         self.rec.log("log/violations", rr.TextLog(f"[{level}] {rule}: {message}", level="WARN"))
 
     def log_gat_history(self, history: Iterable[Mapping[str, Any]]) -> None:
-        """GAT convergence curves: every numeric field of each iteration record, per ``k``."""
+        """GAT convergence curves: every numeric field of each iteration record, per ``k``, on the
+        ``gat_iteration`` timeline only (sent as columns: no other timeline is stamped on them,
+        and nothing logged later gets a ``gat_iteration``)."""
+        series: dict[str, tuple[list[int], list[float]]] = {}
+
+        def add(path: str, k: int, value: object) -> None:
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                if np.isfinite(value):
+                    ks, vs = series.setdefault(path, ([], []))
+                    ks.append(k)
+                    vs.append(float(value))
+
         for k, record in enumerate(history):
-            self.rec.set_time(GAT_TIMELINE, sequence=int(record.get("k", k)))
+            it = int(record.get("k", k))
             for key, value in record.items():
-                if key != "k" and isinstance(value, (int, float)) and not isinstance(value, bool):
-                    if np.isfinite(value):
-                        self.rec.log(f"gat/{_entity(key)}", rr.Scalars(float(value)))
-                elif isinstance(value, Mapping):
+                if key == "k":
+                    continue
+                if isinstance(value, Mapping):
                     for sub, count in value.items():
-                        if isinstance(count, (int, float)) and not isinstance(count, bool):
-                            self.rec.log(f"gat/{_entity(key)}/{_entity(sub)}", rr.Scalars(count))
+                        add(f"gat/{entity(key)}/{entity(sub)}", it, count)
+                else:
+                    add(f"gat/{entity(key)}", it, value)
+        for path, (ks, vs) in series.items():
+            self.rec.send_columns(
+                path,
+                indexes=[rr.TimeColumn(GAT_TIMELINE, sequence=ks)],
+                columns=rr.Scalars.columns(scalars=vs),
+            )
 
     def attach(
         self,
         executor: Executor,
         *,
-        lidar: Lidar | None = None,
         cameras: Cameras | None = None,
+        requested: Iterable[str] | None = None,
         dose_period_s: float = 1.0,
-        lidar_period_s: float = 10.0,
+        blueprint: bool = True,
     ) -> None:
         """Record an executor's rollout as it runs (registers an observer on it).
 
-        After every control step the observer logs, each at its own rate on simulated time: the
-        bodies' poses (``state_period_s``), the lamp and FSM state and the current subtask (when
-        they change), the dose fraction of every tracked surface (``dose_period_s``), a LiDAR scan
-        in the world frame (every ``lidar_period_s``, if ``lidar`` is given) and one frame of every
-        camera of ``cameras`` (``image_period_s``). The dose map is logged only when it changed.
+        Logs the state now, then after every control step, each at its own rate on simulated
+        time: the bodies' poses, the driven path and the people's tracks (``state_period_s``),
+        the lamp, its beam, the FSM state and the current subtask (when they change), the dose
+        fraction of every tracked surface (``dose_period_s``, only when it changed) and one frame
+        of every camera of ``cameras`` (``image_period_s``). ``requested``: the requested surface
+        ids (the others are drawn grey; None: all). ``blueprint``: send
+        :func:`default_blueprint` (framing the scene's training room).
         """
-        if dose_period_s <= 0 or lidar_period_s <= 0:
-            raise InvalidArgumentError(
-                f"periods must be > 0 s, got dose {dose_period_s}, lidar {lidar_period_s}"
+        if dose_period_s <= 0:
+            raise InvalidArgumentError(f"dose_period_s must be > 0 s, got {dose_period_s}")
+        people = [b.id for b in executor.scene.bystanders]
+        if blueprint:
+            self.send_blueprint(
+                default_blueprint(
+                    room=executor.scene.room.training_room,
+                    people=people,
+                    cameras=list(cameras.configs) if cameras is not None else (),
+                )
             )
+        self.track(BASE_BODY, DRIVEN_PATH)
+        for p in people:
+            self.track(p, f"{TRACKS}/{entity(p)}")
+        for k, p in enumerate(people):
+            self.rec.log(
+                f"{TRACKS}/{entity(p)}",
+                rr.LineStrips3D.from_fields(radii=0.02, colors=[person_color(k)]),
+                static=True,
+            )
+        self.rec.log(
+            DRIVEN_PATH,
+            rr.LineStrips3D.from_fields(radii=0.025, colors=[(255, 140, 0, 255)]),
+            static=True,
+        )
+        self._log_beam_frame()
+        # Steps, every point drawn: the lamp and the count change at instants.
+        for path, name in (("robot/lamp_on", "lamp on"), ("dose/disinfected_requested", None)):
+            self.rec.log(
+                path,
+                rr.SeriesLines(
+                    names=name or "requested surfaces at Φ_target",
+                    interpolation_mode=rr.components.InterpolationMode.StepAfter,
+                    aggregation_policy=rr.components.AggregationPolicy.Off,
+                ),
+                static=True,
+            )
+        lamp = executor.config.sweep.lamp
+        beam_len_m = max(executor.config.sweep.standoffs_m)
+        beam_half = _half_intensity_angle_rad(lamp.beam.exponent, lamp.beam.cutoff_half_angle_rad)
         surfaces = {s.id: s for s in executor.scene.surfaces()}
         tracked = [surfaces[sid] for sid in executor.patches.surface_ids if sid in surfaces]
-        self.set_surfaces(tracked)
+        self.set_surfaces(tracked, requested=requested, data=executor.data)
+        index = {s.id: k for k, s in enumerate(tracked)}
         status: list[tuple[bool, str, str | None]] = []
         last_dose = [-np.inf]
         last_fractions: list[np.ndarray] = []
-        last_scan = [-np.inf]
 
-        def observe(ex: Executor) -> None:
+        def observe(ex: Executor, *, first: bool = False) -> None:
             data = ex.data
             t = float(data.time)
-            self.log_state(data)
+            self.log_state(data, force=first)
             current = ex.fsm.current
             now = (ex.lamp_on, ex.fsm.state.value, None if current is None else _describe(current))
             if not status or status[0] != now:
+                was = status[0][0] if status else None
                 status[:] = [now]
                 self.log_robot_status(t, lamp_on=now[0], fsm_state=now[1], subtask=now[2])
-            if t - last_dose[0] >= dose_period_s:
+                if was is None or was != now[0]:
+                    self.log_lamp_beam(t, now[0], length_m=beam_len_m, half_angle_rad=beam_half)
+            if first or t - last_dose[0] >= dose_period_s:
                 last_dose[0] = t
                 by_id = ex.dose.surface_dose_fraction()
                 fractions = np.array([by_id[s.id] for s in tracked])
                 if not last_fractions or not np.array_equal(fractions, last_fractions[0]):
                     last_fractions[:] = [fractions]
                     self.log_dose(t, fractions)
-            if lidar is not None and t - last_scan[0] >= lidar_period_s:
-                last_scan[0] = t
-                self.log_lidar(t, lidar.to_world(data, lidar.scan(data).points_m))
+                    if (
+                        current is not None
+                        and current.op is Op.DISINFECT
+                        and current.target in index
+                    ):
+                        value = float(fractions[index[current.target]])
+                        self.rec.log("dose/current_surface", rr.Scalars(value))
             if cameras is not None:
                 for name in cameras.configs:
                     if t - self._last_image_s.get(name, -np.inf) >= self.image_period_s:
                         self.log_image(t, name, cameras.rgb(data, name))
 
+        mujoco.mj_kinematics(executor.model, executor.data)
+        observe(executor, first=True)
         executor.observers.append(observe)
 
     def close(self) -> None:
-        """Flush and close the file."""
+        """Send what waits, flush and close the file."""
+        self.flush_state()
         self.rec.flush()
         self.rec.disconnect()
 
@@ -393,6 +677,13 @@ class RolloutRecorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _half_intensity_angle_rad(exponent: float, cutoff_rad: float) -> float:
+    """Where P(θ) = cos(θ)^exponent falls to 1/2 (the cut-off for a flat profile) [rad]."""
+    if exponent <= 0:
+        return cutoff_rad
+    return min(cutoff_rad, math.acos(0.5 ** (1.0 / exponent)))
 
 
 def _describe(subtask: Any) -> str:

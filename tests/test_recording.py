@@ -123,10 +123,10 @@ def test_an_attached_recorder_follows_an_executed_plan(tmp_path: Path):
     ex = Executor(scene, ExecutorConfig(), surfaces_tracked=("chair_00/back",))
     path = tmp_path / "exec.rrd"
     rec = RolloutRecorder(ex.model, path, state_period_s=0.5)
-    rec.attach(ex, dose_period_s=1.0)
     logged_dose: list[float] = []
     original = rec.log_dose
     rec.log_dose = lambda t, f: (logged_dose.append(float(f[0])), original(t, f))  # type: ignore[method-assign]
+    rec.attach(ex, dose_period_s=1.0)
     ex.run(
         [
             Subtask(Op.NAVIGATE, target="chair_00"),
@@ -144,3 +144,145 @@ def test_an_attached_recorder_follows_an_executed_plan(tmp_path: Path):
         [str(rerun), "rrd", "verify", str(path)], capture_output=True, text=True
     )
     assert result.returncode == 0, result.stderr
+
+
+# ---------------------------------------------------------------------- read back with rerun
+GREY = 0x969696FF  # UNREQUESTED_RGBA packed as rerun stores colours (0xRRGGBBAA)
+GREEN = 0x00FF00FF
+
+
+def _read(path: Path) -> dict[str, list[dict]]:
+    """Every chunk of the recording, by entity path: static flag, times and components."""
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    out: dict[str, list[dict]] = {}
+    for chunk in RrdReader(path).stream():
+        batch = chunk.to_record_batch()
+        row: dict = {"static": chunk.is_static, "timelines": set(chunk.timeline_names)}
+        for name in batch.schema.names:
+            col = batch.column(name)
+            if name in ("sim_time", "gat_iteration"):
+                row[name] = col.cast(pa.int64()).to_numpy()
+            elif ":" in name:
+                row[name] = col.to_pylist()
+        out.setdefault(chunk.entity_path, []).append(row)
+    return out
+
+
+def _temporal(rows: list[dict], component: str) -> tuple[np.ndarray, list]:
+    """(sim_time [s], values) of one component over all temporal chunks, in time order."""
+    times, values = [], []
+    for r in rows:
+        if not r["static"] and component in r:
+            times.extend((r["sim_time"] / 1e9).tolist())
+            values.extend(r[component])
+    order = np.argsort(times, kind="stable")
+    return np.asarray(times)[order], [values[i] for i in order]
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory: pytest.TempPathFactory):
+    """A recorded execution: the robot drives to chair_00 and disinfects its back, one person
+    walks about; the back is requested, the seat is tracked but not requested."""
+    from gat_sim.executor import Executor, ExecutorConfig
+    from gat_sim.scene import sample_scene
+    from gat_sim.tasks import Op, Subtask
+
+    scene = sample_scene(0, n_objects=12, n_bystanders=1)
+    ex = Executor(scene, ExecutorConfig(), surfaces_tracked=("chair_00/back", "chair_00/seat"))
+    path = tmp_path_factory.mktemp("rec") / "exec.rrd"
+    rec = RolloutRecorder(ex.model, path)
+    rec.attach(ex, requested=["chair_00/back"])
+    rec.log_gat_history([{"k": 1, "L_am": 8.0}, {"k": 2, "L_am": 5.0, "violations": {"logic": 1}}])
+    ex.run(
+        [
+            Subtask(Op.NAVIGATE, target="chair_00"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target="chair_00/back"),
+            Subtask(Op.UVC_OFF),
+        ]
+    )
+    rec.close()
+    return ex, path, _read(path)
+
+
+def test_the_base_pose_changes_over_sim_time_from_the_start_pose_to_the_chair(executed):
+    ex, _, rows = executed
+    times, translations = _temporal(rows["/world/bodies/base"], "Transform3D:translation")
+    xy = np.array([t[0][:2] for t in translations])
+    start = ex.scene.robot_start
+    assert times[0] == 0.0 and np.all(np.diff(times) > 0)
+    np.testing.assert_allclose(xy[0], [start.x, start.y], atol=1e-5)
+    np.testing.assert_allclose(xy[-1], ex.robot_q()[:2], atol=1e-3)  # float32 in the file
+    assert np.linalg.norm(xy[-1] - xy[0]) > 1.0  # it drove across the room
+
+
+def test_every_body_has_a_transform_moving_ones_on_sim_time_fixed_ones_static(executed):
+    ex, _, rows = executed
+    m = ex.model
+    for b in range(1, m.nbody):
+        path = f"/world/bodies/{m.body(b).name}"
+        chunks = [r for r in rows.get(path, []) if "Transform3D:translation" in r]
+        assert chunks, f"{path} has no transform"
+        moving = m.body_jntnum[b] > 0 or m.body_mocapid[b] >= 0 or m.body_parentid[b] > 0
+        assert any(not r["static"] for r in chunks) == bool(moving), path
+
+
+def test_the_recording_carries_one_blueprint(executed):
+    from rerun.chunk import RrdReader
+
+    _, path, _ = executed
+    reader = RrdReader(path)
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+
+
+def test_gat_curves_are_on_their_own_timeline_and_nothing_else_is(executed):
+    _, _, rows = executed
+    for path, chunks in rows.items():
+        for r in chunks:
+            if r["static"]:
+                continue
+            if path.startswith("/gat/"):
+                assert r["timelines"] == {"gat_iteration"}, path
+            else:
+                assert "gat_iteration" not in r["timelines"], path
+    (chunk,) = rows["/gat/L_am"]
+    assert chunk["gat_iteration"].tolist() == [1, 2]
+    assert chunk["Scalars:scalars"] == [[8.0], [5.0]]
+    assert rows["/gat/violations/logic"][0]["gat_iteration"].tolist() == [2]
+
+
+def test_surfaces_are_grey_unless_requested_and_the_requested_one_turns_green(executed):
+    _, _, rows = executed
+    _, colors = _temporal(rows["/world/surfaces"], "Boxes3D:colors")
+    _, labels = _temporal(rows["/world/surfaces"], "Boxes3D:labels")
+    seat = labels[0].index("chair_00/seat 0% (not requested)")
+    back = 1 - seat
+    assert all(c[seat] == GREY for c in colors)
+    assert colors[0][back] == 0xFF0000FF and colors[-1][back] == GREEN
+    assert labels[-1][back] == "chair_00/back 100%"
+
+
+def test_the_driven_path_and_the_persons_track_are_segments_that_join_up(executed):
+    ex, _, rows = executed
+    for path in ("/world/paths/driven", "/world/tracks/person_0"):
+        _, strips = _temporal(rows[path], "LineStrips3D:strips")
+        segs = np.array([s[0] for s in strips])  # one 2-point strip per row
+        assert len(segs) > 10, path
+        np.testing.assert_allclose(segs[1:, 0], segs[:-1, 1], atol=1e-6)  # end meets start
+    _, strips = _temporal(rows["/world/paths/driven"], "LineStrips3D:strips")
+    np.testing.assert_allclose(strips[-1][0][1][:2], ex.robot_q()[:2], atol=0.05)
+
+
+def test_the_lamp_cone_is_drawn_exactly_while_the_lamp_is_on(executed):
+    _, _, rows = executed
+    on_t, on = _temporal(rows["/robot/lamp_on"], "Scalars:scalars")
+    cone_t, _ = _temporal(rows["/world/bodies/lamp_house/beam/cone"], "LineStrips3D:strips")
+    clear_t, _ = _temporal(rows["/world/bodies/lamp_house/beam/cone"], "Clear:is_recursive")
+    steps = list(zip(on_t[1:], on[1:], on[:-1], strict=True))
+    switched_on = [t for t, v, prev in steps if v[0] == 1 > prev[0]]
+    switched_off = [t for t, v, prev in steps if v[0] == 0 < prev[0]]
+    assert len(switched_on) >= 1
+    np.testing.assert_allclose(cone_t, switched_on)
+    np.testing.assert_allclose(clear_t[1:], switched_off)  # the first Clear: off at the start
