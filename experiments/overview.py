@@ -110,7 +110,6 @@ def overview_figure(
                 facecolor=_rgb(rgba),
                 edgecolor=_rgb(rgba),
                 lw=2.0 if abs(float(s.normal[2])) < 0.5 else 0.5,
-                alpha=0.9,
                 zorder=3,
             )
         )

@@ -224,7 +224,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     summary["overview"] = str(
         write_overview(out / "overview.png", scene, summary, tracks=tracks, route=route)
     )
-    log.info("overview.png in %.2f s", time.perf_counter() - t0)
+    log.debug("overview.png in %.2f s", time.perf_counter() - t0)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
     _say(_human_summary(summary, out), True)
     env.close()

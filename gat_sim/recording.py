@@ -159,6 +159,7 @@ class RolloutRecorder:
         self._surface_body = np.zeros(0, dtype=int)  # body each surface rides on (-1: world)
         self._surface_local: list[tuple[np.ndarray, np.ndarray]] = []  # (center, rotation) local
         self._geometry_pending = False  # surfaces declared without a state: log at first dose
+        self._last_subtask: str | None = None  # the subtask log gets a line when it changes
         self._log_static_geometry()
 
     def _has_moving_ancestor(self, body: int) -> bool:
@@ -479,13 +480,14 @@ class RolloutRecorder:
         fsm_state: str,
         subtask: str | None = None,
     ) -> None:
-        """Lamp state (0/1, plotted as steps), FSM state (state timeline), current subtask (text)
-        and a status document."""
+        """Lamp state (0/1, plotted as steps), FSM state (state timeline), the current subtask
+        (a text log line when it changes) and a status document."""
         self._set_time(t_s)
         self.rec.log("robot/lamp_on", rr.Scalars(1.0 if lamp_on else 0.0))
         self.rec.log("robot/fsm_state", rr.StateChange(state=[fsm_state]))
-        if subtask is not None:
+        if subtask is not None and subtask != self._last_subtask:
             self.rec.log("robot/subtask", rr.TextLog(subtask, level="INFO"))
+        self._last_subtask = subtask
         minutes, seconds = divmod(t_s, 60.0)
         self.rec.log(
             "robot/status",

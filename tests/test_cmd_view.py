@@ -1,0 +1,131 @@
+"""``gat-sim view``: argument errors, the recording's time span, and screenshots of the real
+viewer (slow; skipped where Mesa's software Vulkan, lavapipe, is not installed)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from experiments import cmd_view
+from experiments.cli import main
+from gat_sim.recording import RolloutRecorder
+
+SHARED_TOOL = Path(__file__).resolve().parents[1] / ".." / "shared" / "tools" / "rrd_screenshot.py"
+needs_lavapipe = pytest.mark.skipif(
+    not cmd_view.LAVAPIPE_ICD.is_file(),
+    reason=f"lavapipe missing ({cmd_view.LAVAPIPE_ICD}): apt-get install mesa-vulkan-drivers "
+    "libvulkan1",
+)
+
+
+def _tiny(path: Path, t_end_s: float = 3.0) -> Path:
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body name='b'><joint type='slide' axis='1 0 0'/>"
+        "<geom type='box' size='.2 .2 .2' rgba='1 .5 0 1'/></body></worldbody></mujoco>"
+    )
+    data = mujoco.MjData(model)
+    with RolloutRecorder(model, path) as rec:
+        for t in np.arange(0.5, t_end_s + 1e-9, 0.5):
+            data.time, data.qpos[0] = t, t
+            mujoco.mj_kinematics(model, data)
+            rec.log_state(data)
+    return path
+
+
+def test_the_sim_time_span_is_read_back_from_the_file(tmp_path):
+    assert cmd_view.sim_time_span_s(_tiny(tmp_path / "r.rrd", 3.0)) == (0.5, 3.0)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--times", "-1"], "--times must be finite and >= 0 s, got [-1.0]"),
+        (["--size", "big"], "--size must be WIDTHxHEIGHT in pixels, e.g. 1600x1000; got 'big'"),
+    ],
+)
+def test_bad_screenshot_arguments_are_one_line_errors(tmp_path, capsys, extra, message):
+    rrd = _tiny(tmp_path / "r.rrd")
+    assert main(["view", str(rrd), "--screenshot", str(tmp_path / "shots"), *extra]) == 2
+    assert capsys.readouterr().err.strip() == f"gat-sim view: error: {message}"
+
+
+def test_without_lavapipe_the_screenshot_error_says_what_to_install(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cmd_view, "LAVAPIPE_ICD", tmp_path / "none.json")
+    rrd = _tiny(tmp_path / "r.rrd")
+    assert main(["view", str(rrd), "--screenshot", str(tmp_path / "shots")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("gat-sim view: error: no software Vulkan driver at ")
+    assert err.endswith("apt-get install -y --no-install-recommends mesa-vulkan-drivers libvulkan1")
+
+
+@pytest.fixture(scope="module")
+def executed_rrd(tmp_path_factory):
+    """A short recorded execution with the default layout (as the rollouts write it)."""
+    from gat_sim.executor import Executor, ExecutorConfig
+    from gat_sim.scene import sample_scene
+    from gat_sim.tasks import Op, Subtask
+
+    scene = sample_scene(0, n_objects=12, n_bystanders=1)
+    ex = Executor(scene, ExecutorConfig(), surfaces_tracked=("chair_00/back", "chair_00/seat"))
+    path = tmp_path_factory.mktemp("view") / "exec.rrd"
+    with RolloutRecorder(ex.model, path) as rec:
+        rec.attach(ex, requested=["chair_00/back"])
+        ex.run([Subtask(Op.NAVIGATE, target="chair_00"), Subtask(Op.UVC_ON)])
+    return path
+
+
+def _colours(png: Path) -> int:
+    from PIL import Image
+
+    with Image.open(png) as im:
+        return len(
+            np.unique(np.asarray(im.convert("RGB").resize((160, 100))).reshape(-1, 3), axis=0)
+        )
+
+
+@pytest.mark.slow
+@needs_lavapipe
+def test_gat_sim_view_screenshot_shows_every_view_without_errors(executed_rrd, tmp_path, capsys):
+    out = tmp_path / "shots"
+    code = main(
+        ["view", str(executed_rrd), "--screenshot", str(out), "--times", "20", "--size", "960x600"]
+    )
+    printed = capsys.readouterr().out
+    assert code == 0, printed
+    for name in ("room from above", "following the robot", "events, violations", "lamp on"):
+        assert name in printed
+    assert "error" not in printed.lower()
+    assert _colours(out / "shot_t0020.png") > 50  # a picture, not a flat colour
+
+
+@pytest.mark.slow
+@needs_lavapipe
+@pytest.mark.skipif(not SHARED_TOOL.is_file(), reason=f"no {SHARED_TOOL}")
+def test_the_shared_screenshot_tool_sees_the_layout_with_no_view_reports(executed_rrd, tmp_path):
+    out = tmp_path / "shots"
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(SHARED_TOOL),
+            str(executed_rrd),
+            "--out",
+            str(out),
+            "--times",
+            "20",
+            "--size",
+            "960x600",
+            "--port",
+            str(cmd_view._free_port()),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    views = [line for line in result.stdout.splitlines() if line.startswith("view ")]
+    assert len(views) >= 8 and all(line.endswith("reports=[]") for line in views), views
+    assert not [line for line in result.stdout.splitlines() if line.startswith("LOG ERROR")]
+    assert _colours(out / "shot_t0020.png") > 50
