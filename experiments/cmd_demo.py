@@ -3,7 +3,8 @@
 On the embedded default (a sampled training room, the with-prior scenario, GAT with the offline
 neural generator) it plans, executes in ``gat_sim/Disinfection-v0`` and writes
 ``OUT/summary.json`` (success, task time, rule violations, per-surface dose, the plan, the GAT
-history) and ``OUT/rollout.rrd`` (watch it with ``gat-sim view OUT/rollout.rrd``).
+history), ``OUT/overview.png`` (the run from above) and ``OUT/rollout.rrd`` (watch it with
+``gat-sim view OUT/rollout.rrd``).
 """
 
 from __future__ import annotations

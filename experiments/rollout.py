@@ -2,9 +2,10 @@
 
 :func:`run_rollout` resets the environment on a scene seed, gets a plan (from GAT, or from a plan
 file), executes it subtask by subtask with a Rerun recorder attached to the executor, and writes
-``summary.json`` (and ``rollout.rrd`` unless recording is off) to the output folder. The summary
-is written even when the episode fails; a crash in the middle leaves the recording readable up to
-that point (the recorder streams to the file).
+``summary.json``, ``overview.png`` (the run from above, :mod:`experiments.overview`) and
+``rollout.rrd`` (unless recording is off) to the output folder. The summary is written even when
+the episode fails; a crash in the middle leaves the recording readable up to that point (the
+recorder streams to the file; body poses and paths go out in batches of a few thousand rows).
 """
 
 from __future__ import annotations
@@ -255,13 +256,19 @@ def _step_logger(u: Any, recorder: RolloutRecorder | None) -> Any:
         return None
 
     def on_step(k: int, subtask: Subtask, info: dict[str, Any]) -> None:
-        t = float(u.executor.data.time)
+        ex = u.executor
+        t = float(ex.data.time)
         if u.last_lidar_world_m is not None:  # the scan of the observation this step returned
             recorder.log_lidar(t, u.last_lidar_world_m)
+        # Violations and events at their own time (episode time_s; sim_time = data.time).
+        offset = t - ex.time_s
         for v in info["violations"]:
-            recorder.log_violation(t, v["rule"], v["level"], v.get("message", ""))
+            at = offset + float(v.get("time_s", ex.time_s))
+            recorder.log_violation(at, v["rule"], v["level"], v.get("message", ""))
         for e in info["events"]:
-            recorder.log_event(t, json.dumps(e), level="WARN")
+            recorder.log_event(
+                offset + float(e.get("time_s", ex.time_s)), json.dumps(e), level="WARN"
+            )
 
     return on_step
 
