@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PatchCollection
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -43,10 +44,10 @@ def _rgb(rgba: Sequence[int] | np.ndarray) -> tuple[float, float, float, float]:
     return (r, g, b, a)
 
 
-def _footprint_patch(fp: Footprint, **style: Any) -> Polygon | Circle:
+def _footprint_patch(fp: Footprint) -> Polygon | Circle:
     if fp.kind is FootprintKind.CIRCLE:
-        return Circle(fp.center_xy, fp.half_xy[0], **style)
-    return Polygon(fp.corners(), closed=True, **style)
+        return Circle(fp.center_xy, fp.half_xy[0])
+    return Polygon(fp.corners(), closed=True)
 
 
 def overview_figure(
@@ -80,14 +81,25 @@ def overview_figure(
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_facecolor("#fbfbf8")
-    for fp in room.footprints():
-        color = _WALL if fp.source == "wall" else _FIXED
-        ax.add_patch(_footprint_patch(fp, facecolor=color, edgecolor=color, lw=0.5))
-    objects = scene.objects_at(end_time_s)
-    for fp in scene.footprints(objects=objects, include_room=False):
-        ax.add_patch(
-            _footprint_patch(fp, facecolor=_OBJECT, edgecolor=_OBJECT_EDGE, lw=0.6, zorder=2)
+    # One collection per layer (hundreds of single patches cost most of the drawing time).
+    walls = list(room.footprints())
+    ax.add_collection(
+        PatchCollection(
+            [_footprint_patch(fp) for fp in walls],
+            facecolors=[_WALL if fp.source == "wall" else _FIXED for fp in walls],
+            edgecolors="none",
         )
+    )
+    objects = scene.objects_at(end_time_s)
+    ax.add_collection(
+        PatchCollection(
+            [_footprint_patch(fp) for fp in scene.footprints(objects=objects, include_room=False)],
+            facecolors=_OBJECT,
+            edgecolors=_OBJECT_EDGE,
+            linewidths=0.6,
+            zorder=2,
+        )
+    )
     for o in objects:
         x, y = o.pose.x, o.pose.y
         ax.annotate(o.id, (x, y), fontsize=6, color="#5a4a30", ha="center", va="center", zorder=6)
@@ -95,24 +107,21 @@ def overview_figure(
     surfaces = [s for o in objects for s in o.surfaces()]
     # Horizontal surfaces first, vertical ones (drawn as their floor projection, a thick line)
     # on top.
-    for s in sorted(surfaces, key=lambda s: -abs(float(s.normal[2]))):
+    surfaces.sort(key=lambda s: -abs(float(s.normal[2])))
+    polygons, colors, widths = [], [], []
+    for s in surfaces:
         info = by_id.get(s.id)
         requested = bool(info and info["requested"])
         fraction = float(info["dose_fraction"]) if info else 0.0
         rgba = dose_colors(np.array([fraction]))[0] if requested else np.array(UNREQUESTED_RGBA)
         u, v = s.half_u * s.u_axis[:2], s.half_v * s.v_axis[:2]
         c = s.center[:2]
-        corners = np.array([c + u + v, c - u + v, c - u - v, c + u - v])
-        ax.add_patch(
-            Polygon(
-                corners,
-                closed=True,
-                facecolor=_rgb(rgba),
-                edgecolor=_rgb(rgba),
-                lw=2.0 if abs(float(s.normal[2])) < 0.5 else 0.5,
-                zorder=3,
-            )
-        )
+        polygons.append(Polygon(np.array([c + u + v, c - u + v, c - u - v, c + u - v])))
+        colors.append(_rgb(rgba))
+        widths.append(2.0 if abs(float(s.normal[2])) < 0.5 else 0.5)
+    ax.add_collection(
+        PatchCollection(polygons, facecolors=colors, edgecolors=colors, linewidths=widths, zorder=3)
+    )
     handles: list[Any] = []
     if tracks is not None and tracks.times_s:
         for k, person in enumerate(tracks.people):

@@ -323,9 +323,10 @@ class RolloutRecorder:
             self._pending_t.setdefault(int(moved), []).append(t)
             self._pending_pose.setdefault(int(moved), []).append(pose[moved])
         self._pending_rows += int(changed.sum())
+        moved = changed & np.isfinite(self._last_pose[:, 0])  # not their first pose
         self._last_pose[changed] = pose[changed]
-        if len(self._surfaces) and np.isin(self._surface_body, self._moving_bodies[changed]).any():
-            self._log_surface_geometry(data)
+        if len(self._surfaces) and np.isin(self._surface_body, self._moving_bodies[moved]).any():
+            self._log_surface_geometry(data)  # an object moved: its surfaces ride along
         for row, (path, last) in self._trails.items():
             xy = pose[row, :2].copy()  # row: of the moving body (an int key)
             if last is None:

@@ -286,3 +286,23 @@ def test_the_lamp_cone_is_drawn_exactly_while_the_lamp_is_on(executed):
     assert len(switched_on) >= 1
     np.testing.assert_allclose(cone_t, switched_on)
     np.testing.assert_allclose(clear_t[1:], switched_off)  # the first Clear: off at the start
+
+
+def test_surfaces_ride_on_their_object_when_it_is_moved(tmp_path: Path):
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body name='table' mocap='true' pos='1 0 0'>"
+        "<geom type='box' size='.4 .4 .02' pos='0 0 .7'/></body></worldbody></mujoco>"
+    )
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    path = tmp_path / "moved.rrd"
+    with RolloutRecorder(model, path) as rec:
+        rec.set_surfaces([_surface()], data=data)
+        rec.log_state(data)
+        data.time, data.mocap_pos[0] = 5.0, (3.0, 2.0, 0.0)  # the event moves the table
+        mujoco.mj_kinematics(model, data)
+        rec.log_state(data)
+    times, centers = _temporal(_read(path)["/world/surfaces"], "Boxes3D:centers")
+    assert times.tolist() == [0.0, 5.0]  # once declared, once moved (not at its first pose)
+    np.testing.assert_allclose(centers[0][0], [1.0, 0.0, 0.723], atol=1e-6)  # lifted 3 mm
+    np.testing.assert_allclose(centers[1][0], [3.0, 2.0, 0.723], atol=1e-6)
