@@ -23,8 +23,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon
 
 from gat_sim.footprints import Footprint, FootprintKind
-from gat_sim.recording import UNREQUESTED_RGBA, dose_colors
-from gat_sim.recording_layout import person_color
+from gat_sim.recording_layout import UNREQUESTED_RGBA, dose_colors, person_color
 from gat_sim.scene import Scene
 from gat_sim.tracks import Tracks
 

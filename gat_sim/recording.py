@@ -53,7 +53,9 @@ from gat_sim.recording_layout import (
     SIM_TIMELINE,
     SURFACES,
     TRACKS,
+    UNREQUESTED_RGBA,
     default_blueprint,
+    dose_colors,
     entity,
     person_color,
 )
@@ -70,7 +72,6 @@ __all__ = ["UNREQUESTED_RGBA", "RolloutRecorder", "dose_colors"]
 
 logger = logging.getLogger(__name__)
 
-UNREQUESTED_RGBA = (150, 150, 150, 255)
 _COLLISION_GROUP = 3
 _SURFACE_THICKNESS_M = 0.004  # drawn 4 mm thick, lifted 3 mm off the part so it is not z-fighting
 _SURFACE_LIFT_M = 0.003
@@ -81,15 +82,6 @@ _PATH_Z_M = {"planned": 0.015, "driven": 0.03, "track": 0.02}  # drawn just abov
 _JPEG_QUALITY = 80  # camera frames are stored JPEG-compressed (about 10x smaller than raw RGB)
 _FLUSH_ROWS = 2000  # poses and segments sent as columns once this many wait
 _BEAM_RGBA = (140, 77, 242, 255)  # the emitter's uvc_violet (robot.xml)
-
-
-def dose_colors(fraction: np.ndarray) -> np.ndarray:
-    """RGBA uint8 colours from red (dose fraction 0) through yellow to green (1 and above)."""
-    f = np.clip(np.asarray(fraction, dtype=float), 0.0, 1.0)
-    red = np.where(f < 0.5, 1.0, 2.0 * (1.0 - f))
-    green = np.where(f < 0.5, 2.0 * f, 1.0)
-    rgba = np.stack([red, green, np.zeros_like(f), np.ones_like(f)], axis=-1)
-    return (255 * rgba).astype(np.uint8)
 
 
 class RolloutRecorder:

@@ -12,6 +12,7 @@ import re
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
@@ -30,7 +31,9 @@ __all__ = [
     "SIM_TIMELINE",
     "SURFACES",
     "TRACKS",
+    "UNREQUESTED_RGBA",
     "default_blueprint",
+    "dose_colors",
     "entity",
     "person_color",
 ]
@@ -45,6 +48,8 @@ SURFACES = "world/surfaces"
 LIDAR = "world/lidar"
 #: How much of a person's track the default layout shows behind the time cursor [s].
 PERSON_TRAIL_S = 60.0
+#: Colour of the surfaces that were not requested (viewer and pictures), RGBA 0-255.
+UNREQUESTED_RGBA = (150, 150, 150, 255)
 #: Playback speed the time panel opens with (a 30 min episode plays in a minute).
 PLAYBACK_SPEED = 30.0
 _PERSON_COLORS = ((230, 80, 160), (40, 170, 170), (150, 110, 60), (120, 120, 220))
@@ -54,6 +59,15 @@ _ENTITY_CHARS = re.compile(r"[^A-Za-z0-9_\-.]")
 def entity(name: str) -> str:
     """A MuJoCo name as one entity path part."""
     return _ENTITY_CHARS.sub("_", name)
+
+
+def dose_colors(fraction: np.ndarray) -> np.ndarray:
+    """RGBA uint8 colours from red (dose fraction 0) through yellow to green (1 and above)."""
+    f = np.clip(np.asarray(fraction, dtype=float), 0.0, 1.0)
+    red = np.where(f < 0.5, 1.0, 2.0 * (1.0 - f))
+    green = np.where(f < 0.5, 2.0 * f, 1.0)
+    rgba = np.stack([red, green, np.zeros_like(f), np.ones_like(f)], axis=-1)
+    return (255 * rgba).astype(np.uint8)
 
 
 def person_color(k: int) -> tuple[int, int, int]:
