@@ -319,6 +319,12 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         return None if self._episode is None else self._episode.executor
 
     @property
+    def last_lidar_world_m(self) -> np.ndarray | None:
+        """The returns of the LiDAR scan of the last observation in the world frame [m], (N, 3)
+        (None without a LiDAR or an episode): what the recorder shows."""
+        return None if self._episode is None else self._episode.last_lidar_world_m
+
+    @property
     def index(self) -> RobotIndex | None:
         """The robot's index in the executor's model (None before the first reset)."""
         return None if self._episode is None else self._episode.executor.index

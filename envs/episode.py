@@ -13,6 +13,8 @@ import json
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from envs.actions import ActionCodec, TargetTable
 from envs.ledger import EpisodeLedger
 from gat_sim.executor import Executor
@@ -69,6 +71,8 @@ class Episode:
     executor: Executor
     ledger: EpisodeLedger
     lidar: Lidar | None = None
+    #: World-frame returns [m] (N, 3) of the LiDAR scan of the last observation.
+    last_lidar_world_m: np.ndarray | None = None
     cameras: Cameras | None = None
     steps: int = 0
     ended: bool = False

@@ -140,6 +140,7 @@ def observe(space: spaces.Dict, ep: Episode, cameras: Sequence[str]) -> dict[str
         update_poses(ex.model, ex.data)
     if ep.lidar is not None:
         scan = ep.lidar.scan(ex.data)
+        ep.last_lidar_world_m = ep.lidar.to_world(ex.data, scan.points_m)
         top = ep.lidar.config.max_range_m
         obs["lidar_m"] = np.minimum(scan.ranges_m, top).astype(np.float32)
     if ep.cameras is not None:
