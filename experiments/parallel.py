@@ -1,0 +1,144 @@
+"""Where a suite's cells run: in this process, in a local process pool, or on a Dask cluster.
+
+Every suite (E1 now, E2 and the transfer study as they land) maps one *cell function* (a
+picklable, top-level function of one trial's parameters that returns its records) over the cells
+still to do, and the client (this process) appends each cell's records to the suite's resumable
+JSONL as the cell finishes. :func:`cell_map` is that one loop, whatever runs the cells:
+
+- ``workers == 1`` and no Dask: in this process, in order;
+- ``workers > 1``: a local :class:`concurrent.futures.ProcessPoolExecutor`;
+- ``dask="local:N"``: a :class:`distributed.LocalCluster` of N single-threaded worker processes
+  on this machine;
+- ``dask="tcp://HOST:PORT"`` (or ``HOST:PORT``): a running Dask scheduler, with workers on as
+  many machines as you like (see the README for the commands).
+
+The cells are the same function with the same arguments in every case, so a Dask run and a local
+run give the same records (only their order in the file differs, as with the local pool); the
+client alone writes the file. Dask is an optional extra (``pip install 'gat-sim[dask]'``).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from typing import Any, TypeVar
+
+from gat_sim.errors import InvalidArgumentError
+
+__all__ = ["DASK_INSTALL_HINT", "cell_map", "check_dask_address"]
+
+#: How to install what ``--dask`` needs.
+DASK_INSTALL_HINT = "pip install 'gat-sim[dask]'"
+#: Seconds to wait for a scheduler given by address before giving up.
+CONNECT_TIMEOUT_S = 30.0
+
+_LOCAL = re.compile(r"^local:(\d+)$")
+_ADDRESS = re.compile(r"^(tcp://)?[A-Za-z0-9_.\-\[\]:]+:\d+$")
+
+Cell = TypeVar("Cell")
+Result = TypeVar("Result")
+
+
+def check_dask_address(text: str) -> str:
+    """``text`` if it names a Dask cluster: ``local:N`` (N >= 1) or ``[tcp://]HOST:PORT``.
+
+    Raises:
+        InvalidArgumentError: anything else; the message shows the two valid forms.
+    """
+    m = _LOCAL.match(text)
+    if m is not None:
+        if int(m.group(1)) < 1:
+            raise InvalidArgumentError(f"--dask local:N needs N >= 1, got {text!r}")
+        return text
+    if _ADDRESS.match(text) is None:
+        raise InvalidArgumentError(
+            f"--dask must be 'local:N' (a local cluster of N workers) or a scheduler address "
+            f"'tcp://HOST:PORT', got {text!r}"
+        )
+    return text
+
+
+@contextmanager
+def _dask_executor(address: str) -> Iterator[Executor]:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise InvalidArgumentError(f"--dask needs the dask extra: {DASK_INSTALL_HINT}") from None
+    m = _LOCAL.match(check_dask_address(address))
+    if m is not None:
+        cluster = LocalCluster(
+            n_workers=int(m.group(1)),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+        )
+        try:
+            with Client(cluster) as client:
+                yield client.get_executor()
+        finally:
+            cluster.close()
+        return
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT_S)
+    except OSError as err:
+        raise InvalidArgumentError(f"cannot reach the Dask scheduler at {address}: {err}") from None
+    with client:
+        yield client.get_executor()
+
+
+def cell_map(
+    fn: Callable[..., Result],
+    cells: Sequence[Cell],
+    on_result: Callable[[Cell, Result], None],
+    *,
+    workers: int = 1,
+    dask: str | None = None,
+    **kwargs: Any,
+) -> None:
+    """Run ``fn(*cell, **kwargs)`` for every cell and hand each result to ``on_result`` in this
+    process as soon as it is ready (in finishing order; in cell order when run inline).
+
+    Args:
+        fn: The cell function (top-level, so that it pickles).
+        cells: The cells to run, each a tuple of ``fn``'s positional arguments.
+        on_result: Called with (cell, result) in this process: the suite's writer.
+        workers: Local worker processes when ``dask`` is None (1: in this process).
+        dask: ``local:N`` or a scheduler address (see the module docstring).
+        **kwargs: Passed to every call of ``fn``.
+
+    Raises:
+        InvalidArgumentError: a bad ``workers`` or ``dask``, a missing dask extra, an
+            unreachable scheduler.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidArgumentError(f"--workers must be an integer >= 1, got {workers!r}")
+    if dask is None and (workers == 1 or len(cells) <= 1):
+        for cell in cells:
+            on_result(cell, fn(*_args(cell), **kwargs))
+        return
+    if dask is not None:
+        with _dask_executor(dask) as executor:
+            _drain(executor, fn, cells, on_result, kwargs)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        _drain(pool, fn, cells, on_result, kwargs)
+
+
+def _args(cell: Any) -> tuple[Any, ...]:
+    return tuple(cell) if isinstance(cell, tuple) else (cell,)
+
+
+def _drain(
+    executor: Executor,
+    fn: Callable[..., Any],
+    cells: Sequence[Any],
+    on_result: Callable[[Any, Any], None],
+    kwargs: dict[str, Any],
+) -> None:
+    futures: dict[Future[Any], Any] = {
+        executor.submit(fn, *_args(cell), **kwargs): cell for cell in cells
+    }
+    for future in as_completed(futures):
+        on_result(futures[future], future.result())

@@ -1,0 +1,43 @@
+"""Tests of experiments.parallel: the same cells give the same results inline, in a local pool
+and on a Dask local cluster."""
+
+import pytest
+
+from experiments.parallel import cell_map, check_dask_address
+from gat_sim.errors import InvalidArgumentError
+
+
+def square_plus(x: int, y: int, *, offset: int = 0) -> list[int]:
+    return [x * x + y + offset]
+
+
+CELLS = [(1, 2), (3, 4), (5, 6), (7, 8)]
+EXPECTED = {(x, y): [x * x + y + 10] for x, y in CELLS}
+
+
+def _collect(**kwargs) -> dict:
+    out: dict = {}
+    cell_map(square_plus, CELLS, out.__setitem__, offset=10, **kwargs)
+    return out
+
+
+def test_inline_and_a_local_pool_give_the_same_results():
+    assert _collect() == EXPECTED
+    assert _collect(workers=2) == EXPECTED
+
+
+@pytest.mark.slow
+def test_a_dask_local_cluster_gives_the_same_results():
+    pytest.importorskip("distributed")
+    assert _collect(dask="local:2") == EXPECTED
+
+
+def test_bad_workers_and_addresses_are_refused_with_the_valid_forms():
+    with pytest.raises(InvalidArgumentError, match="--workers must be an integer >= 1"):
+        _collect(workers=0)
+    for bad in ("local:0", "local:x", "my cluster", ""):
+        with pytest.raises(InvalidArgumentError, match="--dask"):
+            check_dask_address(bad)
+    assert check_dask_address("tcp://10.0.0.5:8786") == "tcp://10.0.0.5:8786"
+    assert check_dask_address("scheduler:8786") == "scheduler:8786"
+    assert check_dask_address("local:4") == "local:4"
