@@ -10,8 +10,17 @@ sweep is feasible (the lamp cannot be placed without collision) cannot be planne
 requested, so the episode reports them as not disinfected, and are listed in ``unplanned`` with
 the reason.
 
-:func:`execute_plan` is the execution side: one ``env.step`` per subtask, then END, with a
-progress bar. :func:`episode_summary` writes what ``summary.json`` holds.
+:func:`run_plan` is the execution side: it first encodes every subtask (:func:`plan_actions`,
+so a malformed subtask anywhere in the plan is refused before the first step), then makes one
+``env.step`` per subtask, then END, with a progress bar, and reports what it did not execute when
+the episode ended before the plan did. :func:`execute_plan` is the same returning the last
+``info`` only. :func:`episode_summary` writes what ``summary.json`` holds.
+
+A subtask whose target is not in the episode's target table (an id the scene never had) is
+not refused: as the env's docstring says of unknown targets, it is recorded as a ``known_target``
+violation, not executed and takes no time. It is sent as an action whose target slot is empty
+(the env's decoder records exactly that), and listed in :attr:`PlanExecution.unknown_targets`
+with its id, since the env's message can only name the slot.
 """
 
 from __future__ import annotations
@@ -23,10 +32,14 @@ from dataclasses import dataclass, field
 from typing import Any, cast
 
 import gymnasium as gym
+import numpy as np
 
+from envs.actions import MAX_DWELL_S, OPS, TARGET_SLOTS, ActionCodec
 from envs.disinfection import DisinfectionEnv
 from experiments.problems import executor_pose, ground_on_objects, open_problem, sweep_task
-from gat_sim.errors import PlanningError
+from gat_sim.errors import GatSimError, PlanningError, SequenceFormatError, UnknownNameError
+from gat_sim.fsm import ExecState
+from gat_sim.rules import Rule
 from gat_sim.tasks import Subtask, object_of, sequence_to_json
 from planners.gat import GATConfig, GATResult, run_gat
 from planners.generators.base import Generator
@@ -34,12 +47,18 @@ from planners.interaction import TaskSpec
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
 __all__ = [
+    "PlanExecution",
     "PlannedEpisode",
     "episode_summary",
     "execute_plan",
+    "plan_actions",
     "plan_episode",
     "planning_time_s",
+    "run_plan",
 ]
+
+#: Bad subtasks named in full in the one-line error of :func:`plan_actions` (then a count).
+_SHOWN_ERRORS = 3
 
 log = logging.getLogger(__name__)
 
@@ -146,6 +165,151 @@ def robot_pose(env: DisinfectionEnv) -> tuple[float, float, float]:
     return executor_pose(env.executor)
 
 
+def plan_actions(
+    codec: ActionCodec, sequence: Sequence[Subtask]
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Encode every subtask of a plan before any is executed.
+
+    Returns:
+        ``(actions, unknown_targets)``: one action per subtask, and for each subtask whose target
+        is not in the codec's table ``{"position", "subtask", "message"}`` (its action carries an
+        empty target slot: the env records it as ``known_target`` and does not execute it).
+
+    Raises:
+        SequenceFormatError: a subtask cannot be an action (a dwell above the action's maximum,
+            a pose outside the venue); the one-line message names every bad subtask (the first
+            few in full) and how many there are.
+    """
+    actions: list[dict[str, Any]] = []
+    unknown: list[dict[str, Any]] = []
+    errors: list[str] = []
+    empty_slot = len(codec.table.ids) + 1
+    for k, sub in enumerate(sequence):
+        what = f"subtask {k} ({sub.op.value}{' ' + sub.target if sub.target else ''})"
+        try:
+            actions.append(codec.encode(sub))
+            continue
+        except UnknownNameError:
+            pass
+        except GatSimError as err:
+            errors.append(f"{what}: {err}")
+            continue
+        # Unknown target: the rest of the subtask must still be a valid action.
+        if sub.dwell_s is not None and sub.dwell_s > MAX_DWELL_S:
+            errors.append(
+                f"{what}: dwell_s {sub.dwell_s} s exceeds the action's maximum {MAX_DWELL_S} s"
+            )
+            continue
+        if empty_slot >= TARGET_SLOTS:
+            errors.append(f"{what}: unknown target and no empty target slot to report it with")
+            continue
+        dwell = 0.0 if sub.dwell_s is None else sub.dwell_s / MAX_DWELL_S
+        actions.append(
+            {
+                "op": np.int64(OPS.index(sub.op)),
+                "target": np.int64(empty_slot),
+                "dwell": np.array([dwell]),
+                "pose": np.zeros(3),
+            }
+        )
+        unknown.append(
+            {
+                "position": k,
+                "subtask": sub.to_json(),
+                "message": f"{what}: {sub.target!r} is not a target of this episode",
+            }
+        )
+    if errors:
+        shown = "; ".join(errors[:_SHOWN_ERRORS])
+        more = f"; and {len(errors) - _SHOWN_ERRORS} more" if len(errors) > _SHOWN_ERRORS else ""
+        raise SequenceFormatError(
+            f"{len(errors)} of {len(sequence)} subtask(s) cannot be executed, nothing was run: "
+            f"{shown}{more}"
+        )
+    return actions, unknown
+
+
+@dataclass
+class PlanExecution:
+    """What :func:`run_plan` did with a plan.
+
+    Attributes:
+        info: The last step's ``info`` (with ``metrics``).
+        executed: Subtasks of the plan that were stepped (END not counted).
+        not_executed: The subtasks after the episode ended, in plan order (empty when the whole
+            plan ran).
+        end_reason: Why the episode ended before the plan did (None when the whole plan ran).
+        unknown_targets: Subtasks whose target is not in the episode's table (see
+            :func:`plan_actions`).
+    """
+
+    info: dict[str, Any]
+    executed: int
+    not_executed: list[Subtask] = field(default_factory=list)
+    end_reason: str | None = None
+    unknown_targets: list[dict[str, Any]] = field(default_factory=list)
+
+
+def run_plan(
+    env: gym.Env[Any, Any],
+    sequence: Sequence[Subtask],
+    *,
+    progress: bool = True,
+    on_step: Callable[[int, Subtask, dict[str, Any]], None] | None = None,
+) -> PlanExecution:
+    """Step the environment (``gat_sim/Disinfection-v0``, wrapped or not) through a sequence,
+    then END.
+
+    Every subtask is encoded first (:func:`plan_actions`): nothing runs when any is malformed.
+    Stops early when the episode terminates or is truncated (every requested surface done with
+    the lamp off, a failure, the time budget); the subtasks left are reported, not dropped.
+
+    Raises:
+        SequenceFormatError: a subtask cannot be an action (before any step).
+    """
+    from tqdm import tqdm
+
+    codec = cast(DisinfectionEnv, env.unwrapped)
+    if codec.codec is None:
+        raise PlanningError("reset the environment before executing a plan")
+    actions, unknown = plan_actions(codec.codec, sequence)
+    info: dict[str, Any] = {}
+    executed = 0
+    reason: str | None = None
+    with tqdm(total=len(sequence), desc="executing", unit="subtask", disable=not progress) as bar:
+        for k, (subtask, action) in enumerate(zip(sequence, actions, strict=True)):
+            _, _, terminated, truncated, info = env.step(action)
+            executed = k + 1
+            bar.set_postfix_str(f"{subtask.op.value} {subtask.target or ''}".strip(), refresh=False)
+            bar.update(1)
+            if on_step is not None:
+                on_step(k, subtask, info)
+            if terminated or truncated:
+                reason = _end_reason(bool(terminated), info)
+                break
+    if reason is None:
+        _, _, _, _, info = env.step(codec.encode(None))
+    rest = list(sequence[executed:])
+    if rest:
+        log.warning(
+            "the episode ended after subtask %d of %d (%s): %d subtask(s) not executed",
+            executed - 1,
+            len(sequence),
+            reason,
+            len(rest),
+        )
+    return PlanExecution(info, executed, rest, reason if rest else None, unknown)
+
+
+def _end_reason(terminated: bool, info: dict[str, Any]) -> str:
+    rules = {v["rule"] for v in info.get("violations", ())}
+    if not terminated:
+        return "time budget reached" if Rule.TIME_BUDGET.value in rules else "subtask limit reached"
+    if info.get("fsm_state") == ExecState.FAILED.value:
+        return "execution failed"
+    return "every requested surface disinfected and the lamp off"
+
+
 def execute_plan(
     env: gym.Env[Any, Any],
     sequence: Sequence[Subtask],
@@ -153,29 +317,8 @@ def execute_plan(
     progress: bool = True,
     on_step: Callable[[int, Subtask, dict[str, Any]], None] | None = None,
 ) -> dict[str, Any]:
-    """Step the environment (``gat_sim/Disinfection-v0``, wrapped or not) through a sequence,
-    then END; returns the last ``info``.
-
-    Stops early when the episode terminates or is truncated (a failure, the time budget).
-    """
-    from tqdm import tqdm
-
-    codec = cast(DisinfectionEnv, env.unwrapped)
-    info: dict[str, Any] = {}
-    done = False
-    with tqdm(total=len(sequence), desc="executing", unit="subtask", disable=not progress) as bar:
-        for k, subtask in enumerate(sequence):
-            _, _, terminated, truncated, info = env.step(codec.encode(subtask))
-            bar.set_postfix_str(f"{subtask.op.value} {subtask.target or ''}".strip(), refresh=False)
-            bar.update(1)
-            if on_step is not None:
-                on_step(k, subtask, info)
-            if terminated or truncated:
-                done = True
-                break
-    if not done:
-        _, _, _, _, info = env.step(codec.encode(None))
-    return info
+    """:func:`run_plan`, returning the last ``info`` only."""
+    return run_plan(env, sequence, progress=progress, on_step=on_step).info
 
 
 def episode_summary(

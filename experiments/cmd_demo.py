@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from experiments.arguments import instruction_text
 from experiments.rollout import RolloutOptions, add_rollout_arguments, run_rollout
 
 #: The demo's instruction: the kinds of target the paper's E2 instructions name (chairs and
@@ -27,7 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="scene and planner seed")
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     parser.add_argument(
-        "--instruction", type=str, default=DEFAULT_INSTRUCTION, help="what to disinfect"
+        "--instruction",
+        type=instruction_text,
+        default=DEFAULT_INSTRUCTION,
+        help="what to disinfect",
     )
     add_rollout_arguments(parser)
 

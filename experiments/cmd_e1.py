@@ -12,11 +12,15 @@ from experiments.e1 import run_suite, write_summary
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--waypoints", type=int, nargs="+", default=[51, 125], help="sizes N")
+    parser.add_argument(
+        "--waypoints", type=int, nargs="+", default=[51, 125], help="sizes N (3 to about 450)"
+    )
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="instance seeds")
     parser.add_argument("--out", type=Path, default=Path("out/e1"), help="output folder")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes")
-    parser.add_argument("--k-max", type=int, default=None, help="override GAT's K_max")
+    parser.add_argument(
+        "--k-max", type=int, default=None, help="override GAT's K_max (None: GAT's default)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -24,13 +24,22 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from experiments.results import output_dir
+from experiments.arguments import (
+    add_pathogen_argument,
+    finite_positive_float,
+    instruction_text,
+    non_negative_int,
+    pathogen_executor_config,
+)
+from experiments.results import output_dir, write_json_atomic
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.pathogens import DEFAULT_PRESET
 from planners.gat import GATConfig, run_gat, run_generator_only
 from planners.generators.base import Generator
 from planners.problem import PlanningProblem, problem_from_json
@@ -42,21 +51,33 @@ log = logging.getLogger(__name__)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The command's arguments."""
-    parser.add_argument("--seed", type=int, default=0, help="scene / patrol / planner seed")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="scene / patrol / planner seed"
+    )
     src = parser.add_mutually_exclusive_group()
     src.add_argument("--problem", type=Path, help="planning problem JSON file")
     src.add_argument("--patrol", type=int, metavar="N", help="random E1 patrol of N waypoints")
-    parser.add_argument("--room", type=float, default=20.0, help="patrol area side in [m]")
-    parser.add_argument("--instruction", type=str, default=None, help="narrow the targets")
+    parser.add_argument(
+        "--room", type=finite_positive_float, default=20.0, help="patrol area side in [m]"
+    )
+    parser.add_argument(
+        "--instruction",
+        type=instruction_text,
+        default=None,
+        help="narrow the targets (None: every surface of the scene)",
+    )
+    add_pathogen_argument(parser)
     parser.add_argument(
         "--exact-sweeps",
         action="store_true",
         help="scene: time each surface by the executor's IK-checked sweep plan (slower)",
     )
-    parser.add_argument("--generator", choices=("nn", "llm"), default="nn")
+    parser.add_argument("--generator", choices=("nn", "llm"), default="nn", help="the NN of GAT")
     parser.add_argument("--k-max", type=int, default=GATConfig().k_max, help="K_max")
     parser.add_argument("--baseline", action="store_true", help="also run the generator alone")
-    parser.add_argument("--json", type=Path, default=None, help="write the plan JSON here")
+    parser.add_argument(
+        "--json", type=Path, default=None, help="write the plan JSON here (None: print only)"
+    )
 
 
 def load_problem(args: argparse.Namespace) -> PlanningProblem:
@@ -65,14 +86,27 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
         raise InvalidArgumentError(
             "--instruction narrows a sampled scene's targets, not a --problem file or a --patrol"
         )
+    if args.pathogen != DEFAULT_PRESET and (args.problem is not None or args.patrol is not None):
+        raise InvalidArgumentError(
+            "--pathogen sets the dwell times of a sampled scene's surfaces, not of a --problem "
+            "file or a --patrol"
+        )
     if args.problem is not None:
         try:
-            data = json.loads(Path(args.problem).read_text())
-        except (OSError, json.JSONDecodeError) as err:
+            data = json.loads(Path(args.problem).read_bytes().decode("utf-8"))
+        except OSError as err:
+            raise InvalidArgumentError(
+                f"cannot read problem {args.problem}: {err.strerror or err}"
+            ) from None
+        except UnicodeDecodeError as err:
+            raise InvalidArgumentError(
+                f"cannot read problem {args.problem}: not UTF-8 text (byte {err.start})"
+            ) from None
+        except (json.JSONDecodeError, RecursionError) as err:
             raise InvalidArgumentError(f"cannot read problem {args.problem}: {err}") from None
         return problem_from_json(data)
     if args.patrol is not None:
-        if args.patrol < 1 or args.room <= 0:
+        if args.patrol < 1 or not (math.isfinite(args.room) and args.room > 0):
             raise InvalidArgumentError(
                 f"--patrol must be >= 1 and --room > 0, got {args.patrol}, {args.room}"
             )
@@ -85,8 +119,10 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
         from gat_sim.executor import Executor
         from gat_sim.scene import sample_scene
 
-        executor = Executor(sample_scene(args.seed))
-    return problem_from_scene(args.seed, instruction=args.instruction, executor=executor)
+        executor = Executor(sample_scene(args.seed), pathogen_executor_config(args.pathogen))
+    return problem_from_scene(
+        args.seed, instruction=args.instruction, pathogen=args.pathogen, executor=executor
+    )
 
 
 def make_generator(name: str) -> Generator:
@@ -127,10 +163,9 @@ def run(args: argparse.Namespace) -> int:
         summary += f"; dropped {[d.object_id for d in result.dropped]}"
     if args.json is not None:
         output_dir(args.json.parent)
-        try:
-            args.json.write_text(json.dumps(doc, indent=1))
-        except OSError as err:
-            raise InvalidArgumentError(f"cannot write --json {args.json}: {err.strerror}") from None
+        if args.json.is_dir():
+            raise InvalidArgumentError(f"cannot write --json {args.json}: it is a folder")
+        write_json_atomic(args.json, doc, indent=1)
         summary += f"; wrote {args.json}"
     print(summary, file=sys.stdout)
     return 0

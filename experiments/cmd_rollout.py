@@ -22,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--record",
         type=Path,
         default=None,
-        help="write the recording here (default OUT/rollout.rrd)",
+        help="write the recording here (None: OUT/rollout.rrd)",
     )
     add_rollout_arguments(parser)
 

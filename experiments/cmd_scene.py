@@ -8,22 +8,14 @@ import logging
 import sys
 from pathlib import Path
 
+from experiments.arguments import non_negative_int as _non_negative_int
+from experiments.results import write_atomic
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.scene import MAX_OBJECTS, sample_scene
 
 __all__ = ["add_arguments", "run"]
 
 log = logging.getLogger(__name__)
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -115,9 +107,9 @@ def run(args: argparse.Namespace) -> int:
             f"{model.nu} actuators, {model.nmocap} mocap bodies"
         )
     if args.json is not None and not json_to_stdout:
-        args.json.write_text(json.dumps(scene.to_json(), indent=1) + "\n", encoding="utf-8")
+        write_atomic(args.json, json.dumps(scene.to_json(), indent=1) + "\n")
         log.info("wrote %s", args.json)
     if args.xml is not None:
-        args.xml.write_text(scene.to_xml(), encoding="utf-8")
+        write_atomic(args.xml, scene.to_xml())
         log.info("wrote %s", args.xml)
     return 0

@@ -19,6 +19,7 @@ TSPLIB optima on average, ``benchmarks/bench_tsp.py``).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import time
@@ -30,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.results import ResultsLog, output_dir
+from experiments.results import ResultsLog, output_dir, write_atomic
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Op
 from planners.gat import GATConfig, run_gat, run_generator_only
@@ -41,6 +42,7 @@ from planners.spatial import LocalSearchConfig, solve_tour
 __all__ = [
     "METHODS",
     "PAPER_LENGTHS_M",
+    "max_waypoints",
     "patrol_instance",
     "run_instance",
     "run_suite",
@@ -154,8 +156,47 @@ def run_instance(n_waypoints: int, seed: int, *, k_max: int | None = None) -> li
     ]
 
 
-def _key(record: Mapping[str, Any]) -> tuple[int, int]:
-    return (int(record["waypoints"]), int(record["seed"]))
+def _key(record: Mapping[str, Any]) -> tuple[int, int, str]:
+    """A record's run: (waypoints, seed, method). The method belongs in it: an instance's two
+    records are two runs, and a torn one must be redone even when its sibling is whole."""
+    return (int(record["waypoints"]), int(record["seed"]), str(record["method"]))
+
+
+#: Random sequential addition of disks jams at 54.7 % coverage (Feder, J. Theor. Biol. 87 (1980)
+#: 237-254), the limit of :func:`gat_sim.patrol.sample_patrol_waypoints`' rejection sampling.
+RSA_JAMMING_COVERAGE = 0.547
+
+
+@functools.lru_cache(maxsize=1)
+def max_waypoints() -> int:
+    """The most waypoints the E1 sampler can place in the default venue's public area.
+
+    Disks of diameter :data:`gat_sim.patrol.DEFAULT_MIN_SPACING_M` (two waypoints closer than
+    that are refused) on the free public area (grid cells of :attr:`Room.patrol_area` where the
+    robot's footprint fits) cover at most :data:`RSA_JAMMING_COVERAGE` of it when placed at
+    random: about 500 on the default venue (65 m² free, 0.30 m spacing). Beyond this count the
+    sampler spends its 200 proposals per waypoint and fails; below it, a suite's time grows
+    faster than N² (here: 125 waypoints about 23 s per instance, 400 about 110 s).
+    """
+    from gat_sim.navigation import room_grid
+    from gat_sim.patrol import DEFAULT_MIN_SPACING_M
+    from gat_sim.room import default_room
+
+    room = default_room()
+    grid = room_grid(room)
+    ix, iy = np.nonzero(grid.free)
+    centers = grid.origin_xy + (np.stack([ix, iy], axis=1) + 0.5) * grid.resolution_m
+    inside = np.zeros(len(centers), dtype=bool)
+    for r in room.patrol_area:
+        inside |= (
+            (centers[:, 0] >= r.xmin)
+            & (centers[:, 0] <= r.xmax)
+            & (centers[:, 1] >= r.ymin)
+            & (centers[:, 1] <= r.ymax)
+        )
+    free_m2 = float(inside.sum()) * grid.resolution_m**2
+    disk_m2 = math.pi * (DEFAULT_MIN_SPACING_M / 2) ** 2
+    return int(RSA_JAMMING_COVERAGE * free_m2 / disk_m2)
 
 
 def run_suite(
@@ -167,16 +208,32 @@ def run_suite(
     k_max: int | None = None,
     progress: bool = True,
 ) -> Path:
-    """Run every (size, seed) not yet in ``out_dir/e1.jsonl``; returns the file's path.
+    """Run every (size, seed, method) not yet in ``out_dir/e1.jsonl``; returns the file's path.
 
-    Both methods of an instance are appended together, after the instance finishes, so a killed
-    suite never leaves a GAT record without its baseline.
+    Both methods of an instance are appended together (one write), after the instance finishes.
+    A record lost to a kill (a torn last line) is redone: an instance runs again when any of its
+    methods lacks a record, and only the missing records are appended (the runs are seeded, so
+    the redone record equals the lost one, wall-clock fields aside).
+
+    Raises:
+        InvalidArgumentError: empty sizes or seeds, a size below 3 or above
+            :func:`max_waypoints`, a bad seed, worker count or K_max (before anything runs).
     """
     if not sizes or not seeds:
         raise InvalidArgumentError("E1 needs at least one waypoint count and one seed")
     for n in sizes:
-        if not isinstance(n, int) or n < 3:
+        if isinstance(n, bool) or not isinstance(n, int) or n < 3:
             raise InvalidArgumentError(f"waypoint counts must be integers >= 3, got {n!r}")
+    too_many = [n for n in sizes if n > max_waypoints()]
+    if too_many:
+        from gat_sim.patrol import DEFAULT_MIN_SPACING_M
+
+        raise InvalidArgumentError(
+            f"waypoint count {too_many[0]} exceeds {max_waypoints()}, the most the sampler can "
+            f"place {DEFAULT_MIN_SPACING_M:.2f} m apart in the venue's public area (random "
+            f"packing jams at {RSA_JAMMING_COVERAGE:.1%} coverage); 400 waypoints take about "
+            "2 min per instance"
+        )
     if workers < 1:
         raise InvalidArgumentError(f"--workers must be >= 1, got {workers}")
     for s in seeds:
@@ -187,32 +244,39 @@ def run_suite(
     out = output_dir(out_dir)
     results = ResultsLog(out / "e1.jsonl", _key)
     done = results.done()
-    todo = [(n, s) for n in sizes for s in seeds if (n, s) not in done]
+    grid = _grid(sizes, seeds)
+    todo = sorted({(n, s) for n, s, _ in grid - done}, key=lambda k: (sizes.index(k[0]), k[1]))
     if done:
         log.info(
-            "resuming: %d instance(s) done, %d to run",
-            len(done & set(_grid(sizes, seeds))),
+            "resuming: %d of %d record(s) done, %d instance(s) to run",
+            len(done & grid),
+            len(grid),
             len(todo),
         )
+
+    def append_missing(records: list[dict[str, Any]]) -> None:
+        missing = [r for r in records if _key(r) not in done]
+        results.append_many(missing)
+        done.update(_key(r) for r in missing)
+
     bar = _progress(len(todo), progress)
     if workers == 1 or len(todo) <= 1:
         for n, s in todo:
-            for record in run_instance(n, s, k_max=k_max):
-                results.append(record)
+            bar.set_postfix_str(f"N={n} seed={s}", refresh=True)
+            append_missing(run_instance(n, s, k_max=k_max))
             bar.update(1)
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = {pool.submit(run_instance, n, s, k_max=k_max): (n, s) for n, s in todo}
             for future in as_completed(futures):
-                for record in future.result():
-                    results.append(record)
+                append_missing(future.result())
                 bar.update(1)
     bar.close()
     return results.path
 
 
-def _grid(sizes: Sequence[int], seeds: Sequence[int]) -> set[tuple[int, int]]:
-    return {(n, s) for n in sizes for s in seeds}
+def _grid(sizes: Sequence[int], seeds: Sequence[int]) -> set[tuple[int, int, str]]:
+    return {(n, s, m) for n in sizes for s in seeds for m in METHODS}
 
 
 def _progress(total: int, enabled: bool) -> Any:
@@ -229,13 +293,23 @@ def _stats(values: Sequence[float]) -> tuple[float, float]:
 def write_summary(jsonl: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
     """Write ``e1.md`` (table) and ``fig4.png`` (convergence) from the records of a suite."""
     out = Path(out_dir)
-    records = list(ResultsLog(jsonl, _key).records())
+    unique: dict[tuple[int, int, str], dict[str, Any]] = {}
+    for r in ResultsLog(jsonl, _key).records():
+        unique.setdefault(_key(r), r)  # a run recorded twice (two suites at once) counts once
+    records = list(unique.values())
     if not records:
         raise InvalidArgumentError(f"{jsonl} holds no E1 records")
     by: dict[tuple[int, str], list[dict[str, Any]]] = defaultdict(list)
     for r in records:
         by[(int(r["waypoints"]), str(r["method"]))].append(r)
     sizes = sorted({n for n, _ in by})
+    for n in sizes:
+        seeds_of = {m: sorted(r["seed"] for r in by.get((n, m), [])) for m in METHODS}
+        if len({tuple(v) for v in seeds_of.values()}) > 1:
+            raise InvalidArgumentError(
+                f"{jsonl}: the methods of {n} waypoints ran on different seeds ({seeds_of}); "
+                "rerun the suite with the same arguments to complete it"
+            )
     lines = [
         "| waypoints | method | seeds | path length mean ± sd [m] | min-max [m] | "
         "GAT / generator-only | / reference | paper [m] |",
@@ -265,12 +339,13 @@ def write_summary(jsonl: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
             )
     table = "\n".join(lines)
     md = out / "e1.md"
-    md.write_text(
+    write_atomic(
+        md,
         "# E1: patrol waypoint orderings (GAT vs generator only)\n\n"
         + table
         + "\n\n`/ reference` is the mean ratio of each run's length to the best tour "
         "`planners.spatial.solve_tour` finds with a long budget on the same instance. "
-        "The paper's venue and waypoints are not published; its lengths are shown for scale.\n"
+        "The paper's venue and waypoints are not published; its lengths are shown for scale.\n",
     )
     fig = out / "fig4.png"
     _plot_convergence(by, sizes, fig)
@@ -332,5 +407,5 @@ def _plot_convergence(
         ax_loss.grid(alpha=0.3)
     fig.suptitle("E1 convergence (cf. the paper's Fig. 4)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)

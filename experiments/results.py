@@ -1,9 +1,16 @@
-"""Crash-safe, resumable result files: one JSON object per line, appended as each run finishes.
+"""Crash-safe output files: resumable JSONL result logs, and atomic writes of summaries and tables.
 
 A suite calls :meth:`ResultsLog.done` to skip the runs an interrupted earlier invocation finished,
-and :meth:`ResultsLog.append` after each run. Every line is flushed and fsync'ed before the next
-run starts, so a kill at any moment loses at most the run in flight; a torn last line (killed
-mid-write) is ignored on reading and overwritten on the next append.
+and :meth:`ResultsLog.append` (or :meth:`ResultsLog.append_many`) after each run. Every write is
+flushed and fsync'ed before the next run starts, so a kill at any moment loses at most the run in
+flight; a torn last line (killed mid-write) is ignored on reading and overwritten on the next
+append. The key of a record must name everything that identifies its run (the method included):
+a run whose record is torn is then redone, never taken for done because a sibling record is whole.
+
+Every summary, table and figure a command writes goes through :func:`write_atomic` (a temporary
+file in the same folder, fsync'ed, then ``os.replace``): a reader, or a rerun after a kill, sees
+the old file or the new one, never half of one. :func:`remove_stale` drops a previous run's
+outputs before a new run starts writing beside them.
 """
 
 from __future__ import annotations
@@ -11,13 +18,14 @@ from __future__ import annotations
 import json
 import logging
 import os
-from collections.abc import Callable, Hashable, Iterator, Mapping
+import tempfile
+from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 from gat_sim.errors import InvalidArgumentError
 
-__all__ = ["ResultsLog", "output_dir"]
+__all__ = ["ResultsLog", "output_dir", "remove_stale", "write_atomic", "write_json_atomic"]
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +43,68 @@ def output_dir(path: str | Path) -> Path:
     except OSError as err:
         raise InvalidArgumentError(f"cannot create output folder {out}: {err.strerror}") from None
     return out
+
+
+def write_atomic(path: str | Path, data: str | bytes | Callable[[Path], None]) -> Path:
+    """Write a file atomically: all of it or, after a crash at any moment, the old file untouched.
+
+    Args:
+        path: The file to (over)write; its folder must exist.
+        data: Text (written as UTF-8), bytes, or a function that writes the file at the temporary
+            path it is given (e.g. ``lambda p: fig.savefig(p, format="png")``).
+
+    Raises:
+        InvalidArgumentError: the file cannot be written (the message names it and why).
+    """
+    target = Path(path)
+    try:
+        fd, tmp_name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    except OSError as err:
+        raise InvalidArgumentError(f"cannot write {target}: {err.strerror}") from None
+    tmp = Path(tmp_name)
+    try:
+        if callable(data):
+            os.close(fd)
+            data(tmp)
+            with tmp.open("rb+") as fh:
+                os.fsync(fh.fileno())
+        else:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise InvalidArgumentError(f"cannot write {target}: {err.strerror}") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return target
+
+
+def write_json_atomic(path: str | Path, doc: Any, *, indent: int | None = 2) -> Path:
+    """:func:`write_atomic` of a JSON document (NaN and infinities refused: not valid JSON)."""
+    return write_atomic(path, json.dumps(doc, indent=indent, allow_nan=False) + "\n")
+
+
+def remove_stale(paths: Iterable[str | Path]) -> list[Path]:
+    """Delete a previous run's outputs (those that exist) before a new run writes beside them.
+
+    Returns the paths removed. A command calls it once its input is validated and before it
+    starts writing, so an interrupted rerun never leaves an old summary beside a new recording.
+    """
+    removed = []
+    for p in paths:
+        path = Path(p)
+        if path.is_file():
+            try:
+                path.unlink()
+            except OSError as err:
+                raise InvalidArgumentError(f"cannot remove stale {path}: {err.strerror}") from None
+            removed.append(path)
+            log.info("removed %s of a previous run", path)
+    return removed
 
 
 class ResultsLog:
@@ -76,13 +146,23 @@ class ResultsLog:
 
     def append(self, record: Mapping[str, Any]) -> None:
         """Write one record durably (after dropping any torn tail left by a crash)."""
+        self.append_many([record])
+
+    def append_many(self, records: Iterable[Mapping[str, Any]]) -> None:
+        """Write records in one write and one fsync (after dropping any torn tail).
+
+        One write makes a torn pair rare, not impossible (a kill or a power cut can land inside
+        it): the key, not the grouping, is what makes a resume redo a torn record.
+        """
         self.path.parent.mkdir(parents=True, exist_ok=True)
         for _ in self.records():  # sets _valid_bytes
             pass
-        line = json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n"
+        data = b"".join(
+            (json.dumps(r, separators=(",", ":"), allow_nan=False) + "\n").encode() for r in records
+        )
         with self.path.open("ab") as fh:
             fh.truncate(self._valid_bytes)
-            fh.write(line.encode())
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        self._valid_bytes += len(line.encode())
+        self._valid_bytes += len(data)

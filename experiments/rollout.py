@@ -5,6 +5,15 @@ file), executes it subtask by subtask with a Rerun recorder attached to the exec
 ``summary.json`` (and ``rollout.rrd`` unless recording is off) to the output folder. The summary
 is written even when the episode fails; a crash in the middle leaves the recording readable up to
 that point (the recorder streams to the file).
+
+Before anything runs, the plan is checked whole: an empty plan, a plan that requests no known
+surface, or a subtask anywhere in it that cannot be an action (a dwell above the action's
+maximum) is a one-line error, and the output folder is left as it was. Once the plan is accepted,
+the previous run's ``summary.json`` (and, with recording off, its ``rollout.rrd``) is removed
+before the new recording starts, and the new summary is written atomically, so a folder never
+holds one run's summary beside another's recording. Why an empty plan is an error rather than
+``success: False``: success is defined over the requested surfaces, and a plan with no subtasks
+requests none, so either answer would be vacuous; refusing it says so at once.
 """
 
 from __future__ import annotations
@@ -22,13 +31,21 @@ import gymnasium as gym
 import numpy as np
 
 from envs.disinfection import DisinfectionEnv
-from experiments.agent import episode_summary, execute_plan, plan_episode
-from experiments.results import output_dir
+from experiments.agent import episode_summary, plan_actions, plan_episode, run_plan
+from experiments.arguments import (
+    add_pathogen_argument,
+    finite_positive_float,
+    non_negative_int,
+    pathogen_env_kwargs,
+    pathogen_target_mj_per_cm2,
+)
+from experiments.results import output_dir, remove_stale, write_json_atomic
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
+from gat_sim.pathogens import DEFAULT_PRESET
 from gat_sim.recording import RolloutRecorder
 from gat_sim.sensors import CameraConfig, Cameras, Lidar, LidarConfig
-from gat_sim.tasks import Op, Subtask, sequence_from_json
+from gat_sim.tasks import Op, Subtask, sequence_from_json, sequence_to_json
 
 __all__ = ["RolloutOptions", "add_rollout_arguments", "load_plan", "run_rollout"]
 
@@ -57,6 +74,7 @@ class RolloutOptions:
             endpoint configured by ``GAT_SIM_LLM_*`` environment variables).
         progress: Show progress bars.
         recording: Where to write the recording (default ``out/rollout.rrd``).
+        pathogen: Pathogen preset (:mod:`gat_sim.pathogens`) giving Φ_target.
     """
 
     seed: int
@@ -71,6 +89,7 @@ class RolloutOptions:
     generator: Literal["nn", "llm"] = "nn"
     progress: bool = True
     recording: Path | None = None
+    pathogen: str = DEFAULT_PRESET
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> RolloutOptions:
@@ -86,6 +105,7 @@ class RolloutOptions:
             k_max=args.k_max,
             generator=args.generator,
             progress=not args.no_progress,
+            pathogen=args.pathogen,
         )
 
 
@@ -97,15 +117,22 @@ def add_rollout_arguments(parser: argparse.ArgumentParser) -> None:
         default="kinematic",
         help="kinematic (exact trajectories, fast) or physics (actuators, mj_step)",
     )
-    parser.add_argument("--bystanders", type=int, default=2, help="people walking in the room")
-    parser.add_argument("--time-budget", type=float, default=60.0, help="time budget [min]")
-    parser.add_argument("--k-max", type=int, default=None, help="override GAT's K_max")
+    parser.add_argument(
+        "--bystanders", type=non_negative_int, default=2, help="people walking in the room"
+    )
+    parser.add_argument(
+        "--time-budget", type=finite_positive_float, default=60.0, help="time budget [min]"
+    )
+    add_pathogen_argument(parser)
+    parser.add_argument(
+        "--k-max", type=int, default=None, help="override GAT's K_max (None: GAT's default)"
+    )
     parser.add_argument(
         "--generator", choices=("nn", "llm"), default="nn", help="the NN of GAT (demo only)"
     )
     parser.add_argument(
         "--image-period",
-        type=float,
+        type=finite_positive_float,
         default=10.0,
         help="simulated seconds between recorded camera frames",
     )
@@ -117,14 +144,29 @@ def load_plan(path: Path) -> tuple[list[Subtask], dict[str, Any]]:
     """A plan file: the subtask JSON list, or the whole output of ``gat-sim plan``.
 
     Returns the sequence and the rest of the file (``{}`` for a bare list).
+
+    Raises:
+        InvalidArgumentError: the file cannot be read.
+        SequenceFormatError: not UTF-8 JSON, not a sequence, or an empty one.
     """
     try:
-        data = json.loads(Path(path).read_text())
+        raw = Path(path).read_bytes()
     except OSError as err:
-        raise InvalidArgumentError(f"cannot read plan {path}: {err}") from None
-    except json.JSONDecodeError as err:
+        raise InvalidArgumentError(f"cannot read plan {path}: {err.strerror or err}") from None
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise SequenceFormatError(
+            f"{path}: not UTF-8 text (byte {err.start}: {raw[err.start : err.start + 1]!r})"
+        ) from None
+    except (json.JSONDecodeError, RecursionError) as err:
         raise SequenceFormatError(f"{path}: not valid JSON: {err}") from None
-    sequence = sequence_from_json(data)
+    try:
+        sequence = sequence_from_json(data)
+    except SequenceFormatError as err:
+        raise SequenceFormatError(f"{path}: {err}") from None
+    if not sequence:
+        raise SequenceFormatError(f"{path}: the plan has no subtasks; nothing to execute")
     return sequence, (dict(data) if isinstance(data, dict) else {})
 
 
@@ -135,6 +177,11 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
 
     if options.seed < 0:
         raise InvalidArgumentError(f"--seed must be a non-negative integer, got {options.seed}")
+    if options.instruction is not None and not options.instruction.strip():
+        raise InvalidArgumentError(
+            "the instruction is empty; say what to disinfect (e.g. 'disinfect everything')"
+        )
+    target_mj_per_cm2 = pathogen_target_mj_per_cm2(options.pathogen)
     out = output_dir(options.out)
     rrd = Path(options.recording or out / "rollout.rrd")
     if options.record:
@@ -144,8 +191,15 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     config = GATConfig(seed=options.seed)
     if options.k_max is not None:
         config = GATConfig(seed=options.seed, k_max=options.k_max)
+    plan_doc: tuple[list[Subtask], dict[str, Any]] | None = None
+    if plan_path is not None:
+        plan_doc = load_plan(plan_path)  # before the (slow) environment: a bad file fails at once
     env = gym.make(
-        "gat_sim/Disinfection-v0", mode=options.mode, track_all_surfaces=True, lidar=False
+        "gat_sim/Disinfection-v0",
+        mode=options.mode,
+        track_all_surfaces=True,
+        lidar=False,
+        **pathogen_env_kwargs(options.pathogen),
     )
     u = cast(DisinfectionEnv, env.unwrapped)
     env.reset(
@@ -161,6 +215,8 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         "seed": options.seed,
         "mode": options.mode,
         "generator": options.generator,
+        "pathogen": options.pathogen,
+        "target_mj_per_cm2": target_mj_per_cm2,
     }
     history: list[dict[str, Any]] = []
     if plan_path is None:
@@ -191,29 +247,64 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             options.progress,
         )
     else:
-        sequence, plan_file = load_plan(plan_path)
-        history = list(plan_file.get("history", []))
-        requested = plan_file.get("requested") or _disinfect_targets(sequence, u.knowledge)
+        assert plan_doc is not None
+        sequence, plan_file = plan_doc
+        history = plan_file.get("history", [])
+        if not isinstance(history, list) or not all(isinstance(h, dict) for h in history):
+            raise SequenceFormatError(f"{plan_path}: 'history' must be a list of objects")
+        requested = _requested(plan_file, sequence, u.knowledge, plan_path)
         u.set_requested(requested)
         extra.update(plan_file=str(plan_path), requested=list(requested))
+    # The whole plan must be executable before anything runs (or is removed).
+    if u.codec is None:
+        raise InvalidArgumentError("the environment did not reset: no target table")
+    plan_actions(u.codec, sequence)
+    stale = [out / "summary.json"]
+    if not options.record and options.recording is None:
+        stale.append(out / "rollout.rrd")
+    remove_stale(stale)
     recorder = None
     if options.record:
         recorder = _recorder(u, rrd, options)
         recorder.log_gat_history(history)
     try:
-        info = execute_plan(
-            env, sequence, progress=options.progress, on_step=_step_logger(recorder)
-        )
+        run = run_plan(env, sequence, progress=options.progress, on_step=_step_logger(recorder))
     finally:
         if recorder is not None:
             recorder.close()
-    summary = episode_summary(info["metrics"], sequence, gat_history=history, extra=extra)
+    extra.update(
+        executed_subtasks=run.executed,
+        not_executed=sequence_to_json(run.not_executed),
+        ended_early=run.end_reason,
+        unknown_targets=run.unknown_targets,
+    )
+    summary = episode_summary(run.info["metrics"], sequence, gat_history=history, extra=extra)
     if recorder is not None:
         summary["recording"] = str(rrd)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    write_json_atomic(out / "summary.json", summary)
     _say(_human_summary(summary, out), True)
     env.close()
     return summary
+
+
+def _requested(
+    plan_file: dict[str, Any], sequence: list[Subtask], knowledge: Any, plan_path: Path
+) -> list[str]:
+    """The surfaces a plan file requests: its ``requested`` list, else its known DISINFECT
+    targets. Refuses a plan that requests none (its success would be vacuous)."""
+    listed = plan_file.get("requested")
+    if listed is not None:
+        if not isinstance(listed, list) or not all(isinstance(x, str) for x in listed):
+            raise SequenceFormatError(f"{plan_path}: 'requested' must be a list of surface ids")
+        requested = list(listed)
+    else:
+        requested = _disinfect_targets(sequence, knowledge)
+    if not requested:
+        raise SequenceFormatError(
+            f"{plan_path}: the plan requests no surface of this scene (no 'requested' list and no "
+            "DISINFECT of a known surface), so its success would be vacuous; nothing was run"
+        )
+    return requested
 
 
 def _disinfect_targets(sequence: list[Subtask], knowledge: Any) -> list[str]:
@@ -269,6 +360,14 @@ def _human_summary(summary: dict[str, Any], out: Path) -> str:
     missing = [s["id"] for s in requested if not s["disinfected"]]
     if missing:
         lines.append(f"not disinfected: {', '.join(missing)}")
+    for item in summary.get("unknown_targets", []):
+        lines.append(f"not executed (known_target): {item['message']}")
+    if summary.get("ended_early"):
+        n = len(summary["plan"])
+        lines.append(
+            f"the episode ended after subtask {summary['executed_subtasks'] - 1} of {n} "
+            f"({summary['ended_early']}): {len(summary['not_executed'])} subtask(s) not executed"
+        )
     lines.append(
         f"wrote {out / 'summary.json'}"
         + (f" and {summary['recording']}" if "recording" in summary else "")
