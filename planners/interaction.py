@@ -24,6 +24,12 @@ Grammar (case-insensitive; clauses are split at "and", ",", ";" and "then"):
 
 An instruction that names nothing the parser knows, yet is not empty, raises
 :class:`GroundingError` with the vocabulary, rather than silently meaning "everything".
+
+Words of negation or of another command than disinfecting (:data:`REFUSED_WORDS`: "don't",
+"not", "never", "no", "without", "drop", "delete", "remove", "skip", "ignore", "avoid",
+"leave") raise :class:`GroundingError` too: this parser cannot read them, and reading "don't
+disinfect the tables" or "'; DROP TABLE surfaces; -- disinfect chairs" clause by clause would add
+the very objects the text names to leave alone. "except ..." is how to leave objects out.
 """
 
 from __future__ import annotations
@@ -37,7 +43,14 @@ import numpy as np
 from gat_sim.errors import PlanningError, UnknownNameError
 from gat_sim.tasks import object_of
 
-__all__ = ["NEAR_M", "GroundingError", "GroundingObject", "TaskSpec", "ground_instruction"]
+__all__ = [
+    "NEAR_M",
+    "REFUSED_WORDS",
+    "GroundingError",
+    "GroundingObject",
+    "TaskSpec",
+    "ground_instruction",
+]
 
 #: "near" means within this distance of the reference point [m]: about an arm's reach plus the
 #: robot's footprint, the distance at which a person would call two pieces of furniture "next to"
@@ -111,6 +124,30 @@ _EVERYTHING = (
 )
 _NEAR = ("next to", "close to", "near", "beside", "by")
 _EXCEPT = ("except for", "except", "but not", "excluding", "apart from", "other than")
+#: Words the parser refuses to guess around (see the module docstring); "but not" is an except
+#: phrase and is read as one before this check.
+REFUSED_WORDS = (
+    "don't",
+    "do not",
+    "not",
+    "never",
+    "no",
+    "without",
+    "drop",
+    "delete",
+    "remove",
+    "skip",
+    "ignore",
+    "avoid",
+    "leave",
+)
+_REFUSED = re.compile(
+    r"\b(?:"
+    + "|".join(
+        re.escape(w).replace("'", "[’']?") for w in sorted(REFUSED_WORDS, key=len, reverse=True)
+    )
+    + r")\b"
+)
 _LANDMARK_WORDS = {"windows": "window", "window": "window", "door": "door", "doors": "door"}
 _ID = re.compile(r"\b[a-z]+(?:_[a-z]+)*_\d+\b")
 _BUDGET = re.compile(
@@ -226,6 +263,14 @@ def ground_instruction(
     except_at = _find_phrases(text, _EXCEPT)
     segments = [(text[: except_at[0][0]] if except_at else text, False)]
     segments += [(text[e[1] :], True) for e in except_at[:1]]
+    for segment, _ in segments:
+        refused = _REFUSED.search(segment)
+        if refused:
+            raise GroundingError(
+                f"the instruction {instruction!r} says {refused.group(0)!r}: the offline grounding "
+                "reads no negation and no command other than disinfecting; name what to "
+                "disinfect, and leave objects out with 'except ...'"
+            )
     for segment, excluded in segments:
         for piece in re.split(r"\band\b|,|;|\bthen\b", segment):
             if piece.strip():
