@@ -1,6 +1,9 @@
 """Safety soak: random episodes with 2-4 people and adversarial plans; counts interlock breaches.
 
-``python benchmarks/soak_safety.py --episodes N [--seed S] [--mode kinematic|physics]``
+``python benchmarks/soak_safety.py --episodes N [--minutes M] [--seed S] [--mode kinematic|physics]``
+
+(``--minutes`` stops after the episode running when M minutes of wall time have passed; Ctrl-C
+stops at once; both still print the figures of the episodes that finished.)
 
 Each episode samples a scene (3-8 objects, 2-4 people walking their loops) in
 ``gat_sim/Disinfection-v0`` and executes one plan of four kinds, in turn:
@@ -191,6 +194,7 @@ def run_episode(env: gym.Env[Any, Any], episode: int, seed: int, stats: SoakStat
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20, help="episodes to run")
+    parser.add_argument("--minutes", type=float, default=None, help="wall-time cap [min]")
     parser.add_argument("--seed", type=int, default=0, help="base seed of the episodes")
     parser.add_argument(
         "--mode", choices=[m.value for m in ExecutionMode], default="kinematic", help="execution"
@@ -202,17 +206,22 @@ def main(argv: list[str] | None = None) -> int:
     stats = SoakStats()
     kinds: dict[str, int] = {}
     t0 = time.perf_counter()
-    for k in range(args.episodes):
-        kind = run_episode(env, k, args.seed, stats)
-        kinds[kind] = kinds.get(kind, 0) + 1
-        if (k + 1) % 10 == 0:
-            rate = (k + 1) / ((time.perf_counter() - t0) / 60)
-            print(
-                f"  {k + 1} episodes, {stats.steps} steps, {stats.breaches} breaches "
-                f"({rate:.1f} episodes/min)",
-                file=sys.stderr,
-                flush=True,
-            )
+    try:
+        for k in range(args.episodes):
+            kind = run_episode(env, k, args.seed, stats)
+            kinds[kind] = kinds.get(kind, 0) + 1
+            elapsed_min = (time.perf_counter() - t0) / 60
+            if (k + 1) % 10 == 0:
+                print(
+                    f"  {k + 1} episodes, {stats.steps} steps, {stats.lamp_on_steps} lit, "
+                    f"{stats.breaches} breaches ({(k + 1) / elapsed_min:.1f} episodes/min)",
+                    file=sys.stderr,
+                    flush=True,
+                )
+            if args.minutes is not None and elapsed_min >= args.minutes:
+                break
+    except KeyboardInterrupt:
+        print("interrupted: figures of the finished episodes", file=sys.stderr)
     wall = time.perf_counter() - t0
     env.close()
     print(

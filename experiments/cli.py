@@ -99,7 +99,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         level = logging.INFO if package == "experiments" else logging.WARNING
         logging.getLogger(package).setLevel(logging.DEBUG if args.verbose else level)
     try:
-        return int(module.run(args))
+        code = int(module.run(args))
+        sys.stdout.flush()  # here, not at exit, so a closed pipe is caught below
+        return code
     except GatSimError as err:
         print(f"gat-sim {args.command}: error: {err}", file=sys.stderr)
         return 2

@@ -81,3 +81,127 @@ def test_a_recording_path_that_is_a_folder_is_refused_before_the_episode(tmp_pat
     assert err == (
         f"gat-sim rollout: error: recording {tmp_path} is a directory; give a .rrd file path"
     )
+
+
+def _one_line(err: str) -> str:
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    return err.strip()
+
+
+@pytest.mark.parametrize("command", ["demo", "rollout", "plan", "scene", "e1", "view"])
+def test_every_commands_help_lists_its_options_with_their_defaults(command, capsys):
+    # Issue 10.1: `gat-sim demo --help` listed only -h.
+    from experiments.cli import build_parser
+
+    with pytest.raises(SystemExit) as info:
+        main([command, "--help"])
+    assert info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    sub = build_parser([command])._subparsers._group_actions[0].choices[command]  # type: ignore[union-attr]
+    options = [a for a in sub._actions if a.option_strings and a.dest not in ("help", "verbose")]
+    assert options or command == "view"
+    for action in options:
+        assert action.option_strings[-1] in text
+        if not action.required:
+            assert f"(default: {action.default})" in text, action.option_strings
+
+
+def test_an_unknown_pathogen_is_a_one_line_error_listing_the_presets(capsys):
+    from gat_sim.pathogens import PATHOGEN_PRESETS
+
+    for command in (["demo"], ["rollout", "--seed", "0", "--plan", "p.json"], ["plan"]):
+        with pytest.raises(SystemExit) as info:
+            main([*command, "--pathogen", "ebola"])
+        assert info.value.code == 2
+        err = _one_line(capsys.readouterr().err)
+        assert err.startswith(
+            f"gat-sim {command[0]}: error: argument --pathogen: unknown pathogen preset 'ebola'"
+        )
+        assert all(name in err for name in PATHOGEN_PRESETS)
+
+
+def test_the_pathogen_sets_the_planned_dwell(tmp_path):
+    import json
+
+    docs = {}
+    for name in ("sars_cov_2", "c_difficile_spores"):
+        out = tmp_path / f"{name}.json"
+        argv = ["plan", "--seed", "0", "--instruction", "disinfect chair_00", "--k-max", "1"]
+        assert main([*argv, "--pathogen", name, "--json", str(out)]) == 0
+        docs[name] = json.loads(out.read_text())
+    from experiments.problems import surface_dwell_s
+    from gat_sim.pathogens import target_dose
+    from gat_sim.scene import sample_scene
+
+    surfaces = {s.id: s for s in sample_scene(0).prior.objects[0].surfaces()}
+    for name, doc in docs.items():
+        planned = {s["target"]: s["dwell_s"] for s in doc["sequence"] if "dwell_s" in s}
+        assert sorted(planned) == sorted(surfaces)
+        for sid, dwell in planned.items():
+            assert dwell == pytest.approx(surface_dwell_s(surfaces[sid], target_dose(name))[0])
+    assert all(
+        a > b
+        for a, b in zip(
+            [s.get("dwell_s", 0) for s in docs["c_difficile_spores"]["sequence"]],
+            [s.get("dwell_s", 0) for s in docs["sars_cov_2"]["sequence"]],
+            strict=True,
+        )
+        if b
+    )
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["plan", "--patrol", "5", "--room", "nan"], "argument --room: expected a finite number"),
+        (["plan", "--patrol", "5", "--room", "inf"], "argument --room: expected a finite number"),
+        (["demo", "--instruction", " "], "argument --instruction: the instruction is empty"),
+        (["plan", "--instruction", ""], "argument --instruction: the instruction is empty"),
+        (["demo", "--time-budget", "nan"], "argument --time-budget: expected a finite number"),
+    ],
+)
+def test_hostile_numbers_and_empty_text_are_one_line_errors(argv, message, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert message in _one_line(capsys.readouterr().err)
+
+
+def test_a_problem_file_that_is_not_utf8_is_a_one_line_error(tmp_path, capsys):
+    path = tmp_path / "problem.json"
+    path.write_bytes(b'{"targets": "\xff"}')
+    assert main(["plan", "--problem", str(path)]) == 2
+    assert "not UTF-8 text (byte 13)" in _one_line(capsys.readouterr().err)
+
+
+def test_an_injection_like_instruction_is_refused_not_read_as_tables(capsys):
+    argv = ["plan", "--seed", "0", "--instruction", "'; DROP TABLE surfaces; -- disinfect chairs"]
+    assert main(argv) == 2
+    assert "says 'drop'" in _one_line(capsys.readouterr().err)
+
+
+def test_a_reader_that_closes_the_pipe_ends_the_command_quietly(tmp_path):
+    # Issue 17.4: `gat-sim view FILE | head -1` ended in a BrokenPipeError traceback.
+    import os
+    import subprocess
+    import sys
+
+    import mujoco
+
+    from gat_sim.recording import RolloutRecorder
+
+    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
+    path = tmp_path / "r.rrd"
+    RolloutRecorder(model, path).close()
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "experiments.cli", "view", str(path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # the reader is gone before the command writes a byte
+    err = proc.stderr.read().decode()
+    assert proc.wait() == 141
+    assert err == ""

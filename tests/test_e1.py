@@ -63,3 +63,80 @@ def test_bad_suite_arguments_are_refused():
         e1.run_suite([10], [-1], "/tmp/unused", progress=False)
     with pytest.raises(InvalidArgumentError, match="k_max"):
         e1.run_suite([10], [0], "/tmp/unused", k_max=-1, progress=False)
+
+
+def test_a_torn_baseline_record_is_redone_not_taken_for_done(tmp_path, monkeypatch):
+    # Issue 17.1: the resume key was (waypoints, seed); a torn generator_only line left the
+    # instance "done" and the table compared 2 GAT seeds with 1 baseline seed.
+    e1.run_suite([10], [0, 1], tmp_path, progress=False)
+    path = tmp_path / "e1.jsonl"
+    lines = path.read_text().splitlines(keepends=True)
+    assert [json.loads(line)["method"] for line in lines] == ["gat", "generator_only"] * 2
+    path.write_text("".join(lines[:3]) + lines[3][: len(lines[3]) // 2])  # torn last record
+    ran = []
+    real = e1.run_instance
+    monkeypatch.setattr(
+        e1, "run_instance", lambda n, s, **kw: ran.append((n, s)) or real(n, s, **kw)
+    )
+    e1.run_suite([10], [0, 1], tmp_path, progress=False)
+    assert ran == [(10, 1)]
+    after = [json.loads(line) for line in path.read_text().splitlines()]
+    assert [(r["seed"], r["method"]) for r in after] == [
+        (0, "gat"),
+        (0, "generator_only"),
+        (1, "gat"),
+        (1, "generator_only"),
+    ]
+    assert after[3]["length_m"] == json.loads(lines[3])["length_m"]
+    md, _ = e1.write_summary(path, tmp_path)
+    assert "| 10 | gat | 2 |" in md.read_text() and "| 10 | generator_only | 2 |" in md.read_text()
+
+
+def test_a_summary_of_unpaired_records_is_refused(tmp_path):
+    e1.run_suite([10], [0, 1], tmp_path, progress=False)
+    path = tmp_path / "e1.jsonl"
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines[:3]))  # seed 1 has no baseline
+    with pytest.raises(InvalidArgumentError, match="different seeds"):
+        e1.write_summary(path, tmp_path)
+
+
+def test_a_size_beyond_the_samplers_packing_limit_is_refused_naming_the_limit(tmp_path):
+    limit = e1.max_waypoints()
+    # 0.547 of the ~58 m² free public area in 0.30 m disks (gat_sim.patrol's default spacing).
+    assert 300 < limit < 600
+    with pytest.raises(InvalidArgumentError, match=f"waypoint count 100000 exceeds {limit}"):
+        e1.run_suite([51, 100000], [0], tmp_path, progress=False)
+    assert not (tmp_path / "e1.jsonl").exists()
+
+
+@pytest.mark.slow
+def test_a_suite_killed_at_random_moments_resumes_to_the_complete_set(tmp_path):
+    """kill -9 at several moments, plus a torn tail, then a rerun: every record, once each."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = [sys.executable, "-m", "experiments.cli", "e1", "--waypoints", "8", "12"]
+    argv += ["--seeds", "0", "1", "2", "--k-max", "2", "--no-progress", "--out", str(tmp_path)]
+    path = tmp_path / "e1.jsonl"
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(float(rng.uniform(2.0, 5.0)))
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    if path.exists() and path.stat().st_size > 100:
+        data = path.read_bytes()
+        path.write_bytes(data[: len(data) - int(rng.integers(1, 100))])  # torn mid-record
+    assert subprocess.run(argv, capture_output=True).returncode == 0
+    keys = [
+        (r["waypoints"], r["seed"], r["method"])
+        for r in map(json.loads, path.read_text().splitlines())
+    ]
+    assert sorted(keys) == sorted(
+        (n, s, m) for n in (8, 12) for s in (0, 1, 2) for m in ("gat", "generator_only")
+    )
+    assert (tmp_path / "e1.md").exists()

@@ -34,3 +34,37 @@ def test_nan_is_refused_rather_than_written_as_invalid_json(tmp_path):
     with pytest.raises(ValueError):
         log.append({"method": "gat", "seed": 0, "x": float("nan")})
     assert list(log.records()) == []
+
+
+def test_an_atomic_write_that_fails_leaves_the_old_file_and_no_temporary(tmp_path):
+    from experiments.results import write_atomic
+
+    path = tmp_path / "summary.json"
+    write_atomic(path, '{"old": 1}\n')
+
+    def crash(tmp):
+        tmp.write_text('{"new": ')  # half written, then the writer dies
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(path, crash)
+    assert path.read_text() == '{"old": 1}\n'
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+    write_atomic(path, b"new bytes")
+    assert path.read_bytes() == b"new bytes"
+
+
+def test_remove_stale_deletes_only_the_files_that_exist(tmp_path):
+    from experiments.results import remove_stale
+
+    (tmp_path / "summary.json").write_text("{}")
+    assert remove_stale([tmp_path / "summary.json", tmp_path / "rollout.rrd"]) == [
+        tmp_path / "summary.json"
+    ]
+    assert not (tmp_path / "summary.json").exists()
+
+
+def test_records_appended_together_are_read_back_with_their_keys(tmp_path):
+    log = ResultsLog(tmp_path / "r.jsonl", key=lambda r: (r["n"], r["method"]))
+    log.append_many([{"n": 1, "method": "a"}, {"n": 1, "method": "b"}])
+    assert log.done() == {(1, "a"), (1, "b")}

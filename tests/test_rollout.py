@@ -103,3 +103,79 @@ def test_planning_time_counts_a_model_services_recorded_latency_not_the_replay_w
     assert planning_time_s(2.0, SimpleNamespace()) == 2.0  # an in-process generator: wall time
     replayed = SimpleNamespace(total_latency_s=30.0, total_wall_s=0.1)  # 5 calls of 6 s, replayed
     assert planning_time_s(2.0, replayed) == pytest.approx(1.9 + 30.0)
+
+
+def _one_line_error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    return err
+
+
+def test_a_bad_dwell_in_the_last_disinfect_is_refused_before_anything_runs(tmp_path, capsys):
+    # Issue 17.2: the bad subtask was found only when reached, after the rest had run.
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text('{"old": true}')
+    plan = [*CHAIR_PLAN[:3], {"op": "DISINFECT", "target": "chair_00/seat", "dwell_s": 4000.0}]
+    code, summary = _rollout(tmp_path, [*plan, {"op": "UVC_OFF"}])
+    assert code == 2 and summary == {"old": True}  # the folder is as it was
+    err = _one_line_error(capsys)
+    assert "1 of 5 subtask(s) cannot be executed, nothing was run" in err
+    assert "subtask 3 (DISINFECT chair_00/seat): dwell_s 4000.0 s exceeds" in err
+    assert not (out / "rollout.rrd").exists()
+
+
+def test_an_unknown_target_is_a_known_target_violation_not_an_abort(tmp_path):
+    plan = [*CHAIR_PLAN[:3], {"op": "DISINFECT", "target": "chair_99/seat"}, CHAIR_PLAN[3]]
+    code, summary = _rollout(tmp_path, plan, "--no-record")
+    assert code == 0
+    assert [v["rule"] for v in summary["violations"]] == ["known_target"]
+    assert summary["violations"][0]["step"] == 3
+    assert [u["subtask"] for u in summary["unknown_targets"]] == [plan[3]]
+    assert summary["requested"] == ["chair_00/back"] and summary["executed_subtasks"] == 5
+
+
+def test_an_empty_plan_is_refused_not_reported_as_success(tmp_path, capsys):
+    code, summary = _rollout(tmp_path, [])
+    assert code == 2 and summary == {}
+    assert "the plan has no subtasks; nothing to execute" in _one_line_error(capsys)
+
+
+def test_a_plan_that_requests_no_surface_is_refused(tmp_path, capsys):
+    code, summary = _rollout(tmp_path, [{"op": "NAVIGATE", "target": "chair_00"}])
+    assert code == 2 and summary == {}
+    assert "requests no surface of this scene" in _one_line_error(capsys)
+
+
+def test_a_plan_that_goes_on_past_the_episodes_end_is_reported(tmp_path, capsys):
+    extra = {"op": "NAVIGATE", "target": "chair_00"}
+    code, summary = _rollout(tmp_path, [*CHAIR_PLAN, extra], "--no-record")
+    assert code == 0 and summary["success"] is True
+    assert summary["executed_subtasks"] == 4 and summary["not_executed"] == [extra]
+    assert summary["ended_early"] == "every requested surface disinfected and the lamp off"
+    assert "the episode ended after subtask 3 of 5" in capsys.readouterr().out
+
+
+def test_an_interrupted_rerun_leaves_no_stale_summary(tmp_path, monkeypatch):
+    # Issue 17.3: the previous run's summary.json survived beside the new recording.
+    import experiments.rollout as rollout
+
+    code, first = _rollout(tmp_path, CHAIR_PLAN)
+    assert code == 0 and first["success"] is True
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rollout, "run_plan", interrupted)
+    code, summary = _rollout(tmp_path, CHAIR_PLAN)
+    assert code == 130 and summary == {}
+    assert not (tmp_path / "out" / "summary.json").exists()
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["rollout.rrd"]
+
+
+def test_a_plan_file_that_is_not_utf8_is_a_one_line_error(tmp_path, capsys):
+    plan_file = tmp_path / "plan.json"
+    plan_file.write_bytes(b'[{"op": "UVC_ON", "x": "\xff\xfe"}]')
+    argv = ["rollout", "--seed", "0", "--plan", str(plan_file), "--out", str(tmp_path / "o")]
+    assert main([*argv, "--no-progress"]) == 2
+    assert "not UTF-8 text (byte 24" in _one_line_error(capsys)
