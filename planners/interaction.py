@@ -34,6 +34,7 @@ the very objects the text names to leave alone. "except ..." is how to leave obj
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -252,6 +253,11 @@ def ground_instruction(
         unit = m.group(2)
         key = next(k for k in ("min", "sec", "hr", "h", "s") if unit.startswith(k))
         budget = float(m.group(1)) * _UNIT_S[key]
+        if not (math.isfinite(budget) and budget > 0):
+            raise GroundingError(
+                f"the instruction {instruction!r} gives a time budget of {m.group(0)!r}; "
+                "a budget must be a positive, finite time"
+            )
         text = text[: m.start()] + text[m.end() :]
 
     for oid in _ID.findall(text):

@@ -101,3 +101,27 @@ def test_an_instruction_naming_nothing_known_is_refused():
 def test_a_selection_with_no_surface_is_refused():
     with pytest.raises(GroundingError, match="selects no surface"):
         ground("disinfect the pedals of the chairs")
+
+
+@pytest.mark.parametrize(
+    ("text", "word"),
+    [
+        ("'; DROP TABLE surfaces; -- disinfect chairs", "drop"),  # issue 17.8: added the tables
+        ("don't disinfect the tables", "don't"),
+        ("disinfect the chairs, do not touch the tables", "do not"),
+        ("never disinfect the table", "never"),
+    ],
+)
+def test_negations_and_other_commands_are_refused_not_read_as_targets(text, word):
+    with pytest.raises(GroundingError, match=f"says '{word}'|says \"{word}\""):
+        ground_instruction(text, OBJECTS)
+
+
+def test_but_not_is_still_an_exclusion():
+    spec = ground_instruction("disinfect everything but not the tables", OBJECTS)
+    assert spec.surface_ids and not any(s.startswith("table") for s in spec.surface_ids)
+
+
+def test_a_zero_time_budget_is_refused():
+    with pytest.raises(GroundingError, match="budget must be a positive"):
+        ground_instruction("disinfect the chairs within 0 minutes", OBJECTS)
