@@ -119,24 +119,27 @@ def test_a_suite_killed_at_random_moments_resumes_to_the_complete_set(tmp_path):
     import sys
     import time
 
-    argv = [sys.executable, "-m", "experiments.cli", "e1", "--waypoints", "8", "12"]
-    argv += ["--seeds", "0", "1", "2", "--k-max", "2", "--no-progress", "--out", str(tmp_path)]
+    sizes, seeds = (30, 40, 50), (0, 1, 2, 3)  # about 20 s of work here: every kill lands mid-suite
+    argv = [sys.executable, "-m", "experiments.cli", "e1", "--waypoints", *map(str, sizes)]
+    argv += ["--seeds", *map(str, seeds), "--k-max", "2", "--no-progress", "--out", str(tmp_path)]
     path = tmp_path / "e1.jsonl"
     rng = np.random.default_rng(0)
+    counts = []
     for _ in range(3):
         proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(float(rng.uniform(2.0, 5.0)))
+        time.sleep(float(rng.uniform(2.5, 4.5)))
         os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-    if path.exists() and path.stat().st_size > 100:
-        data = path.read_bytes()
-        path.write_bytes(data[: len(data) - int(rng.integers(1, 100))])  # torn mid-record
+        assert proc.wait() == -signal.SIGKILL  # killed, not finished
+        counts.append(path.read_bytes().count(b"\n") if path.exists() else 0)
+    assert counts[-1] > 0 and counts[-1] < 2 * len(sizes) * len(seeds)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) - int(rng.integers(1, 100))])  # and a torn last record
     assert subprocess.run(argv, capture_output=True).returncode == 0
     keys = [
         (r["waypoints"], r["seed"], r["method"])
         for r in map(json.loads, path.read_text().splitlines())
     ]
     assert sorted(keys) == sorted(
-        (n, s, m) for n in (8, 12) for s in (0, 1, 2) for m in ("gat", "generator_only")
+        (n, s, m) for n in sizes for s in seeds for m in ("gat", "generator_only")
     )
     assert (tmp_path / "e1.md").exists()
