@@ -1,0 +1,111 @@
+"""Argument types and options the ``gat-sim`` commands share, and the pathogen's one route.
+
+Each type raises :class:`argparse.ArgumentTypeError`, so a bad value is a one-line error
+(``gat-sim <command>: error: argument --room: ...``, exit 2) before the command runs.
+
+``--pathogen NAME`` (``demo``, ``rollout``, ``plan``) names a preset of :mod:`gat_sim.pathogens`.
+:func:`pathogen_criterion` is the one place in ``experiments`` that turns the name into the
+criterion (:class:`gat_sim.pathogens.DoseCriterion`); :func:`pathogen_env_kwargs` and :func:`pathogen_executor_config` are how the commands
+hand it to the environment and to the executor, so the route can be re-pointed here alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from typing import TYPE_CHECKING, Any
+
+from gat_sim.errors import UnknownNameError
+from gat_sim.pathogens import DEFAULT_PRESET, PATHOGEN_PRESETS, DoseCriterion
+
+if TYPE_CHECKING:
+    from gat_sim.executor import ExecutorConfig
+
+__all__ = [
+    "add_pathogen_argument",
+    "finite_positive_float",
+    "instruction_text",
+    "non_negative_int",
+    "pathogen_criterion",
+    "pathogen_env_kwargs",
+    "pathogen_executor_config",
+    "pathogen_name",
+]
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (seeds, counts)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+    return value
+
+
+def finite_positive_float(text: str) -> float:
+    """A finite number > 0 (a length [m], a duration [min] or [s]); nan and inf are refused."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def instruction_text(text: str) -> str:
+    """An instruction: blank text is refused (it would silently mean "every surface")."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(
+            "the instruction is empty; say what to disinfect (e.g. 'disinfect everything'), "
+            "or leave --instruction out for the command's default"
+        )
+    return text
+
+
+def pathogen_name(text: str) -> str:
+    """A pathogen preset name (:data:`gat_sim.pathogens.PATHOGEN_PRESETS`)."""
+    try:
+        pathogen_criterion(text)
+    except UnknownNameError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
+def add_pathogen_argument(parser: argparse.ArgumentParser) -> None:
+    """``--pathogen NAME`` with the presets listed in its help."""
+    parser.add_argument(
+        "--pathogen",
+        type=pathogen_name,
+        default=DEFAULT_PRESET,
+        metavar="NAME",
+        help=f"pathogen preset giving the target dose: {', '.join(sorted(PATHOGEN_PRESETS))}",
+    )
+
+
+def pathogen_criterion(name: str) -> DoseCriterion:
+    """The disinfection criterion (Φ_target, area fraction) of the pathogen preset ``name``.
+
+    Raises:
+        UnknownNameError: no such preset (the message lists the presets).
+    """
+    return DoseCriterion.for_pathogen(name)
+
+
+def pathogen_env_kwargs(name: str) -> dict[str, Any]:
+    """The ``gym.make`` keyword arguments that give ``gat_sim/Disinfection-v0`` the pathogen's
+    criterion (the env owns the conversion from the name, :mod:`gat_sim.pathogens`)."""
+    pathogen_criterion(name)  # refuse an unknown name here, with the presets listed
+    return {"pathogen": name}
+
+
+def pathogen_executor_config(name: str, base: ExecutorConfig | None = None) -> ExecutorConfig:
+    """An executor config with the pathogen's criterion: the one value its sweeps are planned
+    for and its dose integrator judges by."""
+    from gat_sim.executor import ExecutorConfig
+
+    cfg = base if base is not None else ExecutorConfig()
+    return dataclasses.replace(cfg, criterion=pathogen_criterion(name))
