@@ -6,10 +6,15 @@ OR-Tools' routing solver (guided local search under a time limit) with their gap
 Ends with the mean and worst gap of each solver. Distances follow the TSPLIB EUC_2D metric:
 ``nint(sqrt(dx² + dy²))`` (see the data's README), so the optimum is comparable.
 
-Usage (from the repository root)::
+Then a random-instance table (uniform points, n = 51 ... 2000, closed tours) side by side with
+LKH-3 (runs = 1) and fast-tsp (0.1 s budget) when they are installed: gaps to LKH-3's tour and
+the time ratio ours / LKH-3, measured in the same run.
+
+Usage (from anywhere; the TSPLIB data is found in ``../shared`` beside the repository root)::
 
     python benchmarks/bench_tsp.py [--tsplib DIR] [--seed 0] [--repeat 1] [--open]
-                                   [--no-reference]
+                                   [--no-reference] [--no-tsplib]
+                                   [--random-sizes 51 125 ...] [--random-seeds 0 1 2]
 
 ``--open`` benchmarks open paths from node 0 with a free end (what the planner mostly solves);
 TSPLIB has no proven optimum for those, so gaps are then relative to LKH-3's path (the closed
@@ -35,17 +40,17 @@ from planners.christofides import christofides
 from planners.spatial import LocalSearchConfig, solve_tour, tour_length
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-TSPLIB_REL = Path("shared") / "benchmarks" / "tsplib"
-#: ``../shared/benchmarks/tsplib`` relative to the repository root; a git worktree one level
-#: deeper (``wt/<name>``) falls back to ``../../shared/...``.
-DEFAULT_TSPLIB = next(
-    (
-        p
-        for p in (REPO_ROOT.parent / TSPLIB_REL, REPO_ROOT.parent.parent / TSPLIB_REL)
-        if p.is_dir()
-    ),
-    REPO_ROOT.parent / TSPLIB_REL,
-)
+#: The project's shared folder sits beside the repository root (``../shared``), wherever the
+#: benchmark is run from.
+SHARED = REPO_ROOT.parent / "shared"
+DEFAULT_TSPLIB = SHARED / "benchmarks" / "tsplib"
+#: Sizes of the random-instance table (uniform points in a square).
+RANDOM_SIZES = (51, 125, 250, 500, 1000, 2000)
+#: Side of the square the random points are drawn in [TSPLIB units]; with EUC_2D rounding the
+#: edges are integers up to ~14 000, well inside LKH-3's fixed-point range.
+RANDOM_SIDE = 10_000.0
+#: fast-tsp's wall-clock budget per instance [s] (it is a time-budgeted solver by design).
+FAST_TSP_BUDGET_S = 0.1
 
 
 def euc_2d(coords: np.ndarray) -> np.ndarray:
@@ -152,6 +157,89 @@ def run_ortools(d: np.ndarray, time_limit_s: int, closed: bool) -> tuple[float, 
     return tour_length(d, tour, closed=closed), dt
 
 
+def run_fast_tsp(d: np.ndarray, budget_s: float, closed: bool) -> tuple[float, float] | None:
+    """fast-tsp (closed tours only) under its wall-clock budget; None when not installed."""
+    if not closed:
+        return None
+    try:
+        import fast_tsp
+    except ImportError:
+        return None
+    t0 = time.perf_counter()
+    tour = fast_tsp.find_tour(d.astype(int).tolist(), duration_seconds=budget_s)
+    dt = time.perf_counter() - t0
+    return tour_length(d, list(tour), closed=True), dt
+
+
+def random_instance(n: int, seed: int) -> np.ndarray:
+    """EUC_2D matrix of ``n`` uniform points in a ``RANDOM_SIDE`` square, from ``seed``."""
+    rng = np.random.default_rng([n, seed])
+    return euc_2d(rng.uniform(0.0, RANDOM_SIDE, size=(n, 2)))
+
+
+def timed_solve(
+    d: np.ndarray, closed: bool, seed: int, cfg: LocalSearchConfig, repeat: int
+) -> tuple[list[int], float, float]:
+    """``solve_tour`` from node 0; returns (order, length, best wall time [s])."""
+    best_t = float("inf")
+    order: list[int] = []
+    length = 0.0
+    for _ in range(max(repeat, 1)):
+        t0 = time.perf_counter()
+        order, length = solve_tour(d, start=0, closed=closed, seed=seed, config=cfg)
+        best_t = min(best_t, time.perf_counter() - t0)
+    valid = sorted(order) == list(range(len(d))) and order[0] == 0
+    if not valid or abs(tour_length(d, order, closed=closed) - length) > 1e-6:
+        raise SystemExit(f"n={len(d)}: solve_tour returned an invalid tour")
+    return order, length, best_t
+
+
+def random_table(args: argparse.Namespace, cfg: LocalSearchConfig) -> None:
+    """Closed tours on random instances, side by side with LKH-3 and fast-tsp (when installed).
+
+    Gaps are to LKH-3's tour (no proven optimum exists); the time ratio is ours / LKH-3's.
+    """
+    use_lkh = not args.no_reference and importlib.util.find_spec("elkai") is not None
+    use_fast = not args.no_reference and importlib.util.find_spec("fast_tsp") is not None
+    print(
+        f"random uniform instances (closed tours, EUC_2D on a {RANDOM_SIDE:.0f} square); "
+        f"gaps to LKH-3 (runs={args.elkai_runs}); fast-tsp budget {FAST_TSP_BUDGET_S} s"
+    )
+    print(
+        f"{'n':>5}{'seed':>5}{'ours':>11}{'time s':>8}{'LKH-3':>11}{'time s':>8}"
+        f"{'gap%':>7}{'t/tLKH':>7}{'fast-tsp':>11}{'gap%':>7}"
+    )
+    rows: dict[int, list[tuple[float | None, float | None]]] = {}
+    for n in args.random_sizes:
+        for s in args.random_seeds:
+            d = random_instance(n, s)
+            _, length, t_ours = timed_solve(d, True, args.seed, cfg, args.repeat)
+            lkh = run_elkai(d, args.elkai_runs, True) if use_lkh else None
+            fast = run_fast_tsp(d, FAST_TSP_BUDGET_S, True) if use_fast else None
+            gap = None if lkh is None else 100.0 * (length / lkh[0] - 1.0)
+            ratio = None if lkh is None else t_ours / lkh[1]
+            fgap = None if lkh is None or fast is None else 100.0 * (fast[0] / lkh[0] - 1.0)
+            rows.setdefault(n, []).append((gap, ratio))
+            print(
+                f"{n:>5}{s:>5}{length:>11.0f}{t_ours:>8.3f}"
+                f"{fmt(lkh[0] if lkh else None, 11, 0)}{fmt(lkh[1] if lkh else None, 8, 3)}"
+                f"{fmt(gap, 7, 3)}{fmt(ratio, 7, 2)}"
+                f"{fmt(fast[0] if fast else None, 11, 0)}{fmt(fgap, 7, 3)}",
+                flush=True,
+            )
+    if use_lkh and len(args.random_seeds) > 1:
+        print("mean over seeds:")
+        for n, vals in rows.items():
+            gaps = [g for g, _ in vals if g is not None]
+            ratios = [r for _, r in vals if r is not None]
+            print(
+                f"  n={n:>5}: gap {statistics.fmean(gaps):6.3f} %, "
+                f"time ratio {statistics.fmean(ratios):5.2f}"
+            )
+    if not use_lkh and not args.no_reference:
+        print("LKH-3 not installed (pip install -e '.[bench]'): no gaps")
+
+
 def fmt(value: float | None, width: int, digits: int) -> str:
     return f"{'n/a':>{width}}" if value is None else f"{value:>{width}.{digits}f}"
 
@@ -168,17 +256,37 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="open path from node 0 (free end); gaps are then to LKH-3's path, not an optimum",
     )
-    ap.add_argument("--no-reference", action="store_true", help="skip elkai and OR-Tools")
+    ap.add_argument("--no-reference", action="store_true", help="skip elkai, OR-Tools, fast-tsp")
     ap.add_argument("--elkai-runs", type=int, default=1, help="LKH runs per instance")
     ap.add_argument("--ortools-time-s", type=int, default=1, help="OR-Tools time limit [s]")
+    ap.add_argument("--no-tsplib", action="store_true", help="skip the TSPLIB table")
+    ap.add_argument(
+        "--random-sizes",
+        type=int,
+        nargs="*",
+        default=list(RANDOM_SIZES),
+        help="sizes of the random-instance table (none: skip it)",
+    )
+    ap.add_argument(
+        "--random-seeds", type=int, nargs="+", default=[0], help="random instances per size"
+    )
     args = ap.parse_args(argv)
-
-    closed = not args.open
     cfg = (
         LocalSearchConfig()
         if args.kicks_per_node is None
         else LocalSearchConfig(kicks_per_node=args.kicks_per_node)
     )
+    if not args.no_tsplib:
+        tsplib_table(args, cfg)
+    if args.random_sizes and not args.open:
+        print()
+        random_table(args, cfg)
+    return 0
+
+
+def tsplib_table(args: argparse.Namespace, cfg: LocalSearchConfig) -> None:
+    """The TSPLIB table: gaps to the proven optimum (closed) or to LKH-3's path (``--open``)."""
+    closed = not args.open
     instances = load_instances(args.tsplib.resolve(), args.instances)
     use_lkh = not args.no_reference and importlib.util.find_spec("elkai") is not None
     use_ort = not args.no_reference and importlib.util.find_spec("ortools") is not None
@@ -199,16 +307,7 @@ def main(argv: list[str] | None = None) -> int:
         ort = run_ortools(d, args.ortools_time_s, closed) if use_ort else None
         ref = float(inst["best_known_cost"]) if closed else (lkh[0] if lkh else None)
         _, chris_len = christofides(d, 0, closed=closed)
-        best_t = float("inf")
-        order: list[int] = []
-        length = 0.0
-        for _ in range(max(args.repeat, 1)):
-            t0 = time.perf_counter()
-            order, length = solve_tour(d, start=0, closed=closed, seed=args.seed, config=cfg)
-            best_t = min(best_t, time.perf_counter() - t0)
-        valid = sorted(order) == list(range(len(d))) and order[0] == 0
-        if not valid or abs(tour_length(d, order, closed=closed) - length) > 1e-6:
-            raise SystemExit(f"{inst['name']}: solve_tour returned an invalid tour")
+        _, length, best_t = timed_solve(d, closed, args.seed, cfg, args.repeat)
 
         def gap(value: float | None, key: str, ref: float | None = ref) -> float | None:
             if value is None or ref is None:
@@ -254,7 +353,6 @@ def main(argv: list[str] | None = None) -> int:
     if closed:
         ok = statistics.fmean(gaps["ours"]) <= 1.0 and max(gaps["ours"]) <= 2.0
         print(f"quality target (mean ≤ 1 %, worst ≤ 2 %): {'met' if ok else 'NOT met'}")
-    return 0
 
 
 if __name__ == "__main__":
