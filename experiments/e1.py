@@ -106,7 +106,7 @@ def run_instance(n_waypoints: int, seed: int, *, k_max: int | None = None) -> li
         seed=seed,
         # No wall-clock cap: the kick budget alone ends the search, so the reference is the same
         # on any machine (about 2 s at 125 waypoints).
-        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE, time_budget_s=None),
+        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE),
     )
     common = {
         "waypoints": n_waypoints,

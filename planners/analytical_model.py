@@ -87,7 +87,7 @@ class _ModuleSolver:
         from planners import spatial
 
         self._spatial = spatial
-        self._config = spatial.LocalSearchConfig(kicks_per_node=kicks_per_node, time_budget_s=None)
+        self._config = spatial.LocalSearchConfig(kicks_per_node=kicks_per_node)
 
     def christofides(self, dist: np.ndarray, *, closed: bool) -> list[int]:
         order, _ = self._spatial.christofides(dist, 0, closed=closed)

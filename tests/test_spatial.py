@@ -132,7 +132,7 @@ def test_open_path_on_a_line_from_an_end_walks_the_line():
 
 def test_same_seed_and_kick_budget_give_the_same_tour():
     d = random_matrix(60, 7)
-    cfg = LocalSearchConfig(max_kicks=150, time_budget_s=None)
+    cfg = LocalSearchConfig(max_kicks=150)
     a = solve_tour(d, start=3, closed=False, seed=11, config=cfg)
     b = solve_tour(d, start=3, closed=False, seed=11, config=cfg)
     assert a == b
