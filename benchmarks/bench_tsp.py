@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.christofides import christofides
+from planners.local_search import resolve_backend
 from planners.spatial import LocalSearchConfig, solve_tour, tour_length
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -276,6 +277,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.kicks_per_node is None
         else LocalSearchConfig(kicks_per_node=args.kicks_per_node)
     )
+    # Warm-up: loads (or, on a machine's first run, compiles) the numba inner loop, so that no
+    # row's time includes it.
+    solve_tour(random_instance(20, 0), config=cfg)
+    print(f"local search backend: {resolve_backend(cfg.backend)}")
     if not args.no_tsplib:
         tsplib_table(args, cfg)
     if args.random_sizes and not args.open:

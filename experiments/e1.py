@@ -105,8 +105,8 @@ def run_instance(n_waypoints: int, seed: int, *, k_max: int | None = None) -> li
         closed=True,
         seed=seed,
         # No wall-clock cap: the kick budget alone ends the search, so the reference is the same
-        # on any machine (about 2 s at 125 waypoints).
-        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE),
+        # on any machine.
+        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE, kick_growth_n=None),
     )
     common = {
         "waypoints": n_waypoints,

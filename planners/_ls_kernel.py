@@ -5,7 +5,9 @@ slicing, ``len``, no objects), over flat sequences:
 
 * ``d``: the m×m distance matrix flattened row-major, ``d[a * m + b]``;
 * ``tour`` / ``pos``: node at each position / position of each node;
-* ``neigh``: K nearest neighbours per node, ``neigh[v * k_near + r]`` (rows of nodes ≥ n unused);
+* ``neigh``: K nearest neighbours per node, ``neigh[v * k_near + r]`` (rows of nodes ≥ n unused),
+  and ``dn`` their distances, ``dn[v * k_near + r] = d[v * m + neigh[v * k_near + r]]``
+  (contiguous, so the scan of a neighbour list does not touch the matrix);
 * ``queue`` / ``active`` / ``state``: the don't-look-bit stack (capacity m), its flags, and
   ``state[0]`` its height;
 * ``kicks``: pre-drawn kicks, three integers each (start position p0, then two cut offsets
@@ -93,7 +95,7 @@ def inside(p, ps1, seg_len, m):
     return x < seg_len
 
 
-def try_two_opt(d, m, tour, pos, neigh, k_near, f1, f2, dummy, eps, queue, active, state, t1):
+def try_two_opt(d, m, tour, pos, neigh, dn, k_near, f1, f2, dummy, eps, queue, active, state, t1):
     """First improving 2-opt move from t1 over its neighbours; returns its (negative) delta or 0."""
     r1 = t1 * m
     p1 = pos[t1]
@@ -109,7 +111,7 @@ def try_two_opt(d, m, tour, pos, neigh, k_near, f1, f2, dummy, eps, queue, activ
         r2 = t2 * m
         for r in range(k_near):
             t3 = neigh[t1 * k_near + r]
-            d13 = d[r1 + t3]
+            d13 = dn[t1 * k_near + r]
             if d12 - d13 <= eps and t2 != dummy:
                 break  # Neighbours are sorted: no later t3 passes the gain criterion.
             p3 = pos[t3]
@@ -181,10 +183,9 @@ def try_move_end(d, m, tour, pos, f1, f2, dummy, eps, queue, active, state):
 
 
 def try_or_opt(
-    d, m, tour, pos, neigh, k_near, f1, f2, eps, max_segment, queue, active, state, t1
+    d, m, tour, pos, neigh, dn, k_near, f1, f2, eps, max_segment, queue, active, state, t1
 ):
     """First improving Or-opt move of a segment (1..max_segment nodes) with t1 at one end."""
-    r1 = t1 * m
     p1 = pos[t1]
     top = max_segment if max_segment < m - 3 else m - 3
     for seg_len in range(1, top + 1):
@@ -208,9 +209,9 @@ def try_or_opt(
             rs1 = s1 * m
             rs2 = s2 * m
             for r in range(k_near):
-                c = neigh[t1 * k_near + r]
-                if d[r1 + c] >= g_remove:
+                if dn[t1 * k_near + r] >= g_remove:
                     break
+                c = neigh[t1 * k_near + r]
                 pc = pos[c]
                 if inside(pc, ps1, seg_len, m):
                     continue
@@ -249,7 +250,7 @@ def try_or_opt(
 
 
 def descend(
-    d, m, tour, pos, neigh, k_near, f1, f2, dummy, eps, max_segment, queue, active, state
+    d, m, tour, pos, neigh, dn, k_near, f1, f2, dummy, eps, max_segment, queue, active, state
 ):
     """2-opt + Or-opt from the queued nodes until none improves; returns the total delta."""
     total = 0.0
@@ -262,11 +263,11 @@ def descend(
                 delta = try_move_end(d, m, tour, pos, f1, f2, dummy, eps, queue, active, state)
             else:
                 delta = try_two_opt(
-                    d, m, tour, pos, neigh, k_near, f1, f2, dummy, eps, queue, active, state, t1
+                    d, m, tour, pos, neigh, dn, k_near, f1, f2, dummy, eps, queue, active, state, t1
                 )
                 if delta == 0.0:
                     delta = try_or_opt(
-                        d, m, tour, pos, neigh, k_near, f1, f2, eps, max_segment, queue,
+                        d, m, tour, pos, neigh, dn, k_near, f1, f2, eps, max_segment, queue,
                         active, state, t1,
                     )  # fmt: skip
             if delta == 0.0:
@@ -284,7 +285,7 @@ def cycle_length(d, m, tour):
 
 
 def run(
-    d, m, tour, pos, neigh, k_near, f1, f2, dummy, eps, max_segment, kicks, n_kicks,
+    d, m, tour, pos, neigh, dn, k_near, f1, f2, dummy, eps, max_segment, kicks, n_kicks,
     queue, active, state,
 ):  # fmt: skip
     """First descent, then ``n_kicks`` segment-swap kicks, each followed by a descent from its
@@ -292,7 +293,9 @@ def run(
     returns the number of kicks kept."""
     for i in range(m):
         push(queue, active, state, tour[i])
-    descend(d, m, tour, pos, neigh, k_near, f1, f2, dummy, eps, max_segment, queue, active, state)
+    descend(
+        d, m, tour, pos, neigh, dn, k_near, f1, f2, dummy, eps, max_segment, queue, active, state
+    )
     cur = cycle_length(d, m, tour)
     kept = 0
     saved_tour = tour.copy()
@@ -340,7 +343,21 @@ def run(
         push(queue, active, state, c0)
         push(queue, active, state, c1)
         new = kicked + descend(
-            d, m, tour, pos, neigh, k_near, f1, f2, dummy, eps, max_segment, queue, active, state
+            d,
+            m,
+            tour,
+            pos,
+            neigh,
+            dn,
+            k_near,
+            f1,
+            f2,
+            dummy,
+            eps,
+            max_segment,
+            queue,
+            active,
+            state,
         )
         if new <= cur + eps:
             cur = new

@@ -87,7 +87,7 @@ class _ModuleSolver:
         from planners import spatial
 
         self._spatial = spatial
-        self._config = spatial.LocalSearchConfig(kicks_per_node=kicks_per_node)
+        self._config = spatial.LocalSearchConfig(kicks_per_node=kicks_per_node, kick_growth_n=None)
 
     def christofides(self, dist: np.ndarray, *, closed: bool) -> list[int]:
         order, _ = self._spatial.christofides(dist, 0, closed=closed)

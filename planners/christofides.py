@@ -1,9 +1,11 @@
 """Christofides' algorithm (N. Christofides, 1976, ref. [13] of the GAT paper).
 
-Steps: minimum spanning tree (``scipy.sparse.csgraph``), the tree's odd-degree vertices, an
-*exact* minimum-weight perfect matching on them, the Euler circuit of tree + matching
-(Hierholzer), and shortcutting repeated vertices. On a metric matrix the closed tour is at most
-3/2 of the optimum.
+Steps: minimum spanning tree (``scipy.sparse.csgraph``), the tree's odd-degree vertices, a
+minimum-weight perfect matching on them, the Euler circuit of tree + matching (Hierholzer), and
+shortcutting repeated vertices. On a metric matrix the closed tour is at most 3/2 of the
+optimum. The matching is exact up to :data:`EXACT_MATCHING_MAX_N` nodes (the GAT paper's sizes,
+51 and 125 waypoints); above, a greedy matching (:func:`greedy_perfect_matching`) replaces it,
+which loses the 3/2 guarantee but not the local search's result (see the constant).
 
 Matching: scipy has no general (non-bipartite) blossom algorithm, and networkx's pure-Python
 ``min_weight_matching`` is slow for ~100 odd vertices. We solve the matching as the integer
@@ -32,9 +34,20 @@ from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 from gat_sim.errors import PlanningError
 from planners.tour import tour_length, validate_distance_matrix, validate_start
 
-__all__ = ["christofides", "min_weight_perfect_matching"]
+__all__ = [
+    "EXACT_MATCHING_MAX_N",
+    "christofides",
+    "greedy_perfect_matching",
+    "min_weight_perfect_matching",
+]
 
 _log = logging.getLogger(__name__)
+
+#: Largest problem (nodes) whose odd-degree vertices are matched exactly; above it the greedy
+#: matching is used. The exact MILP grows fast (0.3 s at n = 250, 1.6 s at n = 500 and 93 % of
+#: solve_tour at n = 2000, on 2 cores), while the local search afterwards makes up the loss
+#: (issue 15 measured +0.13 % on the final tour at n = 2000 for a 13.7× faster solve).
+EXACT_MATCHING_MAX_N = 200
 
 #: Rounds of blossom cuts on the LP relaxation before branch and bound finishes the job.
 _MAX_CUT_ROUNDS = 15
@@ -49,6 +62,37 @@ _VIOLATION_TOL = 1e-4
 _EXCHANGE_ROUNDS_PER_NODE = 10
 #: An exchange that shortens the matching by less than this times the mean pair length is noise.
 _GAIN_RTOL = 1e-12
+
+
+def greedy_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tuple[int, int]]:
+    """Greedy perfect matching of ``nodes``: shortest pairs first (ties by node index).
+
+    The heuristic matching of :func:`christofides` above :data:`EXACT_MATCHING_MAX_N` nodes;
+    O(k² log k) for k nodes, no 3/2 guarantee for the tour (the greedy matching is at most
+    O(log k) times the minimum; Reingold & Tarjan, 1981).
+
+    Args:
+        dist: n×n symmetric distance matrix.
+        nodes: An even number of distinct node indices.
+
+    Returns:
+        The matched pairs ``(u, v)``, each node in exactly one pair.
+    """
+    k = len(nodes)
+    if k % 2:
+        raise PlanningError(f"perfect matching needs an even node count; got {k}")
+    iu, ju = np.triu_indices(k, 1)
+    weights = dist[np.ix_(nodes, nodes)][iu, ju]
+    used = np.zeros(k, dtype=bool)
+    pairs: list[tuple[int, int]] = []
+    for e in np.lexsort((ju, iu, weights)).tolist():
+        a, b = iu[e], ju[e]
+        if not used[a] and not used[b]:
+            used[a] = used[b] = True
+            pairs.append((int(nodes[a]), int(nodes[b])))
+            if 2 * len(pairs) == k:
+                break
+    return pairs
 
 
 def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tuple[int, int]]:
@@ -306,7 +350,8 @@ def christofides(dist: object, start: int = 0, *, closed: bool = True) -> tuple[
         degree[u] += 1
         degree[v] += 1
     odd = np.flatnonzero(degree % 2 == 1)
-    matching = min_weight_perfect_matching(d, odd)
+    exact = n <= EXACT_MATCHING_MAX_N
+    matching = (min_weight_perfect_matching if exact else greedy_perfect_matching)(d, odd)
     _log.debug("christofides: n=%d, %d odd-degree vertices", n, odd.size)
     circuit = _euler_circuit(n, tree + matching, start)
     seen = [False] * n

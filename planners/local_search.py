@@ -68,9 +68,15 @@ class LocalSearchConfig:
 
     Attributes:
         max_kicks: Number of double-bridge kicks after the first descent; ``None`` uses
-            ``kicks_per_node · n``. 0 gives a plain 2-opt + Or-opt descent. This move budget,
-            not wall time, ends the search, so results do not depend on the machine.
-        kicks_per_node: Kicks per node when ``max_kicks`` is None.
+            :meth:`kick_budget`. 0 gives a plain 2-opt + Or-opt descent. This move budget, not
+            wall time, ends the search, so results do not depend on the machine.
+        kicks_per_node: Kicks per node of a small problem, when ``max_kicks`` is None.
+        kick_growth_n: The kicks per node grow by ``kicks_per_node`` every ``kick_growth_n``
+            nodes: ``n_kicks = kicks_per_node · n · (1 + n / kick_growth_n)``; ``None`` keeps
+            the budget linear (``kicks_per_node · n``). A kick changes a window of the tour,
+            so a larger tour needs more kicks per node for the same gap: measured on random
+            uniform instances, the linear budget of 15 per node leaves 0.42 % to LKH-3 at
+            n = 1000 while 30 per node leaves 0.36 % (``benchmarks/bench_tsp.py``).
         neighbours: K, the neighbour-list length (nearest nodes by distance).
         max_segment: Longest segment Or-opt moves.
         kick_window: Positions spanned by a kick's cut points.
@@ -78,10 +84,11 @@ class LocalSearchConfig:
     """
 
     max_kicks: int | None = None
-    kicks_per_node: float = 8.0
+    kicks_per_node: float = 6.0
+    kick_growth_n: float | None = 250.0
     neighbours: int = 10
     max_segment: int = 3
-    kick_window: int = 50
+    kick_window: int = 100
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -89,6 +96,10 @@ class LocalSearchConfig:
             raise InvalidArgumentError(f"max_kicks must be ≥ 0 or None; got {self.max_kicks}")
         if self.kicks_per_node < 0:
             raise InvalidArgumentError(f"kicks_per_node must be ≥ 0; got {self.kicks_per_node}")
+        if self.kick_growth_n is not None and not self.kick_growth_n > 0:
+            raise InvalidArgumentError(
+                f"kick_growth_n must be > 0 or None; got {self.kick_growth_n}"
+            )
         if self.neighbours < 1:
             raise InvalidArgumentError(f"neighbours must be ≥ 1; got {self.neighbours}")
         if not 1 <= self.max_segment <= 10:
@@ -97,6 +108,13 @@ class LocalSearchConfig:
             raise InvalidArgumentError(f"kick_window must be ≥ 4; got {self.kick_window}")
         if self.backend not in BACKENDS:
             raise InvalidArgumentError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
+
+    def kick_budget(self, n: int) -> int:
+        """Kicks for an n-node problem: ``max_kicks``, else the per-node rule above."""
+        if self.max_kicks is not None:
+            return self.max_kicks
+        growth = 1.0 if self.kick_growth_n is None else 1.0 + n / self.kick_growth_n
+        return int(self.kicks_per_node * n * growth)
 
 
 def _neighbour_lists(dist: np.ndarray, k: int) -> np.ndarray:
@@ -142,9 +160,7 @@ def _compiled_kernel() -> ModuleType:
     if _COMPILED is None:
         import numba
 
-        spec = importlib.util.spec_from_file_location(
-            "planners._ls_kernel_numba", _kernel.__file__
-        )
+        spec = importlib.util.spec_from_file_location("planners._ls_kernel_numba", _kernel.__file__)
         if spec is None or spec.loader is None:
             raise InvalidArgumentError(f"cannot load the kernel from {_kernel.__file__}")
         mod = importlib.util.module_from_spec(spec)
@@ -230,7 +246,8 @@ def local_search(
     neigh = np.zeros((m, min(cfg.neighbours, n - 1)), dtype=np.int64)
     neigh[:n] = _neighbour_lists(d, cfg.neighbours)  # The dummy's row is never read.
     k_near = neigh.shape[1]
-    n_kicks = cfg.max_kicks if cfg.max_kicks is not None else int(cfg.kicks_per_node * n)
+    neigh_d = np.take_along_axis(dd, neigh, axis=1)  # Dummy row: unused.
+    n_kicks = cfg.kick_budget(n)
     kicks = _draw_kicks(np.random.default_rng(seed), n_kicks, m, cfg.kick_window)
 
     if backend == "numba":
@@ -238,7 +255,8 @@ def local_search(
         tour = np.asarray(cyc, dtype=np.int64)
         pos = np.empty(m, dtype=np.int64)
         pos[tour] = np.arange(m)
-        args = (dd.ravel(), m, tour, pos, neigh.ravel(), k_near, f1, f2, dummy, eps)
+        args = (dd.ravel(), m, tour, pos, neigh.ravel(), neigh_d.ravel(), k_near, f1, f2, dummy,
+                eps)  # fmt: skip
         kern.run(*args, cfg.max_segment, kicks, n_kicks, np.zeros(m, np.int64),
                  np.zeros(m, np.int64), np.zeros(1, np.int64))  # fmt: skip
         cyc_out = tour.tolist()
@@ -247,8 +265,8 @@ def local_search(
         pos_l = [0] * m
         for i, v in enumerate(tour_l):
             pos_l[v] = i
-        _kernel.run(dd.ravel().tolist(), m, tour_l, pos_l, neigh.ravel().tolist(), k_near, f1, f2,
-                    dummy, eps, cfg.max_segment, kicks.tolist(), n_kicks, [0] * m, [0] * m,
+        _kernel.run(dd.ravel().tolist(), m, tour_l, pos_l, neigh.ravel().tolist(),
+                    neigh_d.ravel().tolist(), k_near, f1, f2, dummy, eps, cfg.max_segment, kicks.tolist(), n_kicks, [0] * m, [0] * m,
                     [0])  # fmt: skip
         cyc_out = tour_l
 

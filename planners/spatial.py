@@ -2,8 +2,11 @@
 
 ``solve_tour`` orders the waypoints (robot start and approach poses) to minimise path length over
 any symmetric distance matrix G: Christofides' tour as the initial solution
-(:mod:`planners.christofides`, exact minimum-weight perfect matching), then the iterated 2-opt +
-Or-opt local search (:mod:`planners.local_search`). ``improve_tour`` is Algorithm 2 as written:
+(:mod:`planners.christofides`, exact minimum-weight perfect matching up to
+:data:`~planners.christofides.EXACT_MATCHING_MAX_N` nodes, greedy above), then the iterated
+2-opt + Or-opt local search (:mod:`planners.local_search`; compiled by numba when the ``fast``
+extra is installed, the same tour either way). The search ends on a kick budget, never on wall
+time, so a result is the same on every machine. ``improve_tour`` is Algorithm 2 as written:
 given the current sequence S_c, it takes Christofides' tour instead when that is shorter, runs
 the local search, and returns the result.
 

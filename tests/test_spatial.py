@@ -9,8 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gat_sim.errors import InvalidArgumentError
-from planners.christofides import min_weight_perfect_matching
+from gat_sim.errors import InvalidArgumentError, PlanningError
+from planners import local_search as ls_module
+from planners.christofides import (
+    EXACT_MATCHING_MAX_N,
+    greedy_perfect_matching,
+    min_weight_perfect_matching,
+)
 from planners.spatial import (
     LocalSearchConfig,
     christofides,
@@ -223,3 +228,80 @@ def test_all_points_coincident_gives_a_zero_length_tour():
         order, length = solve_tour(d, start=4, closed=closed)
         assert_valid(order, length, d, 4, closed)
         assert length == 0.0
+
+
+def test_greedy_matching_takes_the_shortest_pair_first_and_is_not_always_optimal():
+    # Points on a line at 0, 2, 3, 5: greedy pairs (2, 3) then (0, 5), weight 1 + 5 = 6; the
+    # minimum matching is (0, 2) + (3, 5) = 4.
+    xs = np.array([0.0, 2.0, 3.0, 5.0])
+    d = np.abs(xs[:, None] - xs[None, :])
+    nodes = np.arange(4)
+    greedy = greedy_perfect_matching(d, nodes)
+    assert sorted(tuple(sorted(p)) for p in greedy) == [(0, 3), (1, 2)]
+    exact = min_weight_perfect_matching(d, nodes)
+    assert sum(d[u, v] for u, v in exact) == pytest.approx(4.0)
+
+
+def test_greedy_matching_is_a_perfect_matching_of_the_given_nodes():
+    d = random_matrix(40, 5)
+    nodes = np.arange(3, 33)
+    pairs = greedy_perfect_matching(d, nodes)
+    assert sorted(v for p in pairs for v in p) == list(range(3, 33))
+    with pytest.raises(PlanningError, match="even"):
+        greedy_perfect_matching(d, np.arange(3))
+
+
+@pytest.mark.slow
+def test_christofides_above_the_exact_matching_size_returns_a_valid_tour():
+    n = EXACT_MATCHING_MAX_N + 20
+    d = random_matrix(n, 2)
+    for closed in (True, False):
+        order, length = christofides(d, 7, closed=closed)
+        assert_valid(order, length, d, 7, closed)
+        _, improved = solve_tour(d, start=7, closed=closed, config=FAST)
+        assert improved <= length + 1e-9
+
+
+@pytest.mark.parametrize("duplicates", [False, True])
+def test_neighbour_lists_are_the_k_nearest_with_ties_broken_by_index(duplicates):
+    d = np.round(random_matrix(50, 4, duplicates=duplicates), 0)  # Rounding makes ties.
+    got = ls_module._neighbour_lists(d, 10)
+    masked = d + np.diag(np.full(50, np.inf))
+    assert np.array_equal(got, np.argsort(masked, axis=1, kind="stable")[:, :10])
+
+
+def test_the_local_search_has_no_wall_clock_cap():
+    with pytest.raises(TypeError):
+        LocalSearchConfig(time_budget_s=5.0)  # type: ignore[call-arg]
+
+
+def test_backend_names_are_checked_and_numba_is_optional(monkeypatch):
+    with pytest.raises(InvalidArgumentError, match="backend must be one of"):
+        LocalSearchConfig(backend="cuda")
+    monkeypatch.setattr(ls_module, "numba_available", lambda: False)
+    assert ls_module.resolve_backend("auto") == "python"
+    with pytest.raises(InvalidArgumentError, match="needs numba"):
+        solve_tour(random_matrix(20, 0), config=LocalSearchConfig(backend="numba"))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not ls_module.numba_available(), reason="numba (the 'fast' extra) missing")
+@pytest.mark.parametrize("closed", [True, False])
+@pytest.mark.parametrize(("n", "seed"), [(12, 1), (60, 2), (150, 3)])
+def test_numba_and_python_backends_give_the_same_tour(n, seed, closed):
+    d = random_matrix(n, seed, duplicates=seed == 2)
+    start = seed % n
+    init = [start, *(v for v in range(n) if v != start)]
+    results = [
+        local_search(
+            d,
+            init,
+            start=start,
+            closed=closed,
+            seed=seed,
+            config=LocalSearchConfig(kicks_per_node=4.0, backend=backend),
+        )
+        for backend in ("python", "numba")
+    ]
+    assert results[0] == results[1]
+    assert_valid(*results[0], d, start, closed)
