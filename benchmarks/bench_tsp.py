@@ -198,7 +198,8 @@ def timed_solve(
 def random_table(args: argparse.Namespace, cfg: LocalSearchConfig) -> None:
     """Closed tours on random instances, side by side with LKH-3 and fast-tsp (when installed).
 
-    Gaps are to LKH-3's tour (no proven optimum exists); the time ratio is ours / LKH-3's.
+    Gaps are to LKH-3's tour (no proven optimum exists); the time ratio is ours / LKH-3's, each
+    the best of ``--repeat`` runs.
     """
     use_lkh = not args.no_reference and importlib.util.find_spec("elkai") is not None
     use_fast = not args.no_reference and importlib.util.find_spec("fast_tsp") is not None
@@ -215,7 +216,11 @@ def random_table(args: argparse.Namespace, cfg: LocalSearchConfig) -> None:
         for s in args.random_seeds:
             d = random_instance(n, s)
             _, length, t_ours = timed_solve(d, True, args.seed, cfg, args.repeat)
-            lkh = run_elkai(d, args.elkai_runs, True) if use_lkh else None
+            lkh = None
+            for _ in range(max(args.repeat, 1) if use_lkh else 0):  # Best time, as for ours.
+                res = run_elkai(d, args.elkai_runs, True)
+                if res is not None and (lkh is None or res[1] < lkh[1]):
+                    lkh = res
             fast = run_fast_tsp(d, FAST_TSP_BUDGET_S, True) if use_fast else None
             gap = None if lkh is None else 100.0 * (length / lkh[0] - 1.0)
             ratio = None if lkh is None else t_ours / lkh[1]
