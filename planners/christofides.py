@@ -10,9 +10,11 @@ which loses the 3/2 guarantee but not the local search's result (see the constan
 Matching: scipy has no general (non-bipartite) blossom algorithm, and networkx's pure-Python
 ``min_weight_matching`` is slow for ~100 odd vertices. We solve the matching as the integer
 programme  min Σ w_e x_e  s.t.  Σ_{e ∋ v} x_e = 1 for every odd vertex v,  x_e ∈ {0, 1}  over all
-pairs, with HiGHS through ``scipy.optimize.milp`` and a zero optimality gap. Every integer
+pairs, with HiGHS through ``scipy.optimize.milp`` and a zero optimality gap. The LP relaxation is
+solved by column generation (each node's nearest partners first, the other pairs priced in on
+the duals), which gives the same optimum on fewer columns. Every integer
 feasible point of that programme is a perfect matching, so its optimum *is* the minimum-weight
-perfect matching: this is Christofides proper, not a greedy approximation. (The LP relaxation is
+perfect matching: Christofides proper up to EXACT_MATCHING_MAX_N nodes. (The LP relaxation is
 half-integral; branch and bound closes the odd cycles, typically in well under 0.1 s for ~100
 vertices.)
 
@@ -57,6 +59,10 @@ _FRAC_TOL = 1e-6
 _FIX_RTOL = 1e-6
 #: A blossom inequality violated by less than this is not added as a cut.
 _VIOLATION_TOL = 1e-4
+#: Nearest partners per node the matching LP starts from (the others are priced in).
+_LP_CANDIDATES = 8
+#: A column enters the LP when its reduced cost is below -this × the mean pair length.
+_PRICE_RTOL = 1e-9
 #: Pairwise-exchange rounds per matched node of the heuristic upper bound (it stops earlier, at
 #: a local optimum; the cap only bounds its cost).
 _EXCHANGE_ROUNDS_PER_NODE = 10
@@ -129,13 +135,22 @@ def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tup
     edge_of = np.full((k, k), -1, dtype=np.intp)
     edge_of[iu, ju] = cols
     edge_of[ju, iu] = cols
+    # Column generation: the LP starts on each node's nearest partners plus a greedy perfect
+    # matching (so it is feasible) and prices every other pair on the duals; a pair joins when
+    # its reduced cost is negative. The LP optimum is then that of the complete graph.
+    active = np.zeros(m, dtype=bool)
+    near = np.argsort(sub_dist + np.diag(np.full(k, np.inf)), axis=1, kind="stable")
+    near = near[:, : min(_LP_CANDIDATES, k - 1)]
+    active[edge_of[np.repeat(np.arange(k), near.shape[1]), near.ravel()]] = True
+    for a, b in greedy_perfect_matching(sub_dist, np.arange(k)):
+        active[edge_of[a, b]] = True
     cut_rows: list[np.ndarray] = []
     cut_ub: list[float] = []
     x = reduced = np.zeros(0)
     lp_value = 0.0
     for _ in range(_MAX_CUT_ROUNDS):
         x, lp_value, reduced = _solve_lp(
-            weights, _constraint_matrix(degree_rows, cut_rows, m), k, cut_ub
+            weights, _constraint_matrix(degree_rows, cut_rows, m), k, cut_ub, active
         )
         odd_sets = _odd_fractional_components(x, iu, ju, k)
         if odd_sets is None:
@@ -194,21 +209,40 @@ def _constraint_matrix(degree_rows: csr_array, cut_rows: list[np.ndarray], m: in
 
 
 def _solve_lp(
-    weights: np.ndarray, a: csr_array, k: int, cut_ub: list[float]
+    weights: np.ndarray, a: csr_array, k: int, cut_ub: list[float], active: np.ndarray
 ) -> tuple[np.ndarray, float, np.ndarray]:
-    """LP relaxation by HiGHS; returns (x, objective, reduced costs at the lower bound)."""
-    res = linprog(
-        weights,
-        A_ub=a[k:] if cut_ub else None,
-        b_ub=np.asarray(cut_ub) if cut_ub else None,
-        A_eq=a[:k],
-        b_eq=np.ones(k),
-        bounds=(0.0, 1.0),
-        method="highs",
-    )
-    if res.status != 0 or res.x is None:
-        raise PlanningError(f"matching LP failed: status {res.status}, {res.message}")
-    return res.x, float(res.fun), np.asarray(res.lower.marginals)
+    """LP relaxation by HiGHS over the ``active`` columns, priced out over all of them.
+
+    Adds (in place) every inactive column with a negative reduced cost and re-solves until
+    there is none, so the result is the LP optimum over every column. Returns (x, objective,
+    reduced costs c - Aᵀy of every column).
+    """
+    scale = max(float(weights.mean()), 1e-300)
+    while True:
+        cols = np.flatnonzero(active)
+        sub = a[:, cols]
+        res = linprog(
+            weights[cols],
+            A_ub=sub[k:] if cut_ub else None,
+            b_ub=np.asarray(cut_ub) if cut_ub else None,
+            A_eq=sub[:k],
+            b_eq=np.ones(k),
+            bounds=(0.0, 1.0),
+            method="highs",
+        )
+        if res.status != 0 or res.x is None:
+            raise PlanningError(f"matching LP failed: status {res.status}, {res.message}")
+        duals = np.asarray(res.eqlin.marginals)
+        if cut_ub:
+            duals = np.concatenate([duals, np.asarray(res.ineqlin.marginals)])
+        reduced = weights - a.T @ duals
+        entering = ~active & (reduced < -_PRICE_RTOL * scale)
+        if not np.any(entering):
+            break
+        active |= entering
+    x = np.zeros(weights.size)
+    x[cols] = res.x
+    return x, float(res.fun), reduced
 
 
 def _heuristic_matching_weight(

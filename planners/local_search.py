@@ -5,7 +5,7 @@ heuristic without further detail. What we implement is an *iterated local search
 machinery (neighbour lists, the positive-gain criterion, don't-look bits, double-bridge kicks as
 in Chained LK; Johnson & McGeoch, "The TSP: a case study in local optimization", 1997), but with
 fixed-depth moves (2-opt, Or-opt) instead of LK's variable-depth move chains. On the TSPLIB
-benchmark (``benchmarks/bench_tsp.py``) it is within 1 % of the optimum on average:
+benchmark (``benchmarks/bench_tsp.py``) it is within 0.02 % of the optimum on average:
 
 * **Moves.** 2-opt (remove two edges, reconnect by reversing a path) and Or-opt (move a segment of
   1-3 consecutive nodes elsewhere, either orientation). Both are searched from a node t1 over its
@@ -29,12 +29,13 @@ joined to ``start`` by a *fixed* edge that no move may remove: a closed tour thr
 is then exactly an open path from ``start`` whose free end is the dummy's other neighbour.
 
 Budget and determinism: the search ends after a fixed number of kicks (``max_kicks``, or
-``kicks_per_node · n``), never on a wall-clock cap, and the kicks are drawn up front from
-``seed``; the result is the same on every machine.
+:meth:`LocalSearchConfig.kick_budget`), never on a wall-clock cap, and the kicks are drawn up
+front from ``seed``; the result is the same on every machine.
 
 Backends: the inner loop (:mod:`planners._ls_kernel`) is one source run either as plain Python
 on lists (``backend="python"``, the reference, no extra dependency) or compiled by numba
-(``backend="numba"``, the optional ``fast`` extra, about two orders of magnitude faster).
+(``backend="numba"``, the optional ``fast`` extra, 10-30× faster; the first run on a machine
+compiles it, ~15 s, cached on disk afterwards).
 ``"auto"`` picks numba when it is installed. Both give the same tour (tested).
 """
 
