@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.christofides import christofides
-from planners.local_search import resolve_backend
+from planners.local_search import BACKENDS, resolve_backend
 from planners.spatial import LocalSearchConfig, solve_tour, tour_length
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -267,6 +267,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ortools-time-s", type=int, default=1, help="OR-Tools time limit [s]")
     ap.add_argument("--no-tsplib", action="store_true", help="skip the TSPLIB table")
     ap.add_argument(
+        "--backend", choices=BACKENDS, default="auto", help="local-search inner loop (same tours)"
+    )
+    ap.add_argument(
         "--random-sizes",
         type=int,
         nargs="*",
@@ -278,9 +281,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     cfg = (
-        LocalSearchConfig()
+        LocalSearchConfig(backend=args.backend)
         if args.kicks_per_node is None
-        else LocalSearchConfig(kicks_per_node=args.kicks_per_node)
+        else LocalSearchConfig(kicks_per_node=args.kicks_per_node, backend=args.backend)
     )
     # Warm-up: loads (or, on a machine's first run, compiles) the numba inner loop, so that no
     # row's time includes it.
