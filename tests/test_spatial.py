@@ -305,3 +305,27 @@ def test_numba_and_python_backends_give_the_same_tour(n, seed, closed):
     ]
     assert results[0] == results[1]
     assert_valid(*results[0], d, start, closed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(3))
+def test_matching_by_column_generation_equals_the_full_integer_programme(seed):
+    # 30 nodes, 435 pairs: far more than the LP starts from, so pricing must bring some in.
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import coo_array
+
+    d = np.round(random_matrix(30, seed), 1)  # Rounded: ties, several optimal matchings.
+    k = 30
+    iu, ju = np.triu_indices(k, 1)
+    cols = np.arange(iu.size)
+    a = coo_array((np.ones(2 * iu.size), (np.r_[iu, ju], np.r_[cols, cols])), shape=(k, iu.size))
+    full = milp(
+        c=d[iu, ju],
+        constraints=LinearConstraint(a.tocsr(), lb=np.ones(k), ub=np.ones(k)),
+        integrality=np.ones(iu.size),
+        bounds=Bounds(0.0, 1.0),
+        options={"mip_rel_gap": 0.0},
+    )
+    pairs = min_weight_perfect_matching(d, np.arange(k))
+    assert sorted(v for p in pairs for v in p) == list(range(k))
+    assert sum(d[u, v] for u, v in pairs) == pytest.approx(full.fun, rel=1e-9)
