@@ -307,7 +307,6 @@ def test_numba_and_python_backends_give_the_same_tour(n, seed, closed):
     assert_valid(*results[0], d, start, closed)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(3))
 def test_matching_by_column_generation_equals_the_full_integer_programme(seed):
     # 30 nodes, 435 pairs: far more than the LP starts from, so pricing must bring some in.
