@@ -1,16 +1,20 @@
 """Christofides' algorithm (N. Christofides, 1976, ref. [13] of the GAT paper).
 
-Steps: minimum spanning tree (``scipy.sparse.csgraph``), the tree's odd-degree vertices, an
-*exact* minimum-weight perfect matching on them, the Euler circuit of tree + matching
-(Hierholzer), and shortcutting repeated vertices. On a metric matrix the closed tour is at most
-3/2 of the optimum.
+Steps: minimum spanning tree (``scipy.sparse.csgraph``), the tree's odd-degree vertices, a
+minimum-weight perfect matching on them, the Euler circuit of tree + matching (Hierholzer), and
+shortcutting repeated vertices. On a metric matrix the closed tour is at most 3/2 of the
+optimum. The matching is exact up to :data:`EXACT_MATCHING_MAX_N` nodes (the GAT paper's sizes,
+51 and 125 waypoints); above, a greedy matching (:func:`greedy_perfect_matching`) replaces it,
+which loses the 3/2 guarantee but not the local search's result (see the constant).
 
 Matching: scipy has no general (non-bipartite) blossom algorithm, and networkx's pure-Python
 ``min_weight_matching`` is slow for ~100 odd vertices. We solve the matching as the integer
 programme  min Σ w_e x_e  s.t.  Σ_{e ∋ v} x_e = 1 for every odd vertex v,  x_e ∈ {0, 1}  over all
-pairs, with HiGHS through ``scipy.optimize.milp`` and a zero optimality gap. Every integer
+pairs, with HiGHS through ``scipy.optimize.milp`` and a zero optimality gap. The LP relaxation is
+solved by column generation (each node's nearest partners first, the other pairs priced in on
+the duals), which gives the same optimum on fewer columns. Every integer
 feasible point of that programme is a perfect matching, so its optimum *is* the minimum-weight
-perfect matching: this is Christofides proper, not a greedy approximation. (The LP relaxation is
+perfect matching: Christofides proper up to EXACT_MATCHING_MAX_N nodes. (The LP relaxation is
 half-integral; branch and bound closes the odd cycles, typically in well under 0.1 s for ~100
 vertices.)
 
@@ -32,9 +36,20 @@ from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 from gat_sim.errors import PlanningError
 from planners.tour import tour_length, validate_distance_matrix, validate_start
 
-__all__ = ["christofides", "min_weight_perfect_matching"]
+__all__ = [
+    "EXACT_MATCHING_MAX_N",
+    "christofides",
+    "greedy_perfect_matching",
+    "min_weight_perfect_matching",
+]
 
 _log = logging.getLogger(__name__)
+
+#: Largest problem (nodes) whose odd-degree vertices are matched exactly; above it the greedy
+#: matching is used. The exact MILP grows fast (0.3 s at n = 250, 1.6 s at n = 500 and 93 % of
+#: solve_tour at n = 2000, on 2 cores), while the local search afterwards makes up the loss
+#: (issue 15 measured +0.13 % on the final tour at n = 2000 for a 13.7× faster solve).
+EXACT_MATCHING_MAX_N = 200
 
 #: Rounds of blossom cuts on the LP relaxation before branch and bound finishes the job.
 _MAX_CUT_ROUNDS = 15
@@ -44,11 +59,46 @@ _FRAC_TOL = 1e-6
 _FIX_RTOL = 1e-6
 #: A blossom inequality violated by less than this is not added as a cut.
 _VIOLATION_TOL = 1e-4
+#: Nearest partners per node the matching LP starts from (the others are priced in).
+_LP_CANDIDATES = 8
+#: A column enters the LP when its reduced cost is below -this × the mean pair length.
+_PRICE_RTOL = 1e-9
 #: Pairwise-exchange rounds per matched node of the heuristic upper bound (it stops earlier, at
 #: a local optimum; the cap only bounds its cost).
 _EXCHANGE_ROUNDS_PER_NODE = 10
 #: An exchange that shortens the matching by less than this times the mean pair length is noise.
 _GAIN_RTOL = 1e-12
+
+
+def greedy_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tuple[int, int]]:
+    """Greedy perfect matching of ``nodes``: shortest pairs first (ties by node index).
+
+    The heuristic matching of :func:`christofides` above :data:`EXACT_MATCHING_MAX_N` nodes;
+    O(k² log k) for k nodes, no 3/2 guarantee for the tour (the greedy matching is at most
+    O(log k) times the minimum; Reingold & Tarjan, 1981).
+
+    Args:
+        dist: n×n symmetric distance matrix.
+        nodes: An even number of distinct node indices.
+
+    Returns:
+        The matched pairs ``(u, v)``, each node in exactly one pair.
+    """
+    k = len(nodes)
+    if k % 2:
+        raise PlanningError(f"perfect matching needs an even node count; got {k}")
+    iu, ju = np.triu_indices(k, 1)
+    weights = dist[np.ix_(nodes, nodes)][iu, ju]
+    used = np.zeros(k, dtype=bool)
+    pairs: list[tuple[int, int]] = []
+    for e in np.lexsort((ju, iu, weights)).tolist():
+        a, b = iu[e], ju[e]
+        if not used[a] and not used[b]:
+            used[a] = used[b] = True
+            pairs.append((int(nodes[a]), int(nodes[b])))
+            if 2 * len(pairs) == k:
+                break
+    return pairs
 
 
 def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tuple[int, int]]:
@@ -85,13 +135,22 @@ def min_weight_perfect_matching(dist: np.ndarray, nodes: np.ndarray) -> list[tup
     edge_of = np.full((k, k), -1, dtype=np.intp)
     edge_of[iu, ju] = cols
     edge_of[ju, iu] = cols
+    # Column generation: the LP starts on each node's nearest partners plus a greedy perfect
+    # matching (so it is feasible) and prices every other pair on the duals; a pair joins when
+    # its reduced cost is negative. The LP optimum is then that of the complete graph.
+    active = np.zeros(m, dtype=bool)
+    near = np.argsort(sub_dist + np.diag(np.full(k, np.inf)), axis=1, kind="stable")
+    near = near[:, : min(_LP_CANDIDATES, k - 1)]
+    active[edge_of[np.repeat(np.arange(k), near.shape[1]), near.ravel()]] = True
+    for a, b in greedy_perfect_matching(sub_dist, np.arange(k)):
+        active[edge_of[a, b]] = True
     cut_rows: list[np.ndarray] = []
     cut_ub: list[float] = []
     x = reduced = np.zeros(0)
     lp_value = 0.0
     for _ in range(_MAX_CUT_ROUNDS):
         x, lp_value, reduced = _solve_lp(
-            weights, _constraint_matrix(degree_rows, cut_rows, m), k, cut_ub
+            weights, _constraint_matrix(degree_rows, cut_rows, m), k, cut_ub, active
         )
         odd_sets = _odd_fractional_components(x, iu, ju, k)
         if odd_sets is None:
@@ -150,21 +209,40 @@ def _constraint_matrix(degree_rows: csr_array, cut_rows: list[np.ndarray], m: in
 
 
 def _solve_lp(
-    weights: np.ndarray, a: csr_array, k: int, cut_ub: list[float]
+    weights: np.ndarray, a: csr_array, k: int, cut_ub: list[float], active: np.ndarray
 ) -> tuple[np.ndarray, float, np.ndarray]:
-    """LP relaxation by HiGHS; returns (x, objective, reduced costs at the lower bound)."""
-    res = linprog(
-        weights,
-        A_ub=a[k:] if cut_ub else None,
-        b_ub=np.asarray(cut_ub) if cut_ub else None,
-        A_eq=a[:k],
-        b_eq=np.ones(k),
-        bounds=(0.0, 1.0),
-        method="highs",
-    )
-    if res.status != 0 or res.x is None:
-        raise PlanningError(f"matching LP failed: status {res.status}, {res.message}")
-    return res.x, float(res.fun), np.asarray(res.lower.marginals)
+    """LP relaxation by HiGHS over the ``active`` columns, priced out over all of them.
+
+    Adds (in place) every inactive column with a negative reduced cost and re-solves until
+    there is none, so the result is the LP optimum over every column. Returns (x, objective,
+    reduced costs c - Aᵀy of every column).
+    """
+    scale = max(float(weights.mean()), 1e-300)
+    while True:
+        cols = np.flatnonzero(active)
+        sub = a[:, cols]
+        res = linprog(
+            weights[cols],
+            A_ub=sub[k:] if cut_ub else None,
+            b_ub=np.asarray(cut_ub) if cut_ub else None,
+            A_eq=sub[:k],
+            b_eq=np.ones(k),
+            bounds=(0.0, 1.0),
+            method="highs",
+        )
+        if res.status != 0 or res.x is None:
+            raise PlanningError(f"matching LP failed: status {res.status}, {res.message}")
+        duals = np.asarray(res.eqlin.marginals)
+        if cut_ub:
+            duals = np.concatenate([duals, np.asarray(res.ineqlin.marginals)])
+        reduced = weights - a.T @ duals
+        entering = ~active & (reduced < -_PRICE_RTOL * scale)
+        if not np.any(entering):
+            break
+        active |= entering
+    x = np.zeros(weights.size)
+    x[cols] = res.x
+    return x, float(res.fun), reduced
 
 
 def _heuristic_matching_weight(
@@ -306,7 +384,8 @@ def christofides(dist: object, start: int = 0, *, closed: bool = True) -> tuple[
         degree[u] += 1
         degree[v] += 1
     odd = np.flatnonzero(degree % 2 == 1)
-    matching = min_weight_perfect_matching(d, odd)
+    exact = n <= EXACT_MATCHING_MAX_N
+    matching = (min_weight_perfect_matching if exact else greedy_perfect_matching)(d, odd)
     _log.debug("christofides: n=%d, %d odd-degree vertices", n, odd.size)
     circuit = _euler_circuit(n, tree + matching, start)
     seen = [False] * n
