@@ -124,13 +124,23 @@ def test_a_suite_killed_at_random_moments_resumes_to_the_complete_set(tmp_path):
     argv += ["--seeds", *map(str, seeds), "--k-max", "2", "--no-progress", "--out", str(tmp_path)]
     path = tmp_path / "e1.jsonl"
     rng = np.random.default_rng(0)
+
+    def lines() -> int:
+        return path.read_bytes().count(b"\n") if path.exists() else 0
+
     counts = []
     for _ in range(3):
+        before = lines()
         proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(float(rng.uniform(2.5, 4.5)))
+        # Kill after the run has added at least one record, at a random moment after that (by
+        # progress, not by the clock, so a loaded machine changes nothing).
+        deadline = time.monotonic() + 300
+        while lines() <= before and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        time.sleep(float(rng.uniform(0.0, 0.3)))
         os.kill(proc.pid, signal.SIGKILL)
         assert proc.wait() == -signal.SIGKILL  # killed, not finished
-        counts.append(path.read_bytes().count(b"\n") if path.exists() else 0)
+        counts.append(lines())
     assert counts[-1] > 0 and counts[-1] < 2 * len(sizes) * len(seeds)
     data = path.read_bytes()
     path.write_bytes(data[: len(data) - int(rng.integers(1, 100))])  # and a torn last record
