@@ -1,6 +1,7 @@
 """Property tests over random and hostile inputs: each gives a typed error or a valid result.
 
-The plan loader (``experiments.rollout.load_plan``, the JSON sequence parser behind it) and the
+The plan loader (``experiments.rollout.load_plan``, the JSON sequence parser behind it), the
+environment's action decoder (``envs.actions.ActionCodec.decode``) and the
 offline grounding (``planners.interaction.ground_instruction``).
 """
 
@@ -181,3 +182,48 @@ def test_the_grounding_gives_a_valid_spec_or_a_typed_error(text):
     )
     if any(w in text.lower().split() for w in ("drop", "delete", "never")):
         pytest.fail(f"{text!r} was grounded despite a refused word")
+
+
+# ---------------------------------------------------------------------------------- the actions
+def _codec():
+    from envs.actions import ActionCodec, TargetTable
+    from gat_sim.room import default_room
+
+    table = TargetTable(("chair_00", "chair_00/seat", "chair_00/back", "table_00", "table_00/top"))
+    return ActionCodec(table, default_room().bounds)
+
+
+_numbers = (
+    st.integers(min_value=-(2**70), max_value=2**70)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.booleans()
+    | st.text(max_size=4)
+    | st.none()
+)
+_arrays = st.lists(
+    st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=0, max_size=8
+).map(lambda xs: __import__("numpy").asarray(xs, dtype="float32"))
+_actions = (
+    st.dictionaries(
+        st.sampled_from(["op", "target", "dwell", "pose", "speed"]),
+        _numbers | _arrays | _json,
+        max_size=5,
+    )
+    | _json
+)
+
+
+@SETTINGS
+@given(action=_actions)
+@example(action={"op": 2, "target": 1, "dwell": [0.5], "pose": [0.0] * 7})
+@example(action={"op": 0, "target": 0, "dwell": [math.nan], "pose": [0.0, 0.0, 0.0]})
+def test_the_action_decoder_gives_a_subtask_or_a_typed_error(action):
+    try:
+        sub = _codec().decode(action)
+    except GatSimError:
+        return
+    assert sub is None or isinstance(sub, Subtask)
+    if sub is not None and sub.dwell_s is not None:
+        assert math.isfinite(sub.dwell_s) and sub.dwell_s >= 0
+    if sub is not None and sub.pose is not None:
+        assert all(math.isfinite(v) for v in sub.pose)
