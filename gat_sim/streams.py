@@ -31,6 +31,11 @@ class Stream(IntEnum):
     EVENTS = 4
     #: The range noise of the robot's LiDAR.
     LIDAR = 101
+    #: The depth camera's noise and dropouts (:mod:`gat_sim.perception.sensing`).
+    DEPTH = 102
+    #: The detector's error model: misses, label confusion, false positives
+    #: (:mod:`gat_sim.perception.detection`).
+    DETECTOR = 103
 
 
 def stream_rng(seed: int, stream: Stream, *sub: int) -> np.random.Generator:

@@ -1,0 +1,152 @@
+"""Part names for measured planes: template part names for known categories, ``plane_k`` else.
+
+The geometry a planner uses is always the measured plane; only the *name* comes from the catalog,
+and only for a category the planner has templates for (:data:`gat_sim.catalog.Category`). A known
+category's vocabulary is the union over its variants of its semantic surfaces' part names, each
+with its orientation (``up``: normal within 25 deg of vertical; ``side`` otherwise) and its height
+above the floor (objects stand upright, so height does not depend on the unknown pose).
+
+:func:`name_planes` assigns planes to the parts of the variant that explains them best (a linear
+assignment on the height difference plus ``area_weight_m`` times the log area ratio, planes of the wrong orientation or more than
+``max_dz_m`` off excluded), most parts matched first, then the smallest total height error.
+Parts that differ only by side (``armrest_left`` / ``armrest_right``) are told apart by the side of
+the object they are on, relative to the front: the normal of a matched ``side`` plane (a chair's
+back faces front) or, without one, the direction from the object's centroid to the cameras. A plane
+no part explains, and every plane of an unknown category, is named ``plane_k`` (k counting the
+unnamed planes by decreasing area).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from gat_sim.catalog import VARIANTS, Category, make_geometry
+from gat_sim.perception.planes import MeasuredPlane
+
+__all__ = ["PartSlot", "known_categories", "name_planes", "part_slots"]
+
+_UP_COS = math.cos(math.radians(25.0))
+_SIDES = (("_left", 1.0), ("_right", -1.0))
+
+
+@dataclass(frozen=True)
+class PartSlot:
+    """A semantic part a known category's variant has.
+
+    Attributes:
+        part: Part name.
+        up: Whether its normal points up.
+        z_m: Height of its centre above the floor [m].
+        side: +1 for a ``*_left`` part, -1 for ``*_right``, 0 otherwise.
+        area_m2: Its area [m^2] (a tie-breaker between planes at the same height).
+    """
+
+    part: str
+    up: bool
+    z_m: float
+    side: float
+    area_m2: float
+
+
+def known_categories() -> tuple[str, ...]:
+    """Category names the planner has templates for."""
+    return tuple(c.value for c in Category)
+
+
+@cache
+def part_slots(category: str) -> dict[str, tuple[PartSlot, ...]]:
+    """Per variant of a known category, its parts (empty for an unknown category)."""
+    if category not in known_categories():
+        return {}
+    cat = Category(category)
+    out = {}
+    for variant in VARIANTS[cat]:
+        slots = []
+        for s in make_geometry(cat, variant).surfaces:
+            side = next((sign for suffix, sign in _SIDES if s.part.endswith(suffix)), 0.0)
+            area = math.pi * s.half_u**2 if s.shape == "disk" else 4 * s.half_u * s.half_v
+            slots.append(PartSlot(s.part, s.normal[2] >= _UP_COS, s.center[2], side, area))
+        out[variant] = tuple(slots)
+    return out
+
+
+def name_planes(
+    category: str,
+    planes: Sequence[MeasuredPlane],
+    camera_dir_xy: np.ndarray | None = None,
+    *,
+    max_dz_m: float = 0.12,
+    area_weight_m: float = 0.05,
+) -> list[str]:
+    """A name per plane, in the order given (see the module docstring).
+
+    Args:
+        category: The detector's label.
+        planes: The object's measured planes.
+        camera_dir_xy: Mean horizontal direction from the object to the cameras that saw it
+            (the front guess when no side plane is matched).
+        max_dz_m: Largest height difference of a plane and its part [m].
+        area_weight_m: Cost [m] per unit of |log(area ratio)| of a plane and its part.
+    """
+    names: list[str | None] = [None] * len(planes)
+    best: tuple[int, float, dict[int, PartSlot]] | None = None
+    for slots in part_slots(category).values():
+        if not slots:
+            continue
+        cost = np.full((len(planes), len(slots)), 1e6)
+        for i, p in enumerate(planes):
+            up = p.normal[2] >= _UP_COS
+            for j, s in enumerate(slots):
+                dz = abs(p.center[2] - s.z_m)
+                if up == s.up and dz <= max_dz_m:
+                    cost[i, j] = dz + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
+        rows, cols = linear_sum_assignment(cost)
+        match = {int(r): slots[c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6}
+        total = float(sum(cost[r, c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6))
+        key = (len(match), -total)
+        if best is None or key > (best[0], -best[1]):
+            best = (len(match), total, match)
+    if best is not None and best[2]:
+        match = best[2]
+        front = _front(planes, match, camera_dir_xy)
+        centroid = np.mean([p.center for p in planes], axis=0)
+        for i, slot in match.items():
+            names[i] = slot.part
+        # Re-assign left/right pairs by the side they are on.
+        for base in {s.part.rsplit("_", 1)[0] for s in match.values() if s.side}:
+            pair = [i for i, s in match.items() if s.side and s.part.rsplit("_", 1)[0] == base]
+            if front is None:
+                continue
+            left_dir = np.array([-front[1], front[0]])
+            lateral = {i: float((planes[i].center[:2] - centroid[:2]) @ left_dir) for i in pair}
+            order = sorted(pair, key=lambda i: -lateral[i])
+            if len(order) == 2:
+                names[order[0]], names[order[1]] = f"{base}_left", f"{base}_right"
+            elif len(order) == 1:
+                suffix = "_left" if lateral[order[0]] >= 0 else "_right"
+                names[order[0]] = base + suffix
+    k = 0
+    for i in sorted(range(len(planes)), key=lambda i: -planes[i].area_m2):
+        if names[i] is None:
+            names[i] = f"plane_{k}"
+            k += 1
+    return [n for n in names if n is not None]
+
+
+def _front(
+    planes: Sequence[MeasuredPlane], match: dict[int, PartSlot], camera_dir_xy: np.ndarray | None
+) -> np.ndarray | None:
+    for i, s in match.items():
+        if not s.up:
+            n = planes[i].normal[:2]
+            if np.linalg.norm(n) > 1e-6:
+                return n / np.linalg.norm(n)
+    if camera_dir_xy is not None and np.linalg.norm(camera_dir_xy) > 1e-6:
+        return np.asarray(camera_dir_xy) / np.linalg.norm(camera_dir_xy)
+    return None

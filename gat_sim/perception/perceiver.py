@@ -1,0 +1,255 @@
+"""The perception pipeline: explore with the LiDAR, perceive each candidate, fit and name planes.
+
+The stages of the paper's Fig. 3 up to the targets' surfaces:
+
+1. **Perceive the scene** (:meth:`Perceiver.explore`): the robot knows the room (walls, door,
+   fixed furniture) and nothing else. From ``exploration`` poses on a grid over the training room
+   it takes LiDAR scans (the executor's VLP-16); returns that the known room does not explain
+   (more than ``wall_margin_m`` from every room footprint, above the floor) are obstacle points,
+   rasterised at ``cluster_cell_m`` and split into connected clusters: the candidate
+   :class:`~gat_sim.perception.viewpoints.Region` s.
+2. **Perceive the surfaces** (:meth:`Perceiver.perceive_region`): next-best views around a
+   region; each view is rendered by the depth camera, detected and segmented through the error
+   model, back-projected and fused into tracks; the region is re-estimated from the track it
+   overlaps after each view.
+3. **Fit** (:meth:`Perceiver.results`): every confirmed track's fused cloud gives RANSAC planes,
+   named for known categories and ``plane_k`` otherwise; a track with no plane keeps its
+   rejections as the reason.
+
+Captures move the robot *kinematically* on the data given (the pose is written, nothing is
+simulated): the caller accounts for the motion and capture time (the executor's PERCEIVE).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import cv2
+import mujoco
+import numpy as np
+
+from gat_sim.perception.clouds import FusionConfig, ObjectTracks, Track, view_cloud
+from gat_sim.perception.detection import Detector, DetectorConfig
+from gat_sim.perception.naming import name_planes
+from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig, PlaneRejection, fit_planes
+from gat_sim.perception.sensing import DEPTH_CAMERA, DepthNoiseModel, DepthSensor
+from gat_sim.perception.viewpoints import NBVConfig, NextBestView, Region, ViewPose
+from gat_sim.robot import BASE, RobotIndex
+from gat_sim.room import Room
+from gat_sim.sensors import Lidar
+from gat_sim.streams import Stream, stream_rng
+
+__all__ = ["PerceivedObject", "Perceiver", "PerceiverConfig"]
+
+
+@dataclass(frozen=True)
+class PerceiverConfig:
+    """Settings of the pipeline; the stages' own configs are nested.
+
+    Attributes:
+        width, height: Rendered depth image size [px] (the flexx2's by default).
+        exploration_step_m: Spacing of the exploration poses [m].
+        wall_margin_m: LiDAR returns nearer the known room than this are the room [m].
+        cluster_cell_m: Raster cell of the LiDAR clustering [m].
+        min_cluster_points: Fewest LiDAR returns of a candidate.
+        noise, detector, fusion, planes, nbv: The stages' settings.
+    """
+
+    width: int = DEPTH_CAMERA.width
+    height: int = DEPTH_CAMERA.height
+    exploration_step_m: float = 2.5
+    wall_margin_m: float = 0.12
+    cluster_cell_m: float = 0.1
+    min_cluster_points: int = 5
+    noise: DepthNoiseModel = field(default_factory=DepthNoiseModel)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    fusion: FusionConfig = field(default_factory=FusionConfig)
+    planes: PlaneFitConfig = field(default_factory=PlaneFitConfig)
+    nbv: NBVConfig = field(default_factory=NBVConfig)
+
+
+@dataclass(frozen=True, eq=False)
+class PerceivedObject:
+    """One confirmed track and its measured surfaces.
+
+    Attributes:
+        track: Track index (the perceived object's id is ``<label>_p<track>``).
+        label: Category name the detector voted.
+        planes: Measured planes, largest first.
+        names: Part name per plane.
+        rejections: Candidates that gave no plane, with the reason.
+        views: Frames that detected it.
+        n_points: Points of its fused cloud.
+        truth_id: Ground truth (evaluation only).
+    """
+
+    track: int
+    label: str
+    planes: tuple[MeasuredPlane, ...]
+    names: tuple[str, ...]
+    rejections: tuple[PlaneRejection, ...]
+    views: int
+    n_points: int
+    truth_id: str | None = None
+
+    @property
+    def id(self) -> str:
+        return f"{self.label}_p{self.track:02d}"
+
+
+class Perceiver:
+    """The vision system of one episode (see the module docstring).
+
+    Args:
+        model: The compiled scene.
+        room: The known room.
+        labels: True category name per object id (the detector's simulated truth).
+        seed: Scene seed (the depth noise and detector streams of :mod:`gat_sim.streams`).
+        config: Settings.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        room: Room,
+        labels: Mapping[str, str],
+        seed: int,
+        config: PerceiverConfig | None = None,
+    ) -> None:
+        self.config = cfg = config if config is not None else PerceiverConfig()
+        self.model = model
+        self.room = room
+        self.index = RobotIndex.from_model(model)
+        self.sensor = DepthSensor(
+            model,
+            stream_rng(seed, Stream.DEPTH),
+            width=cfg.width,
+            height=cfg.height,
+            noise=cfg.noise,
+        )
+        self.detector = Detector(model, labels, stream_rng(seed, Stream.DETECTOR), cfg.detector)
+        self.tracks = ObjectTracks(cfg.fusion)
+        self.nbv = NextBestView(model, room, self.sensor.intrinsics, cfg.noise.range_m, cfg.nbv)
+        self._plane_rng = stream_rng(seed, Stream.DETECTOR, 1)
+        self.obstacles_m = np.zeros((0, 3))
+        self.frames = 0
+
+    # ---------------------------------------------------------------- stage 1: the scene
+    def explore(self, data: mujoco.MjData, lidar: Lidar) -> list[Region]:
+        """LiDAR scans from a grid of poses; the candidate regions (see the module docstring)."""
+        cfg = self.config
+        tr = self.room.training_room
+        xs = np.arange(tr.xmin + cfg.exploration_step_m / 2, tr.xmax, cfg.exploration_step_m)
+        ys = np.arange(tr.ymin + cfg.exploration_step_m / 2, tr.ymax, cfg.exploration_step_m)
+        q = data.qpos[self.index.qpos_adr].copy()
+        room_fp = self.room.footprints()
+        for x in xs:
+            for y in ys:
+                xy = np.array([x, y])
+                if (
+                    len(self.obstacles_m)
+                    and np.min(np.linalg.norm(self.obstacles_m[:, :2] - xy, axis=1)) < 0.5
+                ):
+                    continue
+                q[BASE] = (x, y, 0.0)
+                self._place(data, q)
+                scan = lidar.scan(data)
+                pts = lidar.to_world(data, scan.points_m)
+                pts = pts[(pts[:, 2] > 0.03) & (pts[:, 2] < 2.2)]
+                d = np.min([f.signed_distance(pts[:, :2]) for f in room_fp], axis=0)
+                self.obstacles_m = np.concatenate([self.obstacles_m, pts[d > cfg.wall_margin_m]])
+        return self._clusters()
+
+    def _clusters(self) -> list[Region]:
+        cfg = self.config
+        pts = self.obstacles_m
+        if len(pts) == 0:
+            return []
+        lo = pts[:, :2].min(axis=0)
+        cells = np.floor((pts[:, :2] - lo) / cfg.cluster_cell_m).astype(np.int64) + 1
+        grid = np.zeros((int(cells[:, 1].max()) + 2, int(cells[:, 0].max()) + 2), np.uint8)
+        grid[cells[:, 1], cells[:, 0]] = 1
+        grown = cv2.dilate(grid, np.ones((3, 3), np.uint8))
+        n, labels = cv2.connectedComponents(grown, connectivity=8)
+        lab = labels[cells[:, 1], cells[:, 0]]
+        out = []
+        for k in range(1, n):
+            sel = pts[lab == k]
+            if len(sel) >= cfg.min_cluster_points:
+                out.append(Region.from_points(sel, min_top_m=float(sel[:, 2].max()) + 0.3))
+        return out
+
+    # ---------------------------------------------------------------- stage 2: the surfaces
+    def _place(self, data: mujoco.MjData, q: np.ndarray) -> None:
+        data.qpos[self.index.qpos_adr] = q
+        mujoco.mj_kinematics(self.model, data)
+        mujoco.mj_camlight(self.model, data)
+
+    def capture(self, data: mujoco.MjData, view: ViewPose) -> list[Track]:
+        """Move to ``view`` (kinematically), capture, detect and fuse; the tracks touched."""
+        self._place(data, view.q)
+        frame = self.sensor.capture(data)
+        self.frames += 1
+        touched = []
+        for det in self.detector.detect(frame):
+            track = self.tracks.add(view_cloud(frame, det, self.config.noise))
+            if track is not None:
+                touched.append(track)
+        return touched
+
+    def perceive_region(self, data: mujoco.MjData, region: Region) -> list[ViewPose]:
+        """Next-best views around ``region`` until the gain runs out; the views taken."""
+        self.nbv.reset()
+        obstacles = self.obstacles_m[:, :2]
+        while True:
+            view, _ = self.nbv.next_view(region, obstacles)
+            if view is None:
+                break
+            touched = self.capture(data, view)
+            track = self._track_of(region, touched)
+            if track is not None:
+                pts = np.concatenate([c.points_m for c in track.clouds])
+                region = Region.from_points(pts)
+        return list(self.nbv.views)
+
+    def _track_of(self, region: Region, tracks: list[Track]) -> Track | None:
+        """The track whose points fall most inside the region's footprint."""
+        c, s = math.cos(region.yaw), math.sin(region.yaw)
+        best, best_n = None, 0
+        for t in tracks:
+            pts = np.concatenate([cl.points_m for cl in t.clouds])[:, :2] - region.center_xy
+            local = np.abs(pts @ np.array([[c, -s], [s, c]]))
+            inside = int(np.sum(np.all(local <= np.array(region.half_xy) + 0.1, axis=1)))
+            if inside > best_n:
+                best, best_n = t, inside
+        return best
+
+    # ---------------------------------------------------------------- stage 3: planes
+    def results(self) -> list[PerceivedObject]:
+        """Planes and names of every confirmed track."""
+        out = []
+        for t in self.tracks.confirmed():
+            cloud = t.fused(self.config.fusion)
+            planes, rejected = fit_planes(cloud, self._plane_rng, self.config.planes)
+            cam_dir = None
+            if len(cloud):
+                cam_dir = np.mean(cloud.to_camera[:, :2], axis=0)
+            names = name_planes(t.label, planes, cam_dir)
+            out.append(
+                PerceivedObject(
+                    t.index,
+                    t.label,
+                    tuple(planes),
+                    tuple(names),
+                    tuple(rejected),
+                    t.views,
+                    len(cloud),
+                    t.truth_id,
+                )
+            )
+        return out
+
+    def close(self) -> None:
+        self.sensor.close()

@@ -1,0 +1,353 @@
+"""RANSAC plane fitting on an object's fused cloud: normal, centroid, extent, area.
+
+:func:`fit_planes` extracts planes one at a time from a :class:`FusedCloud`:
+
+1. per-point normals by PCA of the ``k_normal`` nearest neighbours (oriented towards the cameras
+   that saw the point);
+2. RANSAC: ``iterations`` hypotheses from three random points; a point is an inlier when its
+   distance to the plane is within ``inlier_sigmas`` times its own noise standard deviation (at
+   least ``min_tol_m``), so far, noisy points get a wider band than near ones, and its normal is
+   within ``normal_tol_deg`` of the plane's (so the edge faces of a 4 cm seat do not join the
+   seat);
+3. the best hypothesis is refined by a least-squares fit (SVD) of its inliers, twice;
+4. its inliers are rasterised in the plane (``raster_m`` cells, closed by one cell) and split into
+   connected components: coplanar, disjoint patches (two armrests, two pedals) become separate
+   planes;
+5. each component with at least ``min_points`` points and ``min_area_m2`` of area is a
+   :class:`MeasuredPlane`; smaller ones are :class:`PlaneRejection` with the reason. The plane's
+   points leave the pool and the search repeats, until fewer than ``min_points`` remain or
+   ``max_planes`` planes are found.
+
+Extent: the minimum-area oriented rectangle of the component's points (OpenCV ``minAreaRect``).
+A component whose convex hull fills less than ``disk_fill`` of that rectangle and whose sides
+differ by less than ``disk_aspect`` is reported as a disk (a round table top: a disk's hull fills
+pi/4 = 0.785 of its square, a rectangle's about 1). Area is the shape's area. A cloud too small
+(< ``min_points``) gets one rejection and no planes; a plane whose RMS residual exceeds
+``max_rms_m`` is rejected as too noisy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import cv2
+import numpy as np
+from scipy.spatial import cKDTree
+
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.perception.clouds import FusedCloud
+
+__all__ = ["MeasuredPlane", "PlaneFitConfig", "PlaneRejection", "fit_planes", "plane_basis"]
+
+
+@dataclass(frozen=True)
+class PlaneFitConfig:
+    """Settings of :func:`fit_planes` (see the module docstring).
+
+    Attributes:
+        iterations: RANSAC hypotheses per plane.
+        score_points: Points (a random subsample) the hypotheses are scored on.
+        inlier_sigmas: Inlier band in noise standard deviations [-].
+        min_tol_m: Narrowest inlier band [m] (the unmodelled quantisation of the fused voxels).
+        normal_tol_deg: Largest angle between a point's normal and the plane's [deg].
+        k_normal: Neighbours of the per-point normal estimate.
+        raster_m: Cell size of the in-plane raster [m].
+        min_points: Fewest points of a plane.
+        min_area_m2: Smallest plane area [m^2].
+        max_rms_m: Largest RMS distance of the inliers to the plane [m].
+        max_planes: Planes per object at most.
+        disk_fill: Hull-to-rectangle fill below which a near-square patch is a disk [-].
+        disk_aspect: Largest side ratio of a disk's rectangle [-].
+        disk_spread: Largest (max - min) / mean of the hull vertices' distances from the hull's
+            centroid for a disk [-] (a square's corners and edge midpoints differ by 41 %).
+        merge_deg: Planes closer in normal than this may merge [deg].
+        merge_offset_m: ... and closer along the normal than this [m].
+    """
+
+    iterations: int = 150
+    score_points: int = 2000
+    inlier_sigmas: float = 2.5
+    min_tol_m: float = 0.006
+    normal_tol_deg: float = 25.0
+    k_normal: int = 24
+    raster_m: float = 0.015
+    min_points: int = 25
+    min_area_m2: float = 0.003
+    max_rms_m: float = 0.02
+    max_planes: int = 12
+    disk_fill: float = 0.88
+    disk_aspect: float = 1.15
+    disk_spread: float = 0.15
+    merge_deg: float = 12.0
+    merge_offset_m: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1 or self.min_points < 3 or self.max_planes < 1 or self.k_normal < 3:
+            raise InvalidArgumentError(
+                f"need iterations >= 1, min_points >= 3, max_planes >= 1, k_normal >= 3; got "
+                f"{self.iterations}, {self.min_points}, {self.max_planes}, {self.k_normal}"
+            )
+        for name in ("inlier_sigmas", "min_tol_m", "raster_m", "min_area_m2", "max_rms_m"):
+            if not getattr(self, name) > 0:
+                raise InvalidArgumentError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not 0 < self.normal_tol_deg < 90:
+            raise InvalidArgumentError(
+                f"normal_tol_deg must be in (0, 90), got {self.normal_tol_deg}"
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class MeasuredPlane:
+    """A plane fitted to measured points, in the world frame.
+
+    Attributes:
+        center: Centre of the fitted shape [m], shape (3,).
+        normal: Unit normal towards the side the cameras saw, shape (3,).
+        u_axis: Unit in-plane axis of the rectangle's first side, shape (3,).
+        half_u, half_v: Half extents along ``u_axis`` and ``normal x u_axis`` [m] (the radius
+            twice for a disk).
+        shape: ``"rect"`` or ``"disk"``.
+        n_points: Inlier points.
+        rms_m: RMS distance of the inliers to the plane [m].
+    """
+
+    center: np.ndarray
+    normal: np.ndarray
+    u_axis: np.ndarray
+    half_u: float
+    half_v: float
+    shape: Literal["rect", "disk"]
+    n_points: int
+    rms_m: float
+
+    @property
+    def v_axis(self) -> np.ndarray:
+        return np.cross(self.normal, self.u_axis)
+
+    @property
+    def area_m2(self) -> float:
+        if self.shape == "disk":
+            return math.pi * self.half_u**2
+        return 4.0 * self.half_u * self.half_v
+
+
+@dataclass(frozen=True)
+class PlaneRejection:
+    """A cloud or a plane candidate that gave no plane, and why.
+
+    Attributes:
+        reason: ``too_few_points``, ``too_small`` or ``too_noisy``.
+        detail: The measured value against the limit, in words.
+        n_points: Points involved.
+    """
+
+    reason: Literal["too_few_points", "too_small", "too_noisy"]
+    detail: str
+    n_points: int
+
+
+def plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit in-plane axes orthogonal to ``normal`` (and to each other)."""
+    helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = np.cross(helper, normal)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(normal, e1)
+
+
+def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
+    k = min(k, len(points))
+    _, idx = cKDTree(points).query(points, k=k)
+    nb = points[idx] - points[idx].mean(axis=1, keepdims=True)
+    cov = nb.transpose(0, 2, 1) @ nb
+    _, vecs = np.linalg.eigh(cov)
+    n = vecs[:, :, 0]
+    return n * np.sign(np.sum(n * to_camera, axis=1) + 1e-12)[:, None]
+
+
+def _refine(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    c = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
+    return c, vt[2]
+
+
+def fit_planes(
+    cloud: FusedCloud, rng: np.random.Generator, config: PlaneFitConfig | None = None
+) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
+    """Planes of one object's cloud, largest first, and the rejected candidates."""
+    cfg = config if config is not None else PlaneFitConfig()
+    planes: list[MeasuredPlane] = []
+    rejected: list[PlaneRejection] = []
+    if len(cloud) < cfg.min_points:
+        rejected.append(
+            PlaneRejection(
+                "too_few_points",
+                f"{len(cloud)} points < {cfg.min_points} (min_points)",
+                len(cloud),
+            )
+        )
+        return planes, rejected
+    pts = cloud.points_m
+    tol = np.maximum(cfg.inlier_sigmas * cloud.std_m, cfg.min_tol_m)
+    normals = _normals(pts, cloud.to_camera, cfg.k_normal)
+    cos_tol = math.cos(math.radians(cfg.normal_tol_deg))
+    pool = np.arange(len(pts))
+    groups: list[np.ndarray] = []
+    failures = 0
+    while len(pool) >= cfg.min_points and len(planes) < cfg.max_planes and failures < 3:
+        p, t, nrm = pts[pool], tol[pool], normals[pool]
+        # Score the hypotheses on a subsample (the count ranks them the same in expectation);
+        # the winner's inliers are then taken over the whole pool.
+        sub = rng.choice(len(pool), size=min(len(pool), cfg.score_points), replace=False)
+        sample = rng.integers(0, len(pool), size=(cfg.iterations, 3))
+        a, b, c = p[sample[:, 0]], p[sample[:, 1]], p[sample[:, 2]]
+        hyp = np.cross(b - a, c - a)
+        length = np.linalg.norm(hyp, axis=1)
+        ok = length > 1e-9
+        if not ok.any():
+            break
+        hyp = hyp[ok] / length[ok, None]
+        offset = np.sum(hyp * a[ok], axis=1)
+        dist = np.abs(p[sub] @ hyp.T - offset).T
+        aligned = np.abs(hyp @ nrm[sub].T) >= cos_tol
+        score = ((dist <= t[sub][None, :]) & aligned).sum(axis=1)
+        best = int(np.argmax(score))
+        if score[best] * len(pool) / len(sub) < cfg.min_points:
+            failures += 1
+            continue
+        n = hyp[best]
+        inl = (np.abs(p @ n - offset[best]) <= t) & (np.abs(nrm @ n) >= cos_tol)
+        for _ in range(2):
+            c0, n = _refine(p[inl])
+            inl = (np.abs((p - c0) @ n) <= t) & (np.abs(nrm @ n) >= cos_tol)
+            if inl.sum() < 3:
+                break
+        if inl.sum() < cfg.min_points:
+            failures += 1
+            pool = np.delete(pool, np.flatnonzero(inl))
+            continue
+        members = np.flatnonzero(inl)
+        found = _components(p[members], n, nrm[members], cloud.to_camera[pool[members]], cfg)
+        for comp, plane_or_reason in found:
+            if isinstance(plane_or_reason, MeasuredPlane):
+                planes.append(plane_or_reason)
+                groups.append(pool[members[comp]])
+            else:
+                rejected.append(plane_or_reason)
+        pool = np.delete(pool, members)
+    planes, merged = _merge(planes, groups, cloud, cfg)
+    rejected += merged
+    planes.sort(key=lambda q: -q.area_m2)
+    return planes[: cfg.max_planes], rejected
+
+
+def _merge(
+    planes: list[MeasuredPlane], groups: list[np.ndarray], cloud: FusedCloud, cfg: PlaneFitConfig
+) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
+    """Merge planes that are one surface split by noise: normals within ``merge_deg``, offsets
+    along the normal within ``merge_offset_m``, point sets within two raster cells."""
+    order = sorted(range(len(planes)), key=lambda i: -planes[i].n_points)
+    planes = [planes[i] for i in order]
+    groups = [groups[i] for i in order]
+    cos_merge = math.cos(math.radians(cfg.merge_deg))
+    pts = cloud.points_m
+    changed = True
+    while changed:
+        changed = False
+        for i in range(len(planes)):
+            tree = cKDTree(pts[groups[i]])
+            for j in range(i + 1, len(planes)):
+                a, b = planes[i], planes[j]
+                if a.normal @ b.normal < cos_merge:
+                    continue
+                if abs((b.center - a.center) @ a.normal) > cfg.merge_offset_m:
+                    continue
+                d, _ = tree.query(pts[groups[j]], k=1, distance_upper_bound=2 * cfg.raster_m)
+                if not np.any(np.isfinite(d)):
+                    continue
+                union = np.concatenate([groups[i], groups[j]])
+                new = _measure(pts[union], cloud.to_camera[union], cfg)
+                if not isinstance(new, MeasuredPlane):
+                    continue
+                planes[i], groups[i] = new, union
+                del planes[j], groups[j]
+                changed = True
+                break
+            if changed:
+                break
+    return planes, []
+
+
+def _components(
+    points: np.ndarray,
+    normal: np.ndarray,
+    point_normals: np.ndarray,
+    to_camera: np.ndarray,
+    cfg: PlaneFitConfig,
+) -> list[tuple[np.ndarray, MeasuredPlane | PlaneRejection]]:
+    """Split a plane's inliers into connected patches and measure each."""
+    e1, e2 = plane_basis(normal)
+    uv = np.stack([points @ e1, points @ e2], axis=1)
+    lo = uv.min(axis=0)
+    cells = np.floor((uv - lo) / cfg.raster_m).astype(np.int64) + 1
+    shape = cells.max(axis=0) + 2
+    grid = np.zeros((int(shape[1]), int(shape[0])), dtype=np.uint8)
+    grid[cells[:, 1], cells[:, 0]] = 1
+    closed = cv2.morphologyEx(grid, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    n_lab, labels = cv2.connectedComponents(closed, connectivity=8)
+    point_lab = labels[cells[:, 1], cells[:, 0]]
+    out: list[tuple[np.ndarray, MeasuredPlane | PlaneRejection]] = []
+    for lab in range(1, n_lab):
+        idx = np.flatnonzero(point_lab == lab)
+        if len(idx) == 0:
+            continue
+        if len(idx) < cfg.min_points:
+            out.append(
+                (
+                    idx,
+                    PlaneRejection("too_small", f"{len(idx)} points < {cfg.min_points}", len(idx)),
+                )
+            )
+            continue
+        out.append((idx, _measure(points[idx], to_camera[idx], cfg)))
+    return out
+
+
+def _measure(
+    points: np.ndarray, to_camera: np.ndarray, cfg: PlaneFitConfig
+) -> MeasuredPlane | PlaneRejection:
+    c0, n = _refine(points)
+    if np.sum(to_camera @ n) < 0:
+        n = -n
+    rms = float(np.sqrt(np.mean(((points - c0) @ n) ** 2)))
+    if rms > cfg.max_rms_m:
+        return PlaneRejection("too_noisy", f"rms {rms:.4f} m > {cfg.max_rms_m} m", len(points))
+    e1, e2 = plane_basis(n)
+    uv = np.stack([(points - c0) @ e1, (points - c0) @ e2], axis=1).astype(np.float32)
+    (cu, cv), (w, h), angle = cv2.minAreaRect(uv)
+    hull = cv2.convexHull(uv).reshape(-1, 2)
+    hull_area = float(cv2.contourArea(hull))
+    radii = np.linalg.norm(hull - hull.mean(axis=0), axis=1)
+    spread = float((radii.max() - radii.min()) / max(radii.mean(), 1e-12))
+    rect_area = max(float(w * h), 1e-12)
+    a = math.radians(angle)
+    u_axis = math.cos(a) * e1 + math.sin(a) * e2
+    center = c0 + cu * e1 + cv * e2
+    half_u, half_v = float(w) / 2, float(h) / 2
+    shape: Literal["rect", "disk"] = "rect"
+    side_ratio = max(w, h) / max(min(w, h), 1e-12)
+    if (
+        hull_area / rect_area < cfg.disk_fill
+        and side_ratio < cfg.disk_aspect
+        and spread < cfg.disk_spread
+    ):
+        shape = "disk"
+        # The disk of the hull's area (the rectangle's corners are empty).
+        half_u = half_v = math.sqrt(hull_area / math.pi)
+    plane = MeasuredPlane(center, n, u_axis, half_u, half_v, shape, len(points), rms)
+    if plane.area_m2 < cfg.min_area_m2:
+        return PlaneRejection(
+            "too_small", f"area {plane.area_m2:.4f} m^2 < {cfg.min_area_m2} m^2", len(points)
+        )
+    return plane

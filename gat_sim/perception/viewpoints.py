@@ -1,0 +1,289 @@
+"""Next-best-view: camera poses around an object, chosen greedily by newly seen surface area.
+
+The object is not known, so its unseen surface is modelled by what *has* been measured: a
+:class:`Region` (an oriented footprint rectangle and a top height, from the LiDAR cluster at
+first, from the fused cloud after each view). Its hull (the top face and the four sides; the
+bottom is never visible) is sampled every ``hull_step_m`` into points with outward normals.
+
+Candidates (:func:`candidate_views`): the base on rings around the region (``azimuths`` headings,
+``ring_gaps_m`` between the footprint and the base's edge), facing the region's centre, with the
+arm at each of ``lifts_m`` and the lamp pitched so that the depth camera's axis passes through
+the region's centre. A candidate is kept if the base's footprint (radius
+:data:`gat_sim.robot.LIMITS` ``.footprint_radius_m`` plus ``margin_m``) stays clear of every
+obstacle point measured so far and inside the room's walkable area.
+
+Greedy selection (:class:`NextBestView`): a hull point is *seen* from a camera when it is in the
+field of view, within the depth camera's range, and faces the camera within ``max_view_deg``;
+the next view is the candidate that sees the largest hull area not seen before; views stop when
+the best gain falls below ``min_gain_frac`` of the hull's area or after ``max_views``. Occlusion
+by other objects is not predicted (a view that turns out occluded adds less than scored; the
+next choice corrects for it because the region and the seen set are updated).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import mujoco
+import numpy as np
+
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.perception.sensing import DEPTH_CAMERA, Intrinsics
+from gat_sim.robot import ARM, BASE, LIMITS, RobotIndex
+from gat_sim.room import Room
+
+__all__ = ["NBVConfig", "NextBestView", "Region", "ViewPose", "candidate_views"]
+
+
+@dataclass(frozen=True)
+class ViewPose:
+    """A robot configuration for one capture.
+
+    Attributes:
+        q: Joint vector (x [m], y [m], yaw [rad], lift [m], shoulder [rad], wrist [rad]).
+        camera_pos_m: Depth camera position [m], shape (3,).
+        camera_rot: Depth camera rotation (camera to world), shape (3, 3).
+    """
+
+    q: np.ndarray
+    camera_pos_m: np.ndarray
+    camera_rot: np.ndarray
+
+
+@dataclass(frozen=True)
+class Region:
+    """What is known of an object's extent: footprint rectangle and top.
+
+    Attributes:
+        center_xy: Footprint centre [m].
+        half_xy: Footprint half sizes [m] along the rectangle's axes.
+        yaw: Rectangle orientation [rad].
+        top_m: Height of the top [m].
+    """
+
+    center_xy: tuple[float, float]
+    half_xy: tuple[float, float]
+    yaw: float
+    top_m: float
+
+    @classmethod
+    def from_points(cls, points_m: np.ndarray, *, min_top_m: float = 0.0) -> Region:
+        """The region of measured points [m] (shape (N, 3)): the minimum-area rectangle of their
+        xy and their highest z (at least ``min_top_m``)."""
+        if len(points_m) < 3:
+            raise InvalidArgumentError(f"a region needs >= 3 points, got {len(points_m)}")
+        (cx, cy), (w, h), ang = cv2.minAreaRect(points_m[:, :2].astype(np.float32))
+        top = max(float(np.max(points_m[:, 2])), min_top_m)
+        return cls(
+            (float(cx), float(cy)), (max(w / 2, 0.05), max(h / 2, 0.05)), math.radians(ang), top
+        )
+
+    def hull(self, step_m: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """Sample points [m], their outward normals, and the area per point [m^2]."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        ax = np.array([c, s, 0.0])
+        ay = np.array([-s, c, 0.0])
+        center = np.array([*self.center_xy, 0.0])
+        hx, hy = self.half_xy
+        pts: list[np.ndarray] = []
+        nrm: list[np.ndarray] = []
+        gx = np.arange(-hx + step_m / 2, hx, step_m)
+        gy = np.arange(-hy + step_m / 2, hy, step_m)
+        gz = np.arange(step_m / 2, self.top_m, step_m)
+        for x in gx:
+            for y in gy:
+                pts.append(center + x * ax + y * ay + np.array([0.0, 0.0, self.top_m]))
+                nrm.append(np.array([0.0, 0.0, 1.0]))
+        for sign, axis, half, other, grid in (
+            (1, ax, hx, ay, gy),
+            (-1, ax, hx, ay, gy),
+            (1, ay, hy, ax, gx),
+            (-1, ay, hy, ax, gx),
+        ):
+            for t in grid:
+                for z in gz:
+                    pts.append(center + sign * half * axis + t * other + np.array([0.0, 0.0, z]))
+                    nrm.append(sign * axis)
+        return np.array(pts), np.array(nrm), step_m**2
+
+
+@dataclass(frozen=True)
+class NBVConfig:
+    """Settings of the view selection (see the module docstring).
+
+    Attributes:
+        azimuths: Headings around the region.
+        ring_gaps_m: Gaps between the footprint and the base's edge [m].
+        lifts_m: Lift joint positions tried [m].
+        margin_m: Extra clearance of the base from obstacle points [m].
+        max_view_deg: Largest angle between a hull normal and the direction to the camera [deg].
+        hull_step_m: Sampling step of the hull [m].
+        min_gain_frac: Stop when the best view adds less than this fraction of the hull [-].
+        max_views: Views per object at most.
+    """
+
+    azimuths: int = 12
+    ring_gaps_m: tuple[float, ...] = (0.35, 0.8)
+    lifts_m: tuple[float, ...] = (0.5, 1.1)
+    margin_m: float = 0.05
+    max_view_deg: float = 75.0
+    hull_step_m: float = 0.05
+    min_gain_frac: float = 0.05
+    max_views: int = 6
+
+    def __post_init__(self) -> None:
+        if self.azimuths < 1 or self.max_views < 1 or not self.ring_gaps_m or not self.lifts_m:
+            raise InvalidArgumentError(
+                "need azimuths >= 1, max_views >= 1 and at least one ring gap and lift"
+            )
+        if not 0 < self.max_view_deg < 90:
+            raise InvalidArgumentError(f"max_view_deg must be in (0, 90), got {self.max_view_deg}")
+        if not (self.hull_step_m > 0 and 0 <= self.min_gain_frac < 1):
+            raise InvalidArgumentError(
+                f"need hull_step_m > 0 and min_gain_frac in [0, 1), got {self.hull_step_m}, "
+                f"{self.min_gain_frac}"
+            )
+
+
+class _Kinematics:
+    """Forward kinematics of the robot on a scratch copy of the data (never the episode's)."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.index = RobotIndex.from_model(model)
+        self.cam = self.index.camera[DEPTH_CAMERA.name]
+
+    def camera_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        self.data.qpos[self.index.qpos_adr] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)
+        return (
+            self.data.cam_xpos[self.cam].copy(),
+            self.data.cam_xmat[self.cam].reshape(3, 3).copy(),
+        )
+
+    def aim(self, base: np.ndarray, lift_m: float, target: np.ndarray) -> ViewPose:
+        """Pitch the lamp (wrist, shoulder at 0) so the camera axis passes through ``target``."""
+        q = np.zeros(6)
+        q[BASE] = base
+        pitch = 0.0
+        for _ in range(3):
+            q[ARM] = (lift_m, 0.0, pitch)
+            pos, _ = self.camera_pose(q)
+            d = target - pos
+            pitch = math.atan2(d[2], math.hypot(d[0], d[1]))
+        lo, hi = self.index.joint_range[ARM][2]
+        q[ARM] = (lift_m, 0.0, float(np.clip(pitch, lo, hi)))
+        pos, rot = self.camera_pose(q)
+        return ViewPose(q, pos, rot)
+
+
+def candidate_views(
+    model: mujoco.MjModel,
+    region: Region,
+    obstacles_xy: np.ndarray,
+    room: Room,
+    config: NBVConfig,
+    kinematics: _Kinematics | None = None,
+) -> list[ViewPose]:
+    """Collision-free candidate views around ``region`` (see the module docstring)."""
+    kin = kinematics if kinematics is not None else _Kinematics(model)
+    clear = LIMITS.footprint_radius_m + config.margin_m
+    center = np.array([*region.center_xy, 0.5 * region.top_m])
+    radius_fp = math.hypot(*region.half_xy)
+    out = []
+    for gap in config.ring_gaps_m:
+        r = radius_fp + gap + LIMITS.footprint_radius_m
+        for k in range(config.azimuths):
+            a = 2 * math.pi * k / config.azimuths
+            xy = np.array(region.center_xy) + r * np.array([math.cos(a), math.sin(a)])
+            if not room.is_walkable(float(xy[0]), float(xy[1]), margin=clear):
+                continue
+            if len(obstacles_xy) and np.min(np.linalg.norm(obstacles_xy - xy, axis=1)) < clear:
+                continue
+            yaw = math.atan2(region.center_xy[1] - xy[1], region.center_xy[0] - xy[0])
+            for lift in config.lifts_m:
+                out.append(kin.aim(np.array([xy[0], xy[1], yaw]), lift, center))
+    return out
+
+
+def visible(
+    points: np.ndarray,
+    normals: np.ndarray,
+    view: ViewPose,
+    intrinsics: Intrinsics,
+    range_m: tuple[float, float],
+    max_view_deg: float,
+) -> np.ndarray:
+    """Mask of hull points a view sees (field of view, range, facing; no occlusion)."""
+    rel = (points - view.camera_pos_m) @ view.camera_rot
+    depth = -rel[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = rel[:, 0] / depth * intrinsics.focal_px
+        v = rel[:, 1] / depth * intrinsics.focal_px
+    in_fov = (np.abs(u) <= intrinsics.width / 2) & (np.abs(v) <= intrinsics.height / 2)
+    dist = np.linalg.norm(points - view.camera_pos_m, axis=1)
+    in_range = (depth > range_m[0]) & (dist <= range_m[1])
+    to_cam = (view.camera_pos_m - points) / np.maximum(dist, 1e-9)[:, None]
+    facing = np.sum(normals * to_cam, axis=1) >= math.cos(math.radians(max_view_deg))
+    return in_fov & in_range & facing
+
+
+class NextBestView:
+    """Greedy view selection for one region (see the module docstring).
+
+    Args:
+        model: The compiled scene (for the robot's forward kinematics).
+        room: The known room (walkable area).
+        intrinsics: The depth camera's intrinsics.
+        range_m: The depth camera's range [m].
+        config: Settings.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        room: Room,
+        intrinsics: Intrinsics,
+        range_m: tuple[float, float],
+        config: NBVConfig | None = None,
+    ) -> None:
+        self.model = model
+        self.room = room
+        self.intrinsics = intrinsics
+        self.range_m = range_m
+        self.config = config if config is not None else NBVConfig()
+        self._kin = _Kinematics(model)
+        self._taken: list[ViewPose] = []
+
+    def reset(self) -> None:
+        self._taken = []
+
+    def next_view(self, region: Region, obstacles_xy: np.ndarray) -> tuple[ViewPose | None, float]:
+        """The next view and the hull area [m^2] it newly sees (``None``: stop)."""
+        cfg = self.config
+        if len(self._taken) >= cfg.max_views:
+            return None, 0.0
+        pts, nrm, cell = region.hull(cfg.hull_step_m)
+        seen = np.zeros(len(pts), dtype=bool)
+        for v in self._taken:
+            seen |= visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg)
+        cands = candidate_views(self.model, region, obstacles_xy, self.room, cfg, self._kin)
+        best, best_gain = None, 0.0
+        for v in cands:
+            new = visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg) & ~seen
+            gain = float(new.sum()) * cell
+            if gain > best_gain:
+                best, best_gain = v, gain
+        if best is None or best_gain < cfg.min_gain_frac * len(pts) * cell:
+            return None, best_gain
+        self._taken.append(best)
+        return best, best_gain
+
+    @property
+    def views(self) -> Sequence[ViewPose]:
+        return tuple(self._taken)
