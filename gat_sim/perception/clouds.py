@@ -11,6 +11,8 @@ clouds of all views into one :class:`Track` per object:
   object seen again from another side shares voxels with what was seen before, two objects at
   the scene's clearance never do); otherwise it starts a new track;
 - **label**: the majority of the detections' labels (ties: the first seen);
+- **fragments**: before fitting, tracks whose voxels touch are merged
+  (:meth:`ObjectTracks.merge_adjacent`);
 - **confirmation**: a track is confirmed once ``min_views`` frames detected it (a false positive
   from clutter seldom repeats in the same place);
 - **fused cloud** (:meth:`Track.fused`): points averaged per ``voxel_m`` voxel (1.5 cm; averaging
@@ -51,6 +53,12 @@ class ViewCloud:
     to_camera: np.ndarray
     label: str
     truth_id: str | None = None
+
+    def subset(self, mask: np.ndarray) -> ViewCloud:
+        """The points where ``mask`` is true."""
+        return ViewCloud(
+            self.points_m[mask], self.std_m[mask], self.to_camera[mask], self.label, self.truth_id
+        )
 
 
 def view_cloud(frame: DepthFrame, detection: Detection, noise: DepthNoiseModel) -> ViewCloud:
@@ -121,6 +129,17 @@ def _voxel_codes(points: np.ndarray, size: float) -> np.ndarray:
     """Sorted unique int64 codes of the voxels the points occupy (21 bits per axis)."""
     cells = np.floor(points / size).astype(np.int64) + (1 << 20)
     return np.unique((cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2])
+
+
+_OFFSETS = np.array(
+    [(dx << 42) + (dy << 21) + dz for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)],
+    dtype=np.int64,
+)
+
+
+def _grow(codes: np.ndarray) -> np.ndarray:
+    """The voxel codes and their 26 neighbours (codes of :func:`_voxel_codes`)."""
+    return np.unique((codes[:, None] + _OFFSETS[None, :]).ravel())
 
 
 @dataclass(eq=False)
@@ -206,6 +225,31 @@ class ObjectTracks:
         best.voxels = np.union1d(best.voxels, keys)
         best.views += 1
         return best
+
+    def merge_adjacent(self) -> int:
+        """Merge tracks whose voxels touch (26-neighbours at ``assoc_voxel_m``): fragments of one
+        object seen apart (a bar seen alone from afar). Objects of a scene stand at least the
+        robot's width apart, far more than a voxel. Returns the number of merges."""
+        merges = 0
+        changed = True
+        while changed:
+            changed = False
+            for i, a in enumerate(self.tracks):
+                grown = _grow(a.voxels)
+                for b in self.tracks[i + 1 :]:
+                    if np.intersect1d(grown, b.voxels, assume_unique=True).size:
+                        a.clouds += b.clouds
+                        a.voxels = np.union1d(a.voxels, b.voxels)
+                        a.views += b.views
+                        self.tracks.remove(b)
+                        merges += 1
+                        changed = True
+                        break
+                if changed:
+                    break
+        for k, t in enumerate(self.tracks):
+            t.index = k
+        return merges
 
     def confirmed(self) -> list[Track]:
         """Tracks detected in at least ``min_views`` frames."""

@@ -10,7 +10,8 @@ The stages of the paper's Fig. 3 up to the targets' surfaces:
    :class:`~gat_sim.perception.viewpoints.Region` s.
 2. **Perceive the surfaces** (:meth:`Perceiver.perceive_region`): next-best views around a
    region; each view is rendered by the depth camera, detected and segmented through the error
-   model, back-projected and fused into tracks; the region is re-estimated from the track it
+   model, back-projected and fused into tracks (points the known room explains, floor and walls,
+   are dropped, and a detection made mostly of them is dropped as clutter); the region is re-estimated from the track it
    overlaps after each view.
 3. **Fit** (:meth:`Perceiver.results`): every confirmed track's fused cloud gives RANSAC planes,
    named for known categories and ``plane_k`` otherwise; a track with no plane keeps its
@@ -54,6 +55,14 @@ class PerceiverConfig:
         wall_margin_m: LiDAR returns nearer the known room than this are the room [m].
         cluster_cell_m: Raster cell of the LiDAR clustering [m].
         min_cluster_points: Fewest LiDAR returns of a candidate.
+        region_grow_m: Margin around a LiDAR region within which a track's points count as the
+            region's object [m].
+        room_reject_margin_m: A point within this of the known floor or walls is the room's,
+            for the clutter test [m] (depth noise is 1 % of the distance: 2 cm at 2 m).
+        room_strip_margin_m: The tighter margin for stripping room points from a kept
+            detection [m] (objects stand on the floor and against walls).
+        max_room_frac: A detection whose points the known room explains more than this
+            fraction of is dropped as clutter [-].
         noise, detector, fusion, planes, nbv: The stages' settings.
     """
 
@@ -63,6 +72,10 @@ class PerceiverConfig:
     wall_margin_m: float = 0.12
     cluster_cell_m: float = 0.1
     min_cluster_points: int = 5
+    region_grow_m: float = 0.2
+    room_reject_margin_m: float = 0.05
+    room_strip_margin_m: float = 0.015
+    max_room_frac: float = 0.5
     noise: DepthNoiseModel = field(default_factory=DepthNoiseModel)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
@@ -135,6 +148,9 @@ class Perceiver:
         self._plane_rng = stream_rng(seed, Stream.DETECTOR, 1)
         self.obstacles_m = np.zeros((0, 3))
         self.frames = 0
+        #: Detections dropped because the known room explains their points (clutter).
+        self.rejected_detections = 0
+        self._room_fp = room.footprints()
 
     # ---------------------------------------------------------------- stage 1: the scene
     def explore(self, data: mujoco.MjData, lidar: Lidar) -> list[Region]:
@@ -194,42 +210,64 @@ class Perceiver:
         self.frames += 1
         touched = []
         for det in self.detector.detect(frame):
-            track = self.tracks.add(view_cloud(frame, det, self.config.noise))
+            cloud = view_cloud(frame, det, self.config.noise)
+            cfg = self.config
+            if self._room_explains(cloud.points_m, cfg.room_reject_margin_m).mean() > (
+                cfg.max_room_frac
+            ):
+                self.rejected_detections += 1
+                continue
+            track = self.tracks.add(
+                cloud.subset(~self._room_explains(cloud.points_m, cfg.room_strip_margin_m))
+            )
             if track is not None:
                 touched.append(track)
         return touched
 
+    def _room_explains(self, points_m: np.ndarray, margin_m: float) -> np.ndarray:
+        """Mask of points the known room explains: the floor and the walls, door and fixed
+        furniture (within ``margin_m`` of the floor or of their footprints)."""
+        if len(points_m) == 0:
+            return np.zeros(0, dtype=bool)
+        d = np.min([f.signed_distance(points_m[:, :2]) for f in self._room_fp], axis=0)
+        return (points_m[:, 2] < margin_m) | (d <= margin_m)
+
     def perceive_region(self, data: mujoco.MjData, region: Region) -> list[ViewPose]:
-        """Next-best views around ``region`` until the gain runs out; the views taken."""
+        """Next-best views around ``region`` until the gain runs out; the views taken.
+
+        After each view the region is re-estimated from the track that lies mostly inside the
+        first estimate (grown by ``region_grow_m``) together with the LiDAR returns there; a
+        view that saw no such track leaves the region as it was. While that track is not
+        confirmed, views continue whatever their gain (up to the NBV's ``max_views``).
+        """
         self.nbv.reset()
         obstacles = self.obstacles_m[:, :2]
+        first = region
+        lidar_pts = self.obstacles_m[_inside(self.obstacles_m[:, :2], first, 0.0)]
+        confirmed = False
         while True:
-            view, _ = self.nbv.next_view(region, obstacles)
+            # Until a track of the region is confirmed, take the best view whatever its gain.
+            view, _ = self.nbv.next_view(region, obstacles, force=not confirmed)
             if view is None:
                 break
             touched = self.capture(data, view)
-            track = self._track_of(region, touched)
-            if track is not None:
-                pts = np.concatenate([c.points_m for c in track.clouds])
-                region = Region.from_points(pts)
+            best, best_n = None, 0
+            for t in touched:
+                pts = np.concatenate([c.points_m for c in t.clouds])
+                inside = _inside(pts[:, :2], first, self.config.region_grow_m)
+                n_in = int(inside.sum())
+                if n_in >= 0.5 * len(pts) and n_in > best_n:
+                    best, best_n = pts[inside], n_in
+                    confirmed = t.views >= self.tracks.config.min_views
+            if best is not None:
+                region = Region.from_points(np.concatenate([best, lidar_pts]))
         return list(self.nbv.views)
-
-    def _track_of(self, region: Region, tracks: list[Track]) -> Track | None:
-        """The track whose points fall most inside the region's footprint."""
-        c, s = math.cos(region.yaw), math.sin(region.yaw)
-        best, best_n = None, 0
-        for t in tracks:
-            pts = np.concatenate([cl.points_m for cl in t.clouds])[:, :2] - region.center_xy
-            local = np.abs(pts @ np.array([[c, -s], [s, c]]))
-            inside = int(np.sum(np.all(local <= np.array(region.half_xy) + 0.1, axis=1)))
-            if inside > best_n:
-                best, best_n = t, inside
-        return best
 
     # ---------------------------------------------------------------- stage 3: planes
     def results(self) -> list[PerceivedObject]:
         """Planes and names of every confirmed track."""
         out = []
+        self.tracks.merge_adjacent()
         for t in self.tracks.confirmed():
             cloud = t.fused(self.config.fusion)
             planes, rejected = fit_planes(cloud, self._plane_rng, self.config.planes)
@@ -253,3 +291,10 @@ class Perceiver:
 
     def close(self) -> None:
         self.sensor.close()
+
+
+def _inside(xy: np.ndarray, region: Region, grow_m: float) -> np.ndarray:
+    """Mask of points ``xy`` [m] inside the region's footprint grown by ``grow_m`` [m]."""
+    c, s = math.cos(region.yaw), math.sin(region.yaw)
+    local = np.abs((xy - np.array(region.center_xy)) @ np.array([[c, -s], [s, c]]))
+    return np.all(local <= np.array(region.half_xy) + grow_m, axis=1)

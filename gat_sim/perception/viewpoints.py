@@ -127,7 +127,7 @@ class NBVConfig:
 
     azimuths: int = 12
     ring_gaps_m: tuple[float, ...] = (0.35, 0.8)
-    lifts_m: tuple[float, ...] = (0.5, 1.1)
+    lifts_m: tuple[float, ...] = (0.5, 1.1, 1.3)
     margin_m: float = 0.05
     max_view_deg: float = 75.0
     hull_step_m: float = 0.05
@@ -263,8 +263,13 @@ class NextBestView:
     def reset(self) -> None:
         self._taken = []
 
-    def next_view(self, region: Region, obstacles_xy: np.ndarray) -> tuple[ViewPose | None, float]:
-        """The next view and the hull area [m^2] it newly sees (``None``: stop)."""
+    def next_view(
+        self, region: Region, obstacles_xy: np.ndarray, *, force: bool = False
+    ) -> tuple[ViewPose | None, float]:
+        """The next view and the hull area [m^2] it newly sees (``None``: stop).
+
+        ``force``: ignore ``min_gain_frac`` (any candidate not taken yet is better than none).
+        """
         cfg = self.config
         if len(self._taken) >= cfg.max_views:
             return None, 0.0
@@ -273,14 +278,18 @@ class NextBestView:
         for v in self._taken:
             seen |= visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg)
         cands = candidate_views(self.model, region, obstacles_xy, self.room, cfg, self._kin)
-        best, best_gain = None, 0.0
+        best, best_gain = None, -1.0
+        taken = [v.q for v in self._taken]
         for v in cands:
+            if any(np.allclose(v.q, q) for q in taken):
+                continue
             new = visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg) & ~seen
             gain = float(new.sum()) * cell
             if gain > best_gain:
                 best, best_gain = v, gain
-        if best is None or best_gain < cfg.min_gain_frac * len(pts) * cell:
-            return None, best_gain
+        min_gain = 0.0 if force else cfg.min_gain_frac * len(pts) * cell
+        if best is None or best_gain < min_gain or (not force and best_gain <= 0):
+            return None, max(best_gain, 0.0)
         self._taken.append(best)
         return best, best_gain
 
