@@ -151,6 +151,7 @@ class Perceiver:
         #: Detections dropped because the known room explains their points (clutter).
         self.rejected_detections = 0
         self._room_fp = room.footprints()
+        self._room_aabb = [f.aabb() for f in self._room_fp]
 
     # ---------------------------------------------------------------- stage 1: the scene
     def explore(self, data: mujoco.MjData, lidar: Lidar) -> list[Region]:
@@ -212,25 +213,27 @@ class Perceiver:
         for det in self.detector.detect(frame):
             cloud = view_cloud(frame, det, self.config.noise)
             cfg = self.config
-            if self._room_explains(cloud.points_m, cfg.room_reject_margin_m).mean() > (
-                cfg.max_room_frac
-            ):
+            clearance = self._room_clearance(cloud.points_m, cfg.room_reject_margin_m)
+            if np.mean(clearance <= cfg.room_reject_margin_m) > cfg.max_room_frac:
                 self.rejected_detections += 1
                 continue
-            track = self.tracks.add(
-                cloud.subset(~self._room_explains(cloud.points_m, cfg.room_strip_margin_m))
-            )
+            track = self.tracks.add(cloud.subset(clearance > cfg.room_strip_margin_m))
             if track is not None:
                 touched.append(track)
         return touched
 
-    def _room_explains(self, points_m: np.ndarray, margin_m: float) -> np.ndarray:
-        """Mask of points the known room explains: the floor and the walls, door and fixed
-        furniture (within ``margin_m`` of the floor or of their footprints)."""
+    def _room_clearance(self, points_m: np.ndarray, horizon_m: float) -> np.ndarray:
+        """Per point its distance [m] to the known room: the floor, the walls, the door and the
+        fixed furniture (footprints farther than ``horizon_m`` from every point are skipped)."""
+        out = points_m[:, 2].copy() if len(points_m) else np.zeros(0)
         if len(points_m) == 0:
-            return np.zeros(0, dtype=bool)
-        d = np.min([f.signed_distance(points_m[:, :2]) for f in self._room_fp], axis=0)
-        return (points_m[:, 2] < margin_m) | (d <= margin_m)
+            return out
+        lo = points_m[:, :2].min(axis=0) - horizon_m
+        hi = points_m[:, :2].max(axis=0) + horizon_m
+        for f, (x0, y0, x1, y1) in zip(self._room_fp, self._room_aabb, strict=True):
+            if x0 <= hi[0] and x1 >= lo[0] and y0 <= hi[1] and y1 >= lo[1]:
+                out = np.minimum(out, f.signed_distance(points_m[:, :2]))
+        return out
 
     def perceive_region(self, data: mujoco.MjData, region: Region) -> list[ViewPose]:
         """Next-best views around ``region`` until the gain runs out; the views taken.

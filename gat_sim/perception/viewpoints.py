@@ -8,7 +8,7 @@ bottom is never visible) is sampled every ``hull_step_m`` into points with outwa
 Candidates (:func:`candidate_views`): the base on rings around the region (``azimuths`` headings,
 ``ring_gaps_m`` between the footprint and the base's edge), facing the region's centre, with the
 arm at each of ``lifts_m`` and the lamp pitched so that the depth camera's axis passes through
-the region's centre. A candidate is kept if the base's footprint (radius
+the region's vertical axis at each of ``aim_fracs`` of its top. A candidate is kept if the base's footprint (radius
 :data:`gat_sim.robot.LIMITS` ``.footprint_radius_m`` plus ``margin_m``) stays clear of every
 obstacle point measured so far and inside the room's walkable area.
 
@@ -118,6 +118,7 @@ class NBVConfig:
         azimuths: Headings around the region.
         ring_gaps_m: Gaps between the footprint and the base's edge [m].
         lifts_m: Lift joint positions tried [m].
+        aim_fracs: Heights the camera axis is aimed at, as fractions of the region's top [-].
         margin_m: Extra clearance of the base from obstacle points [m].
         max_view_deg: Largest angle between a hull normal and the direction to the camera [deg].
         hull_step_m: Sampling step of the hull [m].
@@ -128,6 +129,7 @@ class NBVConfig:
     azimuths: int = 12
     ring_gaps_m: tuple[float, ...] = (0.35, 0.8)
     lifts_m: tuple[float, ...] = (0.5, 1.1, 1.3)
+    aim_fracs: tuple[float, ...] = (0.5,)
     margin_m: float = 0.05
     max_view_deg: float = 75.0
     hull_step_m: float = 0.05
@@ -193,7 +195,6 @@ def candidate_views(
     """Collision-free candidate views around ``region`` (see the module docstring)."""
     kin = kinematics if kinematics is not None else _Kinematics(model)
     clear = LIMITS.footprint_radius_m + config.margin_m
-    center = np.array([*region.center_xy, 0.5 * region.top_m])
     radius_fp = math.hypot(*region.half_xy)
     out = []
     for gap in config.ring_gaps_m:
@@ -207,7 +208,9 @@ def candidate_views(
                 continue
             yaw = math.atan2(region.center_xy[1] - xy[1], region.center_xy[0] - xy[0])
             for lift in config.lifts_m:
-                out.append(kin.aim(np.array([xy[0], xy[1], yaw]), lift, center))
+                for frac in config.aim_fracs:
+                    target = np.array([*region.center_xy, frac * region.top_m])
+                    out.append(kin.aim(np.array([xy[0], xy[1], yaw]), lift, target))
     return out
 
 
