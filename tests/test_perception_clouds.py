@@ -1,0 +1,74 @@
+"""Fusion: association by voxel overlap, confirmation, fragment merging, voxel averaging."""
+
+import numpy as np
+import pytest
+
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.perception.clouds import FusionConfig, ObjectTracks, ViewCloud
+
+
+def _cloud(center, n=400, std=0.01, label="chair", seed=0, size=0.3):
+    rng = np.random.default_rng(seed)
+    pts = np.asarray(center) + rng.uniform(-size / 2, size / 2, (n, 3))
+    to_cam = np.tile([0.0, 0.0, 1.0], (n, 1))
+    return ViewCloud(pts, np.full(n, std), to_cam, label, "obj")
+
+
+def test_views_of_one_object_join_one_track_and_confirm_it():
+    tracks = ObjectTracks()
+    a = tracks.add(_cloud((1, 1, 0.5), seed=0))
+    b = tracks.add(_cloud((1.02, 1, 0.5), seed=1, label="leg_trainer"))
+    assert a is b and len(tracks.tracks) == 1
+    assert tracks.confirmed() == [a] and a.views == 2
+    # Tie of votes: the first label seen.
+    assert a.label == "chair"
+
+
+def test_an_object_two_metres_away_starts_its_own_unconfirmed_track():
+    tracks = ObjectTracks()
+    tracks.add(_cloud((1, 1, 0.5)))
+    tracks.add(_cloud((1, 1, 0.5), seed=2))
+    tracks.add(_cloud((3, 1, 0.5)))
+    assert len(tracks.tracks) == 2
+    assert len(tracks.confirmed()) == 1
+
+
+def test_touching_fragments_merge_and_distant_ones_do_not():
+    tracks = ObjectTracks()
+    tracks.add(_cloud((1.0, 1, 0.5), size=0.1))
+    tracks.add(_cloud((1.14, 1, 0.5), size=0.1, seed=3))  # 4 cm gap: adjacent voxels
+    tracks.add(_cloud((2.0, 1, 0.5), size=0.1, seed=4))
+    assert len(tracks.tracks) == 3
+    assert tracks.merge_adjacent() == 1
+    assert sorted(t.views for t in tracks.tracks) == [1, 2]
+
+
+def test_fused_points_average_per_voxel_and_divide_the_noise():
+    cloud = ViewCloud(
+        np.array([[0.001, 0.001, 0.001], [0.003, 0.003, 0.003], [0.5, 0.5, 0.5]]),
+        np.array([0.02, 0.02, 0.02]),
+        np.tile([0.0, 0.0, 1.0], (3, 1)),
+        "chair",
+    )
+    tracks = ObjectTracks(FusionConfig(min_component_frac=0.0))
+    t = tracks.add(cloud)
+    fused = t.fused(tracks.config)
+    assert len(fused) == 2
+    i = int(np.argmin(fused.points_m[:, 0]))
+    np.testing.assert_allclose(fused.points_m[i], [0.002] * 3)
+    assert fused.std_m[i] == pytest.approx(0.02 / np.sqrt(2))
+
+
+def test_isolated_specks_are_dropped_from_the_fused_cloud():
+    main = _cloud((1, 1, 0.5), n=2000)
+    speck = ViewCloud(np.array([[3.0, 3.0, 0.5]]), np.array([0.01]), np.array([[0.0, 0, 1]]), "c")
+    tracks = ObjectTracks()
+    t = tracks.add(main)
+    t.clouds.append(speck)
+    fused = t.fused(tracks.config)
+    assert fused.points_m[:, 0].max() < 2.0
+
+
+def test_fusion_config_rejects_bad_values():
+    with pytest.raises(InvalidArgumentError, match="min_views"):
+        FusionConfig(min_views=0)

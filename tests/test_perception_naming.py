@@ -1,0 +1,42 @@
+"""Part names for measured planes: template names for known categories, plane_k otherwise."""
+
+import numpy as np
+
+from gat_sim.perception.naming import known_categories, name_planes, part_slots
+from gat_sim.perception.planes import MeasuredPlane
+
+UP = (0.0, 0.0, 1.0)
+
+
+def _plane(center, normal, hu=0.2, hv=0.2):
+    n = np.asarray(normal, float)
+    u = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
+    return MeasuredPlane(np.asarray(center, float), n, u, hu, hv, "rect", 100, 0.002)
+
+
+def test_known_categories_are_the_catalogs():
+    assert set(known_categories()) == {"chair", "table", "rack", "hand_trainer", "leg_trainer"}
+    assert part_slots("walker") == {}
+
+
+def test_a_chair_seat_back_and_armrests_get_their_names_and_sides():
+    # The chair faces +y (its back's normal): left is -x.
+    planes = [
+        _plane((0, 0, 0.46), UP),
+        _plane((0, -0.22, 0.67), (0, 1, 0), 0.22, 0.21),
+        _plane((-0.25, 0, 0.68), UP, 0.025, 0.2),
+        _plane((0.25, 0, 0.68), UP, 0.025, 0.2),
+        _plane((0, 0.23, 0.3), (0, 1, 0), 0.2, 0.02),
+    ]
+    names = name_planes("chair", planes)
+    assert names == ["seat", "back", "armrest_left", "armrest_right", "plane_0"]
+
+
+def test_racks_shelves_are_named_by_height():
+    planes = [_plane((0, 0, z), UP, 0.2, 0.45) for z in (1.0, 0.3, 0.65)]
+    assert name_planes("rack", planes) == ["shelf_2", "shelf_0", "shelf_1"]
+
+
+def test_an_unknown_category_gets_plane_k_by_decreasing_area():
+    planes = [_plane((0, 0, 0.9), UP, 0.1, 0.1), _plane((0, 0, 0.5), UP, 0.3, 0.3)]
+    assert name_planes("walker", planes) == ["plane_1", "plane_0"]

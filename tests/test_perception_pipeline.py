@@ -1,0 +1,53 @@
+"""The whole pipeline on sampled scenes: explore, perceive, fit, score against the truth."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from gat_sim.executor import Executor
+from gat_sim.perception import Perceiver, PerceiverConfig
+from gat_sim.perception.detection import DetectorConfig
+from gat_sim.perception.evaluation import score_objects
+from gat_sim.scene import sample_scene
+
+
+def _run(seed, n_objects, config=None):
+    scene = sample_scene(seed, n_objects=n_objects, n_bystanders=0)
+    executor = Executor(scene)
+    data = mujoco.MjData(executor.model)
+    mujoco.mj_copyData(data, executor.model, executor.data)
+    labels = {o.id: o.category.value for o in scene.objects}
+    perceiver = Perceiver(executor.model, scene.room, labels, seed, config)
+    regions = perceiver.explore(data, executor.lidar)
+    for r in regions:
+        perceiver.perceive_region(data, r)
+    out = perceiver.results()
+    perceiver.close()
+    return scene, regions, out
+
+
+@pytest.mark.slow
+def test_three_objects_are_found_and_their_large_planes_measured():
+    scene, regions, perceived = _run(4, 3)
+    assert len(regions) == 3
+    score = score_objects(scene.objects, perceived)
+    assert score.recall == 1.0 and score.precision == 1.0
+    fitted = [s for s in score.surfaces if s.fitted]
+    large = {s.id for o in scene.objects for s in o.surfaces() if s.area_m2 >= 0.05}
+    assert large and large <= {s.id for s in fitted}
+    assert np.median([s.normal_err_deg for s in fitted]) < 3.0
+    assert np.median([s.centroid_err_m for s in fitted]) < 0.03
+    # Geometry is measured: every plane's normal is a unit vector, areas are positive.
+    for p in perceived:
+        for q in p.planes:
+            assert abs(np.linalg.norm(q.normal) - 1) < 1e-9 and q.area_m2 > 0
+
+
+@pytest.mark.slow
+def test_an_object_never_detected_is_reported_missing_not_faked():
+    blind = PerceiverConfig(detector=DetectorConfig(p_max=0.0, fp_rate_per_frame=0.0))
+    scene, regions, perceived = _run(4, 1, blind)
+    assert len(regions) == 1 and perceived == []
+    score = score_objects(scene.objects, perceived)
+    assert score.recall == 0.0 and score.missed == (scene.objects[0].id,)
+    assert all(not s.fitted for s in score.surfaces)

@@ -1,0 +1,119 @@
+"""RANSAC planes on synthetic clouds: normals, centroids, extents, disks, rejections; area IoU."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gat_sim.perception.clouds import FusedCloud
+from gat_sim.perception.evaluation import area_iou
+from gat_sim.perception.planes import MeasuredPlane, fit_planes, plane_basis
+from gat_sim.surfaces import SemanticSurface
+
+
+def _patch(rng, center, normal, u, half_u, half_v, spacing, noise, disk=False):
+    normal = np.asarray(normal, float) / np.linalg.norm(normal)
+    u = np.asarray(u, float)
+    v = np.cross(normal, u)
+    a, b = np.meshgrid(np.arange(-half_u, half_u, spacing), np.arange(-half_v, half_v, spacing))
+    a, b = a.ravel(), b.ravel()
+    if disk:
+        keep = a**2 + b**2 <= half_u**2
+        a, b = a[keep], b[keep]
+    pts = np.asarray(center) + a[:, None] * u + b[:, None] * v
+    return pts + rng.normal(0, noise, (len(pts), 1)) * normal, normal
+
+
+def _cloud(parts, noise, camera=(0.0, 0.0, 3.0)):
+    pts = np.concatenate(parts)
+    to_cam = np.asarray(camera) - pts
+    to_cam /= np.linalg.norm(to_cam, axis=1, keepdims=True)
+    return FusedCloud(pts, np.full(len(pts), noise), to_cam)
+
+
+def test_a_noisy_seat_and_back_give_their_normals_centres_and_extents():
+    rng = np.random.default_rng(0)
+    seat, _ = _patch(rng, (0, 0, 0.46), (0, 0, 1), (1, 0, 0), 0.2, 0.23, 0.01, 0.003)
+    back, _ = _patch(rng, (-0.22, 0, 0.7), (1, 0, 0), (0, 1, 0), 0.22, 0.2, 0.01, 0.003)
+    planes, _ = fit_planes(_cloud([seat, back], 0.003, camera=(1.5, 0, 1.5)), rng)
+    assert len(planes) == 2
+    by_up = sorted(planes, key=lambda p: -p.normal[2])
+    s, b = by_up
+    assert math.degrees(math.acos(s.normal[2])) < 1.0
+    assert math.degrees(math.acos(b.normal[0])) < 1.0  # faces the camera (+x)
+    np.testing.assert_allclose(s.center, (0, 0, 0.46), atol=0.01)
+    np.testing.assert_allclose(sorted([s.half_u, s.half_v]), [0.2, 0.23], atol=0.012)
+    assert s.shape == "rect" and s.area_m2 == pytest.approx(0.4 * 0.46, rel=0.08)
+
+
+def test_a_round_top_is_a_disk_of_its_radius():
+    rng = np.random.default_rng(1)
+    top, _ = _patch(rng, (1, 2, 0.75), (0, 0, 1), (1, 0, 0), 0.45, 0.45, 0.012, 0.002, disk=True)
+    (plane,), _ = fit_planes(_cloud([top], 0.002, camera=(1, 2, 3)), rng)
+    assert plane.shape == "disk"
+    assert plane.half_u == pytest.approx(0.45, abs=0.02)
+
+
+def test_two_coplanar_disjoint_patches_are_two_planes():
+    rng = np.random.default_rng(2)
+    left, _ = _patch(rng, (0, 0.25, 0.68), (0, 0, 1), (1, 0, 0), 0.2, 0.025, 0.008, 0.002)
+    right, _ = _patch(rng, (0, -0.25, 0.68), (0, 0, 1), (1, 0, 0), 0.2, 0.025, 0.008, 0.002)
+    planes, _ = fit_planes(_cloud([left, right], 0.002), rng)
+    ys = sorted(round(float(p.center[1]), 2) for p in planes)
+    assert ys == [-0.25, 0.25]
+
+
+def test_a_cloud_too_small_is_rejected_with_the_reason():
+    rng = np.random.default_rng(3)
+    pts, _ = _patch(rng, (0, 0, 1), (0, 0, 1), (1, 0, 0), 0.02, 0.02, 0.01, 0.0)
+    planes, rejected = fit_planes(_cloud([pts], 0.001), rng)
+    assert planes == []
+    assert rejected[0].reason == "too_few_points" and "min_points" in rejected[0].detail
+
+
+def test_a_tiny_plane_is_rejected_as_too_small():
+    rng = np.random.default_rng(4)
+    pts, _ = _patch(rng, (0, 0, 1), (0, 0, 1), (1, 0, 0), 0.02, 0.02, 0.003, 0.0)
+    planes, rejected = fit_planes(_cloud([pts], 0.001), rng)
+    assert planes == [] and any(r.reason == "too_small" for r in rejected)
+
+
+def test_plane_basis_is_orthonormal():
+    n = np.array([0.3, -0.2, 0.9])
+    n /= np.linalg.norm(n)
+    e1, e2 = plane_basis(n)
+    np.testing.assert_allclose([e1 @ n, e2 @ n, e1 @ e2], 0, atol=1e-12)
+    np.testing.assert_allclose([e1 @ e1, e2 @ e2], 1)
+
+
+def _surface(center=(0, 0, 1.0), hu=0.2, hv=0.1):
+    return SemanticSurface(
+        "t_00/top", "top", np.array(center), np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), hu, hv
+    )
+
+
+def _plane(center, hu, hv, shape="rect"):
+    return MeasuredPlane(
+        np.array(center, float),
+        np.array([0, 0, 1.0]),
+        np.array([1.0, 0, 0]),
+        hu,
+        hv,
+        shape,
+        100,
+        0.001,
+    )
+
+
+def test_area_iou_is_one_for_the_same_rectangle_and_a_third_for_half_a_shift():
+    s = _surface()
+    assert area_iou(s, _plane((0, 0, 1.0), 0.2, 0.1)) == pytest.approx(1.0, abs=0.01)
+    # Shifted by half its length: overlap 1/2, union 3/2.
+    assert area_iou(s, _plane((0.2, 0, 1.0), 0.2, 0.1)) == pytest.approx(1 / 3, abs=0.02)
+
+
+def test_area_iou_of_a_disk_in_its_square_is_pi_over_4():
+    s = _surface(hu=0.3, hv=0.3)
+    assert area_iou(s, _plane((0, 0, 1.0), 0.3, 0.3, "disk")) == pytest.approx(
+        math.pi / 4, abs=0.02
+    )
