@@ -1,6 +1,8 @@
 """Benchmark: the vision system, true vs measured, on sampled scenes without prior knowledge.
 
-Per seed: ``sample_scene(seed, n_bystanders=0)``; the robot knows only the room. The perceiver
+Per seed: ``sample_scene(seed, n_bystanders=0)`` with one walker and one bedside cabinet (zero-shot
+categories, :mod:`gat_sim.catalog_zero_shot`) in place of two larger objects (``--no-zero-shot``:
+as sampled); the robot knows only the room. The perceiver
 explores with the executor's LiDAR, perceives every candidate region by next-best views (depth
 camera at its native 224 x 172 unless ``--size`` is given, the default noise and detector error
 models), fuses, fits and names planes; :func:`gat_sim.perception.evaluation.score_objects`
@@ -26,6 +28,7 @@ from pathlib import Path
 
 import mujoco
 
+from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.executor import Executor
 from gat_sim.perception import Perceiver, PerceiverConfig
 from gat_sim.perception.evaluation import SurfaceScore, score_objects
@@ -37,7 +40,9 @@ def _median(values: list[float]) -> float | None:
     return statistics.median(values) if values else None
 
 
-def _summary(surfaces: list[SurfaceScore]) -> dict[str, object]:
+def _summary(surfaces: list[SurfaceScore], *, named: bool) -> dict[str, object]:
+    """Medians over the fitted surfaces; name accuracy only where parts are named (known
+    categories: zero-shot planes are ``plane_k`` by design)."""
     fitted = [s for s in surfaces if s.fitted]
     return {
         "surfaces": len(surfaces),
@@ -45,12 +50,16 @@ def _summary(surfaces: list[SurfaceScore]) -> dict[str, object]:
         "median_normal_err_deg": _median([s.normal_err_deg or 0.0 for s in fitted]),
         "median_centroid_err_m": _median([s.centroid_err_m or 0.0 for s in fitted]),
         "median_area_iou": _median([s.area_iou or 0.0 for s in fitted]),
-        "name_accuracy": (sum(bool(s.name_ok) for s in fitted) / len(fitted)) if fitted else None,
+        "name_accuracy": (sum(bool(s.name_ok) for s in fitted) / len(fitted))
+        if fitted and named
+        else None,
     }
 
 
-def run_seed(seed: int, config: PerceiverConfig) -> dict[str, object]:
+def run_seed(seed: int, config: PerceiverConfig, zero_shot: bool) -> dict[str, object]:
     scene = sample_scene(seed, n_bystanders=0)
+    if zero_shot:
+        scene = with_zero_shot_objects(scene)
     executor = Executor(scene)
     data = mujoco.MjData(executor.model)
     mujoco.mj_copyData(data, executor.model, executor.data)
@@ -85,9 +94,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), default=None)
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
+    parser.add_argument(
+        "--no-zero-shot",
+        action="store_true",
+        help="leave the scenes as sampled (by default one walker and one bedside cabinet "
+        "replace larger objects: gat_sim.catalog_zero_shot.with_zero_shot_objects)",
+    )
     args = parser.parse_args(argv)
     config = PerceiverConfig() if args.size is None else PerceiverConfig(*args.size)
-    runs = [run_seed(s, config) for s in args.seeds]
+    runs = [run_seed(s, config, not args.no_zero_shot) for s in args.seeds]
     known = set(known_categories())
     all_scores = [s for r in runs for s in r.pop("_scores")]  # type: ignore[attr-defined]
     tp = sum(int(r["true_positives"]) for r in runs)  # type: ignore[call-overload]
@@ -102,8 +117,8 @@ def main(argv: list[str] | None = None) -> int:
         "precision": tp / n_det if n_det else None,
         "seconds_per_object": wall / tp if tp else None,
         "views_per_object": views / tp if tp else None,
-        "known": _summary([s for s in all_scores if s.category in known]),
-        "zero_shot": _summary([s for s in all_scores if s.category not in known]),
+        "known": _summary([s for s in all_scores if s.category in known], named=True),
+        "zero_shot": _summary([s for s in all_scores if s.category not in known], named=False),
         "surfaces": [s.to_json() for s in all_scores],
         "runs": runs,
     }

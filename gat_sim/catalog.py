@@ -61,6 +61,7 @@ __all__ = [
     "Part",
     "SurfaceDecl",
     "UsageHistory",
+    "ZeroShotCategory",
     "make_geometry",
 ]
 
@@ -79,6 +80,15 @@ class Category(str, Enum):
     RACK = "rack"
     HAND_TRAINER = "hand_trainer"
     LEG_TRAINER = "leg_trainer"
+
+
+class ZeroShotCategory(str, Enum):
+    """Categories the planner never gets templates for (the zero-shot scenario): their geometry
+    is in :mod:`gat_sim.catalog_zero_shot`, their surfaces come from plane fitting alone, and
+    scenes get them only on request (:func:`gat_sim.catalog_zero_shot.with_zero_shot_objects`)."""
+
+    WALKER = "walker"
+    BEDSIDE_CABINET = "bedside_cabinet"
 
 
 #: Words an instruction may use for each category (for the interaction level's grounding).
@@ -178,7 +188,7 @@ class ObjectGeometry:
     the union of its parts' projections; ``height`` is its top [m].
     """
 
-    category: Category
+    category: Category | ZeroShotCategory
     variant: str
     parts: tuple[Part, ...]
     surfaces: tuple[SurfaceDecl, ...]
@@ -255,7 +265,7 @@ class ObjectInstance:
     usage: UsageHistory
 
     @property
-    def category(self) -> Category:
+    def category(self) -> Category | ZeroShotCategory:
         return self.geometry.category
 
     @property

@@ -133,7 +133,7 @@ class Placer:
     def propose(self, geom: ObjectGeometry) -> tuple[Pose2D, bool]:
         rng = self.rng
         interior = self.room.training_room
-        if rng.random() < AGAINST_WALL_PROBABILITY[geom.category]:
+        if rng.random() < AGAINST_WALL_PROBABILITY[Category(geom.category)]:
             # Back against a wall, front into the room; racks not under the south windows.
             walls = 3 if geom.category is Category.RACK else 4
             wall = int(rng.integers(walls))

@@ -559,7 +559,9 @@ def sample_scene(
     _, poses = place_layout(room, seed, kinds)
     usage_rng = stream_rng(seed, Stream.USAGE)
     objects = [
-        ObjectInstance(oid, geom, poses[oid], draw_usage(geom.category, usage_rng, history_days))
+        ObjectInstance(
+            oid, geom, poses[oid], draw_usage(Category(geom.category), usage_rng, history_days)
+        )
         for oid, geom in kinds
     ]
     objects.sort(key=lambda o: o.id)

@@ -41,6 +41,7 @@ from gat_sim.robot import BASE, RobotIndex
 from gat_sim.room import Room
 from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
+from gat_sim.surfaces import SemanticSurface
 
 __all__ = ["PerceivedObject", "Perceiver", "PerceiverConfig"]
 
@@ -110,6 +111,23 @@ class PerceivedObject:
     @property
     def id(self) -> str:
         return f"{self.label}_p{self.track:02d}"
+
+    def surfaces(self) -> tuple[SemanticSurface, ...]:
+        """The measured planes as the planner's surfaces, ids ``<id>/<part name>``: the geometry
+        a planner plans dwell and lamp poses on (the dose is still judged on the true ones)."""
+        return tuple(
+            SemanticSurface(
+                id=f"{self.id}/{name}",
+                part=name,
+                center=p.center,
+                normal=p.normal,
+                u_axis=p.u_axis,
+                half_u=p.half_u,
+                half_v=p.half_v,
+                shape=p.shape,
+            )
+            for name, p in zip(self.names, self.planes, strict=True)
+        )
 
 
 class Perceiver:
