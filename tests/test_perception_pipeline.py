@@ -51,3 +51,26 @@ def test_an_object_never_detected_is_reported_missing_not_faked():
     score = score_objects(scene.objects, perceived)
     assert score.recall == 0.0 and score.missed == (scene.objects[0].id,)
     assert all(not s.fitted for s in score.surfaces)
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_the_same_planes_and_another_seed_other_noise():
+    small = PerceiverConfig(width=112, height=86)
+    _, _, a = _run(4, 1, small)
+    _, _, b = _run(4, 1, small)
+    assert [p.names for p in a] == [p.names for p in b]
+    for pa, pb in zip(a, b, strict=True):
+        for qa, qb in zip(pa.planes, pb.planes, strict=True):
+            np.testing.assert_array_equal(qa.center, qb.center)
+    scene = sample_scene(4, n_objects=1, n_bystanders=0)
+    executor = Executor(scene)
+    data = mujoco.MjData(executor.model)
+    mujoco.mj_copyData(data, executor.model, executor.data)
+    labels = {o.id: o.category.value for o in scene.objects}
+    frames = []
+    for seed in (4, 4, 5):
+        p = Perceiver(executor.model, scene.room, labels, seed, small)
+        frames.append(p.sensor.capture(data).depth_m)
+        p.close()
+    np.testing.assert_array_equal(frames[0], frames[1])
+    assert not np.array_equal(frames[0], frames[2])
