@@ -62,3 +62,18 @@ def test_greedy_views_stand_clear_and_look_at_the_region_from_new_sides():
         to_c = np.array([cx, cy]) - view.camera_pos_m[:2]
         assert axis[:2] @ to_c / np.linalg.norm(axis[:2]) / np.linalg.norm(to_c) > 0.95
     assert gains[0] >= gains[1] >= gains[2] > 0
+
+
+def test_candidate_camera_poses_are_the_robots_forward_kinematics():
+    from gat_sim.perception.viewpoints import _Kinematics, candidate_views
+
+    scene = sample_scene(0, n_objects=1, n_bystanders=0)
+    model = scene.compile()
+    kin = _Kinematics(model)
+    region = Region((5.0, 4.0), (0.3, 0.2), 0.4, 1.0)
+    views = candidate_views(model, region, np.zeros((0, 2)), default_room(), NBVConfig(), kin)
+    assert len(views) == 12 * 2 * 3
+    for v in views[::5]:
+        pos, rot = kin.camera_pose(v.q)
+        np.testing.assert_allclose(v.camera_pos_m, pos, atol=1e-9)
+        np.testing.assert_allclose(v.camera_rot, rot, atol=1e-9)

@@ -160,10 +160,23 @@ def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
     k = min(k, len(points))
     _, idx = cKDTree(points).query(points, k=k)
     nb = points[idx] - points[idx].mean(axis=1, keepdims=True)
-    cov = nb.transpose(0, 2, 1) @ nb
+    cov = np.empty((len(points), 3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            cov[:, i, j] = cov[:, j, i] = np.sum(nb[:, :, i] * nb[:, :, j], axis=1)
     _, vecs = np.linalg.eigh(cov)
     n = vecs[:, :, 0]
     return n * np.sign(np.sum(n * to_camera, axis=1) + 1e-12)[:, None]
+
+
+def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b.T`` for (N, 3) and (M, 3) arrays, elementwise: products with an inner size of 3
+    are faster without BLAS, whose threads contend on a busy machine."""
+    return (
+        a[:, None, 0] * b[None, :, 0]
+        + a[:, None, 1] * b[None, :, 1]
+        + a[:, None, 2] * b[None, :, 2]
+    )
 
 
 def _refine(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -209,8 +222,8 @@ def fit_planes(
             break
         hyp = hyp[ok] / length[ok, None]
         offset = np.sum(hyp * a[ok], axis=1)
-        dist = np.abs(p[sub] @ hyp.T - offset).T
-        aligned = np.abs(hyp @ nrm[sub].T) >= cos_tol
+        dist = np.abs(_dot3(hyp, p[sub]) - offset[:, None])
+        aligned = np.abs(_dot3(hyp, nrm[sub])) >= cos_tol
         score = ((dist <= t[sub][None, :]) & aligned).sum(axis=1)
         best = int(np.argmax(score))
         if score[best] * len(pool) / len(sub) < cfg.min_points:

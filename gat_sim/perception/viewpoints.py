@@ -199,6 +199,14 @@ def candidate_views(
     out = []
     for gap in config.ring_gaps_m:
         r = radius_fp + gap + LIMITS.footprint_radius_m
+        # Every base on the ring faces the region's axis from the same distance, so the arm and
+        # the camera's pose in the base frame are the same for all headings: aim once per lift
+        # and height with the base at the origin facing +x, then rotate about the region.
+        relative = [
+            kin.aim(np.zeros(3), lift, np.array([r, 0.0, frac * region.top_m]))
+            for lift in config.lifts_m
+            for frac in config.aim_fracs
+        ]
         for k in range(config.azimuths):
             a = 2 * math.pi * k / config.azimuths
             xy = np.array(region.center_xy) + r * np.array([math.cos(a), math.sin(a)])
@@ -206,11 +214,14 @@ def candidate_views(
                 continue
             if len(obstacles_xy) and np.min(np.linalg.norm(obstacles_xy - xy, axis=1)) < clear:
                 continue
-            yaw = math.atan2(region.center_xy[1] - xy[1], region.center_xy[0] - xy[0])
-            for lift in config.lifts_m:
-                for frac in config.aim_fracs:
-                    target = np.array([*region.center_xy, frac * region.top_m])
-                    out.append(kin.aim(np.array([xy[0], xy[1], yaw]), lift, target))
+            yaw = a + math.pi
+            c, s_ = math.cos(yaw), math.sin(yaw)
+            rot = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+            offset = np.array([xy[0], xy[1], 0.0])
+            for rel in relative:
+                q = rel.q.copy()
+                q[BASE] = (xy[0], xy[1], yaw)
+                out.append(ViewPose(q, offset + rot @ rel.camera_pos_m, rot @ rel.camera_rot))
     return out
 
 
