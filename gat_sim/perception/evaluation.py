@@ -8,7 +8,7 @@ For benchmarks and tests (and the env's perception summary); the pipeline never 
   fraction of the true objects matched.
 - **Surfaces**: the true semantic surfaces of each matched object are paired with its measured
   planes by a linear assignment on the centroid distance [m], pairs with normals more than
-  ``max_angle_deg`` apart or centroids more than ``max_centroid_m`` apart excluded; an unpaired
+  ``max_angle_deg`` apart (signed: the underside of a shelf is not its top) or centroids more than ``max_centroid_m`` apart excluded; an unpaired
   true surface is *not fitted*. Per pair: the normal error [deg], the centroid error [m] (the
   distance between the shapes' centres), and the area IoU of the measured shape projected into
   the true surface's plane (rasterised at ``iou_cell_m``).
@@ -130,7 +130,8 @@ def score_objects(
         cost = np.full((len(true_s), max(len(p.planes), 1)), 1e6)
         for i, s in enumerate(true_s):
             for j, q in enumerate(p.planes):
-                ang = math.degrees(math.acos(min(1.0, abs(float(s.normal @ q.normal)))))
+                # Signed: a plane seen from the wrong side (a shelf's underside) is no match.
+                ang = math.degrees(math.acos(float(np.clip(s.normal @ q.normal, -1.0, 1.0))))
                 dist = float(np.linalg.norm(s.center - q.center))
                 if ang <= max_angle_deg and dist <= max_centroid_m:
                     cost[i, j] = dist
