@@ -9,7 +9,9 @@ made, the bystanders' paths, the event schedule).
 
 Only :attr:`Scenario.WITH_PRIOR` can run today. The other two need perception (object detection,
 segmentation and plane fitting from the cameras and the LiDAR: the vision system of the paper's
-Sec. III-A), which is a later issue; :func:`check_scenario` refuses them with
+Sec. III-A). That pipeline exists (:mod:`gat_sim.perception`, measured by
+``benchmarks/bench_perception.py``) but is not yet wired into the executor's PERCEIVE and the
+env's knowledge view; until it is, :func:`check_scenario` refuses them with
 :class:`ScenarioUnavailableError` rather than silently running them as with-prior.
 
 Perception in the with-prior scenario, as modelled here: a PERCEIVE of a known object reveals
@@ -81,9 +83,9 @@ def check_scenario(value: Scenario | str) -> Scenario:
     if scenario not in AVAILABLE_SCENARIOS:
         raise ScenarioUnavailableError(
             f"scenario {scenario.value!r} needs perception (object detection, segmentation and "
-            f"surface estimation from the cameras and the LiDAR), which is a later issue and not "
-            f"implemented yet; it is refused rather than run as 'with_prior'. Available: "
-            f"{[s.value for s in AVAILABLE_SCENARIOS]}"
+            f"surface estimation from the cameras and the LiDAR: gat_sim.perception), which is "
+            f"not yet wired into the executor and the env; it is refused rather than run as "
+            f"'with_prior'. Available: {[s.value for s in AVAILABLE_SCENARIOS]}"
         )
     return scenario
 

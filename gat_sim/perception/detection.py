@@ -20,7 +20,10 @@ whose body owns the geom), and a seeded error model decides what the detector *r
   default 0.05, an assumption) of detections on a non-object geom in view (a wall, the floor, room
   furniture), labelled with a random category name of the vocabulary.
 
-Masks smaller than ``min_mask_px`` are never reported (SAM's small-region filter). The detector
+The masks are rendered from the depth camera itself: a real system detects in the lamp-head RGB
+image (12 cm beside it) and registers the masks to the depth image; here that registration is
+perfect, and mask errors (SAM's boundary bleeding) are not modelled. Masks smaller than
+``min_mask_px`` are never reported (SAM's small-region filter). The detector
 reports a category *name* (an open vocabulary: any string, including categories the planner has
 no template for). :attr:`Detection.truth_id` is the simulator's ground truth, kept for
 evaluation (benchmarks, tests) only; planner-facing results drop it.
