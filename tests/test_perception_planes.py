@@ -49,7 +49,10 @@ def test_a_noisy_seat_and_back_give_their_normals_centres_and_extents():
 def test_a_round_top_is_a_disk_of_its_radius():
     rng = np.random.default_rng(1)
     top, _ = _patch(rng, (1, 2, 0.75), (0, 0, 1), (1, 0, 0), 0.45, 0.45, 0.012, 0.002, disk=True)
-    (plane,), _ = fit_planes(_cloud([top], 0.002, camera=(1, 2, 3)), rng)
+    # A few edge points pushed 2 cm out by noise must not make it a polygon.
+    angles = rng.uniform(0, 2 * math.pi, 6)
+    rim = np.stack([1 + 0.47 * np.cos(angles), 2 + 0.47 * np.sin(angles), np.full(6, 0.75)], 1)
+    (plane,), _ = fit_planes(_cloud([top, rim], 0.002, camera=(1, 2, 3)), rng)
     assert plane.shape == "disk"
     assert plane.half_u == pytest.approx(0.45, abs=0.02)
 

@@ -19,9 +19,12 @@
    ``max_planes`` planes are found.
 
 Extent: the minimum-area oriented rectangle of the component's points (OpenCV ``minAreaRect``).
-A component whose convex hull fills less than ``disk_fill`` of that rectangle and whose sides
-differ by less than ``disk_aspect`` is reported as a disk (a round table top: a disk's hull fills
-pi/4 = 0.785 of its square, a rectangle's about 1). Area is the shape's area. A cloud too small
+A component whose convex hull fills less than ``disk_fill`` of that rectangle, whose sides
+differ by less than ``disk_aspect``, and whose hull fills at least ``disk_circle_fill`` of its
+minimum enclosing circle is reported as a disk (a round table top: a disk's hull fills
+pi/4 = 0.785 of its square and all of its circle; a rectangle's about all of its rectangle).
+Planes that one surface was split into by noise are merged afterwards (normals within
+``merge_deg``, offsets within ``merge_offset_m``, point sets touching). Area is the shape's area. A cloud too small
 (< ``min_points``) gets one rejection and no planes; a plane whose RMS residual exceeds
 ``max_rms_m`` is rejected as too noisy.
 """
@@ -60,8 +63,8 @@ class PlaneFitConfig:
         max_planes: Planes per object at most.
         disk_fill: Hull-to-rectangle fill below which a near-square patch is a disk [-].
         disk_aspect: Largest side ratio of a disk's rectangle [-].
-        disk_spread: Largest (max - min) / mean of the hull vertices' distances from the hull's
-            centroid for a disk [-] (a square's corners and edge midpoints differ by 41 %).
+        disk_circle_fill: Smallest hull-to-enclosing-circle fill of a disk [-] (a disk's
+            hull fills its circle, a square's 2 / pi = 0.64).
         merge_deg: Planes closer in normal than this may merge [deg].
         merge_offset_m: ... and closer along the normal than this [m].
     """
@@ -79,7 +82,7 @@ class PlaneFitConfig:
     max_planes: int = 12
     disk_fill: float = 0.88
     disk_aspect: float = 1.15
-    disk_spread: float = 0.15
+    disk_circle_fill: float = 0.85
     merge_deg: float = 12.0
     merge_offset_m: float = 0.02
 
@@ -341,8 +344,8 @@ def _measure(
     (cu, cv), (w, h), angle = cv2.minAreaRect(uv)
     hull = cv2.convexHull(uv).reshape(-1, 2)
     hull_area = float(cv2.contourArea(hull))
-    radii = np.linalg.norm(hull - hull.mean(axis=0), axis=1)
-    spread = float((radii.max() - radii.min()) / max(radii.mean(), 1e-12))
+    _, radius = cv2.minEnclosingCircle(hull)
+    circle_fill = hull_area / max(math.pi * float(radius) ** 2, 1e-12)
     rect_area = max(float(w * h), 1e-12)
     a = math.radians(angle)
     u_axis = math.cos(a) * e1 + math.sin(a) * e2
@@ -353,7 +356,7 @@ def _measure(
     if (
         hull_area / rect_area < cfg.disk_fill
         and side_ratio < cfg.disk_aspect
-        and spread < cfg.disk_spread
+        and circle_fill >= cfg.disk_circle_fill
     ):
         shape = "disk"
         # The disk of the hull's area (the rectangle's corners are empty).
