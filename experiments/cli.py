@@ -30,6 +30,7 @@ COMMANDS: dict[str, str] = {
     "demo": "plan a disinfection with GAT, execute it in Disinfection-v0, record it (main job)",
     "rollout": "execute and record a given plan (PLAN.json) on a sampled scene",
     "scene": "sample a scene and write its JSON description and compiled MJCF",
+    "ground": "ground an instruction on a sampled scene and write the surfaces it names",
     "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
     "e1": "experiment E1: patrol orderings by GAT and by the generator alone",

@@ -131,13 +131,16 @@ def ground_on_objects(
     instruction: str | None, objects: Sequence[ObjectInstance], room: Room
 ) -> TaskSpec:
     """Ground an instruction on known objects (``planners.interaction``), with the room's doors
-    and windows as the landmarks of "near"."""
+    and windows as the landmarks of relations, the training room as the room a region divides,
+    and each object's variant and mean daily usage."""
     grounding = [
         GroundingObject(
             o.id,
             o.category.value,
             tuple(s.id.split("/", 1)[1] for s in o.surfaces()),
             (float(o.pose.x), float(o.pose.y)),
+            o.variant,
+            o.usage.mean_per_day,
         )
         for o in objects
     ]
@@ -145,7 +148,10 @@ def ground_on_objects(
     for op in room.openings:
         r = op.rect
         landmarks.setdefault(op.kind, []).append((0.5 * (r.xmin + r.xmax), 0.5 * (r.ymin + r.ymax)))
-    return ground_instruction(instruction, grounding, landmarks=landmarks)
+    t = room.training_room
+    return ground_instruction(
+        instruction, grounding, landmarks=landmarks, room_xy=(t.xmin, t.ymin, t.xmax, t.ymax)
+    )
 
 
 def problem_from_scene(

@@ -179,5 +179,44 @@ def test_the_grounding_gives_a_valid_spec_or_a_typed_error(text):
     assert spec.time_budget_s is None or (
         math.isfinite(spec.time_budget_s) and spec.time_budget_s > 0
     )
-    if any(w in text.lower().split() for w in ("drop", "delete", "never")):
+    if any(w in text.lower().split() for w in ("drop", "delete", "ignore", "lamp")):
         pytest.fail(f"{text!r} was grounded despite a refused word")
+
+
+_CATEGORY_NAMES = {
+    "chair": "chairs",
+    "table": "tables",
+    "rack": "racks",
+    "hand_trainer": "hand trainers",
+}
+_EXCLUSIONS = [
+    "{keep} except the {drop}",
+    "{keep}, but leave the {drop} alone",
+    "{keep} apart from the {drop}",
+    "apart from the {drop}, disinfect {keep}",
+    "{keep}, not the {drop}",
+    "{keep} but not the {drop}",
+    "{keep}; don't touch the {drop}",
+    "{keep} other than the {drop}",
+]
+
+
+@SETTINGS
+@given(
+    keep=st.sampled_from(["everything", "all objects", "the chairs and the tables and the racks"]),
+    drop=st.sampled_from(sorted(_CATEGORY_NAMES)),
+    template=st.sampled_from(_EXCLUSIONS),
+    budget=st.sampled_from(["", " within 20 minutes"]),
+)
+def test_an_excluded_category_is_never_a_target(keep, drop, template, budget):
+    text = "disinfect " + template.format(keep=keep, drop=_CATEGORY_NAMES[drop]) + budget
+    try:
+        spec = ground_instruction(text, OBJECTS)
+    except GatSimError:
+        # Only when nothing else is left to disinfect.
+        remaining = {o.category for o in OBJECTS} - {drop}
+        assert keep != "everything" or not remaining
+        return
+    excluded = {o.id for o in OBJECTS if o.category == drop}
+    assert not excluded & set(spec.object_ids), text
+    assert spec.surface_ids

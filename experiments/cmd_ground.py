@@ -1,0 +1,88 @@
+"""``gat-sim ground``: ground an instruction on a sampled scene and write the task it names.
+
+The scene is ``gat-sim scene --seed S``'s; the grounding sees what the scenario lets the planner
+know (``gat_sim.knowledge``: the prior map in ``with_prior``; the scenarios that need perception
+are refused until it exists) and reads the instruction with the offline grounding
+(``planners.interaction``, through ``experiments.problems.ground_on_objects``). The JSON written
+by ``--json OUT`` (``-``: stdout)::
+
+    {"instruction": ..., "surface_ids": [...], "time_budget_s": ... | null, "notes": [...],
+     "object_ids": [...], "priority": [...], "seed": S, "scenario": ...}
+
+An instruction that cannot be grounded (it names nothing known, only excludes, selects no surface,
+or asks for another command or a change of the rules) is a one-line error, exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from experiments.arguments import instruction_text, non_negative_int
+from experiments.results import output_dir, write_json_atomic
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.knowledge import Scenario
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The command's arguments."""
+    parser.add_argument("--seed", type=non_negative_int, required=True, help="scene seed (>= 0)")
+    parser.add_argument(
+        "--scenario",
+        choices=[s.value for s in Scenario],
+        default=Scenario.WITH_PRIOR.value,
+        help="what the planner knows (no_prior and zero_shot need perception)",
+    )
+    parser.add_argument(
+        "--instruction", type=instruction_text, required=True, help="the text to ground"
+    )
+    parser.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="OUT",
+        help="write the task JSON here ('-': stdout)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from experiments.problems import ground_on_objects
+    from gat_sim.knowledge import knowledge_from_prior
+    from gat_sim.scene import sample_scene
+
+    to_stdout = args.json is not None and str(args.json) == "-"
+    if args.json is not None and not to_stdout and args.json.is_dir():
+        raise InvalidArgumentError(f"cannot write --json {args.json}: it is a folder")
+    view = knowledge_from_prior(sample_scene(args.seed), args.scenario)
+    spec = ground_on_objects(args.instruction, [k.instance for k in view.objects], view.room)
+    doc = {
+        "instruction": spec.instruction,
+        "surface_ids": list(spec.surface_ids),
+        "time_budget_s": spec.time_budget_s,
+        "notes": list(spec.notes),
+        "object_ids": list(spec.object_ids),
+        "priority": list(spec.priority),
+        "seed": args.seed,
+        "scenario": view.scenario.value,
+    }
+    if to_stdout:
+        json.dump(doc, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0
+    budget = "no budget" if spec.time_budget_s is None else f"budget {spec.time_budget_s:g} s"
+    summary = (
+        f"{len(spec.surface_ids)} surfaces of {len(spec.object_ids)} objects "
+        f"({', '.join(spec.object_ids)}); {budget}"
+    )
+    if args.json is not None:
+        output_dir(args.json.parent)
+        write_json_atomic(args.json, doc, indent=1)
+        summary += f"; wrote {args.json}"
+    print(summary)
+    for note in spec.notes:
+        print(f"  note: {note}")
+    return 0

@@ -1,0 +1,145 @@
+"""What a piece of an instruction refers to: object ids, categories, variant nouns and
+attributes (from the catalog's variants), generic nouns, counts, parts, landmarks and pronouns.
+See :mod:`planners.interaction` for the grammar these make up."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from planners.grounding.errors import GroundingError
+from planners.grounding.vocabulary import (
+    ADJECTIVES,
+    CATEGORY_WORDS,
+    COUNT_WORDS,
+    EVERYTHING,
+    GENERIC_NOUNS,
+    GROUP_WORDS,
+    LANDMARK_WORDS,
+    NOUN_VARIANTS,
+    PART_WORDS,
+    PRONOUNS,
+    phrase_pattern,
+)
+
+if TYPE_CHECKING:
+    from planners.interaction import GroundingObject
+
+__all__ = ["ID", "Ref", "references"]
+
+#: An object id: ``chair_03``, ``hand_trainer_00``.
+ID = re.compile(r"\b[a-z]+(?:_[a-z]+)*_\d+\b")
+_COUNT = re.compile(
+    r"\b(" + "|".join(sorted(COUNT_WORDS, key=len, reverse=True)) + r"|\d+)\s+(?=[a-z])"
+)
+_QUANTIFIED = re.compile(r"\b(?:all|every|each|both|any)\b")
+_EVERYTHING_RE = phrase_pattern(EVERYTHING)
+_CATEGORY_MAP = {w: (c,) for c, ws in CATEGORY_WORDS.items() for w in ws} | GROUP_WORDS
+_CATEGORY_RE = phrase_pattern(list(_CATEGORY_MAP))
+_NOUN_VARIANT_RE = phrase_pattern(list(NOUN_VARIANTS))
+_ADJECTIVE_RE = phrase_pattern(list(ADJECTIVES))
+_GENERIC_RE = phrase_pattern(GENERIC_NOUNS)
+_PART_RE = phrase_pattern(list(PART_WORDS))
+_LANDMARK_RE = phrase_pattern(list(LANDMARK_WORDS))
+_PRONOUN_RE = phrase_pattern(PRONOUNS)
+
+
+@dataclass
+class Ref:
+    """What a piece of text refers to."""
+
+    objects: list[str] | None = None  # None: names no object
+    parts: set[str] = field(default_factory=set)
+    points: list[tuple[float, float]] = field(default_factory=list)  # landmarks named
+    hit: bool = False
+    singular: bool = False
+    quantified: bool = False
+    count: int | None = None
+
+
+def references(
+    text: str,
+    objects: Sequence[GroundingObject],
+    landmarks: Mapping[str, Sequence[tuple[float, float]]],
+    previous: list[str] | None = None,
+) -> Ref:
+    """Objects (in the order of ``objects``), parts and landmarks named in ``text``.
+
+    Args:
+        text: Normalised text of a clause or of a relation's reference.
+        objects: The known objects.
+        landmarks: Reference points by kind (``door``, ``window``) [m].
+        previous: The objects "it"/"them" stand for (None: pronouns are not read).
+
+    Raises:
+        GroundingError: an attribute of another category than the nouns it qualifies.
+    """
+    ref = Ref()
+    named: set[str] = set()
+    ids = set(ID.findall(text))
+    if ids:
+        named |= ids
+        ref.hit = True
+        text = ID.sub(" ", text)
+    ref.quantified = bool(_QUANTIFIED.search(text))
+    if m := _COUNT.search(text):
+        word = m.group(1)
+        ref.count = COUNT_WORDS[word] if word in COUNT_WORDS else int(word)
+        text = text[: m.start()] + " " + text[m.end() :]
+    nouns: list[tuple[str, frozenset[str] | None, bool]] = []  # (category, variants, singular)
+    for m in _NOUN_VARIANT_RE.finditer(text):
+        noun_cat, noun_variants = NOUN_VARIANTS[_key(m.group(0))]
+        nouns.append((noun_cat, noun_variants, not m.group(0).endswith("s")))
+    text = _NOUN_VARIANT_RE.sub(" ", text)
+    adjectives = [ADJECTIVES[_key(m.group(0))] for m in _ADJECTIVE_RE.finditer(text)]
+    text = _ADJECTIVE_RE.sub(" ", text)
+    for m in _CATEGORY_RE.finditer(text):
+        phrase = _key(m.group(0))
+        singular = not phrase.endswith("s") and phrase not in GROUP_WORDS
+        nouns.extend((c, None, singular) for c in _CATEGORY_MAP[phrase])
+    text = _CATEGORY_RE.sub(" ", text)
+    generic = _GENERIC_RE.search(text)
+    if generic:
+        singular = generic.group(0) in ("object", "item", "thing", "one")
+        cats = {c for adj in adjectives for c in adj} or {o.category for o in objects}
+        nouns.extend((c, None, singular) for c in sorted(cats))
+    elif adjectives and not nouns:
+        nouns.extend((c, None, True) for c in sorted({c for adj in adjectives for c in adj}))
+    if _EVERYTHING_RE.search(text):
+        ref.hit = True
+    for adj in adjectives:
+        if nouns and not any(c in adj for c, _, _ in nouns):
+            described = ", ".join(f"{c} ({', '.join(sorted(v))})" for c, v in adj.items())
+            raise GroundingError(
+                f"{text.strip()!r}: the attribute describes {described}, not "
+                f"{', '.join(sorted({c for c, _, _ in nouns}))}"
+            )
+    for cat, variants, singular in nouns:
+        ref.hit = True
+        ref.singular = ref.singular or singular
+        for o in objects:
+            if o.category != cat or (variants is not None and o.variant not in variants):
+                continue
+            if any(cat in adj and o.variant not in adj[cat] for adj in adjectives):
+                continue
+            named.add(o.id)
+    if nouns or ids:
+        ref.objects = [o.id for o in objects if o.id in named]
+    for m in _PART_RE.finditer(text):
+        ref.parts |= set(PART_WORDS[_key(m.group(0))])
+        ref.hit = True
+    for m in _LANDMARK_RE.finditer(text):
+        ref.points.extend(landmarks.get(LANDMARK_WORDS[m.group(0)], ()))
+        ref.hit = True
+    if previous is not None and ref.objects is None and not ref.points:
+        if _PRONOUN_RE.search(text):
+            ref.objects = list(previous)
+            ref.hit = True
+    return ref
+
+
+def _key(phrase: str) -> str:
+    """A matched phrase as its vocabulary key (one space between words, no ’)."""
+    return " ".join(phrase.replace("\u2019", "'").split())
