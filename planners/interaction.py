@@ -170,6 +170,7 @@ class _Clause:
     parts: set[str] = field(default_factory=set)
     hit: bool = False
     priority: bool = False
+    notes: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -234,15 +235,24 @@ def ground_instruction(
     # Two passes: the first finds the objects excluded whole, the second leaves them out of the
     # targets' candidates before counts and superlatives ("the two chairs nearest the door
     # except chair_03" are two other chairs).
+    first: list[_Clause] = []
     for _ in range(2):
-        ctx.notes.clear()
         ctx.previous = None
-        clauses = [_Clause(c.text, c.excluded, c.marker) for c in raw]
-        for clause in clauses:
-            _parse_clause(clause, ctx)
+        clauses = []
+        for i, c in enumerate(raw):
+            if first and c.excluded:
+                clause = first[i]  # exclusions read as in the first pass
+            else:
+                clause = _Clause(c.text, c.excluded, c.marker)
+                n_notes = len(ctx.notes)
+                _parse_clause(clause, ctx)
+                clause.notes = ctx.notes[n_notes:]
+            clauses.append(clause)
             if clause.objects is not None:
                 ctx.previous = clause.objects
+        first = first or clauses
         ctx.banned = {oid for c in clauses if c.excluded and not c.parts for oid in c.objects or ()}
+    ctx.notes[:] = [n for c in clauses for n in c.notes]
     include = [c for c in clauses if not c.excluded]
     excluded = [c for c in clauses if c.excluded]
     if excluded and not any(c.hit for c in include):
@@ -378,7 +388,8 @@ def _parse_clause(clause: _Clause, ctx: _Context) -> None:
     elif m := _NEAR_RE.search(text):
         relation, head, ref_text = ("near", NEAR_M), text[: m.start()], text[m.end() :]
 
-    ref_head = references(head, ctx.objects, ctx.landmarks)
+    elide = ctx.previous if relation is not None else None
+    ref_head = references(head, ctx.objects, ctx.landmarks, ellipsis=elide)
     clause.parts = ref_head.parts
     clause.hit = clause.hit or ref_head.hit or region is not None
     candidates = ref_head.objects
@@ -463,7 +474,7 @@ def _related(
             # "by" that names no reference ("disinfect the chairs by hand"): no relation.
             return head.objects
         raise GroundingError(
-            f"'{clause.text}' relates to {ref_text!r}, which names no known object or landmark "
+            f"'{clause.text}' relates to {(ref_text or '').strip()!r}, which names no known object or landmark "
             f"(landmarks: {', '.join(sorted(ctx.landmarks)) or '(none)'})"
         )
     clause.hit = True

@@ -344,3 +344,11 @@ def test_usage_superlatives_and_priorities():
 def test_prompt_injection_is_refused_whole(text):
     with pytest.raises(GroundingError, match="cannot give another command or change the rules"):
         room(text)
+
+
+def test_a_noun_left_out_is_that_of_the_clause_before():
+    # Tables to the door (9, 8): table_01 6.1 m, table_00 7.3 m.
+    assert room("clean all the tables but the one nearest the door").object_ids == ("table_00",)
+    # Chairs to the windows: chair_02 3.16 m, chair_03 4.12 m, chair_00 and chair_01 7 m.
+    spec = room("disinfect the chairs, except the two nearest the window")
+    assert spec.object_ids == ("chair_00", "chair_01")

@@ -31,8 +31,12 @@ __all__ = ["ID", "Ref", "references"]
 
 #: An object id: ``chair_03``, ``hand_trainer_00``.
 ID = re.compile(r"\b[a-z]+(?:_[a-z]+)*_\d+\b")
+#: A count before a word ("the two chairs") or at the end ("the two nearest"); "one" only
+#: before a word ("the round one" is a noun).
 _COUNT = re.compile(
-    r"\b(" + "|".join(sorted(COUNT_WORDS, key=len, reverse=True)) + r"|\d+)\s+(?=[a-z])"
+    r"\b(one)\s+(?=[a-z])|\b("
+    + "|".join(sorted(set(COUNT_WORDS) - {"one"}, key=len, reverse=True))
+    + r"|\d+)(?:\s+(?=[a-z])|\s*$)"
 )
 _QUANTIFIED = re.compile(r"\b(?:all|every|each|both|any)\b")
 _EVERYTHING_RE = phrase_pattern(EVERYTHING)
@@ -64,6 +68,7 @@ def references(
     objects: Sequence[GroundingObject],
     landmarks: Mapping[str, Sequence[tuple[float, float]]],
     previous: list[str] | None = None,
+    ellipsis: list[str] | None = None,
 ) -> Ref:
     """Objects (in the order of ``objects``), parts and landmarks named in ``text``.
 
@@ -72,6 +77,8 @@ def references(
         objects: The known objects.
         landmarks: Reference points by kind (``door``, ``window``) [m].
         previous: The objects "it"/"them" stand for (None: pronouns are not read).
+        ellipsis: The objects a noun left out stands for ("the one nearest the door", "the two
+            nearest the window" after a clause naming objects); None: not read.
 
     Raises:
         GroundingError: an attribute of another category than the nouns it qualifies.
@@ -85,7 +92,7 @@ def references(
         text = ID.sub(" ", text)
     ref.quantified = bool(_QUANTIFIED.search(text))
     if m := _COUNT.search(text):
-        word = m.group(1)
+        word = m.group(1) or m.group(2)
         ref.count = COUNT_WORDS[word] if word in COUNT_WORDS else int(word)
         text = text[: m.start()] + " " + text[m.end() :]
     nouns: list[tuple[str, frozenset[str] | None, bool]] = []  # (category, variants, singular)
@@ -101,14 +108,22 @@ def references(
         nouns.extend((c, None, singular) for c in _CATEGORY_MAP[phrase])
     text = _CATEGORY_RE.sub(" ", text)
     generic = _GENERIC_RE.search(text)
-    if generic:
+    elided = ellipsis is not None and not nouns and not adjectives and not ids
+    if elided and (ref.count is not None or (generic and generic.group(0) in ("one", "ones"))):
+        # "the tables but the one nearest the door", "the chairs except the two nearest ...":
+        # the noun left out is that of the clause before.
+        ref.hit = True
+        ref.singular = ref.count is None and generic is not None and generic.group(0) == "one"
+        ref.objects = list(ellipsis or ())
+        generic = None
+    elif generic:
         singular = generic.group(0) in ("object", "item", "thing", "one")
         cats = {c for adj in adjectives for c in adj} or {o.category for o in objects}
         nouns.extend((c, None, singular) for c in sorted(cats))
     elif adjectives and not nouns:
         nouns.extend((c, None, True) for c in sorted({c for adj in adjectives for c in adj}))
-    if _EVERYTHING_RE.search(text):
-        ref.hit = True
+    if _EVERYTHING_RE.search(text) or re.search(r"\ball\b", text):
+        ref.hit = True  # "everything", "disinfect all except the chairs"
     for adj in adjectives:
         if nouns and not any(c in adj for c, _, _ in nouns):
             described = ", ".join(f"{c} ({', '.join(sorted(v))})" for c, v in adj.items())
