@@ -145,3 +145,22 @@ def test_usage_orders_and_counts(scene):
     assert min(trainers[i] for i in spec.object_ids) >= max(
         v for k, v in trainers.items() if k not in spec.object_ids
     )
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        ("not json", "cannot read"),
+        ("[]", "non-empty JSON list"),
+        ('[{"id": "a"}]', "item 0"),
+        ('[{"id": "a", "text": " "}]', "item 0"),
+        ('[{"id": "a", "text": "x"}, {"id": "a", "text": "y"}]', "repeated ids"),
+    ],
+)
+def test_a_bad_instruction_file_is_a_typed_error(tmp_path, content, match):
+    from gat_sim.errors import InvalidArgumentError
+
+    path = tmp_path / "set.json"
+    path.write_text(content)
+    with pytest.raises(InvalidArgumentError, match=match):
+        load_instructions(path)
