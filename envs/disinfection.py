@@ -106,9 +106,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     Assumptions (the paper leaves them open; stated here, not hidden): PERCEIVE reveals the true
     pose of the named known object, whatever the distance (a ground-truth stand-in for the vision
     pipeline, which is a later issue), so objects added since the prior cannot be discovered; a
-    NAVIGATE / PERCEIVE / DISINFECT of an object that was removed since the prior is refused as
-    ``known_target`` at once (the robot is not sent to the empty spot) and the object is marked
-    absent in the knowledge; planning time counts in the task time and the budget but does not
+    PERCEIVE of an object that was removed since the prior finds it gone (``object_missing``, the
+    object marked absent in the knowledge, no violation); a NAVIGATE / DISINFECT of one is
+    refused as ``known_target`` at once (the robot is not sent to the empty spot) and the object
+    is marked absent; planning time counts in the task time and the budget but does not
     advance the simulation clock (the room does not move while the planner thinks).
 
     ## Action Space

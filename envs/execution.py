@@ -2,7 +2,8 @@
 
 :func:`execute` runs a decoded subtask through :meth:`gat_sim.executor.Executor.execute` on the
 episode's true scene, unless the time budget is spent or the subtask's object was removed since
-the prior map (``known_target``, not executed). It copies the FSM's violations into the ledger,
+the prior map (``known_target``, not executed; a PERCEIVE of it runs and finds it gone: the
+knowledge marks it absent and ``object_missing`` is reported, no violation). It copies the FSM's violations into the ledger,
 turns the FSM's reported transitions into ``info["events"]``, and checks the env's rules on the
 result (:class:`gat_sim.rules.Rule`: ``each_surface_once``, ``target_reachable``,
 ``dwell_meets_dose``; and ``time_budget``). A PERCEIVE updates the knowledge view with the true
@@ -56,7 +57,11 @@ def execute(
     ex, ledger, step = ep.executor, ep.ledger, ep.steps
     if ledger.over_budget(ex):
         return None, True
-    if subtask.object_id is not None and subtask.object_id not in ep.scene.object_ids:
+    if (
+        subtask.object_id is not None
+        and subtask.object_id not in ep.scene.object_ids
+        and subtask.op is not Op.PERCEIVE  # looking for it is how the robot finds it gone
+    ):
         _refuse_missing(ep, subtask, events)
         return None, False
     if subtask.op is Op.DISINFECT and ledger.disinfected.get(str(subtask.target), False):
@@ -98,7 +103,7 @@ def execute(
                     "message": result.message if tr.event not in _NOT_FAILURES else "",
                 }
             )
-    return result, _judge(ep, subtask, result)
+    return result, _judge(ep, subtask, result, events)
 
 
 def scene_events(ep: Episode) -> list[dict[str, Any]]:
@@ -124,7 +129,9 @@ def _refuse_missing(ep: Episode, subtask: Subtask, events: list[dict[str, Any]])
         ep.knowledge = ep.knowledge.perceived(oid, None, t)
 
 
-def _judge(ep: Episode, subtask: Subtask, result: SubtaskResult) -> bool:
+def _judge(
+    ep: Episode, subtask: Subtask, result: SubtaskResult, events: list[dict[str, Any]]
+) -> bool:
     """The env's rules on an executed subtask; whether it ran out of the time budget."""
     ex, ledger, step = ep.executor, ep.ledger, ep.steps
     truncated = False
@@ -146,6 +153,15 @@ def _judge(ep: Episode, subtask: Subtask, result: SubtaskResult) -> bool:
         if oid in ep.knowledge.object_ids:
             true = {o.id: o for o in ep.scene.objects_at(ex.time_s)}.get(oid)
             ep.knowledge = ep.knowledge.perceived(oid, true, ex.time_s)
+            if true is None:
+                events.append(
+                    {
+                        "kind": "object_missing",
+                        "source": "env",
+                        "object_id": oid,
+                        "time_s": ex.time_s,
+                    }
+                )
     target = str(subtask.target)
     if (
         subtask.op is Op.DISINFECT

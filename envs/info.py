@@ -13,7 +13,10 @@ added, on the step that ends the episode.
   events the subtask fired.
 - ``violations`` (list of dict: rule, level, step, message, time_s): this step's;
   ``violations_by_rule`` and ``violations_by_level`` (dict of int, every rule / level present)
-  and ``rule_violation_count`` (int): so far.
+  and ``rule_violation_count`` (int): so far. The interlock's stops
+  (:data:`gat_sim.rules.INTERLOCK_STOP_RULES`) are not violations: ``safety_stops`` (int) counts
+  them so far, ``lamp_exposure_s`` (float) is the lamp-on time with a person inside the safety
+  radius beyond the interlock's reaction time (:class:`gat_sim.safety.ExposureMeter`).
 - ``events`` (list of dict, each with ``kind``, ``source`` and ``time_s``): this step's:
   ``object_moved`` from the scene's schedule; ``bystander_entered`` / ``bystander_cleared``,
   ``path_blocked``, ``ik_failed``, ``object_moved`` (the target moved during its subtask),
@@ -62,6 +65,8 @@ INFO_KEYS = (
     "violations_by_rule",
     "violations_by_level",
     "rule_violation_count",
+    "safety_stops",
+    "lamp_exposure_s",
     "events",
     "dose_map",
     "subtask_result",
@@ -122,6 +127,8 @@ def episode_info(
         "violations_by_rule": by_rule,
         "violations_by_level": by_level,
         "rule_violation_count": len(ledger.violations),
+        "safety_stops": len(ledger.safety_stops),
+        "lamp_exposure_s": float(ex.control.exposure.exposure_s),
         "events": [dict(e) for e in events or ()],
         "dose_map": ledger.dose_map(ex),
         "subtask_result": _result_info(ep, result),

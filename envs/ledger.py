@@ -2,7 +2,8 @@
 
 :class:`EpisodeLedger` is the evaluator's book of an episode. It records every rule violation
 (the FSM's and the interlock's, copied from :class:`gat_sim.fsm.ExecutionFSM`, and the env's own,
-with its level from :data:`gat_sim.rules.RULE_LEVELS`), keeps the dose bookkeeping of the
+with its level from :data:`gat_sim.rules.RULE_LEVELS`) apart from the interlock's safety stops
+(:data:`gat_sim.rules.INTERLOCK_STOP_RULES`: counted as ``safety_stops``, not in the RVC), keeps the dose bookkeeping of the
 tracked surfaces (the area fraction at Φ_target and whether each is disinfected, updated once per
 step from the executor's dose integrator), counts the task time (the executor's simulated time
 plus the planning time, against the budget) and derives the episode's metrics from them
@@ -27,7 +28,7 @@ from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.executor import Executor
 from gat_sim.fsm import ExecState, ExecutionFSM
 from gat_sim.knowledge import KnowledgeView
-from gat_sim.rules import REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES
+from gat_sim.rules import INTERLOCK_STOP_RULES, REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES
 from gat_sim.scene import Scene
 
 __all__ = ["DoseUpdate", "EpisodeLedger", "RequestedSurfaces"]
@@ -136,6 +137,8 @@ class EpisodeLedger:
         self.planning_s = planning_s
         #: Every violation so far (rule, level, step, message, time_s), in order.
         self.violations: list[dict[str, Any]] = []
+        #: Every interlock stop so far (same fields as a violation); not counted as violations.
+        self.safety_stops: list[dict[str, Any]] = []
         #: The FSM failed (physics error).
         self.failed = False
         #: The end-of-task checks ran.
@@ -191,9 +194,13 @@ class EpisodeLedger:
         log.info("violation %s at step %d: %s", rule, step, message)
 
     def absorb_fsm(self, fsm: ExecutionFSM) -> None:
-        """Copy the FSM's new violations (FSM and interlock rules) into the episode's list."""
+        """Copy the FSM's new violations (FSM and interlock rules) into the episode's list, the
+        interlock's stops into :attr:`safety_stops`."""
         for v in fsm.violations[self._fsm_seen :]:
-            self.violations.append(v.to_json())
+            row = v.to_json()
+            (self.safety_stops if row["rule"] in INTERLOCK_STOP_RULES else self.violations).append(
+                row
+            )
         self._fsm_seen = len(fsm.violations)
 
     def finish(self, ex: Executor, position: int) -> None:
@@ -209,8 +216,8 @@ class EpisodeLedger:
             v["step"] = int(position)
 
     def counts(self) -> tuple[dict[str, int], dict[str, int]]:
-        """Violations so far by rule (every rule present) and by level (every level present)."""
-        by_rule = dict.fromkeys(RULE_LEVELS, 0)
+        """Violations so far by rule (every rule but the interlock stops) and by level (every level)."""
+        by_rule = {r: 0 for r in RULE_LEVELS if r not in INTERLOCK_STOP_RULES}
         by_level = {lv.value: 0 for lv in REPORTED_LEVELS}
         for v in self.violations:
             by_rule[v["rule"]] = by_rule.get(v["rule"], 0) + 1
@@ -256,6 +263,8 @@ class EpisodeLedger:
             "planning_time_min": self.planning_s / 60.0,
             "time_budget_min": self.time_budget_s / 60.0,
             "rule_violation_count": len(self.violations),
+            "safety_stops": len(self.safety_stops),
+            "lamp_exposure_s": float(ex.control.exposure.exposure_s),
             "violations_by_rule": by_rule,
             "violations_by_level": by_level,
             "violations": [dict(v) for v in self.violations],

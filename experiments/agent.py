@@ -31,6 +31,7 @@ from gat_sim.tasks import Subtask, object_of, sequence_to_json
 from planners.gat import GATConfig, GATResult, run_gat
 from planners.generators.base import Generator
 from planners.interaction import TaskSpec
+from planners.planning_cost import PlanningCostModel, PlanningWork
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
 __all__ = [
@@ -38,7 +39,8 @@ __all__ = [
     "episode_summary",
     "execute_plan",
     "plan_episode",
-    "planning_time_s",
+    "plan_surfaces",
+    "recorded_latency_s",
 ]
 
 log = logging.getLogger(__name__)
@@ -53,7 +55,10 @@ class PlannedEpisode:
         problem: The planning problem GAT solved.
         result: GAT's result (sequence, path length, planned time, history).
         unplanned: Requested surfaces no feasible sweep exists for: ``{"id", "reason"}``.
-        planning_wall_s: Wall-clock time of grounding, problem building and GAT [s].
+        planning_wall_s: Wall-clock time of grounding, problem building and GAT [s] (reported,
+            never counted in the task time).
+        work: What the planning did (sweeps, graph nodes, GAT iterations, recorded latency).
+        planning_cost_s: The task time it counts, by the cost model [s].
     """
 
     spec: TaskSpec
@@ -61,6 +66,8 @@ class PlannedEpisode:
     result: GATResult
     unplanned: list[dict[str, str]] = field(default_factory=list)
     planning_wall_s: float = 0.0
+    work: PlanningWork = field(default_factory=PlanningWork)
+    planning_cost_s: float = 0.0
 
     @property
     def sequence(self) -> list[Subtask]:
@@ -73,11 +80,14 @@ def plan_episode(
     *,
     instruction: str | None = None,
     config: GATConfig | None = None,
+    cost_model: PlanningCostModel | None = None,
 ) -> PlannedEpisode:
     """Ground, build the problem and run GAT on a freshly reset environment.
 
-    The planning wall time is added to the episode's task time (``env.add_planning_time``), as the
-    paper's average task time runs "from command input to the completion of the last subtask".
+    The planning's cost by the cost model (:mod:`planners.planning_cost`: per sweep plan, graph
+    node and GAT iteration, plus a model service's recorded latency) is added to the episode's
+    task time (``env.add_planning_time``), as the paper's average task time runs "from command
+    input to the completion of the last subtask"; the measured wall time is only reported.
 
     Raises:
         GroundingError, UnknownNameError: the instruction names nothing known.
@@ -90,23 +100,67 @@ def plan_episode(
     text = instruction if instruction is not None else view.instruction
     spec = ground_on_objects(text or None, view.present_objects(), view.room)
     env.set_requested(spec.surface_ids)
-    sweeps = env.sweep_estimates(spec.surface_ids)
+    return plan_surfaces(
+        env,
+        generator,
+        spec,
+        spec.surface_ids,
+        config=config,
+        cost_model=cost_model,
+        started_s=t0,
+    )
+
+
+def plan_surfaces(
+    env: DisinfectionEnv,
+    generator: Generator,
+    spec: TaskSpec,
+    surface_ids: Sequence[str],
+    *,
+    config: GATConfig | None = None,
+    cost_model: PlanningCostModel | None = None,
+    warm_start: Sequence[Subtask] = (),
+    started_s: float | None = None,
+) -> PlannedEpisode:
+    """Plan ``surface_ids`` from the robot's current pose within what is left of the budget.
+
+    The first plan of an episode (:func:`plan_episode`) and every re-plan of the closed loop
+    (:mod:`experiments.closed_loop`) go through here: the knowledge view as it is now (perceived
+    poses, removed objects gone), IK-checked sweep estimates, the geodesic graph G from where the
+    robot stands, the budget left (the episode's budget minus the task time so far), and GAT
+    warm-started from ``warm_start`` (the current plan; its object order is S_0). Its cost by the
+    cost model is added to the task time.
+
+    Raises:
+        PlanningError: none of ``surface_ids`` can be planned.
+    """
+    t0 = time.perf_counter() if started_s is None else started_s
+    latency0 = float(getattr(generator, "total_latency_s", 0.0))
+    view = env.knowledge
+    if view is None:
+        raise PlanningError("reset the environment before planning")
+    present = set(view.surface_ids())
+    ids = [s for s in surface_ids if s in present]
+    sweeps = env.sweep_estimates(ids) if ids else {}
     unplanned = [
         {"id": sid, "reason": est["message"]} for sid, est in sweeps.items() if not est["reachable"]
+    ]
+    unplanned += [
+        {"id": sid, "reason": "the object is not in the room"}
+        for sid in surface_ids
+        if sid not in present
     ]
     for item in unplanned:
         log.warning("cannot plan %s: %s", item["id"], item["reason"])
     plannable: dict[str, list[SurfaceTask]] = {}
-    for sid in spec.surface_ids:
+    for sid in ids:
         est = sweeps[sid]
         if est["reachable"]:
             plannable.setdefault(object_of(sid), []).append(
                 sweep_task(sid, est["dwell_s"], est["planned_time_s"])
             )
     if not plannable:
-        raise PlanningError(
-            f"none of the {len(spec.surface_ids)} requested surfaces has a feasible sweep"
-        )
+        raise PlanningError(f"none of the {len(surface_ids)} surfaces to plan has a feasible sweep")
     names, dist, poses = env.planning_graph(list(plannable))
     targets = tuple(
         TargetObject(
@@ -119,24 +173,27 @@ def plan_episode(
         for oid in names[1:]
     )
     budget = spec.time_budget_s if spec.time_budget_s is not None else view.time_budget_s
+    if budget is not None:
+        budget = max(budget - env.episode.task_time_s(), 0.0)
     problem = open_problem(targets, dist, robot_pose(env), budget)
-    result = run_gat(problem, generator, config)
+    result = run_gat(problem, generator, config, warm_start=warm_start)
     wall = time.perf_counter() - t0
-    env.add_planning_time(planning_time_s(wall, generator))
-    return PlannedEpisode(spec, problem, result, unplanned, wall)
+    work = PlanningWork(
+        sweeps=len(sweeps),
+        graph_nodes=len(plannable),
+        gat_iterations=len(result.history),
+        recorded_latency_s=recorded_latency_s(generator, since_s=latency0),
+    )
+    cost = (cost_model or PlanningCostModel()).cost_s(work)
+    env.add_planning_time(cost)
+    return PlannedEpisode(spec, problem, result, unplanned, wall, work, cost)
 
 
-def planning_time_s(wall_s: float, generator: Generator) -> float:
-    """The planning time an episode counts [s].
-
-    The measured wall time, except that a generator calling a model service (the LLM generator:
-    attributes ``total_latency_s`` and ``total_wall_s``) counts each call's *recorded* latency
-    instead of the time spent waiting here, so a run replayed from the record/replay cache costs
-    what the live run cost (the paper reports 5-12 s of API latency per call).
-    """
-    latency = float(getattr(generator, "total_latency_s", 0.0))
-    waited = float(getattr(generator, "total_wall_s", 0.0))
-    return max(0.0, wall_s - waited) + latency
+def recorded_latency_s(generator: Generator, *, since_s: float = 0.0) -> float:
+    """The recorded latency [s] of a generator's model-service calls since ``since_s`` (its
+    ``total_latency_s`` then): the LLM generator records each call's latency, and a replay from
+    the record/replay cache reports the live call's; an in-process generator has none."""
+    return max(0.0, float(getattr(generator, "total_latency_s", 0.0)) - since_s)
 
 
 def robot_pose(env: DisinfectionEnv) -> tuple[float, float, float]:
@@ -187,11 +244,18 @@ def episode_summary(
     gat_history: Sequence[dict[str, Any]] = (),
     extra: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The ``summary.json`` of a rollout (the fields of issue 7's public API first)."""
+    """The ``summary.json`` of a rollout (the fields of issue 7's public API first).
+
+    ``rule_violation_count`` (the RVC) counts the violations of the plan and its execution;
+    the interlock's stops are ``safety_stops``, apart; ``lamp_exposure_s`` is the lamp-on time
+    with a person inside the safety radius beyond the interlock's reaction time (0 when safe).
+    """
     return {
         "success": bool(metrics["success"]),
         "task_time_min": float(metrics["task_time_min"]),
         "rule_violation_count": int(metrics["rule_violation_count"]),
+        "safety_stops": int(metrics["safety_stops"]),
+        "lamp_exposure_s": float(metrics["lamp_exposure_s"]),
         "violations": [
             {"rule": v["rule"], "level": v["level"], "step": int(v["step"]), **_rest(v)}
             for v in metrics["violations"]

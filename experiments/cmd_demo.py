@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.rollout import RolloutOptions, add_rollout_arguments, run_rollout
+from experiments.rollout import DEMO_DYNAMICS, RolloutOptions, add_rollout_arguments, run_rollout
 
 #: The demo's instruction: the kinds of target the paper's E2 instructions name (chairs and
 #: their parts, tables, training devices). Rack shelves are left out to keep the demo within its
@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--instruction", type=str, default=DEFAULT_INSTRUCTION, help="what to disinfect"
     )
-    add_rollout_arguments(parser)
+    add_rollout_arguments(parser, DEMO_DYNAMICS)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -23,15 +23,25 @@ import numpy as np
 
 from envs.disinfection import DEFAULT_TIME_BUDGET_MIN, DisinfectionEnv
 from experiments.agent import episode_summary, execute_plan, plan_episode
+from experiments.closed_loop import LoopRun, run_closed_loop
 from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
 from gat_sim.recording import RolloutRecorder
 from gat_sim.sensors import CameraConfig, Cameras, Lidar, LidarConfig
-from gat_sim.tasks import Op, Subtask, sequence_from_json
+from gat_sim.tasks import Op, Subtask, sequence_from_json, sequence_to_json
 from planners.generators.registry import GENERATOR_NAMES, GeneratorName
+from planners.policies import OpenLoop, ReplanOnEvents
 
-__all__ = ["RolloutOptions", "add_rollout_arguments", "load_plan", "run_rollout"]
+__all__ = [
+    "DEMO_DYNAMICS",
+    "STATIC_ROOM",
+    "RolloutOptions",
+    "add_rollout_arguments",
+    "add_scene_dynamics_arguments",
+    "load_plan",
+    "run_rollout",
+]
 
 log = logging.getLogger(__name__)
 
@@ -58,6 +68,12 @@ class RolloutOptions:
             endpoint configured by ``GAT_SIM_LLM_*`` environment variables).
         progress: Show progress bars.
         recording: Where to write the recording (default ``out/rollout.rrd``).
+        prior_moved: Objects the prior map has at an old pose.
+        prior_added: Objects in the room the prior map lacks.
+        prior_removed: Objects in the prior map no longer in the room.
+        move_events: Objects that move during the episode.
+        replan: Run the closed loop (re-plan on events; :mod:`experiments.closed_loop`); False
+            executes the first plan open loop.
     """
 
     seed: int
@@ -72,6 +88,11 @@ class RolloutOptions:
     generator: GeneratorName = "nn"
     progress: bool = True
     recording: Path | None = None
+    prior_moved: int = 0
+    prior_added: int = 0
+    prior_removed: int = 0
+    move_events: int = 0
+    replan: bool = True
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> RolloutOptions:
@@ -87,11 +108,63 @@ class RolloutOptions:
             k_max=args.k_max,
             generator=args.generator,
             progress=not args.no_progress,
+            prior_moved=args.prior_moved,
+            prior_added=args.prior_added,
+            prior_removed=args.prior_removed,
+            move_events=args.move_events,
+            replan=not args.open_loop,
         )
 
 
-def add_rollout_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments shared by ``demo`` and ``rollout``."""
+#: The demo's dynamic room (issue 12): the prior map out of date (2 objects moved, 1 added, 1
+#: removed since it was made) and 1 object moved during the episode; ``rollout`` and ``plan``
+#: default to a static room (the plan's prior is the truth).
+DEMO_DYNAMICS = {"prior_moved": 2, "prior_added": 1, "prior_removed": 1, "move_events": 1}
+STATIC_ROOM = dict.fromkeys(DEMO_DYNAMICS, 0)
+
+
+def add_scene_dynamics_arguments(
+    parser: argparse.ArgumentParser, defaults: dict[str, int] | None = None
+) -> None:
+    """``--prior-moved N --prior-added N --prior-removed N --move-events N`` (default
+    :data:`STATIC_ROOM`; the demo passes :data:`DEMO_DYNAMICS`)."""
+    d = STATIC_ROOM if defaults is None else defaults
+    for name, what in (
+        ("prior_moved", "objects the prior map has at an old pose"),
+        ("prior_added", "objects in the room that the prior map lacks"),
+        ("prior_removed", "objects in the prior map that are no longer in the room"),
+        ("move_events", "objects that move during the episode"),
+    ):
+        parser.add_argument(
+            "--" + name.replace("_", "-"),
+            type=_count,
+            default=d[name],
+            metavar="N",
+            help=f"{what} (default {d[name]})",
+        )
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def add_rollout_arguments(
+    parser: argparse.ArgumentParser, dynamics: dict[str, int] | None = None
+) -> None:
+    """Arguments shared by ``demo`` and ``rollout`` (``dynamics``: the scene-dynamics
+    defaults, see :func:`add_scene_dynamics_arguments`)."""
+    add_scene_dynamics_arguments(parser, dynamics)
+    parser.add_argument(
+        "--open-loop",
+        action="store_true",
+        help="execute the first plan without re-planning (default: the closed loop)",
+    )
     parser.add_argument(
         "--mode",
         choices=[m.value for m in ExecutionMode],
@@ -161,6 +234,10 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             "n_bystanders": options.bystanders,
             "time_budget_min": options.time_budget_min,
             "instruction": options.instruction or "",
+            "prior_moved": options.prior_moved,
+            "prior_added": options.prior_added,
+            "prior_removed": options.prior_removed,
+            "n_events": options.move_events,
         },
     )
     extra: dict[str, Any] = {
@@ -169,8 +246,10 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         "generator": options.generator,
     }
     history: list[dict[str, Any]] = []
+    planned = None
+    generator = make_generator(options.generator)
     if plan_path is None:
-        planned = plan_episode(u, make_generator(options.generator), config=config)
+        planned = plan_episode(u, generator, config=config)
         sequence = planned.sequence
         history = [r.to_json() for r in planned.result.history]
         extra.update(
@@ -181,7 +260,8 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             dropped=[dataclasses.asdict(d) for d in planned.result.dropped],
             path_length_m=planned.result.path_length_m,
             planned_time_s=planned.result.time.total_s,
-            planning_wall_s=planned.planning_wall_s,
+            planning_cost_s=planned.planning_cost_s,
+            planning_work=planned.work.to_json(),
             converged=planned.result.converged,
         )
         _say(
@@ -207,12 +287,27 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         recorder = _recorder(u, rrd, options)
         recorder.log_gat_history(history)
     try:
-        info = execute_plan(
-            env, sequence, progress=options.progress, on_step=_step_logger(recorder)
-        )
+        if planned is not None:
+            policy = ReplanOnEvents() if options.replan else OpenLoop()
+            loop = run_closed_loop(
+                env,
+                generator,
+                planned,
+                policy=policy,
+                config=config,
+                progress=options.progress,
+                on_step=_step_logger(recorder),
+            )
+        else:
+            loop = LoopRun()
+            loop.info = execute_plan(
+                env, sequence, progress=options.progress, on_step=_event_collector(loop, recorder)
+            )
     finally:
         if recorder is not None:
             recorder.close()
+    info = loop.info
+    extra.update(_loop_fields(loop, planned))
     summary = episode_summary(info["metrics"], sequence, gat_history=history, extra=extra)
     if recorder is not None:
         summary["recording"] = str(rrd)
@@ -220,6 +315,50 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     _say(_human_summary(summary, out), True)
     env.close()
     return summary
+
+
+def _loop_fields(loop: LoopRun, planned: Any) -> dict[str, Any]:
+    """The summary's closed-loop fields: re-plans, events, planning wall time, timings."""
+    wall = (planned.planning_wall_s if planned is not None else 0.0) + sum(
+        p.planning_wall_s for p in loop.replans
+    )
+    planned_s = sum(t.planned_s for t in loop.timings)
+    executed_s = sum(t.executed_s for t in loop.timings)
+    return {
+        "replans": len(loop.replans),
+        "events": list(loop.events),
+        "planning_wall_s": wall,
+        "replan_cost_s": sum(p.planning_cost_s for p in loop.replans),
+        "executed_plan": sequence_to_json(loop.executed),
+        "agent_states": [s.value for s in loop.states],
+        "subtask_times": [t.to_json() for t in loop.timings],
+        "planned_vs_executed_s": {
+            "planned": planned_s,
+            "executed": executed_s,
+            "paused": sum(t.paused_s for t in loop.timings),
+        },
+    }
+
+
+def _event_collector(loop: LoopRun, recorder: RolloutRecorder | None) -> Any:
+    """An ``on_step`` for an open-loop plan file: the events into ``loop``, then the recorder."""
+    log_step = _step_logger(recorder)
+
+    def on_step(k: int, subtask: Subtask, info: dict[str, Any]) -> None:
+        loop.executed.append(subtask)
+        for e in info["events"]:
+            if e.get("kind") not in ("bystander_entered", "bystander_cleared"):
+                loop.events.append(
+                    {
+                        "kind": e["kind"],
+                        "t_s": round(float(e.get("time_s", 0.0)), 3),
+                        "object": e.get("object_id") or e.get("target"),
+                    }
+                )
+        if log_step is not None:
+            log_step(k, subtask, info)
+
+    return on_step
 
 
 def _disinfect_targets(sequence: list[Subtask], knowledge: Any) -> list[str]:
@@ -265,7 +404,9 @@ def _human_summary(summary: dict[str, Any], out: Path) -> str:
         f"success: {summary['success']}",
         f"task time: {summary['task_time_min']:.1f} min (simulated execution + planning)",
         f"surfaces disinfected: {done}/{len(requested)} requested",
-        f"rule violations: {summary['rule_violation_count']}",
+        f"rule violations: {summary['rule_violation_count']}; safety stops: "
+        f"{summary['safety_stops']}; lamp exposure: {summary['lamp_exposure_s']:.2f} s; "
+        f"re-plans: {summary['replans']}",
     ]
     by_rule: dict[tuple[str, str], list[int]] = {}
     for v in summary["violations"]:

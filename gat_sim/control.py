@@ -37,7 +37,7 @@ from gat_sim.dose import DoseIntegrator
 from gat_sim.errors import InvalidArgumentError, PhysicsError
 from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM
 from gat_sim.robot import ARM, BASE, BASE_XY, YAW, RobotIndex
-from gat_sim.safety import PauseScope, SafetyInterlock
+from gat_sim.safety import ExposureMeter, PauseScope, SafetyInterlock, reaction_time_s
 from gat_sim.trajectory import PiecewiseTrajectory
 
 if TYPE_CHECKING:  # the config module imports ExecutionMode from here
@@ -126,6 +126,10 @@ class TrajectoryFollower:
         #: One (time [s], lamp on, nearest bystander [m], base speed [m/s]) row per step, when
         #: :meth:`follow` is asked to record it.
         self.trace: list[tuple[float, bool, float, float]] = []
+        #: Lamp-on time with a person inside the safety radius beyond the interlock's reaction
+        #: time, measured apart from the interlock (:class:`gat_sim.safety.ExposureMeter`).
+        self.exposure = ExposureMeter(interlock.config.radius_m, reaction_time_s(control_dt_s))
+        self._exposure_t_s = 0.0
 
     @property
     def time_s(self) -> float:
@@ -178,6 +182,7 @@ class TrajectoryFollower:
         """
         physics = cfg.mode is ExecutionMode.PHYSICS
         dt = cfg.control_dt_s if physics else cfg.kinematic_dt_s
+        self.exposure.reaction_s = reaction_time_s(dt)
         d, m, fsm = self.data, self.model, self.fsm
         end = traj.duration_s if t_to is None else min(t_to, traj.duration_s)
         tau = max(0.0, t_from)
@@ -206,6 +211,11 @@ class TrajectoryFollower:
                 base_speed_m_s=base_speed,
                 fsm=fsm,
             )
+            # The step that ended now: was the lamp on over it with someone inside the radius?
+            self.exposure.update(
+                t - self._exposure_t_s, lamp_was_on=self.lamp_on, nearest_m=decision.nearest_m
+            )
+            self._exposure_t_s = t
             want_pause = decision.pause and (
                 lamp_task or (drive and fsm.lamp_on) or cfg.safety.pause_scope is PauseScope.ALWAYS
             )

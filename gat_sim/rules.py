@@ -28,7 +28,8 @@ A violation's level is always :data:`RULE_LEVELS` of its rule, never given apart
 ``perceive_before_disinfect_unknown`` logic       a surface of an unknown object disinfected
                                                   before PERCEIVE (plan time)
 ``lamp_off_near_bystander``         logic         the interlock switched the lamp off for a person
-                                                  within the safety radius (run time)
+                                                  within the safety radius (run time; a safety
+                                                  stop, counted apart, not in the RVC)
 ``subtask_form``                    interaction   the action does not decode to a well-formed
                                                   subtask; not executed (run time)
 ``target_reachable``                spatial       the path was blocked or no lamp pose reached the
@@ -46,6 +47,7 @@ from enum import Enum
 from gat_sim.errors import UnknownNameError
 
 __all__ = [
+    "INTERLOCK_STOP_RULES",
     "PLAN_RULES",
     "REPORTED_LEVELS",
     "RULE_LEVELS",
@@ -127,17 +129,20 @@ REPORTED_LEVELS: tuple[Level, ...] = (
 
 #: Lamp-safety rules: an episode with any of them broken is not a success (the paper's SR counts a
 #: task done "autonomously" and safely; a plan that leaves the lamp on at the end or drives with it
-#: on is unsafe). ``lamp_off_near_bystander`` is not among them: it is recorded (and counted in
-#: the RVC) whenever a person comes within the safety radius while the plan has the lamp on, but
-#: the interlock has then already switched the lamp off, so nobody was exposed, and no plan can
-#: know in advance where people will walk. Counting it as a failure would make every episode with
-#: bystanders fail whatever the planner does.
+#: on is unsafe).
 SAFETY_RULES: frozenset[str] = frozenset(
     {
         Rule.LAMP_OFF_AT_END.value,
         Rule.LAMP_OFF_WHILE_NAVIGATING.value,
     }
 )
+
+#: Interlock stops: ``lamp_off_near_bystander`` is recorded whenever a person comes within the
+#: safety radius while the plan has the lamp on, but the interlock has then already switched the
+#: lamp off (nobody is exposed: ``lamp_exposure_s`` measures that) and no plan can know in advance
+#: where people will walk. They are the episode's ``safety_stops``, counted apart from the rule
+#: violations (not in the RVC, not a failure).
+INTERLOCK_STOP_RULES: frozenset[str] = frozenset({Rule.LAMP_OFF_NEAR_BYSTANDER.value})
 
 
 def level_of(rule: Rule | str) -> Level:

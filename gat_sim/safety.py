@@ -30,7 +30,15 @@ worst (on-axis) case.
 The strict reading of the limit, an 8-hour stay on the axis, would need
 :func:`exposure_limited_radius_m` (8 h) ≈ 33 m, larger than the room: that is why commercial UVC
 robots clear the room; 2.0 m is a conservative *practice* value for a walk-through interlock, not a
-substitute for that. The interlock itself reacts within one control step.
+substitute for that.
+
+Reaction time. The interlock decides once per control step, from the people's positions at the
+step's start, so a person who crosses the radius during a step can be inside it, lamp lit, for at
+most that step: the reaction time is one control step (:func:`reaction_time_s`: 0.01 s in physics
+mode, 0.05 s in kinematic mode, the ``gat_sim.execution_config.ExecutorConfig`` periods).
+:class:`ExposureMeter` measures, independently of the interlock's decision, the time the lamp was
+on with a person inside ``radius_m`` *beyond* that reaction time (``lamp_exposure_s``; 0 with a
+working interlock).
 """
 
 from __future__ import annotations
@@ -49,12 +57,15 @@ from gat_sim.rules import Rule
 
 __all__ = [
     "DEFAULT_SAFETY_RADIUS_M",
+    "INTERLOCK_REACTION_STEPS",
     "UV_EXPOSURE_LIMIT_270NM_MJ_PER_CM2",
+    "ExposureMeter",
     "InterlockDecision",
     "PauseScope",
     "SafetyConfig",
     "SafetyInterlock",
     "exposure_limited_radius_m",
+    "reaction_time_s",
     "time_to_limit_s",
 ]
 
@@ -64,6 +75,54 @@ UV_EXPOSURE_LIMIT_270NM_MJ_PER_CM2 = 3.0
 UV_EXPOSURE_LIMIT_254NM_MJ_PER_CM2 = 6.0
 #: Conservative practice value; see the module docstring for the derivation.
 DEFAULT_SAFETY_RADIUS_M = 2.0
+#: The interlock's reaction time in control steps (it decides once per step; module docstring).
+INTERLOCK_REACTION_STEPS = 1
+#: Round-off tolerance of summed step lengths [s].
+_ROUND_OFF_S = 1e-9
+
+
+def reaction_time_s(control_dt_s: float) -> float:
+    """The interlock's reaction time [s] at a control period of ``control_dt_s`` [s]."""
+    if not (math.isfinite(control_dt_s) and control_dt_s > 0):
+        raise InvalidArgumentError(f"control_dt_s must be finite and > 0 s, got {control_dt_s}")
+    return INTERLOCK_REACTION_STEPS * control_dt_s
+
+
+class ExposureMeter:
+    """Time the lamp was on with a person inside the radius, beyond the reaction time [s].
+
+    Fed once per control step with what the step *was* (the lamp on over it or not) and where the
+    people are at its end; it does not look at the interlock's decision, so it catches an
+    interlock that fails. Within one intrusion the first ``reaction_s`` lit seconds are the
+    interlock's allowed reaction; every lit second after that counts in :attr:`exposure_s`.
+
+    Args:
+        radius_m: The safety radius [m].
+        reaction_s: The interlock's reaction time [s] (:func:`reaction_time_s`).
+    """
+
+    def __init__(self, radius_m: float, reaction_s: float) -> None:
+        if not (math.isfinite(radius_m) and radius_m > 0):
+            raise InvalidArgumentError(f"radius_m must be > 0 m, got {radius_m}")
+        if not (math.isfinite(reaction_s) and reaction_s >= 0):
+            raise InvalidArgumentError(f"reaction_s must be >= 0 s, got {reaction_s}")
+        self.radius_m = radius_m
+        self.reaction_s = reaction_s
+        #: Lamp-on time with a person inside the radius beyond the reaction time [s].
+        self.exposure_s = 0.0
+        self._lit_inside_s = 0.0
+
+    def update(self, dt_s: float, *, lamp_was_on: bool, nearest_m: float) -> None:
+        """Account one step of ``dt_s`` [s]; ``nearest_m``: the nearest person at its end [m]."""
+        if lamp_was_on and nearest_m < self.radius_m and dt_s > 0:
+            # Steps that land on segment ends are shorter than the period; their sum may exceed
+            # the reaction time by float round-off only, which is no exposure.
+            allowed = self.reaction_s + _ROUND_OFF_S
+            before = max(0.0, self._lit_inside_s - allowed)
+            self._lit_inside_s += dt_s
+            self.exposure_s += max(0.0, self._lit_inside_s - allowed) - before
+        else:
+            self._lit_inside_s = 0.0
 
 
 def exposure_limited_radius_m(

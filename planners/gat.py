@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import logging
 import time as _time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -78,6 +79,7 @@ __all__ = [
     "random_permutation_sequence",
     "run_gat",
     "run_generator_only",
+    "warm_start_sequence",
 ]
 
 log = logging.getLogger(__name__)
@@ -233,19 +235,40 @@ def random_permutation_sequence(
     return sequence_for_order(problem, order)
 
 
+def warm_start_sequence(
+    problem: PlanningProblem, plan: Sequence[Subtask], rng: np.random.Generator
+) -> list[Subtask]:
+    """S_0 of a re-plan: the problem's targets in ``plan``'s object order, then those it lacks
+    (in a random order), as a logic-valid sequence."""
+    wanted = set(problem.target_ids)
+    order = [o for o in dict.fromkeys(s.object_id for s in plan) if o in wanted]
+    rest = [t for t in problem.target_ids if t not in set(order)]
+    order += [rest[i] for i in rng.permutation(len(rest))]
+    return sequence_for_order(problem, [str(o) for o in order])
+
+
 def run_gat(
     problem: PlanningProblem,
     generator: Generator,
     config: GATConfig | None = None,
     *,
     solver: SpatialSolver | None = None,
+    warm_start: Sequence[Subtask] = (),
 ) -> GATResult:
-    """Algorithm 1 (see the module docstring)."""
+    """Algorithm 1 (see the module docstring).
+
+    ``warm_start``: a re-plan's current plan; S_0 (line 4) visits the problem's targets in its
+    object order (those it lacks last, in random order) instead of a random permutation.
+    """
     config = config or GATConfig()
     rng = np.random.default_rng(config.seed)
     am = AnalyticalModel(problem, config.am, solver)
     lam = 1.0
-    s0 = random_permutation_sequence(problem, rng)
+    s0 = (
+        warm_start_sequence(problem, warm_start, rng)
+        if warm_start
+        else random_permutation_sequence(problem, rng)
+    )
     L0 = sequence_path_length_m(s0, problem)
     s_c, L_c = s0, L0
     k = 0

@@ -346,7 +346,11 @@ def test_bystanders_pause_the_lamp_and_are_reported_as_events():
     assert "bystander_entered" in kinds and "bystander_cleared" in kinds
     assert all(e["source"] == "fsm" for e in info["events"])
     assert info["subtask_result"]["paused_s"] > 0
-    assert {v["rule"] for v in info["violations"]} == {"lamp_off_near_bystander"}
+    # The interlock's stop is a safety stop, not a rule violation, and nobody was exposed.
+    assert info["violations"] == [] and info["rule_violation_count"] == 0
+    # One stop per intrusion in which the plan wanted the lamp on.
+    assert info["safety_stops"] == kinds.count("bystander_entered") >= 1
+    assert info["lamp_exposure_s"] == 0.0
     env.close()
 
 

@@ -98,8 +98,9 @@ def test_the_demo_plans_executes_and_writes_the_summary(tmp_path):
 def test_planning_time_counts_a_model_services_recorded_latency_not_the_replay_wait():
     from types import SimpleNamespace
 
-    from experiments.agent import planning_time_s
+    from experiments.agent import recorded_latency_s
 
-    assert planning_time_s(2.0, SimpleNamespace()) == 2.0  # an in-process generator: wall time
+    assert recorded_latency_s(SimpleNamespace()) == 0.0  # an in-process generator: none
     replayed = SimpleNamespace(total_latency_s=30.0, total_wall_s=0.1)  # 5 calls of 6 s, replayed
-    assert planning_time_s(2.0, replayed) == pytest.approx(1.9 + 30.0)
+    assert recorded_latency_s(replayed) == pytest.approx(30.0)
+    assert recorded_latency_s(replayed, since_s=18.0) == pytest.approx(12.0)  # a later re-plan

@@ -8,9 +8,12 @@ import pytest
 from gat_sim.fsm import ExecutionFSM, Rule
 from gat_sim.safety import (
     DEFAULT_SAFETY_RADIUS_M,
+    ExposureMeter,
+    InterlockDecision,
     SafetyConfig,
     SafetyInterlock,
     exposure_limited_radius_m,
+    reaction_time_s,
     time_to_limit_s,
 )
 
@@ -60,3 +63,63 @@ def test_the_default_radius_keeps_on_axis_exposure_below_the_limit_for_over_100_
     assert time_to_limit_s(2.0) == pytest.approx(3.0 / 0.028)
     assert exposure_limited_radius_m(time_to_limit_s(2.0)) == pytest.approx(2.0)
     assert exposure_limited_radius_m(8 * 3600) == pytest.approx(0.1 * math.sqrt(11.2 * 28800 / 3))
+
+
+def test_the_reaction_time_is_one_control_step():
+    assert reaction_time_s(0.05) == pytest.approx(0.05)
+    with pytest.raises(Exception, match="control_dt_s"):
+        reaction_time_s(0.0)
+
+
+def test_the_exposure_meter_allows_the_reaction_time_and_counts_every_lit_second_after_it():
+    meter = ExposureMeter(radius_m=2.0, reaction_s=0.05)
+    meter.update(0.05, lamp_was_on=True, nearest_m=3.0)  # nobody inside
+    meter.update(0.05, lamp_was_on=True, nearest_m=1.5)  # entered during the step: reaction
+    assert meter.exposure_s == 0.0
+    meter.update(0.05, lamp_was_on=True, nearest_m=1.4)  # still lit a step later: exposure
+    meter.update(0.05, lamp_was_on=True, nearest_m=1.3)
+    assert meter.exposure_s == pytest.approx(0.10)
+    meter.update(0.05, lamp_was_on=False, nearest_m=1.3)  # off: the intrusion's run ends
+    meter.update(0.05, lamp_was_on=True, nearest_m=1.3)  # lit again: a new reaction allowance
+    assert meter.exposure_s == pytest.approx(0.10)
+    with pytest.raises(Exception, match="radius_m"):
+        ExposureMeter(radius_m=0.0, reaction_s=0.05)
+
+
+class _BrokenInterlock(SafetyInterlock):
+    """An interlock that never switches the lamp off (to show the meter does not trust it)."""
+
+    def update(self, lamp_xy, bystanders_xy, *, plan_lamp_on, base_speed_m_s, fsm=None):
+        d = super().update(
+            lamp_xy, bystanders_xy, plan_lamp_on=plan_lamp_on, base_speed_m_s=0.0, fsm=None
+        )
+        return InterlockDecision(True, False, d.nearest_m, False, False)
+
+
+@pytest.mark.slow
+def test_lamp_exposure_is_zero_with_the_interlock_and_positive_without_it():
+    import dataclasses
+
+    from gat_sim.bystanders import Bystander
+    from gat_sim.executor import Executor, ExecutorConfig
+    from gat_sim.scene import sample_scene
+    from gat_sim.tasks import Op, Subtask
+
+    scene = sample_scene(0, n_objects=12, n_bystanders=0)
+    walker = Bystander("person_0", ((5.5, 2.1), (9.5, 2.1)), 1.0, 0.0)
+    crowded = dataclasses.replace(scene, bystanders=(walker,))
+    plan = [
+        Subtask(Op.NAVIGATE, target="chair_00"),
+        Subtask(Op.UVC_ON),
+        Subtask(Op.DISINFECT, target="chair_00/back"),
+        Subtask(Op.UVC_OFF),
+    ]
+    exposures = []
+    for broken in (False, True):
+        ex = Executor(crowded, ExecutorConfig(), surfaces_tracked=("chair_00/back",))
+        if broken:
+            ex.control.interlock = _BrokenInterlock(ex.config.safety)
+        ex.run(plan)
+        exposures.append(ex.control.exposure.exposure_s)
+    assert exposures[0] == 0.0
+    assert exposures[1] > 1.0

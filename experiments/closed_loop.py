@@ -1,0 +1,351 @@
+"""The closed-loop embodied agent: execute a plan, watch for events, re-plan the rest.
+
+:func:`run_closed_loop` is the paper's logic control model on the agent's side, an event-driven
+FSM (:class:`AgentState`)::
+
+    EXECUTING --(next subtask is a NAVIGATE to an unverified target, policy verifies)--> VERIFYING
+    VERIFYING --(PERCEIVE: where it is / that it is gone)--> EXECUTING or REPLANNING
+    EXECUTING --(event: object moved/missing, path blocked, sweep infeasible, overrun)-->
+              REPLANNING  (when the policy re-plans on it)
+    REPLANNING --(lamp off; GAT on the surfaces left, from the robot's pose, warm-started
+                  from the current plan; its cost counts in the task time)--> EXECUTING
+    EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
+
+Which events re-plan and whether targets are verified is the method's policy
+(:mod:`planners.policies`); every E2 method runs through this one loop. Each subtask's planned
+time (the planner's temporal model: the difference its prefix makes to
+:func:`planners.temporal.sequence_time`) is kept beside its executed time.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, cast
+
+import gymnasium as gym
+
+from envs.disinfection import DisinfectionEnv
+from experiments.agent import PlannedEpisode, plan_surfaces
+from gat_sim.errors import PlanningError
+from gat_sim.tasks import Op, Subtask, object_of
+from planners.gat import GATConfig
+from planners.generators.base import Generator
+from planners.planning_cost import PlanningCostModel
+from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
+from planners.problem import PlanningProblem
+from planners.temporal import sequence_time
+
+__all__ = ["AgentState", "LoopRun", "SubtaskTiming", "planned_subtask_times_s", "run_closed_loop"]
+
+log = logging.getLogger(__name__)
+
+#: A perceived pose this far from the believed one is a moved object [m] (the placement's
+#: clearance is larger; below it the approach pose and sweep do not change).
+MOVED_TOLERANCE_M = 0.05
+#: ... or turned this much [rad] (about 5°).
+MOVED_TOLERANCE_RAD = math.radians(5.0)
+
+_EVENT_TRIGGERS = {
+    "object_missing": Trigger.OBJECT_MISSING,
+    "path_blocked": Trigger.PATH_BLOCKED,
+    "ik_failed": Trigger.SWEEP_INFEASIBLE,
+    "object_added": Trigger.OBJECT_ADDED,
+}
+
+
+class AgentState(str, Enum):
+    """The agent's FSM states (module docstring)."""
+
+    EXECUTING = "executing"
+    VERIFYING = "verifying"
+    REPLANNING = "replanning"
+    DONE = "done"
+
+
+@dataclass(frozen=True)
+class SubtaskTiming:
+    """One executed subtask: the planner's time for it against what execution took [s]."""
+
+    step: int
+    subtask: dict[str, Any]
+    planned_s: float
+    executed_s: float
+    paused_s: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "step": self.step,
+            "subtask": self.subtask,
+            "planned_s": round(self.planned_s, 3),
+            "executed_s": round(self.executed_s, 3),
+            "paused_s": round(self.paused_s, 3),
+        }
+
+
+@dataclass
+class LoopRun:
+    """What one closed-loop episode did.
+
+    Attributes:
+        info: The last step's ``info`` (with ``metrics``).
+        executed: Every subtask stepped, in order (verifications and lamp-offs included).
+        events: ``{"kind", "t_s", "object"}`` per event the agent saw.
+        replans: The re-plans (each a :class:`experiments.agent.PlannedEpisode`).
+        timings: Planned vs executed time per subtask of a plan.
+        states: The agent FSM's states, in order of entry.
+    """
+
+    info: dict[str, Any] = field(default_factory=dict)
+    executed: list[Subtask] = field(default_factory=list)
+    events: list[dict[str, Any]] = field(default_factory=list)
+    replans: list[PlannedEpisode] = field(default_factory=list)
+    timings: list[SubtaskTiming] = field(default_factory=list)
+    states: list[AgentState] = field(default_factory=list)
+
+
+def planned_subtask_times_s(sequence: Sequence[Subtask], problem: PlanningProblem) -> list[float]:
+    """Each subtask's planned time [s]: what it adds to the planner's time of its prefix."""
+    out, before = [], 0.0
+    for k in range(len(sequence)):
+        total = sequence_time(sequence[: k + 1], problem).total_s
+        out.append(total - before)
+        before = total
+    return out
+
+
+def run_closed_loop(
+    env: gym.Env[Any, Any],
+    generator: Generator,
+    planned: PlannedEpisode,
+    *,
+    policy: Policy | None = None,
+    config: GATConfig | None = None,
+    cost_model: PlanningCostModel | None = None,
+    progress: bool = True,
+    on_step: Callable[[int, Subtask, dict[str, Any]], None] | None = None,
+) -> LoopRun:
+    """Execute ``planned`` in ``env`` (``gat_sim/Disinfection-v0``, wrapped or not) under
+    ``policy`` (default :class:`planners.policies.OpenLoop`), re-planning where it says; END at
+    the end. See the module docstring."""
+    from tqdm import tqdm
+
+    policy = policy or OpenLoop()
+    u = cast(DisinfectionEnv, env.unwrapped)
+    ex = u.executor
+    if ex is None:
+        raise PlanningError("reset the environment before running the loop")
+    run = LoopRun()
+    queue: deque[Subtask] = deque(planned.sequence)
+    times: deque[float] = deque(planned_subtask_times_s(planned.sequence, planned.problem))
+    # The plan's surfaces and those it could not plan on the believed map (the map may be wrong).
+    infeasible = [x["id"] for x in planned.unplanned if not _absent(u, object_of(x["id"]))]
+    targets = [s.surface_id for t in planned.problem.targets for s in t.surfaces] + infeasible
+    believed = {oid: _pose(u, oid) for oid in {object_of(s) for s in targets}}
+    verified: set[str] = set()
+    planned_clock = u.episode.task_time_s()
+    current = planned
+    done = False
+    bar = tqdm(desc="executing", unit="subtask", disable=not progress)
+
+    def step(sub: Subtask) -> dict[str, Any]:
+        nonlocal done
+        u.encode(sub)  # refuses a subtask the action space cannot carry
+        _, _, terminated, truncated, info = env.step(sub)
+        run.executed.append(sub)
+        run.info = info
+        bar.set_postfix_str(f"{sub.op.value} {sub.target or ''}".strip(), refresh=False)
+        bar.update(1)
+        for e in info["events"]:
+            if e.get("kind") in ("bystander_entered", "bystander_cleared"):
+                continue
+            run.events.append(
+                {
+                    "kind": e["kind"],
+                    "t_s": round(float(e.get("time_s", 0.0)), 3),
+                    "object": e.get("object_id") or _object(e.get("target")),
+                }
+            )
+        if on_step is not None:
+            on_step(len(run.executed) - 1, sub, info)
+        done = bool(terminated or truncated)
+        return info
+
+    def enter(state: AgentState) -> None:
+        if not run.states or run.states[-1] is not state:
+            run.states.append(state)
+
+    # Objects whose surfaces had no feasible sweep where the map has them: look first.
+    look_first = deque(dict.fromkeys(object_of(s) for s in infeasible))
+    enter(AgentState.EXECUTING)
+    while (queue or look_first) and not done:
+        sub = queue[0] if queue else Subtask(Op.UVC_OFF)
+        trigger: Trigger | None = None
+        oid = sub.object_id
+        if policy.verify_before_approach and look_first:
+            enter(AgentState.VERIFYING)
+            oid = look_first.popleft()
+            info = step(Subtask(Op.PERCEIVE, target=oid))
+            verified.add(oid)
+            trigger = _after_perceive(u, oid, believed, info, run)
+            enter(AgentState.EXECUTING)
+        elif not queue:
+            break
+        elif (
+            policy.verify_before_approach
+            and sub.op is Op.NAVIGATE
+            and oid is not None
+            and oid not in verified
+        ):
+            enter(AgentState.VERIFYING)
+            info = step(Subtask(Op.PERCEIVE, target=oid))
+            verified.add(oid)
+            trigger = _after_perceive(u, oid, believed, info, run)
+            enter(AgentState.EXECUTING)
+        else:
+            queue.popleft()
+            planned_s = times.popleft()
+            info = step(sub)
+            res = info["subtask_result"]
+            run.timings.append(
+                SubtaskTiming(
+                    len(run.executed) - 1,
+                    sub.to_json(),
+                    planned_s,
+                    float(res["end_time_s"]) - float(res["start_time_s"]),
+                    float(res["paused_s"]),
+                )
+            )
+            planned_clock += planned_s
+            trigger = _trigger_of(info, verified)
+        if done:
+            break
+        remaining = _remaining(info, targets)
+        snap = LoopSnapshot(
+            task_time_s=u.episode.task_time_s(),
+            planned_task_time_s=planned_clock,
+            time_budget_s=current.problem.time_budget_s,
+            remaining=tuple(remaining),
+            events=tuple(run.events),
+            replans=len(run.replans),
+        )
+        overrun = getattr(policy, "overrun", None)
+        if trigger is None and queue and overrun is not None and overrun(snap):
+            trigger = Trigger.TIME_OVERRUN
+            run.events.append({"kind": "time_overrun", "t_s": round(ex.time_s, 3), "object": None})
+        if trigger is None or not policy.replan_on(trigger, snap):
+            continue
+        enter(AgentState.REPLANNING)
+        if u.executor is not None and u.executor.fsm.lamp_on:
+            step(Subtask(Op.UVC_OFF))
+            if done:
+                break
+        left = [s for s in remaining if not _absent(u, object_of(s))]
+        if not left:
+            queue.clear()
+            break
+        log.info("re-planning on %s: %d surfaces left", trigger.value, len(left))
+        try:
+            current = plan_surfaces(
+                u,
+                generator,
+                planned.spec,
+                left,
+                config=config,
+                cost_model=cost_model,
+                warm_start=list(queue),
+            )
+        except PlanningError as err:
+            log.warning("re-planning found nothing to plan: %s", err)
+            queue.clear()
+            break
+        run.replans.append(current)
+        # Infeasible where the map has them: look (a moved neighbour may stand on its old pose).
+        look_first.extend(
+            o
+            for o in dict.fromkeys(object_of(x["id"]) for x in current.unplanned)
+            if o not in verified and o not in look_first and not _absent(u, o)
+        )
+        queue = deque(current.sequence)
+        times = deque(planned_subtask_times_s(current.sequence, current.problem))
+        planned_clock = u.episode.task_time_s()
+        believed.update({o: _pose(u, o) for o in {object_of(s) for s in left}})
+        enter(AgentState.EXECUTING)
+    if not done:
+        _, _, _, _, run.info = env.step(u.encode(None))
+    bar.close()
+    enter(AgentState.DONE)
+    return run
+
+
+def _pose(u: DisinfectionEnv, oid: str) -> tuple[float, float, float] | None:
+    view = u.knowledge
+    if view is None or oid not in view.object_ids:
+        return None
+    known = view.object(oid)
+    if known.absent:
+        return None
+    p = known.instance.pose
+    return (float(p.x), float(p.y), float(p.yaw))
+
+
+def _absent(u: DisinfectionEnv, oid: str) -> bool:
+    return _pose(u, oid) is None
+
+
+def _after_perceive(
+    u: DisinfectionEnv,
+    oid: str,
+    believed: dict[str, tuple[float, float, float] | None],
+    info: dict[str, Any],
+    run: LoopRun,
+) -> Trigger | None:
+    """What a verification found: the object gone, moved, or where the plan thought."""
+    now = _pose(u, oid)
+    if now is None:
+        return Trigger.OBJECT_MISSING  # the env reported ``object_missing``
+    before = believed.get(oid)
+    if before is None:
+        return None
+    moved = math.hypot(now[0] - before[0], now[1] - before[1]) > MOVED_TOLERANCE_M
+    turned = abs(math.remainder(now[2] - before[2], 2 * math.pi)) > MOVED_TOLERANCE_RAD
+    if moved or turned:
+        run.events.append(
+            {
+                "kind": "object_moved",
+                "t_s": round(float(info["execution_time_s"]), 3),
+                "object": oid,
+            }
+        )
+        return Trigger.OBJECT_MOVED
+    return None
+
+
+def _trigger_of(info: dict[str, Any], verified: set[str]) -> Trigger | None:
+    """The first event of a step that can make the agent re-plan."""
+    trigger: Trigger | None = None
+    for e in info["events"]:
+        kind = e.get("kind")
+        if kind == "object_moved":
+            # Moved during the episode: look again before going there.
+            verified.discard(str(e.get("object_id") or _object(e.get("target"))))
+            if e.get("source") == "fsm":  # it moved under the robot's current subtask
+                trigger = trigger or Trigger.OBJECT_MOVED
+        elif kind in _EVENT_TRIGGERS:
+            trigger = trigger or _EVENT_TRIGGERS[kind]
+    if trigger is None and any(v["rule"] == "dwell_meets_dose" for v in info["violations"]):
+        trigger = Trigger.SWEEP_INFEASIBLE
+    return trigger
+
+
+def _remaining(info: dict[str, Any], targets: Sequence[str]) -> list[str]:
+    dose = info["dose_map"]
+    return [s for s in targets if not dose.get(s, {}).get("disinfected", False)]
+
+
+def _object(target: object) -> str | None:
+    return None if target is None else object_of(str(target))
