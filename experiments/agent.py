@@ -25,7 +25,13 @@ from typing import Any, cast
 import gymnasium as gym
 
 from envs.disinfection import DisinfectionEnv
-from experiments.problems import executor_pose, ground_on_objects, open_problem, sweep_task
+from experiments.problems import (
+    executor_pose,
+    ground_on_objects,
+    open_problem,
+    planning_budget_s,
+    sweep_task,
+)
 from gat_sim.errors import PlanningError
 from gat_sim.tasks import Subtask, object_of, sequence_to_json
 from planners.gat import GATConfig, GATResult, run_gat
@@ -174,7 +180,7 @@ def plan_surfaces(
     )
     budget = spec.time_budget_s if spec.time_budget_s is not None else view.time_budget_s
     if budget is not None:
-        budget = max(budget - env.episode.task_time_s(), 0.0)
+        budget = planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3))
     problem = open_problem(targets, dist, robot_pose(env), budget)
     result = run_gat(problem, generator, config, warm_start=warm_start)
     wall = time.perf_counter() - t0

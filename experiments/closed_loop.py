@@ -9,6 +9,9 @@ FSM (:class:`AgentState`)::
               REPLANNING  (when the policy re-plans on it)
     REPLANNING --(lamp off; GAT on the surfaces left, from the robot's pose, warm-started
                   from the current plan; its cost counts in the task time)--> EXECUTING
+    EXECUTING --(next is a DISINFECT and a person tracked by the LiDAR is predicted inside the
+              safety radius during its dwell)--> WAITING (lamp off, 1 s holds, up to the policy's
+              ``people_wait_s``) --> EXECUTING
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
 Which events re-plan and whether targets are verified is the method's policy
@@ -28,10 +31,15 @@ from enum import Enum
 from typing import Any, cast
 
 import gymnasium as gym
+import mujoco
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
 from gat_sim.errors import PlanningError
+from gat_sim.executor import Executor
+from gat_sim.people_tracking import PeopleTracker
+from gat_sim.sensors import Lidar
+from gat_sim.streams import Stream, stream_rng
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
@@ -50,6 +58,12 @@ MOVED_TOLERANCE_M = 0.05
 #: ... or turned this much [rad] (about 5°).
 MOVED_TOLERANCE_RAD = math.radians(5.0)
 
+#: Margin on the safety radius for the people-aware wait [m]: the lamp reaches up to about
+#: 0.5 m from the base during a sweep, and the prediction is judged from the base.
+PEOPLE_MARGIN_M = 0.5
+#: Simulated time between the tracker's LiDAR scans [s] (2 Hz; the LiDAR turns at 10 Hz).
+TRACK_PERIOD_S = 0.5
+
 _EVENT_TRIGGERS = {
     "object_missing": Trigger.OBJECT_MISSING,
     "path_blocked": Trigger.PATH_BLOCKED,
@@ -63,6 +77,7 @@ class AgentState(str, Enum):
 
     EXECUTING = "executing"
     VERIFYING = "verifying"
+    WAITING = "waiting"
     REPLANNING = "replanning"
     DONE = "done"
 
@@ -179,6 +194,8 @@ def run_closed_loop(
         if not run.states or run.states[-1] is not state:
             run.states.append(state)
 
+    tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 else None
+    radius = ex.config.safety.radius_m + PEOPLE_MARGIN_M
     # Objects whose surfaces had no feasible sweep where the map has them: look first.
     look_first = deque(dict.fromkeys(object_of(s) for s in infeasible))
     enter(AgentState.EXECUTING)
@@ -207,6 +224,10 @@ def run_closed_loop(
             trigger = _after_perceive(u, oid, believed, info, run)
             enter(AgentState.EXECUTING)
         else:
+            if tracker is not None and sub.op is Op.DISINFECT and oid is not None:
+                _wait_for_people(step, tracker, ex, oid, radius, times[0], policy, run, enter)
+                if done:
+                    break
             queue.popleft()
             planned_s = times.popleft()
             info = step(sub)
@@ -275,11 +296,74 @@ def run_closed_loop(
         planned_clock = u.episode.task_time_s()
         believed.update({o: _pose(u, o) for o in {object_of(s) for s in left}})
         enter(AgentState.EXECUTING)
+    if tracker is not None:
+        ex.observers.remove(tracker.observer)
     if not done:
         _, _, _, _, run.info = env.step(u.encode(None))
     bar.close()
     enter(AgentState.DONE)
     return run
+
+
+@dataclass
+class _Tracking:
+    tracker: PeopleTracker
+    observer: Callable[[Executor], None]
+
+
+def _attach_tracker(u: DisinfectionEnv, ex: Executor) -> _Tracking:
+    """A people tracker on the believed map, fed by LiDAR scans at :data:`TRACK_PERIOD_S`
+    through an executor observer (so it sees people during every motion and hold)."""
+    view = u.knowledge
+    if view is None:
+        raise PlanningError("reset the environment before running the loop")
+    tracker = PeopleTracker(view.grid(ex.config.grid_resolution_m))
+    lidar = Lidar.from_names(
+        ex.model,
+        config=ex.config.lidar,
+        rng=stream_rng(u.episode.scene.seed, Stream.TRACKING_LIDAR),
+    )
+    last = [-math.inf]
+
+    def observe(e: Executor) -> None:
+        if e.time_s - last[0] < TRACK_PERIOD_S:
+            return
+        last[0] = e.time_s
+        mujoco.mj_kinematics(e.model, e.data)  # people's bodies follow their mocap
+        scan = lidar.scan(e.data)
+        tracker.update(lidar.to_world(e.data, scan.points_m), e.time_s)
+
+    ex.observers.append(observe)
+    return _Tracking(tracker, observe)
+
+
+def _wait_for_people(
+    step: Callable[[Subtask], dict[str, Any]],
+    tracking: _Tracking,
+    ex: Executor,
+    oid: str,
+    radius_m: float,
+    dwell_s: float,
+    policy: Policy,
+    run: LoopRun,
+    enter: Callable[[AgentState], None],
+) -> None:
+    """Hold (1 s PERCEIVEs, lamp off) while a tracked person is predicted within ``radius_m``
+    of the robot during the next DISINFECT's dwell, up to the policy's ``people_wait_s``."""
+    t0 = ex.time_s
+    waited = False
+    while ex.time_s - t0 < policy.people_wait_s:
+        base = ex.robot_q()[:2]
+        if not tracking.tracker.approach_within(base, radius_m, ex.time_s, ex.time_s + dwell_s):
+            break
+        if not waited:
+            waited = True
+            enter(AgentState.WAITING)
+            run.events.append({"kind": "deferred_for_person", "t_s": round(t0, 3), "object": oid})
+        step(Subtask(Op.PERCEIVE, target=oid))
+        if run.info.get("metrics") is not None:
+            return
+    enter(AgentState.EXECUTING)
 
 
 def _pose(u: DisinfectionEnv, oid: str) -> tuple[float, float, float] | None:

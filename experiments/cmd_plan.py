@@ -4,8 +4,10 @@ Problem sources (exactly one):
 
 - ``--seed S`` alone: the scene ``gat-sim scene --seed S`` samples, every surface of every object
   as a target unless ``--instruction`` narrows them (through the scene adapter
-  ``experiments.problems``; ``--exact-sweeps`` times each surface by the executor's sweep plan
-  instead of the analytic estimate);
+  ``experiments.problems``), each surface timed by the executor's IK-checked sweep plan, the one
+  ``rollout`` executes (``--analytic-sweeps``: the faster analytic estimate, up to 40 % short),
+  within ``--time-budget`` (default :data:`gat_sim.budget.DEFAULT_TIME_BUDGET_S`; the temporal
+  level drops targets to meet it);
 - ``--problem FILE``: a planning problem as plain JSON (``planners.problem.problem_to_json``);
 - ``--patrol N``: an E1 patrol of N waypoints drawn uniformly in a ``--room`` metres square from
   ``--seed`` (Euclidean distances, closed cycle).
@@ -22,6 +24,7 @@ The JSON written by ``--json OUT``::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import sys
@@ -30,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from experiments.results import output_dir
+from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
 from gat_sim.errors import InvalidArgumentError
 from planners.gat import GATConfig, run_gat, run_generator_only
 from planners.generators.registry import GENERATOR_NAMES, make_generator
@@ -48,10 +52,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument("--patrol", type=int, metavar="N", help="random E1 patrol of N waypoints")
     parser.add_argument("--room", type=float, default=20.0, help="patrol area side in [m]")
     parser.add_argument("--instruction", type=str, default=None, help="narrow the targets")
-    parser.add_argument(
+    sweeps = parser.add_mutually_exclusive_group()
+    sweeps.add_argument(
         "--exact-sweeps",
+        dest="analytic_sweeps",
+        action="store_false",
+        help="scene: time each surface by the executor's IK-checked sweep plan (the default)",
+    )
+    sweeps.add_argument(
+        "--analytic-sweeps",
+        dest="analytic_sweeps",
         action="store_true",
-        help="scene: time each surface by the executor's IK-checked sweep plan (slower)",
+        help="scene: the analytic dwell estimate instead (faster; not what rollout executes)",
+    )
+    parser.set_defaults(analytic_sweeps=False)
+    parser.add_argument(
+        "--time-budget",
+        type=float,
+        default=None,
+        help="scene: the time budget T_max [min] the temporal level enforces (default: the "
+        f"instruction's limit, else {DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE:g} min)",
     )
     parser.add_argument("--generator", choices=GENERATOR_NAMES, default=GENERATOR_NAMES[0])
     parser.add_argument("--k-max", type=int, default=GATConfig().k_max, help="K_max")
@@ -64,6 +84,10 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
     if args.instruction is not None and (args.problem is not None or args.patrol is not None):
         raise InvalidArgumentError(
             "--instruction narrows a sampled scene's targets, not a --problem file or a --patrol"
+        )
+    if args.time_budget is not None and (args.problem is not None or args.patrol is not None):
+        raise InvalidArgumentError(
+            "--time-budget sets a sampled scene's T_max, not a --problem file's or a --patrol's"
         )
     if args.problem is not None:
         try:
@@ -78,15 +102,25 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
             )
         rng = np.random.default_rng(args.seed)
         return PlanningProblem.patrol(rng.uniform(0.0, args.room, (args.patrol, 2)))
-    from experiments.problems import problem_from_scene
+    from experiments.problems import planning_budget_s, problem_from_scene
 
+    budget_s = (
+        None
+        if args.time_budget is None
+        else check_time_budget_s(args.time_budget * SECONDS_PER_MINUTE, "--time-budget [s]")
+    )
     executor = None
-    if args.exact_sweeps:
+    if not args.analytic_sweeps:
         from gat_sim.executor import Executor
         from gat_sim.scene import sample_scene
 
         executor = Executor(sample_scene(args.seed))
-    return problem_from_scene(args.seed, instruction=args.instruction, executor=executor)
+    problem = problem_from_scene(
+        args.seed, instruction=args.instruction, executor=executor, time_budget_s=budget_s
+    )
+    # The same default as the demo's, less the reserve for the interlock's pauses (as the agent).
+    budget = DEFAULT_TIME_BUDGET_S if problem.time_budget_s is None else problem.time_budget_s
+    return dataclasses.replace(problem, time_budget_s=planning_budget_s(budget))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -51,9 +51,11 @@ if TYPE_CHECKING:
     from gat_sim.executor import Executor
 
 __all__ = [
+    "PAUSE_RESERVE_FRACTION",
     "executor_pose",
     "ground_on_objects",
     "open_problem",
+    "planning_budget_s",
     "problem_from_scene",
     "surface_dwell_s",
     "sweep_task",
@@ -63,6 +65,17 @@ log = logging.getLogger(__name__)
 
 #: Mean travel speed as a fraction of the base's speed limit (see the module docstring).
 MEAN_SPEED_FRACTION = 0.5
+#: Share of the time budget a plan for execution leaves free for the safety interlock's pauses,
+#: which no plan can predict: the planner's T_max is the budget less this reserve. Measured on
+#: ``gat-sim demo`` seed 0 (2 people): the pauses were 6 % of the execution time (105 of 1700 s);
+#: executed time equalled the planned time within 1 % otherwise.
+PAUSE_RESERVE_FRACTION = 0.10
+
+
+def planning_budget_s(time_budget_s: float | None) -> float | None:
+    """The T_max [s] a plan for execution is made against: the budget less
+    :data:`PAUSE_RESERVE_FRACTION` of it (None: no budget)."""
+    return None if time_budget_s is None else time_budget_s * (1.0 - PAUSE_RESERVE_FRACTION)
 
 
 def surface_dwell_s(surface: SemanticSurface, criterion: DoseCriterion) -> tuple[float, int]:

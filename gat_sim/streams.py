@@ -31,6 +31,9 @@ class Stream(IntEnum):
     EVENTS = 4
     #: The range noise of the robot's LiDAR.
     LIDAR = 101
+    #: The range noise of the agent's people-tracking scans (the same LiDAR, scanned by the
+    #: closed loop between the executor's own scans: ``gat_sim.people_tracking``).
+    TRACKING_LIDAR = 102
 
 
 def stream_rng(seed: int, stream: Stream, *sub: int) -> np.random.Generator:

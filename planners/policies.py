@@ -10,6 +10,7 @@ current state, warm-started from the current plan.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, Protocol
@@ -76,6 +77,12 @@ class Policy(Protocol):
     @property
     def verify_before_approach(self) -> bool: ...
 
+    @property
+    def people_wait_s(self) -> float:
+        """Longest wait [s] before a DISINFECT while a tracked person is predicted to come within
+        the safety radius (0: not people-aware; the interlock alone protects them)."""
+        ...
+
     def replan_on(self, trigger: Trigger, snapshot: LoopSnapshot) -> bool:
         """Whether ``trigger`` makes this method re-plan now."""
         ...
@@ -91,6 +98,9 @@ class ReplanOnEvents:
         triggers: The events that cause a re-plan.
         verify_before_approach: PERCEIVE each target before the NAVIGATE to it.
         max_replans: Most re-plans per episode (a guard against an event storm).
+        people_wait_s: Longest wait before a DISINFECT while a person tracked by the LiDAR is
+            predicted inside the safety radius during its dwell [s] (a person walking past at
+            0.5-1.2 m/s crosses the 4 m wide disk in 3-8 s; 20 s lets two pass).
         overrun_tolerance: A TIME_OVERRUN fires when the task time exceeds the plan's by this
             fraction of the plan's time so far [-] ...
         overrun_min_s: ... and by at least this much [s].
@@ -100,12 +110,15 @@ class ReplanOnEvents:
     triggers: frozenset[Trigger] = field(default=ALL_TRIGGERS)
     verify_before_approach: bool = True
     max_replans: int = 20
+    people_wait_s: float = 20.0
     overrun_tolerance: float = 0.05
     overrun_min_s: float = 60.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.max_replans, int) or self.max_replans < 0:
             raise InvalidArgumentError(f"max_replans must be an int >= 0, got {self.max_replans!r}")
+        if not (math.isfinite(self.people_wait_s) and self.people_wait_s >= 0):
+            raise InvalidArgumentError(f"people_wait_s must be >= 0 s, got {self.people_wait_s!r}")
         if not self.overrun_tolerance >= 0 or not self.overrun_min_s >= 0:
             raise InvalidArgumentError(
                 f"overrun_tolerance and overrun_min_s must be >= 0, got "
@@ -132,6 +145,7 @@ class OpenLoop:
 
     name: str = "open_loop"
     verify_before_approach: bool = False
+    people_wait_s: float = 0.0
 
     def replan_on(self, trigger: Trigger, snapshot: LoopSnapshot) -> bool:
         del trigger, snapshot

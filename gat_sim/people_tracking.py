@@ -1,0 +1,273 @@
+"""People tracked from the LiDAR: points off the static map, clustered, filtered, predicted.
+
+:class:`PeopleTracker` never reads the people's true positions. Per scan it
+
+1. keeps the returns between :attr:`TrackerConfig.min_z_m` and :attr:`~TrackerConfig.max_z_m`
+   (not the floor, not the ceiling) that lie off the static map: farther than
+   :attr:`~TrackerConfig.static_margin_m` from every obstacle of the believed map (its clearance
+   field, :meth:`gat_sim.navigation.OccupancyGrid.clearance_at`);
+2. clusters them (single linkage within :attr:`~TrackerConfig.cluster_gap_m`) and keeps
+   clusters of a person's size (at most :attr:`~TrackerConfig.max_extent_m` across, at least
+   :attr:`~TrackerConfig.min_points` returns); a cluster's position is its centroid;
+3. associates clusters to tracks (nearest predicted position within
+   :attr:`~TrackerConfig.gate_m`) and updates each track with an alpha-beta filter (position
+   and velocity; Kalata 1984, "The tracking index", IEEE Trans. AES 20(2)); a track unseen for
+   :attr:`~TrackerConfig.drop_after_s` is dropped.
+
+:meth:`PeopleTracker.predict` extrapolates each track: at constant velocity, and, once a track
+has come back to where it was at least :attr:`~TrackerConfig.min_period_s` earlier (people in
+the venue walk loops), by replaying its own history one period on (a periodic predictor). The
+closed loop (``experiments.closed_loop``) defers a DISINFECT whose dwell would overlap a
+predicted approach inside the safety radius; the interlock stays the last line of defence.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gat_sim.errors import InvalidArgumentError
+from gat_sim.navigation import OccupancyGrid
+
+__all__ = ["PeopleTracker", "Track", "TrackerConfig"]
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Settings of :class:`PeopleTracker` (module docstring).
+
+    Attributes:
+        min_z_m: Lowest return kept [m] (above the floor).
+        max_z_m: Highest return kept [m] (an adult's stature, 1.68 m, plus margin).
+        static_margin_m: Returns this close to a mapped obstacle are the map [m] (the LiDAR's
+            range noise is 0.03 m; a wall's return lies on its surface).
+        cluster_gap_m: Largest gap between returns of one cluster [m].
+        max_extent_m: Largest cluster that can be one person [m] (a person's body is a 0.36 m
+            wide capsule; seen from one side its returns span less).
+        min_points: Fewest returns of a person's cluster.
+        gate_m: Largest distance from a track's prediction to its next cluster [m] (1.2 m/s at
+            2 Hz is 0.6 m per scan; twice that).
+        alpha: Position gain of the alpha-beta filter [-].
+        beta: Velocity gain of the alpha-beta filter [-].
+        drop_after_s: A track unseen this long is dropped [s].
+        cv_horizon_s: How far ahead constant velocity is trusted [s] (people turn at walls and
+            waypoints within a few metres).
+        history_s: How much of each track's history is kept [s].
+        min_period_s: Shortest loop period the periodic predictor accepts [s].
+        period_match_m: A track is back where it was when within this distance [m].
+    """
+
+    min_z_m: float = 0.15
+    max_z_m: float = 1.9
+    static_margin_m: float = 0.15
+    cluster_gap_m: float = 0.3
+    max_extent_m: float = 0.9
+    min_points: int = 3
+    gate_m: float = 1.2
+    alpha: float = 0.6
+    beta: float = 0.3
+    drop_after_s: float = 5.0
+    cv_horizon_s: float = 8.0
+    history_s: float = 240.0
+    min_period_s: float = 15.0
+    period_match_m: float = 0.4
+
+    def __post_init__(self) -> None:
+        for name in (
+            "static_margin_m",
+            "cluster_gap_m",
+            "max_extent_m",
+            "gate_m",
+            "drop_after_s",
+            "cv_horizon_s",
+            "history_s",
+            "min_period_s",
+            "period_match_m",
+        ):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidArgumentError(f"{name} must be finite and > 0, got {v!r}")
+        if not 0 < self.alpha <= 1 or not 0 <= self.beta <= 1:
+            raise InvalidArgumentError(
+                f"alpha must be in (0, 1] and beta in [0, 1], got {self.alpha}, {self.beta}"
+            )
+        if self.min_points < 1 or not self.max_z_m > self.min_z_m:
+            raise InvalidArgumentError(
+                f"min_points must be >= 1 and max_z_m > min_z_m, got {self.min_points}, "
+                f"{self.min_z_m}, {self.max_z_m}"
+            )
+
+
+@dataclass
+class Track:
+    """One tracked person.
+
+    Attributes:
+        id: Track number (in order of creation).
+        xy: Filtered position [m].
+        v_xy: Filtered velocity [m/s].
+        t_s: Time of the last update [s].
+        seen_s: Time it was last seen [s].
+        history: ``(t [s], x [m], y [m])`` of its filtered positions, oldest first.
+    """
+
+    id: int
+    xy: np.ndarray
+    v_xy: np.ndarray
+    t_s: float
+    seen_s: float
+    history: list[tuple[float, float, float]] = field(default_factory=list)
+
+    def predicted_xy(self, t_s: float) -> np.ndarray:
+        """Constant-velocity position at ``t_s`` [s]."""
+        return self.xy + self.v_xy * (t_s - self.t_s)
+
+    def period_s(self, config: TrackerConfig) -> float | None:
+        """The loop period [s]: the latest earlier time (at least ``min_period_s`` ago) the track
+        was back within ``period_match_m`` of where it is now, heading the same way; None
+        when it has not come back yet."""
+        if len(self.history) < 3:
+            return None
+        h = np.asarray(self.history)
+        now = h[-1]
+        old = h[h[:, 0] <= now[0] - config.min_period_s]
+        if len(old) < 2:
+            return None
+        d = np.hypot(old[:, 1] - now[1], old[:, 2] - now[2])
+        close = np.flatnonzero(d < config.period_match_m)
+        if len(close) == 0:
+            return None
+        return float(now[0] - old[close[-1], 0])
+
+
+class PeopleTracker:
+    """Tracks people in LiDAR returns (module docstring).
+
+    Args:
+        static_map: The believed map's occupancy grid (room plus known objects).
+        config: Settings.
+    """
+
+    def __init__(self, static_map: OccupancyGrid, config: TrackerConfig | None = None) -> None:
+        self.static_map = static_map
+        self.config = config or TrackerConfig()
+        self.tracks: list[Track] = []
+        self._next_id = 0
+
+    def people_points(self, points_world: np.ndarray) -> np.ndarray:
+        """The (n, 2) horizontal positions of the returns off the static map, at person height."""
+        cfg = self.config
+        p = np.asarray(points_world, dtype=float).reshape(-1, 3)
+        p = p[(p[:, 2] >= cfg.min_z_m) & (p[:, 2] <= cfg.max_z_m)]
+        if not len(p):
+            return np.zeros((0, 2))
+        off = self.static_map.clearance_at(p[:, :2]) > cfg.static_margin_m
+        return p[off, :2]
+
+    def clusters(self, xy: np.ndarray) -> list[np.ndarray]:
+        """Person-sized clusters of points (single linkage within ``cluster_gap_m``): centroids."""
+        cfg = self.config
+        n = len(xy)
+        if n == 0:
+            return []
+        label = -np.ones(n, dtype=int)
+        k = 0
+        for i in range(n):
+            if label[i] >= 0:
+                continue
+            label[i] = k
+            stack = [i]
+            while stack:
+                j = stack.pop()
+                near = np.flatnonzero(
+                    (label < 0) & (np.hypot(*(xy - xy[j]).T) <= cfg.cluster_gap_m)
+                )
+                label[near] = k
+                stack.extend(near.tolist())
+            k += 1
+        out = []
+        for c in range(k):
+            pts = xy[label == c]
+            extent = float(np.max(np.ptp(pts, axis=0))) if len(pts) > 1 else 0.0
+            if len(pts) >= cfg.min_points and extent <= cfg.max_extent_m:
+                out.append(pts.mean(axis=0))
+        return out
+
+    def update(self, points_world: np.ndarray, t_s: float) -> list[Track]:
+        """One scan's returns (world frame, (N, 3) [m]) at time ``t_s`` [s]; the live tracks."""
+        cfg = self.config
+        centroids = self.clusters(self.people_points(points_world))
+        free = list(range(len(centroids)))
+        # Greedy nearest-neighbour association, closest pairs first.
+        pairs = sorted(
+            (float(np.hypot(*(c - tr.predicted_xy(t_s)))), ti, ci)
+            for ti, tr in enumerate(self.tracks)
+            for ci, c in enumerate(centroids)
+        )
+        used_t: set[int] = set()
+        for d, ti, ci in pairs:
+            if d > cfg.gate_m or ti in used_t or ci not in free:
+                continue
+            used_t.add(ti)
+            free.remove(ci)
+            self._correct(self.tracks[ti], centroids[ci], t_s)
+        for ci in free:
+            c = np.asarray(centroids[ci], dtype=float)
+            self.tracks.append(
+                Track(self._next_id, c.copy(), np.zeros(2), t_s, t_s, [(t_s, float(c[0]), float(c[1]))])
+            )
+            self._next_id += 1
+        self.tracks = [tr for tr in self.tracks if t_s - tr.seen_s <= cfg.drop_after_s]
+        return list(self.tracks)
+
+    def _correct(self, tr: Track, z: np.ndarray, t_s: float) -> None:
+        cfg = self.config
+        dt = t_s - tr.t_s
+        pred = tr.predicted_xy(t_s)
+        r = np.asarray(z, dtype=float) - pred
+        tr.xy = pred + cfg.alpha * r
+        if dt > 0:
+            tr.v_xy = tr.v_xy + (cfg.beta / dt) * r
+        tr.t_s = tr.seen_s = t_s
+        tr.history.append((t_s, float(tr.xy[0]), float(tr.xy[1])))
+        while tr.history and tr.history[0][0] < t_s - cfg.history_s:
+            tr.history.pop(0)
+
+    def predict(self, t0_s: float, t1_s: float, dt_s: float = 0.5) -> list[np.ndarray]:
+        """Per track, its predicted positions (m, 2) [m] over ``[t0_s, t1_s]`` every ``dt_s``.
+
+        Constant velocity from the last update (up to ``cv_horizon_s`` ahead), and, for a track
+        with a loop period, its own history replayed one (or more) periods on; both are
+        returned (an approach either predicts counts).
+        """
+        if not (dt_s > 0 and t1_s >= t0_s):
+            raise InvalidArgumentError(
+                f"need dt_s > 0 and t1_s >= t0_s, got {dt_s}, {t0_s}, {t1_s}"
+            )
+        ts = np.arange(t0_s, t1_s + 1e-9, dt_s)
+        out = []
+        for tr in self.tracks:
+            ahead = ts - tr.t_s
+            cv = (tr.xy + np.outer(ahead, tr.v_xy))[ahead <= self.config.cv_horizon_s]
+            period = tr.period_s(self.config)
+            if period is None:
+                out.append(cv)
+                continue
+            h = np.asarray(tr.history)
+            back = ts - period * np.ceil((ts - tr.t_s) / period)  # into the observed past
+            looped = np.stack(
+                [np.interp(back, h[:, 0], h[:, 1]), np.interp(back, h[:, 0], h[:, 2])], axis=1
+            )
+            out.append(np.concatenate([cv, looped]))
+        return out
+
+    def approach_within(self, xy: np.ndarray, radius_m: float, t0_s: float, t1_s: float) -> bool:
+        """Whether a tracked person is predicted within ``radius_m`` [m] of ``xy`` in
+        ``[t0_s, t1_s]`` [s]."""
+        p = np.asarray(xy, dtype=float)[:2]
+        return any(
+            len(pred) and float(np.min(np.hypot(*(pred - p).T))) < radius_m
+            for pred in self.predict(t0_s, t1_s)
+        )
