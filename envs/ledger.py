@@ -264,6 +264,7 @@ class EpisodeLedger:
             "time_budget_min": self.time_budget_s / 60.0,
             "rule_violation_count": len(self.violations),
             "safety_stops": len(self.safety_stops),
+            "safety_stop_list": [dict(v) for v in self.safety_stops],
             "lamp_exposure_s": float(ex.control.exposure.exposure_s),
             "violations_by_rule": by_rule,
             "violations_by_level": by_level,

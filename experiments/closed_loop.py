@@ -32,6 +32,7 @@ from typing import Any, cast
 
 import gymnasium as gym
 import mujoco
+import numpy as np
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
@@ -48,7 +49,14 @@ from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
 from planners.problem import PlanningProblem
 from planners.temporal import sequence_time
 
-__all__ = ["AgentState", "LoopRun", "SubtaskTiming", "planned_subtask_times_s", "run_closed_loop"]
+__all__ = [
+    "AgentState",
+    "LoopRun",
+    "SubtaskTiming",
+    "clear_start_s",
+    "planned_subtask_times_s",
+    "run_closed_loop",
+]
 
 log = logging.getLogger(__name__)
 
@@ -58,9 +66,9 @@ MOVED_TOLERANCE_M = 0.05
 #: ... or turned this much [rad] (about 5°).
 MOVED_TOLERANCE_RAD = math.radians(5.0)
 
-#: Margin on the safety radius for the people-aware wait [m]: the lamp reaches up to about
-#: 0.5 m from the base during a sweep, and the prediction is judged from the base.
-PEOPLE_MARGIN_M = 0.5
+#: Margin on the safety radius for the people-aware wait [m]: the prediction is judged from the
+#: base and the object's centre; the lamp sweeps between and around them.
+PEOPLE_MARGIN_M = 0.3
 #: Simulated time between the tracker's LiDAR scans [s] (2 Hz; the LiDAR turns at 10 Hz).
 TRACK_PERIOD_S = 0.5
 
@@ -225,7 +233,7 @@ def run_closed_loop(
             enter(AgentState.EXECUTING)
         else:
             if tracker is not None and sub.op is Op.DISINFECT and oid is not None:
-                _wait_for_people(step, tracker, ex, oid, radius, times[0], policy, run, enter)
+                _wait_for_people(step, tracker, ex, u, oid, radius, times[0], policy, run, enter)
                 if done:
                     break
             queue.popleft()
@@ -341,6 +349,7 @@ def _wait_for_people(
     step: Callable[[Subtask], dict[str, Any]],
     tracking: _Tracking,
     ex: Executor,
+    u: DisinfectionEnv,
     oid: str,
     radius_m: float,
     dwell_s: float,
@@ -348,13 +357,17 @@ def _wait_for_people(
     run: LoopRun,
     enter: Callable[[AgentState], None],
 ) -> None:
-    """Hold (1 s PERCEIVEs, lamp off) while a tracked person is predicted within ``radius_m``
-    of the robot during the next DISINFECT's dwell, up to the policy's ``people_wait_s``."""
+    """Hold (1 s PERCEIVEs, lamp off) until the next DISINFECT's dwell is predicted clear of
+    tracked people (:func:`clear_start_s`), when such a start lies within the policy's
+    ``people_wait_s``; otherwise go at once (the interlock handles what cannot be avoided)."""
     t0 = ex.time_s
     waited = False
     while ex.time_s - t0 < policy.people_wait_s:
-        base = ex.robot_q()[:2]
-        if not tracking.tracker.approach_within(base, radius_m, ex.time_s, ex.time_s + dwell_s):
+        where = _lamp_region(ex, u, oid)
+        start = clear_start_s(
+            tracking.tracker, where, radius_m, ex.time_s, dwell_s, policy.people_wait_s
+        )
+        if start is None or start <= ex.time_s:
             break
         if not waited:
             waited = True
@@ -364,6 +377,35 @@ def _wait_for_people(
         if run.info.get("metrics") is not None:
             return
     enter(AgentState.EXECUTING)
+
+
+def clear_start_s(
+    tracker: PeopleTracker,
+    where: np.ndarray,
+    radius_m: float,
+    now_s: float,
+    dwell_s: float,
+    max_wait_s: float,
+    step_s: float = 1.0,
+) -> float | None:
+    """The earliest start [s] within ``max_wait_s`` of ``now_s`` at which no tracked person is
+    predicted within ``radius_m`` of any point of ``where`` ((k, 2) [m]) for ``dwell_s``; None
+    when there is none (waiting would not help)."""
+    for t in np.arange(now_s, now_s + max_wait_s + 1e-9, step_s):
+        if not any(
+            tracker.approach_within(p, radius_m, float(t), float(t) + dwell_s) for p in where
+        ):
+            return float(t)
+    return None
+
+
+def _lamp_region(ex: Executor, u: DisinfectionEnv, oid: str) -> np.ndarray:
+    """Points the lamp stays near during a sweep: the base and the object (its believed pose)."""
+    pts = [ex.robot_q()[:2]]
+    pose = _pose(u, oid)
+    if pose is not None:
+        pts.append(np.asarray(pose[:2]))
+    return np.asarray(pts)
 
 
 def _pose(u: DisinfectionEnv, oid: str) -> tuple[float, float, float] | None:

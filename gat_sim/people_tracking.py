@@ -11,8 +11,11 @@
    :attr:`~TrackerConfig.min_points` returns); a cluster's position is its centroid;
 3. associates clusters to tracks (nearest predicted position within
    :attr:`~TrackerConfig.gate_m`) and updates each track with an alpha-beta filter (position
-   and velocity; Kalata 1984, "The tracking index", IEEE Trans. AES 20(2)); a track unseen for
-   :attr:`~TrackerConfig.drop_after_s` is dropped.
+   and velocity; Kalata 1984, "The tracking index", IEEE Trans. AES 20(2)). A cluster no live
+   track takes may continue a lost track (unseen for more than one scan) whose history passes
+   within the gate: the person is back on their loop after walking out of view (behind an
+   object, through the door). A track unseen for :attr:`~TrackerConfig.drop_after_s` is
+   dropped.
 
 :meth:`PeopleTracker.predict` extrapolates each track: at constant velocity, and, once a track
 has come back to where it was at least :attr:`~TrackerConfig.min_period_s` earlier (people in
@@ -51,12 +54,16 @@ class TrackerConfig:
             2 Hz is 0.6 m per scan; twice that).
         alpha: Position gain of the alpha-beta filter [-].
         beta: Velocity gain of the alpha-beta filter [-].
-        drop_after_s: A track unseen this long is dropped [s].
+        drop_after_s: A track unseen this long is dropped [s] (long enough to pick a person up
+            again on their next lap).
         cv_horizon_s: How far ahead constant velocity is trusted [s] (people turn at walls and
             waypoints within a few metres).
         history_s: How much of each track's history is kept [s].
         min_period_s: Shortest loop period the periodic predictor accepts [s].
         period_match_m: A track is back where it was when within this distance [m].
+        min_travel_m: A track whose positions never spread over more than this [m] is a static
+            obstacle the map lacks (an object added or moved), not a walking person: it is not
+            predicted (a person standing still is the interlock's to handle).
     """
 
     min_z_m: float = 0.15
@@ -68,11 +75,12 @@ class TrackerConfig:
     gate_m: float = 1.2
     alpha: float = 0.6
     beta: float = 0.3
-    drop_after_s: float = 5.0
+    drop_after_s: float = 90.0
     cv_horizon_s: float = 8.0
     history_s: float = 240.0
     min_period_s: float = 15.0
     period_match_m: float = 0.4
+    min_travel_m: float = 1.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -85,6 +93,7 @@ class TrackerConfig:
             "history_s",
             "min_period_s",
             "period_match_m",
+            "min_travel_m",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -124,22 +133,30 @@ class Track:
         """Constant-velocity position at ``t_s`` [s]."""
         return self.xy + self.v_xy * (t_s - self.t_s)
 
+    def walking(self, config: TrackerConfig) -> bool:
+        """Whether its positions ever spread over more than ``min_travel_m`` (a person walking,
+        not an unmapped static obstacle)."""
+        if len(self.history) < 2:
+            return False
+        h = np.asarray(self.history)[:, 1:]
+        return bool(np.max(np.ptp(h, axis=0)) > config.min_travel_m)
+
     def period_s(self, config: TrackerConfig) -> float | None:
         """The loop period [s]: the latest earlier time (at least ``min_period_s`` ago) the track
-        was back within ``period_match_m`` of where it is now, heading the same way; None
-        when it has not come back yet."""
+        was within ``period_match_m`` of where it is now, having gone more than
+        ``min_travel_m`` away in between; None when it has not come back yet."""
         if len(self.history) < 3:
             return None
         h = np.asarray(self.history)
         now = h[-1]
-        old = h[h[:, 0] <= now[0] - config.min_period_s]
-        if len(old) < 2:
-            return None
-        d = np.hypot(old[:, 1] - now[1], old[:, 2] - now[2])
-        close = np.flatnonzero(d < config.period_match_m)
-        if len(close) == 0:
-            return None
-        return float(now[0] - old[close[-1], 0])
+        d = np.hypot(h[:, 1] - now[1], h[:, 2] - now[2])
+        old = np.flatnonzero(
+            (h[:, 0] <= now[0] - config.min_period_s) & (d < config.period_match_m)
+        )
+        for i in old[::-1]:
+            if np.max(d[i:]) > config.min_travel_m:
+                return float(now[0] - h[i, 0])
+        return None
 
 
 class PeopleTracker:
@@ -213,10 +230,30 @@ class PeopleTracker:
             used_t.add(ti)
             free.remove(ci)
             self._correct(self.tracks[ti], centroids[ci], t_s)
+        for ci in list(free):
+            lost = [
+                (float(np.min(np.hypot(*(np.asarray(tr.history)[:, 1:] - centroids[ci]).T))), ti)
+                for ti, tr in enumerate(self.tracks)
+                if ti not in used_t and t_s - tr.seen_s > 1.0 and tr.history
+            ]
+            if lost and min(lost)[0] <= cfg.gate_m:
+                ti = min(lost)[1]
+                used_t.add(ti)
+                free.remove(ci)
+                tr = self.tracks[ti]
+                tr.xy, tr.v_xy, tr.t_s = np.asarray(centroids[ci], dtype=float), np.zeros(2), t_s
+                self._correct(tr, centroids[ci], t_s)
         for ci in free:
             c = np.asarray(centroids[ci], dtype=float)
             self.tracks.append(
-                Track(self._next_id, c.copy(), np.zeros(2), t_s, t_s, [(t_s, float(c[0]), float(c[1]))])
+                Track(
+                    self._next_id,
+                    c.copy(),
+                    np.zeros(2),
+                    t_s,
+                    t_s,
+                    [(t_s, float(c[0]), float(c[1]))],
+                )
             )
             self._next_id += 1
         self.tracks = [tr for tr in self.tracks if t_s - tr.seen_s <= cfg.drop_after_s]
@@ -236,7 +273,8 @@ class PeopleTracker:
             tr.history.pop(0)
 
     def predict(self, t0_s: float, t1_s: float, dt_s: float = 0.5) -> list[np.ndarray]:
-        """Per track, its predicted positions (m, 2) [m] over ``[t0_s, t1_s]`` every ``dt_s``.
+        """Per walking track, its predicted positions (m, 2) [m] over ``[t0_s, t1_s]`` every
+        ``dt_s``.
 
         Constant velocity from the last update (up to ``cv_horizon_s`` ahead), and, for a track
         with a loop period, its own history replayed one (or more) periods on; both are
@@ -249,8 +287,12 @@ class PeopleTracker:
         ts = np.arange(t0_s, t1_s + 1e-9, dt_s)
         out = []
         for tr in self.tracks:
+            if not tr.walking(self.config):
+                continue
             ahead = ts - tr.t_s
             cv = (tr.xy + np.outer(ahead, tr.v_xy))[ahead <= self.config.cv_horizon_s]
+            if t0_s - tr.seen_s > self.config.cv_horizon_s:
+                cv = cv[:0]  # out of sight too long for its velocity to mean anything
             period = tr.period_s(self.config)
             if period is None:
                 out.append(cv)
