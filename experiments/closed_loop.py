@@ -22,6 +22,7 @@ time (the planner's temporal model: the difference its prefix makes to
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections import deque
@@ -238,7 +239,12 @@ def run_closed_loop(
                     break
             queue.popleft()
             planned_s = times.popleft()
-            info = step(sub)
+            # The executor re-plans each sweep from the robot's actual state and may pick another
+            # viewpoint candidate than the estimate did (seed 12, hand_trainer_00/grip_bar: a
+            # 0.20 m stand-off at 9.8 s per viewpoint instead of the estimate's 0.15 m at 7.2 s);
+            # the plan's total dwell would then under-dose it, so the loop lets the executor
+            # dose by the exact dwell of the sweep it runs.
+            info = step(dataclasses.replace(sub, dwell_s=None) if sub.op is Op.DISINFECT else sub)
             res = info["subtask_result"]
             run.timings.append(
                 SubtaskTiming(

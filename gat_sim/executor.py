@@ -378,6 +378,8 @@ class Executor:
         """Why the subtask's target does not exist in the scene now, or None."""
         if subtask.target is None or (subtask.op is Op.NAVIGATE and subtask.pose is not None):
             return None
+        if subtask.op is Op.PERCEIVE:
+            return None  # looking for an object is how the robot finds it gone
         surfaces = self._current_surfaces()
         if subtask.op is Op.DISINFECT:
             ids = sorted(s.id for s in surfaces)

@@ -39,8 +39,34 @@ def test_plan_on_a_sampled_scene_targets_the_scene_objects(tmp_path):
     from gat_sim.scene import sample_scene
 
     out = tmp_path / "plan.json"
-    assert main(["plan", "--seed", "0", "--json", str(out)]) == 0
+    # A 10 h budget: nothing needs dropping (the default 60 min drops a rack on seed 0).
+    assert main(["plan", "--seed", "0", "--time-budget", "600", "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
     navigated = [s["target"] for s in doc["sequence"] if s["op"] == "NAVIGATE"]
     assert sorted(navigated) == sorted(o.id for o in sample_scene(0).objects)
     assert doc["planned_time_s"] > doc["path_length_m"]  # dwell dominates
+
+
+@pytest.mark.slow
+def test_plan_enforces_its_time_budget_less_the_pause_reserve(tmp_path):
+    from experiments.problems import PAUSE_RESERVE_FRACTION
+
+    out = tmp_path / "plan.json"
+    args = ["plan", "--seed", "0", "--analytic-sweeps", "--time-budget", "10", "--json", str(out)]
+    assert main(args) == 0
+    doc = json.loads(out.read_text())
+    assert doc["dropped"]  # every surface of seed 0 takes far more than 10 min
+    assert doc["planned_time_s"] <= 10 * 60 * (1 - PAUSE_RESERVE_FRACTION) + 1e-6
+
+
+def test_plan_refuses_a_time_budget_for_a_patrol(capsys):
+    assert main(["plan", "--patrol", "5", "--time-budget", "10"]) == 2
+    assert "--time-budget" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_scene_dynamics_flags_refuse_negative_counts(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["demo", "--prior-moved", "-1"])
+    assert exc.value.code == 2
+    assert "must be an integer >= 0, got -1" in capsys.readouterr().err

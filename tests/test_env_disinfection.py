@@ -190,6 +190,21 @@ def test_a_removed_object_is_a_known_target_violation_and_its_surfaces_are_missi
     env.close()
 
 
+def test_perceiving_a_removed_object_finds_it_gone_without_a_violation():
+    env = make()
+    env.reset(seed=4, options={"scene_seed": 4, "n_objects": 4, "prior_removed": 1})
+    u = env.unwrapped
+    gone = u.scene.prior.removed[0]
+    _, _, _, _, info = env.step(u.encode(Subtask(Op.PERCEIVE, target=gone)))
+    assert info["violations"] == [] and info["accepted"]
+    assert [e["kind"] for e in info["events"]] == ["object_missing"]
+    assert info["events"][0]["object_id"] == gone
+    assert u.knowledge.object(gone).absent
+    # It took the PERCEIVE's time (the robot looked).
+    assert info["execution_time_s"] == pytest.approx(u.executor.config.perceive_s)
+    env.close()
+
+
 def test_perceive_reveals_the_true_pose_of_a_moved_object():
     env = make()
     env.reset(seed=0, options={"scene_seed": 3, "n_objects": 3, "prior_moved": 1})

@@ -1,0 +1,77 @@
+"""Tests of experiments.closed_loop: execute, watch, re-plan the rest."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401  (registers the env)
+from experiments.agent import plan_episode
+from experiments.closed_loop import clear_start_s, planned_subtask_times_s, run_closed_loop
+from gat_sim.footprints import Footprint, FootprintKind
+from gat_sim.navigation import OccupancyGrid
+from gat_sim.people_tracking import PeopleTracker, Track
+from planners.gat import GATConfig
+from planners.generators.registry import make_generator
+from planners.policies import OpenLoop, ReplanOnEvents
+
+CHAIRS = "disinfect all chairs and tables"
+
+
+def walker_tracker(x0: float, v: float) -> PeopleTracker:
+    box = Footprint(
+        "box", FootprintKind.RECT, np.array([9.5, 9.5]), np.array([0.1, 0.1]), 0.0, 0.0, 1.0, "b"
+    )
+    tracker = PeopleTracker(OccupancyGrid.from_footprints([box], (0, 0, 10, 10), 0.3))
+    hist = [(t, x0 + v * t, 5.0) for t in np.arange(-10.0, 0.01, 0.5)]
+    tracker.tracks = [Track(0, np.array([x0, 5.0]), np.array([v, 0.0]), 0.0, 0.0, hist)]
+    return tracker
+
+
+def test_the_dwell_starts_once_the_predicted_person_has_passed():
+    # A person at x = 2 walking +x at 1 m/s past a target at x = 4: within 1 m of it from
+    # t = 1 s to t = 3 s (constant velocity over the tracker's 8 s horizon): a 2 s dwell can
+    # start at t = 3 s.
+    tracker = walker_tracker(2.0, 1.0)
+    where = np.array([[4.0, 5.0]])
+    assert clear_start_s(tracker, where, 1.0, 0.0, 2.0, 10.0) == pytest.approx(3.0)
+    # Waiting would not help a dwell longer than the wait allows: go at once (None).
+    assert clear_start_s(tracker, where, 1.0, 0.0, 2.0, 2.0) is None
+    # Nobody near: start now.
+    assert clear_start_s(tracker, np.array([[4.0, 1.0]]), 1.0, 0.0, 2.0, 10.0) == 0.0
+
+
+@pytest.mark.slow
+def test_planned_times_per_subtask_add_up_to_the_plans_time():
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    env.reset(seed=0, options={"scene_seed": 0, "n_objects": 5})
+    planned = plan_episode(env.unwrapped, make_generator("nn"), instruction="disinfect all chairs")
+    times = planned_subtask_times_s(planned.sequence, planned.problem)
+    assert len(times) == len(planned.sequence)
+    assert sum(times) == pytest.approx(planned.result.time.total_s, rel=1e-9)
+    env.close()
+
+
+@pytest.mark.slow
+def test_a_target_removed_since_the_map_is_found_gone_and_replanned_without_a_violation():
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    u = env.unwrapped
+    options = {"scene_seed": 7, "n_objects": 4, "prior_removed": 1}
+    env.reset(seed=7, options=options)
+    gone = sorted(set(u.knowledge.object_ids) - set(u.scene.object_ids))
+    assert gone == ["chair_01"]
+    planned = plan_episode(u, make_generator("nn"), instruction=CHAIRS, config=GATConfig(seed=7))
+    assert "chair_01" in {s.object_id for s in planned.sequence}
+    run = run_closed_loop(env, make_generator("nn"), planned, policy=ReplanOnEvents())
+    metrics = run.info["metrics"]
+    assert any(e["kind"] == "object_missing" and e["object"] == gone[0] for e in run.events)
+    assert len(run.replans) >= 1
+    assert metrics["rule_violation_count"] == 0
+    existing = [s for s in metrics["surfaces"] if s["requested"] and s["exists"]]
+    assert existing and all(s["disinfected"] for s in existing)
+    # The open loop drives into the empty spot: refused as known_target.
+    env.reset(seed=7, options=options)
+    planned = plan_episode(u, make_generator("nn"), instruction=CHAIRS, config=GATConfig(seed=7))
+    blind = run_closed_loop(env, make_generator("nn"), planned, policy=OpenLoop())
+    assert blind.info["metrics"]["violations_by_rule"]["known_target"] >= 1
+    assert not blind.replans
+    env.close()
