@@ -7,7 +7,9 @@ Problem sources (exactly one):
   ``experiments.problems``), each surface timed by the executor's IK-checked sweep plan, the one
   ``rollout`` executes (``--analytic-sweeps``: the faster analytic estimate, up to 40 % short),
   within ``--time-budget`` (default :data:`gat_sim.budget.DEFAULT_TIME_BUDGET_S`; the temporal
-  level drops targets to meet it);
+  level drops targets to meet it); ``--prior-moved/--prior-added/--prior-removed N`` plan on the
+  prior map of a room that has changed since (``--move-events`` is accepted for symmetry with
+  ``demo``/``rollout``: moves during the episode cannot be planned for);
 - ``--problem FILE``: a planning problem as plain JSON (``planners.problem.problem_to_json``);
 - ``--patrol N``: an E1 patrol of N waypoints drawn uniformly in a ``--room`` metres square from
   ``--seed`` (Euclidean distances, closed cycle).
@@ -33,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from experiments.results import output_dir
+from experiments.rollout import add_scene_dynamics_arguments
 from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
 from gat_sim.errors import InvalidArgumentError
 from planners.gat import GATConfig, run_gat, run_generator_only
@@ -73,6 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="scene: the time budget T_max [min] the temporal level enforces (default: the "
         f"instruction's limit, else {DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE:g} min)",
     )
+    add_scene_dynamics_arguments(parser)
     parser.add_argument("--generator", choices=GENERATOR_NAMES, default=GENERATOR_NAMES[0])
     parser.add_argument("--k-max", type=int, default=GATConfig().k_max, help="K_max")
     parser.add_argument("--baseline", action="store_true", help="also run the generator alone")
@@ -109,14 +113,22 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
         if args.time_budget is None
         else check_time_budget_s(args.time_budget * SECONDS_PER_MINUTE, "--time-budget [s]")
     )
-    executor = None
-    if not args.analytic_sweeps:
-        from gat_sim.executor import Executor
-        from gat_sim.scene import sample_scene
+    from gat_sim.executor import Executor
+    from gat_sim.knowledge import knowledge_from_prior
+    from gat_sim.scene import sample_scene
 
-        executor = Executor(sample_scene(args.seed))
+    # The room as its prior map has it (the planner never sees the truth): with the dynamics
+    # flags, the prior differs from the room ``rollout`` then executes in.
+    truth = sample_scene(
+        args.seed,
+        prior_moved=args.prior_moved,
+        prior_added=args.prior_added,
+        prior_removed=args.prior_removed,
+    )
+    believed = knowledge_from_prior(truth).believed_scene(args.seed)
+    executor = None if args.analytic_sweeps else Executor(believed)
     problem = problem_from_scene(
-        args.seed, instruction=args.instruction, executor=executor, time_budget_s=budget_s
+        believed, instruction=args.instruction, executor=executor, time_budget_s=budget_s
     )
     # The same default as the demo's, less the reserve for the interlock's pauses (as the agent).
     budget = DEFAULT_TIME_BUDGET_S if problem.time_budget_s is None else problem.time_budget_s

@@ -65,6 +65,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--events",
+        "--move-events",
+        dest="events",
         type=_non_negative_int,
         default=0,
         metavar="N",
