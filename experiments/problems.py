@@ -192,7 +192,8 @@ def problem_from_scene(
     Raises:
         InvalidArgumentError: a bad ``prior``, or an executor on another scene.
         UnknownNameError, GroundingError: the instruction names things the scene lacks.
-        UnreachableError: an object has no free approach pose or cannot be reached.
+        UnreachableError: an object has no free approach pose or cannot be reached (with an
+            executor, a surface with no feasible sweep is left out with a warning instead).
     """
     from gat_sim.executor import ExecutorConfig
     from gat_sim.knowledge import knowledge_from_prior
@@ -243,8 +244,15 @@ def problem_from_scene(
         if executor is not None:
             pose = executor.approach_pose_of(o.id)
             for s in surfaces:
-                plan = executor.planned_sweep(s.id)
+                try:
+                    plan = executor.planned_sweep(s.id)
+                except UnreachableError as err:
+                    # As the agent does: the surface cannot be planned, the rest can.
+                    log.warning("cannot plan %s: %s", s.id, err)
+                    continue
                 tasks.append(sweep_task(s.id, plan.irradiation_time_s, plan.planned_time_s))
+            if not tasks:
+                continue
         else:
             pose = graph.poses[o.id]
             for s in surfaces:
