@@ -252,7 +252,12 @@ def _check_action(action: object) -> tuple[int, int, float, np.ndarray]:
         raise InvalidArgumentError(f"{form}; {action!r} lacks {missing}")
     ints = []
     for key in ("op", "target"):
-        v = np.asarray(action[key])
+        try:
+            v = np.asarray(action[key])
+        except (TypeError, ValueError):  # a ragged nesting numpy cannot make an array of
+            raise InvalidArgumentError(
+                f"action[{key!r}] must be an integer, got {action[key]!r}"
+            ) from None
         if v.shape != () or v.dtype.kind not in "iu":
             raise InvalidArgumentError(f"action[{key!r}] must be an integer, got {action[key]!r}")
         ints.append(int(v))

@@ -4,8 +4,12 @@ Problem sources (exactly one):
 
 - ``--seed S`` alone: the scene ``gat-sim scene --seed S`` samples, every surface of every object
   as a target unless ``--instruction`` narrows them (through the scene adapter
-  ``experiments.problems``; ``--exact-sweeps`` times each surface by the executor's sweep plan
-  instead of the analytic estimate);
+  ``experiments.problems``), each surface timed by the executor's IK-checked sweep plan, the one
+  ``rollout`` executes (``--analytic-sweeps``: the faster analytic estimate, up to 40 % short),
+  within ``--time-budget`` (default :data:`gat_sim.budget.DEFAULT_TIME_BUDGET_S`; the temporal
+  level drops targets to meet it); ``--prior-moved/--prior-added/--prior-removed N`` plan on the
+  prior map of a room that has changed since (``--move-events`` is accepted for symmetry with
+  ``demo``/``rollout``: moves during the episode cannot be planned for);
 - ``--problem FILE``: a planning problem as plain JSON (``planners.problem.problem_to_json``);
 - ``--patrol N``: an E1 patrol of N waypoints drawn uniformly in a ``--room`` metres square from
   ``--seed`` (Euclidean distances, closed cycle).
@@ -22,6 +26,7 @@ The JSON written by ``--json OUT``::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -39,6 +44,8 @@ from experiments.arguments import (
     pathogen_executor_config,
 )
 from experiments.results import output_dir, write_json_atomic
+from experiments.rollout import add_scene_dynamics_arguments
+from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.pathogens import DEFAULT_PRESET
 from planners.gat import GATConfig, run_gat, run_generator_only
@@ -68,11 +75,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="narrow the targets (None: every surface of the scene)",
     )
     add_pathogen_argument(parser)
-    parser.add_argument(
+    sweeps = parser.add_mutually_exclusive_group()
+    sweeps.add_argument(
         "--exact-sweeps",
-        action="store_true",
-        help="scene: time each surface by the executor's IK-checked sweep plan (slower)",
+        dest="analytic_sweeps",
+        action="store_false",
+        help="scene: time each surface by the executor's IK-checked sweep plan (the default)",
     )
+    sweeps.add_argument(
+        "--analytic-sweeps",
+        dest="analytic_sweeps",
+        action="store_true",
+        help="scene: the analytic dwell estimate instead (faster; not what rollout executes)",
+    )
+    parser.set_defaults(analytic_sweeps=False)
+    parser.add_argument(
+        "--time-budget",
+        type=finite_positive_float,
+        default=None,
+        help="scene: the time budget T_max [min] the temporal level enforces (default: the "
+        f"instruction's limit, else {DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE:g} min)",
+    )
+    add_scene_dynamics_arguments(parser)
     parser.add_argument(
         "--generator", choices=GENERATOR_NAMES, default=GENERATOR_NAMES[0], help="the NN of GAT"
     )
@@ -93,6 +117,10 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
         raise InvalidArgumentError(
             "--pathogen sets the dwell times of a sampled scene's surfaces, not of a --problem "
             "file or a --patrol"
+        )
+    if args.time_budget is not None and (args.problem is not None or args.patrol is not None):
+        raise InvalidArgumentError(
+            "--time-budget sets a sampled scene's T_max, not a --problem file's or a --patrol's"
         )
     if args.problem is not None:
         try:
@@ -115,20 +143,41 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
             )
         rng = np.random.default_rng(args.seed)
         return PlanningProblem.patrol(rng.uniform(0.0, args.room, (args.patrol, 2)))
-    from experiments.problems import problem_from_scene
+    from experiments.problems import planning_budget_s, problem_from_scene
 
-    executor = None
-    if args.exact_sweeps:
-        from gat_sim.executor import Executor
-        from gat_sim.scene import sample_scene
+    budget_s = (
+        None
+        if args.time_budget is None
+        else check_time_budget_s(args.time_budget * SECONDS_PER_MINUTE, "--time-budget [s]")
+    )
+    from gat_sim.executor import Executor
+    from gat_sim.knowledge import knowledge_from_prior
+    from gat_sim.scene import sample_scene
 
-        executor = Executor(sample_scene(args.seed), pathogen_executor_config(args.pathogen))
-    return problem_from_scene(
+    # The room as its prior map has it (the planner never sees the truth): with the dynamics
+    # flags, the prior differs from the room ``rollout`` then executes in.
+    truth = sample_scene(
         args.seed,
+        prior_moved=args.prior_moved,
+        prior_added=args.prior_added,
+        prior_removed=args.prior_removed,
+    )
+    believed = knowledge_from_prior(truth).believed_scene(args.seed)
+    executor = (
+        None
+        if args.analytic_sweeps
+        else Executor(believed, pathogen_executor_config(args.pathogen))
+    )
+    problem = problem_from_scene(
+        believed,
         instruction=args.instruction,
         criterion=pathogen_criterion(args.pathogen),
         executor=executor,
+        time_budget_s=budget_s,
     )
+    # The same default as the demo's, less the reserve for the interlock's pauses (as the agent).
+    budget = DEFAULT_TIME_BUDGET_S if problem.time_budget_s is None else problem.time_budget_s
+    return dataclasses.replace(problem, time_budget_s=planning_budget_s(budget))
 
 
 def run(args: argparse.Namespace) -> int:

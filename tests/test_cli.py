@@ -127,6 +127,7 @@ def test_the_pathogen_sets_the_planned_dwell(tmp_path):
     for name in ("sars_cov_2", "c_difficile_spores"):
         out = tmp_path / f"{name}.json"
         argv = ["plan", "--seed", "0", "--instruction", "disinfect chair_00", "--k-max", "1"]
+        argv.append("--analytic-sweeps")  # the analytic dwell, which surface_dwell_s gives
         assert main([*argv, "--pathogen", name, "--json", str(out)]) == 0
         docs[name] = json.loads(out.read_text())
     from experiments.problems import surface_dwell_s

@@ -190,6 +190,21 @@ def test_a_removed_object_is_a_known_target_violation_and_its_surfaces_are_missi
     env.close()
 
 
+def test_perceiving_a_removed_object_finds_it_gone_without_a_violation():
+    env = make()
+    env.reset(seed=4, options={"scene_seed": 4, "n_objects": 4, "prior_removed": 1})
+    u = env.unwrapped
+    gone = u.scene.prior.removed[0]
+    _, _, _, _, info = env.step(u.encode(Subtask(Op.PERCEIVE, target=gone)))
+    assert info["violations"] == [] and info["accepted"]
+    assert [e["kind"] for e in info["events"]] == ["object_missing"]
+    assert info["events"][0]["object_id"] == gone
+    assert u.knowledge.object(gone).absent
+    # It took the PERCEIVE's time (the robot looked).
+    assert info["execution_time_s"] == pytest.approx(u.executor.config.perceive_s)
+    env.close()
+
+
 def test_perceive_reveals_the_true_pose_of_a_moved_object():
     env = make()
     env.reset(seed=0, options={"scene_seed": 3, "n_objects": 3, "prior_moved": 1})
@@ -346,7 +361,11 @@ def test_bystanders_pause_the_lamp_and_are_reported_as_events():
     assert "bystander_entered" in kinds and "bystander_cleared" in kinds
     assert all(e["source"] == "fsm" for e in info["events"])
     assert info["subtask_result"]["paused_s"] > 0
-    assert {v["rule"] for v in info["violations"]} == {"lamp_off_near_bystander"}
+    # The interlock's stop is a safety stop, not a rule violation, and nobody was exposed.
+    assert info["violations"] == [] and info["rule_violation_count"] == 0
+    # One stop per intrusion in which the plan wanted the lamp on.
+    assert info["safety_stops"] == kinds.count("bystander_entered") >= 1
+    assert info["lamp_exposure_s"] == 0.0
     env.close()
 
 
