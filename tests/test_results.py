@@ -68,3 +68,16 @@ def test_records_appended_together_are_read_back_with_their_keys(tmp_path):
     log = ResultsLog(tmp_path / "r.jsonl", key=lambda r: (r["n"], r["method"]))
     log.append_many([{"n": 1, "method": "a"}, {"n": 1, "method": "b"}])
     assert log.done() == {(1, "a"), (1, "b")}
+
+
+def test_an_atomic_write_has_the_mode_a_plain_write_would_have(tmp_path):
+    import os
+
+    from experiments.results import write_atomic
+
+    umask = os.umask(0o022)
+    try:
+        path = write_atomic(tmp_path / "summary.json", "{}")
+        assert path.stat().st_mode & 0o777 == 0o644
+    finally:
+        os.umask(umask)
