@@ -546,3 +546,34 @@ def test_the_gat_loop_runs_on_the_llm_generator_and_reaches_zero_logic_violation
     assert result.history[0].violations["logic"] > 0
     assert result.history[-1].violations["logic"] == 0
     assert len(server.requests) == len(result.history) <= 4
+
+
+def test_a_reply_over_the_size_limit_is_cut_stored_cut_and_never_echoed_whole(stub, tmp_path):
+    from planners.generators.llm_config import ECHO_REPLY_CHARS, LLMReplyTooLargeError
+
+    huge = '{"sequence": [' + '{"op": "UVC_ON"}, ' * 20_000 + "]}"  # about 360 k characters
+    server = stub([reply(huge), reply(huge)])
+    gen = generator(
+        server, max_reprompts=1, mode="record", cache_dir=tmp_path, max_reply_chars=10_000
+    )
+    with pytest.raises(LLMReplyTooLargeError) as info:
+        gen.plan(SCENE)
+    assert info.value.reply_chars == len(huge) and info.value.limit_chars == 10_000
+    assert f"{len(huge)} characters, over the limit of 10000" in info.value.errors[0]
+    # The re-prompt quotes the cut reply's head only, not the whole reply.
+    second = server.requests[1]["messages"]
+    assert second[2]["role"] == "assistant"
+    assert len(second[2]["content"]) < ECHO_REPLY_CHARS + 100
+    assert len(json.dumps(server.requests[1])) < len(json.dumps(server.requests[0])) + 3_000
+    entries = [json.loads(p.read_text()) for p in tmp_path.glob("*.json")]
+    assert len(entries) == 2
+    assert all(len(e["content"]) == 10_000 and e["reply_chars"] == len(huge) for e in entries)
+
+
+def test_a_short_reply_after_a_cut_one_is_accepted(stub):
+    from planners.generators.llm_config import MAX_REPLY_CHARS
+
+    server = stub([reply("x" * (MAX_REPLY_CHARS + 1)), reply(GOOD_TEXT)])
+    proposal = generator(server, max_reprompts=1).plan(SCENE)
+    assert list(proposal.sequence) == GOOD and proposal.reprompts == 1
+    assert len(proposal.raw_replies[0]) == MAX_REPLY_CHARS  # the documented default

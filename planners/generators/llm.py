@@ -55,9 +55,18 @@ field                      environment variable         fallback / default
 ``temperature``            ``GAT_SIM_LLM_TEMPERATURE``  0.7
 ``cache_dir``              ``GAT_SIM_LLM_CACHE_DIR``    none (needed by record and replay)
 ``mode``                   ``GAT_SIM_LLM_MODE``         ``live`` (``record``, ``replay``)
+
+``backend``                ``GAT_SIM_LLM_BACKEND``      ``openai`` (``llama_cpp``: a model in process)
 =========================  ===========================  =============================================
 
-A local model instead of a hosted one: ``docs/llm.md`` (serving SmolLM2 with llama.cpp).
+A local model instead of a hosted one: ``backend="llama_cpp"`` runs a GGUF model in this process
+(:mod:`planners.generators.llm_local`, SmolLM2-135M by default; its name and weights' SHA-256 go in
+every request and record), or serve one over HTTP; ``docs/llm.md`` has both recipes.
+
+Reply size: a reply longer than ``max_reply_chars`` (:data:`~planners.generators.llm_config.MAX_REPLY_CHARS`)
+is cut to that length before it is stored, rejected, and quoted back in the re-prompt only up to
+:data:`~planners.generators.llm_config.ECHO_REPLY_CHARS` characters; every rejected reply is quoted
+no further than that. After the last re-prompt it raises :class:`LLMReplyTooLargeError`.
 """
 
 from __future__ import annotations
@@ -74,28 +83,38 @@ import numpy as np
 from gat_sim.tasks import Subtask
 from planners.generators.llm_cache import CacheEntry, LLMCache, request_key
 from planners.generators.llm_config import (
+    ECHO_REPLY_CHARS,
     INSTALL_HINT,
     PLACEHOLDER_KEY,
     CacheMode,
     LLMCacheMissError,
     LLMConfig,
+    LLMConfigError,
     LLMDependencyError,
     LLMError,
     LLMReplyError,
+    LLMReplyTooLargeError,
     LLMRequestError,
     LLMUnavailableError,
+)
+from planners.generators.llm_patrol import (
+    order_of,
+    parse_order_reply,
+    patrol_response_format,
+    patrol_system_prompt,
+    patrol_user_prompt,
 )
 from planners.generators.llm_prompt import (
     PromptFeedback,
     PromptScene,
     ReplyError,
-    SceneTarget,
     compact_sequence,
     parse_reply,
     response_format,
     system_prompt,
     user_prompt,
 )
+from planners.generators.llm_scene import prompt_feedback, prompt_scene
 
 __all__ = [
     "CacheMode",
@@ -106,6 +125,7 @@ __all__ = [
     "LLMGenerator",
     "LLMProposal",
     "LLMReplyError",
+    "LLMReplyTooLargeError",
     "LLMRequestError",
     "LLMUnavailableError",
     "prompt_feedback",
@@ -154,71 +174,6 @@ class _Transient(Exception):
     """A failure worth retrying (timeout, connection, HTTP 429, 5xx)."""
 
 
-# --------------------------------------------------------------------------- adapters
-
-# Violation lines quoted per prompt: enough to show the model where it went wrong, few enough to
-# keep a 125-target prompt compact (the per-rule counts carry the rest).
-_MAX_VIOLATION_NOTES = 12
-_NOTES_PER_RULE = 2
-
-
-def prompt_scene(problem: PlanningProblem, instruction: str | None = None) -> PromptScene:
-    """The prompt's view of a :class:`planners.problem.PlanningProblem`.
-
-    Approach poses become (x, y) positions, surfaces keep their dose-model dwell times, ``G`` is
-    passed unchanged (node 0 the start), and unknown objects are flagged.
-    """
-    targets = tuple(
-        SceneTarget(
-            id=t.object_id,
-            position_xy_m=(float(t.approach_pose[0]), float(t.approach_pose[1])),
-            surfaces=tuple((s.surface_id, float(s.dwell_s)) for s in t.surfaces),
-            known=bool(t.known),
-        )
-        for t in problem.targets
-    )
-    return PromptScene(
-        start_xy_m=(float(problem.start_pose[0]), float(problem.start_pose[1])),
-        targets=targets,
-        distances_m=np.asarray(problem.distance_m, dtype=float),
-        closed=bool(problem.closed),
-        time_budget_s=problem.time_budget_s,
-        instruction=instruction,
-    )
-
-
-def prompt_feedback(feedback: Feedback) -> PromptFeedback | None:
-    """The prompt's view of the GAT loop's :class:`planners.generators.base.Feedback`.
-
-    None before the first AM evaluation (nothing to report yet). Violations are counted by rule
-    and the first two of each rule quoted with their positions; the temporal gradient (overrun in [s]) and the
-    dropped targets are passed on.
-    """
-    if feedback.iteration == 0 and not feedback.last_sequence and not feedback.last_violations:
-        return None
-    counts = Counter(v.rule for v in feedback.last_violations)
-    # Quote a few of each rule rather than the first few overall: one forgotten-target rule can
-    # produce fifty identical lines that would hide a single lamp error.
-    quoted: list[str] = []
-    for rule in counts:
-        of_rule = [v for v in feedback.last_violations if v.rule == rule]
-        for v in of_rule[:_NOTES_PER_RULE]:
-            where = f"position {v.position}: " if v.position is not None else ""
-            quoted.append(f"{rule}: {where}{v.message}")
-        if len(of_rule) > _NOTES_PER_RULE:
-            quoted.append(f"{rule}: ... and {len(of_rule) - _NOTES_PER_RULE} more")
-    notes = tuple(quoted[:_MAX_VIOLATION_NOTES])
-    over = feedback.gradients.get("temporal")
-    return PromptFeedback(
-        iteration=feedback.iteration,
-        proposal_length_m=feedback.last_length_m,
-        violations=dict(counts),
-        violation_notes=notes,
-        time_over_budget_s=float(over) if over else None,
-        dropped_targets=tuple(f"{oid} ({why})" for oid, why in feedback.dropped.items()),
-    )
-
-
 # --------------------------------------------------------------------------- generator
 
 
@@ -228,15 +183,20 @@ class LLMGenerator:
     Args:
         config: The configuration; None reads it from the environment now
             (:meth:`LLMConfig.from_env`).
+        transport: For ``backend="llama_cpp"``, the in-process model to call (shared between
+            generators keeps its prompt cache warm); None loads the default one when a call may
+            be needed (live, record). Its weights' SHA-256 must be the config's when both are set.
 
     Raises:
-        LLMDependencyError: pydantic (any mode) or openai (live, record) is not installed.
-        LLMConfigError: the configuration is invalid.
+        LLMDependencyError: pydantic (any mode), openai (openai backend; live, record) or
+            llama_cpp (llama_cpp backend; live, record) is not installed.
+        LLMConfigError: the configuration is invalid, or the transport's weights are not the
+            config's.
     """
 
     name = "llm"
 
-    def __init__(self, config: LLMConfig | None = None) -> None:
+    def __init__(self, config: LLMConfig | None = None, *, transport: Any = None) -> None:
         self.config = LLMConfig.from_env() if config is None else config
         try:
             import pydantic  # noqa: F401 (checked now, used by the reply parser)
@@ -245,7 +205,11 @@ class LLMGenerator:
                 f"the LLM generator validates replies with pydantic: {INSTALL_HINT}"
             ) from err
         self._client: Any = None
-        if self.config.mode is not CacheMode.REPLAY:
+        self._local: Any = None
+        self._scene: PromptScene | None = None
+        if self.config.backend == "llama_cpp":
+            self._local = self._make_local(transport)
+        elif self.config.mode is not CacheMode.REPLAY:
             self._client = self._make_client()
         self._cache = None if self.config.cache_dir is None else LLMCache(self.config.cache_dir)
         self._format_index = 0
@@ -300,21 +264,12 @@ class LLMGenerator:
         seed = None if rng is None else int(rng.integers(0, 2**31 - 1))
         if not self.config.send_seed:
             seed = None
-        messages: list[dict[str, str]] = [
-            {"role": "system", "content": system_prompt(scene)},
-            {
-                "role": "user",
-                "content": user_prompt(
-                    scene,
-                    best_sequence=best_sequence,
-                    best_length_m=best_length_m,
-                    feedback=feedback,
-                    examples=self.examples,
-                    matrix_max_nodes=self.config.matrix_max_nodes,
-                    neighbours_k=self.config.neighbours_k,
-                ),
-            },
-        ]
+        self._scene = scene
+        messages = self.messages(
+            scene, feedback=feedback, best_sequence=best_sequence, best_length_m=best_length_m
+        )
+        limit = self.config.max_reply_chars
+        longest = 0
         raw: list[str] = []
         errors: list[str] = []
         keys: list[str] = []
@@ -329,7 +284,13 @@ class LLMGenerator:
             keys.extend(call_keys)
             raw.append(entry.content)
             try:
-                sequence = parse_reply(entry.content, scene)
+                if entry.reply_chars is not None and entry.reply_chars > len(entry.content):
+                    longest = max(longest, entry.reply_chars)
+                    raise ReplyError(
+                        f"the reply was {entry.reply_chars} characters, over the limit of {limit}; "
+                        "it was cut and not read: answer with the JSON object only"
+                    )
+                sequence = self._parse(entry.content, scene)
                 unknown: tuple[str, ...] = ()
             except ReplyError as err:
                 if entry.finish_reason == "length":
@@ -342,6 +303,15 @@ class LLMGenerator:
                 last = attempt == self.config.max_reprompts
                 if last and err.sequence is not None:
                     sequence, unknown = err.sequence, err.unknown_targets
+                elif last and longest:
+                    raise LLMReplyTooLargeError(
+                        f"the model's replies stayed over {limit} characters (longest "
+                        f"{longest}) after {attempt} re-prompts",
+                        raw_replies=raw,
+                        errors=errors,
+                        reply_chars=longest,
+                        limit_chars=limit,
+                    ) from None
                 elif last:
                     raise LLMReplyError(
                         f"the model's reply stayed invalid after {attempt} re-prompts: {err}",
@@ -352,7 +322,7 @@ class LLMGenerator:
                     log.info("LLM reply rejected (%s); re-prompting", err)
                     messages = [
                         *messages,
-                        {"role": "assistant", "content": entry.content},
+                        {"role": "assistant", "content": _echo(entry.content)},
                         {
                             "role": "user",
                             "content": f"Your reply was not accepted: {err}. Reply again with the "
@@ -414,16 +384,77 @@ class LLMGenerator:
         if not self.config.max_examples:
             return
         last = self.last_proposal
-        proposal = compact_sequence(last.sequence) if last is not None else "(no proposal)"
+        proposal = self._write(last.sequence) if last is not None else "(no proposal)"
         if last is not None and self._example_of is last and self._examples:
             self._examples.pop()  # a second repair of the same proposal replaces the first
-        example = (proposal, compact_sequence(repaired))
+        example = (proposal, self._write(repaired))
         if example in self._examples:
             self._examples.remove(example)  # shown once, as the most recent
         self._examples.append(example)
         self._example_of = last
 
+    def messages(
+        self,
+        scene: PromptScene,
+        *,
+        feedback: PromptFeedback | None = None,
+        best_sequence: Sequence[Subtask] | None = None,
+        best_length_m: float | None = None,
+    ) -> list[dict[str, str]]:
+        """The system and user messages of one call (what :meth:`plan` sends first)."""
+        if self._compact(scene):
+            system = patrol_system_prompt(scene)
+            user = patrol_user_prompt(
+                scene,
+                best_sequence=best_sequence,
+                best_length_m=best_length_m,
+                feedback=feedback,
+                examples=self.examples,
+                neighbours_k=self.config.neighbours_k,
+            )
+        else:
+            system = system_prompt(scene)
+            user = user_prompt(
+                scene,
+                best_sequence=best_sequence,
+                best_length_m=best_length_m,
+                feedback=feedback,
+                examples=self.examples,
+                matrix_max_nodes=self.config.matrix_max_nodes,
+                neighbours_k=self.config.neighbours_k,
+            )
+        return [{"role": "system", "content": system}, {"role": "user", "content": user}]
+
     # ----------------------------------------------------------------- internals
+
+    def _compact(self, scene: PromptScene) -> bool:
+        return self.config.compact_patrol and scene.is_patrol and bool(scene.targets)
+
+    def _parse(self, content: str, scene: PromptScene) -> list[Subtask]:
+        if self._compact(scene):
+            return parse_order_reply(content, scene)
+        return parse_reply(content, scene)
+
+    def _write(self, sequence: Sequence[Subtask]) -> str:
+        scene = self._scene
+        if scene is not None and self._compact(scene):
+            return order_of(sequence, scene)
+        return compact_sequence(sequence)
+
+    def _make_local(self, transport: Any) -> Any:
+        c = self.config
+        if transport is None and c.mode is CacheMode.REPLAY:
+            return None  # a replay calls nothing: no llama_cpp, no weights
+        if transport is None:
+            from planners.generators.llm_local import LocalLlama
+
+            transport = LocalLlama()
+        sha = getattr(transport, "weights_sha256", None)
+        if c.weights_sha256 is not None and sha != c.weights_sha256:
+            raise LLMConfigError(
+                f"the local model's weights have sha256 {sha}, the config names {c.weights_sha256}"
+            )
+        return transport
 
     def _make_client(self) -> Any:
         try:
@@ -442,14 +473,23 @@ class LLMGenerator:
 
     def _material(self, messages: list[dict[str, str]], seed: int | None) -> dict[str, Any]:
         kind = self.config.response_formats[self._format_index]
-        return {
+        scene = self._scene
+        fmt = (
+            patrol_response_format(kind, scene)
+            if scene is not None and self._compact(scene)
+            else response_format(kind)
+        )
+        material: dict[str, Any] = {
             "model": self.config.model,
             "messages": messages,
-            "response_format": response_format(kind),
+            "response_format": fmt,
             "temperature": self.config.temperature,
             "seed": seed,
             "max_tokens": self.config.max_tokens,
         }
+        if self.config.weights_sha256 is not None:
+            material["weights_sha256"] = self.config.weights_sha256
+        return material
 
     def _complete(
         self, messages: list[dict[str, str]], seed: int | None
@@ -523,6 +563,8 @@ class LLMGenerator:
         )
 
     def _request(self, material: dict[str, Any], key: str) -> CacheEntry:
+        if self.config.backend == "llama_cpp":
+            return self._request_local(material, key)
         import openai
 
         kwargs: dict[str, Any] = {
@@ -567,12 +609,43 @@ class LLMGenerator:
             # A model-level refusal is a reply the parser rejects, so the model gets re-prompted.
             content = f"(refusal) {refusal}"
         usage = response.usage.model_dump() if getattr(response, "usage", None) else None
+        return self._entry(key, material, content, latency, choice.finish_reason, usage)
+
+    def _request_local(self, material: dict[str, Any], key: str) -> CacheEntry:
+        if self._local is None:  # pragma: no cover (replay never calls; others load one)
+            raise LLMConfigError("no local model loaded")
+        t0 = time.perf_counter()
+        out = self._local.complete(material)
+        latency = time.perf_counter() - t0
+        return self._entry(key, material, out.content, latency, out.finish_reason, out.usage)
+
+    def _entry(
+        self,
+        key: str,
+        material: dict[str, Any],
+        content: str,
+        latency_s: float,
+        finish_reason: str | None,
+        usage: Any,
+    ) -> CacheEntry:
+        limit = self.config.max_reply_chars
+        cut = len(content) > limit
+        if cut:
+            log.warning("LLM reply of %d characters cut to the limit of %d", len(content), limit)
         return CacheEntry(
             key=key,
             request=material,
             outcome="reply",
-            content=content,
-            latency_s=latency,
-            finish_reason=choice.finish_reason,
+            content=content[:limit],
+            latency_s=latency_s,
+            finish_reason=finish_reason,
             usage=usage,
+            reply_chars=len(content) if cut else None,
         )
+
+
+def _echo(content: str) -> str:
+    """A rejected reply as quoted back in the re-prompt: at most ECHO_REPLY_CHARS characters."""
+    if len(content) <= ECHO_REPLY_CHARS:
+        return content
+    return content[:ECHO_REPLY_CHARS] + f" [... {len(content) - ECHO_REPLY_CHARS} characters cut]"

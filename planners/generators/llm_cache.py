@@ -25,6 +25,12 @@ Entry (the file's JSON object):
 - ``latency_s``: wall-clock time of the call in [s], measured around the HTTP request. Replays
   report it unchanged, so the planning time a run charges to the task clock is the recorded one.
 
+- ``reply_chars`` (optional): the length of the reply as received [characters] when it was longer
+  than the generator's limit and ``content`` holds only its first ``max_reply_chars``.
+
+The material carries ``weights_sha256`` as well when the model's weights are known (a local
+model), so the weights are in the key and in every entry.
+
 Transient failures (timeouts, connection errors, 5xx, rate limits) are never recorded.
 """
 
@@ -76,6 +82,8 @@ class CacheEntry:
         usage: Token counts the server reported, if any.
         error: The server's error message for a refusal.
         created_utc: When the entry was recorded (ISO 8601, UTC).
+        reply_chars: Length of the reply as received [characters] when ``content`` was cut to the
+            generator's limit, else None.
     """
 
     key: str
@@ -89,6 +97,7 @@ class CacheEntry:
     created_utc: str = field(
         default_factory=lambda: datetime.now(timezone.utc).isoformat(timespec="seconds")
     )
+    reply_chars: int | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The JSON object stored on disk."""
@@ -103,6 +112,7 @@ class CacheEntry:
             "usage": None if self.usage is None else dict(self.usage),
             "error": self.error,
             "created_utc": self.created_utc,
+            **({} if self.reply_chars is None else {"reply_chars": int(self.reply_chars)}),
         }
 
     @classmethod
@@ -127,6 +137,7 @@ class CacheEntry:
                 usage=data.get("usage"),
                 error=data.get("error"),
                 created_utc=str(data.get("created_utc") or ""),
+                reply_chars=None if data.get("reply_chars") is None else int(data["reply_chars"]),
             )
         except (KeyError, TypeError, ValueError) as err:
             raise InvalidArgumentError(f"{where}malformed ({err!r})") from None

@@ -27,12 +27,24 @@ __all__ = [
     "LLMDependencyError",
     "LLMError",
     "LLMReplyError",
+    "LLMReplyTooLargeError",
     "LLMRequestError",
     "LLMUnavailableError",
     "ResponseFormatKind",
 ]
 
 ResponseFormatKind = Literal["json_schema", "json_object", "text"]
+#: Where the calls go: an OpenAI-compatible endpoint, or a GGUF model in process
+#: (:mod:`planners.generators.llm_local`).
+Backend = Literal["openai", "llama_cpp"]
+_BACKENDS: tuple[str, ...] = ("openai", "llama_cpp")
+#: Longest reply accepted [characters]. A patrol order of 1,000 waypoints is about 5,000
+#: characters, a disinfection sequence of 100 surfaces about 8,000 in JSON: 64 k is eight times
+#: the largest honest reply, and keeps a runaway reply (a 10 MB one was seen) out of the re-prompt
+#: and the cache.
+MAX_REPLY_CHARS = 65_536
+#: Characters of a rejected reply quoted back to the model in the re-prompt.
+ECHO_REPLY_CHARS = 2_000
 _FORMAT_KINDS: tuple[str, ...] = ("json_schema", "json_object", "text")
 #: The openai client insists on a key; local servers ignore it.
 PLACEHOLDER_KEY = "sk-no-key-required"
@@ -111,6 +123,29 @@ class LLMReplyError(LLMError):
         self.errors = tuple(errors)
 
 
+class LLMReplyTooLargeError(LLMReplyError):
+    """A reply was longer than ``LLMConfig.max_reply_chars`` (it was cut before it was stored) and
+    the re-prompts did not bring a shorter one.
+
+    Attributes:
+        reply_chars: Length of the longest reply received [characters].
+        limit_chars: The limit [characters].
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        raw_replies: Sequence[str],
+        errors: Sequence[str],
+        reply_chars: int,
+        limit_chars: int,
+    ) -> None:
+        super().__init__(message, raw_replies=raw_replies, errors=errors)
+        self.reply_chars = reply_chars
+        self.limit_chars = limit_chars
+
+
 class LLMCacheMissError(LLMError):
     """Replay mode met a request that the cache does not hold.
 
@@ -122,8 +157,9 @@ class LLMCacheMissError(LLMError):
     def __init__(self, key: str, cache_dir: Path) -> None:
         super().__init__(
             f"replay cache miss: no entry {key}.json in {cache_dir}; the run differs from the "
-            "recorded one (prompt, model, temperature or seed), or it was never recorded: "
-            "record it with mode=record against a server"
+            "recorded one (prompt, model, weights, temperature or seed), or it was never "
+            "recorded: record it with mode=record against a server or a local model (E1: "
+            "gat-sim e1 --record-llm, see docs/llm.md)"
         )
         self.key = key
         self.cache_dir = cache_dir
@@ -178,6 +214,14 @@ class LLMConfig:
         matrix_max_nodes: Largest node count (start included) for which the prompt lists the whole
             distance matrix G; above it, coordinates and nearest neighbours.
         neighbours_k: Nearest neighbours listed per place in large scenes.
+        backend: ``openai`` (any OpenAI-compatible endpoint) or ``llama_cpp`` (a GGUF model in
+            process, :class:`planners.generators.llm_local.LocalLlama`; no base_url or key).
+        weights_sha256: SHA-256 of the model's weights, when known (a local model's); part of every
+            request's material, so of the cache key and of every recorded entry.
+        compact_patrol: Patrols in the compact protocol of :mod:`planners.generators.llm_patrol`
+            (waypoint numbers, the reply an order; about 2 tokens per visit instead of 15).
+        max_reply_chars: Longest reply accepted [characters] (:data:`MAX_REPLY_CHARS`); a longer
+            one is cut to this before it is stored, rejected, and quoted back only in part.
     """
 
     model: str
@@ -197,6 +241,10 @@ class LLMConfig:
     max_examples: int = 2
     matrix_max_nodes: int = 16
     neighbours_k: int = 4
+    backend: Backend = "openai"
+    weights_sha256: str | None = None
+    compact_patrol: bool = False
+    max_reply_chars: int = MAX_REPLY_CHARS
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, str) or not self.model.strip():
@@ -246,7 +294,29 @@ class LLMConfig:
                 f"response_formats {kinds!r} must be distinct kinds from: {', '.join(_FORMAT_KINDS)}"
             )
         object.__setattr__(self, "response_formats", kinds)
-        if self.mode is not CacheMode.REPLAY and self.base_url is None and not self.api_key:
+        if self.backend not in _BACKENDS:
+            raise LLMConfigError(f"backend {self.backend!r}; valid: {', '.join(_BACKENDS)}")
+        if self.weights_sha256 is not None and (
+            len(self.weights_sha256) != 64
+            or any(c not in "0123456789abcdef" for c in self.weights_sha256)
+        ):
+            raise LLMConfigError(
+                f"weights_sha256 must be 64 lowercase hex digits, got {self.weights_sha256!r}"
+            )
+        if (
+            isinstance(self.max_reply_chars, bool)
+            or not isinstance(self.max_reply_chars, int)
+            or self.max_reply_chars < 16
+        ):
+            raise LLMConfigError(
+                f"max_reply_chars must be an integer >= 16, got {self.max_reply_chars!r}"
+            )
+        if (
+            self.backend == "openai"
+            and self.mode is not CacheMode.REPLAY
+            and self.base_url is None
+            and not self.api_key
+        ):
             raise LLMConfigError(
                 "no base_url and no api_key: set GAT_SIM_LLM_BASE_URL for a local server, or "
                 "GAT_SIM_LLM_API_KEY for the hosted OpenAI endpoint"
@@ -257,7 +327,7 @@ class LLMConfig:
         """A config from environment variables, with keyword overrides winning.
 
         Reads ``GAT_SIM_LLM_{BASE_URL,MODEL,API_KEY}`` (falling back to ``OPENAI_*``) and
-        ``GAT_SIM_LLM_{TIMEOUT_S,MAX_RETRIES,TEMPERATURE,CACHE_DIR,MODE}``. Overrides that are None
+        ``GAT_SIM_LLM_{TIMEOUT_S,MAX_RETRIES,TEMPERATURE,CACHE_DIR,MODE,BACKEND}``. Overrides that are None
         are ignored, so CLI arguments can be passed straight through.
 
         Args:
@@ -283,6 +353,7 @@ class LLMConfig:
             "temperature": _env_float(env, "GAT_SIM_LLM_TEMPERATURE"),
             "cache_dir": env.get("GAT_SIM_LLM_CACHE_DIR") or None,
             "mode": env.get("GAT_SIM_LLM_MODE") or None,
+            "backend": env.get("GAT_SIM_LLM_BACKEND") or None,
         }
         values = {k: v for k, v in values.items() if v is not None}
         values.update({k: v for k, v in overrides.items() if v is not None})
