@@ -1,6 +1,8 @@
-"""``gat-sim e1``: the paper's experiment E1 (patrol orderings, GAT vs generator only).
+"""``gat-sim e1``: the paper's experiment E1 (patrol orderings, every arm).
 
-Writes ``OUT/e1.jsonl`` (one record per run, resumable), ``OUT/e1.md`` and ``OUT/fig4.png``.
+Writes ``OUT/e1.jsonl`` (one record per (waypoints, seed, arm), resumable), ``OUT/e1.md`` and
+``OUT/fig4.png``. The LLM arms replay the committed recordings (no model needed);
+``--record-llm`` records them with the local model (the ``llm-local`` extra, ``docs/llm.md``).
 """
 
 from __future__ import annotations
@@ -8,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.e1 import run_suite, write_summary
+from experiments.e1 import ARMS, run_suite, write_summary
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -16,8 +18,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="instance seeds")
     parser.add_argument("--out", type=Path, default=Path("out/e1"), help="output folder")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes")
-    parser.add_argument("--k-max", type=int, default=None, help="override GAT's K_max")
+    parser.add_argument("--k-max", type=int, default=None, help="override gat_nn's K_max")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--arms",
+        nargs="+",
+        default=None,
+        metavar="ARM",
+        help=f"arms to run, of: {' '.join(ARMS)} (default: every arm that can run offline; "
+        "the LLM arms where their replays are committed)",
+    )
+    parser.add_argument(
+        "--record-llm",
+        action="store_true",
+        help="record the LLM arms with the local model instead of replaying them",
+    )
+    parser.add_argument(
+        "--llm-replays",
+        type=Path,
+        default=None,
+        help="LLM replay folder (default: the committed experiments/data/llm_replays/e1)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -28,6 +49,9 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         k_max=args.k_max,
         progress=not args.no_progress,
+        arms=args.arms,
+        record_llm=args.record_llm,
+        llm_replays=args.llm_replays,
     )
     md, fig = write_summary(jsonl, args.out)
     print(md.read_text())

@@ -2,16 +2,23 @@
 
 For each waypoint count N and seed s, :func:`patrol_instance` draws N reachable waypoints in the
 public area (corridor and lounge) and their geodesic distance matrix; waypoint 0 is where the
-robot starts, and a patrol is a closed tour over all N. Two methods order them:
+robot starts, and a patrol is a closed tour over all N. The arms (:data:`ARMS`) order them:
 
-- ``gat``: Algorithm 1 with the offline neural generator (pretrained, fine-tuned online on the
+- ``gat_nn``: Algorithm 1 with the offline neural generator (pretrained, fine-tuned online on the
   AM's output);
-- ``generator_only``: the paper's "LLM only" baseline: the same generator, fresh from its
-  pretrained weights, called as many times as GAT called it, keeping its best (no AM, no
-  fine-tuning; see :func:`planners.gat.run_generator_only`).
+- ``gat_llm``: Algorithm 1 with a real LLM (SmolLM2-135M-Instruct in process, in-context
+  learning), K_max capped (:data:`experiments.e1_llm.LLM_K_MAX`), replayed from committed
+  recordings (:mod:`experiments.e1_llm`);
+- ``nn_only`` / ``llm_only``: the paper's "LLM only" baseline: the same generator, fresh, called
+  as many times as its GAT arm called it, keeping its best (no AM, no learning;
+  :func:`planners.gat.run_generator_only`);
+- ``am_only``: the AM alone on GAT's random start S_0 (Christofides, local search; no generator);
+- ``random``: the best of as many random permutations as ``gat_nn`` made generator calls.
 
-Each run is one line of ``e1.jsonl`` (written as it finishes, so an interrupted suite resumes where
-it stopped); :func:`write_summary` turns the file into ``e1.md`` and ``fig4.png``. The reference
+Each run is one line of ``e1.jsonl`` carrying its ``arm`` (and ``model``, the model's name, and
+``weights_sha256`` for the LLM arms), written as the instance finishes; the resume key is
+(waypoints, seed, arm), so a suite resumes where it stopped and new arms can be added to a
+finished suite. :func:`write_summary` turns the file into ``e1.md`` and ``fig4.png``. The reference
 column is the best tour :func:`planners.spatial.solve_tour` finds with a long budget
 (:data:`REFERENCE_KICKS_PER_NODE` kicks per node), a near-optimal yardstick (within 0.2 % of the
 TSPLIB optima on average, ``benchmarks/bench_tsp.py``).
@@ -33,14 +40,24 @@ import numpy as np
 from experiments.results import ResultsLog, output_dir
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Op
-from planners.gat import GATConfig, run_gat, run_generator_only
+from planners.analytical_model import AnalyticalModel
+from planners.gat import (
+    GATConfig,
+    GATResult,
+    random_permutation_sequence,
+    run_gat,
+    run_generator_only,
+    sequence_path_length_m,
+)
 from planners.generators.nn import NNGenerator
 from planners.problem import PlanningProblem
 from planners.spatial import LocalSearchConfig, solve_tour
 
 __all__ = [
-    "METHODS",
+    "ARMS",
+    "LLM_ARMS",
     "PAPER_LENGTHS_M",
+    "default_arms",
     "patrol_instance",
     "run_instance",
     "run_suite",
@@ -49,13 +66,30 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-METHODS = ("gat", "generator_only")
-#: The paper's path lengths (Sec. III-C 1, Fig. 4) [m]: waypoints -> method -> length.
+#: Every arm, in table order.
+ARMS = ("random", "llm_only", "nn_only", "am_only", "gat_nn", "gat_llm")
+#: The arms that call the LLM (replayed unless recording).
+LLM_ARMS = ("llm_only", "gat_llm")
+#: Records written before arms existed: their ``method`` -> arm.
+_LEGACY_METHODS = {"gat": "gat_nn", "generator_only": "nn_only"}
+#: The paper's path lengths (Sec. III-C 1, Fig. 4) [m]: waypoints -> arm -> length. The paper ran
+#: GAT and the LLM alone (GPT-4); its other arms have no published values.
 PAPER_LENGTHS_M: dict[int, dict[str, float]] = {
-    51: {"gat": 77.50, "generator_only": 261.978},
-    125: {"gat": 95.489, "generator_only": 733.072},
+    51: {"gat_llm": 77.50, "llm_only": 261.978},
+    125: {"gat_llm": 95.489, "llm_only": 733.072},
 }
 REFERENCE_KICKS_PER_NODE = 64
+
+
+def default_arms(sizes: Sequence[int], seeds: Sequence[int]) -> tuple[str, ...]:
+    """Every arm that can run offline on these instances: the LLM arms only where every
+    (size, seed) has committed replays."""
+    from experiments.e1_llm import recorded_instances
+
+    recorded = recorded_instances()
+    if all((n, s) in recorded for n in sizes for s in seeds):
+        return ARMS
+    return tuple(a for a in ARMS if a not in LLM_ARMS)
 
 
 def patrol_instance(n_waypoints: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -92,8 +126,51 @@ def _closed_length(dist: np.ndarray, order: Sequence[int]) -> float:
     return float(dist[idx, np.roll(idx, -1)].sum())
 
 
-def run_instance(n_waypoints: int, seed: int, *, k_max: int | None = None) -> list[dict[str, Any]]:
-    """Run both methods on one instance; returns their two records (GAT first)."""
+def _gat_record(result: GATResult, problem: PlanningProblem, dist: np.ndarray) -> dict[str, Any]:
+    order = _order(result.sequence, problem)
+    return {
+        "order": order,
+        "length_m": _closed_length(dist, order),
+        "generator_calls": result.generator_calls,
+        "converged": result.converged,
+        "L_approx": result.L_approx,
+        "L_0": result.L_0,
+        "history": [r.to_json() for r in result.history],
+    }
+
+
+def _baseline_record(
+    base: Any, problem: PlanningProblem, dist: np.ndarray, calls: int
+) -> dict[str, Any]:
+    order = _order(base.sequence, problem)
+    return {
+        "order": order,
+        "length_m": _closed_length(dist, order),
+        "generator_calls": calls,
+        "L_0": base.L_0,
+        "history": [
+            {"call": k + 1, "L_nn": length, "logic_violations": v}
+            for k, (length, v) in enumerate(
+                zip(base.lengths_m, base.violations_per_call, strict=True)
+            )
+        ],
+    }
+
+
+def run_instance(
+    n_waypoints: int,
+    seed: int,
+    *,
+    k_max: int | None = None,
+    arms: Sequence[str] = ("gat_nn", "nn_only"),
+    record_llm: bool = False,
+    llm_replays: Path | None = None,
+) -> list[dict[str, Any]]:
+    """Run ``arms`` on one instance; returns their records in :data:`ARMS` order.
+
+    ``nn_only`` and ``random`` take their call count from a ``gat_nn`` run and ``llm_only`` from a
+    ``gat_llm`` run, made (and not recorded) when that arm is not asked for.
+    """
     waypoints, exact = patrol_instance(n_waypoints, seed)
     # The record stores the matrix to 0.1 mm; every length is computed on what is stored.
     dist = np.round(exact, 4)
@@ -115,47 +192,84 @@ def run_instance(n_waypoints: int, seed: int, *, k_max: int | None = None) -> li
         "distance_matrix": dist.tolist(),
         "reference_length_m": ref_len,
     }
-    t0 = time.perf_counter()
-    gat = run_gat(problem, NNGenerator.pretrained(), config)
-    gat_wall = time.perf_counter() - t0
-    gat_order = _order(gat.sequence, problem)
-    t0 = time.perf_counter()
-    base = run_generator_only(problem, NNGenerator.pretrained(), gat.generator_calls, seed=seed)
-    base_wall = time.perf_counter() - t0
-    base_order = _order(base.sequence, problem)
-    return [
-        {
-            **common,
-            "method": "gat",
-            "order": gat_order,
-            "length_m": _closed_length(dist, gat_order),
-            "generator_calls": gat.generator_calls,
-            "converged": gat.converged,
-            "L_approx": gat.L_approx,
-            "L_0": gat.L_0,
-            "wall_s": gat_wall,
-            "history": [r.to_json() for r in gat.history],
-        },
-        {
-            **common,
-            "method": "generator_only",
-            "order": base_order,
-            "length_m": _closed_length(dist, base_order),
-            "generator_calls": gat.generator_calls,
-            "L_0": base.L_0,
-            "wall_s": base_wall,
-            "history": [
-                {"call": k + 1, "L_nn": length, "logic_violations": v}
-                for k, (length, v) in enumerate(
-                    zip(base.lengths_m, base.violations_per_call, strict=True)
-                )
-            ],
-        },
-    ]
+    out: dict[str, dict[str, Any]] = {}
+
+    def timed(arm: str, fn: Any) -> Any:
+        t0 = time.perf_counter()
+        result = fn()
+        out[arm] = {"wall_s": time.perf_counter() - t0}
+        return result
+
+    want = set(arms)
+    if want & {"gat_nn", "nn_only", "random"}:
+        gat = timed("gat_nn", lambda: run_gat(problem, NNGenerator.pretrained(), config))
+        out["gat_nn"].update(_gat_record(gat, problem, dist))
+        calls = gat.generator_calls
+        if "nn_only" in want:
+            base = timed(
+                "nn_only",
+                lambda: run_generator_only(problem, NNGenerator.pretrained(), calls, seed=seed),
+            )
+            out["nn_only"].update(_baseline_record(base, problem, dist, calls))
+        if "random" in want:
+            rnd = timed("random", lambda: _best_random(problem, calls, seed))
+            out["random"].update(
+                {"order": rnd, "length_m": _closed_length(dist, rnd), "generator_calls": calls}
+            )
+    if "am_only" in want:
+        am = timed("am_only", lambda: _am_only(problem, seed))
+        out["am_only"].update({"order": am, "length_m": _closed_length(dist, am)})
+    if want & set(LLM_ARMS):
+        from experiments.e1_llm import LLM_K_MAX, REPLAY_DIR, LLMArms
+
+        llm = LLMArms(record=record_llm, folder=llm_replays or REPLAY_DIR)
+        llm.check(n_waypoints, seed)
+        llm_config = GATConfig(seed=seed, k_max=LLM_K_MAX)
+        gen = llm.generator(n_waypoints)
+        gat_llm = timed("gat_llm", lambda: run_gat(problem, gen, llm_config))
+        out["gat_llm"].update(_gat_record(gat_llm, problem, dist))
+        out["gat_llm"]["llm_latency_s"] = gen.total_latency_s
+        calls = gat_llm.generator_calls
+        only = llm.generator(n_waypoints)
+        base = timed("llm_only", lambda: run_generator_only(problem, only, calls, seed=seed))
+        out["llm_only"].update(_baseline_record(base, problem, dist, calls))
+        out["llm_only"]["llm_latency_s"] = only.total_latency_s
+        for arm in LLM_ARMS:
+            out[arm].update(
+                {"model": llm.model, "weights_sha256": llm.weights_sha256, "k_max": LLM_K_MAX}
+            )
+        llm.done(n_waypoints, seed, {arm: out[arm]["length_m"] for arm in LLM_ARMS})
+    return [{**common, "arm": arm, **out[arm]} for arm in ARMS if arm in want]
 
 
-def _key(record: Mapping[str, Any]) -> tuple[int, int]:
-    return (int(record["waypoints"]), int(record["seed"]))
+def _best_random(problem: PlanningProblem, n: int, seed: int) -> list[int]:
+    """The shortest of ``n`` random permutations (GAT's S_0 stream, S_0 first)."""
+    rng = np.random.default_rng(seed)
+    best: list[int] = []
+    best_len = math.inf
+    for _ in range(n):
+        seq = random_permutation_sequence(problem, rng)
+        length = sequence_path_length_m(seq, problem)
+        if length < best_len:
+            best, best_len = _order(seq, problem), length
+    return best
+
+
+def _am_only(problem: PlanningProblem, seed: int) -> list[int]:
+    """The AM on GAT's random start S_0, no generator (one evaluation, as at GAT's K = 1)."""
+    s0 = random_permutation_sequence(problem, np.random.default_rng(seed))
+    result = AnalyticalModel(problem, GATConfig(seed=seed).am).evaluate(s0, seed=0)
+    return _order(result.sequence, problem)
+
+
+def _arm_of(record: Mapping[str, Any]) -> str:
+    if "arm" in record:
+        return str(record["arm"])
+    return _LEGACY_METHODS.get(str(record.get("method")), str(record.get("method")))
+
+
+def _key(record: Mapping[str, Any]) -> tuple[int, int, str]:
+    return (int(record["waypoints"]), int(record["seed"]), _arm_of(record))
 
 
 def run_suite(
@@ -166,11 +280,19 @@ def run_suite(
     workers: int = 1,
     k_max: int | None = None,
     progress: bool = True,
+    arms: Sequence[str] | None = None,
+    record_llm: bool = False,
+    llm_replays: Path | None = None,
 ) -> Path:
-    """Run every (size, seed) not yet in ``out_dir/e1.jsonl``; returns the file's path.
+    """Run every (size, seed, arm) not yet in ``out_dir/e1.jsonl``; returns the file's path.
 
-    Both methods of an instance are appended together, after the instance finishes, so a killed
+    The arms of an instance are appended together, after the instance finishes, so a killed
     suite never leaves a GAT record without its baseline.
+
+    Args:
+        arms: Arms to run (:data:`ARMS`); None for :func:`default_arms`.
+        record_llm: Record the LLM arms with the local model instead of replaying them.
+        llm_replays: The LLM replay folder (default :data:`experiments.e1_llm.REPLAY_DIR`).
     """
     if not sizes or not seeds:
         raise InvalidArgumentError("E1 needs at least one waypoint count and one seed")
@@ -184,35 +306,49 @@ def run_suite(
             raise InvalidArgumentError(f"seeds must be non-negative integers, got {s!r}")
     if k_max is not None:
         GATConfig(k_max=k_max)  # refuse a bad K_max before any run starts
+    arms = default_arms(sizes, seeds) if arms is None else tuple(dict.fromkeys(arms))
+    bad = [a for a in arms if a not in ARMS]
+    if bad or not arms:
+        raise InvalidArgumentError(f"unknown E1 arms {bad or '(none)'}; valid: {', '.join(ARMS)}")
+    if set(arms) & set(LLM_ARMS):
+        from experiments.e1_llm import REPLAY_DIR, LLMArms
+
+        if not record_llm:  # refuse an unrecorded instance before any run starts
+            check = LLMArms(folder=llm_replays or REPLAY_DIR)
+            for n in sizes:
+                for s in seeds:
+                    check.check(n, s)
+    if record_llm and workers > 1:
+        raise InvalidArgumentError("--record-llm runs one local model: use --workers 1")
     out = output_dir(out_dir)
     results = ResultsLog(out / "e1.jsonl", _key)
     done = results.done()
-    todo = [(n, s) for n in sizes for s in seeds if (n, s) not in done]
+    todo = [
+        (n, s, left)
+        for n in sizes
+        for s in seeds
+        if (left := tuple(a for a in arms if (n, s, a) not in done))
+    ]
     if done:
-        log.info(
-            "resuming: %d instance(s) done, %d to run",
-            len(done & set(_grid(sizes, seeds))),
-            len(todo),
-        )
+        log.info("resuming: %d run(s) done, %d instance(s) to run", len(done), len(todo))
+    kwargs: dict[str, Any] = {"k_max": k_max, "record_llm": record_llm, "llm_replays": llm_replays}
     bar = _progress(len(todo), progress)
     if workers == 1 or len(todo) <= 1:
-        for n, s in todo:
-            for record in run_instance(n, s, k_max=k_max):
+        for n, s, left in todo:
+            for record in run_instance(n, s, arms=left, **kwargs):
                 results.append(record)
             bar.update(1)
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_instance, n, s, k_max=k_max): (n, s) for n, s in todo}
+            futures = {
+                pool.submit(run_instance, n, s, arms=left, **kwargs): (n, s) for n, s, left in todo
+            }
             for future in as_completed(futures):
                 for record in future.result():
                     results.append(record)
                 bar.update(1)
     bar.close()
     return results.path
-
-
-def _grid(sizes: Sequence[int], seeds: Sequence[int]) -> set[tuple[int, int]]:
-    return {(n, s) for n in sizes for s in seeds}
 
 
 def _progress(total: int, enabled: bool) -> Any:
@@ -226,55 +362,88 @@ def _stats(values: Sequence[float]) -> tuple[float, float]:
     return float(arr.mean()), float(arr.std(ddof=1)) if len(arr) > 1 else 0.0
 
 
+def _ratio_to(arm: str) -> str | None:
+    """The GAT arm an arm is compared with (the paper's LLM only / GAT ratio)."""
+    return {
+        "llm_only": "gat_llm",
+        "nn_only": "gat_nn",
+        "random": "gat_nn",
+        "am_only": "gat_nn",
+    }.get(arm)
+
+
 def write_summary(jsonl: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
-    """Write ``e1.md`` (table) and ``fig4.png`` (convergence) from the records of a suite."""
+    """Write ``e1.md`` (table of every arm) and ``fig4.png`` (convergence) from a suite's records."""
     out = Path(out_dir)
     records = list(ResultsLog(jsonl, _key).records())
     if not records:
         raise InvalidArgumentError(f"{jsonl} holds no E1 records")
     by: dict[tuple[int, str], list[dict[str, Any]]] = defaultdict(list)
     for r in records:
-        by[(int(r["waypoints"]), str(r["method"]))].append(r)
+        by[(int(r["waypoints"]), _arm_of(r))].append(r)
     sizes = sorted({n for n, _ in by})
     lines = [
-        "| waypoints | method | seeds | path length mean ± sd [m] | min-max [m] | "
-        "GAT / generator-only | / reference | paper [m] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| waypoints | arm | seeds | path length mean ± sd [m] | min-max [m] | / GAT | "
+        "/ reference | paper [m] | paper / GAT |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
+    models: set[str] = set()
     for n in sizes:
-        gat_mean = _stats([r["length_m"] for r in by.get((n, "gat"), [])] or [math.nan])[0]
-        base_mean = _stats(
-            [r["length_m"] for r in by.get((n, "generator_only"), [])] or [math.nan]
-        )[0]
-        for method in METHODS:
-            rs = sorted(by.get((n, method), []), key=lambda r: r["seed"])
+        means = {
+            arm: _stats([r["length_m"] for r in by[(n, arm)]])[0]
+            for arm in ARMS
+            if by.get((n, arm))
+        }
+        paper = PAPER_LENGTHS_M.get(n, {})
+        for arm in ARMS:
+            rs = sorted(by.get((n, arm), []), key=lambda r: r["seed"])
             if not rs:
                 continue
+            models.update(str(r["model"]) for r in rs if r.get("model"))
             lengths = [r["length_m"] for r in rs]
             mean, sd = _stats(lengths)
             ref = np.mean([r["length_m"] / r["reference_length_m"] for r in rs])
-            ratio = f"{gat_mean / base_mean:.3f}" if method == "gat" else ""
-            paper = PAPER_LENGTHS_M.get(n, {}).get(method)
-            paper_s = f"{paper:.2f}" if paper is not None else "-"
-            if method == "gat" and n in PAPER_LENGTHS_M:
-                p = PAPER_LENGTHS_M[n]
-                paper_s += f" (ratio {p['gat'] / p['generator_only']:.3f})"
+            base = _ratio_to(arm)
+            ratio = f"{mean / means[base]:.3f}" if base in means else ""
+            paper_s = f"{paper[arm]:.2f}" if arm in paper else "-"
+            paper_ratio = (
+                f"{paper['llm_only'] / paper['gat_llm']:.2f}" if arm == "llm_only" and paper else ""
+            )
             lines.append(
-                f"| {n} | {method} | {len(rs)} | {mean:.2f} ± {sd:.2f} | "
-                f"{min(lengths):.2f}-{max(lengths):.2f} | {ratio} | {ref:.3f} | {paper_s} |"
+                f"| {n} | {arm} | {len(rs)} | {mean:.2f} ± {sd:.2f} | "
+                f"{min(lengths):.2f}-{max(lengths):.2f} | {ratio} | {ref:.3f} | {paper_s} | "
+                f"{paper_ratio} |"
             )
     table = "\n".join(lines)
+    model_note = (
+        f" The LLM arms ran {', '.join(sorted(models))} (weights' SHA-256 in every record)."
+        if models
+        else ""
+    )
     md = out / "e1.md"
     md.write_text(
-        "# E1: patrol waypoint orderings (GAT vs generator only)\n\n"
+        "# E1: patrol waypoint orderings, every arm\n\n"
         + table
-        + "\n\n`/ reference` is the mean ratio of each run's length to the best tour "
-        "`planners.spatial.solve_tour` finds with a long budget on the same instance. "
-        "The paper's venue and waypoints are not published; its lengths are shown for scale.\n"
+        + "\n\n`/ GAT` is the arm's mean length over that of GAT with the same generator "
+        "(`llm_only / gat_llm` is the paper's LLM only / GAT ratio; `random` and `am_only` are "
+        "compared with `gat_nn`). `/ reference` is the mean ratio of each run's length to the "
+        "best tour `planners.spatial.solve_tour` finds with a long budget on the same instance. "
+        "The paper ran GPT-4 in both of its arms (`paper` column, Sec. III-C 1); its venue and "
+        "waypoints are not published, so its lengths are for scale and its ratios are the "
+        "comparable figure." + model_note + "\n"
     )
     fig = out / "fig4.png"
     _plot_convergence(by, sizes, fig)
     return md, fig
+
+
+#: Fig. 4's style per arm: colour, and whether it is drawn as best-so-far per call.
+_GAT_STYLE = {
+    "gat_nn": ("tab:blue", "tab:orange", "NN"),
+    "gat_llm": ("tab:green", "tab:red", "LLM"),
+}
+_ONLY_STYLE = {"nn_only": "tab:gray", "llm_only": "tab:purple"}
+_FLAT_STYLE = {"random": ("tab:brown", ":"), "am_only": ("black", "-.")}
 
 
 def _plot_convergence(
@@ -285,52 +454,67 @@ def _plot_convergence(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(sizes), figsize=(5.5 * len(sizes), 7), squeeze=False)
+    fig, axes = plt.subplots(2, len(sizes), figsize=(6.0 * len(sizes), 8), squeeze=False)
     for col, n in enumerate(sizes):
         ax, ax_loss = axes[0, col], axes[1, col]
-        first = min((x["seed"] for x in by.get((n, "gat"), [])), default=None)
-        for r in sorted(by.get((n, "gat"), []), key=lambda r: r["seed"]):
-            k = [h["k"] for h in r["history"]]
-            # K = 0 is S_0, the random permutation both methods start from (Algorithm 1, line 4).
-            ax.plot(
-                [0, *k],
-                [r["L_0"]] + [h["L_am"] for h in r["history"]],
-                color="tab:blue",
-                alpha=0.8,
-                label="GAT: AM" if r["seed"] == first else None,
-            )
-            ax.plot(
-                k,
-                [h["L_nn"] for h in r["history"]],
-                color="tab:orange",
-                alpha=0.8,
-                label="GAT: NN" if r["seed"] == first else None,
-            )
-            losses = [h["nn_loss"] for h in r["history"]]
-            ax_loss.plot(
-                k, [np.nan if v is None else v for v in losses], color="tab:orange", alpha=0.8
-            )
-        for i, r in enumerate(sorted(by.get((n, "generator_only"), []), key=lambda r: r["seed"])):
-            calls = [0] + [h["call"] for h in r["history"]]
-            best = np.minimum.accumulate([r["L_0"]] + [h["L_nn"] for h in r["history"]])
-            ax.plot(
-                calls,
-                best,
-                color="tab:gray",
-                linestyle="--",
-                alpha=0.8,
-                label="generator only (best so far)" if i == 0 else None,
-            )
+        k_end = 1
+        for arm, (c_am, c_gen, gen) in _GAT_STYLE.items():
+            for i, r in enumerate(sorted(by.get((n, arm), []), key=lambda r: r["seed"])):
+                k = [h["k"] for h in r["history"]]
+                k_end = max(k_end, *k)
+                # K = 0 is S_0, the random permutation every arm starts from (Algorithm 1, line 4).
+                ax.plot(
+                    [0, *k],
+                    [r["L_0"]] + [h["L_am"] for h in r["history"]],
+                    color=c_am,
+                    alpha=0.8,
+                    label=f"{arm}: AM" if i == 0 else None,
+                )
+                ax.plot(
+                    k,
+                    [h["L_nn"] for h in r["history"]],
+                    color=c_gen,
+                    alpha=0.8,
+                    label=f"{arm}: {gen}" if i == 0 else None,
+                )
+                if arm == "gat_nn":
+                    losses = [h["nn_loss"] for h in r["history"]]
+                    ax_loss.plot(
+                        k, [np.nan if v is None else v for v in losses], color=c_gen, alpha=0.8
+                    )
+        for arm, color in _ONLY_STYLE.items():
+            for i, r in enumerate(sorted(by.get((n, arm), []), key=lambda r: r["seed"])):
+                calls = [0] + [h["call"] for h in r["history"]]
+                best = np.minimum.accumulate([r["L_0"]] + [h["L_nn"] for h in r["history"]])
+                ax.plot(
+                    calls,
+                    best,
+                    color=color,
+                    linestyle="--",
+                    alpha=0.8,
+                    label=f"{arm} (best so far)" if i == 0 else None,
+                )
+        for arm, (color, style) in _FLAT_STYLE.items():
+            rs = by.get((n, arm), [])
+            if rs:
+                ax.hlines(
+                    float(np.mean([r["length_m"] for r in rs])),
+                    0,
+                    k_end,
+                    colors=color,
+                    linestyles=style,
+                    label=f"{arm} (mean over seeds)",
+                )
         ax.set_title(f"{n} waypoints")
-        ax.set_xlabel("iteration K")
+        ax.set_xlabel("iteration K / generator call")
         ax.set_ylabel("path length [m] (log scale)")
         ax.set_yscale("log")
         ax.grid(alpha=0.3)
-        ax.legend()
+        ax.legend(fontsize=7)
         ax_loss.set_xlabel("iteration K")
-        ax_loss.set_ylabel("NN imitation loss on S_am")
+        ax_loss.set_ylabel("gat_nn: NN imitation loss on S_am")
         ax_loss.grid(alpha=0.3)
-    fig.suptitle("E1 convergence (cf. the paper's Fig. 4)")
+    fig.suptitle("E1 convergence, every arm (cf. the paper's Fig. 4)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

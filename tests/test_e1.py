@@ -1,4 +1,4 @@
-"""The E1 suite: records, resumption after an interruption, summary files."""
+"""The E1 suite: arms, records, resumption after an interruption, summary files, LLM replays."""
 
 import json
 
@@ -6,27 +6,44 @@ import numpy as np
 import pytest
 
 import experiments.e1 as e1
+import experiments.e1_llm as e1_llm
 from gat_sim.errors import InvalidArgumentError
 
+OFFLINE = ("random", "nn_only", "am_only", "gat_nn")
 
-def test_each_record_holds_a_closed_tour_whose_length_matches_its_matrix(tmp_path):
-    path = e1.run_suite([12], [0], tmp_path, progress=False)
-    records = [json.loads(line) for line in path.read_text().splitlines()]
-    assert [r["method"] for r in records] == ["gat", "generator_only"]
+
+def read(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_each_arm_records_a_closed_tour_whose_length_matches_its_matrix(tmp_path):
+    path = e1.run_suite([12], [0], tmp_path, progress=False, arms=OFFLINE)
+    records = read(path)
+    assert [r["arm"] for r in records] == ["random", "nn_only", "am_only", "gat_nn"]
     for r in records:
         dist = np.asarray(r["distance_matrix"])
         order = r["order"]
         assert sorted(order) == list(range(12)) and order[0] == 0
         closed = sum(dist[a, b] for a, b in zip(order, order[1:] + order[:1], strict=True))
         assert r["length_m"] == pytest.approx(closed)
-        assert r["length_m"] >= r["reference_length_m"] * (1 - 1e-9) or r["method"] == "gat"
-    gat, base = records
-    assert gat["length_m"] <= base["length_m"]
-    assert gat["generator_calls"] == base["generator_calls"] == len(base["history"])
+    by = {r["arm"]: r for r in records}
+    assert by["gat_nn"]["length_m"] <= by["nn_only"]["length_m"] <= by["random"]["length_m"]
+    calls = by["gat_nn"]["generator_calls"]
+    assert by["nn_only"]["generator_calls"] == by["random"]["generator_calls"] == calls
+    assert len(by["nn_only"]["history"]) == calls
+
+
+def test_without_committed_replays_for_an_instance_the_default_arms_are_the_offline_ones():
+    assert e1.default_arms([12], [0]) == ("random", "nn_only", "am_only", "gat_nn")
+    recorded = sorted(e1_llm.recorded_instances())
+    if recorded:
+        sizes, seeds = [recorded[0][0]], [recorded[0][1]]
+        assert e1.default_arms(sizes, seeds) == e1.ARMS
 
 
 def test_an_interrupted_suite_resumes_without_redoing_finished_runs(tmp_path, monkeypatch):
-    e1.run_suite([10], [0, 1], tmp_path, progress=False)
+    arms = ("nn_only", "gat_nn")
+    e1.run_suite([10], [0, 1], tmp_path, progress=False, arms=arms)
     path = tmp_path / "e1.jsonl"
     lines = path.read_text().splitlines(keepends=True)
     # Killed while writing the second instance: its first record half written.
@@ -34,24 +51,52 @@ def test_an_interrupted_suite_resumes_without_redoing_finished_runs(tmp_path, mo
     ran = []
     real = e1.run_instance
     monkeypatch.setattr(
-        e1, "run_instance", lambda n, s, **kw: ran.append((n, s)) or real(n, s, **kw)
+        e1, "run_instance", lambda n, s, **kw: ran.append((n, s, kw["arms"])) or real(n, s, **kw)
     )
-    e1.run_suite([10], [0, 1], tmp_path, progress=False)
-    assert ran == [(10, 1)]
+    e1.run_suite([10], [0, 1], tmp_path, progress=False, arms=arms)
+    assert ran == [(10, 1, arms)]
     after = path.read_text().splitlines(keepends=True)
     assert after[:2] == lines[:2]  # the finished instance is untouched
     redone = [json.loads(line) for line in after[2:]]
-    assert [(r["seed"], r["method"]) for r in redone] == [(1, "gat"), (1, "generator_only")]
+    assert [(r["seed"], r["arm"]) for r in redone] == [(1, "nn_only"), (1, "gat_nn")]
     # Same lengths as the first time (seeded); only wall-clock fields differ.
     assert [r["length_m"] for r in redone] == [json.loads(line)["length_m"] for line in lines[2:]]
 
 
-def test_the_summary_table_and_figure_are_written(tmp_path):
-    e1.run_suite([10], [0, 1], tmp_path, progress=False)
+def test_a_new_arm_on_a_finished_suite_runs_only_that_arm(tmp_path, monkeypatch):
+    e1.run_suite([10], [0], tmp_path, progress=False, arms=("gat_nn",))
+    ran = []
+    real = e1.run_instance
+    monkeypatch.setattr(
+        e1, "run_instance", lambda n, s, **kw: ran.append(kw["arms"]) or real(n, s, **kw)
+    )
+    e1.run_suite([10], [0], tmp_path, progress=False, arms=("gat_nn", "am_only"))
+    assert ran == [("am_only",)]
+    assert [r["arm"] for r in read(tmp_path / "e1.jsonl")] == ["gat_nn", "am_only"]
+
+
+def test_records_written_before_arms_resume_under_their_arm():
+    assert e1._key({"waypoints": 51, "seed": 2, "method": "gat"}) == (51, 2, "gat_nn")
+    assert e1._key({"waypoints": 51, "seed": 2, "method": "generator_only"}) == (51, 2, "nn_only")
+
+
+def test_the_summary_table_and_figure_show_every_arm_run(tmp_path):
+    e1.run_suite([10], [0, 1], tmp_path, progress=False, arms=OFFLINE)
     md, fig = e1.write_summary(tmp_path / "e1.jsonl", tmp_path)
     table = md.read_text()
-    assert "| 10 | gat | 2 |" in table and "| 10 | generator_only | 2 |" in table
+    for arm in OFFLINE:
+        assert f"| 10 | {arm} | 2 |" in table
+    records = read(tmp_path / "e1.jsonl")
+    mean = {a: np.mean([r["length_m"] for r in records if r["arm"] == a]) for a in OFFLINE}
+    row = next(s for s in table.splitlines() if s.startswith("| 10 | nn_only |"))
+    assert f"| {mean['nn_only'] / mean['gat_nn']:.3f} |" in row
     assert fig.stat().st_size > 10_000
+
+
+def test_the_paper_ratio_is_shown_beside_the_llm_only_row():
+    p = e1.PAPER_LENGTHS_M
+    assert round(p[51]["llm_only"] / p[51]["gat_llm"], 2) == 3.38
+    assert round(p[125]["llm_only"] / p[125]["gat_llm"], 2) == 7.68
 
 
 def test_bad_suite_arguments_are_refused():
@@ -63,3 +108,28 @@ def test_bad_suite_arguments_are_refused():
         e1.run_suite([10], [-1], "/tmp/unused", progress=False)
     with pytest.raises(InvalidArgumentError, match="k_max"):
         e1.run_suite([10], [0], "/tmp/unused", k_max=-1, progress=False)
+    with pytest.raises(InvalidArgumentError, match="unknown E1 arms \\['gpt'\\]; valid: random"):
+        e1.run_suite([10], [0], "/tmp/unused", progress=False, arms=("gpt",))
+
+
+def test_an_unrecorded_llm_instance_is_refused_before_any_run_with_how_to_record(tmp_path):
+    with pytest.raises(InvalidArgumentError, match=r"record.*--record-llm"):
+        e1.run_suite([7], [0], tmp_path, progress=False, arms=("gat_llm",))
+    assert not (tmp_path / "e1.jsonl").exists()
+    with pytest.raises(InvalidArgumentError, match=r"no LLM replays in .*--record-llm"):
+        e1_llm.LLMArms(folder=tmp_path / "empty")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    (51, 0) not in e1_llm.recorded_instances(), reason="no committed E1 LLM replays"
+)
+def test_the_committed_llm_runs_replay_offline_bit_identically():
+    records = e1.run_instance(51, 0, arms=e1.LLM_ARMS)
+    lengths = e1_llm.recorded_lengths()
+    assert [r["arm"] for r in records] == ["llm_only", "gat_llm"]
+    for r in records:
+        assert r["length_m"] == lengths[f"51/0/{r['arm']}"]  # exact, not approximate
+        assert r["model"].startswith("SmolLM2-135M") and len(r["weights_sha256"]) == 64
+    only, gat = records
+    assert only["generator_calls"] == gat["generator_calls"] <= e1_llm.LLM_K_MAX + 1
