@@ -25,7 +25,8 @@ COMMANDS: dict[str, str] = {
     "scene": "sample a scene and write its JSON description and compiled MJCF",
     "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
-    "e1": "experiment E1: patrol orderings by GAT and by the generator alone",
+    "e1": "experiment E1: patrol orderings by every arm (GAT, generators alone, AM, random)",
+    "transfer": "keep the NN fine-tuned over GAT runs, measure it alone on held-out patrols",
 }
 
 

@@ -73,8 +73,10 @@ def recorded_instances(folder: Path = REPLAY_DIR) -> set[tuple[int, int]]:
 
 
 def _max_tokens(n_waypoints: int) -> int:
-    # A number, comma and space are at most 3 tokens; the braces and key about 10.
-    return 3 * n_waypoints + 32
+    # The grammar ends the reply after N numbers; this only has to be long enough for any spacing
+    # the grammar allows (SmolLM2 writes "12, " as up to 4 tokens, and 3 per item was cut at 51
+    # waypoints), and short enough that a 125-waypoint prompt plus reply fits 8,192 tokens.
+    return 8 * n_waypoints + 64
 
 
 class LLMArms:

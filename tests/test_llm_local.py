@@ -133,3 +133,13 @@ def test_live_smollm2_answers_a_bounded_order_and_every_record_names_its_weights
     assert entry["request"]["weights_sha256"] == local.weights_sha256
     assert entry["request"]["model"] == local.model_name
     assert entry["usage"]["prompt_tokens"] > 0
+
+
+def test_a_transport_fills_in_the_weights_the_config_left_out(tmp_path):
+    config = LLMConfig(
+        model="fake", backend="llama_cpp", compact_patrol=True, mode="record", cache_dir=tmp_path
+    )
+    gen = LLMGenerator(config, transport=FakeLocal())
+    gen.plan(SCENE, rng=np.random.default_rng(0))
+    (entry,) = [json.loads(p.read_text()) for p in tmp_path.glob("*.json")]
+    assert entry["request"]["weights_sha256"] == FakeLocal.weights_sha256

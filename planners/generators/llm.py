@@ -71,6 +71,7 @@ no further than that. After the last re-prompt it raises :class:`LLMReplyTooLarg
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from collections import Counter, deque
@@ -454,6 +455,9 @@ class LLMGenerator:
             raise LLMConfigError(
                 f"the local model's weights have sha256 {sha}, the config names {c.weights_sha256}"
             )
+        if c.weights_sha256 is None and sha is not None:
+            # Every request names the weights it was answered by, whether the caller said so or not.
+            self.config = dataclasses.replace(c, weights_sha256=sha)
         return transport
 
     def _make_client(self) -> Any:

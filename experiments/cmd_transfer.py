@@ -1,0 +1,41 @@
+"""``gat-sim transfer``: keep the NN's fine-tuned weights over GAT runs, measure it alone on
+held-out patrols (:mod:`experiments.transfer`).
+
+Writes ``OUT/transfer.json`` and ``OUT/learning_curve.png``; ``--save-weights PATH`` keeps the
+weights (``NNGenerator.load(PATH)`` reads them).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from experiments.transfer import run_transfer
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--waypoints", type=int, default=51, help="patrol size N")
+    parser.add_argument(
+        "--train-seeds", type=int, nargs="+", default=list(range(10, 30)), help="GAT runs"
+    )
+    parser.add_argument(
+        "--test-seeds", type=int, nargs="+", default=[0, 1, 2], help="held-out instances"
+    )
+    parser.add_argument("--out", type=Path, default=Path("out/transfer"), help="output folder")
+    parser.add_argument("--save-weights", type=Path, default=None, help="write the weights here")
+
+
+def run(args: argparse.Namespace) -> int:
+    doc = run_transfer(
+        args.waypoints, args.train_seeds, args.test_seeds, args.out, save_weights=args.save_weights
+    )
+    before, after = np.mean(doc["nn_gap_before"]), np.mean(doc["nn_gap_after"])
+    print(
+        f"NN alone on held-out seeds {doc['test_seeds']}: gap {100 * before:.1f} % before, "
+        f"{100 * after:.1f} % after {len(doc['train_seeds'])} GAT runs "
+        f"(per seed: {', '.join(f'{100 * g:.1f}' for g in doc['nn_gap_after'])} %)"
+    )
+    print(f"wrote {args.out / 'transfer.json'}, {args.out / 'learning_curve.png'}")
+    return 0

@@ -1,0 +1,157 @@
+"""Knowledge transfer across problems: one NN fine-tuned over a sequence of GAT runs.
+
+The paper says both trained models "can be used independently"; E1 never tests it, because a fresh
+pretrained NN is built for every problem and its fine-tuned weights are dropped. Here one
+:class:`planners.generators.nn.NNGenerator` (from the pretrained weights) is kept over GAT runs on
+the training instances (patrols of ``n_waypoints`` from :func:`experiments.e1.patrol_instance`,
+seeded by ``train_seeds``), fine-tuned on the AM's output as Algorithm 1 does, and after each run
+measured *alone* (no AM, no learning) on held-out instances (``test_seeds``, disjoint from the
+training ones):
+
+    gap = L(NN alone) / L(best known) − 1
+
+where "NN alone" is :func:`planners.gat.run_generator_only` with :data:`NN_ALONE_CALLS` calls (the
+``nn_only`` arm of E1 at 51 waypoints: its GAT run made 8 calls) and "best known" is
+:func:`planners.spatial.solve_tour` with E1's long reference budget. ``transfer.json`` holds the
+per-test-seed gaps before and after, and the learning curve (mean held-out gap after each training
+run); ``learning_curve.png`` plots it.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.e1 import REFERENCE_KICKS_PER_NODE, _problem, patrol_instance
+from experiments.results import output_dir
+from gat_sim.errors import InvalidArgumentError
+from planners.gat import GATConfig, run_gat, run_generator_only
+from planners.generators.nn import NNGenerator
+from planners.problem import PlanningProblem
+from planners.spatial import LocalSearchConfig, solve_tour
+
+__all__ = ["NN_ALONE_CALLS", "nn_alone_gap", "run_transfer"]
+
+log = logging.getLogger(__name__)
+
+#: Generator calls of the NN-alone measurement (GAT's call count at 51 waypoints, E1 seed 0).
+NN_ALONE_CALLS = 8
+
+
+def _instance(n: int, seed: int) -> tuple[PlanningProblem, float]:
+    waypoints, exact = patrol_instance(n, seed)
+    dist = np.round(exact, 4)
+    _, ref = solve_tour(
+        dist,
+        start=0,
+        closed=True,
+        seed=seed,
+        config=LocalSearchConfig(kicks_per_node=REFERENCE_KICKS_PER_NODE, time_budget_s=None),
+    )
+    return _problem(waypoints, dist), float(ref)
+
+
+def nn_alone_gap(nn: NNGenerator, problem: PlanningProblem, best_m: float, seed: int) -> float:
+    """The NN's gap alone on one problem: best of :data:`NN_ALONE_CALLS` calls over ``best_m``,
+    minus 1. The NN is not changed (the baseline neither learns nor calls the AM)."""
+    base = run_generator_only(problem, nn, NN_ALONE_CALLS, seed=seed)
+    return float(base.path_length_m / best_m - 1.0)
+
+
+def run_transfer(
+    n_waypoints: int,
+    train_seeds: Sequence[int],
+    test_seeds: Sequence[int],
+    out_dir: str | Path,
+    *,
+    save_weights: str | Path | None = None,
+) -> dict[str, Any]:
+    """Fine-tune one NN over GAT runs on ``train_seeds``, measure it alone on ``test_seeds``.
+
+    Returns the ``transfer.json`` document: ``nn_gap_before`` and ``nn_gap_after`` (one per test
+    seed), ``train_seeds``, ``test_seeds``, ``waypoints``, ``curve`` (mean held-out gap after 0,
+    1, ... training runs), ``train_lengths_m`` (GAT's length per training run), ``wall_s``.
+
+    Writes ``out_dir/transfer.json`` and ``out_dir/learning_curve.png``; with ``save_weights``
+    the fine-tuned weights too (``NNGenerator.load`` reads them).
+
+    Raises:
+        InvalidArgumentError: fewer than 3 waypoints, no seeds, negative or repeated seeds, or a
+            seed in both sets.
+    """
+    if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, int) or n_waypoints < 3:
+        raise InvalidArgumentError(f"--waypoints must be an integer >= 3, got {n_waypoints!r}")
+    for name, seeds in (("--train-seeds", train_seeds), ("--test-seeds", test_seeds)):
+        if not seeds:
+            raise InvalidArgumentError(f"{name} needs at least one seed")
+        if any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds):
+            raise InvalidArgumentError(f"{name} must be non-negative integers, got {list(seeds)}")
+        if len(set(seeds)) != len(seeds):
+            raise InvalidArgumentError(f"{name} has repeats: {list(seeds)}")
+    both = sorted(set(train_seeds) & set(test_seeds))
+    if both:
+        raise InvalidArgumentError(f"held-out seeds must not be trained on; in both sets: {both}")
+    out = output_dir(out_dir)
+    t0 = time.perf_counter()
+    tests = [_instance(n_waypoints, s) for s in test_seeds]
+    nn = NNGenerator.pretrained()
+
+    def gaps() -> list[float]:
+        return [nn_alone_gap(nn, p, ref, s) for (p, ref), s in zip(tests, test_seeds, strict=True)]
+
+    before = gaps()
+    curve = [float(np.mean(before))]
+    train_lengths: list[float] = []
+    for i, seed in enumerate(train_seeds, 1):
+        problem, _ = _instance(n_waypoints, seed)
+        result = run_gat(problem, nn, GATConfig(seed=seed))  # fine-tunes nn in place
+        train_lengths.append(float(result.path_length_m))
+        curve.append(float(np.mean(gaps())))
+        log.info(
+            "transfer: trained on %d/%d, mean held-out gap %.3f", i, len(train_seeds), curve[-1]
+        )
+    after = gaps()
+    result_doc: dict[str, Any] = dict(
+        waypoints=n_waypoints,
+        train_seeds=list(train_seeds),
+        test_seeds=list(test_seeds),
+        nn_gap_before=before,
+        nn_gap_after=after,
+        curve=curve,
+        train_lengths_m=train_lengths,
+        nn_alone_calls=NN_ALONE_CALLS,
+        wall_s=time.perf_counter() - t0,
+    )
+    if save_weights is not None:
+        nn.save(save_weights, waypoints=n_waypoints, train_seeds=list(train_seeds))
+        result_doc["weights"] = str(save_weights)
+    (out / "transfer.json").write_text(json.dumps(result_doc, indent=1) + "\n")
+    _plot(curve, before, after, out / "learning_curve.png")
+    return result_doc
+
+
+def _plot(
+    curve: Sequence[float], before: Sequence[float], after: Sequence[float], path: Path
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(range(len(curve)), [100 * g for g in curve], marker="o")
+    ax.set_xlabel("GAT training runs")
+    ax.set_ylabel("held-out gap of the NN alone [%] (mean)")
+    ax.set_title(
+        f"NN alone on held-out patrols: {100 * np.mean(before):.1f} % -> {100 * np.mean(after):.1f} %"
+    )
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,52 @@
+"""gat-sim transfer: the NN kept over GAT runs, measured alone on held-out patrols."""
+
+import json
+
+import pytest
+
+from experiments import transfer
+from experiments.cli import main
+from gat_sim.errors import InvalidArgumentError
+from planners.generators.nn import NNGenerator
+
+
+@pytest.mark.slow
+def test_the_saved_weights_reproduce_the_after_gap_and_the_curve_ends_there(tmp_path):
+    weights = tmp_path / "nn.npz"
+    doc = transfer.run_transfer(8, [5, 6], [1], tmp_path, save_weights=weights)
+    on_disk = json.loads((tmp_path / "transfer.json").read_text())
+    assert on_disk["train_seeds"] == [5, 6] and on_disk["test_seeds"] == [1]
+    assert len(on_disk["nn_gap_before"]) == len(on_disk["nn_gap_after"]) == 1
+    assert len(on_disk["curve"]) == 3 and on_disk["curve"][-1] == on_disk["nn_gap_after"][0]
+    assert on_disk["curve"][0] == on_disk["nn_gap_before"][0]
+    problem, best = transfer._instance(8, 1)
+    assert transfer.nn_alone_gap(NNGenerator.load(weights), problem, best, 1) == pytest.approx(
+        doc["nn_gap_after"][0],
+        abs=1e-6,  # weights are stored as float32
+    )
+    assert transfer.nn_alone_gap(NNGenerator.pretrained(), problem, best, 1) == pytest.approx(
+        doc["nn_gap_before"][0]
+    )
+    assert (tmp_path / "learning_curve.png").stat().st_size > 5_000
+
+
+@pytest.mark.parametrize(
+    ("train", "test", "message"),
+    [
+        ([1, 2], [2], "in both sets: \\[2\\]"),
+        ([], [0], "--train-seeds needs at least one seed"),
+        ([1, 1], [0], "--train-seeds has repeats"),
+        ([1], [-4], "--test-seeds must be non-negative"),
+    ],
+)
+def test_bad_seed_sets_are_refused_before_any_run(tmp_path, train, test, message):
+    with pytest.raises(InvalidArgumentError, match=message):
+        transfer.run_transfer(8, train, test, tmp_path)
+    assert not (tmp_path / "transfer.json").exists()
+
+
+def test_the_command_exits_2_with_one_line_on_overlapping_seeds(tmp_path, capsys):
+    code = main(["transfer", "--train-seeds", "3", "--test-seeds", "3", "--out", str(tmp_path)])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert "in both sets: [3]" in err and len(err.splitlines()) == 1
