@@ -133,3 +133,15 @@ def test_the_committed_llm_runs_replay_offline_bit_identically():
         assert r["model"].startswith("SmolLM2-135M") and len(r["weights_sha256"]) == 64
     only, gat = records
     assert only["generator_calls"] == gat["generator_calls"] <= e1_llm.LLM_K_MAX + 1
+
+
+def test_the_command_refuses_an_unknown_arm_with_one_line_and_exit_2(tmp_path, capsys):
+    from experiments.cli import main
+
+    code = main(
+        ["e1", "--waypoints", "5", "--arms", "gpt", "--no-progress", "--out", str(tmp_path)]
+    )
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "unknown E1 arms ['gpt']; valid: random, llm_only" in err
+    assert not (tmp_path / "e1.jsonl").exists()

@@ -284,9 +284,10 @@ class LLMGenerator:
             latency += call_latency
             keys.extend(call_keys)
             raw.append(entry.content)
+            cut = entry.reply_chars is not None and entry.reply_chars > len(entry.content)
             try:
-                if entry.reply_chars is not None and entry.reply_chars > len(entry.content):
-                    longest = max(longest, entry.reply_chars)
+                if cut:
+                    longest = max(longest, entry.reply_chars or 0)
                     raise ReplyError(
                         f"the reply was {entry.reply_chars} characters, over the limit of {limit}; "
                         "it was cut and not read: answer with the JSON object only"
@@ -304,7 +305,7 @@ class LLMGenerator:
                 last = attempt == self.config.max_reprompts
                 if last and err.sequence is not None:
                     sequence, unknown = err.sequence, err.unknown_targets
-                elif last and longest:
+                elif last and cut:
                     raise LLMReplyTooLargeError(
                         f"the model's replies stayed over {limit} characters (longest "
                         f"{longest}) after {attempt} re-prompts",
