@@ -389,8 +389,8 @@ def write_summary(jsonl: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
     ]
     models: set[str] = set()
     for n in sizes:
-        means = {
-            arm: _stats([r["length_m"] for r in by[(n, arm)]])[0]
+        length_of = {
+            arm: {int(r["seed"]): float(r["length_m"]) for r in by[(n, arm)]}
             for arm in ARMS
             if by.get((n, arm))
         }
@@ -404,7 +404,13 @@ def write_summary(jsonl: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
             mean, sd = _stats(lengths)
             ref = np.mean([r["length_m"] / r["reference_length_m"] for r in rs])
             base = _ratio_to(arm)
-            ratio = f"{mean / means[base]:.3f}" if base in means else ""
+            # Over the seeds both arms ran, so an unfinished arm is compared like with like.
+            common = sorted(set(length_of[arm]) & set(length_of.get(base or "", {})))
+            ratio = (
+                f"{sum(length_of[arm][s] for s in common) / sum(length_of[str(base)][s] for s in common):.3f}"
+                if common
+                else ""
+            )
             paper_s = f"{paper[arm]:.2f}" if arm in paper else "-"
             paper_ratio = (
                 f"{paper['llm_only'] / paper['gat_llm']:.2f}" if arm == "llm_only" and paper else ""
@@ -424,7 +430,8 @@ def write_summary(jsonl: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
     md.write_text(
         "# E1: patrol waypoint orderings, every arm\n\n"
         + table
-        + "\n\n`/ GAT` is the arm's mean length over that of GAT with the same generator "
+        + "\n\n`/ GAT` is the arm's mean length over that of GAT with the same generator, on the "
+        "seeds both ran "
         "(`llm_only / gat_llm` is the paper's LLM only / GAT ratio; `random` and `am_only` are "
         "compared with `gat_nn`). `/ reference` is the mean ratio of each run's length to the "
         "best tour `planners.spatial.solve_tour` finds with a long budget on the same instance. "
