@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         default=None,
         metavar="ARM",
-        help=f"arms to run, of: {' '.join(ARMS)} (default: every arm that can run offline; "
+        help=f"arms to run, of: {' '.join(ARMS)} (default: per instance, every arm that can run offline; "
         "the LLM arms where their replays are committed)",
     )
     parser.add_argument(

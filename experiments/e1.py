@@ -290,7 +290,8 @@ def run_suite(
     suite never leaves a GAT record without its baseline.
 
     Args:
-        arms: Arms to run (:data:`ARMS`); None for :func:`default_arms`.
+        arms: Arms to run (:data:`ARMS`); None for :func:`default_arms` per instance (the LLM
+            arms on the instances with committed replays, the others everywhere).
         record_llm: Record the LLM arms with the local model instead of replaying them.
         llm_replays: The LLM replay folder (default :data:`experiments.e1_llm.REPLAY_DIR`).
     """
@@ -306,11 +307,16 @@ def run_suite(
             raise InvalidArgumentError(f"seeds must be non-negative integers, got {s!r}")
     if k_max is not None:
         GATConfig(k_max=k_max)  # refuse a bad K_max before any run starts
-    arms = default_arms(sizes, seeds) if arms is None else tuple(dict.fromkeys(arms))
-    bad = [a for a in arms if a not in ARMS]
-    if bad or not arms:
+    chosen = None if arms is None else tuple(dict.fromkeys(arms))
+    bad = [a for a in chosen or () if a not in ARMS]
+    if bad or chosen == ():
         raise InvalidArgumentError(f"unknown E1 arms {bad or '(none)'}; valid: {', '.join(ARMS)}")
-    if set(arms) & set(LLM_ARMS):
+
+    def arms_of(n: int, s: int) -> tuple[str, ...]:
+        # No --arms: every arm that runs offline on this instance (LLM arms where recorded).
+        return default_arms([n], [s]) if chosen is None else chosen
+
+    if chosen is not None and set(chosen) & set(LLM_ARMS):
         from experiments.e1_llm import REPLAY_DIR, LLMArms
 
         if not record_llm:  # refuse an unrecorded instance before any run starts
@@ -327,7 +333,7 @@ def run_suite(
         (n, s, left)
         for n in sizes
         for s in seeds
-        if (left := tuple(a for a in arms if (n, s, a) not in done))
+        if (left := tuple(a for a in arms_of(n, s) if (n, s, a) not in done))
     ]
     if done:
         log.info("resuming: %d run(s) done, %d instance(s) to run", len(done), len(todo))
