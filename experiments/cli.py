@@ -33,7 +33,8 @@ COMMANDS: dict[str, str] = {
     "ground": "ground an instruction on a sampled scene and write the surfaces it names",
     "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
-    "e1": "experiment E1: patrol orderings by GAT and by the generator alone",
+    "e1": "experiment E1: patrol orderings by every arm (GAT, generators alone, AM, random)",
+    "transfer": "keep the NN fine-tuned over GAT runs, measure it alone on held-out patrols",
 }
 
 
