@@ -40,8 +40,6 @@ from experiments.agent import PlannedEpisode, plan_surfaces
 from gat_sim.errors import PlanningError
 from gat_sim.executor import Executor
 from gat_sim.people_tracking import PeopleTracker
-from gat_sim.sensors import Lidar
-from gat_sim.streams import Stream, stream_rng
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
@@ -327,16 +325,13 @@ class _Tracking:
 
 def _attach_tracker(u: DisinfectionEnv, ex: Executor) -> _Tracking:
     """A people tracker on the believed map, fed by LiDAR scans at :data:`TRACK_PERIOD_S`
-    through an executor observer (so it sees people during every motion and hold)."""
+    through an executor observer (so it sees people during every motion and hold), from the
+    episode's one LiDAR, :attr:`gat_sim.executor.Executor.lidar`."""
     view = u.knowledge
     if view is None:
         raise PlanningError("reset the environment before running the loop")
     tracker = PeopleTracker(view.grid(ex.config.grid_resolution_m))
-    lidar = Lidar.from_names(
-        ex.model,
-        config=ex.config.lidar,
-        rng=stream_rng(u.episode.scene.seed, Stream.TRACKING_LIDAR),
-    )
+    lidar = ex.lidar  # the episode's one LiDAR (its noise stream is the scene's)
     last = [-math.inf]
 
     def observe(e: Executor) -> None:

@@ -36,9 +36,6 @@ class Stream(IntEnum):
     #: The detector's error model: misses, label confusion, false positives
     #: (:mod:`gat_sim.perception.detection`).
     DETECTOR = 103
-    #: The range noise of the agent's people-tracking scans (the same LiDAR, scanned by the
-    #: closed loop between the executor's own scans: ``gat_sim.people_tracking``).
-    TRACKING_LIDAR = 104
 
 
 def stream_rng(seed: int, stream: Stream, *sub: int) -> np.random.Generator:
