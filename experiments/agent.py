@@ -10,7 +10,7 @@ sweep is feasible (the lamp cannot be placed without collision) cannot be planne
 requested, so the episode reports them as not disinfected, and are listed in ``unplanned`` with
 the reason.
 
-:func:`run_plan` is the execution side: it first encodes every subtask (:func:`plan_actions`,
+:func:`run_plan` is the execution side: it first checks every subtask (:func:`check_plan`,
 so a malformed subtask anywhere in the plan is refused before the first step), then makes one
 ``env.step`` per subtask, then END, with a progress bar, and reports what it did not execute when
 the episode ended before the plan did. :func:`execute_plan` is the same returning the last
@@ -32,9 +32,8 @@ from dataclasses import dataclass, field
 from typing import Any, cast
 
 import gymnasium as gym
-import numpy as np
 
-from envs.actions import MAX_DWELL_S, OPS, TARGET_SLOTS, ActionCodec
+from envs.actions import MAX_DWELL_S, ActionCodec
 from envs.disinfection import DisinfectionEnv
 from experiments.problems import (
     executor_pose,
@@ -56,16 +55,16 @@ from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 __all__ = [
     "PlanExecution",
     "PlannedEpisode",
+    "check_plan",
     "episode_summary",
     "execute_plan",
-    "plan_actions",
     "plan_episode",
     "plan_surfaces",
     "recorded_latency_s",
     "run_plan",
 ]
 
-#: Bad subtasks named in full in the one-line error of :func:`plan_actions` (then a count).
+#: Bad subtasks named in full in the one-line error of :func:`check_plan` (then a count).
 _SHOWN_ERRORS = 3
 
 log = logging.getLogger(__name__)
@@ -228,29 +227,24 @@ def robot_pose(env: DisinfectionEnv) -> tuple[float, float, float]:
     return executor_pose(env.executor)
 
 
-def plan_actions(
-    codec: ActionCodec, sequence: Sequence[Subtask]
-) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """Encode every subtask of a plan before any is executed.
+def check_plan(codec: ActionCodec, sequence: Sequence[Subtask]) -> list[dict[str, Any]]:
+    """Check every subtask of a plan against the action space before any is executed.
 
     Returns:
-        ``(actions, unknown_targets)``: one action per subtask, and for each subtask whose target
-        is not in the codec's table ``{"position", "subtask", "message"}`` (its action carries an
-        empty target slot: the env records it as ``known_target`` and does not execute it).
+        For each subtask whose target is not in the codec's table, ``{"position", "subtask",
+        "message"}`` (the env records it as ``known_target`` and does not execute it).
 
     Raises:
         SequenceFormatError: a subtask cannot be an action (a dwell above the action's maximum,
             a pose outside the venue); the one-line message names every bad subtask (the first
             few in full) and how many there are.
     """
-    actions: list[dict[str, Any]] = []
     unknown: list[dict[str, Any]] = []
     errors: list[str] = []
-    empty_slot = len(codec.table.ids) + 1
     for k, sub in enumerate(sequence):
         what = f"subtask {k} ({sub.op.value}{' ' + sub.target if sub.target else ''})"
         try:
-            actions.append(codec.encode(sub))
+            codec.encode(sub)
             continue
         except UnknownNameError:
             pass
@@ -263,18 +257,6 @@ def plan_actions(
                 f"{what}: dwell_s {sub.dwell_s} s exceeds the action's maximum {MAX_DWELL_S} s"
             )
             continue
-        if empty_slot >= TARGET_SLOTS:
-            errors.append(f"{what}: unknown target and no empty target slot to report it with")
-            continue
-        dwell = 0.0 if sub.dwell_s is None else sub.dwell_s / MAX_DWELL_S
-        actions.append(
-            {
-                "op": np.int64(OPS.index(sub.op)),
-                "target": np.int64(empty_slot),
-                "dwell": np.array([dwell]),
-                "pose": np.zeros(3),
-            }
-        )
         unknown.append(
             {
                 "position": k,
@@ -289,7 +271,7 @@ def plan_actions(
             f"{len(errors)} of {len(sequence)} subtask(s) cannot be executed, nothing was run: "
             f"{shown}{more}"
         )
-    return actions, unknown
+    return unknown
 
 
 @dataclass
@@ -303,7 +285,7 @@ class PlanExecution:
             plan ran).
         end_reason: Why the episode ended before the plan did (None when the whole plan ran).
         unknown_targets: Subtasks whose target is not in the episode's table (see
-            :func:`plan_actions`).
+            :func:`check_plan`).
     """
 
     info: dict[str, Any]
@@ -319,11 +301,13 @@ def run_plan(
     *,
     progress: bool = True,
     on_step: Callable[[int, Subtask, dict[str, Any]], None] | None = None,
+    unknown_targets: list[dict[str, Any]] | None = None,
 ) -> PlanExecution:
     """Step the environment (``gat_sim/Disinfection-v0``, wrapped or not) through a sequence,
     then END.
 
-    Every subtask is checked first (:func:`plan_actions`): nothing runs when any is malformed.
+    Every subtask is checked first (:func:`check_plan`; ``unknown_targets``: its result when the
+    caller has checked the plan already): nothing runs when any is malformed.
     Stops early when the episode terminates or is truncated (every requested surface done with
     the lamp off, a failure, the time budget); the subtasks left are reported, not dropped.
 
@@ -335,7 +319,7 @@ def run_plan(
     codec = cast(DisinfectionEnv, env.unwrapped)
     if codec.codec is None:
         raise PlanningError("reset the environment before executing a plan")
-    _, unknown = plan_actions(codec.codec, sequence)
+    unknown = check_plan(codec.codec, sequence) if unknown_targets is None else unknown_targets
     info: dict[str, Any] = {}
     executed = 0
     reason: str | None = None

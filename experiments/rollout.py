@@ -33,7 +33,7 @@ from typing import Any, Literal, cast
 import gymnasium as gym
 
 from envs.disinfection import DEFAULT_TIME_BUDGET_MIN, DisinfectionEnv
-from experiments.agent import episode_summary, plan_actions, plan_episode, run_plan
+from experiments.agent import check_plan, episode_summary, plan_episode, run_plan
 from experiments.arguments import (
     add_pathogen_argument,
     finite_positive_float,
@@ -161,21 +161,11 @@ def add_scene_dynamics_arguments(
     ):
         parser.add_argument(
             "--" + name.replace("_", "-"),
-            type=_count,
+            type=non_negative_int,
             default=d[name],
             metavar="N",
             help=f"{what} (default {d[name]})",
         )
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
-    return value
 
 
 def add_rollout_arguments(
@@ -350,7 +340,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     # The whole plan must be executable before anything runs (or is removed).
     if u.codec is None:
         raise InvalidArgumentError("the environment did not reset: no target table")
-    plan_actions(u.codec, sequence)
+    unknown_targets = check_plan(u.codec, sequence)
     stale = [out / "summary.json", out / "overview.png"]
     if not options.record and options.recording is None:
         stale.append(out / "rollout.rrd")
@@ -385,6 +375,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
                 sequence,
                 progress=options.progress,
                 on_step=_event_collector(loop, _step_logger(u, recorder)),
+                unknown_targets=unknown_targets,
             )
             loop.info = run.info
             extra.update(
