@@ -69,4 +69,4 @@ def test_scene_dynamics_flags_refuse_negative_counts(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["demo", "--prior-moved", "-1"])
     assert exc.value.code == 2
-    assert "must be an integer >= 0, got -1" in capsys.readouterr().err
+    assert "expected a non-negative integer, got -1" in capsys.readouterr().err
