@@ -4,7 +4,8 @@ A suite calls :meth:`ResultsLog.done` to skip the runs an interrupted earlier in
 and :meth:`ResultsLog.append` (or :meth:`ResultsLog.append_many`) after each run. Every write is
 flushed and fsync'ed before the next run starts, so a kill at any moment loses at most the run in
 flight; a torn last line (killed mid-write) is ignored on reading and overwritten on the next
-append. The key of a record must name everything that identifies its run (the method included):
+append. A whole line in the middle that is not JSON is skipped with a warning and left in place:
+the records after it still count, and nothing after it is ever truncated. The key of a record must name everything that identifies its run (the method included):
 a run whose record is torn is then redone, never taken for done because a sibling record is whole.
 
 Every summary, table and figure a command writes goes through :func:`write_atomic` (a temporary
@@ -135,12 +136,14 @@ class ResultsLog:
                 if not raw.endswith(b"\n"):
                     log.warning("%s: ignoring a torn last line (%d bytes)", self.path, len(raw))
                     break
+                start, offset = offset, offset + len(raw)
                 try:
                     record = json.loads(raw)
                 except json.JSONDecodeError:
-                    log.warning("%s: ignoring an unreadable line at byte %d", self.path, offset)
-                    break
-                offset += len(raw)
+                    # A whole line that is not JSON (edited by hand, a disk error) is skipped and
+                    # kept: the records after it are still read, and nothing is truncated.
+                    log.warning("%s: skipping an unreadable line at byte %d", self.path, start)
+                    continue
                 yield record
         self._valid_bytes = offset
 

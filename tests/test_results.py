@@ -29,6 +29,20 @@ def test_a_torn_last_line_is_ignored_and_overwritten(tmp_path):
     assert [json.loads(line)["seed"] for line in lines] == [0, 1]
 
 
+def test_an_unreadable_middle_line_is_skipped_and_the_records_after_it_are_kept(tmp_path):
+    path = tmp_path / "r.jsonl"
+    log = ResultsLog(path, _key)
+    log.append({"method": "gat", "seed": 0})
+    with path.open("a") as fh:
+        fh.write("not json\n")
+    log.append({"method": "gat", "seed": 1})
+    assert log.done() == {("gat", 0), ("gat", 1)}
+    log.append({"method": "gat", "seed": 2})
+    lines = path.read_text().splitlines()
+    assert lines[1] == "not json"  # left in place for a human, never truncated away
+    assert [json.loads(line)["seed"] for line in lines if line != "not json"] == [0, 1, 2]
+
+
 def test_nan_is_refused_rather_than_written_as_invalid_json(tmp_path):
     log = ResultsLog(tmp_path / "r.jsonl", _key)
     with pytest.raises(ValueError):
