@@ -25,7 +25,6 @@ from envs.execution import execute, scene_events
 from envs.info import episode_info
 from envs.ledger import DoseUpdate, EpisodeLedger, RequestedSurfaces
 from envs.observations import (
-    OBSERVATION_CAMERAS,
     build_sensors,
     camera_configs,
     observation_space,
@@ -63,7 +62,7 @@ from gat_sim.fsm import ExecState
 from gat_sim.knowledge import KnowledgeView, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.recording import dose_colors
-from gat_sim.robot import RobotIndex
+from gat_sim.robot import CAMERA_NAMES, RobotIndex
 from gat_sim.room import default_room
 from gat_sim.rules import Rule
 from gat_sim.scene import Scene, sample_scene
@@ -287,8 +286,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         )
         cams = tuple(cameras)
         for c in cams:
-            if c not in OBSERVATION_CAMERAS:
-                raise UnknownNameError("camera", c, OBSERVATION_CAMERAS)
+            if c not in CAMERA_NAMES:
+                raise UnknownNameError("camera", c, CAMERA_NAMES)
         size = check_render_args(None, "overview", camera_size, ())
         self._camera_names = cams
         self._camera_configs = camera_configs(cams, size)

@@ -21,22 +21,17 @@ from envs.options import MAX_TIME_BUDGET_MIN
 from envs.rendering import update_poses
 from gat_sim.budget import SECONDS_PER_MINUTE
 from gat_sim.fsm import ExecState
-from gat_sim.robot import ARM, CAMERA_NAMES, DEPTH_RANGE_M, LIMITS, RobotIndex, robot_xml_path
+from gat_sim.robot import ARM, DEPTH_CAMERA, DEPTH_RANGE_M, LIMITS, RobotIndex, robot_xml_path
 from gat_sim.room import default_room
 from gat_sim.sensors import NATIVE_CAMERA_CONFIGS, CameraConfig, Cameras, LidarConfig
 
 __all__ = [
-    "DEPTH_CAMERA",
-    "OBSERVATION_CAMERAS",
     "build_sensors",
     "camera_configs",
     "observation_space",
     "observe",
 ]
 
-#: The robot cameras an observation can include (``image_<camera>``).
-OBSERVATION_CAMERAS = CAMERA_NAMES
-DEPTH_CAMERA = "lamp_depth_camera"
 #: Depth observations are clipped to the pmd flexx2's range (datasheet: 0.1-4 m; gat_sim.sensors).
 _DEPTH_MAX_M = DEPTH_RANGE_M[1]
 _FSM_STATES = tuple(ExecState)
@@ -89,7 +84,7 @@ def observation_space(
         )
     w, h = camera_size
     for c in cameras:
-        if c == DEPTH_CAMERA:
+        if c == DEPTH_CAMERA.name:
             obs[f"image_{c}"] = spaces.Box(
                 0.0, np.float32(_DEPTH_MAX_M), shape=(h, w), dtype=np.float32
             )
@@ -145,7 +140,7 @@ def observe(space: spaces.Dict, ep: Episode, cameras: Sequence[str]) -> dict[str
         obs["lidar_m"] = np.minimum(scan.ranges_m, top).astype(np.float32)
     if ep.cameras is not None:
         for c in cameras:
-            if c == DEPTH_CAMERA:
+            if c == DEPTH_CAMERA.name:
                 d = ep.cameras.depth_m(ex.data, c)
                 obs[f"image_{c}"] = np.minimum(d, _DEPTH_MAX_M).astype(np.float32)
             else:

@@ -34,6 +34,7 @@ __all__ = [
     "BASE_XY",
     "CAMERAS",
     "CAMERA_NAMES",
+    "DEPTH_CAMERA",
     "DEPTH_RANGE_M",
     "JOINTS",
     "LIDAR",
@@ -132,6 +133,8 @@ CAMERAS: tuple[CameraSpec, ...] = (
 )
 #: The robot's camera names (MJCF), in the order of :data:`CAMERAS`.
 CAMERA_NAMES: tuple[str, ...] = tuple(c.name for c in CAMERAS)
+#: The lamp head's depth camera (the pmd flexx2).
+DEPTH_CAMERA: CameraSpec = next(c for c in CAMERAS if c.kind == "depth")
 
 
 @dataclass(frozen=True)

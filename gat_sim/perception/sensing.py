@@ -38,7 +38,7 @@ import mujoco
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.robot import CAMERAS, DEPTH_RANGE_M
+from gat_sim.robot import DEPTH_CAMERA, DEPTH_RANGE_M
 from gat_sim.sensors import CameraConfig, Cameras
 
 __all__ = [
@@ -48,9 +48,6 @@ __all__ = [
     "DepthSensor",
     "Intrinsics",
 ]
-
-#: The lamp head's depth camera (the pmd flexx2 of :data:`gat_sim.robot.CAMERAS`).
-DEPTH_CAMERA = next(c for c in CAMERAS if c.kind == "depth")
 
 
 @dataclass(frozen=True)
