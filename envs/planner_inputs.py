@@ -83,7 +83,11 @@ def sweep_estimates(
         scene = view.believed_scene()
         # Dose is not integrated there; the executor wants one surface to hold patches.
         one = (scene.surfaces()[0].id,)
-        ep.believed = BelievedRoom(view, Executor(scene, config, surfaces_tracked=one))
+        # The viewpoint candidates depend on a surface's geometry only: share the episode's.
+        believed = Executor(
+            scene, config, surfaces_tracked=one, sweep_candidates=ep.executor.sweep_candidates
+        )
+        ep.believed = BelievedRoom(view, believed)
     ex = ep.believed.executor
     out: dict[str, dict[str, Any]] = {}
     for sid in ids:

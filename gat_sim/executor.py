@@ -98,9 +98,10 @@ from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
 from gat_sim.sweep import (
+    SweepGeometry,
     SweepPlan,
-    plan_sweep,
     safe_move,
+    sweep_geometry,
 )
 from gat_sim.tasks import Op, Subtask, object_of
 from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
@@ -127,6 +128,9 @@ class Executor:
         model: The compiled scene (default: ``scene.compile()``).
         data: Its data (default: a new one reset to the ``home`` keyframe).
         surfaces_tracked: Surface ids whose dose is integrated (default: all of the scene's).
+        sweep_candidates: The dict of ranked viewpoint candidates to share with other executors
+            of the same episode (:func:`gat_sim.sweep.sweep_geometry`; keyed by the surface's
+            exact geometry, the config and the criterion, so sharing is exact). Default: its own.
     """
 
     def __init__(
@@ -137,6 +141,7 @@ class Executor:
         model: mujoco.MjModel | None = None,
         data: mujoco.MjData | None = None,
         surfaces_tracked: Sequence[str] | None = None,
+        sweep_candidates: dict | None = None,
     ) -> None:
         self.scene = scene
         self.config = cfg = config or ExecutorConfig()
@@ -171,8 +176,9 @@ class Executor:
         self.observers: list[Callable[[Executor], None]] = []
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
-        self._sweep_cache: dict[tuple[object, ...], SweepPlan | str] = {}
-        self._candidate_cache: dict = {}
+        self._sweep_cache: dict[tuple[object, ...], SweepGeometry | str] = {}
+        #: Ranked viewpoint candidates per surface geometry (shareable, see ``sweep_candidates``).
+        self.sweep_candidates: dict = {} if sweep_candidates is None else sweep_candidates
         self._t0 = float(self.data.time)
         #: The control level: follows trajectories, runs the interlock and the dose per step.
         self.control = TrajectoryFollower(
@@ -488,8 +494,10 @@ class Executor:
     ) -> SweepPlan:
         """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError.
 
-        Plans (and failures) are cached per surface, robot configuration and dwell until an
-        object moves, so the temporal level's estimate and the execution share one plan.
+        The sweep's geometry (viewpoints and moves, :class:`~gat_sim.sweep.SweepGeometry`) and
+        failures are cached per surface and robot configuration until an object moves, and
+        timed with the dwell asked for, so the temporal level's estimate (analytic dwell) and
+        the execution (the plan's ``dwell_s``) plan the sweep once.
         """
         surfaces = self._current_surfaces()
         surface = next((s for s in surfaces if s.id == surface_id), None)
@@ -499,16 +507,16 @@ class Executor:
         q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
         q_key = q[self._qadr].copy()
         q_key[2] = math.remainder(q_key[2], 2 * math.pi)  # the same heading, whatever its turns
-        key = (surface_id, tuple(np.round(q_key, 4)), total_dwell_s)
+        key = (surface_id, tuple(np.round(q_key, 4)))
         cached = self._sweep_cache.get(key)
-        if isinstance(cached, SweepPlan):
-            return cached
+        if isinstance(cached, SweepGeometry):
+            return cached.timed(total_dwell_s)
         if isinstance(cached, str):
             raise UnreachableError(cached)
         started = time.perf_counter()
         self.ik.sync_mocap(self.data)
         try:
-            plan = plan_sweep(
+            geometry = sweep_geometry(
                 self.ik,
                 q,
                 surface,
@@ -516,16 +524,15 @@ class Executor:
                 self.config.criterion,
                 base_limits=self.base_limits,
                 arm_limits=self.arm_limits,
-                total_dwell_s=total_dwell_s,
-                candidate_cache=self._candidate_cache,
+                candidate_cache=self.sweep_candidates,
             )
         except UnreachableError as err:
             self._sweep_cache[key] = str(err)
             raise
         finally:
             self.planning_wall_s += time.perf_counter() - started
-        self._sweep_cache[key] = plan
-        return plan
+        self._sweep_cache[key] = geometry
+        return geometry.timed(total_dwell_s)
 
     def planned_sweep(self, surface_id: str, *, total_dwell_s: float | None = None) -> SweepPlan:
         """The sweep of a surface from its object's approach pose, arm stowed: what the

@@ -64,11 +64,13 @@ from gat_sim.trajectory import (
 __all__ = [
     "MAX_TILT_DEG",
     "SweepConfig",
+    "SweepGeometry",
     "SweepPlan",
     "SweepViewpoint",
     "plan_sweep",
     "robot_move",
     "safe_move",
+    "sweep_geometry",
     "tilt_directions",
     "viewpoint_candidates",
 ]
@@ -243,6 +245,72 @@ class SweepPlan:
         return any(a <= t_s < b for a, b in self.lamp_intervals_s)
 
 
+@dataclass(frozen=True, eq=False)
+class SweepGeometry:
+    """A sweep without its dwells: the viewpoints and the moves between them.
+
+    Attributes:
+        surface_id: The surface.
+        standoff_m: Stand-off used [m].
+        grid: (nu, nv) viewpoint grid.
+        viewpoints: Per viewpoint, in order: (lamp position [m], lamp axis, robot joints).
+        moves: The move to each viewpoint, then the move back to the start with the arm stowed
+            (one more than the viewpoints); each starts where the one before ends.
+        analytic_dwell_s: Per-viewpoint dwell of the dose model, before the margin [s].
+        effective_irradiance_mw_per_cm2: E_eff of the limiting patch summed over viewpoints.
+        target_mj_per_cm2: Φ_target [mJ/cm²].
+        dwell_margin: The config's relative extra dwell (:attr:`SweepConfig.dwell_margin`).
+        tilt_deg: As :attr:`SweepPlan.tilt_deg` [deg].
+    """
+
+    surface_id: str
+    standoff_m: float
+    grid: tuple[int, int]
+    viewpoints: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
+    moves: tuple[PiecewiseTrajectory, ...]
+    analytic_dwell_s: float
+    effective_irradiance_mw_per_cm2: float
+    target_mj_per_cm2: float
+    dwell_margin: float
+    tilt_deg: float
+
+    def __post_init__(self) -> None:
+        if not self.viewpoints or len(self.moves) != len(self.viewpoints) + 1:
+            raise InvalidArgumentError(
+                f"{self.surface_id}: a sweep needs >= 1 viewpoint and one move more than "
+                f"viewpoints, got {len(self.viewpoints)} viewpoints and {len(self.moves)} moves"
+            )
+
+    def timed(self, total_dwell_s: float | None = None) -> SweepPlan:
+        """The sweep with its holds: the analytic dwell times ``1 + dwell_margin`` at each
+        viewpoint, or ``total_dwell_s`` [s] split evenly over them."""
+        dwell = self.analytic_dwell_s * (1.0 + self.dwell_margin)
+        if total_dwell_s is not None:
+            dwell = total_dwell_s / len(self.viewpoints)
+        traj: PiecewiseTrajectory | None = None
+        intervals: list[tuple[float, float]] = []
+        viewpoints: list[SweepViewpoint] = []
+        for (pos, axis, q), move in zip(self.viewpoints, self.moves[:-1], strict=True):
+            traj = move if traj is None else traj.then(move)
+            t_on = traj.duration_s
+            traj = traj.then(hold(move.final, dwell))
+            intervals.append((t_on, traj.duration_s))
+            viewpoints.append(SweepViewpoint(pos, axis, q, dwell))
+        assert traj is not None  # __post_init__: at least one viewpoint
+        return SweepPlan(
+            self.surface_id,
+            self.standoff_m,
+            self.grid,
+            tuple(viewpoints),
+            traj.then(self.moves[-1]),
+            tuple(intervals),
+            self.analytic_dwell_s,
+            self.effective_irradiance_mw_per_cm2,
+            self.target_mj_per_cm2,
+            self.tilt_deg,
+        )
+
+
 def _move_collides(ik: LampIK, qpos: np.ndarray, traj: PiecewiseTrajectory, dt: float) -> bool:
     adr = ik.index.qpos_adr
     q = qpos.copy()
@@ -384,7 +452,9 @@ def plan_sweep(
     total_dwell_s: float | None = None,
     candidate_cache: dict | None = None,
 ) -> SweepPlan:
-    """Plan the sweep of one surface from the configuration ``qpos``.
+    """Plan the sweep of one surface from the configuration ``qpos``: its geometry
+    (:func:`sweep_geometry`) timed with the analytic dwell or ``total_dwell_s``
+    (:meth:`SweepGeometry.timed`).
 
     Args:
         ik: The lamp IK of the scene's model.
@@ -398,12 +468,49 @@ def plan_sweep(
         total_dwell_s: Impose the total dwell [s] (split evenly over the viewpoints) instead of
             the analytic one, e.g. the ``dwell_s`` a plan gave; the viewpoints are still chosen
             by the analytic model.
-        candidate_cache: A dict the caller keeps to reuse :func:`viewpoint_candidates` across
-            calls (keyed by surface id and pose; use one dict per config and criterion).
+        candidate_cache: See :func:`sweep_geometry`.
 
     Raises:
         UnreachableError: no candidate's viewpoints can all be reached without collision; the
             message names the surface and the last IK failure.
+    """
+    geometry = sweep_geometry(
+        ik,
+        qpos,
+        surface,
+        config,
+        criterion,
+        base_limits=base_limits,
+        arm_limits=arm_limits,
+        candidate_cache=candidate_cache,
+    )
+    return geometry.timed(total_dwell_s)
+
+
+def sweep_geometry(
+    ik: LampIK,
+    qpos: np.ndarray,
+    surface: SemanticSurface,
+    config: SweepConfig | None = None,
+    criterion: DoseCriterion | None = None,
+    *,
+    base_limits: BaseLimits | None = None,
+    arm_limits: JointLimits | None = None,
+    candidate_cache: dict | None = None,
+) -> SweepGeometry:
+    """The viewpoints and moves of the sweep of one surface from ``qpos``, without the dwells.
+
+    The choice of the viewpoints, the IK and the collision checks of the moves do not depend on
+    the dwell, so one geometry serves every dwell a plan asks for (:meth:`SweepGeometry.timed`).
+
+    Args:
+        ik, qpos, surface, config, criterion, base_limits, arm_limits: As :func:`plan_sweep`.
+        candidate_cache: A dict the caller keeps to reuse :func:`viewpoint_candidates` across
+            calls (keyed by the surface's exact geometry, the tilt, the config and the
+            criterion, so one dict may serve several scenes and configs).
+
+    Raises:
+        UnreachableError: As :func:`plan_sweep`.
     """
     cfg = config or SweepConfig()
     default_base, default_arm = robot_joint_limits(ik.index.joint_range)
@@ -412,8 +519,14 @@ def plan_sweep(
     crit = criterion if criterion is not None else DoseCriterion()
     surface_key = (
         surface.id,
-        tuple(np.round(surface.center, 6)),
-        tuple(np.round(surface.normal, 6)),
+        surface.shape,
+        surface.half_u,
+        surface.half_v,
+        surface.center.tobytes(),
+        surface.normal.tobytes(),
+        surface.u_axis.tobytes(),
+        cfg,
+        crit,
     )
     adr = ik.index.qpos_adr
     qpos = np.asarray(qpos, dtype=float)
@@ -441,11 +554,8 @@ def plan_sweep(
     last_error = "no candidate viewpoints light the surface"
     failed: dict[tuple[float, ...], str] = {}
     for _, standoff, grid, vps, res in candidates:
-        dwell = res.dwell_s * (1.0 + cfg.dwell_margin)
-        if total_dwell_s is not None:
-            dwell = total_dwell_s / len(vps)
         work = qpos.copy()
-        viewpoints: list[SweepViewpoint] = []
+        solutions: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         try:
             for pos, axis in _serpentine(vps, grid):
                 key = tuple(np.round(np.concatenate([pos, axis]), 4))
@@ -459,35 +569,33 @@ def plan_sweep(
                     failed[key] = str(err)
                     raise
                 work[adr] = sol.q
-                viewpoints.append(SweepViewpoint(np.asarray(pos), np.asarray(axis), sol.q, dwell))
+                solutions.append((np.asarray(pos), np.asarray(axis), sol.q))
         except UnreachableError as err:
             last_error = str(err)
             continue
-        traj = _assemble(ik, qpos, q_start, viewpoints, base, arm, cfg)
-        if traj is None:
+        moves = _moves(ik, qpos, q_start, [q for _, _, q in solutions], base, arm, cfg)
+        if moves is None:
             last_error = f"no collision-free move between the viewpoints of {surface.id}"
             continue
-        trajectory, intervals = traj
         tilt_deg = math.degrees(math.acos(float(np.clip(-(vps[0][1] @ surface.normal), -1.0, 1.0))))
         logger.debug(
-            "%s: standoff %.2f m, grid %s, tilt %.0f deg, dwell %.1f s, planned %.1f s",
+            "%s: standoff %.2f m, grid %s, tilt %.0f deg, analytic dwell %.1f s",
             surface.id,
             standoff,
             grid,
             tilt_deg,
-            dwell,
-            trajectory.duration_s,
+            res.dwell_s,
         )
-        return SweepPlan(
+        return SweepGeometry(
             surface.id,
             standoff,
             grid,
-            tuple(viewpoints),
-            trajectory,
-            tuple(intervals),
+            tuple(solutions),
+            moves,
             res.dwell_s,
             res.effective_irradiance_mw_per_cm2,
             crit.target_mj_per_cm2,
+            cfg.dwell_margin,
             tilt_deg,
         )
     raise UnreachableError(f"no sweep of {surface.id} is feasible: {last_error}")
@@ -503,36 +611,36 @@ def _serpentine(vps: list, grid: tuple[int, int]) -> list:
     return out
 
 
-def _assemble(
+def _moves(
     ik: LampIK,
     qpos: np.ndarray,
     q_start: np.ndarray,
-    viewpoints: list[SweepViewpoint],
+    targets: list[np.ndarray],
     base: BaseLimits,
     arm: JointLimits,
     cfg: SweepConfig,
-) -> tuple[PiecewiseTrajectory, list[tuple[float, float]]] | None:
+) -> tuple[PiecewiseTrajectory, ...] | None:
+    """The collision-free moves from ``q_start`` to each viewpoint configuration in turn and
+    from the last back to where the sweep began (a free cell of the navigation grid) with the
+    arm stowed, or None. Each move starts at the exact end of the one before (a hold there
+    does not change it), so the moves do not depend on the dwells."""
     dt = cfg.collision_check_dt_s
-    traj: PiecewiseTrajectory | None = None
-    intervals: list[tuple[float, float]] = []
+    if not targets:
+        return None
+    moves: list[PiecewiseTrajectory] = []
     q = q_start.copy()
-    for vp in viewpoints:
-        target = vp.q.copy()
+    for vp_q in targets:
+        target = vp_q.copy()
         target[YAW] = q[YAW] + float(wrap_angle(target[YAW] - q[YAW]))
         move = safe_move(ik, qpos, q, target, base, arm, dt)
         if move is None:
             return None
-        traj = move if traj is None else traj.then(move)
-        t_on = traj.duration_s
-        traj = traj.then(hold(traj.final, vp.dwell_s))
-        intervals.append((t_on, traj.duration_s))
-        q = traj.final
-    if traj is None:
-        return None
-    # Back to where the sweep began (a free cell of the navigation grid), arm stowed.
+        moves.append(move)
+        q = move.final
     stow = np.concatenate([q_start[BASE], STOWED_ARM])
     stow[YAW] = q[YAW] + float(wrap_angle(stow[YAW] - q[YAW]))
     move = safe_move(ik, qpos, q, stow, base, arm, dt)
     if move is None:
         return None
-    return traj.then(move), intervals
+    moves.append(move)
+    return tuple(moves)
