@@ -62,7 +62,7 @@ from gat_sim.executor import (
 from gat_sim.fsm import ExecState
 from gat_sim.knowledge import KnowledgeView, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
-from gat_sim.recording import dose_colors
+from gat_sim.recording_layout import dose_colors
 from gat_sim.robot import RobotIndex
 from gat_sim.room import default_room
 from gat_sim.rules import Rule

@@ -28,7 +28,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, cast
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import gymnasium as gym
 
@@ -47,12 +47,14 @@ from experiments.results import output_dir, remove_stale, write_json_atomic
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
 from gat_sim.pathogens import DEFAULT_PRESET
-from gat_sim.recording import RolloutRecorder
 from gat_sim.sensors import CameraConfig, Cameras
 from gat_sim.tasks import Op, Subtask, sequence_from_json, sequence_to_json
 from gat_sim.tracks import Tracks, planned_route
 from planners.generators.registry import GENERATOR_NAMES, GeneratorName
 from planners.policies import OpenLoop, ReplanOnEvents
+
+if TYPE_CHECKING:  # imported when recording (rerun takes about 1 s to import)
+    from gat_sim.recording import RolloutRecorder
 
 __all__ = [
     "DEMO_DYNAMICS",
@@ -479,6 +481,8 @@ def _disinfect_targets(sequence: list[Subtask], knowledge: Any) -> list[str]:
 
 
 def _recorder(u: Any, path: Path, options: RolloutOptions) -> RolloutRecorder:
+    from gat_sim.recording import RolloutRecorder
+
     ex = u.executor
     recorder = RolloutRecorder(ex.model, path, image_period_s=options.image_period_s)
     cameras = Cameras(ex.model, {RECORDED_CAMERA: CameraConfig(*RECORDED_CAMERA_SIZE)})

@@ -40,7 +40,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -237,6 +236,8 @@ class OccupancyGrid:
             return 0
         hit = np.zeros(self.shape, dtype=bool)
         hit[idx[:, 0], idx[:, 1]] = True
+        from scipy import ndimage  # here: commands that never build a grid skip its import
+
         dist = ndimage.distance_transform_edt(~hit) * self.resolution_m
         dist = np.where(hit, 0.0, np.maximum(dist - self.resolution_m / _SQRT2, 0.0))
         self.clearance_m = np.minimum(self.clearance_m, dist)
@@ -304,6 +305,8 @@ class OccupancyGrid:
         Without corner cutting, 8-connected moves reach exactly the 4-connected components.
         """
         if self._labels is None:
+            from scipy import ndimage
+
             self._labels, _ = ndimage.label(self.free)
         return self._labels
 

@@ -13,12 +13,12 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import rerun as rr
-import rerun.blueprint as rrb
 
 from gat_sim.tracks import BASE_BODY
 
 if TYPE_CHECKING:
+    import rerun.blueprint as rrb
+
     from gat_sim.footprints import Rect
 
 __all__ = [
@@ -90,6 +90,11 @@ def default_blueprint(
         cameras: Camera names logged under ``cameras/``.
         base_entity: Entity the follow view tracks.
     """
+    # Here, not at the top: the names and colours above serve commands that never record
+    # (the env's dose colours, the overview picture), and rerun takes about 1 s to import.
+    import rerun as rr
+    import rerun.blueprint as rrb
+
     cx, cy = room.center
     span = max(room.width, room.depth)
     trails: dict[Any, Any] = {

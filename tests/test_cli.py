@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import pytest
 
 from experiments.cli import main
@@ -208,3 +211,20 @@ def test_a_reader_that_closes_the_pipe_ends_the_command_quietly(tmp_path):
     err = proc.stderr.read().decode()
     assert proc.wait() == 141
     assert err == ""
+
+
+@pytest.mark.slow
+def test_commands_that_do_not_record_import_neither_rerun_nor_scipy_ndimage():
+    # In a fresh interpreter (this one has imported everything): the modules `gat-sim plan`,
+    # `gat-sim demo --help` and the env load. rerun is imported when a recording starts, and
+    # scipy.ndimage when a grid takes LiDAR hits or its components are asked for.
+    code = (
+        "import sys\n"
+        "import experiments.cmd_demo, experiments.cmd_plan, experiments.cmd_scene, envs\n"
+        "import gat_sim.recording_layout\n"
+        "print(sorted(m for m in ('rerun', 'scipy.ndimage') if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.strip() == "[]"
