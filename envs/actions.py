@@ -39,7 +39,7 @@ from gymnasium import spaces
 
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError, UnknownNameError
 from gat_sim.footprints import Rect
-from gat_sim.knowledge import KnowledgeView
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, ROOM_TARGET, KnowledgeView
 from gat_sim.tasks import SURFACE_SEPARATOR, Op, Subtask
 
 __all__ = [
@@ -86,8 +86,12 @@ class TargetTable:
 
     @classmethod
     def from_knowledge(cls, view: KnowledgeView) -> TargetTable:
-        """Every known object (by id), each followed by its surfaces."""
+        """Every known object (by id), each followed by its surfaces; in the perception
+        scenarios first the room (``PERCEIVE room``) and the candidate regions (the table grows
+        as perception adds objects: :mod:`envs.perceived`)."""
         ids: list[str] = []
+        if view.scenario in PERCEPTION_SCENARIOS:
+            ids += [ROOM_TARGET, *view.region_ids]
         for o in view.objects:
             ids.append(o.id)
             ids.extend(s.id for s in o.instance.surfaces())

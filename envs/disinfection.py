@@ -37,6 +37,7 @@ from envs.options import (
     ResetOptions,
     check_seconds,
 )
+from envs.perceived import attach_perception
 from envs.rendering import (
     DEFAULT_RENDER_SIZE,
     Marker,
@@ -48,6 +49,7 @@ from envs.rendering import (
 from envs.rewards import RewardConfig, reward_terms
 from gat_sim.approach import PlanningGraph
 from gat_sim.budget import SECONDS_PER_MINUTE
+from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.errors import (
     InvalidArgumentError,
     SequenceFormatError,
@@ -60,7 +62,7 @@ from gat_sim.executor import (
     MapSource,
 )
 from gat_sim.fsm import ExecState
-from gat_sim.knowledge import KnowledgeView, knowledge_from_prior
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, KnowledgeView, Scenario, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.recording import dose_colors
 from gat_sim.robot import RobotIndex
@@ -383,6 +385,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             n_events=opts.n_events,
             episode_s=time_budget_s,
         )
+        if opts.scenario is Scenario.ZERO_SHOT:
+            scene = with_zero_shot_objects(scene)
         instruction = opts.instruction
         prior_view = knowledge_from_prior(
             scene,
@@ -405,13 +409,16 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             scenario=opts.scenario,
             scene_seed=int(scene_seed),
             instruction=instruction,
-            knowledge=dataclasses.replace(prior_view, requested=request.ids),
+            knowledge=prior_view
+            if opts.scenario in PERCEPTION_SCENARIOS
+            else dataclasses.replace(prior_view, requested=request.ids),
             table=table,
             codec=ActionCodec(table, self._bounds),
             executor=self._build_executor(scene, request.tracked),
             ledger=ledger,
         )
         self._bind_sensors(ep)
+        attach_perception(ep)
         ep.last_task_s = ep.task_time_s()
         self._episode = ep
 
@@ -454,10 +461,12 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         if ep.steps > 0:
             raise InvalidArgumentError("set_requested() is only allowed before the first step")
         request = self._select(surface_ids, ep.knowledge, ep.scene, ep.table)
-        ep.knowledge = dataclasses.replace(ep.knowledge, requested=request.ids)
+        if ep.scenario not in PERCEPTION_SCENARIOS:  # there the request is the evaluator's
+            ep.knowledge = dataclasses.replace(ep.knowledge, requested=request.ids)
         if request.tracked != ep.ledger.request.tracked:
             ep.executor = self._build_executor(ep.scene, request.tracked)
             self._bind_sensors(ep)
+            attach_perception(ep)
         ep.ledger.track(request)
 
     def add_planning_time(self, seconds: float) -> None:

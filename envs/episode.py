@@ -19,6 +19,7 @@ from envs.actions import ActionCodec, TargetTable
 from envs.ledger import EpisodeLedger
 from gat_sim.executor import Executor
 from gat_sim.knowledge import KnowledgeView, Scenario
+from gat_sim.perception.driven import DrivenPerception
 from gat_sim.scene import Scene
 from gat_sim.sensors import Cameras, Lidar
 
@@ -59,6 +60,8 @@ class Episode:
         reported_events: Scene events already reported in ``info["events"]``.
         last_task_s: Task time at the end of the previous step [s] (for the time term).
         believed: The executor on the believed room (built on demand by ``sweep_estimates``).
+        perception: The vision system run by the executor's PERCEIVE (``no_prior`` and
+            ``zero_shot``; :mod:`envs.perceived`), None in ``with_prior``.
     """
 
     scene: Scene
@@ -79,6 +82,7 @@ class Episode:
     reported_events: int = 0
     last_task_s: float = 0.0
     believed: BelievedRoom | None = None
+    perception: DrivenPerception | None = None
     _knowledge_json: tuple[KnowledgeView, str] | None = field(default=None, repr=False)
 
     @property
@@ -99,7 +103,10 @@ class Episode:
         return self.ledger.task_time_s(self.executor)
 
     def close(self) -> None:
-        """Free the cameras' renderers."""
+        """Free the cameras' and the perception's renderers."""
+        if self.perception is not None:
+            self.perception.close()
+            self.perception = None
         if self.cameras is not None:
             self.cameras.close()
             self.cameras = None

@@ -7,7 +7,9 @@ knowledge marks it absent and ``object_missing`` is reported, no violation). It 
 turns the FSM's reported transitions into ``info["events"]``, and checks the env's rules on the
 result (:class:`gat_sim.rules.Rule`: ``each_surface_once``, ``target_reachable``,
 ``dwell_meets_dose``; and ``time_budget``). A PERCEIVE updates the knowledge view with the true
-pose (the ground-truth stand-in for perception).
+pose (the ground-truth stand-in for perception) in ``with_prior``; in ``no_prior`` and
+``zero_shot`` the vision system's results (:func:`envs.perceived.absorb_perception`), and the
+perceived objects' ids are targets like the true ones (their surfaces are the measured planes).
 """
 
 from __future__ import annotations
@@ -16,11 +18,12 @@ import dataclasses
 from typing import Any
 
 from envs.episode import Episode
+from envs.perceived import absorb_perception
 from gat_sim.errors import PhysicsError
 from gat_sim.executor import ExecutorConfig, SubtaskResult
 from gat_sim.fsm import ExecEvent
 from gat_sim.rules import Rule
-from gat_sim.tasks import Op, Subtask
+from gat_sim.tasks import Op, Subtask, object_of
 
 __all__ = ["REPORTED_FSM_EVENTS", "execute", "scene_events"]
 
@@ -60,6 +63,7 @@ def execute(
     if (
         subtask.object_id is not None
         and subtask.object_id not in ep.scene.object_ids
+        and subtask.object_id not in _measured_objects(ep)
         and subtask.op is not Op.PERCEIVE  # looking for it is how the robot finds it gone
     ):
         _refuse_missing(ep, subtask, events)
@@ -91,6 +95,8 @@ def execute(
         ledger.absorb_fsm(ex.fsm)
         return None, False
     ledger.absorb_fsm(ex.fsm)
+    if subtask.op is Op.PERCEIVE and ep.perception is not None:
+        absorb_perception(ep)
     for tr in ex.fsm.history[n_hist:]:
         if tr.event in REPORTED_FSM_EVENTS:
             events.append(
@@ -104,6 +110,11 @@ def execute(
                 }
             )
     return result, _judge(ep, subtask, result, events)
+
+
+def _measured_objects(ep: Episode) -> set[str]:
+    """Ids of the perceived objects the executor has measured surfaces of."""
+    return {object_of(s) for s in ep.executor.measured_surfaces}
 
 
 def scene_events(ep: Episode) -> list[dict[str, Any]]:
@@ -150,7 +161,7 @@ def _judge(
             )
     if subtask.op is Op.PERCEIVE and ExecEvent.PERCEIVED in result.events:
         oid = str(subtask.object_id)
-        if oid in ep.knowledge.object_ids:
+        if oid in ep.knowledge.object_ids and oid not in _measured_objects(ep):
             true = {o.id: o for o in ep.scene.objects_at(ex.time_s)}.get(oid)
             ep.knowledge = ep.knowledge.perceived(oid, true, ex.time_s)
             if true is None:

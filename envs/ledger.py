@@ -27,7 +27,7 @@ from envs.actions import TARGET_SLOTS, TargetTable
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.executor import Executor
 from gat_sim.fsm import ExecState, ExecutionFSM
-from gat_sim.knowledge import KnowledgeView
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, KnowledgeView
 from gat_sim.rules import INTERLOCK_STOP_RULES, REPORTED_LEVELS, RULE_LEVELS, SAFETY_RULES
 from gat_sim.scene import Scene
 
@@ -66,11 +66,17 @@ class RequestedSurfaces:
     ) -> RequestedSurfaces:
         """Check and split a request (None: every known surface).
 
+        In the perception scenarios the request is the evaluator's: true surface ids (the
+        instruction grounded on the true scene, None: every true surface), checked against the
+        true scene; the planner never sees it (its mask is empty: the target table holds only
+        what was perceived).
+
         Raises:
             InvalidArgumentError: ``surfaces`` is a string.
             UnknownNameError: a surface not in the knowledge view (lists the known ones).
         """
-        known = knowledge.surface_ids()
+        on_truth = knowledge.scenario in PERCEPTION_SCENARIOS
+        known = tuple(s.id for s in scene.surfaces()) if on_truth else knowledge.surface_ids()
         if surfaces is None:
             ids = tuple(known)
         else:
@@ -84,7 +90,7 @@ class RequestedSurfaces:
         existing = tuple(s for s in ids if s in true_ids)
         tracked = tuple(s.id for s in scene.surfaces()) if track_all else existing
         mask = np.zeros(TARGET_SLOTS, dtype=np.int8)
-        for s in ids:
+        for s in () if on_truth else ids:
             mask[table.slot_of(s)] = 1
         return cls(
             ids=ids,

@@ -56,6 +56,7 @@ __all__ = [
     "CATEGORY_LABELS",
     "VARIANTS",
     "Category",
+    "DetectedCategory",
     "ObjectGeometry",
     "ObjectInstance",
     "Part",
@@ -89,6 +90,16 @@ class ZeroShotCategory(str, Enum):
 
     WALKER = "walker"
     BEDSIDE_CABINET = "bedside_cabinet"
+
+
+class DetectedCategory(str):
+    """A category *name* the detector reported (open vocabulary): the category of a perceived
+    object (:mod:`gat_sim.perception.instances`), which may be one the catalog has no template
+    for. It behaves as the name itself (``.value`` is the name, as for the enums)."""
+
+    @property
+    def value(self) -> str:
+        return str(self)
 
 
 #: Words an instruction may use for each category (for the interaction level's grounding).
@@ -188,7 +199,7 @@ class ObjectGeometry:
     the union of its parts' projections; ``height`` is its top [m].
     """
 
-    category: Category | ZeroShotCategory
+    category: Category | ZeroShotCategory | DetectedCategory
     variant: str
     parts: tuple[Part, ...]
     surfaces: tuple[SurfaceDecl, ...]
@@ -265,7 +276,7 @@ class ObjectInstance:
     usage: UsageHistory
 
     @property
-    def category(self) -> Category | ZeroShotCategory:
+    def category(self) -> Category | ZeroShotCategory | DetectedCategory:
         return self.geometry.category
 
     @property

@@ -10,9 +10,11 @@ Subtasks:
 * NAVIGATE: fold the arm if it is out, plan a path on the grid (A* + shortcutting) to the
   object's approach pose (:func:`~gat_sim.approach.object_approach_pose`) or to the given pose,
   and drive the ruckig base trajectory. Unreachable -> ``PATH_BLOCKED`` (REPLANNING).
-* PERCEIVE: hold still for ``perceive_s`` (a LiDAR revolution and a camera frame; rendering and
-  perception are the env's business, so here it is a time cost; with ``PRIOR_AND_LIDAR`` the scan
-  updates the grid) and mark the object as perceived.
+* PERCEIVE: a :attr:`Executor.perceive_hook` that takes it (:mod:`gat_sim.perception.driven`)
+  drives to every scan pose and view and holds for each capture; otherwise hold still for
+  ``perceive_s`` (a LiDAR revolution and a camera frame; with ``PRIOR_AND_LIDAR`` the scan
+  updates the grid) and mark the object as perceived. :attr:`Executor.measured_surfaces` are
+  navigated to and swept as true ones are; the dose is integrated on the true surfaces only.
 * UVC_ON / UVC_OFF: switch the planned lamp state (instant).
 * DISINFECT: plan the sweep (:func:`~gat_sim.sweep.plan_sweep`) from where the robot stands; if
   no sweep works from there, from the surface's own approach poses (reached by a short drive;
@@ -97,6 +99,7 @@ from gat_sim.safety import SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
+from gat_sim.surfaces import SemanticSurface
 from gat_sim.sweep import (
     SweepPlan,
     plan_sweep,
@@ -165,6 +168,10 @@ class Executor:
         self._next_event = 0
         self._approach: dict[str, tuple[float, float, float]] = {}
         self.perceived: set[str] = set()
+        #: Measured surfaces by id (perception): planned on as the true ones are, never dosed.
+        self.measured_surfaces: dict[str, SemanticSurface] = {}
+        #: Runs a PERCEIVE it returns True for (``gat_sim.perception.driven``); None: a hold.
+        self.perceive_hook: Callable[[Executor, Subtask, SubtaskResult], bool] | None = None
         #: Called with the executor after every control (or kinematic) step of a motion, e.g. the
         #: observer :meth:`gat_sim.recording.RolloutRecorder.attach` registers. Empty by default
         #: (no cost).
@@ -284,7 +291,7 @@ class Executor:
 
     def _current_surfaces(self) -> list:
         objects = self.scene.objects_at(self.time_s)
-        return [s for o in objects for s in o.surfaces()]
+        return [s for o in objects for s in o.surfaces()] + list(self.measured_surfaces.values())
 
     def _next_event_time_s(self) -> float:
         """Episode time [s] of the next scene event (``inf`` when none is left)."""
@@ -469,6 +476,9 @@ class Executor:
 
     # ---- PERCEIVE
     def _perceive(self, sub: Subtask, result: SubtaskResult) -> None:
+        if self.perceive_hook is not None and self.perceive_hook(self, sub, result):
+            self.fsm.fire(ExecEvent.PERCEIVED, self.time_s)
+            return
         traj = hold(self.robot_q(), self.config.perceive_s)
         result.planned_time_s += traj.duration_s
         self._follow(traj, result=result)

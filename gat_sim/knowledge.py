@@ -7,12 +7,16 @@ planner is allowed to see in the chosen scenario: the prior map and what has bee
 far, never the hidden true scene (true poses of moved objects, objects added since the map was
 made, the bystanders' paths, the event schedule).
 
-Only :attr:`Scenario.WITH_PRIOR` can run today. The other two need perception (object detection,
-segmentation and plane fitting from the cameras and the LiDAR: the vision system of the paper's
-Sec. III-A). That pipeline exists (:mod:`gat_sim.perception`, measured by
-``benchmarks/bench_perception.py``) but is not yet wired into the executor's PERCEIVE and the
-env's knowledge view; until it is, :func:`check_scenario` refuses them with
-:class:`ScenarioUnavailableError` rather than silently running them as with-prior.
+All three run. In ``no_prior`` and ``zero_shot`` the view starts with the room (walls, door,
+fixed furniture) and no object; the vision system (:mod:`gat_sim.perception`, run by the
+executor's PERCEIVE through :mod:`gat_sim.perception.driven`) fills it: a PERCEIVE of the room
+gives candidate regions (:attr:`KnowledgeView.regions`, ids ``region_00``...), a PERCEIVE of a
+region gives perceived objects (:meth:`KnowledgeView.with_perceived`): the detector's
+open-vocabulary label and the measured planes as their surfaces
+(:mod:`gat_sim.perception.instances`), never a catalog template. The dose is judged on the true
+surfaces; which measured object is which true one is evaluation's business only. ``zero_shot``
+scenes hold objects of categories the catalog has no template for
+(:func:`gat_sim.catalog_zero_shot.with_zero_shot_objects`).
 
 Perception in the with-prior scenario, as modelled here: a PERCEIVE of a known object reveals
 the object's *true current* pose (or that it is gone), whatever the distance and line of sight.
@@ -38,12 +42,16 @@ from gat_sim.errors import GatSimError, UnknownNameError
 from gat_sim.footprints import Footprint, Pose2D
 from gat_sim.navigation import DEFAULT_GRID_RESOLUTION_M, OccupancyGrid, room_grid
 from gat_sim.pathogens import DoseCriterion
+from gat_sim.perception.viewpoints import Region
 from gat_sim.room import Room
 from gat_sim.scene import PriorMap, Scene
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
     "AVAILABLE_SCENARIOS",
+    "PERCEPTION_SCENARIOS",
+    "REGION_PREFIX",
+    "ROOM_TARGET",
     "KnowledgeView",
     "KnownObject",
     "Scenario",
@@ -61,8 +69,13 @@ class Scenario(str, Enum):
     ZERO_SHOT = "zero_shot"
 
 
-#: Scenarios that can run now (the others need perception, a later issue).
-AVAILABLE_SCENARIOS: tuple[Scenario, ...] = (Scenario.WITH_PRIOR,)
+#: Scenarios that can run (all three: the two without a prior run on perception).
+AVAILABLE_SCENARIOS: tuple[Scenario, ...] = tuple(Scenario)
+#: Scenarios whose knowledge starts with no object and is filled by perception.
+PERCEPTION_SCENARIOS: tuple[Scenario, ...] = (Scenario.NO_PRIOR, Scenario.ZERO_SHOT)
+#: The target of a PERCEIVE of the whole room (exploration), and the prefix of region ids.
+ROOM_TARGET = "room"
+REGION_PREFIX = "region_"
 
 
 class ScenarioUnavailableError(GatSimError, NotImplementedError):
@@ -74,7 +87,7 @@ def check_scenario(value: Scenario | str) -> Scenario:
 
     Raises:
         UnknownNameError: no such scenario (lists the valid names).
-        ScenarioUnavailableError: ``no_prior`` or ``zero_shot``: they need perception.
+        ScenarioUnavailableError: a scenario not in :data:`AVAILABLE_SCENARIOS` (none today).
     """
     try:
         scenario = Scenario(value)
@@ -82,10 +95,8 @@ def check_scenario(value: Scenario | str) -> Scenario:
         raise UnknownNameError("scenario", value, [s.value for s in Scenario]) from None
     if scenario not in AVAILABLE_SCENARIOS:
         raise ScenarioUnavailableError(
-            f"scenario {scenario.value!r} needs perception (object detection, segmentation and "
-            f"surface estimation from the cameras and the LiDAR: gat_sim.perception), which is "
-            f"not yet wired into the executor and the env; it is refused rather than run as "
-            f"'with_prior'. Available: {[s.value for s in AVAILABLE_SCENARIOS]}"
+            f"scenario {scenario.value!r} cannot run; available: "
+            f"{[s.value for s in AVAILABLE_SCENARIOS]}"
         )
     return scenario
 
@@ -137,6 +148,7 @@ class KnowledgeView:
             instruction says what to do).
         time_budget_s: The time budget of the task [s]; None: no budget (:mod:`gat_sim.budget`).
         criterion: When a surface counts as disinfected (Φ_target, area fraction).
+        regions: Candidate regions the room's exploration found (ids ``region_<kk>``, in order).
     """
 
     scenario: Scenario
@@ -147,6 +159,30 @@ class KnowledgeView:
     requested: tuple[str, ...] = ()
     time_budget_s: float | None = None
     criterion: DoseCriterion = field(default_factory=DoseCriterion)
+    regions: tuple[Region, ...] = ()
+
+    @property
+    def region_ids(self) -> tuple[str, ...]:
+        return tuple(f"{REGION_PREFIX}{k:02d}" for k in range(len(self.regions)))
+
+    def region(self, region_id: str) -> Region:
+        """The candidate region ``region_id``; :class:`UnknownNameError` lists the known ids."""
+        ids = self.region_ids
+        if region_id not in ids:
+            raise UnknownNameError("region", region_id, ids)
+        return self.regions[ids.index(region_id)]
+
+    def with_regions(self, regions: Sequence[Region]) -> KnowledgeView:
+        """The view after the room's exploration found ``regions``."""
+        return replace(self, regions=tuple(regions))
+
+    def with_perceived(self, objects: Sequence[ObjectInstance], time_s: float) -> KnowledgeView:
+        """The view whose perceived objects are ``objects`` (the vision system's latest
+        results, which replace the earlier ones: tracks merge and labels settle as views add
+        up), perceived at ``time_s`` [s]; objects from a prior map are kept."""
+        kept = tuple(o for o in self.objects if o.source != "perceived" or o.absent)
+        new = tuple(KnownObject(o, "perceived", float(time_s)) for o in objects)
+        return replace(self, objects=tuple(sorted(kept + new, key=lambda o: o.id)))
 
     @property
     def object_ids(self) -> tuple[str, ...]:
@@ -262,6 +298,16 @@ class KnowledgeView:
             "room": self.room.to_json(),
             "robot_start": self.robot_start.to_json(),
             "objects": [o.to_json() for o in self.objects],
+            "regions": [
+                {
+                    "id": rid,
+                    "center_xy": [round(v, 6) for v in r.center_xy],
+                    "half_xy": [round(v, 6) for v in r.half_xy],
+                    "yaw": round(r.yaw, 6),
+                    "top_m": round(r.top_m, 6),
+                }
+                for rid, r in zip(self.region_ids, self.regions, strict=True)
+            ],
         }
 
 
@@ -281,15 +327,15 @@ def knowledge_from_prior(
     time_budget_s: float | None = None,
     criterion: DoseCriterion | None = None,
 ) -> KnowledgeView:
-    """The knowledge at the start of an episode: the scene's prior map (with-prior scenario).
+    """The knowledge at the start of an episode: the scene's prior map (with-prior scenario),
+    or no object at all (``no_prior``, ``zero_shot``: perception fills the view).
 
     Raises:
         ScenarioUnavailableError / UnknownNameError: see :func:`check_scenario`.
     """
     sc = check_scenario(scenario)
-    objects = tuple(
-        KnownObject(_planner_copy(o)) for o in sorted(scene.prior.objects, key=lambda o: o.id)
-    )
+    prior = () if sc in PERCEPTION_SCENARIOS else scene.prior.objects
+    objects = tuple(KnownObject(_planner_copy(o)) for o in sorted(prior, key=lambda o: o.id))
     return KnowledgeView(
         scenario=sc,
         room=scene.room,

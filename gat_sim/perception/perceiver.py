@@ -24,7 +24,7 @@ simulated): the caller accounts for the motion and capture time (the executor's 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import cv2
@@ -43,7 +43,11 @@ from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
 from gat_sim.surfaces import SemanticSurface
 
-__all__ = ["PerceivedObject", "Perceiver", "PerceiverConfig"]
+__all__ = ["MoveTo", "PerceivedObject", "Perceiver", "PerceiverConfig"]
+
+#: Takes the robot to a pose (x, y, yaw) or a joint vector (x, y, yaw, lift, shoulder, wrist);
+#: False when it cannot get there.
+MoveTo = Callable[[tuple[float, ...]], bool]
 
 
 @dataclass(frozen=True)
@@ -170,31 +174,60 @@ class Perceiver:
         self.rejected_detections = 0
         self._room_fp = room.footprints()
         self._room_aabb = [f.aabb() for f in self._room_fp]
+        self._fits: dict[tuple[int, int, int, int], PerceivedObject] = {}
 
     # ---------------------------------------------------------------- stage 1: the scene
-    def explore(self, data: mujoco.MjData, lidar: Lidar) -> list[Region]:
-        """LiDAR scans from a grid of poses; the candidate regions (see the module docstring)."""
+    def exploration_poses(self) -> list[tuple[float, float]]:
+        """The exploration grid's (x, y) [m] over the training room, row by row."""
         cfg = self.config
         tr = self.room.training_room
         xs = np.arange(tr.xmin + cfg.exploration_step_m / 2, tr.xmax, cfg.exploration_step_m)
         ys = np.arange(tr.ymin + cfg.exploration_step_m / 2, tr.ymax, cfg.exploration_step_m)
+        # Serpentine: every other column runs back, so no drive crosses the room twice.
+        return [
+            (float(x), float(y)) for i, x in enumerate(xs) for y in (ys if i % 2 == 0 else ys[::-1])
+        ]
+
+    def explore(
+        self,
+        data: mujoco.MjData,
+        lidar: Lidar,
+        move: MoveTo | None = None,
+        ignore_geoms: np.ndarray | None = None,
+    ) -> list[Region]:
+        """LiDAR scans from a grid of poses; the candidate regions (see the module docstring).
+
+        ``move``: called with each scan pose (x, y, yaw) before its scan; it takes the robot
+        there (the executor drives) and returns False when it cannot (the pose is skipped).
+        None: the pose is written into ``data`` (kinematic, no cost: benchmarks).
+        ``ignore_geoms``: a mask over the model's geoms whose returns are dropped (the
+        executor's people: they walk, so they are the people tracker's, not obstacles).
+        """
+        cfg = self.config
         q = data.qpos[self.index.qpos_adr].copy()
         room_fp = self.room.footprints()
-        for x in xs:
-            for y in ys:
-                xy = np.array([x, y])
-                if (
-                    len(self.obstacles_m)
-                    and np.min(np.linalg.norm(self.obstacles_m[:, :2] - xy, axis=1)) < 0.5
-                ):
+        for x, y in self.exploration_poses():
+            xy = np.array([x, y])
+            if (
+                len(self.obstacles_m)
+                and np.min(np.linalg.norm(self.obstacles_m[:, :2] - xy, axis=1)) < 0.5
+            ):
+                continue
+            if move is not None:
+                if not move((float(x), float(y), 0.0)):
                     continue
+                mujoco.mj_kinematics(self.model, data)
+            else:
                 q[BASE] = (x, y, 0.0)
                 self._place(data, q)
-                scan = lidar.scan(data)
-                pts = lidar.to_world(data, scan.points_m)
-                pts = pts[(pts[:, 2] > 0.03) & (pts[:, 2] < 2.2)]
-                d = np.min([f.signed_distance(pts[:, :2]) for f in room_fp], axis=0)
-                self.obstacles_m = np.concatenate([self.obstacles_m, pts[d > cfg.wall_margin_m]])
+            scan = lidar.scan(data)
+            pts = scan.points_m
+            if ignore_geoms is not None:
+                pts = pts[~ignore_geoms[scan.geom_ids[scan.valid]]]
+            pts = lidar.to_world(data, pts)
+            pts = pts[(pts[:, 2] > 0.03) & (pts[:, 2] < 2.2)]
+            d = np.min([f.signed_distance(pts[:, :2]) for f in room_fp], axis=0)
+            self.obstacles_m = np.concatenate([self.obstacles_m, pts[d > cfg.wall_margin_m]])
         return self._clusters()
 
     def _clusters(self) -> list[Region]:
@@ -222,9 +255,14 @@ class Perceiver:
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_camlight(self.model, data)
 
-    def capture(self, data: mujoco.MjData, view: ViewPose) -> list[Track]:
-        """Move to ``view`` (kinematically), capture, detect and fuse; the tracks touched."""
-        self._place(data, view.q)
+    def capture(self, data: mujoco.MjData, view: ViewPose, *, place: bool = True) -> list[Track]:
+        """Move to ``view`` (kinematically; ``place=False``: the robot is there already, as
+        the executor drove it), capture, detect and fuse; the tracks touched."""
+        if place:
+            self._place(data, view.q)
+        else:
+            mujoco.mj_kinematics(self.model, data)
+            mujoco.mj_camlight(self.model, data)
         frame = self.sensor.capture(data)
         self.frames += 1
         touched = []
@@ -253,8 +291,14 @@ class Perceiver:
                 out = np.minimum(out, f.signed_distance(points_m[:, :2]))
         return out
 
-    def perceive_region(self, data: mujoco.MjData, region: Region) -> list[ViewPose]:
+    def perceive_region(
+        self, data: mujoco.MjData, region: Region, move: MoveTo | None = None
+    ) -> list[ViewPose]:
         """Next-best views around ``region`` until the gain runs out; the views taken.
+
+        ``move``: called with each view's joint vector before its capture; it takes the robot
+        there (the executor drives and raises the arm) and returns False when it cannot (the
+        view is not captured). None: the pose is written into ``data`` (benchmarks).
 
         After each view the region is re-estimated from the track that lies mostly inside the
         first estimate (grown by ``region_grow_m``) together with the LiDAR returns there; a
@@ -266,12 +310,19 @@ class Perceiver:
         first = region
         lidar_pts = self.obstacles_m[_inside(self.obstacles_m[:, :2], first, 0.0)]
         confirmed = False
+        captured: list[ViewPose] = []
         while True:
             # Until a track of the region is confirmed, take the best view whatever its gain.
             view, _ = self.nbv.next_view(region, obstacles, force=not confirmed)
             if view is None:
                 break
-            touched = self.capture(data, view)
+            if move is not None:
+                if not move(tuple(float(v) for v in view.q)):
+                    continue
+                touched = self.capture(data, view, place=False)
+            else:
+                touched = self.capture(data, view)
+            captured.append(view)
             best, best_n = None, 0
             for t in touched:
                 pts = np.concatenate([c.points_m for c in t.clouds])
@@ -282,14 +333,19 @@ class Perceiver:
                     confirmed = t.views >= self.tracks.config.min_views
             if best is not None:
                 region = Region.from_points(np.concatenate([best, lidar_pts]))
-        return list(self.nbv.views)
+        return captured
 
     # ---------------------------------------------------------------- stage 3: planes
     def results(self) -> list[PerceivedObject]:
-        """Planes and names of every confirmed track."""
+        """Planes and names of every confirmed track (a track unchanged since the last call
+        keeps its fit: the executor's PERCEIVE asks after every region)."""
         out = []
         self.tracks.merge_adjacent()
         for t in self.tracks.confirmed():
+            key = (t.index, len(t.clouds), t.views, t.n_points())
+            if key in self._fits:
+                out.append(self._fits[key])
+                continue
             cloud = t.fused(self.config.fusion)
             planes, rejected = fit_planes(cloud, self._plane_rng, self.config.planes)
             cam_dir = None
@@ -308,6 +364,7 @@ class Perceiver:
                     t.truth_id,
                 )
             )
+            self._fits[key] = out[-1]
         return out
 
     def close(self) -> None:

@@ -1,0 +1,99 @@
+"""The env's side of the vision system in the ``no_prior`` and ``zero_shot`` scenarios.
+
+:func:`attach_perception` gives the episode's executor a
+:class:`gat_sim.perception.driven.DrivenPerception` as its PERCEIVE hook (again after every
+rebuild of the executor, since the perceiver renders the executor's model).
+:func:`absorb_perception` runs after a PERCEIVE: the knowledge view takes the exploration's
+candidate regions and the perceived objects (:func:`gat_sim.perception.instances.perceived_instance`:
+the detector's label, the measured planes as surfaces), the executor plans on those measured
+surfaces (:attr:`gat_sim.executor.Executor.measured_surfaces`), and the target table grows by
+the new ids (appended, so earlier slots keep their meaning). An object whose cloud gave no plane
+is not in the view (nothing to plan on); :func:`perception_report` lists it with its rejections.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from envs.actions import ActionCodec
+from envs.episode import Episode
+from gat_sim.knowledge import PERCEPTION_SCENARIOS
+from gat_sim.perception.driven import DrivenPerception
+from gat_sim.perception.evaluation import score_objects
+from gat_sim.perception.instances import perceived_instance
+from gat_sim.perception.perceiver import PerceiverConfig
+
+__all__ = ["absorb_perception", "attach_perception", "perception_report"]
+
+
+def attach_perception(ep: Episode, config: PerceiverConfig | None = None) -> None:
+    """Bind a fresh perception to the episode's executor (perception scenarios only)."""
+    if ep.perception is not None:
+        ep.perception.close()
+        ep.perception = None
+    if ep.scenario not in PERCEPTION_SCENARIOS:
+        return
+    labels = {o.id: o.category.value for o in ep.scene.objects}
+    ep.perception = DrivenPerception(ep.executor, labels, config)
+    ep.executor.perceive_hook = ep.perception
+
+
+def absorb_perception(ep: Episode) -> None:
+    """The knowledge view, the executor's measured surfaces and the target table after a
+    PERCEIVE (see the module docstring)."""
+    perception = ep.perception
+    if perception is None:
+        return
+    instances = [i for i in (perceived_instance(o) for o in perception.objects()) if i is not None]
+    view = ep.knowledge.with_regions(perception.regions)
+    view = view.with_perceived(instances, ep.executor.time_s)
+    ep.knowledge = view
+    ep.executor.measured_surfaces = {s.id: s for o in instances for s in o.surfaces()}
+    ep.executor._approach.clear()  # measured objects' approach poses follow the measurement
+    new = [rid for rid in view.region_ids if rid not in ep.table.ids]
+    for o in instances:
+        new += [t for t in (o.id, *(s.id for s in o.surfaces())) if t not in ep.table.ids]
+    if new:
+        ep.table = dataclasses.replace(ep.table, ids=(*ep.table.ids, *dict.fromkeys(new)))
+        ep.codec = ActionCodec(ep.table, ep.codec.bounds)
+
+
+def perception_report(ep: Episode) -> dict[str, Any] | None:
+    """The summary's ``perception`` block (evaluation: perceived vs true objects), or None
+    outside the perception scenarios.
+
+    ``true_objects``, ``detected`` (confirmed tracks), ``recall`` and ``precision`` (by the
+    evaluation's association, :func:`gat_sim.perception.evaluation.score_objects`), ``views``
+    (captures), ``scans`` (exploration LiDAR scans), ``perception_time_s`` (simulated time of
+    the PERCEIVEs of the room and regions [s]), ``perception_wall_s`` [s], ``not_found`` (true
+    objects no track matched), ``no_plane`` (perceived objects without a fitted plane, with the
+    reasons).
+    """
+    perception = ep.perception
+    if perception is None:
+        return None
+    objects = perception.objects()
+    score = score_objects(ep.scene.objects, objects)
+    return {
+        "true_objects": score.true_objects,
+        "detected": score.detected,
+        "recall": score.recall,
+        "precision": score.precision,
+        "views": perception.views,
+        "scans": perception.scans,
+        "skipped_views": perception.skipped,
+        "regions": len(perception.regions),
+        "perception_time_s": perception.time_s,
+        "perception_wall_s": perception.wall_s,
+        "not_found": list(score.missed),
+        "no_plane": [
+            {"id": o.id, "reasons": [f"{r.reason}: {r.detail}" for r in o.rejections]}
+            for o in objects
+            if not o.planes
+        ],
+        "objects": [
+            {"id": o.id, "label": o.label, "planes": len(o.planes), "truth_id": o.truth_id}
+            for o in objects
+        ],
+    }

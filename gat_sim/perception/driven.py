@@ -1,0 +1,177 @@
+"""The vision system run by the executor's PERCEIVE: every scan and view is driven to and held.
+
+:class:`DrivenPerception` is an :attr:`gat_sim.executor.Executor.perceive_hook`. It takes two
+PERCEIVE targets (the others fall through to the executor's hold):
+
+- ``PERCEIVE room`` (:data:`gat_sim.knowledge.ROOM_TARGET`): the room's exploration
+  (:meth:`~gat_sim.perception.perceiver.Perceiver.explore`). The robot drives (path planning and
+  the base trajectory of a NAVIGATE, lamp off) to each pose of the exploration grid, in a
+  serpentine order, and holds still for one LiDAR scan (``perceive_s`` of the executor's config,
+  one revolution plus the pipeline's time); a pose it cannot reach, or one next to an obstacle
+  already seen, is skipped. The candidate regions are :attr:`DrivenPerception.regions`.
+- ``PERCEIVE region_<kk>``: next-best views around the region
+  (:meth:`~gat_sim.perception.perceiver.Perceiver.perceive_region`). For each view the robot
+  folds the arm, drives to the view's base pose, raises the arm to the view's joints (a
+  collision-checked joint move, :func:`gat_sim.sweep.safe_move`) and holds still for the capture
+  (``perceive_s`` again: a depth frame and an RGB frame with the detector). A view it cannot
+  reach or whose arm move collides is not captured (the next-best view is chosen without it).
+
+So perceiving costs simulated time as any motion does (the time budget counts it, bystanders
+pause it, the recorder sees it), in both execution modes; the capture renders from where the
+robot really is. Wall time of rendering, detection, fusion and fitting is kept in
+:attr:`DrivenPerception.wall_s` (reported, not simulated).
+
+Results: :meth:`DrivenPerception.objects` fits the planes of every confirmed track
+(:meth:`~gat_sim.perception.perceiver.Perceiver.results`), once per change of the tracks.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gat_sim.control import ControlAbort
+from gat_sim.execution_config import SubtaskResult
+from gat_sim.fsm import ExecEvent
+from gat_sim.knowledge import REGION_PREFIX, ROOM_TARGET
+from gat_sim.perception.perceiver import PerceivedObject, Perceiver, PerceiverConfig
+from gat_sim.perception.viewpoints import Region
+from gat_sim.robot import ARM, BASE
+from gat_sim.sweep import safe_move
+from gat_sim.tasks import Op, Subtask
+from gat_sim.trajectory import hold
+
+if TYPE_CHECKING:
+    from gat_sim.executor import Executor
+
+__all__ = ["DrivenPerception"]
+
+log = logging.getLogger(__name__)
+
+
+class DrivenPerception:
+    """The perception of one episode, driven by the executor (see the module docstring).
+
+    Args:
+        executor: The episode's executor (its model, data, LiDAR and motion).
+        labels: True category name per object id (the detector's simulated truth).
+        config: The pipeline's settings.
+    """
+
+    def __init__(
+        self,
+        executor: Executor,
+        labels: Mapping[str, str],
+        config: PerceiverConfig | None = None,
+    ) -> None:
+        self.executor = executor
+        self.perceiver = Perceiver(
+            executor.model, executor.scene.room, labels, executor.scene.seed, config
+        )
+        #: Candidate regions of the room's exploration (empty before it).
+        self.regions: list[Region] = []
+        #: Captures taken, LiDAR scans taken, views that could not be reached.
+        self.views = 0
+        self.scans = 0
+        self.skipped = 0
+        #: Simulated time spent perceiving [s] (motion and holds of PERCEIVE room / region).
+        self.time_s = 0.0
+        #: Wall time of the vision pipeline and its motions [s].
+        self.wall_s = 0.0
+        self._results: list[PerceivedObject] | None = None
+
+    # ---------------------------------------------------------------- the hook
+    def __call__(self, ex: Executor, sub: Subtask, result: SubtaskResult) -> bool:
+        """Run ``sub`` if it is a PERCEIVE of the room or of a region; False otherwise."""
+        target = str(sub.target)
+        if sub.op is not Op.PERCEIVE:
+            return False
+        if target == ROOM_TARGET:
+            self._timed(ex, result, lambda: self._explore(ex, result))
+            return True
+        if target.startswith(REGION_PREFIX) and target[len(REGION_PREFIX) :].isdigit():
+            k = int(target[len(REGION_PREFIX) :])
+            if k >= len(self.regions):
+                return False  # not a region of this exploration: the executor's hold
+            self._timed(ex, result, lambda: self._perceive(ex, self.regions[k], result))
+            return True
+        return False
+
+    def _timed(self, ex: Executor, result: SubtaskResult, run: Callable[[], None]) -> None:
+        del result
+        t0, w0 = ex.time_s, time.perf_counter()
+        try:
+            run()
+        finally:
+            self.time_s += ex.time_s - t0
+            self.wall_s += time.perf_counter() - w0
+            self._results = None
+
+    def _explore(self, ex: Executor, result: SubtaskResult) -> None:
+        def move(pose: tuple[float, ...]) -> bool:
+            if not self._drive(ex, pose, result):
+                return False
+            self._hold(ex, result)
+            self.scans += 1
+            return True
+
+        self.regions = self.perceiver.explore(ex.data, ex.lidar, move, ex._person_geom)
+
+    def _perceive(self, ex: Executor, region: Region, result: SubtaskResult) -> None:
+        def move(q: tuple[float, ...]) -> bool:
+            target = np.asarray(q, dtype=float)
+            if not self._drive(ex, tuple(target[BASE]), result):
+                return False
+            now = ex.robot_q()
+            arm = safe_move(
+                ex.ik,
+                ex.data.qpos.copy(),
+                now,
+                np.concatenate([now[BASE], target[ARM]]),
+                ex.base_limits,
+                ex.arm_limits,
+                ex.config.sweep.collision_check_dt_s,
+            )
+            if arm is None:
+                self.skipped += 1
+                return False
+            result.planned_time_s += arm.duration_s
+            ex._follow(arm, result=result)
+            self._hold(ex, result)
+            self.views += 1
+            return True
+
+        self.perceiver.perceive_region(ex.data, region, move)
+
+    def _drive(self, ex: Executor, pose: tuple[float, ...], result: SubtaskResult) -> bool:
+        goal = (float(pose[0]), float(pose[1]), float(pose[2]))
+        try:
+            ex._drive(goal, f"view {np.round(goal, 2).tolist()}", result)
+        except ControlAbort as abort:
+            if abort.event is not ExecEvent.PATH_BLOCKED:
+                raise
+            self.skipped += 1
+            log.debug("perception pose %s skipped: %s", goal, abort)
+            return False
+        return True
+
+    def _hold(self, ex: Executor, result: SubtaskResult) -> None:
+        traj = hold(ex.robot_q(), ex.config.perceive_s)
+        result.planned_time_s += traj.duration_s
+        ex._follow(traj, result=result)
+
+    # ---------------------------------------------------------------- results
+    def objects(self) -> list[PerceivedObject]:
+        """The perceived objects so far (planes fitted once per change of the tracks)."""
+        if self._results is None:
+            w0 = time.perf_counter()
+            self._results = self.perceiver.results()
+            self.wall_s += time.perf_counter() - w0
+        return list(self._results)
+
+    def close(self) -> None:
+        self.perceiver.close()
