@@ -64,6 +64,7 @@ from gat_sim.executor import (
 from gat_sim.fsm import ExecState
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, KnowledgeView, Scenario, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
+from gat_sim.perception.perceiver import PerceiverConfig
 from gat_sim.recording import dose_colors
 from gat_sim.robot import RobotIndex
 from gat_sim.room import default_room
@@ -105,9 +106,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     ``time_budget``). A subtask the FSM rejects, or one whose target is unknown or
     malformed, is not executed and takes no time.
 
-    Assumptions (the paper leaves them open; stated here, not hidden): PERCEIVE reveals the true
-    pose of the named known object, whatever the distance (a ground-truth stand-in for the vision
-    pipeline, which is a later issue), so objects added since the prior cannot be discovered; a
+    Assumptions (the paper leaves them open; stated here, not hidden): in ``with_prior``, PERCEIVE
+    reveals the true pose of the named known object, whatever the distance (a ground-truth
+    stand-in; the vision system runs in the other two scenarios), so objects added since the prior
+    cannot be discovered; a
     PERCEIVE of an object that was removed since the prior finds it gone (``object_missing``, the
     object marked absent in the knowledge, no violation); a NAVIGATE / DISINFECT of one is
     refused as ``known_target`` at once (the robot is not sent to the empty spot) and the object
@@ -192,9 +194,15 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     - ``render_mode`` (None | "rgb_array"), ``render_camera`` ("overview" | "top" | "lamp"),
       ``render_size`` ((w, h), default (320, 240)): frames with shadows off, requested surfaces
       drawn coloured by dose fraction (red none, green Φ_target).
+    - ``perceiver`` (:class:`gat_sim.perception.PerceiverConfig`, default None: its defaults):
+      the vision system of the ``no_prior`` and ``zero_shot`` scenarios (image size, noise and
+      detector error models, exploration, next-best views).
 
-    Reset options (all optional): ``scenario`` ("with_prior"; "no_prior" and "zero_shot" raise
-    :class:`gat_sim.knowledge.ScenarioUnavailableError`: they need perception, a later issue),
+    Reset options (all optional): ``scenario`` ("with_prior", "no_prior" or "zero_shot"; in the
+    last two the knowledge view starts with the room and no object, and ``PERCEIVE room`` then
+    ``PERCEIVE region_kk`` fill it from the vision system: :mod:`envs.perceived`; "zero_shot"
+    places a walker and a bedside cabinet, categories the catalog has no template for;
+    ``surfaces`` there are the evaluator's true surface ids, never shown to the planner),
     ``scene_seed`` (a non-negative integer; a float such as 1.7 is refused, not truncated;
     default drawn from ``np_random``), ``n_objects`` (1-20, default 10-16),
     dynamics ``n_bystanders`` (default 0), ``prior_moved``, ``prior_added``, ``prior_removed``
@@ -248,6 +256,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         render_mode: Literal["rgb_array"] | None = None,
         render_camera: RenderCamera = "overview",
         render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
+        perceiver: PerceiverConfig | None = None,
     ) -> None:
         try:
             exec_mode = ExecutionMode(mode)
@@ -302,6 +311,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
         self._episode: Episode | None = None
         self._renderer: SceneRenderer | None = None
+        #: The vision system's settings in ``no_prior`` / ``zero_shot`` (None: the defaults).
+        self.perceiver_config = perceiver
 
     # ================================================================== episode state
     @property
@@ -418,7 +429,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             ledger=ledger,
         )
         self._bind_sensors(ep)
-        attach_perception(ep)
+        attach_perception(ep, self.perceiver_config)
         ep.last_task_s = ep.task_time_s()
         self._episode = ep
 
@@ -466,7 +477,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         if request.tracked != ep.ledger.request.tracked:
             ep.executor = self._build_executor(ep.scene, request.tracked)
             self._bind_sensors(ep)
-            attach_perception(ep)
+            attach_perception(ep, self.perceiver_config)
         ep.ledger.track(request)
 
     def add_planning_time(self, seconds: float) -> None:

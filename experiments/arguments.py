@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "add_pathogen_argument",
+    "add_scenario_argument",
     "finite_positive_float",
     "instruction_text",
     "non_negative_int",
@@ -31,6 +32,7 @@ __all__ = [
     "pathogen_env_kwargs",
     "pathogen_executor_config",
     "pathogen_name",
+    "scenario_name",
 ]
 
 
@@ -83,6 +85,33 @@ def add_pathogen_argument(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_PRESET,
         metavar="NAME",
         help=f"pathogen preset giving the target dose: {', '.join(sorted(PATHOGEN_PRESETS))}",
+    )
+
+
+def scenario_name(text: str) -> str:
+    """A scenario name (:class:`gat_sim.knowledge.Scenario`, the one owner of the choices)."""
+    from gat_sim.knowledge import Scenario
+
+    names = [s.value for s in Scenario]
+    if text not in names:
+        raise argparse.ArgumentTypeError(f"unknown scenario {text!r}; valid: {', '.join(names)}")
+    return text
+
+
+def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
+    """``--scenario NAME``: what the planner knows (``with_prior``: the prior map; ``no_prior``:
+    the room only, objects from perception; ``zero_shot``: the same, with objects of categories
+    the catalog has no template for)."""
+    from gat_sim.knowledge import Scenario
+
+    parser.add_argument(
+        "--scenario",
+        type=scenario_name,
+        default=Scenario.WITH_PRIOR.value,
+        metavar="NAME",
+        help="what the planner knows: with_prior (the prior map), no_prior (the room only; "
+        "objects from perception), zero_shot (no_prior with objects of categories the catalog "
+        "has no template for)",
     )
 
 

@@ -14,6 +14,13 @@ Problem sources (exactly one):
 - ``--patrol N``: an E1 patrol of N waypoints drawn uniformly in a ``--room`` metres square from
   ``--seed`` (Euclidean distances, closed cycle).
 
+``--scenario no_prior|zero_shot`` (scene only): the planner knows no object, so the plan begins
+by perceiving them: the perception stages (:mod:`experiments.perception_stage`) run in
+``gat_sim/Disinfection-v0`` (kinematic, the room without people), and the plan is their PERCEIVE
+subtasks followed by GAT's sequence on the perceived objects (ids ``<label>_p<kk>``);
+``requested`` holds the true surfaces the instruction names (the evaluator's, for ``rollout
+--plan --scenario ...``, which replays the perception on the same seed).
+
 The JSON written by ``--json OUT``::
 
     {"sequence": [...], "path_length_m": ..., "planned_time_s": ..., "converged": ...,
@@ -32,11 +39,13 @@ import logging
 import math
 import sys
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
 from experiments.arguments import (
     add_pathogen_argument,
+    add_scenario_argument,
     finite_positive_float,
     instruction_text,
     non_negative_int,
@@ -97,6 +106,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"instruction's limit, else {DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE:g} min)",
     )
     add_scene_dynamics_arguments(parser)
+    add_scenario_argument(parser)
     parser.add_argument(
         "--generator", choices=GENERATOR_NAMES, default=GENERATOR_NAMES[0], help="the NN of GAT"
     )
@@ -180,13 +190,67 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
     return dataclasses.replace(problem, time_budget_s=planning_budget_s(budget))
 
 
+def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, dict[str, Any]]:
+    """``--scenario no_prior|zero_shot``: perceive, then plan (module docstring)."""
+    import gymnasium as gym
+
+    from envs.disinfection import DisinfectionEnv
+    from envs.perceived import perception_report
+    from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
+    from gat_sim.tasks import sequence_to_json
+
+    if args.problem is not None or args.patrol is not None:
+        raise InvalidArgumentError(
+            "--scenario applies to a sampled scene, not a --problem or --patrol"
+        )
+    env = gym.make(
+        "gat_sim/Disinfection-v0", lidar=False, track_all_surfaces=True, pathogen=args.pathogen
+    )
+    u = cast(DisinfectionEnv, env.unwrapped)
+    options: dict[str, Any] = {"scene_seed": args.seed, "scenario": args.scenario}
+    if args.time_budget is not None:
+        options["time_budget_min"] = args.time_budget
+    u.reset(seed=args.seed, options=options)
+    truth = requested_true_surfaces(u, args.instruction)
+    u.set_requested(truth.surface_ids)
+    stage = perceive_and_plan(
+        u, make_generator(args.generator), instruction=args.instruction, config=config
+    )
+    if stage.planned is None:
+        env.close()
+        raise InvalidArgumentError(f"nothing to plan after perception: {stage.message}")
+    result = stage.planned.result
+    doc = result.to_json()
+    doc["sequence"] = sequence_to_json([*stage.steps, *result.sequence])
+    doc.update(
+        scenario=args.scenario,
+        requested=list(truth.surface_ids),
+        planned_surfaces=list(stage.planned.spec.surface_ids),
+        unplanned=stage.planned.unplanned,
+        perception=perception_report(u.episode),
+    )
+    env.close()
+    return result, doc
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan and report."""
     config = GATConfig(k_max=args.k_max, seed=args.seed)  # checked before the problem is built
-    problem = load_problem(args)
-    result = run_gat(problem, make_generator(args.generator), config)
-    doc = result.to_json()
+    from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
+
+    if Scenario(args.scenario) in PERCEPTION_SCENARIOS:
+        if args.baseline:
+            raise InvalidArgumentError(
+                "--baseline runs on a prior map; not with --scenario " + args.scenario
+            )
+        result, doc = _plan_perceived(args, config)
+        problem = None
+    else:
+        problem = load_problem(args)
+        result = run_gat(problem, make_generator(args.generator), config)
+        doc = result.to_json()
     if args.baseline:
+        assert problem is not None
         base = run_generator_only(
             problem, make_generator(args.generator), result.generator_calls, seed=args.seed
         )
@@ -196,8 +260,11 @@ def run(args: argparse.Namespace) -> int:
             "raw_violations_of_best": base.raw_violations,
             "violations_per_call": base.violations_per_call,
         }
+    n_targets = len(result.sequence) if problem is None else problem.n_targets
+    if problem is None:
+        n_targets = len({s.object_id for s in result.sequence if s.object_id})
     summary = (
-        f"{problem.n_targets} targets: path {result.path_length_m:.2f} m, planned time "
+        f"{n_targets} targets: path {result.path_length_m:.2f} m, planned time "
         f"{result.time.total_s:.1f} s, {len(result.history)} iterations "
         f"({'converged' if result.converged else 'K > K_max'})"
     )

@@ -8,9 +8,12 @@ import logging
 import sys
 from pathlib import Path
 
+from experiments.arguments import add_scenario_argument
 from experiments.arguments import non_negative_int as _non_negative_int
 from experiments.results import write_atomic
+from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.knowledge import Scenario
 from gat_sim.scene import MAX_OBJECTS, sample_scene
 
 __all__ = ["add_arguments", "run"]
@@ -64,6 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="objects moving during the episode, 0-20",
     )
+    add_scenario_argument(parser)
     parser.add_argument(
         "--json",
         type=Path,
@@ -98,6 +102,9 @@ def run(args: argparse.Namespace) -> int:
         prior_removed=args.prior_removed,
         n_events=args.events,
     )
+    if args.scenario == Scenario.ZERO_SHOT.value:
+        # The zero-shot scenario's scene: a walker and a bedside cabinet in place of larger objects.
+        scene = with_zero_shot_objects(scene)
     model = scene.compile()
     if json_to_stdout:
         json.dump(scene.to_json(), sys.stdout, indent=1)

@@ -33,9 +33,11 @@ from typing import Any, Literal, cast
 import gymnasium as gym
 
 from envs.disinfection import DEFAULT_TIME_BUDGET_MIN, DisinfectionEnv
+from envs.perceived import perception_report
 from experiments.agent import check_plan, episode_summary, plan_episode, run_plan
 from experiments.arguments import (
     add_pathogen_argument,
+    add_scenario_argument,
     finite_positive_float,
     non_negative_int,
     pathogen_criterion,
@@ -43,9 +45,11 @@ from experiments.arguments import (
 )
 from experiments.closed_loop import LoopRun, run_closed_loop
 from experiments.overview import write_overview
+from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
 from experiments.results import output_dir, remove_stale, write_json_atomic
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 from gat_sim.pathogens import DEFAULT_PRESET
 from gat_sim.recording import RolloutRecorder
 from gat_sim.sensors import CameraConfig, Cameras
@@ -96,6 +100,9 @@ class RolloutOptions:
         move_events: Objects that move during the episode.
         replan: Run the closed loop (re-plan on events; :mod:`experiments.closed_loop`); False
             executes the first plan open loop.
+        scenario: What the planner knows (:class:`gat_sim.knowledge.Scenario`); in ``no_prior``
+            and ``zero_shot`` the agent perceives first (:mod:`experiments.perception_stage`)
+            and the room is static (no prior to be out of date, no moves during the episode).
     """
 
     seed: int
@@ -116,6 +123,7 @@ class RolloutOptions:
     prior_removed: int = 0
     move_events: int = 0
     replan: bool = True
+    scenario: str = "with_prior"
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> RolloutOptions:
@@ -137,6 +145,7 @@ class RolloutOptions:
             prior_removed=args.prior_removed,
             move_events=args.move_events,
             replan=not args.open_loop,
+            scenario=args.scenario,
         )
 
 
@@ -174,6 +183,7 @@ def add_rollout_arguments(
     """Arguments shared by ``demo`` and ``rollout`` (``dynamics``: the scene-dynamics
     defaults, see :func:`add_scene_dynamics_arguments`)."""
     add_scene_dynamics_arguments(parser, dynamics)
+    add_scenario_argument(parser)
     parser.add_argument(
         "--open-loop",
         action="store_true",
@@ -277,17 +287,31 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         **pathogen_env_kwargs(options.pathogen),
     )
     u = cast(DisinfectionEnv, env.unwrapped)
+    perceiving = Scenario(options.scenario) in PERCEPTION_SCENARIOS
+    # Without a prior there is nothing to be out of date; moves during the episode would need
+    # re-perception, which the agent does not do: the perception scenarios run a static room.
+    dynamics = (
+        STATIC_ROOM
+        if perceiving
+        else {
+            "prior_moved": options.prior_moved,
+            "prior_added": options.prior_added,
+            "prior_removed": options.prior_removed,
+            "move_events": options.move_events,
+        }
+    )
     env.reset(
         seed=options.seed,
         options={
+            "scenario": options.scenario,
             "scene_seed": options.seed,
             "n_bystanders": options.bystanders,
             "time_budget_min": options.time_budget_min,
             "instruction": options.instruction or "",
-            "prior_moved": options.prior_moved,
-            "prior_added": options.prior_added,
-            "prior_removed": options.prior_removed,
-            "n_events": options.move_events,
+            "prior_moved": dynamics["prior_moved"],
+            "prior_added": dynamics["prior_added"],
+            "prior_removed": dynamics["prior_removed"],
+            "n_events": dynamics["move_events"],
         },
     )
     extra: dict[str, Any] = {
@@ -296,26 +320,22 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         "generator": options.generator,
         "pathogen": options.pathogen,
         "target_mj_per_cm2": criterion.target_mj_per_cm2,
+        "scenario": options.scenario,
     }
     history: list[dict[str, Any]] = []
     planned = None
     generator = make_generator(options.generator)
-    if plan_path is None:
+    if perceiving and plan_path is None:
+        # The evaluator's request (the instruction on the true scene), before the first step.
+        truth = requested_true_surfaces(u, options.instruction)
+        u.set_requested(truth.surface_ids)
+        extra.update(instruction=truth.instruction, requested=list(truth.surface_ids))
+        sequence = []
+    elif plan_path is None:
         planned = plan_episode(u, generator, config=config)
         sequence = planned.sequence
         history = [r.to_json() for r in planned.result.history]
-        extra.update(
-            instruction=planned.spec.instruction,
-            grounding_notes=list(planned.spec.notes),
-            requested=list(planned.spec.surface_ids),
-            unplanned=planned.unplanned,
-            dropped=[dataclasses.asdict(d) for d in planned.result.dropped],
-            path_length_m=planned.result.path_length_m,
-            planned_time_s=planned.result.time.total_s,
-            planning_cost_s=planned.planning_cost_s,
-            planning_work=planned.work.to_json(),
-            converged=planned.result.converged,
-        )
+        extra.update(_plan_fields(planned))
         _say(
             f"planned {len(sequence)} subtasks for {len(planned.spec.surface_ids)} surfaces of "
             f"{len(planned.problem.targets)} objects in {planned.planning_wall_s:.1f} s "
@@ -348,17 +368,54 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     ex, scene = u.executor, u.scene
     if ex is None or scene is None:
         raise InvalidArgumentError("the environment was not reset")  # reset above: cannot happen
-    route = planned_route(ex, sequence)
+    # In the perception scenarios the route is known once perception has named the targets.
+    route = [] if perceiving else planned_route(ex, sequence)
     tracks = Tracks(ex.model, [b.id for b in ex.scene.bystanders])
     tracks.attach(ex)
     recorder = None
     if options.record:
         recorder = _recorder(u, rrd, options)
-        recorder.log_gat_history(history)
-        recorder.log_planned_path(route)
+        if not perceiving or plan_doc is not None:
+            recorder.log_gat_history(history)
+            recorder.log_planned_path(route)
+    stage = None
     try:
-        if planned is not None:
-            policy = ReplanOnEvents() if options.replan else OpenLoop()
+        if perceiving and plan_doc is None:
+            stage = perceive_and_plan(
+                u, generator, config=config, on_step=_step_logger(u, recorder)
+            )
+            planned = stage.planned
+            if planned is not None:
+                sequence = planned.sequence
+                history = [r.to_json() for r in planned.result.history]
+                extra.update(_plan_fields(planned, requested=False))
+                _say(
+                    f"perceived {len(u.knowledge.present_objects()) if u.knowledge else 0} "
+                    f"objects in {len(stage.region_order)} regions; planned {len(sequence)} "
+                    f"subtasks for {len(planned.spec.surface_ids)} measured surfaces",
+                    options.progress,
+                )
+            else:
+                _say(f"nothing planned: {stage.message}", True)
+            route = planned_route(ex, sequence)
+            if recorder is not None:
+                recorder.log_gat_history(history)
+                recorder.log_planned_path(route)
+        if stage is not None and stage.ended:
+            loop = LoopRun(info=stage.info)
+        elif stage is not None and planned is None:
+            loop = LoopRun()
+            _, _, _, _, loop.info = env.step(u.encode(None))
+        elif planned is not None:
+            policy = (
+                ReplanOnEvents(
+                    name="gat_perceived", triggers=frozenset(), verify_before_approach=False
+                )
+                if perceiving and options.replan
+                else ReplanOnEvents()
+                if options.replan
+                else OpenLoop()
+            )
             loop = run_closed_loop(
                 env,
                 generator,
@@ -375,7 +432,9 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
                 sequence,
                 progress=options.progress,
                 on_step=_event_collector(loop, _step_logger(u, recorder)),
-                unknown_targets=unknown_targets,
+                # Perceived ids become targets as the plan's PERCEIVEs run (the env records one
+                # perception never produced as ``known_target`` at its step).
+                unknown_targets=[] if perceiving else unknown_targets,
             )
             loop.info = run.info
             extra.update(
@@ -389,6 +448,13 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             recorder.close()
     info = loop.info
     extra.update(_loop_fields(loop, planned))
+    extra["perception"] = perception_report(u.episode)
+    if stage is not None:
+        extra.update(
+            perception_steps=sequence_to_json(stage.steps),
+            region_order=stage.region_order,
+            perception_message=stage.message,
+        )
     summary = episode_summary(info["metrics"], sequence, gat_history=history, extra=extra)
     if recorder is not None:
         summary["recording"] = str(rrd)
@@ -401,6 +467,24 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     _say(_human_summary(summary, out), True)
     env.close()
     return summary
+
+
+def _plan_fields(planned: Any, *, requested: bool = True) -> dict[str, Any]:
+    """The summary's fields of a GAT plan (``requested``: its surfaces are the request, as in
+    ``with_prior``; in the perception scenarios the request is the truth's)."""
+    out = {
+        "instruction": planned.spec.instruction,
+        "grounding_notes": list(planned.spec.notes),
+        "unplanned": planned.unplanned,
+        "dropped": [dataclasses.asdict(d) for d in planned.result.dropped],
+        "path_length_m": planned.result.path_length_m,
+        "planned_time_s": planned.result.time.total_s,
+        "planning_cost_s": planned.planning_cost_s,
+        "planning_work": planned.work.to_json(),
+        "converged": planned.result.converged,
+    }
+    out["requested" if requested else "planned_surfaces"] = list(planned.spec.surface_ids)
+    return out
 
 
 def _requested(

@@ -23,6 +23,7 @@ def test_ground_refuses_with_one_line_and_exit_2(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_ground_refuses_a_scenario_that_needs_perception(capsys):
+def test_ground_without_a_prior_knows_no_object_to_ground_on(capsys):
     code = main(["ground", "--seed", "0", "--scenario", "no_prior", "--instruction", "chairs"])
-    assert code == 2 and "needs perception" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "selects no surface of the known objects" in err

@@ -10,7 +10,6 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 import envs  # noqa: F401  (registers the ids)
 from envs.disinfection import DisinfectionEnv
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
-from gat_sim.knowledge import ScenarioUnavailableError
 from gat_sim.tasks import Op, Subtask
 
 # Scene seed 0 with 3 objects: chair_00 (2 surfaces), chair_01 (4), rack_00 (3).
@@ -262,11 +261,16 @@ def test_instruction_and_requested_surfaces_are_stored_and_set_after_grounding()
     env.close()
 
 
-def test_no_prior_and_zero_shot_are_refused_until_perception_exists():
+def test_no_prior_and_zero_shot_reset_with_the_room_and_no_object():
     env = make()
     for scenario in ("no_prior", "zero_shot"):
-        with pytest.raises(ScenarioUnavailableError, match="perception"):
-            env.reset(seed=0, options={**SMALL, "scenario": scenario})
+        _, info = env.reset(seed=0, options={"scene_seed": 0, "scenario": scenario})
+        assert info["knowledge"]["objects"] == [] and info["target_table"] == ["room"]
+        # The evaluator's request (every true surface by default) is not the planner's.
+        assert env.unwrapped.requested == tuple(s.id for s in env.unwrapped.scene.surfaces())
+        assert info["knowledge"]["requested"] == []
+    zero = {o.category.value for o in env.unwrapped.scene.objects}
+    assert {"walker", "bedside_cabinet"} <= zero
     env.close()
 
 

@@ -6,7 +6,6 @@ import pytest
 from gat_sim.errors import UnknownNameError
 from gat_sim.knowledge import (
     Scenario,
-    ScenarioUnavailableError,
     check_scenario,
     knowledge_from_prior,
 )
@@ -20,13 +19,20 @@ def scene():
     )
 
 
-def test_with_prior_is_the_only_scenario_that_runs():
-    assert check_scenario("with_prior") is Scenario.WITH_PRIOR
-    for name in ("no_prior", "zero_shot"):
-        with pytest.raises(ScenarioUnavailableError, match="perception"):
-            check_scenario(name)
-    with pytest.raises(UnknownNameError, match="with_prior"):
+def test_every_scenario_runs_and_an_unknown_one_lists_the_three():
+    for s in Scenario:
+        assert check_scenario(s.value) is s
+    with pytest.raises(UnknownNameError, match="with_prior.*no_prior.*zero_shot"):
         check_scenario("oracle")
+
+
+def test_without_a_prior_the_view_knows_the_room_and_no_object(scene):
+    for scenario in ("no_prior", "zero_shot"):
+        view = knowledge_from_prior(scene, scenario)
+        assert view.objects == () and view.surfaces() == () and view.regions == ()
+        assert view.room is scene.room
+        # The believed grid is the room's alone.
+        assert view.footprints() == scene.room.footprints()
 
 
 def test_the_view_holds_the_prior_map_never_the_truth(scene):

@@ -1,0 +1,175 @@
+"""Tests of the no-prior and zero-shot scenarios: perception through the executor's PERCEIVE,
+planning on measured surfaces with the dose on the true ones, and the CLI's --scenario."""
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401  (registers the ids)
+from envs.perceived import perception_report
+from experiments.cli import main
+from experiments.perception_stage import ground_open_vocabulary
+from gat_sim.catalog_zero_shot import with_zero_shot_objects
+from gat_sim.executor import Executor
+from gat_sim.perception import PerceiverConfig
+from gat_sim.perception.detection import SIMILAR, DetectorConfig
+from gat_sim.perception.instances import perceived_instance
+from gat_sim.perception.perceiver import PerceivedObject
+from gat_sim.perception.planes import MeasuredPlane
+from gat_sim.scene import sample_scene
+from gat_sim.surfaces import SemanticSurface
+from gat_sim.tasks import Op, Subtask
+
+# Scene seed 0 with 2 objects; small images keep it fast.
+TWO = {"scene_seed": 0, "n_objects": 2}
+SMALL_IMAGES = PerceiverConfig(width=112, height=86)
+
+
+def make(perceiver=SMALL_IMAGES):
+    return gym.make("gat_sim/Disinfection-v0", lidar=False, perceiver=perceiver)
+
+
+def _perceive_all(env):
+    """PERCEIVE room, then every region; the PERCEIVE steps' durations [s]."""
+    u = env.unwrapped
+    durations = []
+    for target in ["room"]:
+        _, _, _, _, info = env.step(Subtask(Op.PERCEIVE, target=target))
+        durations.append(
+            info["subtask_result"]["end_time_s"] - info["subtask_result"]["start_time_s"]
+        )
+    for rid in u.knowledge.region_ids:
+        _, _, _, _, info = env.step(Subtask(Op.PERCEIVE, target=rid))
+        durations.append(
+            info["subtask_result"]["end_time_s"] - info["subtask_result"]["start_time_s"]
+        )
+    return durations, info
+
+
+@pytest.mark.slow
+def test_no_prior_fills_the_knowledge_from_perception_at_a_real_time_cost():
+    env = make()
+    u = env.unwrapped
+    _, info = env.reset(seed=0, options={**TWO, "scenario": "no_prior"})
+    assert u.knowledge.objects == ()
+    start = u.executor.robot_q()
+    durations, info = _perceive_all(env)
+    p = u.episode.perception
+    # Each scan and capture holds for perceive_s, and the robot drove between them.
+    hold_s = u.executor.config.perceive_s
+    assert durations[0] > p.scans * hold_s and p.scans >= 1
+    assert sum(durations[1:]) > p.views * hold_s and p.views >= 2
+    assert not np.allclose(u.executor.robot_q()[:2], start[:2])
+    # The knowledge holds what was perceived, under perceived ids, with measured surfaces.
+    ids = u.knowledge.object_ids
+    assert ids and all("_p" in i for i in ids)
+    true = {o.category.value for o in u.scene.objects}
+    vocabulary = true | {c for t in true for c in SIMILAR.get(t, ())}  # the detector may confuse
+    assert {o.category.value for o in u.knowledge.present_objects()} <= vocabulary
+    for s in u.knowledge.surfaces():
+        assert s.id in u.executor.measured_surfaces
+        assert s.id in info["target_table"]
+    # The summary block: values by the evaluation's association.
+    report = perception_report(u.episode)
+    assert report["true_objects"] == 2 and report["views"] == p.views
+    assert report["perception_time_s"] == pytest.approx(sum(durations), abs=1e-9)
+    tp = round(report["recall"] * 2)
+    assert report["precision"] == pytest.approx(tp / report["detected"])
+    assert len(report["not_found"]) == 2 - tp
+    env.close()
+
+
+def test_an_object_never_detected_is_reported_not_found():
+    blind = dataclasses.replace(
+        SMALL_IMAGES, detector=DetectorConfig(p_max=0.0, fp_rate_per_frame=0.0)
+    )
+    env = make(blind)
+    u = env.unwrapped
+    env.reset(seed=0, options={"scene_seed": 0, "n_objects": 1, "scenario": "no_prior"})
+    _perceive_all(env)
+    report = perception_report(u.episode)
+    assert u.knowledge.objects == ()
+    assert report["detected"] == 0 and report["recall"] == 0.0
+    assert report["not_found"] == [o.id for o in u.scene.objects]
+    env.close()
+
+
+def _offset_seat(scene, offset_m):
+    true = scene.surface("chair_00/seat")
+    plane = MeasuredPlane(
+        true.center + offset_m * true.u_axis,
+        true.normal,
+        true.u_axis,
+        true.half_u,
+        true.half_v,
+        "rect",
+        100,
+        0.001,
+    )
+    return perceived_instance(PerceivedObject(0, "chair", (plane,), ("seat",), (), 3, 100))
+
+
+@pytest.mark.slow
+def test_plan_on_the_measured_plane_dose_on_the_true_one():
+    """A measured seat 4 cm off leaves part of the true seat under-dosed; the exact one does not."""
+    scene = sample_scene(0, n_objects=2, n_bystanders=0)
+    fractions = {}
+    for offset in (0.0, 0.04):
+        ex = Executor(scene, surfaces_tracked=["chair_00/seat"])
+        obj = _offset_seat(scene, offset)
+        ex.measured_surfaces = {s.id: s for s in obj.surfaces()}
+        for sub in (
+            Subtask(Op.NAVIGATE, target=obj.id),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target=f"{obj.id}/seat"),
+            Subtask(Op.UVC_OFF),
+        ):
+            assert ex.execute(sub, 0).accepted
+        ex.finish()
+        ex.dose.flush(ex.data)
+        assert "chair_p00/seat" not in ex.dose.surface_dose_fraction()  # never dosed itself
+        fractions[offset] = ex.dose.surface_dose_fraction()["chair_00/seat"]
+    assert fractions[0.0] == 1.0
+    assert fractions[0.04] < 0.99
+
+
+def test_a_perceived_instance_gives_back_the_measured_planes():
+    scene = sample_scene(0, n_objects=2, n_bystanders=0)
+    obj = _offset_seat(scene, 0.0)
+    (s,) = obj.surfaces()
+    true = scene.surface("chair_00/seat")
+    assert isinstance(s, SemanticSurface) and s.id == "chair_p00/seat"
+    np.testing.assert_allclose(s.center, true.center, atol=1e-9)
+    np.testing.assert_allclose(s.normal, true.normal, atol=1e-9)
+    assert (s.half_u, s.half_v) == pytest.approx((true.half_u, true.half_v))
+    assert obj.category.value == "chair" and obj.usage.counts == ()
+
+
+def test_open_vocabulary_grounding_selects_a_zero_shot_object_by_its_label():
+    scene = with_zero_shot_objects(sample_scene(0, n_bystanders=0))
+    spec = ground_open_vocabulary(
+        "disinfect the walker and the chair seats", scene.objects, scene.room
+    )
+    walker = {s.id for s in scene.object("walker_00").surfaces()}
+    assert walker <= set(spec.surface_ids)
+    assert all(s.endswith("/seat") for s in set(spec.surface_ids) - walker)
+    assert not any(s.startswith("bedside_cabinet") for s in spec.surface_ids)
+
+
+@pytest.mark.parametrize("command", ["demo", "rollout", "plan", "scene"])
+def test_an_unknown_scenario_is_refused_naming_the_three(command, capsys):
+    extra = {"rollout": ["--plan", "x.json"], "scene": ["--seed", "0"]}.get(command, [])
+    with pytest.raises(SystemExit) as exit_info:
+        main([command, *extra, "--scenario", "oracle"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'oracle'" in err
+    assert "with_prior, no_prior, zero_shot" in err
+
+
+def test_scene_places_the_zero_shot_categories(capsys):
+    assert main(["scene", "--seed", "0", "--scenario", "zero_shot", "--json", "-"]) == 0
+    out = capsys.readouterr().out
+    assert '"walker_00"' in out and '"bedside_cabinet_00"' in out
