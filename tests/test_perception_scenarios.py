@@ -108,7 +108,7 @@ def _offset_seat(scene, offset_m):
         100,
         0.001,
     )
-    return perceived_instance(PerceivedObject(0, "chair", (plane,), ("seat",), (), 3, 100))
+    return perceived_instance(PerceivedObject(0, "chair", (plane,), ("seat",), (), 3, 100), 0.0)
 
 
 @pytest.mark.slow

@@ -13,10 +13,17 @@ catalog's templates:
   the furniture's planes are square to one another);
 - **parts**: one thin box per plane, :data:`SLAB_THICKNESS_M` behind it (the box is axis-aligned
   in the object frame, so a plane turned against the heading gets its bounding box): the obstacle
-  the believed room has where the measurement put the surface;
-- **surfaces**: the measured planes themselves (centre, normal, in-plane axis, extents, shape),
-  so ``instance.surfaces()`` gives back the measured geometry to rounding, ids
-  ``<id>/<part name>``;
+  the believed room has where the measurement put the surface. For a known category, a plane its
+  template names none of (``plane_k``: a leg, a frame, several struts RANSAC joined into one
+  plane whose rectangle spans empty space) gets a :data:`STUB_HALF_M` stub instead: its
+  rectangle would wall in the named parts' lamp poses in the believed room (the true room's
+  collisions are the executor's, at execution);
+- **surfaces**: the measured planes (centre, normal, in-plane axis, shape), ids
+  ``<id>/<part name>``, with their extents grown by ``margin_m`` on every side (default
+  :data:`COVERAGE_MARGIN_M`): the planner's cover for the measurement's error, since a sweep
+  doses the rectangle it is planned on and the true surface's edge lies up to a few centimetres
+  beyond the measured one (``benchmarks/bench_perception.py``: median centroid error 1-2 cm,
+  area IoU about 0.8). ``margin_m=0`` gives back the measured geometry to rounding;
 - **usage history**: none (a perceived object has no record of use).
 
 An object with no fitted plane has no surface to plan on: :func:`perceived_instance` returns None
@@ -39,13 +46,25 @@ from gat_sim.catalog import (
     UsageHistory,
 )
 from gat_sim.footprints import Pose2D
+from gat_sim.perception.naming import UNNAMED_PREFIX, known_categories
 from gat_sim.perception.perceiver import PerceivedObject
 
-__all__ = ["PERCEIVED_VARIANT", "SLAB_THICKNESS_M", "perceived_instance"]
+__all__ = [
+    "COVERAGE_MARGIN_M",
+    "PERCEIVED_VARIANT",
+    "SLAB_THICKNESS_M",
+    "STUB_HALF_M",
+    "perceived_instance",
+]
 
 #: Thickness [m] of the box the believed room has behind each measured plane (a board's
 #: thickness: 1-3 cm for seats, table tops and shelves; the smallest is taken).
 SLAB_THICKNESS_M = 0.01
+#: Margin [m] the planner's surfaces extend beyond the measured planes on every side (about
+#: twice the benchmark's median centroid error, 1-2 cm; see the module docstring).
+COVERAGE_MARGIN_M = 0.03
+#: Half size [m] of the box that stands for an unnamed plane of a known category (a stub).
+STUB_HALF_M = 0.001
 #: The variant name of every perceived object (it has no catalog variant).
 PERCEIVED_VARIANT = "perceived"
 
@@ -54,7 +73,9 @@ def _corners(center: np.ndarray, u: np.ndarray, v: np.ndarray, hu: float, hv: fl
     return np.array([center + a * hu * u + b * hv * v for a in (-1, 1) for b in (-1, 1)])
 
 
-def perceived_instance(obj: PerceivedObject) -> ObjectInstance | None:
+def perceived_instance(
+    obj: PerceivedObject, margin_m: float = COVERAGE_MARGIN_M
+) -> ObjectInstance | None:
     """The planner's object of a perceived one (module docstring); None without planes."""
     if not obj.planes:
         return None
@@ -71,12 +92,17 @@ def perceived_instance(obj: PerceivedObject) -> ObjectInstance | None:
     offset = np.array([cx, cy, 0.0])
     parts: list[Part] = []
     decls: list[SurfaceDecl] = []
+    known = obj.label in known_categories()
     for name, p in zip(obj.names, obj.planes, strict=True):
         face = _corners(p.center, p.u_axis, p.v_axis, p.half_u, p.half_v)
         box = np.concatenate([face, face - SLAB_THICKNESS_M * p.normal])
         local = (box - offset) @ to_local.T
         lo, hi = local.min(axis=0), local.max(axis=0)
         half = np.maximum(0.5 * (hi - lo), 1e-3)
+        if known and name.startswith(UNNAMED_PREFIX):
+            mid = 0.5 * (lo + hi)
+            lo, hi = mid - STUB_HALF_M, mid + STUB_HALF_M
+            half = np.full(3, STUB_HALF_M)
         parts.append(
             Part(
                 name,
@@ -93,8 +119,8 @@ def perceived_instance(obj: PerceivedObject) -> ObjectInstance | None:
                 tuple(float(x) for x in to_local @ (p.center - offset)),  # type: ignore[arg-type]
                 tuple(float(x) for x in normal),  # type: ignore[arg-type]
                 tuple(float(x) for x in u_axis),  # type: ignore[arg-type]
-                float(p.half_u),
-                float(p.half_v),
+                float(p.half_u) + margin_m,
+                float(p.half_v) + margin_m,
                 p.shape,
             )
         )

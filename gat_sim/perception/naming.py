@@ -29,9 +29,11 @@ from scipy.optimize import linear_sum_assignment
 from gat_sim.catalog import VARIANTS, Category, make_geometry
 from gat_sim.perception.planes import MeasuredPlane
 
-__all__ = ["PartSlot", "known_categories", "name_planes", "part_slots"]
+__all__ = ["UNNAMED_PREFIX", "PartSlot", "known_categories", "name_planes", "part_slots"]
 
 _UP_COS = math.cos(math.radians(25.0))
+#: Name prefix of a plane no template part explains (``plane_0``, ``plane_1``...).
+UNNAMED_PREFIX = "plane_"
 _SIDES = (("_left", 1.0), ("_right", -1.0))
 
 
@@ -83,6 +85,7 @@ def name_planes(
     *,
     max_dz_m: float = 0.12,
     area_weight_m: float = 0.05,
+    rear_penalty_m: float = 0.1,
 ) -> list[str]:
     """A name per plane, in the order given (see the module docstring).
 
@@ -93,9 +96,17 @@ def name_planes(
             (the front guess when no side plane is matched).
         max_dz_m: Largest height difference of a plane and its part [m].
         area_weight_m: Cost [m] per unit of |log(area ratio)| of a plane and its part.
+        rear_penalty_m: Cost [m] added to a side plane facing away from every upward plane of
+            the object (the rear face of a back: the catalog's side parts face the seat).
     """
     names: list[str | None] = [None] * len(planes)
     best: tuple[int, float, dict[int, PartSlot]] | None = None
+    # The catalog's side parts (a back, a backrest) face the object's upward parts (the seat):
+    # a side plane whose normal points away from every up plane is a rear face.
+    ups = [p.center[:2] for p in planes if p.normal[2] >= _UP_COS]
+    facing_away = [
+        bool(ups) and all(float((c - p.center[:2]) @ p.normal[:2]) < 0 for c in ups) for p in planes
+    ]
     for slots in part_slots(category).values():
         if not slots:
             continue
@@ -106,6 +117,8 @@ def name_planes(
                 dz = abs(p.center[2] - s.z_m)
                 if up == s.up and dz <= max_dz_m:
                     cost[i, j] = dz + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
+                    if not up and facing_away[i]:
+                        cost[i, j] += rear_penalty_m
         rows, cols = linear_sum_assignment(cost)
         match = {int(r): slots[c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6}
         total = float(sum(cost[r, c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6))
@@ -134,7 +147,7 @@ def name_planes(
     k = 0
     for i in sorted(range(len(planes)), key=lambda i: -planes[i].area_m2):
         if names[i] is None:
-            names[i] = f"plane_{k}"
+            names[i] = f"{UNNAMED_PREFIX}{k}"
             k += 1
     return [n for n in names if n is not None]
 

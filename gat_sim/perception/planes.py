@@ -18,6 +18,14 @@
    points leave the pool and the search repeats, until fewer than ``min_points`` remain or
    ``max_planes`` planes are found.
 
+Bars: the points no plane took (the pool left, rejected patches) are split into connected
+clusters (``bar_link_m``); a cluster elongated along a near-horizontal axis (principal axis within
+``bar_max_tilt_deg`` of horizontal, at least ``bar_min_length_m`` long and ``bar_min_aspect``
+times longer than wide, at most ``bar_max_radius_m`` in radius) is a bar: a handle or grip, a
+cylinder RANSAC cannot fit a plane to. Its surface is reported as the catalog declares a
+handle's, the top half's projection: a rectangle along the axis, as wide as the bar, normal up,
+at the bar's top (its highest points).
+
 Extent: the minimum-area oriented rectangle of the component's points (OpenCV ``minAreaRect``).
 A component whose convex hull fills less than ``disk_fill`` of that rectangle, whose sides
 differ by less than ``disk_aspect``, and whose hull fills at least ``disk_circle_fill`` of its
@@ -67,6 +75,11 @@ class PlaneFitConfig:
             hull fills its circle, a square's 2 / pi = 0.64).
         merge_deg: Planes closer in normal than this may merge [deg].
         merge_offset_m: ... and closer along the normal than this [m].
+        bar_link_m: Neighbour distance that links the left-over points into clusters [m].
+        bar_max_radius_m: Largest radius of a bar [m] (handles and grips: 1.6-1.8 cm).
+        bar_min_length_m: Shortest bar [m].
+        bar_min_aspect: Smallest length-to-width ratio of a bar [-].
+        bar_max_tilt_deg: Largest angle of a bar's axis from horizontal [deg].
     """
 
     iterations: int = 150
@@ -85,6 +98,11 @@ class PlaneFitConfig:
     disk_circle_fill: float = 0.85
     merge_deg: float = 12.0
     merge_offset_m: float = 0.02
+    bar_link_m: float = 0.03
+    bar_max_radius_m: float = 0.03
+    bar_min_length_m: float = 0.08
+    bar_min_aspect: float = 3.0
+    bar_max_tilt_deg: float = 25.0
 
     def __post_init__(self) -> None:
         if self.iterations < 1 or self.min_points < 3 or self.max_planes < 1 or self.k_normal < 3:
@@ -255,7 +273,58 @@ def fit_planes(
     planes, merged = _merge(planes, groups, cloud, cfg)
     rejected += merged
     planes.sort(key=lambda q: -q.area_m2)
-    return planes[: cfg.max_planes], rejected
+    used = np.concatenate(groups) if groups else np.zeros(0, dtype=np.int64)
+    left = np.setdiff1d(np.arange(len(pts)), used)
+    return planes[: cfg.max_planes] + _bars(pts[left], cfg), rejected
+
+
+def _bars(points: np.ndarray, cfg: PlaneFitConfig) -> list[MeasuredPlane]:
+    """Bars among the left-over points (module docstring), as their top surfaces."""
+    if len(points) < cfg.min_points:
+        return []
+    tree = cKDTree(points)
+    pairs = tree.query_pairs(cfg.bar_link_m, output_type="ndarray")
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(points)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    n_comp, label = connected_components(graph, directed=False)
+    out = []
+    max_tilt = math.sin(math.radians(cfg.bar_max_tilt_deg))
+    for k in range(n_comp):
+        p = points[label == k]
+        if len(p) < cfg.min_points:
+            continue
+        c = p.mean(axis=0)
+        _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+        axis = vt[0]
+        if abs(axis[2]) > max_tilt:
+            continue
+        axis = np.array([axis[0], axis[1], 0.0]) / math.hypot(axis[0], axis[1])
+        side = np.array([-axis[1], axis[0], 0.0])
+        t, w = (p - c) @ axis, (p - c) @ side
+        # Robust extents: the fused cloud's stray points (mixed pixels at the rim) are cut.
+        t_lo, t_hi = np.percentile(t, (2, 98))
+        w_lo, w_hi = np.percentile(w, (5, 95))
+        length, width = float(t_hi - t_lo), float(w_hi - w_lo)
+        radius = width / 2
+        if (
+            length < cfg.bar_min_length_m
+            or radius > cfg.bar_max_radius_m
+            or length < cfg.bar_min_aspect * width
+            or radius <= 0
+        ):
+            continue
+        mid = c + axis * 0.5 * (t_hi + t_lo) + side * 0.5 * (w_hi + w_lo)
+        top = np.array([mid[0], mid[1], float(np.percentile(p[:, 2], 90))])
+        rms = float(np.sqrt(np.mean((w - w.mean()) ** 2)))
+        out.append(
+            MeasuredPlane(
+                top, np.array([0.0, 0.0, 1.0]), axis, length / 2, radius, "rect", len(p), rms
+            )
+        )
+    return out
 
 
 def _merge(
