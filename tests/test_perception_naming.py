@@ -40,3 +40,14 @@ def test_racks_shelves_are_named_by_height():
 def test_an_unknown_category_gets_plane_k_by_decreasing_area():
     planes = [_plane((0, 0, 0.9), UP, 0.1, 0.1), _plane((0, 0, 0.5), UP, 0.3, 0.3)]
     assert name_planes("walker", planes) == ["plane_1", "plane_0"]
+
+
+def test_the_back_is_the_face_towards_the_seat_not_its_rear():
+    # Chair facing +y: the back's front face (normal +y, towards the seat) at y = -0.21, its
+    # rear face (normal -y) at y = -0.23, both as large and as high.
+    planes = [
+        _plane((0, 0, 0.46), UP),
+        _plane((0, -0.23, 0.67), (0, -1, 0), 0.22, 0.21),
+        _plane((0, -0.21, 0.67), (0, 1, 0), 0.22, 0.21),
+    ]
+    assert name_planes("chair", planes) == ["seat", "plane_0", "back"]

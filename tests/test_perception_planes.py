@@ -7,7 +7,13 @@ import pytest
 
 from gat_sim.perception.clouds import FusedCloud
 from gat_sim.perception.evaluation import area_iou
-from gat_sim.perception.planes import MeasuredPlane, fit_planes, plane_basis
+from gat_sim.perception.planes import (
+    MeasuredPlane,
+    PlaneFitConfig,
+    _bars,
+    fit_planes,
+    plane_basis,
+)
 from gat_sim.surfaces import SemanticSurface
 
 
@@ -120,3 +126,40 @@ def test_area_iou_of_a_disk_in_its_square_is_pi_over_4():
     assert area_iou(s, _plane((0, 0, 1.0), 0.3, 0.3, "disk")) == pytest.approx(
         math.pi / 4, abs=0.02
     )
+
+
+def _bar_top(rng, center, axis, radius, half_length, spacing=0.01, noise=0.002):
+    """Points on the upper half of a horizontal cylinder (what a camera above it sees)."""
+    axis = np.asarray(axis, float)
+    side = np.cross([0.0, 0.0, 1.0], axis)
+    t, a = np.meshgrid(
+        np.arange(-half_length, half_length, spacing), np.linspace(0.3, math.pi - 0.3, 4)
+    )
+    pts = (
+        np.asarray(center)
+        + t.ravel()[:, None] * axis
+        + radius * np.cos(a.ravel())[:, None] * side
+        + radius * np.sin(a.ravel())[:, None] * np.array([0.0, 0.0, 1.0])
+    )
+    return pts + rng.normal(0, noise, pts.shape)
+
+
+def test_left_over_points_of_a_handle_are_a_bar_whose_top_is_its_surface():
+    # What RANSAC leaves of a handle (a sparse, noisy band on the cylinder's upper half) goes to
+    # the bar stage; a seat's points beside it are not a bar.
+    rng = np.random.default_rng(3)
+    handle = _bar_top(rng, (0.5, 0.3, 0.6), (1, 0, 0), 0.016, 0.12)
+    seat, _ = _patch(rng, (0, 0, 0.46), (0, 0, 1), (1, 0, 0), 0.2, 0.2, 0.01, 0.002)
+    (bar,) = _bars(np.concatenate([handle, seat]), PlaneFitConfig())
+    np.testing.assert_allclose(bar.normal, (0, 0, 1))
+    assert abs(bar.u_axis[0]) == pytest.approx(1.0, abs=1e-3)  # along the handle
+    np.testing.assert_allclose(bar.center[:2], (0.5, 0.3), atol=0.01)
+    assert bar.center[2] == pytest.approx(0.616, abs=0.01)  # the top: axis + radius
+    assert bar.half_u == pytest.approx(0.12, abs=0.015)
+    assert bar.half_v == pytest.approx(0.016, abs=0.006)
+
+
+def test_a_vertical_pole_is_no_bar():
+    rng = np.random.default_rng(4)
+    pole = _bar_top(rng, (0.0, 0.0, 0.4), (1, 0, 0), 0.016, 0.3)[:, [2, 1, 0]]  # axis along z
+    assert _bars(pole, PlaneFitConfig()) == []

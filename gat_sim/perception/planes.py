@@ -26,7 +26,8 @@ cylinder RANSAC cannot fit a plane to. Its surface is reported as the catalog de
 handle's, the top half's projection: a rectangle along the axis, as wide as the bar, normal up,
 at the bar's top (its highest points).
 
-Extent: the minimum-area oriented rectangle of the component's points (OpenCV ``minAreaRect``).
+Extent: the minimum-area oriented rectangle of the component's points
+(``trimesh.bounds.oriented_bounds_2D``, rotating calipers in float64).
 A component whose convex hull fills less than ``disk_fill`` of that rectangle, whose sides
 differ by less than ``disk_aspect``, and whose hull fills at least ``disk_circle_fill`` of its
 minimum enclosing circle is reported as a disk (a round table top: a disk's hull fills
@@ -45,6 +46,7 @@ from typing import Literal
 
 import cv2
 import numpy as np
+import trimesh
 from scipy.spatial import cKDTree
 
 from gat_sim.errors import InvalidArgumentError
@@ -410,7 +412,11 @@ def _measure(
         return PlaneRejection("too_noisy", f"rms {rms:.4f} m > {cfg.max_rms_m} m", len(points))
     e1, e2 = plane_basis(n)
     uv = np.stack([(points - c0) @ e1, (points - c0) @ e2], axis=1).astype(np.float32)
-    (cu, cv), (w, h), angle = cv2.minAreaRect(uv)
+    # The minimum-area rectangle (trimesh: rotating calipers on the hull, in float64).
+    to_rect, (w, h) = trimesh.bounds.oriented_bounds_2D(uv.astype(np.float64))
+    rot = to_rect[:2, :2]  # rows: the rectangle's axes in (e1, e2)
+    cu, cv = -(rot.T @ to_rect[:2, 2])
+    angle = math.degrees(math.atan2(rot[0, 1], rot[0, 0]))
     hull = cv2.convexHull(uv).reshape(-1, 2)
     hull_area = float(cv2.contourArea(hull))
     _, radius = cv2.minEnclosingCircle(hull)
