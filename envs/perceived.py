@@ -23,6 +23,7 @@ from gat_sim.perception.driven import DrivenPerception
 from gat_sim.perception.evaluation import score_objects
 from gat_sim.perception.instances import perceived_instance
 from gat_sim.perception.perceiver import PerceiverConfig
+from gat_sim.tasks import object_of
 
 __all__ = ["absorb_perception", "attach_perception", "perception_report"]
 
@@ -68,13 +69,28 @@ def perception_report(ep: Episode) -> dict[str, Any] | None:
     (captures), ``scans`` (exploration LiDAR scans), ``perception_time_s`` (simulated time of
     the PERCEIVEs of the room and regions [s]), ``perception_wall_s`` [s], ``not_found`` (true
     objects no track matched), ``no_plane`` (perceived objects without a fitted plane, with the
-    reasons).
+    reasons), ``unmeasured`` (each requested true surface perception gave no plane for, with
+    the reason: its object was never detected, or no fitted plane matches it and why; it stays
+    requested, and is judged not disinfected unless the lamp happened to cover it).
     """
     perception = ep.perception
     if perception is None:
         return None
     objects = perception.objects()
     score = score_objects(ep.scene.objects, objects)
+    by_truth = {o.truth_id: o for o in objects}
+    fitted = {s.id for s in score.surfaces if s.fitted}
+    unmeasured = []
+    for sid in ep.requested:
+        if sid in fitted:
+            continue
+        found = by_truth.get(object_of(sid))
+        if found is None:
+            reason = "its object was never detected"
+        else:
+            why = "; ".join(sorted({f"{r.reason}: {r.detail}" for r in found.rejections})[:3])
+            reason = f"no plane of {found.id} matches it" + (f" (rejected: {why})" if why else "")
+        unmeasured.append({"id": sid, "reason": reason})
     return {
         "true_objects": score.true_objects,
         "detected": score.detected,
@@ -92,6 +108,7 @@ def perception_report(ep: Episode) -> dict[str, Any] | None:
             for o in objects
             if not o.planes
         ],
+        "unmeasured": unmeasured,
         "objects": [
             {"id": o.id, "label": o.label, "planes": len(o.planes), "truth_id": o.truth_id}
             for o in objects

@@ -10,6 +10,7 @@ history), ``OUT/overview.png`` (the run from above) and ``OUT/rollout.rrd`` (wat
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from experiments.arguments import instruction_text
@@ -25,6 +26,11 @@ DEFAULT_INSTRUCTION = (
 )
 
 
+#: The demo's instruction in the zero-shot scenario: the default's, and the two categories the
+#: catalog has no template for (named by the detector's open-vocabulary label).
+ZERO_SHOT_INSTRUCTION = DEFAULT_INSTRUCTION + ", the walker and the bedside cabinet"
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="scene and planner seed")
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
@@ -32,13 +38,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--instruction",
         type=instruction_text,
         default=DEFAULT_INSTRUCTION,
-        help="what to disinfect",
+        help="what to disinfect (zero_shot: the default and the walker and the bedside cabinet)",
     )
     add_rollout_arguments(parser, DEMO_DYNAMICS)
 
 
 def run(args: argparse.Namespace) -> int:
     options = RolloutOptions.from_args(args)
+    if options.scenario == "zero_shot" and options.instruction == DEFAULT_INSTRUCTION:
+        options = dataclasses.replace(options, instruction=ZERO_SHOT_INSTRUCTION)
     summary = run_rollout(options, plan_path=None)
     del summary  # the outcome is in summary.json and the printed summary; the demo itself ran
     return 0

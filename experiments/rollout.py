@@ -608,6 +608,15 @@ def _human_summary(summary: dict[str, Any], out: Path) -> str:
         by_rule.setdefault((v["rule"], v["level"]), []).append(v["step"])
     for (rule, level), steps in sorted(by_rule.items()):
         lines.append(f"  - {rule} ({level}): {len(steps)}x, at steps {sorted(set(steps))}")
+    p = summary.get("perception")
+    if p:
+        lines.append(
+            f"perception ({summary['scenario']}): {p['detected']} objects detected of "
+            f"{p['true_objects']} (recall {p['recall']:.2f}, precision {p['precision']:.2f}), "
+            f"{p['views']} views, {p['scans']} scans, {p['perception_time_s'] / 60:.1f} min"
+        )
+        for item in p["unmeasured"]:
+            lines.append(f"  not measured: {item['id']}: {item['reason']}")
     missing = [s["id"] for s in requested if not s["disinfected"]]
     if missing:
         lines.append(f"not disinfected: {', '.join(missing)}")

@@ -22,7 +22,7 @@ def scene():
 def test_every_scenario_runs_and_an_unknown_one_lists_the_three():
     for s in Scenario:
         assert check_scenario(s.value) is s
-    with pytest.raises(UnknownNameError, match="with_prior.*no_prior.*zero_shot"):
+    with pytest.raises(UnknownNameError, match=r"with_prior.*no_prior.*zero_shot"):
         check_scenario("oracle")
 
 

@@ -93,6 +93,9 @@ def test_an_object_never_detected_is_reported_not_found():
     assert u.knowledge.objects == ()
     assert report["detected"] == 0 and report["recall"] == 0.0
     assert report["not_found"] == [o.id for o in u.scene.objects]
+    # Every requested surface stays requested and is reported with the reason.
+    assert [x["id"] for x in report["unmeasured"]] == list(u.requested)
+    assert {x["reason"] for x in report["unmeasured"]} == {"its object was never detected"}
     env.close()
 
 
