@@ -81,6 +81,7 @@ def test_no_prior_fills_the_knowledge_from_perception_at_a_real_time_cost():
     env.close()
 
 
+@pytest.mark.slow
 def test_an_object_never_detected_is_reported_not_found():
     blind = dataclasses.replace(
         SMALL_IMAGES, detector=DetectorConfig(p_max=0.0, fp_rate_per_frame=0.0)

@@ -15,9 +15,9 @@ catalog's templates:
   in the object frame, so a plane turned against the heading gets its bounding box): the obstacle
   the believed room has where the measurement put the surface. For a known category, a plane its
   template names none of (``plane_k``: a leg, a frame, several struts RANSAC joined into one
-  plane whose rectangle spans empty space) gets a :data:`STUB_HALF_M` stub instead: its
-  rectangle would wall in the named parts' lamp poses in the believed room (the true room's
-  collisions are the executor's, at execution);
+  plane whose rectangle spans empty space) is neither a part nor a surface: its rectangle would
+  wall in the named parts' lamp poses in the believed room (the true room's collisions are the
+  executor's, at execution), and the template says it is not a disinfectable surface;
 - **surfaces**: the measured planes (centre, normal, in-plane axis, shape), ids
   ``<id>/<part name>``, with their extents grown by ``margin_m`` on every side (default
   :data:`COVERAGE_MARGIN_M`): the planner's cover for the measurement's error, since a sweep
@@ -26,8 +26,8 @@ catalog's templates:
   area IoU about 0.8). ``margin_m=0`` gives back the measured geometry to rounding;
 - **usage history**: none (a perceived object has no record of use).
 
-An object with no fitted plane has no surface to plan on: :func:`perceived_instance` returns None
-for it, and its rejections say why.
+An object with no fitted plane (or, of a known category, no named one) has no surface to plan
+on: :func:`perceived_instance` returns None for it, and its rejections say why.
 """
 
 from __future__ import annotations
@@ -53,7 +53,6 @@ __all__ = [
     "COVERAGE_MARGIN_M",
     "PERCEIVED_VARIANT",
     "SLAB_THICKNESS_M",
-    "STUB_HALF_M",
     "perceived_instance",
 ]
 
@@ -63,8 +62,6 @@ SLAB_THICKNESS_M = 0.01
 #: Margin [m] the planner's surfaces extend beyond the measured planes on every side (about
 #: twice the benchmark's median centroid error, 1-2 cm; see the module docstring).
 COVERAGE_MARGIN_M = 0.03
-#: Half size [m] of the box that stands for an unnamed plane of a known category (a stub).
-STUB_HALF_M = 0.001
 #: The variant name of every perceived object (it has no catalog variant).
 PERCEIVED_VARIANT = "perceived"
 
@@ -100,9 +97,7 @@ def perceived_instance(
         lo, hi = local.min(axis=0), local.max(axis=0)
         half = np.maximum(0.5 * (hi - lo), 1e-3)
         if known and name.startswith(UNNAMED_PREFIX):
-            mid = 0.5 * (lo + hi)
-            lo, hi = mid - STUB_HALF_M, mid + STUB_HALF_M
-            half = np.full(3, STUB_HALF_M)
+            continue
         parts.append(
             Part(
                 name,
@@ -124,6 +119,8 @@ def perceived_instance(
                 p.shape,
             )
         )
+    if not decls:
+        return None
     geometry = ObjectGeometry(
         DetectedCategory(obj.label), PERCEIVED_VARIANT, tuple(parts), tuple(decls)
     )
