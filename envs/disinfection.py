@@ -233,7 +233,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     - v0: first version. Since then, without a change to observations or rewards (so the id
       stands): ``info`` has one schema at reset and at every step (:mod:`envs.info`), the
       action's ``Box``es are float32, and malformed actions and reset options raise
-      :class:`gat_sim.errors.InvalidArgumentError`.
+      :class:`gat_sim.errors.InvalidArgumentError`; the ``no_prior`` and ``zero_shot`` scenarios
+      run (perception through PERCEIVE; the target table grows as objects are perceived).
     """
 
     # Gymnasium declares metadata on Env as a plain class attribute; it is not mutated.
