@@ -34,6 +34,7 @@ from envs.observations import (
 from envs.options import (
     DEFAULT_TIME_BUDGET_MIN,
     MAX_TIME_BUDGET_MIN,
+    MOVE_EVENT_SPAN_FRACTION,
     ResetOptions,
     check_seconds,
 )
@@ -196,8 +197,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     ``scene_seed`` (a non-negative integer; a float such as 1.7 is refused, not truncated;
     default drawn from ``np_random``), ``n_objects`` (1-20, default 10-16),
     dynamics ``n_bystanders`` (default 0), ``prior_moved``, ``prior_added``, ``prior_removed``
-    (the prior map out of date), ``n_events`` (objects moving during the episode; all default
-    0), ``instruction`` (plain text, stored and passed on: grounding is the planner's job),
+    (the prior map out of date), ``n_events`` (objects moving during the episode, at times
+    drawn over the expected task span, :data:`envs.options.MOVE_EVENT_SPAN_FRACTION` of the
+    budget; all default 0), ``instruction`` (plain text, stored and passed on: grounding is the planner's job),
     ``surfaces`` (requested surface ids, from the knowledge view; default every known surface;
     ``env.unwrapped.set_requested(ids)`` before the first step sets them after grounding),
     ``time_budget_min`` (default 60), ``planning_time_s`` (planning before the first step [s]);
@@ -381,7 +383,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             prior_added=opts.prior_added,
             prior_removed=opts.prior_removed,
             n_events=opts.n_events,
-            episode_s=time_budget_s,
+            episode_s=MOVE_EVENT_SPAN_FRACTION * time_budget_s,  # the expected task span
         )
         instruction = opts.instruction
         prior_view = knowledge_from_prior(

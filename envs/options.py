@@ -21,6 +21,7 @@ from gat_sim.knowledge import Scenario, check_scenario
 __all__ = [
     "DEFAULT_TIME_BUDGET_MIN",
     "MAX_TIME_BUDGET_MIN",
+    "MOVE_EVENT_SPAN_FRACTION",
     "RESET_OPTIONS",
     "ResetOptions",
     "check_seconds",
@@ -31,6 +32,13 @@ __all__ = [
 DEFAULT_TIME_BUDGET_MIN = DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE
 #: Longest time budget an episode accepts [min] (one day); observations are bounded by twice it.
 MAX_TIME_BUDGET_MIN = MAX_TIME_BUDGET_S / SECONDS_PER_MINUTE
+#: Share of the time budget over which the move events (``n_events``) are drawn [-]: the
+#: *expected task span*. Assumption, stated here where the scene's dynamics options are defined:
+#: a task planned to fit its budget ends well before it (the default demo's tasks take 21-35 min
+#: of the 60 min budget on seeds 0-9, issue 12), so events drawn over the whole budget would
+#: mostly fire after the task is over; drawn over the first 40 % (24 min of 60) they land while
+#: the robot still works. A shorter task can still end before its events.
+MOVE_EVENT_SPAN_FRACTION = 0.4
 #: The reset options' names.
 RESET_OPTIONS = (
     "scenario",

@@ -9,9 +9,16 @@ FSM (:class:`AgentState`)::
               REPLANNING  (when the policy re-plans on it)
     REPLANNING --(lamp off; GAT on the surfaces left, from the robot's pose, warm-started
                   from the current plan; its cost counts in the task time)--> EXECUTING
-    EXECUTING --(next is a DISINFECT and a person tracked by the LiDAR is predicted inside the
-              safety radius during its dwell)--> WAITING (lamp off, 1 s holds, up to the policy's
-              ``people_wait_s``) --> EXECUTING
+    EXECUTING --(next is a NAVIGATE to a target whose whole dwell a person tracked by the LiDAR
+              is predicted to walk into, the next target's is clear now and the first's is clear
+              after it)--> EXECUTING with the two targets swapped (deferred: do the other first,
+              come back; :mod:`experiments.people_aware`)
+    EXECUTING --(next is a DISINFECT and a tracked person is predicted inside the safety radius
+              of the lamp's reach during its dwell)--> WAITING (lamp off, 1 s holds, up to the
+              policy's ``people_wait_s``) --> EXECUTING
+    During a dwell, the sweep holds (lamp shuttered) while a tracked person is predicted within
+    the radius of the lamp in the next seconds (:class:`experiments.people_aware.DwellHold`),
+    before the interlock has to act; the interlock stays the last line of defence.
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
 Which events re-plan and whether targets are verified is the method's policy
@@ -37,8 +44,16 @@ import numpy as np
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
+from experiments.people_aware import (
+    PEOPLE_MARGIN_M,
+    DwellHold,
+    clear_start_s,
+    defer_block,
+    lamp_reach_xy,
+)
 from gat_sim.errors import PlanningError
 from gat_sim.executor import Executor
+from gat_sim.knowledge import KnowledgeView
 from gat_sim.people_tracking import PeopleTracker
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
@@ -53,6 +68,7 @@ __all__ = [
     "LoopRun",
     "SubtaskTiming",
     "clear_start_s",
+    "end_reason",
     "planned_subtask_times_s",
     "run_closed_loop",
 ]
@@ -65,11 +81,9 @@ MOVED_TOLERANCE_M = 0.05
 #: ... or turned this much [rad] (about 5°).
 MOVED_TOLERANCE_RAD = math.radians(5.0)
 
-#: Margin on the safety radius for the people-aware wait [m]: the prediction is judged from the
-#: base and the object's centre; the lamp sweeps between and around them.
-PEOPLE_MARGIN_M = 0.3
-#: Simulated time between the tracker's LiDAR scans [s] (2 Hz; the LiDAR turns at 10 Hz).
-TRACK_PERIOD_S = 0.5
+#: Simulated time between the tracker's LiDAR scans [s] (4 Hz; the LiDAR turns at 10 Hz): a
+#: person at 1.2 m/s walks 0.3 m between scans.
+TRACK_PERIOD_S = 0.25
 
 _EVENT_TRIGGERS = {
     "object_missing": Trigger.OBJECT_MISSING,
@@ -120,6 +134,7 @@ class LoopRun:
         replans: The re-plans (each a :class:`experiments.agent.PlannedEpisode`).
         timings: Planned vs executed time per subtask of a plan.
         states: The agent FSM's states, in order of entry.
+        end_reason: Why an unsuccessful episode ended (:func:`end_reason`); None on success.
     """
 
     info: dict[str, Any] = field(default_factory=dict)
@@ -128,6 +143,7 @@ class LoopRun:
     replans: list[PlannedEpisode] = field(default_factory=list)
     timings: list[SubtaskTiming] = field(default_factory=list)
     states: list[AgentState] = field(default_factory=list)
+    end_reason: str | None = None
 
 
 def planned_subtask_times_s(sequence: Sequence[Subtask], problem: PlanningProblem) -> list[float]:
@@ -203,6 +219,9 @@ def run_closed_loop(
 
     tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 else None
     radius = ex.config.safety.radius_m + PEOPLE_MARGIN_M
+    if tracker is not None:
+        ex.control.hold = DwellHold(tracker.tracker, radius)
+    deferred: set[str] = set()
     # Objects whose surfaces had no feasible sweep where the map has them: look first.
     look_first = deque(dict.fromkeys(object_of(s) for s in infeasible))
     enter(AgentState.EXECUTING)
@@ -231,8 +250,23 @@ def run_closed_loop(
             trigger = _after_perceive(u, oid, believed, info, run)
             enter(AgentState.EXECUTING)
         else:
+            if (
+                tracker is not None
+                and sub.op is Op.NAVIGATE
+                and oid is not None
+                and oid not in deferred
+                and _defer(queue, times, tracker, ex, u, radius, policy)
+            ):
+                deferred.update((oid, str(queue[0].object_id)))  # no swapping back
+                run.events.append(
+                    {"kind": "deferred_for_person", "t_s": round(ex.time_s, 3), "object": oid}
+                )
+                continue
             if tracker is not None and sub.op is Op.DISINFECT and oid is not None:
-                _wait_for_people(step, tracker, ex, u, oid, radius, times[0], policy, run, enter)
+                where = _lamp_region(ex, u, str(sub.target))
+                _wait_for_people(
+                    step, tracker, ex, where, oid, radius, times[0], policy, run, enter
+                )
                 if done:
                     break
             queue.popleft()
@@ -253,7 +287,9 @@ def run_closed_loop(
                     float(res["paused_s"]),
                 )
             )
-            planned_clock += planned_s
+            # Pauses for people (the interlock's and the agent's own holds) are not the plan's
+            # overrun: a re-plan cannot make them shorter.
+            planned_clock += planned_s + float(res["paused_s"])
             trigger = _trigger_of(info, verified)
         if done:
             break
@@ -310,11 +346,38 @@ def run_closed_loop(
         enter(AgentState.EXECUTING)
     if tracker is not None:
         ex.observers.remove(tracker.observer)
+        ex.control.hold = None
     if not done:
         _, _, _, _, run.info = env.step(u.encode(None))
     bar.close()
     enter(AgentState.DONE)
+    run.end_reason = end_reason(run.info, run.executed)
     return run
+
+
+def end_reason(info: dict[str, Any], executed: Sequence[Subtask]) -> str | None:
+    """Why the episode of ``info`` (its last step's, with ``metrics``) was unsuccessful, in one
+    line; None when it succeeded. A DISINFECT the interlock held paused past the executor's
+    ``max_pause_s`` (a person standing at the target) is named as such: the lamp stayed off."""
+    metrics = info.get("metrics") or {}
+    if metrics.get("success", False):
+        return None
+    last = next((s for s in reversed(executed) if s.op is Op.DISINFECT), None)
+    for v in reversed(metrics.get("violations", [])):
+        if v["rule"] == "time_budget" and "paused" in v["message"]:
+            where = f" at {last.target}" if last is not None else ""
+            return (
+                f"a person stayed within the safety radius{where}: {v['message']} (the lamp "
+                "stayed off; the task could not go on)"
+            )
+        if v["rule"] == "time_budget":
+            return f"time budget: {v['message']}"
+    missing = [
+        s["id"] for s in metrics.get("surfaces", []) if s["requested"] and not s["disinfected"]
+    ]
+    if missing:
+        return f"{len(missing)} requested surface(s) below the target dose: {', '.join(missing)}"
+    return "unsuccessful (see the violations)"
 
 
 @dataclass
@@ -333,11 +396,16 @@ def _attach_tracker(u: DisinfectionEnv, ex: Executor) -> _Tracking:
     tracker = PeopleTracker(view.grid(ex.config.grid_resolution_m))
     lidar = ex.lidar  # the episode's one LiDAR (its noise stream is the scene's)
     last = [-math.inf]
+    mapped = [_map_key(view)]
 
     def observe(e: Executor) -> None:
         if e.time_s - last[0] < TRACK_PERIOD_S:
             return
         last[0] = e.time_s
+        if u.knowledge is not None and _map_key(u.knowledge) != mapped[0]:
+            # A PERCEIVE moved an object in the believed map: its returns are the map now.
+            mapped[0] = _map_key(u.knowledge)
+            tracker.static_map = u.knowledge.grid(e.config.grid_resolution_m)
         mujoco.mj_kinematics(e.model, e.data)  # people's bodies follow their mocap
         scan = lidar.scan(e.data)
         tracker.update(lidar.to_world(e.data, scan.points_m), e.time_s)
@@ -346,11 +414,16 @@ def _attach_tracker(u: DisinfectionEnv, ex: Executor) -> _Tracking:
     return _Tracking(tracker, observe)
 
 
+def _map_key(view: KnowledgeView) -> tuple[tuple[str, float, float, float], ...]:
+    """What the believed map's obstacles depend on: the present objects and their poses."""
+    return tuple((o.id, o.pose.x, o.pose.y, o.pose.yaw) for o in view.present_objects())
+
+
 def _wait_for_people(
     step: Callable[[Subtask], dict[str, Any]],
     tracking: _Tracking,
     ex: Executor,
-    u: DisinfectionEnv,
+    where: np.ndarray,
     oid: str,
     radius_m: float,
     dwell_s: float,
@@ -364,7 +437,6 @@ def _wait_for_people(
     t0 = ex.time_s
     waited = False
     while ex.time_s - t0 < policy.people_wait_s:
-        where = _lamp_region(ex, u, oid)
         start = clear_start_s(
             tracking.tracker, where, radius_m, ex.time_s, dwell_s, policy.people_wait_s
         )
@@ -373,40 +445,54 @@ def _wait_for_people(
         if not waited:
             waited = True
             enter(AgentState.WAITING)
-            run.events.append({"kind": "deferred_for_person", "t_s": round(t0, 3), "object": oid})
+            run.events.append({"kind": "waited_for_person", "t_s": round(t0, 3), "object": oid})
         step(Subtask(Op.PERCEIVE, target=oid))
         if run.info.get("metrics") is not None:
             return
     enter(AgentState.EXECUTING)
 
 
-def clear_start_s(
-    tracker: PeopleTracker,
-    where: np.ndarray,
+def _lamp_region(ex: Executor, u: DisinfectionEnv, surface_id: str) -> np.ndarray:
+    """Where the lamp will be while it sweeps ``surface_id`` (believed pose), (k, 2) [m]."""
+    view = u.knowledge
+    oid = object_of(surface_id)
+    if view is None or _absent(u, oid):
+        return ex.robot_q()[None, :2]
+    surfaces = [s for s in view.object(oid).instance.surfaces() if s.id == surface_id]
+    return (
+        lamp_reach_xy(surfaces, max(ex.config.sweep.standoffs_m))
+        if surfaces
+        else ex.robot_q()[None, :2]
+    )
+
+
+def _defer(
+    queue: deque[Subtask],
+    times: deque[float],
+    tracking: _Tracking,
+    ex: Executor,
+    u: DisinfectionEnv,
     radius_m: float,
-    now_s: float,
-    dwell_s: float,
-    max_wait_s: float,
-    step_s: float = 1.0,
-) -> float | None:
-    """The earliest start [s] within ``max_wait_s`` of ``now_s`` at which no tracked person is
-    predicted within ``radius_m`` of any point of ``where`` ((k, 2) [m]) for ``dwell_s``; None
-    when there is none (waiting would not help)."""
-    for t in np.arange(now_s, now_s + max_wait_s + 1e-9, step_s):
-        if not any(
-            tracker.approach_within(p, radius_m, float(t), float(t) + dwell_s) for p in where
-        ):
-            return float(t)
-    return None
-
-
-def _lamp_region(ex: Executor, u: DisinfectionEnv, oid: str) -> np.ndarray:
-    """Points the lamp stays near during a sweep: the base and the object (its believed pose)."""
-    pts = [ex.robot_q()[:2]]
-    pose = _pose(u, oid)
-    if pose is not None:
-        pts.append(np.asarray(pose[:2]))
-    return np.asarray(pts)
+    policy: Policy,
+) -> bool:
+    """Swap the next two targets when the first's dwell meets a person and the second's does not
+    (:func:`experiments.people_aware.defer_block`), the queue rewritten in place."""
+    view = u.knowledge
+    if view is None:
+        return False
+    reach = {
+        oid: lamp_reach_xy(view.object(oid).instance.surfaces(), max(ex.config.sweep.standoffs_m))
+        for oid in dict.fromkeys(s.object_id for s in queue if s.op is Op.NAVIGATE)
+        if oid is not None and not _absent(u, oid)
+    }
+    q, t = list(queue), list(times)
+    if not defer_block(q, t, tracking.tracker, reach, radius_m, ex.time_s, policy.people_wait_s):
+        return False
+    queue.clear()
+    queue.extend(q)
+    times.clear()
+    times.extend(t)
+    return True
 
 
 def _pose(u: DisinfectionEnv, oid: str) -> tuple[float, float, float] | None:

@@ -41,7 +41,7 @@ from experiments.arguments import (
     pathogen_criterion,
     pathogen_env_kwargs,
 )
-from experiments.closed_loop import LoopRun, run_closed_loop
+from experiments.closed_loop import LoopRun, end_reason, run_closed_loop
 from experiments.overview import write_overview
 from experiments.results import output_dir, remove_stale, write_json_atomic
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
@@ -378,6 +378,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
                 unknown_targets=unknown_targets,
             )
             loop.info = run.info
+            loop.end_reason = end_reason(run.info, loop.executed)
             extra.update(
                 executed_subtasks=run.executed,
                 not_executed=sequence_to_json(run.not_executed),
@@ -432,6 +433,7 @@ def _loop_fields(loop: LoopRun, planned: Any) -> dict[str, Any]:
     executed_s = sum(t.executed_s for t in loop.timings)
     return {
         "replans": len(loop.replans),
+        "end_reason": loop.end_reason,
         "events": list(loop.events),
         "planning_wall_s": wall,
         "replan_cost_s": sum(p.planning_cost_s for p in loop.replans),
@@ -524,6 +526,8 @@ def _human_summary(summary: dict[str, Any], out: Path) -> str:
         by_rule.setdefault((v["rule"], v["level"]), []).append(v["step"])
     for (rule, level), steps in sorted(by_rule.items()):
         lines.append(f"  - {rule} ({level}): {len(steps)}x, at steps {sorted(set(steps))}")
+    if summary.get("end_reason"):
+        lines.append(f"why: {summary['end_reason']}")
     missing = [s["id"] for s in requested if not s["disinfected"]]
     if missing:
         lines.append(f"not disinfected: {', '.join(missing)}")

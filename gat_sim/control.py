@@ -148,6 +148,14 @@ class TrajectoryFollower:
         #: time, measured apart from the interlock (:class:`gat_sim.safety.ExposureMeter`).
         self.exposure = ExposureMeter(interlock.config.radius_m, reaction_time_s(control_dt_s))
         self._exposure_t_s = 0.0
+        #: The agent's own pause, asked every step of a lamp task: ``hold(t_s, lamp_xy)``
+        #: (episode time [s], the lamp's (x, y) [m]) True shutters the lamp and stops the
+        #: trajectory time as a safety pause does, but it is the plan's pause, not the
+        #: interlock's: the lamp is not planned on while held, so a person entering the radius
+        #: then is no safety stop, and the FSM gets no BYSTANDER event for it. Held time counts
+        #: in the tally's ``paused_s`` and against ``max_pause_s``. None (the default): never;
+        #: the interlock stays the last line of defence either way.
+        self.hold: Callable[[float, np.ndarray], bool] | None = None
 
     @property
     def time_s(self) -> float:
@@ -221,7 +229,12 @@ class TrajectoryFollower:
             if len(people):
                 d.mocap_pos[self._bystander_mocap, :2] = people
             in_interval = any(a <= tau < b for a, b in lamp_intervals)
-            plan_on = fsm.lamp_on and in_interval
+            held = (
+                lamp_task
+                and self.hold is not None
+                and self.hold(t, d.site_xpos[self._lamp_site, :2])
+            )
+            plan_on = fsm.lamp_on and in_interval and not held
             q_ref, v_ref, _ = traj.sample(tau)
             moving = paused_since is None and tau < end
             base_speed = float(np.linalg.norm(v_ref[BASE_XY])) if moving else 0.0
@@ -237,22 +250,24 @@ class TrajectoryFollower:
                 t - self._exposure_t_s, lamp_was_on=self.lamp_on, nearest_m=decision.nearest_m
             )
             self._exposure_t_s = t
-            want_pause = decision.pause and (
+            safety_pause = decision.pause and (
                 lamp_task or (drive and fsm.lamp_on) or cfg.safety.pause_scope is PauseScope.ALWAYS
             )
+            if safety_pause and fsm.state is not ExecState.PAUSED_FOR_SAFETY:
+                fsm.fire(ExecEvent.BYSTANDER_ENTERED, self.time_s)
+            elif not safety_pause and fsm.state is ExecState.PAUSED_FOR_SAFETY:
+                fsm.fire(ExecEvent.BYSTANDER_CLEARED, self.time_s)
+            want_pause = safety_pause or held
             if want_pause and paused_since is None:
-                if fsm.state is not ExecState.PAUSED_FOR_SAFETY:
-                    fsm.fire(ExecEvent.BYSTANDER_ENTERED, self.time_s)
                 paused_since = t
                 self._pause_ref = q_ref.copy()
             elif not want_pause and paused_since is not None:
-                if fsm.state is ExecState.PAUSED_FOR_SAFETY:
-                    fsm.fire(ExecEvent.BYSTANDER_CLEARED, self.time_s)
                 tally.paused_s += t - paused_since
                 paused_since = None
             if paused_since is not None and t - paused_since > cfg.max_pause_s:
+                why = "for safety" if safety_pause else "for a person predicted near"
                 raise ControlAbort(
-                    ExecEvent.TIME_BUDGET_EXCEEDED, f"paused for safety over {cfg.max_pause_s} s"
+                    ExecEvent.TIME_BUDGET_EXCEEDED, f"paused {why} over {cfg.max_pause_s} s"
                 )
             lamp = plan_on and decision.lamp_allowed and paused_since is None
             if lamp and not self.lamp_on and on_lamp is not None:

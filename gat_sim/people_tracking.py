@@ -158,6 +158,18 @@ class Track:
                 return float(now[0] - h[i, 0])
         return None
 
+    def looped_xy(self, ts: np.ndarray, config: TrackerConfig) -> np.ndarray | None:
+        """Its history replayed one (or more) loop periods on, at times ``ts`` [s]: (len(ts), 2)
+        [m]; None when it has no period yet (:meth:`period_s`)."""
+        period = self.period_s(config)
+        if period is None:
+            return None
+        h = np.asarray(self.history)
+        back = ts - period * np.ceil((ts - self.t_s) / period)  # into the observed past
+        return np.stack(
+            [np.interp(back, h[:, 0], h[:, 1]), np.interp(back, h[:, 0], h[:, 2])], axis=1
+        )
+
 
 class PeopleTracker:
     """Tracks people in LiDAR returns (module docstring).
@@ -293,16 +305,8 @@ class PeopleTracker:
             cv = (tr.xy + np.outer(ahead, tr.v_xy))[ahead <= self.config.cv_horizon_s]
             if t0_s - tr.seen_s > self.config.cv_horizon_s:
                 cv = cv[:0]  # out of sight too long for its velocity to mean anything
-            period = tr.period_s(self.config)
-            if period is None:
-                out.append(cv)
-                continue
-            h = np.asarray(tr.history)
-            back = ts - period * np.ceil((ts - tr.t_s) / period)  # into the observed past
-            looped = np.stack(
-                [np.interp(back, h[:, 0], h[:, 1]), np.interp(back, h[:, 0], h[:, 2])], axis=1
-            )
-            out.append(np.concatenate([cv, looped]))
+            looped = tr.looped_xy(ts, self.config)
+            out.append(cv if looped is None else np.concatenate([cv, looped]))
         return out
 
     def approach_within(self, xy: np.ndarray, radius_m: float, t0_s: float, t1_s: float) -> bool:

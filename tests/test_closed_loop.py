@@ -1,5 +1,7 @@
 """Tests of experiments.closed_loop: execute, watch, re-plan the rest."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -7,6 +9,8 @@ import pytest
 import envs  # noqa: F401  (registers the env)
 from experiments.agent import plan_episode
 from experiments.closed_loop import clear_start_s, planned_subtask_times_s, run_closed_loop
+from gat_sim.bystanders import Bystander
+from gat_sim.execution_config import ExecutorConfig
 from gat_sim.footprints import Footprint, FootprintKind
 from gat_sim.navigation import OccupancyGrid
 from gat_sim.people_tracking import PeopleTracker, Track
@@ -74,4 +78,40 @@ def test_a_target_removed_since_the_map_is_found_gone_and_replanned_without_a_vi
     blind = run_closed_loop(env, make_generator("nn"), planned, policy=OpenLoop())
     assert blind.info["metrics"]["violations_by_rule"]["known_target"] >= 1
     assert not blind.replans
+    env.close()
+
+
+@pytest.mark.slow
+def test_a_person_standing_at_the_target_ends_the_episode_unsuccessful_and_never_in_the_light(
+    monkeypatch,
+):
+    import envs.disinfection as env_module
+
+    sample = env_module.sample_scene
+
+    def person_at_the_chair(seed, **kwargs):
+        scene = sample(seed, **kwargs)
+        c = scene.object("chair_00").pose
+        x, y = c.x + 0.9, c.y  # beside the chair, within the radius of wherever the lamp works
+        still = Bystander("person_0", ((x, y), (x + 1e-3, y)), 0.0)
+        return dataclasses.replace(scene, bystanders=(still,))
+
+    monkeypatch.setattr(env_module, "sample_scene", person_at_the_chair)
+    env = gym.make("gat_sim/Disinfection-v0", executor=ExecutorConfig(record_trace=True))
+    u = env.unwrapped
+    options = {"scene_seed": 0, "n_objects": 3, "n_bystanders": 1, "time_budget_min": 15.0}
+    env.reset(seed=0, options={**options, "surfaces": ["chair_00/seat", "chair_00/back"]})
+    planned = plan_episode(u, make_generator("nn"), instruction="disinfect the chair")
+    run = run_closed_loop(env, make_generator("nn"), planned, policy=ReplanOnEvents())
+    metrics = run.info["metrics"]
+    assert metrics["success"] is False
+    assert run.end_reason.startswith("a person stayed within the safety radius at chair_00/")
+    assert "paused for safety over 600.0 s" in run.end_reason
+    # The lamp was never on with the person inside the radius, not even for a control step.
+    radius = u.executor.config.safety.radius_m
+    trace = u.executor.trace
+    assert trace and not any(lamp and near < radius for _, lamp, near, _ in trace)
+    assert min(near for _, _, near, _ in trace) < radius  # the person was there
+    assert metrics["lamp_exposure_s"] == 0.0
+    assert not any(s["disinfected"] for s in metrics["surfaces"] if s["requested"])
     env.close()
