@@ -30,6 +30,7 @@ time (the planner's temporal model: the difference its prefix makes to
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 from collections import deque
@@ -105,13 +106,16 @@ class AgentState(str, Enum):
 
 @dataclass(frozen=True)
 class SubtaskTiming:
-    """One executed subtask: the planner's time for it against what execution took [s]."""
+    """One executed subtask: the planner's time for it against what execution took [s]
+    (``paused_s`` of it paused for people); ``completed``: it ran to its end (False: an event
+    cut it short, such as its object moving under it, and the loop re-planned)."""
 
     step: int
     subtask: dict[str, Any]
     planned_s: float
     executed_s: float
     paused_s: float
+    completed: bool = True
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -120,6 +124,7 @@ class SubtaskTiming:
             "planned_s": round(self.planned_s, 3),
             "executed_s": round(self.executed_s, 3),
             "paused_s": round(self.paused_s, 3),
+            "completed": self.completed,
         }
 
 
@@ -262,35 +267,52 @@ def run_closed_loop(
                     {"kind": "deferred_for_person", "t_s": round(ex.time_s, 3), "object": oid}
                 )
                 continue
+            waited: Trigger | None = None
             if tracker is not None and sub.op is Op.DISINFECT and oid is not None:
                 where = _lamp_region(ex, u, str(sub.target))
-                _wait_for_people(
-                    step, tracker, ex, where, oid, radius, times[0], policy, run, enter
+                waited = _wait_for_people(
+                    step,
+                    tracker,
+                    ex,
+                    where,
+                    oid,
+                    radius,
+                    times[0],
+                    policy,
+                    run,
+                    enter,
+                    functools.partial(_judge_look, u, oid, believed, run, verified),
                 )
                 if done:
                     break
-            queue.popleft()
-            planned_s = times.popleft()
-            # The executor re-plans each sweep from the robot's actual state and may pick another
-            # viewpoint candidate than the estimate did (seed 12, hand_trainer_00/grip_bar: a
-            # 0.20 m stand-off at 9.8 s per viewpoint instead of the estimate's 0.15 m at 7.2 s);
-            # the plan's total dwell would then under-dose it, so the loop lets the executor
-            # dose by the exact dwell of the sweep it runs.
-            info = step(dataclasses.replace(sub, dwell_s=None) if sub.op is Op.DISINFECT else sub)
-            res = info["subtask_result"]
-            run.timings.append(
-                SubtaskTiming(
-                    len(run.executed) - 1,
-                    sub.to_json(),
-                    planned_s,
-                    float(res["end_time_s"]) - float(res["start_time_s"]),
-                    float(res["paused_s"]),
+            if waited is not None:  # the target moved while the robot waited: do not sweep it
+                info, trigger = run.info, waited
+            else:
+                queue.popleft()
+                planned_s = times.popleft()
+                # The executor re-plans each sweep from the robot's actual state and may pick
+                # another viewpoint candidate than the estimate did (seed 12,
+                # hand_trainer_00/grip_bar: a 0.20 m stand-off at 9.8 s per viewpoint instead of
+                # the estimate's 0.15 m at 7.2 s); the plan's total dwell would then under-dose
+                # it, so the loop lets the executor dose by the exact dwell of the sweep it runs.
+                info = step(
+                    dataclasses.replace(sub, dwell_s=None) if sub.op is Op.DISINFECT else sub
                 )
-            )
-            # Pauses for people (the interlock's and the agent's own holds) are not the plan's
-            # overrun: a re-plan cannot make them shorter.
-            planned_clock += planned_s + float(res["paused_s"])
-            trigger = _trigger_of(info, verified)
+                res = info["subtask_result"]
+                trigger = _trigger_of(info, verified)
+                run.timings.append(
+                    SubtaskTiming(
+                        len(run.executed) - 1,
+                        sub.to_json(),
+                        planned_s,
+                        float(res["end_time_s"]) - float(res["start_time_s"]),
+                        float(res["paused_s"]),
+                        completed=trigger is None,
+                    )
+                )
+                # Pauses for people (the interlock's and the agent's own holds) are not the
+                # plan's overrun: a re-plan cannot make them shorter.
+                planned_clock += planned_s + float(res["paused_s"])
         if done:
             break
         remaining = _remaining(info, targets)
@@ -430,10 +452,13 @@ def _wait_for_people(
     policy: Policy,
     run: LoopRun,
     enter: Callable[[AgentState], None],
-) -> None:
+    judge: Callable[[dict[str, Any]], Trigger | None],
+) -> Trigger | None:
     """Hold (1 s PERCEIVEs, lamp off) until the next DISINFECT's dwell is predicted clear of
     tracked people (:func:`clear_start_s`), when such a start lies within the policy's
-    ``people_wait_s``; otherwise go at once (the interlock handles what cannot be avoided)."""
+    ``people_wait_s``; otherwise go at once (the interlock handles what cannot be avoided).
+    Each PERCEIVE is ``judge``d: what it finds (the object moved meanwhile) ends the wait and is
+    returned."""
     t0 = ex.time_s
     waited = False
     while ex.time_s - t0 < policy.people_wait_s:
@@ -446,10 +471,15 @@ def _wait_for_people(
             waited = True
             enter(AgentState.WAITING)
             run.events.append({"kind": "waited_for_person", "t_s": round(t0, 3), "object": oid})
-        step(Subtask(Op.PERCEIVE, target=oid))
+        info = step(Subtask(Op.PERCEIVE, target=oid))
         if run.info.get("metrics") is not None:
-            return
+            return None
+        found = judge(info)
+        if found is not None:
+            enter(AgentState.EXECUTING)
+            return found
     enter(AgentState.EXECUTING)
+    return None
 
 
 def _lamp_region(ex: Executor, u: DisinfectionEnv, surface_id: str) -> np.ndarray:
@@ -516,8 +546,11 @@ def _after_perceive(
     believed: dict[str, tuple[float, float, float] | None],
     info: dict[str, Any],
     run: LoopRun,
+    *,
+    once: bool = False,
 ) -> Trigger | None:
-    """What a verification found: the object gone, moved, or where the plan thought."""
+    """What a verification found: the object gone, moved, or where the plan thought.
+    ``once``: a move found is taken as believed from now (a repeated look reports it once)."""
     now = _pose(u, oid)
     if now is None:
         return Trigger.OBJECT_MISSING  # the env reported ``object_missing``
@@ -527,6 +560,8 @@ def _after_perceive(
     moved = math.hypot(now[0] - before[0], now[1] - before[1]) > MOVED_TOLERANCE_M
     turned = abs(math.remainder(now[2] - before[2], 2 * math.pi)) > MOVED_TOLERANCE_RAD
     if moved or turned:
+        if once:
+            believed[oid] = now
         run.events.append(
             {
                 "kind": "object_moved",
@@ -536,6 +571,18 @@ def _after_perceive(
         )
         return Trigger.OBJECT_MOVED
     return None
+
+
+def _judge_look(
+    u: DisinfectionEnv,
+    oid: str,
+    believed: dict[str, tuple[float, float, float] | None],
+    run: LoopRun,
+    verified: set[str],
+    info: dict[str, Any],
+) -> Trigger | None:
+    """What a PERCEIVE while waiting found: the object moved or gone, or another event."""
+    return _after_perceive(u, oid, believed, info, run, once=True) or _trigger_of(info, verified)
 
 
 def _trigger_of(info: dict[str, Any], verified: set[str]) -> Trigger | None:
