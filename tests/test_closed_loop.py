@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401  (registers the env)
+from envs.options import MOVE_EVENT_SPAN_FRACTION
 from experiments.agent import plan_episode
 from experiments.closed_loop import clear_start_s, planned_subtask_times_s, run_closed_loop
 from gat_sim.bystanders import Bystander
@@ -114,4 +115,31 @@ def test_a_person_standing_at_the_target_ends_the_episode_unsuccessful_and_never
     assert min(near for _, _, near, _ in trace) < radius  # the person was there
     assert metrics["lamp_exposure_s"] == 0.0
     assert not any(s["disinfected"] for s in metrics["surfaces"] if s["requested"])
+    env.close()
+
+
+@pytest.mark.slow
+def test_an_object_moving_during_the_task_is_looked_at_again_and_the_rest_re_planned():
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    u = env.unwrapped
+    env.reset(
+        seed=17,
+        options={"scene_seed": 17, "n_objects": 4, "n_events": 1, "time_budget_min": 20.0},
+    )
+    (move,) = u.scene.events
+    # Drawn over the expected task span (40 % of the 20 min budget), not the whole budget.
+    assert move.object_id == "chair_00" and move.time_s <= MOVE_EVENT_SPAN_FRACTION * 1200.0
+    generator = make_generator("nn")
+    planned = plan_episode(
+        u, generator, instruction="disinfect all chairs", config=GATConfig(seed=17)
+    )
+    assert planned.sequence[0].target == "chair_00"  # the robot is at it when it moves
+    run = run_closed_loop(env, generator, planned, policy=ReplanOnEvents())
+    moved = [e for e in run.events if e["kind"] == "object_moved" and e["object"] == "chair_00"]
+    assert moved and min(e["t_s"] for e in moved) == pytest.approx(move.time_s, abs=1e-3)
+    assert len(run.replans) >= 1
+    assert not run.timings[2].completed  # the seat's sweep was cut short by the move
+    metrics = run.info["metrics"]
+    assert metrics["success"] and metrics["rule_violation_count"] == 0
+    assert u.knowledge.object("chair_00").instance.pose == move.after
     env.close()
