@@ -45,6 +45,7 @@ import numpy as np
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
+from experiments.discovery import new_candidates, unmapped_candidates
 from experiments.people_aware import (
     PEOPLE_MARGIN_M,
     DwellHold,
@@ -135,7 +136,9 @@ class LoopRun:
     Attributes:
         info: The last step's ``info`` (with ``metrics``).
         executed: Every subtask stepped, in order (verifications and lamp-offs included).
-        events: ``{"kind", "t_s", "object"}`` per event the agent saw.
+        events: ``{"kind", "t_s", "object"}`` per event the agent saw (an ``unmapped_obstacle``,
+            a static cluster off the believed map, adds its ``"xy"`` [m]:
+            :mod:`experiments.discovery`).
         replans: The re-plans (each a :class:`experiments.agent.PlannedEpisode`).
         timings: Planned vs executed time per subtask of a plan.
         states: The agent FSM's states, in order of entry.
@@ -213,6 +216,17 @@ def run_closed_loop(
                     "object": e.get("object_id") or _object(e.get("target")),
                 }
             )
+        if tracker is not None:
+            for c in new_candidates(unmapped_candidates(tracker.tracker), unmapped):
+                unmapped.append(c)
+                run.events.append(
+                    {
+                        "kind": "unmapped_obstacle",
+                        "t_s": round(ex.time_s, 3),
+                        "object": None,
+                        "xy": [round(float(c[0]), 3), round(float(c[1]), 3)],
+                    }
+                )
         if on_step is not None:
             on_step(len(run.executed) - 1, sub, info)
         done = bool(terminated or truncated)
@@ -223,6 +237,7 @@ def run_closed_loop(
             run.states.append(state)
 
     tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 else None
+    unmapped: list[np.ndarray] = []  # obstacles off the map seen so far (experiments.discovery)
     radius = ex.config.safety.radius_m + PEOPLE_MARGIN_M
     if tracker is not None:
         ex.control.hold = DwellHold(tracker.tracker, radius)
