@@ -8,6 +8,14 @@ turns the FSM's reported transitions into ``info["events"]``, and checks the env
 result (:class:`gat_sim.rules.Rule`: ``each_surface_once``, ``target_reachable``,
 ``dwell_meets_dose``; and ``time_budget``). A PERCEIVE updates the knowledge view with the true
 pose (the ground-truth stand-in for perception).
+
+A plan's DISINFECT ``dwell_s`` is the irradiation time of its estimate's viewpoints
+(:func:`envs.planner_inputs.sweep_estimates`: the believed room, no people, from the object's
+approach pose). When the sweep the executor plans from where the robot stands picks other
+viewpoints (another stand-off or grid: a candidate the estimate found free collides here), the
+dwell is scaled by the two sweeps' exact lamp-on times (:func:`retimed`), so what the plan meant
+(its dose, short or not) is what executes: seed 12's ``hand_trainer_00/grip_bar`` ended at
+66.7 % of its dose from ``gat-sim plan`` then ``rollout`` before.
 """
 
 from __future__ import annotations
@@ -15,14 +23,15 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from envs import planner_inputs
 from envs.episode import Episode
-from gat_sim.errors import PhysicsError
+from gat_sim.errors import PhysicsError, UnknownNameError, UnreachableError
 from gat_sim.executor import ExecutorConfig, SubtaskResult
 from gat_sim.fsm import ExecEvent
 from gat_sim.rules import Rule
 from gat_sim.tasks import Op, Subtask
 
-__all__ = ["REPORTED_FSM_EVENTS", "execute", "scene_events"]
+__all__ = ["REPORTED_FSM_EVENTS", "execute", "retimed", "scene_events"]
 
 #: FSM events reported in ``info["events"]`` (the others are progress within a subtask).
 REPORTED_FSM_EVENTS = frozenset(
@@ -75,7 +84,7 @@ def execute(
     ex.config = dataclasses.replace(config, time_budget_s=max(remaining, 1e-9))
     n_hist = len(ex.fsm.history)
     try:
-        result = ex.execute(subtask, step)
+        result = ex.execute(retimed(ep, config, subtask), step)
     except PhysicsError as err:
         events.append(
             {
@@ -127,6 +136,24 @@ def _refuse_missing(ep: Episode, subtask: Subtask, events: list[dict[str, Any]])
     events.append({"kind": "object_missing", "source": "env", "object_id": oid, "time_s": t})
     if oid in ep.knowledge.object_ids:
         ep.knowledge = ep.knowledge.perceived(oid, None, t)
+
+
+def retimed(ep: Episode, config: ExecutorConfig, subtask: Subtask) -> Subtask:
+    """``subtask`` with its ``dwell_s`` scaled to the sweep from where the robot stands when
+    that sweep's viewpoints are not its estimate's (module docstring); else unchanged."""
+    if subtask.op is not Op.DISINFECT or subtask.dwell_s is None:
+        return subtask
+    sid = str(subtask.target)
+    try:
+        here = ep.executor.plan_disinfection(sid)
+        est = planner_inputs.sweep_estimates(ep, config, [sid])[sid]
+    except (UnreachableError, UnknownNameError):
+        return subtask  # no sweep from here (the executor looks elsewhere) or not known
+    same = here.standoff_m == est["standoff_m"] and len(here.viewpoints) == est["viewpoints"]
+    if same or not est["reachable"] or not est["dwell_s"] > 0:
+        return subtask
+    scale = here.irradiation_time_s / float(est["dwell_s"])
+    return dataclasses.replace(subtask, dwell_s=subtask.dwell_s * scale)
 
 
 def _judge(

@@ -1,5 +1,6 @@
 """Tests of gat_sim/Disinfection-v0."""
 
+import dataclasses
 import warnings
 
 import gymnasium as gym
@@ -631,4 +632,27 @@ def test_a_failed_reset_leaves_no_half_built_episode_behind():
         env.step(Subtask(Op.UVC_ON))
     with pytest.raises(InvalidArgumentError, match="call reset"):
         u.metrics()
+    env.close()
+
+
+def test_a_plans_dwell_is_scaled_to_the_sweep_from_here_when_its_viewpoints_differ(monkeypatch):
+    from envs.execution import retimed
+
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    u = env.unwrapped
+    env.step(u.encode(Subtask(Op.NAVIGATE, target=CHAIR_ID)))
+    ep, cfg = u.episode, u._exec_config
+    est = u.sweep_estimates([CHAIR[0]])[CHAIR[0]]
+    sub = Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=0.8 * est["dwell_s"])  # a short plan
+    # From the approach pose the executor runs the estimate's viewpoints: the dwell is the plan's.
+    assert retimed(ep, cfg, sub).dwell_s == sub.dwell_s
+    # Another stand-off with twice the lamp-on time: the plan's 80 % carries over to it.
+    here = ep.executor.plan_disinfection(CHAIR[0])
+    other = dataclasses.replace(
+        here, standoff_m=here.standoff_m + 0.05, lamp_intervals_s=((0.0, 2 * est["dwell_s"]),)
+    )
+    monkeypatch.setattr(ep.executor, "plan_disinfection", lambda sid, *a, **k: other)
+    assert retimed(ep, cfg, sub).dwell_s == pytest.approx(1.6 * est["dwell_s"], rel=1e-12)
+    assert retimed(ep, cfg, Subtask(Op.DISINFECT, target=CHAIR[0])).dwell_s is None
     env.close()
