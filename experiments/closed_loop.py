@@ -9,9 +9,16 @@ FSM (:class:`AgentState`)::
               REPLANNING  (when the policy re-plans on it)
     REPLANNING --(lamp off; GAT on the surfaces left, from the robot's pose, warm-started
                   from the current plan; its cost counts in the task time)--> EXECUTING
-    EXECUTING --(next is a DISINFECT and a person tracked by the LiDAR is predicted inside the
-              safety radius during its dwell)--> WAITING (lamp off, 1 s holds, up to the policy's
-              ``people_wait_s``) --> EXECUTING
+    EXECUTING --(next is a NAVIGATE to a target whose whole dwell a person tracked by the LiDAR
+              is predicted to walk into, the next target's is clear now and the first's is clear
+              after it)--> EXECUTING with the two targets swapped (deferred: do the other first,
+              come back; :mod:`experiments.people_aware`)
+    EXECUTING --(next is a DISINFECT and a tracked person is predicted inside the safety radius
+              of the lamp's reach during its dwell)--> WAITING (lamp off, 1 s holds, up to the
+              policy's ``people_wait_s``) --> EXECUTING
+    During a dwell, the sweep holds (lamp shuttered) while a tracked person is predicted within
+    the radius of the lamp in the next seconds (:class:`experiments.people_aware.DwellHold`),
+    before the interlock has to act; the interlock stays the last line of defence.
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
 Which events re-plan and whether targets are verified is the method's policy
@@ -23,6 +30,7 @@ time (the planner's temporal model: the difference its prefix makes to
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 from collections import deque
@@ -37,8 +45,17 @@ import numpy as np
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
+from experiments.discovery import new_candidates, unmapped_candidates
+from experiments.people_aware import (
+    PEOPLE_MARGIN_M,
+    DwellHold,
+    clear_start_s,
+    defer_block,
+    lamp_reach_xy,
+)
 from gat_sim.errors import PlanningError
 from gat_sim.executor import Executor
+from gat_sim.knowledge import KnowledgeView
 from gat_sim.people_tracking import PeopleTracker
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
@@ -53,6 +70,7 @@ __all__ = [
     "LoopRun",
     "SubtaskTiming",
     "clear_start_s",
+    "end_reason",
     "planned_subtask_times_s",
     "run_closed_loop",
 ]
@@ -65,11 +83,9 @@ MOVED_TOLERANCE_M = 0.05
 #: ... or turned this much [rad] (about 5°).
 MOVED_TOLERANCE_RAD = math.radians(5.0)
 
-#: Margin on the safety radius for the people-aware wait [m]: the prediction is judged from the
-#: base and the object's centre; the lamp sweeps between and around them.
-PEOPLE_MARGIN_M = 0.3
-#: Simulated time between the tracker's LiDAR scans [s] (2 Hz; the LiDAR turns at 10 Hz).
-TRACK_PERIOD_S = 0.5
+#: Simulated time between the tracker's LiDAR scans [s] (4 Hz; the LiDAR turns at 10 Hz): a
+#: person at 1.2 m/s walks 0.3 m between scans.
+TRACK_PERIOD_S = 0.25
 
 _EVENT_TRIGGERS = {
     "object_missing": Trigger.OBJECT_MISSING,
@@ -91,13 +107,16 @@ class AgentState(str, Enum):
 
 @dataclass(frozen=True)
 class SubtaskTiming:
-    """One executed subtask: the planner's time for it against what execution took [s]."""
+    """One executed subtask: the planner's time for it against what execution took [s]
+    (``paused_s`` of it paused for people); ``completed``: it ran to its end (False: an event
+    cut it short, such as its object moving under it, and the loop re-planned)."""
 
     step: int
     subtask: dict[str, Any]
     planned_s: float
     executed_s: float
     paused_s: float
+    completed: bool = True
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -106,6 +125,7 @@ class SubtaskTiming:
             "planned_s": round(self.planned_s, 3),
             "executed_s": round(self.executed_s, 3),
             "paused_s": round(self.paused_s, 3),
+            "completed": self.completed,
         }
 
 
@@ -116,10 +136,13 @@ class LoopRun:
     Attributes:
         info: The last step's ``info`` (with ``metrics``).
         executed: Every subtask stepped, in order (verifications and lamp-offs included).
-        events: ``{"kind", "t_s", "object"}`` per event the agent saw.
+        events: ``{"kind", "t_s", "object"}`` per event the agent saw (an ``unmapped_obstacle``,
+            a static cluster off the believed map, adds its ``"xy"`` [m]:
+            :mod:`experiments.discovery`).
         replans: The re-plans (each a :class:`experiments.agent.PlannedEpisode`).
         timings: Planned vs executed time per subtask of a plan.
         states: The agent FSM's states, in order of entry.
+        end_reason: Why an unsuccessful episode ended (:func:`end_reason`); None on success.
     """
 
     info: dict[str, Any] = field(default_factory=dict)
@@ -128,6 +151,7 @@ class LoopRun:
     replans: list[PlannedEpisode] = field(default_factory=list)
     timings: list[SubtaskTiming] = field(default_factory=list)
     states: list[AgentState] = field(default_factory=list)
+    end_reason: str | None = None
 
 
 def planned_subtask_times_s(sequence: Sequence[Subtask], problem: PlanningProblem) -> list[float]:
@@ -192,6 +216,17 @@ def run_closed_loop(
                     "object": e.get("object_id") or _object(e.get("target")),
                 }
             )
+        if tracker is not None:
+            for c in new_candidates(unmapped_candidates(tracker.tracker), unmapped):
+                unmapped.append(c)
+                run.events.append(
+                    {
+                        "kind": "unmapped_obstacle",
+                        "t_s": round(ex.time_s, 3),
+                        "object": None,
+                        "xy": [round(float(c[0]), 3), round(float(c[1]), 3)],
+                    }
+                )
         if on_step is not None:
             on_step(len(run.executed) - 1, sub, info)
         done = bool(terminated or truncated)
@@ -202,7 +237,11 @@ def run_closed_loop(
             run.states.append(state)
 
     tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 else None
+    unmapped: list[np.ndarray] = []  # obstacles off the map seen so far (experiments.discovery)
     radius = ex.config.safety.radius_m + PEOPLE_MARGIN_M
+    if tracker is not None:
+        ex.control.hold = DwellHold(tracker.tracker, radius)
+    deferred: set[str] = set()
     # Objects whose surfaces had no feasible sweep where the map has them: look first.
     look_first = deque(dict.fromkeys(object_of(s) for s in infeasible))
     enter(AgentState.EXECUTING)
@@ -231,30 +270,64 @@ def run_closed_loop(
             trigger = _after_perceive(u, oid, believed, info, run)
             enter(AgentState.EXECUTING)
         else:
+            if (
+                tracker is not None
+                and sub.op is Op.NAVIGATE
+                and oid is not None
+                and oid not in deferred
+                and _defer(queue, times, tracker, ex, u, radius, policy)
+            ):
+                deferred.update((oid, str(queue[0].object_id)))  # no swapping back
+                run.events.append(
+                    {"kind": "deferred_for_person", "t_s": round(ex.time_s, 3), "object": oid}
+                )
+                continue
+            waited: Trigger | None = None
             if tracker is not None and sub.op is Op.DISINFECT and oid is not None:
-                _wait_for_people(step, tracker, ex, u, oid, radius, times[0], policy, run, enter)
+                where = _lamp_region(ex, u, str(sub.target))
+                waited = _wait_for_people(
+                    step,
+                    tracker,
+                    ex,
+                    where,
+                    oid,
+                    radius,
+                    times[0],
+                    policy,
+                    run,
+                    enter,
+                    functools.partial(_judge_look, u, oid, believed, run, verified),
+                )
                 if done:
                     break
-            queue.popleft()
-            planned_s = times.popleft()
-            # The executor re-plans each sweep from the robot's actual state and may pick another
-            # viewpoint candidate than the estimate did (seed 12, hand_trainer_00/grip_bar: a
-            # 0.20 m stand-off at 9.8 s per viewpoint instead of the estimate's 0.15 m at 7.2 s);
-            # the plan's total dwell would then under-dose it, so the loop lets the executor
-            # dose by the exact dwell of the sweep it runs.
-            info = step(dataclasses.replace(sub, dwell_s=None) if sub.op is Op.DISINFECT else sub)
-            res = info["subtask_result"]
-            run.timings.append(
-                SubtaskTiming(
-                    len(run.executed) - 1,
-                    sub.to_json(),
-                    planned_s,
-                    float(res["end_time_s"]) - float(res["start_time_s"]),
-                    float(res["paused_s"]),
+            if waited is not None:  # the target moved while the robot waited: do not sweep it
+                info, trigger = run.info, waited
+            else:
+                queue.popleft()
+                planned_s = times.popleft()
+                # The executor re-plans each sweep from the robot's actual state and may pick
+                # another viewpoint candidate than the estimate did (seed 12,
+                # hand_trainer_00/grip_bar: a 0.20 m stand-off at 9.8 s per viewpoint instead of
+                # the estimate's 0.15 m at 7.2 s); the plan's total dwell would then under-dose
+                # it, so the loop lets the executor dose by the exact dwell of the sweep it runs.
+                info = step(
+                    dataclasses.replace(sub, dwell_s=None) if sub.op is Op.DISINFECT else sub
                 )
-            )
-            planned_clock += planned_s
-            trigger = _trigger_of(info, verified)
+                res = info["subtask_result"]
+                trigger = _trigger_of(info, verified)
+                run.timings.append(
+                    SubtaskTiming(
+                        len(run.executed) - 1,
+                        sub.to_json(),
+                        planned_s,
+                        float(res["end_time_s"]) - float(res["start_time_s"]),
+                        float(res["paused_s"]),
+                        completed=trigger is None,
+                    )
+                )
+                # Pauses for people (the interlock's and the agent's own holds) are not the
+                # plan's overrun: a re-plan cannot make them shorter.
+                planned_clock += planned_s + float(res["paused_s"])
         if done:
             break
         remaining = _remaining(info, targets)
@@ -310,11 +383,38 @@ def run_closed_loop(
         enter(AgentState.EXECUTING)
     if tracker is not None:
         ex.observers.remove(tracker.observer)
+        ex.control.hold = None
     if not done:
         _, _, _, _, run.info = env.step(u.encode(None))
     bar.close()
     enter(AgentState.DONE)
+    run.end_reason = end_reason(run.info, run.executed)
     return run
+
+
+def end_reason(info: dict[str, Any], executed: Sequence[Subtask]) -> str | None:
+    """Why the episode of ``info`` (its last step's, with ``metrics``) was unsuccessful, in one
+    line; None when it succeeded. A DISINFECT the interlock held paused past the executor's
+    ``max_pause_s`` (a person standing at the target) is named as such: the lamp stayed off."""
+    metrics = info.get("metrics") or {}
+    if metrics.get("success", False):
+        return None
+    last = next((s for s in reversed(executed) if s.op is Op.DISINFECT), None)
+    for v in reversed(metrics.get("violations", [])):
+        if v["rule"] == "time_budget" and "paused" in v["message"]:
+            where = f" at {last.target}" if last is not None else ""
+            return (
+                f"a person stayed within the safety radius{where}: {v['message']} (the lamp "
+                "stayed off; the task could not go on)"
+            )
+        if v["rule"] == "time_budget":
+            return f"time budget: {v['message']}"
+    missing = [
+        s["id"] for s in metrics.get("surfaces", []) if s["requested"] and not s["disinfected"]
+    ]
+    if missing:
+        return f"{len(missing)} requested surface(s) below the target dose: {', '.join(missing)}"
+    return "unsuccessful (see the violations)"
 
 
 @dataclass
@@ -333,11 +433,16 @@ def _attach_tracker(u: DisinfectionEnv, ex: Executor) -> _Tracking:
     tracker = PeopleTracker(view.grid(ex.config.grid_resolution_m))
     lidar = ex.lidar  # the episode's one LiDAR (its noise stream is the scene's)
     last = [-math.inf]
+    mapped = [_map_key(view)]
 
     def observe(e: Executor) -> None:
         if e.time_s - last[0] < TRACK_PERIOD_S:
             return
         last[0] = e.time_s
+        if u.knowledge is not None and _map_key(u.knowledge) != mapped[0]:
+            # A PERCEIVE moved an object in the believed map: its returns are the map now.
+            mapped[0] = _map_key(u.knowledge)
+            tracker.static_map = u.knowledge.grid(e.config.grid_resolution_m)
         mujoco.mj_kinematics(e.model, e.data)  # people's bodies follow their mocap
         scan = lidar.scan(e.data)
         tracker.update(lidar.to_world(e.data, scan.points_m), e.time_s)
@@ -346,25 +451,32 @@ def _attach_tracker(u: DisinfectionEnv, ex: Executor) -> _Tracking:
     return _Tracking(tracker, observe)
 
 
+def _map_key(view: KnowledgeView) -> tuple[tuple[str, float, float, float], ...]:
+    """What the believed map's obstacles depend on: the present objects and their poses."""
+    return tuple((o.id, o.pose.x, o.pose.y, o.pose.yaw) for o in view.present_objects())
+
+
 def _wait_for_people(
     step: Callable[[Subtask], dict[str, Any]],
     tracking: _Tracking,
     ex: Executor,
-    u: DisinfectionEnv,
+    where: np.ndarray,
     oid: str,
     radius_m: float,
     dwell_s: float,
     policy: Policy,
     run: LoopRun,
     enter: Callable[[AgentState], None],
-) -> None:
+    judge: Callable[[dict[str, Any]], Trigger | None],
+) -> Trigger | None:
     """Hold (1 s PERCEIVEs, lamp off) until the next DISINFECT's dwell is predicted clear of
     tracked people (:func:`clear_start_s`), when such a start lies within the policy's
-    ``people_wait_s``; otherwise go at once (the interlock handles what cannot be avoided)."""
+    ``people_wait_s``; otherwise go at once (the interlock handles what cannot be avoided).
+    Each PERCEIVE is ``judge``d: what it finds (the object moved meanwhile) ends the wait and is
+    returned."""
     t0 = ex.time_s
     waited = False
     while ex.time_s - t0 < policy.people_wait_s:
-        where = _lamp_region(ex, u, oid)
         start = clear_start_s(
             tracking.tracker, where, radius_m, ex.time_s, dwell_s, policy.people_wait_s
         )
@@ -373,40 +485,59 @@ def _wait_for_people(
         if not waited:
             waited = True
             enter(AgentState.WAITING)
-            run.events.append({"kind": "deferred_for_person", "t_s": round(t0, 3), "object": oid})
-        step(Subtask(Op.PERCEIVE, target=oid))
+            run.events.append({"kind": "waited_for_person", "t_s": round(t0, 3), "object": oid})
+        info = step(Subtask(Op.PERCEIVE, target=oid))
         if run.info.get("metrics") is not None:
-            return
+            return None
+        found = judge(info)
+        if found is not None:
+            enter(AgentState.EXECUTING)
+            return found
     enter(AgentState.EXECUTING)
-
-
-def clear_start_s(
-    tracker: PeopleTracker,
-    where: np.ndarray,
-    radius_m: float,
-    now_s: float,
-    dwell_s: float,
-    max_wait_s: float,
-    step_s: float = 1.0,
-) -> float | None:
-    """The earliest start [s] within ``max_wait_s`` of ``now_s`` at which no tracked person is
-    predicted within ``radius_m`` of any point of ``where`` ((k, 2) [m]) for ``dwell_s``; None
-    when there is none (waiting would not help)."""
-    for t in np.arange(now_s, now_s + max_wait_s + 1e-9, step_s):
-        if not any(
-            tracker.approach_within(p, radius_m, float(t), float(t) + dwell_s) for p in where
-        ):
-            return float(t)
     return None
 
 
-def _lamp_region(ex: Executor, u: DisinfectionEnv, oid: str) -> np.ndarray:
-    """Points the lamp stays near during a sweep: the base and the object (its believed pose)."""
-    pts = [ex.robot_q()[:2]]
-    pose = _pose(u, oid)
-    if pose is not None:
-        pts.append(np.asarray(pose[:2]))
-    return np.asarray(pts)
+def _lamp_region(ex: Executor, u: DisinfectionEnv, surface_id: str) -> np.ndarray:
+    """Where the lamp will be while it sweeps ``surface_id`` (believed pose), (k, 2) [m]."""
+    view = u.knowledge
+    oid = object_of(surface_id)
+    if view is None or _absent(u, oid):
+        return ex.robot_q()[None, :2]
+    surfaces = [s for s in view.object(oid).instance.surfaces() if s.id == surface_id]
+    return (
+        lamp_reach_xy(surfaces, max(ex.config.sweep.standoffs_m))
+        if surfaces
+        else ex.robot_q()[None, :2]
+    )
+
+
+def _defer(
+    queue: deque[Subtask],
+    times: deque[float],
+    tracking: _Tracking,
+    ex: Executor,
+    u: DisinfectionEnv,
+    radius_m: float,
+    policy: Policy,
+) -> bool:
+    """Swap the next two targets when the first's dwell meets a person and the second's does not
+    (:func:`experiments.people_aware.defer_block`), the queue rewritten in place."""
+    view = u.knowledge
+    if view is None:
+        return False
+    reach = {
+        oid: lamp_reach_xy(view.object(oid).instance.surfaces(), max(ex.config.sweep.standoffs_m))
+        for oid in dict.fromkeys(s.object_id for s in queue if s.op is Op.NAVIGATE)
+        if oid is not None and not _absent(u, oid)
+    }
+    q, t = list(queue), list(times)
+    if not defer_block(q, t, tracking.tracker, reach, radius_m, ex.time_s, policy.people_wait_s):
+        return False
+    queue.clear()
+    queue.extend(q)
+    times.clear()
+    times.extend(t)
+    return True
 
 
 def _pose(u: DisinfectionEnv, oid: str) -> tuple[float, float, float] | None:
@@ -430,8 +561,11 @@ def _after_perceive(
     believed: dict[str, tuple[float, float, float] | None],
     info: dict[str, Any],
     run: LoopRun,
+    *,
+    once: bool = False,
 ) -> Trigger | None:
-    """What a verification found: the object gone, moved, or where the plan thought."""
+    """What a verification found: the object gone, moved, or where the plan thought.
+    ``once``: a move found is taken as believed from now (a repeated look reports it once)."""
     now = _pose(u, oid)
     if now is None:
         return Trigger.OBJECT_MISSING  # the env reported ``object_missing``
@@ -441,6 +575,8 @@ def _after_perceive(
     moved = math.hypot(now[0] - before[0], now[1] - before[1]) > MOVED_TOLERANCE_M
     turned = abs(math.remainder(now[2] - before[2], 2 * math.pi)) > MOVED_TOLERANCE_RAD
     if moved or turned:
+        if once:
+            believed[oid] = now
         run.events.append(
             {
                 "kind": "object_moved",
@@ -450,6 +586,18 @@ def _after_perceive(
         )
         return Trigger.OBJECT_MOVED
     return None
+
+
+def _judge_look(
+    u: DisinfectionEnv,
+    oid: str,
+    believed: dict[str, tuple[float, float, float] | None],
+    run: LoopRun,
+    verified: set[str],
+    info: dict[str, Any],
+) -> Trigger | None:
+    """What a PERCEIVE while waiting found: the object moved or gone, or another event."""
+    return _after_perceive(u, oid, believed, info, run, once=True) or _trigger_of(info, verified)
 
 
 def _trigger_of(info: dict[str, Any], verified: set[str]) -> Trigger | None:

@@ -43,7 +43,7 @@ from experiments.arguments import (
     pathogen_criterion,
     pathogen_env_kwargs,
 )
-from experiments.closed_loop import LoopRun, run_closed_loop
+from experiments.closed_loop import LoopRun, end_reason, run_closed_loop
 from experiments.overview import write_overview
 from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
 from experiments.results import output_dir, remove_stale, write_json_atomic
@@ -439,6 +439,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
                 unknown_targets=[] if perceiving else unknown_targets,
             )
             loop.info = run.info
+            loop.end_reason = end_reason(run.info, loop.executed)
             extra.update(
                 executed_subtasks=run.executed,
                 not_executed=sequence_to_json(run.not_executed),
@@ -518,6 +519,7 @@ def _loop_fields(loop: LoopRun, planned: Any) -> dict[str, Any]:
     executed_s = sum(t.executed_s for t in loop.timings)
     return {
         "replans": len(loop.replans),
+        "end_reason": loop.end_reason,
         "events": list(loop.events),
         "planning_wall_s": wall,
         "replan_cost_s": sum(p.planning_cost_s for p in loop.replans),
@@ -621,6 +623,8 @@ def _human_summary(summary: dict[str, Any], out: Path) -> str:
         )
         for item in p["unmeasured"]:
             lines.append(f"  not measured: {item['id']}: {item['reason']}")
+    if summary.get("end_reason"):
+        lines.append(f"why: {summary['end_reason']}")
     missing = [s["id"] for s in requested if not s["disinfected"]]
     if missing:
         lines.append(f"not disinfected: {', '.join(missing)}")

@@ -1,12 +1,17 @@
 """Tests of experiments.closed_loop: execute, watch, re-plan the rest."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import envs  # noqa: F401  (registers the env)
+from envs.options import MOVE_EVENT_SPAN_FRACTION
 from experiments.agent import plan_episode
 from experiments.closed_loop import clear_start_s, planned_subtask_times_s, run_closed_loop
+from gat_sim.bystanders import Bystander
+from gat_sim.execution_config import ExecutorConfig
 from gat_sim.footprints import Footprint, FootprintKind
 from gat_sim.navigation import OccupancyGrid
 from gat_sim.people_tracking import PeopleTracker, Track
@@ -74,4 +79,67 @@ def test_a_target_removed_since_the_map_is_found_gone_and_replanned_without_a_vi
     blind = run_closed_loop(env, make_generator("nn"), planned, policy=OpenLoop())
     assert blind.info["metrics"]["violations_by_rule"]["known_target"] >= 1
     assert not blind.replans
+    env.close()
+
+
+@pytest.mark.slow
+def test_a_person_standing_at_the_target_ends_the_episode_unsuccessful_and_never_in_the_light(
+    monkeypatch,
+):
+    import envs.disinfection as env_module
+
+    sample = env_module.sample_scene
+
+    def person_at_the_chair(seed, **kwargs):
+        scene = sample(seed, **kwargs)
+        c = scene.object("chair_00").pose
+        x, y = c.x + 0.9, c.y  # beside the chair, within the radius of wherever the lamp works
+        still = Bystander("person_0", ((x, y), (x + 1e-3, y)), 0.0)
+        return dataclasses.replace(scene, bystanders=(still,))
+
+    monkeypatch.setattr(env_module, "sample_scene", person_at_the_chair)
+    env = gym.make("gat_sim/Disinfection-v0", executor=ExecutorConfig(record_trace=True))
+    u = env.unwrapped
+    options = {"scene_seed": 0, "n_objects": 3, "n_bystanders": 1, "time_budget_min": 15.0}
+    env.reset(seed=0, options={**options, "surfaces": ["chair_00/seat", "chair_00/back"]})
+    planned = plan_episode(u, make_generator("nn"), instruction="disinfect the chair")
+    run = run_closed_loop(env, make_generator("nn"), planned, policy=ReplanOnEvents())
+    metrics = run.info["metrics"]
+    assert metrics["success"] is False
+    assert run.end_reason.startswith("a person stayed within the safety radius at chair_00/")
+    assert "paused for safety over 600.0 s" in run.end_reason
+    # The lamp was never on with the person inside the radius, not even for a control step.
+    radius = u.executor.config.safety.radius_m
+    trace = u.executor.trace
+    assert trace and not any(lamp and near < radius for _, lamp, near, _ in trace)
+    assert min(near for _, _, near, _ in trace) < radius  # the person was there
+    assert metrics["lamp_exposure_s"] == 0.0
+    assert not any(s["disinfected"] for s in metrics["surfaces"] if s["requested"])
+    env.close()
+
+
+@pytest.mark.slow
+def test_an_object_moving_during_the_task_is_looked_at_again_and_the_rest_re_planned():
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    u = env.unwrapped
+    env.reset(
+        seed=17,
+        options={"scene_seed": 17, "n_objects": 4, "n_events": 1, "time_budget_min": 20.0},
+    )
+    (move,) = u.scene.events
+    # Drawn over the expected task span (40 % of the 20 min budget), not the whole budget.
+    assert move.object_id == "chair_00" and move.time_s <= MOVE_EVENT_SPAN_FRACTION * 1200.0
+    generator = make_generator("nn")
+    planned = plan_episode(
+        u, generator, instruction="disinfect all chairs", config=GATConfig(seed=17)
+    )
+    assert planned.sequence[0].target == "chair_00"  # the robot is at it when it moves
+    run = run_closed_loop(env, generator, planned, policy=ReplanOnEvents())
+    moved = [e for e in run.events if e["kind"] == "object_moved" and e["object"] == "chair_00"]
+    assert moved and min(e["t_s"] for e in moved) == pytest.approx(move.time_s, abs=1e-3)
+    assert len(run.replans) >= 1
+    assert not run.timings[2].completed  # the seat's sweep was cut short by the move
+    metrics = run.info["metrics"]
+    assert metrics["success"] and metrics["rule_violation_count"] == 0
+    assert u.knowledge.object("chair_00").instance.pose == move.after
     env.close()
