@@ -31,6 +31,7 @@ __all__ = [
     "pathogen_env_kwargs",
     "pathogen_executor_config",
     "pathogen_name",
+    "positive_int",
 ]
 
 
@@ -42,6 +43,14 @@ def non_negative_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (threads, sizes)."""
+    value = non_negative_int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
     return value
 
 

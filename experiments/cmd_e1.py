@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from experiments.arguments import positive_int
 from experiments.e1 import ARMS, run_suite, write_summary
 
 
@@ -50,6 +51,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="LLM replay folder (default: the committed experiments/data/llm_replays/e1)",
     )
+    parser.add_argument(
+        "--llm-threads",
+        type=positive_int,
+        default=None,
+        help="CPU threads of the local model with --record-llm (None: llama.cpp's choice)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
         record_llm=args.record_llm,
         llm_replays=args.llm_replays,
         dask=args.dask,
+        llm_threads=args.llm_threads,
     )
     md, fig = write_summary(jsonl, args.out)
     print(md.read_text())

@@ -181,6 +181,7 @@ def run_instance(
     arms: Sequence[str] = ("gat_nn", "nn_only"),
     record_llm: bool = False,
     llm_replays: Path | None = None,
+    llm_threads: int | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``arms`` on one instance; returns their records in :data:`ARMS` order.
 
@@ -230,7 +231,7 @@ def run_instance(
     if want & set(LLM_ARMS):
         from experiments.e1_llm import LLM_K_MAX, REPLAY_DIR, LLMArms
 
-        llm = LLMArms(record=record_llm, folder=llm_replays or REPLAY_DIR)
+        llm = LLMArms(record=record_llm, folder=llm_replays or REPLAY_DIR, threads=llm_threads)
         llm.check(n_waypoints, seed)
         llm_config = GATConfig(seed=seed, k_max=LLM_K_MAX)
         gen = llm.generator(n_waypoints)
@@ -334,6 +335,7 @@ def run_suite(
     record_llm: bool = False,
     llm_replays: Path | None = None,
     dask: str | None = None,
+    llm_threads: int | None = None,
 ) -> Path:
     """Run every (size, seed, arm) not yet in ``out_dir/e1.jsonl``; returns the file's path.
 
@@ -355,6 +357,7 @@ def run_suite(
         record_llm: Record the LLM arms with the local model instead of replaying them.
         llm_replays: The LLM replay folder (default :data:`experiments.e1_llm.REPLAY_DIR`).
         dask: ``local:N`` or a Dask scheduler address (:mod:`experiments.parallel`).
+        llm_threads: CPU threads of the local model when recording (None: llama.cpp's choice).
     """
     if not sizes or not seeds:
         raise InvalidArgumentError("E1 needs at least one waypoint count and one seed")
@@ -405,7 +408,12 @@ def run_suite(
     ]
     if done:
         log.info("resuming: %d run(s) done, %d instance(s) to run", len(done), len(todo))
-    kwargs: dict[str, Any] = {"k_max": k_max, "record_llm": record_llm, "llm_replays": llm_replays}
+    kwargs: dict[str, Any] = {
+        "k_max": k_max,
+        "record_llm": record_llm,
+        "llm_replays": llm_replays,
+        "llm_threads": llm_threads,
+    }
     bar = _progress(len(todo), progress)
 
     def append_instance(cell: tuple[int, int, tuple[str, ...]], records: list[dict]) -> None:

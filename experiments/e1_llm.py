@@ -85,13 +85,16 @@ class LLMArms:
     Args:
         record: Record with the local model (needs ``llama_cpp`` and the weights); False replays.
         folder: The replay folder.
+        threads: CPU threads of the local model when recording (None: llama.cpp's choice).
 
     Raises:
         InvalidArgumentError: replay and ``folder`` holds no manifest (the message says how to
             record).
     """
 
-    def __init__(self, *, record: bool = False, folder: Path = REPLAY_DIR) -> None:
+    def __init__(
+        self, *, record: bool = False, folder: Path = REPLAY_DIR, threads: int | None = None
+    ) -> None:
         self.folder = Path(folder)
         self.record = record
         self._local: Any = None
@@ -99,7 +102,7 @@ class LLMArms:
         if record:
             from planners.generators.llm_local import LocalLlama
 
-            self._local = LocalLlama()
+            self._local = LocalLlama(threads=threads)
             self.model = self._local.model_name
             self.weights_sha256 = self._local.weights_sha256
             if manifest is not None and manifest["weights_sha256"] != self.weights_sha256:

@@ -102,7 +102,7 @@ class LocalLlama:
     Args:
         model_path: The GGUF file; None for :func:`default_model_path`.
         context_tokens: Context length n_ctx [tokens]; prompt plus reply must fit.
-        threads: CPU threads; None lets llama.cpp choose.
+        threads: CPU threads for generation and prompt evaluation; None lets llama.cpp choose.
 
     Raises:
         LLMDependencyError: ``llama_cpp`` does not import, or no model file.
@@ -123,6 +123,10 @@ class LocalLlama:
             raise LLMConfigError(f"context_tokens must be an integer, got {context_tokens!r}")
         if context_tokens < 256:
             raise LLMConfigError(f"context_tokens must be >= 256, got {context_tokens}")
+        if threads is not None and (
+            isinstance(threads, bool) or not isinstance(threads, int) or threads < 1
+        ):
+            raise LLMConfigError(f"threads must be None or an integer >= 1, got {threads!r}")
         try:
             from llama_cpp import Llama
         except ImportError as err:
@@ -134,7 +138,11 @@ class LocalLlama:
         self.weights_sha256 = sha256_of(path)
         self.context_tokens = context_tokens
         self._llama: Any = Llama(
-            model_path=str(path), n_ctx=context_tokens, n_threads=threads, verbose=False
+            model_path=str(path),
+            n_ctx=context_tokens,
+            n_threads=threads,
+            n_threads_batch=threads,
+            verbose=False,
         )
 
     def __repr__(self) -> str:
