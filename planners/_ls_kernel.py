@@ -8,8 +8,9 @@ slicing, ``len``, no objects), over flat sequences:
 * ``neigh``: K nearest neighbours per node, ``neigh[v * k_near + r]`` (rows of nodes ≥ n unused),
   and ``dn`` their distances, ``dn[v * k_near + r] = d[v * m + neigh[v * k_near + r]]``
   (contiguous, so the scan of a neighbour list does not touch the matrix);
-* ``queue`` / ``active`` / ``state``: the don't-look-bit stack (capacity m), its flags, and
-  ``state[0]`` its height;
+* ``queue`` / ``active`` / ``state``: the don't-look-bit stack (capacity m), its flags,
+  ``state[0]`` its height, and ``state[1]`` the improving moves left (negative: no limit; the
+  search stops when it reaches 0);
 * ``kicks``: pre-drawn kicks, three integers each (start position p0, then two cut offsets
   1 ≤ i < j ≤ m - 2).
 
@@ -252,9 +253,12 @@ def try_or_opt(
 def descend(
     d, m, tour, pos, neigh, dn, k_near, f1, f2, dummy, eps, max_segment, queue, active, state
 ):
-    """2-opt + Or-opt from the queued nodes until none improves; returns the total delta."""
+    """2-opt + Or-opt from the queued nodes until none improves or the move budget
+    ``state[1]`` is spent; returns the total delta."""
     total = 0.0
     while state[0] > 0:
+        if state[1] == 0:
+            break
         state[0] -= 1
         t1 = queue[state[0]]
         active[t1] = 0
@@ -273,6 +277,10 @@ def descend(
             if delta == 0.0:
                 break
             total += delta
+            if state[1] > 0:
+                state[1] -= 1
+                if state[1] == 0:
+                    break
     return total
 
 
@@ -289,8 +297,9 @@ def run(
     queue, active, state,
 ):  # fmt: skip
     """First descent, then ``n_kicks`` segment-swap kicks, each followed by a descent from its
-    six end nodes and kept if the tour is no longer. Works in place on ``tour`` / ``pos``;
-    returns the number of kicks kept."""
+    six end nodes and kept if the tour is no longer; stops early when the move budget
+    ``state[1]`` is spent. Works in place on ``tour`` / ``pos``; returns the number of kicks
+    kept."""
     for i in range(m):
         push(queue, active, state, tour[i])
     descend(
@@ -301,6 +310,8 @@ def run(
     saved_tour = tour.copy()
     saved_pos = pos.copy()
     for r in range(n_kicks):
+        if state[1] == 0:
+            break
         p0 = kicks[3 * r]
         i = kicks[3 * r + 1]
         j = kicks[3 * r + 2]

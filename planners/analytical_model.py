@@ -21,14 +21,17 @@ between iterations (a drop changes the problem, and then both are recomputed).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+import math
 import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Literal, Protocol, get_args
 
 import numpy as np
 
+from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Subtask
 from planners.logic import (
     LogicConfig,
@@ -50,13 +53,25 @@ from planners.temporal import (
     sequence_time,
 )
 
-__all__ = ["AMConfig", "AMResult", "AnalyticalModel", "SpatialSolver", "default_spatial_solver"]
+__all__ = [
+    "SPATIAL_STARTS",
+    "AMConfig",
+    "AMResult",
+    "AnalyticalModel",
+    "SpatialSolver",
+    "SpatialStart",
+    "default_spatial_solver",
+]
 
 log = logging.getLogger(__name__)
 
 #: Seed offset of the temporal level's i-th re-plan within one call: ``seed + stride · (i + 1)``
 #: stays clear of the seeds the GAT loop gives its calls (the iteration numbers, < K_max + 2).
 _REPLAN_SEED_STRIDE = 1000
+
+#: Where the spatial level's local search starts (:attr:`AMConfig.spatial_start`).
+SpatialStart = Literal["algorithm2", "candidate"]
+SPATIAL_STARTS: tuple[str, ...] = get_args(SpatialStart)
 
 
 class SpatialSolver(Protocol):
@@ -83,11 +98,12 @@ class _ModuleSolver:
     cap, so that a GAT run is reproducible from its seed.
     """
 
-    def __init__(self, kicks_per_node: float) -> None:
+    def __init__(self, kicks_per_node: float, max_moves_per_node: float | None = None) -> None:
         from planners import spatial
 
         self._spatial = spatial
         self._config = spatial.LocalSearchConfig(kicks_per_node=kicks_per_node, kick_growth_n=None)
+        self._moves_per_node = max_moves_per_node
 
     def christofides(self, dist: np.ndarray, *, closed: bool) -> list[int]:
         order, _ = self._spatial.christofides(dist, 0, closed=closed)
@@ -96,15 +112,23 @@ class _ModuleSolver:
     def local_search(
         self, dist: np.ndarray, order: list[int], *, closed: bool, seed: int
     ) -> list[int]:
+        config = self._config
+        if self._moves_per_node is not None:
+            moves = max(1, math.ceil(self._moves_per_node * dist.shape[0]))
+            config = dataclasses.replace(config, max_moves=moves)
         new, _ = self._spatial.local_search(
-            dist, list(order), start=0, closed=closed, seed=seed, config=self._config
+            dist, list(order), start=0, closed=closed, seed=seed, config=config
         )
         return [int(i) for i in new]
 
 
-def default_spatial_solver(kicks_per_node: float = 1.0) -> SpatialSolver:
-    """The project's spatial solver, ``planners.spatial``, with a per-call kick budget."""
-    return _ModuleSolver(kicks_per_node)
+def default_spatial_solver(
+    kicks_per_node: float = 1.0, max_moves_per_node: float | None = None
+) -> SpatialSolver:
+    """The project's spatial solver, ``planners.spatial``, with a per-call kick budget and, when
+    ``max_moves_per_node`` is given, a per-call budget of ``ceil(max_moves_per_node · n)``
+    improving moves (:attr:`planners.local_search.LocalSearchConfig.max_moves`)."""
+    return _ModuleSolver(kicks_per_node, max_moves_per_node)
 
 
 @dataclass(frozen=True)
@@ -120,11 +144,36 @@ class AMConfig:
             on 125 targets to a fraction of a second, and the search effort accumulates over the
             GAT iterations because each call starts from the generator's order (or Christofides'
             when shorter) and the generator, shown the AM's best S_c, proposes near it.
+        max_moves_per_node: The per-call move budget of the ablation (the paper's "rapid
+            iterations" taken literally): each AM call's local search may apply at most
+            ``ceil(max_moves_per_node · n)`` improving moves, descents included. None (the
+            default): no limit, each descent runs to a local optimum.
+        spatial_start: Where the local search starts: ``"algorithm2"`` (the paper's Algorithm 2:
+            Christofides' tour when it is shorter than the candidate, else the candidate) or
+            ``"candidate"`` (always the generator's candidate, so that a bounded search shows
+            what the generator's proposal is worth).
     """
 
     logic: LogicConfig = field(default_factory=LogicConfig)
     temporal: TemporalConfig = field(default_factory=TemporalConfig)
     kicks_per_node: float = 1.0
+    max_moves_per_node: float | None = None
+    spatial_start: SpatialStart = "algorithm2"
+
+    def __post_init__(self) -> None:
+        if not self.kicks_per_node >= 0:
+            raise InvalidArgumentError(f"kicks_per_node must be >= 0, got {self.kicks_per_node!r}")
+        if self.max_moves_per_node is not None and not (
+            math.isfinite(self.max_moves_per_node) and self.max_moves_per_node > 0
+        ):
+            raise InvalidArgumentError(
+                f"max_moves_per_node must be a finite number > 0 or None, got "
+                f"{self.max_moves_per_node!r}"
+            )
+        if self.spatial_start not in SPATIAL_STARTS:
+            raise InvalidArgumentError(
+                f"spatial_start must be one of {SPATIAL_STARTS}, got {self.spatial_start!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -194,7 +243,9 @@ class AnalyticalModel:
     ) -> None:
         self.config = config or AMConfig()
         self.solver = (
-            solver if solver is not None else default_spatial_solver(self.config.kicks_per_node)
+            solver
+            if solver is not None
+            else default_spatial_solver(self.config.kicks_per_node, self.config.max_moves_per_node)
         )
         self._set_problem(problem)
 
@@ -229,11 +280,15 @@ class AnalyticalModel:
         return self.solver.local_search(problem.distance_m, nodes, closed=problem.closed, seed=seed)
 
     def spatial(self, sequence: Sequence[Subtask], seed: int) -> list[Subtask]:
-        """Algorithm 2 on a logic-valid sequence of the current problem; updates S_new."""
+        """Algorithm 2 on a logic-valid sequence of the current problem; updates S_new.
+
+        With ``spatial_start="candidate"`` the local search starts from the sequence itself, never
+        from Christofides' tour."""
         problem = self.problem
         start_nodes = order_nodes(object_order(sequence, problem), problem)
         nodes = list(start_nodes)
-        if self._chris_length < problem.path_length_m(nodes):
+        from_algorithm2 = self.config.spatial_start == "algorithm2"
+        if from_algorithm2 and self._chris_length < problem.path_length_m(nodes):
             nodes = list(self._chris_order)
         nodes = self._local_search(nodes, problem, seed)
         if problem.closed:

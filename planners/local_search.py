@@ -81,6 +81,11 @@ class LocalSearchConfig:
         neighbours: K, the neighbour-list length (nearest nodes by distance).
         max_segment: Longest segment Or-opt moves.
         kick_window: Positions spanned by a kick's cut points.
+        max_moves: Improving moves (2-opt or Or-opt applications) the whole search may apply,
+            descents after kicks included; the search stops when they are spent (a kick whose
+            descent was cut is still kept only if the tour is no longer). ``None``: no limit
+            (the descents run to a local optimum). A move budget, not a wall clock: the same
+            tour on every machine.
         backend: Inner loop: one of :data:`BACKENDS`; the same tour from each.
     """
 
@@ -90,6 +95,7 @@ class LocalSearchConfig:
     neighbours: int = 10
     max_segment: int = 3
     kick_window: int = 100
+    max_moves: int | None = None
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -107,6 +113,14 @@ class LocalSearchConfig:
             raise InvalidArgumentError(f"max_segment must be in [1, 10]; got {self.max_segment}")
         if self.kick_window < 4:
             raise InvalidArgumentError(f"kick_window must be ≥ 4; got {self.kick_window}")
+        if self.max_moves is not None and (
+            isinstance(self.max_moves, bool)
+            or not isinstance(self.max_moves, int)
+            or self.max_moves < 1
+        ):
+            raise InvalidArgumentError(
+                f"max_moves must be an integer >= 1 or None; got {self.max_moves!r}"
+            )
         if self.backend not in BACKENDS:
             raise InvalidArgumentError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
 
@@ -250,6 +264,7 @@ def local_search(
     neigh_d = np.take_along_axis(dd, neigh, axis=1)  # Dummy row: unused.
     n_kicks = cfg.kick_budget(n)
     kicks = _draw_kicks(np.random.default_rng(seed), n_kicks, m, cfg.kick_window)
+    moves = -1 if cfg.max_moves is None else cfg.max_moves
 
     if backend == "numba":
         kern = _compiled_kernel()
@@ -259,7 +274,7 @@ def local_search(
         args = (dd.ravel(), m, tour, pos, neigh.ravel(), neigh_d.ravel(), k_near, f1, f2, dummy,
                 eps)  # fmt: skip
         kern.run(*args, cfg.max_segment, kicks, n_kicks, np.zeros(m, np.int64),
-                 np.zeros(m, np.int64), np.zeros(1, np.int64))  # fmt: skip
+                 np.zeros(m, np.int64), np.array([0, moves], np.int64))  # fmt: skip
         cyc_out = tour.tolist()
     else:
         tour_l = list(cyc)
@@ -268,7 +283,7 @@ def local_search(
             pos_l[v] = i
         _kernel.run(dd.ravel().tolist(), m, tour_l, pos_l, neigh.ravel().tolist(),
                     neigh_d.ravel().tolist(), k_near, f1, f2, dummy, eps, cfg.max_segment, kicks.tolist(), n_kicks, [0] * m, [0] * m,
-                    [0])  # fmt: skip
+                    [0, moves])  # fmt: skip
         cyc_out = tour_l
 
     if closed:
