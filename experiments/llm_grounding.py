@@ -1,0 +1,192 @@
+"""LLM grounding measured against the grammar on the project's instruction set.
+
+For every instruction of ``experiments/data/e2_instructions.json`` on every scene seed, the
+grammar (:func:`planners.interaction.ground_instruction`) and the LLM
+(:func:`planners.grounding.llm.ground_with_llm`) ground it on the same known objects (the prior
+map of ``gat-sim scene --seed S``). A record says whether the two name the same surface set and
+the same budget, and whether the LLM's reply was rejected (and the grammar used instead).
+
+The replies are recorded once with the local model and committed in :data:`REPLAY_DIR`
+(``experiments/data/llm_replays/grounding``, with ``manifest.json``: model, weights' SHA-256,
+seeds), so ``gat-sim ground-eval`` replays offline, with neither ``llama_cpp`` nor the weights.
+Recording (``llm-local`` extra)::
+
+    OMP_WAIT_POLICY=PASSIVE gat-sim ground-eval --record-llm --llm-threads 1 --out out/ground
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from experiments.results import output_dir, write_atomic, write_json_atomic
+from gat_sim.errors import InvalidArgumentError
+
+__all__ = ["DEFAULT_SEEDS", "REPLAY_DIR", "evaluate", "write_summary"]
+
+#: The committed replies.
+REPLAY_DIR = Path(__file__).resolve().parent / "data" / "llm_replays" / "grounding"
+#: Scene seeds of the measurement.
+DEFAULT_SEEDS = (0,)
+_MANIFEST = "manifest.json"
+
+
+def _read_manifest(folder: Path) -> dict[str, Any] | None:
+    path = folder / _MANIFEST
+    if not path.is_file():
+        return None
+    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    return data
+
+
+def _grounder(folder: Path, record: bool, threads: int | None) -> Any:
+    from planners.grounding.llm import LLMGrounder
+
+    manifest = _read_manifest(folder)
+    if record:
+        from planners.generators.llm_local import LocalLlama
+
+        local = LocalLlama(threads=threads)
+        if manifest is not None and manifest["weights_sha256"] != local.weights_sha256:
+            raise InvalidArgumentError(
+                f"{folder} was recorded with weights {manifest['weights_sha256']}, the local "
+                f"model has {local.weights_sha256}: record into another --llm-replays"
+            )
+        return LLMGrounder(folder, local.model_name, local.weights_sha256, local)
+    if manifest is None:
+        raise InvalidArgumentError(
+            f"no grounding replays in {folder} (no {_MANIFEST}); record them with "
+            "`gat-sim ground-eval --record-llm` (llm-local extra, docs/llm.md)"
+        )
+    return LLMGrounder(folder, str(manifest["model"]), str(manifest["weights_sha256"]))
+
+
+def _scene_inputs(seed: int) -> tuple[list[Any], dict[str, list[tuple[float, float]]], Any]:
+    """The grounding objects, landmarks and room box of scene ``seed``'s prior map (as
+    :func:`experiments.problems.ground_on_objects` builds them)."""
+    from gat_sim.knowledge import knowledge_from_prior
+    from gat_sim.scene import sample_scene
+    from planners.interaction import GroundingObject
+
+    view = knowledge_from_prior(sample_scene(seed), "with_prior")
+    objects = [
+        GroundingObject(
+            o.id,
+            o.category.value,
+            tuple(s.id.split("/", 1)[1] for s in o.surfaces()),
+            (float(o.pose.x), float(o.pose.y)),
+            o.variant,
+            o.usage.mean_per_day,
+        )
+        for o in (k.instance for k in view.objects)
+    ]
+    landmarks: dict[str, list[tuple[float, float]]] = {}
+    for op in view.room.openings:
+        r = op.rect
+        landmarks.setdefault(op.kind, []).append((0.5 * (r.xmin + r.xmax), 0.5 * (r.ymin + r.ymax)))
+    t = view.room.training_room
+    return objects, landmarks, (t.xmin, t.ymin, t.xmax, t.ymax)
+
+
+def evaluate(
+    seeds: Sequence[int] = DEFAULT_SEEDS,
+    *,
+    record: bool = False,
+    folder: Path = REPLAY_DIR,
+    threads: int | None = None,
+) -> list[dict[str, Any]]:
+    """One record per (seed, instruction): both groundings and how they compare.
+
+    Raises:
+        InvalidArgumentError: no seeds, a negative seed, no replays (replay), other weights
+            (record).
+        LLMCacheMissError: a replay of a request that was never recorded.
+    """
+    from experiments.instructions import load_instructions
+    from planners.grounding.llm import ground_with_llm
+    from planners.interaction import ground_instruction
+
+    if not seeds:
+        raise InvalidArgumentError("ground-eval needs at least one scene seed")
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise InvalidArgumentError(f"seeds must be non-negative integers, got {s!r}")
+    folder = Path(folder)
+    grounder = _grounder(folder, record, threads)
+    records: list[dict[str, Any]] = []
+    for seed in seeds:
+        objects, landmarks, room_xy = _scene_inputs(seed)
+        for ins in load_instructions():
+            grammar = ground_instruction(ins.text, objects, landmarks=landmarks, room_xy=room_xy)
+            entry = grounder.reply(ins.text, objects, landmarks)  # recorded here when recording
+            llm, rejection = ground_with_llm(
+                ins.text, objects, grounder, landmarks=landmarks, room_xy=room_xy
+            )
+            llm_set = set(llm.surface_ids) if rejection is None else set()
+            records.append(
+                {
+                    "seed": seed,
+                    "id": ins.id,
+                    "text": ins.text,
+                    "grammar_surfaces": sorted(grammar.surface_ids),
+                    "grammar_budget_s": grammar.time_budget_s,
+                    "llm_surfaces": sorted(llm_set),
+                    "llm_budget_s": llm.time_budget_s if rejection is None else None,
+                    "llm_rejected": None if rejection is None else str(rejection),
+                    "same_surfaces": rejection is None and llm_set == set(grammar.surface_ids),
+                    "same_budget": rejection is None and llm.time_budget_s == grammar.time_budget_s,
+                    "reply": entry.content,
+                    "latency_s": entry.latency_s,
+                    "model": grounder.model,
+                    "weights_sha256": grounder.weights_sha256,
+                }
+            )
+    if record:
+        manifest = _read_manifest(folder) or {
+            "model": grounder.model,
+            "weights_sha256": grounder.weights_sha256,
+            "seeds": [],
+        }
+        manifest["seeds"] = sorted(set(manifest["seeds"]) | set(seeds))
+        write_json_atomic(folder / _MANIFEST, manifest, indent=1)
+    return records
+
+
+def write_summary(records: Sequence[dict[str, Any]], out_dir: str | Path) -> Path:
+    """Write ``ground_eval.json`` (the records) and ``ground_eval.md`` (per instruction, and the
+    totals); returns the ``.md``."""
+    if not records:
+        raise InvalidArgumentError("no grounding records to summarise")
+    out = output_dir(out_dir)
+    write_json_atomic(out / "ground_eval.json", list(records), indent=1)
+    lines = [
+        "| seed | id | instruction | grammar surfaces | LLM surfaces | same set | same budget "
+        "| LLM reply rejected |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in records:
+        both = set(r["grammar_surfaces"]) & set(r["llm_surfaces"])
+        rejected = r["llm_rejected"] or ""
+        lines.append(
+            f"| {r['seed']} | {r['id']} | {r['text']} | {len(r['grammar_surfaces'])} | "
+            f"{len(r['llm_surfaces'])} ({len(both)} shared) | "
+            f"{'yes' if r['same_surfaces'] else 'no'} | {'yes' if r['same_budget'] else 'no'} | "
+            f"{rejected[:80]} |"
+        )
+    n = len(records)
+    same = sum(r["same_surfaces"] for r in records)
+    budget = sum(r["same_budget"] for r in records)
+    rejected_n = sum(r["llm_rejected"] is not None for r in records)
+    models = sorted({r["model"] for r in records})
+    md = out / "ground_eval.md"
+    write_atomic(
+        md,
+        "# LLM grounding against the grammar (E2 instruction set)\n\n"
+        + "\n".join(lines)
+        + f"\n\nSame surface set: {same} of {n}; same budget: {budget} of {n}; replies rejected "
+        f"(grammar used): {rejected_n} of {n}. Model: {', '.join(models)}, temperature 0, "
+        "schema-constrained JSON (`planners/grounding/llm.py`).\n",
+    )
+    return md
