@@ -7,7 +7,7 @@ record/replay cache as the LLM generator (:mod:`planners.generators.llm_cache`),
 
 - **Prompt**: the known objects, one line each (id, category, variant, position [m], mean daily
   uses, parts), the landmarks (door, windows), the instruction, and a short statement of the
-  reply's meaning. One worked example in the system message.
+  reply's meaning. Two worked examples in the system message (one with a budget, one without).
 - **Structured output**: a JSON schema built from the known objects,
   ``{"targets": [{"object": ID, "parts": [PART, ...]}], "time_budget_min": number | null}``:
   ``object`` is an enum of the known ids, ``parts`` an enum of their part names (empty: every
@@ -70,9 +70,11 @@ _SYSTEM = (
     "Reply with the objects the instruction asks to disinfect, each with the parts it names "
     "(an empty list means every part of that object), and the time budget in minutes if the "
     "instruction gives one (else null). Use only the object ids and part names listed. "
-    'Example: objects "chair_00: chair, parts: seat, back" and "table_00: table, parts: top", '
-    'instruction "Disinfect the seat of chair_00 within 5 minutes." -> '
-    '{"targets": [{"object": "chair_00", "parts": ["seat"]}], "time_budget_min": 5}'
+    'Examples, with objects "chair_00: chair, parts: seat, back" and "table_00: table, parts: '
+    'top": "Disinfect the seat of chair_00 within 5 minutes." -> '
+    '{"targets": [{"object": "chair_00", "parts": ["seat"]}], "time_budget_min": 5}; '
+    '"Disinfect the table." -> {"targets": [{"object": "table_00", "parts": []}], '
+    '"time_budget_min": null}'
 )
 
 
