@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.transfer import run_transfer
+from experiments.transfer import FITS, run_transfer
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,11 +25,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--out", type=Path, default=Path("out/transfer"), help="output folder")
     parser.add_argument("--save-weights", type=Path, default=None, help="write the weights here")
+    parser.add_argument(
+        "--fit",
+        choices=FITS,
+        default="gat",
+        help="train on Algorithm 1's fine-tuning (gat) or on the AM's final tours under a random "
+        "hint (tours)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     doc = run_transfer(
-        args.waypoints, args.train_seeds, args.test_seeds, args.out, save_weights=args.save_weights
+        args.waypoints,
+        args.train_seeds,
+        args.test_seeds,
+        args.out,
+        save_weights=args.save_weights,
+        fit=args.fit,
     )
     before, after = np.mean(doc["nn_gap_before"]), np.mean(doc["nn_gap_after"])
     print(

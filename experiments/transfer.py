@@ -15,6 +15,17 @@ where "NN alone" is :func:`planners.gat.run_generator_only` with :data:`NN_ALONE
 :func:`planners.spatial.solve_tour` with E1's long reference budget. ``transfer.json`` holds the
 per-test-seed gaps before and after, and the learning curve (mean held-out gap after each training
 run); ``learning_curve.png`` plots it.
+
+What the NN is trained on (``fit``):
+
+- ``"gat"`` (the default): Algorithm 1's own fine-tuning, on each iteration's S_am, with the S_c
+  it was shown as its hint. From K = 1 on S_c is the AM's tour and S_am nearly the same tour, so
+  what this teaches is mostly "follow the hint" (the features ``is_hint_next``/``is_hint_next2``).
+  Alone, the NN's hint is a random S_0 and then its own best, so following it hurts.
+- ``"tours"``: GAT runs without learning, then the NN is fitted to the AM's final tour under a
+  random permutation as its hint (the hint it meets alone), with as many Adam steps as Algorithm
+  1's fine-tuning would have made in that run (iterations × ``finetune_steps``): the same
+  training effort, aimed at the geometry instead of at copying.
 """
 
 from __future__ import annotations
@@ -24,20 +35,25 @@ import logging
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from experiments.e1 import _problem, patrol_instance, reference_length_m
 from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError
-from planners.gat import GATConfig, run_gat, run_generator_only
+from planners.gat import GATConfig, random_permutation_sequence, run_gat, run_generator_only
 from planners.generators.nn import NNGenerator
+from planners.logic import object_order
 from planners.problem import PlanningProblem
 
-__all__ = ["NN_ALONE_CALLS", "nn_alone_gap", "run_transfer"]
+__all__ = ["FITS", "NN_ALONE_CALLS", "Fit", "nn_alone_gap", "run_transfer"]
 
 log = logging.getLogger(__name__)
+
+#: What the NN is trained on over the GAT runs (see the module docstring).
+Fit = Literal["gat", "tours"]
+FITS: tuple[str, ...] = get_args(Fit)
 
 #: Generator calls of the NN-alone measurement (GAT's call count at 51 waypoints, E1 seed 0).
 NN_ALONE_CALLS = 8
@@ -56,6 +72,17 @@ def nn_alone_gap(nn: NNGenerator, problem: PlanningProblem, best_m: float, seed:
     return float(base.path_length_m / best_m - 1.0)
 
 
+def _fit_tour(
+    nn: NNGenerator, problem: PlanningProblem, tour: Sequence[Any], seed: int, iterations: int
+) -> None:
+    """Fit ``nn`` to the AM's tour under a random hint, with Algorithm 1's step count for a run
+    of ``iterations`` iterations."""
+    hint = object_order(random_permutation_sequence(problem, np.random.default_rng(seed)), problem)
+    batch = nn.replay(problem, tour, hint)
+    for _ in range(iterations * nn.config.finetune_steps):
+        nn.adam_step(nn.loss_and_grads(*batch)[1], nn.config.learning_rate)
+
+
 def run_transfer(
     n_waypoints: int,
     train_seeds: Sequence[int],
@@ -63,6 +90,7 @@ def run_transfer(
     out_dir: str | Path,
     *,
     save_weights: str | Path | None = None,
+    fit: Fit = "gat",
 ) -> dict[str, Any]:
     """Fine-tune one NN over GAT runs on ``train_seeds``, measure it alone on ``test_seeds``.
 
@@ -75,8 +103,10 @@ def run_transfer(
 
     Raises:
         InvalidArgumentError: fewer than 3 waypoints, no seeds, negative or repeated seeds, or a
-            seed in both sets.
+            seed in both sets, or an unknown ``fit``.
     """
+    if fit not in FITS:
+        raise InvalidArgumentError(f"fit must be one of {', '.join(FITS)}, got {fit!r}")
     if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, int) or n_waypoints < 3:
         raise InvalidArgumentError(f"--waypoints must be an integer >= 3, got {n_waypoints!r}")
     for name, seeds in (("--train-seeds", train_seeds), ("--test-seeds", test_seeds)):
@@ -102,7 +132,11 @@ def run_transfer(
     train_lengths: list[float] = []
     for i, seed in enumerate(train_seeds, 1):
         problem, _ = _instance(n_waypoints, seed)
-        result = run_gat(problem, nn, GATConfig(seed=seed))  # fine-tunes nn in place
+        if fit == "gat":
+            result = run_gat(problem, nn, GATConfig(seed=seed))  # fine-tunes nn in place
+        else:
+            result = run_gat(problem, nn, GATConfig(seed=seed, learn=False))
+            _fit_tour(nn, problem, result.sequence, seed, len(result.history))
         train_lengths.append(float(result.path_length_m))
         curve.append(float(np.mean(gaps())))
         log.info(
@@ -118,6 +152,7 @@ def run_transfer(
         curve=curve,
         train_lengths_m=train_lengths,
         nn_alone_calls=NN_ALONE_CALLS,
+        fit=fit,
         wall_s=time.perf_counter() - t0,
     )
     if save_weights is not None:

@@ -50,3 +50,17 @@ def test_the_command_exits_2_with_one_line_on_overlapping_seeds(tmp_path, capsys
     assert code == 2
     err = capsys.readouterr().err.strip()
     assert "in both sets: [3]" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_fitting_the_am_tours_trains_the_nn_and_is_recorded_as_such(tmp_path):
+    doc = transfer.run_transfer(8, [5], [1], tmp_path, fit="tours", save_weights=tmp_path / "w.npz")
+    assert json.loads((tmp_path / "transfer.json").read_text())["fit"] == "tours"
+    trained = NNGenerator.load(tmp_path / "w.npz").params["W1"]
+    assert not (trained == NNGenerator.pretrained().params["W1"].astype("float32")).all()
+    assert len(doc["curve"]) == 2
+
+
+def test_an_unknown_fit_is_refused_naming_the_valid_ones(tmp_path):
+    with pytest.raises(InvalidArgumentError, match="fit must be one of gat, tours, got 'lkh'"):
+        transfer.run_transfer(8, [5], [1], tmp_path, fit="lkh")
