@@ -1,6 +1,6 @@
 """The ``gat-sim`` command line.
 
-Each subcommand lives in its own module ``experiments.cmd_<name>`` (``-`` read as ``_``) exposing
+Each subcommand lives in its own module ``experiments.cmd_<name>`` exposing
 ``add_arguments(parser)`` and ``run(args) -> int``; a module is imported only when its command is
 named (to run it, or for its ``--help``), so ``gat-sim --help`` stays fast. Bad arguments are a
 one-line error and exit 2; ``gat-sim <command> --help`` lists the command's options with their
@@ -31,11 +31,11 @@ COMMANDS: dict[str, str] = {
     "rollout": "execute and record a given plan (PLAN.json) on a sampled scene",
     "scene": "sample a scene and write its JSON description and compiled MJCF",
     "ground": "ground an instruction on a sampled scene and write the surfaces it names",
-    "ground-eval": "LLM grounding against the grammar on the E2 instruction set (replayed)",
+    "grounding": "LLM grounding against the grammar on the E2 instruction set (replayed)",
     "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
     "e1": "experiment E1: patrol orderings by every arm (GAT, generators alone, AM, random)",
-    "ablation": "E1's ablation: GAT vs the AM alone under a per-call move budget, up to 1,000 waypoints",
+    "ablation": "E1's ablation: GAT vs the AM alone under a per-call move budget (to 1,000 waypoints)",
     "transfer": "keep the NN fine-tuned over GAT runs, measure it alone on held-out patrols",
 }
 
@@ -83,9 +83,7 @@ def build_parser(commands: Sequence[str] | None = None) -> argparse.ArgumentPars
             help="log at DEBUG level",
         )
         if name in wanted:
-            importlib.import_module(f"experiments.cmd_{name.replace('-', '_')}").add_arguments(
-                command_parser
-            )
+            importlib.import_module(f"experiments.cmd_{name}").add_arguments(command_parser)
     return parser
 
 
@@ -97,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = _command_of(argv)
     parser = build_parser([] if command is None else [command])
     args = parser.parse_args(argv)
-    module = importlib.import_module(f"experiments.cmd_{args.command.replace('-', '_')}")
+    module = importlib.import_module(f"experiments.cmd_{args.command}")
     # Everything logs at WARNING and above, the experiments (the commands' own progress) at INFO;
     # -v shows the library's INFO and DEBUG lines too (FSM transitions, violations as they happen).
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")

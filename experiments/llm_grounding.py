@@ -8,10 +8,10 @@ the same budget, and whether the LLM's reply was rejected (and the grammar used 
 
 The replies are recorded once with the local model and committed in :data:`REPLAY_DIR`
 (``experiments/data/llm_replays/grounding``, with ``manifest.json``: model, weights' SHA-256,
-seeds), so ``gat-sim ground-eval`` replays offline, with neither ``llama_cpp`` nor the weights.
+seeds), so ``gat-sim grounding`` replays offline, with neither ``llama_cpp`` nor the weights.
 Recording (``llm-local`` extra)::
 
-    OMP_WAIT_POLICY=PASSIVE gat-sim ground-eval --record-llm --llm-threads 1 --out out/ground
+    OMP_WAIT_POLICY=PASSIVE gat-sim grounding --record-llm --llm-threads 1 --out out/ground
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def _grounder(folder: Path, record: bool, threads: int | None) -> Any:
     if manifest is None:
         raise InvalidArgumentError(
             f"no grounding replays in {folder} (no {_MANIFEST}); record them with "
-            "`gat-sim ground-eval --record-llm` (llm-local extra, docs/llm.md)"
+            "`gat-sim grounding --record-llm` (llm-local extra, docs/llm.md)"
         )
     return LLMGrounder(folder, str(manifest["model"]), str(manifest["weights_sha256"]))
 
@@ -109,7 +109,7 @@ def evaluate(
     from planners.interaction import ground_instruction
 
     if not seeds:
-        raise InvalidArgumentError("ground-eval needs at least one scene seed")
+        raise InvalidArgumentError("grounding needs at least one scene seed")
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
             raise InvalidArgumentError(f"seeds must be non-negative integers, got {s!r}")

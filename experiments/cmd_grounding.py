@@ -1,4 +1,4 @@
-"""``gat-sim ground-eval``: LLM grounding against the grammar on the E2 instruction set.
+"""``gat-sim grounding``: LLM grounding against the grammar on the E2 instruction set.
 
 Grounds every instruction of ``experiments/data/e2_instructions.json`` on each scene seed with
 the grammar and with the LLM (replayed from ``experiments/data/llm_replays/grounding`` unless
@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=list(DEFAULT_SEEDS),
         help="scene seeds (the prior map of `gat-sim scene --seed S`)",
     )
-    parser.add_argument("--out", type=Path, default=Path("out/ground_eval"), help="output folder")
+    parser.add_argument("--out", type=Path, default=Path("out/grounding"), help="output folder")
     parser.add_argument(
         "--record-llm",
         action="store_true",
