@@ -247,7 +247,7 @@ def write_summary(jsonl: str | Path, out_dir: str | Path) -> Path:
         by[(int(r["waypoints"]), float(r["budget"]))][r["arm"]].append(r)
     lines = [
         "| waypoints | instance | moves / node / call | arm | seeds | gap to reference "
-        "mean [%] | min-max [%] | path length mean [m] | wall mean [s] |",
+        "mean [%] | min to max [%] | path length mean [m] | wall mean [s] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for n, b in sorted(by):
@@ -261,7 +261,7 @@ def write_summary(jsonl: str | Path, out_dir: str | Path) -> Path:
                 budget = f"{b:g} × {np.mean([r['wall_ratio'] for r in rs]):.0f}"
             lines.append(
                 f"| {n} | {rs[0]['instance']} | {budget} | {arm} | {len(rs)} | "
-                f"{np.mean(gaps):.2f} | {min(gaps):.2f}-{max(gaps):.2f} | "
+                f"{np.mean(gaps):.2f} | {min(gaps):.2f} to {max(gaps):.2f} | "
                 f"{np.mean([r['length_m'] for r in rs]):.2f} | "
                 f"{np.mean([r['wall_s'] for r in rs]):.2f} |"
             )

@@ -2,9 +2,11 @@
 record/replay cache and the committed measurement on the E2 instruction set."""
 
 import json
+from pathlib import Path
 
 import pytest
 
+from experiments.llm_grounding import DEFAULT_SEEDS, REPLAY_DIR, evaluate
 from planners.generators.llm_config import LLMCacheMissError, LLMConfigError
 from planners.generators.llm_local import LocalReply
 from planners.grounding.errors import GroundingError
@@ -138,3 +140,17 @@ def test_a_model_with_other_weights_than_named_is_refused(tmp_path):
         LLMConfigError, match=r"weights have sha256 0{64}, the grounder names 1{64}"
     ):
         LLMGrounder(tmp_path, "fake", "1" * 64, FakeModel("{}"))
+
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "grounding" / "ground_eval.json"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not (REPLAY_DIR / "manifest.json").is_file(), reason="no committed replies")
+def test_the_committed_grounding_replies_replay_offline_to_the_committed_measurement():
+    records = evaluate(DEFAULT_SEEDS)
+    assert records == json.loads(DOCS.read_text())
+    for r in records:
+        assert r["model"].startswith("SmolLM2-135M") and len(r["weights_sha256"]) == 64
+        if r["same_surfaces"]:
+            assert r["llm_surfaces"] == r["grammar_surfaces"]
