@@ -31,9 +31,11 @@ COMMANDS: dict[str, str] = {
     "rollout": "execute and record a given plan (PLAN.json) on a sampled scene",
     "scene": "sample a scene and write its JSON description and compiled MJCF",
     "ground": "ground an instruction on a sampled scene and write the surfaces it names",
+    "grounding": "LLM grounding against the grammar on the E2 instruction set (replayed)",
     "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
     "e1": "experiment E1: patrol orderings by every arm (GAT, generators alone, AM, random)",
+    "ablation": "E1's ablation: GAT vs the AM alone under a per-call move budget (to 1,000 waypoints)",
     "transfer": "keep the NN fine-tuned over GAT runs, measure it alone on held-out patrols",
 }
 
