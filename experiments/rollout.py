@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, cast
 
 import gymnasium as gym
+import mujoco
 
 from envs.disinfection import DEFAULT_TIME_BUDGET_MIN, DisinfectionEnv
 from experiments.agent import check_plan, episode_summary, plan_episode, run_plan
@@ -47,7 +48,7 @@ from experiments.results import output_dir, remove_stale, write_json_atomic
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
 from gat_sim.pathogens import DEFAULT_PRESET
-from gat_sim.sensors import CameraConfig, Cameras
+from gat_sim.sensors import CameraConfig, Cameras, Lidar
 from gat_sim.tasks import Op, Subtask, sequence_from_json, sequence_to_json
 from gat_sim.tracks import Tracks, planned_route
 from planners.generators.registry import GENERATOR_NAMES, GeneratorName
@@ -71,6 +72,9 @@ log = logging.getLogger(__name__)
 #: Recorded camera and its image size [px] (a 16:9 frame of the 1920x1080 top camera).
 RECORDED_CAMERA = "top_camera"
 RECORDED_CAMERA_SIZE = (320, 180)
+#: Least simulated time between two recorded camera frames [s] (frames are taken when a
+#: subtask begins, :meth:`gat_sim.recording.RolloutRecorder.attach`).
+DEFAULT_IMAGE_PERIOD_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -84,7 +88,7 @@ class RolloutOptions:
         mode: ``kinematic`` or ``physics`` execution.
         bystanders: People walking in the room.
         record: Write ``rollout.rrd``.
-        image_period_s: Simulated seconds between recorded camera frames.
+        image_period_s: Least simulated time between recorded camera frames [s].
         time_budget_min: The task's time budget [min].
         k_max: GAT's K_max (None: the default).
         generator: ``nn`` (the pretrained numpy network) or ``llm`` (an OpenAI-compatible
@@ -106,7 +110,7 @@ class RolloutOptions:
     mode: Literal["kinematic", "physics"] = "kinematic"
     bystanders: int = 2
     record: bool = True
-    image_period_s: float = 10.0
+    image_period_s: float = DEFAULT_IMAGE_PERIOD_S
     time_budget_min: float = DEFAULT_TIME_BUDGET_MIN
     k_max: int | None = None
     generator: GeneratorName = "nn"
@@ -209,8 +213,8 @@ def add_rollout_arguments(
     parser.add_argument(
         "--image-period",
         type=finite_positive_float,
-        default=10.0,
-        help="simulated seconds between recorded camera frames",
+        default=DEFAULT_IMAGE_PERIOD_S,
+        help="least simulated seconds between recorded camera frames (taken as subtasks begin)",
     )
     parser.add_argument("--no-record", action="store_true", help="do not write rollout.rrd")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -274,8 +278,10 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         "gat_sim/Disinfection-v0",
         mode=options.mode,
         track_all_surfaces=True,
-        # The LiDAR of the observations is on when recording: the recording shows those scans.
-        lidar=options.record,
+        # No LiDAR in the observations: an observation's scan would draw range noise from the
+        # episode's one LiDAR, which the people tracker reads, so recording would change the
+        # run. The recording draws its own noise-free scans (_recording_lidar).
+        lidar=False,
         **pathogen_env_kwargs(options.pathogen),
     )
     u = cast(DisinfectionEnv, env.unwrapped)
@@ -490,15 +496,30 @@ def _recorder(u: Any, path: Path, options: RolloutOptions) -> RolloutRecorder:
     return recorder
 
 
+def _recording_lidar(ex: Any) -> Lidar:
+    """The recording's view of the robot's LiDAR: the executor's configuration without range
+    noise (it draws no random numbers, so a recorded run is the run without a recording)."""
+    config = dataclasses.replace(ex.config.lidar, noise_std_m=0.0)
+    return Lidar.from_names(ex.model, config=config)
+
+
 def _step_logger(u: Any, recorder: RolloutRecorder | None) -> Any:
     if recorder is None:
         return None
+    lidar = _recording_lidar(u.executor)
+    # Its own data: the scan's kinematics must not touch the executor's state.
+    seen = mujoco.MjData(u.executor.model)
 
     def on_step(k: int, subtask: Subtask, info: dict[str, Any]) -> None:
         ex = u.executor
         t = float(ex.data.time)
-        if u.last_lidar_world_m is not None:  # the scan of the observation this step returned
-            recorder.log_lidar(t, u.last_lidar_world_m)
+        # The LiDAR's returns where the subtask ended (the people where they are now).
+        seen.qpos[:] = ex.data.qpos
+        seen.mocap_pos[:] = ex.data.mocap_pos
+        seen.mocap_quat[:] = ex.data.mocap_quat
+        mujoco.mj_kinematics(ex.model, seen)
+        scan = lidar.scan(seen)
+        recorder.log_lidar(t, lidar.to_world(seen, scan.points_m))
         # Violations and events at their own time (episode time_s; sim_time = data.time).
         offset = t - ex.time_s
         for v in info["violations"]:

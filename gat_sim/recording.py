@@ -17,7 +17,9 @@ below):
   (red = no dose, green = Φ_target reached; grey = not requested), riding on its object's body.
 - ``world/bodies/lamp_house/beam/cone``: the lamp's half-intensity cone while the lamp is on.
 - ``world/lidar``: the LiDAR scan the environment produced (:meth:`~RolloutRecorder.log_lidar`).
-- ``cameras/<name>``: camera images at a low, configurable rate.
+- ``cameras/<name>``: a camera frame when a subtask begins (what the robot sees on arrival and
+  before a sweep), at most one per ``image_period_s``; frames during a subtask say little and
+  rendering them was most of what recording cost.
 - ``robot/lamp_on`` (0/1, a step plot), ``robot/fsm_state`` (state timeline), ``robot/subtask``
   (text log) and ``robot/status`` (a text document: subtask, FSM state, lamp, time).
 - ``dose/disinfected_requested`` (count) and ``dose/current_surface`` (fraction of the surface
@@ -90,7 +92,8 @@ class RolloutRecorder:
     Args:
         model: The compiled scene.
         path: Output ``.rrd`` file; its folder is created.
-        image_period_s: Minimum simulated time between two logged frames of one camera in [s].
+        image_period_s: Minimum simulated time between two logged frames of one camera in [s]
+            (:meth:`attach` logs frames only when a subtask begins).
         state_period_s: Minimum simulated time between two logged body poses in [s].
         application_id: Rerun application id shown in the viewer.
     """
@@ -139,16 +142,18 @@ class RolloutRecorder:
         self._mocap_ids = mocap[self._mocap_rows]
         # Body poses and path segments wait here and go out as columns (one message per entity
         # instead of one per row: logging row by row cost more than the rollout itself).
-        self._pending_t: dict[int, list[float]] = {}
-        self._pending_pose: dict[int, list[np.ndarray]] = {}
+        self._pending_t: list[float] = []
+        self._pending_pose: list[np.ndarray] = []  # (bodies, 7) per logged state
+        self._pending_changed: list[np.ndarray] = []  # which bodies moved, per logged state
         self._pending_seg_t: dict[str, list[float]] = {}
         self._pending_seg: dict[str, list[np.ndarray]] = {}
         self._pending_rows = 0
         # Paths and tracks: row of the moving body -> (entity path, last point drawn or None).
-        self._trails: dict[int, tuple[str, np.ndarray | None]] = {}
+        self._trails: dict[int, tuple[str, tuple[float, float] | None]] = {}
         self._surfaces: list[SemanticSurface] = []
         self._requested: np.ndarray = np.zeros(0, dtype=bool)
         self._surface_body = np.zeros(0, dtype=int)  # body each surface rides on (-1: world)
+        self._surfaces_ride = False  # some surface rides on a moving body
         self._surface_local: list[tuple[np.ndarray, np.ndarray]] = []  # (center, rotation) local
         self._geometry_pending = False  # surfaces declared without a state: log at first dose
         self._last_subtask: str | None = None  # the subtask log gets a line when it changes
@@ -308,51 +313,63 @@ class RolloutRecorder:
         if not force and t - self._last_state_s < self.state_period_s:
             return False
         self._last_state_s = t
-        self._set_time(t)
         pose = self._poses(data)
-        changed = np.any(np.abs(pose - self._last_pose) > _POSE_EPS, axis=1)
-        for moved in np.flatnonzero(changed):
-            self._pending_t.setdefault(int(moved), []).append(t)
-            self._pending_pose.setdefault(int(moved), []).append(pose[moved])
-        self._pending_rows += int(changed.sum())
-        moved = changed & np.isfinite(self._last_pose[:, 0])  # not their first pose
-        self._last_pose[changed] = pose[changed]
-        if len(self._surfaces) and np.isin(self._surface_body, self._moving_bodies[moved]).any():
-            self._log_surface_geometry(data)  # an object moved: its surfaces ride along
+        changed = (np.abs(pose - self._last_pose) > _POSE_EPS).any(axis=1)
+        n_changed = int(np.count_nonzero(changed))
+        if n_changed:
+            # One row per state; the columns per body are cut out at the flush.
+            self._pending_t.append(t)
+            self._pending_pose.append(pose)
+            self._pending_changed.append(changed)
+            self._pending_rows += n_changed
+            moved = changed & np.isfinite(self._last_pose[:, 0])  # not their first pose
+            self._last_pose[changed] = pose[changed]
+            if (
+                self._surfaces_ride
+                and np.isin(self._surface_body, self._moving_bodies[moved]).any()
+            ):
+                self._set_time(t)
+                self._log_surface_geometry(data)  # an object moved: its surfaces ride along
         for row, (path, last) in self._trails.items():
-            xy = pose[row, :2].copy()  # row: of the moving body (an int key)
+            x, y = float(pose[row, 0]), float(pose[row, 1])  # row: of the moving body
             if last is None:
-                self._trails[row] = (path, xy)
-            elif np.hypot(*(xy - last)) >= _PATH_STEP_M:
+                self._trails[row] = (path, (x, y))
+            elif math.hypot(x - last[0], y - last[1]) >= _PATH_STEP_M:
                 z = _PATH_Z_M["driven" if path == DRIVEN_PATH else "track"]
                 self._pending_seg_t.setdefault(path, []).append(t)
                 self._pending_seg.setdefault(path, []).append(
-                    np.array([[last[0], last[1], z], [xy[0], xy[1], z]])
+                    np.array([[last[0], last[1], z], [x, y, z]])
                 )
                 self._pending_rows += 1
-                self._trails[row] = (path, xy)
+                self._trails[row] = (path, (x, y))
         if self._pending_rows >= _FLUSH_ROWS:
             self.flush_state()
         return True
 
     def flush_state(self) -> None:
         """Send the poses and path segments that wait (:meth:`close` does it too)."""
-        for row, times in self._pending_t.items():
-            poses = np.array(self._pending_pose[row])
-            xyzw = np.column_stack([poses[:, 4:7], poses[:, 3]])
-            self.rec.send_columns(
-                self._body_paths[int(self._moving_bodies[row])],
-                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=times)],
-                columns=rr.Transform3D.columns(translation=poses[:, :3], quaternion=xyzw),
-            )
-        for path, times in self._pending_seg_t.items():
+        if self._pending_t:
+            times = np.asarray(self._pending_t)
+            poses = np.stack(self._pending_pose)  # (states, bodies, 7)
+            changed = np.stack(self._pending_changed)  # (states, bodies)
+            for row in np.flatnonzero(changed.any(axis=0)):
+                rows = changed[:, row]
+                p = poses[rows, row]
+                xyzw = np.column_stack([p[:, 4:7], p[:, 3]])
+                self.rec.send_columns(
+                    self._body_paths[int(self._moving_bodies[row])],
+                    indexes=[rr.TimeColumn(SIM_TIMELINE, duration=times[rows])],
+                    columns=rr.Transform3D.columns(translation=p[:, :3], quaternion=xyzw),
+                )
+        for path, seg_times in self._pending_seg_t.items():
             self.rec.send_columns(
                 path,
-                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=times)],
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=seg_times)],
                 columns=rr.LineStrips3D.columns(strips=self._pending_seg[path]),
             )
         self._pending_t.clear()
         self._pending_pose.clear()
+        self._pending_changed.clear()
         self._pending_seg_t.clear()
         self._pending_seg.clear()
         self._pending_rows = 0
@@ -409,6 +426,7 @@ class RolloutRecorder:
                 self._surface_local.append((frame.T @ (center - data.xpos[body]), frame.T @ rot))
             else:
                 self._surface_local.append((center, rot))
+        self._surfaces_ride = bool(np.isin(self._surface_body, self._moving_bodies).any())
         self._geometry_pending = data is None
         if data is not None and self._surfaces:
             self._set_time(float(data.time))
@@ -574,7 +592,8 @@ class RolloutRecorder:
         time: the bodies' poses, the driven path and the people's tracks (``state_period_s``),
         the lamp, its beam, the FSM state and the current subtask (when they change), the dose
         fraction of every tracked surface (``dose_period_s``, only when it changed) and one frame
-        of every camera of ``cameras`` (``image_period_s``). ``requested``: the requested surface
+        of every camera of ``cameras`` at the first step of each subtask (at most one per
+        ``image_period_s``). ``requested``: the requested surface
         ids (the others are drawn grey; None: all). ``blueprint``: send
         :func:`default_blueprint` (framing the scene's training room).
         """
@@ -625,13 +644,18 @@ class RolloutRecorder:
         status: list[tuple[bool, str, str | None]] = []
         last_dose = [-np.inf]
         last_fractions: list[np.ndarray] = []
+        # The subtask last seen and its description (described once, not at every step).
+        seen: list[Any] = [object(), None]
 
         def observe(ex: Executor, *, first: bool = False) -> None:
             data = ex.data
             t = float(data.time)
             self.log_state(data, force=first)
             current = ex.fsm.current
-            now = (ex.lamp_on, ex.fsm.state.value, None if current is None else _describe(current))
+            begins = current is not seen[0]
+            if begins:
+                seen[:] = [current, None if current is None else _describe(current)]
+            now = (ex.lamp_on, ex.fsm.state.value, seen[1])
             if not status or status[0] != now:
                 was = status[0][0] if status else None
                 status[:] = [now]
@@ -652,7 +676,7 @@ class RolloutRecorder:
                     ):
                         value = float(fractions[index[current.target]])
                         self.rec.log("dose/current_surface", rr.Scalars(value))
-            if cameras is not None:
+            if cameras is not None and (begins or first):
                 for name in cameras.configs:
                     if t - self._last_image_s.get(name, -np.inf) >= self.image_period_s:
                         self.log_image(t, name, cameras.rgb(data, name))
