@@ -83,9 +83,9 @@ def sweep_estimates(
         scene = view.believed_scene()
         # Dose is not integrated there; the executor wants one surface to hold patches.
         one = (scene.surfaces()[0].id,)
-        # The viewpoint candidates depend on a surface's geometry only: share the episode's.
+        # Sweeps planned here serve the execution too (gat_sim.sweep_store), and back.
         believed = Executor(
-            scene, config, surfaces_tracked=one, sweep_candidates=ep.executor.sweep_candidates
+            scene, config, surfaces_tracked=one, sweep_store=ep.executor.sweep_store
         )
         ep.believed = BelievedRoom(view, believed)
     ex = ep.believed.executor

@@ -97,12 +97,8 @@ from gat_sim.safety import SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
-from gat_sim.sweep import (
-    SweepGeometry,
-    SweepPlan,
-    safe_move,
-    sweep_geometry,
-)
+from gat_sim.sweep import SweepGeometry, SweepPlan, safe_move, sweep_geometry
+from gat_sim.sweep_store import SweepStore, configuration_key
 from gat_sim.tasks import Op, Subtask, object_of
 from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
 
@@ -128,9 +124,8 @@ class Executor:
         model: The compiled scene (default: ``scene.compile()``).
         data: Its data (default: a new one reset to the ``home`` keyframe).
         surfaces_tracked: Surface ids whose dose is integrated (default: all of the scene's).
-        sweep_candidates: The dict of ranked viewpoint candidates to share with other executors
-            of the same episode (:func:`gat_sim.sweep.sweep_geometry`; keyed by the surface's
-            exact geometry, the config and the criterion, so sharing is exact). Default: its own.
+        sweep_store: Sweep planning shared with the episode's other executors
+            (:class:`~gat_sim.sweep_store.SweepStore`). Default: its own.
     """
 
     def __init__(
@@ -141,7 +136,7 @@ class Executor:
         model: mujoco.MjModel | None = None,
         data: mujoco.MjData | None = None,
         surfaces_tracked: Sequence[str] | None = None,
-        sweep_candidates: dict | None = None,
+        sweep_store: SweepStore | None = None,
     ) -> None:
         self.scene = scene
         self.config = cfg = config or ExecutorConfig()
@@ -177,8 +172,7 @@ class Executor:
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
         self._sweep_cache: dict[tuple[object, ...], SweepGeometry | str] = {}
-        #: Ranked viewpoint candidates per surface geometry (shareable, see ``sweep_candidates``).
-        self.sweep_candidates: dict = {} if sweep_candidates is None else sweep_candidates
+        self.sweep_store = SweepStore() if sweep_store is None else sweep_store
         self._t0 = float(self.data.time)
         #: The control level: follows trajectories, runs the interlock and the dose per step.
         self.control = TrajectoryFollower(
@@ -494,10 +488,10 @@ class Executor:
     ) -> SweepPlan:
         """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError.
 
-        The sweep's geometry (viewpoints and moves, :class:`~gat_sim.sweep.SweepGeometry`) and
-        failures are cached per surface and robot configuration until an object moves, and
-        timed with the dwell asked for, so the temporal level's estimate (analytic dwell) and
-        the execution (the plan's ``dwell_s``) plan the sweep once.
+        The sweep's geometry (:class:`~gat_sim.sweep.SweepGeometry`) and failures are cached per
+        surface and robot configuration until an object moves, then timed with the dwell asked
+        for; a geometry another executor of the episode planned is reused when it is collision
+        free here (:mod:`gat_sim.sweep_store`). So the estimate and the execution plan it once.
         """
         surfaces = self._current_surfaces()
         surface = next((s for s in surfaces if s.id == surface_id), None)
@@ -505,9 +499,7 @@ class Executor:
             valid = sorted(s.id for s in surfaces)
             raise UnreachableError(f"unknown surface {surface_id!r}; surfaces: {valid}")
         q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
-        q_key = q[self._qadr].copy()
-        q_key[2] = math.remainder(q_key[2], 2 * math.pi)  # the same heading, whatever its turns
-        key = (surface_id, tuple(np.round(q_key, 4)))
+        key = (surface_id, configuration_key(q[self._qadr]))
         cached = self._sweep_cache.get(key)
         if isinstance(cached, SweepGeometry):
             return cached.timed(total_dwell_s)
@@ -515,17 +507,22 @@ class Executor:
             raise UnreachableError(cached)
         started = time.perf_counter()
         self.ik.sync_mocap(self.data)
+        cfg = self.config
+        shared = SweepStore.key(surface, cfg.sweep, cfg.criterion, q[self._qadr])
         try:
-            geometry = sweep_geometry(
-                self.ik,
-                q,
-                surface,
-                self.config.sweep,
-                self.config.criterion,
-                base_limits=self.base_limits,
-                arm_limits=self.arm_limits,
-                candidate_cache=self.sweep_candidates,
-            )
+            geometry = self.sweep_store.find(shared, self.ik, q, cfg.sweep.collision_check_dt_s)
+            if geometry is None:
+                geometry = sweep_geometry(
+                    self.ik,
+                    q,
+                    surface,
+                    cfg.sweep,
+                    cfg.criterion,
+                    base_limits=self.base_limits,
+                    arm_limits=self.arm_limits,
+                    candidate_cache=self.sweep_store.candidates,
+                )
+                self.sweep_store.add(shared, self.ik, geometry)
         except UnreachableError as err:
             self._sweep_cache[key] = str(err)
             raise

@@ -67,9 +67,11 @@ __all__ = [
     "SweepGeometry",
     "SweepPlan",
     "SweepViewpoint",
+    "geometry_collides",
     "plan_sweep",
     "robot_move",
     "safe_move",
+    "surface_key",
     "sweep_geometry",
     "tilt_directions",
     "viewpoint_candidates",
@@ -311,6 +313,27 @@ class SweepGeometry:
         )
 
 
+def surface_key(surface: SemanticSurface) -> tuple:
+    """A surface's exact geometry as a cache key (bit for bit: a moved object's surface is
+    another key)."""
+    return (
+        surface.id,
+        surface.shape,
+        surface.half_u,
+        surface.half_v,
+        surface.center.tobytes(),
+        surface.normal.tobytes(),
+        surface.u_axis.tobytes(),
+    )
+
+
+def geometry_collides(ik: LampIK, qpos: np.ndarray, geometry: SweepGeometry, dt: float) -> bool:
+    """Whether a sweep's geometry collides in the room of ``ik`` (as :func:`safe_move` checks a
+    move: sampled every ``dt`` [s], the ends included, so the viewpoints too); ``qpos`` gives
+    the other DOFs."""
+    return any(_move_collides(ik, qpos, move, dt) for move in geometry.moves)
+
+
 def _move_collides(ik: LampIK, qpos: np.ndarray, traj: PiecewiseTrajectory, dt: float) -> bool:
     adr = ik.index.qpos_adr
     q = qpos.copy()
@@ -517,17 +540,7 @@ def sweep_geometry(
     base = base_limits or default_base
     arm = arm_limits or default_arm
     crit = criterion if criterion is not None else DoseCriterion()
-    surface_key = (
-        surface.id,
-        surface.shape,
-        surface.half_u,
-        surface.half_v,
-        surface.center.tobytes(),
-        surface.normal.tobytes(),
-        surface.u_axis.tobytes(),
-        cfg,
-        crit,
-    )
+    key_of_surface = (*surface_key(surface), cfg, crit)
     adr = ik.index.qpos_adr
     qpos = np.asarray(qpos, dtype=float)
     q_start = qpos[adr].copy()
@@ -539,7 +552,7 @@ def sweep_geometry(
         )
         for direction in directions:
             tag = None if direction is None else tuple(np.round(direction, 6))
-            cache_key = (*surface_key, float(tilt), tag)
+            cache_key = (*key_of_surface, float(tilt), tag)
             if candidate_cache is not None and cache_key in candidate_cache:
                 found = candidate_cache[cache_key]
             else:
