@@ -9,8 +9,9 @@ same start; the script prints, per mode, simulated time, wall time, the real-tim
 DISINFECT, during execution), the surfaces disinfected, the subtasks that failed, and the ratio of the real-time
 factor to the issue's aim (physics 50x, kinematic 500x), and in physics mode the overhead of the
 execution loop over a replay of the same ``mj_step`` calls with the same controls, bare, in the
-same run (``overhead vs bare mj_step``). Wall times are of this process on this
-machine, single thread: with other jobs on the machine they are noisy.
+same run (``overhead vs bare mj_step``), by wall time and by this process's CPU time (the
+steadier one when other jobs share the machine: a loaded machine stretches wall times unevenly).
+Wall times are of this process on this machine, single thread.
 
 Usage (from the repository root)::
 
@@ -22,7 +23,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -70,18 +73,18 @@ def full_plan(ex: Executor) -> list[Subtask]:
     return seq
 
 
-def bare_replay_s(ex: Executor, log: list[tuple[np.ndarray, int]]) -> float:
-    """Wall time [s] of the same ``mj_step`` calls with the same controls on a fresh ``MjData``
+def bare_replay_s(ex: Executor, log: list[tuple[np.ndarray, int]]) -> tuple[float, float]:
+    """Wall and CPU time [s] of the same ``mj_step`` calls with the same controls on a fresh ``MjData``
     of the same model, from the ``home`` keyframe, with no Python around them."""
     m = ex.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
     mujoco.mj_forward(m, d)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for ctrl, n in log:
         d.ctrl[:] = ctrl
         mujoco.mj_step(m, d, n)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> None:
@@ -93,9 +96,21 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
     log: list[tuple[np.ndarray, int]] = []
     if mode is ExecutionMode.PHYSICS:
         ex.control.ctrl_log = log
-    t1 = time.perf_counter()
+    planning_cpu = [0.0]  # CPU time [s] of the sweep planning (the executor measures its wall)
+    plan_disinfection = ex.plan_disinfection
+
+    def timed_planning(*args: Any, **kwargs: Any) -> Any:
+        c = time.process_time()
+        try:
+            return plan_disinfection(*args, **kwargs)
+        finally:
+            planning_cpu[0] += time.process_time() - c
+
+    ex.plan_disinfection = timed_planning  # type: ignore[method-assign]
+    t1, c1 = time.perf_counter(), time.process_time()
     results = ex.run(plan)
     wall = time.perf_counter() - t1
+    cpu = time.process_time() - c1
     planning = ex.planning_wall_s
     sim = ex.time_s
     done = ex.dose.disinfected()
@@ -116,12 +131,18 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
         f" violations {len(ex.fsm.violations)}, final state {ex.fsm.state.value}"
     )
     if log:
-        bare = bare_replay_s(ex, log)
+        bare, bare_cpu = bare_replay_s(ex, log)
         calls = sum(n for _, n in log)
+        exec_cpu = cpu - planning_cpu[0]
         print(
             f"           {len(log)} control calls ({calls} mj_step substeps): execution"
             f" {wall - planning:.2f} s, bare mj_step replay {bare:.2f} s;"
             f" overhead vs bare mj_step: {(wall - planning) / bare:.2f}"
+        )
+        print(
+            f"           CPU time: execution {exec_cpu:.2f} s, bare replay {bare_cpu:.2f} s;"
+            f" overhead vs bare mj_step (CPU): {exec_cpu / bare_cpu:.2f}"
+            f"  (load average {os.getloadavg()[0]:.1f})"
         )
 
 

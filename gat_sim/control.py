@@ -132,9 +132,17 @@ class TrajectoryFollower:
         self._lamp_site = index.site["lamp_site"]
         self._qadr = index.qpos_adr
         self._aadr = index.actuator_ids
+        # The same ids as plain ints, for the per-step code (numpy scalar reads and writes by an
+        # int cost a fraction of a fancy-indexed read or write of a few elements).
+        self._qadr_ints = [int(a) for a in index.qpos_adr]
+        self._aadr_ints = [int(a) for a in index.actuator_ids]
+        self._people_rows = [int(r) for r in self._bystander_mocap]
         self._t0 = float(t0_s)
-        self._qpos, self._qvel = data.qpos, data.qvel  # views of MjData's fixed buffers
-        self._warning_ids = np.array([int(w) for w in _INSTABILITY_WARNINGS], dtype=np.intp)
+        # Views of MjData's fixed buffers (no struct access per step).
+        self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
+        self._mocap_pos = data.mocap_pos
+        self._warnings = data.warning.number
+        self._warning_ids = [int(w) for w in _INSTABILITY_WARNINGS]
         #: Whether the lamp is physically on now (the plan's wish, after the interlock).
         self.lamp_on = False
         self._pause_ref = data.qpos[self._qadr].copy()
@@ -162,6 +170,18 @@ class TrajectoryFollower:
         for k, b in enumerate(self._bystanders):
             x, y, _ = b.position_at(t_s)
             out[k] = (x, y)
+        return out
+
+    def _move_people(self, t_s: float) -> list[tuple[float, float]]:
+        """Put the people where they are at episode time ``t_s`` [s] (their mocap bodies);
+        their positions (x, y) [m]. Plain floats: it runs every control step."""
+        out = []
+        mocap = self._mocap_pos
+        for b, row in zip(self._bystanders, self._people_rows, strict=True):
+            x, y, _ = b.position_at(t_s)
+            mocap[row, 0] = x
+            mocap[row, 1] = y
+            out.append((x, y))
         return out
 
     def set_lamp(self, on: bool) -> None:
@@ -217,14 +237,13 @@ class TrajectoryFollower:
                     ExecEvent.TIME_BUDGET_EXCEEDED, f"time budget {cfg.time_budget_s} s exceeded"
                 )
             tick()
-            people = self.bystanders_xy(t)
-            if len(people):
-                d.mocap_pos[self._bystander_mocap, :2] = people
+            people = self._move_people(t)
             in_interval = any(a <= tau < b for a, b in lamp_intervals)
             plan_on = fsm.lamp_on and in_interval
             q_ref, v_ref, _ = traj.sample(tau)
             moving = paused_since is None and tau < end
-            base_speed = float(np.linalg.norm(v_ref[BASE_XY])) if moving else 0.0
+            # sqrt(v . v): what np.linalg.norm computes, bit for bit, without its overhead.
+            base_speed = math.sqrt(v_ref[BASE_XY].dot(v_ref[BASE_XY])) if moving else 0.0
             decision = self.interlock.update(
                 d.site_xpos[self._lamp_site, :2],
                 people,
@@ -349,34 +368,37 @@ class TrajectoryFollower:
         calls: int = 1,
     ) -> None:
         d, m = self.data, self.model
-        q = d.qpos[self._qadr]
-        if paused:
-            v_ref = np.zeros(6)
-            q_ref = self._pause_ref
-        err = q_ref[BASE] - q[BASE]
-        err[YAW] = math.remainder(err[YAW], 2 * math.pi)
-        vw = v_ref[BASE] + cfg.base_gain_per_s * err
-        c, s = math.cos(q[YAW]), math.sin(q[YAW])
-        a = self._aadr
-        d.ctrl[a[0]] = c * vw[0] + s * vw[1]
-        d.ctrl[a[1]] = -s * vw[0] + c * vw[1]
-        d.ctrl[a[2]] = vw[2]
-        d.ctrl[a[ARM]] = q_ref[ARM]
+        # Plain floats, the same operations as on the arrays (so the same controls, bit for bit).
+        qpos, i = self._qpos, self._qadr_ints
+        qx, qy, qyaw = float(qpos[i[0]]), float(qpos[i[1]]), float(qpos[i[YAW]])
+        rx, ry, ryaw, *arm = (self._pause_ref if paused else q_ref).tolist()
+        vx, vy, vyaw = (0.0, 0.0, 0.0) if paused else v_ref[BASE].tolist()
+        gain = cfg.base_gain_per_s
+        wx = vx + gain * (rx - qx)
+        wy = vy + gain * (ry - qy)
+        wyaw = vyaw + gain * math.remainder(ryaw - qyaw, 2 * math.pi)
+        c, s = math.cos(qyaw), math.sin(qyaw)
+        ctrl, a = self._ctrl, self._aadr_ints
+        ctrl[a[0]] = c * wx + s * wy
+        ctrl[a[1]] = -s * wx + c * wy
+        ctrl[a[2]] = wyaw
+        for k, value in zip(a[ARM], arm, strict=True):
+            ctrl[k] = value
         if self.ctrl_log is not None:
-            self.ctrl_log.append((d.ctrl.copy(), self._n_sub * calls))
+            self.ctrl_log.append((ctrl.copy(), self._n_sub * calls))
         mujoco.mj_step(m, d, self._n_sub * calls)
         self.check_physics()
 
     def check_physics(self) -> None:
         """Raise :class:`PhysicsError` on NaN/Inf in the state or a MuJoCo instability warning.
 
-        Runs after every control step, so it costs two sums and one array read: a NaN or an Inf
-        anywhere in ``qpos`` / ``qvel`` makes their sum non-finite.
+        Runs after every control step, so it costs two dot products and three reads: a NaN or
+        an Inf anywhere in ``qpos`` / ``qvel`` makes their squared norm non-finite.
         """
-        d = self.data
-        if not math.isfinite(float(self._qpos.sum()) + float(self._qvel.sum())):
-            raise PhysicsError(f"NaN/Inf in the state at t = {d.time:.3f} s")
-        counts = d.warning.number[self._warning_ids]
-        if counts.any():
-            w = _INSTABILITY_WARNINGS[int(np.flatnonzero(counts)[0])]
-            raise PhysicsError(f"MuJoCo warning {w.name} at t = {d.time:.3f} s")
+        # q . q is NaN or Inf when any element is (MuJoCo keeps |q| far below 1e154).
+        if not math.isfinite(self._qpos.dot(self._qpos) + self._qvel.dot(self._qvel)):
+            raise PhysicsError(f"NaN/Inf in the state at t = {self.data.time:.3f} s")
+        counts = self._warnings
+        for k, w in zip(self._warning_ids, _INSTABILITY_WARNINGS, strict=True):
+            if counts[k]:
+                raise PhysicsError(f"MuJoCo warning {w.name} at t = {self.data.time:.3f} s")

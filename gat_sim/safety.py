@@ -126,7 +126,9 @@ class ExposureMeter:
             self._lit_inside_s = 0.0
 
 
-def nearest_distance_m(xy: Sequence[float] | np.ndarray, people_xy: np.ndarray) -> float:
+def nearest_distance_m(
+    xy: Sequence[float] | np.ndarray, people_xy: np.ndarray | Sequence[tuple[float, float]]
+) -> float:
     """Horizontal distance [m] from ``xy`` to the nearest of ``people_xy`` ((k, 2) [m]; ``inf``
     when k = 0). Plain floats: it runs every control step, where numpy's per-call cost is most of
     the time for a handful of people."""
@@ -249,7 +251,7 @@ class SafetyInterlock:
     def update(
         self,
         lamp_xy: Sequence[float] | np.ndarray,
-        bystanders_xy: np.ndarray,
+        bystanders_xy: np.ndarray | Sequence[tuple[float, float]],
         *,
         plan_lamp_on: bool,
         base_speed_m_s: float,
