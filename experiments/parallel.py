@@ -68,12 +68,22 @@ def _dask_executor(address: str) -> Iterator[Executor]:
         raise InvalidArgumentError(f"--dask needs the dask extra: {DASK_INSTALL_HINT}") from None
     m = _LOCAL.match(check_dask_address(address))
     if m is not None:
-        cluster = LocalCluster(
-            n_workers=int(m.group(1)),
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-        )
+        import dask
+
+        # Dask's nanny sets OMP/MKL/OPENBLAS_NUM_THREADS=1 in its workers; the local pool's
+        # workers keep this process's BLAS threads, and numpy's reductions differ in the last
+        # bit between thread counts (the NN's loss did). Local workers spawn with this
+        # process's environment, so a local cluster's records are the local pool's exactly.
+        environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+        for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+            environ.pop(name, None)
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            cluster = LocalCluster(
+                n_workers=int(m.group(1)),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
         try:
             with Client(cluster) as client:
                 yield client.get_executor()

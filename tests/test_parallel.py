@@ -1,6 +1,8 @@
 """Tests of experiments.parallel: the same cells give the same results inline, in a local pool
 and on a Dask local cluster."""
 
+import os
+
 import pytest
 
 from experiments.parallel import cell_map, check_dask_address
@@ -30,6 +32,26 @@ def test_inline_and_a_local_pool_give_the_same_results():
 def test_a_dask_local_cluster_gives_the_same_results():
     pytest.importorskip("distributed")
     assert _collect(dask="local:2") == EXPECTED
+
+
+BLAS_THREADS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+def blas_thread_settings(k: int) -> list:
+    return [os.environ.get(name) for name in BLAS_THREADS]
+
+
+@pytest.mark.slow
+def test_dask_local_workers_keep_the_blas_threads_of_the_local_pool(monkeypatch):
+    # Dask's nanny would set them to 1; numpy's reductions then differ in the last bit from the
+    # local pool's (the NN's loss in E1 records did).
+    pytest.importorskip("distributed")
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
+    out: dict = {}
+    cell_map(blas_thread_settings, [(0,), (1,)], out.__setitem__, dask="local:1")
+    assert out == {(0,): [None, None, "2"], (1,): [None, None, "2"]}
 
 
 def test_bad_workers_and_addresses_are_refused_with_the_valid_forms():
