@@ -144,6 +144,7 @@ def analytic_dwell(
     viewpoints: Sequence[Viewpoint] | None = None,
     spacing_m: float = DEFAULT_PATCH_SPACING_M,
     area_fraction: float = 1.0,
+    memo: dict | None = None,
 ) -> DwellResult:
     """Minimum dwell so that the required area of ``surface`` reaches Φ_target.
 
@@ -156,6 +157,10 @@ def analytic_dwell(
         viewpoints: (position [m], unit axis) pairs, each held for the returned dwell.
         spacing_m: Patch spacing [m] (use the simulation's, so the two agree patch by patch).
         area_fraction: Fraction of the area that must reach Φ_target, in (0, 1].
+        memo: A dict the caller keeps for calls on the same surface, spacing and lamp (e.g. the
+            grids of :func:`gat_sim.sweep.viewpoint_candidates`): the patches and each
+            viewpoint's irradiance are computed once (the same numbers, summed in the same
+            order, so the same result).
 
     Returns:
         The dwell and the quantities behind it; ``dwell_s`` is ``inf`` when the lamp cannot light
@@ -174,16 +179,24 @@ def analytic_dwell(
     lamp = lamp if lamp is not None else LampModel()
     if len(viewpoints) == 0:
         raise InvalidArgumentError("viewpoints must not be empty")
-    centers, normals, areas = grid_surface(surface, spacing_m)
+    memo = {} if memo is None else memo
+    if "patches" not in memo:
+        memo["patches"] = grid_surface(surface, spacing_m)
+    centers, normals, areas = memo["patches"]
     positions = np.array([np.asarray(p, dtype=float).reshape(3) for p, _ in viewpoints])
     axes = np.array([np.asarray(a, dtype=float).reshape(3) for _, a in viewpoints])
     total = np.zeros(len(centers))
     frames: dict[tuple[float, ...], np.ndarray] = {}  # a grid's viewpoints share one axis
     for pos, axis in zip(positions, axes, strict=True):
-        key = tuple(axis)
-        if key not in frames:
-            frames[key] = frame_from_axis(axis / np.linalg.norm(axis))
-        total += lamp.irradiance_mw_per_cm2(pos, axis, centers, normals, lamp_rot=frames[key])
+        lit = (pos.tobytes(), axis.tobytes())
+        if lit not in memo:
+            key = tuple(axis)
+            if key not in frames:
+                frames[key] = frame_from_axis(axis / np.linalg.norm(axis))
+            memo[lit] = lamp.irradiance_mw_per_cm2(
+                pos, axis, centers, normals, lamp_rot=frames[key]
+            )
+        total += memo[lit]
     e_eff = _limiting_irradiance(total, areas, area_fraction)
     dwell = target_mj_per_cm2 / e_eff if e_eff > 0 else math.inf
     for array in (positions, axes, total, areas):

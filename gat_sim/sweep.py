@@ -412,6 +412,7 @@ def viewpoint_candidates(
     robot."""
     cfg = config
     candidates = []
+    memo: dict = {}  # the patches and each viewpoint's irradiance, over all the grids
     for standoff in cfg.standoffs_m:
         for nu in range(1, cfg.max_grid + 1):
             for nv in range(1, cfg.max_grid + 1):
@@ -430,6 +431,7 @@ def viewpoint_candidates(
                     viewpoints=vps,
                     spacing_m=cfg.patch_spacing_m,
                     area_fraction=criterion.area_fraction,
+                    memo=memo,
                 )
                 if not math.isfinite(res.dwell_s):
                     continue
