@@ -30,8 +30,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.navigation import OccupancyGrid
@@ -191,16 +189,26 @@ class PeopleTracker:
         n = len(xy)
         if n == 0:
             return []
-        # The connected components of "within the gap" (np.hypot of the same differences, so
-        # the same links), numbered by their first point as a flood fill from point 0 would.
-        diff = xy[:, None, :] - xy[None, :, :]
-        linked = np.hypot(diff[..., 0], diff[..., 1]) <= cfg.cluster_gap_m
-        k, label = connected_components(csr_matrix(linked), directed=False)
+        label = -np.ones(n, dtype=int)
+        k = 0
+        for i in range(n):
+            if label[i] >= 0:
+                continue
+            label[i] = k
+            stack = [i]
+            while stack:
+                j = stack.pop()
+                near = np.flatnonzero(
+                    (label < 0) & (np.hypot(*(xy - xy[j]).T) <= cfg.cluster_gap_m)
+                )
+                label[near] = k
+                stack.extend(near.tolist())
+            k += 1
         out = []
-        for c in np.flatnonzero(np.bincount(label, minlength=k) >= cfg.min_points):
+        for c in range(k):
             pts = xy[label == c]
             extent = float(np.max(np.ptp(pts, axis=0))) if len(pts) > 1 else 0.0
-            if extent <= cfg.max_extent_m:
+            if len(pts) >= cfg.min_points and extent <= cfg.max_extent_m:
                 out.append(pts.mean(axis=0))
         return out
 
