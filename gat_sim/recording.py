@@ -46,6 +46,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.recording_geometry import geom_archetype
 from gat_sim.recording_layout import (
     BODIES,
     DRIVEN_PATH,
@@ -77,7 +78,6 @@ logger = logging.getLogger(__name__)
 _COLLISION_GROUP = 3
 _SURFACE_THICKNESS_M = 0.004  # drawn 4 mm thick, lifted 3 mm off the part so it is not z-fighting
 _SURFACE_LIFT_M = 0.003
-_PLANE_HALF_EXTENT_M = 10.0  # an infinite MuJoCo plane (size 0) is drawn 20 m x 20 m
 _POSE_EPS = 1e-6  # [m] and quaternion units: a body that moved less is not logged again
 _PATH_STEP_M = 0.02  # a path or track gets a new segment once it moved this far [m]
 _PATH_Z_M = {"planned": 0.015, "driven": 0.03, "track": 0.02}  # drawn just above the floor [m]
@@ -196,62 +196,9 @@ class RolloutRecorder:
                 ),
                 static=True,
             )
-            archetype = self._geom_archetype(g)
+            archetype = geom_archetype(m, g)
             if archetype is not None:
                 self.rec.log(path, archetype, static=True)
-
-    def _geom_color(self, g: int) -> np.ndarray:
-        m = self.model
-        rgba = m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
-        return (255 * np.clip(rgba, 0, 1)).astype(np.uint8)
-
-    def _geom_archetype(self, g: int) -> Any:
-        m = self.model
-        size = m.geom_size[g]
-        color = [self._geom_color(g)]
-        kind = m.geom_type[g]
-        solid = rr.components.FillMode.Solid
-        if kind == mujoco.mjtGeom.mjGEOM_BOX:
-            return rr.Boxes3D(half_sizes=[size], colors=color, fill_mode=solid)
-        if kind == mujoco.mjtGeom.mjGEOM_PLANE:
-            hx = size[0] if size[0] > 0 else _PLANE_HALF_EXTENT_M
-            hy = size[1] if size[1] > 0 else _PLANE_HALF_EXTENT_M
-            return rr.Boxes3D(
-                half_sizes=[[hx, hy, 0.0005]],
-                centers=[[0, 0, -0.0005]],
-                colors=color,
-                fill_mode=solid,
-            )
-        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-            return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=color, fill_mode=solid)
-        if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-            return rr.Ellipsoids3D(half_sizes=[size], colors=color, fill_mode=solid)
-        if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-            # rerun's capsule starts at its translation and extends along +z.
-            return rr.Capsules3D(
-                lengths=[2 * size[1]],
-                radii=[size[0]],
-                translations=[[0, 0, -size[1]]],
-                colors=color,
-            )
-        if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
-            return rr.Cylinders3D(
-                lengths=[2 * size[1]],
-                radii=[size[0]],
-                centers=[[0, 0, 0]],
-                colors=color,
-                fill_mode=solid,
-            )
-        if kind == mujoco.mjtGeom.mjGEOM_MESH:
-            mesh = m.geom_dataid[g]
-            v0, nv = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
-            f0, nf = m.mesh_faceadr[mesh], m.mesh_facenum[mesh]
-            return rr.Mesh3D(
-                vertex_positions=m.mesh_vert[v0 : v0 + nv],
-                triangle_indices=m.mesh_face[f0 : f0 + nf],
-                albedo_factor=color[0],
-            )
-        return None  # heightfields and SDFs are not drawn
 
     def send_blueprint(self, blueprint: rrb.Blueprint) -> None:
         """Send a layout with the recording (the default one the viewer opens with)."""
