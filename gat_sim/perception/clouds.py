@@ -27,7 +27,6 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.perception.detection import Detection
@@ -194,6 +193,8 @@ def _large_components(points: np.ndarray, voxel_m: float, min_frac: float) -> np
     cells -= cells.min(axis=0)
     grid = np.zeros(cells.max(axis=0) + 1, dtype=bool)
     grid[tuple(cells.T)] = True
+    from scipy import ndimage  # here: commands that never fuse a cloud skip its import
+
     labels, n = ndimage.label(grid, structure=np.ones((3, 3, 3), dtype=bool))
     point_label = labels[tuple(cells.T)]
     sizes = np.bincount(point_label, minlength=n + 1)

@@ -46,7 +46,6 @@ from typing import Literal
 
 import cv2
 import numpy as np
-import trimesh
 from scipy.spatial import cKDTree
 
 from gat_sim.errors import InvalidArgumentError
@@ -413,6 +412,8 @@ def _measure(
     e1, e2 = plane_basis(n)
     uv = np.stack([(points - c0) @ e1, (points - c0) @ e2], axis=1).astype(np.float32)
     # The minimum-area rectangle (trimesh: rotating calipers on the hull, in float64).
+    import trimesh  # here: trimesh imports scipy.ndimage, which only fitting needs
+
     to_rect, (w, h) = trimesh.bounds.oriented_bounds_2D(uv.astype(np.float64))
     rot = to_rect[:2, :2]  # rows: the rectangle's axes in (e1, e2)
     cu, cv = -(rot.T @ to_rect[:2, 2])
