@@ -46,9 +46,11 @@ from gat_sim.errors import GatSimError, PlanningError, SequenceFormatError, Unkn
 from gat_sim.fsm import ExecState
 from gat_sim.rules import Rule
 from gat_sim.tasks import Subtask, object_of, sequence_to_json
-from planners.gat import GATConfig, GATResult, run_gat
+from planners.gat import GATConfig, GATResult
 from planners.generators.base import Generator
 from planners.interaction import TaskSpec
+from planners.method_planning import plan_problem
+from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel, PlanningWork
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
@@ -105,8 +107,13 @@ def plan_episode(
     instruction: str | None = None,
     config: GATConfig | None = None,
     cost_model: PlanningCostModel | None = None,
+    planning: PlanningMode = PlanningMode.GAT,
+    retries: int = 0,
 ) -> PlannedEpisode:
     """Ground, build the problem and run GAT on a freshly reset environment.
+
+    ``planning`` and ``retries``: how the method plans (:mod:`planners.method_planning`; an E2
+    baseline plans without the AM), GAT by default.
 
     The planning's cost by the cost model (:mod:`planners.planning_cost`: per sweep plan, graph
     node and GAT iteration, plus a model service's recorded latency) is added to the episode's
@@ -132,6 +139,8 @@ def plan_episode(
         config=config,
         cost_model=cost_model,
         started_s=t0,
+        planning=planning,
+        retries=retries,
     )
 
 
@@ -145,6 +154,8 @@ def plan_surfaces(
     cost_model: PlanningCostModel | None = None,
     warm_start: Sequence[Subtask] = (),
     started_s: float | None = None,
+    planning: PlanningMode = PlanningMode.GAT,
+    retries: int = 0,
 ) -> PlannedEpisode:
     """Plan ``surface_ids`` from the robot's current pose within what is left of the budget.
 
@@ -152,7 +163,8 @@ def plan_surfaces(
     (:mod:`experiments.closed_loop`) go through here: the knowledge view as it is now (perceived
     poses, removed objects gone), IK-checked sweep estimates, the geodesic graph G from where the
     robot stands, the budget left (the episode's budget minus the task time so far), and GAT
-    warm-started from ``warm_start`` (the current plan; its object order is S_0). Its cost by the
+    warm-started from ``warm_start`` (the current plan; its object order is S_0), or the
+    method's own ``planning`` (:func:`planners.method_planning.plan_problem`). Its cost by the
     cost model is added to the task time.
 
     Raises:
@@ -200,7 +212,9 @@ def plan_surfaces(
     if budget is not None:
         budget = planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3))
     problem = open_problem(targets, dist, robot_pose(env), budget)
-    result = run_gat(problem, generator, config, warm_start=warm_start)
+    result = plan_problem(
+        planning, problem, generator, config, warm_start=warm_start, retries=retries
+    )
     wall = time.perf_counter() - t0
     work = PlanningWork(
         sweeps=len(sweeps),

@@ -43,6 +43,7 @@ from gat_sim.people_tracking import PeopleTracker
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
+from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel
 from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
 from planners.problem import PlanningProblem
@@ -242,7 +243,9 @@ def run_closed_loop(
             # 0.20 m stand-off at 9.8 s per viewpoint instead of the estimate's 0.15 m at 7.2 s);
             # the plan's total dwell would then under-dose it, so the loop lets the executor
             # dose by the exact dwell of the sweep it runs.
-            info = step(dataclasses.replace(sub, dwell_s=None) if sub.op is Op.DISINFECT else sub)
+            # A method with its own dwell table (rule-based) keeps it: under-dosing is its error.
+            by_sweep = sub.op is Op.DISINFECT and getattr(policy, "executor_dwell", True)
+            info = step(dataclasses.replace(sub, dwell_s=None) if by_sweep else sub)
             res = info["subtask_result"]
             run.timings.append(
                 SubtaskTiming(
@@ -291,6 +294,9 @@ def run_closed_loop(
                 config=config,
                 cost_model=cost_model,
                 warm_start=list(queue),
+                # How the method plans (an E2 baseline without the AM): plain data on the policy.
+                planning=getattr(policy, "planning", PlanningMode.GAT),
+                retries=getattr(policy, "retries", 0),
             )
         except PlanningError as err:
             log.warning("re-planning found nothing to plan: %s", err)
