@@ -34,6 +34,7 @@ COMMANDS: dict[str, str] = {
     "plan": "plan a task sequence with GAT (Algorithm 1) and write it with its history",
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
     "e1": "experiment E1: patrol orderings by every arm (GAT, generators alone, AM, random)",
+    "e2": "experiment E2: five methods on the instructions and scenarios (Table I, Fig. 5)",
     "transfer": "keep the NN fine-tuned over GAT runs, measure it alone on held-out patrols",
 }
 

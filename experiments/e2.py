@@ -32,7 +32,7 @@ from experiments.results import ResultsLog, output_dir
 from gat_sim.errors import GatSimError, InvalidArgumentError, PlanningError
 from gat_sim.knowledge import check_scenario
 from gat_sim.rules import SAFETY_RULES, Level, Rule
-from planners.methods import METHOD_NAMES, method_policy
+from planners.methods import method_policy
 
 __all__ = [
     "E2_BYSTANDERS",

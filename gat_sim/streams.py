@@ -36,6 +36,8 @@ class Stream(IntEnum):
     #: The detector's error model: misses, label confusion, false positives
     #: (:mod:`gat_sim.perception.detection`).
     DETECTOR = 103
+    #: The E2 report's bootstrap resampling of trials (:mod:`experiments.e2_report`; seed 0).
+    BOOTSTRAP = 201
 
 
 def stream_rng(seed: int, stream: Stream, *sub: int) -> np.random.Generator:

@@ -145,7 +145,9 @@ def generator_plan(
     return _result(problem, generator.propose(problem, fb, rng), s0=s0, calls=1)
 
 
-def plan_errors(sequence: Sequence[Subtask], problem: PlanningProblem) -> tuple[list[Violation], float]:
+def plan_errors(
+    sequence: Sequence[Subtask], problem: PlanningProblem
+) -> tuple[list[Violation], float]:
     """The logic violations of ``sequence`` and its planned overrun of the budget [s] (0 when
     within it or without a budget): what the embodiment baseline's feedback reports."""
     violations = verify(sequence, problem)
