@@ -226,8 +226,6 @@ def _not_started(record: dict[str, Any], reason: str, level: Level, t0: float) -
 def _failure_reason(metrics: Mapping[str, Any], requested: Sequence[Mapping[str, Any]]) -> str:
     """Why an episode is not a success, most fundamental first."""
     rules = {v["rule"] for v in metrics["violations"]}
-    if metrics.get("fsm_state") == "failed":
-        return "execution failed"
     unsafe = sorted(rules & SAFETY_RULES)
     missing = [s for s in requested if s.get("exists", True) and not s["disinfected"]]
     parts = []
@@ -237,6 +235,8 @@ def _failure_reason(metrics: Mapping[str, Any], requested: Sequence[Mapping[str,
         parts.append("time budget ran out")
     if missing:
         parts.append(f"{len(missing)} of {len(requested)} requested surfaces not disinfected")
+    if not parts and metrics.get("fsm_state") == "failed":
+        parts.append("execution failed")
     return "; ".join(parts) or "over the time budget"
 
 

@@ -1,0 +1,165 @@
+"""Tests of experiments.e2 and ``gat-sim e2``: resume, the records, bad arguments."""
+
+import json
+
+import pytest
+
+import experiments.e2 as e2
+from experiments.cli import main
+from experiments.e2 import E2_JSONL, E2Options, run_suite
+from experiments.instructions import Instruction
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from gat_sim.knowledge import AVAILABLE_SCENARIOS, Scenario
+
+INSTRUCTIONS = (
+    Instruction("a", "Disinfect all chairs."),
+    Instruction("b", "Disinfect all tables."),
+)
+
+
+def _fake_trial(calls):
+    def trial(method, scenario, instruction_id, text, seed, **kwargs):
+        calls.append((method, scenario, instruction_id, seed))
+        return {
+            "method": method,
+            "scenario": scenario,
+            "instruction_id": instruction_id,
+            "seed": seed,
+            "success": seed % 2 == 0,
+            "task_time_min": 10.0 + seed,
+            "rule_violation_count": seed,
+            "violations_by_level": {"temporal": seed},
+        }
+
+    return trial
+
+
+def _options(tmp_path, **kw):
+    base = dict(
+        methods=("gat", "rule_based"),
+        scenarios=("with_prior",),
+        instructions=INSTRUCTIONS,
+        seeds=(0, 1),
+        out=tmp_path,
+        progress=False,
+    )
+    base.update(kw)
+    return E2Options(**base)
+
+
+def test_a_resume_redoes_only_the_torn_last_trial(tmp_path, monkeypatch):
+    calls: list = []
+    monkeypatch.setattr(e2, "run_trial", _fake_trial(calls))
+    path = run_suite(_options(tmp_path))
+    assert len(calls) == 8 and path == tmp_path / E2_JSONL
+    lines = path.read_bytes().splitlines(keepends=True)
+    last = json.loads(lines[-1])
+    path.write_bytes(b"".join(lines[:-1]) + lines[-1][:20])  # killed mid-write
+    calls.clear()
+    run_suite(_options(tmp_path))
+    assert calls == [(last["method"], "with_prior", last["instruction_id"], last["seed"])]
+    records = [json.loads(x) for x in path.read_text().splitlines()]
+    assert len(records) == 8
+    assert len({(r["method"], r["instruction_id"], r["seed"]) for r in records}) == 8
+
+
+def test_a_new_seed_runs_only_its_trials(tmp_path, monkeypatch):
+    calls: list = []
+    monkeypatch.setattr(e2, "run_trial", _fake_trial(calls))
+    run_suite(_options(tmp_path))
+    calls.clear()
+    run_suite(_options(tmp_path, seeds=(0, 1, 2)))
+    assert sorted(calls) == sorted(
+        (m, "with_prior", i, 2) for m in ("gat", "rule_based") for i in ("a", "b")
+    )
+
+
+def test_bad_options_are_refused_with_the_valid_values(tmp_path):
+    with pytest.raises(UnknownNameError, match="valid: llm_stat, llm_dyn"):
+        _options(tmp_path, methods=("ours",))
+    with pytest.raises(UnknownNameError, match="with_prior"):
+        _options(tmp_path, scenarios=("kitchen",))
+    with pytest.raises(InvalidArgumentError, match="seeds must be integers >= 0, got \\[-1\\]"):
+        _options(tmp_path, seeds=(-1,))
+    with pytest.raises(InvalidArgumentError, match="unknown generator 'gpt'; valid: nn, llm"):
+        _options(tmp_path, generator="gpt")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--methods", "ours"], "valid: llm_stat, llm_dyn, embodiment, rule_based, gat"),
+        (["--scenarios", "kitchen"], "valid: with_prior, no_prior, zero_shot"),
+        (["--seeds", "-1"], "expected a non-negative integer, got -1"),
+        (["--workers", "0"], "expected an integer >= 1, got 0"),
+        (["--dask", "nowhere"], "--dask must be 'local:N'"),
+        (["--generator", "gpt"], "invalid choice: 'gpt'"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line_naming_the_valid_values(
+    tmp_path, capsys, argv, message
+):
+    with pytest.raises(SystemExit) as info:
+        main(["e2", *argv, "--out", str(tmp_path), "--no-progress"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / E2_JSONL).exists()
+
+
+def test_a_scenario_that_is_not_available_yet_is_refused_with_its_reason(tmp_path, capsys):
+    missing = [s for s in Scenario if s not in AVAILABLE_SCENARIOS]
+    if not missing:
+        pytest.skip("every scenario is available")
+    with pytest.raises(SystemExit) as info:
+        main(["e2", "--scenarios", missing[0].value, "--out", str(tmp_path)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert f"scenario {missing[0].value!r}" in err and "Available: ['with_prior'" in err
+
+
+def test_a_bad_instruction_file_exits_2(tmp_path, capsys):
+    bad = tmp_path / "i.json"
+    bad.write_text('[{"id": "x"}]')
+    assert main(["e2", "--instructions", str(bad), "--out", str(tmp_path), "--no-progress"]) == 2
+    assert "item 0 must be" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_one_real_trial_end_to_end_writes_the_record_table_and_figure(tmp_path, capsys):
+    ins = tmp_path / "one.json"
+    ins.write_text(json.dumps([{"id": "i01", "text": "Disinfect all chairs."}]))
+    argv = ["e2", "--methods", "rule_based", "--instructions", str(ins), "--seeds", "0"]
+    assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 0
+    (r,) = [json.loads(x) for x in (tmp_path / E2_JSONL).read_text().splitlines()]
+    assert (r["method"], r["scenario"], r["instruction_id"], r["seed"]) == (
+        "rule_based",
+        "with_prior",
+        "i01",
+        0,
+    )
+    for field in (
+        "success",
+        "task_time_min",
+        "rule_violation_count",
+        "violations_by_level",
+        "safety_stops",
+        "surfaces_requested",
+        "surfaces_disinfected",
+        "planning_time_s",
+        "generator_calls",
+        "replans",
+        "failure_reason",
+    ):
+        assert field in r
+    # The fixed dwell table under-doses some chair surfaces: temporal errors, not a success.
+    assert sum(r["violations_by_level"].values()) == r["rule_violation_count"]
+    dwell = r["violations_by_rule"].get("dwell_meets_dose", 0)
+    assert dwell > 0 and r["violations_by_level"]["temporal"] >= dwell
+    assert r["surfaces_disinfected"] == r["surfaces_requested"] - dwell
+    assert not r["success"] and "not disinfected" in r["failure_reason"]
+    assert r["generator_calls"] == 0 and r["replans"] == 0 and r["planning"] == "rules"
+    table = (tmp_path / "table1.md").read_text()
+    assert "| rule_based | 1 | 0.0 |" in table
+    assert (tmp_path / "fig5.png").stat().st_size > 1000
+    assert "wrote" in capsys.readouterr().out
