@@ -15,7 +15,11 @@ runs them) in this process, one after another, with timers wrapped around the st
   the people tracker's scans);
 - ``recording``: 0: E2 trials do not record;
 - ``other``: the trial's wall time minus the above (env construction and reset, imports on the
-  first trial, the loop's own work).
+  first trial, the loop's own work; GAT's people tracker runs inside ``execution``, as an
+  executor observer).
+
+Each line also gives the trial's CPU time of this process (a fairer figure when the machine is
+shared).
 
 The issue's target is a median trial <= 9 s (kinematic, no recording, perception included).
 Wall times are of this process on this machine; with other jobs on it they are noisy.
@@ -123,14 +127,16 @@ def main() -> None:
     header = f"{'trial':<24}" + "".join(f"{s:>14}" for s in STAGES) + f"{'total':>10}"
     print(header)
     totals: list[float] = []
+    cpus: list[float] = []
     per_stage: dict[str, list[float]] = defaultdict(list)
     for method in args.methods:
         for iid in args.instructions:
             for seed in args.seeds:
                 _acc.clear()
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 rec = run_trial(method, "with_prior", iid, texts[iid], seed)
-                total = time.perf_counter() - t0
+                total, cpu = time.perf_counter() - t0, time.process_time() - c0
+                cpus.append(cpu)
                 known = sum(_acc[s] for s in STAGES if s != "other")
                 _acc["other"] = total - known
                 totals.append(total)
@@ -140,7 +146,8 @@ def main() -> None:
                     f"{method + ' ' + iid + ' s' + str(seed):<24}"
                     + "".join(f"{_acc[s]:>14.2f}" for s in STAGES)
                     + f"{total:>10.2f}"
-                    + f"   ({rec['surfaces_requested']} surfaces, {rec['replans']} re-plans)"
+                    + f"   (cpu {cpu:.2f} s; {rec['surfaces_requested']} surfaces, "
+                    f"{rec['replans']} re-plans)"
                 )
     med = statistics.median(totals)
     print(
@@ -148,7 +155,10 @@ def main() -> None:
         + "".join(f"{statistics.median(per_stage[s]):>14.2f}" for s in STAGES)
         + f"{med:>10.2f}"
     )
-    print(f"median trial {med:.2f} s; target {TARGET_MEDIAN_S:.0f} s: {med / TARGET_MEDIAN_S:.2f}x")
+    print(
+        f"median trial {med:.2f} s wall, {statistics.median(cpus):.2f} s cpu; target "
+        f"{TARGET_MEDIAN_S:.0f} s: {med / TARGET_MEDIAN_S:.2f}x"
+    )
 
 
 if __name__ == "__main__":

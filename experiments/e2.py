@@ -242,6 +242,9 @@ def _failure_reason(metrics: Mapping[str, Any], requested: Sequence[Mapping[str,
 
 def run_suite(options: E2Options) -> Path:
     """Run every trial of ``options`` not yet in ``OUT/e2.jsonl``; the file's path."""
+    from planners.generators.registry import make_generator
+
+    make_generator(options.generator)  # a generator that cannot be made fails here, once
     out = output_dir(options.out)
     results = ResultsLog(out / E2_JSONL, trial_key)
     done = results.done()
