@@ -128,15 +128,16 @@ def test_a_bad_instruction_file_exits_2(tmp_path, capsys):
 @pytest.mark.slow
 def test_one_real_trial_end_to_end_writes_the_record_table_and_figure(tmp_path, capsys):
     ins = tmp_path / "one.json"
-    ins.write_text(json.dumps([{"id": "i01", "text": "Disinfect all chairs."}]))
-    argv = ["e2", "--methods", "rule_based", "--instructions", str(ins), "--seeds", "0"]
+    # The cheapest trial of the set: one chair's two surfaces, nobody in the way on seed 1.
+    ins.write_text(json.dumps([{"id": "i05", "text": "Disinfect the chair closest to the rack."}]))
+    argv = ["e2", "--methods", "rule_based", "--instructions", str(ins), "--seeds", "1"]
     assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 0
     (r,) = [json.loads(x) for x in (tmp_path / E2_JSONL).read_text().splitlines()]
     assert (r["method"], r["scenario"], r["instruction_id"], r["seed"]) == (
         "rule_based",
         "with_prior",
-        "i01",
-        0,
+        "i05",
+        1,
     )
     for field in (
         "success",
@@ -152,7 +153,7 @@ def test_one_real_trial_end_to_end_writes_the_record_table_and_figure(tmp_path, 
         "failure_reason",
     ):
         assert field in r
-    # The fixed dwell table under-doses some chair surfaces: temporal errors, not a success.
+    # The fixed dwell table under-doses a chair surface: a temporal error, not a success.
     assert sum(r["violations_by_level"].values()) == r["rule_violation_count"]
     dwell = r["violations_by_rule"].get("dwell_meets_dose", 0)
     assert dwell > 0 and r["violations_by_level"]["temporal"] >= dwell
