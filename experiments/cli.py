@@ -36,6 +36,7 @@ COMMANDS: dict[str, str] = {
     "view": "open a recorded rollout (.rrd) in the Rerun viewer",
     "e1": "experiment E1: patrol orderings by every arm (GAT, generators alone, AM, random)",
     "ablation": "E1's ablation: GAT vs the AM alone under a per-call move budget (to 1,000 waypoints)",
+    "e2": "experiment E2: five methods on the instructions and scenarios (Table I, Fig. 5)",
     "transfer": "keep the NN fine-tuned over GAT runs, measure it alone on held-out patrols",
 }
 
