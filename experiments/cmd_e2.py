@@ -54,7 +54,7 @@ def _dask(text: str) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from gat_sim.knowledge import AVAILABLE_SCENARIOS
+    from gat_sim.knowledge import Scenario
     from planners.generators.registry import GENERATOR_NAMES
     from planners.methods import METHOD_NAMES
 
@@ -70,9 +70,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--scenarios",
         type=_scenario,
         nargs="+",
-        default=[s.value for s in AVAILABLE_SCENARIOS],
+        default=[s.value for s in Scenario],
         metavar="SCENARIO",
-        help=f"scenarios (available now: {' '.join(s.value for s in AVAILABLE_SCENARIOS)})",
+        help=f"scenarios, of: {' '.join(s.value for s in Scenario)}",
     )
     parser.add_argument(
         "--instructions",

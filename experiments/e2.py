@@ -10,6 +10,14 @@ means within it), plans the method's way and runs the closed-loop agent under th
 policy (:mod:`planners.methods`). Every method sees the same scene, people, events and generator
 for a seed; only the method differs.
 
+In ``no_prior`` and ``zero_shot`` the robot knows the room only: the trial runs the perception
+stages (:func:`experiments.perception_stage.perceive_and_plan`: explore, perceive every region,
+ground the instruction on the perceived objects, plan the method's way on the measured planes)
+and is judged on the instruction grounded on the true scene. The room is static there (no prior
+to be out of date; re-perceiving a moved object is not built), and no method re-plans: the loop's
+bookkeeping is keyed by the true surface ids, the plan by the measured ones, so every method
+executes its first plan (a limit, stated in the README). The record adds ``perception``.
+
 :func:`run_suite` maps the trials still to do over :func:`experiments.parallel.cell_map` (local
 pool or Dask) and appends each record to ``e2.jsonl`` (:class:`experiments.results.ResultsLog`:
 the key is method x scenario x instruction x seed, so a resume redoes a torn last line and
@@ -19,6 +27,7 @@ nothing else) with a progress bar; :mod:`experiments.e2_report` writes ``table1.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from collections.abc import Hashable, Mapping, Sequence
@@ -30,7 +39,7 @@ from experiments.instructions import Instruction
 from experiments.parallel import cell_map, check_dask_address
 from experiments.results import ResultsLog, output_dir
 from gat_sim.errors import GatSimError, InvalidArgumentError, PlanningError
-from gat_sim.knowledge import check_scenario
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, check_scenario
 from gat_sim.rules import SAFETY_RULES, Level, Rule
 from planners.methods import method_policy
 
@@ -119,10 +128,12 @@ def run_trial(
     import gymnasium as gym
 
     from envs.disinfection import DisinfectionEnv
+    from envs.perceived import perception_report
     from experiments.agent import plan_episode
-    from experiments.closed_loop import run_closed_loop
+    from experiments.closed_loop import LoopRun, run_closed_loop
+    from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
     from experiments.problems import ground_on_objects
-    from experiments.rollout import DEMO_DYNAMICS
+    from experiments.rollout import DEMO_DYNAMICS, STATIC_ROOM
     from planners.gat import GATConfig
     from planners.generators.registry import make_generator
 
@@ -136,14 +147,16 @@ def run_trial(
         "generator": generator,
         "planning": policy.planning.value,
     }
+    perceiving = check_scenario(scenario) in PERCEPTION_SCENARIOS
     env = gym.make("gat_sim/Disinfection-v0", mode=mode, lidar=False)
     u = cast(DisinfectionEnv, env.unwrapped)
+    dynamics = STATIC_ROOM if perceiving else DEMO_DYNAMICS
     options: dict[str, Any] = {
         "scenario": scenario,
         "scene_seed": int(seed),
         "n_bystanders": E2_BYSTANDERS,
         "instruction": text,
-        **{k if k != "move_events" else "n_events": v for k, v in DEMO_DYNAMICS.items()},
+        **{k if k != "move_events" else "n_events": v for k, v in dynamics.items()},
     }
     try:
         env.reset(seed=int(seed), options=options)
@@ -151,7 +164,13 @@ def run_trial(
         if view is None:
             raise PlanningError("the environment did not reset")
         try:
-            spec = ground_on_objects(text, view.present_objects(), view.room)
+            # The perception scenarios' request is the evaluator's (the instruction on the true
+            # scene); the method grounds the same text on what it perceives.
+            spec = (
+                requested_true_surfaces(u, text)
+                if perceiving
+                else ground_on_objects(text, view.present_objects(), view.room)
+            )
         except GatSimError as err:
             return _not_started(record, f"grounding: {err}", Level.INTERACTION, t0)
         if spec.time_budget_s is not None:  # the instruction's budget is the episode's
@@ -160,8 +179,9 @@ def run_trial(
         record["time_budget_min"] = u.time_budget_s / 60.0
         gen = make_generator(generator)
         config = GATConfig(seed=int(seed))
-        try:
-            planned = plan_episode(
+        if perceiving:
+            u.set_requested(spec.surface_ids)
+            stage = perceive_and_plan(
                 u,
                 gen,
                 instruction=text,
@@ -169,14 +189,42 @@ def run_trial(
                 planning=policy.planning,
                 retries=policy.retries,
             )
-        except PlanningError as err:
-            return _not_started(record, f"planning: {err}", Level.LOGIC, t0)
-        run = run_closed_loop(env, gen, planned, policy=policy, config=config, progress=False)
+            report = perception_report(u.episode) or {}
+            record["perception"] = {k: v for k, v in report.items() if k != "objects"}
+            if stage.planned is None:
+                info = stage.info
+                if not stage.ended:
+                    _, _, _, _, info = env.step(u.encode(None))
+                run = LoopRun(info=info)
+                planned = None
+            else:
+                # Re-planning on the measured objects is not built (the loop's bookkeeping is
+                # keyed by the true surface ids): every method executes its first plan there.
+                policy = dataclasses.replace(
+                    policy, triggers=frozenset(), verify_before_approach=False
+                )
+                planned = stage.planned
+                run = run_closed_loop(
+                    env, gen, planned, policy=policy, config=config, progress=False
+                )
+        else:
+            try:
+                planned = plan_episode(
+                    u,
+                    gen,
+                    instruction=text,
+                    config=config,
+                    planning=policy.planning,
+                    retries=policy.retries,
+                )
+            except PlanningError as err:
+                return _not_started(record, f"planning: {err}", Level.LOGIC, t0)
+            run = run_closed_loop(env, gen, planned, policy=policy, config=config, progress=False)
     finally:
         env.close()
     metrics = run.info["metrics"]
     requested = [s for s in metrics["surfaces"] if s["requested"]]
-    plans = [planned, *run.replans]
+    plans = [p for p in (planned, *run.replans) if p is not None]
     record.update(
         success=bool(metrics["success"]),
         task_time_min=float(metrics["task_time_min"]),

@@ -49,6 +49,7 @@ from planners.generators.base import Generator
 from planners.grounding.errors import GroundingError
 from planners.grounding.vocabulary import CATEGORY_WORDS
 from planners.interaction import TaskSpec
+from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel
 
 __all__ = [
@@ -156,8 +157,12 @@ def perceive_and_plan(
     config: GATConfig | None = None,
     cost_model: PlanningCostModel | None = None,
     on_step: StepHook | None = None,
+    planning: PlanningMode = PlanningMode.GAT,
+    retries: int = 0,
 ) -> PerceptionStage:
     """Run the stages on a freshly reset env (module docstring); the plan is not executed.
+    ``planning`` and ``retries`` say how the method plans (:mod:`planners.methods`; GAT by
+    default).
 
     The caller sets the evaluator's request first (:func:`requested_true_surfaces` and
     ``env.set_requested``: it must come before the first step).
@@ -207,6 +212,8 @@ def perceive_and_plan(
             config=config,
             cost_model=cost_model,
             started_s=t0,
+            planning=planning,
+            retries=retries,
         )
     except PlanningError as err:
         stage.message = str(err)

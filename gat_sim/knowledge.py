@@ -38,7 +38,7 @@ from typing import Any
 from gat_sim.approach import PlanningGraph, planning_graph
 from gat_sim.budget import check_time_budget_s
 from gat_sim.catalog import ObjectInstance, UsageHistory
-from gat_sim.errors import GatSimError, UnknownNameError
+from gat_sim.errors import UnknownNameError
 from gat_sim.footprints import Footprint, Pose2D
 from gat_sim.navigation import DEFAULT_GRID_RESOLUTION_M, OccupancyGrid, room_grid
 from gat_sim.pathogens import DoseCriterion
@@ -48,14 +48,12 @@ from gat_sim.scene import PriorMap, Scene
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
-    "AVAILABLE_SCENARIOS",
     "PERCEPTION_SCENARIOS",
     "REGION_PREFIX",
     "ROOM_TARGET",
     "KnowledgeView",
     "KnownObject",
     "Scenario",
-    "ScenarioUnavailableError",
     "check_scenario",
     "knowledge_from_prior",
 ]
@@ -69,8 +67,6 @@ class Scenario(str, Enum):
     ZERO_SHOT = "zero_shot"
 
 
-#: Scenarios that can run (all three: the two without a prior run on perception).
-AVAILABLE_SCENARIOS: tuple[Scenario, ...] = tuple(Scenario)
 #: Scenarios whose knowledge starts with no object and is filled by perception.
 PERCEPTION_SCENARIOS: tuple[Scenario, ...] = (Scenario.NO_PRIOR, Scenario.ZERO_SHOT)
 #: The target of a PERCEIVE of the whole room (exploration), and the prefix of region ids.
@@ -78,27 +74,16 @@ ROOM_TARGET = "room"
 REGION_PREFIX = "region_"
 
 
-class ScenarioUnavailableError(GatSimError, NotImplementedError):
-    """A scenario that needs a part of the system that does not exist yet (perception)."""
-
-
 def check_scenario(value: Scenario | str) -> Scenario:
-    """The scenario named ``value``, if it can run.
+    """The scenario named ``value``.
 
     Raises:
         UnknownNameError: no such scenario (lists the valid names).
-        ScenarioUnavailableError: a scenario not in :data:`AVAILABLE_SCENARIOS` (none today).
     """
     try:
-        scenario = Scenario(value)
+        return Scenario(value)
     except ValueError:
         raise UnknownNameError("scenario", value, [s.value for s in Scenario]) from None
-    if scenario not in AVAILABLE_SCENARIOS:
-        raise ScenarioUnavailableError(
-            f"scenario {scenario.value!r} cannot run; available: "
-            f"{[s.value for s in AVAILABLE_SCENARIOS]}"
-        )
-    return scenario
 
 
 @dataclass(frozen=True)
@@ -331,7 +316,7 @@ def knowledge_from_prior(
     or no object at all (``no_prior``, ``zero_shot``: perception fills the view).
 
     Raises:
-        ScenarioUnavailableError / UnknownNameError: see :func:`check_scenario`.
+        UnknownNameError: see :func:`check_scenario`.
     """
     sc = check_scenario(scenario)
     prior = () if sc in PERCEPTION_SCENARIOS else scene.prior.objects

@@ -9,7 +9,6 @@ from experiments.cli import main
 from experiments.e2 import E2_JSONL, E2Options, run_suite
 from experiments.instructions import Instruction
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
-from gat_sim.knowledge import AVAILABLE_SCENARIOS, Scenario
 
 INSTRUCTIONS = (
     Instruction("a", "Disinfect all chairs."),
@@ -107,17 +106,6 @@ def test_bad_arguments_exit_2_with_one_line_naming_the_valid_values(
     assert not (tmp_path / E2_JSONL).exists()
 
 
-def test_a_scenario_that_is_not_available_yet_is_refused_with_its_reason(tmp_path, capsys):
-    missing = [s for s in Scenario if s not in AVAILABLE_SCENARIOS]
-    if not missing:
-        pytest.skip("every scenario is available")
-    with pytest.raises(SystemExit) as info:
-        main(["e2", "--scenarios", missing[0].value, "--out", str(tmp_path)])
-    assert info.value.code == 2
-    err = capsys.readouterr().err
-    assert f"scenario {missing[0].value!r}" in err and "Available: ['with_prior'" in err
-
-
 def test_a_bad_instruction_file_exits_2(tmp_path, capsys):
     bad = tmp_path / "i.json"
     bad.write_text('[{"id": "x"}]')
@@ -130,7 +118,8 @@ def test_one_real_trial_end_to_end_writes_the_record_table_and_figure(tmp_path, 
     ins = tmp_path / "one.json"
     # The cheapest trial of the set: one chair's two surfaces, nobody in the way on seed 1.
     ins.write_text(json.dumps([{"id": "i05", "text": "Disinfect the chair closest to the rack."}]))
-    argv = ["e2", "--methods", "rule_based", "--instructions", str(ins), "--seeds", "1"]
+    argv = ["e2", "--methods", "rule_based", "--scenarios", "with_prior"]
+    argv += ["--instructions", str(ins), "--seeds", "1"]
     assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 0
     (r,) = [json.loads(x) for x in (tmp_path / E2_JSONL).read_text().splitlines()]
     assert (r["method"], r["scenario"], r["instruction_id"], r["seed"]) == (
@@ -164,3 +153,18 @@ def test_one_real_trial_end_to_end_writes_the_record_table_and_figure(tmp_path, 
     assert "| rule_based | 1 | 0.0 |" in table
     assert (tmp_path / "fig5.png").stat().st_size > 1000
     assert "wrote" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_a_no_prior_trial_perceives_the_room_and_is_judged_on_the_true_surfaces():
+    from experiments.e2 import run_trial
+
+    r = run_trial("llm_stat", "no_prior", "i05", "Disinfect the chair closest to the rack.", 1)
+    p = r["perception"]
+    assert p["true_objects"] == p["detected"] > 0 and p["recall"] == 1.0
+    assert p["perception_time_s"] > 60.0  # the scans and views cost simulated time
+    assert "objects" not in p  # the record stays small
+    # The request is the instruction grounded on the truth: the chair's two true surfaces.
+    assert r["surfaces_requested"] == 2
+    assert 0 <= r["surfaces_disinfected"] <= 2
+    assert r["success"] == (r["surfaces_disinfected"] == 2 and r["rule_violation_count"] == 0)
