@@ -19,14 +19,13 @@ Subtasks:
 * DISINFECT: plan the sweep (:func:`~gat_sim.sweep.plan_sweep`) from where the robot stands; if
   no sweep works from there, from the surface's own approach poses (reached by a short drive;
   :meth:`Executor.planned_sweep`, the temporal level's estimate, includes that drive and the
-  drive back at the end);
-  none -> ``IK_FAILED`` (REPLANNING). Then follow it: moves with the lamp shuttered, dwells with
-  the lamp on (if the plan has it on and the interlock allows), then back to where the sweep began
-  with the arm folded. The FSM sees POSITIONING -> IRRADIATING per viewpoint (NEXT_VIEWPOINT
-  between them) and DOSE_REACHED at the end. A near bystander pauses the sweep (the trajectory
-  time stops; the dwell resumes where it stopped). A ``dwell_s``
-  given in the subtask replaces the sweep's analytic total dwell (split evenly over the
-  viewpoints): a plan with too short a dwell leaves the surface under-dosed, which the dose shows.
+  drive back at the end); none -> ``IK_FAILED`` (REPLANNING). Then follow it: moves with the lamp
+  shuttered, dwells with the lamp on (if the plan has it on and the interlock allows), then back
+  to where the sweep began with the arm folded. The FSM sees POSITIONING -> IRRADIATING per
+  viewpoint (NEXT_VIEWPOINT between them) and DOSE_REACHED at the end. A near bystander pauses
+  the sweep (the trajectory time stops; the dwell resumes where it stopped). A ``dwell_s`` given
+  in the subtask replaces the sweep's analytic total dwell (split evenly over the viewpoints): a
+  plan with too short a dwell leaves the surface under-dosed, which the dose shows.
 
 Two modes, same plan, same dose model (the control level, :mod:`gat_sim.control`, follows the
 trajectories):
@@ -107,9 +106,7 @@ from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
 
 __all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "MapSource", "SubtaskResult"]
 
-# The executor's settings and results live in gat_sim.execution_config; they are part of this
-# module's API, so they are named here too.
-
+# The settings and results (gat_sim.execution_config) are part of this module's API too.
 logger = logging.getLogger(__name__)
 
 #: Longest drive [m] a DISINFECT makes on its own to reach a better approach pose of its surface.
