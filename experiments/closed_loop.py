@@ -46,6 +46,8 @@ import numpy as np
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
 from experiments.discovery import new_candidates, unmapped_candidates
+from experiments.look_around import given_up_events, working_reach_m
+from experiments.look_around import look_around as look_around_for
 from experiments.people_aware import (
     PEOPLE_MARGIN_M,
     DwellHold,
@@ -191,6 +193,8 @@ def run_closed_loop(
     times: deque[float] = deque(planned_subtask_times_s(planned.sequence, planned.problem))
     # The plan's surfaces and those it could not plan on the believed map (the map may be wrong).
     infeasible = [x["id"] for x in planned.unplanned if not _absent(u, object_of(x["id"]))]
+    # Requested surfaces the current plan leaves out, with why: never dropped silently.
+    unplannable = {x["id"]: x["reason"] for x in planned.unplanned if x["id"] in infeasible}
     targets = [s.surface_id for t in planned.problem.targets for s in t.surfaces] + infeasible
     believed = {oid: _pose(u, oid) for oid in {object_of(s) for s in targets}}
     verified: set[str] = set()
@@ -243,8 +247,22 @@ def run_closed_loop(
     if tracker is not None:
         ex.control.hold = DwellHold(tracker.tracker, radius)
     deferred: set[str] = set()
-    # Objects whose surfaces had no feasible sweep where the map has them: look first.
-    look_first = deque(dict.fromkeys(object_of(s) for s in infeasible))
+    # Surfaces with no feasible sweep where the map has them: look at their objects and at the
+    # unverified neighbours that may block them (a removed or moved one still on its old pose).
+    reach_m = working_reach_m(ex.config)
+
+    def look_around(surface_ids: Sequence[str]) -> list[str]:
+        """Objects to look at before giving up on ``surface_ids`` (their believed poses kept)."""
+        view = u.knowledge
+        found = [] if view is None else look_around_for(view, surface_ids, reach_m, skip())
+        believed.update({o: _pose(u, o) for o in found if o not in believed})
+        return found
+
+    def skip() -> set[str]:
+        return verified | set(look_first)
+
+    look_first: deque[str] = deque()
+    look_first.extend(look_around(infeasible))
     enter(AgentState.EXECUTING)
     while (queue or look_first) and not done:
         sub = queue[0] if queue else Subtask(Op.UVC_OFF)
@@ -356,6 +374,7 @@ def run_closed_loop(
         if not left:
             queue.clear()
             break
+        look_first = deque(o for o in look_first if not _absent(u, o))
         log.info("re-planning on %s: %d surfaces left", trigger.value, len(left))
         try:
             current = plan_surfaces(
@@ -372,15 +391,20 @@ def run_closed_loop(
             )
         except PlanningError as err:
             log.warning("re-planning found nothing to plan: %s", err)
+            unplannable.update({s: str(err) for s in left})
             queue.clear()
-            break
+            if policy.verify_before_approach:
+                look_first.extend(look_around(left))
+            continue
         run.replans.append(current)
-        # Infeasible where the map has them: look (a moved neighbour may stand on its old pose).
-        look_first.extend(
-            o
-            for o in dict.fromkeys(object_of(x["id"]) for x in current.unplanned)
-            if o not in verified and o not in look_first and not _absent(u, o)
-        )
+        reasons = {x["id"]: x["reason"] for x in current.unplanned}
+        for s in left:
+            if s in reasons:
+                unplannable[s] = reasons[s]
+            else:
+                unplannable.pop(s, None)
+        if policy.verify_before_approach:  # infeasible where the map has them: look around
+            look_first.extend(look_around(list(reasons)))
         queue = deque(current.sequence)
         times = deque(planned_subtask_times_s(current.sequence, current.problem))
         planned_clock = u.episode.task_time_s()
@@ -389,18 +413,34 @@ def run_closed_loop(
     if tracker is not None:
         ex.observers.remove(tracker.observer)
         ex.control.hold = None
+    if run.info:  # the requested surfaces the loop never swept, with why
+        swept = {str(s.target) for s in run.executed if s.op is Op.DISINFECT}
+        run.events += given_up_events(
+            _remaining(run.info, targets),
+            swept,
+            lambda o: not _absent(u, o),
+            unplannable,
+            ended=done,
+            t_s=ex.time_s,
+        )
     if not done:
         _, _, _, _, run.info = env.step(u.encode(None))
     bar.close()
     enter(AgentState.DONE)
-    run.end_reason = end_reason(run.info, run.executed)
+    run.end_reason = end_reason(run.info, run.executed, run.events)
     return run
 
 
-def end_reason(info: dict[str, Any], executed: Sequence[Subtask]) -> str | None:
+def end_reason(
+    info: dict[str, Any],
+    executed: Sequence[Subtask],
+    events: Sequence[dict[str, Any]] = (),
+) -> str | None:
     """Why the episode of ``info`` (its last step's, with ``metrics``) was unsuccessful, in one
     line; None when it succeeded. A DISINFECT the interlock held paused past the executor's
-    ``max_pause_s`` (a person standing at the target) is named as such: the lamp stayed off."""
+    ``max_pause_s`` (a person standing at the target) is named as such: the lamp stayed off.
+    The surfaces the agent gave up on (``surface_given_up`` among ``events``) are named with
+    the first one's reason."""
     metrics = info.get("metrics") or {}
     if metrics.get("success", False):
         return None
@@ -418,7 +458,12 @@ def end_reason(info: dict[str, Any], executed: Sequence[Subtask]) -> str | None:
         s["id"] for s in metrics.get("surfaces", []) if s["requested"] and not s["disinfected"]
     ]
     if missing:
-        return f"{len(missing)} requested surface(s) below the target dose: {', '.join(missing)}"
+        why = f"{len(missing)} requested surface(s) below the target dose: {', '.join(missing)}"
+        gave_up = [e for e in events if e["kind"] == "surface_given_up" and e["surface"] in missing]
+        if gave_up:
+            ids = ", ".join(e["surface"] for e in gave_up)
+            why += f"; given up, never swept: {ids} ({gave_up[0]['reason']})"
+        return why
     return "unsuccessful (see the violations)"
 
 

@@ -143,3 +143,45 @@ def test_an_object_moving_during_the_task_is_looked_at_again_and_the_rest_re_pla
     assert metrics["success"] and metrics["rule_violation_count"] == 0
     assert u.knowledge.object("chair_00").instance.pose == move.after
     env.close()
+
+
+def _seed_2_chair_beside_a_removed_table(max_replans: int):
+    """Scene seed 2 with E2's changed room (no people): ``chair_03`` moved next to where the
+    removed ``table_01`` still stands on the map, so on the believed map its seat and left
+    armrest have no lamp pose."""
+    from experiments.rollout import DEMO_DYNAMICS
+    from planners.methods import method_policy
+
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    options = {"scene_seed": 2, "n_bystanders": 0}
+    options |= {k if k != "move_events" else "n_events": v for k, v in DEMO_DYNAMICS.items()}
+    env.reset(seed=2, options=options)
+    text = "Disinfect the chair closest to the rack."
+    planned = plan_episode(env.unwrapped, make_generator("nn"), instruction=text)
+    policy = dataclasses.replace(method_policy("gat"), people_wait_s=0.0, max_replans=max_replans)
+    run = run_closed_loop(env, make_generator("nn"), planned, policy=policy, progress=False)
+    env.close()
+    return run
+
+
+@pytest.mark.slow
+def test_a_removed_neighbour_blocking_a_moved_target_is_looked_at_and_the_target_finished():
+    run = _seed_2_chair_beside_a_removed_table(max_replans=20)
+    looked = [s.target for s in run.executed if s.op.value == "PERCEIVE"]
+    assert looked[:2] == ["chair_03", "table_01"]
+    assert any(e["kind"] == "object_missing" and e["object"] == "table_01" for e in run.events)
+    metrics = run.info["metrics"]
+    requested = [s for s in metrics["surfaces"] if s["requested"]]
+    assert len(requested) == 4 and all(s["disinfected"] for s in requested)
+    assert metrics["success"] and run.end_reason is None
+
+
+@pytest.mark.slow
+def test_surfaces_the_loop_cannot_replan_are_reported_given_up_never_dropped_silently():
+    # One re-plan allowed: the look at table_01 cannot make a second, so two surfaces stay out.
+    run = _seed_2_chair_beside_a_removed_table(max_replans=1)
+    gave_up = [e for e in run.events if e["kind"] == "surface_given_up"]
+    assert [e["surface"] for e in gave_up] == ["chair_03/seat", "chair_03/armrest_left"]
+    assert all("no sweep of" in e["reason"] for e in gave_up)
+    assert not run.info["metrics"]["success"]
+    assert "given up, never swept: chair_03/seat, chair_03/armrest_left" in run.end_reason
