@@ -19,6 +19,10 @@ FSM (:class:`AgentState`)::
     During a dwell, the sweep holds (lamp shuttered) while a tracked person is predicted within
     the radius of the lamp in the next seconds (:class:`experiments.people_aware.DwellHold`),
     before the interlock has to act; the interlock stays the last line of defence.
+    REPLANNING --(a surface has no feasible sweep on the believed map)--> VERIFYING its object
+              and the unverified neighbours that may block it (:mod:`experiments.look_around`;
+              one found gone or moved re-plans), then gives it up: a ``surface_given_up`` event
+              with the plan's reason, named in :func:`end_reason`, never a silent drop
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
 Which events re-plan and whether targets are verified is the method's policy
