@@ -17,6 +17,8 @@ and is judged on the instruction grounded on the true scene. The room is static 
 to be out of date; re-perceiving a moved object is not built), and no method re-plans: the loop's
 bookkeeping is keyed by the true surface ids, the plan by the measured ones, so every method
 executes its first plan (a limit, stated in the README). The record adds ``perception``.
+A record's ``given_up`` lists the requested surfaces the agent gave up on, never swept
+(``surface_given_up`` events).
 
 :func:`run_suite` maps the trials still to do over :func:`experiments.parallel.cell_map` (local
 pool or Dask) and appends each record to ``e2.jsonl`` (:class:`experiments.results.ResultsLog`:
@@ -241,6 +243,7 @@ def run_trial(
         replans=len(run.replans),
         subtasks=int(metrics["subtasks"]),
         failure_reason=None if metrics["success"] else _failure_reason(metrics, requested),
+        given_up=[e["surface"] for e in run.events if e["kind"] == "surface_given_up"],
         trial_wall_s=time.perf_counter() - t0,
     )
     return record
@@ -266,6 +269,7 @@ def _not_started(record: dict[str, Any], reason: str, level: Level, t0: float) -
         replans=0,
         subtasks=0,
         failure_reason=reason,
+        given_up=[],
         trial_wall_s=time.perf_counter() - t0,
     )
     return record
