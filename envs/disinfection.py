@@ -108,8 +108,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     Assumptions (the paper leaves them open; stated here, not hidden): in ``with_prior``, PERCEIVE
     reveals the true pose of the named known object, whatever the distance (a ground-truth
-    stand-in; the vision system runs in the other two scenarios), so objects added since the prior
-    cannot be discovered; a
+    stand-in; the vision system runs in the other two scenarios), and of a candidate region an
+    object added since the prior (:mod:`envs.discovered`); a
     PERCEIVE of an object that was removed since the prior finds it gone (``object_missing``, the
     object marked absent in the knowledge, no violation); a NAVIGATE / DISINFECT of one is
     refused as ``known_target`` at once (the robot is not sent to the empty spot) and the object
@@ -424,7 +424,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             instruction=instruction,
             knowledge=prior_view
             if opts.scenario in PERCEPTION_SCENARIOS
-            else dataclasses.replace(prior_view, requested=request.ids),
+            else dataclasses.replace(prior_view, requested=request.visible(table)),
             table=table,
             codec=ActionCodec(table, self._bounds),
             executor=self._build_executor(scene, request.tracked),
@@ -475,7 +475,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             raise InvalidArgumentError("set_requested() is only allowed before the first step")
         request = self._select(surface_ids, ep.knowledge, ep.scene, ep.table)
         if ep.scenario not in PERCEPTION_SCENARIOS:  # there the request is the evaluator's
-            ep.knowledge = dataclasses.replace(ep.knowledge, requested=request.ids)
+            ep.knowledge = dataclasses.replace(ep.knowledge, requested=request.visible(ep.table))
         if request.tracked != ep.ledger.request.tracked:
             ep.executor = self._build_executor(ep.scene, request.tracked)
             self._bind_sensors(ep)

@@ -10,6 +10,8 @@ result (:class:`gat_sim.rules.Rule`: ``each_surface_once``, ``target_reachable``
 pose (the ground-truth stand-in for perception) in ``with_prior``; in ``no_prior`` and
 ``zero_shot`` the vision system's results (:func:`envs.perceived.absorb_perception`), and the
 perceived objects' ids are targets like the true ones (their surfaces are the measured planes).
+A with-prior PERCEIVE of a candidate region reveals the object the map lacks there
+(:func:`envs.discovered.absorb_discovery`).
 
 A plan's DISINFECT ``dwell_s`` is the irradiation time of its estimate's viewpoints
 (:func:`envs.planner_inputs.sweep_estimates`: the believed room, no people, from the object's
@@ -26,6 +28,7 @@ import dataclasses
 from typing import Any
 
 from envs import planner_inputs
+from envs.discovered import absorb_discovery
 from envs.episode import Episode
 from envs.perceived import absorb_perception
 from gat_sim.errors import PhysicsError, UnknownNameError, UnreachableError
@@ -106,6 +109,12 @@ def execute(
     ledger.absorb_fsm(ex.fsm)
     if subtask.op is Op.PERCEIVE and ep.perception is not None:
         absorb_perception(ep)
+    elif (
+        subtask.op is Op.PERCEIVE
+        and ExecEvent.PERCEIVED in result.events
+        and str(subtask.target) in ep.knowledge.region_ids
+    ):
+        absorb_discovery(ep, str(subtask.target), events)  # a with-prior candidate
     for tr in ex.fsm.history[n_hist:]:
         if tr.event in REPORTED_FSM_EVENTS:
             events.append(

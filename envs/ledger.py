@@ -16,6 +16,7 @@ surfaces whose dose is integrated.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -69,14 +70,22 @@ class RequestedSurfaces:
         In the perception scenarios the request is the evaluator's: true surface ids (the
         instruction grounded on the true scene, None: every true surface), checked against the
         true scene; the planner never sees it (its mask is empty: the target table holds only
-        what was perceived).
+        what was perceived). In ``with_prior`` the request may also name surfaces of true objects
+        the prior map lacks (added since it was made): the evaluator's part of the request, the
+        instruction grounded on the true scene (:func:`experiments.discovery.added_requested`),
+        so that a method that never discovers them is judged on them too. The planner sees only
+        the ids in the target table (:meth:`visible`; a discovered object's surfaces join it).
 
         Raises:
             InvalidArgumentError: ``surfaces`` is a string.
             UnknownNameError: a surface not in the knowledge view (lists the known ones).
         """
         on_truth = knowledge.scenario in PERCEPTION_SCENARIOS
-        known = tuple(s.id for s in scene.surfaces()) if on_truth else knowledge.surface_ids()
+        if on_truth:
+            known = tuple(s.id for s in scene.surfaces())
+        else:
+            lacks = [o for o in scene.objects if o.id not in knowledge.object_ids]
+            known = (*knowledge.surface_ids(), *(s.id for o in lacks for s in o.surfaces()))
         if surfaces is None:
             ids = tuple(known)
         else:
@@ -91,7 +100,8 @@ class RequestedSurfaces:
         tracked = tuple(s.id for s in scene.surfaces()) if track_all else existing
         mask = np.zeros(TARGET_SLOTS, dtype=np.int8)
         for s in () if on_truth else ids:
-            mask[table.slot_of(s)] = 1
+            if s in table.ids:
+                mask[table.slot_of(s)] = 1
         return cls(
             ids=ids,
             existing=existing,
@@ -99,6 +109,17 @@ class RequestedSurfaces:
             tracked=tracked,
             mask=mask,
         )
+
+    def visible(self, table: TargetTable) -> tuple[str, ...]:
+        """The requested ids the planner may see: those in the episode's target table."""
+        return tuple(s for s in self.ids if s in table.ids)
+
+    def with_mask(self, table: TargetTable) -> RequestedSurfaces:
+        """The same request with its mask over ``table`` (after the table grew)."""
+        mask = np.zeros(TARGET_SLOTS, dtype=np.int8)
+        for s in self.visible(table):
+            mask[table.slot_of(s)] = 1
+        return dataclasses.replace(self, mask=mask)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ is not in the view (nothing to plan on); :func:`perception_report` lists it with
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import Any
 
 from envs.actions import ActionCodec
@@ -25,7 +26,7 @@ from gat_sim.perception.instances import perceived_instance
 from gat_sim.perception.perceiver import PerceiverConfig
 from gat_sim.tasks import object_of
 
-__all__ = ["absorb_perception", "attach_perception", "perception_report"]
+__all__ = ["absorb_perception", "attach_perception", "grow_table", "perception_report"]
 
 
 def attach_perception(ep: Episode, config: PerceiverConfig | None = None) -> None:
@@ -52,11 +53,18 @@ def absorb_perception(ep: Episode) -> None:
     ep.knowledge = view
     ep.executor.measured_surfaces = {s.id: s for o in instances for s in o.surfaces()}
     ep.executor._approach.clear()  # measured objects' approach poses follow the measurement
-    new = [rid for rid in view.region_ids if rid not in ep.table.ids]
+    new = list(view.region_ids)
     for o in instances:
-        new += [t for t in (o.id, *(s.id for s in o.surfaces())) if t not in ep.table.ids]
+        new += [o.id, *(s.id for s in o.surfaces())]
+    grow_table(ep, new)
+
+
+def grow_table(ep: Episode, ids: Sequence[str]) -> None:
+    """Append the ``ids`` the episode's target table lacks (earlier slots keep their meaning),
+    and rebuild the action codec on the grown table."""
+    new = [t for t in dict.fromkeys(ids) if t not in ep.table.ids]
     if new:
-        ep.table = dataclasses.replace(ep.table, ids=(*ep.table.ids, *dict.fromkeys(new)))
+        ep.table = dataclasses.replace(ep.table, ids=(*ep.table.ids, *new))
         ep.codec = ActionCodec(ep.table, ep.codec.bounds)
 
 

@@ -35,6 +35,7 @@ import gymnasium as gym
 
 from envs.actions import MAX_DWELL_S, ActionCodec
 from envs.disinfection import DisinfectionEnv
+from experiments.discovery import added_requested
 from experiments.problems import (
     executor_pose,
     ground_on_objects,
@@ -130,7 +131,9 @@ def plan_episode(
         raise PlanningError("reset the environment before planning")
     text = instruction if instruction is not None else view.instruction
     spec = ground_on_objects(text or None, view.present_objects(), view.room)
-    env.set_requested(spec.surface_ids)
+    # The episode is judged on the planner's grounding plus the evaluator's: what the instruction
+    # covers of objects the prior map lacks (never shown to the planner; experiments.discovery).
+    env.set_requested([*spec.surface_ids, *added_requested(env, text)])
     return plan_surfaces(
         env,
         generator,

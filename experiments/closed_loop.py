@@ -43,6 +43,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from envs.discovered import add_candidate
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
 from experiments.discovery import new_candidates, unmapped_candidates
@@ -53,13 +54,15 @@ from experiments.people_aware import (
     defer_block,
     lamp_reach_xy,
 )
-from gat_sim.errors import PlanningError
+from experiments.problems import ground_on_objects
+from gat_sim.errors import PlanningError, UnknownNameError
 from gat_sim.executor import Executor
 from gat_sim.knowledge import KnowledgeView
 from gat_sim.people_tracking import PeopleTracker
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
+from planners.grounding.errors import GroundingError
 from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel
 from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
@@ -215,11 +218,14 @@ def run_closed_loop(
                     "kind": e["kind"],
                     "t_s": round(float(e.get("time_s", 0.0)), 3),
                     "object": e.get("object_id") or _object(e.get("target")),
+                    **{k: e[k] for k in ("xy", "reason") if k in e},  # envs.discovered
                 }
             )
         if tracker is not None:
             for c in new_candidates(unmapped_candidates(tracker.tracker), unmapped):
                 unmapped.append(c)
+                if discovers:
+                    pending.append(c)
                 run.events.append(
                     {
                         "kind": "unmapped_obstacle",
@@ -239,6 +245,9 @@ def run_closed_loop(
 
     tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 else None
     unmapped: list[np.ndarray] = []  # obstacles off the map seen so far (experiments.discovery)
+    # A method that re-plans on objects the map lacks PERCEIVEs each candidate (between objects).
+    discovers = Trigger.OBJECT_ADDED in getattr(policy, "triggers", ())
+    pending: deque[np.ndarray] = deque()
     radius = ex.config.safety.radius_m + PEOPLE_MARGIN_M
     if tracker is not None:
         ex.control.hold = DwellHold(tracker.tracker, radius)
@@ -246,11 +255,16 @@ def run_closed_loop(
     # Objects whose surfaces had no feasible sweep where the map has them: look first.
     look_first = deque(dict.fromkeys(object_of(s) for s in infeasible))
     enter(AgentState.EXECUTING)
-    while (queue or look_first) and not done:
+    while (queue or look_first or pending) and not done:
         sub = queue[0] if queue else Subtask(Op.UVC_OFF)
         trigger: Trigger | None = None
         oid = sub.object_id
-        if policy.verify_before_approach and look_first:
+        if pending and sub.op is not Op.DISINFECT:
+            enter(AgentState.VERIFYING)
+            info = step(Subtask(Op.PERCEIVE, target=add_candidate(u.episode, pending.popleft())))
+            trigger = _after_discovery(u, planned, info, targets, verified)
+            enter(AgentState.EXECUTING)
+        elif policy.verify_before_approach and look_first:
             enter(AgentState.VERIFYING)
             oid = look_first.popleft()
             info = step(Subtask(Op.PERCEIVE, target=oid))
@@ -591,6 +605,35 @@ def _after_perceive(
         )
         return Trigger.OBJECT_MOVED
     return None
+
+
+def _after_discovery(
+    u: DisinfectionEnv,
+    planned: PlannedEpisode,
+    info: dict[str, Any],
+    targets: list[str],
+    verified: set[str],
+) -> Trigger | None:
+    """What a PERCEIVE of a candidate found: for an object the map lacked (``object_added``),
+    the instruction is re-grounded on the grown knowledge view; the surfaces it covers of the
+    new object join ``targets`` and the loop re-plans on OBJECT_ADDED (None: nothing to add).
+    Another event of the step is returned as :func:`_trigger_of` would."""
+    added = [str(e["object_id"]) for e in info["events"] if e.get("kind") == "object_added"]
+    verified.update(added)
+    view = u.knowledge
+    if not added or view is None:
+        return _trigger_of(info, verified)
+    try:
+        spec = ground_on_objects(
+            planned.spec.instruction or None, view.present_objects(), view.room
+        )
+    except (GroundingError, UnknownNameError) as err:
+        log.info("re-grounding after discovering %s selects nothing: %s", added, err)
+        return None
+    new = [s for s in spec.surface_ids if object_of(s) in added and s not in targets]
+    targets.extend(new)
+    log.info("discovered %s: %d requested surface(s) to add", added, len(new))
+    return Trigger.OBJECT_ADDED if new else None
 
 
 def _judge_look(

@@ -9,21 +9,41 @@ part of the map) is an obstacle the map lacks: an object added since the map was
 person standing still. :func:`unmapped_candidates` lists them; the closed loop reports each once
 (an ``unmapped_obstacle`` event with its position).
 
-This is a small, replaceable stage: the vision pipeline (:mod:`gat_sim.perception`, wired into
-PERCEIVE for the no-prior and zero-shot scenarios) is what turns a candidate into a known object;
-until a PERCEIVE of a region adds objects to the knowledge view, a candidate is reported, not
-planned on.
+A policy that re-plans on :attr:`planners.policies.Trigger.OBJECT_ADDED` then PERCEIVEs the
+candidate (from where the robot stands: the tracker only sees what the robot's route passes) as
+a candidate region (:func:`envs.discovered.add_candidate`); the with-prior PERCEIVE reveals the
+object the map lacks there (``object_added``) or drops the candidate with the reason
+(``candidate_dropped``), and the loop re-grounds the instruction on the grown knowledge view
+and re-plans with the new object's surfaces (:mod:`experiments.closed_loop`).
+
+The evaluator's request (:func:`added_requested`): in ``with_prior`` the episode is judged on the
+instruction grounded on what the planner knew at the start, plus the surfaces the instruction
+covers (grounded on the true scene) of the objects the prior map lacks. A method that never
+discovers an added object the instruction covers is judged on it too, and fails.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gat_sim.errors import UnknownNameError
 from gat_sim.people_tracking import PeopleTracker
+from gat_sim.tasks import object_of
+from planners.grounding.errors import GroundingError
 
-__all__ = ["MIN_SCANS", "SAME_CANDIDATE_M", "new_candidates", "unmapped_candidates"]
+if TYPE_CHECKING:
+    from envs.disinfection import DisinfectionEnv
+
+__all__ = [
+    "MIN_SCANS",
+    "SAME_CANDIDATE_M",
+    "added_requested",
+    "new_candidates",
+    "unmapped_candidates",
+]
 
 #: Fewest scans a static cluster must be seen on to be a candidate (one scan's cluster may be
 #: a person's legs caught mid-stride).
@@ -57,3 +77,23 @@ def new_candidates(
         if all(float(np.hypot(*(c - k))) >= same_m for k in [*known, *kept]):
             kept.append(c)
     return kept
+
+
+def added_requested(env: DisinfectionEnv, instruction: str | None) -> list[str]:
+    """The evaluator's part of a with-prior request (module docstring): the surface ids the
+    instruction covers, grounded on the true scene, of the objects the knowledge view lacks
+    (added since the prior map was made); never shown to the planner. Empty when the
+    instruction selects nothing on the true scene."""
+    from experiments.problems import ground_on_objects
+
+    scene, view = env.scene, env.knowledge
+    if scene is None or view is None:
+        return []
+    lacks = {o.id for o in scene.objects if o.id not in view.object_ids}
+    if not lacks:
+        return []
+    try:
+        spec = ground_on_objects(instruction or None, scene.objects, scene.room)
+    except (GroundingError, UnknownNameError):
+        return []
+    return [s for s in spec.surface_ids if object_of(s) in lacks]

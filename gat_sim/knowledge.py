@@ -20,8 +20,12 @@ scenes hold objects of categories the catalog has no template for
 
 Perception in the with-prior scenario, as modelled here: a PERCEIVE of a known object reveals
 the object's *true current* pose (or that it is gone), whatever the distance and line of sight.
-That is a ground-truth stand-in for the vision pipeline, stated as such; objects added since the
-prior cannot be discovered (that needs the perception of a region, the later issue).
+That is a ground-truth stand-in for the vision pipeline, stated as such. Objects added since the
+prior are discovered the same way: the LiDAR finds a static cluster off the believed map
+(:mod:`experiments.discovery`), the agent PERCEIVEs it as a candidate region
+(:mod:`envs.discovered`), and the true object whose footprint the cluster falls in is revealed
+with its true pose and added to the view (source ``"perceived"``, no usage history); a candidate
+no unknown object explains is dropped with the reason.
 
 Usage histories (the data of the temporal level's Poisson prior) are known for the prior's
 objects, as daily counts; the true rate the counts were drawn from is hidden (the view's
@@ -161,11 +165,21 @@ class KnowledgeView:
         """The view after the room's exploration found ``regions``."""
         return replace(self, regions=tuple(regions))
 
-    def with_perceived(self, objects: Sequence[ObjectInstance], time_s: float) -> KnowledgeView:
+    def with_perceived(
+        self, objects: Sequence[ObjectInstance], time_s: float, *, replace_earlier: bool = True
+    ) -> KnowledgeView:
         """The view whose perceived objects are ``objects`` (the vision system's latest
         results, which replace the earlier ones: tracks merge and labels settle as views add
-        up), perceived at ``time_s`` [s]; objects from a prior map are kept."""
-        kept = tuple(o for o in self.objects if o.source != "perceived" or o.absent)
+        up), perceived at ``time_s`` [s]; objects from a prior map are kept.
+        ``replace_earlier=False`` adds ``objects`` to the earlier perceived ones instead (an
+        object of the same id is replaced): the with-prior discovery of an object the map
+        lacks, where the earlier perceived objects are the prior's, verified by a PERCEIVE."""
+        new_ids = {o.id for o in objects}
+        kept = tuple(
+            o
+            for o in self.objects
+            if (o.source != "perceived" or o.absent or not replace_earlier) and o.id not in new_ids
+        )
         new = tuple(KnownObject(o, "perceived", float(time_s)) for o in objects)
         return replace(self, objects=tuple(sorted(kept + new, key=lambda o: o.id)))
 
