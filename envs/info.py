@@ -20,7 +20,9 @@ added, on the step that ends the episode.
 - ``events`` (list of dict, each with ``kind``, ``source`` and ``time_s``): this step's:
   ``object_moved`` from the scene's schedule; ``bystander_entered`` / ``bystander_cleared``,
   ``path_blocked``, ``ik_failed``, ``object_moved`` (the target moved during its subtask),
-  ``time_budget_exceeded``, ``physics_error`` from the FSM; ``object_missing`` from the env.
+  ``time_budget_exceeded``, ``physics_error`` from the FSM; ``object_missing`` from the env,
+  and ``object_added`` / ``candidate_dropped`` (with ``region``, ``xy``; the latter a
+  ``reason``) after a with-prior PERCEIVE of a candidate region (:mod:`envs.discovered`).
 - ``dose_map`` (dict by surface id): per requested or tracked surface ``fraction`` at
   Φ_target, ``min_mj_per_cm2`` [mJ/cm²], ``disinfected``.
 - ``subtask_result`` (dict of :data:`SUBTASK_RESULT_KEYS`): ``executed`` (bool: the executor

@@ -19,6 +19,10 @@ FSM (:class:`AgentState`)::
     During a dwell, the sweep holds (lamp shuttered) while a tracked person is predicted within
     the radius of the lamp in the next seconds (:class:`experiments.people_aware.DwellHold`),
     before the interlock has to act; the interlock stays the last line of defence.
+    EXECUTING --(a static LiDAR cluster off the map, between two objects, when the policy
+              re-plans on OBJECT_ADDED)--> VERIFYING (PERCEIVE it as a candidate region:
+              :mod:`experiments.discovery`) --(an object the map lacked, and the instruction,
+              re-grounded on the grown view, covers surfaces of it)--> REPLANNING
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
 Which events re-plan and whether targets are verified is the method's policy
@@ -142,7 +146,8 @@ class LoopRun:
         executed: Every subtask stepped, in order (verifications and lamp-offs included).
         events: ``{"kind", "t_s", "object"}`` per event the agent saw (an ``unmapped_obstacle``,
             a static cluster off the believed map, adds its ``"xy"`` [m]:
-            :mod:`experiments.discovery`).
+            :mod:`experiments.discovery`; ``object_added`` and ``candidate_dropped``, what a
+            PERCEIVE of one found, add ``"xy"``, the latter its ``"reason"``).
         replans: The re-plans (each a :class:`experiments.agent.PlannedEpisode`).
         timings: Planned vs executed time per subtask of a plan.
         states: The agent FSM's states, in order of entry.
@@ -243,14 +248,15 @@ def run_closed_loop(
         if not run.states or run.states[-1] is not state:
             run.states.append(state)
 
-    tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 else None
-    unmapped: list[np.ndarray] = []  # obstacles off the map seen so far (experiments.discovery)
     # A method that re-plans on objects the map lacks PERCEIVEs each candidate (between objects).
     discovers = Trigger.OBJECT_ADDED in getattr(policy, "triggers", ())
     pending: deque[np.ndarray] = deque()
+    tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 or discovers else None
+    people = tracker if policy.people_wait_s > 0 else None  # people-aware scheduling
+    unmapped: list[np.ndarray] = []  # obstacles off the map seen so far (experiments.discovery)
     radius = ex.config.safety.radius_m + PEOPLE_MARGIN_M
-    if tracker is not None:
-        ex.control.hold = DwellHold(tracker.tracker, radius)
+    if people is not None:
+        ex.control.hold = DwellHold(people.tracker, radius)
     deferred: set[str] = set()
     # Objects whose surfaces had no feasible sweep where the map has them: look first.
     look_first = deque(dict.fromkeys(object_of(s) for s in infeasible))
@@ -286,11 +292,11 @@ def run_closed_loop(
             enter(AgentState.EXECUTING)
         else:
             if (
-                tracker is not None
+                people is not None
                 and sub.op is Op.NAVIGATE
                 and oid is not None
                 and oid not in deferred
-                and _defer(queue, times, tracker, ex, u, radius, policy)
+                and _defer(queue, times, people, ex, u, radius, policy)
             ):
                 deferred.update((oid, str(queue[0].object_id)))  # no swapping back
                 run.events.append(
@@ -298,11 +304,11 @@ def run_closed_loop(
                 )
                 continue
             waited: Trigger | None = None
-            if tracker is not None and sub.op is Op.DISINFECT and oid is not None:
+            if people is not None and sub.op is Op.DISINFECT and oid is not None:
                 where = _lamp_region(ex, u, str(sub.target))
                 waited = _wait_for_people(
                     step,
-                    tracker,
+                    people,
                     ex,
                     where,
                     oid,

@@ -34,7 +34,8 @@ class Trigger(str, Enum):
     OBJECT_MOVED = "object_moved"
     #: A target is no longer in the room.
     OBJECT_MISSING = "object_missing"
-    #: An object the map lacks was found (needs region perception: the vision issue).
+    #: An object the map lacks was found (a LiDAR candidate PERCEIVEd: experiments.discovery)
+    #: and the instruction covers surfaces of it.
     OBJECT_ADDED = "object_added"
     #: No path to the target's approach pose.
     PATH_BLOCKED = "path_blocked"
