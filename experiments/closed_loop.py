@@ -61,7 +61,7 @@ from experiments.people_aware import (
 from experiments.problems import ground_on_objects
 from gat_sim.errors import PlanningError, UnknownNameError
 from gat_sim.executor import Executor
-from gat_sim.knowledge import KnowledgeView
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, KnowledgeView
 from gat_sim.people_tracking import PeopleTracker
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
@@ -248,8 +248,12 @@ def run_closed_loop(
         if not run.states or run.states[-1] is not state:
             run.states.append(state)
 
-    # A method that re-plans on objects the map lacks PERCEIVEs each candidate (between objects).
-    discovers = Trigger.OBJECT_ADDED in getattr(policy, "triggers", ())
+    # A method that re-plans on objects the map lacks PERCEIVEs each candidate (between objects,
+    # lamp off) in with_prior (the perception scenarios find objects by their own exploration).
+    discovers = (
+        Trigger.OBJECT_ADDED in getattr(policy, "triggers", ())
+        and u.episode.scenario not in PERCEPTION_SCENARIOS
+    )
     pending: deque[np.ndarray] = deque()
     tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 or discovers else None
     people = tracker if policy.people_wait_s > 0 else None  # people-aware scheduling
@@ -265,7 +269,7 @@ def run_closed_loop(
         sub = queue[0] if queue else Subtask(Op.UVC_OFF)
         trigger: Trigger | None = None
         oid = sub.object_id
-        if pending and sub.op is not Op.DISINFECT:
+        if pending and sub.op is not Op.DISINFECT and not ex.fsm.lamp_on:
             enter(AgentState.VERIFYING)
             info = step(Subtask(Op.PERCEIVE, target=add_candidate(u.episode, pending.popleft())))
             trigger = _after_discovery(u, planned, info, targets, verified)
