@@ -143,7 +143,7 @@ def test_an_added_chair_is_discovered_re_planned_on_and_disinfected():
     )
     assert {s.object_id for s in planned.sequence} - {None} == {"chair_00"}
     run = run_closed_loop(
-        env, make_generator("nn"), planned, policy=ReplanOnEvents(), progress=False
+        env, make_generator("nn"), planned, policy=ReplanOnEvents(people_wait_s=0.0), progress=False
     )
     (added,) = [e for e in run.events if e["kind"] == "object_added"]
     assert added["object"] == "chair_01" and added["t_s"] > 0
