@@ -23,6 +23,10 @@ FSM (:class:`AgentState`)::
               and the unverified neighbours that may block it (:mod:`experiments.look_around`;
               one found gone or moved re-plans), then gives it up: a ``surface_given_up`` event
               with the plan's reason, named in :func:`end_reason`, never a silent drop
+    EXECUTING --(a static LiDAR cluster off the map, between two objects, when the policy
+              re-plans on OBJECT_ADDED)--> VERIFYING (PERCEIVE it as a candidate region:
+              :mod:`experiments.discovery`) --(an object the map lacked, and the instruction,
+              re-grounded on the grown view, covers surfaces of it)--> REPLANNING
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
 Which events re-plan and whether targets are verified is the method's policy
@@ -44,12 +48,13 @@ from enum import Enum
 from typing import Any, cast
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 
+from envs.discovered import add_candidate
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
 from experiments.discovery import new_candidates, unmapped_candidates
+from experiments.lidar_tracking import Tracking, attach_tracker
 from experiments.look_around import given_up_events, working_reach_m
 from experiments.look_around import look_around as look_around_for
 from experiments.people_aware import (
@@ -59,13 +64,14 @@ from experiments.people_aware import (
     defer_block,
     lamp_reach_xy,
 )
-from gat_sim.errors import PlanningError
+from experiments.problems import ground_on_objects
+from gat_sim.errors import PlanningError, UnknownNameError
 from gat_sim.executor import Executor
-from gat_sim.knowledge import KnowledgeView
-from gat_sim.people_tracking import PeopleTracker
+from gat_sim.knowledge import PERCEPTION_SCENARIOS
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
+from planners.grounding.errors import GroundingError
 from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel
 from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
@@ -89,10 +95,6 @@ log = logging.getLogger(__name__)
 MOVED_TOLERANCE_M = 0.05
 #: ... or turned this much [rad] (about 5°).
 MOVED_TOLERANCE_RAD = math.radians(5.0)
-
-#: Simulated time between the tracker's LiDAR scans [s] (4 Hz; the LiDAR turns at 10 Hz): a
-#: person at 1.2 m/s walks 0.3 m between scans.
-TRACK_PERIOD_S = 0.25
 
 _EVENT_TRIGGERS = {
     "object_missing": Trigger.OBJECT_MISSING,
@@ -145,7 +147,8 @@ class LoopRun:
         executed: Every subtask stepped, in order (verifications and lamp-offs included).
         events: ``{"kind", "t_s", "object"}`` per event the agent saw (an ``unmapped_obstacle``,
             a static cluster off the believed map, adds its ``"xy"`` [m]:
-            :mod:`experiments.discovery`).
+            :mod:`experiments.discovery`; ``object_added`` and ``candidate_dropped``, what a
+            PERCEIVE of one found, add ``"xy"``, the latter its ``"reason"``).
         replans: The re-plans (each a :class:`experiments.agent.PlannedEpisode`).
         timings: Planned vs executed time per subtask of a plan.
         states: The agent FSM's states, in order of entry.
@@ -223,11 +226,14 @@ def run_closed_loop(
                     "kind": e["kind"],
                     "t_s": round(float(e.get("time_s", 0.0)), 3),
                     "object": e.get("object_id") or _object(e.get("target")),
+                    **{k: e[k] for k in ("xy", "reason") if k in e},  # envs.discovered
                 }
             )
         if tracker is not None:
             for c in new_candidates(unmapped_candidates(tracker.tracker), unmapped):
                 unmapped.append(c)
+                if discovers:
+                    pending.append(c)
                 run.events.append(
                     {
                         "kind": "unmapped_obstacle",
@@ -245,11 +251,19 @@ def run_closed_loop(
         if not run.states or run.states[-1] is not state:
             run.states.append(state)
 
-    tracker = _attach_tracker(u, ex) if policy.people_wait_s > 0 else None
+    # A method that re-plans on objects the map lacks PERCEIVEs each candidate (between objects,
+    # lamp off) in with_prior (the perception scenarios find objects by their own exploration).
+    discovers = (
+        Trigger.OBJECT_ADDED in getattr(policy, "triggers", ())
+        and u.episode.scenario not in PERCEPTION_SCENARIOS
+    )
+    pending: deque[np.ndarray] = deque()
+    tracker = attach_tracker(u, ex) if policy.people_wait_s > 0 or discovers else None
+    people = tracker if policy.people_wait_s > 0 else None  # people-aware scheduling
     unmapped: list[np.ndarray] = []  # obstacles off the map seen so far (experiments.discovery)
     radius = ex.config.safety.radius_m + PEOPLE_MARGIN_M
-    if tracker is not None:
-        ex.control.hold = DwellHold(tracker.tracker, radius)
+    if people is not None:
+        ex.control.hold = DwellHold(people.tracker, radius)
     deferred: set[str] = set()
     # Surfaces with no feasible sweep where the map has them: look at their objects and at the
     # unverified neighbours that may block them (a removed or moved one still on its old pose).
@@ -268,11 +282,16 @@ def run_closed_loop(
     look_first: deque[str] = deque()
     look_first.extend(look_around(infeasible))
     enter(AgentState.EXECUTING)
-    while (queue or look_first) and not done:
+    while (queue or look_first or pending) and not done:
         sub = queue[0] if queue else Subtask(Op.UVC_OFF)
         trigger: Trigger | None = None
         oid = sub.object_id
-        if policy.verify_before_approach and look_first:
+        if pending and sub.op is not Op.DISINFECT and not ex.fsm.lamp_on:
+            enter(AgentState.VERIFYING)
+            info = step(Subtask(Op.PERCEIVE, target=add_candidate(u.episode, pending.popleft())))
+            trigger = _after_discovery(u, planned, info, targets, verified)
+            enter(AgentState.EXECUTING)
+        elif policy.verify_before_approach and look_first:
             enter(AgentState.VERIFYING)
             oid = look_first.popleft()
             info = step(Subtask(Op.PERCEIVE, target=oid))
@@ -294,11 +313,11 @@ def run_closed_loop(
             enter(AgentState.EXECUTING)
         else:
             if (
-                tracker is not None
+                people is not None
                 and sub.op is Op.NAVIGATE
                 and oid is not None
                 and oid not in deferred
-                and _defer(queue, times, tracker, ex, u, radius, policy)
+                and _defer(queue, times, people, ex, u, radius, policy)
             ):
                 deferred.update((oid, str(queue[0].object_id)))  # no swapping back
                 run.events.append(
@@ -306,11 +325,11 @@ def run_closed_loop(
                 )
                 continue
             waited: Trigger | None = None
-            if tracker is not None and sub.op is Op.DISINFECT and oid is not None:
+            if people is not None and sub.op is Op.DISINFECT and oid is not None:
                 where = _lamp_region(ex, u, str(sub.target))
                 waited = _wait_for_people(
                     step,
-                    tracker,
+                    people,
                     ex,
                     where,
                     oid,
@@ -471,48 +490,9 @@ def end_reason(
     return "unsuccessful (see the violations)"
 
 
-@dataclass
-class _Tracking:
-    tracker: PeopleTracker
-    observer: Callable[[Executor], None]
-
-
-def _attach_tracker(u: DisinfectionEnv, ex: Executor) -> _Tracking:
-    """A people tracker on the believed map, fed by LiDAR scans at :data:`TRACK_PERIOD_S`
-    through an executor observer (so it sees people during every motion and hold), from the
-    episode's one LiDAR, :attr:`gat_sim.executor.Executor.lidar`."""
-    view = u.knowledge
-    if view is None:
-        raise PlanningError("reset the environment before running the loop")
-    tracker = PeopleTracker(view.grid(ex.config.grid_resolution_m))
-    lidar = ex.lidar  # the episode's one LiDAR (its noise stream is the scene's)
-    last = [-math.inf]
-    mapped = [_map_key(view)]
-
-    def observe(e: Executor) -> None:
-        if e.time_s - last[0] < TRACK_PERIOD_S:
-            return
-        last[0] = e.time_s
-        if u.knowledge is not None and _map_key(u.knowledge) != mapped[0]:
-            # A PERCEIVE moved an object in the believed map: its returns are the map now.
-            mapped[0] = _map_key(u.knowledge)
-            tracker.static_map = u.knowledge.grid(e.config.grid_resolution_m)
-        mujoco.mj_kinematics(e.model, e.data)  # people's bodies follow their mocap
-        scan = lidar.scan(e.data)
-        tracker.update(lidar.to_world(e.data, scan.points_m), e.time_s)
-
-    ex.observers.append(observe)
-    return _Tracking(tracker, observe)
-
-
-def _map_key(view: KnowledgeView) -> tuple[tuple[str, float, float, float], ...]:
-    """What the believed map's obstacles depend on: the present objects and their poses."""
-    return tuple((o.id, o.pose.x, o.pose.y, o.pose.yaw) for o in view.present_objects())
-
-
 def _wait_for_people(
     step: Callable[[Subtask], dict[str, Any]],
-    tracking: _Tracking,
+    tracking: Tracking,
     ex: Executor,
     where: np.ndarray,
     oid: str,
@@ -568,7 +548,7 @@ def _lamp_region(ex: Executor, u: DisinfectionEnv, surface_id: str) -> np.ndarra
 def _defer(
     queue: deque[Subtask],
     times: deque[float],
-    tracking: _Tracking,
+    tracking: Tracking,
     ex: Executor,
     u: DisinfectionEnv,
     radius_m: float,
@@ -640,6 +620,35 @@ def _after_perceive(
         )
         return Trigger.OBJECT_MOVED
     return None
+
+
+def _after_discovery(
+    u: DisinfectionEnv,
+    planned: PlannedEpisode,
+    info: dict[str, Any],
+    targets: list[str],
+    verified: set[str],
+) -> Trigger | None:
+    """What a PERCEIVE of a candidate found: for an object the map lacked (``object_added``),
+    the instruction is re-grounded on the grown knowledge view; the surfaces it covers of the
+    new object join ``targets`` and the loop re-plans on OBJECT_ADDED (None: nothing to add).
+    Another event of the step is returned as :func:`_trigger_of` would."""
+    added = [str(e["object_id"]) for e in info["events"] if e.get("kind") == "object_added"]
+    verified.update(added)
+    view = u.knowledge
+    if not added or view is None:
+        return _trigger_of(info, verified)
+    try:
+        spec = ground_on_objects(
+            planned.spec.instruction or None, view.present_objects(), view.room
+        )
+    except (GroundingError, UnknownNameError) as err:
+        log.info("re-grounding after discovering %s selects nothing: %s", added, err)
+        return None
+    new = [s for s in spec.surface_ids if object_of(s) in added and s not in targets]
+    targets.extend(new)
+    log.info("discovered %s: %d requested surface(s) to add", added, len(new))
+    return Trigger.OBJECT_ADDED if new else None
 
 
 def _judge_look(

@@ -51,7 +51,7 @@ __all__ = [
 #: from their axis, and its filter lags a walker by a few centimetres.
 PEOPLE_MARGIN_M = 0.3
 #: How far ahead the hold during a dwell looks [s]: the tracker scans every 0.25 s
-#: (``experiments.closed_loop.TRACK_PERIOD_S``) and the fastest person (1.2 m/s,
+#: (``experiments.lidar_tracking.TRACK_PERIOD_S``) and the fastest person (1.2 m/s,
 #: :mod:`gat_sim.bystanders`) walks 2.4 m in 2 s, so the hold starts well before a tracked
 #: walker can reach the radius between two scans.
 HOLD_LOOKAHEAD_S = 2.0
