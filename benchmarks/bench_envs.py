@@ -63,7 +63,7 @@ def bench_disinfection(n_objects: int, seed: int) -> None:
     _, info = env.reset(seed=seed, options={"n_objects": n_objects})
     t_reset = time.perf_counter() - t0
     u = env.unwrapped
-    names, dist, _ = u.planning_graph()
+    names, dist, _, _ = u.planning_graph()
     plan: list[Subtask | None] = []
     for oid in nearest_neighbour(names, dist):
         plan += [Subtask(Op.NAVIGATE, target=oid), Subtask(Op.UVC_ON)]

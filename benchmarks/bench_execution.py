@@ -61,7 +61,7 @@ def full_plan(ex: Executor) -> list[Subtask]:
             reachable.append(oid)
         except Exception:
             print(f"  (no approach pose for {oid}; left out of the plan)")
-    names, dist, _ = ex.planning_graph(reachable)
+    names, dist, _, _ = ex.planning_graph(reachable)
     seq: list[Subtask] = []
     for oid in nearest_neighbour(names, dist):
         seq.append(Subtask(Op.NAVIGATE, target=oid))

@@ -34,7 +34,8 @@ def planning_graph(
     (:meth:`gat_sim.knowledge.KnowledgeView.planning_graph`).
 
     Returns:
-        ``(names, distance matrix [m], approach poses by object id)``.
+        ``(names, distance matrix [m], approach poses by object id, travel times [s])``, the
+        travel times with the executor's base limits (the robot's, ``gat_sim.robot``).
     """
     view = ep.knowledge
     if object_ids is None:

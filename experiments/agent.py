@@ -197,7 +197,7 @@ def plan_surfaces(
             )
     if not plannable:
         raise PlanningError(f"none of the {len(surface_ids)} surfaces to plan has a feasible sweep")
-    names, dist, poses = env.planning_graph(list(plannable))
+    names, dist, poses, travel_s = env.planning_graph(list(plannable))
     targets = tuple(
         TargetObject(
             oid,
@@ -211,7 +211,7 @@ def plan_surfaces(
     budget = spec.time_budget_s if spec.time_budget_s is not None else view.time_budget_s
     if budget is not None:
         budget = planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3))
-    problem = open_problem(targets, dist, robot_pose(env), budget)
+    problem = open_problem(targets, dist, robot_pose(env), budget, travel_s)
     result = plan_problem(
         planning, problem, generator, config, warm_start=warm_start, retries=retries
     )

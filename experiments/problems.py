@@ -13,7 +13,9 @@
   recomputes the pose from wherever the robot is when it gets there, so its pose can differ from
   the planner's by the choice of side.
 - **G**: ``gat_sim.navigation.distance_matrix`` between the start and the approach poses
-  (geodesic: lengths of the smoothed A* paths the executor drives).
+  (geodesic: lengths of the smoothed A* paths the executor drives), and the travel time of each
+  leg (``gat_sim.approach.PlanningGraph.travel_time_s``: the jerk-limited base trajectory over
+  that path, from yaw to yaw, with the robot's limits), which the temporal level uses.
 - **Dwell**: the dose model's analytic dwell (``gat_sim.dwell``) for Φ_target of the pathogen
   preset (``gat_sim.pathogens``), over the sweep planner's stand-offs and viewpoint grids, the
   candidate it would rank first (:func:`surface_dwell_s`); the dwell of a surface is the total
@@ -23,9 +25,10 @@
   model).
 - **Arm time**: the sweep planner's move estimate (``SweepConfig.move_estimate_s``) per move:
   one to each viewpoint and one back to the stowed pose.
-- **Speed**: half the base's speed limit (``gat_sim.robot.LIMITS.base_speed_mps``): the
-  trajectories are jerk-limited and stop at every target, so the mean speed over a leg of a few
-  metres is well below the peak (an assumption, not a measurement).
+- **Speed**: half the base's speed limit (``gat_sim.robot.LIMITS.base_speed_mps``), only for a
+  problem without travel times (``open_problem`` without ``travel_time_s``): the trajectories are
+  jerk-limited and stop at every target, so the mean speed over a leg of a few metres is well
+  below the peak (an assumption, not a measurement).
 - **Usage history**: the scene's daily counts per object.
 """
 
@@ -125,9 +128,11 @@ def open_problem(
     distance_m: np.ndarray,
     start_pose: tuple[float, float, float],
     time_budget_s: float | None,
+    travel_time_s: np.ndarray | None = None,
 ) -> PlanningProblem:
-    """A disinfection problem: an open path from the robot's pose, at the assumed mean speed
-    (:data:`MEAN_SPEED_FRACTION` of the base's speed limit)."""
+    """A disinfection problem: an open path from the robot's pose; each leg takes its
+    ``travel_time_s`` [s] (the planning graph's), or without them the length at the assumed mean
+    speed (:data:`MEAN_SPEED_FRACTION` of the base's speed limit)."""
     from gat_sim.robot import LIMITS
 
     return PlanningProblem(
@@ -137,6 +142,7 @@ def open_problem(
         base_speed_m_per_s=MEAN_SPEED_FRACTION * LIMITS.base_speed_mps,
         time_budget_s=time_budget_s,
         closed=False,
+        travel_time_s=travel_time_s,
     )
 
 
@@ -276,7 +282,9 @@ def problem_from_scene(
             )
         )
     ids = [t.object_id for t in targets]
-    dist = (executor.planning_graph(ids) if executor is not None else graph).distance_m
+    if executor is not None:
+        graph = executor.planning_graph(ids)
+    dist = graph.distance_m
     if not np.all(np.isfinite(dist)):
         bad = sorted({ids[j - 1] for j in np.argwhere(~np.isfinite(dist))[:, 1] if j})
         raise UnreachableError(f"no path to the approach poses of {bad}")
@@ -286,4 +294,4 @@ def problem_from_scene(
         len(targets),
         sum(len(t.surfaces) for t in targets),
     )
-    return open_problem(targets, dist, start_pose, budget)
+    return open_problem(targets, dist, start_pose, budget, graph.travel_time_s)

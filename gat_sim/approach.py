@@ -4,7 +4,9 @@ An *approach pose* is a free base pose in front of a surface, facing it (:func:`
 an object's approach pose (:func:`object_approach_pose`) is the NAVIGATE goal of the executor and
 a node of the planner's graph G. :func:`planning_graph` is the one builder of G: node 0 the robot,
 then the approach poses of the objects, with geodesic lengths on an occupancy grid
-(:func:`gat_sim.navigation.distance_matrix`). The knowledge view builds it on the believed map
+(:func:`gat_sim.navigation.distance_matrix`), and the time the base takes to drive each of them
+(:func:`leg_time_s`: the jerk-limited trajectory the executor drives, turn to the next pose's yaw
+included). The knowledge view builds it on the believed map
 (:meth:`gat_sim.knowledge.KnowledgeView.planning_graph`, what the env gives the planner), the
 executor on the true room (:meth:`gat_sim.executor.Executor.planning_graph`).
 """
@@ -18,8 +20,10 @@ from typing import NamedTuple
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, UnreachableError
-from gat_sim.navigation import OccupancyGrid, distance_matrix
+from gat_sim.navigation import OccupancyGrid, geodesic_legs
+from gat_sim.robot import base_limits_of
 from gat_sim.surfaces import SemanticSurface
+from gat_sim.trajectory import BaseLimits, base_trajectory
 
 __all__ = [
     "ROBOT_NODE",
@@ -27,6 +31,7 @@ __all__ = [
     "PlanningGraph",
     "approach_candidates",
     "approach_pose",
+    "leg_time_s",
     "object_approach_pose",
     "planning_graph",
 ]
@@ -187,11 +192,32 @@ class PlanningGraph(NamedTuple):
         names: Node names: :data:`ROBOT_NODE`, then the object ids.
         distance_m: (n + 1, n + 1) geodesic lengths [m] (``inf`` where no path exists).
         poses: Approach pose (x [m], y [m], yaw [rad]) of each object id.
+        travel_time_s: (n + 1, n + 1) durations [s] of driving each leg (:func:`leg_time_s`,
+            symmetric, zero diagonal; ``inf`` where no path exists): the temporal level's travel
+            times.
     """
 
     names: list[str]
     distance_m: np.ndarray
     poses: dict[str, Pose]
+    travel_time_s: np.ndarray
+
+
+def leg_time_s(
+    path_xy: np.ndarray, start_yaw: float, goal_yaw: float, limits: BaseLimits | None = None
+) -> float:
+    """Duration [s] of the base trajectory the executor drives along a path
+    (:func:`gat_sim.trajectory.base_trajectory`: rest to rest on every straight piece, the turn
+    from ``start_yaw`` to ``goal_yaw`` [rad] shared among them), with the robot's limits
+    (default :func:`gat_sim.robot.base_limits_of`, the executor's). The arm is not moved: a
+    NAVIGATE of a plan starts with the arm stowed (at the start, and after every DISINFECT, which
+    ends folded), so the executor's fold before a drive takes no time there.
+
+    The duration is the same in both directions (the reversed path with the reversed turn is the
+    same set of rest-to-rest problems).
+    """
+    limits = base_limits_of() if limits is None else limits
+    return base_trajectory(path_xy, start_yaw, goal_yaw, limits).duration_s
 
 
 def planning_graph(
@@ -202,18 +228,21 @@ def planning_graph(
     standoff_m: float,
     reach_m: float,
     prefer_xy: Sequence[float] | None = None,
+    base_limits: BaseLimits | None = None,
 ) -> PlanningGraph:
     """G from the robot at ``start`` (x, y[, yaw]) to the approach poses of the objects in
     ``surfaces_of`` (object id -> its surfaces), in that order, on ``grid``.
 
     Args:
         grid: The occupancy grid (the believed map, or the true room).
-        start: The robot's pose [m, m(, rad)].
+        start: The robot's pose [m, m(, rad)]; without a yaw, the first leg's turn is not timed.
         surfaces_of: The objects and their surfaces.
         standoff_m: Stand-off used to place approach poses [m].
         reach_m: Horizontal distance from the base center to the lamp, arm forward [m].
         prefer_xy: Side from which objects with only horizontal surfaces are approached (the
             robot's start position, so that the poses do not depend on the query order).
+        base_limits: The base's limits for the travel times (default: the robot's,
+            :func:`gat_sim.robot.base_limits_of`).
 
     Raises:
         UnreachableError: an object has no free approach pose (named).
@@ -224,4 +253,10 @@ def planning_graph(
     }
     names = [ROBOT_NODE, *surfaces_of]
     nodes = [tuple(float(v) for v in start), *poses.values()]
-    return PlanningGraph(names, distance_matrix(grid, nodes, names=names), poses)
+    distance, legs = geodesic_legs(grid, nodes, names=names)
+    times = np.where(np.isfinite(distance), 0.0, np.inf)
+    for (i, j), path in legs.items():  # i < j: node j is an approach pose, with a yaw
+        goal_yaw = float(nodes[j][2])
+        start_yaw = float(nodes[i][2]) if len(nodes[i]) > 2 else goal_yaw
+        times[i, j] = times[j, i] = leg_time_s(path, start_yaw, goal_yaw, base_limits)
+    return PlanningGraph(names, distance, poses, times)

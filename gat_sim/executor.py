@@ -263,9 +263,8 @@ class Executor:
         """The graph G of the planner's spatial level on the true room
         (:func:`gat_sim.approach.planning_graph`): node 0 the robot where it stands, then the
         approach poses of ``object_ids``, which become their NAVIGATE goals (cached until an
-        object moves). ``inf`` where no path exists; an object without a free approach pose
-        raises :class:`UnreachableError`.
-        """
+        object moves); travel times with this executor's base limits. ``inf`` where no path
+        exists; an object without a free approach pose raises :class:`UnreachableError`."""
         surfaces_of: dict[str, list] = {oid: [] for oid in object_ids}
         for s in self._current_surfaces():
             if s.object_id in surfaces_of:
@@ -282,6 +281,7 @@ class Executor:
             standoff_m=self.config.approach_standoff_m,
             reach_m=self.config.approach_reach_m,
             prefer_xy=(start.x, start.y),
+            base_limits=self.base_limits,
         )
         self._approach.update(graph.poses)
         return graph

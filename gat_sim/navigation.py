@@ -54,6 +54,7 @@ __all__ = [
     "Path2D",
     "collinear_prune",
     "distance_matrix",
+    "geodesic_legs",
     "plan_path",
     "room_grid",
     "smooth_path",
@@ -590,6 +591,36 @@ def distance_matrix(
     """
     if method not in ("grid", "smoothed"):
         raise InvalidArgumentError(f"method must be 'grid' or 'smoothed', got {method!r}")
+    return _geodesics(grid, poses, method, names, snap_radius_m)[0]
+
+
+def geodesic_legs(
+    grid: OccupancyGrid,
+    poses: Sequence[Sequence[float]],
+    *,
+    names: Sequence[str] | None = None,
+    snap_radius_m: float = DEFAULT_SNAP_RADIUS_M,
+) -> tuple[np.ndarray, dict[tuple[int, int], np.ndarray]]:
+    """:func:`distance_matrix` (``method="smoothed"``) and the paths whose lengths it holds.
+
+    Returns:
+        ``(matrix [m], legs)``: ``legs[(i, j)]`` for i < j is the (k, 2) polyline [m] from pose
+        i to pose j (the matrix's entry (i, j) and (j, i) is its length); pairs with no path
+        have no leg.
+
+    Raises:
+        UnreachableError: as :func:`distance_matrix`.
+    """
+    return _geodesics(grid, poses, "smoothed", names, snap_radius_m)
+
+
+def _geodesics(
+    grid: OccupancyGrid,
+    poses: Sequence[Sequence[float]],
+    method: Literal["grid", "smoothed"],
+    names: Sequence[str] | None,
+    snap_radius_m: float,
+) -> tuple[np.ndarray, dict[tuple[int, int], np.ndarray]]:
     n = len(poses)
     if names is not None and len(names) != n:
         raise InvalidArgumentError(f"names has {len(names)} entries for {n} poses")
@@ -601,8 +632,9 @@ def distance_matrix(
         except (UnreachableError, InvalidArgumentError) as err:
             label = names[k] if names is not None else f"pose {k}"
             raise UnreachableError(f"{label}: {err}") from None
+    legs: dict[tuple[int, int], np.ndarray] = {}
     if n == 0:
-        return np.zeros((0, 0))
+        return np.zeros((0, 0)), legs
     ny = grid.shape[1]
     flat = np.asarray([c[0] * ny + c[1] for c in cells])
     dist, pred = dijkstra(grid.graph(), directed=False, indices=flat, return_predecessors=True)
@@ -622,11 +654,12 @@ def distance_matrix(
                 out[i, j] = d_grid
                 continue
             path = tree_path(grid, pred[i], int(flat[i]), int(flat[j]), xys[i], xys[j])
+            legs[(i, j)] = path
             out[i, j] = Path2D(path).length_m
     if method == "smoothed":
         upper = np.triu(out, 1)
         out = upper + upper.T
-    return out
+    return out, legs
 
 
 def room_grid(

@@ -65,6 +65,7 @@ __all__ = [
     "reorder_objects",
     "repair",
     "sequence_for_order",
+    "sequence_nodes",
     "sequence_path_length_m",
     "verify",
 ]
@@ -453,15 +454,20 @@ def remove_objects(sequence: Sequence[Subtask], object_ids: Iterable[str]) -> li
     return [s for s in sequence if s.target is None or object_of(s.target) not in drop]
 
 
-def sequence_path_length_m(sequence: Sequence[Subtask], problem: PlanningProblem) -> float:
-    """Travel length in [m] of a sequence: along ``G`` from the start through each NAVIGATE to an
-    existing target (others cannot be measured on ``G`` and are skipped), back to the start when
-    the problem is closed."""
+def sequence_nodes(sequence: Sequence[Subtask], problem: PlanningProblem) -> list[int]:
+    """The node order a sequence drives on ``G``: the start, then each NAVIGATE to an existing
+    target (others cannot be measured on ``G`` and are skipped)."""
     nodes = [0]
     for step in sequence:
         if step.op is Op.NAVIGATE and step.target is not None and problem.has_target(step.target):
             nodes.append(problem.node_of(step.target))
-    return problem.path_length_m(nodes)
+    return nodes
+
+
+def sequence_path_length_m(sequence: Sequence[Subtask], problem: PlanningProblem) -> float:
+    """Travel length in [m] of a sequence: along ``G`` through :func:`sequence_nodes`, back to
+    the start when the problem is closed."""
+    return problem.path_length_m(sequence_nodes(sequence, problem))
 
 
 def order_nodes(order: Sequence[str], problem: PlanningProblem) -> list[int]:

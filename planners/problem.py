@@ -2,7 +2,8 @@
 
 A :class:`PlanningProblem` holds the targets (objects with the surfaces that must be disinfected,
 or patrol waypoints), one approach pose per target, the distance matrix ``G`` between the robot's
-start (node 0) and the approach poses (node ``i + 1`` is ``targets[i]``), the robot's speed and the
+start (node 0) and the approach poses (node ``i + 1`` is ``targets[i]``), the travel time of each
+leg of ``G`` (or the robot's mean speed to turn lengths into times), the
 fixed durations of arm motion, lamp switching and perception, the optional time budget
 ``T_max`` and the usage history the temporal level uses to decide what to drop.
 
@@ -52,6 +53,7 @@ DEFAULT_BASE_SPEED_M_PER_S = 0.5
 DEFAULT_PERCEPTION_TIME_S = 5.0
 
 _SYMMETRY_TOL_M = 1e-6
+_SYMMETRY_TOL_S = 1e-6
 
 log = logging.getLogger(__name__)
 
@@ -182,7 +184,8 @@ class PlanningProblem:
         distance_m: Symmetric matrix (n+1, n+1) of travel distances in [m]; node 0 is the start.
             Geodesic (around obstacles) when the caller knows the map.
         start_pose: The robot's start (x [m], y [m], yaw [rad]).
-        base_speed_m_per_s: Mean travel speed in [m/s] used to turn path length into time.
+        base_speed_m_per_s: Mean travel speed in [m/s] used to turn path length into time when
+            ``travel_time_s`` is None.
         perception_time_s: Duration in [s] of one PERCEIVE.
         lamp_switch_time_s: Duration in [s] of one UVC_ON or UVC_OFF (lamp warm-up/shutter);
             0 unless the lamp model says otherwise.
@@ -190,6 +193,9 @@ class PlanningProblem:
         closed: True when the robot must return to its start (a patrol cycle); False for an
             open path ending at the last target.
         kind: Disinfection or patrol.
+        travel_time_s: Symmetric matrix (n+1, n+1) of the duration in [s] of driving each leg of
+            ``G`` (``gat_sim.approach.PlanningGraph.travel_time_s``: the base trajectory the
+            executor drives, turns included), or None: ``distance_m / base_speed_m_per_s``.
     """
 
     targets: tuple[TargetObject, ...]
@@ -201,6 +207,7 @@ class PlanningProblem:
     time_budget_s: float | None = None
     closed: bool = False
     kind: ProblemKind = ProblemKind.DISINFECTION
+    travel_time_s: np.ndarray | None = None
     _index: Mapping[str, int] = field(init=False, repr=False)
     _surfaces: Mapping[str, SurfaceTask] = field(init=False, repr=False)
 
@@ -248,6 +255,8 @@ class PlanningProblem:
         dist = 0.5 * (dist + dist.T)
         dist.setflags(write=False)
         object.__setattr__(self, "distance_m", dist)
+        if self.travel_time_s is not None:
+            object.__setattr__(self, "travel_time_s", _travel_times(self.travel_time_s, n))
         object.__setattr__(self, "start_pose", _pose("start_pose", self.start_pose))
         speed = _finite_nonneg("base_speed_m_per_s", self.base_speed_m_per_s)
         if speed <= 0:
@@ -376,6 +385,19 @@ class PlanningProblem:
         idx = np.asarray(nodes, dtype=int)
         return float(self.distance_m[idx[:-1], idx[1:]].sum())
 
+    def path_time_s(self, order: Sequence[int]) -> float:
+        """Travel time in [s] of a node order (as :meth:`path_length_m`): the sum of the legs'
+        ``travel_time_s``, or the length over ``base_speed_m_per_s`` when there are none."""
+        if self.travel_time_s is None:
+            return self.path_length_m(order) / self.base_speed_m_per_s
+        nodes = list(order)
+        if not nodes:
+            return 0.0
+        if self.closed and len(nodes) > 1:
+            nodes = [*nodes, nodes[0]]
+        idx = np.asarray(nodes, dtype=int)
+        return float(self.travel_time_s[idx[:-1], idx[1:]].sum())
+
     def without(self, object_ids: Iterable[str]) -> PlanningProblem:
         """The same problem with some targets removed (the temporal level's drop)."""
         drop = set(object_ids)
@@ -387,7 +409,33 @@ class PlanningProblem:
             self,
             targets=tuple(self.targets[i] for i in keep),
             distance_m=self.distance_m[np.ix_(nodes, nodes)],
+            travel_time_s=(
+                None if self.travel_time_s is None else self.travel_time_s[np.ix_(nodes, nodes)]
+            ),
         )
+
+
+def _travel_times(value: np.ndarray, n: int) -> np.ndarray:
+    """``travel_time_s`` checked (shape (n, n), finite, >= 0, zero diagonal, symmetric) and
+    frozen."""
+    times = np.array(value, dtype=float, copy=True)
+    if times.shape != (n, n):
+        raise InvalidArgumentError(f"travel_time_s must be ({n}, {n}), got {times.shape}")
+    if not np.all(np.isfinite(times)) or np.any(times < 0):
+        raise InvalidArgumentError(
+            "travel_time_s must be finite and >= 0 [s] (unreachable targets must be removed by "
+            "the caller, not given inf)"
+        )
+    if np.any(np.abs(np.diag(times)) > _SYMMETRY_TOL_S):
+        raise InvalidArgumentError("travel_time_s must have a zero diagonal")
+    asym = float(np.max(np.abs(times - times.T), initial=0.0))
+    if asym > _SYMMETRY_TOL_S:
+        raise InvalidArgumentError(
+            f"travel_time_s must be symmetric within {_SYMMETRY_TOL_S} s, differs by {asym:.3g} s"
+        )
+    times = 0.5 * (times + times.T)
+    times.setflags(write=False)
+    return times
 
 
 def problem_to_json(problem: PlanningProblem) -> dict[str, object]:
@@ -414,12 +462,17 @@ def problem_to_json(problem: PlanningProblem) -> dict[str, object]:
             for t in problem.targets
         ],
         "distance_m": problem.distance_m.tolist(),
+        **(
+            {}
+            if problem.travel_time_s is None
+            else {"travel_time_s": problem.travel_time_s.tolist()}
+        ),
     }
 
 
 _PROBLEM_KEYS = {
     "kind", "start_pose", "closed", "base_speed_m_per_s", "perception_time_s",
-    "lamp_switch_time_s", "time_budget_s", "targets", "distance_m",
+    "lamp_switch_time_s", "time_budget_s", "targets", "distance_m", "travel_time_s",
 }  # fmt: skip
 
 
@@ -469,4 +522,7 @@ def problem_from_json(data: Mapping[str, object]) -> PlanningProblem:
         time_budget_s=d.get("time_budget_s"),
         closed=bool(d.get("closed", False)),
         kind=d.get("kind", ProblemKind.DISINFECTION.value),
+        travel_time_s=(
+            None if d.get("travel_time_s") is None else np.asarray(d["travel_time_s"], dtype=float)
+        ),
     )

@@ -2,7 +2,8 @@
 
 The total time of a sequence is
 
-    travel (path length along G / base speed) + arm motion (per DISINFECT) + dwell (per
+    travel (the legs' driving times along G, ``PlanningProblem.travel_time_s``; path length / base
+    speed when the problem has none) + arm motion (per DISINFECT) + dwell (per
     DISINFECT) + perception (per PERCEIVE) + lamp switching (per UVC_ON/UVC_OFF),
 
 all in [s]. When it exceeds the budget T_max, the penalty gradient is ∇L_temporal = total − T_max
@@ -23,7 +24,9 @@ Assumptions the paper leaves open, written down:
 - After a drop, the spatial level re-optimizes once and time is checked again; if still over, the
   next target is dropped at once (the I_max re-plans are spent before the first drop only, since
   re-planning the same targets again cannot shorten the dwell that dominates the overrun).
-- Turning on the spot and accelerating are not modelled in travel time (G / speed).
+- Travel times are those of the jerk-limited base trajectory over each leg's path, from yaw to
+  yaw (``gat_sim.approach.leg_time_s``); only a problem without them (plain data, patrols) falls
+  back to length / mean speed, which models neither the acceleration phases nor the turns.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from dataclasses import dataclass
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Op, Subtask, object_of
-from planners.logic import remove_objects, repair, sequence_path_length_m
+from planners.logic import remove_objects, repair, sequence_nodes
 from planners.problem import PlanningProblem, TargetObject
 
 __all__ = [
@@ -153,10 +156,10 @@ def sequence_time(sequence: Sequence[Subtask], problem: PlanningProblem) -> Time
             perceive += problem.perception_time_s
         elif step.op in (Op.UVC_ON, Op.UVC_OFF):
             lamp += problem.lamp_switch_time_s
-    length = sequence_path_length_m(sequence, problem)
+    nodes = sequence_nodes(sequence, problem)
     return TimeBreakdown(
-        path_length_m=length,
-        travel_s=length / problem.base_speed_m_per_s,
+        path_length_m=problem.path_length_m(nodes),
+        travel_s=problem.path_time_s(nodes),
         arm_s=arm,
         dwell_s=dwell,
         perception_s=perceive,

@@ -457,7 +457,7 @@ def test_another_pathogen_preset_sets_the_target_dose():
 def test_the_planning_graph_covers_the_requested_objects_from_the_robot():
     env = make()
     env.reset(seed=0, options={**SMALL, "surfaces": [*CHAIR[:1], "rack_00/shelf_0"]})
-    names, matrix, poses = env.unwrapped.planning_graph()
+    names, matrix, poses, _ = env.unwrapped.planning_graph()
     assert names == ["robot", CHAIR_ID, "rack_00"] and set(poses) == {CHAIR_ID, "rack_00"}
     assert matrix[0, 1] > 0 and np.allclose(matrix, matrix.T)
     env.close()
@@ -533,7 +533,7 @@ def test_with_an_exact_prior_the_planning_graph_uses_the_executors_approach_pose
     env = make()
     env.reset(seed=0, options={**SMALL, "surfaces": [*CHAIR, "rack_00/shelf_2"]})
     u = env.unwrapped
-    _, _, poses = u.planning_graph()
+    _, _, poses, _ = u.planning_graph()
     for oid, pose in poses.items():
         np.testing.assert_allclose(pose, u.executor.approach_pose_of(oid), atol=1e-9)
     env.close()

@@ -272,3 +272,24 @@ def test_in_physics_mode_a_repositioned_sweep_doses_the_seat_and_returns_to_a_fr
     )
     pose = ex.approach_pose_of("leg_trainer_00")
     assert np.linalg.norm(ex.robot_q()[:2] - np.asarray(pose[:2])) < 0.05
+
+
+@pytest.mark.slow
+def test_the_planning_graphs_travel_time_is_the_time_a_navigate_takes(scene):
+    from gat_sim.approach import leg_time_s
+    from gat_sim.navigation import geodesic_legs
+
+    ex = make(scene)
+    ids = [CHAIR, "chair_01"]
+    graph = ex.planning_graph(ids)
+    times = graph.travel_time_s
+    assert np.array_equal(times, times.T) and np.all(np.diag(times) == 0.0)
+    nodes = [tuple(ex.robot_q()[:3]), *(graph.poses[o] for o in ids)]
+    _, legs = geodesic_legs(ex.grid, nodes)
+    for (i, j), path in legs.items():
+        assert times[i, j] == leg_time_s(path, nodes[i][2], nodes[j][2], ex.base_limits)
+        assert times[i, j] > graph.distance_m[i, j] / ex.base_limits.max_speed_m_s
+    # The executor drives its own A* path from where it stands: the same time within 5 %.
+    for k, oid in enumerate(ids, start=1):
+        result = ex.execute(Subtask(Op.NAVIGATE, target=oid), k)
+        assert result.duration_s == pytest.approx(times[k - 1, k], rel=0.05)

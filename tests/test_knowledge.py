@@ -71,7 +71,7 @@ def test_footprints_are_the_room_and_the_believed_objects(scene):
 def test_the_planning_graph_is_built_on_the_believed_map(scene):
     view = knowledge_from_prior(scene)
     present = [o.id for o in view.present_objects()]
-    names, matrix, poses = view.planning_graph(
+    names, matrix, poses, _ = view.planning_graph(
         (9.0, 7.2, 0.0), present, standoff_m=0.2, reach_m=0.9
     )
     assert names == ["robot", *present]

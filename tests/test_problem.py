@@ -84,3 +84,41 @@ def test_a_problem_round_trips_through_json():
     assert q.time_budget_s == 600.0 and q.kind is ProblemKind.DISINFECTION
     with pytest.raises(InvalidArgumentError, match="unknown problem keys"):
         problem_from_json({"targets": [], "colour": 1})
+
+
+def _timed(travel):
+    return PlanningProblem.euclidean(
+        [_chair("a", (3.0, 4.0)), _chair("b", (3.0, 0.0))],
+        travel_time_s=np.asarray(travel, dtype=float),
+    )
+
+
+def test_travel_times_replace_length_over_speed_and_survive_drops_and_json():
+    import json
+
+    from planners.problem import problem_from_json, problem_to_json
+
+    travel = [[0.0, 11.0, 7.0], [11.0, 0.0, 9.0], [7.0, 9.0, 0.0]]
+    p = _timed(travel)
+    # 0 -> a -> b: 11 s + 9 s, not (5 m + 4 m) / 0.5 m/s.
+    assert p.path_time_s([0, 1, 2]) == pytest.approx(20.0)
+    assert PlanningProblem.euclidean([_chair("a", (3.0, 4.0))]).path_time_s([0, 1]) == 10.0
+    q = p.without(["a"])
+    assert q.travel_time_s is not None and q.travel_time_s.tolist() == [[0.0, 7.0], [7.0, 0.0]]
+    back = problem_from_json(json.loads(json.dumps(problem_to_json(p))))
+    assert back.travel_time_s is not None
+    assert back.travel_time_s.tolist() == travel
+
+
+@pytest.mark.parametrize(
+    ("travel", "message"),
+    [
+        (np.zeros((2, 2)), r"travel_time_s must be \(3, 3\)"),
+        ([[0, 1.0, 1], [2.0, 0, 1], [1, 1, 0]], "symmetric within 1e-06 s, differs by 1"),
+        ([[0, np.inf, 1], [np.inf, 0, 1], [1, 1, 0]], "finite and >= 0"),
+        ([[1.0, 1, 1], [1, 0, 1], [1, 1, 0]], "zero diagonal"),
+    ],
+)
+def test_bad_travel_times_are_refused_with_what_is_wrong(travel, message):
+    with pytest.raises(InvalidArgumentError, match=message):
+        _timed(travel)

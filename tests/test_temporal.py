@@ -97,3 +97,21 @@ def test_equal_histories_drop_the_target_that_saves_most_time():
     )
     assert [d.object_id for d in res.dropped] == ["long"]
     assert [s.target for s in res.sequence if s.op is Op.DISINFECT] == ["short/seat"]
+
+
+def test_travel_is_the_problems_leg_times_when_it_has_them():
+    import dataclasses
+
+    import numpy as np
+
+    p = _problem()
+    n = p.n_targets + 1
+    # Legs of 3 s between neighbours: a drive of 4 legs (start -> 1 -> 2 -> 3 -> 4) is 12 s.
+    idx = np.arange(n)
+    travel = 3.0 * np.abs(idx[:, None] - idx[None, :])
+    timed = dataclasses.replace(p, travel_time_s=travel)
+    seq = repair([], timed)
+    t = sequence_time(seq, timed)
+    assert t.path_length_m == pytest.approx(4.0)
+    assert t.travel_s == pytest.approx(12.0)
+    assert t.total_s == pytest.approx(sequence_time(seq, p).total_s - 8.0 + 12.0)
