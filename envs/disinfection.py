@@ -223,7 +223,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     Helpers on ``env.unwrapped``: ``encode`` / ``decode`` (subtask <-> action),
     ``planning_graph()`` (the spatial level's graph G from the robot to the requested objects'
-    approach poses, on the believed map only), ``sweep_estimates()`` (per requested surface the
+    approach poses, with each leg's travel time, on the believed map only), ``sweep_estimates()`` (per requested surface the
     planned sweep's irradiation and total time, on the believed room: the temporal level's
     inputs), ``knowledge`` ((:class:`gat_sim.knowledge.KnowledgeView`),
     ``set_requested(ids)``, ``add_planning_time(seconds)``, ``metrics()``; ``scene`` and
