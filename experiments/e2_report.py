@@ -282,9 +282,10 @@ def write_fig5(records: Sequence[Mapping[str, Any]], path: Path) -> Path:
         ax.set_ylabel("trials with an error at the level [%]")
         ax.set_title(f"Fig. 5: error rate per level ({scenario})")
         ax.grid(axis="y", alpha=0.3)
-    axes[0][-1].legend(fontsize=8, loc="upper right")
+    # Beside the axes, so it never hides a bar.
+    axes[0][-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
-    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight"))
     plt.close(fig)
     return path
 
