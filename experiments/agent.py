@@ -51,8 +51,8 @@ from planners.gat import GATConfig, GATResult
 from planners.generators.base import Generator
 from planners.interaction import TaskSpec
 from planners.method_planning import plan_problem
-from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel, PlanningWork
+from planners.policies import PlanningMode
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
 __all__ = [

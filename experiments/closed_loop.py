@@ -72,7 +72,6 @@ from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
 from planners.grounding.errors import GroundingError
-from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel
 from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
 from planners.problem import PlanningProblem
@@ -254,8 +253,7 @@ def run_closed_loop(
     # A method that re-plans on objects the map lacks PERCEIVEs each candidate (between objects,
     # lamp off) in with_prior (the perception scenarios find objects by their own exploration).
     discovers = (
-        Trigger.OBJECT_ADDED in getattr(policy, "triggers", ())
-        and u.episode.scenario not in PERCEPTION_SCENARIOS
+        Trigger.OBJECT_ADDED in policy.triggers and u.episode.scenario not in PERCEPTION_SCENARIOS
     )
     pending: deque[np.ndarray] = deque()
     tracker = attach_tracker(u, ex) if policy.people_wait_s > 0 or discovers else None
@@ -354,7 +352,7 @@ def run_closed_loop(
                 # it, so the loop lets the executor dose by the exact dwell of the sweep it runs.
                 # A method with its own dwell table (rule-based) keeps it: under-dosing is its
                 # error.
-                by_sweep = sub.op is Op.DISINFECT and getattr(policy, "executor_dwell", True)
+                by_sweep = sub.op is Op.DISINFECT and policy.executor_dwell
                 info = step(dataclasses.replace(sub, dwell_s=None) if by_sweep else sub)
                 res = info["subtask_result"]
                 trigger = _trigger_of(info, verified)
@@ -382,8 +380,7 @@ def run_closed_loop(
             events=tuple(run.events),
             replans=len(run.replans),
         )
-        overrun = getattr(policy, "overrun", None)
-        if trigger is None and queue and overrun is not None and overrun(snap):
+        if trigger is None and queue and policy.overrun(snap):
             trigger = Trigger.TIME_OVERRUN
             run.events.append({"kind": "time_overrun", "t_s": round(ex.time_s, 3), "object": None})
         if trigger is None or not policy.replan_on(trigger, snap):
@@ -409,8 +406,8 @@ def run_closed_loop(
                 cost_model=cost_model,
                 warm_start=list(queue),
                 # How the method plans (an E2 baseline without the AM): plain data on the policy.
-                planning=getattr(policy, "planning", PlanningMode.GAT),
-                retries=getattr(policy, "retries", 0),
+                planning=policy.planning,
+                retries=policy.retries,
             )
         except PlanningError as err:
             log.warning("re-planning found nothing to plan: %s", err)

@@ -49,8 +49,8 @@ from planners.generators.base import Generator
 from planners.grounding.errors import GroundingError
 from planners.grounding.vocabulary import CATEGORY_WORDS
 from planners.interaction import TaskSpec
-from planners.methods import PlanningMode
 from planners.planning_cost import PlanningCostModel
+from planners.policies import PlanningMode
 
 __all__ = [
     "PerceptionStage",

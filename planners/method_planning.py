@@ -36,7 +36,7 @@ from planners.gat import (
 )
 from planners.generators.base import Feedback, Generator
 from planners.logic import Violation, sequence_path_length_m, verify
-from planners.methods import PlanningMode
+from planners.policies import PlanningMode
 from planners.problem import PlanningProblem
 from planners.temporal import sequence_time
 

@@ -32,34 +32,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
 
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
-from planners.policies import ALL_TRIGGERS, LoopSnapshot, ReplanOnEvents, Trigger
+from planners.policies import ALL_TRIGGERS, LoopSnapshot, PlanningMode, ReplanOnEvents, Trigger
 
 __all__ = [
     "FEEDBACK_RETRIES",
     "METHODS",
     "METHOD_NAMES",
     "Method",
-    "PlanningMode",
     "method_policy",
 ]
-
-
-class PlanningMode(str, Enum):
-    """How a method makes a plan (at the start and at each re-plan)."""
-
-    #: GAT, Algorithm 1: the generator iterated against the analytical model.
-    GAT = "gat"
-    #: One generator proposal, executed as written: no check, no repair.
-    GENERATOR = "generator"
-    #: Generator proposals checked by the logic rules and the budget; the errors are fed back
-    #: to the generator and it retries (up to the method's ``retries``); the best is executed
-    #: as written, never repaired.
-    GENERATOR_FEEDBACK = "generator_feedback"
-    #: Pre-set rules (:func:`planners.method_planning.rule_based_sequence`).
-    RULES = "rules"
 
 
 #: Retries of the embodiment baseline's feedback loop: the generator is called at most

@@ -21,10 +21,26 @@ __all__ = [
     "ALL_TRIGGERS",
     "LoopSnapshot",
     "OpenLoop",
+    "PlanningMode",
     "Policy",
     "ReplanOnEvents",
     "Trigger",
 ]
+
+
+class PlanningMode(str, Enum):
+    """How a method makes a plan (at the start and at each re-plan)."""
+
+    #: GAT, Algorithm 1: the generator iterated against the analytical model.
+    GAT = "gat"
+    #: One generator proposal, executed as written: no check, no repair.
+    GENERATOR = "generator"
+    #: Generator proposals checked by the logic rules and the budget; the errors are fed back
+    #: to the generator and it retries (up to the method's ``retries``); the best is executed
+    #: as written, never repaired.
+    GENERATOR_FEEDBACK = "generator_feedback"
+    #: Pre-set rules (:func:`planners.method_planning.rule_based_sequence`).
+    RULES = "rules"
 
 
 class Trigger(str, Enum):
@@ -84,6 +100,31 @@ class Policy(Protocol):
         the safety radius (0: not people-aware; the interlock alone protects them)."""
         ...
 
+    @property
+    def triggers(self) -> frozenset[Trigger]:
+        """The events this method may re-plan on (discovery runs only for ``OBJECT_ADDED``)."""
+        ...
+
+    @property
+    def planning(self) -> PlanningMode:
+        """How it plans at the start and at each re-plan."""
+        ...
+
+    @property
+    def retries(self) -> int:
+        """Generator retries per plan (``GENERATOR_FEEDBACK``)."""
+        ...
+
+    @property
+    def executor_dwell(self) -> bool:
+        """A DISINFECT doses by the exact dwell of the sweep the executor runs (False: the
+        plan's dwell, e.g. a method's own dwell table, is kept)."""
+        ...
+
+    def overrun(self, snapshot: LoopSnapshot) -> bool:
+        """The task time is past the plan's by more than the method tolerates."""
+        ...
+
     def replan_on(self, trigger: Trigger, snapshot: LoopSnapshot) -> bool:
         """Whether ``trigger`` makes this method re-plan now."""
         ...
@@ -114,6 +155,9 @@ class ReplanOnEvents:
     people_wait_s: float = 20.0
     overrun_tolerance: float = 0.05
     overrun_min_s: float = 60.0
+    planning: PlanningMode = PlanningMode.GAT
+    retries: int = 0
+    executor_dwell: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.max_replans, int) or self.max_replans < 0:
@@ -147,6 +191,14 @@ class OpenLoop:
     name: str = "open_loop"
     verify_before_approach: bool = False
     people_wait_s: float = 0.0
+    triggers: frozenset[Trigger] = frozenset()
+    planning: PlanningMode = PlanningMode.GAT
+    retries: int = 0
+    executor_dwell: bool = True
+
+    def overrun(self, snapshot: LoopSnapshot) -> bool:
+        del snapshot
+        return False
 
     def replan_on(self, trigger: Trigger, snapshot: LoopSnapshot) -> bool:
         del trigger, snapshot

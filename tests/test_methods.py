@@ -19,8 +19,8 @@ from planners.method_planning import (
     plan_problem,
     rule_based_sequence,
 )
-from planners.methods import METHOD_NAMES, METHODS, Method, PlanningMode, method_policy
-from planners.policies import LoopSnapshot, Trigger
+from planners.methods import METHOD_NAMES, METHODS, Method, method_policy
+from planners.policies import LoopSnapshot, PlanningMode, Trigger
 from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 
 
