@@ -506,9 +506,35 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         """Planning-time estimates of each DISINFECT, on the believed room only.
 
         See :func:`envs.planner_inputs.sweep_estimates` (the temporal level's inputs, without
-        any hidden truth; default: the requested surfaces that are known).
+        any hidden truth; default: the requested surfaces that are known). Each reachable
+        estimate's dwell becomes its surface's dwell basis (``Episode.dwell_basis_s``): the
+        plan made on it means that sweep's dose.
         """
-        return planner_inputs.sweep_estimates(self.episode, self._exec_config, surface_ids)
+        ep = self.episode
+        out = planner_inputs.sweep_estimates(ep, self._exec_config, surface_ids)
+        ep.dwell_basis_s.update(
+            (sid, float(est["dwell_s"])) for sid, est in out.items() if est["reachable"]
+        )
+        return out
+
+    def set_dwell_basis(self, dwell_basis_s: Mapping[str, float]) -> None:
+        """Adopt the lamp-on times [s] a plan's dwells were made on (a plan file's
+        ``dwell_basis_s``, written by ``gat-sim plan``), per surface id, before executing that
+        plan. Surfaces the plan does not disinfect are never read.
+
+        Raises:
+            InvalidArgumentError: no episode is running, or a time is not finite and > 0.
+        """
+        ep = self._episode
+        if ep is None or ep.ended:
+            raise InvalidArgumentError("call reset() before set_dwell_basis()")
+        basis: dict[str, float] = {}
+        for sid, seconds in dwell_basis_s.items():
+            check_seconds(f"dwell basis of {sid}", seconds)
+            if not seconds > 0:
+                raise InvalidArgumentError(f"dwell basis of {sid} must be > 0 s, got {seconds!r}")
+            basis[str(sid)] = float(seconds)
+        ep.dwell_basis_s.update(basis)
 
     # ================================================================== encoding
     def encode(self, subtask: Subtask | Mapping[str, Any] | None) -> dict[str, Any]:

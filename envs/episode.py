@@ -62,6 +62,10 @@ class Episode:
         believed: The executor on the believed room (built on demand by ``sweep_estimates``).
         perception: The vision system run by the executor's PERCEIVE (``no_prior`` and
             ``zero_shot``; :mod:`envs.perceived`), None in ``with_prior``.
+        dwell_basis_s: Per surface id, the lamp-on time [s] of the sweep estimate the plan's
+            DISINFECT dwell was made on (:func:`envs.execution.retimed` scales the dwell by the
+            sweep that executes against it): every estimate the planner is given
+            (``DisinfectionEnv.sweep_estimates``), or a plan file's (``set_dwell_basis``).
     """
 
     scene: Scene
@@ -83,6 +87,7 @@ class Episode:
     last_task_s: float = 0.0
     believed: BelievedRoom | None = None
     perception: DrivenPerception | None = None
+    dwell_basis_s: dict[str, float] = field(default_factory=dict)
     _knowledge_json: tuple[KnowledgeView, str] | None = field(default=None, repr=False)
 
     @property

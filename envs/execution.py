@@ -13,13 +13,16 @@ perceived objects' ids are targets like the true ones (their surfaces are the me
 A with-prior PERCEIVE of a candidate region reveals the object the map lacks there
 (:func:`envs.discovered.absorb_discovery`).
 
-A plan's DISINFECT ``dwell_s`` is the irradiation time of its estimate's viewpoints
+A plan's DISINFECT ``dwell_s`` is made on an estimate's viewpoints
 (:func:`envs.planner_inputs.sweep_estimates`: the believed room, no people, from the object's
-approach pose). When the sweep the executor plans from where the robot stands picks other
-viewpoints (another stand-off or grid: a candidate the estimate found free collides here), the
-dwell is scaled by the two sweeps' exact lamp-on times (:func:`retimed`), so what the plan meant
-(its dose, short or not) is what executes: seed 12's ``hand_trainer_00/grip_bar`` ended at
-66.7 % of its dose from ``gat-sim plan`` then ``rollout`` before.
+approach pose), whose lamp-on time is the surface's dwell basis (``Episode.dwell_basis_s``: the
+last estimate the planner was given, or a plan file's ``dwell_basis_s``). The sweep the executor
+plans from where the robot stands may pick other viewpoints (another stand-off or grid: a
+candidate the estimate found free collides here, or the knowledge changed since the plan), so
+the dwell is scaled by the two lamp-on times (:func:`retimed`) and what the plan meant (its dose,
+short or not) is what executes. Seed 12's ``hand_trainer_00/grip_bar`` ended at 66.7 % of its
+dose from ``gat-sim plan`` then ``rollout``: the plan's 0.15 m sweep (21.9 s) had become a
+0.20 m one (30.0 s) in both the rollout's estimate and its execution.
 """
 
 from __future__ import annotations
@@ -159,21 +162,23 @@ def _refuse_missing(ep: Episode, subtask: Subtask, events: list[dict[str, Any]])
 
 
 def retimed(ep: Episode, config: ExecutorConfig, subtask: Subtask) -> Subtask:
-    """``subtask`` with its ``dwell_s`` scaled to the sweep from where the robot stands when
-    that sweep's viewpoints are not its estimate's (module docstring); else unchanged."""
+    """``subtask`` with its ``dwell_s`` scaled from the sweep its plan was made on (its surface's
+    ``ep.dwell_basis_s``, else a fresh estimate) to the sweep from where the robot stands
+    (module docstring); unchanged when there is no sweep from here."""
     if subtask.op is not Op.DISINFECT or subtask.dwell_s is None:
         return subtask
     sid = str(subtask.target)
     try:
         here = ep.executor.plan_disinfection(sid)
-        est = planner_inputs.sweep_estimates(ep, config, [sid])[sid]
+        basis = ep.dwell_basis_s.get(sid)
+        if basis is None:
+            est = planner_inputs.sweep_estimates(ep, config, [sid])[sid]
+            basis = float(est["dwell_s"]) if est["reachable"] else None
     except (UnreachableError, UnknownNameError):
         return subtask  # no sweep from here (the executor looks elsewhere) or not known
-    same = here.standoff_m == est["standoff_m"] and len(here.viewpoints) == est["viewpoints"]
-    if same or not est["reachable"] or not est["dwell_s"] > 0:
+    if basis is None or not basis > 0 or here.irradiation_time_s == basis:
         return subtask
-    scale = here.irradiation_time_s / float(est["dwell_s"])
-    return dataclasses.replace(subtask, dwell_s=subtask.dwell_s * scale)
+    return dataclasses.replace(subtask, dwell_s=subtask.dwell_s * here.irradiation_time_s / basis)
 
 
 def _judge(

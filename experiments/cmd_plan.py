@@ -25,6 +25,7 @@ The JSON written by ``--json OUT``::
 
     {"sequence": [...], "path_length_m": ..., "planned_time_s": ..., "converged": ...,
      "L_approx": ..., "L_0": ..., "dropped": [...],
+     "dwell_basis_s": {surface id: the lamp-on time [s] its dwell was estimated with},
      "history": [{"k", "L_nn", "L_am", "violations": {"logic", "spatial", "temporal"},
                   "nn_loss", ...}, ...],
      "baseline": {...}}            (only with --baseline)
@@ -226,6 +227,7 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
         scenario=args.scenario,
         requested=list(truth.surface_ids),
         planned_surfaces=list(stage.planned.spec.surface_ids),
+        dwell_basis_s=stage.planned.problem.surface_dwell_s(),
         unplanned=stage.planned.unplanned,
         perception=perception_report(u.episode),
     )
@@ -249,6 +251,7 @@ def run(args: argparse.Namespace) -> int:
         problem = load_problem(args)
         result = run_gat(problem, make_generator(args.generator), config)
         doc = result.to_json()
+        doc["dwell_basis_s"] = problem.surface_dwell_s()
     if args.baseline:
         assert problem is not None
         base = run_generator_only(

@@ -364,6 +364,10 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             raise SequenceFormatError(f"{plan_path}: 'history' must be a list of objects")
         requested = _requested(plan_file, sequence, u.knowledge, plan_path)
         u.set_requested(requested)
+        basis = plan_file.get("dwell_basis_s", {})
+        if not isinstance(basis, dict):
+            raise SequenceFormatError(f"{plan_path}: 'dwell_basis_s' must be an object")
+        u.set_dwell_basis(basis)
         extra.update(plan_file=str(plan_path), requested=list(requested))
     # The whole plan must be executable before anything runs (or is removed).
     if u.codec is None:

@@ -196,25 +196,27 @@ class PeopleTracker:
         return p[off, :2]
 
     def clusters(self, xy: np.ndarray) -> list[np.ndarray]:
-        """Person-sized clusters of points (single linkage within ``cluster_gap_m``): centroids."""
+        """Person-sized clusters of points (single linkage within ``cluster_gap_m``): centroids,
+        the clusters numbered by their first point."""
         cfg = self.config
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
         n = len(xy)
         if n == 0:
             return []
+        near = (
+            np.hypot(xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1])
+            <= cfg.cluster_gap_m
+        )
         label = -np.ones(n, dtype=int)
         k = 0
         for i in range(n):
             if label[i] >= 0:
                 continue
-            label[i] = k
-            stack = [i]
-            while stack:
-                j = stack.pop()
-                near = np.flatnonzero(
-                    (label < 0) & (np.hypot(*(xy - xy[j]).T) <= cfg.cluster_gap_m)
-                )
-                label[near] = k
-                stack.extend(near.tolist())
+            frontier = np.zeros(n, dtype=bool)
+            frontier[i] = True
+            while frontier.any():  # breadth first over the linkage graph
+                label[frontier] = k
+                frontier = near[frontier].any(axis=0) & (label < 0)
             k += 1
         out = []
         for c in range(k):

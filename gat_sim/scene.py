@@ -287,9 +287,9 @@ class Scene:
                 ),
             )
             for part, gtype, size, pos in shapes:
-                # A visual geom (group 2) and a group-3 copy so LiDAR rays (which filter by group)
-                # see people; no contacts, since a mocap body would push the robot with unbounded
-                # force.
+                # A visual geom (group 2: cameras and LiDAR see it) and a group-3 copy (the
+                # collision view draws it); no contacts, since a mocap body would push the robot
+                # with unbounded force.
                 for suffix, group, alpha in (("", 2, 1.0), ("/collision", 3, 0.3)):
                     body.add_geom(
                         name=f"{p.id}/{part}{suffix}",

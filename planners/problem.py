@@ -349,6 +349,11 @@ class PlanningProblem:
         """Whether ``object_id`` is a target of this problem."""
         return object_id in self._index
 
+    def surface_dwell_s(self) -> dict[str, float]:
+        """Per requested surface id, its dwell [s] (the lamp-on time of the sweep it was
+        estimated with: a plan's ``dwell_basis_s``)."""
+        return {s.surface_id: s.dwell_s for t in self.targets for s in t.surfaces}
+
     def has_surface(self, surface_id: str) -> bool:
         """Whether ``surface_id`` is a requested surface of this problem."""
         return surface_id in self._surfaces

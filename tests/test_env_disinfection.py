@@ -660,3 +660,27 @@ def test_a_plans_dwell_is_scaled_to_the_sweep_from_here_when_its_viewpoints_diff
     assert retimed(ep, cfg, sub).dwell_s == pytest.approx(1.6 * est["dwell_s"], rel=1e-12)
     assert retimed(ep, cfg, Subtask(Op.DISINFECT, target=CHAIR[0])).dwell_s is None
     env.close()
+
+
+def test_a_plan_files_dwell_basis_is_what_its_dwell_is_scaled_from():
+    """Seed 12's regression: the plan was made on a shorter sweep than the one that executes,
+    while the execution-time estimate agrees with the execution; the plan's basis decides."""
+    from envs.execution import retimed
+
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR[:1]})
+    u = env.unwrapped
+    env.step(u.encode(Subtask(Op.NAVIGATE, target=CHAIR_ID)))
+    ep, cfg = u.episode, u._exec_config
+    here = ep.executor.plan_disinfection(CHAIR[0]).irradiation_time_s
+    u.set_dwell_basis({CHAIR[0]: 0.5 * here})  # the plan's sweep had half the lamp-on time
+    sub = Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=0.5 * here)  # its full dose
+    assert retimed(ep, cfg, sub).dwell_s == pytest.approx(here, rel=1e-12)
+    # A new plan's estimate replaces the basis: the same sweep, the dwell as planned.
+    u.sweep_estimates([CHAIR[0]])
+    assert ep.dwell_basis_s[CHAIR[0]] == pytest.approx(here, rel=1e-12)
+    assert retimed(ep, cfg, sub).dwell_s == pytest.approx(0.5 * here, rel=1e-12)
+    for bad in (0.0, -1.0, float("nan"), "10", True):
+        with pytest.raises(InvalidArgumentError, match="dwell basis of"):
+            u.set_dwell_basis({CHAIR[0]: bad})
+    env.close()

@@ -1,5 +1,7 @@
 """Tests of gat_sim.people_tracking: people from LiDAR returns off the static map."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -102,3 +104,37 @@ def test_bad_settings_are_refused_with_the_value():
         TrackerConfig(gate_m=0.0)
     with pytest.raises(InvalidArgumentError, match="alpha"):
         TrackerConfig(alpha=1.5)
+
+
+def test_clusters_are_the_single_linkage_components_in_order_of_their_first_point():
+    """Against union-find over every pair: the same groups, numbered by their first point."""
+    tracker = PeopleTracker(empty_room())
+    gap = tracker.config.cluster_gap_m
+    rng = np.random.default_rng(7)
+    for trial in range(20):
+        xy = rng.uniform(0.0, 3.0, (int(rng.integers(1, 120)), 2))
+        parent = list(range(len(xy)))
+
+        def root(i: int, parent: list[int] = parent) -> int:
+            while parent[i] != i:
+                i = parent[i]
+            return i
+
+        for i in range(len(xy)):
+            for j in range(i):
+                if math.hypot(*(xy[i] - xy[j])) <= gap:
+                    parent[root(i)] = root(j)
+        groups: dict[int, list[int]] = {}
+        for i in range(len(xy)):
+            groups.setdefault(root(i), []).append(i)
+        cfg = tracker.config
+        want = [
+            xy[g].mean(axis=0)
+            for g in sorted(groups.values(), key=min)
+            if len(g) >= cfg.min_points
+            and (np.max(np.ptp(xy[g], axis=0)) if len(g) > 1 else 0.0) <= cfg.max_extent_m
+        ]
+        got = tracker.clusters(xy)
+        assert len(got) == len(want), trial
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)

@@ -43,7 +43,8 @@ def robot_world():
         group=2,  # visual: cameras render groups 0-2, and it occludes UV like every group 0-3
     )
     wall = spec.worldbody.add_body(name="wall", pos=[WALL_FACE_X_M + 0.05, 0, 0])
-    wall.add_geom(name="wall/face", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.05, 6, 3], group=3)
+    # Group 0, like the room's floor: seen by the cameras and the LiDAR, and it collides.
+    wall.add_geom(name="wall/face", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.05, 6, 3], group=0)
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)

@@ -24,7 +24,7 @@ XML = """
       </body>
     </body>
     <body name="wall">
-      <geom name="wall/face" type="box" size="0.1 5 3" pos="3.0 0 0" group="3"/>
+      <geom name="wall/face" type="box" size="0.1 5 3" pos="3.0 0 0" group="0"/>
     </body>
     <body name="table_01" pos="0 -4 0">
       <geom name="table_01/top" type="box" size="0.3 0.3 0.05" pos="0 0 0.45" rgba="0 1 0 1"/>
@@ -180,3 +180,34 @@ def test_camera_names_and_sizes_are_checked(world):
         Cameras(model, {"top_camera": CameraConfig(1920, 1080)})
     with Cameras(model) as cams, pytest.raises(InvalidArgumentError, match="320x240 exceeds"):
         cams.rgb(mujoco.MjData(model), "top_camera")  # the default size, checked on first use
+
+
+def test_the_visual_geoms_alone_give_the_ranges_of_all_four_groups():
+    """Every part, wall and person has a group-3 twin of its visual geom: the default groups
+    (0-2, what the cameras see) see the room as casting all four groups does, ray for ray."""
+    import dataclasses
+
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the env)
+
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    env.reset(seed=3, options={"n_bystanders": 2})
+    ex = env.unwrapped.executor
+    m, d = ex.model, ex.data
+    exact = dataclasses.replace(ex.lidar.config, noise_std_m=0.0)
+    default = Lidar(m, ex.lidar.site_id, exact)
+    every = Lidar(m, ex.lidar.site_id, dataclasses.replace(exact, geom_groups=(0, 1, 2, 3)))
+    rng = np.random.default_rng(0)
+    person_hits = 0
+    for _ in range(12):
+        d.qpos[:3] = (rng.uniform(0.5, 7.5), rng.uniform(0.5, 5.5), rng.uniform(-3.0, 3.0))
+        mujoco.mj_kinematics(m, d)
+        a, b = default.scan(d), every.scan(d)
+        np.testing.assert_array_equal(a.ranges_m, b.ranges_m)
+        names = [
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in a.geom_ids.ravel()
+        ]
+        person_hits += sum(n.startswith("person") for n in names)
+    assert person_hits > 0  # the people were in view
+    env.close()
