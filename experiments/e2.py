@@ -23,7 +23,8 @@ A record's ``given_up`` lists the requested surfaces the agent gave up on, never
 :func:`run_suite` maps the trials still to do over :func:`experiments.parallel.cell_map` (local
 pool or Dask) and appends each record to ``e2.jsonl`` (:class:`experiments.results.ResultsLog`:
 the key is method x scenario x instruction x seed, so a resume redoes a torn last line and
-nothing else) with a progress bar; :mod:`experiments.e2_report` writes ``table1.md`` and
+nothing else) with a progress bar, scenario by scenario and seed by seed with the methods
+innermost (so a stopped run holds paired trials); :mod:`experiments.e2_report` writes ``table1.md`` and
 ``fig5.png`` from the file.
 """
 
@@ -300,12 +301,14 @@ def run_suite(options: E2Options) -> Path:
     out = output_dir(options.out)
     results = ResultsLog(out / E2_JSONL, trial_key)
     done = results.done()
+    # Scenario, then seed, then instruction, the methods innermost: a run stopped part way has
+    # every method on the same trials (paired), not the first methods only.
     cells = [
         (m, s, ins.id, ins.text, seed)
-        for m in options.methods
         for s in options.scenarios
-        for ins in options.instructions
         for seed in options.seeds
+        for ins in options.instructions
+        for m in options.methods
         if (m, s, ins.id, seed) not in done
     ]
     total = len(options.methods) * len(options.scenarios) * len(options.instructions)
