@@ -131,8 +131,13 @@ class DwellHold:
     velocity every track seen in the last :data:`HOLD_MAX_UNSEEN_S`, updated at least
     :data:`HOLD_MIN_UPDATES` times, that moves at least :data:`HOLD_MIN_SPEED_M_S` (a person
     who comes out from behind an object counts from their third scan, before their track has
-    walked the metre the periodic predictor asks for). Replaying loops over so short a horizon
-    held the demo's dwells for minutes (seed 0: 38 min instead of 30) for little gain."""
+    walked the metre the periodic predictor asks for). A slower track that has walked
+    (:meth:`gat_sim.people_tracking.Track.walking`: a person who stopped, turns, or whose filter
+    has not yet picked up their new heading) holds at its position: the hold used to release
+    on such a person inside the radius, and the lamp came on into the interlock (seed 0's
+    demo: 9 stops, 6 of them so). A track that never walked is an object the map lacks and
+    holds nothing. Replaying loops over so short a horizon held the demo's dwells for minutes
+    (seed 0: 38 min instead of 30) for little gain."""
 
     def __init__(
         self,
@@ -151,13 +156,14 @@ class DwellHold:
     def __call__(self, t_s: float, lamp_xy: np.ndarray) -> bool:
         if t_s - self._at_s >= HOLD_REFRESH_S or t_s < self._at_s:
             ahead = np.arange(0.0, self.lookahead_s + 1e-9, HOLD_REFRESH_S)
-            pts = [
-                tr.xy + np.outer(ahead + (t_s - tr.t_s), tr.v_xy)
-                for tr in self.tracker.tracks
-                if t_s - tr.seen_s <= HOLD_MAX_UNSEEN_S
-                and len(tr.history) >= HOLD_MIN_UPDATES
-                and float(np.hypot(*tr.v_xy)) >= HOLD_MIN_SPEED_M_S
-            ]
+            pts = []
+            for tr in self.tracker.tracks:
+                if t_s - tr.seen_s > HOLD_MAX_UNSEEN_S or len(tr.history) < HOLD_MIN_UPDATES:
+                    continue
+                if float(np.hypot(*tr.v_xy)) >= HOLD_MIN_SPEED_M_S:
+                    pts.append(tr.xy + np.outer(ahead + (t_s - tr.t_s), tr.v_xy))
+                elif tr.walking(self.tracker.config):
+                    pts.append(tr.xy[None, :])  # a walker who stopped or turns: where they are
             self._points = np.concatenate(pts) if pts else np.zeros((0, 2))
             self._at_s = t_s
         if not len(self._points):

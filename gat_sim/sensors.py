@@ -206,6 +206,14 @@ class Lidar:
         self._geomid = np.empty(n, dtype=np.int32)
         self._dist = np.empty(n, dtype=np.float64)
         self._vec = np.empty(3 * n, dtype=np.float64)
+        # Geoms a beam can hit (its groups, not the sensor's own body): only their poses matter.
+        self._castable = np.flatnonzero(
+            self._geomgroup[model.geom_group].astype(bool) & (model.geom_bodyid != self.body_id)
+        )
+        # The poses the last cast saw (site, castable geoms), for the incremental cast.
+        self._seen: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        #: Rays cast by the last scan (all of them, or those a moved geom may cross).
+        self.last_cast_rays = 0
         self.last_scan_time_s: float | None = None
 
     @classmethod
@@ -227,23 +235,7 @@ class Lidar:
     def scan(self, data: mujoco.MjData) -> LidarScan:
         """Cast one full revolution now (site and geom poses must be current)."""
         cfg = self.config
-        rot = data.site_xmat[self.site_id].reshape(3, 3)
-        origin = data.site_xpos[self.site_id].copy()
-        self._vec[:] = (self._dirs_local @ rot.T).ravel()
-        mujoco.mj_multiRay(
-            self.model,
-            data,
-            origin,
-            self._vec,
-            self._geomgroup,
-            1,
-            self.body_id,
-            self._geomid,
-            self._dist,
-            None,
-            self.ray_count,
-            cfg.max_range_m,
-        )
+        self._cast(data)
         geom = self._geomid.copy()
         dist = self._dist.copy()
         hit = geom >= 0
@@ -264,6 +256,74 @@ class Lidar:
             geom_ids=geom.reshape(self._shape),
             elevations_rad=self.elevations_rad,
             azimuths_rad=self.azimuths_rad,
+        )
+
+    def _cast(self, data: mujoco.MjData) -> None:
+        """Fill ``_geomid`` and ``_dist`` with every beam's first hit now.
+
+        While the site has not moved since the last cast, only the beams that may cross a geom
+        whose pose changed are cast again (its bounding sphere, where it was and where it is):
+        every other beam crosses the same geoms at the same poses, so its first hit is the one
+        cast before, bit for bit (``tests/test_sensors.py``). A standing robot's scans then cost
+        the beams near the people and the moving arm.
+        """
+        site_pos = data.site_xpos[self.site_id]
+        site_mat = data.site_xmat[self.site_id]
+        castable = self._castable
+        xpos, xmat = data.geom_xpos[castable], data.geom_xmat[castable]
+        seen = self._seen
+        rays: np.ndarray | None = None  # None: cast every beam
+        if (
+            seen is not None
+            and np.array_equal(seen[0], site_pos)
+            and np.array_equal(seen[1], site_mat)
+        ):
+            moved = np.flatnonzero(
+                np.any(xpos != seen[2], axis=1) | np.any(xmat != seen[3], axis=1)
+            )
+            radius = self.model.geom_rbound[castable[moved]]
+            if not len(moved):
+                rays = np.zeros(0, dtype=np.intp)
+            elif np.all(radius > 0):  # a plane (radius 0) is unbounded: cast everything
+                centres = np.concatenate([seen[2][moved], xpos[moved]]) - site_pos
+                r = np.concatenate([radius, radius]) * (1 + 1e-9) + 1e-9
+                dirs = self._vec.reshape(-1, 3)
+                along = dirs @ centres.T  # (rays, spheres)
+                off2 = np.einsum("ij,ij->i", centres, centres)[None, :] - along * along
+                rays = np.flatnonzero(np.any((off2 <= r * r) & (along >= -r), axis=1))
+        if rays is None:
+            rot = site_mat.reshape(3, 3)
+            self._vec[:] = (self._dirs_local @ rot.T).ravel()
+            self._multi_ray(data, self._vec, self._geomid, self._dist)
+            self.last_cast_rays = self.ray_count
+        else:
+            if len(rays):
+                vec = self._vec.reshape(-1, 3)[rays].ravel()
+                geomid = np.empty(len(rays), dtype=np.int32)
+                dist = np.empty(len(rays), dtype=np.float64)
+                self._multi_ray(data, vec, geomid, dist)
+                self._geomid[rays] = geomid
+                self._dist[rays] = dist
+            self.last_cast_rays = len(rays)
+        self._seen = (site_pos.copy(), site_mat.copy(), xpos, xmat)
+
+    def _multi_ray(
+        self, data: mujoco.MjData, vec: np.ndarray, geomid: np.ndarray, dist: np.ndarray
+    ) -> None:
+        """One ``mj_multiRay`` of the beams ``vec`` (flat world directions) from the site."""
+        mujoco.mj_multiRay(
+            self.model,
+            data,
+            data.site_xpos[self.site_id].copy(),
+            vec,
+            self._geomgroup,
+            1,
+            self.body_id,
+            geomid,
+            dist,
+            None,
+            len(geomid),
+            self.config.max_range_m,
         )
 
     def to_world(self, data: mujoco.MjData, points_m: np.ndarray) -> np.ndarray:

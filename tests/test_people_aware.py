@@ -63,6 +63,16 @@ def test_the_hold_is_on_while_the_walker_is_predicted_near_the_lamp_within_its_l
     assert hold.held_steps == 1
 
 
+def test_a_walker_who_stopped_near_the_lamp_holds_it_and_an_unmapped_object_does_not():
+    tracker = walker(2.0, 1.0)  # walked from x = -8 to x = 2 ...
+    tracker.tracks[0].v_xy = np.array([0.05, 0.0])  # ... and stands at x = 2 now
+    hold = DwellHold(tracker, radius_m=1.0, lookahead_s=2.0)
+    assert hold(0.0, np.array([2.5, 5.0]))  # where they stand, 0.5 m from the lamp
+    assert not hold(0.3, np.array([4.5, 5.0]))  # not extrapolated: 2.5 m away
+    still = walker(2.0, 0.0)  # a cluster that never moved: an object the map lacks
+    assert not DwellHold(still, radius_m=1.0, lookahead_s=2.0)(0.0, np.array([2.5, 5.0]))
+
+
 def blocks() -> tuple[list[Subtask], list[float]]:
     queue = [
         Subtask(Op.NAVIGATE, target="a"),

@@ -211,3 +211,40 @@ def test_the_visual_geoms_alone_give_the_ranges_of_all_four_groups():
         person_hits += sum(n.startswith("person") for n in names)
     assert person_hits > 0  # the people were in view
     env.close()
+
+
+def test_an_incremental_scan_is_the_full_cast_bit_for_bit_and_casts_only_near_what_moved():
+    """A standing robot re-casts only the beams near the geoms that moved (people, the arm, a
+    moved object); every scan equals a fresh LiDAR's full cast, ranges and geoms."""
+    import dataclasses
+
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the env)
+
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    env.reset(seed=1, options={"n_bystanders": 2})
+    ex = env.unwrapped.executor
+    m, d = ex.model, ex.data
+    cfg = dataclasses.replace(ex.lidar.config, noise_std_m=0.0)
+    lidar = Lidar(m, ex.lidar.site_id, cfg)
+    rng = np.random.default_rng(4)
+    d.qpos[:3] = (4.0, 3.0, 0.3)
+    counts = []
+    for step in range(30):
+        if step % 10 == 9:
+            d.qpos[:3] += (0.3, -0.2, 0.1)  # the base drives: a full cast
+        if step % 3 == 1:
+            d.qpos[3:] += rng.normal(0.0, 0.05, m.nq - 3)  # the arm moves
+        d.mocap_pos[:] += rng.normal(0.0, 0.05, d.mocap_pos.shape) * (
+            rng.random((m.nmocap, 1)) < 0.3
+        )
+        mujoco.mj_kinematics(m, d)
+        got = lidar.scan(d)
+        counts.append(lidar.last_cast_rays)
+        want = Lidar(m, ex.lidar.site_id, cfg).scan(d)
+        np.testing.assert_array_equal(got.ranges_m, want.ranges_m)
+        np.testing.assert_array_equal(got.geom_ids, want.geom_ids)
+    assert counts[0] == lidar.ray_count and counts[9] == lidar.ray_count  # first, and driven
+    assert min(counts) < lidar.ray_count // 2  # standing, most beams are reused
+    env.close()
