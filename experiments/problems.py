@@ -68,10 +68,14 @@ log = logging.getLogger(__name__)
 
 #: Mean travel speed as a fraction of the base's speed limit (see the module docstring).
 MEAN_SPEED_FRACTION = 0.5
-#: Share of the time budget a plan for execution leaves free for the safety interlock's pauses,
-#: which no plan can predict: the planner's T_max is the budget less this reserve. Measured on
-#: ``gat-sim demo`` seed 0 (2 people): the pauses were 6 % of the execution time (105 of 1700 s);
-#: executed time equalled the planned time within 1 % otherwise.
+#: Share of the time budget a plan for execution leaves free for the pauses for people (the
+#: agent's holds and the interlock's stops), which no plan can predict: the planner's T_max is
+#: the budget less this reserve. Measured on ``gat-sim demo`` seeds 0-9 (2 people, commit
+#: 5693485): the pauses were 2-38 % of the execution time (seed 0: 216 of 1,814 s, 12 %; seed 7,
+#: whose walkers cross its chairs on every loop: 1,338 of 3,501 s); executed time less the
+#: pauses equalled the planned time within 0.2 %. Kept at 10 % (set on seed 0 at 6 % before the
+#: holds): the closed loop re-plans when it overruns, and a larger reserve drops targets from
+#: budgeted plans that fit; an open-loop ``rollout --plan`` can run out (README: seed 24).
 PAUSE_RESERVE_FRACTION = 0.10
 
 
