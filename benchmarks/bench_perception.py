@@ -9,7 +9,7 @@ models), fuses, fits and names planes; :func:`gat_sim.perception.evaluation.scor
 scores the result against the true scene.
 
 Printed and written (``--json OUT``): per true surface ``{id, category, fitted, normal_err_deg,
-centroid_err_m, area_iou, name_ok}``; recall, precision, seconds_per_object (wall time of
+centroid_err_m, area_iou, name_ok, area_ratio}``; recall, precision, seconds_per_object (wall time of
 exploration + perception + fitting per perceived object), views per object, and the medians,
 for the known categories and the zero-shot ones apart. Targets (issue 11): median normal error
 <= 3 deg, median centroid error <= 3 cm, median area IoU >= 0.8, recall >= 0.95, <= 1 s per
@@ -50,6 +50,7 @@ def _summary(surfaces: list[SurfaceScore], *, named: bool) -> dict[str, object]:
         "median_normal_err_deg": _median([s.normal_err_deg or 0.0 for s in fitted]),
         "median_centroid_err_m": _median([s.centroid_err_m or 0.0 for s in fitted]),
         "median_area_iou": _median([s.area_iou or 0.0 for s in fitted]),
+        "median_area_ratio": _median([s.area_ratio or 0.0 for s in fitted]),
         "name_accuracy": (sum(bool(s.name_ok) for s in fitted) / len(fitted))
         if fitted and named
         else None,
@@ -141,10 +142,12 @@ def main(argv: list[str] | None = None) -> int:
         med = _median([s.area_iou or 0.0 for s in fitted])
         ne = _median([s.normal_err_deg or 0.0 for s in fitted])
         ce = _median([s.centroid_err_m or 0.0 for s in fitted])
+        ar = _median([s.area_ratio or 0.0 for s in fitted])
         print(
             f"  {part:28s} fitted {len(fitted)}/{len(ss)}"
             + (
                 f"  normal {ne:5.2f} deg  centroid {ce * 100:5.2f} cm  IoU {med:.2f}"
+                f"  area x{ar:.2f}"
                 if fitted
                 else ""
             )

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from gat_sim.errors import InvalidArgumentError
 from gat_sim.perception.clouds import FusedCloud
 from gat_sim.perception.evaluation import area_iou
 from gat_sim.perception.planes import (
@@ -50,6 +51,23 @@ def test_a_noisy_seat_and_back_give_their_normals_centres_and_extents():
     np.testing.assert_allclose(s.center, (0, 0, 0.46), atol=0.01)
     np.testing.assert_allclose(sorted([s.half_u, s.half_v]), [0.2, 0.23], atol=0.012)
     assert s.shape == "rect" and s.area_m2 == pytest.approx(0.4 * 0.46, rel=0.08)
+
+
+def test_stray_rim_points_do_not_stretch_a_rectangle_and_its_extent_stays_unbiased():
+    rng = np.random.default_rng(2)
+    top, _ = _patch(rng, (0, 0, 0.75), (0, 0, 1), (1, 0, 0), 0.3, 0.2, 0.01, 0.002)
+    # Four points 3 cm beyond the rim (fused-voxel strays); in the plane, close enough to join.
+    stray = np.array(
+        [[0.315, 0.0, 0.75], [-0.315, 0.05, 0.75], [0.1, 0.215, 0.75], [0.0, -0.215, 0.75]]
+    )
+    cloud = _cloud([top, stray], 0.002)
+    trimmed = fit_planes(cloud, np.random.default_rng(0))[0][0]
+    full = fit_planes(cloud, np.random.default_rng(0), PlaneFitConfig(extent_trim=0.0))[0][0]
+    # The grid spans [-0.30, 0.29] x [-0.20, 0.19]: 0.59 x 0.39 m between its outer points.
+    np.testing.assert_allclose(sorted([trimmed.half_u, trimmed.half_v]), [0.2, 0.3], atol=0.01)
+    assert max(full.half_u, full.half_v) > 0.31  # the min-max rectangle takes the strays
+    with pytest.raises(InvalidArgumentError, match="extent_trim"):
+        PlaneFitConfig(extent_trim=0.3)
 
 
 def test_a_round_top_is_a_disk_of_its_radius():

@@ -43,6 +43,8 @@ class SurfaceScore:
     centroid_err_m: float | None = None
     area_iou: float | None = None
     name_ok: bool | None = None
+    #: Measured area over true area [-] (below 1: the fitted shape is smaller).
+    area_ratio: float | None = None
 
     def to_json(self) -> dict[str, object]:
         def r(v: float | None) -> float | None:
@@ -56,6 +58,7 @@ class SurfaceScore:
             "centroid_err_m": r(self.centroid_err_m),
             "area_iou": r(self.area_iou),
             "name_ok": self.name_ok,
+            "area_ratio": r(self.area_ratio),
         }
 
 
@@ -152,6 +155,7 @@ def score_objects(
                     float(np.linalg.norm(s.center - q.center)),
                     area_iou(s, q),
                     p.names[pair[i]] == s.part,
+                    q.area_m2 / s.area_m2,
                 )
             )
     return ObjectScore(

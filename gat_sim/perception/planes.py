@@ -26,8 +26,13 @@ cylinder RANSAC cannot fit a plane to. Its surface is reported as the catalog de
 handle's, the top half's projection: a rectangle along the axis, as wide as the bar, normal up,
 at the bar's top (its highest points).
 
-Extent: the minimum-area oriented rectangle of the component's points
-(``trimesh.bounds.oriented_bounds_2D``, rotating calipers in float64).
+Extent: the orientation of the minimum-area oriented rectangle of the component's points
+(``trimesh.bounds.oriented_bounds_2D``, rotating calipers in float64); along each of its axes,
+the range between the ``extent_trim`` and ``1 - extent_trim`` quantiles of the points, divided
+by ``1 - 2 * extent_trim`` (unbiased for points spread evenly over the side), so the few stray
+points a fused voxel leaves beyond the rim do not stretch it. ``benchmarks/bench_perception.py
+--seeds 0 1 2``: median area IoU of the known categories 0.780 with the min-max rectangle (the
+measured area 1.12 times the true one), 0.840 trimmed at 2 % (0.96 times).
 A component whose convex hull fills less than ``disk_fill`` of that rectangle, whose sides
 differ by less than ``disk_aspect``, and whose hull fills at least ``disk_circle_fill`` of its
 minimum enclosing circle is reported as a disk (a round table top: a disk's hull fills
@@ -74,6 +79,9 @@ class PlaneFitConfig:
         disk_aspect: Largest side ratio of a disk's rectangle [-].
         disk_circle_fill: Smallest hull-to-enclosing-circle fill of a disk [-] (a disk's
             hull fills its circle, a square's 2 / pi = 0.64).
+        extent_trim: Share of the points ignored at each end of a rectangle's side [-]; the
+            range between the quantiles is scaled by ``1 / (1 - 2 * extent_trim)`` (module
+            docstring); 0: the minimum-area rectangle as it is.
         merge_deg: Planes closer in normal than this may merge [deg].
         merge_offset_m: ... and closer along the normal than this [m].
         bar_link_m: Neighbour distance that links the left-over points into clusters [m].
@@ -97,6 +105,7 @@ class PlaneFitConfig:
     disk_fill: float = 0.88
     disk_aspect: float = 1.15
     disk_circle_fill: float = 0.85
+    extent_trim: float = 0.02
     merge_deg: float = 12.0
     merge_offset_m: float = 0.02
     bar_link_m: float = 0.03
@@ -114,6 +123,8 @@ class PlaneFitConfig:
         for name in ("inlier_sigmas", "min_tol_m", "raster_m", "min_area_m2", "max_rms_m"):
             if not getattr(self, name) > 0:
                 raise InvalidArgumentError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not 0 <= self.extent_trim < 0.25:
+            raise InvalidArgumentError(f"extent_trim must be in [0, 0.25), got {self.extent_trim}")
         if not 0 < self.normal_tol_deg < 90:
             raise InvalidArgumentError(
                 f"normal_tol_deg must be in (0, 90), got {self.normal_tol_deg}"
@@ -427,6 +438,14 @@ def _measure(
     u_axis = math.cos(a) * e1 + math.sin(a) * e2
     center = c0 + cu * e1 + cv * e2
     half_u, half_v = float(w) / 2, float(h) / 2
+    if cfg.extent_trim > 0:
+        # Along the rectangle's axes, the range between the trim quantiles, unbiased for points
+        # spread evenly over the side: a few stray points at the rim no longer stretch it.
+        local = uv.astype(np.float64) @ rot.T + to_rect[:2, 2]
+        lo, hi = np.quantile(local, [cfg.extent_trim, 1 - cfg.extent_trim], axis=0)
+        half_u, half_v = ((hi - lo) / (2 * (1 - 2 * cfg.extent_trim))).tolist()
+        mid = rot.T @ ((hi + lo) / 2 - to_rect[:2, 2])
+        center = c0 + mid[0] * e1 + mid[1] * e2
     shape: Literal["rect", "disk"] = "rect"
     side_ratio = max(w, h) / max(min(w, h), 1e-12)
     if (
