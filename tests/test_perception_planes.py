@@ -181,3 +181,34 @@ def test_a_vertical_pole_is_no_bar():
     rng = np.random.default_rng(4)
     pole = _bar_top(rng, (0.0, 0.0, 0.4), (1, 0, 0), 0.016, 0.3)[:, [2, 1, 0]]  # axis along z
     assert _bars(pole, PlaneFitConfig()) == []
+
+
+def test_a_fit_seen_before_comes_from_memory_as_fitting_again_gives_it():
+    from gat_sim.perception import planes as module
+
+    rng = np.random.default_rng(3)
+    seat, _ = _patch(rng, (0, 0, 0.46), (0, 0, 1), (1, 0, 0), 0.2, 0.23, 0.01, 0.003)
+    cloud = _cloud([seat], 0.003)
+
+    def fit(seed):
+        g = np.random.default_rng(seed)
+        planes, rejected = fit_planes(cloud, g)
+        return planes, rejected, g.bit_generator.state
+
+    module._FITS.clear()
+    fresh = fit(5)
+    module._FITS.clear()
+    again = fit(5)  # fitted again, not remembered
+    assert len(module._FITS) == 1
+    remembered = fit(5)
+    assert len(module._FITS) == 1  # the same key: from memory
+    for other in (again, remembered):
+        assert other[2] == fresh[2]  # the generator left where the fit leaves it
+        assert [(p.half_u, p.half_v, p.n_points) for p in other[0]] == [
+            (p.half_u, p.half_v, p.n_points) for p in fresh[0]
+        ]
+        for a, b in zip(other[0], fresh[0], strict=True):
+            np.testing.assert_array_equal(a.center, b.center)
+            np.testing.assert_array_equal(a.normal, b.normal)
+    fit(6)  # another generator state: another fit
+    assert len(module._FITS) == 2

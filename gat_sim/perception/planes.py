@@ -45,9 +45,12 @@ Planes that one surface was split into by noise are merged afterwards (normals w
 
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -218,11 +221,50 @@ def _refine(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c, vt[2]
 
 
+#: Fits remembered in this process (:func:`fit_planes`), least recently used first out.
+_FITS: OrderedDict[
+    bytes, tuple[tuple[MeasuredPlane, ...], tuple[PlaneRejection, ...], Mapping[str, Any]]
+] = OrderedDict()
+#: How many fits :data:`_FITS` keeps.
+FIT_MEMORY = 512
+
+
 def fit_planes(
     cloud: FusedCloud, rng: np.random.Generator, config: PlaneFitConfig | None = None
 ) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
-    """Planes of one object's cloud, largest first, and the rejected candidates."""
+    """Planes of one object's cloud, largest first, and the rejected candidates.
+
+    A fit is a function of the cloud, the config and the generator's state, and it leaves the
+    generator in a state that is a function of the same: a fit seen before in this process is
+    returned from memory with the generator set where that fit left it, bit for bit what fitting
+    again gives. An E2 suite perceives the same room for every method and instruction of a seed,
+    one trial after another, so its worker processes fit each object once.
+    """
     cfg = config if config is not None else PlaneFitConfig()
+    digest = hashlib.blake2b(digest_size=20)
+    for a in (cloud.points_m, cloud.std_m, cloud.to_camera):
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        digest.update(repr(a.shape).encode())
+        digest.update(a.tobytes())
+    digest.update(repr(cfg).encode())
+    digest.update(repr(rng.bit_generator.state).encode())
+    key = digest.digest()
+    seen = _FITS.get(key)
+    if seen is not None:
+        _FITS.move_to_end(key)
+        rng.bit_generator.state = seen[2]
+        return list(seen[0]), list(seen[1])
+    planes, rejected = _fit_planes(cloud, rng, cfg)
+    _FITS[key] = (tuple(planes), tuple(rejected), rng.bit_generator.state)
+    if len(_FITS) > FIT_MEMORY:
+        _FITS.popitem(last=False)
+    return planes, rejected
+
+
+def _fit_planes(
+    cloud: FusedCloud, rng: np.random.Generator, cfg: PlaneFitConfig
+) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
+    """:func:`fit_planes` without its memory."""
     planes: list[MeasuredPlane] = []
     rejected: list[PlaneRejection] = []
     if len(cloud) < cfg.min_points:
