@@ -10,13 +10,37 @@ import numpy as np
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import object_of
 
-__all__ = ["SemanticSurface"]
+__all__ = ["PlanarShape", "SemanticSurface"]
 
 _UNIT_TOL = 1e-6
 
 
+class PlanarShape:
+    """The geometry a rectangle or disk in 3-D shares, whatever holds it (a catalog surface, a
+    measured plane): its second in-plane axis and its area, from ``normal``, ``u_axis``,
+    ``half_u``, ``half_v`` [m] and ``shape`` (``"rect"`` or ``"disk"``: radius ``half_u``)."""
+
+    normal: np.ndarray
+    u_axis: np.ndarray
+    half_u: float
+    half_v: float
+    shape: str
+
+    @property
+    def v_axis(self) -> np.ndarray:
+        """The second in-plane axis, ``normal × u_axis``."""
+        return np.cross(self.normal, self.u_axis)
+
+    @property
+    def area_m2(self) -> float:
+        """Area in [m²]."""
+        if self.shape == "disk":
+            return float(np.pi * self.half_u**2)
+        return float(4.0 * self.half_u * self.half_v)
+
+
 @dataclass(frozen=True, eq=False)
-class SemanticSurface:
+class SemanticSurface(PlanarShape):
     """A planar surface patch of an object, in the world frame.
 
     The surface is a rectangle (``shape="rect"``: ``center ± half_u·u_axis ± half_v·v_axis``) or a
@@ -72,18 +96,6 @@ class SemanticSurface:
             raise InvalidArgumentError(
                 f"{self.id}: half extents must be > 0 m, got {self.half_u}, {self.half_v}"
             )
-
-    @property
-    def v_axis(self) -> np.ndarray:
-        """The second in-plane axis, ``normal × u_axis``."""
-        return np.cross(self.normal, self.u_axis)
-
-    @property
-    def area_m2(self) -> float:
-        """Area in [m²]."""
-        if self.shape == "disk":
-            return float(np.pi * self.half_u**2)
-        return float(4.0 * self.half_u * self.half_v)
 
     @property
     def object_id(self) -> str:

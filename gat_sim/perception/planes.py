@@ -58,6 +58,7 @@ from scipy.spatial import cKDTree
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.perception.clouds import FusedCloud
+from gat_sim.surfaces import PlanarShape
 
 __all__ = ["MeasuredPlane", "PlaneFitConfig", "PlaneRejection", "fit_planes", "plane_basis"]
 
@@ -135,7 +136,7 @@ class PlaneFitConfig:
 
 
 @dataclass(frozen=True, eq=False)
-class MeasuredPlane:
+class MeasuredPlane(PlanarShape):
     """A plane fitted to measured points, in the world frame.
 
     Attributes:
@@ -157,16 +158,6 @@ class MeasuredPlane:
     shape: Literal["rect", "disk"]
     n_points: int
     rms_m: float
-
-    @property
-    def v_axis(self) -> np.ndarray:
-        return np.cross(self.normal, self.u_axis)
-
-    @property
-    def area_m2(self) -> float:
-        if self.shape == "disk":
-            return math.pi * self.half_u**2
-        return 4.0 * self.half_u * self.half_v
 
 
 @dataclass(frozen=True)
