@@ -19,15 +19,18 @@ client alone writes the file. Dask is an optional extra (``pip install 'gat-sim[
 
 from __future__ import annotations
 
+import logging
 import re
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
-from gat_sim.errors import InvalidArgumentError
+from gat_sim.errors import CellFailedError, InvalidArgumentError
 
 __all__ = ["DASK_INSTALL_HINT", "cell_map", "check_dask_address"]
+
+log = logging.getLogger(__name__)
 
 #: How to install what ``--dask`` needs.
 DASK_INSTALL_HINT = "pip install 'gat-sim[dask]'"
@@ -119,14 +122,20 @@ def cell_map(
         **kwargs: Passed to every call of ``fn``.
 
     Raises:
+        CellFailedError: a cell raised (the cells not started are dropped; those finished were
+            handed to ``on_result``).
         InvalidArgumentError: a bad ``workers`` or ``dask``, a missing dask extra, an
             unreachable scheduler.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidArgumentError(f"--workers must be an integer >= 1, got {workers!r}")
     if dask is None and (workers == 1 or len(cells) <= 1):
-        for cell in cells:
-            on_result(cell, fn(*_args(cell), **kwargs))
+        for done, cell in enumerate(cells):
+            try:
+                result = fn(*_args(cell), **kwargs)
+            except Exception as err:
+                raise _failed(cell, err, done) from err
+            on_result(cell, result)
         return
     if dask is not None:
         with _dask_executor(dask) as executor:
@@ -134,6 +143,15 @@ def cell_map(
         return
     with ProcessPoolExecutor(max_workers=workers) as pool:
         _drain(pool, fn, cells, on_result, kwargs)
+
+
+def _failed(cell: Any, err: Exception, done: int) -> CellFailedError:
+    """The error a suite stops with when ``cell`` raised ``err`` (its traceback logged)."""
+    log.error("cell %r raised", cell, exc_info=err)
+    return CellFailedError(
+        f"cell {cell!r} raised {type(err).__name__}: {err} (the {done} cell(s) finished before "
+        "it are kept; fix the cause and run the same command again to resume)"
+    )
 
 
 def _args(cell: Any) -> tuple[Any, ...]:
@@ -150,5 +168,17 @@ def _drain(
     futures: dict[Future[Any], Any] = {
         executor.submit(fn, *_args(cell), **kwargs): cell for cell in cells
     }
-    for future in as_completed(futures):
-        on_result(futures[future], future.result())
+    done = 0
+    try:
+        for future in as_completed(futures):
+            try:
+                result = future.result()
+            except Exception as err:
+                raise _failed(futures[future], err, done) from err
+            on_result(futures[future], result)
+            done += 1
+    finally:
+        # Cells not started yet are dropped at once: leaving the executor would otherwise run
+        # every one of them first (and throw their results away).
+        for future in futures:
+            future.cancel()

@@ -8,6 +8,7 @@ bad value and the valid ones.
 from __future__ import annotations
 
 __all__ = [
+    "CellFailedError",
     "GatSimError",
     "InvalidArgumentError",
     "ModelError",
@@ -67,3 +68,7 @@ class UnreachableError(PlanningError):
 
 class SequenceFormatError(GatSimError, ValueError):
     """A task sequence (JSON from a file or an LLM reply) is malformed."""
+
+
+class CellFailedError(GatSimError):
+    """A cell of a suite (one trial) raised: the suite stops, keeping every cell finished."""

@@ -90,6 +90,7 @@ from gat_sim.navigation import (
     Path2D,
     plan_path,
     room_grid,
+    starting_at,
 )
 from gat_sim.patches import SurfacePatches
 from gat_sim.robot import ARM, BASE, STOWED_ARM, YAW, RobotIndex, robot_joint_limits
@@ -570,9 +571,9 @@ class Executor:
         lead = _with_fixed_arm(drive, np.asarray(STOWED_ARM))
         # ... and back to the approach pose at the end, as the DISINFECT does.
         end = plan.trajectory.final
-        back_path = plan_path(self.grid, end[BASE], pose)
+        back_xy = starting_at(end[:2], plan_path(self.grid, end[BASE], pose).waypoints)
         back = _with_fixed_arm(
-            base_trajectory(back_path.waypoints, float(end[2]), float(pose[2]), self.base_limits),
+            base_trajectory(back_xy, float(end[2]), float(pose[2]), self.base_limits),
             np.asarray(STOWED_ARM),
         )
         t0 = lead.duration_s

@@ -215,3 +215,13 @@ def test_on_a_sampled_scene_a_path_exists_between_free_cells_or_the_planner_says
         assert np.all(grid.clearance_at(path.waypoints) > LIMITS.footprint_radius_m)
         outcomes.add("path")
     assert "path" in outcomes
+
+
+def test_a_path_from_the_inflation_band_starts_with_the_move_out_of_it():
+    from gat_sim.navigation import starting_at
+
+    path = np.array([[1.02, 2.0], [3.0, 2.0]])  # snapped 2 cm off the true start
+    np.testing.assert_array_equal(
+        starting_at(np.array([1.0, 2.0, 0.5]), path), [[1.0, 2.0], [1.02, 2.0], [3.0, 2.0]]
+    )
+    np.testing.assert_array_equal(starting_at(np.array([1.02, 2.0]), path), path)

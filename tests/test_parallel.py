@@ -6,7 +6,7 @@ import os
 import pytest
 
 from experiments.parallel import cell_map, check_dask_address
-from gat_sim.errors import InvalidArgumentError
+from gat_sim.errors import CellFailedError, InvalidArgumentError
 
 
 def square_plus(x: int, y: int, *, offset: int = 0) -> list[int]:
@@ -63,3 +63,35 @@ def test_bad_workers_and_addresses_are_refused_with_the_valid_forms():
     assert check_dask_address("tcp://10.0.0.5:8786") == "tcp://10.0.0.5:8786"
     assert check_dask_address("scheduler:8786") == "scheduler:8786"
     assert check_dask_address("local:4") == "local:4"
+
+
+def mark_and_fail_on_one(x: int, folder: str) -> list[int]:
+    """Writes a file per cell it runs; cell 1 raises; the others take 0.2 s."""
+    import pathlib
+    import time
+
+    pathlib.Path(folder, f"ran_{x}").touch()
+    if x == 1:
+        raise RuntimeError("a bug in cell 1")
+    time.sleep(0.2)
+    return [x]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_cell_that_raises_stops_the_suite_names_the_cell_and_runs_no_more_cells(
+    tmp_path, workers
+):
+    got: list = []
+    with pytest.raises(CellFailedError, match=r"cell \(1,\) raised RuntimeError: a bug in cell 1"):
+        cell_map(
+            mark_and_fail_on_one,
+            [(x,) for x in range(30)],
+            lambda cell, r: got.append(r),
+            workers=workers,
+            folder=str(tmp_path),
+        )
+    ran = len(list(tmp_path.glob("ran_*")))
+    # The cells not started were dropped, not run to be thrown away (a local pool has handed a
+    # few to its workers' queue ahead; those run).
+    assert ran <= 8
+    assert all(r != [1] for r in got)
