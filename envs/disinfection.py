@@ -40,10 +40,10 @@ from envs.options import (
 from envs.perceived import attach_perception
 from envs.rendering import (
     DEFAULT_RENDER_SIZE,
-    Marker,
     RenderCamera,
     SceneRenderer,
     check_render_args,
+    dose_markers,
     update_poses,
 )
 from envs.rewards import RewardConfig, reward_terms
@@ -65,7 +65,6 @@ from gat_sim.fsm import ExecState
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, KnowledgeView, Scenario, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.perception.perceiver import PerceiverConfig
-from gat_sim.recording_layout import dose_colors
 from gat_sim.robot import CAMERA_NAMES, RobotIndex
 from gat_sim.room import default_room
 from gat_sim.rules import Rule
@@ -79,10 +78,6 @@ log = logging.getLogger(__name__)
 
 #: Image size of observation cameras [px] (small: rendering is the expensive part of a step).
 DEFAULT_CAMERA_SIZE = (64, 48)
-# Dose markers drawn over requested surfaces: half thickness [m] of the box, and the gap [m]
-# between its underside and the surface, so the part does not show through it.
-_SURFACE_MARKER_THICKNESS_M = 0.004
-_SURFACE_MARKER_LIFT_M = 0.002
 
 
 class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
@@ -689,23 +684,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         ex = ep.executor
         if self._renderer is None:
             self._renderer = SceneRenderer(ex.model, self.render_camera, *self._render_size)
-        markers = []
-        surfaces = {s.id: s for o in ep.scene.objects_at(ex.time_s) for s in o.surfaces()}
-        ids = [s for s in ep.requested if s in surfaces]
-        colors = dose_colors(np.array([ep.ledger.fraction.get(s, 0.0) for s in ids])) / 255.0
-        for sid, rgba in zip(ids, colors, strict=True):
-            s = surfaces[sid]
-            rot = np.column_stack([s.u_axis, s.v_axis, s.normal])
-            pos = s.center + s.normal * (_SURFACE_MARKER_THICKNESS_M + _SURFACE_MARKER_LIFT_M)
-            markers.append(
-                Marker(
-                    tuple(float(v) for v in pos),  # type: ignore[arg-type]
-                    (s.half_u, s.half_v, _SURFACE_MARKER_THICKNESS_M),
-                    tuple(float(v) for v in rgba),  # type: ignore[arg-type]
-                    box=True,
-                    rot=tuple(float(v) for v in rot.ravel()),
-                )
-            )
+        markers = dose_markers(ep)
         update_poses(ex.model, ex.data)
         return self._renderer.render(ex.data, markers)
 

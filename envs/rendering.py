@@ -19,14 +19,25 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
 
 import mujoco
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.recording_layout import dose_colors
 
-__all__ = ["RENDER_CAMERAS", "Marker", "RenderCamera", "SceneRenderer", "update_poses"]
+if TYPE_CHECKING:
+    from envs.episode import Episode
+
+__all__ = [
+    "RENDER_CAMERAS",
+    "Marker",
+    "RenderCamera",
+    "SceneRenderer",
+    "dose_markers",
+    "update_poses",
+]
 
 RenderCamera = Literal["overview", "top", "lamp"]
 RENDER_CAMERAS: tuple[str, ...] = get_args(RenderCamera)
@@ -150,3 +161,33 @@ class SceneRenderer:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+# Dose markers drawn over requested surfaces: half thickness [m] of the box, and the gap [m]
+# between its underside and the surface, so the part does not show through it.
+_SURFACE_MARKER_THICKNESS_M = 0.004
+_SURFACE_MARKER_LIFT_M = 0.002
+
+
+def dose_markers(ep: Episode) -> list[Marker]:
+    """A thin box on each requested surface present now, coloured by the fraction of its area
+    at the target dose (:func:`gat_sim.recording_layout.dose_colors`)."""
+    ex = ep.executor
+    surfaces = {s.id: s for o in ep.scene.objects_at(ex.time_s) for s in o.surfaces()}
+    ids = [s for s in ep.requested if s in surfaces]
+    colors = dose_colors(np.array([ep.ledger.fraction.get(s, 0.0) for s in ids])) / 255.0
+    markers = []
+    for sid, rgba in zip(ids, colors, strict=True):
+        s = surfaces[sid]
+        rot = np.column_stack([s.u_axis, s.v_axis, s.normal])
+        pos = s.center + s.normal * (_SURFACE_MARKER_THICKNESS_M + _SURFACE_MARKER_LIFT_M)
+        markers.append(
+            Marker(
+                tuple(float(v) for v in pos),  # type: ignore[arg-type]
+                (s.half_u, s.half_v, _SURFACE_MARKER_THICKNESS_M),
+                tuple(float(v) for v in rgba),  # type: ignore[arg-type]
+                box=True,
+                rot=tuple(float(v) for v in rot.ravel()),
+            )
+        )
+    return markers

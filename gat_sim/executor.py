@@ -455,7 +455,7 @@ class Executor:
         except UnreachableError as err:
             raise ControlAbort(ExecEvent.PATH_BLOCKED, str(err)) from None
         base = base_trajectory(path.waypoints, float(q[YAW]), goal[2], self.base_limits)
-        traj = _with_fixed_arm(base, q[ARM])
+        traj = base.extended(q[ARM])
         result.planned_time_s += traj.duration_s
         self._follow(traj, result=result, drive=planned, lamp_task=not planned)
 
@@ -568,13 +568,12 @@ class Executor:
             drive = base_trajectory(
                 path.waypoints, float(pose[2]) + turns, float(start[2]), self.base_limits
             )
-        lead = _with_fixed_arm(drive, np.asarray(STOWED_ARM))
+        lead = drive.extended(np.asarray(STOWED_ARM))
         # ... and back to the approach pose at the end, as the DISINFECT does.
         end = plan.trajectory.final
         back_xy = starting_at(end[:2], plan_path(self.grid, end[BASE], pose).waypoints)
-        back = _with_fixed_arm(
-            base_trajectory(back_xy, float(end[2]), float(pose[2]), self.base_limits),
-            np.asarray(STOWED_ARM),
+        back = base_trajectory(back_xy, float(end[2]), float(pose[2]), self.base_limits).extended(
+            np.asarray(STOWED_ARM)
         )
         t0 = lead.duration_s
         return dataclasses.replace(
@@ -694,8 +693,3 @@ class Executor:
             return self.plan_disinfection(surface_id, total_dwell_s=dwell_s)
         except UnreachableError:
             return plan
-
-
-def _with_fixed_arm(base: PiecewiseTrajectory, arm_q: np.ndarray) -> PiecewiseTrajectory:
-    """A 6-joint trajectory: the base's 3-DOF trajectory with the arm held at ``arm_q``."""
-    return base.extended(np.asarray(arm_q, dtype=float))

@@ -380,28 +380,27 @@ class PlanningProblem:
         except KeyError:
             raise UnknownNameError("surface", surface_id, tuple(self._surfaces)) from None
 
-    def path_length_m(self, order: Sequence[int]) -> float:
-        """Length in [m] of a node order (starting at 0; closed back to 0 when ``closed``)."""
+    def _legs(self, order: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        """The (from, to) nodes of a node order's legs (closed back to the start when
+        ``closed``)."""
         nodes = list(order)
-        if not nodes:
-            return 0.0
         if self.closed and len(nodes) > 1:
             nodes = [*nodes, nodes[0]]
         idx = np.asarray(nodes, dtype=int)
-        return float(self.distance_m[idx[:-1], idx[1:]].sum())
+        return idx[:-1], idx[1:]
+
+    def path_length_m(self, order: Sequence[int]) -> float:
+        """Length in [m] of a node order (starting at 0; closed back to 0 when ``closed``)."""
+        a, b = self._legs(order)
+        return float(self.distance_m[a, b].sum())
 
     def path_time_s(self, order: Sequence[int]) -> float:
         """Travel time in [s] of a node order (as :meth:`path_length_m`): the sum of the legs'
         ``travel_time_s``, or the length over ``base_speed_m_per_s`` when there are none."""
         if self.travel_time_s is None:
             return self.path_length_m(order) / self.base_speed_m_per_s
-        nodes = list(order)
-        if not nodes:
-            return 0.0
-        if self.closed and len(nodes) > 1:
-            nodes = [*nodes, nodes[0]]
-        idx = np.asarray(nodes, dtype=int)
-        return float(self.travel_time_s[idx[:-1], idx[1:]].sum())
+        a, b = self._legs(order)
+        return float(self.travel_time_s[a, b].sum())
 
     def without(self, object_ids: Iterable[str]) -> PlanningProblem:
         """The same problem with some targets removed (the temporal level's drop)."""

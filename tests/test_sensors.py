@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import mujoco
@@ -182,20 +183,24 @@ def test_camera_names_and_sizes_are_checked(world):
         cams.rgb(mujoco.MjData(model), "top_camera")  # the default size, checked on first use
 
 
-def test_the_visual_geoms_alone_give_the_ranges_of_all_four_groups():
-    """Every part, wall and person has a group-3 twin of its visual geom: the default groups
-    (0-2, what the cameras see) see the room as casting all four groups does, ray for ray."""
-    import dataclasses
-
+def _sampled_room(seed: int):
+    """An env reset on a sampled room with two people: (env, its executor, the LiDAR's config
+    without noise)."""
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the env)
 
     env = gym.make("gat_sim/Disinfection-v0", lidar=False)
-    env.reset(seed=3, options={"n_bystanders": 2})
+    env.reset(seed=seed, options={"n_bystanders": 2})
     ex = env.unwrapped.executor
+    return env, ex, dataclasses.replace(ex.lidar.config, noise_std_m=0.0)
+
+
+def test_the_visual_geoms_alone_give_the_ranges_of_all_four_groups():
+    """Every part, wall and person has a group-3 twin of its visual geom: the default groups
+    (0-2, what the cameras see) see the room as casting all four groups does, ray for ray."""
+    env, ex, exact = _sampled_room(seed=3)
     m, d = ex.model, ex.data
-    exact = dataclasses.replace(ex.lidar.config, noise_std_m=0.0)
     default = Lidar(m, ex.lidar.site_id, exact)
     every = Lidar(m, ex.lidar.site_id, dataclasses.replace(exact, geom_groups=(0, 1, 2, 3)))
     rng = np.random.default_rng(0)
@@ -216,17 +221,8 @@ def test_the_visual_geoms_alone_give_the_ranges_of_all_four_groups():
 def test_an_incremental_scan_is_the_full_cast_bit_for_bit_and_casts_only_near_what_moved():
     """A standing robot re-casts only the beams near the geoms that moved (people, the arm, a
     moved object); every scan equals a fresh LiDAR's full cast, ranges and geoms."""
-    import dataclasses
-
-    import gymnasium as gym
-
-    import envs  # noqa: F401  (registers the env)
-
-    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
-    env.reset(seed=1, options={"n_bystanders": 2})
-    ex = env.unwrapped.executor
+    env, ex, cfg = _sampled_room(seed=1)
     m, d = ex.model, ex.data
-    cfg = dataclasses.replace(ex.lidar.config, noise_std_m=0.0)
     lidar = Lidar(m, ex.lidar.site_id, cfg)
     rng = np.random.default_rng(4)
     d.qpos[:3] = (4.0, 3.0, 0.3)
