@@ -83,11 +83,21 @@ def execute(
     ):
         _refuse_missing(ep, subtask, events)
         return None, False
-    if subtask.op is Op.DISINFECT and ledger.disinfected.get(str(subtask.target), False):
+    target = str(subtask.target)
+    if (
+        subtask.op is Op.DISINFECT
+        and target in ledger.swept
+        and ledger.disinfected.get(target, False)
+    ):
+        # A repeat: its own earlier DISINFECT ran and it is at Φ_target. A surface a
+        # neighbour's sweep happened to dose fully is not one (plan → rollout seed 3 at the
+        # open-loop reserve: hand_trainer_02/top's 132 s sweep brought its grip_bar to 72
+        # mJ/cm² before the grip_bar's own 22 s DISINFECT, which then ran as planned).
         ledger.record(
             Rule.EACH_SURFACE_ONCE.value,
             step,
-            f"DISINFECT {subtask.target}: the surface was already disinfected",
+            f"DISINFECT {subtask.target}: the surface was already disinfected by an earlier "
+            f"DISINFECT of it",
             ex.time_s,
         )
     remaining = ledger.time_budget_s - ledger.planning_s
@@ -110,6 +120,8 @@ def execute(
         ledger.absorb_fsm(ex.fsm)
         return None, False
     ledger.absorb_fsm(ex.fsm)
+    if subtask.op is Op.DISINFECT:
+        ledger.swept.add(target)
     if subtask.op is Op.PERCEIVE and ep.perception is not None:
         absorb_perception(ep)
     elif (

@@ -170,6 +170,8 @@ class EpisodeLedger:
         self.failed = False
         #: The end-of-task checks ran.
         self.finished = False
+        #: Surfaces a DISINFECT of their own has run on (``each_surface_once`` counts a repeat).
+        self.swept: set[str] = set()
         self._fsm_seen = 0
         self.track(request)
 

@@ -37,6 +37,7 @@ from envs.actions import MAX_DWELL_S, ActionCodec
 from envs.disinfection import DisinfectionEnv
 from experiments.discovery import added_requested
 from experiments.problems import (
+    PAUSE_RESERVE_FRACTION,
     executor_pose,
     ground_on_objects,
     open_problem,
@@ -159,8 +160,10 @@ def plan_surfaces(
     started_s: float | None = None,
     planning: PlanningMode = PlanningMode.GAT,
     retries: int = 0,
+    pause_reserve: float = PAUSE_RESERVE_FRACTION,
 ) -> PlannedEpisode:
-    """Plan ``surface_ids`` from the robot's current pose within what is left of the budget.
+    """Plan ``surface_ids`` from the robot's current pose within what is left of the budget
+    (less ``pause_reserve`` of it: :func:`experiments.problems.planning_budget_s`).
 
     The first plan of an episode (:func:`plan_episode`) and every re-plan of the closed loop
     (:mod:`experiments.closed_loop`) go through here: the knowledge view as it is now (perceived
@@ -213,7 +216,7 @@ def plan_surfaces(
     )
     budget = spec.time_budget_s if spec.time_budget_s is not None else view.time_budget_s
     if budget is not None:
-        budget = planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3))
+        budget = planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3), pause_reserve)
     problem = open_problem(targets, dist, robot_pose(env), budget, travel_s)
     result = plan_problem(
         planning, problem, generator, config, warm_start=warm_start, retries=retries

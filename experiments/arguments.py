@@ -16,7 +16,7 @@ import dataclasses
 import math
 from typing import TYPE_CHECKING, Any
 
-from gat_sim.errors import UnknownNameError
+from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.pathogens import DEFAULT_PRESET, PATHOGEN_PRESETS, DoseCriterion
 
 if TYPE_CHECKING:
@@ -65,6 +65,21 @@ def finite_positive_float(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
     return value
+
+
+def pause_reserve_fraction(text: str) -> float:
+    """A share of the time budget kept free for people, in [0, 1)
+    (:func:`experiments.problems.check_pause_reserve`)."""
+    from experiments.problems import check_pause_reserve
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    try:
+        return check_pause_reserve(value)
+    except InvalidArgumentError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def instruction_text(text: str) -> str:

@@ -6,8 +6,10 @@ Problem sources (exactly one):
   as a target unless ``--instruction`` narrows them (through the scene adapter
   ``experiments.problems``), each surface timed by the executor's IK-checked sweep plan, the one
   ``rollout`` executes (``--analytic-sweeps``: the faster analytic estimate, up to 40 % short),
-  within ``--time-budget`` (default :data:`gat_sim.budget.DEFAULT_TIME_BUDGET_S`; the temporal
-  level drops targets to meet it); ``--prior-moved/--prior-added/--prior-removed N`` plan on the
+  within ``--time-budget`` (default :data:`gat_sim.budget.DEFAULT_TIME_BUDGET_S`) less
+  ``--pause-reserve`` of it for the interlock's pauses (default
+  :data:`experiments.problems.OPEN_LOOP_PAUSE_RESERVE_FRACTION`, measured for an open-loop
+  ``rollout --plan``; the temporal level drops targets to meet it); ``--prior-moved/--prior-added/--prior-removed N`` plan on the
   prior map of a room that has changed since (``--move-events`` is accepted for symmetry with
   ``demo``/``rollout``: moves during the episode cannot be planned for);
 - ``--problem FILE``: a planning problem as plain JSON (``planners.problem.problem_to_json``);
@@ -52,7 +54,9 @@ from experiments.arguments import (
     non_negative_int,
     pathogen_criterion,
     pathogen_executor_config,
+    pause_reserve_fraction,
 )
+from experiments.problems import OPEN_LOOP_PAUSE_RESERVE_FRACTION
 from experiments.results import output_dir, write_json_atomic
 from experiments.rollout import add_scene_dynamics_arguments
 from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
@@ -105,6 +109,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="scene: the time budget T_max [min] the temporal level enforces (default: the "
         f"instruction's limit, else {DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE:g} min)",
+    )
+    parser.add_argument(
+        "--pause-reserve",
+        type=pause_reserve_fraction,
+        default=OPEN_LOOP_PAUSE_RESERVE_FRACTION,
+        help="scene: share of the time budget the plan leaves free for the pauses for people "
+        "(the default is measured for a plan that `rollout --plan` executes open loop)",
     )
     add_scene_dynamics_arguments(parser)
     add_scenario_argument(parser)
@@ -186,9 +197,9 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
         executor=executor,
         time_budget_s=budget_s,
     )
-    # The same default as the demo's, less the reserve for the interlock's pauses (as the agent).
+    # The same default as the demo's, less the reserve for the interlock's pauses.
     budget = DEFAULT_TIME_BUDGET_S if problem.time_budget_s is None else problem.time_budget_s
-    return dataclasses.replace(problem, time_budget_s=planning_budget_s(budget))
+    return dataclasses.replace(problem, time_budget_s=planning_budget_s(budget, args.pause_reserve))
 
 
 def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, dict[str, Any]]:
@@ -215,7 +226,11 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
     truth = requested_true_surfaces(u, args.instruction)
     u.set_requested(truth.surface_ids)
     stage = perceive_and_plan(
-        u, make_generator(args.generator), instruction=args.instruction, config=config
+        u,
+        make_generator(args.generator),
+        instruction=args.instruction,
+        config=config,
+        pause_reserve=args.pause_reserve,
     )
     if stage.planned is None:
         env.close()

@@ -38,7 +38,7 @@ from typing import Any
 
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import PlannedEpisode, plan_surfaces
-from experiments.problems import ground_on_objects
+from experiments.problems import PAUSE_RESERVE_FRACTION, ground_on_objects
 from gat_sim.catalog import ObjectInstance
 from gat_sim.errors import PlanningError
 from gat_sim.knowledge import ROOM_TARGET
@@ -159,10 +159,12 @@ def perceive_and_plan(
     on_step: StepHook | None = None,
     planning: PlanningMode = PlanningMode.GAT,
     retries: int = 0,
+    pause_reserve: float = PAUSE_RESERVE_FRACTION,
 ) -> PerceptionStage:
     """Run the stages on a freshly reset env (module docstring); the plan is not executed.
     ``planning`` and ``retries`` say how the method plans (:mod:`planners.methods`; GAT by
-    default).
+    default), ``pause_reserve`` what share of the budget left it keeps free for people
+    (:func:`experiments.problems.planning_budget_s`).
 
     The caller sets the evaluator's request first (:func:`requested_true_surfaces` and
     ``env.set_requested``: it must come before the first step).
@@ -214,6 +216,7 @@ def perceive_and_plan(
             started_s=t0,
             planning=planning,
             retries=retries,
+            pause_reserve=pause_reserve,
         )
     except PlanningError as err:
         stage.message = str(err)

@@ -54,7 +54,9 @@ if TYPE_CHECKING:
     from gat_sim.executor import Executor
 
 __all__ = [
+    "OPEN_LOOP_PAUSE_RESERVE_FRACTION",
     "PAUSE_RESERVE_FRACTION",
+    "check_pause_reserve",
     "executor_pose",
     "ground_on_objects",
     "open_problem",
@@ -68,21 +70,43 @@ log = logging.getLogger(__name__)
 
 #: Mean travel speed as a fraction of the base's speed limit (see the module docstring).
 MEAN_SPEED_FRACTION = 0.5
-#: Share of the time budget a plan for execution leaves free for the pauses for people (the
-#: agent's holds and the interlock's stops), which no plan can predict: the planner's T_max is
-#: the budget less this reserve. Measured on ``gat-sim demo`` seeds 0-9 (2 people, commit
-#: 5693485): the pauses were 2-38 % of the execution time (seed 0: 216 of 1,814 s, 12 %; seed 7,
-#: whose walkers cross its chairs on every loop: 1,338 of 3,501 s); executed time less the
-#: pauses equalled the planned time within 0.2 %. Kept at 10 % (set on seed 0 at 6 % before the
-#: holds): the closed loop re-plans when it overruns, and a larger reserve drops targets from
-#: budgeted plans that fit; an open-loop ``rollout --plan`` can run out (README: seed 24).
+#: Share of the time budget a plan for the closed loop (``demo``, E2) leaves free for the pauses
+#: for people (the agent's holds and the interlock's stops), which no plan can predict: the
+#: planner's T_max is the budget less this reserve. Measured on ``gat-sim demo`` seeds 0-9 (2
+#: people, commit 5693485): the pauses were 2-38 % of the execution time (seed 0: 216 of 1,814 s,
+#: 12 %; seed 7, whose walkers cross its chairs on every loop: 1,338 of 3,501 s); executed time
+#: less the pauses equalled the planned time within 0.2 %. Kept at 10 % (set on seed 0 at 6 %
+#: before the holds): a larger reserve drops targets from budgeted plans that fit, and E2 was
+#: run with this value (README: E2's i10 seeds 2-4 ran out with GAT's holds, so it is low there).
 PAUSE_RESERVE_FRACTION = 0.10
+#: The reserve of a plan executed open loop (``gat-sim plan`` → ``rollout --plan``): nothing
+#: re-plans, so the interlock's stops must fit in it. Measured, open loop with the interlock alone
+#: (no holds), 2 people, every surface of scene seeds 0-29 at commit f18cade
+#: (``README``: plan → rollout): the pauses were 0.6-10.0 min, 0-16.7 % of the task time
+#: (median 4.3 %; seed 7: 10.0 of 59.9 min), and seeds 15 and 24 ran past 60 min with a 10 %
+#: reserve. 17 % covers the largest share measured.
+OPEN_LOOP_PAUSE_RESERVE_FRACTION = 0.17
 
 
-def planning_budget_s(time_budget_s: float | None) -> float | None:
-    """The T_max [s] a plan for execution is made against: the budget less
-    :data:`PAUSE_RESERVE_FRACTION` of it (None: no budget)."""
-    return None if time_budget_s is None else time_budget_s * (1.0 - PAUSE_RESERVE_FRACTION)
+def check_pause_reserve(fraction: float, name: str = "pause reserve") -> float:
+    """``fraction`` if it is a share of the budget in [0, 1).
+
+    Raises:
+        InvalidArgumentError: anything else, with the valid range.
+    """
+    if not (math.isfinite(fraction) and 0.0 <= fraction < 1.0):
+        raise InvalidArgumentError(f"{name} must be in [0, 1) of the budget, got {fraction!r}")
+    return fraction
+
+
+def planning_budget_s(
+    time_budget_s: float | None, reserve: float = PAUSE_RESERVE_FRACTION
+) -> float | None:
+    """The T_max [s] a plan for execution is made against: the budget less ``reserve`` of it
+    (:data:`PAUSE_RESERVE_FRACTION` for the closed loop, :data:`OPEN_LOOP_PAUSE_RESERVE_FRACTION`
+    for a plan file; None: no budget)."""
+    check_pause_reserve(reserve)
+    return None if time_budget_s is None else time_budget_s * (1.0 - reserve)
 
 
 def surface_dwell_s(surface: SemanticSurface, criterion: DoseCriterion) -> tuple[float, int]:

@@ -202,7 +202,10 @@ def add_rollout_arguments(
         help="kinematic (exact trajectories, fast) or physics (actuators, mj_step)",
     )
     parser.add_argument(
-        "--bystanders", type=non_negative_int, default=2, help="people walking in the room"
+        "--bystanders",
+        type=non_negative_int,
+        default=RolloutOptions.bystanders,
+        help="people walking in the room",
     )
     parser.add_argument(
         "--time-budget",

@@ -21,8 +21,9 @@ A violation's level is always :data:`RULE_LEVELS` of its rule, never given apart
 ``lamp_off_while_navigating``       logic         NAVIGATE with the lamp on (the interlock
                                                   switches it off)
 ``lamp_off_at_end``                 logic         the lamp is still on at the end
-``each_surface_once``               logic         a surface disinfected twice, or a requested one
-                                                  never
+``each_surface_once``               logic         a surface disinfected twice (a DISINFECT of one
+                                                  its own earlier DISINFECT brought to Φ_target),
+                                                  or a requested one never
 ``visit_each_target_once``          logic         an object navigated to twice, or never (plan
                                                   time)
 ``perceive_before_disinfect_unknown`` logic       a surface of an unknown object disinfected

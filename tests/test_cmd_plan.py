@@ -49,14 +49,28 @@ def test_plan_on_a_sampled_scene_targets_the_scene_objects(tmp_path):
 
 @pytest.mark.slow
 def test_plan_enforces_its_time_budget_less_the_pause_reserve(tmp_path):
-    from experiments.problems import PAUSE_RESERVE_FRACTION
+    from experiments.problems import OPEN_LOOP_PAUSE_RESERVE_FRACTION
 
     out = tmp_path / "plan.json"
     args = ["plan", "--seed", "0", "--analytic-sweeps", "--time-budget", "10", "--json", str(out)]
     assert main(args) == 0
     doc = json.loads(out.read_text())
     assert doc["dropped"]  # every surface of seed 0 takes far more than 10 min
-    assert doc["planned_time_s"] <= 10 * 60 * (1 - PAUSE_RESERVE_FRACTION) + 1e-6
+    limit_s = 10 * 60 * (1 - OPEN_LOOP_PAUSE_RESERVE_FRACTION)
+    assert doc["planned_time_s"] <= limit_s + 1e-6
+    # No reserve: the plan may use the whole budget, and this one uses more than the reserve
+    # leaves (the temporal level fills the budget with what fits).
+    assert main([*args, "--pause-reserve", "0"]) == 0
+    unreserved = json.loads(out.read_text())
+    assert limit_s < unreserved["planned_time_s"] <= 10 * 60 + 1e-6
+
+
+@pytest.mark.parametrize("bad", ["1", "-0.1", "nan", "x"])
+def test_plan_refuses_a_pause_reserve_outside_zero_to_one(bad, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", "--pause-reserve", bad])
+    assert exc.value.code == 2
+    assert "--pause-reserve" in capsys.readouterr().err
 
 
 def test_plan_refuses_a_time_budget_for_a_patrol(capsys):

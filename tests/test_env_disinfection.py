@@ -171,6 +171,27 @@ def test_a_disinfection_repeated_and_one_too_short_are_counted():
     env.close()
 
 
+def test_a_surface_a_neighbours_sweep_dosed_fully_is_not_a_repeat_when_its_own_runs():
+    # Scene 8's hand trainer: a 300 s sweep of its top brings the grip bar to Φ_target too.
+    top, grip = "hand_trainer_00/top", "hand_trainer_00/grip_bar"
+    env = make()
+    env.reset(seed=0, options={"scene_seed": 8, "n_objects": 4, "surfaces": [top, grip]})
+    steps = run(
+        env,
+        [
+            Subtask(Op.NAVIGATE, target="hand_trainer_00"),
+            Subtask(Op.UVC_ON),
+            Subtask(Op.DISINFECT, target=top, dwell_s=300.0),
+            Subtask(Op.DISINFECT, target=grip),  # already at Φ_target, but its first sweep
+            Subtask(Op.DISINFECT, target=grip),  # a repeat
+            Subtask(Op.UVC_OFF),
+        ],
+    )
+    assert steps[2][3]["dose_map"][grip]["disinfected"]
+    assert rules(steps[-1][3]) == [("each_surface_once", "logic", 4)]
+    env.close()
+
+
 def test_a_removed_object_is_a_known_target_violation_and_its_surfaces_are_missing():
     env = make()
     _, info = env.reset(seed=4, options={"scene_seed": 4, "n_objects": 4, "prior_removed": 1})
