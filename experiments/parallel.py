@@ -77,10 +77,25 @@ def _dask_executor(address: str) -> Iterator[Executor]:
         # workers keep this process's BLAS threads, and numpy's reductions differ in the last
         # bit between thread counts (the NN's loss did). Local workers spawn with this
         # process's environment, so a local cluster's records are the local pool's exactly.
+        # It also sets MALLOC_TRIM_THRESHOLD_=65536 (glibc hands freed memory back to the OS at
+        # 64 KiB): a trial allocates and frees many small arrays, and on 30 E2 trials (gat and
+        # llm_dyn, with_prior, seed 0) one worker spent 45 s of system CPU with it, 14 s
+        # without, 5 s inline.
         environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
-        for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        for name in (
+            "OMP_NUM_THREADS",
+            "MKL_NUM_THREADS",
+            "OPENBLAS_NUM_THREADS",
+            "MALLOC_TRIM_THRESHOLD_",
+        ):
             environ.pop(name, None)
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        # The workers' statistical profiler walks the task thread's stack every 10 ms, under
+        # the GIL; a suite never reads that profile (there is no dashboard).
+        settings = {
+            "distributed.nanny.pre-spawn-environ": environ,
+            "distributed.worker.profile.enabled": False,
+        }
+        with dask.config.set(settings):
             cluster = LocalCluster(
                 n_workers=int(m.group(1)),
                 threads_per_worker=1,
