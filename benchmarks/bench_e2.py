@@ -10,7 +10,7 @@ runs them) in this process, one after another, with timers wrapped around the st
 - ``planning``: ``env.planning_graph`` (geodesic graph G) and the method's planner
   (:func:`planners.method_planning.plan_problem`: GAT, the generator, rules);
 - ``perception``: the PERCEIVE steps (verifications and the people-aware holds);
-- ``sweeps (exec)``: :meth:`gat_sim.executor.Executor.plan_disinfection` inside DISINFECT steps;
+- ``sweeps (exec)``: :meth:`gat_sim.sweep_planning.SweepPlanner.plan` inside DISINFECT steps;
 - ``execution``: every other part of ``env.step`` (navigation, trajectories, dose, LiDAR,
   the people tracker's scans);
 - ``recording``: 0: E2 trials do not record;
@@ -45,7 +45,7 @@ import experiments.problems as problems
 from envs.disinfection import DisinfectionEnv
 from experiments.e2 import run_trial
 from experiments.instructions import load_instructions
-from gat_sim.executor import Executor
+from gat_sim.sweep_planning import SweepPlanner
 from gat_sim.tasks import Op, Subtask
 
 STAGES = (
@@ -87,9 +87,9 @@ def _install() -> None:
     DisinfectionEnv.planning_graph = _timed(  # type: ignore[method-assign]
         "planning", DisinfectionEnv.planning_graph
     )
-    plan_sweep = Executor.plan_disinfection
+    plan_sweep = SweepPlanner.plan
 
-    def exec_sweep(self: Executor, *args: Any, **kwargs: Any) -> Any:
+    def exec_sweep(self: SweepPlanner, *args: Any, **kwargs: Any) -> Any:
         if not _in_step[0]:
             return plan_sweep(self, *args, **kwargs)
         t0 = time.perf_counter()
@@ -98,7 +98,7 @@ def _install() -> None:
         finally:
             _acc["sweeps (exec)"] += time.perf_counter() - t0
 
-    Executor.plan_disinfection = exec_sweep  # type: ignore[method-assign]
+    SweepPlanner.plan = exec_sweep  # type: ignore[method-assign]
     step = DisinfectionEnv.step
 
     def timed_step(self: DisinfectionEnv, action: Any) -> Any:

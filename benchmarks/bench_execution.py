@@ -97,21 +97,21 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
     if mode is ExecutionMode.PHYSICS:
         ex.control.ctrl_log = log
     planning_cpu = [0.0]  # CPU time [s] of the sweep planning (the executor measures its wall)
-    plan_disinfection = ex.plan_disinfection
+    plan_sweep = ex.sweeps.plan
 
     def timed_planning(*args: Any, **kwargs: Any) -> Any:
         c = time.process_time()
         try:
-            return plan_disinfection(*args, **kwargs)
+            return plan_sweep(*args, **kwargs)
         finally:
             planning_cpu[0] += time.process_time() - c
 
-    ex.plan_disinfection = timed_planning  # type: ignore[method-assign]
+    ex.sweeps.plan = timed_planning  # type: ignore[method-assign]
     t1, c1 = time.perf_counter(), time.process_time()
     results = ex.run(plan)
     wall = time.perf_counter() - t1
     cpu = time.process_time() - c1
-    planning = ex.planning_wall_s
+    planning = ex.sweeps.planning_wall_s
     sim = ex.time_s
     done = ex.dose.disinfected()
     n_dis = sum(1 for sub in plan if sub.op is Op.DISINFECT)

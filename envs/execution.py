@@ -181,7 +181,7 @@ def retimed(ep: Episode, config: ExecutorConfig, subtask: Subtask) -> Subtask:
         return subtask
     sid = str(subtask.target)
     try:
-        here = ep.executor.plan_disinfection(sid)
+        here = ep.executor.sweeps.plan(sid)
         basis = ep.dwell_basis_s.get(sid)
         if basis is None:
             est = planner_inputs.sweep_estimates(ep, config, [sid])[sid]

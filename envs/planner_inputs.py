@@ -59,7 +59,7 @@ def sweep_estimates(
     An executor is built on :meth:`gat_sim.knowledge.KnowledgeView.believed_scene` (the known
     objects at their believed poses, no people; kept in ``ep.believed`` until the knowledge
     changes) and plans the sweep of each surface from its object's approach pose with the arm
-    stowed (:meth:`gat_sim.executor.Executor.planned_sweep`).
+    stowed (:meth:`gat_sim.sweep_planning.SweepPlanner.planned`).
 
     Args:
         ep: The episode.
@@ -86,14 +86,14 @@ def sweep_estimates(
         one = (scene.surfaces()[0].id,)
         # Sweeps planned here serve the execution too (gat_sim.sweep_store), and back.
         believed = Executor(
-            scene, config, surfaces_tracked=one, sweep_store=ep.executor.sweep_store
+            scene, config, surfaces_tracked=one, sweep_store=ep.executor.sweeps.store
         )
         ep.believed = BelievedRoom(view, believed)
     ex = ep.believed.executor
     out: dict[str, dict[str, Any]] = {}
     for sid in ids:
         try:
-            plan = ex.planned_sweep(sid)
+            plan = ex.sweeps.planned(sid)
         except UnreachableError as err:
             out[sid] = {
                 "reachable": False,

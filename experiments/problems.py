@@ -225,7 +225,7 @@ def problem_from_scene(
         executor: An executor on this scene (``gat_sim.executor.Executor``). When given, the
             approach poses, G (from the robot's current pose) and the times come from it: each
             surface's dwell and arm time are those of the exact sweep it will execute
-            (``Executor.planned_sweep``: the lamp-on time, and the rest of ``planned_time_s``),
+            (``SweepPlanner.planned``: the lamp-on time, and the rest of ``planned_time_s``),
             with its own criterion (``ExecutorConfig.criterion``; giving another one is an error). Exact, and slower (an
             IK-checked sweep plan per surface, which the executor caches for execution).
 
@@ -285,7 +285,7 @@ def problem_from_scene(
             pose = executor.approach_pose_of(o.id)
             for s in surfaces:
                 try:
-                    plan = executor.planned_sweep(s.id)
+                    plan = executor.sweeps.planned(s.id)
                 except UnreachableError as err:
                     # As the agent does: the surface cannot be planned, the rest can.
                     log.warning("cannot plan %s: %s", s.id, err)

@@ -18,7 +18,7 @@ Subtasks:
 * UVC_ON / UVC_OFF: switch the planned lamp state (instant).
 * DISINFECT: plan the sweep (:func:`~gat_sim.sweep.plan_sweep`) from where the robot stands; if
   no sweep works from there, from the surface's own approach poses (reached by a short drive;
-  :meth:`Executor.planned_sweep`, the temporal level's estimate, includes that drive and the
+  :meth:`gat_sim.sweep_planning.SweepPlanner.planned`, the temporal level's estimate, includes that drive and the
   drive back at the end); none -> ``IK_FAILED`` (REPLANNING). Then follow it: moves with the lamp
   shuttered, dwells with the lamp on (if the plan has it on and the interlock allows), then back
   to where the sweep began with the arm folded. The FSM sees POSITIONING -> IRRADIATING per
@@ -63,10 +63,8 @@ current target object fires ``OBJECT_MOVED``.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
-import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -75,7 +73,6 @@ import numpy as np
 
 from gat_sim.approach import (
     PlanningGraph,
-    approach_candidates,
     object_approach_pose,
     planning_graph,
 )
@@ -87,10 +84,8 @@ from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     OccupancyGrid,
-    Path2D,
     plan_path,
     room_grid,
-    starting_at,
 )
 from gat_sim.patches import SurfacePatches
 from gat_sim.robot import ARM, BASE, STOWED_ARM, YAW, RobotIndex, robot_joint_limits
@@ -100,8 +95,9 @@ from gat_sim.scene import Scene, apply_object_pose
 from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
 from gat_sim.surfaces import SemanticSurface
-from gat_sim.sweep import SweepGeometry, SweepPlan, safe_move, sweep_geometry
-from gat_sim.sweep_store import SweepStore, configuration_key
+from gat_sim.sweep import SweepPlan, safe_move
+from gat_sim.sweep_planning import SweepPlanner
+from gat_sim.sweep_store import SweepStore
 from gat_sim.tasks import Op, Subtask, object_of
 from gat_sim.trajectory import PiecewiseTrajectory, base_trajectory, hold
 
@@ -109,11 +105,6 @@ __all__ = ["ExecutionMode", "Executor", "ExecutorConfig", "MapSource", "SubtaskR
 
 # The settings and results (gat_sim.execution_config) are part of this module's API too.
 logger = logging.getLogger(__name__)
-
-#: Longest drive [m] a DISINFECT makes on its own to reach a better approach pose of its surface.
-LOCAL_MOVE_MAX_M = 3.0
-#: How many other approach poses of a surface a DISINFECT tries when none works from where it is.
-ALTERNATIVE_POSES = 3
 
 
 class Executor:
@@ -174,10 +165,8 @@ class Executor:
         #: observer :meth:`gat_sim.recording.RolloutRecorder.attach` registers. Empty by default
         #: (no cost).
         self.observers: list[Callable[[Executor], None]] = []
-        #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
-        self.planning_wall_s = 0.0
-        self._sweep_cache: dict[tuple[object, ...], SweepGeometry | str] = {}
-        self.sweep_store = SweepStore() if sweep_store is None else sweep_store
+        #: Its sweep planning (cached per surface and configuration; shared geometries).
+        self.sweeps = SweepPlanner(self, SweepStore() if sweep_store is None else sweep_store)
         self._t0 = float(self.data.time)
         #: The control level: follows trajectories, runs the interlock and the dose per step.
         self.control = TrajectoryFollower(
@@ -246,9 +235,9 @@ class Executor:
         pose (deterministic, whatever the order of the queries).
         """
         if object_id not in self._approach:
-            surfaces = [s for s in self._current_surfaces() if s.object_id == object_id]
+            surfaces = [s for s in self.current_surfaces() if s.object_id == object_id]
             if not surfaces:
-                valid = sorted({s.object_id for s in self._current_surfaces()})
+                valid = sorted({s.object_id for s in self.current_surfaces()})
                 raise UnreachableError(f"unknown object {object_id!r}; objects: {valid}")
             start = self.scene.robot_start
             self._approach[object_id] = object_approach_pose(
@@ -267,12 +256,12 @@ class Executor:
         object moves); travel times with this executor's base limits. ``inf`` where no path
         exists; an object without a free approach pose raises :class:`UnreachableError`."""
         surfaces_of: dict[str, list] = {oid: [] for oid in object_ids}
-        for s in self._current_surfaces():
+        for s in self.current_surfaces():
             if s.object_id in surfaces_of:
                 surfaces_of[s.object_id].append(s)
         missing = sorted(oid for oid, surfaces in surfaces_of.items() if not surfaces)
         if missing:
-            valid = sorted({s.object_id for s in self._current_surfaces()})
+            valid = sorted({s.object_id for s in self.current_surfaces()})
             raise UnreachableError(f"unknown objects {missing}; objects: {valid}")
         start = self.scene.robot_start
         graph = planning_graph(
@@ -287,7 +276,8 @@ class Executor:
         self._approach.update(graph.poses)
         return graph
 
-    def _current_surfaces(self) -> list:
+    def current_surfaces(self) -> list[SemanticSurface]:
+        """The surfaces of the objects where they are now, and the measured ones."""
         objects = self.scene.objects_at(self.time_s)
         return [s for o in objects for s in o.surfaces()] + list(self.measured_surfaces.values())
 
@@ -307,7 +297,7 @@ class Executor:
             apply_object_pose(self.model, self.data, ev.object_id, ev.after)
             mujoco.mj_kinematics(self.model, self.data)
             self._approach.clear()  # a moved object may block another's approach pose
-            self._sweep_cache.clear()
+            self.sweeps.clear()
             self.perceived.discard(ev.object_id)
             self.grid = self._build_grid()
             logger.info("t=%.1f s: %s moved", self.time_s, ev.object_id)
@@ -392,7 +382,7 @@ class Executor:
             return None
         if subtask.op is Op.PERCEIVE:
             return None  # looking for an object is how the robot finds it gone
-        surfaces = self._current_surfaces()
+        surfaces = self.current_surfaces()
         if subtask.op is Op.DISINFECT:
             ids = sorted(s.id for s in surfaces)
             if subtask.target not in ids:
@@ -487,141 +477,11 @@ class Executor:
         self.fsm.fire(ExecEvent.PERCEIVED, self.time_s)
 
     # ---- DISINFECT
-    def plan_disinfection(
-        self,
-        surface_id: str,
-        qpos: np.ndarray | None = None,
-        *,
-        total_dwell_s: float | None = None,
-    ) -> SweepPlan:
-        """The sweep of a surface from ``qpos`` (default: now); raises UnreachableError.
-
-        The sweep's geometry (:class:`~gat_sim.sweep.SweepGeometry`) and failures are cached per
-        surface and robot configuration until an object moves, then timed with the dwell asked
-        for; a geometry another executor of the episode planned is reused when it is collision
-        free here (:mod:`gat_sim.sweep_store`). So the estimate and the execution plan it once.
-        """
-        surfaces = self._current_surfaces()
-        surface = next((s for s in surfaces if s.id == surface_id), None)
-        if surface is None:
-            valid = sorted(s.id for s in surfaces)
-            raise UnreachableError(f"unknown surface {surface_id!r}; surfaces: {valid}")
-        q = self.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=float)
-        key = (surface_id, configuration_key(q[self._qadr]))
-        cached = self._sweep_cache.get(key)
-        if isinstance(cached, SweepGeometry):
-            return cached.timed(total_dwell_s)
-        if isinstance(cached, str):
-            raise UnreachableError(cached)
-        started = time.perf_counter()
-        self.ik.sync_mocap(self.data)
-        cfg = self.config
-        shared = SweepStore.key(surface, cfg.sweep, cfg.criterion, q[self._qadr])
-        try:
-            geometry = self.sweep_store.find(shared, self.ik, q, cfg.sweep.collision_check_dt_s)
-            if geometry is None:
-                geometry = sweep_geometry(
-                    self.ik,
-                    q,
-                    surface,
-                    cfg.sweep,
-                    cfg.criterion,
-                    base_limits=self.base_limits,
-                    arm_limits=self.arm_limits,
-                    candidate_cache=self.sweep_store.candidates,
-                )
-                self.sweep_store.add(shared, self.ik, geometry)
-        except UnreachableError as err:
-            self._sweep_cache[key] = str(err)
-            raise
-        finally:
-            self.planning_wall_s += time.perf_counter() - started
-        self._sweep_cache[key] = geometry
-        return geometry.timed(total_dwell_s)
-
-    def planned_sweep(self, surface_id: str, *, total_dwell_s: float | None = None) -> SweepPlan:
-        """The sweep of a surface from its object's approach pose, arm stowed: what the
-        planner's temporal level uses (``planned_time_s``). Raises UnreachableError.
-
-        When no sweep works from the object's approach pose, a DISINFECT drives a short way to
-        another approach pose of the surface, sweeps from there (:meth:`_sweep_elsewhere`) and
-        drives back; the plan returned is then that drive (lamp shuttered, arm stowed), the sweep
-        from there and the drive back (the two drives' time in
-        :attr:`~gat_sim.sweep.SweepPlan.reposition_s`), so ``planned_time_s`` is what the
-        DISINFECT takes and it ends where it began. (Its yaw at the start may differ from
-        the approach pose's by whole turns; it is an estimate, the execution re-plans.)
-        """
-        pose = self.approach_pose_of(object_of(surface_id))
-        q = self.data.qpos.copy()
-        q[self._qadr] = [*pose, *STOWED_ARM]
-        try:
-            return self.plan_disinfection(surface_id, q, total_dwell_s=total_dwell_s)
-        except UnreachableError:
-            found = self._alternative_sweep(surface_id, np.asarray(pose, dtype=float), q)
-            if found is None:
-                raise
-        _, path, plan = found
-        start = plan.trajectory.sample(0.0)[0]
-        drive = base_trajectory(path.waypoints, float(pose[2]), float(start[2]), self.base_limits)
-        turns = float(start[2] - drive.final[2])
-        if abs(turns) > 1e-6:  # whole turns: start the estimate that many turns off
-            drive = base_trajectory(
-                path.waypoints, float(pose[2]) + turns, float(start[2]), self.base_limits
-            )
-        lead = drive.extended(np.asarray(STOWED_ARM))
-        # ... and back to the approach pose at the end, as the DISINFECT does.
-        end = plan.trajectory.final
-        back_xy = starting_at(end[:2], plan_path(self.grid, end[BASE], pose).waypoints)
-        back = base_trajectory(back_xy, float(end[2]), float(pose[2]), self.base_limits).extended(
-            np.asarray(STOWED_ARM)
-        )
-        t0 = lead.duration_s
-        return dataclasses.replace(
-            plan,
-            trajectory=lead.then(plan.trajectory).then(back),
-            lamp_intervals_s=tuple((a + t0, b + t0) for a, b in plan.lamp_intervals_s),
-            reposition_s=t0 + back.duration_s,
-        )
-
-    def _alternative_sweep(
-        self,
-        surface_id: str,
-        base_pose: np.ndarray,
-        qpos: np.ndarray,
-        dwell_s: float | None = None,
-    ) -> tuple[tuple[float, float, float], Path2D, SweepPlan] | None:
-        """Another approach pose of the surface (the first :data:`ALTERNATIVE_POSES`, nearest
-        the base pose (x, y, yaw) first, within a path of :data:`LOCAL_MOVE_MAX_M`) from which
-        a sweep works: (pose, grid path to it, plan from it, arm stowed), or None. ``qpos``
-        gives the non-robot DOFs."""
-        surface = next((s for s in self._current_surfaces() if s.id == surface_id), None)
-        if surface is None:
-            return None
-        poses = approach_candidates(
-            self.grid,
-            surface,
-            self.config.approach_standoff_m,
-            reach_m=self.config.approach_reach_m,
-            prefer_xy=(base_pose[0], base_pose[1]),
-        )
-        for pose in poses[:ALTERNATIVE_POSES]:
-            q = np.asarray(qpos, dtype=float).copy()
-            q[self._qadr] = [*pose, *STOWED_ARM]
-            try:
-                path = plan_path(self.grid, base_pose[BASE], pose)
-                plan = self.plan_disinfection(surface_id, q, total_dwell_s=dwell_s)
-            except UnreachableError:
-                continue
-            if path.length_m > LOCAL_MOVE_MAX_M:
-                continue
-            return pose, path, plan
-        return None
-
     def _disinfect(self, sub: Subtask, result: SubtaskResult) -> None:
         target = str(sub.target)
         start_pose: tuple[float, float, float] | None = None
         try:
-            plan = self.plan_disinfection(target, total_dwell_s=sub.dwell_s)
+            plan = self.sweeps.plan(target, total_dwell_s=sub.dwell_s)
         except UnreachableError as first:
             q0 = self.robot_q()
             start_pose = (float(q0[0]), float(q0[1]), float(q0[2]))
@@ -683,13 +543,13 @@ class Executor:
     ) -> SweepPlan:
         """Drive a short way to another approach pose of the surface and sweep from there."""
         q = self.robot_q()
-        found = self._alternative_sweep(surface_id, q, self.data.qpos.copy(), dwell_s)
+        found = self.sweeps.alternative(surface_id, q, self.data.qpos.copy(), dwell_s)
         if found is None:
             raise ControlAbort(ExecEvent.IK_FAILED, str(first))
         pose, _, plan = found
         self._drive(pose, surface_id, result, planned=False)
         # Re-plan from where the drive really ended (physics tracking is not exact).
         try:
-            return self.plan_disinfection(surface_id, total_dwell_s=dwell_s)
+            return self.sweeps.plan(surface_id, total_dwell_s=dwell_s)
         except UnreachableError:
             return plan

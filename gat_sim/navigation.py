@@ -694,7 +694,7 @@ def starting_at(xy: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
     """``waypoints`` ((n, 2) [m]) from exactly ``xy``: a path planned from a pose in the
     inflation band starts at the nearest free cell, a few centimetres off
     (:func:`plan_path`), so the drive begins with that short move (a sweep that ended there
-    made the chained trajectory of :meth:`gat_sim.executor.Executor.planned_sweep` jump)."""
+    made the chained trajectory of :meth:`gat_sim.sweep_planning.SweepPlanner.planned` jump)."""
     w = np.asarray(waypoints, dtype=float).reshape(-1, 2)
     start = np.asarray(xy, dtype=float)[:2]
     return w if np.array_equal(w[0], start) else np.vstack([start, w])

@@ -22,7 +22,7 @@ the first one whose viewpoints all pass the IK (:class:`~gat_sim.ik.LampIK`: 1 c
 no collision) and whose moves are collision free is planned exactly with ruckig; its duration is
 :attr:`SweepPlan.planned_time_s`, the number the planner's temporal level uses. When no candidate
 works from where the robot stands, the executor tries other approach poses of the surface
-(:meth:`gat_sim.executor.Executor.planned_sweep`, :attr:`SweepPlan.reposition_s`).
+(:meth:`gat_sim.sweep_planning.SweepPlanner.planned`, :attr:`SweepPlan.reposition_s`).
 
 Dwell margin: the executed dwell is the analytic one times ``1 + dwell_margin`` (default 2 %),
 which covers the trapezoid sampling of the dose integrator at a switch and the physics mode's
@@ -212,7 +212,7 @@ class SweepPlan:
         reposition_s: Time [s] of ``trajectory`` spent driving the base (lamp shuttered, arm
             stowed) to another approach pose of the surface at the start and back at the end,
             when the sweep does not work from where it was asked
-            (:meth:`gat_sim.executor.Executor.planned_sweep`); 0 for a sweep planned where it
+            (:meth:`gat_sim.sweep_planning.SweepPlanner.planned`); 0 for a sweep planned where it
             starts.
     """
 

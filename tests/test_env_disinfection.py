@@ -673,11 +673,11 @@ def test_a_plans_dwell_is_scaled_to_the_sweep_from_here_when_its_viewpoints_diff
     # From the approach pose the executor runs the estimate's viewpoints: the dwell is the plan's.
     assert retimed(ep, cfg, sub).dwell_s == sub.dwell_s
     # Another stand-off with twice the lamp-on time: the plan's 80 % carries over to it.
-    here = ep.executor.plan_disinfection(CHAIR[0])
+    here = ep.executor.sweeps.plan(CHAIR[0])
     other = dataclasses.replace(
         here, standoff_m=here.standoff_m + 0.05, lamp_intervals_s=((0.0, 2 * est["dwell_s"]),)
     )
-    monkeypatch.setattr(ep.executor, "plan_disinfection", lambda sid, *a, **k: other)
+    monkeypatch.setattr(ep.executor.sweeps, "plan", lambda sid, *a, **k: other)
     assert retimed(ep, cfg, sub).dwell_s == pytest.approx(1.6 * est["dwell_s"], rel=1e-12)
     assert retimed(ep, cfg, Subtask(Op.DISINFECT, target=CHAIR[0])).dwell_s is None
     env.close()
@@ -693,7 +693,7 @@ def test_a_plan_files_dwell_basis_is_what_its_dwell_is_scaled_from():
     u = env.unwrapped
     env.step(u.encode(Subtask(Op.NAVIGATE, target=CHAIR_ID)))
     ep, cfg = u.episode, u._exec_config
-    here = ep.executor.plan_disinfection(CHAIR[0]).irradiation_time_s
+    here = ep.executor.sweeps.plan(CHAIR[0]).irradiation_time_s
     u.set_dwell_basis({CHAIR[0]: 0.5 * here})  # the plan's sweep had half the lamp-on time
     sub = Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=0.5 * here)  # its full dose
     assert retimed(ep, cfg, sub).dwell_s == pytest.approx(here, rel=1e-12)

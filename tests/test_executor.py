@@ -57,7 +57,7 @@ def test_a_full_sweep_of_a_chair_back_brings_every_patch_to_the_target_dose(scen
     assert results[2].lamp_on_s == pytest.approx(sweep.irradiation_time_s, abs=1e-6)
     assert results[0].lamp_on_s == 0.0
     # The temporal level's estimate (from the approach pose) is the executed plan's time.
-    assert ex.planned_sweep(BACK).planned_time_s == pytest.approx(sweep.planned_time_s, rel=1e-6)
+    assert ex.sweeps.planned(BACK).planned_time_s == pytest.approx(sweep.planned_time_s, rel=1e-6)
     events = results[2].events
     assert events[0] is ExecEvent.DISINFECT and events[-1] is ExecEvent.DOSE_REACHED
     assert events.count(ExecEvent.POSITIONED) == len(sweep.viewpoints)
@@ -203,9 +203,9 @@ def test_unknown_targets_are_rejected_with_a_logic_violation_naming_the_valid_on
 def test_planning_an_unknown_part_of_a_known_object_raises_unreachable_naming_the_surfaces(scene):
     ex = make(scene)
     with pytest.raises(UnreachableError, match="chair_00/back"):
-        ex.planned_sweep(f"{CHAIR}/cushion")
+        ex.sweeps.planned(f"{CHAIR}/cushion")
     with pytest.raises(UnreachableError, match="chair_00/back"):
-        ex.plan_disinfection(f"{CHAIR}/cushion")
+        ex.sweeps.plan(f"{CHAIR}/cushion")
 
 
 def test_a_bystander_pauses_driving_only_when_the_pause_scope_says_always(scene):
@@ -229,8 +229,8 @@ def test_a_seat_unreachable_from_the_approach_pose_is_planned_and_swept_from_ano
     q = ex.data.qpos.copy()
     q[:6] = [*ex.approach_pose_of("leg_trainer_00"), *STOWED_ARM]
     with pytest.raises(UnreachableError, match=seat):
-        ex.plan_disinfection(seat, q)
-    estimate = ex.planned_sweep(seat)
+        ex.sweeps.plan(seat, q)
+    estimate = ex.sweeps.planned(seat)
     assert 0.0 < estimate.reposition_s < estimate.planned_time_s
     assert estimate.lamp_intervals_s[0][0] > 0.0
     assert estimate.q_end[:3] == pytest.approx(q[:3], abs=1e-6)

@@ -46,7 +46,7 @@ def test_with_an_executor_the_times_are_those_of_the_sweeps_it_will_execute():
     assert np.allclose(p.distance_m, estimate.distance_m)
     for t in p.targets:
         for s in t.surfaces:
-            plan = ex.planned_sweep(s.surface_id)
+            plan = ex.sweeps.planned(s.surface_id)
             assert s.dwell_s == pytest.approx(plan.irradiation_time_s)
             assert s.dwell_s + s.arm_time_s == pytest.approx(plan.planned_time_s)
 

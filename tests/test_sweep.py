@@ -124,7 +124,7 @@ def test_a_lower_rack_shelf_is_unreachable_with_the_lamp_on_the_normal(rack_scen
 
     ex = Executor(rack_scene, ExecutorConfig(sweep=SweepConfig(tilts_deg=(0.0,))))
     with pytest.raises(UnreachableError, match="rack_00/shelf_0"):
-        ex.planned_sweep("rack_00/shelf_0")
+        ex.sweeps.planned("rack_00/shelf_0")
 
 
 def test_a_lower_rack_shelf_is_swept_with_a_tilted_lamp_to_the_target_dose_everywhere(rack_scene):
@@ -136,7 +136,7 @@ def test_a_lower_rack_shelf_is_swept_with_a_tilted_lamp_to_the_target_dose_every
     ex = Executor(
         rack_scene, ExecutorConfig(mode=ExecutionMode.KINEMATIC), surfaces_tracked=(shelf,)
     )
-    plan = ex.planned_sweep(shelf)
+    plan = ex.sweeps.planned(shelf)
     surface = rack_scene.surface(shelf)
     assert plan.tilt_deg > 10.0
     for vp in plan.viewpoints:

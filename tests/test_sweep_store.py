@@ -34,10 +34,10 @@ def test_a_sweep_planned_by_one_executor_is_reused_by_another_in_the_same_room_b
     first = Executor(scene, sweep_store=store)
     second = Executor(scene, sweep_store=store)
     alone = Executor(scene)  # plans its own
-    planned = first.plan_disinfection(SURFACE, _start(first))
-    reused = second.plan_disinfection(SURFACE, _start(second), total_dwell_s=40.0)
+    planned = first.sweeps.plan(SURFACE, _start(first))
+    reused = second.sweeps.plan(SURFACE, _start(second), total_dwell_s=40.0)
     assert store.reused == 1
-    fresh = alone.plan_disinfection(SURFACE, _start(alone), total_dwell_s=40.0)
+    fresh = alone.sweeps.plan(SURFACE, _start(alone), total_dwell_s=40.0)
     # The same as planning it there: re-timing the shared geometry is exact.
     np.testing.assert_array_equal(_samples(reused), _samples(fresh))
     assert reused.lamp_intervals_s == fresh.lamp_intervals_s
@@ -49,7 +49,7 @@ def test_a_sweep_planned_by_one_executor_is_reused_by_another_in_the_same_room_b
 def test_a_shared_sweep_that_collides_in_the_other_room_is_not_reused(scene):
     store = SweepStore()
     first = Executor(scene, sweep_store=store)
-    planned = first.plan_disinfection(SURFACE, _start(first))
+    planned = first.sweeps.plan(SURFACE, _start(first))
     second = Executor(scene, sweep_store=store)
     start = _start(second)  # before the move: the same key as the first's
     # In the second room another chair stands where the first swept the seat.
@@ -58,7 +58,7 @@ def test_a_shared_sweep_that_collides_in_the_other_room_is_not_reused(scene):
     second.data.mocap_pos[mocap, :2] = seat.center[:2]
     mujoco.mj_kinematics(second.model, second.data)
     try:
-        plan = second.plan_disinfection(SURFACE, start)
+        plan = second.sweeps.plan(SURFACE, start)
     except UnreachableError:
         plan = None
     assert store.reused == 0
