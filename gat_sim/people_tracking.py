@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -128,6 +129,20 @@ class Track:
     t_s: float
     seen_s: float
     history: list[tuple[float, float, float]] = field(default_factory=list)
+    _array: tuple[Any, np.ndarray] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+
+    def history_array(self) -> np.ndarray:
+        """:attr:`history` as an (n, 3) array, made again only when the history has changed.
+
+        The history only grows at its end and loses its oldest entries, in time order, so its
+        length with its first and last entries identify it."""
+        h = self.history
+        key = (len(h), h[0], h[-1]) if h else None
+        if self._array is None or self._array[0] != key:
+            self._array = (key, np.asarray(h, dtype=float).reshape(-1, 3))
+        return self._array[1]
 
     def predicted_xy(self, t_s: float) -> np.ndarray:
         """Constant-velocity position at ``t_s`` [s]."""
@@ -138,7 +153,7 @@ class Track:
         not an unmapped static obstacle)."""
         if len(self.history) < 2:
             return False
-        h = np.asarray(self.history)[:, 1:]
+        h = self.history_array()[:, 1:]
         return bool(np.max(np.ptp(h, axis=0)) > config.min_travel_m)
 
     def period_s(self, config: TrackerConfig) -> float | None:
@@ -147,7 +162,7 @@ class Track:
         ``min_travel_m`` away in between; None when it has not come back yet."""
         if len(self.history) < 3:
             return None
-        h = np.asarray(self.history)
+        h = self.history_array()
         now = h[-1]
         d = np.hypot(h[:, 1] - now[1], h[:, 2] - now[2])
         old = np.flatnonzero(
@@ -164,7 +179,7 @@ class Track:
         period = self.period_s(config)
         if period is None:
             return None
-        h = np.asarray(self.history)
+        h = self.history_array()
         back = ts - period * np.ceil((ts - self.t_s) / period)  # into the observed past
         return np.stack(
             [np.interp(back, h[:, 0], h[:, 1]), np.interp(back, h[:, 0], h[:, 2])], axis=1
@@ -246,7 +261,7 @@ class PeopleTracker:
             self._correct(self.tracks[ti], centroids[ci], t_s)
         for ci in list(free):
             lost = [
-                (float(np.min(np.hypot(*(np.asarray(tr.history)[:, 1:] - centroids[ci]).T))), ti)
+                (float(np.min(np.hypot(*(tr.history_array()[:, 1:] - centroids[ci]).T))), ti)
                 for ti, tr in enumerate(self.tracks)
                 if ti not in used_t and t_s - tr.seen_s > 1.0 and tr.history
             ]

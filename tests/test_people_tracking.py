@@ -138,3 +138,13 @@ def test_clusters_are_the_single_linkage_components_in_order_of_their_first_poin
         assert len(got) == len(want), trial
         for a, b in zip(got, want, strict=True):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_a_tracks_history_array_follows_its_history_as_it_grows_and_forgets():
+    rng = np.random.default_rng(2)
+    tracker = PeopleTracker(empty_room(), TrackerConfig(history_s=2.0))
+    for k in range(12):  # 0.5 s apart: after 2 s the oldest entries are dropped
+        tracker.update(person_returns((1.0 + 0.5 * k, 5.0), rng), 0.5 * k)
+        (track,) = tracker.tracks
+        assert np.array_equal(track.history_array(), np.asarray(track.history))
+    assert track.history[0][0] == pytest.approx(3.5)  # 5.5 s - 2 s: it forgot
