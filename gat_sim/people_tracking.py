@@ -218,21 +218,9 @@ class PeopleTracker:
         n = len(xy)
         if n == 0:
             return []
-        near = (
-            np.hypot(xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1])
-            <= cfg.cluster_gap_m
+        label, k = (_components_bfs if n <= _BFS_MAX_POINTS else _components_sparse)(
+            xy, cfg.cluster_gap_m
         )
-        label = -np.ones(n, dtype=int)
-        k = 0
-        for i in range(n):
-            if label[i] >= 0:
-                continue
-            frontier = np.zeros(n, dtype=bool)
-            frontier[i] = True
-            while frontier.any():  # breadth first over the linkage graph
-                label[frontier] = k
-                frontier = near[frontier].any(axis=0) & (label < 0)
-            k += 1
         out = []
         for c in range(k):
             pts = xy[label == c]
@@ -334,3 +322,50 @@ class PeopleTracker:
             len(pred) and float(np.min(np.hypot(*(pred - p).T))) < radius_m
             for pred in self.predict(t0_s, t1_s)
         )
+
+
+#: Largest cloud the tracker clusters breadth first over a dense distance matrix; above it the
+#: neighbour pairs come from a k-d tree. The demo's scans have up to 1,869 points off the map
+#: (median 20); on 1,800 points in three random walks the breadth-first search took 750 ms and the
+#: k-d tree 13 ms, and they cross over near 200 points. Both give the same clusters.
+_BFS_MAX_POINTS = 300
+
+
+def _components_bfs(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
+    """Single-linkage components of ``xy`` within ``gap_m`` [m], numbered by their first point:
+    (label per point, number of components); breadth first over the dense linkage matrix."""
+    n = len(xy)
+    near = np.hypot(xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1]) <= gap_m
+    label = -np.ones(n, dtype=int)
+    k = 0
+    for i in range(n):
+        if label[i] >= 0:
+            continue
+        frontier = np.zeros(n, dtype=bool)
+        frontier[i] = True
+        while frontier.any():  # breadth first over the linkage graph
+            label[frontier] = k
+            frontier = near[frontier].any(axis=0) & (label < 0)
+        k += 1
+    return label, k
+
+
+def _components_sparse(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
+    """:func:`_components_bfs`'s result from the pairs a k-d tree finds within a hair more than
+    ``gap_m``, kept by the same ``hypot <= gap_m`` test, so the linkage graph is the same."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    n = len(xy)
+    pairs = cKDTree(xy).query_pairs(gap_m * (1 + 1e-9) + 1e-12, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    keep = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]) <= gap_m
+    graph = coo_matrix((np.ones(int(keep.sum())), (i[keep], j[keep])), shape=(n, n))
+    _, raw = connected_components(graph, directed=False)
+    # Renumber in order of each component's first point, as the breadth-first search does.
+    _, first = np.unique(raw, return_index=True)
+    order = np.argsort(first)
+    rank = np.empty(len(order), dtype=int)
+    rank[order] = np.arange(len(order))
+    return rank[raw], len(order)
