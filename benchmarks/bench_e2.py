@@ -78,9 +78,9 @@ def _timed(stage: str, fn: Callable[..., Any]) -> Callable[..., Any]:
 
 def _install() -> None:
     ground = _timed("grounding", problems.ground_on_objects)
-    problems.ground_on_objects = ground  # type: ignore[assignment]
-    agent.ground_on_objects = ground  # type: ignore[assignment]
-    agent.plan_problem = _timed("planning", agent.plan_problem)  # type: ignore[assignment]
+    problems.ground_on_objects = ground
+    agent.ground_on_objects = ground
+    agent.plan_problem = _timed("planning", agent.plan_problem)
     DisinfectionEnv.sweep_estimates = _timed(  # type: ignore[method-assign]
         "sweeps (plan)", DisinfectionEnv.sweep_estimates
     )

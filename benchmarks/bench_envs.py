@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import cast
 
 import gymnasium as gym
 import numpy as np
 
 import envs  # noqa: F401  (registers the ids)
+from envs.disinfection import DisinfectionEnv
 from gat_sim.tasks import Op, Subtask
 
 
@@ -36,7 +38,7 @@ def bench_patrol(n: int, seed: int) -> None:
     total = 0.0
     for a in [*range(1, n), 0]:
         _, r, terminated, _, info = env.step(a)
-        total -= r
+        total -= float(r)
     t_steps = time.perf_counter() - t0
     assert terminated
     print(
@@ -62,7 +64,7 @@ def bench_disinfection(n_objects: int, seed: int) -> None:
     t0 = time.perf_counter()
     _, info = env.reset(seed=seed, options={"n_objects": n_objects})
     t_reset = time.perf_counter() - t0
-    u = env.unwrapped
+    u = cast(DisinfectionEnv, env.unwrapped)
     names, dist, _, _ = u.planning_graph()
     plan: list[Subtask | None] = []
     for oid in nearest_neighbour(names, dist):

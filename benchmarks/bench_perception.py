@@ -25,6 +25,7 @@ import json
 import statistics
 import time
 from pathlib import Path
+from typing import cast
 
 import mujoco
 
@@ -109,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     tp = sum(int(r["true_positives"]) for r in runs)  # type: ignore[call-overload]
     n_true = sum(int(r["true_objects"]) for r in runs)  # type: ignore[call-overload]
     n_det = sum(int(r["detected"]) for r in runs)  # type: ignore[call-overload]
-    wall = sum(float(r["wall_s"]) for r in runs)  # type: ignore[arg-type]
+    wall = sum(float(cast(float, r["wall_s"])) for r in runs)
     views = sum(int(r["views"]) for r in runs)  # type: ignore[call-overload]
     out = {
         "seeds": args.seeds,
@@ -146,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  {part:28s} fitted {len(fitted)}/{len(ss)}"
             + (
-                f"  normal {ne:5.2f} deg  centroid {ce * 100:5.2f} cm  IoU {med:.2f}"
+                f"  normal {ne:5.2f} deg  centroid {(ce or 0.0) * 100:5.2f} cm  IoU {med:.2f}"
                 f"  area x{ar:.2f}"
                 if fitted
                 else ""

@@ -145,7 +145,7 @@ def _plan(kind: str, u: DisinfectionEnv, rng: np.random.Generator) -> list[Any]:
 
         objects.sort(key=distance)
     else:
-        rng.shuffle(objects)  # type: ignore[arg-type]
+        rng.shuffle(objects)
     chosen = objects[:OBJECTS_PER_PLAN]
     plan: list[Any] = []
     if kind == "lamp_on_everywhere":
