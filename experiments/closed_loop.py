@@ -211,7 +211,12 @@ def run_closed_loop(
 
     def step(sub: Subtask) -> dict[str, Any]:
         nonlocal done
-        u.encode(sub)  # refuses a subtask the action space cannot carry
+        try:
+            u.encode(sub)  # refuses a subtask the action space cannot carry
+        except UnknownNameError:
+            # A target the env does not know (a generator's plan executed as written, e.g. an
+            # LLM's "chair_02/seat 48.1"): the env records it as known_target, not executed.
+            pass
         _, _, terminated, truncated, info = env.step(sub)
         run.executed.append(sub)
         run.info = info

@@ -185,3 +185,28 @@ def test_surfaces_the_loop_cannot_replan_are_reported_given_up_never_dropped_sil
     assert all("no sweep of" in e["reason"] for e in gave_up)
     assert not run.info["metrics"]["success"]
     assert "given up, never swept: chair_03/seat, chair_03/armrest_left" in run.end_reason
+
+
+def test_a_plan_naming_a_target_the_env_does_not_know_is_a_violation_not_a_crash():
+    # A generator's plan executed as written (an LLM's reply "chair_00/seat 48.1").
+    from gat_sim.tasks import Op
+
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    env.reset(seed=0, options={"scene_seed": 0, "n_objects": 5})
+    generator = make_generator("nn")
+    planned = plan_episode(env.unwrapped, generator, instruction="disinfect all chairs")
+    sequence = list(planned.result.sequence)
+    k = next(i for i, s in enumerate(sequence) if s.op is Op.DISINFECT)
+    sequence[k] = dataclasses.replace(sequence[k], target=f"{sequence[k].target} 48.1")
+    result = dataclasses.replace(planned.result, sequence=tuple(sequence))
+    run = run_closed_loop(
+        env,
+        generator,
+        dataclasses.replace(planned, result=result),
+        policy=OpenLoop(),
+        progress=False,
+    )
+    violations = run.info["metrics"]["violations"]
+    assert [(v["rule"], v["step"]) for v in violations] == [("known_target", k)]
+    assert not run.info["metrics"]["success"]  # that surface was never swept
+    env.close()

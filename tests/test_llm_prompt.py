@@ -214,3 +214,15 @@ def test_a_scene_with_repeated_ids_or_a_mis_sized_matrix_is_refused():
         PromptScene((0.0, 0.0), (t, t))
     with pytest.raises(InvalidArgumentError, match=r"\(2, 2\) matrix"):
         PromptScene((0.0, 0.0), (t,), distances_m=np.zeros((3, 3)))
+
+
+def test_a_bounded_schema_bounds_only_the_sequence_and_leaves_the_shared_one_alone():
+    rf = response_format("json_schema", items=9)
+    sequence = rf["json_schema"]["schema"]["properties"]["sequence"]
+    assert sequence["minItems"] == sequence["maxItems"] == 9
+    assert sequence["items"] == REPLY_JSON_SCHEMA["properties"]["sequence"]["items"]
+    assert "maxItems" not in REPLY_JSON_SCHEMA["properties"]["sequence"]
+    assert (
+        "maxItems"
+        not in response_format("json_schema")["json_schema"]["schema"]["properties"]["sequence"]
+    )

@@ -111,6 +111,7 @@ from planners.generators.llm_prompt import (
     ReplyError,
     compact_sequence,
     parse_reply,
+    plan_length,
     response_format,
     system_prompt,
     user_prompt,
@@ -479,11 +480,13 @@ class LLMGenerator:
     def _material(self, messages: list[dict[str, str]], seed: int | None) -> dict[str, Any]:
         kind = self.config.response_formats[self._format_index]
         scene = self._scene
-        fmt = (
-            patrol_response_format(kind, scene)
-            if scene is not None and self._compact(scene)
-            else response_format(kind)
-        )
+        if scene is not None and self._compact(scene):
+            fmt = patrol_response_format(kind, scene)
+        else:
+            # A local model's arrays are bounded (response_format's docstring); a server's are
+            # left as they were (OpenAI's strict mode has not always taken minItems/maxItems).
+            local = self.config.backend == "llama_cpp" and scene is not None
+            fmt = response_format(kind, plan_length(scene) if local else None)
         material: dict[str, Any] = {
             "model": self.config.model,
             "messages": messages,

@@ -51,6 +51,7 @@ __all__ = [
     "SceneTarget",
     "compact_sequence",
     "parse_reply",
+    "plan_length",
     "response_format",
     "system_prompt",
     "user_prompt",
@@ -247,15 +248,32 @@ scene's named places only."""
 _SCHEMA_NAME = "task_sequence"
 
 
-def response_format(kind: str) -> dict[str, Any] | None:
+def plan_length(scene: PromptScene) -> int:
+    """Subtasks in the plan the rules ask for: per target NAVIGATE, PERCEIVE when it is not known,
+    and, when it has requested surfaces, UVC_ON, one DISINFECT per surface and UVC_OFF (a
+    waypoint: its NAVIGATE alone)."""
+    return sum(
+        1 + (not t.known) + (len(t.surfaces) + 2 if t.surfaces else 0) for t in scene.targets
+    )
+
+
+def response_format(kind: str, items: int | None = None) -> dict[str, Any] | None:
     """The ``response_format`` request field for ``kind`` (``json_schema``, ``json_object``, ``text``).
 
-    ``text`` returns None (the field is left out; the prompt alone asks for JSON).
+    ``text`` returns None (the field is left out; the prompt alone asks for JSON). ``items``
+    (``json_schema`` only): the sequence has exactly that many subtasks (``minItems`` =
+    ``maxItems``). A local model's grammar never closes an unbounded array: SmolLM2-135M wrote
+    subtasks to the end of its context, about 8,000 tokens and several minutes, for E2's "Disinfect
+    all chairs." (docs/llm.md).
     """
     if kind == "json_schema":
+        schema = REPLY_JSON_SCHEMA
+        if items is not None:
+            sequence = {**schema["properties"]["sequence"], "minItems": items, "maxItems": items}
+            schema = {**schema, "properties": {"sequence": sequence}}
         return {
             "type": "json_schema",
-            "json_schema": {"name": _SCHEMA_NAME, "strict": True, "schema": REPLY_JSON_SCHEMA},
+            "json_schema": {"name": _SCHEMA_NAME, "strict": True, "schema": schema},
         }
     if kind == "json_object":
         return {"type": "json_object"}
