@@ -485,8 +485,9 @@ class LLMGenerator:
         else:
             # A local model's arrays are bounded (response_format's docstring); a server's are
             # left as they were (OpenAI's strict mode has not always taken minItems/maxItems).
-            local = self.config.backend == "llama_cpp" and scene is not None
-            fmt = response_format(kind, plan_length(scene) if local else None)
+            local = self.config.backend == "llama_cpp"
+            items = plan_length(scene) if local and scene is not None else None
+            fmt = response_format(kind, items)
         material: dict[str, Any] = {
             "model": self.config.model,
             "messages": messages,
