@@ -15,31 +15,30 @@ Load imbalance counts: with few trials per worker, the last long trial sets the 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
+from collections.abc import Hashable
 from pathlib import Path
 from typing import Any
 
-from experiments.e2 import E2Options, run_suite
+from experiments.e2 import E2Options, run_suite, trial_key
 from experiments.instructions import load_instructions
+from experiments.results import ResultsLog
 
 #: Record fields that are wall-clock measurements (they differ run to run by nature).
 WALL_FIELDS = ("planning_wall_s", "trial_wall_s")
 
 
-def records(path: Path) -> dict[tuple[Any, ...], dict[str, Any]]:
+def records(path: Path) -> dict[Hashable, dict[str, Any]]:
     """The suite's records by trial, without their wall-clock fields."""
-    out = {}
-    for line in path.read_text().splitlines():
-        r = json.loads(line)
-        key = (r["method"], r["scenario"], r["instruction_id"], r["seed"])
-        out[key] = {k: v for k, v in r.items() if k not in WALL_FIELDS}
-    return out
+    return {
+        trial_key(r): {k: v for k, v in r.items() if k not in WALL_FIELDS}
+        for r in ResultsLog(path, trial_key).records()
+    }
 
 
-def timed(options: E2Options) -> tuple[float, dict[tuple[Any, ...], dict[str, Any]]]:
+def timed(options: E2Options) -> tuple[float, dict[Hashable, dict[str, Any]]]:
     t0 = time.perf_counter()
     path = run_suite(options)
     return time.perf_counter() - t0, records(path)

@@ -52,7 +52,7 @@ import numpy as np
 
 from envs.discovered import add_candidate
 from envs.disinfection import DisinfectionEnv
-from experiments.agent import PlannedEpisode, plan_surfaces
+from experiments.agent import PlannedEpisode, check_plan, plan_surfaces
 from experiments.discovery import new_candidates, unmapped_candidates
 from experiments.lidar_tracking import Tracking, attach_tracker
 from experiments.look_around import given_up_events, working_reach_m
@@ -211,12 +211,10 @@ def run_closed_loop(
 
     def step(sub: Subtask) -> dict[str, Any]:
         nonlocal done
-        try:
-            u.encode(sub)  # refuses a subtask the action space cannot carry
-        except UnknownNameError:
-            # A target the env does not know (a generator's plan executed as written, e.g. an
-            # LLM's "chair_02/seat 48.1"): the env records it as known_target, not executed.
-            pass
+        # Refuses a subtask the action space cannot carry; one whose target the env does not
+        # know (a generator's plan executed as written, e.g. an LLM's "chair_02/seat 48.1") is
+        # stepped, and the env records it as known_target, not executed.
+        check_plan(u.episode.codec, [sub])  # the codec grows as perception adds targets
         _, _, terminated, truncated, info = env.step(sub)
         run.executed.append(sub)
         run.info = info

@@ -9,9 +9,10 @@ Problem sources (exactly one):
   within ``--time-budget`` (default :data:`gat_sim.budget.DEFAULT_TIME_BUDGET_S`) less
   ``--pause-reserve`` of it for the interlock's pauses (default
   :data:`experiments.problems.OPEN_LOOP_PAUSE_RESERVE_FRACTION`, measured for an open-loop
-  ``rollout --plan``; the temporal level drops targets to meet it); ``--prior-moved/--prior-added/--prior-removed N`` plan on the
-  prior map of a room that has changed since (``--move-events`` is accepted for symmetry with
-  ``demo``/``rollout``: moves during the episode cannot be planned for);
+  ``rollout --plan``; the temporal level drops targets to meet it);
+  ``--prior-moved/--prior-added/--prior-removed N`` plan on the prior map of a room that has
+  changed since (``--move-events`` is accepted for symmetry with ``demo``/``rollout``: moves
+  during the episode cannot be planned for);
 - ``--problem FILE``: a planning problem as plain JSON (``planners.problem.problem_to_json``);
 - ``--patrol N``: an E1 patrol of N waypoints drawn uniformly in a ``--room`` metres square from
   ``--seed`` (Euclidean distances, closed cycle).

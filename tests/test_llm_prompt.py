@@ -226,3 +226,22 @@ def test_a_bounded_schema_bounds_only_the_sequence_and_leaves_the_shared_one_alo
         "maxItems"
         not in response_format("json_schema")["json_schema"]["schema"]["properties"]["sequence"]
     )
+
+
+def test_the_bound_on_a_plan_is_the_length_of_the_logic_levels_canonical_plan():
+    from planners.generators.llm_prompt import plan_length
+    from planners.generators.llm_scene import prompt_scene
+    from planners.logic import sequence_for_order
+    from planners.problem import PlanningProblem, SurfaceTask, TargetObject
+
+    chair = TargetObject(
+        "chair", (1.0, 0.0, 0.0), (SurfaceTask("chair/seat", 10.0), SurfaceTask("chair/back", 8.0))
+    )
+    rack = TargetObject("rack", (4.0, 0.0, 0.0), (SurfaceTask("rack/shelf_1", 20.0),), known=False)
+    problem = PlanningProblem.euclidean([chair, rack])
+    canonical = sequence_for_order(problem, ["chair", "rack"])
+    assert plan_length(prompt_scene(problem)) == len(canonical) == 10
+    waypoints = PlanningProblem.patrol(np.array([[1.0, 0.0], [2.0, 0.0]]))
+    assert plan_length(prompt_scene(waypoints)) == len(
+        sequence_for_order(waypoints, [t.object_id for t in waypoints.targets])
+    )

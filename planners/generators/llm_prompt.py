@@ -251,7 +251,8 @@ _SCHEMA_NAME = "task_sequence"
 def plan_length(scene: PromptScene) -> int:
     """Subtasks in the plan the rules ask for: per target NAVIGATE, PERCEIVE when it is not known,
     and, when it has requested surfaces, UVC_ON, one DISINFECT per surface and UVC_OFF (a
-    waypoint: its NAVIGATE alone)."""
+    waypoint: its NAVIGATE alone): the length of :func:`planners.logic.sequence_for_order`,
+    counted on the prompt's scene, which a generator may be given without a problem."""
     return sum(
         1 + (not t.known) + (len(t.surfaces) + 2 if t.surfaces else 0) for t in scene.targets
     )
