@@ -11,8 +11,8 @@ import argparse
 import logging
 from pathlib import Path
 
-from experiments.arguments import non_negative_int
-from gat_sim.errors import GatSimError
+from experiments.arguments import non_negative_int, positive_int
+from gat_sim.errors import GatSimError, InvalidArgumentError
 
 #: Seeds when none are given: 2 per instruction, 30 trials per method and scenario.
 DEFAULT_SEEDS = (0, 1)
@@ -54,6 +54,7 @@ def _dask(text: str) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from experiments.e2_llm import LLM_SOURCES
     from gat_sim.knowledge import Scenario
     from planners.generators.registry import GENERATOR_NAMES
     from planners.methods import METHOD_NAMES
@@ -106,6 +107,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the generator of every method that has one",
     )
     parser.add_argument(
+        "--llm-source",
+        choices=LLM_SOURCES,
+        default=LLM_SOURCES[0],
+        help="with --generator llm: replay the committed recording (offline), record with the "
+        "local model (llm-local extra), or any endpoint from GAT_SIM_LLM_* (docs/llm.md)",
+    )
+    parser.add_argument(
+        "--llm-replays",
+        type=Path,
+        default=None,
+        help="LLM replay folder (default: the committed experiments/data/llm_replays/e2)",
+    )
+    parser.add_argument(
+        "--llm-threads",
+        type=positive_int,
+        default=None,
+        help="CPU threads of the local model with --llm-source record (None: llama.cpp's choice)",
+    )
+    parser.add_argument(
         "--mode",
         choices=("kinematic", "physics"),
         default="kinematic",
@@ -116,10 +136,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from experiments.e2 import E2Options, run_suite, trial_key
+    from experiments.e2_llm import E2LLM
     from experiments.e2_report import write_report
     from experiments.instructions import load_instructions
     from experiments.results import ResultsLog
 
+    llm = None
+    if args.generator == "llm":
+        if args.llm_source == "record" and args.dask is not None:
+            raise InvalidArgumentError(
+                "--llm-source record writes the recording on this machine: use --workers, not "
+                "--dask"
+            )
+        llm = E2LLM.open(args.llm_source, args.llm_replays, args.llm_threads)
     options = E2Options(
         methods=tuple(dict.fromkeys(args.methods)),
         scenarios=tuple(dict.fromkeys(args.scenarios)),
@@ -127,6 +156,7 @@ def run(args: argparse.Namespace) -> int:
         seeds=tuple(dict.fromkeys(args.seeds)),
         out=args.out,
         generator=args.generator,
+        llm=llm,
         workers=args.workers,
         dask=args.dask,
         mode=args.mode,

@@ -19,10 +19,16 @@ costs 10-60 s on two shared CPU cores, and the AM reaches its tour at K = 1 on t
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
+from experiments.llm_replays import (
+    LLM_K_MAX,
+    REPLAYS_ROOT,
+    open_model,
+    read_manifest,
+    write_manifest,
+)
 from gat_sim.errors import InvalidArgumentError
 from planners.generators.llm import CacheMode, LLMConfig, LLMGenerator
 
@@ -36,9 +42,7 @@ __all__ = [
 ]
 
 #: The committed replays of the E1 LLM arms.
-REPLAY_DIR = Path(__file__).resolve().parent / "data" / "llm_replays" / "e1"
-#: K_max of GAT with the LLM generator (so 1 + LLM_K_MAX generator calls when it does not converge).
-LLM_K_MAX = 3
+REPLAY_DIR = REPLAYS_ROOT / "e1"
 #: LLMConfig fields of every E1 LLM request besides model, weights, mode and cache.
 LLM_SETTINGS: dict[str, Any] = {
     "backend": "llama_cpp",
@@ -47,26 +51,17 @@ LLM_SETTINGS: dict[str, Any] = {
     "neighbours_k": 4,
     "max_examples": 1,
 }
-_MANIFEST = "manifest.json"
-
-
-def _read_manifest(folder: Path) -> dict[str, Any] | None:
-    path = folder / _MANIFEST
-    if not path.is_file():
-        return None
-    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
-    return data
 
 
 def recorded_lengths(folder: Path = REPLAY_DIR) -> dict[str, float]:
     """The path lengths [m] the recorded run found, by ``"waypoints/seed/arm"``."""
-    manifest = _read_manifest(folder)
+    manifest = read_manifest(folder)
     return {} if manifest is None else dict(manifest.get("lengths_m", {}))
 
 
 def recorded_instances(folder: Path = REPLAY_DIR) -> set[tuple[int, int]]:
     """The (waypoints, seed) instances whose LLM arms ``folder`` holds."""
-    manifest = _read_manifest(folder)
+    manifest = read_manifest(folder)
     if manifest is None:
         return set()
     return {(int(n), int(s)) for n, s in manifest.get("instances", [])}
@@ -97,27 +92,14 @@ class LLMArms:
     ) -> None:
         self.folder = Path(folder)
         self.record = record
-        self._local: Any = None
-        manifest = _read_manifest(self.folder)
-        if record:
-            from planners.generators.llm_local import LocalLlama
-
-            self._local = LocalLlama(threads=threads)
-            self.model = self._local.model_name
-            self.weights_sha256 = self._local.weights_sha256
-            if manifest is not None and manifest["weights_sha256"] != self.weights_sha256:
-                raise InvalidArgumentError(
-                    f"{self.folder} was recorded with weights {manifest['weights_sha256']}, the "
-                    f"local model has {self.weights_sha256}: record into another --llm-replays"
-                )
-        elif manifest is None:
-            raise InvalidArgumentError(
-                f"no LLM replays in {self.folder} (no {_MANIFEST}); record them with "
-                "`gat-sim e1 --arms gat_llm llm_only --record-llm` (llm-local extra, docs/llm.md)"
-            )
-        else:
-            self.model = str(manifest["model"])
-            self.weights_sha256 = str(manifest["weights_sha256"])
+        identity, self._local = open_model(
+            self.folder,
+            record=record,
+            threads=threads,
+            record_command="gat-sim e1 --arms gat_llm llm_only --record-llm",
+        )
+        self.model = identity.model
+        self.weights_sha256 = identity.weights_sha256
 
     def generator(self, n_waypoints: int) -> LLMGenerator:
         """A fresh generator (no in-context examples) for a patrol of ``n_waypoints``."""
@@ -145,7 +127,7 @@ class LLMArms:
         (a replay must reproduce them bit for bit; ``tests/test_e1.py`` checks)."""
         if not self.record:
             return
-        manifest = _read_manifest(self.folder) or {
+        manifest = read_manifest(self.folder) or {
             "model": self.model,
             "weights_sha256": self.weights_sha256,
             "settings": {**LLM_SETTINGS, "k_max": LLM_K_MAX},
@@ -156,7 +138,4 @@ class LLMArms:
         recorded = manifest.setdefault("lengths_m", {})
         for arm, length in lengths_m.items():
             recorded[f"{n_waypoints}/{seed}/{arm}"] = length
-        self.folder.mkdir(parents=True, exist_ok=True)
-        tmp = self.folder / f".{_MANIFEST}.tmp"
-        tmp.write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-        tmp.replace(self.folder / _MANIFEST)
+        write_manifest(self.folder, manifest)

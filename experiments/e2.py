@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, cast
 
+from experiments.e2_llm import E2LLM
 from experiments.instructions import Instruction
 from experiments.parallel import cell_map, check_dask_address
 from experiments.results import ResultsLog, output_dir
@@ -74,6 +75,8 @@ class E2Options:
         seeds: Scene seeds (>= 0).
         out: Output folder.
         generator: ``nn`` or ``llm`` (:mod:`planners.generators.registry`).
+        llm: Where ``llm`` comes from (:class:`experiments.e2_llm.E2LLM`; None: the committed
+            replays).
         workers: Local worker processes (1: in this process).
         dask: ``local:N`` or a scheduler address (None: ``workers``).
         mode: Execution mode.
@@ -86,6 +89,7 @@ class E2Options:
     seeds: tuple[int, ...]
     out: Path
     generator: str = "nn"
+    llm: E2LLM | None = None
     workers: int = 1
     dask: str | None = None
     mode: Literal["kinematic", "physics"] = "kinematic"
@@ -124,10 +128,14 @@ def run_trial(
     seed: int,
     *,
     generator: str = "nn",
+    llm: E2LLM | None = None,
     mode: Literal["kinematic", "physics"] = "kinematic",
 ) -> dict[str, Any]:
     """One trial (module docstring); its record. A trial the method cannot start (the
-    instruction does not ground, nothing can be planned) is a failed trial with its reason."""
+    instruction does not ground, nothing can be planned) is a failed trial with its reason.
+
+    With ``generator="llm"`` the generator comes from ``llm`` (None: the committed replays),
+    GAT's K_max is ``llm.k_max``, and the record names the model and its weights' SHA-256."""
     import gymnasium as gym
 
     from envs.disinfection import DisinfectionEnv
@@ -150,6 +158,7 @@ def run_trial(
         "generator": generator,
         "planning": policy.planning.value,
     }
+    llm = (llm or E2LLM.open()) if generator == "llm" else None
     perceiving = check_scenario(scenario) in PERCEPTION_SCENARIOS
     env = gym.make("gat_sim/Disinfection-v0", mode=mode, lidar=False)
     u = cast(DisinfectionEnv, env.unwrapped)
@@ -180,8 +189,13 @@ def run_trial(
             options["time_budget_min"] = spec.time_budget_s / 60.0
             env.reset(seed=int(seed), options=options)
         record["time_budget_min"] = u.time_budget_s / 60.0
-        gen = make_generator(generator)
-        config = GATConfig(seed=int(seed))
+        if llm is not None:
+            gen = llm.generator()
+            record.update(model=gen.config.model, weights_sha256=gen.config.weights_sha256)
+            config = GATConfig(seed=int(seed), k_max=llm.k_max)
+        else:
+            gen = make_generator(generator)
+            config = GATConfig(seed=int(seed))
         if perceiving:
             u.set_requested(spec.surface_ids)
             stage = perceive_and_plan(
@@ -297,7 +311,11 @@ def run_suite(options: E2Options) -> Path:
     """Run every trial of ``options`` not yet in ``OUT/e2.jsonl``; the file's path."""
     from planners.generators.registry import make_generator
 
-    make_generator(options.generator)  # a generator that cannot be made fails here, once
+    llm = None
+    if options.generator == "llm":
+        llm = options.llm or E2LLM.open()
+    else:
+        make_generator(options.generator)  # a generator that cannot be made fails here, once
     out = output_dir(options.out)
     results = ResultsLog(out / E2_JSONL, trial_key)
     done = results.done()
@@ -313,12 +331,16 @@ def run_suite(options: E2Options) -> Path:
     ]
     total = len(options.methods) * len(options.scenarios) * len(options.instructions)
     total *= len(options.seeds)
+    if llm is not None:  # a trial that was never recorded is refused before any runs
+        llm.check((m, s, i, seed) for m, s, i, _, seed in cells)
     if len(cells) < total:
         log.info("resuming: %d of %d trial(s) done", total - len(cells), total)
     bar = _progress(total, total - len(cells), options.progress)
 
     def append(cell: tuple[Any, ...], record: dict[str, Any]) -> None:
         results.append(record)
+        if llm is not None:
+            llm.done(trial_key(record), record)
         bar.set_postfix_str(f"{record['method']} {record['instruction_id']} s{record['seed']}")
         bar.update(1)
 
@@ -330,6 +352,7 @@ def run_suite(options: E2Options) -> Path:
             workers=options.workers,
             dask=options.dask,
             generator=options.generator,
+            llm=llm,
             mode=options.mode,
         )
     finally:

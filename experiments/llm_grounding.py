@@ -16,51 +16,29 @@ Recording (``llm-local`` extra)::
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from experiments.llm_replays import REPLAYS_ROOT, open_model, read_manifest, write_manifest
 from experiments.results import output_dir, write_atomic, write_json_atomic
 from gat_sim.errors import InvalidArgumentError
 
 __all__ = ["DEFAULT_SEEDS", "REPLAY_DIR", "evaluate", "write_summary"]
 
 #: The committed replies.
-REPLAY_DIR = Path(__file__).resolve().parent / "data" / "llm_replays" / "grounding"
+REPLAY_DIR = REPLAYS_ROOT / "grounding"
 #: Scene seeds of the measurement.
 DEFAULT_SEEDS = (0,)
-_MANIFEST = "manifest.json"
-
-
-def _read_manifest(folder: Path) -> dict[str, Any] | None:
-    path = folder / _MANIFEST
-    if not path.is_file():
-        return None
-    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
-    return data
 
 
 def _grounder(folder: Path, record: bool, threads: int | None) -> Any:
     from planners.grounding.llm import LLMGrounder
 
-    manifest = _read_manifest(folder)
-    if record:
-        from planners.generators.llm_local import LocalLlama
-
-        local = LocalLlama(threads=threads)
-        if manifest is not None and manifest["weights_sha256"] != local.weights_sha256:
-            raise InvalidArgumentError(
-                f"{folder} was recorded with weights {manifest['weights_sha256']}, the local "
-                f"model has {local.weights_sha256}: record into another --llm-replays"
-            )
-        return LLMGrounder(folder, local.model_name, local.weights_sha256, local)
-    if manifest is None:
-        raise InvalidArgumentError(
-            f"no grounding replays in {folder} (no {_MANIFEST}); record them with "
-            "`gat-sim grounding --record-llm` (llm-local extra, docs/llm.md)"
-        )
-    return LLMGrounder(folder, str(manifest["model"]), str(manifest["weights_sha256"]))
+    identity, local = open_model(
+        folder, record=record, threads=threads, record_command="gat-sim grounding --record-llm"
+    )
+    return LLMGrounder(folder, identity.model, identity.weights_sha256, local)
 
 
 def _scene_inputs(seed: int) -> tuple[list[Any], dict[str, list[tuple[float, float]]], Any]:
@@ -144,13 +122,13 @@ def evaluate(
                 }
             )
     if record:
-        manifest = _read_manifest(folder) or {
+        manifest = read_manifest(folder) or {
             "model": grounder.model,
             "weights_sha256": grounder.weights_sha256,
             "seeds": [],
         }
         manifest["seeds"] = sorted(set(manifest["seeds"]) | set(seeds))
-        write_json_atomic(folder / _MANIFEST, manifest, indent=1)
+        write_manifest(folder, manifest)
     return records
 
 

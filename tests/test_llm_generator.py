@@ -25,6 +25,7 @@ from gat_sim.tasks import Op, Subtask, sequence_to_json
 from planners.generators.llm import (
     CacheMode,
     LLMCacheMissError,
+    LLMConfigError,
     LLMConfig,
     LLMDependencyError,
     LLMGenerator,
@@ -394,6 +395,21 @@ def test_config_reads_gat_sim_variables_before_openai_ones_and_overrides_win(tmp
     assert config.api_key == "sk-secret" and "sk-secret" not in repr(config)
     assert config.timeout_s == 5.0 and config.temperature == 0.1 and config.max_retries == 3
     assert config.mode is CacheMode.REPLAY and config.cache_dir == tmp_path
+
+
+def test_config_from_the_environment_can_name_a_local_models_weights(tmp_path):
+    # A replay from the environment must build the keys its recording built, and a local
+    # recording's keys hold the weights' hash.
+    sha = "ab" * 32
+    env = {
+        "GAT_SIM_LLM_MODEL": "m",
+        "GAT_SIM_LLM_MODE": "replay",
+        "GAT_SIM_LLM_CACHE_DIR": str(tmp_path),
+        "GAT_SIM_LLM_WEIGHTS_SHA256": sha,
+    }
+    assert LLMConfig.from_env(env).weights_sha256 == sha
+    with pytest.raises(LLMConfigError, match="64 lowercase hex"):
+        LLMConfig.from_env({**env, "GAT_SIM_LLM_WEIGHTS_SHA256": "XYZ"})
 
 
 @pytest.mark.parametrize(

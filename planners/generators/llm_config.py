@@ -327,8 +327,10 @@ class LLMConfig:
         """A config from environment variables, with keyword overrides winning.
 
         Reads ``GAT_SIM_LLM_{BASE_URL,MODEL,API_KEY}`` (falling back to ``OPENAI_*``) and
-        ``GAT_SIM_LLM_{TIMEOUT_S,MAX_RETRIES,TEMPERATURE,CACHE_DIR,MODE,BACKEND}``. Overrides that are None
-        are ignored, so CLI arguments can be passed straight through.
+        ``GAT_SIM_LLM_{TIMEOUT_S,MAX_RETRIES,TEMPERATURE,CACHE_DIR,MODE,BACKEND,WEIGHTS_SHA256}``
+        (the last names a local model's weights, so that a replay from the environment builds
+        the keys its recording did). Overrides that are None are ignored, so CLI arguments can
+        be passed straight through.
 
         Args:
             environ: The environment to read (default ``os.environ``, read now).
@@ -354,6 +356,7 @@ class LLMConfig:
             "cache_dir": env.get("GAT_SIM_LLM_CACHE_DIR") or None,
             "mode": env.get("GAT_SIM_LLM_MODE") or None,
             "backend": env.get("GAT_SIM_LLM_BACKEND") or None,
+            "weights_sha256": env.get("GAT_SIM_LLM_WEIGHTS_SHA256") or None,
         }
         values = {k: v for k, v in values.items() if v is not None}
         values.update({k: v for k, v in overrides.items() if v is not None})
