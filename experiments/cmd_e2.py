@@ -109,9 +109,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--llm-source",
         choices=LLM_SOURCES,
-        default=LLM_SOURCES[0],
-        help="with --generator llm: replay the committed recording (offline), record with the "
-        "local model (llm-local extra), or any endpoint from GAT_SIM_LLM_* (docs/llm.md)",
+        default=None,
+        help="with --generator llm: replay the committed recording (offline; the default), record "
+        "with the local model (llm-local extra), or any endpoint from GAT_SIM_LLM_* (docs/llm.md)",
     )
     parser.add_argument(
         "--llm-replays",
@@ -136,19 +136,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from experiments.e2 import E2Options, run_suite, trial_key
-    from experiments.e2_llm import E2LLM
+    from experiments.e2_llm import E2LLM, LLM_SOURCES
     from experiments.e2_report import write_report
     from experiments.instructions import load_instructions
     from experiments.results import ResultsLog
 
     llm = None
+    llm_flags = [
+        flag
+        for flag, value in (
+            ("--llm-source", args.llm_source),
+            ("--llm-replays", args.llm_replays),
+            ("--llm-threads", args.llm_threads),
+        )
+        if value is not None
+    ]
+    if llm_flags and args.generator != "llm":
+        verb = "needs" if len(llm_flags) == 1 else "need"
+        raise InvalidArgumentError(f"{', '.join(llm_flags)} {verb} --generator llm")
     if args.generator == "llm":
         if args.llm_source == "record" and args.dask is not None:
             raise InvalidArgumentError(
                 "--llm-source record writes the recording on this machine: use --workers, not "
                 "--dask"
             )
-        llm = E2LLM.open(args.llm_source, args.llm_replays, args.llm_threads)
+        llm = E2LLM.open(args.llm_source or LLM_SOURCES[0], args.llm_replays, args.llm_threads)
     options = E2Options(
         methods=tuple(dict.fromkeys(args.methods)),
         scenarios=tuple(dict.fromkeys(args.scenarios)),

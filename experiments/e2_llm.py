@@ -122,11 +122,20 @@ class E2LLM:
         return cls(source, where, threads, identity)  # type: ignore[arg-type]
 
     def check(self, keys: Iterable[Hashable]) -> None:
-        """Refuse, before any trial runs, to replay trials that were never recorded."""
+        """Refuse, before any trial runs, to replay trials that were never recorded (a method
+        that plans by rules never calls the generator, so it needs no recording)."""
         if self.source != "replay":
             return
+        from planners.methods import method_policy
+        from planners.policies import PlanningMode
+
         recorded = recorded_trials(self.folder)
-        missing = [_trial_name(k) for k in keys if _trial_name(k) not in recorded]
+        missing = [
+            _trial_name(k)
+            for k in keys
+            if _trial_name(k) not in recorded
+            and method_policy(cast(tuple[str, ...], k)[0]).planning is not PlanningMode.RULES
+        ]
         if missing:
             shown = ", ".join(missing[:5]) + (
                 f" and {len(missing) - 5} more" if len(missing) > 5 else ""

@@ -31,7 +31,7 @@ def test_an_unrecorded_trial_is_refused_before_any_trial_runs(tmp_path, monkeypa
     calls = []
     monkeypatch.setattr(e2, "run_trial", lambda *a, **k: calls.append(a))
     options = E2Options(
-        methods=("gat", "llm_stat"),
+        methods=("gat", "llm_stat", "rule_based"),  # rule_based needs no recording
         scenarios=("with_prior",),
         instructions=(Instruction("a", "Disinfect all chairs."),),
         seeds=(0,),
@@ -69,6 +69,11 @@ def test_recording_on_dask_is_refused_with_one_line(tmp_path, capsys):
     assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "use --workers, not --dask" in err
+
+
+def test_llm_flags_without_the_llm_generator_are_refused(tmp_path, capsys):
+    assert main(["e2", "--llm-threads", "2", "--out", str(tmp_path), "--no-progress"]) == 2
+    assert "--llm-threads needs --generator llm" in capsys.readouterr().err
 
 
 _CHEAP = "llm_stat/with_prior/i05/0"

@@ -25,8 +25,8 @@ from gat_sim.tasks import Op, Subtask, sequence_to_json
 from planners.generators.llm import (
     CacheMode,
     LLMCacheMissError,
-    LLMConfigError,
     LLMConfig,
+    LLMConfigError,
     LLMDependencyError,
     LLMGenerator,
     LLMReplyError,

@@ -207,4 +207,7 @@ def test_a_local_models_task_sequence_is_bounded_to_the_plans_length(tmp_path):
     (request,) = fake.requests
     sequence = request["response_format"]["json_schema"]["schema"]["properties"]["sequence"]
     assert sequence["minItems"] == sequence["maxItems"] == plan_length(CHAIRS)
+    navigate = sequence["items"]["anyOf"][0]["properties"]["target"]
+    assert navigate["enum"] == ["chair_00", "chair_01"]  # no unbounded string to wander off in
+    assert request["max_tokens"] == 48 * plan_length(CHAIRS) + 64
     assert [s.target for s in proposal.sequence if s.target][:2] == ["chair_00", "chair_00/seat"]

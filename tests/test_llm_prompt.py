@@ -216,15 +216,33 @@ def test_a_scene_with_repeated_ids_or_a_mis_sized_matrix_is_refused():
         PromptScene((0.0, 0.0), (t,), distances_m=np.zeros((3, 3)))
 
 
-def test_a_bounded_schema_bounds_only_the_sequence_and_leaves_the_shared_one_alone():
-    rf = response_format("json_schema", items=9)
+def test_a_local_schema_bounds_the_sequence_and_names_only_the_scenes_ids():
+    from planners.generators.llm_prompt import local_max_tokens, plan_length
+
+    scene = PromptScene(
+        (0.0, 0.0),
+        (
+            SceneTarget("chair_03", (1.0, 2.0), (("chair_03/back", 12.5), ("chair_03/seat", 8.0))),
+            SceneTarget("table_01", (4.0, 0.5), (("table_01/top", 20.0),), known=False),
+        ),
+    )
+    rf = response_format("json_schema", scene)
     sequence = rf["json_schema"]["schema"]["properties"]["sequence"]
-    assert sequence["minItems"] == sequence["maxItems"] == 9
-    assert sequence["items"] == REPLY_JSON_SCHEMA["properties"]["sequence"]["items"]
+    assert sequence["minItems"] == sequence["maxItems"] == plan_length(scene) == 10
+    by_op = {v["properties"]["op"]["enum"][0]: v["properties"] for v in sequence["items"]["anyOf"]}
+    assert list(by_op) == ["NAVIGATE", "PERCEIVE", "UVC_ON", "DISINFECT", "UVC_OFF"]
+    assert by_op["NAVIGATE"]["target"]["enum"] == ["chair_03", "table_01"]
+    assert by_op["DISINFECT"]["target"]["enum"] == [
+        "chair_03/back",
+        "chair_03/seat",
+        "table_01/top",
+    ]
+    assert local_max_tokens(scene) == 48 * 10 + 64
+    # The shared schema (a server's) is left alone.
     assert "maxItems" not in REPLY_JSON_SCHEMA["properties"]["sequence"]
-    assert (
-        "maxItems"
-        not in response_format("json_schema")["json_schema"]["schema"]["properties"]["sequence"]
+    shared = response_format("json_schema")["json_schema"]["schema"]
+    assert shared == REPLY_JSON_SCHEMA and "enum" not in str(
+        shared["properties"]["sequence"]["items"]["anyOf"][0]["properties"]["target"]
     )
 
 

@@ -110,8 +110,8 @@ from planners.generators.llm_prompt import (
     PromptScene,
     ReplyError,
     compact_sequence,
+    local_max_tokens,
     parse_reply,
-    plan_length,
     response_format,
     system_prompt,
     user_prompt,
@@ -480,21 +480,23 @@ class LLMGenerator:
     def _material(self, messages: list[dict[str, str]], seed: int | None) -> dict[str, Any]:
         kind = self.config.response_formats[self._format_index]
         scene = self._scene
+        max_tokens = self.config.max_tokens
         if scene is not None and self._compact(scene):
             fmt = patrol_response_format(kind, scene)
         else:
-            # A local model's arrays are bounded (response_format's docstring); a server's are
-            # left as they were (OpenAI's strict mode has not always taken minItems/maxItems).
-            local = self.config.backend == "llama_cpp"
-            items = plan_length(scene) if local and scene is not None else None
-            fmt = response_format(kind, items)
+            # A local model's schema and reply are bounded (response_format's docstring).
+            local = self.config.backend == "llama_cpp" and scene is not None
+            fmt = response_format(kind, scene if local else None)
+            if local and max_tokens is None:
+                assert scene is not None
+                max_tokens = local_max_tokens(scene)
         material: dict[str, Any] = {
             "model": self.config.model,
             "messages": messages,
             "response_format": fmt,
             "temperature": self.config.temperature,
             "seed": seed,
-            "max_tokens": self.config.max_tokens,
+            "max_tokens": max_tokens,
         }
         if self.config.weights_sha256 is not None:
             material["weights_sha256"] = self.config.weights_sha256

@@ -43,6 +43,8 @@ from gat_sim.rules import Rule
 from gat_sim.tasks import Op, Subtask, sequence_from_json
 
 __all__ = [
+    "LOCAL_TOKENS_OVERHEAD",
+    "LOCAL_TOKENS_PER_SUBTASK",
     "REPLY_JSON_SCHEMA",
     "RULES",
     "PromptFeedback",
@@ -50,6 +52,7 @@ __all__ = [
     "ReplyError",
     "SceneTarget",
     "compact_sequence",
+    "local_max_tokens",
     "parse_reply",
     "plan_length",
     "response_format",
@@ -258,20 +261,56 @@ def plan_length(scene: PromptScene) -> int:
     )
 
 
-def response_format(kind: str, items: int | None = None) -> dict[str, Any] | None:
+#: Reply bound of a local model's task sequence [tokens per subtask]: SmolLM2's tokenizer writes a
+#: subtask in 10 (``{"op": "UVC_ON"}, ``) to 39 (a DISINFECT of ``hand_trainer_01/grip_bar`` with
+#: a dwell of 123.4 s) tokens; the rest is headroom. A cut reply is invalid and re-prompted.
+LOCAL_TOKENS_PER_SUBTASK = 48
+#: ... plus this many for the object around the array [tokens].
+LOCAL_TOKENS_OVERHEAD = 64
+
+
+def _local_schema(scene: PromptScene) -> dict[str, Any]:
+    objects = [t.id for t in scene.targets]
+    surfaces = [sid for t in scene.targets for sid, _ in t.surfaces]
+    place = {"type": "string", "enum": objects}
+    variants = [
+        _variant(Op.NAVIGATE, {"target": place}),
+        _variant(Op.PERCEIVE, {"target": place}),
+        _variant(Op.UVC_ON, {}),
+        _variant(Op.UVC_OFF, {}),
+    ]
+    if surfaces:
+        surface = {"type": "string", "enum": surfaces}
+        variants.insert(
+            3, _variant(Op.DISINFECT, {"target": surface, "dwell_s": {"type": "number"}})
+        )
+    items = plan_length(scene)
+    sequence = {"type": "array", "items": {"anyOf": variants}, "minItems": items, "maxItems": items}
+    return {**REPLY_JSON_SCHEMA, "properties": {"sequence": sequence}}
+
+
+def local_max_tokens(scene: PromptScene) -> int:
+    """The reply bound of a local model's task sequence for ``scene`` [tokens]."""
+    return LOCAL_TOKENS_PER_SUBTASK * plan_length(scene) + LOCAL_TOKENS_OVERHEAD
+
+
+def response_format(kind: str, local_scene: PromptScene | None = None) -> dict[str, Any] | None:
     """The ``response_format`` request field for ``kind`` (``json_schema``, ``json_object``, ``text``).
 
-    ``text`` returns None (the field is left out; the prompt alone asks for JSON). ``items``
-    (``json_schema`` only): the sequence has exactly that many subtasks (``minItems`` =
-    ``maxItems``). A local model's grammar never closes an unbounded array: SmolLM2-135M wrote
-    subtasks to the end of its context, about 8,000 tokens and several minutes, for E2's "Disinfect
-    all chairs." (docs/llm.md).
+    ``text`` returns None (the field is left out; the prompt alone asks for JSON).
+
+    ``local_scene`` (``json_schema`` only): the schema a local model decodes under for that scene:
+    exactly :func:`plan_length` subtasks (``minItems`` = ``maxItems``), and targets named from the
+    scene (enums of its object ids and of its requested surface ids). Under a grammar a small
+    model closes neither an unbounded array nor an unbounded string: SmolLM2-135M wrote subtasks
+    to the end of its context, about 8,000 tokens and several minutes, for E2's "Disinfect all
+    chairs.", and once a target ``chair_02/seat 48.1053``; a GAT call of E2 i02 ran for over six
+    minutes (docs/llm.md). A server's schema stays the shared one (OpenAI's strict mode has not
+    always taken ``minItems``/``maxItems``), and every reply is validated against the scene all
+    the same.
     """
     if kind == "json_schema":
-        schema = REPLY_JSON_SCHEMA
-        if items is not None:
-            sequence = {**schema["properties"]["sequence"], "minItems": items, "maxItems": items}
-            schema = {**schema, "properties": {"sequence": sequence}}
+        schema = REPLY_JSON_SCHEMA if local_scene is None else _local_schema(local_scene)
         return {
             "type": "json_schema",
             "json_schema": {"name": _SCHEMA_NAME, "strict": True, "schema": schema},
