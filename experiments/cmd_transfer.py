@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.transfer import FITS, run_transfer
+from experiments.transfer import DEFAULT_FEATURES, DEFAULT_FIT, FEATURE_SETS, FITS, run_transfer
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,9 +28,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fit",
         choices=FITS,
-        default="gat",
-        help="train on Algorithm 1's fine-tuning (gat) or on the AM's final tours under a random "
-        "hint (tours)",
+        default=DEFAULT_FIT,
+        help="train on the AM's final tours of all runs so far under random hints (tours) or "
+        "with Algorithm 1's own fine-tuning (gat)",
+    )
+    parser.add_argument(
+        "--features",
+        choices=FEATURE_SETS,
+        default=DEFAULT_FEATURES,
+        help="the pretrained NN with the tour features added at zero weight (tour) or as "
+        "shipped (base)",
     )
 
 
@@ -42,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
         args.out,
         save_weights=args.save_weights,
         fit=args.fit,
+        features=args.features,
     )
     before, after = np.mean(doc["nn_gap_before"]), np.mean(doc["nn_gap_after"])
     print(

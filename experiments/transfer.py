@@ -18,14 +18,22 @@ run); ``learning_curve.png`` plots it.
 
 What the NN is trained on (``fit``):
 
-- ``"gat"`` (the default): Algorithm 1's own fine-tuning, on each iteration's S_am, with the S_c
-  it was shown as its hint. From K = 1 on S_c is the AM's tour and S_am nearly the same tour, so
-  what this teaches is mostly "follow the hint" (the features ``is_hint_next``/``is_hint_next2``).
-  Alone, the NN's hint is a random S_0 and then its own best, so following it hurts.
-- ``"tours"``: GAT runs without learning, then the NN is fitted to the AM's final tour under a
-  random permutation as its hint (the hint it meets alone), with as many Adam steps as Algorithm
-  1's fine-tuning would have made in that run (iterations × ``finetune_steps``): the same
-  training effort, aimed at the geometry instead of at copying.
+- ``"gat"``: Algorithm 1's own fine-tuning, on each iteration's S_am, with the S_c it was shown
+  as its hint. From K = 1 on S_c is the AM's tour and S_am nearly the same tour, so what this
+  teaches is mostly "follow the hint" (the features ``is_hint_next``/``is_hint_next2``). Alone,
+  the NN's hint is a random S_0 and then its own best, so following it hurts.
+- ``"tours"`` (the default): GAT runs without learning; after each, its final tour joins a
+  buffer (in both directions: a closed tour is as short either way, each with a random
+  permutation as its hint, the hint the NN meets alone), and the NN takes as many Adam steps as
+  Algorithm 1's fine-tuning would have made in that run (iterations × ``finetune_steps``), each
+  on a mini-batch of :data:`REPLAY_BATCH` sequences of the buffer: the same training effort,
+  aimed at the geometry instead of at copying, and without forgetting the earlier runs.
+
+Which network (``features``): ``"tour"`` (the default) is the pretrained NN with
+:data:`planners.generators.nn.TOUR_FEATURES` added at zero weight, so it starts as the pretrained
+NN does (the same gap before) and can learn what the GAT runs show; ``"base"`` is the pretrained
+NN as shipped, whose features express little more than nearest neighbour
+(``benchmarks/bench_nn_features.py``: fitted to 80 reference tours it stays 18-29 % above them).
 """
 
 from __future__ import annotations
@@ -43,26 +51,49 @@ from experiments.e1 import _problem, patrol_instance, reference_length_m
 from experiments.results import output_dir
 from gat_sim.errors import InvalidArgumentError
 from planners.gat import GATConfig, random_permutation_sequence, run_gat, run_generator_only
-from planners.generators.nn import NNGenerator
+from planners.generators.nn import NNGenerator, stack_replays
 from planners.logic import object_order
 from planners.problem import PlanningProblem
 
-__all__ = ["FITS", "NN_ALONE_CALLS", "Fit", "nn_alone_gap", "run_transfer"]
+__all__ = [
+    "DEFAULT_FEATURES",
+    "DEFAULT_FIT",
+    "FEATURE_SETS",
+    "FITS",
+    "NN_ALONE_CALLS",
+    "REPLAY_BATCH",
+    "FeatureSet",
+    "Fit",
+    "nn_alone_gap",
+    "run_transfer",
+]
 
 log = logging.getLogger(__name__)
 
 #: What the NN is trained on over the GAT runs (see the module docstring).
 Fit = Literal["gat", "tours"]
 FITS: tuple[str, ...] = get_args(Fit)
+DEFAULT_FIT: Fit = "tours"
+#: The network trained (see the module docstring).
+FeatureSet = Literal["tour", "base"]
+FEATURE_SETS: tuple[str, ...] = get_args(FeatureSet)
+DEFAULT_FEATURES: FeatureSet = "tour"
+#: Sequences per Adam step of the ``tours`` fit.
+REPLAY_BATCH = 8
 
 #: Generator calls of the NN-alone measurement (GAT's call count at 51 waypoints, E1 seed 0).
 NN_ALONE_CALLS = 8
 
 
-def _instance(n: int, seed: int) -> tuple[PlanningProblem, float]:
+def _patrol(n: int, seed: int) -> PlanningProblem:
     waypoints, exact = patrol_instance(n, seed)
-    dist = np.round(exact, 4)
-    return _problem(waypoints, dist), reference_length_m(dist, seed)
+    return _problem(waypoints, np.round(exact, 4))
+
+
+def _instance(n: int, seed: int) -> tuple[PlanningProblem, float]:
+    """A held-out patrol and its best known length [m] (the long reference search)."""
+    problem = _patrol(n, seed)
+    return problem, reference_length_m(problem.distance_m, seed)
 
 
 def nn_alone_gap(nn: NNGenerator, problem: PlanningProblem, best_m: float, seed: int) -> float:
@@ -72,15 +103,25 @@ def nn_alone_gap(nn: NNGenerator, problem: PlanningProblem, best_m: float, seed:
     return float(base.path_length_m / best_m - 1.0)
 
 
-def _fit_tour(
-    nn: NNGenerator, problem: PlanningProblem, tour: Sequence[Any], seed: int, iterations: int
-) -> None:
-    """Fit ``nn`` to the AM's tour under a random hint, with Algorithm 1's step count for a run
-    of ``iterations`` iterations."""
-    hint = object_order(random_permutation_sequence(problem, np.random.default_rng(seed)), problem)
-    batch = nn.replay(problem, tour, hint)
-    for _ in range(iterations * nn.config.finetune_steps):
-        nn.adam_step(nn.loss_and_grads(*batch)[1], nn.config.learning_rate)
+class _TourBuffer:
+    """The ``tours`` fit: every training run's final tour, both ways, each under a random hint."""
+
+    def __init__(self, nn: NNGenerator, seed: int) -> None:
+        self.nn = nn
+        self.rng = np.random.default_rng(seed)
+        self.batches: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def add_and_fit(self, problem: PlanningProblem, tour: Sequence[Any], iterations: int) -> None:
+        """Add a run's tour, then take Algorithm 1's step count for ``iterations`` iterations."""
+        for order in (list(tour), list(reversed(tour))):
+            hint = object_order(random_permutation_sequence(problem, self.rng), problem)
+            self.batches.append(self.nn.replay(problem, order, hint))
+        for _ in range(iterations * self.nn.config.finetune_steps):
+            pick = self.rng.choice(
+                len(self.batches), size=min(REPLAY_BATCH, len(self.batches)), replace=False
+            )
+            batch = stack_replays([self.batches[i] for i in pick])
+            self.nn.adam_step(self.nn.loss_and_grads(*batch)[1], self.nn.config.learning_rate)
 
 
 def run_transfer(
@@ -90,7 +131,8 @@ def run_transfer(
     out_dir: str | Path,
     *,
     save_weights: str | Path | None = None,
-    fit: Fit = "gat",
+    fit: Fit = DEFAULT_FIT,
+    features: FeatureSet = DEFAULT_FEATURES,
 ) -> dict[str, Any]:
     """Fine-tune one NN over GAT runs on ``train_seeds``, measure it alone on ``test_seeds``.
 
@@ -103,10 +145,14 @@ def run_transfer(
 
     Raises:
         InvalidArgumentError: fewer than 3 waypoints, no seeds, negative or repeated seeds, or a
-            seed in both sets, or an unknown ``fit``.
+            seed in both sets, or an unknown ``fit`` or ``features``.
     """
     if fit not in FITS:
         raise InvalidArgumentError(f"fit must be one of {', '.join(FITS)}, got {fit!r}")
+    if features not in FEATURE_SETS:
+        raise InvalidArgumentError(
+            f"features must be one of {', '.join(FEATURE_SETS)}, got {features!r}"
+        )
     if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, int) or n_waypoints < 3:
         raise InvalidArgumentError(f"--waypoints must be an integer >= 3, got {n_waypoints!r}")
     for name, seeds in (("--train-seeds", train_seeds), ("--test-seeds", test_seeds)):
@@ -123,6 +169,9 @@ def run_transfer(
     t0 = time.perf_counter()
     tests = [_instance(n_waypoints, s) for s in test_seeds]
     nn = NNGenerator.pretrained()
+    if features == "tour":
+        nn = nn.with_tour_features()
+    buffer = _TourBuffer(nn, seed=int(train_seeds[0]))
 
     def gaps() -> list[float]:
         return [nn_alone_gap(nn, p, ref, s) for (p, ref), s in zip(tests, test_seeds, strict=True)]
@@ -131,12 +180,12 @@ def run_transfer(
     curve = [float(np.mean(before))]
     train_lengths: list[float] = []
     for i, seed in enumerate(train_seeds, 1):
-        problem, _ = _instance(n_waypoints, seed)
+        problem = _patrol(n_waypoints, seed)
         if fit == "gat":
             result = run_gat(problem, nn, GATConfig(seed=seed))  # fine-tunes nn in place
         else:
             result = run_gat(problem, nn, GATConfig(seed=seed, learn=False))
-            _fit_tour(nn, problem, result.sequence, seed, len(result.history))
+            buffer.add_and_fit(problem, result.sequence, len(result.history))
         train_lengths.append(float(result.path_length_m))
         curve.append(float(np.mean(gaps())))
         log.info(
@@ -153,6 +202,7 @@ def run_transfer(
         train_lengths_m=train_lengths,
         nn_alone_calls=NN_ALONE_CALLS,
         fit=fit,
+        features=features,
         wall_s=time.perf_counter() - t0,
     )
     if save_weights is not None:
@@ -170,9 +220,11 @@ def _plot(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(range(len(curve)), [100 * g for g in curve], marker="o")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("GAT training runs")
     ax.set_ylabel("held-out gap of the NN alone [%] (mean)")
     ax.set_title(

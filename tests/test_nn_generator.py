@@ -3,10 +3,11 @@ import pytest
 
 from gat_sim.errors import ModelError
 from gat_sim.rules import Rule
+from gat_sim.tasks import Op, Subtask
 from planners.analytical_model import AnalyticalModel
 from planners.gat import random_permutation_sequence
 from planners.generators.base import Feedback, Generator
-from planners.generators.nn import FEATURES, NNGenerator
+from planners.generators.nn import FEATURES, TOUR_FEATURES, NNConfig, NNGenerator
 from planners.generators.train import random_problem
 from planners.logic import (
     count_by_rule,
@@ -118,3 +119,74 @@ def test_weights_round_trip_and_mismatched_files_are_refused(tmp_path):
         NNGenerator.load(tmp_path / "bad.npz")
     with pytest.raises(ModelError, match="must have shape"):
         NNGenerator({"W1": np.zeros((2, 2)), "b1": np.zeros(2), "w2": np.zeros(2)})
+
+
+def test_tour_features_added_at_zero_weight_leave_the_proposals_as_they_were():
+    base = NNGenerator.pretrained()
+    tour = base.with_tour_features()
+    assert tour.config.features == FEATURES + TOUR_FEATURES
+    assert tour.params["W1"].shape == (len(FEATURES) + len(TOUR_FEATURES), base.config.hidden)
+    p = PlanningProblem.patrol(np.random.default_rng(3).uniform(0, 20, (30, 2)))
+    q = random_problem(np.random.default_rng(5), ProblemKind.DISINFECTION, n_targets=6)
+    for problem in (p, q):
+        for seed in (0, 1):
+            a = base.propose(problem, Feedback(), np.random.default_rng(seed))
+            b = tour.propose(problem, Feedback(), np.random.default_rng(seed))
+            assert a == b
+    with pytest.raises(ModelError, match="already has the tour features"):
+        tour.with_tour_features()
+
+
+def test_tour_features_of_a_patrol_on_a_line():
+    # Start at 0; targets at x = 1, 2, 10 (scale: the median nearest-neighbour distance, 1 m).
+    p = PlanningProblem.patrol(
+        np.asarray([[1.0, 0.0], [2.0, 0.0], [10.0, 0.0]]), start_pose=(0, 0, 0)
+    )
+    gen = NNGenerator.pretrained().with_tour_features()
+    first = [Subtask(Op.NAVIGATE, target=p.targets[0].object_id)]
+    X, starts, _ = gen.replay(p, first)
+    col = {name: len(FEATURES) + i for i, name in enumerate(TOUR_FEATURES)}
+    nav = slice(3, 6)  # NAVIGATE rows of the three targets
+    at_start, after_one = X[starts[0] :][nav], X[starts[1] :][nav]
+    # Nearest other unvisited target: 1, 1 and 8 m at the start; after visiting x = 1, the
+    # target at x = 2 has no near one left (x = 10 is 8 m away).
+    assert np.allclose(at_start[:, col["log_nearest_other_unvisited"]], np.log1p([1, 1, 8]))
+    assert np.allclose(after_one[:, col["log_nearest_other_unvisited"]], np.log1p([1, 8, 8]))
+    assert np.allclose(at_start[:, col["unvisited_within_2_scales"]], [0.1, 0.1, 0.0])
+    assert np.allclose(at_start[:, col["log_distance_to_start"]], np.log1p([1, 2, 10]))
+    assert np.allclose(after_one[:, col["visited_frac"]], 1 / 3)
+    assert np.allclose(
+        after_one[:, col["log_distance_to_start_x_visited_frac"]], np.log1p([1, 2, 10]) / 3
+    )
+    # From 0 to x = 1: going on to x = 2 or 10 moves away from the start by 1 or 9 m.
+    assert np.allclose(at_start[:, col["away_from_previous"]], 0.0)
+    assert np.allclose(after_one[:, col["away_from_previous"]], np.tanh([0.0, 1.0, 9.0]))
+
+
+def test_tour_feature_weights_round_trip_and_a_config_that_disagrees_is_refused(tmp_path):
+    tour = NNGenerator(seed=2).with_tour_features()
+    tour.params["W1"][len(FEATURES) :] = 0.5
+    tour.save(tmp_path / "t.npz")
+    back = NNGenerator.load(tmp_path / "t.npz")
+    assert back.config.tour_features
+    assert np.allclose(back.params["W1"], tour.params["W1"], atol=1e-6)
+    with pytest.raises(
+        ModelError, match="has tour features, the config asks for tour_features=False"
+    ):
+        NNGenerator.load(tmp_path / "t.npz", NNConfig())
+
+
+def test_the_gradient_with_tour_features_matches_finite_differences():
+    p = PlanningProblem.patrol(np.random.default_rng(7).uniform(0, 10, (8, 2)))
+    gen = NNGenerator(seed=3, config=NNConfig(tour_features=True))
+    target = repair([], p)
+    batch = gen.replay(p, target, hint=())
+    _, grads = gen.loss_and_grads(*batch)
+    for row in range(len(FEATURES), len(FEATURES) + len(TOUR_FEATURES)):
+        h = 1e-6
+        gen.params["W1"][row, 0] += h
+        up = gen.loss_and_grads(*batch)[0]
+        gen.params["W1"][row, 0] -= 2 * h
+        down = gen.loss_and_grads(*batch)[0]
+        gen.params["W1"][row, 0] += h
+        assert grads["W1"][row, 0] == pytest.approx((up - down) / (2 * h), rel=1e-4, abs=1e-8)

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from experiments import transfer
@@ -53,14 +54,29 @@ def test_the_command_exits_2_with_one_line_on_overlapping_seeds(tmp_path, capsys
 
 
 @pytest.mark.slow
-def test_fitting_the_am_tours_trains_the_nn_and_is_recorded_as_such(tmp_path):
-    doc = transfer.run_transfer(8, [5], [1], tmp_path, fit="tours", save_weights=tmp_path / "w.npz")
-    assert json.loads((tmp_path / "transfer.json").read_text())["fit"] == "tours"
-    trained = NNGenerator.load(tmp_path / "w.npz").params["W1"]
-    assert not (trained == NNGenerator.pretrained().params["W1"].astype("float32")).all()
-    assert len(doc["curve"]) == 2
+@pytest.mark.parametrize("features", ["base", "tour"])
+def test_fitting_the_am_tours_trains_the_nn_and_is_recorded_as_such(tmp_path, features):
+    doc = transfer.run_transfer(
+        8, [5, 6], [1], tmp_path, fit="tours", features=features, save_weights=tmp_path / "w.npz"
+    )
+    on_disk = json.loads((tmp_path / "transfer.json").read_text())
+    assert (on_disk["fit"], on_disk["features"]) == ("tours", features)
+    trained = NNGenerator.load(tmp_path / "w.npz")
+    assert trained.config.tour_features == (features == "tour")
+    shipped = NNGenerator.pretrained().params["W1"].astype("float32")
+    assert not (trained.params["W1"][: len(shipped)] == shipped).all()
+    if features == "tour":  # the added inputs were learned, not left at zero
+        assert np.abs(trained.params["W1"][len(shipped) :]).max() > 0.01
+    assert len(doc["curve"]) == 3
+    # Both start from the pretrained network's behaviour: the same gap before.
+    problem, best = transfer._instance(8, 1)
+    assert doc["nn_gap_before"][0] == pytest.approx(
+        transfer.nn_alone_gap(NNGenerator.pretrained(), problem, best, 1)
+    )
 
 
-def test_an_unknown_fit_is_refused_naming_the_valid_ones(tmp_path):
+def test_an_unknown_fit_or_feature_set_is_refused_naming_the_valid_ones(tmp_path):
     with pytest.raises(InvalidArgumentError, match="fit must be one of gat, tours, got 'lkh'"):
         transfer.run_transfer(8, [5], [1], tmp_path, fit="lkh")
+    with pytest.raises(InvalidArgumentError, match="features must be one of tour, base, got 'x'"):
+        transfer.run_transfer(8, [5], [1], tmp_path, features="x")

@@ -23,6 +23,7 @@ Dwell times are not learned: a DISINFECT carries the problem's dose-model dwell.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -37,7 +38,14 @@ from planners.generators.base import Feedback
 from planners.logic import object_order
 from planners.problem import PlanningProblem
 
-__all__ = ["FEATURES", "PRETRAINED_WEIGHTS", "NNConfig", "NNGenerator"]
+__all__ = [
+    "FEATURES",
+    "PRETRAINED_WEIGHTS",
+    "TOUR_FEATURES",
+    "NNConfig",
+    "NNGenerator",
+    "stack_replays",
+]
 
 log = logging.getLogger(__name__)
 
@@ -67,6 +75,22 @@ FEATURES: tuple[str, ...] = (
     *(f"{k}_x_at_target_with_remaining" for k in _KINDS),
     *(f"{k}_x_all_visited" for k in _KINDS),
 )
+#: Optional tour-construction features (:attr:`NNConfig.tour_features`), per object row: how
+#: isolated the candidate is among the unvisited (log distance to its nearest other unvisited
+#: target over the scale, and the unvisited targets within two scales of it, over 10), how far it
+#: is from the start (log, alone and times the visited fraction: the tour must close there), and
+#: whether going there moves away from the previous node (tanh of the distance gained from it over
+#: the scale), plus the visited fraction. Without them the network can express little more than
+#: nearest neighbour (``benchmarks/bench_nn_features.py``). The shipped pretrained weights do not
+#: use them; :meth:`NNGenerator.with_tour_features` adds them at zero weight.
+TOUR_FEATURES: tuple[str, ...] = (
+    "log_nearest_other_unvisited",
+    "unvisited_within_2_scales",
+    "log_distance_to_start",
+    "log_distance_to_start_x_visited_frac",
+    "away_from_previous",
+    "visited_frac",
+)
 _F = {name: i for i, name in enumerate(FEATURES)}
 # Candidate rows: STOP, UVC_ON, UVC_OFF, then NAVIGATE per target from row _NAV0, PERCEIVE per
 # object outside the prior, DISINFECT per surface. A row's kind code is its index in _KINDS.
@@ -89,6 +113,7 @@ class NNConfig:
             sequence).
         max_steps_per_item: A proposal stops after ``max_steps_per_item × (targets + surfaces) +
             10`` steps even without STOP (a looping untrained network must end).
+        tour_features: Score with :data:`TOUR_FEATURES` too (after :data:`FEATURES`).
     """
 
     hidden: int = 32
@@ -96,6 +121,12 @@ class NNConfig:
     learning_rate: float = 0.01
     finetune_steps: int = 5
     max_steps_per_item: int = 4
+    tour_features: bool = False
+
+    @property
+    def features(self) -> tuple[str, ...]:
+        """The network's input features, in order."""
+        return FEATURES + TOUR_FEATURES if self.tour_features else FEATURES
 
     def __post_init__(self) -> None:
         if not isinstance(self.hidden, int) or self.hidden < 1:
@@ -113,8 +144,11 @@ class NNConfig:
 class _Episode:
     """The symbolic state of one sequence being built, and the candidates' features."""
 
-    def __init__(self, problem: PlanningProblem, hint: Sequence[str]) -> None:
+    def __init__(
+        self, problem: PlanningProblem, hint: Sequence[str], tour_features: bool = False
+    ) -> None:
         self.problem = problem
+        self.tour_features = tour_features
         n = problem.n_targets
         self.n = n
         self.surfaces = [s for t in problem.targets for s in t.surfaces]
@@ -156,7 +190,8 @@ class _Episode:
             scale = float(dist[0, 1:].mean()) if n else 1.0
         self.scale = scale if scale > 1e-9 else 1.0
         self.dist = dist
-        self.static = np.zeros((C, len(FEATURES)))
+        width = len(FEATURES) + (len(TOUR_FEATURES) if tour_features else 0)
+        self.static = np.zeros((C, width))
         self.static[:, _F["bias"]] = 1.0
         self.static[np.arange(C), _F["is_stop"] + kind] = 1.0
         self.hint = [problem.index_of(o) for o in hint if problem.has_target(o)]
@@ -166,6 +201,7 @@ class _Episode:
         # state
         self.cur = -1  # object index the robot is at; -1 at the start or nowhere
         self.node = 0
+        self.prev_node = 0  # the node before the last move
         self.lamp = False
         self.visited = np.zeros(n, dtype=bool)
         self.perceived = np.zeros(n, dtype=bool)
@@ -259,7 +295,36 @@ class _Episode:
         X[:, base : base + k] = onehot * g[0]
         X[:, base + k : base + 2 * k] = onehot * g[1]
         X[:, base + 2 * k : base + 3 * k] = onehot * g[4]
+        if self.tour_features and n:
+            X[self.obj_rows, len(FEATURES) :] = self._tour_features()[self.obj_of_rows]
         return X
+
+    def _tour_features(self) -> np.ndarray:
+        """:data:`TOUR_FEATURES` per target, shape (n, 6)."""
+        n, unv = self.n, ~self.visited
+        between = self.dist[1:, 1:][:, unv]  # target -> unvisited target [m]
+        others = np.flatnonzero(unv)
+        between[others, np.arange(len(others))] = np.inf  # not itself
+        nearest = between.min(axis=1) if len(others) else np.zeros(n)
+        nearest = np.where(np.isfinite(nearest), nearest, 0.0)
+        nearby = (between <= 2.0 * self.scale).sum(axis=1) / 10.0
+        to_start = np.log1p(self.dist[1:, 0] / self.scale)
+        visited_frac = float(self.visited.mean())
+        away = np.zeros(n)
+        if self.prev_node != self.node:
+            gained = self.dist[self.prev_node, 1:] - self.dist[self.prev_node, self.node]
+            away = np.tanh(gained / self.scale)
+        return np.stack(
+            [
+                np.log1p(nearest / self.scale),
+                nearby,
+                to_start,
+                to_start * visited_frac,
+                away,
+                np.full(n, visited_frac),
+            ],
+            axis=1,
+        )
 
     def index_of(self, step: Subtask | None) -> int:
         """The candidate row of a subtask (None is STOP)."""
@@ -292,6 +357,8 @@ class _Episode:
             return Subtask(Op.UVC_OFF)
         if row < _NAV0 + n:
             i = row - _NAV0
+            if self.node != i + 1:
+                self.prev_node = self.node
             self.cur, self.node = i, i + 1
             self.visited[i] = True
             return Subtask(Op.NAVIGATE, target=self.problem.targets[i].object_id)
@@ -308,6 +375,21 @@ class _Episode:
             self.done[j] = True
             self.remaining[self.surf_obj[j]] -= 1
         return Subtask(Op.DISINFECT, target=surf.surface_id, dwell_s=surf.dwell_s)
+
+
+def stack_replays(
+    parts: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One mini-batch from several :meth:`NNGenerator.replay` results (rows stacked, segment
+    starts and target rows offset)."""
+    xs, starts, rows = [], [], []
+    offset = 0
+    for X, s, r in parts:
+        xs.append(X)
+        starts.append(s + offset)
+        rows.append(r + offset)
+        offset += X.shape[0]
+    return np.concatenate(xs), np.concatenate(starts), np.concatenate(rows)
 
 
 def _segment_softmax(s: np.ndarray, starts: np.ndarray, seg: np.ndarray) -> np.ndarray:
@@ -335,7 +417,7 @@ class NNGenerator:
         seed: int = 0,
     ) -> None:
         self.config = config or NNConfig()
-        F, H = len(FEATURES), self.config.hidden
+        F, H = len(self.config.features), self.config.hidden
         if weights is None:
             rng = np.random.default_rng(seed)
             weights = {
@@ -363,10 +445,18 @@ class NNGenerator:
         """Load weights saved by :meth:`save`."""
         with np.load(path) as data:
             names = tuple(str(x) for x in data["features"])
-            if names != FEATURES:
-                raise ModelError(f"{path}: trained on features {names}, this code has {FEATURES}")
+            if names not in (FEATURES, FEATURES + TOUR_FEATURES):
+                raise ModelError(
+                    f"{path}: trained on features {names}, this code has {FEATURES} "
+                    f"(and optionally {TOUR_FEATURES})"
+                )
             hidden = int(data["W1"].shape[1])
-            cfg = config or NNConfig(hidden=hidden)
+            cfg = config or NNConfig(hidden=hidden, tour_features=names != FEATURES)
+            if cfg.features != names:
+                raise ModelError(
+                    f"{path} has {'' if names != FEATURES else 'no '}tour features, the config "
+                    f"asks for tour_features={cfg.tour_features}"
+                )
             return cls({k: data[k] for k in ("W1", "b1", "w2")}, cfg)
 
     @classmethod
@@ -382,10 +472,19 @@ class NNGenerator:
 
     def save(self, path: str | Path, **metadata: object) -> None:
         """Save the weights (and string metadata, e.g. the training command) to ``.npz``."""
-        arrays: dict[str, np.ndarray] = {"features": np.asarray(FEATURES)}
+        arrays: dict[str, np.ndarray] = {"features": np.asarray(self.config.features)}
         arrays.update({k: v.astype(np.float32) for k, v in self.params.items()})
         arrays.update({f"meta_{k}": np.asarray(str(v)) for k, v in metadata.items()})
         np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
+
+    def with_tour_features(self) -> NNGenerator:
+        """This network with :data:`TOUR_FEATURES` added at zero weight (a copy): it scores every
+        candidate as this one does until it is trained; the optimizer state starts afresh."""
+        if self.config.tour_features:
+            raise ModelError("the network already has the tour features")
+        pad = np.zeros((len(TOUR_FEATURES), self.config.hidden))
+        weights = dict(self.params, W1=np.vstack([self.params["W1"], pad]))
+        return NNGenerator(weights, dataclasses.replace(self.config, tour_features=True))
 
     # --- the network --------------------------------------------------------------------------
 
@@ -402,7 +501,7 @@ class NNGenerator:
         """Sample a sequence, shown the current solution S_c (``feedback.best_sequence``)."""
         hint = tuple(object_order(feedback.best_sequence, problem))
         self._last_hint = (id(problem), hint)
-        ep = _Episode(problem, hint)
+        ep = _Episode(problem, hint, self.config.tour_features)
         cap = self.config.max_steps_per_item * (ep.n + ep.m) + 10
         tau = self.config.temperature
         out: list[Subtask] = []
@@ -421,7 +520,7 @@ class NNGenerator:
         self, problem: PlanningProblem, target: Sequence[Subtask], hint: Sequence[str]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Teacher-forced features of a target sequence: rows (R, F), segment starts, targets."""
-        ep = _Episode(problem, hint)
+        ep = _Episode(problem, hint, self.config.tour_features)
         blocks, starts, rows = [], [], []
         offset = 0
         for step in [*target, None]:

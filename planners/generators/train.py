@@ -30,7 +30,7 @@ import numpy as np
 from gat_sim.tasks import Subtask
 from planners.analytical_model import AnalyticalModel, SpatialSolver
 from planners.gat import random_permutation_sequence
-from planners.generators.nn import NNConfig, NNGenerator
+from planners.generators.nn import NNConfig, NNGenerator, stack_replays
 from planners.logic import object_order
 from planners.problem import PlanningProblem, ProblemKind, SurfaceTask, TargetObject
 
@@ -117,19 +117,6 @@ def _samples(
     return out
 
 
-def _batch(
-    parts: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    xs, starts, rows = [], [], []
-    offset = 0
-    for X, s, r in parts:
-        xs.append(X)
-        starts.append(s + offset)
-        rows.append(r + offset)
-        offset += X.shape[0]
-    return np.concatenate(xs), np.concatenate(starts), np.concatenate(rows)
-
-
 def train(
     *,
     n_problems: int = 200,
@@ -148,7 +135,7 @@ def train(
     losses: list[float] = []
     for step in range(steps):
         pick = rng.choice(len(data), size=min(batch, len(data)), replace=False)
-        loss, grads = gen.loss_and_grads(*_batch([data[i] for i in pick]))
+        loss, grads = gen.loss_and_grads(*stack_replays([data[i] for i in pick]))
         gen.adam_step(grads, learning_rate)
         losses.append(loss)
         if step % 50 == 0:
