@@ -21,12 +21,13 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from typing import Any
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices; see bench_gat.py
 
 import numpy as np
 
-from experiments.transfer import _instance, _patrol, nn_alone_gap
+from experiments.transfer import held_out_instance, nn_alone_gap, patrol_problem
 from gat_sim.tasks import Op, Subtask
 from planners.gat import random_permutation_sequence
 from planners.generators.nn import NNGenerator, stack_replays
@@ -46,22 +47,28 @@ def _nearest_neighbour_gap(distance_m: np.ndarray, best_m: float) -> float:
     return (length + distance_m[cur, 0]) / best_m - 1.0
 
 
+def _held_out_gaps(nn: NNGenerator, tests: list[tuple[Any, float]]) -> list[float]:
+    return [nn_alone_gap(nn, p, best, s) for (p, best), s in zip(tests, TEST_SEEDS, strict=True)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--train", type=int, default=40, help="training patrols")
     parser.add_argument("--steps", type=int, default=1200, help="Adam steps")
     args = parser.parse_args()
     t0 = time.perf_counter()
-    tests = [_instance(51, s) for s in TEST_SEEDS]
+    tests = [held_out_instance(51, s) for s in TEST_SEEDS]
     tours = []
     for seed in range(10, 10 + args.train):
-        problem = _patrol(51, seed)
+        problem = patrol_problem(51, seed)
         order, _ = solve_tour(problem.distance_m, start=0, closed=True, seed=seed)
         visits = [Subtask(Op.NAVIGATE, target=problem.targets[i - 1].object_id) for i in order[1:]]
         tours += [(problem, visits), (problem, visits[::-1])]
     print(f"{len(tours)} reference tours in {time.perf_counter() - t0:.0f} s")
     nn_gaps = [_nearest_neighbour_gap(p.distance_m, best) for p, best in tests]
-    print("nearest neighbour, gap on seeds 0-2 [%]: " + ", ".join(f"{100 * g:.1f}" for g in nn_gaps))
+    print(
+        "nearest neighbour, gap on seeds 0-2 [%]: " + ", ".join(f"{100 * g:.1f}" for g in nn_gaps)
+    )
     for name in ("base", "tour"):
         nn = NNGenerator.pretrained()
         if name == "tour":
@@ -70,14 +77,15 @@ def main() -> None:
         data = [
             nn.replay(p, t, object_order(random_permutation_sequence(p, rng), p)) for p, t in tours
         ]
-        gaps = [nn_alone_gap(nn, p, best, s) for (p, best), s in zip(tests, TEST_SEEDS)]
+
+        gaps = _held_out_gaps(nn, tests)
         print(f"{name:>4} features, step    0: NN alone {100 * np.mean(gaps):5.1f} % (pretrained)")
         for step in range(1, args.steps + 1):
             pick = rng.choice(len(data), size=min(8, len(data)), replace=False)
             loss, grads = nn.loss_and_grads(*stack_replays([data[i] for i in pick]))
             nn.adam_step(grads, 0.01)
             if step % 400 == 0:
-                gaps = [nn_alone_gap(nn, p, best, s) for (p, best), s in zip(tests, TEST_SEEDS)]
+                gaps = _held_out_gaps(nn, tests)
                 per_seed = ", ".join(f"{100 * g:.1f}" for g in gaps)
                 print(
                     f"{name:>4} features, step {step:4d}: loss {loss:.3f}, NN alone "

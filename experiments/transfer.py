@@ -33,7 +33,8 @@ Which network (``features``): ``"tour"`` (the default) is the pretrained NN with
 :data:`planners.generators.nn.TOUR_FEATURES` added at zero weight, so it starts as the pretrained
 NN does (the same gap before) and can learn what the GAT runs show; ``"base"`` is the pretrained
 NN as shipped, whose features express little more than nearest neighbour
-(``benchmarks/bench_nn_features.py``: fitted to 80 reference tours it stays 18-29 % above them).
+(``benchmarks/bench_nn_features.py``: fitted to 80 reference tours it stays 25-30 % above the
+best tour, with the tour features 9 %).
 """
 
 from __future__ import annotations
@@ -64,7 +65,9 @@ __all__ = [
     "REPLAY_BATCH",
     "FeatureSet",
     "Fit",
+    "held_out_instance",
     "nn_alone_gap",
+    "patrol_problem",
     "run_transfer",
 ]
 
@@ -85,14 +88,15 @@ REPLAY_BATCH = 8
 NN_ALONE_CALLS = 8
 
 
-def _patrol(n: int, seed: int) -> PlanningProblem:
+def patrol_problem(n: int, seed: int) -> PlanningProblem:
+    """E1's patrol of ``n`` waypoints, seed ``seed``, as a planning problem (0.1 mm distances)."""
     waypoints, exact = patrol_instance(n, seed)
     return _problem(waypoints, np.round(exact, 4))
 
 
-def _instance(n: int, seed: int) -> tuple[PlanningProblem, float]:
+def held_out_instance(n: int, seed: int) -> tuple[PlanningProblem, float]:
     """A held-out patrol and its best known length [m] (the long reference search)."""
-    problem = _patrol(n, seed)
+    problem = patrol_problem(n, seed)
     return problem, reference_length_m(problem.distance_m, seed)
 
 
@@ -167,7 +171,7 @@ def run_transfer(
         raise InvalidArgumentError(f"held-out seeds must not be trained on; in both sets: {both}")
     out = output_dir(out_dir)
     t0 = time.perf_counter()
-    tests = [_instance(n_waypoints, s) for s in test_seeds]
+    tests = [held_out_instance(n_waypoints, s) for s in test_seeds]
     nn = NNGenerator.pretrained()
     if features == "tour":
         nn = nn.with_tour_features()
@@ -180,7 +184,7 @@ def run_transfer(
     curve = [float(np.mean(before))]
     train_lengths: list[float] = []
     for i, seed in enumerate(train_seeds, 1):
-        problem = _patrol(n_waypoints, seed)
+        problem = patrol_problem(n_waypoints, seed)
         if fit == "gat":
             result = run_gat(problem, nn, GATConfig(seed=seed))  # fine-tunes nn in place
         else:

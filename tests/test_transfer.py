@@ -20,7 +20,7 @@ def test_the_saved_weights_reproduce_the_after_gap_and_the_curve_ends_there(tmp_
     assert len(on_disk["nn_gap_before"]) == len(on_disk["nn_gap_after"]) == 1
     assert len(on_disk["curve"]) == 3 and on_disk["curve"][-1] == on_disk["nn_gap_after"][0]
     assert on_disk["curve"][0] == on_disk["nn_gap_before"][0]
-    problem, best = transfer._instance(8, 1)
+    problem, best = transfer.held_out_instance(8, 1)
     assert transfer.nn_alone_gap(NNGenerator.load(weights), problem, best, 1) == pytest.approx(
         doc["nn_gap_after"][0],
         abs=1e-6,  # weights are stored as float32
@@ -69,7 +69,7 @@ def test_fitting_the_am_tours_trains_the_nn_and_is_recorded_as_such(tmp_path, fe
         assert np.abs(trained.params["W1"][len(shipped) :]).max() > 0.01
     assert len(doc["curve"]) == 3
     # Both start from the pretrained network's behaviour: the same gap before.
-    problem, best = transfer._instance(8, 1)
+    problem, best = transfer.held_out_instance(8, 1)
     assert doc["nn_gap_before"][0] == pytest.approx(
         transfer.nn_alone_gap(NNGenerator.pretrained(), problem, best, 1)
     )
