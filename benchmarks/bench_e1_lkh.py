@@ -42,6 +42,12 @@ def main() -> None:
     parser.add_argument("--e1", type=Path, default=Path("docs/e1/e1.jsonl"))
     parser.add_argument("--runs", type=int, nargs="+", default=[1, 10])
     args = parser.parse_args()
+    try:
+        import elkai  # noqa: F401
+    except ImportError:
+        raise SystemExit(
+            "bench_e1_lkh.py needs LKH-3 through elkai: pip install -e '.[bench]'"
+        ) from None
     records = [json.loads(line) for line in args.e1.read_text().splitlines() if line.strip()]
     instances: dict[tuple[int, int], dict[str, float]] = {}
     matrices: dict[tuple[int, int], np.ndarray] = {}
