@@ -224,26 +224,33 @@ def _variant(op: Op, props: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _reply_schema(
+    place: dict[str, Any], surface: dict[str, Any] | None, items: int | None = None
+) -> dict[str, Any]:
+    """A reply's schema: NAVIGATE/PERCEIVE targets under ``place``, DISINFECT targets under
+    ``surface`` (None: no DISINFECT, a scene with nothing requested), exactly ``items`` subtasks
+    when given."""
+    variants = [
+        _variant(Op.NAVIGATE, {"target": place}),
+        _variant(Op.PERCEIVE, {"target": place}),
+        _variant(Op.UVC_ON, {}),
+    ]
+    if surface is not None:
+        variants.append(_variant(Op.DISINFECT, {"target": surface, "dwell_s": {"type": "number"}}))
+    variants.append(_variant(Op.UVC_OFF, {}))
+    sequence: dict[str, Any] = {"type": "array", "items": {"anyOf": variants}}
+    if items is not None:
+        sequence.update(minItems=items, maxItems=items)
+    return {
+        "type": "object",
+        "properties": {"sequence": sequence},
+        "required": ["sequence"],
+        "additionalProperties": False,
+    }
+
+
 _TARGET = {"type": "string", "minLength": 1}
-REPLY_JSON_SCHEMA: dict[str, Any] = {
-    "type": "object",
-    "properties": {
-        "sequence": {
-            "type": "array",
-            "items": {
-                "anyOf": [
-                    _variant(Op.NAVIGATE, {"target": _TARGET}),
-                    _variant(Op.PERCEIVE, {"target": _TARGET}),
-                    _variant(Op.UVC_ON, {}),
-                    _variant(Op.DISINFECT, {"target": _TARGET, "dwell_s": {"type": "number"}}),
-                    _variant(Op.UVC_OFF, {}),
-                ]
-            },
-        }
-    },
-    "required": ["sequence"],
-    "additionalProperties": False,
-}
+REPLY_JSON_SCHEMA: dict[str, Any] = _reply_schema(_TARGET, _TARGET)
 """JSON schema of a reply: ``{"sequence": [subtask, ...]}`` (OpenAI strict structured outputs
 need an object at the root). NAVIGATE to an explicit pose is left out: the model plans over the
 scene's named places only."""
@@ -270,23 +277,12 @@ LOCAL_TOKENS_OVERHEAD = 64
 
 
 def _local_schema(scene: PromptScene) -> dict[str, Any]:
-    objects = [t.id for t in scene.targets]
     surfaces = [sid for t in scene.targets for sid, _ in t.surfaces]
-    place = {"type": "string", "enum": objects}
-    variants = [
-        _variant(Op.NAVIGATE, {"target": place}),
-        _variant(Op.PERCEIVE, {"target": place}),
-        _variant(Op.UVC_ON, {}),
-        _variant(Op.UVC_OFF, {}),
-    ]
-    if surfaces:
-        surface = {"type": "string", "enum": surfaces}
-        variants.insert(
-            3, _variant(Op.DISINFECT, {"target": surface, "dwell_s": {"type": "number"}})
-        )
-    items = plan_length(scene)
-    sequence = {"type": "array", "items": {"anyOf": variants}, "minItems": items, "maxItems": items}
-    return {**REPLY_JSON_SCHEMA, "properties": {"sequence": sequence}}
+    return _reply_schema(
+        {"type": "string", "enum": [t.id for t in scene.targets]},
+        {"type": "string", "enum": surfaces} if surfaces else None,
+        plan_length(scene),
+    )
 
 
 def local_max_tokens(scene: PromptScene) -> int:
