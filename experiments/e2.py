@@ -40,6 +40,7 @@ from typing import Any, Literal, cast
 
 from experiments.e2_llm import E2LLM
 from experiments.instructions import Instruction
+from experiments.llm_replays import LLM_K_MAX
 from experiments.parallel import cell_map, check_dask_address
 from experiments.results import ResultsLog, output_dir
 from gat_sim.errors import GatSimError, InvalidArgumentError, PlanningError
@@ -135,7 +136,8 @@ def run_trial(
     instruction does not ground, nothing can be planned) is a failed trial with its reason.
 
     With ``generator="llm"`` the generator comes from ``llm`` (None: the committed replays),
-    GAT's K_max is ``llm.k_max``, and the record names the model and its weights' SHA-256."""
+    GAT's K_max is :data:`experiments.llm_replays.LLM_K_MAX`, and the record names the model
+    and its weights' SHA-256."""
     import gymnasium as gym
 
     from envs.disinfection import DisinfectionEnv
@@ -192,7 +194,7 @@ def run_trial(
         if llm is not None:
             gen = llm.generator()
             record.update(model=gen.config.model, weights_sha256=gen.config.weights_sha256)
-            config = GATConfig(seed=int(seed), k_max=llm.k_max)
+            config = GATConfig(seed=int(seed), k_max=LLM_K_MAX)
         else:
             gen = make_generator(generator)
             config = GATConfig(seed=int(seed))

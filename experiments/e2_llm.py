@@ -25,7 +25,7 @@ the NN converged within 1-8 calls on every E2 trial of ``docs/e2``). Recording (
 from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, cast, get_args
 
@@ -95,7 +95,7 @@ class E2LLM:
     source: LLMSource = "replay"
     folder: Path = REPLAY_DIR
     threads: int | None = None
-    identity: ModelIdentity | None = field(default=None)
+    identity: ModelIdentity | None = None
 
     @classmethod
     def open(
@@ -145,11 +145,6 @@ class E2LLM:
                 f"{shown}; recorded: {len(recorded)} (method/scenario/instruction/seed, listed in "
                 f"its manifest.json); record them with `{RECORD_COMMAND}` (docs/llm.md)"
             )
-
-    @property
-    def k_max(self) -> int:
-        """GAT's K_max with this generator."""
-        return LLM_K_MAX
 
     def generator(self) -> Any:
         """A fresh generator for one trial (no in-context examples)."""

@@ -175,7 +175,7 @@ def run_transfer(
     nn = NNGenerator.pretrained()
     if features == "tour":
         nn = nn.with_tour_features()
-    buffer = _TourBuffer(nn, seed=int(train_seeds[0]))
+    buffer = _TourBuffer(nn, seed=int(train_seeds[0])) if fit == "tours" else None
 
     def gaps() -> list[float]:
         return [nn_alone_gap(nn, p, ref, s) for (p, ref), s in zip(tests, test_seeds, strict=True)]
@@ -185,7 +185,7 @@ def run_transfer(
     train_lengths: list[float] = []
     for i, seed in enumerate(train_seeds, 1):
         problem = patrol_problem(n_waypoints, seed)
-        if fit == "gat":
+        if buffer is None:  # Algorithm 1's fine-tuning
             result = run_gat(problem, nn, GATConfig(seed=seed))  # fine-tunes nn in place
         else:
             result = run_gat(problem, nn, GATConfig(seed=seed, learn=False))
