@@ -23,7 +23,12 @@ catalog's templates:
   :data:`COVERAGE_MARGIN_M`): the planner's cover for the measurement's error, since a sweep
   doses the rectangle it is planned on and the true surface's edge lies up to a few centimetres
   beyond the measured one (``benchmarks/bench_perception.py``: median centroid error 1-2 cm,
-  area IoU about 0.8). ``margin_m=0`` gives back the measured geometry to rounding;
+  area IoU about 0.8). A side that meets another measured plane of the object (a seat's rear
+  edge at the back, its sides at the armrests) grows only up to that plane
+  (:func:`edge_margins`): the surface cannot run on beyond the surface measured there, and a
+  grown seat would put the lamp poses of its rear rows into the back's slab (seed 0's no-prior
+  demo had two seats and a back with no feasible sweep that way). A disk grows by its smallest
+  side margin. ``margin_m=0`` gives back the measured geometry to rounding;
 - **usage history**: none (a perceived object has no record of use).
 
 An object with no fitted plane (or, of a known category, no named one) has no surface to plan
@@ -33,6 +38,7 @@ on: :func:`perceived_instance` returns None for it, and its rejections say why.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import cv2
 import numpy as np
@@ -48,11 +54,14 @@ from gat_sim.catalog import (
 from gat_sim.footprints import Pose2D
 from gat_sim.perception.naming import UNNAMED_PREFIX, known_categories
 from gat_sim.perception.perceiver import PerceivedObject
+from gat_sim.perception.planes import MeasuredPlane
+from gat_sim.sweep import SweepConfig
 
 __all__ = [
     "COVERAGE_MARGIN_M",
     "PERCEIVED_VARIANT",
     "SLAB_THICKNESS_M",
+    "edge_margins",
     "perceived_instance",
 ]
 
@@ -62,12 +71,86 @@ SLAB_THICKNESS_M = 0.01
 #: Margin [m] the planner's surfaces extend beyond the measured planes on every side (about
 #: twice the benchmark's median centroid error, 1-2 cm; see the module docstring).
 COVERAGE_MARGIN_M = 0.03
+#: How far [m] in front of a surface another measured plane bounds its margin (module docstring):
+#: the farthest lamp stand-off a sweep tries (:attr:`gat_sim.sweep.SweepConfig.standoffs_m`),
+#: since the lamp's poses over a grown edge stand that far out.
+FRONT_REACH_M = max(SweepConfig().standoffs_m)
 #: The variant name of every perceived object (it has no catalog variant).
 PERCEIVED_VARIANT = "perceived"
 
 
 def _corners(center: np.ndarray, u: np.ndarray, v: np.ndarray, hu: float, hv: float) -> np.ndarray:
     return np.array([center + a * hu * u + b * hv * v for a in (-1, 1) for b in (-1, 1)])
+
+
+def _rectangle_corners(plane: MeasuredPlane) -> np.ndarray:
+    """The four corners of ``plane``'s rectangle (a disk's enclosing square) in cyclic order."""
+    u, v = plane.half_u * plane.u_axis, plane.half_v * plane.v_axis
+    return np.array([plane.center + a * u + b * v for a, b in ((-1, -1), (-1, 1), (1, 1), (1, -1))])
+
+
+def _distance_to_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Distance of each 2-D point (N, 2) to the convex polygon of ``corners`` (K, 2, cyclic),
+    0 inside; a polygon of no area is its edges."""
+    a, b = corners, np.roll(corners, -1, axis=0)
+    ab = b - a
+    rel = points[:, None, :] - a[None, :, :]  # (N, K, 2)
+    t = np.clip(
+        np.einsum("nkj,kj->nk", rel, ab) / np.maximum(np.einsum("kj,kj->k", ab, ab), 1e-18), 0, 1
+    )
+    edge = np.linalg.norm(rel - t[..., None] * ab[None], axis=2).min(axis=1)
+    cross = ab[None, :, 0] * rel[..., 1] - ab[None, :, 1] * rel[..., 0]
+    inside = np.all(cross >= 0, axis=1) | np.all(cross <= 0, axis=1)
+    return np.where(inside, 0.0, edge)
+
+
+def edge_margins(
+    plane: MeasuredPlane, others: Sequence[MeasuredPlane], margin_m: float
+) -> tuple[float, float, float, float]:
+    """How far [m] each side of ``plane`` grows (+u, -u, +v, -v): ``margin_m``, or up to the
+    nearest of the ``others`` that the side runs along (module docstring).
+
+    The gap from a side to another plane is the median, over nine points along the side, of
+    their distance to the other plane's rectangle: in 3-D, and, for a rectangle that reaches into
+    the space in front of ``plane`` within :data:`FRONT_REACH_M`, also in ``plane``'s own
+    coordinates to the rectangle's projection onto it (an armrest above a seat's side bounds the
+    side as a back standing on its rear edge does). The median, not the minimum: a side that
+    only touches another plane at its end (a back's side, at the seat) still grows.
+    """
+    t = np.linspace(-1.0, 1.0, 9)[:, None]
+    u, v, n = plane.u_axis, plane.v_axis, plane.normal
+    sides = (
+        plane.center + plane.half_u * u + t * plane.half_v * v,
+        plane.center - plane.half_u * u + t * plane.half_v * v,
+        plane.center + plane.half_v * v + t * plane.half_u * u,
+        plane.center - plane.half_v * v + t * plane.half_u * u,
+    )
+    to_uv = np.stack([u, v], axis=1)  # (3, 2): world offsets -> plane coordinates
+    projected: list[np.ndarray | None] = []  # each other rectangle on the plane, if in front
+    for q in others:
+        corners = _rectangle_corners(q)
+        height = (corners - plane.center) @ n
+        in_front = height.max() > 0.0 and height.min() < FRONT_REACH_M
+        projected.append((corners - plane.center) @ to_uv if in_front else None)
+    grown = []
+    for side in sides:
+        side_uv = (side - plane.center) @ to_uv
+        gap = math.inf
+        for q, q_uv in zip(others, projected, strict=True):
+            gap = min(gap, float(np.median(_distance_to_rectangle(side, q))))
+            if q_uv is not None:
+                gap = min(gap, float(np.median(_distance_to_polygon(side_uv, q_uv))))
+        grown.append(min(margin_m, gap))
+    return grown[0], grown[1], grown[2], grown[3]
+
+
+def _distance_to_rectangle(points: np.ndarray, plane: MeasuredPlane) -> np.ndarray:
+    """Distance [m] of each point (N, 3) to the rectangle of ``plane`` (its disk as the
+    enclosing square)."""
+    rel = points - plane.center
+    a = np.maximum(np.abs(rel @ plane.u_axis) - plane.half_u, 0.0)
+    b = np.maximum(np.abs(rel @ plane.v_axis) - plane.half_v, 0.0)
+    return np.sqrt(a * a + b * b + (rel @ plane.normal) ** 2)
 
 
 def perceived_instance(
@@ -90,6 +173,11 @@ def perceived_instance(
     parts: list[Part] = []
     decls: list[SurfaceDecl] = []
     known = obj.label in known_categories()
+    kept = [
+        p
+        for name, p in zip(obj.names, obj.planes, strict=True)
+        if not (known and name.startswith(UNNAMED_PREFIX))
+    ]
     for name, p in zip(obj.names, obj.planes, strict=True):
         face = _corners(p.center, p.u_axis, p.v_axis, p.half_u, p.half_v)
         box = np.concatenate([face, face - SLAB_THICKNESS_M * p.normal])
@@ -108,14 +196,18 @@ def perceived_instance(
         )
         normal = to_local @ p.normal
         u_axis = to_local @ p.u_axis
+        up, un, vp, vn = edge_margins(p, [q for q in kept if q is not p], margin_m)
+        if p.shape == "disk":
+            up = un = vp = vn = min(up, un, vp, vn)
+        center = p.center + 0.5 * (up - un) * p.u_axis + 0.5 * (vp - vn) * p.v_axis
         decls.append(
             SurfaceDecl(
                 name,
-                tuple(float(x) for x in to_local @ (p.center - offset)),  # type: ignore[arg-type]
+                tuple(float(x) for x in to_local @ (center - offset)),  # type: ignore[arg-type]
                 tuple(float(x) for x in normal),  # type: ignore[arg-type]
                 tuple(float(x) for x in u_axis),  # type: ignore[arg-type]
-                float(p.half_u) + margin_m,
-                float(p.half_v) + margin_m,
+                float(p.half_u) + 0.5 * (up + un),
+                float(p.half_v) + 0.5 * (vp + vn),
                 p.shape,
             )
         )

@@ -1,0 +1,80 @@
+"""Perceived objects as planner objects: the coverage margin and where neighbours bound it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gat_sim.perception.instances import COVERAGE_MARGIN_M, edge_margins, perceived_instance
+from gat_sim.perception.perceiver import PerceivedObject
+from gat_sim.perception.planes import MeasuredPlane
+
+X, Y, Z = np.eye(3)
+M = COVERAGE_MARGIN_M
+
+
+def _plane(center, normal, u_axis, half_u, half_v, shape="rect"):
+    return MeasuredPlane(
+        np.asarray(center, float), normal, u_axis, half_u, half_v, shape, 500, 0.001
+    )
+
+
+# A chair's seat (0.4 x 0.4 m at 0.46 m), its back standing on the rear edge (x = -0.2,
+# facing +x) and an armrest 0.22 m above the seat's +y side.
+SEAT = _plane((0.0, 0.0, 0.46), Z, X, 0.2, 0.2)
+BACK = _plane((-0.2, 0.0, 0.61), X, Y, 0.2, 0.15)  # v = normal x u = up
+ARMREST = _plane((0.0, 0.23, 0.68), Z, X, 0.2, 0.025)
+
+
+def test_a_lone_plane_grows_by_the_margin_on_every_side():
+    assert edge_margins(SEAT, [], M) == (M, M, M, M)
+
+
+def test_a_seat_does_not_grow_into_the_back_standing_on_its_rear_edge():
+    up, un, vp, vn = edge_margins(SEAT, [BACK], M)
+    assert (up, vp, vn) == (M, M, M)
+    assert un == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_back_does_not_grow_into_the_seat_but_its_sides_still_do():
+    """The bottom side runs along the seat; the sides only touch it at their lower end."""
+    up, un, vp, vn = edge_margins(BACK, [SEAT], M)
+    assert (up, un, vp) == (M, M, M)
+    assert vn == pytest.approx(0.0, abs=1e-12)
+
+
+def test_an_armrest_above_a_seat_side_bounds_it_through_its_projection():
+    """The armrest is 22 cm above the seat (3-D gap 0.22 m), but its projection onto the seat
+    starts 0.5 cm beyond the side: the side grows by that much only."""
+    up, un, vp, vn = edge_margins(SEAT, [ARMREST], M)
+    assert (up, un, vn) == (M, M, M)
+    assert vp == pytest.approx(0.23 - 0.025 - 0.2)
+    # Below the seat (behind it, farther than the margin) it bounds nothing.
+    under = _plane((0.0, 0.23, 0.2), Z, X, 0.2, 0.025)
+    assert edge_margins(SEAT, [under], M) == (M, M, M, M)
+
+
+def test_the_planner_surface_grows_asymmetrically_where_a_neighbour_bounds_it():
+    obj = PerceivedObject(0, "chair", (SEAT, BACK), ("seat", "back"), (), 3, 1000)
+    inst = perceived_instance(obj)
+    assert inst is not None
+    surfaces = {s.id.split("/")[1]: s for s in inst.surfaces()}
+    seat = surfaces["seat"]
+    # -x side stays at the back (x = -0.2), the +x side grows by the margin.
+    extent_x = seat.half_u if abs(seat.u_axis @ X) > 0.99 else seat.half_v
+    assert extent_x == pytest.approx(0.2 + M / 2)
+    assert seat.center[0] == pytest.approx(M / 2)
+    assert seat.center[0] - extent_x == pytest.approx(-0.2)
+    back = surfaces["back"]
+    assert back.center[2] - back.half_v == pytest.approx(0.46)  # its bottom stays on the seat
+    assert back.center[2] + back.half_v == pytest.approx(0.76 + M)
+
+
+def test_a_disk_grows_by_its_smallest_side_margin():
+    disk = _plane((0.0, 0.0, 0.46), Z, X, 0.2, 0.2, "disk")
+    obj = PerceivedObject(0, "stool", (disk, BACK), ("plane_0", "plane_1"), (), 3, 1000)
+    inst = perceived_instance(obj)
+    assert inst is not None
+    (top,) = [s for s in inst.surfaces() if s.id.endswith("/plane_0")]
+    assert top.shape == "disk" and top.half_u == top.half_v == pytest.approx(0.2)
+    np.testing.assert_allclose(top.center, disk.center, atol=1e-12)
