@@ -7,7 +7,9 @@ rebuild of the executor, since the perceiver renders the executor's model).
 candidate regions and the perceived objects (:func:`gat_sim.perception.instances.perceived_instance`:
 the detector's label, the measured planes as surfaces), the executor plans on those measured
 surfaces (:attr:`gat_sim.executor.Executor.measured_surfaces`), and the target table grows by
-the new ids (appended, so earlier slots keep their meaning). An object whose cloud gave no plane
+the new ids (appended, so earlier slots keep their meaning). Each measured surface, grown by
+the coverage margin, has its plane as measured as its sweep's fallback
+(:attr:`gat_sim.sweep_planning.SweepPlanner.fallback`). An object whose cloud gave no plane
 is not in the view (nothing to plan on); :func:`perception_report` lists it with its rejections.
 """
 
@@ -47,11 +49,15 @@ def absorb_perception(ep: Episode) -> None:
     perception = ep.perception
     if perception is None:
         return
-    instances = [i for i in (perceived_instance(o) for o in perception.objects()) if i is not None]
+    objects = perception.objects()
+    instances = [i for i in (perceived_instance(o) for o in objects) if i is not None]
+    # Where no sweep of a surface grown by the coverage margin is feasible, its measured plane.
+    measured = [i for i in (perceived_instance(o, margin_m=0.0) for o in objects) if i is not None]
     view = ep.knowledge.with_regions(perception.regions)
     view = view.with_perceived(instances, ep.executor.time_s)
     ep.knowledge = view
     ep.executor.measured_surfaces = {s.id: s for o in instances for s in o.surfaces()}
+    ep.executor.sweeps.fallback = {s.id: s for o in measured for s in o.surfaces()}
     ep.executor._approach.clear()  # measured objects' approach poses follow the measurement
     new = list(view.region_ids)
     for o in instances:

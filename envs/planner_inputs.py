@@ -88,6 +88,7 @@ def sweep_estimates(
         believed = Executor(
             scene, config, surfaces_tracked=one, sweep_store=ep.executor.sweeps.store
         )
+        believed.sweeps.fallback = ep.executor.sweeps.fallback  # the measured planes, shared
         ep.believed = BelievedRoom(view, believed)
     ex = ep.believed.executor
     out: dict[str, dict[str, Any]] = {}

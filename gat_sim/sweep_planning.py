@@ -23,6 +23,7 @@ from gat_sim.approach import approach_candidates
 from gat_sim.errors import UnreachableError
 from gat_sim.navigation import Path2D, plan_path, starting_at
 from gat_sim.robot import BASE, STOWED_ARM
+from gat_sim.surfaces import SemanticSurface
 from gat_sim.sweep import SweepGeometry, SweepPlan, sweep_geometry
 from gat_sim.sweep_store import SweepStore, configuration_key
 from gat_sim.tasks import object_of
@@ -51,6 +52,12 @@ class SweepPlanner:
         self._ex = executor
         self.store = store
         self._cache: dict[tuple[object, ...], SweepGeometry | str] = {}
+        #: Per surface id, the surface a sweep is planned on when none of the surface itself is
+        #: feasible: a perceived surface's measured extent without the coverage margin
+        #: (:mod:`gat_sim.perception.instances`; ``envs.perceived`` fills it). The margin covers
+        #: the measurement's error where the arm can reach; where it cannot, the measured plane
+        #: is still swept.
+        self.fallback: dict[str, SemanticSurface] = {}
         #: Wall-clock time spent planning sweeps (IK, moves) [s], for benchmarks.
         self.planning_wall_s = 0.0
 
@@ -71,6 +78,8 @@ class SweepPlanner:
         surface and robot configuration until an object moves, then timed with the dwell asked
         for; a geometry another executor of the episode planned is reused when it is collision
         free here (:mod:`gat_sim.sweep_store`). So the estimate and the execution plan it once.
+        When no sweep of the surface is feasible and it has a :attr:`fallback`, the sweep is
+        the fallback's.
         """
         ex = self._ex
         surfaces = ex.current_surfaces()
@@ -87,22 +96,14 @@ class SweepPlanner:
             raise UnreachableError(cached)
         started = time.perf_counter()
         ex.ik.sync_mocap(ex.data)
-        cfg = ex.config
-        shared = SweepStore.key(surface, cfg.sweep, cfg.criterion, q[ex.index.qpos_adr])
+        fallback = self.fallback.get(surface_id)
         try:
-            geometry = self.store.find(shared, ex.ik, q, cfg.sweep.collision_check_dt_s)
-            if geometry is None:
-                geometry = sweep_geometry(
-                    ex.ik,
-                    q,
-                    surface,
-                    cfg.sweep,
-                    cfg.criterion,
-                    base_limits=ex.base_limits,
-                    arm_limits=ex.arm_limits,
-                    candidate_cache=self.store.candidates,
-                )
-                self.store.add(shared, ex.ik, geometry)
+            try:
+                geometry = self._geometry(surface, q)
+            except UnreachableError:
+                if fallback is None:
+                    raise
+                geometry = self._geometry(fallback, q)
         except UnreachableError as err:
             self._cache[key] = str(err)
             raise
@@ -110,6 +111,27 @@ class SweepPlanner:
             self.planning_wall_s += time.perf_counter() - started
         self._cache[key] = geometry
         return geometry.timed(total_dwell_s)
+
+    def _geometry(self, surface: SemanticSurface, q: np.ndarray) -> SweepGeometry:
+        """The sweep geometry of ``surface`` from ``q``: another executor's (the store) when it
+        is collision free here, else planned; raises UnreachableError."""
+        ex = self._ex
+        cfg = ex.config
+        shared = SweepStore.key(surface, cfg.sweep, cfg.criterion, q[ex.index.qpos_adr])
+        geometry = self.store.find(shared, ex.ik, q, cfg.sweep.collision_check_dt_s)
+        if geometry is None:
+            geometry = sweep_geometry(
+                ex.ik,
+                q,
+                surface,
+                cfg.sweep,
+                cfg.criterion,
+                base_limits=ex.base_limits,
+                arm_limits=ex.arm_limits,
+                candidate_cache=self.store.candidates,
+            )
+            self.store.add(shared, ex.ik, geometry)
+        return geometry
 
     def planned(self, surface_id: str, *, total_dwell_s: float | None = None) -> SweepPlan:
         """The sweep of a surface from its object's approach pose, arm stowed: what the

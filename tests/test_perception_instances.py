@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from gat_sim.errors import UnreachableError
+from gat_sim.executor import Executor
 from gat_sim.perception.instances import COVERAGE_MARGIN_M, edge_margins, perceived_instance
 from gat_sim.perception.perceiver import PerceivedObject
 from gat_sim.perception.planes import MeasuredPlane
+from gat_sim.scene import sample_scene
 
 X, Y, Z = np.eye(3)
 M = COVERAGE_MARGIN_M
@@ -78,3 +83,25 @@ def test_a_disk_grows_by_its_smallest_side_margin():
     (top,) = [s for s in inst.surfaces() if s.id.endswith("/plane_0")]
     assert top.shape == "disk" and top.half_u == top.half_v == pytest.approx(0.2)
     np.testing.assert_allclose(top.center, disk.center, atol=1e-12)
+
+
+def test_a_sweep_falls_back_to_the_measured_plane_when_the_grown_one_is_infeasible():
+    """The seat grown past reach has no feasible sweep; with the measured plane as its fallback
+    the same id is swept (the true seat's geometry here), and without one it stays refused."""
+    scene = sample_scene(0, n_objects=2, n_bystanders=0)
+    true = scene.surface("chair_00/seat")
+    sid = "chair_p00/seat"
+    ex = Executor(scene, surfaces_tracked=["chair_00/seat"])
+    ex.measured_surfaces = {sid: dataclasses.replace(true, id=sid, half_u=1.5, half_v=1.5)}
+    pose = ex.approach_pose_of("chair_00")
+    q = ex.data.qpos.copy()
+    q[ex.index.qpos_adr[:3]] = pose
+    with pytest.raises(UnreachableError):
+        ex.sweeps.plan(sid, q)
+    ex.sweeps.clear()
+    ex.sweeps.fallback = {sid: dataclasses.replace(true, id=sid)}
+    plan = ex.sweeps.plan(sid, q)
+    reference = ex.sweeps.plan("chair_00/seat", q)
+    np.testing.assert_array_equal(
+        [v.lamp_position for v in plan.viewpoints], [v.lamp_position for v in reference.viewpoints]
+    )

@@ -1,0 +1,133 @@
+"""Benchmark: the demo in the perception scenarios over several seeds (issue 11's demo target).
+
+Runs ``gat-sim demo --scenario S --seed N --no-record`` for each scenario and seed (one process
+each, ``--workers`` at a time), reads every ``summary.json`` and prints, per run and in total,
+how many requested true surfaces reached Φ_target, and why the others did not:
+
+- ``unmeasured``: perception gave no plane for the surface (``perception.unmeasured``, which
+  also holds the surfaces of objects never found);
+- ``unplanned``: the perceived surface it was measured as (same object, same part name) had no
+  feasible sweep on the believed room (``unplanned``);
+- ``under-dosed``: planned (or a zero-shot ``plane_k`` no name ties to it) and executed, but
+  the true surface's minimum dose stayed below Φ_target: the measured plane is off the true
+  one, or the run ran out of time or was interrupted.
+
+Targets (issue 11): at least 95 % of the requested true surfaces at Φ_target. ``--reference
+FILE`` (this script's ``--json`` of an earlier run) prints the reference's totals beside.
+Simulated results do not depend on the machine's load; the wall time does.
+
+Run: ``MUJOCO_GL=egl python benchmarks/bench_scenarios.py --seeds 0 1 2 3 4 5 --json OUT``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+TARGET_FRACTION = 0.95
+REASONS = ("unmeasured", "unplanned", "under-dosed")
+
+
+def _run(scenario: str, seed: int, out: Path) -> dict[str, Any]:
+    """One demo run in its own process; its summary."""
+    cmd = [sys.executable, "-m", "experiments.cli", "demo", "--scenario", scenario]
+    cmd += ["--seed", str(seed), "--out", str(out), "--no-record", "--no-progress"]
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+    return json.loads((out / "summary.json").read_text())
+
+
+def classify(summary: dict[str, Any]) -> dict[str, Any]:
+    """Requested true surfaces, how many reached Φ_target, and the others by reason."""
+    perception = summary["perception"]
+    unmeasured = {u["id"] for u in perception["unmeasured"]}
+    perceived_of = {o["truth_id"]: o["id"] for o in perception["objects"] if o.get("truth_id")}
+    unplanned = {u["id"] for u in summary["unplanned"]}
+    requested = [s for s in summary["surfaces"] if s["requested"]]
+    failed: dict[str, list[str]] = {r: [] for r in REASONS}
+    for s in requested:
+        if s["disinfected"]:
+            continue
+        obj, part = s["id"].split("/", 1)
+        if s["id"] in unmeasured:
+            failed["unmeasured"].append(s["id"])
+        elif f"{perceived_of.get(obj)}/{part}" in unplanned:
+            failed["unplanned"].append(s["id"])
+        else:
+            failed["under-dosed"].append(s["id"])
+    return {
+        "requested": len(requested),
+        "disinfected": sum(bool(s["disinfected"]) for s in requested),
+        "failed": failed,
+        "safety_stops": summary["safety_stops"],
+        "rule_violations": summary["rule_violation_count"],
+    }
+
+
+def _totals(runs: list[dict[str, Any]], scenario: str) -> dict[str, Any]:
+    mine = [r for r in runs if r["scenario"] == scenario]
+    requested = sum(r["requested"] for r in mine)
+    done = sum(r["disinfected"] for r in mine)
+    return {
+        "requested": requested,
+        "disinfected": done,
+        "fraction": done / requested if requested else None,
+        **{r: sum(len(x["failed"][r]) for x in mine) for r in REASONS},
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenarios", nargs="+", default=["no_prior", "zero_shot"])
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4, 5])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", type=Path, default=None, help="write the results here")
+    parser.add_argument("--reference", type=Path, default=None, help="an earlier --json")
+    args = parser.parse_args()
+    reference = json.loads(args.reference.read_text()) if args.reference else None
+    started = time.perf_counter()
+    cells = [(sc, seed) for sc in args.scenarios for seed in args.seeds]
+    with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(args.workers) as pool:
+        futures = [pool.submit(_run, sc, seed, Path(tmp) / sc / str(seed)) for sc, seed in cells]
+        runs = [
+            {"scenario": sc, "seed": seed, **classify(f.result())}
+            for (sc, seed), f in zip(cells, futures, strict=True)
+        ]
+    for r in runs:
+        counts = ", ".join(f"{k} {len(v)}" for k, v in r["failed"].items())
+        print(
+            f"{r['scenario']:9s} seed {r['seed']}: {r['disinfected']:2d}/{r['requested']:2d} "
+            f"at target ({counts}; safety stops {r['safety_stops']})"
+        )
+    totals = {sc: _totals(runs, sc) for sc in args.scenarios}
+    for sc, t in totals.items():
+        line = (
+            f"{sc:9s} total: {t['disinfected']}/{t['requested']} = {t['fraction']:.3f} "
+            f"(target {TARGET_FRACTION}); " + ", ".join(f"{r} {t[r]}" for r in REASONS)
+        )
+        ref = (reference or {}).get("totals", {}).get(sc)
+        if ref:
+            line += (
+                f"  | reference {ref['disinfected']}/{ref['requested']} = {ref['fraction']:.3f}; "
+                + ", ".join(f"{r} {ref[r]}" for r in REASONS)
+            )
+        print(line)
+    wall = time.perf_counter() - started
+    print(f"{len(runs)} runs in {wall:.0f} s with {args.workers} workers")
+    if args.json:
+        args.json.write_text(json.dumps({"seeds": args.seeds, "runs": runs, "totals": totals}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
