@@ -11,6 +11,7 @@ from gat_sim.perception.evaluation import area_iou
 from gat_sim.perception.planes import (
     MeasuredPlane,
     PlaneFitConfig,
+    _bar,
     _bars,
     fit_planes,
     plane_basis,
@@ -168,7 +169,8 @@ def test_left_over_points_of_a_handle_are_a_bar_whose_top_is_its_surface():
     rng = np.random.default_rng(3)
     handle = _bar_top(rng, (0.5, 0.3, 0.6), (1, 0, 0), 0.016, 0.12)
     seat, _ = _patch(rng, (0, 0, 0.46), (0, 0, 1), (1, 0, 0), 0.2, 0.2, 0.01, 0.002)
-    (bar,) = _bars(np.concatenate([handle, seat]), PlaneFitConfig())
+    ((bar, members),) = _bars(np.concatenate([handle, seat]), PlaneFitConfig())
+    np.testing.assert_array_equal(members, np.arange(len(handle)))  # the handle's points
     np.testing.assert_allclose(bar.normal, (0, 0, 1))
     assert abs(bar.u_axis[0]) == pytest.approx(1.0, abs=1e-3)  # along the handle
     np.testing.assert_allclose(bar.center[:2], (0.5, 0.3), atol=0.01)
@@ -181,6 +183,24 @@ def test_a_vertical_pole_is_no_bar():
     rng = np.random.default_rng(4)
     pole = _bar_top(rng, (0.0, 0.0, 0.4), (1, 0, 0), 0.016, 0.3)[:, [2, 1, 0]]  # axis along z
     assert _bars(pole, PlaneFitConfig()) == []
+
+
+def test_a_handle_fixed_on_a_post_is_found_in_its_height_band():
+    """Handle and post are one cluster whose main axis is vertical (no bar as a whole); the
+    band at the handle's height holds the handle and a slice of the post: a bar."""
+    rng = np.random.default_rng(5)
+    handle = _bar_top(rng, (0.5, 0.3, 0.6), (1, 0, 0), 0.016, 0.12)
+    z, a = np.meshgrid(np.arange(0.1, 0.6, 0.01), np.linspace(0.3, math.pi - 0.3, 4))
+    post = np.stack(  # a vertical post under the handle's +x end, up to its axis
+        [0.62 + 0.016 * np.cos(a.ravel()), 0.3 + 0.016 * np.sin(a.ravel()), z.ravel()], axis=1
+    )
+    points = np.concatenate([handle, post])
+    assert _bar(points, PlaneFitConfig()) is None  # as a whole: no bar
+    ((bar, members),) = _bars(points, PlaneFitConfig())
+    assert abs(bar.u_axis[0]) == pytest.approx(1.0, abs=0.02)
+    np.testing.assert_allclose(bar.center[:2], (0.5, 0.3), atol=0.02)
+    assert bar.half_u == pytest.approx(0.12, abs=0.03)
+    assert np.isin(np.arange(len(handle)), members).mean() > 0.9
 
 
 def test_a_fit_seen_before_comes_from_memory_as_fitting_again_gives_it():

@@ -18,13 +18,19 @@
    points leave the pool and the search repeats, until fewer than ``min_points`` remain or
    ``max_planes`` planes are found.
 
-Bars: the points no plane took (the pool left, rejected patches) are split into connected
-clusters (``bar_link_m``); a cluster elongated along a near-horizontal axis (principal axis within
-``bar_max_tilt_deg`` of horizontal, at least ``bar_min_length_m`` long and ``bar_min_aspect``
-times longer than wide, at most ``bar_max_radius_m`` in radius) is a bar: a handle or grip, a
-cylinder RANSAC cannot fit a plane to. Its surface is reported as the catalog declares a
-handle's, the top half's projection: a rectangle along the axis, as wide as the bar, normal up,
-at the bar's top (its highest points).
+Bars: the points no plane took (the pool left, rejected patches), and those of the planes no
+wider than a bar (``bar_max_radius_m`` half-width: the facets RANSAC cuts from a cylinder), are
+split into connected clusters (``bar_link_m``); a cluster elongated along a near-horizontal axis
+(principal axis within ``bar_max_tilt_deg`` of horizontal, at least ``bar_min_length_m`` long and
+``bar_min_aspect`` times longer than wide, at most ``bar_max_radius_m`` in radius) is a bar: a
+handle or grip, a cylinder RANSAC cannot fit a plane to. A cluster that is no bar as a whole (a
+handle joined to the post or frame it is fixed on) is searched again in horizontal bands
+``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart, keeping the bar with the most points
+where bands overlap. A narrow plane whose points are mostly a bar's is dropped for the bar. Its
+surface is reported as the catalog declares a handle's, the top half's projection: a rectangle
+along the axis, as wide as the bar, normal up, at the bar's top (its highest points).
+``benchmarks/bench_perception.py --seeds 0 1 2``: the walkers' handles went from 0 of 6 fitted
+to 6 (IoU 0.74-0.83) with the facets and the bands.
 
 Extent: the orientation of the minimum-area oriented rectangle of the component's points
 (``trimesh.bounds.oriented_bounds_2D``, rotating calipers in float64); along each of its axes,
@@ -315,68 +321,109 @@ def _fit_planes(
             else:
                 rejected.append(plane_or_reason)
         pool = np.delete(pool, members)
-    planes, merged = _merge(planes, groups, cloud, cfg)
-    rejected += merged
-    planes.sort(key=lambda q: -q.area_m2)
+    planes, groups = _merge(planes, groups, cloud, cfg)
+    # A strip no wider than a bar may be a facet RANSAC cut from one: its points join the bar
+    # search with the points no plane took, and a strip a bar takes most of is that bar's.
+    narrow = [i for i, q in enumerate(planes) if min(q.half_u, q.half_v) <= cfg.bar_max_radius_m]
     used = np.concatenate(groups) if groups else np.zeros(0, dtype=np.int64)
-    left = np.setdiff1d(np.arange(len(pts)), used)
-    return planes[: cfg.max_planes] + _bars(pts[left], cfg), rejected
+    pool = np.concatenate([np.setdiff1d(np.arange(len(pts)), used), *(groups[i] for i in narrow)])
+    bars = _bars(pts[pool], cfg)
+    in_bar = np.zeros(len(pts), dtype=bool)
+    for _, members in bars:
+        in_bar[pool[members]] = True
+    taken = {i for i in narrow if in_bar[groups[i]].mean() > 0.5}
+    kept = sorted((q for i, q in enumerate(planes) if i not in taken), key=lambda q: -q.area_m2)
+    return kept[: cfg.max_planes] + [bar for bar, _ in bars], rejected
 
 
-def _bars(points: np.ndarray, cfg: PlaneFitConfig) -> list[MeasuredPlane]:
-    """Bars among the left-over points (module docstring), as their top surfaces."""
-    if len(points) < cfg.min_points:
-        return []
-    tree = cKDTree(points)
-    pairs = tree.query_pairs(cfg.bar_link_m, output_type="ndarray")
+def _clusters(points: np.ndarray, link_m: float) -> list[np.ndarray]:
+    """Indices of the connected clusters of ``points`` (neighbours within ``link_m``)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
+    pairs = cKDTree(points).query_pairs(link_m, output_type="ndarray")
     n = len(points)
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    n_comp, label = connected_components(graph, directed=False)
-    out = []
-    max_tilt = math.sin(math.radians(cfg.bar_max_tilt_deg))
-    for k in range(n_comp):
-        p = points[label == k]
-        if len(p) < cfg.min_points:
+    _, label = connected_components(graph, directed=False)
+    order = np.argsort(label, kind="stable")
+    return np.split(order, np.flatnonzero(np.diff(label[order])) + 1) if n else []
+
+
+def _bars(points: np.ndarray, cfg: PlaneFitConfig) -> list[tuple[MeasuredPlane, np.ndarray]]:
+    """Bars among the left-over points (module docstring), as their top surfaces, each with the
+    indices of its points.
+
+    A cluster that is no bar as a whole (a handle joined to the frame it is fixed on) is cut
+    into horizontal bands ``bar_max_radius_m`` apart and ``2 * bar_max_radius_m`` thick; each
+    band's clusters are tested again, and of the bars found in overlapping bands the one with
+    the most points is kept.
+    """
+    if len(points) < cfg.min_points:
+        return []
+    out: list[tuple[MeasuredPlane, np.ndarray]] = []
+    r = cfg.bar_max_radius_m
+    for members in _clusters(points, cfg.bar_link_m):
+        if len(members) < cfg.min_points:
             continue
-        c = p.mean(axis=0)
-        _, _, vt = np.linalg.svd(p - c, full_matrices=False)
-        axis = vt[0]
-        if abs(axis[2]) > max_tilt:
+        bar = _bar(points[members], cfg)
+        if bar is not None:
+            out.append((bar, members))
             continue
-        axis = np.array([axis[0], axis[1], 0.0]) / math.hypot(axis[0], axis[1])
-        side = np.array([-axis[1], axis[0], 0.0])
-        t, w = (p - c) @ axis, (p - c) @ side
-        # Robust extents: the fused cloud's stray points (mixed pixels at the rim) are cut.
-        t_lo, t_hi = np.percentile(t, (2, 98))
-        w_lo, w_hi = np.percentile(w, (5, 95))
-        length, width = float(t_hi - t_lo), float(w_hi - w_lo)
-        radius = width / 2
-        if (
-            length < cfg.bar_min_length_m
-            or radius > cfg.bar_max_radius_m
-            or length < cfg.bar_min_aspect * width
-            or radius <= 0
-        ):
-            continue
-        mid = c + axis * 0.5 * (t_hi + t_lo) + side * 0.5 * (w_hi + w_lo)
-        top = np.array([mid[0], mid[1], float(np.percentile(p[:, 2], 90))])
-        rms = float(np.sqrt(np.mean((w - w.mean()) ** 2)))
-        out.append(
-            MeasuredPlane(
-                top, np.array([0.0, 0.0, 1.0]), axis, length / 2, radius, "rect", len(p), rms
-            )
-        )
+        z = points[members, 2]
+        found: list[tuple[MeasuredPlane, np.ndarray]] = []
+        for zc in np.arange(z.min() + r, z.max(), r):
+            band = np.flatnonzero(np.abs(z - zc) <= r)
+            if len(band) < cfg.min_points:
+                continue
+            for sub in _clusters(points[members[band]], cfg.bar_link_m):
+                idx = members[band[sub]]
+                bar = None if len(idx) < cfg.min_points else _bar(points[idx], cfg)
+                if bar is not None:
+                    found.append((bar, idx))
+        taken = np.zeros(len(points), dtype=bool)
+        for bar, idx in sorted(found, key=lambda f: -len(f[1])):
+            if not taken[idx].any():
+                taken[idx] = True
+                out.append((bar, idx))
     return out
+
+
+def _bar(p: np.ndarray, cfg: PlaneFitConfig) -> MeasuredPlane | None:
+    """The top surface of the bar the points ``p`` are, or None (module docstring)."""
+    c = p.mean(axis=0)
+    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+    axis = vt[0]
+    if abs(axis[2]) > math.sin(math.radians(cfg.bar_max_tilt_deg)):
+        return None
+    axis = np.array([axis[0], axis[1], 0.0]) / math.hypot(axis[0], axis[1])
+    side = np.array([-axis[1], axis[0], 0.0])
+    t, w = (p - c) @ axis, (p - c) @ side
+    # Robust extents: the fused cloud's stray points (mixed pixels at the rim) are cut.
+    t_lo, t_hi = np.percentile(t, (2, 98))
+    w_lo, w_hi = np.percentile(w, (5, 95))
+    length, width = float(t_hi - t_lo), float(w_hi - w_lo)
+    radius = width / 2
+    if (
+        length < cfg.bar_min_length_m
+        or radius > cfg.bar_max_radius_m
+        or length < cfg.bar_min_aspect * width
+        or radius <= 0
+    ):
+        return None
+    mid = c + axis * 0.5 * (t_hi + t_lo) + side * 0.5 * (w_hi + w_lo)
+    top = np.array([mid[0], mid[1], float(np.percentile(p[:, 2], 90))])
+    rms = float(np.sqrt(np.mean((w - w.mean()) ** 2)))
+    return MeasuredPlane(
+        top, np.array([0.0, 0.0, 1.0]), axis, length / 2, radius, "rect", len(p), rms
+    )
 
 
 def _merge(
     planes: list[MeasuredPlane], groups: list[np.ndarray], cloud: FusedCloud, cfg: PlaneFitConfig
-) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
+) -> tuple[list[MeasuredPlane], list[np.ndarray]]:
     """Merge planes that are one surface split by noise: normals within ``merge_deg``, offsets
-    along the normal within ``merge_offset_m``, point sets within two raster cells."""
+    along the normal within ``merge_offset_m``, point sets within two raster cells. Returns the
+    planes and the indices of their points."""
     order = sorted(range(len(planes)), key=lambda i: -planes[i].n_points)
     planes = [planes[i] for i in order]
     groups = [groups[i] for i in order]
@@ -406,7 +453,7 @@ def _merge(
                 break
             if changed:
                 break
-    return planes, []
+    return planes, groups
 
 
 def _components(
