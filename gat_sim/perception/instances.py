@@ -79,10 +79,6 @@ FRONT_REACH_M = max(SweepConfig().standoffs_m)
 PERCEIVED_VARIANT = "perceived"
 
 
-def _corners(center: np.ndarray, u: np.ndarray, v: np.ndarray, hu: float, hv: float) -> np.ndarray:
-    return np.array([center + a * hu * u + b * hv * v for a in (-1, 1) for b in (-1, 1)])
-
-
 def _rectangle_corners(plane: MeasuredPlane) -> np.ndarray:
     """The four corners of ``plane``'s rectangle (a disk's enclosing square) in cyclic order."""
     u, v = plane.half_u * plane.u_axis, plane.half_v * plane.v_axis
@@ -159,9 +155,7 @@ def perceived_instance(
     """The planner's object of a perceived one (module docstring); None without planes."""
     if not obj.planes:
         return None
-    corners = np.concatenate(
-        [_corners(p.center, p.u_axis, p.v_axis, p.half_u, p.half_v) for p in obj.planes]
-    )
+    corners = np.concatenate([_rectangle_corners(p) for p in obj.planes])
     (cx, cy), _, _ = cv2.minAreaRect(corners[:, :2].astype(np.float32))
     largest = max(obj.planes, key=lambda p: p.area_m2)
     axis = largest.u_axis if abs(largest.normal[2]) > 0.7 else largest.normal
@@ -179,7 +173,7 @@ def perceived_instance(
         if not (known and name.startswith(UNNAMED_PREFIX))
     ]
     for name, p in zip(obj.names, obj.planes, strict=True):
-        face = _corners(p.center, p.u_axis, p.v_axis, p.half_u, p.half_v)
+        face = _rectangle_corners(p)
         box = np.concatenate([face, face - SLAB_THICKNESS_M * p.normal])
         local = (box - offset) @ to_local.T
         lo, hi = local.min(axis=0), local.max(axis=0)
