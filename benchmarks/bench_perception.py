@@ -6,7 +6,10 @@ as sampled); the robot knows only the room. The perceiver
 explores with the executor's LiDAR, perceives every candidate region by next-best views (depth
 camera at its native 224 x 172 unless ``--size`` is given, the default noise and detector error
 models), fuses, fits and names planes; :func:`gat_sim.perception.evaluation.score_objects`
-scores the result against the true scene.
+scores the result against the true scene. ``--driven`` perceives as the demo does instead
+(:class:`gat_sim.perception.driven.DrivenPerception`: every scan pose and view is driven to by
+the executor, the arm raised, a view it cannot reach skipped), which is what the planner of
+the perception scenarios really gets.
 
 Printed and written (``--json OUT``): per true surface ``{id, category, fitted, normal_err_deg,
 centroid_err_m, area_iou, name_ok, area_ratio}``; recall, precision, seconds_per_object (wall time of
@@ -31,10 +34,13 @@ import mujoco
 
 from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.executor import Executor
+from gat_sim.knowledge import REGION_PREFIX, ROOM_TARGET
 from gat_sim.perception import Perceiver, PerceiverConfig
+from gat_sim.perception.driven import DrivenPerception
 from gat_sim.perception.evaluation import SurfaceScore, score_objects
 from gat_sim.perception.naming import known_categories
 from gat_sim.scene import sample_scene
+from gat_sim.tasks import Op, Subtask
 
 
 def _median(values: list[float]) -> float | None:
@@ -58,23 +64,38 @@ def _summary(surfaces: list[SurfaceScore], *, named: bool) -> dict[str, object]:
     }
 
 
-def run_seed(seed: int, config: PerceiverConfig, zero_shot: bool) -> dict[str, object]:
+def run_seed(
+    seed: int, config: PerceiverConfig, zero_shot: bool, driven: bool = False
+) -> dict[str, object]:
     scene = sample_scene(seed, n_bystanders=0)
     if zero_shot:
         scene = with_zero_shot_objects(scene)
     executor = Executor(scene)
-    data = mujoco.MjData(executor.model)
-    mujoco.mj_copyData(data, executor.model, executor.data)
     labels = {o.id: o.category.value for o in scene.objects}
     t0 = time.perf_counter()
-    perceiver = Perceiver(executor.model, scene.room, labels, scene.seed, config)
-    regions = perceiver.explore(data, executor.lidar)
-    views = 0
-    for region in regions:
-        views += len(perceiver.perceive_region(data, region))
-    perceived = perceiver.results()
+    if driven:
+        # As the demo perceives: the executor drives to every scan pose and view and raises the
+        # arm (a view it cannot reach is skipped), from the robot's start.
+        perception = DrivenPerception(executor, labels, config)
+        executor.perceive_hook = perception
+        executor.execute(Subtask(Op.PERCEIVE, target=ROOM_TARGET), 0)
+        for k in range(len(perception.regions)):
+            executor.execute(Subtask(Op.PERCEIVE, target=f"{REGION_PREFIX}{k:02d}"), k + 1)
+        perceived = perception.objects()
+        regions, views, frames = perception.regions, perception.views, perception.perceiver.frames
+        perception.close()
+    else:
+        data = mujoco.MjData(executor.model)
+        mujoco.mj_copyData(data, executor.model, executor.data)
+        perceiver = Perceiver(executor.model, scene.room, labels, scene.seed, config)
+        regions = perceiver.explore(data, executor.lidar)
+        views = 0
+        for region in regions:
+            views += len(perceiver.perceive_region(data, region))
+        perceived = perceiver.results()
+        frames = perceiver.frames
+        perceiver.close()
     wall = time.perf_counter() - t0
-    perceiver.close()
     score = score_objects(scene.objects, perceived)
     return {
         "seed": seed,
@@ -84,7 +105,7 @@ def run_seed(seed: int, config: PerceiverConfig, zero_shot: bool) -> dict[str, o
         "true_positives": score.true_positives,
         "missed": list(score.missed),
         "views": views,
-        "frames": perceiver.frames,
+        "frames": frames,
         "wall_s": wall,
         "surfaces": [s.to_json() for s in score.surfaces],
         "_scores": score.surfaces,
@@ -97,6 +118,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), default=None)
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument(
+        "--driven",
+        action="store_true",
+        help="perceive as the demo does: the executor drives to each scan pose and view and "
+        "raises the arm, skipping what it cannot reach (gat_sim.perception.driven); the wall "
+        "time then includes the motions",
+    )
+    parser.add_argument(
         "--no-zero-shot",
         action="store_true",
         help="leave the scenes as sampled (by default one walker and one bedside cabinet "
@@ -104,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     config = PerceiverConfig() if args.size is None else PerceiverConfig(*args.size)
-    runs = [run_seed(s, config, not args.no_zero_shot) for s in args.seeds]
+    runs = [run_seed(s, config, not args.no_zero_shot, args.driven) for s in args.seeds]
     known = set(known_categories())
     all_scores = [s for r in runs for s in r.pop("_scores")]  # type: ignore[attr-defined]
     tp = sum(int(r["true_positives"]) for r in runs)  # type: ignore[call-overload]
