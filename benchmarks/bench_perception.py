@@ -34,7 +34,7 @@ import mujoco
 
 from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.executor import Executor
-from gat_sim.knowledge import REGION_PREFIX, ROOM_TARGET
+from gat_sim.knowledge import ROOM_TARGET, region_id
 from gat_sim.perception import Perceiver, PerceiverConfig
 from gat_sim.perception.driven import DrivenPerception
 from gat_sim.perception.evaluation import SurfaceScore, score_objects
@@ -80,7 +80,7 @@ def run_seed(
         executor.perceive_hook = perception
         executor.execute(Subtask(Op.PERCEIVE, target=ROOM_TARGET), 0)
         for k in range(len(perception.regions)):
-            executor.execute(Subtask(Op.PERCEIVE, target=f"{REGION_PREFIX}{k:02d}"), k + 1)
+            executor.execute(Subtask(Op.PERCEIVE, target=region_id(k)), k + 1)
         perceived = perception.objects()
         regions, views, frames = perception.regions, perception.views, perception.perceiver.frames
         perception.close()

@@ -60,6 +60,7 @@ __all__ = [
     "Scenario",
     "check_scenario",
     "knowledge_from_prior",
+    "region_id",
 ]
 
 
@@ -76,6 +77,11 @@ PERCEPTION_SCENARIOS: tuple[Scenario, ...] = (Scenario.NO_PRIOR, Scenario.ZERO_S
 #: The target of a PERCEIVE of the whole room (exploration), and the prefix of region ids.
 ROOM_TARGET = "room"
 REGION_PREFIX = "region_"
+
+
+def region_id(k: int) -> str:
+    """The PERCEIVE target of the exploration's ``k``-th candidate region (``region_03``)."""
+    return f"{REGION_PREFIX}{k:02d}"
 
 
 def check_scenario(value: Scenario | str) -> Scenario:
@@ -152,7 +158,7 @@ class KnowledgeView:
 
     @property
     def region_ids(self) -> tuple[str, ...]:
-        return tuple(f"{REGION_PREFIX}{k:02d}" for k in range(len(self.regions)))
+        return tuple(region_id(k) for k in range(len(self.regions)))
 
     def region(self, region_id: str) -> Region:
         """The candidate region ``region_id``; :class:`UnknownNameError` lists the known ids."""

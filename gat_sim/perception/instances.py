@@ -168,18 +168,16 @@ def perceived_instance(
     decls: list[SurfaceDecl] = []
     known = obj.label in known_categories()
     kept = [
-        p
+        (name, p)
         for name, p in zip(obj.names, obj.planes, strict=True)
         if not (known and name.startswith(UNNAMED_PREFIX))
     ]
-    for name, p in zip(obj.names, obj.planes, strict=True):
+    for name, p in kept:
         face = _rectangle_corners(p)
         box = np.concatenate([face, face - SLAB_THICKNESS_M * p.normal])
         local = (box - offset) @ to_local.T
         lo, hi = local.min(axis=0), local.max(axis=0)
         half = np.maximum(0.5 * (hi - lo), 1e-3)
-        if known and name.startswith(UNNAMED_PREFIX):
-            continue
         parts.append(
             Part(
                 name,
@@ -190,7 +188,7 @@ def perceived_instance(
         )
         normal = to_local @ p.normal
         u_axis = to_local @ p.u_axis
-        up, un, vp, vn = edge_margins(p, [q for q in kept if q is not p], margin_m)
+        up, un, vp, vn = edge_margins(p, [q for _, q in kept if q is not p], margin_m)
         if p.shape == "disk":
             up = un = vp = vn = min(up, un, vp, vn)
         center = p.center + 0.5 * (up - un) * p.u_axis + 0.5 * (vp - vn) * p.v_axis
