@@ -45,6 +45,11 @@ class ViewCloud:
         to_camera: Unit vectors from each point towards the camera, shape (N, 3).
         label: The detection's category name.
         truth_id: Ground truth of the detection (evaluation only).
+        border_px: Per point, the distance of its pixel to the nearest image edge [px], shape
+            (N,) (0: the outermost row or column). A mask that reaches the edge was cut by the
+            field of view: the object goes on beyond those points (the view selection's
+            frontier, :class:`gat_sim.perception.viewpoints.NextBestView`). ``None``: unknown
+            (points not from an image).
     """
 
     points_m: np.ndarray
@@ -52,11 +57,17 @@ class ViewCloud:
     to_camera: np.ndarray
     label: str
     truth_id: str | None = None
+    border_px: np.ndarray | None = None
 
     def subset(self, mask: np.ndarray) -> ViewCloud:
         """The points where ``mask`` is true."""
         return ViewCloud(
-            self.points_m[mask], self.std_m[mask], self.to_camera[mask], self.label, self.truth_id
+            self.points_m[mask],
+            self.std_m[mask],
+            self.to_camera[mask],
+            self.label,
+            self.truth_id,
+            None if self.border_px is None else self.border_px[mask],
         )
 
 
@@ -67,8 +78,16 @@ def view_cloud(frame: DepthFrame, detection: Detection, noise: DepthNoiseModel) 
     to_cam = frame.position_m - pts
     norm = np.linalg.norm(to_cam, axis=1, keepdims=True)
     to_cam = to_cam / np.maximum(norm, 1e-9)
+    rows, cols = np.nonzero(valid)  # row-major, the order of points_world
+    height, width = valid.shape
+    border = np.minimum(np.minimum(rows, height - 1 - rows), np.minimum(cols, width - 1 - cols))
     return ViewCloud(
-        pts, noise.std_m(frame.depth_m[valid]), to_cam, detection.label, detection.truth_id
+        pts,
+        noise.std_m(frame.depth_m[valid]),
+        to_cam,
+        detection.label,
+        detection.truth_id,
+        border.astype(np.int32),
     )
 
 

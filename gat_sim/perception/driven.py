@@ -11,8 +11,9 @@ PERCEIVE targets (the others fall through to the executor's hold):
   already seen, is skipped. The candidate regions are :attr:`DrivenPerception.regions`.
 - ``PERCEIVE region_<kk>``: next-best views around the region
   (:meth:`~gat_sim.perception.perceiver.Perceiver.perceive_region`). For each view the robot
-  folds the arm, drives to the view's base pose, raises the arm to the view's joints (a
-  collision-checked joint move, :func:`gat_sim.sweep.safe_move`) and holds still for the capture
+  folds the arm, drives to the view's base pose (unless the base stands there already, within
+  :data:`SAME_BASE_M` and :data:`SAME_YAW`: then the arm moves alone), raises the arm to the
+  view's joints (a collision-checked joint move, :func:`gat_sim.sweep.safe_move`) and holds still for the capture
   (``perceive_s`` again: a depth frame and an RGB frame with the detector). A view it cannot
   reach or whose arm move collides is not captured (the next-best view is chosen without it).
 
@@ -28,6 +29,7 @@ Results: :meth:`DrivenPerception.objects` fits the planes of every confirmed tra
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING
@@ -51,6 +53,12 @@ if TYPE_CHECKING:
 __all__ = ["DrivenPerception"]
 
 log = logging.getLogger(__name__)
+
+#: A view's base pose within this of the base's [m] and [rad] is where the base stands: no
+#: drive (1 cm and 1 degree; views of one region differ by a ring position, 0.4 m or more,
+#: or by their arm joints alone).
+SAME_BASE_M = 0.01
+SAME_YAW = math.radians(1.0)
 
 
 class DrivenPerception:
@@ -124,7 +132,13 @@ class DrivenPerception:
     def _perceive(self, ex: Executor, region: Region, result: SubtaskResult) -> None:
         def move(q: tuple[float, ...]) -> bool:
             target = np.asarray(q, dtype=float)
-            if not self._drive(ex, tuple(target[BASE]), result):
+            # A view from where the base stands already (another lift or pitch of the last
+            # one) needs only the arm's move: folding the arm to drive nowhere is skipped.
+            here = ex.robot_q()[BASE]
+            there = target[BASE]
+            yaw_err = abs(math.remainder(float(there[2] - here[2]), math.tau))
+            stays = float(np.hypot(*(there[:2] - here[:2]))) <= SAME_BASE_M and yaw_err <= SAME_YAW
+            if not stays and not self._drive(ex, tuple(there), result):
                 return False
             now = ex.robot_q()
             arm = safe_move(

@@ -8,7 +8,9 @@ above the floor (objects stand upright, so height does not depend on the unknown
 
 :func:`name_planes` assigns planes to the parts of the variant that explains them best (a linear
 assignment on the height difference plus ``area_weight_m`` times the log area ratio, planes of the wrong orientation or more than
-``max_dz_m`` off excluded), most parts matched first, then the smallest total height error.
+``max_dz_m`` off excluded, and a measured bar only for a part no wider than a bar: seed 0's
+pedals were named after bars 21-22 cm away), most parts matched first, then the smallest total
+height error.
 Parts that differ only by side (``armrest_left`` / ``armrest_right``) are told apart by the side of
 the object they are on, relative to the front: the normal of a matched ``side`` plane (a chair's
 back faces front) or, without one, the direction from the object's centroid to the cameras. A plane
@@ -27,7 +29,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from gat_sim.catalog import VARIANTS, Category, make_geometry
-from gat_sim.perception.planes import MeasuredPlane
+from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig
 
 __all__ = ["UNNAMED_PREFIX", "PartSlot", "known_categories", "name_planes", "part_slots"]
 
@@ -47,6 +49,8 @@ class PartSlot:
         z_m: Height of its centre above the floor [m].
         side: +1 for a ``*_left`` part, -1 for ``*_right``, 0 otherwise.
         area_m2: Its area [m^2] (a tie-breaker between planes at the same height).
+        half_width_m: Its smaller half extent [m] (the radius of a disk): a measured bar is
+            named only after a part no wider than a bar.
     """
 
     part: str
@@ -54,6 +58,7 @@ class PartSlot:
     z_m: float
     side: float
     area_m2: float
+    half_width_m: float
 
 
 def known_categories() -> tuple[str, ...]:
@@ -73,7 +78,8 @@ def part_slots(category: str) -> dict[str, tuple[PartSlot, ...]]:
         for s in make_geometry(cat, variant).surfaces:
             side = next((sign for suffix, sign in _SIDES if s.part.endswith(suffix)), 0.0)
             area = math.pi * s.half_u**2 if s.shape == "disk" else 4 * s.half_u * s.half_v
-            slots.append(PartSlot(s.part, s.normal[2] >= _UP_COS, s.center[2], side, area))
+            up = s.normal[2] >= _UP_COS
+            slots.append(PartSlot(s.part, up, s.center[2], side, area, min(s.half_u, s.half_v)))
         out[variant] = tuple(slots)
     return out
 
@@ -86,6 +92,7 @@ def name_planes(
     max_dz_m: float = 0.12,
     area_weight_m: float = 0.05,
     rear_penalty_m: float = 0.1,
+    bar_max_radius_m: float = PlaneFitConfig.bar_max_radius_m,
 ) -> list[str]:
     """A name per plane, in the order given (see the module docstring).
 
@@ -98,6 +105,9 @@ def name_planes(
         area_weight_m: Cost [m] per unit of |log(area ratio)| of a plane and its part.
         rear_penalty_m: Cost [m] added to a side plane facing away from every upward plane of
             the object (the rear face of a back: the catalog's side parts face the seat).
+        bar_max_radius_m: The plane fit's widest bar [m]: a measured bar
+            (:attr:`MeasuredPlane.bar`) is named only after a part no wider (a handle, a grip
+            bar, an armrest), never after a pedal or a seat.
     """
     names: list[str | None] = [None] * len(planes)
     best: tuple[int, float, dict[int, PartSlot]] | None = None
@@ -115,7 +125,8 @@ def name_planes(
             up = p.normal[2] >= _UP_COS
             for j, s in enumerate(slots):
                 dz = abs(p.center[2] - s.z_m)
-                if up == s.up and dz <= max_dz_m:
+                fits = not p.bar or s.half_width_m <= bar_max_radius_m
+                if up == s.up and dz <= max_dz_m and fits:
                     cost[i, j] = dz + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
                     if not up and facing_away[i]:
                         cost[i, j] += rear_penalty_m

@@ -311,9 +311,10 @@ class Perceiver:
         lidar_pts = self.obstacles_m[_inside(self.obstacles_m[:, :2], first, 0.0)]
         confirmed = False
         captured: list[ViewPose] = []
+        frontier: tuple[np.ndarray, np.ndarray] | None = None
         while True:
             # Until a track of the region is confirmed, take the best view whatever its gain.
-            view, _ = self.nbv.next_view(region, obstacles, force=not confirmed)
+            view, _ = self.nbv.next_view(region, obstacles, force=not confirmed, frontier=frontier)
             if view is None:
                 break
             if move is not None:
@@ -331,9 +332,30 @@ class Perceiver:
                 if n_in >= 0.5 * len(pts) and n_in > best_n:
                     best, best_n = pts[inside], n_in
                     confirmed = t.views >= self.tracks.config.min_views
+                    frontier = self._frontier(t, first)
             if best is not None:
                 region = Region.from_points(np.concatenate([best, lidar_pts]))
         return captured
+
+    def _frontier(self, track: Track, region: Region) -> tuple[np.ndarray, np.ndarray]:
+        """The track's frontier inside ``region`` (grown by ``region_grow_m``): its points at
+        the image's edge, high enough to matter, and their directions towards the cameras
+        (:class:`~gat_sim.perception.viewpoints.NextBestView`)."""
+        nbv = self.config.nbv
+        pts, cam = [], []
+        for c in track.clouds:
+            if c.border_px is None:
+                continue
+            cut = (c.border_px <= nbv.frontier_border_px) & (
+                c.points_m[:, 2] >= nbv.frontier_min_z_m
+            )
+            pts.append(c.points_m[cut])
+            cam.append(c.to_camera[cut])
+        if not pts:
+            return np.zeros((0, 3)), np.zeros((0, 3))
+        p, d = np.concatenate(pts), np.concatenate(cam)
+        inside = _inside(p[:, :2], region, self.config.region_grow_m)
+        return p[inside], d[inside]
 
     # ---------------------------------------------------------------- stage 3: planes
     def results(self) -> list[PerceivedObject]:
@@ -351,7 +373,9 @@ class Perceiver:
             cam_dir = None
             if len(cloud):
                 cam_dir = np.mean(cloud.to_camera[:, :2], axis=0)
-            names = name_planes(t.label, planes, cam_dir)
+            names = name_planes(
+                t.label, planes, cam_dir, bar_max_radius_m=self.config.planes.bar_max_radius_m
+            )
             out.append(
                 PerceivedObject(
                     t.index,

@@ -84,7 +84,11 @@ class PlaneFitConfig:
         min_points: Fewest points of a plane.
         min_area_m2: Smallest plane area [m^2].
         max_rms_m: Largest RMS distance of the inliers to the plane [m].
-        max_planes: Planes per object at most.
+        max_planes: Planes per object at most: a bound on the search, not a filter. At 12 the
+            search stopped before the pedals of a pedal trainer (stand, column, console and
+            crank housing give more faces than that); ``benchmarks/bench_perception.py --seeds
+            0 1 2``: pedals with an area IoU above 0.3, 0 of 14 at 12, 8 at 20, 10 at 30, 13
+            at 40.
         disk_fill: Hull-to-rectangle fill below which a near-square patch is a disk [-].
         disk_aspect: Largest side ratio of a disk's rectangle [-].
         disk_circle_fill: Smallest hull-to-enclosing-circle fill of a disk [-] (a disk's
@@ -111,7 +115,7 @@ class PlaneFitConfig:
     min_points: int = 25
     min_area_m2: float = 0.003
     max_rms_m: float = 0.02
-    max_planes: int = 12
+    max_planes: int = 40
     disk_fill: float = 0.88
     disk_aspect: float = 1.15
     disk_circle_fill: float = 0.85
@@ -154,6 +158,8 @@ class MeasuredPlane(PlanarShape):
         shape: ``"rect"`` or ``"disk"``.
         n_points: Inlier points.
         rms_m: RMS distance of the inliers to the plane [m].
+        bar: Whether it is a bar's top surface (module docstring: a cylinder's points, not a
+            plane's inliers).
     """
 
     center: np.ndarray
@@ -164,6 +170,7 @@ class MeasuredPlane(PlanarShape):
     shape: Literal["rect", "disk"]
     n_points: int
     rms_m: float
+    bar: bool = False
 
 
 @dataclass(frozen=True)
@@ -414,7 +421,7 @@ def _bar(p: np.ndarray, cfg: PlaneFitConfig) -> MeasuredPlane | None:
     top = np.array([mid[0], mid[1], float(np.percentile(p[:, 2], 90))])
     rms = float(np.sqrt(np.mean((w - w.mean()) ** 2)))
     return MeasuredPlane(
-        top, np.array([0.0, 0.0, 1.0]), axis, length / 2, radius, "rect", len(p), rms
+        top, np.array([0.0, 0.0, 1.0]), axis, length / 2, radius, "rect", len(p), rms, bar=True
     )
 
 

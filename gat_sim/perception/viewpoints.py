@@ -18,12 +18,22 @@ the next view is the candidate that sees the largest hull area not seen before; 
 the best gain falls below ``min_gain_frac`` of the hull's area or after ``max_views``. Occlusion
 by other objects is not predicted (a view that turns out occluded adds less than scored; the
 next choice corrects for it because the region and the seen set are updated).
+
+Frontier: the hull is a box, so it cannot tell that a surface inside it was cut off by a view's
+field of view (a chair's back seen from the front, its top strip above the image: seed 0's
+no-prior demo took two views of ``chair_03``, the back reached the top row of both, and the top
+10 cm were never measured, so never dosed). The object's measured points whose pixels lie within
+``frontier_border_px`` of the image's edge, at least ``frontier_min_z_m`` above the floor, are
+its frontier (binned at ``hull_step_m``): the object goes on beyond them. A frontier cell is
+resolved by a view that images it at least ``frontier_margin_px`` inside every edge, within
+range, from the side it was seen from. A view's gain adds a hull cell's area per frontier cell it
+resolves, and a view that resolves at least ``frontier_min_cells`` cells is taken even when its
+hull gain is below ``min_gain_frac``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -35,7 +45,15 @@ from gat_sim.perception.sensing import DEPTH_CAMERA, Intrinsics
 from gat_sim.robot import ARM, BASE, LIMITS, RobotIndex
 from gat_sim.room import Room
 
-__all__ = ["NBVConfig", "NextBestView", "Region", "ViewPose", "candidate_views"]
+__all__ = [
+    "NBVConfig",
+    "NextBestView",
+    "Region",
+    "ViewPose",
+    "candidate_views",
+    "frontier_cells",
+    "resolves",
+]
 
 
 @dataclass(frozen=True)
@@ -124,6 +142,12 @@ class NBVConfig:
         hull_step_m: Sampling step of the hull [m].
         min_gain_frac: Stop when the best view adds less than this fraction of the hull [-].
         max_views: Views per object at most.
+        frontier_border_px: Pixels this close to the image's edge are the frontier [px].
+        frontier_margin_px: A view resolves a frontier cell it images this far inside [px].
+        frontier_min_z_m: Frontier points lower than this are ignored [m] (legs and stands cut
+            by the image's bottom edge; no disinfectable surface of the catalog is this low,
+            the lowest are the pedals at 0.315 m).
+        frontier_min_cells: Frontier cells that justify a view on their own [-].
     """
 
     azimuths: int = 12
@@ -135,6 +159,10 @@ class NBVConfig:
     hull_step_m: float = 0.05
     min_gain_frac: float = 0.05
     max_views: int = 6
+    frontier_border_px: int = 2
+    frontier_margin_px: int = 20
+    frontier_min_z_m: float = 0.25
+    frontier_min_cells: int = 3
 
     def __post_init__(self) -> None:
         if self.azimuths < 1 or self.max_views < 1 or not self.ring_gaps_m or not self.lifts_m:
@@ -143,6 +171,16 @@ class NBVConfig:
             )
         if not 0 < self.max_view_deg < 90:
             raise InvalidArgumentError(f"max_view_deg must be in (0, 90), got {self.max_view_deg}")
+        if (
+            self.frontier_border_px < 0
+            or self.frontier_margin_px < 0
+            or self.frontier_min_cells < 1
+        ):
+            raise InvalidArgumentError(
+                "need frontier_border_px >= 0, frontier_margin_px >= 0 and frontier_min_cells "
+                f">= 1, got {self.frontier_border_px}, {self.frontier_margin_px}, "
+                f"{self.frontier_min_cells}"
+            )
         if not (self.hull_step_m > 0 and 0 <= self.min_gain_frac < 1):
             raise InvalidArgumentError(
                 f"need hull_step_m > 0 and min_gain_frac in [0, 1), got {self.hull_step_m}, "
@@ -247,6 +285,47 @@ def visible(
     return in_fov & in_range & facing
 
 
+def resolves(
+    points: np.ndarray,
+    to_camera: np.ndarray,
+    view: ViewPose,
+    intrinsics: Intrinsics,
+    range_m: tuple[float, float],
+    margin_px: float,
+) -> np.ndarray:
+    """Mask of frontier points [m] a view images at least ``margin_px`` inside every edge of
+    the image, within range, from the side they were seen from (``to_camera``: unit vectors
+    towards the camera that saw them); no occlusion."""
+    rel = (points - view.camera_pos_m) @ view.camera_rot
+    depth = -rel[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = rel[:, 0] / depth * intrinsics.focal_px
+        v = rel[:, 1] / depth * intrinsics.focal_px
+    inside = (np.abs(u) <= intrinsics.width / 2 - margin_px) & (
+        np.abs(v) <= intrinsics.height / 2 - margin_px
+    )
+    dist = np.linalg.norm(points - view.camera_pos_m, axis=1)
+    in_range = (depth > range_m[0]) & (dist <= range_m[1])
+    same_side = np.sum((view.camera_pos_m - points) * to_camera, axis=1) > 0
+    return inside & in_range & same_side
+
+
+def frontier_cells(
+    points: np.ndarray, to_camera: np.ndarray, cell_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Frontier points [m] binned at ``cell_m``: per occupied cell the mean point and the mean
+    direction towards the cameras (unit)."""
+    if len(points) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    _, inv = np.unique(np.floor(points / cell_m).astype(np.int64), axis=0, return_inverse=True)
+    inv = inv.ravel()
+    n = int(inv.max()) + 1
+    counts = np.bincount(inv, minlength=n)[:, None]
+    mean = np.stack([np.bincount(inv, points[:, i], n) for i in range(3)], axis=1) / counts
+    cam = np.stack([np.bincount(inv, to_camera[:, i], n) for i in range(3)], axis=1)
+    return mean, cam / np.maximum(np.linalg.norm(cam, axis=1, keepdims=True), 1e-9)
+
+
 class NextBestView:
     """Greedy view selection for one region (see the module docstring).
 
@@ -278,35 +357,52 @@ class NextBestView:
         self._taken = []
 
     def next_view(
-        self, region: Region, obstacles_xy: np.ndarray, *, force: bool = False
+        self,
+        region: Region,
+        obstacles_xy: np.ndarray,
+        *,
+        force: bool = False,
+        frontier: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[ViewPose | None, float]:
-        """The next view and the hull area [m^2] it newly sees (``None``: stop).
+        """The next view and its gain [m^2]: the hull area it newly sees plus a hull cell's area
+        per frontier cell it resolves (``None``: stop).
 
         ``force``: ignore ``min_gain_frac`` (any candidate not taken yet is better than none).
+        ``frontier``: the object's frontier points [m] and their unit vectors towards the
+        cameras that saw them, shapes (N, 3) (module docstring); binned here.
         """
         cfg = self.config
         if len(self._taken) >= cfg.max_views:
             return None, 0.0
         pts, nrm, cell = region.hull(cfg.hull_step_m)
+        front, front_cam = (
+            frontier_cells(*frontier, cfg.hull_step_m) if frontier is not None else (pts[:0],) * 2
+        )
         seen = np.zeros(len(pts), dtype=bool)
+        resolved = np.zeros(len(front), dtype=bool)
         for v in self._taken:
             seen |= visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg)
+            resolved |= self._resolves(front, front_cam, v)
+        front, front_cam = front[~resolved], front_cam[~resolved]
         cands = candidate_views(self.model, region, obstacles_xy, self.room, cfg, self._kin)
-        best, best_gain = None, -1.0
+        best, best_gain, best_hull, best_front = None, -1.0, 0.0, 0
         taken = [v.q for v in self._taken]
         for v in cands:
             if any(np.allclose(v.q, q) for q in taken):
                 continue
             new = visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg) & ~seen
-            gain = float(new.sum()) * cell
+            n_front = int(self._resolves(front, front_cam, v).sum())
+            hull_gain = float(new.sum()) * cell
+            gain = hull_gain + n_front * cell
             if gain > best_gain:
-                best, best_gain = v, gain
+                best, best_gain, best_hull, best_front = v, gain, hull_gain, n_front
         min_gain = 0.0 if force else cfg.min_gain_frac * len(pts) * cell
-        if best is None or best_gain < min_gain or (not force and best_gain <= 0):
+        worth = force or best_hull >= min_gain or best_front >= cfg.frontier_min_cells
+        if best is None or not worth or (not force and best_gain <= 0):
             return None, max(best_gain, 0.0)
         self._taken.append(best)
         return best, best_gain
 
-    @property
-    def views(self) -> Sequence[ViewPose]:
-        return tuple(self._taken)
+    def _resolves(self, points: np.ndarray, to_camera: np.ndarray, view: ViewPose) -> np.ndarray:
+        margin = self.config.frontier_margin_px
+        return resolves(points, to_camera, view, self.intrinsics, self.range_m, margin)
