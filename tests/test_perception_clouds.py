@@ -72,3 +72,27 @@ def test_isolated_specks_are_dropped_from_the_fused_cloud():
 def test_fusion_config_rejects_bad_values():
     with pytest.raises(InvalidArgumentError, match="min_views"):
         FusionConfig(min_views=0)
+
+
+def test_a_view_cloud_knows_how_far_each_point_lies_from_the_image_edge():
+    from gat_sim.perception.clouds import view_cloud
+    from gat_sim.perception.detection import Detection
+    from gat_sim.perception.sensing import DepthFrame, DepthNoiseModel, Intrinsics
+
+    h, w = 6, 8
+    depth = np.full((h, w), 2.0)
+    depth[0, 3] = np.inf  # no return: no point
+    mask = np.zeros((h, w), dtype=bool)
+    mask[0:3, 2:5] = True  # reaches the top row
+    frame = DepthFrame(
+        0.0, depth, np.full((h, w), -1), Intrinsics.from_fovy(w, h, 45.0), np.zeros(3), np.eye(3)
+    )
+    cloud = view_cloud(frame, Detection("chair", 1.0, mask), DepthNoiseModel())
+    rows, cols = np.nonzero(mask & np.isfinite(depth))
+    expect = np.minimum(np.minimum(rows, h - 1 - rows), np.minimum(cols, w - 1 - cols))
+    assert cloud.border_px is not None
+    assert cloud.border_px.tolist() == expect.tolist()
+    assert len(cloud.border_px) == len(cloud.points_m) == 8
+    assert sorted(set(cloud.border_px.tolist())) == [0, 1, 2]
+    keep = cloud.border_px > 0
+    assert cloud.subset(keep).border_px.tolist() == cloud.border_px[keep].tolist()

@@ -51,3 +51,34 @@ def test_the_back_is_the_face_towards_the_seat_not_its_rear():
         _plane((0, -0.21, 0.67), (0, 1, 0), 0.22, 0.21),
     ]
     assert name_planes("chair", planes) == ["seat", "plane_0", "back"]
+
+
+def _bar(center, half_len=0.12, radius=0.016):
+    return MeasuredPlane(
+        np.asarray(center, float),
+        np.array(UP),
+        np.array([1.0, 0, 0]),
+        half_len,
+        radius,
+        "rect",
+        60,
+        0.004,
+        bar=True,
+    )
+
+
+def test_a_bar_is_named_after_a_part_no_wider_than_a_bar_never_a_pedal():
+    # The pedal trainer's pedals are 12 x 10 cm tops at 0.315 m: a bar at that height (a crank)
+    # is no pedal, a plane there is.
+    bar_at_pedal = _bar((0.3, 0.0, 0.33))
+    assert name_planes("leg_trainer", [bar_at_pedal]) == ["plane_0"]
+    pedal = _plane((0.12, 0.13, 0.315), UP, 0.06, 0.05)
+    assert name_planes("leg_trainer", [pedal])[0].startswith("pedal_")
+    # A chair's armrest top is 5 cm wide: a bar may be one.
+    seat = _plane((0, 0, 0.46), UP)
+    back = _plane((0, -0.22, 0.67), (0, 1, 0), 0.22, 0.21)
+    arm = _bar((-0.25, 0, 0.68), 0.2, 0.02)
+    assert name_planes("chair", [seat, back, arm]) == ["seat", "back", "armrest_left"]
+    # With a narrower bar limit the armrest is too wide for it.
+    narrow = name_planes("chair", [seat, back, arm], bar_max_radius_m=0.02)
+    assert narrow == ["seat", "back", "plane_0"]

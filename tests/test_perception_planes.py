@@ -91,6 +91,31 @@ def test_two_coplanar_disjoint_patches_are_two_planes():
     assert ys == [-0.25, 0.25]
 
 
+def test_the_search_goes_on_past_a_dozen_planes():
+    # An object with many faces (a pedal trainer's stand, column, console, housing and pedals):
+    # sixteen patches at different heights are sixteen planes (besides bars from the strips
+    # RANSAC leaves at their rims).
+    rng = np.random.default_rng(5)
+    parts = [
+        _patch(
+            rng,
+            (0.3 * (k % 4), 0.3 * (k // 4), 0.2 + 0.05 * k),
+            (0, 0, 1),
+            (1, 0, 0),
+            0.06,
+            0.05,
+            0.008,
+            0.001,
+        )[0]
+        for k in range(16)
+    ]
+    planes, _ = fit_planes(_cloud(parts, 0.001), rng)
+    heights = sorted(round(float(p.center[2]), 2) for p in planes if not p.bar)
+    assert heights == [round(0.2 + 0.05 * k, 2) for k in range(16)]
+    capped, _ = fit_planes(_cloud(parts, 0.001), rng, PlaneFitConfig(max_planes=12))
+    assert len([p for p in capped if not p.bar]) == 12
+
+
 def test_a_cloud_too_small_is_rejected_with_the_reason():
     rng = np.random.default_rng(3)
     pts, _ = _patch(rng, (0, 0, 1), (0, 0, 1), (1, 0, 0), 0.02, 0.02, 0.01, 0.0)
@@ -177,6 +202,7 @@ def test_left_over_points_of_a_handle_are_a_bar_whose_top_is_its_surface():
     assert bar.center[2] == pytest.approx(0.616, abs=0.01)  # the top: axis + radius
     assert bar.half_u == pytest.approx(0.12, abs=0.015)
     assert bar.half_v == pytest.approx(0.016, abs=0.006)
+    assert bar.bar  # a bar, for naming (gat_sim.perception.naming)
 
 
 def test_a_vertical_pole_is_no_bar():

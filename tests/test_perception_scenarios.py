@@ -177,3 +177,41 @@ def test_scene_places_the_zero_shot_categories(capsys):
     assert main(["scene", "--seed", "0", "--scenario", "zero_shot", "--json", "-"]) == 0
     out = capsys.readouterr().out
     assert '"walker_00"' in out and '"bedside_cabinet_00"' in out
+
+
+def test_a_view_from_where_the_base_stands_moves_the_arm_without_driving(monkeypatch):
+    from gat_sim.perception.driven import DrivenPerception
+    from gat_sim.perception.viewpoints import Region
+    from gat_sim.robot import ARM, BASE
+
+    scene = sample_scene(0, n_objects=1, n_bystanders=0)
+    ex = Executor(scene)
+    labels = {o.id: o.category.value for o in scene.objects}
+    perception = DrivenPerception(ex, labels, SMALL_IMAGES)
+    here = ex.robot_q()
+    raised = here.copy()
+    raised[ARM] = (0.8, 0.0, -0.3)
+    away = raised.copy()
+    away[BASE] = here[BASE] + np.array([0.5, 0.0, 0.0])
+    drives = []
+    monkeypatch.setattr(
+        DrivenPerception, "_drive", lambda self, ex, pose, result: drives.append(pose) or True
+    )
+    moved = []
+
+    def views(data, region, move):
+        moved.append(move(tuple(raised)))  # from here: the arm only
+        moved.append(move(tuple(away)))  # elsewhere: a drive first (stubbed: it stays)
+
+    monkeypatch.setattr(perception.perceiver, "perceive_region", views)
+    from gat_sim.execution_config import SubtaskResult
+    from gat_sim.fsm import ExecState
+
+    sub = Subtask(Op.PERCEIVE, target="region_00")
+    result = SubtaskResult(0, sub, True, ExecState.PERCEIVING, ex.time_s, ex.time_s)
+    perception._perceive(ex, Region((0.0, 0.0), (0.1, 0.1), 0.0, 1.0), result)
+    assert moved == [True, True]
+    assert len(drives) == 1 and np.allclose(drives[0], away[BASE])
+    np.testing.assert_allclose(ex.robot_q()[ARM], raised[ARM], atol=1e-6)
+    assert perception.views == 2
+    perception.close()

@@ -77,3 +77,123 @@ def test_candidate_camera_poses_are_the_robots_forward_kinematics():
         pos, rot = kin.camera_pose(v.q)
         np.testing.assert_allclose(v.camera_pos_m, pos, atol=1e-9)
         np.testing.assert_allclose(v.camera_rot, rot, atol=1e-9)
+
+
+def _camera_along_x() -> ViewPose:
+    # Camera at the origin looking along world +x (camera x = -y, camera y = +z).
+    rot = np.array([[0, 0, -1], [-1, 0, 0], [0, 1, 0]], float)
+    return ViewPose(np.zeros(6), np.zeros(3), rot)
+
+
+def test_a_frontier_point_is_resolved_only_well_inside_the_image_and_from_its_side():
+    view = _camera_along_x()
+    half_w = math.tan(math.atan(K.width / 2 / K.focal_px))  # the image's edge at 1 m ahead
+    pts = np.array(
+        [
+            [2.0, 0.0, 0.0],  # on the axis
+            [2.0, -2.0 * half_w * 0.99, 0.0],  # at the image's right edge
+            [2.0, 0.0, 0.0],  # on the axis, but seen from the far side
+            [5.0, 0.0, 0.0],  # beyond the range
+        ]
+    )
+    to_cam = np.array([[-1.0, 0, 0], [-1.0, 0, 0], [1.0, 0, 0], [-1.0, 0, 0]])
+    from gat_sim.perception.viewpoints import resolves
+
+    assert resolves(pts, to_cam, view, K, DEPTH_RANGE_M, 20).tolist() == [
+        True,
+        False,
+        False,
+        False,
+    ]
+    # With no margin the point just inside the edge counts.
+    assert resolves(pts[1:2], to_cam[1:2], view, K, DEPTH_RANGE_M, 0).tolist() == [True]
+
+
+def test_frontier_cells_bin_points_and_average_their_camera_directions():
+    from gat_sim.perception.viewpoints import frontier_cells
+
+    pts = np.array([[0.01, 0.01, 0.5], [0.02, 0.03, 0.51], [0.3, 0.0, 0.5]])
+    cam = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])
+    cells, dirs = frontier_cells(pts, cam, 0.05)
+    assert len(cells) == 2
+    first = int(np.argmin(cells[:, 0]))
+    np.testing.assert_allclose(cells[first], [0.015, 0.02, 0.505])
+    np.testing.assert_allclose(dirs[first], [math.sqrt(0.5), math.sqrt(0.5), 0.0])
+    assert frontier_cells(np.zeros((0, 3)), np.zeros((0, 3)), 0.05)[0].shape == (0, 3)
+
+
+def test_an_unresolved_frontier_asks_for_a_view_the_hull_alone_does_not():
+    scene = sample_scene(0, n_objects=1, n_bystanders=0)
+    model = scene.compile()
+    obj = scene.objects[0]
+    (cx, cy), half, yaw = obj.obb()
+    region = Region((cx, cy), half, yaw, obj.geometry.height)
+    cfg = NBVConfig(max_views=6, min_gain_frac=0.99)  # no hull gain is ever enough
+
+    plain = NextBestView(model, default_room(), K, DEPTH_RANGE_M, cfg)
+    assert plain.next_view(region, np.zeros((0, 2)), force=True)[0] is not None
+    assert plain.next_view(region, np.zeros((0, 2)))[0] is None
+
+    # A strip of frontier points along a side the first view did not image well inside, seen
+    # from outside that side: a view that images it is worth taking; views stop once it is
+    # resolved.
+    from gat_sim.perception.viewpoints import frontier_cells, resolves
+
+    nbv = NextBestView(model, default_room(), K, DEPTH_RANGE_M, cfg)
+    first, _ = nbv.next_view(region, np.zeros((0, 2)), force=True)
+    assert first is not None
+    c, s_ = math.cos(yaw), math.sin(yaw)
+    strips = []
+    for out, along, h in (
+        ((c, s_), (-s_, c), half[0]),
+        ((-c, -s_), (-s_, c), half[0]),
+        ((-s_, c), (c, s_), half[1]),
+        ((s_, -c), (c, s_), half[1]),
+    ):
+        z = 0.5 * obj.geometry.height
+        pts = np.array(
+            [
+                [cx + h * out[0] + t * along[0], cy + h * out[1] + t * along[1], z]
+                for t in np.linspace(-0.15, 0.15, 7)
+            ]
+        )
+        strips.append((pts, np.tile([out[0], out[1], 0.0], (len(pts), 1))))
+    from gat_sim.perception.viewpoints import candidate_views
+
+    cands = candidate_views(model, region, np.zeros((0, 2)), default_room(), cfg)
+    margin = cfg.frontier_margin_px
+    # A side the first view did not image inside, that some reachable candidate does.
+    strip, to_cam = next(
+        st
+        for st in strips
+        if not resolves(*st, first, K, DEPTH_RANGE_M, margin).any()
+        and any(resolves(*st, v, K, DEPTH_RANGE_M, margin).sum() >= 3 for v in cands)
+    )
+    view, gain = nbv.next_view(region, np.zeros((0, 2)), frontier=(strip, to_cam))
+    assert view is not None and gain > 0
+    cells, dirs = frontier_cells(strip, to_cam, cfg.hull_step_m)
+    assert resolves(cells, dirs, view, K, DEPTH_RANGE_M, margin).sum() >= cfg.frontier_min_cells
+    taken = [first, view]
+    while (
+        view := nbv.next_view(region, np.zeros((0, 2)), frontier=(strip, to_cam))[0]
+    ) is not None:
+        taken.append(view)
+    resolved = np.zeros(len(cells), dtype=bool)
+    for v in taken:
+        resolved |= resolves(cells, dirs, v, K, DEPTH_RANGE_M, margin)
+    assert resolved.sum() >= cfg.frontier_min_cells
+    # It stops when no candidate left resolves frontier_min_cells of the rest.
+    assert len(taken) < cfg.max_views
+    left_cells, left_dirs = cells[~resolved], dirs[~resolved]
+    for v in cands:
+        if not any(np.allclose(v.q, t.q) for t in taken):
+            n = resolves(left_cells, left_dirs, v, K, DEPTH_RANGE_M, margin).sum()
+            assert n < cfg.frontier_min_cells
+
+
+def test_nbv_config_rejects_bad_frontier_settings():
+    from gat_sim.errors import InvalidArgumentError
+
+    for bad in ({"frontier_border_px": -1}, {"frontier_margin_px": -1}, {"frontier_min_cells": 0}):
+        with pytest.raises(InvalidArgumentError, match="frontier"):
+            NBVConfig(**bad)
