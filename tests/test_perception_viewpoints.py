@@ -41,12 +41,17 @@ def test_a_camera_sees_a_facing_point_ahead_and_not_one_behind_or_turned_away():
     assert seen.tolist() == [True, False, False, False, False]
 
 
-def test_greedy_views_stand_clear_and_look_at_the_region_from_new_sides():
+def _one_object():
+    """Scene seed 0 with one object: the compiled model, the object and its true region."""
     scene = sample_scene(0, n_objects=1, n_bystanders=0)
-    model = scene.compile()
     obj = scene.objects[0]
     (cx, cy), half, yaw = obj.obb()
-    region = Region((cx, cy), half, yaw, obj.geometry.height)
+    return scene.compile(), obj, Region((cx, cy), half, yaw, obj.geometry.height)
+
+
+def test_greedy_views_stand_clear_and_look_at_the_region_from_new_sides():
+    model, obj, region = _one_object()
+    (cx, cy), half, _ = obj.obb()
     nbv = NextBestView(
         model, default_room(), K, DEPTH_RANGE_M, NBVConfig(max_views=3, min_gain_frac=0.0)
     )
@@ -123,11 +128,8 @@ def test_frontier_cells_bin_points_and_average_their_camera_directions():
 
 
 def test_an_unresolved_frontier_asks_for_a_view_the_hull_alone_does_not():
-    scene = sample_scene(0, n_objects=1, n_bystanders=0)
-    model = scene.compile()
-    obj = scene.objects[0]
+    model, obj, region = _one_object()
     (cx, cy), half, yaw = obj.obb()
-    region = Region((cx, cy), half, yaw, obj.geometry.height)
     cfg = NBVConfig(max_views=6, min_gain_frac=0.99)  # no hull gain is ever enough
 
     plain = NextBestView(model, default_room(), K, DEPTH_RANGE_M, cfg)
