@@ -126,6 +126,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="CPU threads of the local model with --llm-source record (None: llama.cpp's choice)",
     )
     parser.add_argument(
+        "--recorded-only",
+        action="store_true",
+        help="with --generator llm (replay): run only the trials every method has recorded, "
+        "instead of refusing the others",
+    )
+    parser.add_argument(
         "--mode",
         choices=("kinematic", "physics"),
         default="kinematic",
@@ -148,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
             ("--llm-source", args.llm_source),
             ("--llm-replays", args.llm_replays),
             ("--llm-threads", args.llm_threads),
+            ("--recorded-only", args.recorded_only or None),
         )
         if value is not None
     ]
@@ -173,18 +180,13 @@ def run(args: argparse.Namespace) -> int:
         dask=args.dask,
         mode=args.mode,
         progress=not args.no_progress,
+        recorded_only=args.recorded_only,
     )
     if not getattr(args, "verbose", False):
         # One line per re-plan from every trial would bury the progress bar.
         logging.getLogger("experiments.closed_loop").setLevel(logging.WARNING)
     jsonl = run_suite(options)
-    wanted = {
-        (m, s, i.id, seed)
-        for m in options.methods
-        for s in options.scenarios
-        for i in options.instructions
-        for seed in options.seeds
-    }
+    wanted = set(options.trials())
     records = [r for r in ResultsLog(jsonl, trial_key).records() if trial_key(r) in wanted]
     table, fig = write_report(records, options.out)
     print(table.read_text(encoding="utf-8"))

@@ -82,6 +82,8 @@ class E2Options:
         dask: ``local:N`` or a scheduler address (None: ``workers``).
         mode: Execution mode.
         progress: Show the progress bar.
+        recorded_only: With the LLM's replay, run only the trials every method has recorded
+            (:meth:`experiments.e2_llm.E2LLM.recorded_only`) instead of refusing the others.
     """
 
     methods: tuple[str, ...]
@@ -95,6 +97,7 @@ class E2Options:
     dask: str | None = None
     mode: Literal["kinematic", "physics"] = "kinematic"
     progress: bool = True
+    recorded_only: bool = False
 
     def __post_init__(self) -> None:
         from planners.generators.registry import GENERATOR_NAMES
@@ -114,6 +117,25 @@ class E2Options:
             raise InvalidArgumentError(f"seeds must be integers >= 0, got {bad}")
         if self.dask is not None:
             check_dask_address(self.dask)
+        if self.recorded_only and self.generator != "llm":
+            raise InvalidArgumentError("--recorded-only needs --generator llm")
+
+    def trials(self) -> list[tuple[str, str, str, int]]:
+        """The suite's trial keys (method, scenario, instruction id, seed): scenario, then seed,
+        then instruction, the methods innermost (a run stopped part way has every method on the
+        same trials, paired); with ``recorded_only``, those the LLM's replay holds for every
+        method."""
+        keys = [
+            (m, s, ins.id, seed)
+            for s in self.scenarios
+            for seed in self.seeds
+            for ins in self.instructions
+            for m in self.methods
+        ]
+        if self.recorded_only:
+            llm = self.llm or E2LLM.open()
+            keys = cast(list[tuple[str, str, str, int]], llm.recorded_only(keys))
+        return keys
 
 
 def trial_key(record: Mapping[str, Any]) -> Hashable:
@@ -321,18 +343,10 @@ def run_suite(options: E2Options) -> Path:
     out = output_dir(options.out)
     results = ResultsLog(out / E2_JSONL, trial_key)
     done = results.done()
-    # Scenario, then seed, then instruction, the methods innermost: a run stopped part way has
-    # every method on the same trials (paired), not the first methods only.
-    cells = [
-        (m, s, ins.id, ins.text, seed)
-        for s in options.scenarios
-        for seed in options.seeds
-        for ins in options.instructions
-        for m in options.methods
-        if (m, s, ins.id, seed) not in done
-    ]
-    total = len(options.methods) * len(options.scenarios) * len(options.instructions)
-    total *= len(options.seeds)
+    keys = options.trials()
+    text = {ins.id: ins.text for ins in options.instructions}
+    cells = [(m, s, i, text[i], seed) for m, s, i, seed in keys if (m, s, i, seed) not in done]
+    total = len(keys)
     if llm is not None:  # a trial that was never recorded is refused before any runs
         llm.check((m, s, i, seed) for m, s, i, _, seed in cells)
     if len(cells) < total:

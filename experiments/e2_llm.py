@@ -121,30 +121,60 @@ class E2LLM:
             _LOCAL[threads] = local
         return cls(source, where, threads, identity)  # type: ignore[arg-type]
 
-    def check(self, keys: Iterable[Hashable]) -> None:
-        """Refuse, before any trial runs, to replay trials that were never recorded (a method
-        that plans by rules never calls the generator, so it needs no recording)."""
+    def unrecorded(self, keys: Iterable[Hashable]) -> list[Hashable]:
+        """The trials of ``keys`` a replay cannot give: never recorded, by a method that calls
+        the generator (a method that plans by rules needs no recording). Empty for a source
+        other than the replay."""
         if self.source != "replay":
-            return
+            return []
         from planners.methods import method_policy
         from planners.policies import PlanningMode
 
         recorded = recorded_trials(self.folder)
-        missing = [
-            _trial_name(k)
+        return [
+            k
             for k in keys
             if _trial_name(k) not in recorded
             and method_policy(cast(tuple[str, ...], k)[0]).planning is not PlanningMode.RULES
         ]
+
+    def check(self, keys: Iterable[Hashable]) -> None:
+        """Refuse, before any trial runs, to replay trials that were never recorded."""
+        missing = [_trial_name(k) for k in self.unrecorded(keys)]
         if missing:
+            recorded = recorded_trials(self.folder)
             shown = ", ".join(missing[:5]) + (
                 f" and {len(missing) - 5} more" if len(missing) > 5 else ""
             )
             raise InvalidArgumentError(
                 f"{len(missing)} E2 trial(s) with the LLM were never recorded in {self.folder}: "
                 f"{shown}; recorded: {len(recorded)} (method/scenario/instruction/seed, listed in "
-                f"its manifest.json); record them with `{RECORD_COMMAND}` (docs/llm.md)"
+                f"its manifest.json); record them with `{RECORD_COMMAND}` (docs/llm.md), or run "
+                "the recorded ones alone with --recorded-only"
             )
+
+    def recorded_only(self, keys: Iterable[Hashable]) -> list[Hashable]:
+        """Of ``keys`` (method, scenario, instruction, seed), the trials whose scenario,
+        instruction and seed every method of ``keys`` has recorded (or needs no recording for),
+        so the methods stay paired on the same trials.
+
+        Raises:
+            InvalidArgumentError: the source is not the replay, or no trial is left.
+        """
+        if self.source != "replay":
+            raise InvalidArgumentError(
+                f"--recorded-only selects from the replay's manifest; the source is {self.source}"
+            )
+        keys = list(keys)
+        missing = {cast(tuple[Any, ...], k)[1:] for k in self.unrecorded(keys)}
+        kept = [k for k in keys if cast(tuple[Any, ...], k)[1:] not in missing]
+        if not kept:
+            raise InvalidArgumentError(
+                f"none of the {len(keys)} E2 trial(s) asked for is recorded for every method in "
+                f"{self.folder} ({len(recorded_trials(self.folder))} recorded, listed in its "
+                "manifest.json)"
+            )
+        return kept
 
     def generator(self) -> Any:
         """A fresh generator for one trial (no in-context examples)."""

@@ -1,5 +1,7 @@
 """E2 with the real LLM: where the generator comes from, the committed replays, refusals."""
 
+import dataclasses
+
 import pytest
 
 import experiments.e2 as e2
@@ -45,6 +47,55 @@ def test_an_unrecorded_trial_is_refused_before_any_trial_runs(tmp_path, monkeypa
     assert calls == [] and not (tmp_path / "out" / E2_JSONL).exists()
 
 
+def test_recorded_only_runs_the_trials_every_method_has_recorded_and_keeps_them_paired(
+    tmp_path, monkeypatch
+):
+    folder = tmp_path / "rec"
+    rec = E2LLM("record", folder, None, IDENTITY)
+    for key in (("gat", "with_prior", "a", 0), ("llm_stat", "with_prior", "a", 0)):
+        rec.done(key, {f: 1 for f in REPLAYED_FIELDS})
+    rec.done(("gat", "with_prior", "b", 0), {f: 1 for f in REPLAYED_FIELDS})  # llm_stat lacks b
+    calls = []
+
+    def trial(method, scenario, instruction_id, text, seed, **_):
+        calls.append((method, scenario, instruction_id, seed))
+        return {
+            "method": method,
+            "scenario": scenario,
+            "instruction_id": instruction_id,
+            "seed": seed,
+        }
+
+    monkeypatch.setattr(e2, "run_trial", trial)
+    options = E2Options(
+        methods=("gat", "llm_stat", "rule_based"),
+        scenarios=("with_prior",),
+        instructions=(Instruction("a", "Disinfect all chairs."), Instruction("b", "The tables.")),
+        seeds=(0, 1),
+        out=tmp_path / "out",
+        generator="llm",
+        llm=E2LLM.open("replay", folder),
+        progress=False,
+        recorded_only=True,
+    )
+    run_suite(options)
+    # Instruction a on seed 0, for every method (rule_based needs no recording); b lacks
+    # llm_stat, seed 1 has nothing.
+    assert calls == [
+        ("gat", "with_prior", "a", 0),
+        ("llm_stat", "with_prior", "a", 0),
+        ("rule_based", "with_prior", "a", 0),
+    ]
+    assert options.trials() == calls
+    nothing = dataclasses.replace(options, seeds=(1,))
+    with pytest.raises(InvalidArgumentError, match="none of the 6 E2 trial"):
+        nothing.trials()
+    with pytest.raises(InvalidArgumentError, match="selects from the replay's manifest"):
+        dataclasses.replace(options, llm=E2LLM("record", folder, None, IDENTITY)).trials()
+    with pytest.raises(InvalidArgumentError, match="--recorded-only needs --generator llm"):
+        dataclasses.replace(options, generator="nn", llm=None)
+
+
 def test_recording_adds_each_trial_and_its_figures_to_the_manifest_and_a_replay_never_does(
     tmp_path,
 ):
@@ -74,6 +125,8 @@ def test_recording_on_dask_is_refused_with_one_line(tmp_path, capsys):
 def test_llm_flags_without_the_llm_generator_are_refused(tmp_path, capsys):
     assert main(["e2", "--llm-threads", "2", "--out", str(tmp_path), "--no-progress"]) == 2
     assert "--llm-threads needs --generator llm" in capsys.readouterr().err
+    assert main(["e2", "--recorded-only", "--out", str(tmp_path), "--no-progress"]) == 2
+    assert "--recorded-only needs --generator llm" in capsys.readouterr().err
 
 
 _CHEAP = "llm_stat/with_prior/i05/0"
