@@ -12,6 +12,7 @@ from experiments.e2_llm import E2LLM, REPLAYED_FIELDS
 from experiments.instructions import Instruction, load_instructions
 from experiments.llm_replays import LLM_K_MAX, ModelIdentity, read_manifest
 from gat_sim.errors import InvalidArgumentError
+from tests.test_e2 import _fake_trial
 
 IDENTITY = ModelIdentity("SmolLM2-135M-Instruct.Q4_1", "ab" * 32)
 
@@ -56,17 +57,7 @@ def test_recorded_only_runs_the_trials_every_method_has_recorded_and_keeps_them_
         rec.done(key, {f: 1 for f in REPLAYED_FIELDS})
     rec.done(("gat", "with_prior", "b", 0), {f: 1 for f in REPLAYED_FIELDS})  # llm_stat lacks b
     calls = []
-
-    def trial(method, scenario, instruction_id, text, seed, **_):
-        calls.append((method, scenario, instruction_id, seed))
-        return {
-            "method": method,
-            "scenario": scenario,
-            "instruction_id": instruction_id,
-            "seed": seed,
-        }
-
-    monkeypatch.setattr(e2, "run_trial", trial)
+    monkeypatch.setattr(e2, "run_trial", _fake_trial(calls))
     options = E2Options(
         methods=("gat", "llm_stat", "rule_based"),
         scenarios=("with_prior",),
