@@ -272,17 +272,31 @@ def visible(
     max_view_deg: float,
 ) -> np.ndarray:
     """Mask of hull points a view sees (field of view, range, facing; no occlusion)."""
+    in_image, dist = _in_image(points, view, intrinsics, range_m, 0.0)
+    to_cam = (view.camera_pos_m - points) / np.maximum(dist, 1e-9)[:, None]
+    facing = np.sum(normals * to_cam, axis=1) >= math.cos(math.radians(max_view_deg))
+    return in_image & facing
+
+
+def _in_image(
+    points: np.ndarray,
+    view: ViewPose,
+    intrinsics: Intrinsics,
+    range_m: tuple[float, float],
+    margin_px: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mask of points [m] the view images at least ``margin_px`` inside every edge and within
+    range, and their distances to the camera [m]."""
     rel = (points - view.camera_pos_m) @ view.camera_rot
     depth = -rel[:, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
         u = rel[:, 0] / depth * intrinsics.focal_px
         v = rel[:, 1] / depth * intrinsics.focal_px
-    in_fov = (np.abs(u) <= intrinsics.width / 2) & (np.abs(v) <= intrinsics.height / 2)
+    inside = (np.abs(u) <= intrinsics.width / 2 - margin_px) & (
+        np.abs(v) <= intrinsics.height / 2 - margin_px
+    )
     dist = np.linalg.norm(points - view.camera_pos_m, axis=1)
-    in_range = (depth > range_m[0]) & (dist <= range_m[1])
-    to_cam = (view.camera_pos_m - points) / np.maximum(dist, 1e-9)[:, None]
-    facing = np.sum(normals * to_cam, axis=1) >= math.cos(math.radians(max_view_deg))
-    return in_fov & in_range & facing
+    return inside & (depth > range_m[0]) & (dist <= range_m[1]), dist
 
 
 def resolves(
@@ -296,18 +310,9 @@ def resolves(
     """Mask of frontier points [m] a view images at least ``margin_px`` inside every edge of
     the image, within range, from the side they were seen from (``to_camera``: unit vectors
     towards the camera that saw them); no occlusion."""
-    rel = (points - view.camera_pos_m) @ view.camera_rot
-    depth = -rel[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = rel[:, 0] / depth * intrinsics.focal_px
-        v = rel[:, 1] / depth * intrinsics.focal_px
-    inside = (np.abs(u) <= intrinsics.width / 2 - margin_px) & (
-        np.abs(v) <= intrinsics.height / 2 - margin_px
-    )
-    dist = np.linalg.norm(points - view.camera_pos_m, axis=1)
-    in_range = (depth > range_m[0]) & (dist <= range_m[1])
+    in_image, _ = _in_image(points, view, intrinsics, range_m, margin_px)
     same_side = np.sum((view.camera_pos_m - points) * to_camera, axis=1) > 0
-    return inside & in_range & same_side
+    return in_image & same_side
 
 
 def frontier_cells(
