@@ -8,9 +8,13 @@ how many requested true surfaces reached Φ_target, and why the others did not:
   also holds the surfaces of objects never found);
 - ``unplanned``: the perceived surface it was measured as (same object, same part name) had no
   feasible sweep on the believed room (``unplanned``);
-- ``under-dosed``: planned (or a zero-shot ``plane_k`` no name ties to it) and executed, but
-  the true surface's minimum dose stayed below Φ_target: the measured plane is off the true
-  one, or the run ran out of time or was interrupted.
+- ``not swept``: planned, but no sweep of it completed: the run ended first (the time budget,
+  ``end_reason``), or the temporal level dropped its object (``dropped``). For an object of an
+  unknown category (zero-shot), whose ``plane_k`` no name ties to a true surface: none of its
+  planes was swept;
+- ``under-dosed``: swept (for an unknown category: one of its object's planes was), but the true
+  surface's minimum dose stayed below Φ_target: the measured plane is off the true one, or a
+  part shades it.
 
 Targets (issue 11): at least 95 % of the requested true surfaces at Φ_target. ``--reference
 FILE`` (this script's ``--json`` of an earlier run) prints the reference's totals beside.
@@ -32,8 +36,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from gat_sim.perception.naming import UNNAMED_PREFIX
+
 TARGET_FRACTION = 0.95
-REASONS = ("unmeasured", "unplanned", "under-dosed")
+REASONS = ("unmeasured", "unplanned", "not swept", "under-dosed")
 
 
 def _run(scenario: str, seed: int, out: Path) -> dict[str, Any]:
@@ -53,24 +59,41 @@ def classify(summary: dict[str, Any]) -> dict[str, Any]:
     unmeasured = {u["id"] for u in perception["unmeasured"]}
     perceived_of = {o["truth_id"]: o["id"] for o in perception["objects"] if o.get("truth_id")}
     unplanned = {u["id"] for u in summary["unplanned"]}
+    swept = {
+        t["subtask"]["target"]
+        for t in summary["subtask_times"]
+        if t["subtask"]["op"] == "DISINFECT" and t["completed"]
+    }
+    swept_objects = {sid.split("/", 1)[0] for sid in swept}
+    planned = set(summary["planned_surfaces"]) | unplanned
     requested = [s for s in summary["surfaces"] if s["requested"]]
     failed: dict[str, list[str]] = {r: [] for r in REASONS}
     for s in requested:
         if s["disinfected"]:
             continue
         obj, part = s["id"].split("/", 1)
+        perceived = perceived_of.get(obj)
+        measured_as = f"{perceived}/{part}"
+        names = {p.split("/", 1)[1] for p in planned if p.split("/", 1)[0] == perceived}
+        generic = bool(names) and all(n.startswith(UNNAMED_PREFIX) for n in names)
         if s["id"] in unmeasured:
             failed["unmeasured"].append(s["id"])
-        elif f"{perceived_of.get(obj)}/{part}" in unplanned:
+        elif measured_as in unplanned:
             failed["unplanned"].append(s["id"])
-        else:
+        elif (perceived in swept_objects) if generic else (measured_as in swept):
             failed["under-dosed"].append(s["id"])
+        else:
+            failed["not swept"].append(s["id"])
     return {
         "requested": len(requested),
         "disinfected": sum(bool(s["disinfected"]) for s in requested),
         "failed": failed,
         "safety_stops": summary["safety_stops"],
         "rule_violations": summary["rule_violation_count"],
+        "task_time_min": summary["task_time_min"],
+        "perception_time_min": perception["perception_time_s"] / 60.0,
+        "dropped": [d["object_id"] for d in summary["dropped"]],
+        "end_reason": summary["end_reason"],
     }
 
 
@@ -93,12 +116,16 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--reference", type=Path, default=None, help="an earlier --json")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="keep each run's output in OUT/SCENARIO/SEED"
+    )
     args = parser.parse_args()
     reference = json.loads(args.reference.read_text()) if args.reference else None
     started = time.perf_counter()
     cells = [(sc, seed) for sc in args.scenarios for seed in args.seeds]
     with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(args.workers) as pool:
-        futures = [pool.submit(_run, sc, seed, Path(tmp) / sc / str(seed)) for sc, seed in cells]
+        root = args.out if args.out is not None else Path(tmp)
+        futures = [pool.submit(_run, sc, seed, root / sc / str(seed)) for sc, seed in cells]
         runs = [
             {"scenario": sc, "seed": seed, **classify(f.result())}
             for (sc, seed), f in zip(cells, futures, strict=True)
@@ -107,7 +134,10 @@ def main() -> int:
         counts = ", ".join(f"{k} {len(v)}" for k, v in r["failed"].items())
         print(
             f"{r['scenario']:9s} seed {r['seed']}: {r['disinfected']:2d}/{r['requested']:2d} "
-            f"at target ({counts}; safety stops {r['safety_stops']})"
+            f"at target ({counts}; safety stops {r['safety_stops']}; "
+            f"{r['task_time_min']:.1f} min, perception {r['perception_time_min']:.1f} min"
+            + (f"; dropped {', '.join(r['dropped'])}" if r["dropped"] else "")
+            + ")"
         )
     totals = {sc: _totals(runs, sc) for sc in args.scenarios}
     for sc, t in totals.items():
@@ -119,7 +149,7 @@ def main() -> int:
         if ref:
             line += (
                 f"  | reference {ref['disinfected']}/{ref['requested']} = {ref['fraction']:.3f}; "
-                + ", ".join(f"{r} {ref[r]}" for r in REASONS)
+                + ", ".join(f"{r} {ref[r]}" for r in REASONS if r in ref)  # older: 3 reasons
             )
         print(line)
     wall = time.perf_counter() - started

@@ -67,6 +67,7 @@ from experiments.people_aware import (
 from experiments.problems import ground_on_objects
 from gat_sim.errors import PlanningError, UnknownNameError
 from gat_sim.executor import Executor
+from gat_sim.fsm import ExecState
 from gat_sim.knowledge import PERCEPTION_SCENARIOS
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
@@ -117,7 +118,8 @@ class AgentState(str, Enum):
 class SubtaskTiming:
     """One executed subtask: the planner's time for it against what execution took [s]
     (``paused_s`` of it paused for people); ``completed``: it ran to its end (False: an event
-    cut it short, such as its object moving under it, and the loop re-planned)."""
+    cut it short, such as its object moving under it, and the loop re-planned, or the episode
+    failed under it: the time budget ran out, the physics failed)."""
 
     step: int
     subtask: dict[str, Any]
@@ -366,7 +368,7 @@ def run_closed_loop(
                         planned_s,
                         float(res["end_time_s"]) - float(res["start_time_s"]),
                         float(res["paused_s"]),
-                        completed=trigger is None,
+                        completed=trigger is None and res["state"] != ExecState.FAILED.value,
                     )
                 )
                 # Pauses for people (the interlock's and the agent's own holds) are not the

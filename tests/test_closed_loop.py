@@ -56,6 +56,24 @@ def test_planned_times_per_subtask_add_up_to_the_plans_time():
     env.close()
 
 
+def test_a_sweep_the_time_budget_cuts_short_is_not_reported_completed():
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    u = env.unwrapped
+    surfaces = ["chair_00/seat", "chair_00/back"]
+    env.reset(seed=0, options={"scene_seed": 0, "n_objects": 2, "surfaces": surfaces})
+    planned = plan_episode(u, make_generator("nn"), instruction="disinfect the chair")
+    assert [s.target for s in planned.sequence][2] == "chair_00/seat"
+    # The budget runs out 40 s into the task: during the seat's sweep, after the drive.
+    u.episode.ledger.time_budget_s = u.episode.ledger.planning_s + 40.0
+    run = run_closed_loop(env, make_generator("nn"), planned, policy=OpenLoop())
+    assert run.end_reason.startswith("time budget")
+    drive, lamp, seat = run.timings
+    assert drive.completed and lamp.completed
+    assert seat.subtask["target"] == "chair_00/seat" and not seat.completed
+    assert seat.executed_s < seat.planned_s
+    env.close()
+
+
 @pytest.mark.slow
 def test_a_target_removed_since_the_map_is_found_gone_and_replanned_without_a_violation():
     env = gym.make("gat_sim/Disinfection-v0", lidar=False)

@@ -85,6 +85,23 @@ def test_a_disk_grows_by_its_smallest_side_margin():
     np.testing.assert_allclose(top.center, disk.center, atol=1e-12)
 
 
+def test_an_unknown_categorys_facet_is_a_part_but_no_surface():
+    post = dataclasses.replace(_plane((0.25, 0.0, 0.3), X, Z, 0.15, 0.02), facet=True)
+    unknown = perceived_instance(
+        PerceivedObject(0, "stool", (SEAT, post), ("plane_0", "plane_1"), (), 3, 1000)
+    )
+    assert unknown is not None
+    assert [s.id for s in unknown.surfaces()] == ["stool_p00/plane_0"]
+    assert [p.name for p in unknown.geometry.parts] == ["plane_0", "plane_1"]
+    # A known category's template names its narrow parts: a named armrest stays a surface.
+    armrest = dataclasses.replace(ARMREST, facet=True)
+    known = perceived_instance(
+        PerceivedObject(0, "chair", (SEAT, armrest), ("seat", "armrest_left"), (), 3, 1000)
+    )
+    assert known is not None
+    assert sorted(s.id for s in known.surfaces()) == ["chair_p00/armrest_left", "chair_p00/seat"]
+
+
 def test_a_sweep_falls_back_to_the_measured_plane_when_the_grown_one_is_infeasible():
     """The seat grown past reach has no feasible sweep; with the measured plane as its fallback
     the same id is swept (the true seat's geometry here), and without one it stays refused."""

@@ -116,6 +116,20 @@ def test_the_search_goes_on_past_a_dozen_planes():
     assert len([p for p in capped if not p.bar]) == 12
 
 
+def test_a_strip_no_wider_than_a_bar_that_no_bar_takes_is_a_facet():
+    """A walker's post: a vertical strip 4 cm wide (what RANSAC cuts from a tube that is no
+    bar); the seat beside it is no facet."""
+    rng = np.random.default_rng(6)
+    seat, _ = _patch(rng, (0, 0, 0.5), (0, 0, 1), (1, 0, 0), 0.2, 0.2, 0.01, 0.001)
+    post, _ = _patch(rng, (0.4, 0.0, 0.4), (1, 0, 0), (0, 0, 1), 0.15, 0.02, 0.005, 0.001)
+    planes, _ = fit_planes(_cloud([seat, post], 0.001, camera=(2.0, 0.0, 2.0)), rng)
+    by_height = {round(float(p.center[2]), 1): p for p in planes}
+    assert set(by_height) == {0.4, 0.5}
+    assert by_height[0.4].facet and not by_height[0.4].bar
+    assert min(by_height[0.4].half_u, by_height[0.4].half_v) <= PlaneFitConfig().bar_max_radius_m
+    assert not by_height[0.5].facet
+
+
 def test_a_cloud_too_small_is_rejected_with_the_reason():
     rng = np.random.default_rng(3)
     pts, _ = _patch(rng, (0, 0, 1), (0, 0, 1), (1, 0, 0), 0.02, 0.02, 0.01, 0.0)

@@ -17,7 +17,13 @@ catalog's templates:
   template names none of (``plane_k``: a leg, a frame, several struts RANSAC joined into one
   plane whose rectangle spans empty space) is neither a part nor a surface: its rectangle would
   wall in the named parts' lamp poses in the believed room (the true room's collisions are the
-  executor's, at execution), and the template says it is not a disinfectable surface;
+  executor's, at execution), and the template says it is not a disinfectable surface. For an
+  unknown category, a facet (:attr:`~gat_sim.perception.planes.MeasuredPlane.facet`: a strip no
+  wider than a bar that no bar took, what RANSAC cuts from a walker's posts and slanted frame
+  tubes) is a part but no surface: with no template to name it, a strip that narrow is a curved
+  tube's side, not a plane a sweep can cover (on zero-shot seed 0, 13 of a walker's 19 planes
+  were facets; planned as surfaces, they made the walker overrun the time budget, so the temporal
+  level dropped it whole). A truly flat part that narrow (an armrest's top) is lost with them;
 - **surfaces**: the measured planes (centre, normal, in-plane axis, shape), ids
   ``<id>/<part name>``, with their extents grown by ``margin_m`` on every side (default
   :data:`COVERAGE_MARGIN_M`): the planner's cover for the measurement's error, since a sweep
@@ -186,6 +192,8 @@ def perceived_instance(
                 tuple(float(x) for x in half),  # type: ignore[arg-type]
             )
         )
+        if p.facet and not known:
+            continue  # a part, no surface (module docstring)
         normal = to_local @ p.normal
         u_axis = to_local @ p.u_axis
         up, un, vp, vn = edge_margins(p, [q for _, q in kept if q is not p], margin_m)

@@ -26,7 +26,8 @@ split into connected clusters (``bar_link_m``); a cluster elongated along a near
 handle or grip, a cylinder RANSAC cannot fit a plane to. A cluster that is no bar as a whole (a
 handle joined to the post or frame it is fixed on) is searched again in horizontal bands
 ``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart, keeping the bar with the most points
-where bands overlap. A narrow plane whose points are mostly a bar's is dropped for the bar. Its
+where bands overlap. A narrow plane whose points are mostly a bar's is dropped for the bar; one
+no bar took is kept, flagged :attr:`MeasuredPlane.facet`. A bar's
 surface is reported as the catalog declares a handle's, the top half's projection: a rectangle
 along the axis, as wide as the bar, normal up, at the bar's top (its highest points).
 ``benchmarks/bench_perception.py --seeds 0 1 2``: the walkers' handles went from 0 of 6 fitted
@@ -55,7 +56,7 @@ import hashlib
 import math
 from collections import OrderedDict
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import cv2
@@ -160,6 +161,11 @@ class MeasuredPlane(PlanarShape):
         rms_m: RMS distance of the inliers to the plane [m].
         bar: Whether it is a bar's top surface (module docstring: a cylinder's points, not a
             plane's inliers).
+        facet: Whether it is a strip no wider than a bar (``bar_max_radius_m`` half-width) that
+            no bar took: a facet RANSAC cut from a curved part that is no bar (a post, a slanted
+            frame tube) or a flat part that narrow (an armrest's top). A known category's
+            template tells which; for an unknown one it is not a surface
+            (:func:`gat_sim.perception.instances.perceived_instance`).
     """
 
     center: np.ndarray
@@ -171,6 +177,7 @@ class MeasuredPlane(PlanarShape):
     n_points: int
     rms_m: float
     bar: bool = False
+    facet: bool = False
 
 
 @dataclass(frozen=True)
@@ -339,7 +346,11 @@ def _fit_planes(
     for _, members in bars:
         in_bar[pool[members]] = True
     taken = {i for i in narrow if in_bar[groups[i]].mean() > 0.5}
-    kept = sorted((q for i, q in enumerate(planes) if i not in taken), key=lambda q: -q.area_m2)
+    facets = set(narrow) - taken
+    kept = sorted(
+        (replace(q, facet=i in facets) for i, q in enumerate(planes) if i not in taken),
+        key=lambda q: -q.area_m2,
+    )
     return kept[: cfg.max_planes] + [bar for bar, _ in bars], rejected
 
 
