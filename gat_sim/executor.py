@@ -88,7 +88,15 @@ from gat_sim.navigation import (
     room_grid,
 )
 from gat_sim.patches import SurfacePatches
-from gat_sim.robot import ARM, BASE, STOWED_ARM, YAW, RobotIndex, robot_joint_limits
+from gat_sim.robot import (
+    ARM,
+    BASE,
+    STOWED_ARM,
+    TRAVEL_LIFT_MAX_M,
+    YAW,
+    RobotIndex,
+    robot_joint_limits,
+)
 from gat_sim.rules import Rule
 from gat_sim.safety import SafetyInterlock
 from gat_sim.scene import Scene, apply_object_pose
@@ -416,17 +424,26 @@ class Executor:
         result: SubtaskResult,
         *,
         planned: bool = True,
+        keep_lift: bool = False,
     ) -> None:
         """Fold the arm if needed and drive to ``goal``. ``planned``: a NAVIGATE of the plan
         (a lamp the plan left on counts as on while moving); False for the executor's own
-        repositioning inside a DISINFECT (the lamp is shuttered, no violation)."""
+        repositioning inside a DISINFECT (the lamp is shuttered, no violation). ``keep_lift``:
+        fold the shoulder and wrist only, and lower the lift no further than
+        :data:`gat_sim.robot.TRAVEL_LIFT_MAX_M` (PERCEIVE's drives between views, whose lifts
+        are 0.5-1.3 m: at 0.15 m/s, lowering the lift to the stowed 0.1 m and raising it again
+        was most of a view's time); a DISINFECT's sweep is planned from the stowed arm, so a
+        NAVIGATE folds it all."""
         q = self.robot_q()
-        if np.max(np.abs(q[ARM] - np.asarray(STOWED_ARM))) > 1e-3:
+        travel = np.asarray(STOWED_ARM)
+        if keep_lift:
+            travel[0] = min(float(q[ARM][0]), max(TRAVEL_LIFT_MAX_M, STOWED_ARM[0]))
+        if np.max(np.abs(q[ARM] - travel)) > 1e-3:
             stow = safe_move(
                 self.ik,
                 self.data.qpos.copy(),
                 q,
-                np.concatenate([q[BASE], STOWED_ARM]),
+                np.concatenate([q[BASE], travel]),
                 self.base_limits,
                 self.arm_limits,
                 self.config.sweep.collision_check_dt_s,

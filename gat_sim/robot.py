@@ -40,6 +40,7 @@ __all__ = [
     "LIDAR",
     "LIMITS",
     "STOWED_ARM",
+    "TRAVEL_LIFT_MAX_M",
     "YAW",
     "CameraSpec",
     "LidarSpec",
@@ -265,6 +266,13 @@ ARM = slice(len(BASE_JOINTS), len(JOINTS))
 
 #: The stowed arm (lift, shoulder, wrist): the ``home`` keyframe, inside the base footprint.
 STOWED_ARM = tuple(float(HOME_ARM[j]) for j in ARM_JOINTS)
+#: The highest lift [m] the base drives with, the shoulder and wrist folded as in
+#: :data:`STOWED_ARM` (:meth:`gat_sim.executor.Executor` drives between PERCEIVE's views): the
+#: folded arm stays inside the footprint at any lift, and up to this lift also below the mast's
+#: top (:attr:`RobotLimits.height_m`, bounding spheres of the arm's geoms; checked by
+#: ``tests/test_robot.py``), so the robot is no taller than it is stowed (the door heads are
+#: 2.1 m, :data:`gat_sim.room.DOOR_H`).
+TRAVEL_LIFT_MAX_M = 0.6
 
 
 def base_limits_of(limits: RobotLimits = LIMITS) -> BaseLimits:

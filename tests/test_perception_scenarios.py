@@ -195,7 +195,9 @@ def test_a_view_from_where_the_base_stands_moves_the_arm_without_driving(monkeyp
     away[BASE] = here[BASE] + np.array([0.5, 0.0, 0.0])
     drives = []
     monkeypatch.setattr(
-        DrivenPerception, "_drive", lambda self, ex, pose, result: drives.append(pose) or True
+        DrivenPerception,
+        "_drive",
+        lambda self, ex, pose, result, keep_lift=False: drives.append(pose) or True,
     )
     moved = []
 
@@ -215,3 +217,34 @@ def test_a_view_from_where_the_base_stands_moves_the_arm_without_driving(monkeyp
     np.testing.assert_allclose(ex.robot_q()[ARM], raised[ARM], atol=1e-6)
     assert perception.views == 2
     perception.close()
+
+
+@pytest.mark.slow
+def test_a_drive_between_views_keeps_the_lift_up_to_the_travel_cap_and_a_navigate_folds_it():
+    from gat_sim.execution_config import SubtaskResult
+    from gat_sim.fsm import ExecState
+    from gat_sim.robot import ARM, BASE, STOWED_ARM, TRAVEL_LIFT_MAX_M
+
+    ex = Executor(sample_scene(0, n_objects=1, n_bystanders=0))
+    sub = Subtask(Op.PERCEIVE, target="region_00")
+    start = ex.robot_q()
+
+    def drive_from(arm, goal, **kw):
+        q = ex.robot_q()
+        q[ARM] = arm
+        ex.data.qpos[ex.index.qpos_adr] = q
+        result = SubtaskResult(0, sub, True, ExecState.PERCEIVING, ex.time_s, ex.time_s)
+        t0 = ex.time_s
+        ex._drive(tuple(goal), "test", result, **kw)
+        np.testing.assert_allclose(ex.robot_q()[BASE], goal, atol=0.02)
+        return ex.robot_q()[ARM], ex.time_s - t0
+
+    away = start[BASE] + np.array([0.0, -0.5, 0.0])
+    arm, kept_s = drive_from((1.1, 0.0, -0.3), away, keep_lift=True)
+    np.testing.assert_allclose(arm, (TRAVEL_LIFT_MAX_M, *STOWED_ARM[1:]), atol=1e-6)
+    arm, _ = drive_from((0.5, 0.0, -0.3), start[BASE], keep_lift=True)  # below the cap: kept
+    np.testing.assert_allclose(arm, (0.5, *STOWED_ARM[1:]), atol=1e-6)
+    arm, folded_s = drive_from((1.1, 0.0, -0.3), away)  # a NAVIGATE's drive: all folded
+    np.testing.assert_allclose(arm, STOWED_ARM, atol=1e-6)
+    # The lift's 0.5 m less of travel at 0.15 m/s: over 3 s shorter.
+    assert folded_s - kept_s > 3.0

@@ -14,6 +14,7 @@ from gat_sim.robot import (
     LIDAR,
     LIMITS,
     RGB_FOVY_DEG,
+    TRAVEL_LIFT_MAX_M,
     RobotIndex,
     fovy_deg_from_sensor,
 )
@@ -209,6 +210,26 @@ def test_home_pose_keeps_the_whole_robot_inside_its_footprint_radius(model):
             radius = np.hypot(*d.geom_xpos[g][:2]) + model.geom_size[g, 0]  # a box AABB overstates
         assert radius <= LIMITS.footprint_radius_m + 0.02, model.geom(int(g)).name
     assert d.ncon == 0
+
+
+def test_the_folded_arm_at_the_travel_lift_stays_inside_the_footprint_and_below_the_mast(model):
+    index = RobotIndex.from_model(model)
+    lift = model.joint("lift_joint")
+    d = _home(model)
+
+    def top_and_radius(lift_m: float) -> tuple[float, float]:
+        d.qpos[lift.qposadr[0]] = lift_m
+        mujoco.mj_kinematics(model, d)
+        arm = [g for g in index.robot_geom_ids if model.geom_bodyid[g] != index.body["base"]]
+        top = max(d.geom_xpos[g][2] + model.geom_rbound[g] for g in arm)
+        radius = max(np.hypot(*d.geom_xpos[g][:2]) for g in arm)
+        return float(top), float(radius)
+
+    top, radius = top_and_radius(TRAVEL_LIFT_MAX_M)
+    assert top <= LIMITS.height_m
+    assert radius <= LIMITS.footprint_radius_m
+    # The cap is the highest such lift to 0.05 m: a little higher, the arm rises over the mast.
+    assert top_and_radius(TRAVEL_LIFT_MAX_M + 0.05)[0] > LIMITS.height_m
 
 
 def test_the_rgb_field_of_view_follows_from_sensor_height_and_focal_length():

@@ -11,8 +11,10 @@ PERCEIVE targets (the others fall through to the executor's hold):
   already seen, is skipped. The candidate regions are :attr:`DrivenPerception.regions`.
 - ``PERCEIVE region_<kk>``: next-best views around the region
   (:meth:`~gat_sim.perception.perceiver.Perceiver.perceive_region`). For each view the robot
-  folds the arm, drives to the view's base pose (unless the base stands there already, within
-  :data:`SAME_BASE_M` and :data:`SAME_YAW`: then the arm moves alone), raises the arm to the
+  folds the arm's shoulder and wrist, lowers the lift to
+  :data:`gat_sim.robot.TRAVEL_LIFT_MAX_M` if it is higher, drives to the view's base pose (unless
+  the base stands there already, within :data:`SAME_BASE_M` and :data:`SAME_YAW`: then the arm
+  moves alone), raises the arm to the
   view's joints (a collision-checked joint move, :func:`gat_sim.sweep.safe_move`) and holds still for the capture
   (``perceive_s`` again: a depth frame and an RGB frame with the detector). A view it cannot
   reach or whose arm move collides is not captured (the next-best view is chosen without it).
@@ -138,7 +140,7 @@ class DrivenPerception:
             there = target[BASE]
             yaw_err = abs(math.remainder(float(there[2] - here[2]), math.tau))
             stays = float(np.hypot(*(there[:2] - here[:2]))) <= SAME_BASE_M and yaw_err <= SAME_YAW
-            if not stays and not self._drive(ex, tuple(there), result):
+            if not stays and not self._drive(ex, tuple(there), result, keep_lift=True):
                 return False
             now = ex.robot_q()
             arm = safe_move(
@@ -161,10 +163,17 @@ class DrivenPerception:
 
         self.perceiver.perceive_region(ex.data, region, move)
 
-    def _drive(self, ex: Executor, pose: tuple[float, ...], result: SubtaskResult) -> bool:
+    def _drive(
+        self,
+        ex: Executor,
+        pose: tuple[float, ...],
+        result: SubtaskResult,
+        *,
+        keep_lift: bool = False,
+    ) -> bool:
         goal = (float(pose[0]), float(pose[1]), float(pose[2]))
         try:
-            ex._drive(goal, f"view {np.round(goal, 2).tolist()}", result)
+            ex._drive(goal, f"view {np.round(goal, 2).tolist()}", result, keep_lift=keep_lift)
         except ControlAbort as abort:
             if abort.event is not ExecEvent.PATH_BLOCKED:
                 raise
