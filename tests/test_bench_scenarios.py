@@ -1,0 +1,78 @@
+"""benchmarks/bench_scenarios.py's classification of the requested surfaces short of Φ_target."""
+
+import importlib.util
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scenarios.py"
+_spec = importlib.util.spec_from_file_location("bench_scenarios", SCRIPT)
+assert _spec is not None and _spec.loader is not None
+bench_scenarios = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(bench_scenarios)
+
+
+def _disinfect(target, completed):
+    return {"subtask": {"op": "DISINFECT", "target": target}, "completed": completed}
+
+
+def _summary():
+    """A chair measured as chair_p00 and a walker (unknown category) as walker_p01."""
+    surfaces = {
+        "chair_00/seat": False,  # swept, still short
+        "chair_00/back": False,  # no plane
+        "chair_00/armrest_left": False,  # no feasible sweep
+        "chair_00/armrest_right": False,  # its sweep cut short by the budget
+        "chair_00/top": True,
+        "walker_00/seat": False,  # one of the walker's planes was swept
+        "table_00/top": False,  # the temporal level dropped the table
+    }
+    return {
+        "surfaces": [
+            {"id": sid, "requested": True, "disinfected": done} for sid, done in surfaces.items()
+        ]
+        + [{"id": "rack_00/shelf_0", "requested": False, "disinfected": False}],
+        "perception": {
+            "objects": [
+                {"id": "chair_p00", "truth_id": "chair_00"},
+                {"id": "walker_p01", "truth_id": "walker_00"},
+                {"id": "table_p02", "truth_id": "table_00"},
+            ],
+            "unmeasured": [{"id": "chair_00/back"}],
+            "perception_time_s": 600.0,
+        },
+        "unplanned": [{"id": "chair_p00/armrest_left"}],
+        "planned_surfaces": [
+            "chair_p00/seat",
+            "chair_p00/armrest_right",
+            "walker_p01/plane_0",
+            "walker_p01/plane_1",
+            "table_p02/top",
+        ],
+        "subtask_times": [
+            _disinfect("chair_p00/seat", True),
+            _disinfect("chair_p00/armrest_right", False),
+            _disinfect("walker_p01/plane_1", True),
+        ],
+        "dropped": [{"object_id": "table_p02"}],
+        "safety_stops": 2,
+        "rule_violation_count": 1,
+        "task_time_min": 60.0,
+        "end_reason": "time budget: time budget 3588.00 s exceeded",
+    }
+
+
+def test_every_short_surface_gets_the_reason_it_fell_short():
+    r = bench_scenarios.classify(_summary())
+    assert (r["requested"], r["disinfected"]) == (7, 1)
+    assert r["failed"] == {
+        "unmeasured": ["chair_00/back"],
+        "unplanned": ["chair_00/armrest_left"],
+        "not swept": ["chair_00/armrest_right", "table_00/top"],
+        "under-dosed": ["chair_00/seat", "walker_00/seat"],
+    }
+    assert r["dropped"] == ["table_p02"] and r["perception_time_min"] == 10.0
+
+
+def test_an_unknown_objects_surface_is_not_swept_when_none_of_its_planes_was():
+    summary = _summary()
+    summary["subtask_times"] = [t for t in summary["subtask_times"] if "walker" not in str(t)]
+    assert "walker_00/seat" in bench_scenarios.classify(summary)["failed"]["not swept"]
