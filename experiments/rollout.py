@@ -416,6 +416,11 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             if recorder is not None:
                 recorder.log_gat_history(history)
                 recorder.log_planned_path(route)
+                perception = u.episode.perception
+                if perception is not None and perception.fitted:
+                    recorder.log_perceived(
+                        float(ex.data.time), perception.objects(), perception.clouds()
+                    )
         if stage is not None and stage.ended:
             loop = LoopRun(info=stage.info)
         elif stage is not None and planned is None:

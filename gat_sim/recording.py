@@ -17,6 +17,10 @@ below):
   (red = no dose, green = Φ_target reached; grey = not requested), riding on its object's body.
 - ``world/bodies/lamp_house/beam/cone``: the lamp's half-intensity cone while the lamp is on.
 - ``world/lidar``: the LiDAR scan the environment produced (:meth:`~RolloutRecorder.log_lidar`).
+- ``world/perceived/<object>/planes`` and ``.../points``: in the perception scenarios, what the
+  robot measured (:meth:`~RolloutRecorder.log_perceived`): each perceived object's planes as
+  blue outlines labelled ``<id>/<part name>`` over the true, dose-coloured surfaces (the gap
+  between the two is the measurement's error) and its fused cloud, from the end of perception.
 - ``cameras/<name>``: a camera frame when a subtask begins (what the robot sees on arrival and
   before a sweep), at most one per ``image_period_s``; frames during a subtask say little and
   rendering them was most of what recording cost.
@@ -52,6 +56,8 @@ from gat_sim.recording_layout import (
     DRIVEN_PATH,
     GAT_TIMELINE,
     LIDAR,
+    PERCEIVED,
+    PERCEIVED_RGBA,
     PLANNED_PATH,
     SIM_TIMELINE,
     SURFACES,
@@ -69,6 +75,8 @@ from gat_sim.tracks import BASE_BODY
 
 if TYPE_CHECKING:
     from gat_sim.executor import Executor
+    from gat_sim.perception.perceiver import PerceivedObject
+    from gat_sim.perception.planes import MeasuredPlane
     from gat_sim.sensors import Cameras
 
 __all__ = ["UNREQUESTED_RGBA", "RolloutRecorder", "dose_colors"]
@@ -84,6 +92,7 @@ _PATH_Z_M = {"planned": 0.015, "driven": 0.03, "track": 0.02}  # drawn just abov
 _JPEG_QUALITY = 80  # camera frames are stored JPEG-compressed (about 10x smaller than raw RGB)
 _FLUSH_ROWS = 2000  # poses and segments sent as columns once this many wait
 _BEAM_RGBA = (140, 77, 242, 255)  # the emitter's uvc_violet (robot.xml)
+_DISK_SIDES = 32  # a measured disk is drawn as a polygon of this many sides
 
 
 class RolloutRecorder:
@@ -326,6 +335,39 @@ class RolloutRecorder:
         self._set_time(t_s)
         pts = np.asarray(points_world, dtype=np.float32).reshape(-1, 3)
         self.rec.log(LIDAR, rr.Points3D(pts, radii=0.01, colors=[[80, 160, 255]]))
+
+    def log_perceived(
+        self,
+        t_s: float,
+        objects: Sequence[PerceivedObject],
+        clouds: Mapping[str, np.ndarray] | None = None,
+    ) -> None:
+        """What perception measured, shown from ``t_s`` on: every object's planes as outlines
+        labelled ``<id>/<part name>`` and, from ``clouds`` (object id -> fused points [m], world
+        frame, (N, 3)), its fused cloud."""
+        self._set_time(t_s)
+        rgba = np.array(PERCEIVED_RGBA, dtype=np.uint8)
+        for obj in objects:
+            path = f"{PERCEIVED}/{entity(obj.id)}"
+            if obj.planes:
+                self.rec.log(
+                    f"{path}/planes",
+                    rr.LineStrips3D(
+                        [_outline(p) for p in obj.planes],
+                        radii=0.006,
+                        colors=rgba,
+                        labels=[f"{obj.id}/{name}" for name in obj.names],
+                        show_labels=False,
+                    ),
+                )
+            points = (clouds or {}).get(obj.id)
+            if points is not None and len(points):
+                self.rec.log(
+                    f"{path}/points",
+                    rr.Points3D(
+                        np.asarray(points, dtype=np.float32), radii=0.004, colors=rgba // 2
+                    ),
+                )
 
     def log_image(self, t_s: float, camera: str, image: np.ndarray, *, depth: bool = False) -> bool:
         """A camera frame (RGB uint8 HxWx3, or depth in [m] HxW), at most once per image period."""
@@ -643,6 +685,16 @@ class RolloutRecorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _outline(plane: MeasuredPlane) -> np.ndarray:
+    """The closed outline of a measured rectangle or disk [m], shape (K + 1, 3)."""
+    if plane.shape == "disk":
+        a = np.linspace(0.0, 2 * np.pi, _DISK_SIDES + 1)
+        uv = plane.half_u * np.stack([np.cos(a), np.sin(a)], axis=1)
+    else:
+        uv = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * (plane.half_u, plane.half_v)
+    return plane.center + uv[:, :1] * plane.u_axis + uv[:, 1:] * plane.v_axis
 
 
 def _half_intensity_angle_rad(exponent: float, cutoff_rad: float) -> float:

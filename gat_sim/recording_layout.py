@@ -26,6 +26,8 @@ __all__ = [
     "DRIVEN_PATH",
     "GAT_TIMELINE",
     "LIDAR",
+    "PERCEIVED",
+    "PERCEIVED_RGBA",
     "PERSON_TRAIL_S",
     "PLANNED_PATH",
     "SIM_TIMELINE",
@@ -46,6 +48,11 @@ DRIVEN_PATH = "world/paths/driven"
 TRACKS = "world/tracks"
 SURFACES = "world/surfaces"
 LIDAR = "world/lidar"
+#: What perception measured (``<object id>/planes``, ``<object id>/points``), perception scenarios.
+PERCEIVED = "world/perceived"
+#: Colour of the measured planes and fused clouds (viewer), RGBA 0-255: blue, apart from the
+#: dose colours of the true surfaces they are measurements of.
+PERCEIVED_RGBA = (40, 120, 255, 255)
 #: How much of a person's track the default layout shows behind the time cursor [s].
 PERSON_TRAIL_S = 60.0
 #: Colour of the surfaces that were not requested (viewer and pictures), RGBA 0-255.

@@ -306,3 +306,30 @@ def test_surfaces_ride_on_their_object_when_it_is_moved(tmp_path: Path):
     assert times.tolist() == [0.0, 5.0]  # once declared, once moved (not at its first pose)
     np.testing.assert_allclose(centers[0][0], [1.0, 0.0, 0.723], atol=1e-6)  # lifted 3 mm
     np.testing.assert_allclose(centers[1][0], [3.0, 2.0, 0.723], atol=1e-6)
+
+
+def test_what_perception_measured_is_drawn_from_the_end_of_perception(tmp_path: Path):
+    from gat_sim.perception.perceiver import PerceivedObject
+    from gat_sim.perception.planes import MeasuredPlane
+    from gat_sim.recording_layout import PERCEIVED_RGBA
+
+    x, z = np.eye(3)[0], np.eye(3)[2]
+    top = MeasuredPlane(np.array([1.0, 0, 0.72]), z, x, 0.2, 0.1, "rect", 500, 0.001)
+    disk = MeasuredPlane(np.array([1.0, 0, 0.9]), z, x, 0.1, 0.1, "disk", 300, 0.001)
+    obj = PerceivedObject(3, "table", (top, disk), ("top", "plane_0"), (), 4, 800)
+    path = tmp_path / "perceived.rrd"
+    with RolloutRecorder(mujoco.MjModel.from_xml_string(XML), path) as rec:
+        rec.log_perceived(12.5, [obj], {obj.id: np.full((7, 3), 0.5)})
+    rows = _read(path)
+    (planes,) = rows["/world/perceived/table_p03/planes"]
+    assert not planes["static"] and planes["sim_time"].tolist() == [12_500_000_000]
+    assert planes["LineStrips3D:labels"] == [["table_p03/top", "table_p03/plane_0"]]
+    rect, circle = (np.asarray(s) for s in planes["LineStrips3D:strips"][0])
+    # The rectangle's closed outline: its four corners, the first again at the end.
+    np.testing.assert_allclose(rect[[0, 2]], [[0.8, -0.1, 0.72], [1.2, 0.1, 0.72]], atol=1e-6)
+    np.testing.assert_allclose(rect[0], rect[-1])
+    np.testing.assert_allclose(np.hypot(circle[:, 0] - 1.0, circle[:, 1]), 0.1, atol=1e-6)
+    r, g, b, a = PERCEIVED_RGBA
+    assert planes["LineStrips3D:colors"] == [[(r << 24) | (g << 16) | (b << 8) | a]]
+    (points,) = rows["/world/perceived/table_p03/points"]
+    np.testing.assert_allclose(points["Points3D:positions"][0], np.full((7, 3), 0.5))

@@ -196,5 +196,23 @@ class DrivenPerception:
             self.wall_s += time.perf_counter() - w0
         return list(self._results)
 
+    @property
+    def fitted(self) -> bool:
+        """Whether the planes of the tracks as they are now are fitted: :meth:`objects` then
+        returns them as they are, drawing no random numbers (a recorder may ask without changing
+        the run)."""
+        return self._results is not None
+
+    def clouds(self) -> dict[str, np.ndarray]:
+        """The fused cloud [m] (world frame, (N, 3)) of every perceived object, by its id: the
+        points its planes were fitted to."""
+        ids = {o.track: o.id for o in self.objects()}
+        fusion = self.perceiver.config.fusion
+        return {
+            ids[t.index]: t.fused(fusion).points_m
+            for t in self.perceiver.tracks.confirmed()
+            if t.index in ids
+        }
+
     def close(self) -> None:
         self.perceiver.close()
