@@ -437,7 +437,7 @@ class Executor:
         q = self.robot_q()
         travel = np.asarray(STOWED_ARM)
         if keep_lift:
-            travel[0] = min(float(q[ARM][0]), max(TRAVEL_LIFT_MAX_M, STOWED_ARM[0]))
+            travel[0] = min(float(q[ARM][0]), TRAVEL_LIFT_MAX_M)  # travel: (lift, shoulder, wrist)
         if np.max(np.abs(q[ARM] - travel)) > 1e-3:
             stow = safe_move(
                 self.ik,

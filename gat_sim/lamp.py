@@ -96,6 +96,14 @@ class BeamProfile:
             raise InvalidArgumentError(f"half_angle_rad must be in (0, pi/2), got {half_angle_rad}")
         return cls(-math.log(2.0) / math.log(math.cos(half_angle_rad)), cutoff_half_angle_rad)
 
+    @property
+    def half_intensity_angle_rad(self) -> float:
+        """Where P(θ) falls to 1/2 [rad] (the cut-off for a flat profile, exponent 0): the
+        inverse of :meth:`from_half_intensity_angle`."""
+        if self.exponent <= 0:
+            return self.cutoff_half_angle_rad
+        return min(self.cutoff_half_angle_rad, math.acos(0.5 ** (1.0 / self.exponent)))
+
     def relative_intensity(self, cos_theta: ArrayLike) -> np.ndarray:
         """P for the given cos θ (array), in [0, 1]."""
         c = np.asarray(cos_theta, dtype=float)

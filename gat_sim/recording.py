@@ -68,15 +68,14 @@ from gat_sim.recording_layout import (
     entity,
     person_color,
 )
-from gat_sim.rotations import quat_wxyz_to_xyzw
-from gat_sim.surfaces import SemanticSurface
+from gat_sim.rotations import matrix_to_quat_xyzw, quat_wxyz_to_xyzw
+from gat_sim.surfaces import SemanticSurface, shape_polygon
 from gat_sim.tasks import Op
 from gat_sim.tracks import BASE_BODY
 
 if TYPE_CHECKING:
     from gat_sim.executor import Executor
     from gat_sim.perception.perceiver import PerceivedObject
-    from gat_sim.perception.planes import MeasuredPlane
     from gat_sim.sensors import Cameras
 
 __all__ = ["UNREQUESTED_RGBA", "RolloutRecorder", "dose_colors"]
@@ -92,7 +91,6 @@ _PATH_Z_M = {"planned": 0.015, "driven": 0.03, "track": 0.02}  # drawn just abov
 _JPEG_QUALITY = 80  # camera frames are stored JPEG-compressed (about 10x smaller than raw RGB)
 _FLUSH_ROWS = 2000  # poses and segments sent as columns once this many wait
 _BEAM_RGBA = (140, 77, 242, 255)  # the emitter's uvc_violet (robot.xml)
-_DISK_SIDES = 32  # a measured disk is drawn as a polygon of this many sides
 
 
 class RolloutRecorder:
@@ -353,7 +351,7 @@ class RolloutRecorder:
                 self.rec.log(
                     f"{path}/planes",
                     rr.LineStrips3D(
-                        [_outline(p) for p in obj.planes],
+                        [_closed(shape_polygon(p, p.center)) for p in obj.planes],
                         radii=0.006,
                         colors=rgba,
                         labels=[f"{obj.id}/{name}" for name in obj.names],
@@ -429,7 +427,7 @@ class RolloutRecorder:
                 frame = data.xmat[body].reshape(3, 3)
                 center, rot = data.xpos[body] + frame @ center, frame @ rot
             centers.append(center)
-            quats.append(_matrix_to_quat_xyzw(rot))
+            quats.append(matrix_to_quat_xyzw(rot))
         self.rec.log(
             SURFACES,
             rr.Boxes3D(
@@ -625,7 +623,7 @@ class RolloutRecorder:
             )
         lamp = executor.config.sweep.lamp
         beam_len_m = max(executor.config.sweep.standoffs_m)
-        beam_half = _half_intensity_angle_rad(lamp.beam.exponent, lamp.beam.cutoff_half_angle_rad)
+        beam_half = lamp.beam.half_intensity_angle_rad
         surfaces = {s.id: s for s in executor.scene.surfaces()}
         tracked = [surfaces[sid] for sid in executor.patches.surface_ids if sid in surfaces]
         self.set_surfaces(tracked, requested=requested, data=executor.data)
@@ -687,23 +685,6 @@ class RolloutRecorder:
         self.close()
 
 
-def _outline(plane: MeasuredPlane) -> np.ndarray:
-    """The closed outline of a measured rectangle or disk [m], shape (K + 1, 3)."""
-    if plane.shape == "disk":
-        a = np.linspace(0.0, 2 * np.pi, _DISK_SIDES + 1)
-        uv = plane.half_u * np.stack([np.cos(a), np.sin(a)], axis=1)
-    else:
-        uv = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * (plane.half_u, plane.half_v)
-    return plane.center + uv[:, :1] * plane.u_axis + uv[:, 1:] * plane.v_axis
-
-
-def _half_intensity_angle_rad(exponent: float, cutoff_rad: float) -> float:
-    """Where P(θ) = cos(θ)^exponent falls to 1/2 (the cut-off for a flat profile) [rad]."""
-    if exponent <= 0:
-        return cutoff_rad
-    return min(cutoff_rad, math.acos(0.5 ** (1.0 / exponent)))
-
-
 def _describe(subtask: Any) -> str:
     parts = [subtask.op.value]
     if subtask.target is not None:
@@ -711,7 +692,6 @@ def _describe(subtask: Any) -> str:
     return " ".join(parts)
 
 
-def _matrix_to_quat_xyzw(rot: np.ndarray) -> np.ndarray:
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot, dtype=float).ravel())
-    return quat_wxyz_to_xyzw(quat)
+def _closed(polygon: np.ndarray) -> np.ndarray:
+    """A polygon (K, 3) as a closed line strip (K + 1, 3)."""
+    return np.vstack([polygon, polygon[:1]])

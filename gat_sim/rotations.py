@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 
-__all__ = ["quat_wxyz_to_xyzw", "quat_xyzw_to_wxyz", "yaw_to_quat_wxyz"]
+__all__ = ["matrix_to_quat_xyzw", "quat_wxyz_to_xyzw", "quat_xyzw_to_wxyz", "yaw_to_quat_wxyz"]
 
 
 def quat_wxyz_to_xyzw(quat: np.ndarray) -> np.ndarray:
@@ -28,3 +29,10 @@ def yaw_to_quat_wxyz(yaw_rad: float) -> np.ndarray:
     """Quaternion (w, x, y, z) of a rotation by ``yaw_rad`` [rad] about world +z."""
     half = float(yaw_rad) / 2
     return np.array([math.cos(half), 0.0, 0.0, math.sin(half)])
+
+
+def matrix_to_quat_xyzw(rot: np.ndarray) -> np.ndarray:
+    """A rotation matrix (3x3) as a rerun/SciPy quaternion (x, y, z, w)."""
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot, dtype=float).ravel())
+    return quat_wxyz_to_xyzw(quat)

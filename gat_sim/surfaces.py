@@ -10,7 +10,7 @@ import numpy as np
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import object_of
 
-__all__ = ["PlanarShape", "SemanticSurface"]
+__all__ = ["PlanarShape", "SemanticSurface", "shape_polygon"]
 
 _UNIT_TOL = 1e-6
 
@@ -37,6 +37,19 @@ class PlanarShape:
         if self.shape == "disk":
             return float(np.pi * self.half_u**2)
         return float(4.0 * self.half_u * self.half_v)
+
+
+def shape_polygon(shape: PlanarShape, center: np.ndarray, sides: int = 64) -> np.ndarray:
+    """The boundary of a rectangle or disk centred at ``center`` [m]: the rectangle's four
+    corners in cyclic order, or ``sides`` points on the circle, shape (K, 3) (not closed)."""
+    u, v = shape.u_axis, shape.v_axis
+    if shape.shape == "disk":
+        t = np.linspace(0, 2 * np.pi, sides, endpoint=False)
+        return (
+            center + shape.half_u * np.cos(t)[:, None] * u + shape.half_u * np.sin(t)[:, None] * v
+        )
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)
+    return center + (corners[:, :1] * shape.half_u) * u + (corners[:, 1:] * shape.half_v) * v
 
 
 @dataclass(frozen=True, eq=False)

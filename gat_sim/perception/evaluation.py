@@ -27,7 +27,7 @@ from scipy.optimize import linear_sum_assignment
 from gat_sim.catalog import ObjectInstance
 from gat_sim.perception.perceiver import PerceivedObject
 from gat_sim.perception.planes import MeasuredPlane
-from gat_sim.surfaces import SemanticSurface
+from gat_sim.surfaces import SemanticSurface, shape_polygon
 
 __all__ = ["ObjectScore", "SurfaceScore", "area_iou", "score_objects"]
 
@@ -81,20 +81,10 @@ class ObjectScore:
         return self.true_positives / self.detected if self.detected else 1.0
 
 
-def _polygon(
-    center: np.ndarray, u: np.ndarray, v: np.ndarray, hu: float, hv: float, shape: str
-) -> np.ndarray:
-    if shape == "disk":
-        t = np.linspace(0, 2 * math.pi, 64, endpoint=False)
-        return center + hu * np.cos(t)[:, None] * u + hu * np.sin(t)[:, None] * v
-    corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)
-    return center + (corners[:, :1] * hu) * u + (corners[:, 1:] * hv) * v
-
-
 def area_iou(true: SemanticSurface, plane: MeasuredPlane, cell_m: float = 0.005) -> float:
     """IoU of the measured shape, projected into the true surface's plane, and the true shape."""
-    tp = _polygon(true.center, true.u_axis, true.v_axis, true.half_u, true.half_v, true.shape)
-    mp = _polygon(plane.center, plane.u_axis, plane.v_axis, plane.half_u, plane.half_v, plane.shape)
+    tp = shape_polygon(true, true.center)
+    mp = shape_polygon(plane, plane.center)
     to2d = np.stack([true.u_axis, true.v_axis], axis=1)
     a = (tp - true.center) @ to2d
     b = (mp - true.center) @ to2d
