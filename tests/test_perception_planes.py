@@ -272,3 +272,66 @@ def test_a_fit_seen_before_comes_from_memory_as_fitting_again_gives_it():
             np.testing.assert_array_equal(a.normal, b.normal)
     fit(6)  # another generator state: another fit
     assert len(module._FITS) == 2
+
+
+def _board(rng, center, normal, u, half_u, half_v, thickness, spacing=0.01, noise=0.002):
+    """Both faces of a board (a chair back) and its top edge, as the cameras around it see."""
+    normal = np.asarray(normal, float)
+    front, _ = _patch(rng, center, normal, u, half_u, half_v, spacing, noise)
+    rear, _ = _patch(
+        rng, np.asarray(center) - thickness * normal, -normal, u, half_u, half_v, spacing, noise
+    )
+    a, b = np.meshgrid(np.arange(-half_u, half_u, spacing), np.arange(0.0, thickness, spacing))
+    top = (
+        np.asarray(center)
+        + np.array([0.0, 0.0, half_v])
+        + a.ravel()[:, None] * np.asarray(u, float)
+        - b.ravel()[:, None] * normal
+    )
+    return np.concatenate([front, rear, top + rng.normal(0, noise, top.shape)])
+
+
+def test_the_top_edge_and_height_bands_of_a_board_are_no_bars_and_no_upward_strips():
+    """A chair back 3 cm thick: its top edge is a strip as narrow as a bar, and a height band of
+    its two faces looks like a cylinder's sides; the back goes on right below (and above) them,
+    so neither is a part of its own (seed 0's armless chairs had them named armrests)."""
+    for seed in range(4):
+        rng = np.random.default_rng(seed)
+        back = _board(rng, (0.0, 0.0, 0.62), (1, 0, 0), (0, 1, 0), 0.22, 0.16, 0.036, noise=0.004)
+        cloud = _cloud([back], 0.004, camera=(1.5, 0.0, 1.5))
+
+        def strips(config, cloud=cloud):
+            planes, _ = fit_planes(cloud, np.random.default_rng(0), config)
+            return [
+                p for p in planes if p.bar or (p.normal[2] > 0.9 and min(p.half_u, p.half_v) < 0.03)
+            ]
+
+        assert strips(PlaneFitConfig(bar_max_continued=1.0))  # without the test: "bars"
+        assert strips(PlaneFitConfig()) == []
+
+
+def test_a_grip_bar_over_a_table_top_and_a_handle_on_a_post_stay_bars():
+    """What lies under a bar 8 cm lower (a grip table's top) or at one end (its post) does not
+    make it a board's edge."""
+    rng = np.random.default_rng(8)
+    grip = _bar_top(rng, (0.18, 0.0, 0.88), (0, 1, 0), 0.018, 0.3)
+    top, _ = _patch(rng, (0.0, 0.0, 0.78), (0, 0, 1), (1, 0, 0), 0.3, 0.45, 0.01, 0.002)
+    cloud = FusedCloud(
+        np.concatenate([grip, top]),
+        np.full(len(grip) + len(top), 0.002),
+        np.tile([0.0, 0.0, 1.0], (len(grip) + len(top), 1)),
+    )
+    planes, _ = fit_planes(cloud, np.random.default_rng(0))
+    (bar,) = [p for p in planes if p.bar]
+    np.testing.assert_allclose(bar.center[:2], (0.18, 0.0), atol=0.01)
+    assert bar.half_u == pytest.approx(0.3, abs=0.03)
+    from gat_sim.perception.planes import _board_edge
+
+    handle = _bar_top(rng, (0.5, 0.3, 0.6), (1, 0, 0), 0.016, 0.12)
+    z, a = np.meshgrid(np.arange(0.1, 0.6, 0.01), np.linspace(0.3, math.pi - 0.3, 4))
+    post = np.stack(
+        [0.62 + 0.016 * np.cos(a.ravel()), 0.3 + 0.016 * np.sin(a.ravel()), z.ravel()], axis=1
+    )
+    points = np.concatenate([handle, post])
+    ((found, members),) = _bars(points, PlaneFitConfig())
+    assert not _board_edge(found, points[members], points, PlaneFitConfig())

@@ -29,11 +29,16 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from gat_sim.catalog import VARIANTS, Category, make_geometry
-from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig
+from gat_sim.perception.planes import UP_MIN_COS, MeasuredPlane, PlaneFitConfig
 
-__all__ = ["UNNAMED_PREFIX", "PartSlot", "known_categories", "name_planes", "part_slots"]
+__all__ = [
+    "UNNAMED_PREFIX",
+    "PartSlot",
+    "known_categories",
+    "name_planes",
+    "part_slots",
+]
 
-_UP_COS = math.cos(math.radians(25.0))
 #: Name prefix of a plane no template part explains (``plane_0``, ``plane_1``...).
 UNNAMED_PREFIX = "plane_"
 _SIDES = (("_left", 1.0), ("_right", -1.0))
@@ -78,7 +83,7 @@ def part_slots(category: str) -> dict[str, tuple[PartSlot, ...]]:
         for s in make_geometry(cat, variant).surfaces:
             side = next((sign for suffix, sign in _SIDES if s.part.endswith(suffix)), 0.0)
             area = math.pi * s.half_u**2 if s.shape == "disk" else 4 * s.half_u * s.half_v
-            up = s.normal[2] >= _UP_COS
+            up = s.normal[2] >= UP_MIN_COS
             slots.append(PartSlot(s.part, up, s.center[2], side, area, min(s.half_u, s.half_v)))
         out[variant] = tuple(slots)
     return out
@@ -113,7 +118,7 @@ def name_planes(
     best: tuple[int, float, dict[int, PartSlot]] | None = None
     # The catalog's side parts (a back, a backrest) face the object's upward parts (the seat):
     # a side plane whose normal points away from every up plane is a rear face.
-    ups = [p.center[:2] for p in planes if p.normal[2] >= _UP_COS]
+    ups = [p.center[:2] for p in planes if p.normal[2] >= UP_MIN_COS]
     facing_away = [
         bool(ups) and all(float((c - p.center[:2]) @ p.normal[:2]) < 0 for c in ups) for p in planes
     ]
@@ -122,7 +127,7 @@ def name_planes(
             continue
         cost = np.full((len(planes), len(slots)), 1e6)
         for i, p in enumerate(planes):
-            up = p.normal[2] >= _UP_COS
+            up = p.normal[2] >= UP_MIN_COS
             for j, s in enumerate(slots):
                 dz = abs(p.center[2] - s.z_m)
                 fits = not p.bar or s.half_width_m <= bar_max_radius_m

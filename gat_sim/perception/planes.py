@@ -26,7 +26,12 @@ split into connected clusters (``bar_link_m``); a cluster elongated along a near
 handle or grip, a cylinder RANSAC cannot fit a plane to. A cluster that is no bar as a whole (a
 handle joined to the post or frame it is fixed on) is searched again in horizontal bands
 ``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart, keeping the bar with the most points
-where bands overlap. A narrow plane whose points are mostly a bar's is dropped for the bar; one
+where bands overlap. A bar along most of whose length (more than ``bar_max_continued``) the
+object's points go on right above or below it, 1.5-4.5 cm beyond its own points, is no bar: it is
+a board's edge (a chair back's top, seen from above as a strip 3-4 cm wide) or a band the height
+bands cut from a board (both faces of a back 3.6 cm apart look like a cylinder's sides); on
+no-prior seed 0 such strips along two armless chairs' backs were named armrests, and swept. A
+narrow plane whose points are mostly a bar's is dropped for the bar; one
 no bar took is kept, flagged :attr:`MeasuredPlane.facet`. A bar's
 surface is reported as the catalog declares a handle's, the top half's projection: a rectangle
 along the axis, as wide as the bar, normal up, at the bar's top (its highest points).
@@ -67,7 +72,18 @@ from gat_sim.errors import InvalidArgumentError
 from gat_sim.perception.clouds import FusedCloud
 from gat_sim.surfaces import PlanarShape
 
-__all__ = ["MeasuredPlane", "PlaneFitConfig", "PlaneRejection", "fit_planes", "plane_basis"]
+__all__ = [
+    "UP_MIN_COS",
+    "MeasuredPlane",
+    "PlaneFitConfig",
+    "PlaneRejection",
+    "fit_planes",
+    "plane_basis",
+]
+
+#: A plane is upward (a seat, a top, a strip seen from above) when its normal is within 25° of
+#: vertical: the cosine of that.
+UP_MIN_COS = math.cos(math.radians(25.0))
 
 
 @dataclass(frozen=True)
@@ -104,6 +120,8 @@ class PlaneFitConfig:
         bar_min_length_m: Shortest bar [m].
         bar_min_aspect: Smallest length-to-width ratio of a bar [-].
         bar_max_tilt_deg: Largest angle of a bar's axis from horizontal [deg].
+        bar_max_continued: Largest share of a bar's length along which the object's points go
+            on right above or below it [-] (module docstring: a board's edge, not a bar).
     """
 
     iterations: int = 150
@@ -128,6 +146,7 @@ class PlaneFitConfig:
     bar_min_length_m: float = 0.08
     bar_min_aspect: float = 3.0
     bar_max_tilt_deg: float = 25.0
+    bar_max_continued: float = 0.5
 
     def __post_init__(self) -> None:
         if self.iterations < 1 or self.min_points < 3 or self.max_planes < 1 or self.k_normal < 3:
@@ -140,6 +159,10 @@ class PlaneFitConfig:
                 raise InvalidArgumentError(f"{name} must be > 0, got {getattr(self, name)}")
         if not 0 <= self.extent_trim < 0.25:
             raise InvalidArgumentError(f"extent_trim must be in [0, 0.25), got {self.extent_trim}")
+        if not 0 <= self.bar_max_continued <= 1:
+            raise InvalidArgumentError(
+                f"bar_max_continued must be in [0, 1], got {self.bar_max_continued}"
+            )
         if not 0 < self.normal_tol_deg < 90:
             raise InvalidArgumentError(
                 f"normal_tol_deg must be in (0, 90), got {self.normal_tol_deg}"
@@ -341,12 +364,23 @@ def _fit_planes(
     narrow = [i for i, q in enumerate(planes) if min(q.half_u, q.half_v) <= cfg.bar_max_radius_m]
     used = np.concatenate(groups) if groups else np.zeros(0, dtype=np.int64)
     pool = np.concatenate([np.setdiff1d(np.arange(len(pts)), used), *(groups[i] for i in narrow)])
-    bars = _bars(pts[pool], cfg)
+    bars = [
+        (bar, members)
+        for bar, members in _bars(pts[pool], cfg)
+        if not _board_edge(bar, pts[pool[members]], pts, cfg)
+    ]
     in_bar = np.zeros(len(pts), dtype=bool)
     for _, members in bars:
         in_bar[pool[members]] = True
     taken = {i for i in narrow if in_bar[groups[i]].mean() > 0.5}
     facets = set(narrow) - taken
+    # A narrow upward strip along a board's edge (a back's top) is the board's, as a bar is.
+    taken |= {
+        i
+        for i in facets
+        if planes[i].normal[2] >= UP_MIN_COS and _board_edge(planes[i], pts[groups[i]], pts, cfg)
+    }
+    facets -= taken
     kept = sorted(
         (replace(q, facet=i in facets) for i, q in enumerate(planes) if i not in taken),
         key=lambda q: -q.area_m2,
@@ -434,6 +468,48 @@ def _bar(p: np.ndarray, cfg: PlaneFitConfig) -> MeasuredPlane | None:
     return MeasuredPlane(
         top, np.array([0.0, 0.0, 1.0]), axis, length / 2, radius, "rect", len(p), rms, bar=True
     )
+
+
+def _board_edge(
+    strip: MeasuredPlane, strip_points: np.ndarray, points: np.ndarray, cfg: PlaneFitConfig
+) -> bool:
+    """Whether the object's ``points`` go on right above or below a horizontal strip (a bar,
+    or a narrow upward plane; its points ``strip_points``) along more than ``bar_max_continued``
+    of its length: the edge of a board or a band the height bands cut from one, not a part of
+    its own (module docstring).
+
+    Along the strip, in ``raster_m`` bins, a bin goes on when some point within the strip's
+    width (and ``raster_m``) lies 0.5-1.5 ``bar_max_radius_m`` beyond its cross-section there
+    (the median height of its own points in the bin, plus or minus its half width): a board's
+    face does, the gap under a handle or an armrest does not (a post at its end, or a table top
+    8 cm under a grip bar, is not right below the strip's length).
+    """
+    if strip.half_u >= strip.half_v:
+        axis, half, half_width = strip.u_axis, strip.half_u, strip.half_v
+    else:
+        axis, half, half_width = strip.v_axis, strip.half_v, strip.half_u
+    axis = np.array([axis[0], axis[1], 0.0]) / max(math.hypot(axis[0], axis[1]), 1e-12)
+    side = np.array([-axis[1], axis[0], 0.0])
+    r, step = cfg.bar_max_radius_m, cfg.raster_m
+    n_bins = max(1, math.ceil(2 * half / step))
+
+    def bins(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rel = p - strip.center
+        t = rel @ axis
+        inside = (np.abs(t) <= half) & (np.abs(rel @ side) <= half_width + step)
+        return np.minimum(((t[inside] + half) / step).astype(int), n_bins - 1), p[inside, 2]
+
+    own, own_z = bins(strip_points)
+    occupied = np.unique(own)
+    if not len(occupied):
+        return False
+    level = np.full(n_bins, np.nan)
+    for b in occupied:
+        level[b] = np.median(own_z[own == b])
+    other, z = bins(points)
+    gap = np.abs(z - level[other]) - half_width  # beyond the cross-section (nan: no own point)
+    goes_on = (gap >= 0.5 * r) & (gap <= 1.5 * r)
+    return len(np.unique(other[goes_on])) > cfg.bar_max_continued * len(occupied)
 
 
 def _merge(
