@@ -122,3 +122,39 @@ def test_a_sweep_falls_back_to_the_measured_plane_when_the_grown_one_is_infeasib
     np.testing.assert_array_equal(
         [v.lamp_position for v in plan.viewpoints], [v.lamp_position for v in reference.viewpoints]
     )
+
+
+def _tilted(axis, deg, vec):
+    """``vec`` turned by ``deg`` about ``axis`` (x or y)."""
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    rot = (
+        np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        if axis == "x"
+        else np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    )
+    return rot @ np.asarray(vec, float)
+
+
+def test_a_known_categorys_named_planes_are_levelled_or_upright_as_their_template_parts():
+    """A pedal measured 20 deg off level and a backrest 10 deg off upright (the fit's error on
+    small, edged planes) become level and upright; the extents stay; an unknown category keeps
+    what was measured."""
+    pedal = _plane((0.5, 0.13, 0.315), _tilted("x", 20, Z), X, 0.06, 0.05)
+    backrest = _plane((-0.5, 0.0, 0.82), _tilted("y", 10, X), Y, 0.2, 0.22)
+    planes = (SEAT, pedal, backrest)
+    known = perceived_instance(
+        PerceivedObject(0, "leg_trainer", planes, ("seat", "pedal_left", "backrest"), (), 3, 1000)
+    )
+    assert known is not None
+    by_part = {s.id.split("/")[1]: s for s in known.surfaces()}
+    np.testing.assert_allclose(by_part["pedal_left"].normal, Z, atol=1e-9)
+    assert abs(by_part["pedal_left"].u_axis @ X) == pytest.approx(1.0)
+    assert by_part["backrest"].normal[2] == pytest.approx(0.0, abs=1e-9)
+    assert by_part["backrest"].normal @ X == pytest.approx(1.0)
+    assert abs(by_part["backrest"].u_axis @ Y) == pytest.approx(1.0)  # u stays horizontal
+    unknown = perceived_instance(
+        PerceivedObject(0, "stool", planes, ("plane_0", "plane_1", "plane_2"), (), 3, 1000)
+    )
+    assert unknown is not None
+    tilted = {s.id.split("/")[1]: s for s in unknown.surfaces()}["plane_1"]
+    assert tilted.normal @ Z == pytest.approx(np.cos(np.radians(20)))

@@ -34,7 +34,13 @@ catalog's templates:
   (:func:`edge_margins`): the surface cannot run on beyond the surface measured there, and a
   grown seat would put the lamp poses of its rear rows into the back's slab (seed 0's no-prior
   demo had two seats and a back with no feasible sweep that way). A disk grows by its smallest
-  side margin. ``margin_m=0`` gives back the measured geometry to rounding;
+  side margin. For a known category, a named plane's normal is levelled (+z) or made upright
+  (horizontal) as its template part's is (:func:`~gat_sim.perception.naming.part_orientations`):
+  the catalog's objects stand upright and their surfaces are level or upright, so the tilt a
+  small plane's fit measures is the fit's error (no-prior seed 0: pedals 17-23°, two armrests
+  12° and 17°, from edge points of the faces beside them), and a sweep planned square to it
+  doses the true surface's far edge short. ``margin_m=0`` gives back the measured geometry to
+  rounding, orientation aside;
 - **usage history**: none (a perceived object has no record of use).
 
 An object with no fitted plane (or, of a known category, no named one) has no surface to plan
@@ -58,7 +64,7 @@ from gat_sim.catalog import (
     UsageHistory,
 )
 from gat_sim.footprints import Pose2D
-from gat_sim.perception.naming import UNNAMED_PREFIX, known_categories
+from gat_sim.perception.naming import UNNAMED_PREFIX, known_categories, part_orientations
 from gat_sim.perception.perceiver import PerceivedObject
 from gat_sim.perception.planes import MeasuredPlane
 from gat_sim.sweep import SweepConfig
@@ -83,6 +89,28 @@ COVERAGE_MARGIN_M = 0.03
 FRONT_REACH_M = max(SweepConfig().standoffs_m)
 #: The variant name of every perceived object (it has no catalog variant).
 PERCEIVED_VARIANT = "perceived"
+
+
+def _oriented(plane: MeasuredPlane, up: bool | None) -> tuple[np.ndarray, np.ndarray]:
+    """The plane's normal and in-plane axis, levelled (``up``: normal +z) or made upright
+    (``up`` False: normal horizontal) as its template part is (module docstring); as measured
+    for None."""
+    n, u = plane.normal, plane.u_axis
+    z = np.array([0.0, 0.0, 1.0])
+    if up is None:
+        return n, u
+    if up:
+        flat = np.array([u[0], u[1], 0.0])
+        if np.linalg.norm(flat) < 1e-6:  # u along z: cannot be for a plane within 25 deg of level
+            flat = np.array([plane.v_axis[0], plane.v_axis[1], 0.0])
+        return z, flat / np.linalg.norm(flat)
+    flat_n = np.array([n[0], n[1], 0.0])
+    if np.linalg.norm(flat_n) < 1e-6:
+        return n, u
+    flat_n /= np.linalg.norm(flat_n)
+    across = np.cross(z, flat_n)  # the horizontal in-plane axis
+    axis = across if abs(u[2]) < math.sqrt(0.5) else z
+    return flat_n, axis if float(axis @ u) >= 0 else -axis
 
 
 def _rectangle_corners(plane: MeasuredPlane) -> np.ndarray:
@@ -173,6 +201,7 @@ def perceived_instance(
     parts: list[Part] = []
     decls: list[SurfaceDecl] = []
     known = obj.label in known_categories()
+    orientations = part_orientations(obj.label)
     kept = [
         (name, p)
         for name, p in zip(obj.names, obj.planes, strict=True)
@@ -194,8 +223,8 @@ def perceived_instance(
         )
         if p.facet and not known:
             continue  # a part, no surface (module docstring)
-        normal = to_local @ p.normal
-        u_axis = to_local @ p.u_axis
+        normal, u_axis = _oriented(p, orientations.get(name))
+        normal, u_axis = to_local @ normal, to_local @ u_axis
         up, un, vp, vn = edge_margins(p, [q for _, q in kept if q is not p], margin_m)
         if p.shape == "disk":
             up = un = vp = vn = min(up, un, vp, vn)

@@ -36,6 +36,7 @@ __all__ = [
     "PartSlot",
     "known_categories",
     "name_planes",
+    "part_orientations",
     "part_slots",
 ]
 
@@ -87,6 +88,18 @@ def part_slots(category: str) -> dict[str, tuple[PartSlot, ...]]:
             slots.append(PartSlot(s.part, up, s.center[2], side, area, min(s.half_u, s.half_v)))
         out[variant] = tuple(slots)
     return out
+
+
+@cache
+def part_orientations(category: str) -> dict[str, bool]:
+    """Per part name of a known category, whether its surface faces up (True) or is upright
+    (False), where every variant agrees (empty for an unknown category). The catalog's upward
+    surfaces are level (normal +z) and its others upright (normal horizontal)."""
+    seen: dict[str, set[bool]] = {}
+    for slots in part_slots(category).values():
+        for s in slots:
+            seen.setdefault(s.part, set()).add(s.up)
+    return {part: ups.pop() for part, ups in seen.items() if len(ups) == 1}
 
 
 def name_planes(
