@@ -335,3 +335,30 @@ def test_a_grip_bar_over_a_table_top_and_a_handle_on_a_post_stay_bars():
     points = np.concatenate([handle, post])
     ((found, members),) = _bars(points, PlaneFitConfig())
     assert not _board_edge(found, points[members], points, PlaneFitConfig())
+
+
+def test_a_handle_jutting_from_a_box_past_its_crank_arm_is_found_without_the_boxs_strays():
+    """An arm-crank trainer's handle juts out at the end of a crank arm running 0.5 cm beside the
+    head's side face: handle and arm are one flat L-shaped cluster, no bar as a whole. Without
+    the points within ``bar_link_m`` of the head's measured face (the arm's, here), its band
+    holds the handle alone: a bar where the handle is."""
+    rng = np.random.default_rng(9)
+    arm, _ = _patch(rng, (0.08, 0.14, 1.07), (0, 0, 1), (1, 0, 0), 0.1, 0.015, 0.01, 0.002)
+    handle = _bar_top(rng, (0.18, 0.21, 1.05), (0, 1, 0), 0.016, 0.06, spacing=0.008)
+    face = MeasuredPlane(
+        np.array([0.0, 0.12, 1.05]),
+        np.array([0.0, 1.0, 0.0]),
+        np.array([1.0, 0.0, 0.0]),
+        0.15,
+        0.1,
+        "rect",
+        500,
+        0.002,
+    )
+    points = np.concatenate([arm, handle])
+    assert _bars(points, PlaneFitConfig()) == []  # the L is no bar, nor its one band
+    ((bar, members),) = _bars(points, PlaneFitConfig(), [face])
+    np.testing.assert_allclose(bar.center[:2], (0.18, 0.21), atol=0.01)
+    assert abs(bar.u_axis[1]) == pytest.approx(1.0, abs=0.02)  # along the handle
+    assert bar.half_u == pytest.approx(0.06, abs=0.015)
+    assert np.mean(members >= len(arm)) > 0.95  # the handle's points (and a corner of the arm)

@@ -66,7 +66,7 @@ from gat_sim.catalog import (
 from gat_sim.footprints import Pose2D
 from gat_sim.perception.naming import UNNAMED_PREFIX, known_categories, part_orientations
 from gat_sim.perception.perceiver import PerceivedObject
-from gat_sim.perception.planes import MeasuredPlane
+from gat_sim.perception.planes import MeasuredPlane, distance_to_rectangle
 from gat_sim.sweep import SweepConfig
 
 __all__ = [
@@ -167,20 +167,11 @@ def edge_margins(
         side_uv = (side - plane.center) @ to_uv
         gap = math.inf
         for q, q_uv in zip(others, projected, strict=True):
-            gap = min(gap, float(np.median(_distance_to_rectangle(side, q))))
+            gap = min(gap, float(np.median(distance_to_rectangle(side, q))))
             if q_uv is not None:
                 gap = min(gap, float(np.median(_distance_to_polygon(side_uv, q_uv))))
         grown.append(min(margin_m, gap))
     return grown[0], grown[1], grown[2], grown[3]
-
-
-def _distance_to_rectangle(points: np.ndarray, plane: MeasuredPlane) -> np.ndarray:
-    """Distance [m] of each point (N, 3) to the rectangle of ``plane`` (its disk as the
-    enclosing square)."""
-    rel = points - plane.center
-    a = np.maximum(np.abs(rel @ plane.u_axis) - plane.half_u, 0.0)
-    b = np.maximum(np.abs(rel @ plane.v_axis) - plane.half_v, 0.0)
-    return np.sqrt(a * a + b * b + (rel @ plane.normal) ** 2)
 
 
 def perceived_instance(

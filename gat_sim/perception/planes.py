@@ -18,25 +18,27 @@
    points leave the pool and the search repeats, until fewer than ``min_points`` remain or
    ``max_planes`` planes are found.
 
-Bars: the points no plane took (the pool left, rejected patches), and those of the planes no
-wider than a bar (``bar_max_radius_m`` half-width: the facets RANSAC cuts from a cylinder), are
-split into connected clusters (``bar_link_m``); a cluster elongated along a near-horizontal axis
+Bars: the points no plane took (the pool left, rejected patches), and those of the planes no wider
+than a bar (``bar_max_radius_m`` half-width: the facets RANSAC cuts from a cylinder), are split
+into connected clusters (``bar_link_m``); a cluster elongated along a near-horizontal axis
 (principal axis within ``bar_max_tilt_deg`` of horizontal, at least ``bar_min_length_m`` long and
 ``bar_min_aspect`` times longer than wide, at most ``bar_max_radius_m`` in radius) is a bar: a
 handle or grip, a cylinder RANSAC cannot fit a plane to. A cluster that is no bar as a whole (a
 handle joined to the post or frame it is fixed on) is searched again in horizontal bands
-``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart, keeping the bar with the most points
-where bands overlap. A bar along most of whose length (more than ``bar_max_continued``) the
-object's points go on right above or below it, 1.5-4.5 cm beyond its own points, is no bar: it is
-a board's edge (a chair back's top, seen from above as a strip 3-4 cm wide) or a band the height
-bands cut from a board (both faces of a back 3.6 cm apart look like a cylinder's sides); on
-no-prior seed 0 such strips along two armless chairs' backs were named armrests, and swept. A
-narrow plane whose points are mostly a bar's is dropped for the bar; one
-no bar took is kept, flagged :attr:`MeasuredPlane.facet`. A bar's
-surface is reported as the catalog declares a handle's, the top half's projection: a rectangle
-along the axis, as wide as the bar, normal up, at the bar's top (its highest points).
-``benchmarks/bench_perception.py --seeds 0 1 2``: the walkers' handles went from 0 of 6 fitted
-to 6 (IoU 0.74-0.83) with the facets and the bands.
+``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart (one at least), keeping the bar with the most
+points where bands overlap; a band leaves out the points within ``bar_link_m`` of the object's
+planes wider than a bar, the strays of a face it cuts (an arm-crank trainer's handle juts out at
+the end of a crank arm running 0.5 cm beside the head's side face: handle, arm and face were one
+cluster whose bands held no bar). A bar along most of whose length (more than
+``bar_max_continued``) the object's points go on right above or below it, 1.5-4.5 cm beyond its own
+points, is no bar: it is a board's edge (a chair back's top, seen from above as a strip 3-4 cm
+wide) or a band the height bands cut from a board (both faces of a back 3.6 cm apart look like a
+cylinder's sides); on no-prior seed 0 such strips along two armless chairs' backs were named
+armrests, and swept. A narrow plane whose points are mostly a bar's is dropped for the bar; one no
+bar took is kept, flagged :attr:`MeasuredPlane.facet`. A bar's surface is reported as the catalog
+declares a handle's, the top half's projection: a rectangle along the axis, as wide as the bar,
+normal up, at the bar's top (its highest points). ``benchmarks/bench_perception.py --seeds 0 1 2``:
+the walkers' handles went from 0 of 6 fitted to 6 (IoU 0.74-0.83) with the facets and the bands.
 
 Extent: the orientation of the minimum-area oriented rectangle of the component's points
 (``trimesh.bounds.oriented_bounds_2D``, rotating calipers in float64); along each of its axes,
@@ -60,7 +62,7 @@ from __future__ import annotations
 import hashlib
 import math
 from collections import OrderedDict
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -77,6 +79,7 @@ __all__ = [
     "MeasuredPlane",
     "PlaneFitConfig",
     "PlaneRejection",
+    "distance_to_rectangle",
     "fit_planes",
     "plane_basis",
 ]
@@ -226,6 +229,15 @@ def plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, np.cross(normal, e1)
 
 
+def distance_to_rectangle(points: np.ndarray, plane: MeasuredPlane) -> np.ndarray:
+    """Distance [m] of each point (N, 3) to the rectangle of ``plane`` (its disk as the
+    enclosing square)."""
+    rel = points - plane.center
+    a = np.maximum(np.abs(rel @ plane.u_axis) - plane.half_u, 0.0)
+    b = np.maximum(np.abs(rel @ plane.v_axis) - plane.half_v, 0.0)
+    return np.sqrt(a * a + b * b + (rel @ plane.normal) ** 2)
+
+
 def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
     k = min(k, len(points))
     _, idx = cKDTree(points).query(points, k=k)
@@ -366,7 +378,9 @@ def _fit_planes(
     pool = np.concatenate([np.setdiff1d(np.arange(len(pts)), used), *(groups[i] for i in narrow)])
     bars = [
         (bar, members)
-        for bar, members in _bars(pts[pool], cfg)
+        for bar, members in _bars(
+            pts[pool], cfg, [q for i, q in enumerate(planes) if i not in narrow]
+        )
         if not _board_edge(bar, pts[pool[members]], pts, cfg)
     ]
     in_bar = np.zeros(len(pts), dtype=bool)
@@ -401,19 +415,26 @@ def _clusters(points: np.ndarray, link_m: float) -> list[np.ndarray]:
     return np.split(order, np.flatnonzero(np.diff(label[order])) + 1) if n else []
 
 
-def _bars(points: np.ndarray, cfg: PlaneFitConfig) -> list[tuple[MeasuredPlane, np.ndarray]]:
+def _bars(
+    points: np.ndarray, cfg: PlaneFitConfig, planes: Sequence[MeasuredPlane] = ()
+) -> list[tuple[MeasuredPlane, np.ndarray]]:
     """Bars among the left-over points (module docstring), as their top surfaces, each with the
     indices of its points.
 
     A cluster that is no bar as a whole (a handle joined to the frame it is fixed on) is cut
     into horizontal bands ``bar_max_radius_m`` apart and ``2 * bar_max_radius_m`` thick; each
-    band's clusters are tested again, and of the bars found in overlapping bands the one with
-    the most points is kept.
+    band's clusters are tested again, and one that is no bar is tested once more without its
+    points within ``bar_link_m`` of one of the object's ``planes`` (the strays of a face the band
+    cuts, which join a handle to the box it juts out of); of the bars found in overlapping bands
+    the one with the most points is kept.
     """
     if len(points) < cfg.min_points:
         return []
     out: list[tuple[MeasuredPlane, np.ndarray]] = []
     r = cfg.bar_max_radius_m
+    stray = np.zeros(len(points), dtype=bool)
+    for q in planes:
+        stray |= distance_to_rectangle(points, q) <= cfg.bar_link_m
     for members in _clusters(points, cfg.bar_link_m):
         if len(members) < cfg.min_points:
             continue
@@ -423,13 +444,11 @@ def _bars(points: np.ndarray, cfg: PlaneFitConfig) -> list[tuple[MeasuredPlane, 
             continue
         z = points[members, 2]
         found: list[tuple[MeasuredPlane, np.ndarray]] = []
-        for zc in np.arange(z.min() + r, z.max(), r):
-            band = np.flatnonzero(np.abs(z - zc) <= r)
-            if len(band) < cfg.min_points:
-                continue
-            for sub in _clusters(points[members[band]], cfg.bar_link_m):
-                idx = members[band[sub]]
-                bar = None if len(idx) < cfg.min_points else _bar(points[idx], cfg)
+        # Bands from the lowest point up (one at least: a flat cluster is one band).
+        for zc in np.arange(z.min() + r, max(float(z.max()), float(z.min()) + r) + 1e-9, r):
+            band = members[np.abs(z - zc) <= r]
+            for idx in _band_bars(points, band, stray, cfg):
+                bar = _bar(points[idx], cfg)
                 if bar is not None:
                     found.append((bar, idx))
         taken = np.zeros(len(points), dtype=bool)
@@ -437,6 +456,26 @@ def _bars(points: np.ndarray, cfg: PlaneFitConfig) -> list[tuple[MeasuredPlane, 
             if not taken[idx].any():
                 taken[idx] = True
                 out.append((bar, idx))
+    return out
+
+
+def _band_bars(
+    points: np.ndarray, band: np.ndarray, stray: np.ndarray, cfg: PlaneFitConfig
+) -> list[np.ndarray]:
+    """The point sets of a band (indices ``band`` into ``points``) to test as bars: its
+    clusters, and of a cluster that is no bar, its clusters without the ``stray`` points
+    (:func:`_bars`)."""
+    out: list[np.ndarray] = []
+    if len(band) < cfg.min_points:
+        return out
+    for sub in _clusters(points[band], cfg.bar_link_m):
+        idx = band[sub]
+        if len(idx) < cfg.min_points:
+            continue
+        if _bar(points[idx], cfg) is not None or not stray[idx].any():
+            out.append(idx)
+        else:
+            out += _band_bars(points, idx[~stray[idx]], np.zeros_like(stray), cfg)
     return out
 
 
