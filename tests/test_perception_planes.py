@@ -1,6 +1,7 @@
 """RANSAC planes on synthetic clouds: normals, centroids, extents, disks, rejections; area IoU."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -345,16 +346,7 @@ def test_a_handle_jutting_from_a_box_past_its_crank_arm_is_found_without_the_box
     rng = np.random.default_rng(9)
     arm, _ = _patch(rng, (0.08, 0.14, 1.07), (0, 0, 1), (1, 0, 0), 0.1, 0.015, 0.01, 0.002)
     handle = _bar_top(rng, (0.18, 0.21, 1.05), (0, 1, 0), 0.016, 0.06, spacing=0.008)
-    face = MeasuredPlane(
-        np.array([0.0, 0.12, 1.05]),
-        np.array([0.0, 1.0, 0.0]),
-        np.array([1.0, 0.0, 0.0]),
-        0.15,
-        0.1,
-        "rect",
-        500,
-        0.002,
-    )
+    face = replace(_plane((0.0, 0.12, 1.05), 0.15, 0.1), normal=np.array([0.0, 1.0, 0.0]))
     points = np.concatenate([arm, handle])
     assert _bars(points, PlaneFitConfig()) == []  # the L is no bar, nor its one band
     ((bar, members),) = _bars(points, PlaneFitConfig(), [face])
