@@ -25,20 +25,21 @@ into connected clusters (``bar_link_m``); a cluster elongated along a near-horiz
 ``bar_min_aspect`` times longer than wide, at most ``bar_max_radius_m`` in radius) is a bar: a
 handle or grip, a cylinder RANSAC cannot fit a plane to. A cluster that is no bar as a whole (a
 handle joined to the post or frame it is fixed on) is searched again in horizontal bands
-``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart (one at least), keeping the bar with the most
-points where bands overlap; a band leaves out the points within ``bar_link_m`` of the object's
-planes wider than a bar, the strays of a face it cuts (an arm-crank trainer's handle juts out at
-the end of a crank arm running 0.5 cm beside the head's side face: handle, arm and face were one
-cluster whose bands held no bar). A bar along most of whose length (more than
-``bar_max_continued``) the object's points go on right above or below it, 1.5-4.5 cm beyond its own
-points, is no bar: it is a board's edge (a chair back's top, seen from above as a strip 3-4 cm
-wide) or a band the height bands cut from a board (both faces of a back 3.6 cm apart look like a
-cylinder's sides); on no-prior seed 0 such strips along two armless chairs' backs were named
-armrests, and swept. A narrow plane whose points are mostly a bar's is dropped for the bar; one no
-bar took is kept, flagged :attr:`MeasuredPlane.facet`. A bar's surface is reported as the catalog
-declares a handle's, the top half's projection: a rectangle along the axis, as wide as the bar,
-normal up, at the bar's top (its highest points). ``benchmarks/bench_perception.py --seeds 0 1 2``:
-the walkers' handles went from 0 of 6 fitted to 6 (IoU 0.74-0.83) with the facets and the bands.
+``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart (one at least), keeping the bar with the
+most points where bands overlap; a band's cluster that is no bar is searched once more without its
+points within ``bar_link_m`` of the object's planes wider than a bar, the strays of a face the band
+cuts (an arm-crank trainer's handle juts out at the end of a crank arm running 0.5 cm beside the
+head's side face: handle, arm and face were one cluster whose bands held no bar). A bar along most
+of whose length (more than ``bar_max_continued``) the object's points go on right above or below
+it, 1.5-4.5 cm beyond its own points, is no bar: it is a board's edge (a chair back's top, seen
+from above as a strip 3-4 cm wide) or a band the height bands cut from a board (both faces of a
+back 3.6 cm apart look like a cylinder's sides); on no-prior seed 0 such strips along two armless
+chairs' backs were named armrests, and swept. A narrow plane whose points are mostly a bar's is
+dropped for the bar; one no bar took is kept, flagged :attr:`MeasuredPlane.facet`. A bar's surface
+is reported as the catalog declares a handle's, the top half's projection: a rectangle along the
+axis, as wide as the bar, normal up, at the bar's top (its highest points).
+``benchmarks/bench_perception.py --seeds 0 1 2``: the walkers' handles went from 0 of 6 fitted to 6
+(IoU 0.74-0.83) with the facets and the bands.
 
 Extent: the orientation of the minimum-area oriented rectangle of the component's points
 (``trimesh.bounds.oriented_bounds_2D``, rotating calipers in float64); along each of its axes,
@@ -446,11 +447,7 @@ def _bars(
         found: list[tuple[MeasuredPlane, np.ndarray]] = []
         # Bands from the lowest point up (one at least: a flat cluster is one band).
         for zc in np.arange(z.min() + r, max(float(z.max()), float(z.min()) + r) + 1e-9, r):
-            band = members[np.abs(z - zc) <= r]
-            for idx in _band_bars(points, band, stray, cfg):
-                bar = _bar(points[idx], cfg)
-                if bar is not None:
-                    found.append((bar, idx))
+            found += _band_bars(points, members[np.abs(z - zc) <= r], stray, cfg)
         taken = np.zeros(len(points), dtype=bool)
         for bar, idx in sorted(found, key=lambda f: -len(f[1])):
             if not taken[idx].any():
@@ -460,23 +457,24 @@ def _bars(
 
 
 def _band_bars(
-    points: np.ndarray, band: np.ndarray, stray: np.ndarray, cfg: PlaneFitConfig
-) -> list[np.ndarray]:
-    """The point sets of a band (indices ``band`` into ``points``) to test as bars: its
-    clusters, and of a cluster that is no bar, its clusters without the ``stray`` points
-    (:func:`_bars`)."""
-    out: list[np.ndarray] = []
+    points: np.ndarray, band: np.ndarray, stray: np.ndarray | None, cfg: PlaneFitConfig
+) -> list[tuple[MeasuredPlane, np.ndarray]]:
+    """The bars among a band's clusters (``band``: indices into ``points``), each with its
+    indices; a cluster that is no bar is searched once more without its ``stray`` points
+    (:func:`_bars`; None: not again)."""
+    found: list[tuple[MeasuredPlane, np.ndarray]] = []
     if len(band) < cfg.min_points:
-        return out
+        return found
     for sub in _clusters(points[band], cfg.bar_link_m):
         idx = band[sub]
         if len(idx) < cfg.min_points:
             continue
-        if _bar(points[idx], cfg) is not None or not stray[idx].any():
-            out.append(idx)
-        else:
-            out += _band_bars(points, idx[~stray[idx]], np.zeros_like(stray), cfg)
-    return out
+        bar = _bar(points[idx], cfg)
+        if bar is not None:
+            found.append((bar, idx))
+        elif stray is not None and stray[idx].any():
+            found += _band_bars(points, idx[~stray[idx]], None, cfg)
+    return found
 
 
 def _bar(p: np.ndarray, cfg: PlaneFitConfig) -> MeasuredPlane | None:
