@@ -433,9 +433,7 @@ def _bars(
         return []
     out: list[tuple[MeasuredPlane, np.ndarray]] = []
     r = cfg.bar_max_radius_m
-    stray = np.zeros(len(points), dtype=bool)
-    for q in planes:
-        stray |= distance_to_rectangle(points, q) <= cfg.bar_link_m
+    stray: np.ndarray | None = None  # computed once a cluster needs its bands
     for members in _clusters(points, cfg.bar_link_m):
         if len(members) < cfg.min_points:
             continue
@@ -443,6 +441,10 @@ def _bars(
         if bar is not None:
             out.append((bar, members))
             continue
+        if stray is None:
+            stray = np.zeros(len(points), dtype=bool)
+            for q in planes:
+                stray |= distance_to_rectangle(points, q) <= cfg.bar_link_m
         z = points[members, 2]
         found: list[tuple[MeasuredPlane, np.ndarray]] = []
         # Bands from the lowest point up (one at least: a flat cluster is one band).
