@@ -92,6 +92,8 @@ def classify(summary: dict[str, Any]) -> dict[str, Any]:
         "rule_violations": summary["rule_violation_count"],
         "task_time_min": summary["task_time_min"],
         "perception_time_min": perception["perception_time_s"] / 60.0,
+        "views": perception["views"],
+        "glanced_regions": perception["glanced_regions"],
         "dropped": [d["object_id"] for d in summary["dropped"]],
         "end_reason": summary["end_reason"],
     }
@@ -135,7 +137,8 @@ def main() -> int:
         print(
             f"{r['scenario']:9s} seed {r['seed']}: {r['disinfected']:2d}/{r['requested']:2d} "
             f"at target ({counts}; safety stops {r['safety_stops']}; "
-            f"{r['task_time_min']:.1f} min, perception {r['perception_time_min']:.1f} min"
+            f"{r['task_time_min']:.1f} min, perception {r['perception_time_min']:.1f} min, "
+            f"{r['views']} views, {r['glanced_regions']} regions left after a glance"
             + (f"; dropped {', '.join(r['dropped'])}" if r["dropped"] else "")
             + ")"
         )

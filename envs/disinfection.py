@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -476,6 +476,23 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
             self._bind_sensors(ep)
             attach_perception(ep, self.perceiver_config)
         ep.ledger.track(request)
+
+    def set_perception_interest(self, wanted: Callable[[str], bool] | None) -> None:
+        """Tell the perception which objects the agent needs the surfaces of: ``wanted(label)``
+        for a category label the detector reports; a region whose object it does not want is
+        left after a glance (:meth:`gat_sim.perception.perceiver.Perceiver.perceive_region`).
+        None (the default): every region is perceived in full. Outside ``no_prior`` and
+        ``zero_shot`` there is nothing to perceive and it has no effect.
+
+        Raises:
+            InvalidArgumentError: no episode is running.
+        """
+        ep = self._episode
+        if ep is None or ep.ended:
+            raise InvalidArgumentError("call reset() before set_perception_interest()")
+        ep.perception_interest = wanted
+        if ep.perception is not None:
+            ep.perception.wanted = wanted
 
     def add_planning_time(self, seconds: float) -> None:
         """Count ``seconds`` [s] of planning (planner wall clock, LLM latency) in the task time."""

@@ -10,6 +10,7 @@ none, so no attribute is half set between two resets.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -62,6 +63,8 @@ class Episode:
         believed: The executor on the believed room (built on demand by ``sweep_estimates``).
         perception: The vision system run by the executor's PERCEIVE (``no_prior`` and
             ``zero_shot``; :mod:`envs.perceived`), None in ``with_prior``.
+        perception_interest: Whether the agent needs the surfaces of an object of a category
+            label (``DisinfectionEnv.set_perception_interest``); None: all of them.
         dwell_basis_s: Per surface id, the lamp-on time [s] of the sweep estimate the plan's
             DISINFECT dwell was made on (:func:`envs.execution.retimed` scales the dwell by the
             sweep that executes against it): every estimate the planner is given
@@ -87,6 +90,7 @@ class Episode:
     last_task_s: float = 0.0
     believed: BelievedRoom | None = None
     perception: DrivenPerception | None = None
+    perception_interest: Callable[[str], bool] | None = None
     dwell_basis_s: dict[str, float] = field(default_factory=dict)
     _knowledge_json: tuple[KnowledgeView, str] | None = field(default=None, repr=False)
 

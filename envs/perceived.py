@@ -39,7 +39,7 @@ def attach_perception(ep: Episode, config: PerceiverConfig | None = None) -> Non
     if ep.scenario not in PERCEPTION_SCENARIOS:
         return
     labels = {o.id: o.category.value for o in ep.scene.objects}
-    ep.perception = DrivenPerception(ep.executor, labels, config)
+    ep.perception = DrivenPerception(ep.executor, labels, config, ep.perception_interest)
     ep.executor.perceive_hook = ep.perception
 
 
@@ -113,6 +113,7 @@ def perception_report(ep: Episode) -> dict[str, Any] | None:
         "views": perception.views,
         "scans": perception.scans,
         "skipped_views": perception.skipped,
+        "glanced_regions": perception.perceiver.glanced,
         "regions": len(perception.regions),
         "perception_time_s": perception.time_s,
         "perception_wall_s": perception.wall_s,

@@ -7,19 +7,24 @@ task time):
 1. **Perceive the scene**: ``PERCEIVE room``, the exploration (LiDAR scans from a grid of
    poses); the knowledge view gets the candidate regions.
 2. **Perceive their surfaces**: ``PERCEIVE region_kk`` for every region, in nearest-neighbour
-   order from where the robot stands (next-best views, detection, fusion, plane fitting); the
-   knowledge view gets the perceived objects (label, measured planes).
+   order from where the robot stands (next-best views, detection, fusion, plane fitting; a
+   region whose object no target can be is left after a glance, below); the knowledge view
+   gets the perceived objects (label, measured planes).
 3. **Select targets**: the instruction grounded on the perceived objects
    (:func:`ground_open_vocabulary`: the interaction level's grammar for the catalog's categories,
    and the detector's open-vocabulary label for a category the grammar has no word for).
 4. **Disinfect**: GAT plans on the measured planes (:func:`experiments.agent.plan_surfaces`:
    sweeps and the graph G on the believed room the perception built); the caller executes it.
 
-Stages 2 and 3 run in this order (every region's surfaces, then the selection) rather than the
-paper's (select on a first glance, then perceive only the targets): the detector's label comes
-from the same next-best views that measure the planes, so a glance would cost a view per region
-anyway. Regions are visited in nearest-neighbour order, not by GAT: their poses are only known
-once the exploration ends, and their views are chosen at run time.
+Stage 2 holds the paper's selection on a glance: before the first step the agent tells the
+perception which detector labels the instruction can select objects of
+(:func:`perception_interest`, ``env.set_perception_interest``). A region whose object is
+confirmed (``min_views`` frames) with no wanted label among its detections is left after that
+glance; its surfaces are not measured further. An instruction whose words may select any object
+(“everything”, “the seats”, an id, an exclusion) wants every label, and every region is
+perceived in full. The selection of stage 3 is then made on what was measured. Regions are
+visited in nearest-neighbour order, not by GAT: their poses are only known once the exploration
+ends, and their views are chosen at run time.
 
 The evaluator's side (:func:`requested_true_surfaces`): the same instruction grounded on the
 *true* scene gives the requested true surfaces the episode is judged on. The planner never sees
@@ -47,6 +52,7 @@ from gat_sim.tasks import Op, Subtask
 from planners.gat import GATConfig
 from planners.generators.base import Generator
 from planners.grounding.errors import GroundingError
+from planners.grounding.references import named_categories
 from planners.grounding.vocabulary import CATEGORY_WORDS
 from planners.interaction import TaskSpec
 from planners.planning_cost import PlanningCostModel
@@ -56,6 +62,7 @@ __all__ = [
     "PerceptionStage",
     "ground_open_vocabulary",
     "perceive_and_plan",
+    "perception_interest",
     "requested_true_surfaces",
 ]
 
@@ -91,6 +98,26 @@ def _names(label: str) -> tuple[str, ...]:
     return (base, base + "s", base + "es")
 
 
+def _named_by_label(text: str, label: str) -> bool:
+    """Whether the (lower-case) instruction names a category label the grammar has no word for
+    (:func:`_names`)."""
+    return label not in CATEGORY_WORDS and any(
+        re.search(rf"\b{re.escape(w)}\b", text) for w in _names(label)
+    )
+
+
+def perception_interest(instruction: str | None) -> Callable[[str], bool] | None:
+    """Which detector labels the instruction can select objects of, or None for any: the
+    categories its words name (:func:`planners.grounding.references.named_categories`) and
+    every label the grammar has no word for that it names (as :func:`ground_open_vocabulary`
+    selects them)."""
+    text = (instruction or "").lower()
+    named = named_categories(text)
+    if named is None:
+        return None
+    return lambda label: label in named or _named_by_label(text, label)
+
+
 def ground_open_vocabulary(
     instruction: str | None, objects: Sequence[ObjectInstance], room: Room
 ) -> TaskSpec:
@@ -109,10 +136,7 @@ def ground_open_vocabulary(
     text = (instruction or "").lower()
     extra: list[str] = []
     for o in objects:
-        label = o.category.value
-        if label in CATEGORY_WORDS:
-            continue
-        if any(re.search(rf"\b{re.escape(w)}\b", text) for w in _names(label)):
+        if _named_by_label(text, o.category.value):
             extra += [s.id for s in o.surfaces()]
     try:
         spec = ground_on_objects(instruction, objects, room)
@@ -174,6 +198,7 @@ def perceive_and_plan(
     if view is None or env.executor is None:
         raise PlanningError("reset the environment before perceiving")
     text = instruction if instruction is not None else view.instruction
+    env.set_perception_interest(perception_interest(text or None))
 
     def step(sub: Subtask) -> bool:
         _, _, terminated, truncated, info = env.step(sub)

@@ -10,8 +10,9 @@ import pytest
 import envs  # noqa: F401  (registers the ids)
 from envs.perceived import perception_report
 from experiments.cli import main
-from experiments.perception_stage import ground_open_vocabulary
+from experiments.perception_stage import ground_open_vocabulary, perception_interest
 from gat_sim.catalog_zero_shot import with_zero_shot_objects
+from gat_sim.errors import InvalidArgumentError
 from gat_sim.executor import Executor
 from gat_sim.perception import PerceiverConfig
 from gat_sim.perception.detection import SIMILAR, DetectorConfig
@@ -201,7 +202,7 @@ def test_a_view_from_where_the_base_stands_moves_the_arm_without_driving(monkeyp
     )
     moved = []
 
-    def views(data, region, move):
+    def views(data, region, move, wanted):
         moved.append(move(tuple(raised)))  # from here: the arm only
         moved.append(move(tuple(away)))  # elsewhere: a drive first (stubbed: it stays)
 
@@ -248,3 +249,79 @@ def test_a_drive_between_views_keeps_the_lift_up_to_the_travel_cap_and_a_navigat
     np.testing.assert_allclose(arm, STOWED_ARM, atol=1e-6)
     # The lift's 0.5 m less of travel at 0.15 m/s: over 3 s shorter.
     assert folded_s - kept_s > 3.0
+
+
+@pytest.mark.slow
+def test_a_region_of_an_unwanted_object_is_left_after_a_glance():
+    env = make()
+    u = env.unwrapped
+    seen = []
+    for wanted in (None, lambda label: seen.append(label) or label == "no such category"):
+        env.reset(seed=0, options={**TWO, "scenario": "no_prior"})
+        u.set_perception_interest(wanted)
+        _perceive_all(env)
+        report = perception_report(u.episode)
+        if wanted is None:
+            full = report
+            continue
+        # Every region stopped once its object was confirmed: two frames each, not the full
+        # next-best views; the objects are still detected and their glance's planes fitted.
+        min_views = u.episode.perception.perceiver.config.fusion.min_views
+        assert report["glanced_regions"] == report["regions"] == full["regions"]
+        assert report["views"] == min_views * report["regions"] < full["views"]
+        assert report["perception_time_s"] < full["perception_time_s"]
+        assert report["detected"] == full["detected"] == 2
+        assert set(seen) <= {o.category.value for o in u.scene.objects} | {
+            c for o in u.scene.objects for c in SIMILAR.get(o.category.value, ())
+        }
+    assert full["glanced_regions"] == 0
+    env.close()
+
+
+def test_perception_interest_is_refused_before_a_reset():
+    env = make()
+    with pytest.raises(InvalidArgumentError, match="reset"):
+        env.unwrapped.set_perception_interest(None)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("instruction", "wanted", "unwanted"),
+    [
+        (
+            "disinfect the seats of the chairs and the walker",
+            ["chair", "walker"],
+            ["table", "rack", "bedside_cabinet", "leg_trainer"],
+        ),
+        (
+            "the table tops and the training devices",
+            ["table", "hand_trainer", "leg_trainer"],
+            ["chair"],
+        ),
+        ("the round tables near the door", ["table"], ["chair", "walker"]),
+        ("the pedals of the recumbent bikes", ["leg_trainer"], ["chair", "hand_trainer"]),
+    ],
+)
+def test_perception_interest_wants_the_categories_the_instruction_names(
+    instruction, wanted, unwanted
+):
+    interest = perception_interest(instruction)
+    assert interest is not None
+    assert all(interest(label) for label in wanted)
+    assert not any(interest(label) for label in unwanted)
+
+
+@pytest.mark.parametrize(
+    "instruction",
+    [
+        None,
+        "disinfect everything",
+        "the seats",
+        "the 2 most used objects",
+        "all chairs except chair_02",
+        "everything but not the racks",
+        "disinfect the walker",
+    ],
+)
+def test_perception_interest_wants_everything_when_the_words_may_select_any(instruction):
+    assert perception_interest(instruction) is None

@@ -70,6 +70,10 @@ class DrivenPerception:
         executor: The episode's executor (its model, data, LiDAR and motion).
         labels: True category name per object id (the detector's simulated truth).
         config: The pipeline's settings.
+        wanted: Whether the agent needs the surfaces of an object of a category label: a
+            region whose object it does not want is left after a glance
+            (:meth:`~gat_sim.perception.perceiver.Perceiver.perceive_region`); None: every
+            region is perceived in full.
     """
 
     def __init__(
@@ -77,8 +81,10 @@ class DrivenPerception:
         executor: Executor,
         labels: Mapping[str, str],
         config: PerceiverConfig | None = None,
+        wanted: Callable[[str], bool] | None = None,
     ) -> None:
         self.executor = executor
+        self.wanted = wanted
         self.perceiver = Perceiver(
             executor.model, executor.scene.room, labels, executor.scene.seed, config
         )
@@ -161,7 +167,7 @@ class DrivenPerception:
             self.views += 1
             return True
 
-        self.perceiver.perceive_region(ex.data, region, move)
+        self.perceiver.perceive_region(ex.data, region, move, self.wanted)
 
     def _drive(
         self,

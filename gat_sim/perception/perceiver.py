@@ -172,6 +172,9 @@ class Perceiver:
         self.frames = 0
         #: Detections dropped because the known room explains their points (clutter).
         self.rejected_detections = 0
+        #: Regions whose views stopped at a glance: an object no target can be
+        #: (:meth:`perceive_region`'s ``wanted``).
+        self.glanced = 0
         self._room_fp = room.footprints()
         self._room_aabb = [f.aabb() for f in self._room_fp]
         self._fits: dict[tuple[int, int, int, int], PerceivedObject] = {}
@@ -292,13 +295,25 @@ class Perceiver:
         return out
 
     def perceive_region(
-        self, data: mujoco.MjData, region: Region, move: MoveTo | None = None
+        self,
+        data: mujoco.MjData,
+        region: Region,
+        move: MoveTo | None = None,
+        wanted: Callable[[str], bool] | None = None,
     ) -> list[ViewPose]:
         """Next-best views around ``region`` until the gain runs out; the views taken.
 
         ``move``: called with each view's joint vector before its capture; it takes the robot
         there (the executor drives and raises the arm) and returns False when it cannot (the
         view is not captured). None: the pose is written into ``data`` (benchmarks).
+
+        ``wanted``: whether the agent needs the surfaces of an object of a category label. Once
+        the region's track is confirmed and none of its detections has a label it wants, the
+        views stop: a glance (``min_views`` frames) named it, and its surfaces are not measured
+        further (the paper's Fig. 3: select the targets, then perceive their surfaces). A
+        single detection with a wanted label (the detector confuses similar categories) keeps
+        the views going. Counted in :attr:`glanced`.
+        None: every region is perceived in full.
 
         After each view the region is re-estimated from the track that lies mostly inside the
         first estimate (grown by ``region_grow_m``) together with the LiDAR returns there; a
@@ -324,17 +339,20 @@ class Perceiver:
             else:
                 touched = self.capture(data, view)
             captured.append(view)
-            best, best_n = None, 0
+            best, best_n, labels = None, 0, set[str]()
             for t in touched:
                 pts = np.concatenate([c.points_m for c in t.clouds])
                 inside = _inside(pts[:, :2], first, self.config.region_grow_m)
                 n_in = int(inside.sum())
                 if n_in >= 0.5 * len(pts) and n_in > best_n:
-                    best, best_n = pts[inside], n_in
+                    best, best_n, labels = pts[inside], n_in, {c.label for c in t.clouds}
                     confirmed = t.views >= self.tracks.config.min_views
                     frontier = self._frontier(t, first)
             if best is not None:
                 region = Region.from_points(np.concatenate([best, lidar_pts]))
+                if confirmed and wanted is not None and not any(map(wanted, labels)):
+                    self.glanced += 1
+                    break
         return captured
 
     def _frontier(self, track: Track, region: Region) -> tuple[np.ndarray, np.ndarray]:

@@ -10,11 +10,13 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from planners.grounding.errors import GroundingError
+from planners.grounding.text import normalise
 from planners.grounding.vocabulary import (
     ADJECTIVES,
     CATEGORY_WORDS,
     COUNT_WORDS,
     EVERYTHING,
+    EXCLUSION_MARKERS,
     GENERIC_NOUNS,
     GROUP_WORDS,
     LANDMARK_WORDS,
@@ -27,7 +29,7 @@ from planners.grounding.vocabulary import (
 if TYPE_CHECKING:
     from planners.interaction import GroundingObject
 
-__all__ = ["ID", "Ref", "references"]
+__all__ = ["ID", "Ref", "named_categories", "references"]
 
 #: An object id: ``chair_03``, ``hand_trainer_00``.
 ID = re.compile(r"\b[a-z]+(?:_[a-z]+)*_\d+\b")
@@ -48,6 +50,7 @@ _GENERIC_RE = phrase_pattern(GENERIC_NOUNS)
 _PART_RE = phrase_pattern(list(PART_WORDS))
 _LANDMARK_RE = phrase_pattern(list(LANDMARK_WORDS))
 _PRONOUN_RE = phrase_pattern(PRONOUNS)
+_EXCLUSION_RE = phrase_pattern(EXCLUSION_MARKERS)
 
 
 @dataclass
@@ -153,6 +156,38 @@ def references(
             ref.objects = list(previous)
             ref.hit = True
     return ref
+
+
+def named_categories(text: str) -> frozenset[str] | None:
+    """The known categories an instruction can select objects of, read from its words alone, or
+    None when it may select any: it names no category (“the seats”, “the most used objects”),
+    an object by id, everything, or excludes something (“all except the chairs”).
+
+    A category word, a group word (“training devices”), a variant noun (“recumbent bikes”) or
+    an attribute (“round”) names its categories. An object of another known category is then
+    never among the targets, whatever the instruction's relations and counts select: an agent
+    that has not perceived the room yet can leave such objects unmeasured. A category the
+    vocabulary has no word for (a detector's open-vocabulary label) is not read here.
+
+    Args:
+        text: The instruction (normalised here).
+    """
+    text = normalise(text)
+    if ID.search(text) or _EVERYTHING_RE.search(text) or _EXCLUSION_RE.search(text):
+        return None
+    found: set[str] = set()
+    for m in _NOUN_VARIANT_RE.finditer(text):
+        found.add(NOUN_VARIANTS[_key(m.group(0))][0])
+    text = _NOUN_VARIANT_RE.sub(" ", text)
+    for m in _ADJECTIVE_RE.finditer(text):
+        found |= set(ADJECTIVES[_key(m.group(0))])
+    text = _ADJECTIVE_RE.sub(" ", text)
+    for m in _CATEGORY_RE.finditer(text):
+        found |= set(_CATEGORY_MAP[_key(m.group(0))])
+    text = _CATEGORY_RE.sub(" ", text)
+    if not found or _GENERIC_RE.search(text):
+        return None
+    return frozenset(found)
 
 
 def _key(phrase: str) -> str:
