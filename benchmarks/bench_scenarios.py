@@ -6,6 +6,9 @@ how many requested true surfaces reached Φ_target, and why the others did not:
 
 - ``unmeasured``: perception gave no plane for the surface (``perception.unmeasured``, which
   also holds the surfaces of objects never found);
+- ``unnamed``: a plane was fitted there, but no plane of its perceived object (a known
+  category) carries its part's name, so nothing was planned for it (the naming left the plane
+  ``plane_k`` or gave its name to none);
 - ``unplanned``: the perceived surface it was measured as (same object, same part name) had no
   feasible sweep on the believed room (``unplanned``);
 - ``not swept``: planned, but no sweep of it completed: the run ended first (the time budget,
@@ -39,7 +42,7 @@ from typing import Any
 from gat_sim.perception.naming import UNNAMED_PREFIX
 
 TARGET_FRACTION = 0.95
-REASONS = ("unmeasured", "unplanned", "not swept", "under-dosed")
+REASONS = ("unmeasured", "unnamed", "unplanned", "not swept", "under-dosed")
 
 
 def _run(scenario: str, seed: int, out: Path) -> dict[str, Any]:
@@ -78,6 +81,8 @@ def classify(summary: dict[str, Any]) -> dict[str, Any]:
         generic = bool(names) and all(n.startswith(UNNAMED_PREFIX) for n in names)
         if s["id"] in unmeasured:
             failed["unmeasured"].append(s["id"])
+        elif not generic and measured_as not in planned:
+            failed["unnamed"].append(s["id"])
         elif measured_as in unplanned:
             failed["unplanned"].append(s["id"])
         elif (perceived in swept_objects) if generic else (measured_as in swept):

@@ -24,6 +24,7 @@ def _summary():
         "chair_00/top": True,
         "walker_00/seat": False,  # one of the walker's planes was swept
         "table_00/top": False,  # the temporal level dropped the table
+        "chair_00/armrest_top": False,  # fitted, but no plane of chair_p00 got its name
     }
     return {
         "surfaces": [
@@ -38,6 +39,8 @@ def _summary():
             ],
             "unmeasured": [{"id": "chair_00/back"}],
             "perception_time_s": 600.0,
+            "views": 12,
+            "glanced_regions": 1,
         },
         "unplanned": [{"id": "chair_p00/armrest_left"}],
         "planned_surfaces": [
@@ -62,14 +65,16 @@ def _summary():
 
 def test_every_short_surface_gets_the_reason_it_fell_short():
     r = bench_scenarios.classify(_summary())
-    assert (r["requested"], r["disinfected"]) == (7, 1)
+    assert (r["requested"], r["disinfected"]) == (8, 1)
     assert r["failed"] == {
         "unmeasured": ["chair_00/back"],
+        "unnamed": ["chair_00/armrest_top"],
         "unplanned": ["chair_00/armrest_left"],
         "not swept": ["chair_00/armrest_right", "table_00/top"],
         "under-dosed": ["chair_00/seat", "walker_00/seat"],
     }
     assert r["dropped"] == ["table_p02"] and r["perception_time_min"] == 10.0
+    assert (r["views"], r["glanced_regions"]) == (12, 1)
 
 
 def test_an_unknown_objects_surface_is_not_swept_when_none_of_its_planes_was():
