@@ -82,3 +82,36 @@ def test_a_bar_is_named_after_a_part_no_wider_than_a_bar_never_a_pedal():
     # With a narrower bar limit the armrest is too wide for it.
     narrow = name_planes("chair", [seat, back, arm], bar_max_radius_m=0.02)
     assert narrow == ["seat", "back", "plane_0"]
+
+
+def test_a_plane_far_from_where_the_layout_puts_its_part_is_not_named_after_it():
+    # Seat and back fix the chair's pose (it faces +y); a strip at armrest height 0.5 m off to
+    # the side, closer to an armrest in area than the true left armrest, is another object's.
+    planes = [
+        _plane((0, 0, 0.46), UP),
+        _plane((0, -0.22, 0.67), (0, 1, 0), 0.22, 0.21),
+        _plane((-0.25, 0, 0.68), UP, 0.037, 0.195),  # the left armrest, wider as measured
+        _plane((0.25, 0, 0.68), UP, 0.025, 0.2),
+        _plane((-0.75, 0, 0.68), UP, 0.025, 0.2),
+    ]
+    assert name_planes("chair", planes) == [
+        "seat",
+        "back",
+        "armrest_left",
+        "armrest_right",
+        "plane_0",
+    ]
+
+
+def test_a_swapped_pair_is_registered_both_ways_and_named_by_where_it_sits():
+    # A pedal trainer facing +x (console behind the pedals): the pedal at +y is the left one.
+    planes = [
+        _plane((-0.12, 0, 0.94), UP, 0.08, 0.15),
+        _plane((0.12, 0.13, 0.315), UP, 0.06, 0.05),
+        _plane((0.12, -0.13, 0.315), UP, 0.06, 0.05),
+    ]
+    assert name_planes("leg_trainer", planes) == ["console", "pedal_left", "pedal_right"]
+    turned = [
+        _plane((-p.center[1], p.center[0], p.center[2]), UP, p.half_u, p.half_v) for p in planes
+    ]  # the same trainer turned 90 degrees: facing +y, its left is -x
+    assert name_planes("leg_trainer", turned) == ["console", "pedal_left", "pedal_right"]

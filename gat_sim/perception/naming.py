@@ -10,10 +10,24 @@ above the floor (objects stand upright, so height does not depend on the unknown
 assignment on the height difference plus ``area_weight_m`` times the log area ratio, planes of the wrong orientation or more than
 ``max_dz_m`` off excluded, and a measured bar only for a part no wider than a bar: seed 0's
 pedals were named after bars 21-22 cm away), most parts matched first, then the smallest total
-height error.
-Parts that differ only by side (``armrest_left`` / ``armrest_right``) are told apart by the side of
-the object they are on, relative to the front: the normal of a matched ``side`` plane (a chair's
-back faces front) or, without one, the direction from the object's centroid to the cameras. A plane
+cost.
+
+**The layout.** Height, orientation and area do not say where a part sits in the object: on
+zero-shot seed 0 a chair's left armrest was named after a strip 0.5 m away, and a recumbent
+bike's handle after a plane 0.9 m from it. So the variant's template is registered to the first
+assignment (:func:`_layout_pose`: the area-weighted 2-D rigid fit of the parts' template centres
+to their planes' centres; the parts with no side fix the yaw where they can, a seat and a back,
+else the left/right pairs join, each tried both ways; pairs more than ``max_layout_m`` off are
+left out of a refit), and the assignment is made again with the distance of each plane to where
+the registered template puts the part added to the cost, a plane more than ``max_layout_m`` from
+it excluded. ``benchmarks/bench_scenarios.py --seeds 0 1 2 3 4 5``: 150 -> 151 of 178 requested
+surfaces at Φ_target in no_prior, 147 -> 153 of 192 in zero_shot (under-dosed 23 -> 13).
+
+Parts that differ only by side (``armrest_left`` / ``armrest_right``) and were both matched with
+the layout are named by it. Otherwise they are told apart by the side of the object they are on,
+relative to the front: the normal of a matched ``side`` plane (a chair's back faces front) or,
+without one, the direction from the object's centroid to the cameras (one part of a pair alone
+fits the template's mirror image as well as the template). A plane
 no part explains, and every plane of an unknown category, is named ``plane_k`` (k counting the
 unnamed planes by decreasing area).
 """
@@ -57,6 +71,7 @@ class PartSlot:
         area_m2: Its area [m^2] (a tie-breaker between planes at the same height).
         half_width_m: Its smaller half extent [m] (the radius of a disk): a measured bar is
             named only after a part no wider than a bar.
+        xy_m: Its centre in the object frame [m] (+x the front): where it sits in the layout.
     """
 
     part: str
@@ -65,6 +80,7 @@ class PartSlot:
     side: float
     area_m2: float
     half_width_m: float
+    xy_m: tuple[float, float] = (0.0, 0.0)
 
 
 def known_categories() -> tuple[str, ...]:
@@ -85,7 +101,17 @@ def part_slots(category: str) -> dict[str, tuple[PartSlot, ...]]:
             side = next((sign for suffix, sign in _SIDES if s.part.endswith(suffix)), 0.0)
             area = math.pi * s.half_u**2 if s.shape == "disk" else 4 * s.half_u * s.half_v
             up = s.normal[2] >= UP_MIN_COS
-            slots.append(PartSlot(s.part, up, s.center[2], side, area, min(s.half_u, s.half_v)))
+            slots.append(
+                PartSlot(
+                    s.part,
+                    up,
+                    s.center[2],
+                    side,
+                    area,
+                    min(s.half_u, s.half_v),
+                    (float(s.center[0]), float(s.center[1])),
+                )
+            )
         out[variant] = tuple(slots)
     return out
 
@@ -111,6 +137,7 @@ def name_planes(
     area_weight_m: float = 0.05,
     rear_penalty_m: float = 0.1,
     bar_max_radius_m: float = PlaneFitConfig.bar_max_radius_m,
+    max_layout_m: float = 0.25,
 ) -> list[str]:
     """A name per plane, in the order given (see the module docstring).
 
@@ -126,9 +153,11 @@ def name_planes(
         bar_max_radius_m: The plane fit's widest bar [m]: a measured bar
             (:attr:`MeasuredPlane.bar`) is named only after a part no wider (a handle, a grip
             bar, an armrest), never after a pedal or a seat.
+        max_layout_m: Farthest a plane may lie from where the registered template puts its part
+            [m] (module docstring: the layout).
     """
     names: list[str | None] = [None] * len(planes)
-    best: tuple[int, float, dict[int, PartSlot]] | None = None
+    best: tuple[int, float, dict[int, PartSlot], bool] | None = None
     # The catalog's side parts (a back, a backrest) face the object's upward parts (the seat):
     # a side plane whose normal points away from every up plane is a rear face.
     ups = [p.center[:2] for p in planes if p.normal[2] >= UP_MIN_COS]
@@ -148,22 +177,31 @@ def name_planes(
                     cost[i, j] = dz + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
                     if not up and facing_away[i]:
                         cost[i, j] += rear_penalty_m
-        rows, cols = linear_sum_assignment(cost)
-        match = {int(r): slots[c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6}
-        total = float(sum(cost[r, c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6))
+        match, total = _assign(cost, slots)
+        pose = _layout_pose(planes, match, max_layout_m)
+        if pose is not None:
+            # Where the registered template puts each part: a plane far from it is another part.
+            rot, shift = pose
+            at = np.array([s.xy_m for s in slots]) @ rot.T + shift
+            off = np.linalg.norm(
+                np.array([p.center[:2] for p in planes])[:, None, :] - at[None, :, :], axis=2
+            )
+            cost = np.where((cost < 1e6) & (off <= max_layout_m), cost + off, 1e6)
+            match, total = _assign(cost, slots)
         key = (len(match), -total)
         if best is None or key > (best[0], -best[1]):
-            best = (len(match), total, match)
+            best = (len(match), total, match, pose is not None)
     if best is not None and best[2]:
-        match = best[2]
+        match, placed = best[2], best[3]
         front = _front(planes, match, camera_dir_xy)
         centroid = np.mean([p.center for p in planes], axis=0)
         for i, slot in match.items():
             names[i] = slot.part
-        # Re-assign left/right pairs by the side they are on.
+        # Re-assign left/right pairs by the side they are on; the layout placed a pair matched
+        # whole already (one of a pair alone fits its mirror image as well).
         for base in {s.part.rsplit("_", 1)[0] for s in match.values() if s.side}:
             pair = [i for i, s in match.items() if s.side and s.part.rsplit("_", 1)[0] == base]
-            if front is None:
+            if front is None or (placed and len(pair) == 2):
                 continue
             left_dir = np.array([-front[1], front[0]])
             lateral = {i: float((planes[i].center[:2] - centroid[:2]) @ left_dir) for i in pair}
@@ -179,6 +217,76 @@ def name_planes(
             names[i] = f"{UNNAMED_PREFIX}{k}"
             k += 1
     return [n for n in names if n is not None]
+
+
+def _assign(cost: np.ndarray, slots: Sequence[PartSlot]) -> tuple[dict[int, PartSlot], float]:
+    """The linear assignment of planes (rows) to parts (columns): the pairs below the
+    exclusion cost, and their total cost."""
+    rows, cols = linear_sum_assignment(cost)
+    pairs = [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6]
+    return {r: slots[c] for r, c in pairs}, float(sum(cost[r, c] for r, c in pairs))
+
+
+def _layout_pose(
+    planes: Sequence[MeasuredPlane], match: dict[int, PartSlot], max_layout_m: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The object's pose in the floor plane (``rot``, ``shift``: world xy = ``rot`` @ template
+    xy + ``shift``) that best maps the matched parts' template centres onto their planes'
+    centres, weighted by area (a seat counts more than a pedal), or None when the parts do not
+    fix a yaw (fewer than two template centres 5 cm apart).
+
+    The parts with no side (a seat, a back, a console) fix it where they can; otherwise the
+    sided ones join, each left/right pair the first assignment may have swapped tried both
+    ways (the smaller residual kept). Pairs more than ``max_layout_m`` off the first fit (from
+    their part and from its pair partner: a plane of another part) are left out of a second
+    one.
+    """
+    items = sorted(match.items())
+    core = [(i, s) for i, s in items if not s.side]
+    pose = _fit_pose(planes, core, flip=False) or _fit_pose(planes, items, flip=True)
+    if pose is None:
+        return None
+    rot, shift = pose
+
+    def off(i: int, s: PartSlot) -> float:
+        """How far plane i is from its part, or from the part's pair partner (mirrored)."""
+        x, y = s.xy_m
+        spots = [(x, y), (x, -y)] if s.side else [(x, y)]
+        return min(
+            float(np.linalg.norm(rot @ np.array(q) + shift - planes[i].center[:2])) for q in spots
+        )
+
+    kept = [(i, s) for i, s in items if off(i, s) <= max_layout_m]
+    core = [(i, s) for i, s in kept if not s.side]
+    return _fit_pose(planes, core, flip=False) or _fit_pose(planes, kept, flip=True) or pose
+
+
+def _fit_pose(
+    planes: Sequence[MeasuredPlane], items: Sequence[tuple[int, PartSlot]], *, flip: bool
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The weighted 2-D rigid fit of :func:`_layout_pose` on ``items`` (plane index, part);
+    ``flip``: try each left/right pair mirrored too."""
+    src = np.array([s.xy_m for _, s in items], dtype=float).reshape(-1, 2)
+    if len(items) < 2 or np.max(np.linalg.norm(src - src[0], axis=1)) < 0.05:
+        return None
+    dst = np.array([planes[i].center[:2] for i, _ in items])
+    w = np.array([max(planes[i].area_m2, 1e-4) for i, _ in items])
+    bases = sorted({s.part.rsplit("_", 1)[0] for _, s in items if s.side}) if flip else []
+    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    for flips in range(2 ** len(bases)):
+        flipped = {b for k, b in enumerate(bases) if flips >> k & 1}
+        mirror = [-1.0 if s.side and s.part.rsplit("_", 1)[0] in flipped else 1.0 for _, s in items]
+        order = src * np.stack([np.ones(len(items)), mirror], axis=1)  # the pair's other side
+        cs, cd = np.average(order, axis=0, weights=w), np.average(dst, axis=0, weights=w)
+        h = ((order - cs) * w[:, None]).T @ (dst - cd)
+        yaw = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+        rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+        shift = cd - rot @ cs
+        residual = float(np.sum(w * np.sum((order @ rot.T + shift - dst) ** 2, axis=1)))
+        if best is None or residual < best[0] - 1e-12:
+            best = (residual, rot, shift)
+    assert best is not None
+    return best[1], best[2]
 
 
 def _front(
