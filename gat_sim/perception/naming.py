@@ -72,6 +72,8 @@ class PartSlot:
         half_width_m: Its smaller half extent [m] (the radius of a disk): a measured bar is
             named only after a part no wider than a bar.
         xy_m: Its centre in the object frame [m] (+x the front): where it sits in the layout.
+        half_length_m: Its larger half extent [m]: how far a piece of it seen alone (a
+            partial plane) may have its centre from the part's.
     """
 
     part: str
@@ -81,6 +83,7 @@ class PartSlot:
     area_m2: float
     half_width_m: float
     xy_m: tuple[float, float] = (0.0, 0.0)
+    half_length_m: float = 0.0
 
 
 def known_categories() -> tuple[str, ...]:
@@ -110,6 +113,7 @@ def part_slots(category: str) -> dict[str, tuple[PartSlot, ...]]:
                     area,
                     min(s.half_u, s.half_v),
                     (float(s.center[0]), float(s.center[1])),
+                    max(s.half_u, s.half_v),
                 )
             )
         out[variant] = tuple(slots)
@@ -137,7 +141,7 @@ def name_planes(
     area_weight_m: float = 0.05,
     rear_penalty_m: float = 0.1,
     bar_max_radius_m: float = PlaneFitConfig.bar_max_radius_m,
-    max_layout_m: float = 0.25,
+    max_layout_m: float = 0.08,
 ) -> list[str]:
     """A name per plane, in the order given (see the module docstring).
 
@@ -153,8 +157,8 @@ def name_planes(
         bar_max_radius_m: The plane fit's widest bar [m]: a measured bar
             (:attr:`MeasuredPlane.bar`) is named only after a part no wider (a handle, a grip
             bar, an armrest), never after a pedal or a seat.
-        max_layout_m: Farthest a plane may lie from where the registered template puts its part
-            [m] (module docstring: the layout).
+        max_layout_m: Farthest a plane may lie from where the registered template puts its part,
+            beyond the part's larger half extent [m] (module docstring: the layout).
     """
     names: list[str | None] = [None] * len(planes)
     best: tuple[int, float, dict[int, PartSlot], bool] | None = None
@@ -186,7 +190,8 @@ def name_planes(
             off = np.linalg.norm(
                 np.array([p.center[:2] for p in planes])[:, None, :] - at[None, :, :], axis=2
             )
-            cost = np.where((cost < 1e6) & (off <= max_layout_m), cost + off, 1e6)
+            reach = max_layout_m + np.array([s.half_length_m for s in slots])
+            cost = np.where((cost < 1e6) & (off <= reach[None, :]), cost + off, 1e6)
             match, total = _assign(cost, slots)
         key = (len(match), -total)
         if best is None or key > (best[0], -best[1]):
@@ -256,7 +261,7 @@ def _layout_pose(
             float(np.linalg.norm(rot @ np.array(q) + shift - planes[i].center[:2])) for q in spots
         )
 
-    kept = [(i, s) for i, s in items if off(i, s) <= max_layout_m]
+    kept = [(i, s) for i, s in items if off(i, s) <= max_layout_m + s.half_length_m]
     core = [(i, s) for i, s in kept if not s.side]
     return _fit_pose(planes, core, flip=False) or _fit_pose(planes, kept, flip=True) or pose
 
