@@ -419,7 +419,10 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
                 perception = u.episode.perception
                 if perception is not None and perception.fitted:
                     recorder.log_perceived(
-                        float(ex.data.time), perception.objects(), perception.clouds()
+                        float(ex.data.time),
+                        perception.objects(),
+                        perception.clouds(),
+                        list(ex.measured_surfaces.values()),
                     )
         if stage is not None and stage.ended:
             loop = LoopRun(info=stage.info)

@@ -17,10 +17,13 @@ below):
   (red = no dose, green = Φ_target reached; grey = not requested), riding on its object's body.
 - ``world/bodies/lamp_house/beam/cone``: the lamp's half-intensity cone while the lamp is on.
 - ``world/lidar``: the LiDAR scan the environment produced (:meth:`~RolloutRecorder.log_lidar`).
-- ``world/perceived/<object>/planes`` and ``.../points``: in the perception scenarios, what the
-  robot measured (:meth:`~RolloutRecorder.log_perceived`): each perceived object's planes as
-  blue outlines labelled ``<id>/<part name>`` over the true, dose-coloured surfaces (the gap
-  between the two is the measurement's error) and its fused cloud, from the end of perception.
+- ``world/perceived/<object>/planes``, ``.../surfaces`` and ``.../points``: in the perception
+  scenarios, what the robot measured (:meth:`~RolloutRecorder.log_perceived`): each perceived
+  object's planes as fitted, blue outlines labelled ``<id>/<part name>`` over the true,
+  dose-coloured surfaces (the gap between the two is the measurement's error), the surfaces the
+  planner planned its sweeps on as white outlines (a known category's plane levelled or made
+  upright as its part, every plane grown by the coverage margin) and its fused cloud, from the
+  end of perception.
 - ``cameras/<name>``: a camera frame when a subtask begins (what the robot sees on arrival and
   before a sweep), at most one per ``image_period_s``; frames during a subtask say little and
   rendering them was most of what recording cost.
@@ -59,6 +62,7 @@ from gat_sim.recording_layout import (
     PERCEIVED,
     PERCEIVED_RGBA,
     PLANNED_PATH,
+    PLANNED_SURFACE_RGBA,
     SIM_TIMELINE,
     SURFACES,
     TRACKS,
@@ -70,7 +74,7 @@ from gat_sim.recording_layout import (
 )
 from gat_sim.rotations import matrix_to_quat_xyzw, quat_wxyz_to_xyzw
 from gat_sim.surfaces import SemanticSurface, shape_polygon
-from gat_sim.tasks import Op
+from gat_sim.tasks import Op, object_of
 from gat_sim.tracks import BASE_BODY
 
 if TYPE_CHECKING:
@@ -339,12 +343,29 @@ class RolloutRecorder:
         t_s: float,
         objects: Sequence[PerceivedObject],
         clouds: Mapping[str, np.ndarray] | None = None,
+        surfaces: Sequence[SemanticSurface] = (),
     ) -> None:
         """What perception measured, shown from ``t_s`` on: every object's planes as outlines
-        labelled ``<id>/<part name>`` and, from ``clouds`` (object id -> fused points [m], world
-        frame, (N, 3)), its fused cloud."""
+        labelled ``<id>/<part name>``, the ``surfaces`` the planner plans on (ids
+        ``<object id>/<part name>``, e.g. :attr:`gat_sim.executor.Executor.measured_surfaces`)
+        as outlines under their object, and, from ``clouds`` (object id -> fused points [m],
+        world frame, (N, 3)), its fused cloud."""
         self._set_time(t_s)
         rgba = np.array(PERCEIVED_RGBA, dtype=np.uint8)
+        planned: dict[str, list[SemanticSurface]] = {}
+        for s in surfaces:
+            planned.setdefault(object_of(s.id), []).append(s)
+        for oid, group in planned.items():
+            self.rec.log(
+                f"{PERCEIVED}/{entity(oid)}/surfaces",
+                rr.LineStrips3D(
+                    [_closed(shape_polygon(s, s.center)) for s in group],
+                    radii=0.006,
+                    colors=np.array(PLANNED_SURFACE_RGBA, dtype=np.uint8),
+                    labels=[s.id for s in group],
+                    show_labels=False,
+                ),
+            )
         for obj in objects:
             path = f"{PERCEIVED}/{entity(obj.id)}"
             if obj.planes:

@@ -30,6 +30,7 @@ __all__ = [
     "PERCEIVED_RGBA",
     "PERSON_TRAIL_S",
     "PLANNED_PATH",
+    "PLANNED_SURFACE_RGBA",
     "SIM_TIMELINE",
     "SURFACES",
     "TRACKS",
@@ -53,6 +54,10 @@ PERCEIVED = "world/perceived"
 #: Colour of the measured planes and fused clouds (viewer), RGBA 0-255: blue, apart from the
 #: dose colours of the true surfaces they are measurements of.
 PERCEIVED_RGBA = (40, 120, 255, 255)
+#: Colour of the surfaces the planner planned on in the perception scenarios (each measured
+#: plane levelled or made upright as its part, grown by the coverage margin), RGBA 0-255:
+#: white, apart from the measured planes' blue, the paths' blue and orange and the dose colours.
+PLANNED_SURFACE_RGBA = (255, 255, 255, 255)
 #: How much of a person's track the default layout shows behind the time cursor [s].
 PERSON_TRAIL_S = 60.0
 #: Colour of the surfaces that were not requested (viewer and pictures), RGBA 0-255.

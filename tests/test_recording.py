@@ -333,3 +333,30 @@ def test_what_perception_measured_is_drawn_from_the_end_of_perception(tmp_path: 
     assert planes["LineStrips3D:colors"] == [[(r << 24) | (g << 16) | (b << 8) | a]]
     (points,) = rows["/world/perceived/table_p03/points"]
     np.testing.assert_allclose(points["Points3D:positions"][0], np.full((7, 3), 0.5))
+
+
+def test_the_surfaces_the_planner_planned_on_are_drawn_under_their_object(tmp_path: Path):
+    from gat_sim.perception.instances import COVERAGE_MARGIN_M, perceived_instance
+    from gat_sim.perception.perceiver import PerceivedObject
+    from gat_sim.perception.planes import MeasuredPlane
+    from gat_sim.recording_layout import PLANNED_SURFACE_RGBA
+
+    x = np.eye(3)[0]
+    tilted = np.array([0.0, np.sin(0.2), np.cos(0.2)])  # a table top fitted 11.5 degrees off
+    top = MeasuredPlane(np.array([1.0, 0, 0.72]), tilted, x, 0.2, 0.1, "rect", 500, 0.001)
+    obj = PerceivedObject(3, "table", (top,), ("top",), (), 4, 800)
+    instance = perceived_instance(obj)
+    assert instance is not None
+    path = tmp_path / "planned.rrd"
+    with RolloutRecorder(mujoco.MjModel.from_xml_string(XML), path) as rec:
+        rec.log_perceived(12.5, [obj], None, instance.surfaces())
+    rows = _read(path)
+    (surfaces,) = rows["/world/perceived/table_p03/surfaces"]
+    assert surfaces["LineStrips3D:labels"] == [["table_p03/top"]]
+    (outline,) = (np.asarray(s) for s in surfaces["LineStrips3D:strips"][0])
+    # Levelled as a table's top is, and grown by the coverage margin on every side.
+    margin = COVERAGE_MARGIN_M
+    np.testing.assert_allclose(outline[:, 2], 0.72, atol=1e-6)
+    np.testing.assert_allclose(np.ptp(outline[:, 0]), 0.4 + 2 * margin, atol=1e-6)
+    r, g, b, a = PLANNED_SURFACE_RGBA
+    assert surfaces["LineStrips3D:colors"] == [[(r << 24) | (g << 16) | (b << 8) | a]]
