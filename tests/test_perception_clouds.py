@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.perception.clouds import FusionConfig, ObjectTracks, ViewCloud
+from gat_sim.perception.clouds import FusionConfig, ObjectTracks, Track, ViewCloud
 
 
 def _cloud(center, n=400, std=0.01, label="chair", seed=0, size=0.3):
@@ -96,3 +96,14 @@ def test_a_view_cloud_knows_how_far_each_point_lies_from_the_image_edge():
     assert sorted(set(cloud.border_px.tolist())) == [0, 1, 2]
     keep = cloud.border_px > 0
     assert cloud.subset(keep).border_px.tolist() == cloud.border_px[keep].tolist()
+
+
+def test_a_tied_label_vote_is_reported_and_the_first_seen_label_wins_it():
+    def one(label):
+        return ViewCloud(np.zeros((1, 3)), np.full(1, 0.01), np.array([[0.0, 0, 1]]), label)
+
+    track = Track(0, [one("leg_trainer"), one("chair")], views=2)
+    assert track.label_tied and track.label == "leg_trainer"
+    track.clouds.append(one("chair"))
+    assert not track.label_tied and track.label == "chair"
+    assert not Track(1, [one("chair")], views=1).label_tied

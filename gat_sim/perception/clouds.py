@@ -171,9 +171,16 @@ class Track:
 
     @property
     def label(self) -> str:
+        """The label most of its detections gave (the first seen of those tied)."""
         votes = Counter(c.label for c in self.clouds)
         best = max(votes.values())
         return next(c.label for c in self.clouds if votes[c.label] == best)
+
+    @property
+    def label_tied(self) -> bool:
+        """Whether two labels have the most votes (one frame of two confused a category)."""
+        counts = sorted(Counter(c.label for c in self.clouds).values(), reverse=True)
+        return len(counts) > 1 and counts[0] == counts[1]
 
     @property
     def truth_id(self) -> str | None:

@@ -318,7 +318,9 @@ class Perceiver:
         After each view the region is re-estimated from the track that lies mostly inside the
         first estimate (grown by ``region_grow_m``) together with the LiDAR returns there; a
         view that saw no such track leaves the region as it was. While that track is not
-        confirmed, views continue whatever their gain (up to the NBV's ``max_views``).
+        confirmed, or its detections' labels are tied (no-prior seed 4: a chair seen twice,
+        once called a leg trainer, was named and planned as a leg trainer), views continue
+        whatever their gain (up to the NBV's ``max_views``).
         """
         self.nbv.reset()
         obstacles = self.obstacles_m[:, :2]
@@ -346,7 +348,8 @@ class Perceiver:
                 n_in = int(inside.sum())
                 if n_in >= 0.5 * len(pts) and n_in > best_n:
                     best, best_n, labels = pts[inside], n_in, {c.label for c in t.clouds}
-                    confirmed = t.views >= self.tracks.config.min_views
+                    # A tied label vote is no confirmation: the next view breaks the tie.
+                    confirmed = t.views >= self.tracks.config.min_views and not t.label_tied
                     frontier = self._frontier(t, first)
             if best is not None:
                 region = Region.from_points(np.concatenate([best, lidar_pts]))
