@@ -17,11 +17,14 @@ zero-shot seed 0 a chair's left armrest was named after a strip 0.5 m away, and 
 bike's handle after a plane 0.9 m from it. So the variant's template is registered to the first
 assignment (:func:`_layout_pose`: the area-weighted 2-D rigid fit of the parts' template centres
 to their planes' centres; the parts with no side fix the yaw where they can, a seat and a back,
-else the left/right pairs join, each tried both ways; pairs more than ``max_layout_m`` off are
-left out of a refit), and the assignment is made again with the distance of each plane to where
-the registered template puts the part added to the cost, a plane more than ``max_layout_m`` from
-it excluded. ``benchmarks/bench_scenarios.py --seeds 0 1 2 3 4 5``: 150 -> 151 of 178 requested
-surfaces at Φ_target in no_prior, 147 -> 153 of 192 in zero_shot (under-dosed 23 -> 13).
+else the left/right pairs join, each tried both ways; pairs beyond their part's reach are left
+out of a refit), and the assignment is made again with the distance of each plane to where the
+registered template puts the part added to the cost, a plane beyond the part's reach excluded.
+A part's reach is its larger half extent (a piece of a large plane seen alone has its centre
+off the part's) plus ``max_layout_m`` (the registration's error). ``benchmarks/
+bench_scenarios.py --seeds 0 1 2 3 4 5``: 150 -> 151 of 178 requested surfaces at Φ_target in
+no_prior, 147 -> 153 of 192 in zero_shot (under-dosed 23 -> 10), with the reach; the pedal
+named after a duplicate plane of the other pedal, 27 cm off, is unnamed since.
 
 Parts that differ only by side (``armrest_left`` / ``armrest_right``) and were both matched with
 the layout are named by it. Otherwise they are told apart by the side of the object they are on,
@@ -242,9 +245,9 @@ def _layout_pose(
 
     The parts with no side (a seat, a back, a console) fix it where they can; otherwise the
     sided ones join, each left/right pair the first assignment may have swapped tried both
-    ways (the smaller residual kept). Pairs more than ``max_layout_m`` off the first fit (from
-    their part and from its pair partner: a plane of another part) are left out of a second
-    one.
+    ways (the smaller residual kept). Pairs beyond their part's reach (its larger half extent
+    plus ``max_layout_m``) from the first fit, from their part and from its pair partner alike
+    (a plane of another part), are left out of a second one.
     """
     items = sorted(match.items())
     core = [(i, s) for i, s in items if not s.side]
