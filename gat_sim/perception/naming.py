@@ -85,8 +85,8 @@ class PartSlot:
     side: float
     area_m2: float
     half_width_m: float
-    xy_m: tuple[float, float] = (0.0, 0.0)
-    half_length_m: float = 0.0
+    xy_m: tuple[float, float]
+    half_length_m: float
 
 
 def known_categories() -> tuple[str, ...]:
