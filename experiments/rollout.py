@@ -77,7 +77,7 @@ log = logging.getLogger(__name__)
 RECORDED_CAMERA = "top_camera"
 RECORDED_CAMERA_SIZE = (320, 180)
 #: Least simulated time between two recorded camera frames [s] (frames are taken when a
-#: subtask begins, :meth:`gat_sim.recording.RolloutRecorder.attach`).
+#: subtask begins, :func:`gat_sim.recording_observer.attach_recorder`).
 DEFAULT_IMAGE_PERIOD_S = 10.0
 
 
@@ -589,11 +589,12 @@ def _disinfect_targets(sequence: list[Subtask], knowledge: Any) -> list[str]:
 
 def _recorder(u: Any, path: Path, options: RolloutOptions) -> RolloutRecorder:
     from gat_sim.recording import RolloutRecorder
+    from gat_sim.recording_observer import attach_recorder
 
     ex = u.executor
     recorder = RolloutRecorder(ex.model, path, image_period_s=options.image_period_s)
     cameras = Cameras(ex.model, {RECORDED_CAMERA: CameraConfig(*RECORDED_CAMERA_SIZE)})
-    recorder.attach(ex, cameras=cameras, requested=u.requested)
+    attach_recorder(recorder, ex, cameras=cameras, requested=u.requested)
     return recorder
 
 

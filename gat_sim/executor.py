@@ -170,7 +170,7 @@ class Executor:
         #: Runs a PERCEIVE it returns True for (``gat_sim.perception.driven``); None: a hold.
         self.perceive_hook: Callable[[Executor, Subtask, SubtaskResult], bool] | None = None
         #: Called with the executor after every control (or kinematic) step of a motion, e.g. the
-        #: observer :meth:`gat_sim.recording.RolloutRecorder.attach` registers. Empty by default
+        #: observer :func:`gat_sim.recording_observer.attach_recorder` registers. Empty by default
         #: (no cost).
         self.observers: list[Callable[[Executor], None]] = []
         #: Its sweep planning (cached per surface and configuration; shared geometries).

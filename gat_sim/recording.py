@@ -1,7 +1,8 @@
 """Recording of rollouts to Rerun (``.rrd``), headless, with a default layout.
 
 One :class:`RolloutRecorder` owns an explicit ``rerun.RecordingStream`` that writes to a file, so
-tests and parallel runs never share global state. What it logs (entity paths are the constants
+tests and parallel runs never share global state (:func:`gat_sim.recording_observer.attach_recorder`
+drives it from an executor's run). What it logs (entity paths are the constants
 below):
 
 - ``world/bodies/<body>/<geom>``: every visible geom of the model, once, as static geometry in its
@@ -65,22 +66,16 @@ from gat_sim.recording_layout import (
     PLANNED_SURFACE_RGBA,
     SIM_TIMELINE,
     SURFACES,
-    TRACKS,
     UNREQUESTED_RGBA,
-    default_blueprint,
     dose_colors,
     entity,
-    person_color,
 )
 from gat_sim.rotations import matrix_to_quat_xyzw, quat_wxyz_to_xyzw
 from gat_sim.surfaces import SemanticSurface, shape_polygon
-from gat_sim.tasks import Op, object_of
-from gat_sim.tracks import BASE_BODY
+from gat_sim.tasks import object_of
 
 if TYPE_CHECKING:
-    from gat_sim.executor import Executor
     from gat_sim.perception.perceiver import PerceivedObject
-    from gat_sim.sensors import Cameras
 
 __all__ = ["UNREQUESTED_RGBA", "RolloutRecorder", "dose_colors"]
 
@@ -104,7 +99,8 @@ class RolloutRecorder:
         model: The compiled scene.
         path: Output ``.rrd`` file; its folder is created.
         image_period_s: Minimum simulated time between two logged frames of one camera in [s]
-            (:meth:`attach` logs frames only when a subtask begins).
+            (:func:`gat_sim.recording_observer.attach_recorder` logs frames only when a
+            subtask begins).
         state_period_s: Minimum simulated time between two logged body poses in [s].
         application_id: Rerun application id shown in the viewer.
     """
@@ -388,10 +384,14 @@ class RolloutRecorder:
                     ),
                 )
 
+    def image_due(self, t_s: float, camera: str) -> bool:
+        """Whether a frame of ``camera`` at ``t_s`` [s] would be logged (one image period has
+        passed since its last): ask before rendering one."""
+        return t_s - self._last_image_s.get(camera, -np.inf) >= self.image_period_s
+
     def log_image(self, t_s: float, camera: str, image: np.ndarray, *, depth: bool = False) -> bool:
         """A camera frame (RGB uint8 HxWx3, or depth in [m] HxW), at most once per image period."""
-        last = self._last_image_s.get(camera, -np.inf)
-        if t_s - last < self.image_period_s:
+        if not self.image_due(t_s, camera):
             return False
         self._last_image_s[camera] = t_s
         self._set_time(t_s)
@@ -533,7 +533,8 @@ class RolloutRecorder:
         spokes = [[[0.0, 0.0, 0.0], rim[k].tolist()] for k in range(0, 24, 3)]
         self.rec.log(path, rr.LineStrips3D([rim, *spokes], radii=0.004, colors=[_BEAM_RGBA]))
 
-    def _log_beam_frame(self) -> None:
+    def log_beam_frame(self) -> None:
+        """The beam's frame on the lamp house (static: the lamp site's pose in its body)."""
         m = self.model
         site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "lamp_site")
         self.rec.log(
@@ -585,114 +586,6 @@ class RolloutRecorder:
                 columns=rr.Scalars.columns(scalars=vs),
             )
 
-    def attach(
-        self,
-        executor: Executor,
-        *,
-        cameras: Cameras | None = None,
-        requested: Iterable[str] | None = None,
-        dose_period_s: float = 1.0,
-        blueprint: bool = True,
-    ) -> None:
-        """Record an executor's rollout as it runs (registers an observer on it).
-
-        Logs the state now, then after every control step, each at its own rate on simulated
-        time: the bodies' poses, the driven path and the people's tracks (``state_period_s``),
-        the lamp, its beam, the FSM state and the current subtask (when they change), the dose
-        fraction of every tracked surface (``dose_period_s``, only when it changed) and one frame
-        of every camera of ``cameras`` at the first step of each subtask (at most one per
-        ``image_period_s``). ``requested``: the requested surface
-        ids (the others are drawn grey; None: all). ``blueprint``: send
-        :func:`default_blueprint` (framing the scene's training room).
-        """
-        if dose_period_s <= 0:
-            raise InvalidArgumentError(f"dose_period_s must be > 0 s, got {dose_period_s}")
-        people = [b.id for b in executor.scene.bystanders]
-        if blueprint:
-            self.send_blueprint(
-                default_blueprint(
-                    room=executor.scene.room.training_room,
-                    people=people,
-                    cameras=list(cameras.configs) if cameras is not None else (),
-                )
-            )
-        self.track(BASE_BODY, DRIVEN_PATH)
-        for p in people:
-            self.track(p, f"{TRACKS}/{entity(p)}")
-        for k, p in enumerate(people):
-            self.rec.log(
-                f"{TRACKS}/{entity(p)}",
-                rr.LineStrips3D.from_fields(radii=0.02, colors=[person_color(k)]),
-                static=True,
-            )
-        self.rec.log(
-            DRIVEN_PATH,
-            rr.LineStrips3D.from_fields(radii=0.025, colors=[(255, 140, 0, 255)]),
-            static=True,
-        )
-        self._log_beam_frame()
-        # Steps, every point drawn: the lamp and the count change at instants.
-        for path, name in (("robot/lamp_on", "lamp on"), ("dose/disinfected_requested", None)):
-            self.rec.log(
-                path,
-                rr.SeriesLines(
-                    names=name or "requested surfaces at Φ_target",
-                    interpolation_mode=rr.components.InterpolationMode.StepAfter,
-                    aggregation_policy=rr.components.AggregationPolicy.Off,
-                ),
-                static=True,
-            )
-        lamp = executor.config.sweep.lamp
-        beam_len_m = max(executor.config.sweep.standoffs_m)
-        beam_half = lamp.beam.half_intensity_angle_rad
-        surfaces = {s.id: s for s in executor.scene.surfaces()}
-        tracked = [surfaces[sid] for sid in executor.patches.surface_ids if sid in surfaces]
-        self.set_surfaces(tracked, requested=requested, data=executor.data)
-        index = {s.id: k for k, s in enumerate(tracked)}
-        status: list[tuple[bool, str, str | None]] = []
-        last_dose = [-np.inf]
-        last_fractions: list[np.ndarray] = []
-        # The subtask last seen and its description (described once, not at every step).
-        seen: list[Any] = [object(), None]
-
-        def observe(ex: Executor, *, first: bool = False) -> None:
-            data = ex.data
-            t = float(data.time)
-            self.log_state(data, force=first)
-            current = ex.fsm.current
-            begins = current is not seen[0]
-            if begins:
-                seen[:] = [current, None if current is None else _describe(current)]
-            now = (ex.lamp_on, ex.fsm.state.value, seen[1])
-            if not status or status[0] != now:
-                was = status[0][0] if status else None
-                status[:] = [now]
-                self.log_robot_status(t, lamp_on=now[0], fsm_state=now[1], subtask=now[2])
-                if was is None or was != now[0]:
-                    self.log_lamp_beam(t, now[0], length_m=beam_len_m, half_angle_rad=beam_half)
-            if first or t - last_dose[0] >= dose_period_s:
-                last_dose[0] = t
-                by_id = ex.dose.surface_dose_fraction()
-                fractions = np.array([by_id[s.id] for s in tracked])
-                if not last_fractions or not np.array_equal(fractions, last_fractions[0]):
-                    last_fractions[:] = [fractions]
-                    self.log_dose(t, fractions)
-                    if (
-                        current is not None
-                        and current.op is Op.DISINFECT
-                        and current.target in index
-                    ):
-                        value = float(fractions[index[current.target]])
-                        self.rec.log("dose/current_surface", rr.Scalars(value))
-            if cameras is not None and (begins or first):
-                for name in cameras.configs:
-                    if t - self._last_image_s.get(name, -np.inf) >= self.image_period_s:
-                        self.log_image(t, name, cameras.rgb(data, name))
-
-        mujoco.mj_kinematics(executor.model, executor.data)
-        observe(executor, first=True)
-        executor.observers.append(observe)
-
     def close(self) -> None:
         """Send what waits, flush and close the file."""
         self.flush_state()
@@ -704,13 +597,6 @@ class RolloutRecorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _describe(subtask: Any) -> str:
-    parts = [subtask.op.value]
-    if subtask.target is not None:
-        parts.append(subtask.target)
-    return " ".join(parts)
 
 
 def _closed(polygon: np.ndarray) -> np.ndarray:

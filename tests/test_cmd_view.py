@@ -12,6 +12,7 @@ import pytest
 from experiments import cmd_view
 from experiments.cli import main
 from gat_sim.recording import RolloutRecorder
+from gat_sim.recording_observer import attach_recorder
 
 SHARED_TOOL = Path(__file__).resolve().parents[1] / ".." / "shared" / "tools" / "rrd_screenshot.py"
 needs_lavapipe = pytest.mark.skipif(
@@ -72,7 +73,7 @@ def executed_rrd(tmp_path_factory):
     ex = Executor(scene, ExecutorConfig(), surfaces_tracked=("chair_00/back", "chair_00/seat"))
     path = tmp_path_factory.mktemp("view") / "exec.rrd"
     with RolloutRecorder(ex.model, path) as rec:
-        rec.attach(ex, requested=["chair_00/back"])
+        attach_recorder(rec, ex, requested=["chair_00/back"])
         ex.run([Subtask(Op.NAVIGATE, target="chair_00"), Subtask(Op.UVC_ON)])
     return path
 

@@ -8,6 +8,7 @@ import pytest
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.recording import RolloutRecorder, dose_colors
+from gat_sim.recording_observer import attach_recorder
 from gat_sim.surfaces import SemanticSurface
 
 XML = """
@@ -126,7 +127,7 @@ def test_an_attached_recorder_follows_an_executed_plan(tmp_path: Path):
     logged_dose: list[float] = []
     original = rec.log_dose
     rec.log_dose = lambda t, f: (logged_dose.append(float(f[0])), original(t, f))  # type: ignore[method-assign]
-    rec.attach(ex, dose_period_s=1.0)
+    attach_recorder(rec, ex, dose_period_s=1.0)
     ex.run(
         [
             Subtask(Op.NAVIGATE, target="chair_00"),
@@ -193,7 +194,7 @@ def executed(tmp_path_factory: pytest.TempPathFactory):
     ex = Executor(scene, ExecutorConfig(), surfaces_tracked=("chair_00/back", "chair_00/seat"))
     path = tmp_path_factory.mktemp("rec") / "exec.rrd"
     rec = RolloutRecorder(ex.model, path)
-    rec.attach(ex, requested=["chair_00/back"])
+    attach_recorder(rec, ex, requested=["chair_00/back"])
     rec.log_gat_history([{"k": 1, "L_am": 8.0}, {"k": 2, "L_am": 5.0, "violations": {"logic": 1}}])
     ex.run(
         [
