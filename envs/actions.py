@@ -29,6 +29,7 @@ that names no subtask (an empty slot, DISINFECT of an object) raises :class:`Unk
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -205,6 +206,35 @@ class ActionCodec:
                 )
             action["dwell"] = np.array([sub.dwell_s / MAX_DWELL_S], dtype=np.float32)
         return action
+
+    def subtask_of(self, action: Mapping[str, Any] | Subtask) -> Subtask | None:
+        """The subtask an env step executes for ``action`` (None for END).
+
+        An action of the action space's form is decoded (:meth:`decode`). A subtask (or its
+        JSON object) is judged as its action would be (encoded, then decoded) and executed as
+        given, at full precision, its pose's yaw wrapped to [-pi, pi].
+
+        Raises:
+            InvalidArgumentError: an action not of the action space's form.
+            UnknownNameError: an unknown target (rule ``known_target``).
+            SequenceFormatError: what does not make a subtask (rule ``subtask_form``): also a
+                subtask the action space cannot carry (a pose outside the venue, a long dwell).
+        """
+        if not (
+            isinstance(action, Subtask)
+            or (isinstance(action, Mapping) and isinstance(action.get("op"), str))
+        ):
+            return self.decode(action)
+        given = action if isinstance(action, Subtask) else Subtask.from_json(action)
+        try:
+            encoded = self.encode(given)
+        except InvalidArgumentError as err:
+            raise SequenceFormatError(str(err)) from None
+        self.decode(encoded)
+        if given.pose is not None:
+            x, y, yaw = given.pose
+            given = dataclasses.replace(given, pose=(x, y, math.remainder(yaw, 2 * math.pi)))
+        return given
 
     def decode(self, action: Mapping[str, Any]) -> Subtask | None:
         """The subtask of an action (None for END).

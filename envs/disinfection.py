@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal
 
@@ -603,34 +602,17 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     def _decode(
         self, ep: Episode, action: Mapping[str, Any] | Subtask, step: int
     ) -> tuple[Subtask | None, bool]:
-        """The action's subtask (None for END or a refused action) and whether it decoded.
-
-        A subtask (or its JSON object) is judged as its action would be (encoded, then decoded)
-        and executed as given, at full precision. What does not make a subtask is recorded: an
-        unknown target as ``known_target``, anything else as ``subtask_form``. An action that is
-        not of the action space's form raises (:meth:`envs.actions.ActionCodec.decode`).
-        """
-        given: Subtask | None = None
+        """The action's subtask (None for END or a refused action) and whether it decoded
+        (:meth:`envs.actions.ActionCodec.subtask_of`). What does not make a subtask is recorded:
+        an unknown target as ``known_target``, anything else as ``subtask_form``. An action that
+        is not of the action space's form raises."""
         try:
-            if isinstance(action, Subtask) or (
-                isinstance(action, Mapping) and isinstance(action.get("op"), str)
-            ):
-                given = action if isinstance(action, Subtask) else Subtask.from_json(action)
-                try:
-                    action = ep.codec.encode(given)
-                except InvalidArgumentError as err:  # a pose outside the venue, a long dwell
-                    raise SequenceFormatError(str(err)) from None
-            decoded = ep.codec.decode(action)
+            return ep.codec.subtask_of(action), True
         except UnknownNameError as err:
             ep.ledger.record(Rule.KNOWN_TARGET.value, step, str(err), ep.executor.time_s)
-            return None, False
         except SequenceFormatError as err:
             ep.ledger.record(Rule.SUBTASK_FORM.value, step, str(err), ep.executor.time_s)
-            return None, False
-        if given is not None and given.pose is not None:
-            x, y, yaw = given.pose
-            given = dataclasses.replace(given, pose=(x, y, math.remainder(yaw, 2 * math.pi)))
-        return (decoded if given is None else given), True
+        return None, False
 
     def _termination(
         self, ep: Episode, step: int, n_viol: int, end: bool, truncated: bool, dose: DoseUpdate
