@@ -88,6 +88,12 @@ class PartSlot:
     xy_m: tuple[float, float]
     half_length_m: float
 
+    @property
+    def pair(self) -> str | None:
+        """The name a left/right pair shares (``armrest`` for ``armrest_left``); None for a
+        part with no side."""
+        return self.part.rsplit("_", 1)[0] if self.side else None
+
 
 def known_categories() -> tuple[str, ...]:
     """Category names the planner has templates for."""
@@ -207,8 +213,8 @@ def name_planes(
             names[i] = slot.part
         # Re-assign left/right pairs by the side they are on; the layout placed a pair matched
         # whole already (one of a pair alone fits its mirror image as well).
-        for base in {s.part.rsplit("_", 1)[0] for s in match.values() if s.side}:
-            pair = [i for i, s in match.items() if s.side and s.part.rsplit("_", 1)[0] == base]
+        for base in {s.pair for s in match.values() if s.pair is not None}:
+            pair = [i for i, s in match.items() if s.pair == base]
             if front is None or (placed and len(pair) == 2):
                 continue
             left_dir = np.array([-front[1], front[0]])
@@ -279,11 +285,11 @@ def _fit_pose(
         return None
     dst = np.array([planes[i].center[:2] for i, _ in items])
     w = np.array([max(planes[i].area_m2, 1e-4) for i, _ in items])
-    bases = sorted({s.part.rsplit("_", 1)[0] for _, s in items if s.side}) if flip else []
+    bases = sorted({s.pair for _, s in items if s.pair is not None}) if flip else []
     best: tuple[float, np.ndarray, np.ndarray] | None = None
     for flips in range(2 ** len(bases)):
         flipped = {b for k, b in enumerate(bases) if flips >> k & 1}
-        mirror = [-1.0 if s.side and s.part.rsplit("_", 1)[0] in flipped else 1.0 for _, s in items]
+        mirror = [-1.0 if s.pair in flipped else 1.0 for _, s in items]
         order = src * np.stack([np.ones(len(items)), mirror], axis=1)  # the pair's other side
         cs, cd = np.average(order, axis=0, weights=w), np.average(dst, axis=0, weights=w)
         h = ((order - cs) * w[:, None]).T @ (dst - cd)
