@@ -102,6 +102,23 @@ def test_an_unknown_categorys_facet_is_a_part_but_no_surface():
     assert sorted(s.id for s in known.surfaces()) == ["chair_p00/armrest_left", "chair_p00/seat"]
 
 
+def test_a_known_categorys_unnamed_strip_or_bar_is_an_obstacle_and_a_wide_one_is_not():
+    """A table leg's side (a strip) and a bar its template names none of are parts of the
+    believed room, no surfaces; an unnamed plane wider than a bar is neither (it may span
+    several struts and the empty space between them)."""
+    top = _plane((0.0, 0.0, 0.75), Z, X, 0.6, 0.4)
+    leg = dataclasses.replace(_plane((0.55, 0.35, 0.37), X, Z, 0.37, 0.02), facet=True)
+    bar = dataclasses.replace(_plane((-0.55, 0.35, 0.37), X, Z, 0.37, 0.02), bar=True)
+    apron = _plane((0.0, -0.4, 0.6), -Y, X, 0.6, 0.1)
+    names = ("top", "plane_0", "plane_1", "plane_2")
+    table = perceived_instance(PerceivedObject(0, "table", (top, leg, bar, apron), names, (), 3, 1))
+    assert table is not None
+    assert [s.id for s in table.surfaces()] == ["table_p00/top"]
+    assert sorted(p.name for p in table.geometry.parts) == ["plane_0", "plane_1", "top"]
+    leg_part = next(p for p in table.geometry.parts if p.name == "plane_0")
+    assert leg_part.size[2] == pytest.approx(0.37, abs=1e-6)  # half the leg's height, measured
+
+
 def test_a_sweep_falls_back_to_the_measured_plane_when_the_grown_one_is_infeasible():
     """The seat grown past reach has no feasible sweep; with the measured plane as its fallback
     the same id is swept (the true seat's geometry here), and without one it stays refused."""

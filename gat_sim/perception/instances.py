@@ -14,10 +14,15 @@ catalog's templates:
 - **parts**: one thin box per plane, :data:`SLAB_THICKNESS_M` behind it (the box is axis-aligned
   in the object frame, so a plane turned against the heading gets its bounding box): the obstacle
   the believed room has where the measurement put the surface. For a known category, a plane its
-  template names none of (``plane_k``: a leg, a frame, several struts RANSAC joined into one
-  plane whose rectangle spans empty space) is neither a part nor a surface: its rectangle would
-  wall in the named parts' lamp poses in the believed room (the true room's collisions are the
-  executor's, at execution), and the template says it is not a disinfectable surface. For an
+  template names none of (``plane_k``) is no surface: the template says it is not a
+  disinfectable one. A strip no wider than a bar (a facet) or a bar among them is a part, the
+  obstacle the believed room has where a leg's side or a strut was measured: without it the
+  sweep estimates drove the base under a table's top where the true legs stand (no-prior seed
+  1: three of four table sweeps re-planned at execution, 40-55 % longer than estimated, as
+  their estimated moves hit a leg). A wider one is neither (a frame, several struts RANSAC
+  joined into one plane whose rectangle spans empty space): its rectangle would wall in the
+  named parts' lamp poses in the believed room (the true room's collisions are the executor's,
+  at execution). For an
   unknown category, a facet (:attr:`~gat_sim.perception.planes.MeasuredPlane.facet`: a strip no
   wider than a bar that no bar took, what RANSAC cuts from a walker's posts and slanted frame
   tubes) is a part but no surface: with no template to name it, a strip that narrow is a curved
@@ -174,6 +179,22 @@ def edge_margins(
     return grown[0], grown[1], grown[2], grown[3]
 
 
+def _slab(plane: MeasuredPlane, offset: np.ndarray, to_local: np.ndarray, name: str) -> Part:
+    """The part of a measured plane: the box :data:`SLAB_THICKNESS_M` behind it, axis-aligned
+    in the object frame (``to_local`` turns world offsets from ``offset`` into it)."""
+    face = _rectangle_corners(plane)
+    box = np.concatenate([face, face - SLAB_THICKNESS_M * plane.normal])
+    local = (box - offset) @ to_local.T
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    half = np.maximum(0.5 * (hi - lo), 1e-3)
+    return Part(
+        name,
+        "box",
+        tuple(float(x) for x in 0.5 * (lo + hi)),  # type: ignore[arg-type]
+        tuple(float(x) for x in half),  # type: ignore[arg-type]
+    )
+
+
 def perceived_instance(
     obj: PerceivedObject, margin_m: float = COVERAGE_MARGIN_M
 ) -> ObjectInstance | None:
@@ -193,25 +214,14 @@ def perceived_instance(
     decls: list[SurfaceDecl] = []
     known = obj.label in known_categories()
     orientations = part_orientations(obj.label)
-    kept = [
-        (name, p)
-        for name, p in zip(obj.names, obj.planes, strict=True)
-        if not (known and name.startswith(UNNAMED_PREFIX))
-    ]
+    unnamed = [known and name.startswith(UNNAMED_PREFIX) for name in obj.names]
+    kept = [(n, p) for n, p, off in zip(obj.names, obj.planes, unnamed, strict=True) if not off]
+    # A known category's unnamed strip or bar (module docstring): an obstacle, no surface.
+    for n, p, off in zip(obj.names, obj.planes, unnamed, strict=True):
+        if off and (p.facet or p.bar):
+            parts.append(_slab(p, offset, to_local, n))
     for name, p in kept:
-        face = _rectangle_corners(p)
-        box = np.concatenate([face, face - SLAB_THICKNESS_M * p.normal])
-        local = (box - offset) @ to_local.T
-        lo, hi = local.min(axis=0), local.max(axis=0)
-        half = np.maximum(0.5 * (hi - lo), 1e-3)
-        parts.append(
-            Part(
-                name,
-                "box",
-                tuple(float(x) for x in 0.5 * (lo + hi)),  # type: ignore[arg-type]
-                tuple(float(x) for x in half),  # type: ignore[arg-type]
-            )
-        )
+        parts.append(_slab(p, offset, to_local, name))
         if p.facet and not known:
             continue  # a part, no surface (module docstring)
         normal, u_axis = _oriented(p, orientations.get(name))
