@@ -59,6 +59,7 @@ from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 __all__ = [
     "PlanExecution",
     "PlannedEpisode",
+    "cheapest_fitting",
     "check_plan",
     "episode_summary",
     "execute_plan",
@@ -66,6 +67,8 @@ __all__ = [
     "plan_surfaces",
     "recorded_latency_s",
     "run_plan",
+    "time_budget_s",
+    "time_left_s",
 ]
 
 #: Bad subtasks named in full in the one-line error of :func:`check_plan` (then a count).
@@ -214,9 +217,7 @@ def plan_surfaces(
         )
         for oid in names[1:]
     )
-    budget = spec.time_budget_s if spec.time_budget_s is not None else view.time_budget_s
-    if budget is not None:
-        budget = planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3), pause_reserve)
+    budget = time_left_s(env, spec, pause_reserve)
     problem = open_problem(targets, dist, robot_pose(env), budget, travel_s)
     result = plan_problem(
         planning, problem, generator, config, warm_start=warm_start, retries=retries
@@ -231,6 +232,50 @@ def plan_surfaces(
     cost = (cost_model or PlanningCostModel()).cost_s(work)
     env.add_planning_time(cost)
     return PlannedEpisode(spec, problem, result, unplanned, wall, work, cost)
+
+
+def time_budget_s(env: DisinfectionEnv, spec: TaskSpec) -> float | None:
+    """The episode's time budget [s] for ``spec``: the instruction's own ("within 20 minutes"),
+    else the knowledge view's (None: no budget)."""
+    if spec.time_budget_s is not None:
+        return spec.time_budget_s
+    return None if env.knowledge is None else env.knowledge.time_budget_s
+
+
+def time_left_s(
+    env: DisinfectionEnv, spec: TaskSpec, pause_reserve: float = PAUSE_RESERVE_FRACTION
+) -> float | None:
+    """The T_max [s] of a plan made now: what is left of the episode's budget
+    (:func:`time_budget_s`, less the task time so far) less ``pause_reserve`` of it
+    (:func:`experiments.problems.planning_budget_s`); None: no budget."""
+    budget = time_budget_s(env, spec)
+    if budget is None:
+        return None
+    return planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3), pause_reserve)
+
+
+def cheapest_fitting(
+    env: DisinfectionEnv, surface_ids: Sequence[str], limit_s: float | None
+) -> list[str]:
+    """Of ``surface_ids`` (known to the knowledge view), those with a feasible sweep whose
+    estimated sweeps (``planned_time_s``), taken cheapest first, fit in ``limit_s`` [s]
+    together (None: every feasible one), in the order given.
+
+    What a plan for the time left asks for: the temporal level drops whole objects, so an
+    object whose surfaces do not all fit would be dropped with the ones that do. The drives
+    between the objects are not counted here; the temporal level still checks the plan.
+    """
+    sweeps = env.sweep_estimates(list(surface_ids)) if surface_ids else {}
+    chosen: set[str] = set()
+    total = 0.0
+    for time_s, sid in sorted(
+        (e["planned_time_s"], sid) for sid, e in sweeps.items() if e["reachable"]
+    ):
+        if limit_s is not None and total + time_s > limit_s:
+            break
+        chosen.add(sid)
+        total += time_s
+    return [s for s in surface_ids if s in chosen]
 
 
 def recorded_latency_s(generator: Generator, *, since_s: float = 0.0) -> float:

@@ -27,9 +27,16 @@ FSM (:class:`AgentState`)::
               re-plans on OBJECT_ADDED)--> VERIFYING (PERCEIVE it as a candidate region:
               :mod:`experiments.discovery`) --(an object the map lacked, and the instruction,
               re-grounded on the grown view, covers surfaces of it)--> REPLANNING
+    EXECUTING --(plan done with requested surfaces left, not given up, and time in the budget;
+              once per such set, when the policy re-plans on TIME_LEFT)--> REPLANNING (on those
+              whose estimated sweeps fit the time left together, cheapest first:
+              :func:`experiments.agent.cheapest_fitting`; none fits: DONE)
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
-Which events re-plan and whether targets are verified is the method's policy
+What is left is judged by the env's dose map where it tracks the surface (the believed surfaces
+are the true ones with a prior map), and by the agent's own record where it does not (the
+perception scenarios' measured surfaces: done when a sweep of it ran to its end). Which events
+re-plan and whether targets are verified is the method's policy
 (:mod:`planners.policies`); every E2 method runs through this one loop. Each subtask's planned
 time (the planner's temporal model: the difference its prefix makes to
 :func:`planners.temporal.sequence_time`) is kept beside its executed time.
@@ -42,7 +49,7 @@ import functools
 import logging
 import math
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Sequence, Set
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, cast
@@ -52,7 +59,14 @@ import numpy as np
 
 from envs.discovered import add_candidate
 from envs.disinfection import DisinfectionEnv
-from experiments.agent import PlannedEpisode, check_plan, plan_surfaces
+from experiments.agent import (
+    PlannedEpisode,
+    cheapest_fitting,
+    check_plan,
+    plan_surfaces,
+    time_budget_s,
+    time_left_s,
+)
 from experiments.discovery import new_candidates, unmapped_candidates
 from experiments.lidar_tracking import Tracking, attach_tracker
 from experiments.look_around import given_up_events, working_reach_m
@@ -79,6 +93,7 @@ from planners.problem import PlanningProblem
 from planners.temporal import sequence_time
 
 __all__ = [
+    "PERCEPTION_TRIGGERS",
     "AgentState",
     "LoopRun",
     "SubtaskTiming",
@@ -95,6 +110,12 @@ log = logging.getLogger(__name__)
 MOVED_TOLERANCE_M = 0.05
 #: ... or turned this much [rad] (about 5°).
 MOVED_TOLERANCE_RAD = math.radians(5.0)
+
+#: The triggers the loop acts on when the plan's objects are measured ones (the perception
+#: scenarios): re-perceiving a moved object is not built, and the env's dose integrator tracks
+#: the true surfaces only, so the agent judges a measured surface by its own record (its sweep ran
+#: to its end) and tops the plan up when it is done with time left.
+PERCEPTION_TRIGGERS: frozenset[Trigger] = frozenset({Trigger.TIME_LEFT})
 
 _EVENT_TRIGGERS = {
     "object_missing": Trigger.OBJECT_MISSING,
@@ -206,6 +227,10 @@ def run_closed_loop(
     targets = [s.surface_id for t in planned.problem.targets for s in t.surfaces] + infeasible
     believed = {oid: _pose(u, oid) for oid in {object_of(s) for s in targets}}
     verified: set[str] = set()
+    completed: set[str] = set()  # surfaces whose DISINFECT ran to its end (the agent's record)
+    topped_up: frozenset[str] = frozenset()  # what was left when the plan was last done
+    top_up: list[str] = []  # ... and the part of it a TIME_LEFT re-plan asks for
+    budget_s = time_budget_s(u, planned.spec)
     planned_clock = u.episode.task_time_s()
     current = planned
     done = False
@@ -361,26 +386,27 @@ def run_closed_loop(
                 info = step(dataclasses.replace(sub, dwell_s=None) if by_sweep else sub)
                 res = info["subtask_result"]
                 trigger = _trigger_of(info, verified)
-                run.timings.append(
-                    SubtaskTiming(
-                        len(run.executed) - 1,
-                        sub.to_json(),
-                        planned_s,
-                        float(res["end_time_s"]) - float(res["start_time_s"]),
-                        float(res["paused_s"]),
-                        completed=trigger is None and res["state"] != ExecState.FAILED.value,
-                    )
+                timing = SubtaskTiming(
+                    len(run.executed) - 1,
+                    sub.to_json(),
+                    planned_s,
+                    float(res["end_time_s"]) - float(res["start_time_s"]),
+                    float(res["paused_s"]),
+                    completed=trigger is None and res["state"] != ExecState.FAILED.value,
                 )
+                run.timings.append(timing)
+                if sub.op is Op.DISINFECT and timing.completed:
+                    completed.add(str(sub.target))
                 # Pauses for people (the interlock's and the agent's own holds) are not the
                 # plan's overrun: a re-plan cannot make them shorter.
                 planned_clock += planned_s + float(res["paused_s"])
         if done:
             break
-        remaining = _remaining(info, targets)
+        remaining = _remaining(info, targets, completed)
         snap = LoopSnapshot(
             task_time_s=u.episode.task_time_s(),
             planned_task_time_s=planned_clock,
-            time_budget_s=current.problem.time_budget_s,
+            time_budget_s=budget_s,
             remaining=tuple(remaining),
             events=tuple(run.events),
             replans=len(run.replans),
@@ -388,14 +414,39 @@ def run_closed_loop(
         if trigger is None and queue and policy.overrun(snap):
             trigger = Trigger.TIME_OVERRUN
             run.events.append({"kind": "time_overrun", "t_s": round(ex.time_s, 3), "object": None})
-        if trigger is None or not policy.replan_on(trigger, snap):
+        if trigger is not None and not policy.replan_on(trigger, snap):
+            trigger = None  # an event this method does not re-plan on
+        looks = policy.verify_before_approach and look_first  # objects to look at first
+        if trigger is None and not (queue or looks or pending):
+            # The plan is done: what it left that a plan may still reach, once per such set.
+            wanted = frozenset(
+                s for s in remaining if s not in unplannable and not _absent(u, object_of(s))
+            )
+            if (
+                wanted
+                and wanted != topped_up
+                and (budget_s is None or snap.task_time_s < budget_s)
+                and policy.replan_on(Trigger.TIME_LEFT, snap)
+            ):
+                topped_up = wanted
+                top_up = cheapest_fitting(u, sorted(wanted), time_left_s(u, planned.spec))
+                if top_up:  # else nothing left fits: no re-plan (and no planning cost)
+                    trigger = Trigger.TIME_LEFT
+                    run.events.append(
+                        {"kind": "time_left", "t_s": round(ex.time_s, 3), "object": None}
+                    )
+        if trigger is None:
             continue
         enter(AgentState.REPLANNING)
         if u.executor is not None and u.executor.fsm.lamp_on:
             step(Subtask(Op.UVC_OFF))
             if done:
                 break
-        left = [s for s in remaining if not _absent(u, object_of(s))]
+        left = [
+            s
+            for s in remaining
+            if not _absent(u, object_of(s)) and (trigger is not Trigger.TIME_LEFT or s in top_up)
+        ]
         if not left:
             queue.clear()
             break
@@ -441,7 +492,7 @@ def run_closed_loop(
     if run.info:  # the requested surfaces the loop never swept, with why
         swept = {str(s.target) for s in run.executed if s.op is Op.DISINFECT}
         run.events += given_up_events(
-            _remaining(run.info, targets),
+            _remaining(run.info, targets, completed),
             swept,
             lambda o: not _absent(u, o),
             unplannable,
@@ -682,9 +733,14 @@ def _trigger_of(info: dict[str, Any], verified: set[str]) -> Trigger | None:
     return trigger
 
 
-def _remaining(info: dict[str, Any], targets: Sequence[str]) -> list[str]:
+def _remaining(info: dict[str, Any], targets: Sequence[str], completed: Set[str]) -> list[str]:
+    """The ``targets`` not yet disinfected: a surface the env's dose integrator tracks (with a
+    prior map the believed surfaces are the true ones) by its dose; a measured one (the
+    perception scenarios), which no integrator tracks, by the agent's own record: it is done when
+    a sweep of it ran to its end (``completed``; the executor doses a sweep by its exact dwell,
+    so on the measured geometry that is Φ_target)."""
     dose = info["dose_map"]
-    return [s for s in targets if not dose.get(s, {}).get("disinfected", False)]
+    return [s for s in targets if not (dose[s]["disinfected"] if s in dose else s in completed)]
 
 
 def _object(target: object) -> str | None:

@@ -14,9 +14,10 @@ In ``no_prior`` and ``zero_shot`` the robot knows the room only: the trial runs 
 stages (:func:`experiments.perception_stage.perceive_and_plan`: explore, perceive every region,
 ground the instruction on the perceived objects, plan the method's way on the measured planes)
 and is judged on the instruction grounded on the true scene. The room is static there (no prior
-to be out of date; re-perceiving a moved object is not built), and no method re-plans: the loop's
-bookkeeping is keyed by the true surface ids, the plan by the measured ones, so every method
-executes its first plan (a limit, stated in the README). The record adds ``perception``.
+to be out of date; re-perceiving a moved object is not built), and a method re-plans there only
+when its plan is done with time left and it re-plans on TIME_LEFT
+(:data:`experiments.closed_loop.PERCEPTION_TRIGGERS`; a limit, stated in the README). The record
+adds ``perception``.
 A record's ``given_up`` lists the requested surfaces the agent gave up on, never swept
 (``surface_given_up`` events).
 
@@ -165,7 +166,7 @@ def run_trial(
     from envs.disinfection import DisinfectionEnv
     from envs.perceived import perception_report
     from experiments.agent import plan_episode
-    from experiments.closed_loop import LoopRun, run_closed_loop
+    from experiments.closed_loop import PERCEPTION_TRIGGERS, LoopRun, run_closed_loop
     from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
     from experiments.problems import ground_on_objects
     from experiments.rollout import DEMO_DYNAMICS, STATIC_ROOM
@@ -239,10 +240,12 @@ def run_trial(
                 run = LoopRun(info=info)
                 planned = None
             else:
-                # Re-planning on the measured objects is not built (the loop's bookkeeping is
-                # keyed by the true surface ids): every method executes its first plan there.
+                # On the measured objects a method re-plans only when its plan is done with
+                # time left (PERCEPTION_TRIGGERS): re-perceiving a moved object is not built.
                 policy = dataclasses.replace(
-                    policy, triggers=frozenset(), verify_before_approach=False
+                    policy,
+                    triggers=policy.triggers & PERCEPTION_TRIGGERS,
+                    verify_before_approach=False,
                 )
                 planned = stage.planned
                 run = run_closed_loop(

@@ -44,7 +44,7 @@ from experiments.arguments import (
     pathogen_criterion,
     pathogen_env_kwargs,
 )
-from experiments.closed_loop import LoopRun, end_reason, run_closed_loop
+from experiments.closed_loop import PERCEPTION_TRIGGERS, LoopRun, end_reason, run_closed_loop
 from experiments.overview import write_overview
 from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
 from experiments.results import output_dir, remove_stale, write_json_atomic
@@ -432,7 +432,9 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         elif planned is not None:
             policy = (
                 ReplanOnEvents(
-                    name="gat_perceived", triggers=frozenset(), verify_before_approach=False
+                    name="gat_perceived",
+                    triggers=PERCEPTION_TRIGGERS,
+                    verify_before_approach=False,
                 )
                 if perceiving and options.replan
                 else ReplanOnEvents()

@@ -59,6 +59,11 @@ class Trigger(str, Enum):
     SWEEP_INFEASIBLE = "sweep_infeasible"
     #: The task time ran past the plan by more than the policy's tolerance.
     TIME_OVERRUN = "time_overrun"
+    #: The plan is done, requested surfaces it did not sweep are left (the temporal level dropped
+    #: their objects, or a sweep was cut short) and the budget has time left: plan them again
+    #: from where the robot stands, in the time left (the plan's estimates run ahead of or
+    #: behind execution, so what did not fit at the start may fit now).
+    TIME_LEFT = "time_left"
 
 
 ALL_TRIGGERS: frozenset[Trigger] = frozenset(Trigger)

@@ -8,7 +8,7 @@ import pytest
 
 import envs  # noqa: F401  (registers the env)
 from envs.options import MOVE_EVENT_SPAN_FRACTION
-from experiments.agent import plan_episode
+from experiments.agent import cheapest_fitting, plan_episode
 from experiments.closed_loop import clear_start_s, planned_subtask_times_s, run_closed_loop
 from gat_sim.bystanders import Bystander
 from gat_sim.execution_config import ExecutorConfig
@@ -17,7 +17,7 @@ from gat_sim.navigation import OccupancyGrid
 from gat_sim.people_tracking import PeopleTracker, Track
 from planners.gat import GATConfig
 from planners.generators.registry import make_generator
-from planners.policies import OpenLoop, ReplanOnEvents
+from planners.policies import OpenLoop, ReplanOnEvents, Trigger
 
 CHAIRS = "disinfect all chairs and tables"
 
@@ -71,6 +71,57 @@ def test_a_sweep_the_time_budget_cuts_short_is_not_reported_completed():
     assert drive.completed and lamp.completed
     assert seat.subtask["target"] == "chair_00/seat" and not seat.completed
     assert seat.executed_s < seat.planned_s
+    env.close()
+
+
+class _Estimates:
+    """A stand-in env whose sweep estimates are given: planned time [s], None for infeasible."""
+
+    def __init__(self, times):
+        self.times = times
+
+    def sweep_estimates(self, ids):
+        return {
+            s: {"reachable": self.times[s] is not None, "planned_time_s": self.times[s] or 0.0}
+            for s in ids
+        }
+
+
+def test_the_time_left_is_asked_for_the_cheapest_sweeps_that_fit_together_in_the_given_order():
+    env = _Estimates({"cab/side": 170.0, "cab/top": 110.0, "cab/strip": 60.0, "cab/back": None})
+    ids = ["cab/side", "cab/top", "cab/strip", "cab/back"]
+    assert cheapest_fitting(env, ids, 200.0) == ["cab/top", "cab/strip"]
+    assert cheapest_fitting(env, ids, 59.0) == []
+    assert cheapest_fitting(env, ids, None) == ["cab/side", "cab/top", "cab/strip"]
+    assert cheapest_fitting(env, [], 100.0) == []
+
+
+def test_a_plan_done_with_time_left_plans_again_what_the_temporal_level_dropped():
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    u = env.unwrapped
+    dropped = {"chair_01/seat", "chair_01/back"}
+
+    def run(policy):
+        env.reset(seed=0, options={"scene_seed": 0, "n_objects": 3, "time_budget_min": 3.0})
+        planned = plan_episode(u, make_generator("nn"), instruction=CHAIRS)
+        assert [d.object_id for d in planned.result.dropped] == ["chair_01"]
+        # The budget grows after planning (as when execution runs ahead of the estimates).
+        u.episode.ledger.time_budget_s = 600.0
+        u.episode.knowledge = dataclasses.replace(u.knowledge, time_budget_s=600.0)
+        loop = run_closed_loop(env, make_generator("nn"), planned, policy=policy)
+        swept = {str(s.target) for s in loop.executed if s.op.value == "DISINFECT"}
+        return loop, swept
+
+    time_left = ReplanOnEvents(
+        triggers=frozenset({Trigger.TIME_LEFT}), verify_before_approach=False, people_wait_s=0.0
+    )
+    loop, swept = run(time_left)
+    assert [e["kind"] for e in loop.events].count("time_left") == 1
+    assert len(loop.replans) == 1
+    done = {s["id"] for s in loop.info["metrics"]["surfaces"] if s["disinfected"]}
+    assert dropped <= swept & done
+    _, swept = run(OpenLoop())
+    assert not dropped & swept
     env.close()
 
 
