@@ -47,9 +47,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import logging
-import math
 from collections import deque
-from collections.abc import Callable, Sequence, Set
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, cast
@@ -68,6 +67,16 @@ from experiments.agent import (
     time_left_s,
 )
 from experiments.discovery import new_candidates, unmapped_candidates
+from experiments.findings import (
+    absent,
+    after_discovery,
+    after_perceive,
+    believed_pose,
+    judge_look,
+    remaining_surfaces,
+    target_object,
+    trigger_of,
+)
 from experiments.lidar_tracking import Tracking, attach_tracker
 from experiments.look_around import given_up_events, working_reach_m
 from experiments.look_around import look_around as look_around_for
@@ -78,15 +87,13 @@ from experiments.people_aware import (
     defer_block,
     lamp_reach_xy,
 )
-from experiments.problems import ground_on_objects
-from gat_sim.errors import PlanningError, UnknownNameError
+from gat_sim.errors import PlanningError
 from gat_sim.executor import Executor
 from gat_sim.fsm import ExecState
 from gat_sim.knowledge import PERCEPTION_SCENARIOS
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
-from planners.grounding.errors import GroundingError
 from planners.planning_cost import PlanningCostModel
 from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
 from planners.problem import PlanningProblem
@@ -105,24 +112,11 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: A perceived pose this far from the believed one is a moved object [m] (the placement's
-#: clearance is larger; below it the approach pose and sweep do not change).
-MOVED_TOLERANCE_M = 0.05
-#: ... or turned this much [rad] (about 5°).
-MOVED_TOLERANCE_RAD = math.radians(5.0)
-
 #: The triggers the loop acts on when the plan's objects are measured ones (the perception
 #: scenarios): re-perceiving a moved object is not built, and the env's dose integrator tracks
 #: the true surfaces only, so the agent judges a measured surface by its own record (its sweep ran
 #: to its end) and tops the plan up when it is done with time left.
 PERCEPTION_TRIGGERS: frozenset[Trigger] = frozenset({Trigger.TIME_LEFT})
-
-_EVENT_TRIGGERS = {
-    "object_missing": Trigger.OBJECT_MISSING,
-    "path_blocked": Trigger.PATH_BLOCKED,
-    "ik_failed": Trigger.SWEEP_INFEASIBLE,
-    "object_added": Trigger.OBJECT_ADDED,
-}
 
 
 class AgentState(str, Enum):
@@ -221,11 +215,11 @@ def run_closed_loop(
     queue: deque[Subtask] = deque(planned.sequence)
     times: deque[float] = deque(planned_subtask_times_s(planned.sequence, planned.problem))
     # The plan's surfaces and those it could not plan on the believed map (the map may be wrong).
-    infeasible = [x["id"] for x in planned.unplanned if not _absent(u, object_of(x["id"]))]
+    infeasible = [x["id"] for x in planned.unplanned if not absent(u, object_of(x["id"]))]
     # Requested surfaces the current plan leaves out, with why: never dropped silently.
     unplannable = {x["id"]: x["reason"] for x in planned.unplanned if x["id"] in infeasible}
     targets = [s.surface_id for t in planned.problem.targets for s in t.surfaces] + infeasible
-    believed = {oid: _pose(u, oid) for oid in {object_of(s) for s in targets}}
+    believed = {oid: believed_pose(u, oid) for oid in {object_of(s) for s in targets}}
     verified: set[str] = set()
     completed: set[str] = set()  # surfaces whose DISINFECT ran to its end (the agent's record)
     topped_up: frozenset[str] = frozenset()  # what was left when the plan was last done
@@ -254,7 +248,7 @@ def run_closed_loop(
                 {
                     "kind": e["kind"],
                     "t_s": round(float(e.get("time_s", 0.0)), 3),
-                    "object": e.get("object_id") or _object(e.get("target")),
+                    "object": e.get("object_id") or target_object(e.get("target")),
                     **{k: e[k] for k in ("xy", "reason") if k in e},  # envs.discovered
                 }
             )
@@ -301,7 +295,7 @@ def run_closed_loop(
         """Objects to look at before giving up on ``surface_ids`` (their believed poses kept)."""
         view = u.knowledge
         found = [] if view is None else look_around_for(view, surface_ids, reach_m, skip())
-        believed.update({o: _pose(u, o) for o in found if o not in believed})
+        believed.update({o: believed_pose(u, o) for o in found if o not in believed})
         return found
 
     def skip() -> set[str]:
@@ -317,14 +311,14 @@ def run_closed_loop(
         if pending and sub.op is not Op.DISINFECT and not ex.fsm.lamp_on:
             enter(AgentState.VERIFYING)
             info = step(Subtask(Op.PERCEIVE, target=add_candidate(u.episode, pending.popleft())))
-            trigger = _after_discovery(u, planned, info, targets, verified)
+            trigger = after_discovery(u, planned, info, targets, verified)
             enter(AgentState.EXECUTING)
         elif policy.verify_before_approach and look_first:
             enter(AgentState.VERIFYING)
             oid = look_first.popleft()
             info = step(Subtask(Op.PERCEIVE, target=oid))
             verified.add(oid)
-            trigger = _after_perceive(u, oid, believed, info, run)
+            trigger = after_perceive(u, oid, believed, info, run.events)
             enter(AgentState.EXECUTING)
         elif not queue:
             break
@@ -337,7 +331,7 @@ def run_closed_loop(
             enter(AgentState.VERIFYING)
             info = step(Subtask(Op.PERCEIVE, target=oid))
             verified.add(oid)
-            trigger = _after_perceive(u, oid, believed, info, run)
+            trigger = after_perceive(u, oid, believed, info, run.events)
             enter(AgentState.EXECUTING)
         else:
             if (
@@ -366,7 +360,7 @@ def run_closed_loop(
                     policy,
                     run,
                     enter,
-                    functools.partial(_judge_look, u, oid, believed, run, verified),
+                    functools.partial(judge_look, u, oid, believed, run.events, verified),
                 )
                 if done:
                     break
@@ -385,7 +379,7 @@ def run_closed_loop(
                 by_sweep = sub.op is Op.DISINFECT and policy.executor_dwell
                 info = step(dataclasses.replace(sub, dwell_s=None) if by_sweep else sub)
                 res = info["subtask_result"]
-                trigger = _trigger_of(info, verified)
+                trigger = trigger_of(info, verified)
                 timing = SubtaskTiming(
                     len(run.executed) - 1,
                     sub.to_json(),
@@ -402,7 +396,7 @@ def run_closed_loop(
                 planned_clock += planned_s + float(res["paused_s"])
         if done:
             break
-        remaining = _remaining(info, targets, completed)
+        remaining = remaining_surfaces(info, targets, completed)
         snap = LoopSnapshot(
             task_time_s=u.episode.task_time_s(),
             planned_task_time_s=planned_clock,
@@ -420,7 +414,7 @@ def run_closed_loop(
         if trigger is None and not (queue or looks or pending):
             # The plan is done: what it left that a plan may still reach, once per such set.
             wanted = frozenset(
-                s for s in remaining if s not in unplannable and not _absent(u, object_of(s))
+                s for s in remaining if s not in unplannable and not absent(u, object_of(s))
             )
             if (
                 wanted
@@ -445,12 +439,12 @@ def run_closed_loop(
         left = [
             s
             for s in remaining
-            if not _absent(u, object_of(s)) and (trigger is not Trigger.TIME_LEFT or s in top_up)
+            if not absent(u, object_of(s)) and (trigger is not Trigger.TIME_LEFT or s in top_up)
         ]
         if not left:
             queue.clear()
             break
-        look_first = deque(o for o in look_first if not _absent(u, o))
+        look_first = deque(o for o in look_first if not absent(u, o))
         log.info("re-planning on %s: %d surfaces left", trigger.value, len(left))
         try:
             current = plan_surfaces(
@@ -484,7 +478,7 @@ def run_closed_loop(
         queue = deque(current.sequence)
         times = deque(planned_subtask_times_s(current.sequence, current.problem))
         planned_clock = u.episode.task_time_s()
-        believed.update({o: _pose(u, o) for o in {object_of(s) for s in left}})
+        believed.update({o: believed_pose(u, o) for o in {object_of(s) for s in left}})
         enter(AgentState.EXECUTING)
     if tracker is not None:
         ex.observers.remove(tracker.observer)
@@ -492,9 +486,9 @@ def run_closed_loop(
     if run.info:  # the requested surfaces the loop never swept, with why
         swept = {str(s.target) for s in run.executed if s.op is Op.DISINFECT}
         run.events += given_up_events(
-            _remaining(run.info, targets, completed),
+            remaining_surfaces(run.info, targets, completed),
             swept,
-            lambda o: not _absent(u, o),
+            lambda o: not absent(u, o),
             unplannable,
             ended=done,
             t_s=ex.time_s,
@@ -588,7 +582,7 @@ def _lamp_region(ex: Executor, u: DisinfectionEnv, surface_id: str) -> np.ndarra
     """Where the lamp will be while it sweeps ``surface_id`` (believed pose), (k, 2) [m]."""
     view = u.knowledge
     oid = object_of(surface_id)
-    if view is None or _absent(u, oid):
+    if view is None or absent(u, oid):
         return ex.robot_q()[None, :2]
     surfaces = [s for s in view.object(oid).instance.surfaces() if s.id == surface_id]
     return (
@@ -615,7 +609,7 @@ def _defer(
     reach = {
         oid: lamp_reach_xy(view.object(oid).instance.surfaces(), max(ex.config.sweep.standoffs_m))
         for oid in dict.fromkeys(s.object_id for s in queue if s.op is Op.NAVIGATE)
-        if oid is not None and not _absent(u, oid)
+        if oid is not None and not absent(u, oid)
     }
     q, t = list(queue), list(times)
     if not defer_block(q, t, tracking.tracker, reach, radius_m, ex.time_s, policy.people_wait_s):
@@ -625,123 +619,3 @@ def _defer(
     times.clear()
     times.extend(t)
     return True
-
-
-def _pose(u: DisinfectionEnv, oid: str) -> tuple[float, float, float] | None:
-    view = u.knowledge
-    if view is None or oid not in view.object_ids:
-        return None
-    known = view.object(oid)
-    if known.absent:
-        return None
-    p = known.instance.pose
-    return (float(p.x), float(p.y), float(p.yaw))
-
-
-def _absent(u: DisinfectionEnv, oid: str) -> bool:
-    return _pose(u, oid) is None
-
-
-def _after_perceive(
-    u: DisinfectionEnv,
-    oid: str,
-    believed: dict[str, tuple[float, float, float] | None],
-    info: dict[str, Any],
-    run: LoopRun,
-    *,
-    once: bool = False,
-) -> Trigger | None:
-    """What a verification found: the object gone, moved, or where the plan thought.
-    ``once``: a move found is taken as believed from now (a repeated look reports it once)."""
-    now = _pose(u, oid)
-    if now is None:
-        return Trigger.OBJECT_MISSING  # the env reported ``object_missing``
-    before = believed.get(oid)
-    if before is None:
-        return None
-    moved = math.hypot(now[0] - before[0], now[1] - before[1]) > MOVED_TOLERANCE_M
-    turned = abs(math.remainder(now[2] - before[2], 2 * math.pi)) > MOVED_TOLERANCE_RAD
-    if moved or turned:
-        if once:
-            believed[oid] = now
-        run.events.append(
-            {
-                "kind": "object_moved",
-                "t_s": round(float(info["execution_time_s"]), 3),
-                "object": oid,
-            }
-        )
-        return Trigger.OBJECT_MOVED
-    return None
-
-
-def _after_discovery(
-    u: DisinfectionEnv,
-    planned: PlannedEpisode,
-    info: dict[str, Any],
-    targets: list[str],
-    verified: set[str],
-) -> Trigger | None:
-    """What a PERCEIVE of a candidate found: for an object the map lacked (``object_added``),
-    the instruction is re-grounded on the grown knowledge view; the surfaces it covers of the
-    new object join ``targets`` and the loop re-plans on OBJECT_ADDED (None: nothing to add).
-    Another event of the step is returned as :func:`_trigger_of` would."""
-    added = [str(e["object_id"]) for e in info["events"] if e.get("kind") == "object_added"]
-    verified.update(added)
-    view = u.knowledge
-    if not added or view is None:
-        return _trigger_of(info, verified)
-    try:
-        spec = ground_on_objects(
-            planned.spec.instruction or None, view.present_objects(), view.room
-        )
-    except (GroundingError, UnknownNameError) as err:
-        log.info("re-grounding after discovering %s selects nothing: %s", added, err)
-        return None
-    new = [s for s in spec.surface_ids if object_of(s) in added and s not in targets]
-    targets.extend(new)
-    log.info("discovered %s: %d requested surface(s) to add", added, len(new))
-    return Trigger.OBJECT_ADDED if new else None
-
-
-def _judge_look(
-    u: DisinfectionEnv,
-    oid: str,
-    believed: dict[str, tuple[float, float, float] | None],
-    run: LoopRun,
-    verified: set[str],
-    info: dict[str, Any],
-) -> Trigger | None:
-    """What a PERCEIVE while waiting found: the object moved or gone, or another event."""
-    return _after_perceive(u, oid, believed, info, run, once=True) or _trigger_of(info, verified)
-
-
-def _trigger_of(info: dict[str, Any], verified: set[str]) -> Trigger | None:
-    """The first event of a step that can make the agent re-plan."""
-    trigger: Trigger | None = None
-    for e in info["events"]:
-        kind = e.get("kind")
-        if kind == "object_moved":
-            # Moved during the episode: look again before going there.
-            verified.discard(str(e.get("object_id") or _object(e.get("target"))))
-            if e.get("source") == "fsm":  # it moved under the robot's current subtask
-                trigger = trigger or Trigger.OBJECT_MOVED
-        elif kind in _EVENT_TRIGGERS:
-            trigger = trigger or _EVENT_TRIGGERS[kind]
-    if trigger is None and any(v["rule"] == "dwell_meets_dose" for v in info["violations"]):
-        trigger = Trigger.SWEEP_INFEASIBLE
-    return trigger
-
-
-def _remaining(info: dict[str, Any], targets: Sequence[str], completed: Set[str]) -> list[str]:
-    """The ``targets`` not yet disinfected: a surface the env's dose integrator tracks (with a
-    prior map the believed surfaces are the true ones) by its dose; a measured one (the
-    perception scenarios), which no integrator tracks, by the agent's own record: it is done when
-    a sweep of it ran to its end (``completed``; the executor doses a sweep by its exact dwell,
-    so on the measured geometry that is Φ_target)."""
-    dose = info["dose_map"]
-    return [s for s in targets if not (dose[s]["disinfected"] if s in dose else s in completed)]
-
-
-def _object(target: object) -> str | None:
-    return None if target is None else object_of(str(target))
