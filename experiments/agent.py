@@ -38,6 +38,7 @@ from envs.disinfection import DisinfectionEnv
 from experiments.discovery import added_requested
 from experiments.problems import (
     PAUSE_RESERVE_FRACTION,
+    TOP_UP_MIN_RESERVE_S,
     executor_pose,
     ground_on_objects,
     open_problem,
@@ -69,6 +70,7 @@ __all__ = [
     "run_plan",
     "time_budget_s",
     "time_left_s",
+    "top_up_reserve",
 ]
 
 #: Bad subtasks named in full in the one-line error of :func:`check_plan` (then a count).
@@ -252,6 +254,20 @@ def time_left_s(
     if budget is None:
         return None
     return planning_budget_s(max(budget - env.episode.task_time_s(), 1e-3), pause_reserve)
+
+
+def top_up_reserve(env: DisinfectionEnv, spec: TaskSpec) -> float | None:
+    """The share of the time left that a plan for it (the closed loop's ``time_left`` re-plan)
+    keeps free for pauses: :data:`~experiments.problems.PAUSE_RESERVE_FRACTION`, and at least
+    :data:`~experiments.problems.TOP_UP_MIN_RESERVE_S`; None when no more than that is left
+    (no budget: the fraction)."""
+    budget = time_budget_s(env, spec)
+    if budget is None:
+        return PAUSE_RESERVE_FRACTION
+    left = budget - env.episode.task_time_s()
+    if left <= TOP_UP_MIN_RESERVE_S:
+        return None
+    return max(PAUSE_RESERVE_FRACTION, TOP_UP_MIN_RESERVE_S / left)
 
 
 def cheapest_fitting(

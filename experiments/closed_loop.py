@@ -65,6 +65,7 @@ from experiments.agent import (
     plan_surfaces,
     time_budget_s,
     time_left_s,
+    top_up_reserve,
 )
 from experiments.discovery import new_candidates, unmapped_candidates
 from experiments.findings import (
@@ -87,6 +88,7 @@ from experiments.people_aware import (
     defer_block,
     lamp_reach_xy,
 )
+from experiments.problems import PAUSE_RESERVE_FRACTION
 from gat_sim.errors import PlanningError
 from gat_sim.executor import Executor
 from gat_sim.fsm import ExecState
@@ -224,6 +226,7 @@ def run_closed_loop(
     completed: set[str] = set()  # surfaces whose DISINFECT ran to its end (the agent's record)
     topped_up: frozenset[str] = frozenset()  # what was left when the plan was last done
     top_up: list[str] = []  # ... and the part of it a TIME_LEFT re-plan asks for
+    top_up_share = PAUSE_RESERVE_FRACTION  # ... and the share of the time left it keeps free
     budget_s = time_budget_s(u, planned.spec)
     planned_clock = u.episode.task_time_s()
     current = planned
@@ -416,16 +419,16 @@ def run_closed_loop(
             wanted = frozenset(
                 s for s in remaining if s not in unplannable and not absent(u, object_of(s))
             )
-            if (
-                wanted
-                and wanted != topped_up
-                and (budget_s is None or snap.task_time_s < budget_s)
-                and policy.replan_on(Trigger.TIME_LEFT, snap)
-            ):
+            if wanted and wanted != topped_up and policy.replan_on(Trigger.TIME_LEFT, snap):
                 topped_up = wanted
-                top_up = cheapest_fitting(u, sorted(wanted), time_left_s(u, planned.spec))
-                if top_up:  # else nothing left fits: no re-plan (and no planning cost)
-                    trigger = Trigger.TIME_LEFT
+                reserve = top_up_reserve(u, planned.spec)
+                top_up = (
+                    []
+                    if reserve is None
+                    else cheapest_fitting(u, sorted(wanted), time_left_s(u, planned.spec, reserve))
+                )
+                if reserve is not None and top_up:  # else nothing left fits: no re-plan
+                    trigger, top_up_share = Trigger.TIME_LEFT, reserve
                     run.events.append(
                         {"kind": "time_left", "t_s": round(ex.time_s, 3), "object": None}
                     )
@@ -458,6 +461,9 @@ def run_closed_loop(
                 # How the method plans (an E2 baseline without the AM): plain data on the policy.
                 planning=policy.planning,
                 retries=policy.retries,
+                pause_reserve=top_up_share
+                if trigger is Trigger.TIME_LEFT
+                else PAUSE_RESERVE_FRACTION,
             )
         except PlanningError as err:
             log.warning("re-planning found nothing to plan: %s", err)

@@ -56,6 +56,7 @@ if TYPE_CHECKING:
 __all__ = [
     "OPEN_LOOP_PAUSE_RESERVE_FRACTION",
     "PAUSE_RESERVE_FRACTION",
+    "TOP_UP_MIN_RESERVE_S",
     "check_pause_reserve",
     "executor_pose",
     "ground_on_objects",
@@ -86,6 +87,13 @@ PAUSE_RESERVE_FRACTION = 0.10
 #: (median 4.3 %; seed 7: 10.0 of 59.9 min), and seeds 15 and 24 ran past 60 min with a 10 %
 #: reserve. 17 % covers the largest share measured.
 OPEN_LOOP_PAUSE_RESERVE_FRACTION = 0.17
+#: The least time [s] a plan for the time left (the closed loop's ``time_left`` re-plan) keeps
+#: free for pauses. A share of a few minutes left is a few seconds, less than one hold for a
+#: person (a walker at 0.5-1.2 m/s crosses the interlock's 4 m disk in 3-8 s; 20 s lets two
+#: pass, as :attr:`planners.policies.ReplanOnEvents.people_wait_s`). Without it, E2 with_prior,
+#: ``gat``, i07 seed 0 (a 30 min budget): 120 s left, a 12 s reserve, and the 103 s the re-plan
+#: planned ran past the budget (a ``time_budget`` violation).
+TOP_UP_MIN_RESERVE_S = 20.0
 
 
 def check_pause_reserve(fraction: float, name: str = "pause reserve") -> float:

@@ -8,8 +8,9 @@ import pytest
 
 import envs  # noqa: F401  (registers the env)
 from envs.options import MOVE_EVENT_SPAN_FRACTION
-from experiments.agent import cheapest_fitting, plan_episode
+from experiments.agent import cheapest_fitting, plan_episode, top_up_reserve
 from experiments.closed_loop import clear_start_s, planned_subtask_times_s, run_closed_loop
+from experiments.problems import PAUSE_RESERVE_FRACTION, TOP_UP_MIN_RESERVE_S
 from gat_sim.bystanders import Bystander
 from gat_sim.execution_config import ExecutorConfig
 from gat_sim.footprints import Footprint, FootprintKind
@@ -17,6 +18,7 @@ from gat_sim.navigation import OccupancyGrid
 from gat_sim.people_tracking import PeopleTracker, Track
 from planners.gat import GATConfig
 from planners.generators.registry import make_generator
+from planners.interaction import TaskSpec
 from planners.policies import OpenLoop, ReplanOnEvents, Trigger
 
 CHAIRS = "disinfect all chairs and tables"
@@ -94,6 +96,27 @@ def test_the_time_left_is_asked_for_the_cheapest_sweeps_that_fit_together_in_the
     assert cheapest_fitting(env, ids, 59.0) == []
     assert cheapest_fitting(env, ids, None) == ["cab/side", "cab/top", "cab/strip"]
     assert cheapest_fitting(env, [], 100.0) == []
+
+
+def test_a_plan_for_the_time_left_keeps_its_share_free_and_at_least_the_minimum():
+    class Episode:
+        def __init__(self, t):
+            self.t = t
+
+        def task_time_s(self):
+            return self.t
+
+    class Env:
+        knowledge = None
+
+        def __init__(self, t):
+            self.episode = Episode(t)
+
+    spec = TaskSpec("disinfect the chair", ("chair_00/seat",), 600.0)
+    assert top_up_reserve(Env(0.0), spec) == PAUSE_RESERVE_FRACTION  # 10 % of 600 s > 20 s
+    assert top_up_reserve(Env(500.0), spec) == pytest.approx(TOP_UP_MIN_RESERVE_S / 100.0)
+    assert top_up_reserve(Env(600.0 - TOP_UP_MIN_RESERVE_S), spec) is None  # nothing to plan in
+    assert top_up_reserve(Env(1e6), TaskSpec("x", ("a/b",))) == PAUSE_RESERVE_FRACTION  # no budget
 
 
 def test_a_plan_done_with_time_left_plans_again_what_the_temporal_level_dropped():
