@@ -18,8 +18,8 @@ catalog's templates:
   disinfectable one. A strip no wider than a bar (a facet) or a bar among them is a part, the
   obstacle the believed room has where a leg's side or a strut was measured: without it the
   sweep estimates drove the base under a table's top where the true legs stand (no-prior seed
-  1: three of four table sweeps re-planned at execution, 40-55 % longer than estimated, as
-  their estimated moves hit a leg). A wider one is neither (a frame, several struts RANSAC
+  1: two of four table sweeps, whose estimated moves put the chassis 1-2.5 cm into a true leg,
+  were planned again at execution, 19 % and 44 % longer than estimated). A wider one is neither (a frame, several struts RANSAC
   joined into one plane whose rectangle spans empty space): its rectangle would wall in the
   named parts' lamp poses in the believed room (the true room's collisions are the executor's,
   at execution). For an
