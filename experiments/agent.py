@@ -60,6 +60,7 @@ from planners.problem import PlanningProblem, SurfaceTask, TargetObject
 __all__ = [
     "PlanExecution",
     "PlannedEpisode",
+    "TopUp",
     "cheapest_fitting",
     "check_plan",
     "episode_summary",
@@ -70,6 +71,7 @@ __all__ = [
     "run_plan",
     "time_budget_s",
     "time_left_s",
+    "top_up",
     "top_up_reserve",
 ]
 
@@ -292,6 +294,25 @@ def cheapest_fitting(
         chosen.add(sid)
         total += time_s
     return [s for s in surface_ids if s in chosen]
+
+
+@dataclass(frozen=True)
+class TopUp:
+    """What a plan for the time left (the closed loop's ``time_left`` re-plan) asks for: the
+    surfaces (:func:`cheapest_fitting`) and the share of the time left it keeps free for pauses
+    (:func:`top_up_reserve`)."""
+
+    surface_ids: tuple[str, ...]
+    pause_reserve: float
+
+
+def top_up(env: DisinfectionEnv, spec: TaskSpec, surface_ids: Sequence[str]) -> TopUp | None:
+    """The plan for the time left of ``surface_ids``, or None when none of them fits it."""
+    reserve = top_up_reserve(env, spec)
+    if reserve is None:
+        return None
+    fits = cheapest_fitting(env, surface_ids, time_left_s(env, spec, reserve))
+    return TopUp(tuple(fits), reserve) if fits else None
 
 
 def recorded_latency_s(generator: Generator, *, since_s: float = 0.0) -> float:

@@ -51,7 +51,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, cast
+from typing import Any, TypeVar, cast
 
 import gymnasium as gym
 import numpy as np
@@ -60,12 +60,11 @@ from envs.discovered import add_candidate
 from envs.disinfection import DisinfectionEnv
 from experiments.agent import (
     PlannedEpisode,
-    cheapest_fitting,
+    TopUp,
     check_plan,
     plan_surfaces,
     time_budget_s,
-    time_left_s,
-    top_up_reserve,
+    top_up,
 )
 from experiments.discovery import new_candidates, unmapped_candidates
 from experiments.findings import (
@@ -96,8 +95,9 @@ from gat_sim.knowledge import PERCEPTION_SCENARIOS
 from gat_sim.tasks import Op, Subtask, object_of
 from planners.gat import GATConfig
 from planners.generators.base import Generator
+from planners.methods import Method
 from planners.planning_cost import PlanningCostModel
-from planners.policies import LoopSnapshot, OpenLoop, Policy, Trigger
+from planners.policies import LoopSnapshot, OpenLoop, Policy, ReplanOnEvents, Trigger
 from planners.problem import PlanningProblem
 from planners.temporal import sequence_time
 
@@ -108,6 +108,7 @@ __all__ = [
     "SubtaskTiming",
     "clear_start_s",
     "end_reason",
+    "on_measured_objects",
     "planned_subtask_times_s",
     "run_closed_loop",
 ]
@@ -119,6 +120,17 @@ log = logging.getLogger(__name__)
 #: the true surfaces only, so the agent judges a measured surface by its own record (its sweep ran
 #: to its end) and tops the plan up when it is done with time left.
 PERCEPTION_TRIGGERS: frozenset[Trigger] = frozenset({Trigger.TIME_LEFT})
+
+_Policy = TypeVar("_Policy", ReplanOnEvents, Method)
+
+
+def on_measured_objects(policy: _Policy) -> _Policy:
+    """``policy`` as it runs on measured objects (the perception scenarios): re-planning only on
+    its :data:`PERCEPTION_TRIGGERS`, no verification before an approach (re-perceiving a moved
+    object is not built)."""
+    return dataclasses.replace(
+        policy, triggers=policy.triggers & PERCEPTION_TRIGGERS, verify_before_approach=False
+    )
 
 
 class AgentState(str, Enum):
@@ -225,8 +237,7 @@ def run_closed_loop(
     verified: set[str] = set()
     completed: set[str] = set()  # surfaces whose DISINFECT ran to its end (the agent's record)
     topped_up: frozenset[str] = frozenset()  # what was left when the plan was last done
-    top_up: list[str] = []  # ... and the part of it a TIME_LEFT re-plan asks for
-    top_up_share = PAUSE_RESERVE_FRACTION  # ... and the share of the time left it keeps free
+    asked: TopUp | None = None  # ... and what a TIME_LEFT re-plan asks for of it
     budget_s = time_budget_s(u, planned.spec)
     planned_clock = u.episode.task_time_s()
     current = planned
@@ -305,7 +316,8 @@ def run_closed_loop(
         return verified | set(look_first)
 
     look_first: deque[str] = deque()
-    look_first.extend(look_around(infeasible))
+    if policy.verify_before_approach:  # infeasible where the map has them: look around
+        look_first.extend(look_around(infeasible))
     enter(AgentState.EXECUTING)
     while (queue or look_first or pending) and not done:
         sub = queue[0] if queue else Subtask(Op.UVC_OFF)
@@ -413,27 +425,21 @@ def run_closed_loop(
             run.events.append({"kind": "time_overrun", "t_s": round(ex.time_s, 3), "object": None})
         if trigger is not None and not policy.replan_on(trigger, snap):
             trigger = None  # an event this method does not re-plan on
-        looks = policy.verify_before_approach and look_first  # objects to look at first
-        if trigger is None and not (queue or looks or pending):
+        if trigger is None and not (queue or look_first or pending):
             # The plan is done: what it left that a plan may still reach, once per such set.
             wanted = frozenset(
                 s for s in remaining if s not in unplannable and not absent(u, object_of(s))
             )
             if wanted and wanted != topped_up and policy.replan_on(Trigger.TIME_LEFT, snap):
-                topped_up = wanted
-                reserve = top_up_reserve(u, planned.spec)
-                top_up = (
-                    []
-                    if reserve is None
-                    else cheapest_fitting(u, sorted(wanted), time_left_s(u, planned.spec, reserve))
-                )
-                if reserve is not None and top_up:  # else nothing left fits: no re-plan
-                    trigger, top_up_share = Trigger.TIME_LEFT, reserve
+                topped_up, asked = wanted, top_up(u, planned.spec, sorted(wanted))
+                if asked is not None:  # else nothing left fits: no re-plan, no planning cost
+                    trigger = Trigger.TIME_LEFT
                     run.events.append(
                         {"kind": "time_left", "t_s": round(ex.time_s, 3), "object": None}
                     )
         if trigger is None:
             continue
+        ask = asked if trigger is Trigger.TIME_LEFT else None  # a TIME_LEFT re-plan's request
         enter(AgentState.REPLANNING)
         if u.executor is not None and u.executor.fsm.lamp_on:
             step(Subtask(Op.UVC_OFF))
@@ -442,7 +448,7 @@ def run_closed_loop(
         left = [
             s
             for s in remaining
-            if not absent(u, object_of(s)) and (trigger is not Trigger.TIME_LEFT or s in top_up)
+            if not absent(u, object_of(s)) and (ask is None or s in ask.surface_ids)
         ]
         if not left:
             queue.clear()
@@ -461,9 +467,7 @@ def run_closed_loop(
                 # How the method plans (an E2 baseline without the AM): plain data on the policy.
                 planning=policy.planning,
                 retries=policy.retries,
-                pause_reserve=top_up_share
-                if trigger is Trigger.TIME_LEFT
-                else PAUSE_RESERVE_FRACTION,
+                pause_reserve=PAUSE_RESERVE_FRACTION if ask is None else ask.pause_reserve,
             )
         except PlanningError as err:
             log.warning("re-planning found nothing to plan: %s", err)

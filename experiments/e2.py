@@ -31,7 +31,6 @@ innermost (so a stopped run holds paired trials); :mod:`experiments.e2_report` w
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import time
 from collections.abc import Hashable, Mapping, Sequence
@@ -166,7 +165,7 @@ def run_trial(
     from envs.disinfection import DisinfectionEnv
     from envs.perceived import perception_report
     from experiments.agent import plan_episode
-    from experiments.closed_loop import PERCEPTION_TRIGGERS, LoopRun, run_closed_loop
+    from experiments.closed_loop import LoopRun, on_measured_objects, run_closed_loop
     from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
     from experiments.problems import ground_on_objects
     from experiments.rollout import DEMO_DYNAMICS, STATIC_ROOM
@@ -240,13 +239,7 @@ def run_trial(
                 run = LoopRun(info=info)
                 planned = None
             else:
-                # On the measured objects a method re-plans only when its plan is done with
-                # time left (PERCEPTION_TRIGGERS): re-perceiving a moved object is not built.
-                policy = dataclasses.replace(
-                    policy,
-                    triggers=policy.triggers & PERCEPTION_TRIGGERS,
-                    verify_before_approach=False,
-                )
+                policy = on_measured_objects(policy)
                 planned = stage.planned
                 run = run_closed_loop(
                     env, gen, planned, policy=policy, config=config, progress=False

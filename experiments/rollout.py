@@ -44,7 +44,7 @@ from experiments.arguments import (
     pathogen_criterion,
     pathogen_env_kwargs,
 )
-from experiments.closed_loop import PERCEPTION_TRIGGERS, LoopRun, end_reason, run_closed_loop
+from experiments.closed_loop import LoopRun, end_reason, on_measured_objects, run_closed_loop
 from experiments.overview import write_overview
 from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
 from experiments.results import output_dir, remove_stale, write_json_atomic
@@ -431,11 +431,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             _, _, _, _, loop.info = env.step(u.encode(None))
         elif planned is not None:
             policy = (
-                ReplanOnEvents(
-                    name="gat_perceived",
-                    triggers=PERCEPTION_TRIGGERS,
-                    verify_before_approach=False,
-                )
+                on_measured_objects(ReplanOnEvents(name="gat_perceived"))
                 if perceiving and options.replan
                 else ReplanOnEvents()
                 if options.replan
