@@ -23,7 +23,8 @@ Targets (issue 11): at least 95 % of the requested true surfaces at Φ_target. `
 FILE`` (this script's ``--json`` of an earlier run) prints the reference's totals beside.
 Simulated results do not depend on the machine's load; the wall time does.
 
-Run: ``MUJOCO_GL=egl python benchmarks/bench_scenarios.py --seeds 0 1 2 3 4 5 --json OUT``.
+Run: ``MUJOCO_GL=egl python benchmarks/bench_scenarios.py --seeds 0 1 2 3 4 5 --json OUT``
+(``--dwell-allocation optimal``: the sweeps' per-viewpoint dwells, README "Dwell allocation").
 """
 
 from __future__ import annotations
@@ -40,15 +41,16 @@ from pathlib import Path
 from typing import Any
 
 from gat_sim.perception.naming import UNNAMED_PREFIX
+from gat_sim.sweep import DWELL_ALLOCATIONS
 
 TARGET_FRACTION = 0.95
 REASONS = ("unmeasured", "unnamed", "unplanned", "not swept", "under-dosed")
 
 
-def _run(scenario: str, seed: int, out: Path) -> dict[str, Any]:
-    """One demo run in its own process; its summary."""
+def _run(scenario: str, seed: int, out: Path, demo_args: list[str]) -> dict[str, Any]:
+    """One demo run in its own process (``demo_args``: more of its arguments); its summary."""
     cmd = [sys.executable, "-m", "experiments.cli", "demo", "--scenario", scenario]
-    cmd += ["--seed", str(seed), "--out", str(out), "--no-record", "--no-progress"]
+    cmd += ["--seed", str(seed), "--out", str(out), "--no-record", "--no-progress", *demo_args]
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
     if done.returncode != 0:
@@ -126,13 +128,24 @@ def main() -> int:
     parser.add_argument(
         "--out", type=Path, default=None, help="keep each run's output in OUT/SCENARIO/SEED"
     )
+    parser.add_argument(
+        "--dwell-allocation",
+        choices=DWELL_ALLOCATIONS,
+        default=None,
+        help="the demo's --dwell-allocation (default: the demo's default)",
+    )
     args = parser.parse_args()
+    demo_args = (
+        [] if args.dwell_allocation is None else ["--dwell-allocation", args.dwell_allocation]
+    )
     reference = json.loads(args.reference.read_text()) if args.reference else None
     started = time.perf_counter()
     cells = [(sc, seed) for sc in args.scenarios for seed in args.seeds]
     with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(args.workers) as pool:
         root = args.out if args.out is not None else Path(tmp)
-        futures = [pool.submit(_run, sc, seed, root / sc / str(seed)) for sc, seed in cells]
+        futures = [
+            pool.submit(_run, sc, seed, root / sc / str(seed), demo_args) for sc, seed in cells
+        ]
         runs = [
             {"scenario": sc, "seed": seed, **classify(f.result())}
             for (sc, seed), f in zip(cells, futures, strict=True)

@@ -69,6 +69,7 @@ from gat_sim.room import default_room
 from gat_sim.rules import Rule
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.sensors import DEFAULT_AZIMUTH_STEP_DEG, LidarConfig
+from gat_sim.sweep import SweepConfig
 from gat_sim.tasks import Subtask
 
 __all__ = ["DEFAULT_TIME_BUDGET_MIN", "MAX_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
@@ -183,8 +184,11 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     - ``track_all_surfaces`` (bool, default False): integrate dose on every true surface, not
       only the requested ones (more rays per dose sample).
     - ``max_subtasks`` (int, default 500): truncation.
+    - ``dwell_allocation`` ("uniform" | "optimal", default "uniform"): how a sweep shares its
+      dwell among its viewpoints (:attr:`gat_sim.sweep.SweepConfig.dwell_allocation`).
     - ``reward`` (:class:`RewardConfig`), ``executor`` (:class:`gat_sim.executor.ExecutorConfig`,
-      overrides ``mode``; its Φ_target is replaced by the pathogen's).
+      overrides ``mode``, ``map_source`` and ``dwell_allocation``; its Φ_target is replaced by
+      the pathogen's).
     - ``render_mode`` (None | "rgb_array"), ``render_camera`` ("overview" | "top" | "lamp"),
       ``render_size`` ((w, h), default (320, 240)): frames with shadows off, requested surfaces
       drawn coloured by dose fraction (red none, green Φ_target).
@@ -245,6 +249,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         cameras: Sequence[str] = (),
         camera_size: tuple[int, int] = DEFAULT_CAMERA_SIZE,
         pathogen: str = DEFAULT_PRESET,
+        dwell_allocation: Literal["uniform", "optimal"] = "uniform",
         track_all_surfaces: bool = False,
         max_subtasks: int = 500,
         reward: RewardConfig | None = None,
@@ -269,9 +274,9 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         #: When a surface counts as disinfected: the one value the executor plans and judges by
         #: and the knowledge view tells the planner.
         self.criterion = DoseCriterion.for_pathogen(pathogen)
-        base = (
-            executor if executor is not None else ExecutorConfig(mode=exec_mode, map_source=source)
-        )
+        sweep = SweepConfig(dwell_allocation=dwell_allocation)
+        own = ExecutorConfig(mode=exec_mode, map_source=source, sweep=sweep)
+        base = executor if executor is not None else own
         if isinstance(max_subtasks, bool) or not isinstance(max_subtasks, int) or max_subtasks < 1:
             raise InvalidArgumentError(
                 f"max_subtasks must be an integer >= 1, got {max_subtasks!r}"

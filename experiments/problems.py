@@ -118,33 +118,22 @@ def planning_budget_s(
 
 
 def surface_dwell_s(surface: SemanticSurface, criterion: DoseCriterion) -> tuple[float, int]:
-    """(Total dwell [s], number of viewpoints) of a surface, as the sweep planner ranks them.
+    """(Total dwell [s], number of viewpoints held) of a surface, as the sweep planner ranks them.
 
-    Over the sweep planner's stand-offs and 1×1..max_grid² viewpoint grids
-    (``gat_sim.sweep.SweepConfig``), the candidate with the least ``n · dwell · (1 + margin) +
-    n · move_estimate`` (its ranking rule, without its IK and collision checks, which need the
-    MuJoCo model); the dwell is the executed one (analytic dwell times the dwell margin).
+    The untilted candidate the sweep planner would try first (``gat_sim.sweep_candidates.ranked_candidates``
+    over its stand-offs and 1×1..max_grid² viewpoint grids, without its IK and collision checks,
+    which need the MuJoCo model); the dwell is the executed one (the analytic dwells times the
+    dwell margin).
     """
-    from gat_sim.dwell import analytic_dwell, viewpoints_over_surface
     from gat_sim.sweep import SweepConfig
+    from gat_sim.sweep_candidates import ranked_candidates, viewpoint_candidates
 
     cfg = SweepConfig()
-    best = (math.inf, 1, math.inf)  # total dwell, viewpoints, rank
-    for standoff in cfg.standoffs_m:
-        for cu in range(1, cfg.max_grid + 1):
-            for cv in range(1, cfg.max_grid + 1):
-                vps = viewpoints_over_surface(surface, standoff, cu, cv)
-                total = analytic_dwell(
-                    surface,
-                    criterion.target_mj_per_cm2,
-                    viewpoints=vps,
-                    area_fraction=criterion.area_fraction,
-                ).total_s
-                total *= 1.0 + cfg.dwell_margin
-                rank = total + cu * cv * cfg.move_estimate_s
-                if rank < best[2]:
-                    best = (total, cu * cv, rank)
-    return best[0], best[1]
+    best = next(ranked_candidates([viewpoint_candidates(surface, cfg, criterion)], 1), None)
+    if best is None:
+        return math.inf, 1
+    dwells = best.allocation().dwells_s
+    return float(dwells.sum()) * (1.0 + cfg.dwell_margin), int(np.count_nonzero(dwells))
 
 
 def sweep_task(surface_id: str, lamp_on_s: float, planned_time_s: float) -> SurfaceTask:

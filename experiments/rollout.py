@@ -53,6 +53,7 @@ from gat_sim.executor import ExecutionMode
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 from gat_sim.pathogens import DEFAULT_PRESET
 from gat_sim.sensors import CameraConfig, Cameras, Lidar
+from gat_sim.sweep import DWELL_ALLOCATIONS
 from gat_sim.tasks import Op, Subtask, sequence_from_json, sequence_to_json
 from gat_sim.tracks import Tracks, planned_route
 from planners.generators.registry import GENERATOR_NAMES, GeneratorName
@@ -100,6 +101,8 @@ class RolloutOptions:
         progress: Show progress bars.
         recording: Where to write the recording (default ``out/rollout.rrd``).
         pathogen: Pathogen preset (:mod:`gat_sim.pathogens`) giving Φ_target.
+        dwell_allocation: How a sweep shares its dwell among its viewpoints
+            (:attr:`gat_sim.sweep.SweepConfig.dwell_allocation`).
         prior_moved: Objects the prior map has at an old pose.
         prior_added: Objects in the room the prior map lacks.
         prior_removed: Objects in the prior map no longer in the room.
@@ -124,6 +127,7 @@ class RolloutOptions:
     progress: bool = True
     recording: Path | None = None
     pathogen: str = DEFAULT_PRESET
+    dwell_allocation: Literal["uniform", "optimal"] = "uniform"
     prior_moved: int = 0
     prior_added: int = 0
     prior_removed: int = 0
@@ -146,6 +150,7 @@ class RolloutOptions:
             generator=args.generator,
             progress=not args.no_progress,
             pathogen=args.pathogen,
+            dwell_allocation=args.dwell_allocation,
             prior_moved=args.prior_moved,
             prior_added=args.prior_added,
             prior_removed=args.prior_removed,
@@ -214,6 +219,13 @@ def add_rollout_arguments(
         help="time budget [min]",
     )
     add_pathogen_argument(parser)
+    parser.add_argument(
+        "--dwell-allocation",
+        choices=DWELL_ALLOCATIONS,
+        default=RolloutOptions.dwell_allocation,
+        help="uniform: one dwell at every viewpoint of a sweep (the paper's rule); optimal: "
+        "each viewpoint its own, the least total (a linear program)",
+    )
     parser.add_argument(
         "--k-max", type=int, default=None, help="override GAT's K_max (None: GAT's default)"
     )
@@ -295,6 +307,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         # episode's one LiDAR, which the people tracker reads, so recording would change the
         # run. The recording draws its own noise-free scans (_recording_lidar).
         lidar=False,
+        dwell_allocation=options.dwell_allocation,
         **pathogen_env_kwargs(options.pathogen),
     )
     u = cast(DisinfectionEnv, env.unwrapped)
@@ -330,6 +343,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         "mode": options.mode,
         "generator": options.generator,
         "pathogen": options.pathogen,
+        "dwell_allocation": options.dwell_allocation,
         "target_mj_per_cm2": criterion.target_mj_per_cm2,
         "scenario": options.scenario,
     }

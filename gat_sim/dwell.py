@@ -19,6 +19,21 @@ Pose rules:
 - tilted viewpoints (:func:`viewpoints_over_surface` with ``tilt_rad``): the lamp looks at the
   surface obliquely; nothing is approximated, the irradiance is the lamp model's at that pose.
 
+One dwell for every viewpoint of a grid is the paper's rule applied per viewpoint, and it is
+wasteful: the limiting patch sits at an edge, so the middle of the surface gets far more than
+Φ_target. :func:`optimal_dwells` gives each viewpoint its own dwell, the least total time with
+every patch at Φ_target: the linear program
+
+    minimise  Σ_k t_k   subject to   Σ_k E_k(x_i) · t_k ≥ Φ_target for every patch i,  t_k ≥ 0,
+
+with ``E_k(x_i)`` the lamp model's irradiance of patch i from viewpoint k (the same numbers
+:func:`analytic_dwell` sums). It is the dwell-time optimisation of radiotherapy's treatment
+planning (a fluence map under a minimum-dose constraint) applied to a UV lamp's stops; the
+uniform dwell is one feasible point of it, so its optimum is never longer. Solved with SciPy's
+HiGHS (``scipy.optimize.linprog``); a viewpoint the optimum gives no time is left out of the sweep.
+It needs every patch lit (``area_fraction`` 1): "the best-lit fraction of the area" is no linear
+constraint, so a criterion with a fraction below 1 keeps the uniform dwell.
+
 Everything here takes and returns plain data (a :class:`SemanticSurface`, numbers, arrays), so the
 planners can call it without MuJoCo.
 """
@@ -38,10 +53,13 @@ from gat_sim.patches import DEFAULT_PATCH_SPACING_M, grid_surface
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
+    "DwellAllocation",
     "DwellResult",
     "analytic_dwell",
     "dwell_time_s",
     "lamp_pose_along_normal",
+    "optimal_dwells",
+    "total_dwell_bound_s",
     "viewpoints_over_surface",
 ]
 
@@ -74,6 +92,30 @@ class DwellResult:
     lamp_axes: np.ndarray
     patch_irradiance_mw_per_cm2: np.ndarray
     patch_areas_m2: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class DwellAllocation:
+    """Per-viewpoint dwells of one surface and the free-space dose they give.
+
+    Attributes:
+        dwells_s: Time [s] to hold each viewpoint, shape (v,) (0: the viewpoint is not needed).
+        total_s: Their sum [s].
+        patch_dose_mj_per_cm2: Free-space dose per patch [mJ/cm²], shape (n,): at least
+            Φ_target on the required area.
+    """
+
+    dwells_s: np.ndarray
+    total_s: float
+    patch_dose_mj_per_cm2: np.ndarray
+
+    @classmethod
+    def uniform(cls, result: DwellResult) -> DwellAllocation:
+        """The same dwell at every viewpoint (:func:`analytic_dwell`'s rule)."""
+        n = len(result.lamp_positions_m)
+        dwells = np.full(n, result.dwell_s)
+        dose = result.patch_irradiance_mw_per_cm2 * result.dwell_s
+        return cls(dwells, float(result.total_s), dose)
 
 
 def lamp_pose_along_normal(
@@ -158,7 +200,7 @@ def analytic_dwell(
         spacing_m: Patch spacing [m] (use the simulation's, so the two agree patch by patch).
         area_fraction: Fraction of the area that must reach Φ_target, in (0, 1].
         memo: A dict the caller keeps for calls on the same surface, spacing and lamp (e.g. the
-            grids of :func:`gat_sim.sweep.viewpoint_candidates`): the patches and each
+            grids of :func:`gat_sim.sweep_candidates.viewpoint_candidates`): the patches and each
             viewpoint's irradiance are computed once (the same numbers, summed in the same
             order, so the same result).
 
@@ -211,6 +253,95 @@ def analytic_dwell(
         lamp_axes=axes,
         patch_irradiance_mw_per_cm2=total,
         patch_areas_m2=areas,
+    )
+
+
+def optimal_dwells(
+    surface: SemanticSurface,
+    target_mj_per_cm2: float,
+    viewpoints: Sequence[Viewpoint],
+    lamp: LampModel | None = None,
+    *,
+    spacing_m: float = DEFAULT_PATCH_SPACING_M,
+    memo: dict | None = None,
+) -> DwellAllocation:
+    """The per-viewpoint dwells of least total time that bring every patch of ``surface`` to
+    ``target_mj_per_cm2`` (the linear program of the module docstring).
+
+    Args:
+        surface, target_mj_per_cm2, lamp, spacing_m, memo: As :func:`analytic_dwell` (pass the
+            memo it filled and nothing is computed twice).
+        viewpoints: (position [m], unit axis) pairs.
+
+    Returns:
+        The dwells; every one ``inf`` when some patch is lit by no viewpoint. The solver's
+        tolerance is not trusted: the dwells are scaled up, by at most a few parts per million,
+        until the least-dosed patch is at Φ_target exactly, and a dwell under a millionth of the
+        longest is dropped (0) before that scaling.
+    """
+    from scipy.optimize import linprog  # here: a command that plans no sweep skips the import
+
+    memo = {} if memo is None else memo
+    result = analytic_dwell(
+        surface, target_mj_per_cm2, lamp=lamp, viewpoints=viewpoints, spacing_m=spacing_m, memo=memo
+    )
+    n = len(result.lamp_positions_m)
+    if not math.isfinite(result.dwell_s):
+        return DwellAllocation(np.full(n, math.inf), math.inf, np.zeros(len(result.patch_areas_m2)))
+    irradiance = _irradiance_matrix(result, memo)
+    if result.total_s <= total_dwell_bound_s(surface, result, memo) * (1.0 + 1e-9):
+        return DwellAllocation.uniform(result)  # the uniform dwell is optimal
+    scale = target_mj_per_cm2 / result.dwell_s  # in units of the uniform dwell: well conditioned
+    solved = linprog(
+        np.ones(n),
+        A_ub=-irradiance / scale,
+        b_ub=-np.ones(len(irradiance)),
+        bounds=(0.0, None),
+        method="highs",
+    )
+    if solved.status != 0:  # the uniform dwell is feasible, so this is the solver's failure
+        return DwellAllocation.uniform(result)
+    dwells = np.asarray(solved.x, dtype=float) * result.dwell_s
+    dwells[dwells < 1e-6 * dwells.max()] = 0.0
+    dose = irradiance @ dwells
+    dwells *= max(1.0, target_mj_per_cm2 / float(dose.min()))
+    return DwellAllocation(dwells, float(dwells.sum()), irradiance @ dwells)
+
+
+def total_dwell_bound_s(surface: SemanticSurface, result: DwellResult, memo: dict) -> float:
+    """A lower bound [s] of :func:`optimal_dwells`' total for the viewpoints and patches of
+    ``result`` (an :func:`analytic_dwell` result on ``surface`` whose ``memo`` is given), without
+    solving it.
+
+    Weak duality: for any patch weights y ≥ 0, ``Φ · Σ y / max_k Σ_i y_i E_k(x_i)`` is at most
+    the least total dwell. Tried: each patch alone, the four corner patches, the four edge
+    midpoints, both sets, every patch; the best of them. It equals the optimum for grids of one
+    or two viewpoints along each axis of a rectangle (the uniform dwell is optimal there).
+    """
+    if not math.isfinite(result.dwell_s):
+        return math.inf
+    e = _irradiance_matrix(result, memo) / result.target_mj_per_cm2  # (patches, viewpoints)
+    best = float(np.max(1.0 / e.max(axis=1)))
+    rel = memo["patches"][0] - surface.center
+    a, b = rel @ surface.u_axis, rel @ surface.v_axis
+    corners = np.array([np.argmax(su * a + sv * b) for su in (-1, 1) for sv in (-1, 1)])
+    edges = np.array([np.argmax(sg * c) for c in (a, b) for sg in (-1, 1)])
+    for chosen in (np.arange(len(e)), corners, edges, np.concatenate([corners, edges])):
+        y = np.zeros(len(e))
+        y[chosen] = 1.0
+        best = max(best, float(y.sum() / np.max(e.T @ y)))
+    return best
+
+
+def _irradiance_matrix(result: DwellResult, memo: dict) -> np.ndarray:
+    """Each viewpoint's irradiance of each patch [mW/cm²], (patches, viewpoints), from the memo
+    :func:`analytic_dwell` filled."""
+    return np.stack(
+        [
+            memo[(p.tobytes(), a.tobytes())]
+            for p, a in zip(result.lamp_positions_m, result.lamp_axes, strict=True)
+        ],
+        axis=1,
     )
 
 

@@ -159,7 +159,7 @@ class SubtaskResult:
                 "standoff_m": self.sweep.standoff_m,
                 "grid": list(self.sweep.grid),
                 "viewpoints": len(self.sweep.viewpoints),
-                "dwell_s": round(self.sweep.viewpoints[0].dwell_s, 6),
+                "dwells_s": [round(v.dwell_s, 6) for v in self.sweep.viewpoints],
                 "planned_time_s": round(self.sweep.planned_time_s, 6),
                 "irradiation_time_s": round(self.sweep.irradiation_time_s, 6),
             }

@@ -7,22 +7,26 @@ free, with the arm inside the base footprint. The lamp is shuttered during every
 because the base moves in most of them (the interlock's "no lamp while the base moves" rule); this
 costs the irradiation during arm-only moves, which is a small share of a dwell-dominated sweep.
 
-Choosing the viewpoints. For each stand-off in :attr:`SweepConfig.standoffs_m` and each grid of
-``nu × nv`` viewpoints (1 to :attr:`SweepConfig.max_grid` along each surface axis; the dose
-helper's :func:`~gat_sim.dwell.viewpoints_over_surface`, lamp axis along ``-normal`` at every
-viewpoint), the analytic dwell (:func:`~gat_sim.dwell.analytic_dwell`, the same lamp and patch
-model as the simulation) gives the per-viewpoint dwell so that *every* patch reaches Φ_target. The same grids
-are also tried with the lamp tilted by each of :attr:`SweepConfig.tilts_deg` away from the normal,
-leaning toward the robot's side of the surface (:func:`tilt_directions`): a lamp pointing
-straight down does not fit between rack shelves, a tilted one reaches in from the open front. The
-dwell of a tilted grid is the lamp model's at those poses (Lambert cosine and beam profile), so it
-is longer and such grids rank after the untilted ones of the same size. Candidates are ranked by
-the estimated time ``n · dwell + (n + 1) · move_estimate_s`` (:func:`viewpoint_candidates`) and
-the first one whose viewpoints all pass the IK (:class:`~gat_sim.ik.LampIK`: 1 cm, 2°, limits,
-no collision) and whose moves are collision free is planned exactly with ruckig; its duration is
-:attr:`SweepPlan.planned_time_s`, the number the planner's temporal level uses. When no candidate
-works from where the robot stands, the executor tries other approach poses of the surface
-(:meth:`gat_sim.sweep_planning.SweepPlanner.planned`, :attr:`SweepPlan.reposition_s`).
+Choosing the viewpoints (:mod:`gat_sim.sweep_candidates`). For each stand-off in
+:attr:`SweepConfig.standoffs_m` and each grid of ``nu × nv`` viewpoints (1 to
+:attr:`SweepConfig.max_grid` along each surface axis; the dose helper's
+:func:`~gat_sim.dwell.viewpoints_over_surface`, lamp axis along ``-normal`` at every viewpoint),
+the dose model (:mod:`gat_sim.dwell`, the same lamp and patch model as the simulation) gives the
+dwells so that *every* patch reaches Φ_target: one dwell for all the viewpoints, the paper's
+rule (default), or each viewpoint its own, the least total
+(:attr:`SweepConfig.dwell_allocation`). The same grids are also tried with the lamp tilted by
+each of :attr:`SweepConfig.tilts_deg` away from the normal, leaning toward the robot's side of
+the surface (:func:`~gat_sim.sweep_candidates.tilt_directions`): a lamp pointing straight down
+does not fit between rack shelves, a tilted one reaches in from the open front. The dwell of a
+tilted grid is the lamp model's at those poses (Lambert cosine and beam profile), so it is
+longer and such grids rank after the untilted ones of the same size. Candidates are ranked by
+the estimated time ``dwell + (n + 1) · move_estimate_s``
+(:func:`~gat_sim.sweep_candidates.ranked_candidates`) and the first one whose viewpoints all
+pass the IK (:class:`~gat_sim.ik.LampIK`: 1 cm, 2°, limits, no collision) and whose moves are
+collision free is planned exactly with ruckig (a viewpoint given no dwell is left out); its
+duration is :attr:`SweepPlan.planned_time_s`, the number the planner's temporal level uses.
+When no candidate works from where the robot stands, the executor tries other approach poses of
+the surface (:meth:`gat_sim.sweep_planning.SweepPlanner.planned`, :attr:`SweepPlan.reposition_s`).
 
 Dwell margin: the executed dwell is the analytic one times ``1 + dwell_margin`` (default 2 %),
 which covers the trapezoid sampling of the dose integrator at a switch and the physics mode's
@@ -40,11 +44,11 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from gat_sim.dwell import analytic_dwell, viewpoints_over_surface
 from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.ik import LampIK
 from gat_sim.lamp import LampModel
@@ -52,6 +56,12 @@ from gat_sim.patches import DEFAULT_PATCH_SPACING_M
 from gat_sim.pathogens import DoseCriterion
 from gat_sim.robot import ARM, ARM_JOINTS, BASE, BASE_XY, STOWED_ARM, YAW, robot_joint_limits
 from gat_sim.surfaces import SemanticSurface
+from gat_sim.sweep_candidates import (
+    SweepCandidate,
+    ranked_candidates,
+    tilt_directions,
+    viewpoint_candidates,
+)
 from gat_sim.trajectory import (
     BaseLimits,
     JointLimits,
@@ -62,6 +72,7 @@ from gat_sim.trajectory import (
 )
 
 __all__ = [
+    "DWELL_ALLOCATIONS",
     "MAX_TILT_DEG",
     "SweepConfig",
     "SweepGeometry",
@@ -73,8 +84,6 @@ __all__ = [
     "safe_move",
     "surface_key",
     "sweep_geometry",
-    "tilt_directions",
-    "viewpoint_candidates",
 ]
 
 logger = logging.getLogger(__name__)
@@ -82,11 +91,8 @@ logger = logging.getLogger(__name__)
 #: Largest tilt [deg] a :class:`SweepConfig` accepts (Lambert cosine there: cos 75° ≈ 0.26, a
 #: dwell about 4x the one on the normal).
 MAX_TILT_DEG = 75.0
-#: A tilt direction is used when its cosine with the direction to the robot (or with +z, for the
-#: "from above" direction) exceeds this: within ~70° (cos 70° ≈ 0.34).
-_TILT_TOWARD_MIN_COS = 0.35
-#: A surface whose normal's |z| is at least this is horizontal: no "from above" tilt direction.
-_HORIZONTAL_MIN_NORMAL_Z = 0.9
+#: How the dwell of a grid is shared among its viewpoints (:attr:`SweepConfig.dwell_allocation`).
+DWELL_ALLOCATIONS: tuple[str, ...] = ("uniform", "optimal")
 
 
 def robot_move(
@@ -147,6 +153,17 @@ class SweepConfig:
             stand-off (the house is 0.12 m thick: 0.15·cos 55° − 0.06·sin 55° ≈ 0.037 m).
             At most :data:`MAX_TILT_DEG`.
         lamp: Lamp model (default: the paper's lamp).
+        dwell_allocation: ``"uniform"`` (default): every viewpoint holds the same dwell, the
+            paper's t = Φ_target / E_eff applied per viewpoint
+            (:func:`~gat_sim.dwell.analytic_dwell`); ``"optimal"``: each viewpoint holds its
+            own dwell, the least total with every patch at Φ_target
+            (:func:`~gat_sim.dwell.optimal_dwells`, a linear program; a criterion with an area
+            fraction below 1 keeps the uniform one). The optimal one is shorter on true
+            geometry (the demo: 31.4 -> 29.4 min, every surface at Φ_target) but leaves no
+            slack: on measured planes, whose extents are off by centimetres and whose tilted
+            views the free-space model does not see shaded, the uniform dwell's surplus inside
+            the surface is what still doses the true one (README, "Dwell allocation"), so it
+            stays the default.
     """
 
     standoffs_m: tuple[float, ...] = (0.1, 0.15, 0.2, 0.3)
@@ -158,6 +175,7 @@ class SweepConfig:
     max_candidates: int = 12
     tilts_deg: tuple[float, ...] = (0.0, 35.0, 55.0)
     lamp: LampModel = field(default_factory=LampModel)
+    dwell_allocation: Literal["uniform", "optimal"] = "uniform"
 
     def __post_init__(self) -> None:
         if not self.standoffs_m or not all(s > 0 and math.isfinite(s) for s in self.standoffs_m):
@@ -166,6 +184,10 @@ class SweepConfig:
             raise InvalidArgumentError(f"max_grid must be >= 1, got {self.max_grid}")
         if not (0 <= self.dwell_margin < 1):
             raise InvalidArgumentError(f"dwell_margin must be in [0, 1), got {self.dwell_margin}")
+        if self.dwell_allocation not in DWELL_ALLOCATIONS:
+            raise InvalidArgumentError(
+                f"dwell_allocation must be one of {DWELL_ALLOCATIONS}, got {self.dwell_allocation!r}"
+            )
         if not self.tilts_deg or not all(
             math.isfinite(t) and 0.0 <= t <= MAX_TILT_DEG for t in self.tilts_deg
         ):
@@ -204,8 +226,7 @@ class SweepPlan:
         trajectory: Robot joints (6-DOF) over the whole sweep, from the start configuration to
             the stowed end.
         lamp_intervals_s: (start, end) times [s] of the sweep during which the lamp is on.
-        analytic_dwell_s: Per-viewpoint dwell of the dose model, before the margin [s].
-        effective_irradiance_mw_per_cm2: E_eff of the limiting patch summed over viewpoints.
+        analytic_dwells_s: Each viewpoint's dwell of the dose model, before the margin [s].
         target_mj_per_cm2: Φ_target [mJ/cm²].
         tilt_deg: Angle between the lamp axis and the surface's ``-normal`` [deg] (0: on the
             normal; see :attr:`SweepConfig.tilts_deg`).
@@ -222,8 +243,7 @@ class SweepPlan:
     viewpoints: tuple[SweepViewpoint, ...]
     trajectory: PiecewiseTrajectory
     lamp_intervals_s: tuple[tuple[float, float], ...]
-    analytic_dwell_s: float
-    effective_irradiance_mw_per_cm2: float
+    analytic_dwells_s: tuple[float, ...]
     target_mj_per_cm2: float
     tilt_deg: float = 0.0
     reposition_s: float = 0.0
@@ -258,8 +278,7 @@ class SweepGeometry:
         viewpoints: Per viewpoint, in order: (lamp position [m], lamp axis, robot joints).
         moves: The move to each viewpoint, then the move back to the start with the arm stowed
             (one more than the viewpoints); each starts where the one before ends.
-        analytic_dwell_s: Per-viewpoint dwell of the dose model, before the margin [s].
-        effective_irradiance_mw_per_cm2: E_eff of the limiting patch summed over viewpoints.
+        analytic_dwells_s: Each viewpoint's dwell of the dose model, before the margin [s].
         target_mj_per_cm2: Φ_target [mJ/cm²].
         dwell_margin: The config's relative extra dwell (:attr:`SweepConfig.dwell_margin`).
         tilt_deg: As :attr:`SweepPlan.tilt_deg` [deg].
@@ -270,8 +289,7 @@ class SweepGeometry:
     grid: tuple[int, int]
     viewpoints: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
     moves: tuple[PiecewiseTrajectory, ...]
-    analytic_dwell_s: float
-    effective_irradiance_mw_per_cm2: float
+    analytic_dwells_s: tuple[float, ...]
     target_mj_per_cm2: float
     dwell_margin: float
     tilt_deg: float
@@ -282,17 +300,31 @@ class SweepGeometry:
                 f"{self.surface_id}: a sweep needs >= 1 viewpoint and one move more than "
                 f"viewpoints, got {len(self.viewpoints)} viewpoints and {len(self.moves)} moves"
             )
+        if (
+            len(self.analytic_dwells_s) != len(self.viewpoints)
+            or not sum(self.analytic_dwells_s) > 0
+        ):
+            raise InvalidArgumentError(
+                f"{self.surface_id}: need one dwell per viewpoint, summing to > 0 s, got "
+                f"{self.analytic_dwells_s} for {len(self.viewpoints)} viewpoints"
+            )
 
     def timed(self, total_dwell_s: float | None = None) -> SweepPlan:
-        """The sweep with its holds: the analytic dwell times ``1 + dwell_margin`` at each
-        viewpoint, or ``total_dwell_s`` [s] split evenly over them."""
-        dwell = self.analytic_dwell_s * (1.0 + self.dwell_margin)
-        if total_dwell_s is not None:
-            dwell = total_dwell_s / len(self.viewpoints)
+        """The sweep with its holds: each viewpoint's analytic dwell times ``1 + dwell_margin``,
+        or ``total_dwell_s`` [s] shared among the viewpoints in proportion to their analytic
+        dwells."""
+        analytic = self.analytic_dwells_s
+        dwells = [d * (1.0 + self.dwell_margin) for d in analytic]
+        if total_dwell_s is not None and len(set(analytic)) == 1:
+            dwells = [total_dwell_s / len(analytic)] * len(analytic)  # an even split, exactly
+        elif total_dwell_s is not None:
+            dwells = [total_dwell_s * d / sum(analytic) for d in analytic]
         traj: PiecewiseTrajectory | None = None
         intervals: list[tuple[float, float]] = []
         viewpoints: list[SweepViewpoint] = []
-        for (pos, axis, q), move in zip(self.viewpoints, self.moves[:-1], strict=True):
+        for (pos, axis, q), move, dwell in zip(
+            self.viewpoints, self.moves[:-1], dwells, strict=True
+        ):
             traj = move if traj is None else traj.then(move)
             t_on = traj.duration_s
             traj = traj.then(hold(move.final, dwell))
@@ -306,8 +338,7 @@ class SweepGeometry:
             tuple(viewpoints),
             traj.then(self.moves[-1]),
             tuple(intervals),
-            self.analytic_dwell_s,
-            self.effective_irradiance_mw_per_cm2,
+            self.analytic_dwells_s,
             self.target_mj_per_cm2,
             self.tilt_deg,
         )
@@ -396,75 +427,6 @@ def safe_move(
     return None
 
 
-def viewpoint_candidates(
-    surface: SemanticSurface,
-    config: SweepConfig,
-    criterion: DoseCriterion,
-    *,
-    tilt_deg: float = 0.0,
-    tilt_toward: ArrayLike | None = None,
-) -> list[tuple]:
-    """The ranked candidates of a surface for one tilt, best first: (estimated time [s],
-    stand-off [m], (nu, nv), viewpoints, :class:`~gat_sim.dwell.DwellResult`), the best
-    :attr:`SweepConfig.max_candidates` by ``n · dwell + (n + 1) · move_estimate_s``. They depend
-    only on the surface, the config and the tilt (``tilt_deg`` [deg] toward the in-plane
-    direction ``tilt_toward``, see :func:`~gat_sim.dwell.viewpoints_over_surface`), not on the
-    robot."""
-    cfg = config
-    candidates = []
-    memo: dict = {}  # the patches and each viewpoint's irradiance, over all the grids
-    for standoff in cfg.standoffs_m:
-        for nu in range(1, cfg.max_grid + 1):
-            for nv in range(1, cfg.max_grid + 1):
-                vps = viewpoints_over_surface(
-                    surface,
-                    standoff,
-                    nu,
-                    nv,
-                    tilt_rad=math.radians(tilt_deg),
-                    tilt_toward=tilt_toward if tilt_deg > 0 else None,
-                )
-                res = analytic_dwell(
-                    surface,
-                    criterion.target_mj_per_cm2,
-                    lamp=cfg.lamp,
-                    viewpoints=vps,
-                    spacing_m=cfg.patch_spacing_m,
-                    area_fraction=criterion.area_fraction,
-                    memo=memo,
-                )
-                if not math.isfinite(res.dwell_s):
-                    continue
-                n = len(vps)
-                estimate = n * res.dwell_s + (n + 1) * cfg.move_estimate_s
-                candidates.append((estimate, standoff, (nu, nv), vps, res))
-    candidates.sort(key=lambda c: c[0])
-    return candidates[: cfg.max_candidates]
-
-
-def tilt_directions(surface: SemanticSurface, base_xy: ArrayLike) -> list[np.ndarray]:
-    """In-plane directions (among ±u, ±v of the surface) a tilted lamp may lean toward, for a
-    robot whose base stands at ``base_xy`` [m]: those within ~70° of the horizontal direction from
-    the surface to the base (the lamp leans toward the robot, so the arm reaches in from its own
-    side), and, for a surface that is not horizontal, the one pointing most upward (the lamp
-    above, looking down at it)."""
-    axes = [surface.u_axis, -surface.u_axis, surface.v_axis, -surface.v_axis]
-    to_base = np.zeros(3)
-    to_base[:2] = np.asarray(base_xy, dtype=float)[:2] - surface.center[:2]
-    to_base -= (to_base @ surface.normal) * surface.normal
-    out: list[np.ndarray] = []
-    norm = float(np.linalg.norm(to_base))
-    if norm > 1e-6:
-        w = to_base / norm
-        ranked = sorted(axes, key=lambda t: -float(t @ w))
-        out = [t for t in ranked if float(t @ w) > _TILT_TOWARD_MIN_COS]
-    if abs(surface.normal[2]) < _HORIZONTAL_MIN_NORMAL_Z:
-        up = max(axes, key=lambda t: float(t[2]))
-        if up[2] > _TILT_TOWARD_MIN_COS and not any(np.allclose(up, t) for t in out):
-            out.append(up)
-    return [np.asarray(t, dtype=float) for t in out]
-
-
 def plan_sweep(
     ik: LampIK,
     qpos: np.ndarray,
@@ -547,7 +509,7 @@ def sweep_geometry(
     qpos = np.asarray(qpos, dtype=float)
     q_start = qpos[adr].copy()
     base_xy = q_start[BASE_XY] + ik.base_origin_xy
-    candidates: list[tuple] = []
+    groups: list[list[SweepCandidate]] = []
     for tilt in cfg.tilts_deg:
         directions: list[np.ndarray | None] = (
             [None] if tilt == 0 else list(tilt_directions(surface, base_xy))
@@ -563,16 +525,23 @@ def sweep_geometry(
                 )
                 if candidate_cache is not None:
                     candidate_cache[cache_key] = found
-            candidates.extend(found)
-    # Stable: at equal estimates the smaller tilt (listed first) is tried first.
-    candidates.sort(key=lambda c: c[0])
+            groups.append(found)
     last_error = "no candidate viewpoints light the surface"
     failed: dict[tuple[float, ...], str] = {}
-    for _, standoff, grid, vps, res in candidates:
+    # At equal estimates the smaller tilt (its group listed first) is tried first.
+    for candidate in ranked_candidates(groups, cfg.max_candidates):
+        dwells = candidate.allocation().dwells_s
+        held = [
+            (vp, float(d))
+            for vp, d in _serpentine(
+                list(zip(candidate.viewpoints, dwells, strict=True)), candidate.grid
+            )
+            if d > 0
+        ]
         work = qpos.copy()
         solutions: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         try:
-            for pos, axis in _serpentine(vps, grid):
+            for (pos, axis), _ in held:
                 key = tuple(np.round(np.concatenate([pos, axis]), 4))
                 if key in failed:
                     # The same viewpoint failed in a cheaper candidate (its seeds do not depend
@@ -592,23 +561,25 @@ def sweep_geometry(
         if moves is None:
             last_error = f"no collision-free move between the viewpoints of {surface.id}"
             continue
-        tilt_deg = math.degrees(math.acos(float(np.clip(-(vps[0][1] @ surface.normal), -1.0, 1.0))))
+        first_axis = candidate.viewpoints[0][1]
+        tilt_deg = math.degrees(
+            math.acos(float(np.clip(-(first_axis @ surface.normal), -1.0, 1.0)))
+        )
         logger.debug(
-            "%s: standoff %.2f m, grid %s, tilt %.0f deg, analytic dwell %.1f s",
+            "%s: standoff %.2f m, grid %s, tilt %.0f deg, analytic dwell %.1f s in all",
             surface.id,
-            standoff,
-            grid,
+            candidate.standoff_m,
+            candidate.grid,
             tilt_deg,
-            res.dwell_s,
+            sum(d for _, d in held),
         )
         return SweepGeometry(
             surface.id,
-            standoff,
-            grid,
+            candidate.standoff_m,
+            candidate.grid,
             tuple(solutions),
             moves,
-            res.dwell_s,
-            res.effective_irradiance_mw_per_cm2,
+            tuple(d for _, d in held),
             crit.target_mj_per_cm2,
             cfg.dwell_margin,
             tilt_deg,

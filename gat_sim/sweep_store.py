@@ -5,7 +5,7 @@ the room as the knowledge view believes it (:func:`envs.planner_inputs.sweep_est
 whenever the knowledge changes. Each used to plan every sweep itself, so a sweep was planned
 once for the estimate and again for its execution. A :class:`SweepStore` lets them share:
 
-- the ranked viewpoint candidates (:func:`gat_sim.sweep.viewpoint_candidates`), a pure function of
+- the ranked viewpoint candidates (:func:`gat_sim.sweep_candidates.viewpoint_candidates`), a pure function of
   the surface's exact geometry, the sweep config and the dose criterion: shared as they are;
 - the sweep geometries (:class:`gat_sim.sweep.SweepGeometry`), keyed by the surface's exact
   geometry (so only where the believed pose of its object is the true one), the config, the

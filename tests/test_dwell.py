@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from gat_sim.dose import LampModel, analytic_dwell, dwell_time_s, viewpoints_over_surface
+from gat_sim.dwell import optimal_dwells, total_dwell_bound_s
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.surfaces import SemanticSurface
 
@@ -85,3 +86,38 @@ def test_a_tilted_viewpoint_aims_at_the_cell_obliquely_and_pays_lamberts_cosine(
         viewpoints_over_surface(TINY, 0.1, 1, 1, tilt_rad=tilt, tilt_toward=[0, 0, 1])
     with pytest.raises(InvalidArgumentError, match="tilt_rad"):
         viewpoints_over_surface(TINY, 0.1, 1, 1, tilt_rad=math.pi / 2, tilt_toward=[1, 0, 0])
+
+
+TABLE = SemanticSurface("table_00/top", "top", [0, 0, 0.75], [0, 0, 1], [1, 0, 0], 0.6, 0.4)
+
+
+def test_optimal_dwells_dose_every_patch_in_far_less_time_than_one_dwell_for_all():
+    vps = viewpoints_over_surface(TABLE, 0.2, 3, 3)
+    memo: dict = {}
+    uniform = analytic_dwell(TABLE, 25.0, viewpoints=vps, memo=memo)
+    best = optimal_dwells(TABLE, 25.0, vps, memo=memo)
+    assert best.total_s == pytest.approx(best.dwells_s.sum())
+    assert best.total_s < 0.75 * uniform.total_s  # 183 s against 266 s
+    assert np.all(best.dwells_s >= 0)
+    # Every patch reaches Φ_target, the least-dosed one exactly: no dwell is longer than needed.
+    assert best.patch_dose_mj_per_cm2.min() == pytest.approx(25.0, rel=1e-9)
+    # The corners of the grid, which alone light the surface's corners, hold the longest.
+    grid = best.dwells_s.reshape(3, 3)
+    assert grid[0, 0] == pytest.approx(grid.max()) and grid[1, 1] == pytest.approx(grid.min())
+    assert total_dwell_bound_s(TABLE, uniform, memo) <= best.total_s * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("grid", [(1, 1), (1, 2), (2, 2), (2, 1)])
+def test_up_to_two_viewpoints_along_each_axis_the_uniform_dwell_is_optimal(grid):
+    vps = viewpoints_over_surface(TABLE, 0.3, *grid)
+    memo: dict = {}
+    uniform = analytic_dwell(TABLE, 25.0, viewpoints=vps, memo=memo)
+    # The bound proves it, so nothing is solved and the dwells are the uniform ones.
+    assert total_dwell_bound_s(TABLE, uniform, memo) == pytest.approx(uniform.total_s, rel=1e-9)
+    best = optimal_dwells(TABLE, 25.0, vps, memo=memo)
+    np.testing.assert_allclose(best.dwells_s, uniform.dwell_s, rtol=1e-12)
+
+
+def test_optimal_dwells_of_an_unlit_surface_are_infinite():
+    vps = [(np.array([0, 0, 0.5]), np.array([0, 0, 1.0]))]  # above the table, looking up
+    assert np.all(np.isinf(optimal_dwells(TABLE, 25.0, vps).dwells_s))

@@ -306,6 +306,10 @@ def test_bad_options_are_refused_with_the_valid_ones_named():
         env.reset(options={**SMALL, "surfaces": ["table_07/top"]})
     with pytest.raises(InvalidArgumentError, match="mode"):
         DisinfectionEnv(mode="teleport")
+    with pytest.raises(InvalidArgumentError, match=r"\('uniform', 'optimal'\), got 'even'"):
+        DisinfectionEnv(dwell_allocation="even")  # type: ignore[arg-type]
+    optimal = DisinfectionEnv(dwell_allocation="optimal")
+    assert optimal._exec_config.sweep.dwell_allocation == "optimal"
 
 
 def test_same_seed_gives_identical_rollouts_and_different_seeds_differ():

@@ -9,10 +9,12 @@ from gat_sim.dwell import analytic_dwell
 from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.ik import LampIK
 from gat_sim.navigation import OccupancyGrid
+from gat_sim.pathogens import DoseCriterion
 from gat_sim.robot import LIMITS, STOWED_ARM, robot_joint_limits
 from gat_sim.scene import sample_scene
 from gat_sim.surfaces import SemanticSurface
 from gat_sim.sweep import SweepConfig, plan_sweep, robot_move
+from gat_sim.sweep_candidates import ranked_candidates, viewpoint_candidates
 
 TOL = 1e-6
 
@@ -35,22 +37,35 @@ def setup():
     return scene, ik, q
 
 
+def free_space_dose(surface, plan, dwells_s):
+    """Each patch's free-space dose [mJ/cm²] from the plan's viewpoints held for ``dwells_s``."""
+    return sum(
+        analytic_dwell(
+            surface, plan.target_mj_per_cm2, viewpoints=[(vp.lamp_position, vp.lamp_axis)]
+        ).patch_irradiance_mw_per_cm2
+        * d
+        for vp, d in zip(plan.viewpoints, dwells_s, strict=True)
+    )
+
+
 def test_the_sweep_of_a_chair_back_doses_every_patch_by_the_analytic_model(setup):
     scene, ik, q = setup
     back = scene.surface("chair_00/back")
     plan = plan_sweep(ik, q, back)
+    dwells = [vp.dwell_s for vp in plan.viewpoints]
+    assert dwells == pytest.approx([d * 1.02 for d in plan.analytic_dwells_s])
+    dose = free_space_dose(back, plan, plan.analytic_dwells_s)
+    assert dose.min() == pytest.approx(plan.target_mj_per_cm2, rel=1e-9)  # no dwell too long
     vps = [(vp.lamp_position, vp.lamp_axis) for vp in plan.viewpoints]
-    res = analytic_dwell(back, plan.target_mj_per_cm2, viewpoints=vps)
-    dwell = plan.viewpoints[0].dwell_s
-    assert dwell == pytest.approx(plan.analytic_dwell_s * 1.02)
-    assert np.all(res.patch_irradiance_mw_per_cm2 * dwell >= plan.target_mj_per_cm2)
+    uniform = analytic_dwell(back, plan.target_mj_per_cm2, viewpoints=vps)
+    assert sum(plan.analytic_dwells_s) <= uniform.total_s * (1 + 1e-9)
     for vp in plan.viewpoints:
         full = q.copy()
         full[:6] = vp.q
         p, a = ik.lamp_pose(full)
         assert np.linalg.norm(p - vp.lamp_position) <= 0.01
         assert np.degrees(np.arccos(np.clip(a @ vp.lamp_axis, -1, 1))) <= 2.0
-    assert plan.irradiation_time_s == pytest.approx(dwell * len(plan.viewpoints))
+    assert plan.irradiation_time_s == pytest.approx(sum(dwells))
     assert plan.planned_time_s == pytest.approx(plan.trajectory.duration_s)
     assert plan.planned_time_s > plan.irradiation_time_s
     assert plan.q_end[3:] == pytest.approx(STOWED_ARM)
@@ -144,10 +159,9 @@ def test_a_lower_rack_shelf_is_swept_with_a_tilted_lamp_to_the_target_dose_every
         assert angle == pytest.approx(plan.tilt_deg, abs=1e-6)
         # The lamp is between this shelf and the one above.
         assert surface.center[2] < vp.lamp_position[2] < surface.center[2] + 0.33
-    # The dwell is the lamp model's at the tilted poses: every patch gets Φ_target.
-    vps = [(vp.lamp_position, vp.lamp_axis) for vp in plan.viewpoints]
-    res = analytic_dwell(surface, plan.target_mj_per_cm2, viewpoints=vps)
-    assert plan.analytic_dwell_s == pytest.approx(res.dwell_s)
+    # The dwells are the lamp model's at the tilted poses: every patch gets Φ_target.
+    dose = free_space_dose(surface, plan, plan.analytic_dwells_s)
+    assert dose.min() == pytest.approx(plan.target_mj_per_cm2, rel=1e-9)
     results = ex.run(
         [
             Subtask(Op.NAVIGATE, target="rack_00"),
@@ -166,7 +180,7 @@ def test_a_lower_rack_shelf_is_swept_with_a_tilted_lamp_to_the_target_dose_every
 
 
 def test_tilted_lamps_lean_toward_the_robot_and_above_a_vertical_surface():
-    from gat_sim.sweep import tilt_directions
+    from gat_sim.sweep_candidates import tilt_directions
 
     shelf = SemanticSurface(
         "rack_00/shelf_0", "shelf_0", [0, 0, 0.3], [0, 0, 1], [1, 0, 0], 0.2, 0.4
@@ -186,3 +200,37 @@ def test_a_tilt_out_of_range_is_rejected_by_name():
         SweepConfig(tilts_deg=(0.0, 80.0))
     with pytest.raises(InvalidArgumentError, match="tilts_deg"):
         SweepConfig(tilts_deg=())
+
+
+def test_ranked_candidates_solve_lazily_and_come_in_the_order_of_their_exact_estimates():
+    top = SemanticSurface("table_00/top", "top", [0, 0, 0.75], [0, 0, 1], [1, 0, 0], 0.6, 0.4)
+    cfg, crit = SweepConfig(dwell_allocation="optimal"), DoseCriterion()
+
+    def groups():
+        return [
+            viewpoint_candidates(top, cfg, crit),
+            viewpoint_candidates(top, cfg, crit, tilt_deg=35.0, tilt_toward=[1, 0, 0]),
+        ]
+
+    lazy = groups()
+    first = next(ranked_candidates(lazy, cfg.max_candidates))
+    solved = sum(c.solved for g in lazy for c in g)
+    assert solved < sum(len(g) for g in lazy) // 2  # the best one needed few solves
+    eager = groups()
+    every = sorted(
+        ((c.estimate_s, gi, ci) for gi, g in enumerate(eager) for ci, c in enumerate(g)),
+    )
+    order = [(gi, ci) for _, gi, ci in every]
+    index = {id(c): (gi, ci) for gi, g in enumerate(lazy) for ci, c in enumerate(g)}
+    got = [index[id(c)] for c in ranked_candidates(lazy, 10**6)]
+    assert got == order and got[0] == index[id(first)]
+    # The uniform rule holds one dwell everywhere and is never shorter.
+    uniform = SweepConfig(dwell_allocation="uniform")
+    best_uniform = next(ranked_candidates([viewpoint_candidates(top, uniform, crit)], 1))
+    assert len(set(best_uniform.allocation().dwells_s)) == 1
+    assert best_uniform.estimate_s > first.estimate_s
+
+
+def test_an_unknown_dwell_allocation_is_refused_with_the_valid_ones():
+    with pytest.raises(InvalidArgumentError, match=r"uniform.*optimal.*'fair'"):
+        SweepConfig(dwell_allocation="fair")  # type: ignore[arg-type]
