@@ -60,6 +60,7 @@ __all__ = [
     "lamp_pose_along_normal",
     "optimal_dwells",
     "total_dwell_bound_s",
+    "uniform_is_optimal",
     "viewpoints_over_surface",
 ]
 
@@ -289,8 +290,8 @@ def optimal_dwells(
     if not math.isfinite(result.dwell_s):
         return DwellAllocation(np.full(n, math.inf), math.inf, np.zeros(len(result.patch_areas_m2)))
     irradiance = _irradiance_matrix(result, memo)
-    if result.total_s <= total_dwell_bound_s(surface, result, memo) * (1.0 + 1e-9):
-        return DwellAllocation.uniform(result)  # the uniform dwell is optimal
+    if uniform_is_optimal(result, total_dwell_bound_s(surface, result, memo)):
+        return DwellAllocation.uniform(result)
     scale = target_mj_per_cm2 / result.dwell_s  # in units of the uniform dwell: well conditioned
     solved = linprog(
         np.ones(n),
@@ -315,8 +316,9 @@ def total_dwell_bound_s(surface: SemanticSurface, result: DwellResult, memo: dic
 
     Weak duality: for any patch weights y ≥ 0, ``Φ · Σ y / max_k Σ_i y_i E_k(x_i)`` is at most
     the least total dwell. Tried: each patch alone, the four corner patches, the four edge
-    midpoints, both sets, every patch; the best of them. It equals the optimum for grids of one
-    or two viewpoints along each axis of a rectangle (the uniform dwell is optimal there).
+    midpoints, both sets, every patch; the best of them. On the rectangles tested
+    (``tests/test_dwell.py``) it reaches the uniform dwell's total for grids of up to two
+    viewpoints along each axis, which proves the uniform dwell optimal there.
     """
     if not math.isfinite(result.dwell_s):
         return math.inf
@@ -331,6 +333,12 @@ def total_dwell_bound_s(surface: SemanticSurface, result: DwellResult, memo: dic
         y[chosen] = 1.0
         best = max(best, float(y.sum() / np.max(e.T @ y)))
     return best
+
+
+def uniform_is_optimal(result: DwellResult, bound_s: float) -> bool:
+    """Whether the uniform dwell of ``result`` is proved optimal by a lower bound ``bound_s``
+    [s] of the least total (:func:`total_dwell_bound_s`), within a relative 1e-9."""
+    return result.total_s <= bound_s * (1.0 + 1e-9)
 
 
 def _irradiance_matrix(result: DwellResult, memo: dict) -> np.ndarray:

@@ -27,6 +27,7 @@ from gat_sim.dwell import (
     analytic_dwell,
     optimal_dwells,
     total_dwell_bound_s,
+    uniform_is_optimal,
     viewpoints_over_surface,
 )
 from gat_sim.pathogens import DoseCriterion
@@ -126,8 +127,8 @@ def viewpoint_candidates(
                 if not math.isfinite(res.dwell_s):
                     continue
                 moves_s = (len(vps) + 1) * cfg.move_estimate_s
-                uniform = DwellAllocation.uniform(res)
                 bound = total_dwell_bound_s(surface, res, memo) if optimal else res.total_s
+                known = DwellAllocation.uniform(res) if uniform_is_optimal(res, bound) else None
                 candidate = SweepCandidate(
                     standoff,
                     (nu, nv),
@@ -135,9 +136,8 @@ def viewpoint_candidates(
                     bound + moves_s,
                     _optimal_solver(surface, target, vps, cfg, memo),
                     cfg.move_estimate_s,
+                    known,
                 )
-                if bound >= res.total_s * (1.0 - 1e-9):  # the uniform dwell is the best
-                    candidate._allocation = uniform
                 candidates.append(candidate)
     return candidates
 
