@@ -114,9 +114,10 @@ class DwellAllocation:
     def uniform(cls, result: DwellResult) -> DwellAllocation:
         """The same dwell at every viewpoint (:func:`analytic_dwell`'s rule)."""
         n = len(result.lamp_positions_m)
-        dwells = np.full(n, result.dwell_s)
-        dose = result.patch_irradiance_mw_per_cm2 * result.dwell_s
-        return cls(dwells, float(result.total_s), dose)
+        e, dwell = result.patch_irradiance_mw_per_cm2, result.dwell_s
+        # An endless dwell: a dark patch still gets nothing (not 0 · inf).
+        dose = e * dwell if math.isfinite(dwell) else np.where(e > 0, math.inf, 0.0)
+        return cls(np.full(n, result.dwell_s), float(result.total_s), dose)
 
 
 def lamp_pose_along_normal(

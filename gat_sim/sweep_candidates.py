@@ -26,10 +26,9 @@ from gat_sim.dwell import (
     DwellAllocation,
     analytic_dwell,
     optimal_dwells,
-    total_dwell_bound_s,
-    uniform_is_optimal,
     viewpoints_over_surface,
 )
+from gat_sim.patches import grid_surface
 from gat_sim.pathogens import DoseCriterion
 from gat_sim.surfaces import SemanticSurface
 
@@ -50,10 +49,11 @@ class SweepCandidate:
     """One grid of viewpoints over a surface, ranked by its estimated time
     ``dwell + (n + 1) · move_estimate_s`` (n: the grid's viewpoints).
 
-    Its dwells (:meth:`allocation`) are solved when first asked for, as the optimal allocation
-    is a linear program; :attr:`bound_s` is known without solving, a lower bound of
-    :attr:`estimate_s` (:func:`~gat_sim.dwell.total_dwell_bound_s`), so
-    :func:`ranked_candidates` solves only the grids that may rank before the one it returns.
+    Its dwells (:meth:`allocation`) are computed when first asked for (the patches' irradiance
+    from every viewpoint, and for the optimal allocation a linear program); :attr:`bound_s` is
+    known without them, a lower bound of :attr:`estimate_s` from the corner patches alone
+    (:func:`viewpoint_candidates`), so :func:`ranked_candidates` computes only the grids that
+    may rank before the one it returns.
 
     Attributes:
         standoff_m: Stand-off [m].
@@ -96,14 +96,19 @@ def viewpoint_candidates(
 ) -> list[SweepCandidate]:
     """A surface's candidate grids for one tilt (``tilt_deg`` [deg] toward the in-plane direction
     ``tilt_toward``, see :func:`~gat_sim.dwell.viewpoints_over_surface`): every stand-off and
-    grid of :attr:`SweepConfig` whose viewpoints light every required patch, unranked
-    (:func:`ranked_candidates` ranks them). They depend only on the surface, the config and the
-    tilt, not on the robot."""
+    grid of :attr:`SweepConfig`, unranked (:func:`ranked_candidates` ranks them, and leaves out
+    a grid that cannot light every required patch). They depend only on the surface, the config
+    and the tilt, not on the robot.
+
+    A grid's dwells are computed when :func:`ranked_candidates` first needs them; its bound
+    comes from the surface's corner patches alone (:func:`_corner_bound_s`), which is most of
+    what makes a ranking cheap: the sweep planner usually takes the first candidate."""
     cfg = config
     target = criterion.target_mj_per_cm2
     optimal = cfg.dwell_allocation == "optimal" and criterion.area_fraction == 1.0
     candidates = []
-    memo: dict = {}  # the patches and each viewpoint's irradiance, over all the grids
+    memo: dict = {"patches": grid_surface(surface, cfg.patch_spacing_m)}  # shared by the grids
+    corners = _corner_patches(surface, memo["patches"])
     for standoff in cfg.standoffs_m:
         for nu in range(1, cfg.max_grid + 1):
             for nv in range(1, cfg.max_grid + 1):
@@ -115,39 +120,82 @@ def viewpoint_candidates(
                     tilt_rad=math.radians(tilt_deg),
                     tilt_toward=tilt_toward if tilt_deg > 0 else None,
                 )
-                res = analytic_dwell(
-                    surface,
-                    target,
-                    lamp=cfg.lamp,
-                    viewpoints=vps,
-                    spacing_m=cfg.patch_spacing_m,
-                    area_fraction=criterion.area_fraction,
-                    memo=memo,
+                bound = 0.0  # with a fraction of the area below 1, no corner must be lit
+                if criterion.area_fraction == 1.0:
+                    bound = _corner_bound_s(vps, corners, target, cfg, optimal)
+                candidates.append(
+                    SweepCandidate(
+                        standoff,
+                        (nu, nv),
+                        vps,
+                        bound + (len(vps) + 1) * cfg.move_estimate_s,
+                        _solver(surface, criterion, vps, cfg, memo, optimal),
+                        cfg.move_estimate_s,
+                    )
                 )
-                if not math.isfinite(res.dwell_s):
-                    continue
-                moves_s = (len(vps) + 1) * cfg.move_estimate_s
-                bound = total_dwell_bound_s(surface, res, memo) if optimal else res.total_s
-                known = DwellAllocation.uniform(res) if uniform_is_optimal(res, bound) else None
-                candidate = SweepCandidate(
-                    standoff,
-                    (nu, nv),
-                    vps,
-                    bound + moves_s,
-                    _optimal_solver(surface, target, vps, cfg, memo),
-                    cfg.move_estimate_s,
-                    known,
-                )
-                candidates.append(candidate)
     return candidates
 
 
-def _optimal_solver(
-    surface: SemanticSurface, target: float, vps: list, cfg: SweepConfig, memo: dict
+def _solver(
+    surface: SemanticSurface,
+    criterion: DoseCriterion,
+    vps: list,
+    cfg: SweepConfig,
+    memo: dict,
+    optimal: bool,
 ) -> Callable[[], DwellAllocation]:
-    return lambda: optimal_dwells(
-        surface, target, vps, cfg.lamp, spacing_m=cfg.patch_spacing_m, memo=memo
+    """The dwells of one grid, computed when called (on the memo its grids share)."""
+    target = criterion.target_mj_per_cm2
+    if optimal:
+        return lambda: optimal_dwells(
+            surface, target, vps, cfg.lamp, spacing_m=cfg.patch_spacing_m, memo=memo
+        )
+    return lambda: DwellAllocation.uniform(
+        analytic_dwell(
+            surface,
+            target,
+            lamp=cfg.lamp,
+            viewpoints=vps,
+            spacing_m=cfg.patch_spacing_m,
+            area_fraction=criterion.area_fraction,
+            memo=memo,
+        )
     )
+
+
+def _corner_patches(
+    surface: SemanticSurface, patches: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Centres and normals of the patches farthest out along ±u ± v (a rectangle's corners)."""
+    centers, normals, _ = patches
+    rel = centers - surface.center
+    a, b = rel @ surface.u_axis, rel @ surface.v_axis
+    idx = sorted({int(np.argmax(su * a + sv * b)) for su in (-1, 1) for sv in (-1, 1)})
+    return centers[idx], normals[idx]
+
+
+def _corner_bound_s(
+    vps: list,
+    corners: tuple[np.ndarray, np.ndarray],
+    target: float,
+    cfg: SweepConfig,
+    optimal: bool,
+) -> float:
+    """A lower bound [s] of a grid's total dwell from its irradiance of the corner patches alone
+    (every patch must reach ``target``, so these must): uniform, ``n · Φ / min`` over the corners
+    of their summed irradiance; optimal, the weak-duality bound of
+    :func:`~gat_sim.dwell.total_dwell_bound_s` on the corners' rows. Shrunk by a relative 1e-9,
+    so that computing the corners apart from the other patches cannot put it above the exact
+    total; 0 when a corner is unlit (nothing is bounded: the exact dwell decides)."""
+    e = np.array([cfg.lamp.irradiance_mw_per_cm2(p, a, *corners) for p, a in vps])  # (v, c)
+    if optimal:
+        if not np.all(e.max(axis=0) > 0):
+            return 0.0
+        single = float(np.max(1.0 / e.max(axis=0)))
+        joint = e.shape[1] / float(np.max(e.sum(axis=1)))
+        return target * max(single, joint) * (1.0 - 1e-9)
+    lit = float(np.min(e.sum(axis=0)))
+    return len(vps) * target / lit * (1.0 - 1e-9) if lit > 0 else 0.0
 
 
 def ranked_candidates(
@@ -170,6 +218,8 @@ def ranked_candidates(
         if not candidate.solved:
             heapq.heappush(heap, (candidate.estimate_s, gi, ci))
             continue
+        if not math.isfinite(candidate.estimate_s):
+            break  # every candidate left leaves some patch dark (an infinite estimate)
         if taken[gi] < max_per_group:
             taken[gi] += 1
             yield candidate

@@ -1,5 +1,7 @@
 """Tests of gat_sim.sweep: viewpoints, dwells and the robot trajectory of one surface."""
 
+import math
+
 import mujoco
 import numpy as np
 import pytest
@@ -218,7 +220,10 @@ def test_ranked_candidates_solve_lazily_and_come_in_the_order_of_their_exact_est
     assert solved < sum(len(g) for g in lazy) // 2  # the best one needed few solves
     eager = groups()
     every = sorted(
-        ((c.estimate_s, gi, ci) for gi, g in enumerate(eager) for ci, c in enumerate(g)),
+        (c.estimate_s, gi, ci)
+        for gi, g in enumerate(eager)
+        for ci, c in enumerate(g)
+        if math.isfinite(c.estimate_s)  # a grid that leaves a patch dark is never ranked
     )
     order = [(gi, ci) for _, gi, ci in every]
     index = {id(c): (gi, ci) for gi, g in enumerate(lazy) for ci, c in enumerate(g)}
