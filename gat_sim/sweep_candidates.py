@@ -28,6 +28,7 @@ from gat_sim.dwell import (
     optimal_dwells,
     viewpoints_over_surface,
 )
+from gat_sim.lamp import frame_from_axis
 from gat_sim.patches import grid_surface
 from gat_sim.pathogens import DoseCriterion
 from gat_sim.surfaces import SemanticSurface
@@ -187,7 +188,8 @@ def _corner_bound_s(
     :func:`~gat_sim.dwell.total_dwell_bound_s` on the corners' rows. Shrunk by a relative 1e-9,
     so that computing the corners apart from the other patches cannot put it above the exact
     total; 0 when a corner is unlit (nothing is bounded: the exact dwell decides)."""
-    e = np.array([cfg.lamp.irradiance_mw_per_cm2(p, a, *corners) for p, a in vps])  # (v, c)
+    rot = frame_from_axis(vps[0][1])  # a grid's viewpoints share one axis
+    e = np.array([cfg.lamp.irradiance_mw_per_cm2(p, a, *corners, lamp_rot=rot) for p, a in vps])
     if optimal:
         if not np.all(e.max(axis=0) > 0):
             return 0.0
