@@ -266,12 +266,37 @@ class LampModel:
         """
         return self._per_emitter(emitters, axis, points, normals)
 
-    def _per_emitter(
-        self, emitters: np.ndarray, axis: np.ndarray, points: np.ndarray, normals: np.ndarray
+    def irradiance_from_positions_mw_per_cm2(
+        self,
+        lamp_positions: np.ndarray,
+        lamp_axis: np.ndarray,
+        points: np.ndarray,
+        normals: np.ndarray,
     ) -> np.ndarray:
+        """:meth:`irradiance_mw_per_cm2` for the lamp at each of several positions with one axis
+        (a grid of viewpoints), in one batch, shape (v, n) [mW/cm²].
+
+        No input checks: ``lamp_positions`` (v, 3) [m], ``lamp_axis`` a unit (3,),
+        ``points``/``normals`` (n, 3)."""
+        rot = frame_from_axis(lamp_axis)
+        offsets = self._offsets @ rot.T  # (k, 3)
+        emitters = (np.asarray(lamp_positions)[:, None, :] + offsets[None]).reshape(-1, 3)
+        per = self._per_emitter(emitters, lamp_axis, points, normals, self._scale / len(offsets))
+        return per.reshape(len(lamp_positions), len(offsets), -1).sum(axis=1)
+
+    def _per_emitter(
+        self,
+        emitters: np.ndarray,
+        axis: np.ndarray,
+        points: np.ndarray,
+        normals: np.ndarray,
+        weight: float | None = None,
+    ) -> np.ndarray:
+        """(k, n) irradiance of each emitter, each weighted ``weight`` (default: the lamp's
+        scale shared by the ``k`` emitters given)."""
         v = points[None, :, :] - emitters[:, None, :]  # (k, n, 3): emitter -> point
         r = np.maximum(np.linalg.norm(v, axis=2), self.min_distance_m)
         cos_e = (v @ axis) / r
         cos_p = -np.einsum("knj,nj->kn", v, normals) / r
-        weight = self._scale / len(emitters)
+        weight = self._scale / len(emitters) if weight is None else weight
         return weight * self.beam.relative_intensity(cos_e) * np.maximum(cos_p, 0.0) / (r * r)

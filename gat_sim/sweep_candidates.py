@@ -28,7 +28,6 @@ from gat_sim.dwell import (
     optimal_dwells,
     viewpoints_over_surface,
 )
-from gat_sim.lamp import frame_from_axis
 from gat_sim.patches import grid_surface
 from gat_sim.pathogens import DoseCriterion
 from gat_sim.surfaces import SemanticSurface
@@ -107,33 +106,46 @@ def viewpoint_candidates(
     cfg = config
     target = criterion.target_mj_per_cm2
     optimal = cfg.dwell_allocation == "optimal" and criterion.area_fraction == 1.0
-    candidates = []
     memo: dict = {"patches": grid_surface(surface, cfg.patch_spacing_m)}  # shared by the grids
-    corners = _corner_patches(surface, memo["patches"])
-    for standoff in cfg.standoffs_m:
-        for nu in range(1, cfg.max_grid + 1):
-            for nv in range(1, cfg.max_grid + 1):
-                vps = viewpoints_over_surface(
-                    surface,
-                    standoff,
-                    nu,
-                    nv,
-                    tilt_rad=math.radians(tilt_deg),
-                    tilt_toward=tilt_toward if tilt_deg > 0 else None,
-                )
-                bound = 0.0  # with a fraction of the area below 1, no corner must be lit
-                if criterion.area_fraction == 1.0:
-                    bound = _corner_bound_s(vps, corners, target, cfg, optimal)
-                candidates.append(
-                    SweepCandidate(
-                        standoff,
-                        (nu, nv),
-                        vps,
-                        bound + (len(vps) + 1) * cfg.move_estimate_s,
-                        _solver(surface, criterion, vps, cfg, memo, optimal),
-                        cfg.move_estimate_s,
-                    )
-                )
+    grids = [
+        (standoff, (nu, nv))
+        for standoff in cfg.standoffs_m
+        for nu in range(1, cfg.max_grid + 1)
+        for nv in range(1, cfg.max_grid + 1)
+    ]
+    viewpoints = [
+        viewpoints_over_surface(
+            surface,
+            standoff,
+            nu,
+            nv,
+            tilt_rad=math.radians(tilt_deg),
+            tilt_toward=tilt_toward if tilt_deg > 0 else None,
+        )
+        for standoff, (nu, nv) in grids
+    ]
+    # Every grid's irradiance of the corner patches in one batch (the grids share one axis).
+    positions = np.array([p for vps in viewpoints for p, _ in vps])
+    corner_e = cfg.lamp.irradiance_from_positions_mw_per_cm2(
+        positions, viewpoints[0][0][1], *_corner_patches(surface, memo["patches"])
+    )  # (all viewpoints, corners)
+    candidates = []
+    start = 0
+    for (standoff, grid), vps in zip(grids, viewpoints, strict=True):
+        e = corner_e[start : start + len(vps)]
+        start += len(vps)
+        # With a fraction of the area below 1 no corner must be lit: nothing is bounded.
+        bound = _corner_bound_s(e, target, optimal) if criterion.area_fraction == 1.0 else 0.0
+        candidates.append(
+            SweepCandidate(
+                standoff,
+                grid,
+                vps,
+                bound + (len(vps) + 1) * cfg.move_estimate_s,
+                _solver(surface, criterion, vps, cfg, memo, optimal),
+                cfg.move_estimate_s,
+            )
+        )
     return candidates
 
 
@@ -175,21 +187,13 @@ def _corner_patches(
     return centers[idx], normals[idx]
 
 
-def _corner_bound_s(
-    vps: list,
-    corners: tuple[np.ndarray, np.ndarray],
-    target: float,
-    cfg: SweepConfig,
-    optimal: bool,
-) -> float:
-    """A lower bound [s] of a grid's total dwell from its irradiance of the corner patches alone
-    (every patch must reach ``target``, so these must): uniform, ``n · Φ / min`` over the corners
-    of their summed irradiance; optimal, the weak-duality bound of
-    :func:`~gat_sim.dwell.total_dwell_bound_s` on the corners' rows. Shrunk by a relative 1e-9,
-    so that computing the corners apart from the other patches cannot put it above the exact
-    total; 0 when a corner is unlit (nothing is bounded: the exact dwell decides)."""
-    rot = frame_from_axis(vps[0][1])  # a grid's viewpoints share one axis
-    e = np.array([cfg.lamp.irradiance_mw_per_cm2(p, a, *corners, lamp_rot=rot) for p, a in vps])
+def _corner_bound_s(e: np.ndarray, target: float, optimal: bool) -> float:
+    """A lower bound [s] of a grid's total dwell from each viewpoint's irradiance of the corner
+    patches alone, ``e`` (viewpoints, corners) [mW/cm²] (every patch must reach ``target``, so
+    these must): uniform, ``n · Φ / min`` over the corners of their summed irradiance; optimal,
+    the weak-duality bound of :func:`~gat_sim.dwell.total_dwell_bound_s` on the corners' rows.
+    Shrunk by a relative 1e-9, so that computing the corners apart from the other patches cannot
+    put it above the exact total; 0 when a corner is unlit (the exact dwell decides)."""
     if optimal:
         if not np.all(e.max(axis=0) > 0):
             return 0.0
@@ -197,7 +201,7 @@ def _corner_bound_s(
         joint = e.shape[1] / float(np.max(e.sum(axis=1)))
         return target * max(single, joint) * (1.0 - 1e-9)
     lit = float(np.min(e.sum(axis=0)))
-    return len(vps) * target / lit * (1.0 - 1e-9) if lit > 0 else 0.0
+    return len(e) * target / lit * (1.0 - 1e-9) if lit > 0 else 0.0
 
 
 def ranked_candidates(

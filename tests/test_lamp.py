@@ -123,3 +123,16 @@ def test_frame_from_axis_is_a_rotation_with_the_axis_as_z():
         np.testing.assert_allclose(rot.T @ rot, np.eye(3), atol=1e-12)
         assert np.linalg.det(rot) == pytest.approx(1.0)
         np.testing.assert_allclose(rot[:, 2], axis)
+
+
+@pytest.mark.parametrize("lamp", [LampModel(), LampModel.ring(0.03, count=6)])
+def test_a_batch_of_lamp_positions_lights_points_as_each_position_alone(lamp):
+    rng = np.random.default_rng(3)
+    positions = rng.uniform(-0.3, 0.3, (5, 3)) + np.array([0.0, 0.0, 0.4])
+    axis = np.array([0.2, -0.1, -1.0]) / np.linalg.norm([0.2, -0.1, -1.0])
+    points = np.column_stack([rng.uniform(-0.4, 0.4, (7, 2)), np.zeros(7)])
+    normals = np.tile([0.0, 0.0, 1.0], (7, 1))
+    batch = lamp.irradiance_from_positions_mw_per_cm2(positions, axis, points, normals)
+    alone = [lamp.irradiance_mw_per_cm2(p, axis, points, normals) for p in positions]
+    np.testing.assert_allclose(batch, alone, rtol=1e-12)
+    assert batch.shape == (5, 7) and batch.max() > 0
