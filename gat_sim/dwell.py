@@ -60,7 +60,6 @@ __all__ = [
     "lamp_pose_along_normal",
     "optimal_dwells",
     "total_dwell_bound_s",
-    "uniform_is_optimal",
     "viewpoints_over_surface",
 ]
 
@@ -291,8 +290,8 @@ def optimal_dwells(
     if not math.isfinite(result.dwell_s):
         return DwellAllocation(np.full(n, math.inf), math.inf, np.zeros(len(result.patch_areas_m2)))
     irradiance = _irradiance_matrix(result, memo)
-    if uniform_is_optimal(result, total_dwell_bound_s(surface, result, memo)):
-        return DwellAllocation.uniform(result)
+    if result.total_s <= total_dwell_bound_s(surface, result, memo) * (1.0 + 1e-9):
+        return DwellAllocation.uniform(result)  # the bound proves the uniform dwell optimal
     scale = target_mj_per_cm2 / result.dwell_s  # in units of the uniform dwell: well conditioned
     solved = linprog(
         np.ones(n),
@@ -334,12 +333,6 @@ def total_dwell_bound_s(surface: SemanticSurface, result: DwellResult, memo: dic
         y[chosen] = 1.0
         best = max(best, float(y.sum() / np.max(e.T @ y)))
     return best
-
-
-def uniform_is_optimal(result: DwellResult, bound_s: float) -> bool:
-    """Whether the uniform dwell of ``result`` is proved optimal by a lower bound ``bound_s``
-    [s] of the least total (:func:`total_dwell_bound_s`), within a relative 1e-9."""
-    return result.total_s <= bound_s * (1.0 + 1e-9)
 
 
 def _irradiance_matrix(result: DwellResult, memo: dict) -> np.ndarray:
