@@ -69,7 +69,7 @@ from gat_sim.room import default_room
 from gat_sim.rules import Rule
 from gat_sim.scene import Scene, sample_scene
 from gat_sim.sensors import DEFAULT_AZIMUTH_STEP_DEG, LidarConfig
-from gat_sim.sweep import SweepConfig
+from gat_sim.sweep import DEFAULT_DWELL_ALLOCATION, DwellAllocationName, SweepConfig
 from gat_sim.tasks import Subtask
 
 __all__ = ["DEFAULT_TIME_BUDGET_MIN", "MAX_TIME_BUDGET_MIN", "DisinfectionEnv", "RewardConfig"]
@@ -249,7 +249,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         cameras: Sequence[str] = (),
         camera_size: tuple[int, int] = DEFAULT_CAMERA_SIZE,
         pathogen: str = DEFAULT_PRESET,
-        dwell_allocation: Literal["uniform", "optimal"] = "uniform",
+        dwell_allocation: DwellAllocationName = DEFAULT_DWELL_ALLOCATION,
         track_all_surfaces: bool = False,
         max_subtasks: int = 500,
         reward: RewardConfig | None = None,

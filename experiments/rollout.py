@@ -53,7 +53,7 @@ from gat_sim.executor import ExecutionMode
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 from gat_sim.pathogens import DEFAULT_PRESET
 from gat_sim.sensors import CameraConfig, Cameras, Lidar
-from gat_sim.sweep import DWELL_ALLOCATIONS
+from gat_sim.sweep import DEFAULT_DWELL_ALLOCATION, DWELL_ALLOCATIONS, DwellAllocationName
 from gat_sim.tasks import Op, Subtask, sequence_from_json, sequence_to_json
 from gat_sim.tracks import Tracks, planned_route
 from planners.generators.registry import GENERATOR_NAMES, GeneratorName
@@ -127,7 +127,7 @@ class RolloutOptions:
     progress: bool = True
     recording: Path | None = None
     pathogen: str = DEFAULT_PRESET
-    dwell_allocation: Literal["uniform", "optimal"] = "uniform"
+    dwell_allocation: DwellAllocationName = DEFAULT_DWELL_ALLOCATION
     prior_moved: int = 0
     prior_added: int = 0
     prior_removed: int = 0

@@ -44,7 +44,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -72,8 +72,10 @@ from gat_sim.trajectory import (
 )
 
 __all__ = [
+    "DEFAULT_DWELL_ALLOCATION",
     "DWELL_ALLOCATIONS",
     "MAX_TILT_DEG",
+    "DwellAllocationName",
     "SweepConfig",
     "SweepGeometry",
     "SweepPlan",
@@ -92,7 +94,10 @@ logger = logging.getLogger(__name__)
 #: dwell about 4x the one on the normal).
 MAX_TILT_DEG = 75.0
 #: How the dwell of a grid is shared among its viewpoints (:attr:`SweepConfig.dwell_allocation`).
-DWELL_ALLOCATIONS: tuple[str, ...] = ("uniform", "optimal")
+DwellAllocationName = Literal["uniform", "optimal"]
+DWELL_ALLOCATIONS: tuple[str, ...] = get_args(DwellAllocationName)
+#: The default allocation: the paper's one dwell per sweep (:attr:`SweepConfig.dwell_allocation`).
+DEFAULT_DWELL_ALLOCATION: DwellAllocationName = "uniform"
 
 
 def robot_move(
@@ -175,7 +180,7 @@ class SweepConfig:
     max_candidates: int = 12
     tilts_deg: tuple[float, ...] = (0.0, 35.0, 55.0)
     lamp: LampModel = field(default_factory=LampModel)
-    dwell_allocation: Literal["uniform", "optimal"] = "uniform"
+    dwell_allocation: DwellAllocationName = DEFAULT_DWELL_ALLOCATION
 
     def __post_init__(self) -> None:
         if not self.standoffs_m or not all(s > 0 and math.isfinite(s) for s in self.standoffs_m):
