@@ -56,11 +56,13 @@ __all__ = [
     "DwellAllocation",
     "DwellResult",
     "analytic_dwell",
+    "corner_patches",
     "dwell_time_s",
     "lamp_pose_along_normal",
     "optimal_dwells",
     "total_dwell_bound_s",
     "viewpoints_over_surface",
+    "weak_duality_bound_s",
 ]
 
 Viewpoint = tuple[ArrayLike, ArrayLike]  # (lamp position [m] (3,), unit optical axis (3,))
@@ -322,13 +324,33 @@ def total_dwell_bound_s(surface: SemanticSurface, result: DwellResult, memo: dic
     """
     if not math.isfinite(result.dwell_s):
         return math.inf
-    e = _irradiance_matrix(result, memo) / result.target_mj_per_cm2  # (patches, viewpoints)
-    best = float(np.max(1.0 / e.max(axis=1)))
-    rel = memo["patches"][0] - surface.center
+    centers = memo["patches"][0]
+    corners = corner_patches(surface, centers)
+    rel = centers - surface.center
     a, b = rel @ surface.u_axis, rel @ surface.v_axis
-    corners = np.array([np.argmax(su * a + sv * b) for su in (-1, 1) for sv in (-1, 1)])
-    edges = np.array([np.argmax(sg * c) for c in (a, b) for sg in (-1, 1)])
-    for chosen in (np.arange(len(e)), corners, edges, np.concatenate([corners, edges])):
+    edges = np.unique([np.argmax(sg * c) for c in (a, b) for sg in (-1, 1)])
+    sets = (np.arange(len(centers)), corners, edges, np.union1d(corners, edges))
+    return weak_duality_bound_s(_irradiance_matrix(result, memo), result.target_mj_per_cm2, sets)
+
+
+def corner_patches(surface: SemanticSurface, centers: np.ndarray) -> np.ndarray:
+    """Indices of the patches (centres ``centers`` (n, 3) [m]) farthest out along ±u ± v of
+    ``surface``: a rectangle's corners, each once."""
+    rel = centers - surface.center
+    a, b = rel @ surface.u_axis, rel @ surface.v_axis
+    return np.unique([np.argmax(su * a + sv * b) for su in (-1, 1) for sv in (-1, 1)])
+
+
+def weak_duality_bound_s(
+    irradiance: np.ndarray, target_mj_per_cm2: float, patch_sets: Sequence[np.ndarray]
+) -> float:
+    """A lower bound [s] of the least total dwell that brings every patch (row of
+    ``irradiance``, (patches, viewpoints) [mW/cm²]) to ``target_mj_per_cm2``: for patch weights
+    y ≥ 0, ``Φ · Σ y / max_k Σ_i y_i E_k(x_i)``, the best of y on each patch alone and on each of
+    ``patch_sets`` (index arrays)."""
+    e = irradiance / target_mj_per_cm2
+    best = float(np.max(1.0 / e.max(axis=1)))
+    for chosen in patch_sets:
         y = np.zeros(len(e))
         y[chosen] = 1.0
         best = max(best, float(y.sum() / np.max(e.T @ y)))

@@ -25,8 +25,10 @@ from numpy.typing import ArrayLike
 from gat_sim.dwell import (
     DwellAllocation,
     analytic_dwell,
+    corner_patches,
     optimal_dwells,
     viewpoints_over_surface,
+    weak_duality_bound_s,
 )
 from gat_sim.patches import grid_surface
 from gat_sim.pathogens import DoseCriterion
@@ -126,8 +128,10 @@ def viewpoint_candidates(
     ]
     # Every grid's irradiance of the corner patches in one batch (the grids share one axis).
     positions = np.array([p for vps in viewpoints for p, _ in vps])
+    centers, normals, _ = memo["patches"]
+    corners = corner_patches(surface, centers)
     corner_e = cfg.lamp.irradiance_from_positions_mw_per_cm2(
-        positions, viewpoints[0][0][1], *_corner_patches(surface, memo["patches"])
+        positions, viewpoints[0][0][1], centers[corners], normals[corners]
     )  # (all viewpoints, corners)
     candidates = []
     start = 0
@@ -176,30 +180,17 @@ def _solver(
     )
 
 
-def _corner_patches(
-    surface: SemanticSurface, patches: tuple[np.ndarray, np.ndarray, np.ndarray]
-) -> tuple[np.ndarray, np.ndarray]:
-    """Centres and normals of the patches farthest out along ±u ± v (a rectangle's corners)."""
-    centers, normals, _ = patches
-    rel = centers - surface.center
-    a, b = rel @ surface.u_axis, rel @ surface.v_axis
-    idx = sorted({int(np.argmax(su * a + sv * b)) for su in (-1, 1) for sv in (-1, 1)})
-    return centers[idx], normals[idx]
-
-
 def _corner_bound_s(e: np.ndarray, target: float, optimal: bool) -> float:
     """A lower bound [s] of a grid's total dwell from each viewpoint's irradiance of the corner
     patches alone, ``e`` (viewpoints, corners) [mW/cm²] (every patch must reach ``target``, so
     these must): uniform, ``n · Φ / min`` over the corners of their summed irradiance; optimal,
-    the weak-duality bound of :func:`~gat_sim.dwell.total_dwell_bound_s` on the corners' rows.
+    the weak-duality bound (:func:`~gat_sim.dwell.weak_duality_bound_s`) on the corners' rows.
     Shrunk by a relative 1e-9, so that computing the corners apart from the other patches cannot
     put it above the exact total; 0 when a corner is unlit (the exact dwell decides)."""
     if optimal:
         if not np.all(e.max(axis=0) > 0):
             return 0.0
-        single = float(np.max(1.0 / e.max(axis=0)))
-        joint = e.shape[1] / float(np.max(e.sum(axis=1)))
-        return target * max(single, joint) * (1.0 - 1e-9)
+        return weak_duality_bound_s(e.T, target, [np.arange(e.shape[1])]) * (1.0 - 1e-9)
     lit = float(np.min(e.sum(axis=0)))
     return len(e) * target / lit * (1.0 - 1e-9) if lit > 0 else 0.0
 
