@@ -253,8 +253,7 @@ class LampModel:
         rot = frame_from_axis(axis) if lamp_rot is None else np.asarray(lamp_rot, dtype=float)
         if rot.shape != (3, 3):
             raise InvalidArgumentError(f"lamp_rot must be 3x3, got {rot.shape}")
-        emitters = self.emitter_positions_m(pos, rot)
-        return self._per_emitter(emitters, axis, pts, nrm).sum(axis=0)
+        return self.irradiance_from_positions_mw_per_cm2(pos[None], axis, pts, nrm, rot)[0]
 
     def per_emitter_irradiance_mw_per_cm2(
         self, emitters: np.ndarray, axis: np.ndarray, points: np.ndarray, normals: np.ndarray
@@ -272,13 +271,14 @@ class LampModel:
         lamp_axis: np.ndarray,
         points: np.ndarray,
         normals: np.ndarray,
+        lamp_rot: np.ndarray | None = None,
     ) -> np.ndarray:
         """:meth:`irradiance_mw_per_cm2` for the lamp at each of several positions with one axis
-        (a grid of viewpoints), in one batch, shape (v, n) [mW/cm²].
+        and orientation (a grid of viewpoints), in one batch, shape (v, n) [mW/cm²].
 
         No input checks: ``lamp_positions`` (v, 3) [m], ``lamp_axis`` a unit (3,),
-        ``points``/``normals`` (n, 3)."""
-        rot = frame_from_axis(lamp_axis)
+        ``points``/``normals`` (n, 3), ``lamp_rot`` as :meth:`irradiance_mw_per_cm2`'s."""
+        rot = frame_from_axis(lamp_axis) if lamp_rot is None else lamp_rot
         offsets = self._offsets @ rot.T  # (k, 3)
         emitters = (np.asarray(lamp_positions)[:, None, :] + offsets[None]).reshape(-1, 3)
         per = self._per_emitter(emitters, lamp_axis, points, normals, self._scale / len(offsets))
