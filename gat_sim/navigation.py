@@ -287,9 +287,12 @@ class OccupancyGrid:
         """Clearance [m] of the cells containing points ``xy`` (..., 2); -inf outside the grid."""
         idx = np.floor((np.asarray(xy) - self.origin_xy) / self.resolution_m).astype(int)
         nx, ny = self.shape
-        ok = (idx[..., 0] >= 0) & (idx[..., 0] < nx) & (idx[..., 1] >= 0) & (idx[..., 1] < ny)
+        ix, iy = idx[..., 0], idx[..., 1]
+        ok = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
         out = np.full(idx.shape[:-1], -np.inf)
-        out[ok] = self.clearance_m[idx[ok][:, 0], idx[ok][:, 1]]
+        # Flat cell numbers, not a boolean index of the (..., 2) cells: the tracker asks this of
+        # every LiDAR return of every scan.
+        out[ok] = self.clearance_m.take(ix[ok] * ny + iy[ok])
         return out
 
     def line_of_sight(self, a: np.ndarray, b: np.ndarray) -> bool:
@@ -682,12 +685,29 @@ def room_grid(
     """
     fps = room.footprints() if footprints is None else tuple(footprints)
     b = room.bounds
-    return OccupancyGrid.from_footprints(
-        fps,
-        (b.xmin, b.ymin, b.xmax, b.ymax),
-        robot_radius_m,
-        resolution_m,
+    bounds = (b.xmin, b.ymin, b.xmax, b.ymax)
+    key = (fps, bounds, float(robot_radius_m), float(resolution_m))
+    try:
+        made = _ROOM_GRIDS.get(key)
+    except TypeError:  # a footprint with unhashable fields: build it every time
+        return OccupancyGrid.from_footprints(fps, bounds, robot_radius_m, resolution_m)
+    if made is None:
+        made = OccupancyGrid.from_footprints(fps, bounds, robot_radius_m, resolution_m)
+        made.clearance_m.flags.writeable = False
+        if len(_ROOM_GRIDS) >= _ROOM_GRIDS_KEPT:
+            del _ROOM_GRIDS[next(iter(_ROOM_GRIDS))]  # the oldest
+        _ROOM_GRIDS[key] = made
+    # A grid of its own: callers add LiDAR points to theirs (OccupancyGrid.add_points).
+    return OccupancyGrid(
+        made.origin_xy.copy(), resolution_m, made.clearance_m.copy(), robot_radius_m
     )
+
+
+#: The grids :func:`room_grid` made last, by their footprints, bounds, radius and resolution:
+#: an episode asks again and again for the grid of a believed map that has not changed (each
+#: plan, re-plan and tracker map), and building one takes 0.1-0.2 s. A handful are kept.
+_ROOM_GRIDS: dict[tuple, OccupancyGrid] = {}
+_ROOM_GRIDS_KEPT = 8
 
 
 def starting_at(xy: np.ndarray, waypoints: np.ndarray) -> np.ndarray:

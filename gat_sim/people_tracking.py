@@ -137,12 +137,33 @@ class Track:
         """:attr:`history` as an (n, 3) array, made again only when the history has changed.
 
         The history only grows at its end and loses its oldest entries, in time order, so its
-        length with its first and last entries identify it."""
+        length with its first and last entries identify it, and the array made before holds
+        all of it but the entries appended since: those alone are converted (a track's history
+        is up to ``history_s`` of scans, and converting all of it on every scan was most of
+        the tracker's update)."""
         h = self.history
         key = (len(h), h[0], h[-1]) if h else None
-        if self._array is None or self._array[0] != key:
-            self._array = (key, np.asarray(h, dtype=float).reshape(-1, 3))
-        return self._array[1]
+        cached = self._array
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        array = None
+        if cached is not None and h and len(cached[1]):
+            old = cached[1]
+            # Rows of the old array still in the history: from the first entry kept on.
+            lo = int(np.searchsorted(old[:, 0], h[0][0]))
+            kept = len(old) - lo
+            if (
+                lo < len(old)
+                and kept <= len(h)
+                and tuple(old[lo]) == h[0]
+                and tuple(old[-1]) == h[kept - 1]
+            ):
+                new = np.asarray(h[kept:], dtype=float).reshape(-1, 3)
+                array = np.concatenate([old[lo:], new])
+        if array is None:
+            array = np.asarray(h, dtype=float).reshape(-1, 3)
+        self._array = (key, array)
+        return array
 
     def predicted_xy(self, t_s: float) -> np.ndarray:
         """Constant-velocity position at ``t_s`` [s]."""
@@ -204,11 +225,13 @@ class PeopleTracker:
         """The (n, 2) horizontal positions of the returns off the static map, at person height."""
         cfg = self.config
         p = np.asarray(points_world, dtype=float).reshape(-1, 3)
-        p = p[(p[:, 2] >= cfg.min_z_m) & (p[:, 2] <= cfg.max_z_m)]
-        if not len(p):
+        # Row numbers and take, not boolean indexes of (n, 3) arrays (several times faster).
+        rows = np.flatnonzero((p[:, 2] >= cfg.min_z_m) & (p[:, 2] <= cfg.max_z_m))
+        if not len(rows):
             return np.zeros((0, 2))
-        off = self.static_map.clearance_at(p[:, :2]) > cfg.static_margin_m
-        return p[off, :2]
+        xy = p[:, :2].take(rows, axis=0)
+        off = self.static_map.clearance_at(xy) > cfg.static_margin_m
+        return xy.take(np.flatnonzero(off), axis=0)
 
     def clusters(self, xy: np.ndarray) -> list[np.ndarray]:
         """Person-sized clusters of points (single linkage within ``cluster_gap_m``): centroids,
@@ -221,9 +244,13 @@ class PeopleTracker:
         label, k = (_components_bfs if n <= _BFS_MAX_POINTS else _components_sparse)(
             xy, cfg.cluster_gap_m
         )
+        # The points of each cluster in their order, from one stable sort (not a boolean index
+        # per cluster).
+        grouped = xy.take(np.argsort(label, kind="stable"), axis=0)
+        ends = np.cumsum(np.bincount(label, minlength=k))
         out = []
         for c in range(k):
-            pts = xy[label == c]
+            pts = grouped[(ends[c - 1] if c else 0) : ends[c]]
             extent = float(np.max(np.ptp(pts, axis=0))) if len(pts) > 1 else 0.0
             if len(pts) >= cfg.min_points and extent <= cfg.max_extent_m:
                 out.append(pts.mean(axis=0))
@@ -345,7 +372,7 @@ def _components_bfs(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
         frontier[i] = True
         while frontier.any():  # breadth first over the linkage graph
             label[frontier] = k
-            frontier = near[frontier].any(axis=0) & (label < 0)
+            frontier = near.take(np.flatnonzero(frontier), axis=0).any(axis=0) & (label < 0)
         k += 1
     return label, k
 

@@ -246,7 +246,10 @@ class Lidar:
         valid = hit & (dist >= cfg.min_range_m) & (dist <= cfg.max_range_m)
         ranges = np.where(valid, dist, np.inf)
         geom[~valid] = -1
-        points = self._dirs_local[valid] * ranges[valid, None]
+        beams = np.flatnonzero(valid)
+        # take, not a boolean index of the (n, 3) directions: the same rows, a fifth the time.
+        points = self._dirs_local.take(beams, axis=0)
+        points *= ranges[beams][:, None]
         self.last_scan_time_s = float(data.time)
         return LidarScan(
             time_s=float(data.time),
@@ -298,7 +301,7 @@ class Lidar:
             self.last_cast_rays = self.ray_count
         else:
             if len(rays):
-                vec = self._vec.reshape(-1, 3)[rays].ravel()
+                vec = self._vec.reshape(-1, 3).take(rays, axis=0).ravel()
                 geomid = np.empty(len(rays), dtype=np.int32)
                 dist = np.empty(len(rays), dtype=np.float64)
                 self._multi_ray(data, vec, geomid, dist)

@@ -9,7 +9,7 @@ import pytest
 from gat_sim.approach import approach_pose
 from gat_sim.errors import InvalidArgumentError, UnreachableError
 from gat_sim.footprints import Footprint
-from gat_sim.navigation import OccupancyGrid, distance_matrix, plan_path
+from gat_sim.navigation import OccupancyGrid, distance_matrix, plan_path, room_grid
 from gat_sim.robot import LIMITS
 from gat_sim.scene import sample_scene
 from gat_sim.surfaces import SemanticSurface
@@ -225,3 +225,22 @@ def test_a_path_from_the_inflation_band_starts_with_the_move_out_of_it():
         starting_at(np.array([1.0, 2.0, 0.5]), path), [[1.0, 2.0], [1.02, 2.0], [3.0, 2.0]]
     )
     np.testing.assert_array_equal(starting_at(np.array([1.02, 2.0]), path), path)
+
+
+def test_room_grid_gives_each_caller_a_grid_of_its_own_equal_to_a_fresh_build():
+    scene = sample_scene(seed=3)
+    fps = scene.footprints()
+    first = room_grid(scene.room, fps)
+    again = room_grid(scene.room, fps)  # from the grids made before
+    assert again is not first and again.clearance_m is not first.clearance_m
+    bounds = scene.room.bounds
+    fresh = OccupancyGrid.from_footprints(
+        fps, (bounds.xmin, bounds.ymin, bounds.xmax, bounds.ymax), LIMITS.footprint_radius_m
+    )
+    assert np.array_equal(again.clearance_m, fresh.clearance_m)
+    assert np.array_equal(again.origin_xy, fresh.origin_xy)
+    # Points added to one grid are not in the next caller's.
+    start = scene.robot_start
+    assert first.add_points(np.array([[start.x, start.y, 1.0]])) == 1
+    assert np.array_equal(room_grid(scene.room, fps).clearance_m, fresh.clearance_m)
+    assert not np.array_equal(first.clearance_m, fresh.clearance_m)
