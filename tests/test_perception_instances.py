@@ -102,6 +102,18 @@ def test_an_unknown_categorys_facet_is_a_part_but_no_surface():
     assert sorted(s.id for s in known.surfaces()) == ["chair_p00/armrest_left", "chair_p00/seat"]
 
 
+def test_an_unknown_categorys_sparse_plane_is_no_part_and_no_surface():
+    """A walker's side frame, posts and rail RANSAC joined into one plane, is mostly empty
+    space: no surface to dose, and no slab walling in the seat's lamp poses."""
+    frame = dataclasses.replace(_plane((0.0, 0.3, 0.45), Y, X, 0.3, 0.45), sparse=True)
+    walker = perceived_instance(
+        PerceivedObject(0, "walker", (SEAT, frame), ("plane_0", "plane_1"), (), 3, 1000)
+    )
+    assert walker is not None
+    assert [s.id for s in walker.surfaces()] == ["walker_p00/plane_0"]
+    assert [p.name for p in walker.geometry.parts] == ["plane_0"]
+
+
 def test_a_known_categorys_unnamed_strip_or_bar_is_an_obstacle_and_a_wide_one_is_not():
     """A table leg's side (a strip) and a bar its template names none of are parts of the
     believed room, no surfaces; an unnamed plane wider than a bar is neither (it may span

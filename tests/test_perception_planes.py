@@ -131,6 +131,26 @@ def test_a_strip_no_wider_than_a_bar_that_no_bar_takes_is_a_facet():
     assert not by_height[0.5].facet
 
 
+def test_a_frame_of_posts_and_a_rail_in_one_plane_is_sparse_and_a_board_is_not():
+    """A walker's side: two posts 0.5 m apart and the rail between them, 2.5 cm tubes in one
+    vertical plane, which RANSAC takes as one plane; its points cover a fraction of its
+    rectangle. A solid board of the same size covers all of it."""
+    rng = np.random.default_rng(8)
+    side = (0.0, 1.0, 0.0)  # the frame's plane is y = 0, seen from +y
+    posts = [
+        _patch(rng, (x, 0.0, 0.45), side, (0, 0, 1), 0.45, 0.0125, 0.005, 0.001)[0]
+        for x in (-0.25, 0.25)
+    ]
+    rail, _ = _patch(rng, (0.0, 0.0, 0.25), side, (1, 0, 0), 0.25, 0.0125, 0.005, 0.001)
+    planes, _ = fit_planes(_cloud([*posts, rail], 0.001, camera=(0.0, 2.0, 1.0)), rng)
+    frame = max(planes, key=lambda p: p.area_m2)
+    assert frame.half_u > 0.2 and frame.half_v > 0.2  # one plane spans the frame
+    assert frame.sparse
+    board, _ = _patch(rng, (0.0, 0.0, 0.45), side, (1, 0, 0), 0.26, 0.45, 0.01, 0.001)
+    (solid,), _ = fit_planes(_cloud([board], 0.001, camera=(0.0, 2.0, 1.0)), rng)
+    assert not solid.sparse
+
+
 def test_a_cloud_too_small_is_rejected_with_the_reason():
     rng = np.random.default_rng(3)
     pts, _ = _patch(rng, (0, 0, 1), (0, 0, 1), (1, 0, 0), 0.02, 0.02, 0.01, 0.0)

@@ -28,7 +28,11 @@ catalog's templates:
   tubes) is a part but no surface: with no template to name it, a strip that narrow is a curved
   tube's side, not a plane a sweep can cover (on zero-shot seed 0, 13 of a walker's 19 planes
   were facets; planned as surfaces, they made the walker overrun the time budget, so the temporal
-  level dropped it whole). A truly flat part that narrow (an armrest's top) is lost with them;
+  level dropped it whole). A truly flat part that narrow (an armrest's top) is lost with them.
+  A sparse plane of an unknown category (:attr:`~gat_sim.perception.planes.MeasuredPlane.sparse`:
+  a walker's side frame, whose posts and rail RANSAC joined) is neither, as a known category's
+  wide unnamed plane: its rectangle is mostly empty space, no surface to dose, and as a slab it
+  walled in the seat's lamp poses in the believed room;
 - **surfaces**: the measured planes (centre, normal, in-plane axis, shape), ids
   ``<id>/<part name>``, with their extents grown by ``margin_m`` on every side (default
   :data:`COVERAGE_MARGIN_M`): the planner's cover for the measurement's error, since a sweep
@@ -221,6 +225,8 @@ def perceived_instance(
         if off and (p.facet or p.bar):
             parts.append(_slab(p, offset, to_local, n))
     for name, p in kept:
+        if p.sparse and not known:
+            continue  # no part, no surface (module docstring)
         parts.append(_slab(p, offset, to_local, name))
         if p.facet and not known:
             continue  # a part, no surface (module docstring)

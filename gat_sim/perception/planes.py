@@ -48,6 +48,10 @@ by ``1 - 2 * extent_trim`` (unbiased for points spread evenly over the side), so
 points a fused voxel leaves beyond the rim do not stretch it. ``benchmarks/bench_perception.py
 --seeds 0 1 2``: median area IoU of the known categories 0.780 with the min-max rectangle (the
 measured area 1.12 times the true one), 0.840 trimmed at 2 % (0.96 times).
+A component whose points cover less than ``min_fill`` of that rectangle's ``raster_m`` cells
+(closed by one cell) is :attr:`MeasuredPlane.sparse`: the posts and the rail of a walker's side
+lie in one plane, and RANSAC's inliers of it, joined through the rail into one component, span a
+0.7 x 0.6 m rectangle they cover a quarter of (zero-shot seed 3).
 A component whose convex hull fills less than ``disk_fill`` of that rectangle, whose sides
 differ by less than ``disk_aspect``, and whose hull fills at least ``disk_circle_fill`` of its
 minimum enclosing circle is reported as a disk (a round table top: a disk's hull fills
@@ -126,6 +130,11 @@ class PlaneFitConfig:
         bar_max_tilt_deg: Largest angle of a bar's axis from horizontal [deg].
         bar_max_continued: Largest share of a bar's length along which the object's points go
             on right above or below it [-] (module docstring: a board's edge, not a bar).
+        min_fill: A plane whose points cover less than this share of its rectangle (its
+            ``raster_m`` cells, closed by one cell) is sparse [-] (module docstring). Assumption
+            from the fused clouds of zero-shot seed 3 and no-prior seed 0: every plane named
+            after a part covers 0.69-1.00 of its rectangle, the frames and leg sets RANSAC
+            joins into one plane (a walker's side frame, a table's legs) 0.10-0.43.
     """
 
     iterations: int = 150
@@ -151,6 +160,7 @@ class PlaneFitConfig:
     bar_min_aspect: float = 3.0
     bar_max_tilt_deg: float = 25.0
     bar_max_continued: float = 0.5
+    min_fill: float = 0.5
 
     def __post_init__(self) -> None:
         if self.iterations < 1 or self.min_points < 3 or self.max_planes < 1 or self.k_normal < 3:
@@ -163,6 +173,8 @@ class PlaneFitConfig:
                 raise InvalidArgumentError(f"{name} must be > 0, got {getattr(self, name)}")
         if not 0 <= self.extent_trim < 0.25:
             raise InvalidArgumentError(f"extent_trim must be in [0, 0.25), got {self.extent_trim}")
+        if not 0 < self.min_fill <= 1:
+            raise InvalidArgumentError(f"min_fill must be in (0, 1], got {self.min_fill}")
         if not 0 <= self.bar_max_continued <= 1:
             raise InvalidArgumentError(
                 f"bar_max_continued must be in [0, 1], got {self.bar_max_continued}"
@@ -193,6 +205,10 @@ class MeasuredPlane(PlanarShape):
             frame tube) or a flat part that narrow (an armrest's top). A known category's
             template tells which; for an unknown one it is not a surface
             (:func:`gat_sim.perception.instances.perceived_instance`).
+        sparse: Whether its points cover less than ``min_fill`` of its rectangle: several parts
+            RANSAC joined into one plane (the posts and rail of a walker's side), whose
+            rectangle spans the empty space between them. For an unknown category it is no
+            surface and no part (:func:`gat_sim.perception.instances.perceived_instance`).
     """
 
     center: np.ndarray
@@ -205,6 +221,7 @@ class MeasuredPlane(PlanarShape):
     rms_m: float
     bar: bool = False
     facet: bool = False
+    sparse: bool = False
 
 
 @dataclass(frozen=True)
@@ -669,9 +686,31 @@ def _measure(
         shape = "disk"
         # The disk of the hull's area (the rectangle's corners are empty).
         half_u = half_v = math.sqrt(hull_area / math.pi)
-    plane = MeasuredPlane(center, n, u_axis, half_u, half_v, shape, len(points), rms)
+    plane = MeasuredPlane(
+        center,
+        n,
+        u_axis,
+        half_u,
+        half_v,
+        shape,
+        len(points),
+        rms,
+        sparse=_fill(uv.astype(np.float64) @ rot.T + to_rect[:2, 2], w, h, cfg) < cfg.min_fill,
+    )
     if plane.area_m2 < cfg.min_area_m2:
         return PlaneRejection(
             "too_small", f"area {plane.area_m2:.4f} m^2 < {cfg.min_area_m2} m^2", len(points)
         )
     return plane
+
+
+def _fill(local: np.ndarray, w: float, h: float, cfg: PlaneFitConfig) -> float:
+    """The share of a ``w`` x ``h`` [m] rectangle's ``raster_m`` cells that points ``local``
+    (N, 2) [m] in its frame (centred on the origin, as trimesh's ``oriented_bounds_2D`` puts
+    it) occupy, closed by one cell as the components are (:func:`_components`)."""
+    nu, nv = max(1, math.ceil(w / cfg.raster_m)), max(1, math.ceil(h / cfg.raster_m))
+    cells = np.floor((local + np.array([w, h]) / 2) / cfg.raster_m).astype(np.int64)
+    grid = np.zeros((nv, nu), dtype=np.uint8)
+    grid[np.clip(cells[:, 1], 0, nv - 1), np.clip(cells[:, 0], 0, nu - 1)] = 1
+    closed = cv2.morphologyEx(grid, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    return float(closed.mean())
