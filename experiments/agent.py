@@ -273,11 +273,15 @@ def top_up_reserve(env: DisinfectionEnv, spec: TaskSpec) -> float | None:
 
 
 def cheapest_fitting(
-    env: DisinfectionEnv, surface_ids: Sequence[str], limit_s: float | None
+    env: DisinfectionEnv,
+    surface_ids: Sequence[str],
+    limit_s: float | None,
+    at_most: int | None = None,
 ) -> list[str]:
     """Of ``surface_ids`` (known to the knowledge view), those with a feasible sweep whose
     estimated sweeps (``planned_time_s``), taken cheapest first, fit in ``limit_s`` [s]
-    together (None: every feasible one), in the order given.
+    together (None: every feasible one), at most ``at_most`` of them (None: no cap), in the
+    order given.
 
     What a plan for the time left asks for: the temporal level drops whole objects, so an
     object whose surfaces do not all fit would be dropped with the ones that do. The drives
@@ -290,6 +294,8 @@ def cheapest_fitting(
         (e["planned_time_s"], sid) for sid, e in sweeps.items() if e["reachable"]
     ):
         if limit_s is not None and total + time_s > limit_s:
+            break
+        if at_most is not None and len(chosen) >= at_most:
             break
         chosen.add(sid)
         total += time_s
@@ -306,12 +312,18 @@ class TopUp:
     pause_reserve: float
 
 
-def top_up(env: DisinfectionEnv, spec: TaskSpec, surface_ids: Sequence[str]) -> TopUp | None:
-    """The plan for the time left of ``surface_ids``, or None when none of them fits it."""
+def top_up(
+    env: DisinfectionEnv,
+    spec: TaskSpec,
+    surface_ids: Sequence[str],
+    at_most: int | None = None,
+) -> TopUp | None:
+    """The plan for the time left of ``surface_ids`` (at most ``at_most`` of them), or None
+    when none of them fits it."""
     reserve = top_up_reserve(env, spec)
     if reserve is None:
         return None
-    fits = cheapest_fitting(env, surface_ids, time_left_s(env, spec, reserve))
+    fits = cheapest_fitting(env, surface_ids, time_left_s(env, spec, reserve), at_most)
     return TopUp(tuple(fits), reserve) if fits else None
 
 

@@ -30,7 +30,8 @@ FSM (:class:`AgentState`)::
     EXECUTING --(plan done with requested surfaces left, not given up, and time in the budget;
               once per such set, when the policy re-plans on TIME_LEFT)--> REPLANNING (on those
               whose estimated sweeps fit the time left together, cheapest first:
-              :func:`experiments.agent.cheapest_fitting`; none fits: DONE)
+              :func:`experiments.agent.cheapest_fitting`; none fits: DONE; when the temporal
+              level drops all of it, the drives not fitting, again with one surface fewer)
     EXECUTING --(plan done, episode over, or nothing left to plan)--> DONE
 
 What is left is judged by the env's dose map where it tracks the surface (the believed surfaces
@@ -315,6 +316,22 @@ def run_closed_loop(
     def skip() -> set[str]:
         return verified | set(look_first)
 
+    def replan(left: list[str], ask: TopUp | None, warm_start: list[Subtask]) -> PlannedEpisode:
+        """A plan of ``left`` (a TIME_LEFT one keeps ``ask``'s reserve for pauses)."""
+        return plan_surfaces(
+            u,
+            generator,
+            planned.spec,
+            left,
+            config=config,
+            cost_model=cost_model,
+            warm_start=warm_start,
+            # How the method plans (an E2 baseline without the AM): plain data on the policy.
+            planning=policy.planning,
+            retries=policy.retries,
+            pause_reserve=PAUSE_RESERVE_FRACTION if ask is None else ask.pause_reserve,
+        )
+
     look_first: deque[str] = deque()
     if policy.verify_before_approach:  # infeasible where the map has them: look around
         look_first.extend(look_around(infeasible))
@@ -456,19 +473,18 @@ def run_closed_loop(
         look_first = deque(o for o in look_first if not absent(u, o))
         log.info("re-planning on %s: %d surfaces left", trigger.value, len(left))
         try:
-            current = plan_surfaces(
-                u,
-                generator,
-                planned.spec,
-                left,
-                config=config,
-                cost_model=cost_model,
-                warm_start=list(queue),
-                # How the method plans (an E2 baseline without the AM): plain data on the policy.
-                planning=policy.planning,
-                retries=policy.retries,
-                pause_reserve=PAUSE_RESERVE_FRACTION if ask is None else ask.pause_reserve,
-            )
+            current = replan(left, ask, list(queue))
+            while ask is not None and len(ask.surface_ids) > 1 and not _sweeps(current):
+                # The temporal level dropped all a TIME_LEFT request asked for: the estimates
+                # fit the time left, the plan with its drives did not, and it drops whole
+                # objects. Ask again for one surface fewer, the costliest left out.
+                fewer = top_up(u, planned.spec, ask.surface_ids, len(ask.surface_ids) - 1)
+                if fewer is None:
+                    break
+                run.replans.append(current)
+                ask = fewer
+                left = [s for s in left if s in ask.surface_ids]
+                current = replan(left, ask, list(queue))
         except PlanningError as err:
             log.warning("re-planning found nothing to plan: %s", err)
             unplannable.update({s: str(err) for s in left})
@@ -509,6 +525,11 @@ def run_closed_loop(
     enter(AgentState.DONE)
     run.end_reason = end_reason(run.info, run.executed, run.events)
     return run
+
+
+def _sweeps(planned: PlannedEpisode) -> bool:
+    """Whether a plan sweeps anything (the temporal level may have dropped all it was asked)."""
+    return any(s.op is Op.DISINFECT for s in planned.sequence)
 
 
 def end_reason(

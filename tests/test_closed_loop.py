@@ -8,6 +8,7 @@ import pytest
 
 import envs  # noqa: F401  (registers the env)
 from envs.options import MOVE_EVENT_SPAN_FRACTION
+from experiments import closed_loop
 from experiments.agent import cheapest_fitting, plan_episode, top_up_reserve
 from experiments.closed_loop import clear_start_s, planned_subtask_times_s, run_closed_loop
 from experiments.problems import PAUSE_RESERVE_FRACTION, TOP_UP_MIN_RESERVE_S
@@ -96,6 +97,8 @@ def test_the_time_left_is_asked_for_the_cheapest_sweeps_that_fit_together_in_the
     assert cheapest_fitting(env, ids, 59.0) == []
     assert cheapest_fitting(env, ids, None) == ["cab/side", "cab/top", "cab/strip"]
     assert cheapest_fitting(env, [], 100.0) == []
+    assert cheapest_fitting(env, ids, 200.0, at_most=1) == ["cab/strip"]
+    assert cheapest_fitting(env, ids, None, at_most=2) == ["cab/top", "cab/strip"]
 
 
 def test_a_plan_for_the_time_left_keeps_its_share_free_and_at_least_the_minimum():
@@ -119,32 +122,65 @@ def test_a_plan_for_the_time_left_keeps_its_share_free_and_at_least_the_minimum(
     assert top_up_reserve(Env(1e6), TaskSpec("x", ("a/b",))) == PAUSE_RESERVE_FRACTION  # no budget
 
 
+#: The surfaces the temporal level drops in :func:`_run_with_time_left`'s plan.
+DROPPED = {"chair_01/seat", "chair_01/back"}
+TIME_LEFT = ReplanOnEvents(
+    triggers=frozenset({Trigger.TIME_LEFT}), verify_before_approach=False, people_wait_s=0.0
+)
+
+
+def _run_with_time_left(env, policy):
+    """Seed 0's three objects planned in 3 min (the temporal level drops ``chair_01``), run
+    with the budget grown to 10 min after planning (as when execution runs ahead of the
+    estimates): the loop and the surfaces it swept."""
+    u = env.unwrapped
+    env.reset(seed=0, options={"scene_seed": 0, "n_objects": 3, "time_budget_min": 3.0})
+    planned = plan_episode(u, make_generator("nn"), instruction=CHAIRS)
+    assert [d.object_id for d in planned.result.dropped] == ["chair_01"]
+    u.episode.ledger.time_budget_s = 600.0
+    u.episode.knowledge = dataclasses.replace(u.knowledge, time_budget_s=600.0)
+    loop = run_closed_loop(env, make_generator("nn"), planned, policy=policy)
+    return loop, {str(s.target) for s in loop.executed if s.op.value == "DISINFECT"}
+
+
 def test_a_plan_done_with_time_left_plans_again_what_the_temporal_level_dropped():
     env = gym.make("gat_sim/Disinfection-v0", lidar=False)
-    u = env.unwrapped
-    dropped = {"chair_01/seat", "chair_01/back"}
-
-    def run(policy):
-        env.reset(seed=0, options={"scene_seed": 0, "n_objects": 3, "time_budget_min": 3.0})
-        planned = plan_episode(u, make_generator("nn"), instruction=CHAIRS)
-        assert [d.object_id for d in planned.result.dropped] == ["chair_01"]
-        # The budget grows after planning (as when execution runs ahead of the estimates).
-        u.episode.ledger.time_budget_s = 600.0
-        u.episode.knowledge = dataclasses.replace(u.knowledge, time_budget_s=600.0)
-        loop = run_closed_loop(env, make_generator("nn"), planned, policy=policy)
-        swept = {str(s.target) for s in loop.executed if s.op.value == "DISINFECT"}
-        return loop, swept
-
-    time_left = ReplanOnEvents(
-        triggers=frozenset({Trigger.TIME_LEFT}), verify_before_approach=False, people_wait_s=0.0
-    )
-    loop, swept = run(time_left)
+    loop, swept = _run_with_time_left(env, TIME_LEFT)
     assert [e["kind"] for e in loop.events].count("time_left") == 1
     assert len(loop.replans) == 1
     done = {s["id"] for s in loop.info["metrics"]["surfaces"] if s["disinfected"]}
-    assert dropped <= swept & done
-    _, swept = run(OpenLoop())
-    assert not dropped & swept
+    assert DROPPED <= swept & done
+    _, swept = _run_with_time_left(env, OpenLoop())
+    assert not DROPPED & swept
+    env.close()
+
+
+def test_a_time_left_request_dropped_whole_is_asked_again_with_one_surface_fewer(monkeypatch):
+    """The temporal level drops whole objects: a request whose estimates fit the time left but
+    whose plan with the drives does not comes back empty. The loop asks again without the
+    costliest surface of the request (here: any request of more than one surface is dropped)."""
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    real = closed_loop.plan_surfaces
+    asked = []
+
+    def plan_surfaces(u, generator, spec, surface_ids, **kwargs):
+        out = real(u, generator, spec, surface_ids, **kwargs)
+        asked.append(sorted(surface_ids))
+        if len(surface_ids) > 1:
+            out = dataclasses.replace(out, result=dataclasses.replace(out.result, sequence=()))
+        return out
+
+    monkeypatch.setattr(closed_loop, "plan_surfaces", plan_surfaces)
+    loop, swept = _run_with_time_left(env, TIME_LEFT)
+    first = asked[0]  # all of chair_01's surfaces fit the time left by their estimates
+    assert DROPPED <= set(first)
+    estimates = env.unwrapped.sweep_estimates(first)
+    by_cost = sorted(first, key=lambda s: (estimates[s]["planned_time_s"], s))
+    n = len(first)
+    assert asked[:n] == [sorted(by_cost[:k]) for k in range(n, 0, -1)]
+    # The cheapest is swept alone; what is left then is a new request, asked for the same way.
+    assert loop.executed and set(first) <= swept
+    assert asked[n] == sorted(by_cost[1:])
     env.close()
 
 
