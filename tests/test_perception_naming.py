@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from gat_sim.perception.naming import known_categories, name_planes, part_slots
+from gat_sim.perception.naming import known_categories, missing_part_spots, name_planes, part_slots
 from gat_sim.perception.planes import MeasuredPlane
 
 UP = (0.0, 0.0, 1.0)
@@ -115,3 +115,23 @@ def test_a_swapped_pair_is_registered_both_ways_and_named_by_where_it_sits():
         _plane((-p.center[1], p.center[0], p.center[2]), UP, p.half_u, p.half_v) for p in planes
     ]  # the same trainer turned 90 degrees: facing +y, its left is -x
     assert name_planes("leg_trainer", turned) == ["console", "pedal_left", "pedal_right"]
+
+
+def test_a_missing_part_is_looked_for_where_the_registered_template_puts_it():
+    # The pedal trainer facing +x turned 90 degrees (its left is -x): console and right pedal
+    # measured, the left pedal not. The template registered to them puts it at (-0.13, 0.12).
+    planes = [_plane((0, -0.12, 0.94), UP, 0.08, 0.15), _plane((0.13, 0.12, 0.315), UP, 0.06, 0.05)]
+    names = name_planes("leg_trainer", planes)
+    assert names[0] == "console" and names[1].startswith("pedal_")
+    spots = missing_part_spots("leg_trainer", planes, names)
+    # The other pedal: two parts fix the pose only up to a reflection across the line through
+    # them, so both of its spots are looked at; the measured pedal's own is left out.
+    other = {"pedal_left": "pedal_right"}.get(names[1], "pedal_left")
+    assert [s.part for s, _ in spots] == [other, other]
+    assert any(np.allclose(at, (-0.13, 0.12, 0.315), atol=0.01) for _, at in spots)
+    assert all(np.linalg.norm(at[:2] - (0.13, 0.12)) > 0.1 for _, at in spots)
+    # Nothing to look for once every upward part is named, or without a pose, or unknown.
+    both = [*planes, _plane((-0.13, 0.12, 0.315), UP, 0.06, 0.05)]
+    assert missing_part_spots("leg_trainer", both, name_planes("leg_trainer", both)) == []
+    assert missing_part_spots("leg_trainer", planes[:1], ["console"]) == []
+    assert missing_part_spots("walker", planes, ["plane_0", "plane_1"]) == []

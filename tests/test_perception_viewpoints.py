@@ -193,6 +193,36 @@ def test_an_unresolved_frontier_asks_for_a_view_the_hull_alone_does_not():
             assert n < cfg.frontier_min_cells
 
 
+def test_a_missing_parts_spot_asks_for_a_view_aimed_at_it_until_one_sees_it():
+    model, obj, region = _one_object()
+    (cx, cy), half, _ = obj.obb()
+    cfg = NBVConfig(max_views=6, min_gain_frac=0.99)  # no hull gain is ever enough
+    nbv = NextBestView(model, default_room(), K, DEPTH_RANGE_M, cfg)
+    first, _ = nbv.next_view(region, np.zeros((0, 2)), force=True)
+    assert first is not None
+    assert nbv.next_view(region, np.zeros((0, 2)))[0] is None  # the hull alone: stop
+    # A pedal-sized spot on the object's top, at a corner the first view does not see,
+    # looking up.
+    up = np.tile([0.0, 0.0, 1.0], (9, 1))
+    grid = np.array([[dx, dy, 0.0] for dx in (-0.05, 0, 0.05) for dy in (-0.05, 0, 0.05)])
+    corners = [
+        np.array([cx + sx * 0.5 * half[0], cy + sy * 0.5 * half[1], obj.geometry.height])
+        for sx in (-1, 1)
+        for sy in (-1, 1)
+    ]
+    unseen = [c for c in corners if not nbv._sees_part(c + grid, up, first).any()]
+    assert unseen
+    pts = unseen[0] + grid
+    parts = (pts, up, np.tile(unseen[0], (len(pts), 1)))
+    view, gain = nbv.next_view(region, np.zeros((0, 2)), parts=parts)
+    seen = nbv._sees_part(pts, up, view) if view is not None else np.zeros(len(pts), bool)
+    assert view is not None and gain > 0 and seen.any()
+    assert float(np.linalg.norm(view.camera_pos_m - unseen[0])) <= cfg.part_range_m
+    # Points a view taken sees ask for nothing more.
+    done = (pts[seen], up[seen], parts[2][seen])
+    assert nbv.next_view(region, np.zeros((0, 2)), parts=done)[0] is None
+
+
 def test_nbv_config_rejects_bad_frontier_settings():
     from gat_sim.errors import InvalidArgumentError
 

@@ -52,10 +52,17 @@ __all__ = [
     "UNNAMED_PREFIX",
     "PartSlot",
     "known_categories",
+    "missing_part_spots",
     "name_planes",
     "part_orientations",
     "part_slots",
 ]
+
+#: :func:`name_planes`' defaults (its docstring says what each is).
+MAX_DZ_M = 0.12
+AREA_WEIGHT_M = 0.05
+REAR_PENALTY_M = 0.1
+MAX_LAYOUT_M = 0.08
 
 #: Name prefix of a plane no template part explains (``plane_0``, ``plane_1``...).
 UNNAMED_PREFIX = "plane_"
@@ -146,11 +153,11 @@ def name_planes(
     planes: Sequence[MeasuredPlane],
     camera_dir_xy: np.ndarray | None = None,
     *,
-    max_dz_m: float = 0.12,
-    area_weight_m: float = 0.05,
-    rear_penalty_m: float = 0.1,
+    max_dz_m: float = MAX_DZ_M,
+    area_weight_m: float = AREA_WEIGHT_M,
+    rear_penalty_m: float = REAR_PENALTY_M,
     bar_max_radius_m: float = PlaneFitConfig.bar_max_radius_m,
-    max_layout_m: float = 0.08,
+    max_layout_m: float = MAX_LAYOUT_M,
 ) -> list[str]:
     """A name per plane, in the order given (see the module docstring).
 
@@ -170,7 +177,113 @@ def name_planes(
             beyond the part's larger half extent [m] (module docstring: the layout).
     """
     names: list[str | None] = [None] * len(planes)
-    best: tuple[int, float, dict[int, PartSlot], bool] | None = None
+    best = _best_assignment(
+        category, planes, max_dz_m, area_weight_m, rear_penalty_m, bar_max_radius_m, max_layout_m
+    )
+    if best is not None and best.match:
+        match, placed = best.match, best.pose is not None
+        front = _front(planes, match, camera_dir_xy)
+        centroid = np.mean([p.center for p in planes], axis=0)
+        for i, slot in match.items():
+            names[i] = slot.part
+        # Re-assign left/right pairs by the side they are on; the layout placed a pair matched
+        # whole already (one of a pair alone fits its mirror image as well).
+        for base in {s.pair for s in match.values() if s.pair is not None}:
+            pair = [i for i, s in match.items() if s.pair == base]
+            if front is None or (placed and len(pair) == 2):
+                continue
+            left_dir = np.array([-front[1], front[0]])
+            lateral = {i: float((planes[i].center[:2] - centroid[:2]) @ left_dir) for i in pair}
+            order = sorted(pair, key=lambda i: -lateral[i])
+            if len(order) == 2:
+                names[order[0]], names[order[1]] = f"{base}_left", f"{base}_right"
+            elif len(order) == 1:
+                suffix = "_left" if lateral[order[0]] >= 0 else "_right"
+                names[order[0]] = base + suffix
+    k = 0
+    for i in sorted(range(len(planes)), key=lambda i: -planes[i].area_m2):
+        if names[i] is None:
+            names[i] = f"{UNNAMED_PREFIX}{k}"
+            k += 1
+    return [n for n in names if n is not None]
+
+
+def missing_part_spots(
+    category: str, planes: Sequence[MeasuredPlane], names: Sequence[str]
+) -> list[tuple[PartSlot, np.ndarray]]:
+    """Where the registered template puts the upward parts of a known category that no plane
+    is named after: (part, world centre [m]) for each, a sided part at its spot and at its
+    mirror image (the layout may have swapped a pair), and, when two named parts fix the pose,
+    at their reflections across the line through them too; a spot within its part's reach of
+    a named plane is left out (the part seen there is its pair partner). Empty when the named planes
+    fix no pose (module docstring: the layout) or the category is unknown. Where to look
+    next, never geometry: a part is measured only from the points a view then takes.
+    """
+    best = _best_assignment(
+        category,
+        planes,
+        MAX_DZ_M,
+        AREA_WEIGHT_M,
+        REAR_PENALTY_M,
+        PlaneFitConfig.bar_max_radius_m,
+        MAX_LAYOUT_M,
+    )
+    if best is None or best.pose is None:
+        return []
+    rot, shift = best.pose
+    named = set(names)
+    seen = [
+        p.center for p, n in zip(planes, names, strict=True) if not n.startswith(UNNAMED_PREFIX)
+    ]
+    # Two parts fix a pose only up to its reflection across the line through them (a console
+    # and one pedal: the other pedal is on either side of that line): both are looked at.
+    flip = None
+    if len(best.match) == 2:
+        a, b = (planes[i].center[:2] for i in best.match)
+        if np.linalg.norm(b - a) > 1e-6:
+            flip = (a, (b - a) / np.linalg.norm(b - a))
+    out: list[tuple[PartSlot, np.ndarray]] = []
+    for slot in best.slots:
+        if not slot.up or slot.part in named:
+            continue
+        x, y = slot.xy_m
+        spots = [rot @ np.array(q) + shift for q in ([(x, y), (x, -y)] if slot.side else [(x, y)])]
+        if flip is not None:
+            origin, along = flip
+            spots += [origin + 2 * ((q - origin) @ along) * along - (q - origin) for q in spots]
+        reach = slot.half_length_m + MAX_LAYOUT_M
+        for xy in spots:
+            at = np.array([xy[0], xy[1], slot.z_m])
+            if all(np.linalg.norm(at - c) > reach for c in seen) and all(
+                np.linalg.norm(at - o) > 1e-3 for _, o in out
+            ):
+                out.append((slot, at))
+    return out
+
+
+@dataclass(frozen=True)
+class _Assignment:
+    """The variant that names the most planes at the least cost: its parts, the plane index of
+    each part it names, and the registered template's pose (None: the parts fix none)."""
+
+    slots: tuple[PartSlot, ...]
+    match: dict[int, PartSlot]
+    total: float
+    pose: tuple[np.ndarray, np.ndarray] | None
+
+
+def _best_assignment(
+    category: str,
+    planes: Sequence[MeasuredPlane],
+    max_dz_m: float,
+    area_weight_m: float,
+    rear_penalty_m: float,
+    bar_max_radius_m: float,
+    max_layout_m: float,
+) -> _Assignment | None:
+    """:func:`name_planes`' assignment (its arguments), before the left/right pairs are told
+    apart; None for an unknown category."""
+    best: _Assignment | None = None
     # The catalog's side parts (a back, a backrest) face the object's upward parts (the seat):
     # a side plane whose normal points away from every up plane is a rear face.
     ups = [p.center[:2] for p in planes if p.normal[2] >= UP_MIN_COS]
@@ -202,35 +315,9 @@ def name_planes(
             reach = max_layout_m + np.array([s.half_length_m for s in slots])
             cost = np.where((cost < 1e6) & (off <= reach[None, :]), cost + off, 1e6)
             match, total = _assign(cost, slots)
-        key = (len(match), -total)
-        if best is None or key > (best[0], -best[1]):
-            best = (len(match), total, match, pose is not None)
-    if best is not None and best[2]:
-        match, placed = best[2], best[3]
-        front = _front(planes, match, camera_dir_xy)
-        centroid = np.mean([p.center for p in planes], axis=0)
-        for i, slot in match.items():
-            names[i] = slot.part
-        # Re-assign left/right pairs by the side they are on; the layout placed a pair matched
-        # whole already (one of a pair alone fits its mirror image as well).
-        for base in {s.pair for s in match.values() if s.pair is not None}:
-            pair = [i for i, s in match.items() if s.pair == base]
-            if front is None or (placed and len(pair) == 2):
-                continue
-            left_dir = np.array([-front[1], front[0]])
-            lateral = {i: float((planes[i].center[:2] - centroid[:2]) @ left_dir) for i in pair}
-            order = sorted(pair, key=lambda i: -lateral[i])
-            if len(order) == 2:
-                names[order[0]], names[order[1]] = f"{base}_left", f"{base}_right"
-            elif len(order) == 1:
-                suffix = "_left" if lateral[order[0]] >= 0 else "_right"
-                names[order[0]] = base + suffix
-    k = 0
-    for i in sorted(range(len(planes)), key=lambda i: -planes[i].area_m2):
-        if names[i] is None:
-            names[i] = f"{UNNAMED_PREFIX}{k}"
-            k += 1
-    return [n for n in names if n is not None]
+        if best is None or (len(match), -total) > (len(best.match), -best.total):
+            best = _Assignment(slots, match, total, pose)
+    return best
 
 
 def _assign(cost: np.ndarray, slots: Sequence[PartSlot]) -> tuple[dict[int, PartSlot], float]:

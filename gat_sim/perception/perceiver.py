@@ -33,7 +33,7 @@ import numpy as np
 
 from gat_sim.perception.clouds import FusionConfig, ObjectTracks, Track, view_cloud
 from gat_sim.perception.detection import Detector, DetectorConfig
-from gat_sim.perception.naming import name_planes
+from gat_sim.perception.naming import known_categories, missing_part_spots, name_planes
 from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig, PlaneRejection, fit_planes
 from gat_sim.perception.sensing import DEPTH_CAMERA, DepthNoiseModel, DepthSensor
 from gat_sim.perception.viewpoints import NBVConfig, NextBestView, Region, ViewPose
@@ -168,6 +168,7 @@ class Perceiver:
         self.tracks = ObjectTracks(cfg.fusion)
         self.nbv = NextBestView(model, room, self.sensor.intrinsics, cfg.noise.range_m, cfg.nbv)
         self._plane_rng = stream_rng(seed, Stream.DETECTOR, 1)
+        self._seed = seed
         self.obstacles_m = np.zeros((0, 3))
         self.frames = 0
         #: Detections dropped because the known room explains their points (clutter).
@@ -320,7 +321,9 @@ class Perceiver:
         view that saw no such track leaves the region as it was. While that track is not
         confirmed, or its detections' labels are tied (no-prior seed 4: a chair seen twice,
         once called a leg trainer, was named and planned as a leg trainer), views continue
-        whatever their gain (up to the NBV's ``max_views``).
+        whatever their gain (up to the NBV's ``max_views``). Once it is confirmed, the spots
+        where its template puts upward parts no plane is named after yet are looked for too
+        (:meth:`~gat_sim.perception.viewpoints.NextBestView.next_view`'s ``parts``).
         """
         self.nbv.reset()
         obstacles = self.obstacles_m[:, :2]
@@ -329,9 +332,12 @@ class Perceiver:
         confirmed = False
         captured: list[ViewPose] = []
         frontier: tuple[np.ndarray, np.ndarray] | None = None
+        parts: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         while True:
             # Until a track of the region is confirmed, take the best view whatever its gain.
-            view, _ = self.nbv.next_view(region, obstacles, force=not confirmed, frontier=frontier)
+            view, _ = self.nbv.next_view(
+                region, obstacles, force=not confirmed, frontier=frontier, parts=parts
+            )
             if view is None:
                 break
             if move is not None:
@@ -351,6 +357,7 @@ class Perceiver:
                     # A tied label vote is no confirmation: the next view breaks the tie.
                     confirmed = t.views >= self.tracks.config.min_views and not t.label_tied
                     frontier = self._frontier(t, first)
+                    parts = self._missing_parts(t) if confirmed else None
             if best is not None:
                 region = Region.from_points(np.concatenate([best, lidar_pts]))
                 if confirmed and wanted is not None and not any(map(wanted, labels)):
@@ -377,6 +384,32 @@ class Perceiver:
         p, d = np.concatenate(pts), np.concatenate(cam)
         inside = _inside(p[:, :2], region, self.config.region_grow_m)
         return p[inside], d[inside]
+
+    def _missing_parts(self, track: Track) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Points on the spots where a known category's template puts upward parts no plane of
+        the track's cloud is named after, their normals (+z) and spot centres, every
+        ``hull_step_m``
+        (:func:`~gat_sim.perception.naming.missing_part_spots`): where the next views look. A
+        look-ahead fit of its own stream, so the results' fits are those of the views alone."""
+        if track.label not in known_categories():
+            return None
+        cloud = track.fused(self.config.fusion)
+        rng = stream_rng(self._seed, Stream.DETECTOR, 2)
+        planes, _ = fit_planes(cloud, rng, self.config.planes)
+        cam_dir = np.mean(cloud.to_camera[:, :2], axis=0) if len(cloud) else None
+        bar_radius = self.config.planes.bar_max_radius_m
+        names = name_planes(track.label, planes, cam_dir, bar_max_radius_m=bar_radius)
+        step = self.config.nbv.hull_step_m
+        pts, centres = [], []
+        for slot, at in missing_part_spots(track.label, planes, names):
+            r = np.arange(-slot.half_width_m, slot.half_width_m + 1e-9, step)
+            dx, dy = np.meshgrid(r, r)
+            pts.append(at + np.stack([dx.ravel(), dy.ravel(), np.zeros(dx.size)], axis=1))
+            centres.append(np.tile(at, (dx.size, 1)))
+        if not pts:
+            return None
+        p = np.concatenate(pts)
+        return p, np.tile([0.0, 0.0, 1.0], (len(p), 1)), np.concatenate(centres)
 
     # ---------------------------------------------------------------- stage 3: planes
     def results(self) -> list[PerceivedObject]:

@@ -29,6 +29,17 @@ resolved by a view that images it at least ``frontier_margin_px`` inside every e
 range, from the side it was seen from. A view's gain adds a hull cell's area per frontier cell it
 resolves, and a view that resolves at least ``frontier_min_cells`` cells is taken even when its
 hull gain is below ``min_gain_frac``.
+
+Missing parts: the hull does not model what lies inside the box either (a pedal trainer's pedals
+under its console, a bike's pedal behind its crank housing), and no-prior seed 0 took two views
+of a recumbent bike that never measured its left pedal and handle. Once a track of a known
+category is confirmed, its template registered to the planes named so far says where an upward
+part no plane is named after should be
+(:func:`gat_sim.perception.naming.missing_part_spots`): points on that spot are a view's gain
+when it images them ``frontier_margin_px`` inside, from within ``part_range_m`` and
+``part_max_view_deg`` of the part's normal (occlusion not predicted), the candidates include
+views aimed at each such spot, and a view that sees a spot no view taken saw is worth taking.
+The part's geometry still comes from the points that view measures, never from the template.
 """
 
 from __future__ import annotations
@@ -148,6 +159,10 @@ class NBVConfig:
             by the image's bottom edge; no disinfectable surface of the catalog is this low,
             the lowest are the pedals at 0.315 m).
         frontier_min_cells: Frontier cells that justify a view on their own [-].
+        part_range_m: A view sees a missing part's spot (:meth:`NextBestView.next_view`'s
+            ``parts``) from at most this far [m] (assumption: the flexx2's 210 px focal length
+            images a 12 cm pedal across 21 px from 1.2 m).
+        part_max_view_deg: ... and within this of the part's normal [deg].
     """
 
     azimuths: int = 12
@@ -163,14 +178,21 @@ class NBVConfig:
     frontier_margin_px: int = 20
     frontier_min_z_m: float = 0.25
     frontier_min_cells: int = 3
+    part_range_m: float = 1.2
+    part_max_view_deg: float = 60.0
 
     def __post_init__(self) -> None:
         if self.azimuths < 1 or self.max_views < 1 or not self.ring_gaps_m or not self.lifts_m:
             raise InvalidArgumentError(
                 "need azimuths >= 1, max_views >= 1 and at least one ring gap and lift"
             )
-        if not 0 < self.max_view_deg < 90:
-            raise InvalidArgumentError(f"max_view_deg must be in (0, 90), got {self.max_view_deg}")
+        if not 0 < self.max_view_deg < 90 or not 0 < self.part_max_view_deg < 90:
+            raise InvalidArgumentError(
+                "max_view_deg and part_max_view_deg must be in (0, 90), got "
+                f"{self.max_view_deg}, {self.part_max_view_deg}"
+            )
+        if not self.part_range_m > 0:
+            raise InvalidArgumentError(f"part_range_m must be > 0, got {self.part_range_m}")
         if (
             self.frontier_border_px < 0
             or self.frontier_margin_px < 0
@@ -229,12 +251,15 @@ def candidate_views(
     room: Room,
     config: NBVConfig,
     kinematics: _Kinematics | None = None,
+    target: np.ndarray | None = None,
 ) -> list[ViewPose]:
-    """Collision-free candidate views around ``region`` (see the module docstring)."""
+    """Collision-free candidate views around ``region`` (see the module docstring); with a
+    ``target`` [m], the same base positions facing it and the camera aimed at it (a missing
+    part's spot: :meth:`NextBestView.next_view`)."""
     kin = kinematics if kinematics is not None else _Kinematics(model)
     clear = LIMITS.footprint_radius_m + config.margin_m
     radius_fp = math.hypot(*region.half_xy)
-    out = []
+    out: list[ViewPose] = []
     for gap in config.ring_gaps_m:
         r = radius_fp + gap + LIMITS.footprint_radius_m
         # Every base on the ring faces the region's axis from the same distance, so the arm and
@@ -251,6 +276,13 @@ def candidate_views(
             if not room.is_walkable(float(xy[0]), float(xy[1]), margin=clear):
                 continue
             if len(obstacles_xy) and np.min(np.linalg.norm(obstacles_xy - xy, axis=1)) < clear:
+                continue
+            if target is not None:
+                to = np.asarray(target, dtype=float)[:2] - xy
+                base = np.array([xy[0], xy[1], math.atan2(to[1], to[0])])
+                out.extend(
+                    kin.aim(base, lift, np.asarray(target, float)) for lift in config.lifts_m
+                )
                 continue
             yaw = a + math.pi
             c, s_ = math.cos(yaw), math.sin(yaw)
@@ -368,13 +400,21 @@ class NextBestView:
         *,
         force: bool = False,
         frontier: tuple[np.ndarray, np.ndarray] | None = None,
+        parts: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> tuple[ViewPose | None, float]:
         """The next view and its gain [m^2]: the hull area it newly sees plus a hull cell's area
-        per frontier cell it resolves (``None``: stop).
+        per frontier cell it resolves and per missing part's point it sees (``None``: stop).
 
         ``force``: ignore ``min_gain_frac`` (any candidate not taken yet is better than none).
         ``frontier``: the object's frontier points [m] and their unit vectors towards the
         cameras that saw them, shapes (N, 3) (module docstring); binned here.
+        ``parts``: points [m] on the spots where the object's template puts parts no plane was
+        fitted to, those parts' normals and each point's spot centre, shapes (N, 3)
+        (:func:`gat_sim.perception.naming.missing_part_spots`). A view sees one when it images
+        it ``frontier_margin_px`` inside, from within ``part_range_m`` and
+        ``part_max_view_deg`` of its normal (occlusion not predicted); a view that sees one
+        not seen from a view taken is worth taking on its own. The candidates then include
+        views aimed at each spot not seen yet.
         """
         cfg = self.config
         if len(self._taken) >= cfg.max_views:
@@ -383,30 +423,54 @@ class NextBestView:
         front, front_cam = (
             frontier_cells(*frontier, cfg.hull_step_m) if frontier is not None else (pts[:0],) * 2
         )
+        part_pts, part_nrm = (parts[0], parts[1]) if parts is not None else (pts[:0], pts[:0])
         seen = np.zeros(len(pts), dtype=bool)
         resolved = np.zeros(len(front), dtype=bool)
+        part_seen = np.zeros(len(part_pts), dtype=bool)
         for v in self._taken:
             seen |= visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg)
             resolved |= self._resolves(front, front_cam, v)
+            part_seen |= self._sees_part(part_pts, part_nrm, v)
         front, front_cam = front[~resolved], front_cam[~resolved]
+        part_pts, part_nrm = part_pts[~part_seen], part_nrm[~part_seen]
         cands = candidate_views(self.model, region, obstacles_xy, self.room, cfg, self._kin)
+        if len(part_pts):  # and views aimed at each missing part's spot (its points' mean)
+            spots = {tuple(np.round(c, 3)) for c in parts[2][~part_seen]} if parts else set()
+            for spot in sorted(spots):
+                cands += candidate_views(
+                    self.model, region, obstacles_xy, self.room, cfg, self._kin, np.array(spot)
+                )
         best, best_gain, best_hull, best_front = None, -1.0, 0.0, 0
+        for_parts, most_parts = None, 0  # the candidate that sees the most part points
         taken = [v.q for v in self._taken]
         for v in cands:
             if any(np.allclose(v.q, q) for q in taken):
                 continue
             new = visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg) & ~seen
             n_front = int(self._resolves(front, front_cam, v).sum())
+            n_parts = int(self._sees_part(part_pts, part_nrm, v).sum())
             hull_gain = float(new.sum()) * cell
-            gain = hull_gain + n_front * cell
+            gain = hull_gain + (n_front + n_parts) * cell
             if gain > best_gain:
                 best, best_gain, best_hull, best_front = v, gain, hull_gain, n_front
+            if n_parts > most_parts:
+                for_parts, most_parts = v, n_parts
         min_gain = 0.0 if force else cfg.min_gain_frac * len(pts) * cell
         worth = force or best_hull >= min_gain or best_front >= cfg.frontier_min_cells
+        if (best is None or not worth) and for_parts is not None:
+            best, best_gain, worth = for_parts, most_parts * cell, True  # a missing part's view
         if best is None or not worth or (not force and best_gain <= 0):
             return None, max(best_gain, 0.0)
         self._taken.append(best)
         return best, best_gain
+
+    def _sees_part(self, points: np.ndarray, normals: np.ndarray, view: ViewPose) -> np.ndarray:
+        cfg = self.config
+        margin = cfg.frontier_margin_px
+        in_image, dist = _in_image(points, view, self.intrinsics, self.range_m, margin)
+        to_cam = (view.camera_pos_m - points) / np.maximum(dist, 1e-9)[:, None]
+        facing = np.sum(normals * to_cam, axis=1) >= math.cos(math.radians(cfg.part_max_view_deg))
+        return in_image & facing & (dist <= cfg.part_range_m)
 
     def _resolves(self, points: np.ndarray, to_camera: np.ndarray, view: ViewPose) -> np.ndarray:
         margin = self.config.frontier_margin_px
