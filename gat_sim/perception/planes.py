@@ -619,9 +619,7 @@ def _components(
     lo = uv.min(axis=0)
     cells = np.floor((uv - lo) / cfg.raster_m).astype(np.int64) + 1
     shape = cells.max(axis=0) + 2
-    grid = np.zeros((int(shape[1]), int(shape[0])), dtype=np.uint8)
-    grid[cells[:, 1], cells[:, 0]] = 1
-    closed = cv2.morphologyEx(grid, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    closed = _closed_raster(cells, (int(shape[1]), int(shape[0])))
     n_lab, labels = cv2.connectedComponents(closed, connectivity=8)
     point_lab = labels[cells[:, 1], cells[:, 0]]
     out: list[tuple[np.ndarray, MeasuredPlane | PlaneRejection]] = []
@@ -710,7 +708,13 @@ def _fill(local: np.ndarray, w: float, h: float, cfg: PlaneFitConfig) -> float:
     it) occupy, closed by one cell as the components are (:func:`_components`)."""
     nu, nv = max(1, math.ceil(w / cfg.raster_m)), max(1, math.ceil(h / cfg.raster_m))
     cells = np.floor((local + np.array([w, h]) / 2) / cfg.raster_m).astype(np.int64)
-    grid = np.zeros((nv, nu), dtype=np.uint8)
-    grid[np.clip(cells[:, 1], 0, nv - 1), np.clip(cells[:, 0], 0, nu - 1)] = 1
-    closed = cv2.morphologyEx(grid, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
-    return float(closed.mean())
+    cells = np.stack([np.clip(cells[:, 0], 0, nu - 1), np.clip(cells[:, 1], 0, nv - 1)], axis=1)
+    return float(_closed_raster(cells, (nv, nu)).mean())
+
+
+def _closed_raster(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The (rows, cols) = ``shape`` uint8 raster of occupied ``cells`` ((N, 2) column, row),
+    closed by one cell (a 3 x 3 kernel): the gaps a plane's noisy points leave filled."""
+    grid = np.zeros(shape, dtype=np.uint8)
+    grid[cells[:, 1], cells[:, 0]] = 1
+    return cv2.morphologyEx(grid, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))

@@ -302,9 +302,11 @@ def visible(
     intrinsics: Intrinsics,
     range_m: tuple[float, float],
     max_view_deg: float,
+    margin_px: float = 0.0,
 ) -> np.ndarray:
-    """Mask of hull points a view sees (field of view, range, facing; no occlusion)."""
-    in_image, dist = _in_image(points, view, intrinsics, range_m, 0.0)
+    """Mask of hull points a view sees (field of view, ``margin_px`` inside its edges, range,
+    facing; no occlusion)."""
+    in_image, dist = _in_image(points, view, intrinsics, range_m, margin_px)
     to_cam = (view.camera_pos_m - points) / np.maximum(dist, 1e-9)[:, None]
     facing = np.sum(normals * to_cam, axis=1) >= math.cos(math.radians(max_view_deg))
     return in_image & facing
@@ -466,11 +468,16 @@ class NextBestView:
 
     def _sees_part(self, points: np.ndarray, normals: np.ndarray, view: ViewPose) -> np.ndarray:
         cfg = self.config
-        margin = cfg.frontier_margin_px
-        in_image, dist = _in_image(points, view, self.intrinsics, self.range_m, margin)
-        to_cam = (view.camera_pos_m - points) / np.maximum(dist, 1e-9)[:, None]
-        facing = np.sum(normals * to_cam, axis=1) >= math.cos(math.radians(cfg.part_max_view_deg))
-        return in_image & facing & (dist <= cfg.part_range_m)
+        seen = visible(
+            points,
+            normals,
+            view,
+            self.intrinsics,
+            self.range_m,
+            cfg.part_max_view_deg,
+            cfg.frontier_margin_px,
+        )
+        return seen & (np.linalg.norm(points - view.camera_pos_m, axis=1) <= cfg.part_range_m)
 
     def _resolves(self, points: np.ndarray, to_camera: np.ndarray, view: ViewPose) -> np.ndarray:
         margin = self.config.frontier_margin_px
