@@ -7,16 +7,10 @@ import numpy as np
 import pytest
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.perception.bars import _bar, find_bars
 from gat_sim.perception.clouds import FusedCloud
 from gat_sim.perception.evaluation import area_iou
-from gat_sim.perception.planes import (
-    MeasuredPlane,
-    PlaneFitConfig,
-    _bar,
-    _bars,
-    fit_planes,
-    plane_basis,
-)
+from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig, fit_planes, plane_basis
 from gat_sim.surfaces import SemanticSurface
 
 
@@ -229,7 +223,7 @@ def test_left_over_points_of_a_handle_are_a_bar_whose_top_is_its_surface():
     rng = np.random.default_rng(3)
     handle = _bar_top(rng, (0.5, 0.3, 0.6), (1, 0, 0), 0.016, 0.12)
     seat, _ = _patch(rng, (0, 0, 0.46), (0, 0, 1), (1, 0, 0), 0.2, 0.2, 0.01, 0.002)
-    ((bar, members),) = _bars(np.concatenate([handle, seat]), PlaneFitConfig())
+    ((bar, members),) = find_bars(np.concatenate([handle, seat]), PlaneFitConfig())
     np.testing.assert_array_equal(members, np.arange(len(handle)))  # the handle's points
     np.testing.assert_allclose(bar.normal, (0, 0, 1))
     assert abs(bar.u_axis[0]) == pytest.approx(1.0, abs=1e-3)  # along the handle
@@ -243,7 +237,7 @@ def test_left_over_points_of_a_handle_are_a_bar_whose_top_is_its_surface():
 def test_a_vertical_pole_is_no_bar():
     rng = np.random.default_rng(4)
     pole = _bar_top(rng, (0.0, 0.0, 0.4), (1, 0, 0), 0.016, 0.3)[:, [2, 1, 0]]  # axis along z
-    assert _bars(pole, PlaneFitConfig()) == []
+    assert find_bars(pole, PlaneFitConfig()) == []
 
 
 def test_a_handle_fixed_on_a_post_is_found_in_its_height_band():
@@ -257,7 +251,7 @@ def test_a_handle_fixed_on_a_post_is_found_in_its_height_band():
     )
     points = np.concatenate([handle, post])
     assert _bar(points, PlaneFitConfig()) is None  # as a whole: no bar
-    ((bar, members),) = _bars(points, PlaneFitConfig())
+    ((bar, members),) = find_bars(points, PlaneFitConfig())
     assert abs(bar.u_axis[0]) == pytest.approx(1.0, abs=0.02)
     np.testing.assert_allclose(bar.center[:2], (0.5, 0.3), atol=0.02)
     assert bar.half_u == pytest.approx(0.12, abs=0.03)
@@ -346,7 +340,7 @@ def test_a_grip_bar_over_a_table_top_and_a_handle_on_a_post_stay_bars():
     (bar,) = [p for p in planes if p.bar]
     np.testing.assert_allclose(bar.center[:2], (0.18, 0.0), atol=0.01)
     assert bar.half_u == pytest.approx(0.3, abs=0.03)
-    from gat_sim.perception.planes import _board_edge
+    from gat_sim.perception.bars import board_edge
 
     handle = _bar_top(rng, (0.5, 0.3, 0.6), (1, 0, 0), 0.016, 0.12)
     z, a = np.meshgrid(np.arange(0.1, 0.6, 0.01), np.linspace(0.3, math.pi - 0.3, 4))
@@ -354,8 +348,8 @@ def test_a_grip_bar_over_a_table_top_and_a_handle_on_a_post_stay_bars():
         [0.62 + 0.016 * np.cos(a.ravel()), 0.3 + 0.016 * np.sin(a.ravel()), z.ravel()], axis=1
     )
     points = np.concatenate([handle, post])
-    ((found, members),) = _bars(points, PlaneFitConfig())
-    assert not _board_edge(found, points[members], points, PlaneFitConfig())
+    ((found, members),) = find_bars(points, PlaneFitConfig())
+    assert not board_edge(found, points[members], points, PlaneFitConfig())
 
 
 def test_a_handle_jutting_from_a_box_past_its_crank_arm_is_found_without_the_boxs_strays():
@@ -368,8 +362,8 @@ def test_a_handle_jutting_from_a_box_past_its_crank_arm_is_found_without_the_box
     handle = _bar_top(rng, (0.18, 0.21, 1.05), (0, 1, 0), 0.016, 0.06, spacing=0.008)
     face = replace(_plane((0.0, 0.12, 1.05), 0.15, 0.1), normal=np.array([0.0, 1.0, 0.0]))
     points = np.concatenate([arm, handle])
-    assert _bars(points, PlaneFitConfig()) == []  # the L is no bar, nor its one band
-    ((bar, members),) = _bars(points, PlaneFitConfig(), [face])
+    assert find_bars(points, PlaneFitConfig()) == []  # the L is no bar, nor its one band
+    ((bar, members),) = find_bars(points, PlaneFitConfig(), [face])
     np.testing.assert_allclose(bar.center[:2], (0.18, 0.21), atol=0.01)
     assert abs(bar.u_axis[1]) == pytest.approx(1.0, abs=0.02)  # along the handle
     assert bar.half_u == pytest.approx(0.06, abs=0.015)
