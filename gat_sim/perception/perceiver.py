@@ -31,7 +31,7 @@ import cv2
 import mujoco
 import numpy as np
 
-from gat_sim.perception.clouds import FusionConfig, ObjectTracks, Track, view_cloud
+from gat_sim.perception.clouds import FusedCloud, FusionConfig, ObjectTracks, Track, view_cloud
 from gat_sim.perception.detection import Detector, DetectorConfig
 from gat_sim.perception.naming import known_categories, missing_part_spots, name_planes
 from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig, PlaneRejection, fit_planes
@@ -389,16 +389,15 @@ class Perceiver:
         """Points on the spots where a known category's template puts upward parts no plane of
         the track's cloud is named after, their normals (+z) and spot centres, every
         ``hull_step_m``
-        (:func:`~gat_sim.perception.naming.missing_part_spots`): where the next views look. A
-        look-ahead fit of its own stream, so the results' fits are those of the views alone."""
+        (:func:`~gat_sim.perception.naming.missing_part_spots`): where the next views look."""
         if track.label not in known_categories():
             return None
         cloud = track.fused(self.config.fusion)
-        rng = stream_rng(self._seed, Stream.DETECTOR, 2)
-        planes, _ = fit_planes(cloud, rng, self.config.planes)
-        cam_dir = np.mean(cloud.to_camera[:, :2], axis=0) if len(cloud) else None
-        bar_radius = self.config.planes.bar_max_radius_m
-        names = name_planes(track.label, planes, cam_dir, bar_max_radius_m=bar_radius)
+        # A look-ahead fit of its own stream: the results' fits are those of the views alone.
+        planes, _ = fit_planes(
+            cloud, stream_rng(self._seed, Stream.DETECTOR, 2), self.config.planes
+        )
+        names = self._names(track.label, planes, cloud)
         step = self.config.nbv.hull_step_m
         pts, centres = [], []
         for slot, at in missing_part_spots(track.label, planes, names):
@@ -412,6 +411,12 @@ class Perceiver:
         return p, np.tile([0.0, 0.0, 1.0], (len(p), 1)), np.concatenate(centres)
 
     # ---------------------------------------------------------------- stage 3: planes
+    def _names(self, label: str, planes: list[MeasuredPlane], cloud: FusedCloud) -> list[str]:
+        """Part names of a cloud's planes, seen from the mean direction to its cameras."""
+        cam_dir = np.mean(cloud.to_camera[:, :2], axis=0) if len(cloud) else None
+        bar_radius = self.config.planes.bar_max_radius_m
+        return name_planes(label, planes, cam_dir, bar_max_radius_m=bar_radius)
+
     def results(self) -> list[PerceivedObject]:
         """Planes and names of every confirmed track (a track unchanged since the last call
         keeps its fit: the executor's PERCEIVE asks after every region)."""
@@ -424,12 +429,7 @@ class Perceiver:
                 continue
             cloud = t.fused(self.config.fusion)
             planes, rejected = fit_planes(cloud, self._plane_rng, self.config.planes)
-            cam_dir = None
-            if len(cloud):
-                cam_dir = np.mean(cloud.to_camera[:, :2], axis=0)
-            names = name_planes(
-                t.label, planes, cam_dir, bar_max_radius_m=self.config.planes.bar_max_radius_m
-            )
+            names = self._names(t.label, planes, cloud)
             out.append(
                 PerceivedObject(
                     t.index,

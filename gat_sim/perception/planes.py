@@ -237,9 +237,14 @@ def distance_to_rectangle(points: np.ndarray, plane: MeasuredPlane) -> np.ndarra
 
 
 def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
+    """Unit normals from the covariance of each point's ``k`` nearest neighbours, turned towards
+    the cameras (``to_camera``). The tree is built by sliding midpoints (``balanced_tree=False``):
+    the same neighbours, a fifth faster to build and query than median splits; the query runs on
+    every core (its threads split the points, so the neighbours are the same)."""
     k = min(k, len(points))
-    _, idx = cKDTree(points).query(points, k=k)
-    nb = points[idx] - points[idx].mean(axis=1, keepdims=True)
+    _, idx = cKDTree(points, balanced_tree=False).query(points, k=k, workers=-1)
+    nb = points[idx]
+    nb -= nb.mean(axis=1, keepdims=True)
     cov = np.empty((len(points), 3, 3))
     for i in range(3):
         for j in range(i, 3):
@@ -249,14 +254,40 @@ def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
     return n * np.sign(np.sum(n * to_camera, axis=1) + 1e-12)[:, None]
 
 
-def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a @ b.T`` for (N, 3) and (M, 3) arrays, elementwise: products with an inner size of 3
-    are faster without BLAS, whose threads contend on a busy machine."""
-    return (
-        a[:, None, 0] * b[None, :, 0]
-        + a[:, None, 1] * b[None, :, 1]
-        + a[:, None, 2] * b[None, :, 2]
-    )
+#: Hypotheses :func:`_inlier_counts` scores at once: (32, 2000) temporaries stay in the cache
+#: and in the allocator's free lists (whole (150, 2000) ones cost more in page faults than in
+#: arithmetic).
+_SCORE_CHUNK = 32
+
+
+def _inlier_counts(
+    hyp: np.ndarray,
+    offset: np.ndarray,
+    points: np.ndarray,
+    normals: np.ndarray,
+    tol: np.ndarray,
+    cos_tol: float,
+) -> np.ndarray:
+    """For each unit plane ``hyp[i] . x = offset[i]``, how many of ``points`` lie within their
+    ``tol`` of it with a normal within ``cos_tol`` of its (either sign).
+
+    The dot products are summed elementwise, ``(h0 x0 + h1 x1) + h2 x2``: products with an inner
+    size of 3 are faster without BLAS, whose threads contend on a busy machine."""
+    pt, nt = np.ascontiguousarray(points.T), np.ascontiguousarray(normals.T)
+    counts = np.empty(len(hyp), dtype=np.intp)
+    for s in range(0, len(hyp), _SCORE_CHUNK):
+        h = hyp[s : s + _SCORE_CHUNK]
+        dist = h[:, 0, None] * pt[0]
+        dist += h[:, 1, None] * pt[1]
+        dist += h[:, 2, None] * pt[2]
+        dist -= offset[s : s + _SCORE_CHUNK, None]
+        near = np.abs(dist, out=dist) <= tol
+        cos = h[:, 0, None] * nt[0]
+        cos += h[:, 1, None] * nt[1]
+        cos += h[:, 2, None] * nt[2]
+        near &= np.abs(cos, out=cos) >= cos_tol
+        counts[s : s + _SCORE_CHUNK] = np.count_nonzero(near, axis=1)
+    return counts
 
 
 def _refine(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -271,6 +302,12 @@ _FITS: OrderedDict[
 ] = OrderedDict()
 #: How many fits :data:`_FITS` keeps.
 FIT_MEMORY = 512
+#: Point normals of the clouds fitted last (:func:`fit_planes`), by cloud and ``k_normal``: they
+#: do not depend on the generator, so a cloud fitted again from another stream (a region's
+#: results after its views' look-ahead, :class:`~gat_sim.perception.Perceiver`) reuses them.
+_NORMALS: OrderedDict[bytes, np.ndarray] = OrderedDict()
+#: How many clouds' normals :data:`_NORMALS` keeps.
+NORMALS_MEMORY = 8
 
 
 def fit_planes(
@@ -290,6 +327,7 @@ def fit_planes(
         a = np.ascontiguousarray(a, dtype=np.float64)
         digest.update(repr(a.shape).encode())
         digest.update(a.tobytes())
+    normals_key = digest.digest() + repr(cfg.k_normal).encode()
     digest.update(repr(cfg).encode())
     digest.update(repr(rng.bit_generator.state).encode())
     key = digest.digest()
@@ -298,7 +336,13 @@ def fit_planes(
         _FITS.move_to_end(key)
         rng.bit_generator.state = seen[2]
         return list(seen[0]), list(seen[1])
-    planes, rejected = _fit_planes(cloud, rng, cfg)
+    normals = _NORMALS.get(normals_key)
+    if normals is None and len(cloud) >= cfg.min_points:
+        normals = _normals(cloud.points_m, cloud.to_camera, cfg.k_normal)
+        _NORMALS[normals_key] = normals
+        if len(_NORMALS) > NORMALS_MEMORY:
+            _NORMALS.popitem(last=False)
+    planes, rejected = _fit_planes(cloud, rng, cfg, normals)
     _FITS[key] = (tuple(planes), tuple(rejected), rng.bit_generator.state)
     if len(_FITS) > FIT_MEMORY:
         _FITS.popitem(last=False)
@@ -306,9 +350,13 @@ def fit_planes(
 
 
 def _fit_planes(
-    cloud: FusedCloud, rng: np.random.Generator, cfg: PlaneFitConfig
+    cloud: FusedCloud,
+    rng: np.random.Generator,
+    cfg: PlaneFitConfig,
+    normals: np.ndarray | None = None,
 ) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
-    """:func:`fit_planes` without its memory."""
+    """:func:`fit_planes` without its memory; ``normals``: the cloud's point normals
+    (:func:`_normals`), computed here when None."""
     planes: list[MeasuredPlane] = []
     rejected: list[PlaneRejection] = []
     if len(cloud) < cfg.min_points:
@@ -322,7 +370,8 @@ def _fit_planes(
         return planes, rejected
     pts = cloud.points_m
     tol = np.maximum(cfg.inlier_sigmas * cloud.std_m, cfg.min_tol_m)
-    normals = _normals(pts, cloud.to_camera, cfg.k_normal)
+    if normals is None:
+        normals = _normals(pts, cloud.to_camera, cfg.k_normal)
     cos_tol = math.cos(math.radians(cfg.normal_tol_deg))
     pool = np.arange(len(pts))
     groups: list[np.ndarray] = []
@@ -341,9 +390,7 @@ def _fit_planes(
             break
         hyp = hyp[ok] / length[ok, None]
         offset = np.sum(hyp * a[ok], axis=1)
-        dist = np.abs(_dot3(hyp, p[sub]) - offset[:, None])
-        aligned = np.abs(_dot3(hyp, nrm[sub])) >= cos_tol
-        score = ((dist <= t[sub][None, :]) & aligned).sum(axis=1)
+        score = _inlier_counts(hyp, offset, p[sub], nrm[sub], t[sub], cos_tol)
         best = int(np.argmax(score))
         if score[best] * len(pool) / len(sub) < cfg.min_points:
             failures += 1
