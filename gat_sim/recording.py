@@ -160,7 +160,8 @@ class RolloutRecorder:
         self._surfaces: list[SemanticSurface] = []
         self._requested: np.ndarray = np.zeros(0, dtype=bool)
         self._surface_body = np.zeros(0, dtype=int)  # body each surface rides on (-1: world)
-        self._surfaces_ride = False  # some surface rides on a moving body
+        # Per row of the moving bodies: whether some surface rides on that body.
+        self._carries_surface = np.zeros(len(self._moving_bodies), dtype=bool)
         self._surface_local: list[tuple[np.ndarray, np.ndarray]] = []  # (center, rotation) local
         self._geometry_pending = False  # surfaces declared without a state: log at first dose
         self._last_subtask: str | None = None  # the subtask log gets a line when it changes
@@ -278,10 +279,7 @@ class RolloutRecorder:
             self._pending_rows += n_changed
             moved = changed & np.isfinite(self._last_pose[:, 0])  # not their first pose
             self._last_pose[changed] = pose[changed]
-            if (
-                self._surfaces_ride
-                and np.isin(self._surface_body, self._moving_bodies[moved]).any()
-            ):
+            if (moved & self._carries_surface).any():
                 self._set_time(t)
                 self._log_surface_geometry(data)  # an object moved: its surfaces ride along
         for row, (path, last) in self._trails.items():
@@ -319,7 +317,8 @@ class RolloutRecorder:
             self.rec.send_columns(
                 path,
                 indexes=[rr.TimeColumn(SIM_TIMELINE, duration=seg_times)],
-                columns=rr.LineStrips3D.columns(strips=self._pending_seg[path]),
+                # One (segments, 2, 3) array: rerun's conversion of an array is not per strip.
+                columns=rr.LineStrips3D.columns(strips=np.stack(self._pending_seg[path])),
             )
         self._pending_t.clear()
         self._pending_pose.clear()
@@ -434,7 +433,7 @@ class RolloutRecorder:
                 self._surface_local.append((frame.T @ (center - data.xpos[body]), frame.T @ rot))
             else:
                 self._surface_local.append((center, rot))
-        self._surfaces_ride = bool(np.isin(self._surface_body, self._moving_bodies).any())
+        self._carries_surface = np.isin(self._moving_bodies, self._surface_body)
         self._geometry_pending = data is None
         if data is not None and self._surfaces:
             self._set_time(float(data.time))
