@@ -123,7 +123,7 @@ def test_a_missing_part_is_looked_for_where_the_registered_template_puts_it():
     planes = [_plane((0, -0.12, 0.94), UP, 0.08, 0.15), _plane((0.13, 0.12, 0.315), UP, 0.06, 0.05)]
     names = name_planes("leg_trainer", planes)
     assert names[0] == "console" and names[1].startswith("pedal_")
-    spots = missing_part_spots("leg_trainer", planes, names)
+    spots = missing_part_spots("leg_trainer", planes)
     # The other pedal: two parts fix the pose only up to a reflection across the line through
     # them, so both of its spots are looked at; the measured pedal's own is left out.
     other = {"pedal_left": "pedal_right"}.get(names[1], "pedal_left")
@@ -132,6 +132,6 @@ def test_a_missing_part_is_looked_for_where_the_registered_template_puts_it():
     assert all(np.linalg.norm(at[:2] - (0.13, 0.12)) > 0.1 for _, at in spots)
     # Nothing to look for once every upward part is named, or without a pose, or unknown.
     both = [*planes, _plane((-0.13, 0.12, 0.315), UP, 0.06, 0.05)]
-    assert missing_part_spots("leg_trainer", both, name_planes("leg_trainer", both)) == []
-    assert missing_part_spots("leg_trainer", planes[:1], ["console"]) == []
-    assert missing_part_spots("walker", planes, ["plane_0", "plane_1"]) == []
+    assert missing_part_spots("leg_trainer", both) == []
+    assert missing_part_spots("leg_trainer", planes[:1]) == []
+    assert missing_part_spots("walker", planes) == []

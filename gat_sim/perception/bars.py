@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
-from gat_sim.perception.planes import MeasuredPlane, distance_to_rectangle
+from gat_sim.perception.measured_plane import MeasuredPlane, distance_to_rectangle
 
 if TYPE_CHECKING:
     from gat_sim.perception.planes import PlaneFitConfig

@@ -176,10 +176,17 @@ def name_planes(
         max_layout_m: Farthest a plane may lie from where the registered template puts its part,
             beyond the part's larger half extent [m] (module docstring: the layout).
     """
-    names: list[str | None] = [None] * len(planes)
     best = _best_assignment(
         category, planes, max_dz_m, area_weight_m, rear_penalty_m, bar_max_radius_m, max_layout_m
     )
+    return _names(planes, best, camera_dir_xy)
+
+
+def _names(
+    planes: Sequence[MeasuredPlane], best: _Assignment | None, camera_dir_xy: np.ndarray | None
+) -> list[str]:
+    """:func:`name_planes`' names of the assignment ``best``."""
+    names: list[str | None] = [None] * len(planes)
     if best is not None and best.match:
         match, placed = best.match, best.pose is not None
         front = _front(planes, match, camera_dir_xy)
@@ -209,27 +216,28 @@ def name_planes(
 
 
 def missing_part_spots(
-    category: str, planes: Sequence[MeasuredPlane], names: Sequence[str]
+    category: str,
+    planes: Sequence[MeasuredPlane],
+    camera_dir_xy: np.ndarray | None = None,
+    *,
+    bar_max_radius_m: float = PlaneFitConfig.bar_max_radius_m,
 ) -> list[tuple[PartSlot, np.ndarray]]:
     """Where the registered template puts the upward parts of a known category that no plane
-    is named after: (part, world centre [m]) for each, a sided part at its spot and at its
-    mirror image (the layout may have swapped a pair), and, when two named parts fix the pose,
-    at their reflections across the line through them too; a spot within its part's reach of
-    a named plane is left out (the part seen there is its pair partner). Empty when the named planes
-    fix no pose (module docstring: the layout) or the category is unknown. Where to look
-    next, never geometry: a part is measured only from the points a view then takes.
+    is named after (the planes named as :func:`name_planes` names them, with the same
+    arguments and its other defaults): (part, world centre [m]) for each, a sided part at its
+    spot and at its mirror image (the layout may have swapped a pair), and, when two named
+    parts fix the pose, at their reflections across the line through them too; a spot within
+    its part's reach of a named plane is left out (the part seen there is its pair partner).
+    Empty when the named planes fix no pose (module docstring: the layout) or the category is
+    unknown. Where to look next, never geometry: a part is measured only from the points a
+    view then takes.
     """
     best = _best_assignment(
-        category,
-        planes,
-        MAX_DZ_M,
-        AREA_WEIGHT_M,
-        REAR_PENALTY_M,
-        PlaneFitConfig.bar_max_radius_m,
-        MAX_LAYOUT_M,
+        category, planes, MAX_DZ_M, AREA_WEIGHT_M, REAR_PENALTY_M, bar_max_radius_m, MAX_LAYOUT_M
     )
     if best is None or best.pose is None:
         return []
+    names = _names(planes, best, camera_dir_xy)
     rot, shift = best.pose
     named = set(names)
     seen = [

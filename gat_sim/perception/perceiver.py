@@ -347,17 +347,18 @@ class Perceiver:
             else:
                 touched = self.capture(data, view)
             captured.append(view)
-            best, best_n, labels = None, 0, set[str]()
+            best, best_n, labels, track = None, 0, set[str](), None
             for t in touched:
                 pts = np.concatenate([c.points_m for c in t.clouds])
                 inside = _inside(pts[:, :2], first, self.config.region_grow_m)
                 n_in = int(inside.sum())
                 if n_in >= 0.5 * len(pts) and n_in > best_n:
-                    best, best_n, labels = pts[inside], n_in, {c.label for c in t.clouds}
-                    # A tied label vote is no confirmation: the next view breaks the tie.
-                    confirmed = t.views >= self.tracks.config.min_views and not t.label_tied
-                    frontier = self._frontier(t, first)
-                    parts = self._missing_parts(t) if confirmed else None
+                    best, best_n, labels, track = pts[inside], n_in, {c.label for c in t.clouds}, t
+            if track is not None:
+                # A tied label vote is no confirmation: the next view breaks the tie.
+                confirmed = track.views >= self.tracks.config.min_views and not track.label_tied
+                frontier = self._frontier(track, first)
+                parts = self._missing_parts(track) if confirmed else None
             if best is not None:
                 region = Region.from_points(np.concatenate([best, lidar_pts]))
                 if confirmed and wanted is not None and not any(map(wanted, labels)):
@@ -386,10 +387,10 @@ class Perceiver:
         return p[inside], d[inside]
 
     def _missing_parts(self, track: Track) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """Points on the spots where a known category's template puts upward parts no plane of
-        the track's cloud is named after, their normals (+z) and spot centres, every
-        ``hull_step_m``
-        (:func:`~gat_sim.perception.naming.missing_part_spots`): where the next views look."""
+        """Points every ``hull_step_m`` on the spots where a known category's template puts
+        upward parts no plane of the track's cloud is named after
+        (:func:`~gat_sim.perception.naming.missing_part_spots`), their normals (+z) and spot
+        centres: where the next views look."""
         if track.label not in known_categories():
             return None
         cloud = track.fused(self.config.fusion)
@@ -397,10 +398,15 @@ class Perceiver:
         planes, _ = fit_planes(
             cloud, stream_rng(self._seed, Stream.DETECTOR, 2), self.config.planes
         )
-        names = self._names(track.label, planes, cloud)
+        spots = missing_part_spots(
+            track.label,
+            planes,
+            _camera_dir(cloud),
+            bar_max_radius_m=self.config.planes.bar_max_radius_m,
+        )
         step = self.config.nbv.hull_step_m
         pts, centres = [], []
-        for slot, at in missing_part_spots(track.label, planes, names):
+        for slot, at in spots:
             r = np.arange(-slot.half_width_m, slot.half_width_m + 1e-9, step)
             dx, dy = np.meshgrid(r, r)
             pts.append(at + np.stack([dx.ravel(), dy.ravel(), np.zeros(dx.size)], axis=1))
@@ -411,12 +417,6 @@ class Perceiver:
         return p, np.tile([0.0, 0.0, 1.0], (len(p), 1)), np.concatenate(centres)
 
     # ---------------------------------------------------------------- stage 3: planes
-    def _names(self, label: str, planes: list[MeasuredPlane], cloud: FusedCloud) -> list[str]:
-        """Part names of a cloud's planes, seen from the mean direction to its cameras."""
-        cam_dir = np.mean(cloud.to_camera[:, :2], axis=0) if len(cloud) else None
-        bar_radius = self.config.planes.bar_max_radius_m
-        return name_planes(label, planes, cam_dir, bar_max_radius_m=bar_radius)
-
     def results(self) -> list[PerceivedObject]:
         """Planes and names of every confirmed track (a track unchanged since the last call
         keeps its fit: the executor's PERCEIVE asks after every region)."""
@@ -429,7 +429,12 @@ class Perceiver:
                 continue
             cloud = t.fused(self.config.fusion)
             planes, rejected = fit_planes(cloud, self._plane_rng, self.config.planes)
-            names = self._names(t.label, planes, cloud)
+            names = name_planes(
+                t.label,
+                planes,
+                _camera_dir(cloud),
+                bar_max_radius_m=self.config.planes.bar_max_radius_m,
+            )
             out.append(
                 PerceivedObject(
                     t.index,
@@ -447,6 +452,12 @@ class Perceiver:
 
     def close(self) -> None:
         self.sensor.close()
+
+
+def _camera_dir(cloud: FusedCloud) -> np.ndarray | None:
+    """The mean horizontal direction from a cloud's points to the cameras that saw them (the
+    part naming's front guess); None for an empty cloud."""
+    return np.mean(cloud.to_camera[:, :2], axis=0) if len(cloud) else None
 
 
 def _inside(xy: np.ndarray, region: Region, grow_m: float) -> np.ndarray:

@@ -56,8 +56,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.perception.bars import board_edge, find_bars
 from gat_sim.perception.clouds import FusedCloud
-from gat_sim.surfaces import PlanarShape
+from gat_sim.perception.measured_plane import MeasuredPlane, distance_to_rectangle, plane_basis
 
 __all__ = [
     "UP_MIN_COS",
@@ -165,45 +166,6 @@ class PlaneFitConfig:
             )
 
 
-@dataclass(frozen=True, eq=False)
-class MeasuredPlane(PlanarShape):
-    """A plane fitted to measured points, in the world frame.
-
-    Attributes:
-        center: Centre of the fitted shape [m], shape (3,).
-        normal: Unit normal towards the side the cameras saw, shape (3,).
-        u_axis: Unit in-plane axis of the rectangle's first side, shape (3,).
-        half_u, half_v: Half extents along ``u_axis`` and ``normal x u_axis`` [m] (the radius
-            twice for a disk).
-        shape: ``"rect"`` or ``"disk"``.
-        n_points: Inlier points.
-        rms_m: RMS distance of the inliers to the plane [m].
-        bar: Whether it is a bar's top surface (module docstring: a cylinder's points, not a
-            plane's inliers).
-        facet: Whether it is a strip no wider than a bar (``bar_max_radius_m`` half-width) that
-            no bar took: a facet RANSAC cut from a curved part that is no bar (a post, a slanted
-            frame tube) or a flat part that narrow (an armrest's top). A known category's
-            template tells which; for an unknown one it is not a surface
-            (:func:`gat_sim.perception.instances.perceived_instance`).
-        sparse: Whether its points cover less than ``min_fill`` of its rectangle: several parts
-            RANSAC joined into one plane (the posts and rail of a walker's side), whose
-            rectangle spans the empty space between them. For an unknown category it is no
-            surface and no part (:func:`gat_sim.perception.instances.perceived_instance`).
-    """
-
-    center: np.ndarray
-    normal: np.ndarray
-    u_axis: np.ndarray
-    half_u: float
-    half_v: float
-    shape: Literal["rect", "disk"]
-    n_points: int
-    rms_m: float
-    bar: bool = False
-    facet: bool = False
-    sparse: bool = False
-
-
 @dataclass(frozen=True)
 class PlaneRejection:
     """A cloud or a plane candidate that gave no plane, and why.
@@ -217,23 +179,6 @@ class PlaneRejection:
     reason: Literal["too_few_points", "too_small", "too_noisy"]
     detail: str
     n_points: int
-
-
-def plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit in-plane axes orthogonal to ``normal`` (and to each other)."""
-    helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    e1 = np.cross(helper, normal)
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(normal, e1)
-
-
-def distance_to_rectangle(points: np.ndarray, plane: MeasuredPlane) -> np.ndarray:
-    """Distance [m] of each point (N, 3) to the rectangle of ``plane`` (its disk as the
-    enclosing square)."""
-    rel = points - plane.center
-    a = np.maximum(np.abs(rel @ plane.u_axis) - plane.half_u, 0.0)
-    b = np.maximum(np.abs(rel @ plane.v_axis) - plane.half_v, 0.0)
-    return np.sqrt(a * a + b * b + (rel @ plane.normal) ** 2)
 
 
 def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
@@ -421,9 +366,6 @@ def _fit_planes(
     narrow = [i for i, q in enumerate(planes) if min(q.half_u, q.half_v) <= cfg.bar_max_radius_m]
     used = np.concatenate(groups) if groups else np.zeros(0, dtype=np.int64)
     pool = np.concatenate([np.setdiff1d(np.arange(len(pts)), used), *(groups[i] for i in narrow)])
-    # Here: the bar search reads this module's MeasuredPlane and PlaneFitConfig.
-    from gat_sim.perception.bars import board_edge, find_bars
-
     bars = [
         (bar, members)
         for bar, members in find_bars(

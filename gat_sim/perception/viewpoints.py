@@ -436,8 +436,8 @@ class NextBestView:
         front, front_cam = front[~resolved], front_cam[~resolved]
         part_pts, part_nrm = part_pts[~part_seen], part_nrm[~part_seen]
         cands = candidate_views(self.model, region, obstacles_xy, self.room, cfg, self._kin)
-        if len(part_pts):  # and views aimed at each missing part's spot (its points' mean)
-            spots = {tuple(np.round(c, 3)) for c in parts[2][~part_seen]} if parts else set()
+        if parts is not None and len(part_pts):  # and views aimed at each missing part's spot
+            spots = {tuple(np.round(c, 3)) for c in parts[2][~part_seen]}
             for spot in sorted(spots):
                 cands += candidate_views(
                     self.model, region, obstacles_xy, self.room, cfg, self._kin, np.array(spot)
