@@ -27,6 +27,16 @@ def test_hull_area_is_the_top_and_the_four_sides():
     pts, nrm, cell = r.hull(0.05)
     assert len(pts) * cell == pytest.approx(1.0 * 0.5 + 2 * (1.0 + 0.5) * 1.0, rel=1e-9)
     assert np.all(np.abs(np.linalg.norm(nrm, axis=1) - 1) < 1e-12)
+    # Each point lies on the face its normal points out of, inside the face.
+    c, s = np.cos(0.3), np.sin(0.3)
+    local = pts @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    n_local = nrm @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    half = np.array([0.5, 0.25, 0.5])
+    centre = np.array([0.0, 0.0, 0.5])
+    on_face = np.abs(np.sum((local - centre) * n_local, axis=1) - np.abs(n_local) @ half)
+    assert np.all(on_face < 1e-9)
+    assert np.all(np.abs(local - centre) <= half + 1e-9)
+    assert np.sum(n_local[:, 2] > 0.5) * cell == pytest.approx(0.5, rel=1e-9)
 
 
 def test_a_camera_sees_a_facing_point_ahead_and_not_one_behind_or_turned_away():

@@ -199,10 +199,12 @@ def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
     return n * np.sign(np.sum(n * to_camera, axis=1) + 1e-12)[:, None]
 
 
-#: Hypotheses :func:`_inlier_counts` scores at once: (32, 2000) temporaries stay in the cache
-#: and in the allocator's free lists (whole (150, 2000) ones cost more in page faults than in
-#: arithmetic).
-_SCORE_CHUNK = 32
+#: Hypotheses :func:`_inlier_counts` scores at once: its two (16, 2000) float64 temporaries
+#: (256 KiB each) stay in a core's 512 KiB L2 cache and in the allocator's free lists (whole
+#: (150, 2000) ones cost more in page faults than in arithmetic). On this machine's EPYC, 150
+#: hypotheses against 2,000 points, five alternated repeats: 2.4-4.2 ms a call at 16 against
+#: 3.0-4.4 ms at 32 and 8.2 ms unchunked.
+_SCORE_CHUNK = 16
 
 
 def _inlier_counts(

@@ -117,26 +117,26 @@ class Region:
         ay = np.array([-s, c, 0.0])
         center = np.array([*self.center_xy, 0.0])
         hx, hy = self.half_xy
-        pts: list[np.ndarray] = []
-        nrm: list[np.ndarray] = []
         gx = np.arange(-hx + step_m / 2, hx, step_m)
         gy = np.arange(-hy + step_m / 2, hy, step_m)
         gz = np.arange(step_m / 2, self.top_m, step_m)
-        for x in gx:
-            for y in gy:
-                pts.append(center + x * ax + y * ay + np.array([0.0, 0.0, self.top_m]))
-                nrm.append(np.array([0.0, 0.0, 1.0]))
+        lift = np.zeros((len(gz), 3))
+        lift[:, 2] = gz
+        # The top row by row (x outer, y inner), then each side (along it outer, up inner).
+        up = np.array([0.0, 0.0, self.top_m])
+        top = center + gx[:, None, None] * ax + gy[None, :, None] * ay + up
+        pts = [top.reshape(-1, 3)]
+        nrm = [np.tile([0.0, 0.0, 1.0], (top.shape[0] * top.shape[1], 1))]
         for sign, axis, half, other, grid in (
             (1, ax, hx, ay, gy),
             (-1, ax, hx, ay, gy),
             (1, ay, hy, ax, gx),
             (-1, ay, hy, ax, gx),
         ):
-            for t in grid:
-                for z in gz:
-                    pts.append(center + sign * half * axis + t * other + np.array([0.0, 0.0, z]))
-                    nrm.append(sign * axis)
-        return np.array(pts), np.array(nrm), step_m**2
+            side = center + sign * half * axis + grid[:, None, None] * other + lift[None]
+            pts.append(side.reshape(-1, 3))
+            nrm.append(np.tile(sign * axis, (len(grid) * len(gz), 1)))
+        return np.concatenate(pts), np.concatenate(nrm), step_m**2
 
 
 @dataclass(frozen=True)
@@ -444,9 +444,9 @@ class NextBestView:
                 )
         best, best_gain, best_hull, best_front = None, -1.0, 0.0, 0
         for_parts, most_parts = None, 0  # the candidate that sees the most part points
-        taken = [v.q for v in self._taken]
+        taken = np.array([v.q for v in self._taken]) if self._taken else np.zeros((0, 6))
         for v in cands:
-            if any(np.allclose(v.q, q) for q in taken):
+            if np.isclose(v.q, taken).all(axis=1).any():  # np.allclose to any view taken
                 continue
             new = visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg) & ~seen
             n_front = int(self._resolves(front, front_cam, v).sum())
