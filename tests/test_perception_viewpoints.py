@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from gat_sim.perception.sensing import DEPTH_CAMERA, Intrinsics
-from gat_sim.perception.viewpoints import NBVConfig, NextBestView, Region, ViewPose, visible
+from gat_sim.perception.viewpoints import (
+    NBVConfig,
+    NextBestView,
+    Region,
+    ViewPose,
+    _Cameras,
+    visible,
+)
 from gat_sim.robot import DEPTH_RANGE_M, LIMITS
 from gat_sim.room import default_room
 from gat_sim.scene import sample_scene
@@ -37,6 +44,29 @@ def test_hull_area_is_the_top_and_the_four_sides():
     assert np.all(on_face < 1e-9)
     assert np.all(np.abs(local - centre) <= half + 1e-9)
     assert np.sum(n_local[:, 2] > 0.5) * cell == pytest.approx(0.5, rel=1e-9)
+
+
+def test_views_evaluated_together_see_what_each_sees_alone():
+    from gat_sim.perception.viewpoints import _resolves, _visible, resolves
+
+    rng = np.random.default_rng(3)
+    pts, nrm, _ = Region((0.3, -0.2), (0.4, 0.3), 0.7, 0.9).hull(0.05)
+    to_cam = rng.normal(size=pts.shape)
+    views = []
+    for _ in range(7):
+        axis = rng.normal(size=3)
+        c, s = math.cos(1.0), math.sin(1.0)
+        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        k /= np.linalg.norm(axis)
+        rot = np.eye(3) + s * k + (1 - c) * k @ k  # Rodrigues: a rotation
+        views.append(ViewPose(np.zeros(6), rng.uniform(-2, 2, 3), rot))
+    together = _visible(pts, nrm, _Cameras.of(views), K, DEPTH_RANGE_M, 75.0, 3.0)
+    resolved = _resolves(pts, to_cam, _Cameras.of(views), K, DEPTH_RANGE_M, 3.0)
+    assert together.shape == resolved.shape == (7, len(pts)) and together.any()
+    for k, v in enumerate(views):
+        assert (together[k] == visible(pts, nrm, v, K, DEPTH_RANGE_M, 75.0, 3.0)).all()
+        assert (resolved[k] == resolves(pts, to_cam, v, K, DEPTH_RANGE_M, 3.0)).all()
+    assert _visible(pts, nrm, _Cameras.of([]), K, DEPTH_RANGE_M, 75.0, 0.0).shape == (0, len(pts))
 
 
 def test_a_camera_sees_a_facing_point_ahead_and_not_one_behind_or_turned_away():
@@ -220,12 +250,16 @@ def test_a_missing_parts_spot_asks_for_a_view_aimed_at_it_until_one_sees_it():
         for sx in (-1, 1)
         for sy in (-1, 1)
     ]
-    unseen = [c for c in corners if not nbv._sees_part(c + grid, up, first).any()]
+    unseen = [c for c in corners if not nbv._sees_part(c + grid, up, _Cameras.of([first])).any()]
     assert unseen
     pts = unseen[0] + grid
     parts = (pts, up, np.tile(unseen[0], (len(pts), 1)))
     view, gain = nbv.next_view(region, np.zeros((0, 2)), parts=parts)
-    seen = nbv._sees_part(pts, up, view) if view is not None else np.zeros(len(pts), bool)
+    seen = (
+        nbv._sees_part(pts, up, _Cameras.of([view]))[0]
+        if view is not None
+        else np.zeros(len(pts), bool)
+    )
     assert view is not None and gain > 0 and seen.any()
     assert float(np.linalg.norm(view.camera_pos_m - unseen[0])) <= cfg.part_range_m
     # Points a view taken sees ask for nothing more.

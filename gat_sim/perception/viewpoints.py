@@ -295,6 +295,24 @@ def candidate_views(
     return out
 
 
+@dataclass(frozen=True)
+class _Cameras:
+    """The camera poses of ``K`` views, evaluated together: positions [m] (K, 3) and rotations
+    (K, 3, 3) (columns: the camera's axes in the world). A stacked ``np.matmul`` multiplies
+    each view's matrix as the one view's ``@`` does, so a view's row of a mask is bit for bit
+    its mask alone."""
+
+    pos: np.ndarray
+    rot: np.ndarray
+
+    @classmethod
+    def of(cls, views: list[ViewPose]) -> _Cameras:
+        return cls(
+            np.array([v.camera_pos_m for v in views], dtype=float).reshape(-1, 3),
+            np.array([v.camera_rot for v in views], dtype=float).reshape(-1, 3, 3),
+        )
+
+
 def visible(
     points: np.ndarray,
     normals: np.ndarray,
@@ -306,31 +324,9 @@ def visible(
 ) -> np.ndarray:
     """Mask of hull points a view sees (field of view, ``margin_px`` inside its edges, range,
     facing; no occlusion)."""
-    in_image, dist = _in_image(points, view, intrinsics, range_m, margin_px)
-    to_cam = (view.camera_pos_m - points) / np.maximum(dist, 1e-9)[:, None]
-    facing = np.sum(normals * to_cam, axis=1) >= math.cos(math.radians(max_view_deg))
-    return in_image & facing
-
-
-def _in_image(
-    points: np.ndarray,
-    view: ViewPose,
-    intrinsics: Intrinsics,
-    range_m: tuple[float, float],
-    margin_px: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mask of points [m] the view images at least ``margin_px`` inside every edge and within
-    range, and their distances to the camera [m]."""
-    rel = (points - view.camera_pos_m) @ view.camera_rot
-    depth = -rel[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = rel[:, 0] / depth * intrinsics.focal_px
-        v = rel[:, 1] / depth * intrinsics.focal_px
-    inside = (np.abs(u) <= intrinsics.width / 2 - margin_px) & (
-        np.abs(v) <= intrinsics.height / 2 - margin_px
-    )
-    dist = np.linalg.norm(points - view.camera_pos_m, axis=1)
-    return inside & (depth > range_m[0]) & (dist <= range_m[1]), dist
+    return _visible(
+        points, normals, _Cameras.of([view]), intrinsics, range_m, max_view_deg, margin_px
+    )[0]
 
 
 def resolves(
@@ -344,9 +340,59 @@ def resolves(
     """Mask of frontier points [m] a view images at least ``margin_px`` inside every edge of
     the image, within range, from the side they were seen from (``to_camera``: unit vectors
     towards the camera that saw them); no occlusion."""
-    in_image, _ = _in_image(points, view, intrinsics, range_m, margin_px)
-    same_side = np.sum((view.camera_pos_m - points) * to_camera, axis=1) > 0
+    return _resolves(points, to_camera, _Cameras.of([view]), intrinsics, range_m, margin_px)[0]
+
+
+def _visible(
+    points: np.ndarray,
+    normals: np.ndarray,
+    cams: _Cameras,
+    intrinsics: Intrinsics,
+    range_m: tuple[float, float],
+    max_view_deg: float,
+    margin_px: float,
+) -> np.ndarray:
+    """:func:`visible` for each of the views ``cams``: a (K, N) mask."""
+    in_image, dist = _in_image(points, cams, intrinsics, range_m, margin_px)
+    to_cam = (cams.pos[:, None, :] - points[None]) / np.maximum(dist, 1e-9)[..., None]
+    facing = np.sum(normals[None] * to_cam, axis=-1) >= math.cos(math.radians(max_view_deg))
+    return in_image & facing
+
+
+def _resolves(
+    points: np.ndarray,
+    to_camera: np.ndarray,
+    cams: _Cameras,
+    intrinsics: Intrinsics,
+    range_m: tuple[float, float],
+    margin_px: float,
+) -> np.ndarray:
+    """:func:`resolves` for each of the views ``cams``: a (K, N) mask."""
+    in_image, _ = _in_image(points, cams, intrinsics, range_m, margin_px)
+    same_side = np.sum((cams.pos[:, None, :] - points[None]) * to_camera[None], axis=-1) > 0
     return in_image & same_side
+
+
+def _in_image(
+    points: np.ndarray,
+    cams: _Cameras,
+    intrinsics: Intrinsics,
+    range_m: tuple[float, float],
+    margin_px: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Masks (K, N) of points [m] each view images at least ``margin_px`` inside every edge
+    and within range, and their distances to the camera [m] (K, N)."""
+    offset = points[None] - cams.pos[:, None, :]
+    rel = np.matmul(offset, cams.rot)
+    depth = -rel[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = rel[..., 0] / depth * intrinsics.focal_px
+        v = rel[..., 1] / depth * intrinsics.focal_px
+    inside = (np.abs(u) <= intrinsics.width / 2 - margin_px) & (
+        np.abs(v) <= intrinsics.height / 2 - margin_px
+    )
+    dist = np.linalg.norm(offset, axis=-1)
+    return inside & (depth > range_m[0]) & (dist <= range_m[1]), dist
 
 
 def frontier_cells(
@@ -426,13 +472,10 @@ class NextBestView:
             frontier_cells(*frontier, cfg.hull_step_m) if frontier is not None else (pts[:0],) * 2
         )
         part_pts, part_nrm = (parts[0], parts[1]) if parts is not None else (pts[:0], pts[:0])
-        seen = np.zeros(len(pts), dtype=bool)
-        resolved = np.zeros(len(front), dtype=bool)
-        part_seen = np.zeros(len(part_pts), dtype=bool)
-        for v in self._taken:
-            seen |= visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg)
-            resolved |= self._resolves(front, front_cam, v)
-            part_seen |= self._sees_part(part_pts, part_nrm, v)
+        taken_cams = _Cameras.of(self._taken)
+        seen = self._sees_hull(pts, nrm, taken_cams).any(axis=0)
+        resolved = self._resolves(front, front_cam, taken_cams).any(axis=0)
+        part_seen = self._sees_part(part_pts, part_nrm, taken_cams).any(axis=0)
         front, front_cam = front[~resolved], front_cam[~resolved]
         part_pts, part_nrm = part_pts[~part_seen], part_nrm[~part_seen]
         cands = candidate_views(self.model, region, obstacles_xy, self.room, cfg, self._kin)
@@ -445,13 +488,16 @@ class NextBestView:
         best, best_gain, best_hull, best_front = None, -1.0, 0.0, 0
         for_parts, most_parts = None, 0  # the candidate that sees the most part points
         taken = np.array([v.q for v in self._taken]) if self._taken else np.zeros((0, 6))
-        for v in cands:
-            if np.isclose(v.q, taken).all(axis=1).any():  # np.allclose to any view taken
-                continue
-            new = visible(pts, nrm, v, self.intrinsics, self.range_m, cfg.max_view_deg) & ~seen
-            n_front = int(self._resolves(front, front_cam, v).sum())
-            n_parts = int(self._sees_part(part_pts, part_nrm, v).sum())
-            hull_gain = float(new.sum()) * cell
+        # Not taken yet: np.allclose to no view taken.
+        cands = [v for v in cands if not np.isclose(v.q, taken).all(axis=1).any()]
+        cams = _Cameras.of(cands)
+        n_new = np.count_nonzero(self._sees_hull(pts, nrm, cams) & ~seen, axis=1)
+        n_fronts = np.count_nonzero(self._resolves(front, front_cam, cams), axis=1)
+        n_parts_all = np.count_nonzero(self._sees_part(part_pts, part_nrm, cams), axis=1)
+        for v, new, n_front, n_parts in zip(
+            cands, n_new.tolist(), n_fronts.tolist(), n_parts_all.tolist(), strict=True
+        ):
+            hull_gain = float(new) * cell
             gain = hull_gain + (n_front + n_parts) * cell
             if gain > best_gain:
                 best, best_gain, best_hull, best_front = v, gain, hull_gain, n_front
@@ -466,19 +512,27 @@ class NextBestView:
         self._taken.append(best)
         return best, best_gain
 
-    def _sees_part(self, points: np.ndarray, normals: np.ndarray, view: ViewPose) -> np.ndarray:
+    def _sees_hull(self, points: np.ndarray, normals: np.ndarray, cams: _Cameras) -> np.ndarray:
+        """(K, N) mask of hull points each view sees (:func:`visible`)."""
         cfg = self.config
-        seen = visible(
+        return _visible(points, normals, cams, self.intrinsics, self.range_m, cfg.max_view_deg, 0.0)
+
+    def _sees_part(self, points: np.ndarray, normals: np.ndarray, cams: _Cameras) -> np.ndarray:
+        """(K, N) mask of missing parts' points each view sees (:meth:`next_view`)."""
+        cfg = self.config
+        seen = _visible(
             points,
             normals,
-            view,
+            cams,
             self.intrinsics,
             self.range_m,
             cfg.part_max_view_deg,
             cfg.frontier_margin_px,
         )
-        return seen & (np.linalg.norm(points - view.camera_pos_m, axis=1) <= cfg.part_range_m)
+        near = np.linalg.norm(points[None] - cams.pos[:, None, :], axis=-1) <= cfg.part_range_m
+        return seen & near
 
-    def _resolves(self, points: np.ndarray, to_camera: np.ndarray, view: ViewPose) -> np.ndarray:
+    def _resolves(self, points: np.ndarray, to_camera: np.ndarray, cams: _Cameras) -> np.ndarray:
+        """(K, N) mask of frontier cells each view resolves (:func:`resolves`)."""
         margin = self.config.frontier_margin_px
-        return resolves(points, to_camera, view, self.intrinsics, self.range_m, margin)
+        return _resolves(points, to_camera, cams, self.intrinsics, self.range_m, margin)
