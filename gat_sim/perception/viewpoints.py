@@ -120,8 +120,8 @@ class Region:
         gx = np.arange(-hx + step_m / 2, hx, step_m)
         gy = np.arange(-hy + step_m / 2, hy, step_m)
         gz = np.arange(step_m / 2, self.top_m, step_m)
-        lift = np.zeros((len(gz), 3))
-        lift[:, 2] = gz
+        heights = np.zeros((len(gz), 3))
+        heights[:, 2] = gz
         # The top row by row (x outer, y inner), then each side (along it outer, up inner).
         up = np.array([0.0, 0.0, self.top_m])
         top = center + gx[:, None, None] * ax + gy[None, :, None] * ay + up
@@ -133,7 +133,7 @@ class Region:
             (1, ay, hy, ax, gx),
             (-1, ay, hy, ax, gx),
         ):
-            side = center + sign * half * axis + grid[:, None, None] * other + lift[None]
+            side = center + sign * half * axis + grid[:, None, None] * other + heights[None]
             pts.append(side.reshape(-1, 3))
             nrm.append(np.tile(sign * axis, (len(grid) * len(gz), 1)))
         return np.concatenate(pts), np.concatenate(nrm), step_m**2
