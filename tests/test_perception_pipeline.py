@@ -1,5 +1,7 @@
 """The whole pipeline on sampled scenes: explore, perceive, fit, score against the truth."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -74,3 +76,35 @@ def test_the_same_seed_gives_the_same_planes_and_another_seed_other_noise():
         p.close()
     np.testing.assert_array_equal(frames[0], frames[1])
     assert not np.array_equal(frames[0], frames[2])
+
+
+@pytest.mark.slow
+def test_an_objects_planes_are_its_clouds_fit_whatever_was_fitted_before():
+    import gat_sim.perception.planes as planes_module
+    from gat_sim.perception.planes import fit_planes
+    from gat_sim.streams import Stream, stream_rng
+
+    small = PerceiverConfig(width=112, height=86)
+    scene = sample_scene(4, n_objects=2, n_bystanders=0)
+    executor = Executor(scene)
+    data = mujoco.MjData(executor.model)
+    mujoco.mj_copyData(data, executor.model, executor.data)
+    labels = {o.id: o.category.value for o in scene.objects}
+    perceiver = Perceiver(executor.model, scene.room, labels, 4, small)
+    for r in perceiver.explore(data, executor.lidar):
+        perceiver.perceive_region(data, r)
+    perceived = {p.track: p for p in perceiver.results()}
+    perceiver.close()
+    assert len(perceived) == 2
+    # Fitted afresh, one after the other in the reverse order, with nothing remembered: the same
+    # planes, so neither object's planes depend on the fits made before it.
+    planes_module._FITS.clear()
+    planes_module._NORMALS.clear()
+    for track in reversed(perceiver.tracks.confirmed()):
+        cloud = track.fused(small.fusion)
+        again, _ = fit_planes(cloud, stream_rng(4, Stream.DETECTOR, 2), small.planes)
+        before = perceived[track.index].planes
+        assert len(again) == len(before) > 0
+        for a, b in zip(again, before, strict=True):
+            for f in dataclasses.fields(a):
+                np.testing.assert_array_equal(getattr(a, f.name), getattr(b, f.name))

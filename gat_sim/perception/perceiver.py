@@ -15,7 +15,10 @@ The stages of the paper's Fig. 3 up to the targets' surfaces:
    overlaps after each view.
 3. **Fit** (:meth:`Perceiver.results`): every confirmed track's fused cloud gives RANSAC planes,
    named for known categories and ``plane_k`` otherwise; a track with no plane keeps its
-   rejections as the reason.
+   rejections as the reason. A fit draws from a generator made for it (:meth:`Perceiver._fit`),
+   so it is a function of its cloud alone: the results of a region are the fit its views'
+   last look-ahead made of the same cloud, taken from :func:`~gat_sim.perception.planes.fit_planes`'
+   memory, and no object's planes depend on how many fits came before it.
 
 Captures move the robot *kinematically* on the data given (the pose is written, nothing is
 simulated): the caller accounts for the motion and capture time (the executor's PERCEIVE).
@@ -167,7 +170,6 @@ class Perceiver:
         self.detector = Detector(model, labels, stream_rng(seed, Stream.DETECTOR), cfg.detector)
         self.tracks = ObjectTracks(cfg.fusion)
         self.nbv = NextBestView(model, room, self.sensor.intrinsics, cfg.noise.range_m, cfg.nbv)
-        self._plane_rng = stream_rng(seed, Stream.DETECTOR, 1)
         self._seed = seed
         self.obstacles_m = np.zeros((0, 3))
         self.frames = 0
@@ -394,10 +396,7 @@ class Perceiver:
         if track.label not in known_categories():
             return None
         cloud = track.fused(self.config.fusion)
-        # A look-ahead fit of its own stream: the results' fits are those of the views alone.
-        planes, _ = fit_planes(
-            cloud, stream_rng(self._seed, Stream.DETECTOR, 2), self.config.planes
-        )
+        planes, _ = self._fit(cloud)
         spots = missing_part_spots(
             track.label,
             planes,
@@ -417,6 +416,16 @@ class Perceiver:
         return p, np.tile([0.0, 0.0, 1.0], (len(p), 1)), np.concatenate(centres)
 
     # ---------------------------------------------------------------- stage 3: planes
+    def _fit(self, cloud: FusedCloud) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
+        """The planes of a cloud, from a generator of the scene's plane stream made for this fit
+        (module docstring: a function of the cloud alone).
+
+        Measured against a stream that every fit draws on in turn (and the look-ahead on one of
+        its own): ``benchmarks/bench_scenarios.py`` over seeds 0-11, 591 of 699 requested
+        surfaces at Φ_target against 593 (per run -7 to +5, RANSAC's other draws), and one fit
+        per view instead of one more per object."""
+        return fit_planes(cloud, stream_rng(self._seed, Stream.DETECTOR, 2), self.config.planes)
+
     def results(self) -> list[PerceivedObject]:
         """Planes and names of every confirmed track (a track unchanged since the last call
         keeps its fit: the executor's PERCEIVE asks after every region)."""
@@ -428,7 +437,7 @@ class Perceiver:
                 out.append(self._fits[key])
                 continue
             cloud = t.fused(self.config.fusion)
-            planes, rejected = fit_planes(cloud, self._plane_rng, self.config.planes)
+            planes, rejected = self._fit(cloud)
             names = name_planes(
                 t.label,
                 planes,
