@@ -99,7 +99,6 @@ def test_an_objects_planes_are_its_clouds_fit_whatever_was_fitted_before():
     # Fitted afresh, one after the other in the reverse order, with nothing remembered: the same
     # planes, so neither object's planes depend on the fits made before it.
     planes_module._FITS.clear()
-    planes_module._NORMALS.clear()
     for track in reversed(perceiver.tracks.confirmed()):
         cloud = track.fused(small.fusion)
         again, _ = fit_planes(cloud, stream_rng(4, Stream.DETECTOR, 2), small.planes)

@@ -258,7 +258,7 @@ def test_a_handle_fixed_on_a_post_is_found_in_its_height_band():
     assert np.isin(np.arange(len(handle)), members).mean() > 0.9
 
 
-def test_a_fit_or_a_clouds_normals_seen_before_come_from_memory_as_computing_again_gives_them():
+def test_a_fit_seen_before_comes_from_memory_as_fitting_again_gives_it():
     from gat_sim.perception import planes as module
 
     rng = np.random.default_rng(3)
@@ -271,10 +271,8 @@ def test_a_fit_or_a_clouds_normals_seen_before_come_from_memory_as_computing_aga
         return planes, rejected, g.bit_generator.state
 
     module._FITS.clear()
-    module._NORMALS.clear()
     fresh = fit(5)
     module._FITS.clear()
-    module._NORMALS.clear()
     again = fit(5)  # fitted again, not remembered
     assert len(module._FITS) == 1
     remembered = fit(5)
@@ -287,17 +285,8 @@ def test_a_fit_or_a_clouds_normals_seen_before_come_from_memory_as_computing_aga
         for a, b in zip(other[0], fresh[0], strict=True):
             np.testing.assert_array_equal(a.center, b.center)
             np.testing.assert_array_equal(a.normal, b.normal)
-    other_stream = fit(6)  # another generator state: another fit, on the remembered normals
+    fit(6)  # another generator state: another fit
     assert len(module._FITS) == 2
-    assert len(module._NORMALS) == 1
-    module._FITS.clear()
-    module._NORMALS.clear()
-    alone = fit(6)
-    assert other_stream[2] == alone[2]
-    for a, b in zip(other_stream[0], alone[0], strict=True):
-        np.testing.assert_array_equal(a.center, b.center)
-        np.testing.assert_array_equal(a.normal, b.normal)
-        assert (a.half_u, a.half_v, a.n_points) == (b.half_u, b.half_v, b.n_points)
 
 
 def _board(rng, center, normal, u, half_u, half_v, thickness, spacing=0.01, noise=0.002):

@@ -249,12 +249,6 @@ _FITS: OrderedDict[
 ] = OrderedDict()
 #: How many fits :data:`_FITS` keeps.
 FIT_MEMORY = 512
-#: Point normals of the clouds fitted last (:func:`fit_planes`), by cloud and ``k_normal``: they
-#: do not depend on the generator, so a cloud fitted again from another stream (a region's
-#: results after its views' look-ahead, :class:`~gat_sim.perception.Perceiver`) reuses them.
-_NORMALS: OrderedDict[bytes, np.ndarray] = OrderedDict()
-#: How many clouds' normals :data:`_NORMALS` keeps.
-NORMALS_MEMORY = 8
 
 
 def fit_planes(
@@ -266,7 +260,9 @@ def fit_planes(
     generator in a state that is a function of the same: a fit seen before in this process is
     returned from memory with the generator set where that fit left it, bit for bit what fitting
     again gives. An E2 suite perceives the same room for every method and instruction of a seed,
-    one trial after another, so its worker processes fit each object once.
+    one trial after another, so its worker processes fit each object once; and a region's
+    results are the fit its views' last look-ahead made of the same cloud
+    (:class:`~gat_sim.perception.Perceiver`).
     """
     cfg = config if config is not None else PlaneFitConfig()
     digest = hashlib.blake2b(digest_size=20)
@@ -274,7 +270,6 @@ def fit_planes(
         a = np.ascontiguousarray(a, dtype=np.float64)
         digest.update(repr(a.shape).encode())
         digest.update(a.tobytes())
-    normals_key = digest.digest() + repr(cfg.k_normal).encode()
     digest.update(repr(cfg).encode())
     digest.update(repr(rng.bit_generator.state).encode())
     key = digest.digest()
@@ -283,13 +278,7 @@ def fit_planes(
         _FITS.move_to_end(key)
         rng.bit_generator.state = seen[2]
         return list(seen[0]), list(seen[1])
-    normals = _NORMALS.get(normals_key)
-    if normals is None and len(cloud) >= cfg.min_points:
-        normals = _normals(cloud.points_m, cloud.to_camera, cfg.k_normal)
-        _NORMALS[normals_key] = normals
-        if len(_NORMALS) > NORMALS_MEMORY:
-            _NORMALS.popitem(last=False)
-    planes, rejected = _fit_planes(cloud, rng, cfg, normals)
+    planes, rejected = _fit_planes(cloud, rng, cfg)
     _FITS[key] = (tuple(planes), tuple(rejected), rng.bit_generator.state)
     if len(_FITS) > FIT_MEMORY:
         _FITS.popitem(last=False)
@@ -297,13 +286,9 @@ def fit_planes(
 
 
 def _fit_planes(
-    cloud: FusedCloud,
-    rng: np.random.Generator,
-    cfg: PlaneFitConfig,
-    normals: np.ndarray | None = None,
+    cloud: FusedCloud, rng: np.random.Generator, cfg: PlaneFitConfig
 ) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
-    """:func:`fit_planes` without its memory; ``normals``: the cloud's point normals
-    (:func:`_normals`), computed here when None."""
+    """:func:`fit_planes` without its memory."""
     planes: list[MeasuredPlane] = []
     rejected: list[PlaneRejection] = []
     if len(cloud) < cfg.min_points:
@@ -317,8 +302,7 @@ def _fit_planes(
         return planes, rejected
     pts = cloud.points_m
     tol = np.maximum(cfg.inlier_sigmas * cloud.std_m, cfg.min_tol_m)
-    if normals is None:
-        normals = _normals(pts, cloud.to_camera, cfg.k_normal)
+    normals = _normals(pts, cloud.to_camera, cfg.k_normal)
     cos_tol = math.cos(math.radians(cfg.normal_tol_deg))
     pool = np.arange(len(pts))
     groups: list[np.ndarray] = []
