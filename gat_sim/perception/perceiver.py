@@ -144,7 +144,8 @@ class Perceiver:
         model: The compiled scene.
         room: The known room.
         labels: True category name per object id (the detector's simulated truth).
-        seed: Scene seed (the depth noise and detector streams of :mod:`gat_sim.streams`).
+        seed: Scene seed (the depth noise, detector and plane-fit streams of
+            :mod:`gat_sim.streams`).
         config: Settings.
     """
 
@@ -395,8 +396,7 @@ class Perceiver:
         centres: where the next views look."""
         if track.label not in known_categories():
             return None
-        cloud = track.fused(self.config.fusion)
-        planes, _ = self._fit(cloud)
+        cloud, planes, _ = self._fit(track)
         spots = missing_part_spots(
             track.label,
             planes,
@@ -416,15 +416,19 @@ class Perceiver:
         return p, np.tile([0.0, 0.0, 1.0], (len(p), 1)), np.concatenate(centres)
 
     # ---------------------------------------------------------------- stage 3: planes
-    def _fit(self, cloud: FusedCloud) -> tuple[list[MeasuredPlane], list[PlaneRejection]]:
-        """The planes of a cloud, from a generator of the scene's plane stream made for this fit
-        (module docstring: a function of the cloud alone).
+    def _fit(self, track: Track) -> tuple[FusedCloud, list[MeasuredPlane], list[PlaneRejection]]:
+        """A track's fused cloud and its planes, from a generator of the scene's plane stream
+        made for this fit (module docstring: a function of the cloud alone).
 
         Measured against a stream that every fit draws on in turn (and the look-ahead on one of
         its own): ``benchmarks/bench_scenarios.py`` over seeds 0-11, 591 of 699 requested
         surfaces at Φ_target against 593 (per run -7 to +5, RANSAC's other draws), and one fit
         per view instead of one more per object."""
-        return fit_planes(cloud, stream_rng(self._seed, Stream.DETECTOR, 2), self.config.planes)
+        cloud = track.fused(self.config.fusion)
+        planes, rejected = fit_planes(
+            cloud, stream_rng(self._seed, Stream.DETECTOR, 2), self.config.planes
+        )
+        return cloud, planes, rejected
 
     def results(self) -> list[PerceivedObject]:
         """Planes and names of every confirmed track (a track unchanged since the last call
@@ -436,8 +440,7 @@ class Perceiver:
             if key in self._fits:
                 out.append(self._fits[key])
                 continue
-            cloud = t.fused(self.config.fusion)
-            planes, rejected = self._fit(cloud)
+            cloud, planes, rejected = self._fit(t)
             names = name_planes(
                 t.label,
                 planes,

@@ -64,6 +64,7 @@ __all__ = [
     "candidate_views",
     "frontier_cells",
     "resolves",
+    "visible",
 ]
 
 
@@ -487,9 +488,9 @@ class NextBestView:
                 )
         best, best_gain, best_hull, best_front = None, -1.0, 0.0, 0
         for_parts, most_parts = None, 0  # the candidate that sees the most part points
-        taken = np.array([v.q for v in self._taken]) if self._taken else np.zeros((0, 6))
-        # Not taken yet: np.allclose to no view taken.
-        cands = [v for v in cands if not np.isclose(v.q, taken).all(axis=1).any()]
+        if self._taken:  # not taken yet: np.allclose to no view taken
+            taken = np.array([v.q for v in self._taken])
+            cands = [v for v in cands if not np.isclose(v.q, taken).all(axis=1).any()]
         cams = _Cameras.of(cands)
         n_new = np.count_nonzero(self._sees_hull(pts, nrm, cams) & ~seen, axis=1)
         n_fronts = np.count_nonzero(self._resolves(front, front_cam, cams), axis=1)
