@@ -107,3 +107,21 @@ def test_a_tied_label_vote_is_reported_and_the_first_seen_label_wins_it():
     track.clouds.append(one("chair"))
     assert not track.label_tied and track.label == "chair"
     assert not Track(1, [one("chair")], views=1).label_tied
+
+
+def test_point_normals_of_some_points_are_those_of_all_points_at_them():
+    from gat_sim.perception.clouds import point_normals
+
+    rng = np.random.default_rng(5)
+    # A noisy wall x = 2 seen from the origin, and a floor patch beside it.
+    wall = np.column_stack([np.full(300, 2.0), rng.uniform(-0.5, 0.5, 300), rng.uniform(0, 1, 300)])
+    floor = np.column_stack([rng.uniform(0, 1.5, 200), rng.uniform(-0.5, 0.5, 200), np.zeros(200)])
+    pts = np.vstack([wall, floor]) + rng.normal(0, 0.002, (500, 3))
+    to_cam = -pts / np.linalg.norm(pts, axis=1, keepdims=True)
+    to_cam[300:] = [0.0, 0.0, 1.0]  # the floor seen from above
+    every = point_normals(pts, to_cam, 24)
+    some = np.array([3, 50, 299, 300, 420])
+    np.testing.assert_array_equal(point_normals(pts, to_cam, 24, some), every[some])
+    inner = (np.abs(wall[:, 1]) < 0.4) & (wall[:, 2] > 0.1) & (wall[:, 2] < 0.9)
+    assert np.all(every[:300][inner] @ [-1.0, 0, 0] > 0.99)  # turned towards the camera
+    assert np.median(every[300:] @ [0, 0, 1.0]) > 0.99

@@ -47,11 +47,10 @@ def test_hull_area_is_the_top_and_the_four_sides():
 
 
 def test_views_evaluated_together_see_what_each_sees_alone():
-    from gat_sim.perception.viewpoints import _resolves, _visible, resolves
+    from gat_sim.perception.viewpoints import _visible
 
     rng = np.random.default_rng(3)
     pts, nrm, _ = Region((0.3, -0.2), (0.4, 0.3), 0.7, 0.9).hull(0.05)
-    to_cam = rng.normal(size=pts.shape)
     views = []
     for _ in range(7):
         axis = rng.normal(size=3)
@@ -61,11 +60,9 @@ def test_views_evaluated_together_see_what_each_sees_alone():
         rot = np.eye(3) + s * k + (1 - c) * k @ k  # Rodrigues: a rotation
         views.append(ViewPose(np.zeros(6), rng.uniform(-2, 2, 3), rot))
     together = _visible(pts, nrm, _Cameras.of(views), K, DEPTH_RANGE_M, 75.0, 3.0)
-    resolved = _resolves(pts, to_cam, _Cameras.of(views), K, DEPTH_RANGE_M, 3.0)
-    assert together.shape == resolved.shape == (7, len(pts)) and together.any()
+    assert together.shape == (7, len(pts)) and together.any()
     for k, v in enumerate(views):
         assert (together[k] == visible(pts, nrm, v, K, DEPTH_RANGE_M, 75.0, 3.0)).all()
-        assert (resolved[k] == resolves(pts, to_cam, v, K, DEPTH_RANGE_M, 3.0)).all()
     assert _visible(pts, nrm, _Cameras.of([]), K, DEPTH_RANGE_M, 75.0, 0.0).shape == (0, len(pts))
 
 
@@ -130,36 +127,47 @@ def _camera_along_x() -> ViewPose:
     return ViewPose(np.zeros(6), np.zeros(3), rot)
 
 
-def test_a_frontier_point_is_resolved_only_well_inside_the_image_and_from_its_side():
+def test_a_frontier_point_is_resolved_only_by_a_view_that_sees_its_surface_well_inside():
+    model, _, _ = _one_object()
+    nbv = NextBestView(model, default_room(), K, DEPTH_RANGE_M, NBVConfig())
     view = _camera_along_x()
     half_w = math.tan(math.atan(K.width / 2 / K.focal_px))  # the image's edge at 1 m ahead
     pts = np.array(
         [
-            [2.0, 0.0, 0.0],  # on the axis
+            [2.0, 0.0, 0.0],  # on the axis, facing the camera
             [2.0, -2.0 * half_w * 0.99, 0.0],  # at the image's right edge
-            [2.0, 0.0, 0.0],  # on the axis, but seen from the far side
+            [2.0, 0.0, 0.0],  # on the axis, facing away
             [5.0, 0.0, 0.0],  # beyond the range
+            # On the axis, on a surface the camera looks along (no-prior seed 2: the top of a
+            # chair's front face, seen from the front and up at 47 deg, and a view level with the
+            # back's plane, on that camera's side, that could not image it).
+            [2.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],  # ... and one it sees at 70 deg, within max_view_deg
         ]
     )
-    to_cam = np.array([[-1.0, 0, 0], [-1.0, 0, 0], [1.0, 0, 0], [-1.0, 0, 0]])
-    from gat_sim.perception.viewpoints import resolves
+    tilt = math.radians(70.0)
+    normals = np.array(
+        [
+            [-1.0, 0, 0],
+            [-1.0, 0, 0],
+            [1.0, 0, 0],
+            [-1.0, 0, 0],
+            [0, 0, 1.0],
+            [-math.cos(tilt), 0, math.sin(tilt)],
+        ]
+    )
+    cams = _Cameras.of([view])
+    assert nbv._resolves(pts, normals, cams)[0].tolist() == [True, False, False, False, False, True]
+    # What the view sees at the edge, it does not see well inside.
+    assert visible(pts[1:2], normals[1:2], view, K, DEPTH_RANGE_M, 75.0, 0.0).tolist() == [True]
 
-    assert resolves(pts, to_cam, view, K, DEPTH_RANGE_M, 20).tolist() == [
-        True,
-        False,
-        False,
-        False,
-    ]
-    # With no margin the point just inside the edge counts.
-    assert resolves(pts[1:2], to_cam[1:2], view, K, DEPTH_RANGE_M, 0).tolist() == [True]
 
-
-def test_frontier_cells_bin_points_and_average_their_camera_directions():
+def test_frontier_cells_bin_points_and_average_their_normals():
     from gat_sim.perception.viewpoints import frontier_cells
 
     pts = np.array([[0.01, 0.01, 0.5], [0.02, 0.03, 0.51], [0.3, 0.0, 0.5]])
-    cam = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])
-    cells, dirs = frontier_cells(pts, cam, 0.05)
+    nrm = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])
+    cells, dirs = frontier_cells(pts, nrm, 0.05)
     assert len(cells) == 2
     first = int(np.argmin(cells[:, 0]))
     np.testing.assert_allclose(cells[first], [0.015, 0.02, 0.505])
@@ -176,10 +184,10 @@ def test_an_unresolved_frontier_asks_for_a_view_the_hull_alone_does_not():
     assert plain.next_view(region, np.zeros((0, 2)), force=True)[0] is not None
     assert plain.next_view(region, np.zeros((0, 2)))[0] is None
 
-    # A strip of frontier points along a side the first view did not image well inside, seen
-    # from outside that side: a view that images it is worth taking; views stop once it is
-    # resolved.
-    from gat_sim.perception.viewpoints import frontier_cells, resolves
+    # A strip of frontier points on a side (at a sixth, half or five sixths of its height), its
+    # normal outward, that the first view does not see well inside: for one of them there is a
+    # view worth taking, one that resolves it; views stop once it is resolved.
+    from gat_sim.perception.viewpoints import candidate_views, frontier_cells
 
     nbv = NextBestView(model, default_room(), K, DEPTH_RANGE_M, cfg)
     first, _ = nbv.next_view(region, np.zeros((0, 2)), force=True)
@@ -192,44 +200,42 @@ def test_an_unresolved_frontier_asks_for_a_view_the_hull_alone_does_not():
         ((-s_, c), (c, s_), half[1]),
         ((s_, -c), (c, s_), half[1]),
     ):
-        z = 0.5 * obj.geometry.height
-        pts = np.array(
-            [
-                [cx + h * out[0] + t * along[0], cy + h * out[1] + t * along[1], z]
-                for t in np.linspace(-0.15, 0.15, 7)
-            ]
-        )
-        strips.append((pts, np.tile([out[0], out[1], 0.0], (len(pts), 1))))
-    from gat_sim.perception.viewpoints import candidate_views
-
+        for z in (0.15, 0.5, 0.85) * np.array(obj.geometry.height):
+            pts = np.array(
+                [
+                    [cx + h * out[0] + t * along[0], cy + h * out[1] + t * along[1], z]
+                    for t in np.linspace(-0.15, 0.15, 7)
+                ]
+            )
+            strips.append((pts, np.tile([out[0], out[1], 0.0], (len(pts), 1))))
     cands = candidate_views(model, region, np.zeros((0, 2)), default_room(), cfg)
-    margin = cfg.frontier_margin_px
-    # A side the first view did not image inside, that some reachable candidate does.
-    strip, to_cam = next(
-        st
-        for st in strips
-        if not resolves(*st, first, K, DEPTH_RANGE_M, margin).any()
-        and any(resolves(*st, v, K, DEPTH_RANGE_M, margin).sum() >= 3 for v in cands)
-    )
-    view, gain = nbv.next_view(region, np.zeros((0, 2)), frontier=(strip, to_cam))
+
+    def resolves(points, normals, view):
+        return nbv._resolves(points, normals, _Cameras.of([view]))[0]
+
+    def asks(strip):
+        trial = NextBestView(model, default_room(), K, DEPTH_RANGE_M, cfg)
+        trial._taken = [first]
+        return trial.next_view(region, np.zeros((0, 2)), frontier=strip)[0] is not None
+
+    strip, out_n = next(st for st in strips if not resolves(*st, first).any() and asks(st))
+    view, gain = nbv.next_view(region, np.zeros((0, 2)), frontier=(strip, out_n))
     assert view is not None and gain > 0
-    cells, dirs = frontier_cells(strip, to_cam, cfg.hull_step_m)
-    assert resolves(cells, dirs, view, K, DEPTH_RANGE_M, margin).sum() >= cfg.frontier_min_cells
+    cells, dirs = frontier_cells(strip, out_n, cfg.hull_step_m)
+    assert resolves(cells, dirs, view).sum() >= cfg.frontier_min_cells
     taken = [first, view]
-    while (
-        view := nbv.next_view(region, np.zeros((0, 2)), frontier=(strip, to_cam))[0]
-    ) is not None:
+    while (view := nbv.next_view(region, np.zeros((0, 2)), frontier=(strip, out_n))[0]) is not None:
         taken.append(view)
     resolved = np.zeros(len(cells), dtype=bool)
     for v in taken:
-        resolved |= resolves(cells, dirs, v, K, DEPTH_RANGE_M, margin)
+        resolved |= resolves(cells, dirs, v)
     assert resolved.sum() >= cfg.frontier_min_cells
     # It stops when no candidate left resolves frontier_min_cells of the rest.
     assert len(taken) < cfg.max_views
     left_cells, left_dirs = cells[~resolved], dirs[~resolved]
     for v in cands:
         if not any(np.allclose(v.q, t.q) for t in taken):
-            n = resolves(left_cells, left_dirs, v, K, DEPTH_RANGE_M, margin).sum()
+            n = resolves(left_cells, left_dirs, v).sum()
             assert n < cfg.frontier_min_cells
 
 

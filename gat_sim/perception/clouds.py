@@ -27,12 +27,21 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.perception.detection import Detection
 from gat_sim.perception.sensing import DepthFrame, DepthNoiseModel
 
-__all__ = ["FusedCloud", "FusionConfig", "ObjectTracks", "Track", "ViewCloud", "view_cloud"]
+__all__ = [
+    "FusedCloud",
+    "FusionConfig",
+    "ObjectTracks",
+    "Track",
+    "ViewCloud",
+    "point_normals",
+    "view_cloud",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,6 +98,29 @@ def view_cloud(frame: DepthFrame, detection: Detection, noise: DepthNoiseModel) 
         detection.truth_id,
         border.astype(np.int32),
     )
+
+
+def point_normals(
+    points: np.ndarray, to_camera: np.ndarray, k: int, which: np.ndarray | None = None
+) -> np.ndarray:
+    """Unit normals of ``points[which]`` (all points: ``None``) from the covariance of each one's
+    ``k`` nearest neighbours among all ``points``, turned towards the cameras (``to_camera``,
+    one unit vector per point). The tree is built by sliding midpoints (``balanced_tree=False``):
+    the same neighbours, a fifth faster to build and query than median splits; the query runs on
+    every core (its threads split the points, so the neighbours are the same)."""
+    k = min(k, len(points))
+    at = points if which is None else points[which]
+    towards = to_camera if which is None else to_camera[which]
+    _, idx = cKDTree(points, balanced_tree=False).query(at, k=k, workers=-1)
+    nb = points[idx.reshape(len(at), k)]
+    nb -= nb.mean(axis=1, keepdims=True)
+    cov = np.empty((len(at), 3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            cov[:, i, j] = cov[:, j, i] = np.sum(nb[:, :, i] * nb[:, :, j], axis=1)
+    _, vecs = np.linalg.eigh(cov)
+    n = vecs[:, :, 0]
+    return n * np.sign(np.sum(n * towards, axis=1) + 1e-12)[:, None]
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,14 @@ import cv2
 import mujoco
 import numpy as np
 
-from gat_sim.perception.clouds import FusedCloud, FusionConfig, ObjectTracks, Track, view_cloud
+from gat_sim.perception.clouds import (
+    FusedCloud,
+    FusionConfig,
+    ObjectTracks,
+    Track,
+    point_normals,
+    view_cloud,
+)
 from gat_sim.perception.detection import Detector, DetectorConfig
 from gat_sim.perception.naming import known_categories, missing_part_spots, name_planes
 from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig, PlaneRejection, fit_planes
@@ -371,23 +378,25 @@ class Perceiver:
 
     def _frontier(self, track: Track, region: Region) -> tuple[np.ndarray, np.ndarray]:
         """The track's frontier inside ``region`` (grown by ``region_grow_m``): its points at
-        the image's edge, high enough to matter, and their directions towards the cameras
-        (:class:`~gat_sim.perception.viewpoints.NextBestView`)."""
+        the image's edge, high enough to matter, and their surface normals, each from the
+        ``k_normal`` nearest points of the view that measured it (turned towards that camera;
+        :class:`~gat_sim.perception.viewpoints.NextBestView`)."""
         nbv = self.config.nbv
-        pts, cam = [], []
+        pts, nrm = [], []
         for c in track.clouds:
             if c.border_px is None:
                 continue
-            cut = (c.border_px <= nbv.frontier_border_px) & (
-                c.points_m[:, 2] >= nbv.frontier_min_z_m
+            cut = np.flatnonzero(
+                (c.border_px <= nbv.frontier_border_px) & (c.points_m[:, 2] >= nbv.frontier_min_z_m)
             )
-            pts.append(c.points_m[cut])
-            cam.append(c.to_camera[cut])
+            if len(cut):
+                pts.append(c.points_m[cut])
+                nrm.append(point_normals(c.points_m, c.to_camera, self.config.planes.k_normal, cut))
         if not pts:
             return np.zeros((0, 3)), np.zeros((0, 3))
-        p, d = np.concatenate(pts), np.concatenate(cam)
+        p, n = np.concatenate(pts), np.concatenate(nrm)
         inside = _inside(p[:, :2], region, self.config.region_grow_m)
-        return p[inside], d[inside]
+        return p[inside], n[inside]
 
     def _missing_parts(self, track: Track) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Points every ``hull_step_m`` on the spots where a known category's template puts

@@ -57,7 +57,7 @@ from scipy.spatial import cKDTree
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.perception.bars import board_edge, find_bars
-from gat_sim.perception.clouds import FusedCloud
+from gat_sim.perception.clouds import FusedCloud, point_normals
 from gat_sim.perception.measured_plane import MeasuredPlane, distance_to_rectangle, plane_basis
 
 __all__ = [
@@ -181,24 +181,6 @@ class PlaneRejection:
     n_points: int
 
 
-def _normals(points: np.ndarray, to_camera: np.ndarray, k: int) -> np.ndarray:
-    """Unit normals from the covariance of each point's ``k`` nearest neighbours, turned towards
-    the cameras (``to_camera``). The tree is built by sliding midpoints (``balanced_tree=False``):
-    the same neighbours, a fifth faster to build and query than median splits; the query runs on
-    every core (its threads split the points, so the neighbours are the same)."""
-    k = min(k, len(points))
-    _, idx = cKDTree(points, balanced_tree=False).query(points, k=k, workers=-1)
-    nb = points[idx]
-    nb -= nb.mean(axis=1, keepdims=True)
-    cov = np.empty((len(points), 3, 3))
-    for i in range(3):
-        for j in range(i, 3):
-            cov[:, i, j] = cov[:, j, i] = np.sum(nb[:, :, i] * nb[:, :, j], axis=1)
-    _, vecs = np.linalg.eigh(cov)
-    n = vecs[:, :, 0]
-    return n * np.sign(np.sum(n * to_camera, axis=1) + 1e-12)[:, None]
-
-
 #: Hypotheses :func:`_inlier_counts` scores at once: its two (16, 2000) float64 temporaries
 #: (256 KiB each) stay in a core's 512 KiB L2 cache and in the allocator's free lists (whole
 #: (150, 2000) ones cost more in page faults than in arithmetic). On this machine's EPYC, 150
@@ -302,7 +284,7 @@ def _fit_planes(
         return planes, rejected
     pts = cloud.points_m
     tol = np.maximum(cfg.inlier_sigmas * cloud.std_m, cfg.min_tol_m)
-    normals = _normals(pts, cloud.to_camera, cfg.k_normal)
+    normals = point_normals(pts, cloud.to_camera, cfg.k_normal)
     cos_tol = math.cos(math.radians(cfg.normal_tol_deg))
     pool = np.arange(len(pts))
     groups: list[np.ndarray] = []

@@ -25,10 +25,14 @@ no-prior demo took two views of ``chair_03``, the back reached the top row of bo
 10 cm were never measured, so never dosed). The object's measured points whose pixels lie within
 ``frontier_border_px`` of the image's edge, at least ``frontier_min_z_m`` above the floor, are
 its frontier (binned at ``hull_step_m``): the object goes on beyond them. A frontier cell is
-resolved by a view that images it at least ``frontier_margin_px`` inside every edge, within
-range, from the side it was seen from. A view's gain adds a hull cell's area per frontier cell it
-resolves, and a view that resolves at least ``frontier_min_cells`` cells is taken even when its
-hull gain is below ``min_gain_frac``.
+resolved by a view that sees it as a hull point is seen, with the surface normal its view's
+points give it, at least ``frontier_margin_px`` inside every edge. (The direction towards the
+camera that measured the point stood in for the normal before, and a cell counted as resolved
+when a view was on that camera's side: on no-prior seed 2 a view from 1.6 m up, level with the
+plane of a chair's back, "resolved" the top strip of its front face that it could not image,
+and the back's top 15 cm were never measured.) A view's gain adds a hull cell's area per
+frontier cell it resolves, and a view that resolves at least ``frontier_min_cells`` cells is
+taken even when its hull gain is below ``min_gain_frac``.
 
 Missing parts: the hull does not model what lies inside the box either (a pedal trainer's pedals
 under its console, a bike's pedal behind its crank housing), and no-prior seed 0 took two views
@@ -63,7 +67,6 @@ __all__ = [
     "ViewPose",
     "candidate_views",
     "frontier_cells",
-    "resolves",
     "visible",
 ]
 
@@ -330,20 +333,6 @@ def visible(
     )[0]
 
 
-def resolves(
-    points: np.ndarray,
-    to_camera: np.ndarray,
-    view: ViewPose,
-    intrinsics: Intrinsics,
-    range_m: tuple[float, float],
-    margin_px: float,
-) -> np.ndarray:
-    """Mask of frontier points [m] a view images at least ``margin_px`` inside every edge of
-    the image, within range, from the side they were seen from (``to_camera``: unit vectors
-    towards the camera that saw them); no occlusion."""
-    return _resolves(points, to_camera, _Cameras.of([view]), intrinsics, range_m, margin_px)[0]
-
-
 def _visible(
     points: np.ndarray,
     normals: np.ndarray,
@@ -358,20 +347,6 @@ def _visible(
     to_cam = (cams.pos[:, None, :] - points[None]) / np.maximum(dist, 1e-9)[..., None]
     facing = np.sum(normals[None] * to_cam, axis=-1) >= math.cos(math.radians(max_view_deg))
     return in_image & facing
-
-
-def _resolves(
-    points: np.ndarray,
-    to_camera: np.ndarray,
-    cams: _Cameras,
-    intrinsics: Intrinsics,
-    range_m: tuple[float, float],
-    margin_px: float,
-) -> np.ndarray:
-    """:func:`resolves` for each of the views ``cams``: a (K, N) mask."""
-    in_image, _ = _in_image(points, cams, intrinsics, range_m, margin_px)
-    same_side = np.sum((cams.pos[:, None, :] - points[None]) * to_camera[None], axis=-1) > 0
-    return in_image & same_side
 
 
 def _in_image(
@@ -397,10 +372,10 @@ def _in_image(
 
 
 def frontier_cells(
-    points: np.ndarray, to_camera: np.ndarray, cell_m: float
+    points: np.ndarray, normals: np.ndarray, cell_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Frontier points [m] binned at ``cell_m``: per occupied cell the mean point and the mean
-    direction towards the cameras (unit)."""
+    of its points' normals (unit)."""
     if len(points) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
     _, inv = np.unique(np.floor(points / cell_m).astype(np.int64), axis=0, return_inverse=True)
@@ -408,8 +383,8 @@ def frontier_cells(
     n = int(inv.max()) + 1
     counts = np.bincount(inv, minlength=n)[:, None]
     mean = np.stack([np.bincount(inv, points[:, i], n) for i in range(3)], axis=1) / counts
-    cam = np.stack([np.bincount(inv, to_camera[:, i], n) for i in range(3)], axis=1)
-    return mean, cam / np.maximum(np.linalg.norm(cam, axis=1, keepdims=True), 1e-9)
+    nrm = np.stack([np.bincount(inv, normals[:, i], n) for i in range(3)], axis=1)
+    return mean, nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-9)
 
 
 class NextBestView:
@@ -455,8 +430,8 @@ class NextBestView:
         per frontier cell it resolves and per missing part's point it sees (``None``: stop).
 
         ``force``: ignore ``min_gain_frac`` (any candidate not taken yet is better than none).
-        ``frontier``: the object's frontier points [m] and their unit vectors towards the
-        cameras that saw them, shapes (N, 3) (module docstring); binned here.
+        ``frontier``: the object's frontier points [m] and their unit surface normals (turned
+        towards the cameras that saw them), shapes (N, 3) (module docstring); binned here.
         ``parts``: points [m] on the spots where the object's template puts parts no plane was
         fitted to, those parts' normals and each point's spot centre, shapes (N, 3)
         (:func:`gat_sim.perception.naming.missing_part_spots`). A view sees one when it images
@@ -469,15 +444,15 @@ class NextBestView:
         if len(self._taken) >= cfg.max_views:
             return None, 0.0
         pts, nrm, cell = region.hull(cfg.hull_step_m)
-        front, front_cam = (
+        front, front_nrm = (
             frontier_cells(*frontier, cfg.hull_step_m) if frontier is not None else (pts[:0],) * 2
         )
         part_pts, part_nrm = (parts[0], parts[1]) if parts is not None else (pts[:0], pts[:0])
         taken_cams = _Cameras.of(self._taken)
         seen = self._sees_hull(pts, nrm, taken_cams).any(axis=0)
-        resolved = self._resolves(front, front_cam, taken_cams).any(axis=0)
+        resolved = self._resolves(front, front_nrm, taken_cams).any(axis=0)
         part_seen = self._sees_part(part_pts, part_nrm, taken_cams).any(axis=0)
-        front, front_cam = front[~resolved], front_cam[~resolved]
+        front, front_nrm = front[~resolved], front_nrm[~resolved]
         part_pts, part_nrm = part_pts[~part_seen], part_nrm[~part_seen]
         cands = candidate_views(self.model, region, obstacles_xy, self.room, cfg, self._kin)
         if parts is not None and len(part_pts):  # and views aimed at each missing part's spot
@@ -493,7 +468,7 @@ class NextBestView:
             cands = [v for v in cands if not np.isclose(v.q, taken).all(axis=1).any()]
         cams = _Cameras.of(cands)
         n_new = np.count_nonzero(self._sees_hull(pts, nrm, cams) & ~seen, axis=1)
-        n_fronts = np.count_nonzero(self._resolves(front, front_cam, cams), axis=1)
+        n_fronts = np.count_nonzero(self._resolves(front, front_nrm, cams), axis=1)
         n_parts_all = np.count_nonzero(self._sees_part(part_pts, part_nrm, cams), axis=1)
         for v, new, n_front, n_parts in zip(
             cands, n_new.tolist(), n_fronts.tolist(), n_parts_all.tolist(), strict=True
@@ -533,7 +508,16 @@ class NextBestView:
         near = np.linalg.norm(points[None] - cams.pos[:, None, :], axis=-1) <= cfg.part_range_m
         return seen & near
 
-    def _resolves(self, points: np.ndarray, to_camera: np.ndarray, cams: _Cameras) -> np.ndarray:
-        """(K, N) mask of frontier cells each view resolves (:func:`resolves`)."""
-        margin = self.config.frontier_margin_px
-        return _resolves(points, to_camera, cams, self.intrinsics, self.range_m, margin)
+    def _resolves(self, points: np.ndarray, normals: np.ndarray, cams: _Cameras) -> np.ndarray:
+        """(K, N) mask of frontier cells each view resolves: sees them (:func:`visible`)
+        ``frontier_margin_px`` inside every edge."""
+        cfg = self.config
+        return _visible(
+            points,
+            normals,
+            cams,
+            self.intrinsics,
+            self.range_m,
+            cfg.max_view_deg,
+            cfg.frontier_margin_px,
+        )
