@@ -234,6 +234,52 @@ def test_left_over_points_of_a_handle_are_a_bar_whose_top_is_its_surface():
     assert bar.bar  # a bar, for naming (gat_sim.perception.naming)
 
 
+def test_a_short_handle_of_a_fused_clouds_few_voxels_is_a_bar():
+    # An arm-crank trainer's 12 cm handle in the fused cloud: 1.5 cm voxels, two across the top
+    # half that a camera sees, 16 points: fewer than a plane's min_points, a bar all the same.
+    rng = np.random.default_rng(8)
+    t, a = np.meshgrid(np.arange(-0.06, 0.06, 0.015), (math.pi / 3, 2 * math.pi / 3))
+    handle = np.column_stack(
+        [0.18 + 0.016 * np.cos(a.ravel()), 0.21 + t.ravel(), 1.05 + 0.016 * np.sin(a.ravel())]
+    )
+    handle += rng.normal(0, 0.002, handle.shape)
+    assert len(handle) == 16 < PlaneFitConfig().min_points
+    ((bar, members),) = find_bars(handle, PlaneFitConfig())
+    assert len(members) == 16 and abs(bar.u_axis[1]) == pytest.approx(1.0, abs=0.02)
+    assert bar.half_u == pytest.approx(0.06, abs=0.015)
+    assert find_bars(handle, PlaneFitConfig(bar_min_points=25)) == []
+    with pytest.raises(InvalidArgumentError, match="bar_min_points"):
+        PlaneFitConfig(bar_min_points=2)
+
+
+def test_a_handle_at_right_angles_to_its_crank_arm_is_found_along_its_strip():
+    from gat_sim.perception.bars import _bar
+
+    # An arm-crank trainer's handle (12 cm along x, r = 1.6 cm) fixed at the end of a crank arm
+    # (a 20 x 3 x 4 cm box along y, its top seen) at the same height, seen from above: one
+    # cluster in every band, an L that is no bar; both are found along their strips.
+    rng = np.random.default_rng(9)
+    step = 0.015
+    t, a = np.meshgrid(np.arange(-0.06, 0.06, step), np.linspace(0.4, math.pi - 0.4, 3))
+    handle = np.column_stack(
+        [0.5 + t.ravel(), 0.3 + 0.016 * np.cos(a.ravel()), 1.05 + 0.016 * np.sin(a.ravel())]
+    )
+    ay, ax = np.meshgrid(np.arange(0.32, 0.52, step), np.arange(0.445, 0.475, step))
+    arm_top = np.column_stack([ax.ravel(), ay.ravel(), np.full(ax.size, 1.07)])
+    cluster = np.vstack([handle, arm_top])
+    cluster += rng.normal(0, 0.002, cluster.shape)
+    assert _bar(cluster, PlaneFitConfig()) is None
+    bars = find_bars(cluster, PlaneFitConfig())
+    # Two bars: the crank arm's (more points, found first) and the handle's.
+    assert len(bars) == 2
+    (arm, _), (bar, members) = sorted(bars, key=lambda b: abs(b[0].u_axis[0]))
+    assert abs(arm.u_axis[1]) == pytest.approx(1.0, abs=0.02)
+    assert abs(bar.u_axis[0]) == pytest.approx(1.0, abs=0.02)  # along the handle
+    np.testing.assert_allclose(bar.center[:2], (0.5, 0.3), atol=0.015)
+    assert bar.half_u == pytest.approx(0.06, abs=0.02)
+    assert np.mean(members < len(handle)) > 0.7  # mostly the handle's points
+
+
 def test_a_vertical_pole_is_no_bar():
     rng = np.random.default_rng(4)
     pole = _bar_top(rng, (0.0, 0.0, 0.4), (1, 0, 0), 0.016, 0.3)[:, [2, 1, 0]]  # axis along z
@@ -356,13 +402,16 @@ def test_a_handle_jutting_from_a_box_past_its_crank_arm_is_found_without_the_box
     """An arm-crank trainer's handle juts out at the end of a crank arm running 0.5 cm beside the
     head's side face: handle and arm are one flat L-shaped cluster, no bar as a whole. Without
     the points within ``bar_link_m`` of the head's measured face (the arm's, here), its band
-    holds the handle alone: a bar where the handle is."""
+    holds the handle alone: a bar where the handle is, as the handle's strip is."""
     rng = np.random.default_rng(9)
     arm, _ = _patch(rng, (0.08, 0.14, 1.07), (0, 0, 1), (1, 0, 0), 0.1, 0.015, 0.01, 0.002)
     handle = _bar_top(rng, (0.18, 0.21, 1.05), (0, 1, 0), 0.016, 0.06, spacing=0.008)
     face = replace(_plane((0.0, 0.12, 1.05), 0.15, 0.1), normal=np.array([0.0, 1.0, 0.0]))
     points = np.concatenate([arm, handle])
-    assert find_bars(points, PlaneFitConfig()) == []  # the L is no bar, nor its one band
+    # The L is no bar, nor its one band: without the face, its strips are two bars, the arm's
+    # and the handle's (_strip_bars; the handle's skewed by the points where they meet).
+    arm_bar, handle_bar = (b for b, _ in find_bars(points, PlaneFitConfig()))
+    assert abs(arm_bar.u_axis[0]) > 0.95 and abs(handle_bar.u_axis[1]) > 0.9
     ((bar, members),) = find_bars(points, PlaneFitConfig(), [face])
     np.testing.assert_allclose(bar.center[:2], (0.18, 0.21), atol=0.01)
     assert abs(bar.u_axis[1]) == pytest.approx(1.0, abs=0.02)  # along the handle

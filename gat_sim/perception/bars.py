@@ -2,10 +2,11 @@
 
 Bars: the points no plane took (the pool left, rejected patches), and those of the planes no wider
 than a bar (``bar_max_radius_m`` half-width: the facets RANSAC cuts from a cylinder), are split
-into connected clusters (``bar_link_m``); a cluster elongated along a near-horizontal axis
-(principal axis within ``bar_max_tilt_deg`` of horizontal, at least ``bar_min_length_m`` long and
-``bar_min_aspect`` times longer than wide, at most ``bar_max_radius_m`` in radius) is a bar: a
-handle or grip, a cylinder RANSAC cannot fit a plane to. A cluster that is no bar as a whole (a
+into connected clusters (``bar_link_m``); a cluster of at least ``bar_min_points`` elongated along
+a near-horizontal axis (principal axis within ``bar_max_tilt_deg`` of horizontal, at least
+``bar_min_length_m`` long and ``bar_min_aspect`` times longer than wide, at most
+``bar_max_radius_m`` in radius) is a bar: a handle or grip, a cylinder RANSAC cannot fit a plane
+to. A cluster that is no bar as a whole (a
 handle joined to the post or frame it is fixed on) is searched again in horizontal bands
 ``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart (one at least), keeping the bar with the
 most points where bands overlap; a band's cluster that is no bar is searched once more without its
@@ -67,13 +68,13 @@ def find_bars(
     cuts, which join a handle to the box it juts out of); of the bars found in overlapping bands
     the one with the most points is kept.
     """
-    if len(points) < cfg.min_points:
+    if len(points) < cfg.bar_min_points:
         return []
     out: list[tuple[MeasuredPlane, np.ndarray]] = []
     r = cfg.bar_max_radius_m
     stray: np.ndarray | None = None  # computed once a cluster needs its bands
     for members in _clusters(points, cfg.bar_link_m):
-        if len(members) < cfg.min_points:
+        if len(members) < cfg.bar_min_points:
             continue
         bar = _bar(points[members], cfg)
         if bar is not None:
@@ -103,18 +104,79 @@ def _band_bars(
     indices; a cluster that is no bar is searched once more without its ``stray`` points
     (:func:`find_bars`; None: not again)."""
     found: list[tuple[MeasuredPlane, np.ndarray]] = []
-    if len(band) < cfg.min_points:
+    if len(band) < cfg.bar_min_points:
         return found
     for sub in _clusters(points[band], cfg.bar_link_m):
         idx = band[sub]
-        if len(idx) < cfg.min_points:
+        if len(idx) < cfg.bar_min_points:
             continue
         bar = _bar(points[idx], cfg)
         if bar is not None:
             found.append((bar, idx))
         elif stray is not None and stray[idx].any():
             found += _band_bars(points, idx[~stray[idx]], None, cfg)
+        else:
+            found += _strip_bars(points, idx, cfg)
     return found
+
+
+#: Headings [rad] of the axes a band cluster's strips are tried along (5 degree steps).
+_STRIP_HEADINGS = np.radians(np.arange(0.0, 180.0, 5.0))
+
+
+def _strip_bars(
+    points: np.ndarray, idx: np.ndarray, cfg: PlaneFitConfig
+) -> list[tuple[MeasuredPlane, np.ndarray]]:
+    """The bars along the densest strips of a band cluster that is no bar (``idx``: indices
+    into ``points``), each with its indices. Of the lines along ``_STRIP_HEADINGS``, at offsets
+    a ``raster_m`` apart, the one with the most of the cluster's points not in a bar yet within
+    ``bar_max_radius_m`` of it is found, and the largest connected run of the cluster's points
+    within that of it tested as a bar (points where two bars meet count for both; each is one
+    bar's member); the search repeats until a run is no bar or a strip cut from a wider surface
+    (:func:`_cut_from_wider`). An arm-crank trainer's handle and the crank arm it is fixed on,
+    at right angles, are one cluster in every band (no-prior seed 0's ``hand_trainer_03``): two
+    bars, which the naming tells apart by the template's layout."""
+    half, step = cfg.bar_max_radius_m, cfg.raster_m
+    found: list[tuple[MeasuredPlane, np.ndarray]] = []
+    xy = points[idx, :2]
+    free = np.ones(len(idx), dtype=bool)  # not a bar's member yet
+    while np.count_nonzero(free) >= cfg.bar_min_points:
+        best, best_n = np.zeros(len(idx), dtype=bool), 0
+        for h in _STRIP_HEADINGS:
+            s = xy @ np.array([-math.sin(h), math.cos(h)])
+            for o in np.arange(s[free].min(), s[free].max() + step, step):
+                inside = np.abs(s - o) <= half
+                n = int(np.count_nonzero(inside & free))
+                if n > best_n:
+                    best, best_n = inside, n
+        if best_n == len(idx):
+            break  # the strip is the whole cluster, which is no bar
+        strip = np.flatnonzero(best)
+        run = strip[max(_clusters(points[idx[strip]], cfg.bar_link_m), key=len)]
+        members = run[free[run]]
+        if len(members) < cfg.bar_min_points:
+            break
+        bar = _bar(points[idx[run]], cfg)
+        if bar is None or _cut_from_wider(bar, points[idx[~best]], half, cfg):
+            break
+        found.append((bar, idx[members]))
+        free[members] = False
+    return found
+
+
+def _cut_from_wider(bar: MeasuredPlane, rest: np.ndarray, half: float, cfg: PlaneFitConfig) -> bool:
+    """Whether the cluster's other points (``rest``) lie beside a strip's bar (the strip
+    ``half`` wide on each side of its axis), within one more strip width, along more than
+    ``bar_max_continued`` of its length (``raster_m`` bins): a strip cut from a wider surface (a
+    seat's band), not a bar. A crank arm at a handle's end is beside a few bins of it."""
+    axis, side = bar.u_axis, np.array([-bar.u_axis[1], bar.u_axis[0], 0.0])
+    step = cfg.raster_m
+    n_bins = max(1, math.ceil(2 * bar.half_u / step))
+    rel = rest - bar.center
+    t, w = rel @ axis, np.abs(rel @ side)
+    beside = (np.abs(t) <= bar.half_u) & (w > half) & (w <= 3 * half)
+    bins = np.minimum(((t[beside] + bar.half_u) / step).astype(int), n_bins - 1)
+    return len(np.unique(bins)) > cfg.bar_max_continued * n_bins
 
 
 def _bar(p: np.ndarray, cfg: PlaneFitConfig) -> MeasuredPlane | None:

@@ -107,6 +107,12 @@ class PlaneFitConfig:
         bar_link_m: Neighbour distance that links the left-over points into clusters [m].
         bar_max_radius_m: Largest radius of a bar [m] (handles and grips: 1.6-1.8 cm).
         bar_min_length_m: Shortest bar [m].
+        bar_min_points: Fewest points of a bar (a cluster or band tested as one). Fewer than a
+            plane's ``min_points``: the fused cloud's 1.5 cm voxels
+            (:class:`~gat_sim.perception.clouds.FusionConfig` ``voxel_m``) hold a bar as the
+            strip of its visible half, about 2 voxels across, so the shortest bar
+            (``bar_min_length_m``) has about 10; an arm-crank trainer's 12 cm handles gave
+            clusters of 10-16 and were never measured at 25.
         bar_min_aspect: Smallest length-to-width ratio of a bar [-].
         bar_max_tilt_deg: Largest angle of a bar's axis from horizontal [deg].
         bar_max_continued: Largest share of a bar's length along which the object's points go
@@ -138,6 +144,7 @@ class PlaneFitConfig:
     bar_link_m: float = 0.03
     bar_max_radius_m: float = 0.03
     bar_min_length_m: float = 0.08
+    bar_min_points: int = 10
     bar_min_aspect: float = 3.0
     bar_max_tilt_deg: float = 25.0
     bar_max_continued: float = 0.5
@@ -152,6 +159,8 @@ class PlaneFitConfig:
         for name in ("inlier_sigmas", "min_tol_m", "raster_m", "min_area_m2", "max_rms_m"):
             if not getattr(self, name) > 0:
                 raise InvalidArgumentError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.bar_min_points < 3:
+            raise InvalidArgumentError(f"bar_min_points must be >= 3, got {self.bar_min_points}")
         if not 0 <= self.extent_trim < 0.25:
             raise InvalidArgumentError(f"extent_trim must be in [0, 0.25), got {self.extent_trim}")
         if not 0 < self.min_fill <= 1:
