@@ -144,11 +144,15 @@ def _strip_bars(
         best, best_n = np.zeros(len(idx), dtype=bool), 0
         for h in _STRIP_HEADINGS:
             s = xy @ np.array([-math.sin(h), math.cos(h)])
-            for o in np.arange(s[free].min(), s[free].max() + step, step):
-                inside = np.abs(s - o) <= half
-                n = int(np.count_nonzero(inside & free))
-                if n > best_n:
-                    best, best_n = inside, n
+            on = np.sort(s[free])
+            offsets = np.arange(on[0], on[-1] + step, step)
+            # Free points within half of each offset, all offsets at once (sorted positions).
+            counts = np.searchsorted(on, offsets + half, "right") - np.searchsorted(
+                on, offsets - half, "left"
+            )
+            k = int(np.argmax(counts))
+            if counts[k] > best_n:
+                best, best_n = np.abs(s - offsets[k]) <= half, int(counts[k])
         if best_n == len(idx):
             break  # the strip is the whole cluster, which is no bar
         strip = np.flatnonzero(best)
