@@ -6,13 +6,14 @@ into connected clusters (``bar_link_m``); a cluster of at least ``bar_min_points
 a near-horizontal axis (principal axis within ``bar_max_tilt_deg`` of horizontal, at least
 ``bar_min_length_m`` long and ``bar_min_aspect`` times longer than wide, at most
 ``bar_max_radius_m`` in radius) is a bar: a handle or grip, a cylinder RANSAC cannot fit a plane
-to. A cluster that is no bar as a whole (a
-handle joined to the post or frame it is fixed on) is searched again in horizontal bands
-``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart (one at least), keeping the bar with the
-most points where bands overlap; a band's cluster that is no bar is searched once more without its
-points within ``bar_link_m`` of the object's planes wider than a bar, the strays of a face the band
-cuts (an arm-crank trainer's handle juts out at the end of a crank arm running 0.5 cm beside the
-head's side face: handle, arm and face were one cluster whose bands held no bar). A bar along most
+to. A cluster that is no bar as a whole (a handle joined to the post or frame it is fixed on) is
+searched again in horizontal bands ``2 * bar_max_radius_m`` thick, ``bar_max_radius_m`` apart
+(one at least), keeping the bar with the most points where bands overlap; a band's cluster that
+is no bar is searched once more without its points within ``bar_link_m`` of the object's planes
+wider than a bar, the strays of a face the band cuts (an arm-crank trainer's handle juts out at
+the end of a crank arm running 0.5 cm beside the head's side face: handle, arm and face were one
+cluster whose bands held no bar), and one that is still no bar along its densest strips (the
+handle and its crank arm at right angles, an L; :func:`_strip_bars`). A bar along most
 of whose length (more than ``bar_max_continued``) the object's points go on right above or below
 it, 1.5-4.5 cm beyond its own points, is no bar: it is a board's edge (a chair back's top, seen
 from above as a strip 3-4 cm wide) or a band the height bands cut from a board (both faces of a
