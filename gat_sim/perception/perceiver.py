@@ -27,6 +27,7 @@ simulated): the caller accounts for the motion and capture time (the executor's 
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -39,6 +40,7 @@ from gat_sim.perception.clouds import (
     FusionConfig,
     ObjectTracks,
     Track,
+    ViewCloud,
     point_normals,
     view_cloud,
 )
@@ -189,6 +191,9 @@ class Perceiver:
         self._room_fp = room.footprints()
         self._room_aabb = [f.aabb() for f in self._room_fp]
         self._fits: dict[tuple[int, int, int, int], PerceivedObject] = {}
+        self._view_frontiers: weakref.WeakKeyDictionary[
+            ViewCloud, tuple[np.ndarray, np.ndarray]
+        ] = weakref.WeakKeyDictionary()
 
     # ---------------------------------------------------------------- stage 1: the scene
     def exploration_poses(self) -> list[tuple[float, float]]:
@@ -378,25 +383,34 @@ class Perceiver:
 
     def _frontier(self, track: Track, region: Region) -> tuple[np.ndarray, np.ndarray]:
         """The track's frontier inside ``region`` (grown by ``region_grow_m``): its points at
-        the image's edge, high enough to matter, and their surface normals, each from the
-        ``k_normal`` nearest points of the view that measured it (turned towards that camera;
-        :class:`~gat_sim.perception.viewpoints.NextBestView`)."""
-        nbv = self.config.nbv
-        pts, nrm = [], []
-        for c in track.clouds:
-            if c.border_px is None:
-                continue
-            cut = np.flatnonzero(
-                (c.border_px <= nbv.frontier_border_px) & (c.points_m[:, 2] >= nbv.frontier_min_z_m)
-            )
-            if len(cut):
-                pts.append(c.points_m[cut])
-                nrm.append(point_normals(c.points_m, c.to_camera, self.config.planes.k_normal, cut))
-        if not pts:
-            return np.zeros((0, 3)), np.zeros((0, 3))
-        p, n = np.concatenate(pts), np.concatenate(nrm)
+        the image's edge, high enough to matter, and their surface normals
+        (:meth:`_view_frontier`; :class:`~gat_sim.perception.viewpoints.NextBestView`)."""
+        cuts = [self._view_frontier(c) for c in track.clouds]
+        p, n = np.concatenate([c[0] for c in cuts]), np.concatenate([c[1] for c in cuts])
         inside = _inside(p[:, :2], region, self.config.region_grow_m)
         return p[inside], n[inside]
+
+    def _view_frontier(self, cloud: ViewCloud) -> tuple[np.ndarray, np.ndarray]:
+        """One view's frontier points and their normals, each from the ``k_normal`` nearest
+        points of that view (turned towards its camera); none for points not from an image.
+        Computed once per view cloud: a track's clouds never change, and its frontier is asked
+        for after every view."""
+        if cloud not in self._view_frontiers:
+            nbv, none = self.config.nbv, np.zeros((0, 3))
+            cut = (
+                np.flatnonzero(
+                    (cloud.border_px <= nbv.frontier_border_px)
+                    & (cloud.points_m[:, 2] >= nbv.frontier_min_z_m)
+                )
+                if cloud.border_px is not None
+                else np.zeros(0, dtype=np.intp)
+            )
+            k = self.config.planes.k_normal
+            self._view_frontiers[cloud] = (
+                cloud.points_m[cut],
+                point_normals(cloud.points_m, cloud.to_camera, k, cut) if len(cut) else none,
+            )
+        return self._view_frontiers[cloud]
 
     def _missing_parts(self, track: Track) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Points every ``hull_step_m`` on the spots where a known category's template puts

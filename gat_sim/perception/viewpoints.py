@@ -488,36 +488,30 @@ class NextBestView:
         self._taken.append(best)
         return best, best_gain
 
-    def _sees_hull(self, points: np.ndarray, normals: np.ndarray, cams: _Cameras) -> np.ndarray:
-        """(K, N) mask of hull points each view sees (:func:`visible`)."""
+    def _sees_hull(
+        self, points: np.ndarray, normals: np.ndarray, cams: _Cameras, margin_px: float = 0.0
+    ) -> np.ndarray:
+        """(K, N) mask of hull points each view sees (:func:`visible`), ``margin_px`` inside."""
         cfg = self.config
-        return _visible(points, normals, cams, self.intrinsics, self.range_m, cfg.max_view_deg, 0.0)
+        return _visible(
+            points, normals, cams, self.intrinsics, self.range_m, cfg.max_view_deg, margin_px
+        )
 
     def _sees_part(self, points: np.ndarray, normals: np.ndarray, cams: _Cameras) -> np.ndarray:
         """(K, N) mask of missing parts' points each view sees (:meth:`next_view`)."""
         cfg = self.config
-        seen = _visible(
-            points,
-            normals,
-            cams,
-            self.intrinsics,
-            self.range_m,
-            cfg.part_max_view_deg,
-            cfg.frontier_margin_px,
-        )
-        near = np.linalg.norm(points[None] - cams.pos[:, None, :], axis=-1) <= cfg.part_range_m
-        return seen & near
-
-    def _resolves(self, points: np.ndarray, normals: np.ndarray, cams: _Cameras) -> np.ndarray:
-        """(K, N) mask of frontier cells each view resolves: sees them (:func:`visible`)
-        ``frontier_margin_px`` inside every edge."""
-        cfg = self.config
+        near, far = self.range_m[0], min(self.range_m[1], cfg.part_range_m)
         return _visible(
             points,
             normals,
             cams,
             self.intrinsics,
-            self.range_m,
-            cfg.max_view_deg,
+            (near, far),
+            cfg.part_max_view_deg,
             cfg.frontier_margin_px,
         )
+
+    def _resolves(self, points: np.ndarray, normals: np.ndarray, cams: _Cameras) -> np.ndarray:
+        """(K, N) mask of frontier cells each view resolves: sees them as hull points
+        ``frontier_margin_px`` inside every edge."""
+        return self._sees_hull(points, normals, cams, self.config.frontier_margin_px)
