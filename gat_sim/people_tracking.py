@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from gat_sim.components import DENSE_MAX_POINTS, linked_components, pair_components
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.navigation import OccupancyGrid
 
@@ -241,9 +242,7 @@ class PeopleTracker:
         n = len(xy)
         if n == 0:
             return []
-        label, k = (_components_dense if n <= _DENSE_MAX_POINTS else _components_sparse)(
-            xy, cfg.cluster_gap_m
-        )
+        label, k = _components(xy, cfg.cluster_gap_m)
         # The points of each cluster in their order, from one stable sort (not a boolean index
         # per cluster).
         grouped = xy.take(np.argsort(label, kind="stable"), axis=0)
@@ -353,50 +352,18 @@ class PeopleTracker:
         )
 
 
-#: Largest cloud the tracker clusters over a dense distance matrix; above it the neighbour pairs
-#: come from a k-d tree. The demo's scans have up to 1,869 points off the map (median 20); on
-#: three random walks the dense search takes 1.6 ms at 300 points and 64 ms at 1,800, the k-d
-#: tree 1.2 and 12 ms. Both give the same clusters.
-_DENSE_MAX_POINTS = 300
-
-
-def _components_dense(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
-    """Single-linkage components of ``xy`` within ``gap_m`` [m], numbered by their first point:
-    (label per point, number of components); over the dense linkage matrix.
-
-    Each point's label starts as its own index and becomes the smallest label among its
-    neighbours (itself included), then that label's label (pointer jumping), until no
-    neighbour has a smaller one: every label is then its component's smallest index, whatever
-    order the steps took. A cluster of a few hundred points is done in a handful of whole-array
-    steps (a breadth-first search, point by point, took most of the tracker's update)."""
+def _components(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
+    """Single-linkage components of ``xy`` within ``gap_m`` [m] (``hypot <= gap_m``), numbered
+    by their first point (:mod:`gat_sim.components`): over the dense distance matrix up to
+    :data:`~gat_sim.components.DENSE_MAX_POINTS` points, else from the pairs a k-d tree finds
+    within a hair more than ``gap_m``, kept by the same test, so the graph is the same."""
     n = len(xy)
-    near = np.hypot(xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1]) <= gap_m
-    label = np.arange(n)
-    while True:
-        low = np.where(near, label[None, :], n).min(axis=1)
-        if np.array_equal(low, label):
-            break
-        label = low.take(low)
-    first = label == np.arange(n)  # each component's first point
-    return (np.cumsum(first) - 1).take(label), int(np.count_nonzero(first))
-
-
-def _components_sparse(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
-    """:func:`_components_dense`'s result from the pairs a k-d tree finds within a hair more than
-    ``gap_m``, kept by the same ``hypot <= gap_m`` test, so the linkage graph is the same."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    if n <= DENSE_MAX_POINTS:
+        dx, dy = xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1]
+        return linked_components(np.hypot(dx, dy) <= gap_m)
     from scipy.spatial import cKDTree
 
-    n = len(xy)
     pairs = cKDTree(xy).query_pairs(gap_m * (1 + 1e-9) + 1e-12, output_type="ndarray")
     i, j = pairs[:, 0], pairs[:, 1]
     keep = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]) <= gap_m
-    graph = coo_matrix((np.ones(int(keep.sum())), (i[keep], j[keep])), shape=(n, n))
-    _, raw = connected_components(graph, directed=False)
-    # Renumber in order of each component's first point, as the dense search does.
-    _, first = np.unique(raw, return_index=True)
-    order = np.argsort(first)
-    rank = np.empty(len(order), dtype=int)
-    rank[order] = np.arange(len(order))
-    return rank[raw], len(order)
+    return pair_components(n, i[keep], j[keep])

@@ -151,25 +151,17 @@ def test_a_tracks_history_array_follows_its_history_as_it_grows_and_forgets():
 
 
 def test_the_k_d_tree_components_of_a_large_cloud_are_the_dense_ones():
-    from gat_sim.people_tracking import _components_dense, _components_sparse
+    from gat_sim.components import DENSE_MAX_POINTS, linked_components
+    from gat_sim.people_tracking import _components
 
     rng = np.random.default_rng(3)
     walks = [np.cumsum(rng.normal(0, 0.05, (200, 2)), 0) + rng.uniform(0, 10, 2) for _ in range(3)]
     spaced = np.stack([np.arange(20) * 0.3, np.full(20, 9.5)], axis=1)  # pairs exactly 0.3 apart
     xy = np.concatenate([*walks, spaced, rng.uniform(0, 10, (150, 2))])
     xy = xy[rng.permutation(len(xy))]
-    dense, sparse = _components_dense(xy, 0.3), _components_sparse(xy, 0.3)
+    assert len(xy) > DENSE_MAX_POINTS  # the k-d tree's path
+    sparse = _components(xy, 0.3)
+    dx, dy = xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1]
+    dense = linked_components(np.hypot(dx, dy) <= 0.3)
     assert sparse[1] == dense[1] > 3
     assert np.array_equal(sparse[0], dense[0])  # same components, numbered alike
-
-
-def test_dense_components_follow_a_chain_numbered_against_the_points_order():
-    from gat_sim.people_tracking import _components_dense
-
-    # A lone point, a chain of 30 points 0.25 m apart listed from its far end (the smallest
-    # label must travel the whole chain), and two points 0.31 m apart (two components).
-    chain = np.stack([np.arange(30)[::-1] * 0.25, np.zeros(30)], axis=1)
-    xy = np.concatenate([[[0.0, 5.0]], chain, [[3.0, 2.0], [3.31, 2.0]]])
-    label, k = _components_dense(xy, 0.3)
-    assert k == 4
-    assert label.tolist() == [0] + [1] * 30 + [2, 3]

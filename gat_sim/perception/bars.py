@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gat_sim.components import pair_components
 from gat_sim.perception.measured_plane import MeasuredPlane, distance_to_rectangle
 
 if TYPE_CHECKING:
@@ -44,14 +45,11 @@ __all__ = ["board_edge", "find_bars"]
 
 
 def _clusters(points: np.ndarray, link_m: float) -> list[np.ndarray]:
-    """Indices of the connected clusters of ``points`` (neighbours within ``link_m``)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
+    """Indices of the connected clusters of ``points`` (neighbours within ``link_m``), in the
+    order of their first point."""
     pairs = cKDTree(points).query_pairs(link_m, output_type="ndarray")
     n = len(points)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, label = connected_components(graph, directed=False)
+    label, _ = pair_components(n, pairs[:, 0], pairs[:, 1])
     order = np.argsort(label, kind="stable")
     return np.split(order, np.flatnonzero(np.diff(label[order])) + 1) if n else []
 
