@@ -417,3 +417,28 @@ def test_a_handle_jutting_from_a_box_past_its_crank_arm_is_found_without_the_box
     assert abs(bar.u_axis[1]) == pytest.approx(1.0, abs=0.02)  # along the handle
     assert bar.half_u == pytest.approx(0.06, abs=0.015)
     assert np.mean(members >= len(arm)) > 0.95  # the handle's points (and a corner of the arm)
+
+
+def test_inlier_counts_are_the_points_near_each_plane_with_a_normal_like_its_own():
+    from gat_sim.perception.planes import _SCORE_CHUNK, _inlier_counts
+
+    rng = np.random.default_rng(4)
+    pts = rng.uniform(-1, 1, (500, 3))
+    pts[:200, 2] = rng.normal(0, 0.004, 200)  # 200 points on z = 0, 40 of them tilted
+    nrm = rng.normal(size=(500, 3))
+    nrm[:200] = [0.0, 0.0, 1.0]
+    nrm[:40] = [0.0, np.sin(0.8), np.cos(0.8)]  # 46 deg off the plane's normal
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    hyp = rng.normal(size=(3 * _SCORE_CHUNK + 5, 3))  # chunks and a remainder
+    hyp[0] = [0.0, 0.0, -1.0]  # the plane, either sign
+    hyp /= np.linalg.norm(hyp, axis=1)[:, None]
+    offset = rng.normal(0, 0.3, len(hyp))
+    offset[0] = 0.0
+    tol = np.full(500, 0.01)
+    cos_tol = math.cos(math.radians(25.0))
+    counts = _inlier_counts(hyp, offset, pts, nrm, tol, cos_tol)
+    near = np.abs(pts @ hyp.T - offset) <= tol[:, None]
+    aligned = np.abs(nrm @ hyp.T) >= cos_tol
+    assert counts.tolist() == np.count_nonzero(near & aligned, axis=0).tolist()
+    in_plane = int(np.count_nonzero(np.abs(pts[:200, 2]) <= 0.01))
+    assert counts[0] == in_plane - int(np.count_nonzero(np.abs(pts[:40, 2]) <= 0.01))

@@ -190,12 +190,12 @@ class PlaneRejection:
     n_points: int
 
 
-#: Hypotheses :func:`_inlier_counts` scores at once: its two (16, 2000) float64 temporaries
-#: (256 KiB each) stay in a core's 512 KiB L2 cache and in the allocator's free lists (whole
-#: (150, 2000) ones cost more in page faults than in arithmetic). On this machine's EPYC, 150
-#: hypotheses against 2,000 points, five alternated repeats: 2.4-4.2 ms a call at 16 against
-#: 3.0-4.4 ms at 32 and 8.2 ms unchunked.
-_SCORE_CHUNK = 16
+#: Hypotheses :func:`_inlier_counts` scores at once: its (8, 2000) float64 temporaries (128 KiB
+#: each) stay in a core's L2 cache and in the allocator's free lists (whole (150, 2000) ones cost
+#: more in page faults than in arithmetic). On this machine's EPYC, 150 hypotheses against 2,000
+#: points, 200 repeats: 1.4 ms a call at 8 against 1.7 ms at 16, 1.8 ms at 32 and 4.3 ms
+#: unchunked.
+_SCORE_CHUNK = 8
 
 
 def _inlier_counts(
@@ -209,20 +209,17 @@ def _inlier_counts(
     """For each unit plane ``hyp[i] . x = offset[i]``, how many of ``points`` lie within their
     ``tol`` of it with a normal within ``cos_tol`` of its (either sign).
 
-    The dot products are summed elementwise, ``(h0 x0 + h1 x1) + h2 x2``: products with an inner
-    size of 3 are faster without BLAS, whose threads contend on a busy machine."""
+    The dot products are ``einsum``'s own loops, ``(h0 x0 + h1 x1) + h2 x2`` in one pass: with
+    an inner size of 3 they are faster than BLAS (whose threads contend on a busy machine) and
+    than three elementwise products (1.4 ms a call against 2.8 ms, the same counts)."""
     pt, nt = np.ascontiguousarray(points.T), np.ascontiguousarray(normals.T)
     counts = np.empty(len(hyp), dtype=np.intp)
     for s in range(0, len(hyp), _SCORE_CHUNK):
         h = hyp[s : s + _SCORE_CHUNK]
-        dist = h[:, 0, None] * pt[0]
-        dist += h[:, 1, None] * pt[1]
-        dist += h[:, 2, None] * pt[2]
+        dist = np.einsum("ij,jk->ik", h, pt)
         dist -= offset[s : s + _SCORE_CHUNK, None]
         near = np.abs(dist, out=dist) <= tol
-        cos = h[:, 0, None] * nt[0]
-        cos += h[:, 1, None] * nt[1]
-        cos += h[:, 2, None] * nt[2]
+        cos = np.einsum("ij,jk->ik", h, nt)
         near &= np.abs(cos, out=cos) >= cos_tol
         counts[s : s + _SCORE_CHUNK] = np.count_nonzero(near, axis=1)
     return counts
