@@ -15,10 +15,11 @@ import numpy as np
 
 __all__ = ["DENSE_MAX_POINTS", "linked_components", "pair_components"]
 
-#: Most points searched over a dense linkage matrix; above it, ``scipy.sparse.csgraph``. On the
-#: demo's LiDAR clouds and the perception's left-over points (median 20-30 points) the dense
-#: search takes 40-90 µs a call against 300-400 µs; on three random walks, 1.6 ms at 300
-#: points against 1.2 ms, 64 ms at 1,800 against 12 ms.
+#: Most points searched over a dense linkage matrix; above it, ``scipy.sparse.csgraph``. The bar
+#: search's clusters of bench_perception seeds 0-2 (2,489 calls, median 28 points): 0.78 s
+#: against 1.09 s in scipy, the k-d tree's pairs included; the demo's LiDAR clouds (6,283,
+#: median 20 points): 84 µs a call. On three random walks, 1.6 ms at 300 points against
+#: scipy's 1.2 ms, 64 ms at 1,800 against 12 ms.
 DENSE_MAX_POINTS = 300
 
 

@@ -209,9 +209,10 @@ def _inlier_counts(
     """For each unit plane ``hyp[i] . x = offset[i]``, how many of ``points`` lie within their
     ``tol`` of it with a normal within ``cos_tol`` of its (either sign).
 
-    The dot products are ``einsum``'s own loops, ``(h0 x0 + h1 x1) + h2 x2`` in one pass: with
-    an inner size of 3 they are faster than BLAS (whose threads contend on a busy machine) and
-    than three elementwise products (1.4 ms a call against 2.8 ms, the same counts)."""
+    The dot products are ``einsum``'s own loops (no BLAS, whose threads contend on a busy
+    machine): 1.4 ms a call against 2.8 ms for three elementwise products, and the same sums
+    ``(h0 x0 + h1 x1) + h2 x2`` bit for bit with this machine's numpy (a build whose loops fused
+    the multiply and the add would differ in the last bit, as BLAS builds do)."""
     pt, nt = np.ascontiguousarray(points.T), np.ascontiguousarray(normals.T)
     counts = np.empty(len(hyp), dtype=np.intp)
     for s in range(0, len(hyp), _SCORE_CHUNK):
