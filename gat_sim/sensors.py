@@ -242,7 +242,8 @@ class Lidar:
         if cfg.self_filter:
             hit &= ~self._robot_geom[np.maximum(geom, 0)]
         if cfg.noise_std_m > 0:
-            dist[hit] += self._rng.normal(0.0, cfg.noise_std_m, int(hit.sum()))
+            returns = np.flatnonzero(hit)  # row numbers, not a boolean index: the same draws
+            dist[returns] += self._rng.normal(0.0, cfg.noise_std_m, len(returns))
         valid = hit & (dist >= cfg.min_range_m) & (dist <= cfg.max_range_m)
         ranges = np.where(valid, dist, np.inf)
         geom[~valid] = -1
@@ -290,10 +291,14 @@ class Lidar:
             elif np.all(radius > 0):  # a plane (radius 0) is unbounded: cast everything
                 centres = np.concatenate([seen[2][moved], xpos[moved]]) - site_pos
                 r = np.concatenate([radius, radius]) * (1 + 1e-9) + 1e-9
-                dirs = self._vec.reshape(-1, 3)
-                along = dirs @ centres.T  # (rays, spheres)
-                off2 = np.einsum("ij,ij->i", centres, centres)[None, :] - along * along
-                rays = np.flatnonzero(np.any((off2 <= r * r) & (along >= -r), axis=1))
+                # A unit beam d from the site meets the sphere (c, r) ahead of it only if
+                # d . c >= sqrt(|c|^2 - r^2); a sphere around the site meets every beam. The
+                # threshold is lowered by a hair, so the beams kept include every one that can.
+                gap2 = np.einsum("ij,ij->i", centres, centres) - r * r
+                near = np.sqrt(np.maximum(gap2, 0.0)) * (1 - 1e-9) - 1e-9
+                near[gap2 <= 0] = -np.inf
+                along = self._vec.reshape(-1, 3) @ centres.T  # (rays, spheres)
+                rays = np.flatnonzero(np.any(along >= near, axis=1))
         if rays is None:
             rot = site_mat.reshape(3, 3)
             self._vec[:] = (self._dirs_local @ rot.T).ravel()
