@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
@@ -80,6 +81,7 @@ __all__ = [
     "SweepGeometry",
     "SweepPlan",
     "SweepViewpoint",
+    "chain_move",
     "geometry_collides",
     "plan_sweep",
     "robot_move",
@@ -417,19 +419,34 @@ def safe_move(
             else:
                 plans.append([np.concatenate([q_from[BASE], STOWED_ARM]), folded, back, q_to])
     for waypoints in plans:
-        traj: PiecewiseTrajectory | None = None
-        q = q_from
-        for w in waypoints:
-            if np.allclose(w, q, atol=1e-9):
-                continue
-            leg = robot_move(q, w, base, arm)
-            traj = leg if traj is None else traj.then(leg)
-            q = leg.final
-        if traj is None:
-            return hold(q_from, 0.0)
-        if not _move_collides(ik, qpos, traj, dt):
+        traj = chain_move(ik, qpos, q_from, waypoints, base, arm, dt)
+        if traj is not None:
             return traj
     return None
+
+
+def chain_move(
+    ik: LampIK,
+    qpos: np.ndarray,
+    q_from: np.ndarray,
+    waypoints: Sequence[np.ndarray],
+    base: BaseLimits,
+    arm: JointLimits,
+    dt: float,
+) -> PiecewiseTrajectory | None:
+    """Rest-to-rest :func:`robot_move` legs from ``q_from`` through ``waypoints`` (robot
+    joints), or None when the chain collides (sampled every ``dt`` [s], ``mj_collision``)."""
+    traj: PiecewiseTrajectory | None = None
+    q = np.asarray(q_from, dtype=float)
+    for w in waypoints:
+        if np.allclose(w, q, atol=1e-9):
+            continue
+        leg = robot_move(q, w, base, arm)
+        traj = leg if traj is None else traj.then(leg)
+        q = leg.final
+    if traj is None:
+        return hold(q_from, 0.0)
+    return None if _move_collides(ik, qpos, traj, dt) else traj
 
 
 def plan_sweep(

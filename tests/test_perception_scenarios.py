@@ -200,6 +200,8 @@ def test_a_view_from_where_the_base_stands_moves_the_arm_without_driving(monkeyp
         "_drive",
         lambda self, ex, pose, result, keep_lift=False: drives.append(pose) or True,
     )
+    # No arm moving on the way (as near people): the drive, then the arm.
+    monkeypatch.setattr(DrivenPerception, "_drive_moving_arm", lambda self, ex, target: None)
     moved = []
 
     def views(data, region, move, wanted):
@@ -217,6 +219,41 @@ def test_a_view_from_where_the_base_stands_moves_the_arm_without_driving(monkeyp
     assert len(drives) == 1 and np.allclose(drives[0], away[BASE])
     np.testing.assert_allclose(ex.robot_q()[ARM], raised[ARM], atol=1e-6)
     assert perception.views == 2
+    perception.close()
+
+
+@pytest.mark.slow
+def test_the_arm_moves_on_a_drive_between_views_unless_people_are_near(monkeypatch):
+    from gat_sim.perception.driven import DrivenPerception
+    from gat_sim.robot import ARM, BASE, STOWED_ARM, TRAVEL_LIFT_MAX_M
+    from gat_sim.sweep import safe_move
+    from gat_sim.trajectory import base_trajectory
+
+    scene = sample_scene(0, n_objects=1, n_bystanders=0)
+    ex = Executor(scene)
+    perception = DrivenPerception(ex, {o.id: o.category.value for o in scene.objects}, SMALL_IMAGES)
+    here = ex.robot_q()
+    here[ARM] = (1.0, 0.0, -0.3)  # raised at a view
+    ex.data.qpos[ex.index.qpos_adr] = here
+    target = here.copy()
+    target[BASE] = here[BASE] + np.array([0.0, -1.2, 0.4])
+    target[ARM] = (1.1, 0.2, -0.4)
+    motion = perception._drive_moving_arm(ex, target)
+    assert motion is not None
+    np.testing.assert_allclose(motion.final, target, atol=1e-6)
+    # Against folding with the base standing, driving, and raising with the base standing.
+    travel = np.array([TRAVEL_LIFT_MAX_M, *STOWED_ARM[1:]])
+    limits = (ex.base_limits, ex.arm_limits, ex.config.sweep.collision_check_dt_s)
+    fold = safe_move(ex.ik, ex.data.qpos.copy(), here, np.r_[here[BASE], travel], *limits)
+    drive = base_trajectory(np.array([here[:2], target[:2]]), here[2], target[2], ex.base_limits)
+    raise_ = safe_move(ex.ik, ex.data.qpos.copy(), np.r_[target[BASE], travel], target, *limits)
+    assert fold is not None and raise_ is not None
+    standing_s = fold.duration_s + drive.duration_s + raise_.duration_s
+    assert motion.duration_s < 0.7 * standing_s
+    # Someone within the interlock's radius of the way: no arm moving on it.
+    near = here[:2] + np.array([0.5, -0.6])
+    monkeypatch.setattr(type(ex.control), "bystanders_xy", lambda self, t: near[None, :])
+    assert perception._drive_moving_arm(ex, target) is None
     perception.close()
 
 

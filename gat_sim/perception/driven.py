@@ -18,6 +18,15 @@ PERCEIVE targets (the others fall through to the executor's hold):
   view's joints (a collision-checked joint move, :func:`gat_sim.sweep.safe_move`) and holds still for the capture
   (``perceive_s`` again: a depth frame and an RGB frame with the detector). A view it cannot
   reach or whose arm move collides is not captured (the next-best view is chosen without it).
+  **The arm moves on the way**: when nobody is within the interlock's radius of the path's
+  first and last legs, the drive to a view is one chain of rest-to-rest moves along the planned
+  path (:func:`gat_sim.sweep.chain_move`, collision-checked as the arm's moves are) in which the
+  arm folds while the base drives the first leg, stays folded on the legs between, and rises to
+  the view's joints on the last (a one-leg path: it goes there directly), instead of folding
+  with the base standing, driving, and raising with the base standing: those two arm moves were
+  half of perceiving's time (no-prior seeds 0 and 1: 484 of 921 s and 463 of 925 s, about 10 of
+  a view's 17 s). A chain that collides, or near people, falls back to the stand-still moves.
+  Counted in :attr:`DrivenPerception.arm_on_the_way`.
 
 So perceiving costs simulated time as any motion does (the time budget counts it, bystanders
 pause it, the recorder sees it), in both execution modes; the capture renders from where the
@@ -39,15 +48,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gat_sim.control import ControlAbort
-from gat_sim.execution_config import SubtaskResult
+from gat_sim.errors import UnreachableError
+from gat_sim.execution_config import MapSource, SubtaskResult
 from gat_sim.fsm import ExecEvent
 from gat_sim.knowledge import REGION_PREFIX, ROOM_TARGET
+from gat_sim.navigation import plan_path
 from gat_sim.perception.perceiver import PerceivedObject, Perceiver, PerceiverConfig
 from gat_sim.perception.viewpoints import Region
-from gat_sim.robot import ARM, BASE
-from gat_sim.sweep import safe_move
+from gat_sim.robot import ARM, BASE, STOWED_ARM, TRAVEL_LIFT_MAX_M, YAW
+from gat_sim.sweep import chain_move, safe_move
 from gat_sim.tasks import Op, Subtask
-from gat_sim.trajectory import hold
+from gat_sim.trajectory import PiecewiseTrajectory, hold, wrap_angle
 
 if TYPE_CHECKING:
     from gat_sim.executor import Executor
@@ -94,6 +105,8 @@ class DrivenPerception:
         self.views = 0
         self.scans = 0
         self.skipped = 0
+        #: Views reached with the arm moving on the way (module docstring).
+        self.arm_on_the_way = 0
         #: Simulated time spent perceiving [s] (motion and holds of PERCEIVE room / region).
         self.time_s = 0.0
         #: Wall time of the vision pipeline and its motions [s].
@@ -146,28 +159,74 @@ class DrivenPerception:
             there = target[BASE]
             yaw_err = abs(math.remainder(float(there[2] - here[2]), math.tau))
             stays = float(np.hypot(*(there[:2] - here[:2]))) <= SAME_BASE_M and yaw_err <= SAME_YAW
-            if not stays and not self._drive(ex, tuple(there), result, keep_lift=True):
-                return False
-            now = ex.robot_q()
-            arm = safe_move(
-                ex.ik,
-                ex.data.qpos.copy(),
-                now,
-                np.concatenate([now[BASE], target[ARM]]),
-                ex.base_limits,
-                ex.arm_limits,
-                ex.config.sweep.collision_check_dt_s,
-            )
-            if arm is None:
-                self.skipped += 1
-                return False
-            result.planned_time_s += arm.duration_s
-            ex._follow(arm, result=result)
+            on_the_way = None if stays else self._drive_moving_arm(ex, target)
+            if on_the_way is not None:
+                self.arm_on_the_way += 1
+                motion = on_the_way
+            else:
+                if not stays and not self._drive(ex, tuple(there), result, keep_lift=True):
+                    return False
+                now = ex.robot_q()
+                arm = safe_move(
+                    ex.ik,
+                    ex.data.qpos.copy(),
+                    now,
+                    np.concatenate([now[BASE], target[ARM]]),
+                    ex.base_limits,
+                    ex.arm_limits,
+                    ex.config.sweep.collision_check_dt_s,
+                )
+                if arm is None:
+                    self.skipped += 1
+                    return False
+                motion = arm
+            result.planned_time_s += motion.duration_s
+            ex._follow(motion, result=result)
             self._hold(ex, result)
             self.views += 1
             return True
 
         self.perceiver.perceive_region(ex.data, region, move, self.wanted)
+
+    def _drive_moving_arm(self, ex: Executor, target: np.ndarray) -> PiecewiseTrajectory | None:
+        """The drive to the view's joints ``target`` with the arm moving on its first and last
+        legs (module docstring), or None where people are near those legs, no path is found or
+        the chain collides."""
+        now = ex.robot_q()
+        if ex.config.map_source is MapSource.PRIOR_AND_LIDAR:
+            ex.update_map_from_lidar()
+        try:
+            path = plan_path(ex.grid, now[BASE], target[BASE], goal_name="view")
+        except UnreachableError:
+            return None
+        pts = np.asarray(path.waypoints, dtype=float)
+        pts = pts[np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9])]
+        if len(pts) < 2:
+            return None
+        people = ex.control.bystanders_xy(ex.time_s)
+        radius = ex.config.safety.radius_m
+        for a, b in ((pts[0], pts[1]), (pts[-2], pts[-1])):
+            if len(people) and _segment_distance_m(people, a, b) <= radius:
+                return None
+        travel = np.asarray(STOWED_ARM)
+        travel[0] = min(float(now[ARM][0]), TRAVEL_LIFT_MAX_M)
+        # The yaw turns over the path in proportion to its length, as a planned drive's does.
+        lengths = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        turn = float(wrap_angle(float(target[YAW]) - float(now[YAW])))
+        yaws = float(now[YAW]) + turn * np.cumsum(lengths) / float(lengths.sum())
+        waypoints = [
+            np.concatenate([p, [yaw], travel]) for p, yaw in zip(pts[1:-1], yaws[:-1], strict=True)
+        ]
+        waypoints.append(np.asarray(target, dtype=float))
+        return chain_move(
+            ex.ik,
+            ex.data.qpos.copy(),
+            now,
+            waypoints,
+            ex.base_limits,
+            ex.arm_limits,
+            ex.config.sweep.collision_check_dt_s,
+        )
 
     def _drive(
         self,
@@ -222,3 +281,11 @@ class DrivenPerception:
 
     def close(self) -> None:
         self.perceiver.close()
+
+
+def _segment_distance_m(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """The least distance [m] from ``points`` (n, 2) to the segment a-b."""
+    ab = b - a
+    length2 = float(ab @ ab)
+    t = np.zeros(len(points)) if length2 == 0 else np.clip((points - a) @ ab / length2, 0, 1)
+    return float(np.min(np.hypot(*(points - (a + t[:, None] * ab)).T)))
