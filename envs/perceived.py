@@ -80,8 +80,10 @@ def perception_report(ep: Episode) -> dict[str, Any] | None:
 
     ``true_objects``, ``detected`` (confirmed tracks), ``recall`` and ``precision`` (by the
     evaluation's association, :func:`gat_sim.perception.evaluation.score_objects`), ``views``
-    (captures), ``scans`` (exploration LiDAR scans), ``perception_time_s`` (simulated time of
-    the PERCEIVEs of the room and regions [s]), ``perception_wall_s`` [s], ``not_found`` (true
+    (captures), ``views_arm_on_the_way`` (views driven to with the arm folding and rising on the
+    way, :mod:`gat_sim.perception.driven`), ``scans`` (exploration LiDAR scans),
+    ``perception_time_s`` (simulated time of the PERCEIVEs of the room and regions [s]),
+    ``perception_wall_s`` [s], ``not_found`` (true
     objects no track matched), ``no_plane`` (perceived objects without a fitted plane, with the
     reasons), ``unmeasured`` (each requested true surface perception gave no plane for, with
     the reason: its object was never detected, or no fitted plane matches it and why; it stays
@@ -113,6 +115,7 @@ def perception_report(ep: Episode) -> dict[str, Any] | None:
         "views": perception.views,
         "scans": perception.scans,
         "skipped_views": perception.skipped,
+        "views_arm_on_the_way": perception.arm_on_the_way,
         "glanced_regions": perception.perceiver.glanced,
         "regions": len(perception.regions),
         "perception_time_s": perception.time_s,

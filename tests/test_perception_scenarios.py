@@ -75,6 +75,7 @@ def test_no_prior_fills_the_knowledge_from_perception_at_a_real_time_cost():
     # The summary block: values by the evaluation's association.
     report = perception_report(u.episode)
     assert report["true_objects"] == 2 and report["views"] == p.views
+    assert 0 < report["views_arm_on_the_way"] == p.arm_on_the_way <= p.views
     assert report["perception_time_s"] == pytest.approx(sum(durations), abs=1e-9)
     tp = round(report["recall"] * 2)
     assert report["precision"] == pytest.approx(tp / report["detected"])
