@@ -84,6 +84,7 @@ from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM
 from gat_sim.ik import LampIK
 from gat_sim.navigation import (
     OccupancyGrid,
+    Path2D,
     plan_path,
     room_grid,
 )
@@ -435,9 +436,7 @@ class Executor:
         was most of a view's time); a DISINFECT's sweep is planned from the stowed arm, so a
         NAVIGATE folds it all."""
         q = self.robot_q()
-        travel = np.asarray(STOWED_ARM)
-        if keep_lift:
-            travel[0] = min(float(q[ARM][0]), TRAVEL_LIFT_MAX_M)  # travel: (lift, shoulder, wrist)
+        travel = self.travel_arm(keep_lift)
         if np.max(np.abs(q[ARM] - travel)) > 1e-3:
             stow = safe_move(
                 self.ik,
@@ -455,16 +454,34 @@ class Executor:
             result.planned_time_s += stow.duration_s
             self._follow(stow, result=result, drive=planned, lamp_task=not planned)
             q = self.robot_q()
-        if self.config.map_source is MapSource.PRIOR_AND_LIDAR:
-            self.update_map_from_lidar()
-        try:
-            path = plan_path(self.grid, q[BASE], goal, goal_name=name)
-        except UnreachableError as err:
-            raise ControlAbort(ExecEvent.PATH_BLOCKED, str(err)) from None
+        path = self.path_to(goal, name)
         base = base_trajectory(path.waypoints, float(q[YAW]), goal[2], self.base_limits)
         traj = base.extended(q[ARM])
         result.planned_time_s += traj.duration_s
         self._follow(traj, result=result, drive=planned, lamp_task=not planned)
+
+    def travel_arm(self, keep_lift: bool = False) -> np.ndarray:
+        """The arm's joints (lift, shoulder, wrist) the base drives with from here: stowed, or with
+        ``keep_lift`` the shoulder and wrist folded and the lift lowered no further than
+        :data:`gat_sim.robot.TRAVEL_LIFT_MAX_M` (:meth:`_drive`)."""
+        travel = np.asarray(STOWED_ARM)
+        if keep_lift:
+            travel[0] = min(float(self.robot_q()[ARM][0]), TRAVEL_LIFT_MAX_M)
+        return travel
+
+    def path_to(self, goal: tuple[float, float, float], name: str) -> Path2D:
+        """The base's path from where it stands to ``goal`` on this executor's map (updated from
+        the LiDAR first with :attr:`MapSource.PRIOR_AND_LIDAR`).
+
+        Raises:
+            ControlAbort: PATH_BLOCKED, when no path reaches ``goal`` (named ``name``).
+        """
+        if self.config.map_source is MapSource.PRIOR_AND_LIDAR:
+            self.update_map_from_lidar()
+        try:
+            return plan_path(self.grid, self.robot_q()[BASE], goal, goal_name=name)
+        except UnreachableError as err:
+            raise ControlAbort(ExecEvent.PATH_BLOCKED, str(err)) from None
 
     def _navigate(self, sub: Subtask, result: SubtaskResult) -> None:
         if sub.pose is not None:

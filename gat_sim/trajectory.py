@@ -45,6 +45,7 @@ __all__ = [
     "hold",
     "joint_trajectory",
     "linear_move",
+    "path_poses",
     "wrap_angle",
 ]
 
@@ -298,6 +299,39 @@ def base_trajectory(
     Returns:
         A 3-DOF trajectory; its yaw output is continuous (not wrapped).
     """
+    pts, lengths, turns, yaws = _legs(waypoints_xy, start_yaw, goal_yaw)
+    vmax = (limits.max_speed_m_s, limits.max_yaw_rate_rad_s)
+    amax = (limits.max_accel_m_s2, limits.max_yaw_accel_rad_s2)
+    jmax = (limits.max_jerk_m_s3, limits.max_yaw_jerk_rad_s3)
+    segments: list[_Segment] = []
+    if len(lengths) == 0:
+        traj = _solve((0.0, 0.0), (0.0, float(wrap_angle(goal_yaw - start_yaw))), vmax, amax, jmax)
+        m = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+        segments.append(_Segment(0.0, traj.duration, traj, np.array([*pts[0], yaws[0]]), m))
+        return PiecewiseTrajectory(3, segments)
+    t0 = 0.0
+    for k, (length, dyaw) in enumerate(zip(lengths, turns, strict=True)):
+        direction = (pts[k + 1] - pts[k]) / length
+        traj = _solve((0.0, 0.0), (float(length), dyaw), vmax, amax, jmax)
+        m = np.array([[direction[0], 0.0], [direction[1], 0.0], [0.0, 1.0]])
+        segments.append(_Segment(t0, traj.duration, traj, np.array([*pts[k], yaws[k]]), m))
+        t0 += traj.duration
+    return PiecewiseTrajectory(3, segments)
+
+
+def path_poses(waypoints_xy: ArrayLike, start_yaw: float, goal_yaw: float) -> np.ndarray:
+    """The poses (x [m], y [m], yaw [rad]) at a polyline's corners, shape (m, 3), as
+    :func:`base_trajectory` passes them: repeated points dropped, the yaw turning the short way
+    from ``start_yaw`` to ``goal_yaw`` in proportion to the length driven (not wrapped)."""
+    pts, _, _, yaws = _legs(waypoints_xy, start_yaw, goal_yaw)
+    return np.column_stack([pts, yaws])
+
+
+def _legs(
+    waypoints_xy: ArrayLike, start_yaw: float, goal_yaw: float
+) -> tuple[np.ndarray, np.ndarray, list[float], list[float]]:
+    """A polyline's corners without repeats (m, 2), its legs' lengths [m], each leg's turn [rad]
+    and the yaw at each corner [rad] (:func:`base_trajectory`'s rule)."""
     pts = np.asarray(waypoints_xy, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1 or not np.all(np.isfinite(pts)):
         raise InvalidArgumentError(f"waypoints_xy must be a finite (n, 2) array, got {pts.shape}")
@@ -309,25 +343,11 @@ def base_trajectory(
     pts = pts[keep]
     lengths = lengths[lengths > 1e-9]
     total = float(lengths.sum())
-    vmax = (limits.max_speed_m_s, limits.max_yaw_rate_rad_s)
-    amax = (limits.max_accel_m_s2, limits.max_yaw_accel_rad_s2)
-    jmax = (limits.max_jerk_m_s3, limits.max_yaw_jerk_rad_s3)
-    segments: list[_Segment] = []
-    t0, yaw = 0.0, float(start_yaw)
-    if total == 0.0:
-        traj = _solve((0.0, 0.0), (0.0, dyaw_total), vmax, amax, jmax)
-        m = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
-        segments.append(_Segment(0.0, traj.duration, traj, np.array([*pts[0], yaw]), m))
-        return PiecewiseTrajectory(3, segments)
-    for k, length in enumerate(lengths):
-        direction = (pts[k + 1] - pts[k]) / length
-        dyaw = dyaw_total * float(length) / total
-        traj = _solve((0.0, 0.0), (float(length), dyaw), vmax, amax, jmax)
-        m = np.array([[direction[0], 0.0], [direction[1], 0.0], [0.0, 1.0]])
-        segments.append(_Segment(t0, traj.duration, traj, np.array([*pts[k], yaw]), m))
-        t0 += traj.duration
-        yaw += dyaw
-    return PiecewiseTrajectory(3, segments)
+    turns = [dyaw_total * float(length) / total for length in lengths]
+    yaws = [float(start_yaw)]
+    for dyaw in turns:
+        yaws.append(yaws[-1] + dyaw)
+    return pts, lengths, turns, yaws
 
 
 def linear_move(

@@ -48,17 +48,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gat_sim.control import ControlAbort
-from gat_sim.errors import UnreachableError
-from gat_sim.execution_config import MapSource, SubtaskResult
+from gat_sim.execution_config import SubtaskResult
 from gat_sim.fsm import ExecEvent
 from gat_sim.knowledge import REGION_PREFIX, ROOM_TARGET
-from gat_sim.navigation import plan_path
 from gat_sim.perception.perceiver import PerceivedObject, Perceiver, PerceiverConfig
 from gat_sim.perception.viewpoints import Region
-from gat_sim.robot import ARM, BASE, STOWED_ARM, TRAVEL_LIFT_MAX_M, YAW
+from gat_sim.robot import ARM, BASE, YAW
 from gat_sim.sweep import chain_move, safe_move
 from gat_sim.tasks import Op, Subtask
-from gat_sim.trajectory import PiecewiseTrajectory, hold, wrap_angle
+from gat_sim.trajectory import PiecewiseTrajectory, hold, path_poses
 
 if TYPE_CHECKING:
     from gat_sim.executor import Executor
@@ -193,30 +191,20 @@ class DrivenPerception:
         legs (module docstring), or None where people are near those legs, no path is found or
         the chain collides."""
         now = ex.robot_q()
-        if ex.config.map_source is MapSource.PRIOR_AND_LIDAR:
-            ex.update_map_from_lidar()
         try:
-            path = plan_path(ex.grid, now[BASE], target[BASE], goal_name="view")
-        except UnreachableError:
+            path = ex.path_to((float(target[0]), float(target[1]), float(target[2])), "view")
+        except ControlAbort:
             return None
-        pts = np.asarray(path.waypoints, dtype=float)
-        pts = pts[np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9])]
-        if len(pts) < 2:
+        poses = path_poses(path.waypoints, float(now[YAW]), float(target[YAW]))
+        if len(poses) < 2:
             return None
         people = ex.control.bystanders_xy(ex.time_s)
         radius = ex.config.safety.radius_m
-        for a, b in ((pts[0], pts[1]), (pts[-2], pts[-1])):
+        for a, b in ((poses[0, :2], poses[1, :2]), (poses[-2, :2], poses[-1, :2])):
             if len(people) and _segment_distance_m(people, a, b) <= radius:
                 return None
-        travel = np.asarray(STOWED_ARM)
-        travel[0] = min(float(now[ARM][0]), TRAVEL_LIFT_MAX_M)
-        # The yaw turns over the path in proportion to its length, as a planned drive's does.
-        lengths = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        turn = float(wrap_angle(float(target[YAW]) - float(now[YAW])))
-        yaws = float(now[YAW]) + turn * np.cumsum(lengths) / float(lengths.sum())
-        waypoints = [
-            np.concatenate([p, [yaw], travel]) for p, yaw in zip(pts[1:-1], yaws[:-1], strict=True)
-        ]
+        travel = ex.travel_arm(keep_lift=True)
+        waypoints = [np.concatenate([pose, travel]) for pose in poses[1:-1]]
         waypoints.append(np.asarray(target, dtype=float))
         return chain_move(
             ex.ik,
