@@ -119,3 +119,16 @@ def test_a_linear_move_keeps_every_coordinate_in_proportion_and_within_its_limit
     assert np.abs(v[:, 2]).max() <= 0.2 + TOL and np.abs(a[:, 2]).max() <= 0.3 + TOL
     assert np.allclose(move.final, q1)
     assert linear_move(q0, q0, vmax, amax, jmax).duration_s == 0.0
+
+
+def test_path_poses_are_the_base_trajectorys_corners():
+    from gat_sim.trajectory import base_trajectory, path_poses
+
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 3.0]])  # a repeated corner
+    poses = path_poses(pts, 0.2, 1.4)
+    assert poses.shape == (3, 3)
+    np.testing.assert_array_equal(poses[:, :2], pts[[0, 1, 3]])
+    np.testing.assert_allclose(poses[:, 2], [0.2, 0.2 + 1.2 * 0.25, 1.4])  # 1 m of 4 m, then 3 m
+    traj = base_trajectory(pts, 0.2, 1.4)
+    ends = [traj.sample(t)[0] for t in traj.segment_end_times_s]
+    np.testing.assert_allclose(np.array(ends), poses[1:], atol=1e-9)
