@@ -135,3 +135,37 @@ def test_a_missing_part_is_looked_for_where_the_registered_template_puts_it():
     assert missing_part_spots("leg_trainer", both) == []
     assert missing_part_spots("leg_trainer", planes[:1]) == []
     assert missing_part_spots("walker", planes) == []
+
+
+def test_an_upward_plane_is_named_within_a_few_centimetres_of_its_parts_height_and_45_deg():
+    """A pedal trainer facing +x: its crank housing's top (0.42 m, 10.5 cm above the pedals,
+    no surface of the template) is no pedal; the pedal it stands beside, measured 28 deg off
+    level (the fit's error on a small edged plane), is."""
+    console = _plane((-0.12, 0, 0.94), UP, 0.08, 0.15)
+    housing = _plane((0.0, 0.0, 0.42), UP, 0.12, 0.07)
+    tilt = np.radians(28.0)
+    pedal = _plane((0.12, -0.13, 0.303), (np.sin(tilt), 0.0, np.cos(tilt)), 0.05, 0.045)
+    assert name_planes("leg_trainer", [console, housing]) == ["console", "plane_0"]
+    assert name_planes("leg_trainer", [console, housing, pedal]) == [
+        "console",
+        "plane_0",
+        "pedal_right",
+    ]
+    # With the side parts' 12 cm for upward ones too, the housing takes a pedal's name.
+    loose = name_planes("leg_trainer", [console, housing], max_dz_up_m=0.12)
+    assert loose[1].startswith("pedal_")
+
+
+def test_of_two_planes_at_one_part_the_one_nearer_its_orientation_takes_the_name():
+    """Seed 1's pedal trainer: RANSAC cut two planes from its right pedal, 2.6 and 26 deg off
+    level, a centimetre apart in height; the level one is the pedal's top."""
+    console = _plane((-0.12, 0, 0.94), UP, 0.08, 0.15)
+    left = _plane((0.12, 0.13, 0.315), UP, 0.06, 0.05)
+    tilt = np.radians(26.0)
+    edge = _plane((0.12, -0.13, 0.31), (np.sin(tilt), 0.0, np.cos(tilt)), 0.05, 0.045)
+    level = np.radians(2.6)
+    top = _plane((0.12, -0.13, 0.30), (np.sin(level), 0.0, np.cos(level)), 0.05, 0.045)
+    planes = [console, left, edge, top]
+    assert name_planes("leg_trainer", planes) == ["console", "pedal_left", "plane_0", "pedal_right"]
+    untilted = name_planes("leg_trainer", planes, tilt_weight_m=0.0)
+    assert untilted == ["console", "pedal_left", "pedal_right", "plane_0"]  # 1 cm of height

@@ -3,14 +3,16 @@
 The geometry a planner uses is always the measured plane; only the *name* comes from the catalog,
 and only for a category the planner has templates for (:data:`gat_sim.catalog.Category`). A known
 category's vocabulary is the union over its variants of its semantic surfaces' part names, each
-with its orientation (``up``: normal within 25 deg of vertical; ``side`` otherwise) and its height
-above the floor (objects stand upright, so height does not depend on the unknown pose).
+with its orientation (``up`` or ``side``; a measured plane is ``up`` when its normal is within
+45 deg of vertical, :data:`NAMING_UP_MIN_COS`) and its height above the floor (objects stand
+upright, so height does not depend on the unknown pose).
 
 :func:`name_planes` assigns planes to the parts of the variant that explains them best (a linear
-assignment on the height difference plus ``area_weight_m`` times the log area ratio, planes of the wrong orientation or more than
-``max_dz_m`` off excluded, and a measured bar only for a part no wider than a bar: seed 0's
-pedals were named after bars 21-22 cm away), most parts matched first, then the smallest total
-cost.
+assignment on the height difference plus ``area_weight_m`` times the log area ratio plus
+``tilt_weight_m`` times the plane's angle from its part's orientation, planes of
+the wrong orientation or more than ``max_dz_up_m`` (upward) or ``max_dz_m`` (side) off
+excluded, and a measured bar only for a part no wider than a bar: seed 0's pedals were named
+after bars 21-22 cm away), most parts matched first, then the smallest total cost.
 
 **The layout.** Height, orientation and area do not say where a part sits in the object: on
 zero-shot seed 0 a chair's left armrest was named after a strip 0.5 m away, and a recumbent
@@ -60,9 +62,24 @@ __all__ = [
 
 #: :func:`name_planes`' defaults (its docstring says what each is).
 MAX_DZ_M = 0.12
+#: An upward plane's height is its part's to a centimetre or two, however much of it was seen
+#: (zero-shot seed 0's demo: every upward plane named after its true part within 1.5 cm), while a
+#: side plane's centre moves with the part of it seen. 5 cm keeps a pedal trainer's crank
+#: housing top, 10.5 cm above the pedals, from taking both pedals' names (that demo's sweeps
+#: of it left the true pedals at 0.1-0.4 mJ/cm² and no view looked for them).
+MAX_DZ_UP_M = 0.05
 AREA_WEIGHT_M = 0.05
+#: Per radian of a plane's tilt from its part's orientation (level or upright): of two planes
+#: RANSAC cut from one pedal (seed 1: 2.6° and 26° off level, 1 cm apart in height), the level
+#: one is the pedal's top, the other its edge's mix of top and side.
+TILT_WEIGHT_M = 0.05
 REAR_PENALTY_M = 0.1
 MAX_LAYOUT_M = 0.08
+
+#: A plane is named after an upward part when its normal is nearer vertical than horizontal
+#: (within 45°): the catalog's surfaces are level or upright, and the plane fit's tilt of a small
+#: plane is its error (a pedal's measured 17-28°, beyond :data:`UP_MIN_COS`' 25°).
+NAMING_UP_MIN_COS = math.cos(math.radians(45.0))
 
 #: Name prefix of a plane no template part explains (``plane_0``, ``plane_1``...).
 UNNAMED_PREFIX = "plane_"
@@ -154,7 +171,9 @@ def name_planes(
     camera_dir_xy: np.ndarray | None = None,
     *,
     max_dz_m: float = MAX_DZ_M,
+    max_dz_up_m: float = MAX_DZ_UP_M,
     area_weight_m: float = AREA_WEIGHT_M,
+    tilt_weight_m: float = TILT_WEIGHT_M,
     rear_penalty_m: float = REAR_PENALTY_M,
     bar_max_radius_m: float = PlaneFitConfig.bar_max_radius_m,
     max_layout_m: float = MAX_LAYOUT_M,
@@ -166,8 +185,10 @@ def name_planes(
         planes: The object's measured planes.
         camera_dir_xy: Mean horizontal direction from the object to the cameras that saw it
             (the front guess when no side plane is matched).
-        max_dz_m: Largest height difference of a plane and its part [m].
+        max_dz_m: Largest height difference of a side plane and its part [m].
+        max_dz_up_m: Largest height difference of an upward plane and its part [m].
         area_weight_m: Cost [m] per unit of |log(area ratio)| of a plane and its part.
+        tilt_weight_m: Cost [m] per radian of a plane's angle from its part's orientation.
         rear_penalty_m: Cost [m] added to a side plane facing away from every upward plane of
             the object (the rear face of a back: the catalog's side parts face the seat).
         bar_max_radius_m: The plane fit's widest bar [m]: a measured bar
@@ -177,7 +198,15 @@ def name_planes(
             beyond the part's larger half extent [m] (module docstring: the layout).
     """
     best = _best_assignment(
-        category, planes, max_dz_m, area_weight_m, rear_penalty_m, bar_max_radius_m, max_layout_m
+        category,
+        planes,
+        max_dz_m,
+        max_dz_up_m,
+        area_weight_m,
+        tilt_weight_m,
+        rear_penalty_m,
+        bar_max_radius_m,
+        max_layout_m,
     )
     return _names(planes, best, camera_dir_xy)
 
@@ -233,7 +262,15 @@ def missing_part_spots(
     view then takes.
     """
     best = _best_assignment(
-        category, planes, MAX_DZ_M, AREA_WEIGHT_M, REAR_PENALTY_M, bar_max_radius_m, MAX_LAYOUT_M
+        category,
+        planes,
+        MAX_DZ_M,
+        MAX_DZ_UP_M,
+        AREA_WEIGHT_M,
+        TILT_WEIGHT_M,
+        REAR_PENALTY_M,
+        bar_max_radius_m,
+        MAX_LAYOUT_M,
     )
     if best is None or best.pose is None:
         return []
@@ -284,7 +321,9 @@ def _best_assignment(
     category: str,
     planes: Sequence[MeasuredPlane],
     max_dz_m: float,
+    max_dz_up_m: float,
     area_weight_m: float,
+    tilt_weight_m: float,
     rear_penalty_m: float,
     bar_max_radius_m: float,
     max_layout_m: float,
@@ -294,7 +333,7 @@ def _best_assignment(
     best: _Assignment | None = None
     # The catalog's side parts (a back, a backrest) face the object's upward parts (the seat):
     # a side plane whose normal points away from every up plane is a rear face.
-    ups = [p.center[:2] for p in planes if p.normal[2] >= UP_MIN_COS]
+    ups = [p.center[:2] for p in planes if p.normal[2] >= NAMING_UP_MIN_COS]
     facing_away = [
         bool(ups) and all(float((c - p.center[:2]) @ p.normal[:2]) < 0 for c in ups) for p in planes
     ]
@@ -303,12 +342,18 @@ def _best_assignment(
             continue
         cost = np.full((len(planes), len(slots)), 1e6)
         for i, p in enumerate(planes):
-            up = p.normal[2] >= UP_MIN_COS
+            up = p.normal[2] >= NAMING_UP_MIN_COS
             for j, s in enumerate(slots):
                 dz = abs(p.center[2] - s.z_m)
                 fits = not p.bar or s.half_width_m <= bar_max_radius_m
-                if up == s.up and dz <= max_dz_m and fits:
-                    cost[i, j] = dz + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
+                if up == s.up and dz <= (max_dz_up_m if up else max_dz_m) and fits:
+                    level = math.acos(min(1.0, abs(float(p.normal[2]))))  # from vertical
+                    tilt = level if up else 0.5 * math.pi - level
+                    cost[i, j] = (
+                        dz
+                        + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
+                        + tilt_weight_m * tilt
+                    )
                     if not up and facing_away[i]:
                         cost[i, j] += rear_penalty_m
         match, total = _assign(cost, slots)
