@@ -9,7 +9,13 @@ import pytest
 
 from gat_sim.errors import UnreachableError
 from gat_sim.executor import Executor
-from gat_sim.perception.instances import COVERAGE_MARGIN_M, edge_margins, perceived_instance
+from gat_sim.perception.instances import (
+    COVERAGE_MARGIN_M,
+    HAND_REACH_M,
+    edge_margins,
+    perceived_instance,
+    within_reach,
+)
 from gat_sim.perception.perceiver import PerceivedObject
 from gat_sim.perception.planes import MeasuredPlane
 from gat_sim.scene import sample_scene
@@ -181,9 +187,41 @@ def test_a_known_categorys_named_planes_are_levelled_or_upright_as_their_templat
     assert by_part["backrest"].normal[2] == pytest.approx(0.0, abs=1e-9)
     assert by_part["backrest"].normal @ X == pytest.approx(1.0)
     assert abs(by_part["backrest"].u_axis @ Y) == pytest.approx(1.0)  # u stays horizontal
+    # The unknown category's plane is within hands' reach (HAND_REACH_M), as a pedal is not.
+    within = (SEAT, dataclasses.replace(pedal, center=np.array([0.5, 0.13, 0.6])), backrest)
     unknown = perceived_instance(
-        PerceivedObject(0, "stool", planes, ("plane_0", "plane_1", "plane_2"), (), 3, 1000)
+        PerceivedObject(0, "stool", within, ("plane_0", "plane_1", "plane_2"), (), 3, 1000)
     )
     assert unknown is not None
     tilted = {s.id.split("/")[1]: s for s in unknown.surfaces()}["plane_1"]
     assert tilted.normal @ Z == pytest.approx(np.cos(np.radians(20)))
+
+
+def test_an_unknown_categorys_upright_plane_is_a_surface_only_within_hands_reach():
+    """A cabinet's side from the floor to its top (0.78 m) is planned from the lowest reach
+    height up (the top edge grown by the margin); a base plate near the floor is a part, no
+    surface; a known category's pedal, below the reach, stays a surface (its template names it)."""
+    lo, hi = HAND_REACH_M
+    side = _plane((0.0, 0.0, 0.39), Y, Z, 0.39, 0.2)  # u up, from z = 0 to 0.78
+    plate = _plane((0.3, 0.0, 0.04), Z, X, 0.25, 0.2)
+    cabinet = perceived_instance(
+        PerceivedObject(0, "cabinet", (side, plate), ("plane_0", "plane_1"), (), 3, 1000)
+    )
+    assert cabinet is not None
+    (planned,) = cabinet.surfaces()
+    assert planned.id == "cabinet_p00/plane_0"
+    assert planned.center[2] - planned.half_u == pytest.approx(lo)
+    assert planned.center[2] + planned.half_u == pytest.approx(0.78 + M)
+    assert planned.half_v == pytest.approx(0.2 + M)
+    assert [p.name for p in cabinet.geometry.parts] == ["plane_0", "plane_1"]  # both obstacles
+    # With u pointing down the +u side is the bottom, moved in; wholly above the reach: none.
+    flipped = dataclasses.replace(side, u_axis=-Z, normal=-Y)
+    assert within_reach(flipped, (M, M, M, M)) == pytest.approx((-lo, M, M, M))
+    assert within_reach(_plane((0.0, 0.0, hi + 0.3), Y, Z, 0.2, 0.2), (M, M, M, M)) is None
+    pedal = _plane((0.0, 0.0, 0.315), Z, X, 0.06, 0.05)
+    trainer = perceived_instance(
+        PerceivedObject(0, "leg_trainer", (pedal,), ("pedal_left",), (), 3, 1000)
+    )
+    assert trainer is not None and [s.id for s in trainer.surfaces()] == [
+        "leg_trainer_p00/pedal_left"
+    ]

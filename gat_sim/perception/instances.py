@@ -49,7 +49,17 @@ catalog's templates:
   small plane's fit measures is the fit's error (no-prior seed 0: pedals 17-23°, two armrests
   12° and 17°, from edge points of the faces beside them), and a sweep planned square to it
   doses the true surface's far edge short. ``margin_m=0`` gives back the measured geometry to
-  rounding, orientation aside;
+  rounding, orientation aside. For an unknown category (no template to say which planes
+  people touch), a surface is the part of a plane within hands' reach, :data:`HAND_REACH_M`
+  (:func:`within_reach`: an upward plane by its centre's height, another cut along its axis
+  nearer vertical); a plane wholly out of reach is a part, no surface. Assumption, from the
+  2010 ADA Standards' reach ranges (section 308): people touch what their hands reach, and a
+  sweep of the rest is time the budget lacks. On zero-shot seed 2 a free-standing bedside
+  cabinet's four sides, floor to top, were each swept for 140 s with the lamp 35° down (the arm
+  does not reach their lower half with the lamp level), which shaded the drawer front under its
+  handle bar; cut at 0.38 m they take 41-45 s each with the lamp level. ``bench_scenarios.py
+  --seeds 0..11``: the zero-shot runs 685.9 -> 629.2 min in all, the drawer under-dosed 8 -> 0
+  times, the surfaces at Φ_target 307 -> 307 (tables the temporal level dropped instead);
 - **usage history**: none (a perceived object has no record of use).
 
 An object with no fitted plane (or, of a known category, no named one) has no surface to plan
@@ -75,15 +85,22 @@ from gat_sim.catalog import (
 from gat_sim.footprints import Pose2D
 from gat_sim.perception.naming import UNNAMED_PREFIX, known_categories, part_orientations
 from gat_sim.perception.perceiver import PerceivedObject
-from gat_sim.perception.planes import MeasuredPlane, distance_to_rectangle
+from gat_sim.perception.planes import (
+    UP_MIN_COS,
+    MeasuredPlane,
+    PlaneFitConfig,
+    distance_to_rectangle,
+)
 from gat_sim.sweep import SweepConfig
 
 __all__ = [
     "COVERAGE_MARGIN_M",
+    "HAND_REACH_M",
     "PERCEIVED_VARIANT",
     "SLAB_THICKNESS_M",
     "edge_margins",
     "perceived_instance",
+    "within_reach",
 ]
 
 #: Thickness [m] of the box the believed room has behind each measured plane (a board's
@@ -98,6 +115,11 @@ COVERAGE_MARGIN_M = 0.03
 FRONT_REACH_M = max(SweepConfig().standoffs_m)
 #: The variant name of every perceived object (it has no catalog variant).
 PERCEIVED_VARIANT = "perceived"
+#: Heights [m] above the floor between which hands reach a surface: the 2010 ADA Standards for
+#: Accessible Design, section 308 (unobstructed forward and side reach: at most 48 in, at
+#: least 15 in above the floor). An unknown category's surfaces are the parts of its planes
+#: within this band (module docstring).
+HAND_REACH_M = (0.38, 1.22)
 
 
 def _oriented(plane: MeasuredPlane, up: bool | None) -> tuple[np.ndarray, np.ndarray]:
@@ -183,6 +205,41 @@ def edge_margins(
     return grown[0], grown[1], grown[2], grown[3]
 
 
+def within_reach(
+    plane: MeasuredPlane,
+    margins: tuple[float, float, float, float],
+    reach_m: tuple[float, float] = HAND_REACH_M,
+) -> tuple[float, float, float, float] | None:
+    """The margins (+u, -u, +v, -v, as :func:`edge_margins`' [m], negative where the side moves
+    in) of the part of ``plane``, grown by ``margins``, that lies between the heights
+    ``reach_m``; None when no part of at least the plane fit's ``min_area_m2`` does.
+
+    An upward plane (or a disk) is within reach or not by its centre's height. Another plane is
+    cut along its in-plane axis nearer vertical (an upright side from floor to top keeps its
+    upper part), the other axis's tilt neglected.
+    """
+    lo, hi = reach_m
+    up, un, vp, vn = margins
+    if plane.normal[2] >= UP_MIN_COS or plane.shape == "disk":
+        return margins if lo <= float(plane.center[2]) <= hi else None
+    along_u = abs(float(plane.u_axis[2])) >= abs(float(plane.v_axis[2]))
+    axis, half = (plane.u_axis, plane.half_u) if along_u else (plane.v_axis, plane.half_v)
+    grow_pos, grow_neg = (up, un) if along_u else (vp, vn)
+    a, b = -half - grow_neg, half + grow_pos  # the side's span along ``axis`` [m]
+    slope, z0 = float(axis[2]), float(plane.center[2])
+    if abs(slope) > 1e-9:  # the span whose heights z0 + s * slope are within reach
+        s_lo, s_hi = sorted(((lo - z0) / slope, (hi - z0) / slope))
+        a, b = max(a, s_lo), min(b, s_hi)
+    elif not lo <= z0 <= hi:
+        return None
+    other = 2.0 * (plane.half_v + 0.5 * (vp + vn) if along_u else plane.half_u + 0.5 * (up + un))
+    if b <= a or (b - a) * other < PlaneFitConfig.min_area_m2:
+        return None
+    if along_u:
+        return b - half, -half - a, vp, vn
+    return up, un, b - half, -half - a
+
+
 def _slab(plane: MeasuredPlane, offset: np.ndarray, to_local: np.ndarray, name: str) -> Part:
     """The part of a measured plane: the box :data:`SLAB_THICKNESS_M` behind it, axis-aligned
     in the object frame (``to_local`` turns world offsets from ``offset`` into it)."""
@@ -235,6 +292,11 @@ def perceived_instance(
         up, un, vp, vn = edge_margins(p, [q for _, q in kept if q is not p], margin_m)
         if p.shape == "disk":
             up = un = vp = vn = min(up, un, vp, vn)
+        if not known:
+            within = within_reach(p, (up, un, vp, vn))
+            if within is None:
+                continue  # a part, no surface: out of hands' reach (module docstring)
+            up, un, vp, vn = within
         center = p.center + 0.5 * (up - un) * p.u_axis + 0.5 * (vp - vn) * p.v_axis
         decls.append(
             SurfaceDecl(
