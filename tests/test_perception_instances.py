@@ -10,6 +10,7 @@ import pytest
 from gat_sim.errors import UnreachableError
 from gat_sim.executor import Executor
 from gat_sim.perception.instances import (
+    BEHIND_TOL_M,
     COVERAGE_MARGIN_M,
     HAND_REACH_M,
     edge_margins,
@@ -63,6 +64,20 @@ def test_an_armrest_above_a_seat_side_bounds_it_through_its_projection():
     # Below the seat (behind it, farther than the margin) it bounds nothing.
     under = _plane((0.0, 0.23, 0.2), Z, X, 0.2, 0.025)
     assert edge_margins(SEAT, [under], M) == (M, M, M, M)
+
+
+def test_a_neighbour_behind_the_plane_bounds_none_of_its_sides():
+    """The seat's own front edge face, a 4 cm strip hanging from its +x side that the fit puts
+    up to 2 cm above the top, and a leg under it bound nothing; the back still does."""
+    edge = _plane((0.2, 0.0, 0.46), X, Y, 0.2, 0.03)  # v = up: from 0.43 to 0.49 m
+    leg = _plane((0.18, 0.18, 0.23), X, Y, 0.02, 0.23)
+    assert edge_margins(SEAT, [edge, leg], M) == (M, M, M, M)
+    up, un, vp, vn = edge_margins(SEAT, [edge, leg, BACK], M)
+    assert (up, vp, vn) == (M, M, M)
+    assert un == pytest.approx(0.0, abs=1e-12)
+    # Rising farther in front than BEHIND_TOL_M (a rim above the top), it bounds the side.
+    rim = _plane((0.2, 0.0, 0.46 + BEHIND_TOL_M), X, Y, 0.2, 0.03)
+    assert edge_margins(SEAT, [rim], M)[0] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_the_planner_surface_grows_asymmetrically_where_a_neighbour_bounds_it():

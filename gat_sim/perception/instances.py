@@ -42,7 +42,13 @@ catalog's templates:
   edge at the back, its sides at the armrests) grows only up to that plane
   (:func:`edge_margins`): the surface cannot run on beyond the surface measured there, and a
   grown seat would put the lamp poses of its rear rows into the back's slab (seed 0's no-prior
-  demo had two seats and a back with no feasible sweep that way). A disk grows by its smallest
+  demo had two seats and a back with no feasible sweep that way). A neighbour behind the plane,
+  reaching no more than :data:`BEHIND_TOL_M` in front of it (a board's own edge faces, the legs
+  under a table's top), bounds nothing: neither the grown surface nor its lamp poses can reach
+  it, and the measured top ends about a centimetre short of the true edge those faces hang from
+  (``bench_scenarios.py --seeds 0..11``: the walker's seat, bounded on all four sides by its
+  edge faces and grown by 0-0.5 cm, under-dosed at 21-24.7 mJ/cm² in its corner patches on 5
+  zero-shot runs, 0 since; 609 -> 612 surfaces at Φ_target). A disk grows by its smallest
   side margin. For a known category, a named plane's normal is levelled (+z) or made upright
   (horizontal) as its template part's is (:func:`~gat_sim.perception.naming.part_orientations`):
   the catalog's objects stand upright and their surfaces are level or upright, so the tilt a
@@ -94,6 +100,7 @@ from gat_sim.perception.planes import (
 from gat_sim.sweep import SweepConfig
 
 __all__ = [
+    "BEHIND_TOL_M",
     "COVERAGE_MARGIN_M",
     "HAND_REACH_M",
     "PERCEIVED_VARIANT",
@@ -113,6 +120,11 @@ COVERAGE_MARGIN_M = 0.03
 #: the farthest lamp stand-off a sweep tries (:attr:`gat_sim.sweep.SweepConfig.standoffs_m`),
 #: since the lamp's poses over a grown edge stand that far out.
 FRONT_REACH_M = max(SweepConfig().standoffs_m)
+#: A neighbour that reaches no farther than this [m] in front of a plane lies behind it and
+#: bounds none of its sides (module docstring): a board's own edge faces, whose strips the fit
+#: puts up to 2.7 cm above the top it hangs from (zero-shot seeds 0 and 2: a walker's seat, a
+#: table's top), a table's legs under its top.
+BEHIND_TOL_M = 0.03
 #: The variant name of every perceived object (it has no catalog variant).
 PERCEIVED_VARIANT = "perceived"
 #: Heights [m] above the floor between which hands reach a surface: the 2010 ADA Standards for
@@ -188,16 +200,20 @@ def edge_margins(
     )
     to_uv = np.stack([u, v], axis=1)  # (3, 2): world offsets -> plane coordinates
     projected: list[np.ndarray | None] = []  # each other rectangle on the plane, if in front
+    rising = []  # whether each other rectangle rises in front of the plane at all
     for q in others:
         corners = _rectangle_corners(q)
         height = (corners - plane.center) @ n
+        rising.append(bool(height.max() > BEHIND_TOL_M))
         in_front = height.max() > 0.0 and height.min() < FRONT_REACH_M
         projected.append((corners - plane.center) @ to_uv if in_front else None)
     grown = []
     for side in sides:
         side_uv = (side - plane.center) @ to_uv
         gap = math.inf
-        for q, q_uv in zip(others, projected, strict=True):
+        for q, q_uv, rises in zip(others, projected, rising, strict=True):
+            if not rises:
+                continue  # behind the plane: bounds nothing (module docstring)
             gap = min(gap, float(np.median(distance_to_rectangle(side, q))))
             if q_uv is not None:
                 gap = min(gap, float(np.median(_distance_to_polygon(side_uv, q_uv))))
