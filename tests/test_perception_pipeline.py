@@ -107,3 +107,26 @@ def test_an_objects_planes_are_its_clouds_fit_whatever_was_fitted_before():
         for a, b in zip(again, before, strict=True):
             for f in dataclasses.fields(a):
                 np.testing.assert_array_equal(getattr(a, f.name), getattr(b, f.name))
+
+
+def test_a_detection_on_a_wall_is_clutter_and_a_chair_back_5_cm_from_it_is_not():
+    """With 1 % depth noise: points on a wall seen from the depth camera's farthest range are
+    the room's; the back of a chair against that wall faces the room 5 cm off it (placement's
+    2 cm gap and the back's thickness) and, seen from 1 m, is not, as it was at a 5 cm margin."""
+    scene = sample_scene(0, n_objects=1, n_bystanders=0)
+    executor = Executor(scene)
+    perceiver = Perceiver(executor.model, scene.room, {}, 0)
+    rng = np.random.default_rng(0)
+    # The west wall's room-facing side: a point's distance to the room is its x there.
+    y0 = 4.0
+    assert perceiver._room_clearance(np.array([[0.05, y0, 1.0]]), 0.1)[0] == pytest.approx(0.05)
+    patch = np.column_stack(
+        [np.zeros(400), rng.uniform(y0 - 0.2, y0 + 0.2, 400), rng.uniform(0.5, 0.9, 400)]
+    )
+    wall = patch + np.outer(rng.normal(0.0, 0.01 * 4.0, 400), [1.0, 0.0, 0.0])
+    back = patch + np.outer(0.05 + rng.normal(0.0, 0.01 * 1.0, 400), [1.0, 0.0, 0.0])
+    assert perceiver.room_explains(wall)
+    assert not perceiver.room_explains(back)
+    wide = dataclasses.replace(PerceiverConfig(), room_reject_margin_m=0.06)
+    assert Perceiver(executor.model, scene.room, {}, 0, wide).room_explains(back)
+    perceiver.close()

@@ -75,7 +75,15 @@ class PerceiverConfig:
         region_grow_m: Margin around a LiDAR region within which a track's points count as the
             region's object [m].
         room_reject_margin_m: A point within this of the known floor or walls is the room's,
-            for the clutter test [m] (depth noise is 1 % of the distance: 2 cm at 2 m).
+            for the clutter test [m]. Depth noise is 1 % of the distance, so more than half the
+            points of a detection on a wall or the floor lie within 3 cm of it up to 4.4 m
+            (0.674 sigma), beyond the depth camera's range
+            (:data:`gat_sim.robot.DEPTH_RANGE_M`); an object against a wall stands 2 cm off
+            it (:data:`gat_sim.placement.WALL_GAP_M`) and a chair's back faces the room 5 cm
+            from it, where half its points fell within the old 5 cm. ``benchmarks/
+            bench_perception.py --seeds 0 1 2``: 15 detections dropped as clutter at 5 cm, 6 at
+            3 cm, precision 1.000 at both (the 9 were true objects': seed 2's chair_01, its
+            back against a wall, IoU 0.77 -> 0.92).
         room_strip_margin_m: The tighter margin for stripping room points from a kept
             detection [m] (objects stand on the floor and against walls).
         max_room_frac: A detection whose points the known room explains more than this
@@ -90,7 +98,7 @@ class PerceiverConfig:
     cluster_cell_m: float = 0.1
     min_cluster_points: int = 5
     region_grow_m: float = 0.2
-    room_reject_margin_m: float = 0.05
+    room_reject_margin_m: float = 0.03
     room_strip_margin_m: float = 0.015
     max_room_frac: float = 0.5
     noise: DepthNoiseModel = field(default_factory=DepthNoiseModel)
@@ -289,13 +297,24 @@ class Perceiver:
             cloud = view_cloud(frame, det, self.config.noise)
             cfg = self.config
             clearance = self._room_clearance(cloud.points_m, cfg.room_reject_margin_m)
-            if np.mean(clearance <= cfg.room_reject_margin_m) > cfg.max_room_frac:
+            if self._room_explains(clearance):
                 self.rejected_detections += 1
                 continue
             track = self.tracks.add(cloud.subset(clearance > cfg.room_strip_margin_m))
             if track is not None:
                 touched.append(track)
         return touched
+
+    def room_explains(self, points_m: np.ndarray) -> bool:
+        """Whether the known room explains a detection's points (world frame [m], (n, 3)): more
+        than ``max_room_frac`` of them within ``room_reject_margin_m`` of the floor, the walls,
+        the door or the fixed furniture (the clutter test of :meth:`capture`)."""
+        cfg = self.config
+        return self._room_explains(self._room_clearance(points_m, cfg.room_reject_margin_m))
+
+    def _room_explains(self, clearance_m: np.ndarray) -> bool:
+        cfg = self.config
+        return bool(np.mean(clearance_m <= cfg.room_reject_margin_m) > cfg.max_room_frac)
 
     def _room_clearance(self, points_m: np.ndarray, horizon_m: float) -> np.ndarray:
         """Per point its distance [m] to the known room: the floor, the walls, the door and the
