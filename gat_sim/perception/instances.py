@@ -181,7 +181,8 @@ def edge_margins(
     plane: MeasuredPlane, others: Sequence[MeasuredPlane], margin_m: float
 ) -> tuple[float, float, float, float]:
     """How far [m] each side of ``plane`` grows (+u, -u, +v, -v): ``margin_m``, or up to the
-    nearest of the ``others`` that the side runs along (module docstring).
+    nearest of the ``others`` that the side runs along (module docstring); one that rises no
+    more than :data:`BEHIND_TOL_M` in front of ``plane`` bounds nothing.
 
     The gap from a side to another plane is the median, over nine points along the side, of
     their distance to the other plane's rectangle: in 3-D, and, for a rectangle that reaches into

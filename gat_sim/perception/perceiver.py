@@ -82,8 +82,8 @@ class PerceiverConfig:
             it (:data:`gat_sim.placement.WALL_GAP_M`) and a chair's back faces the room 5 cm
             from it, where half its points fell within the old 5 cm. ``benchmarks/
             bench_perception.py --seeds 0 1 2``: 15 detections dropped as clutter at 5 cm, 6 at
-            3 cm, precision 1.000 at both (the 9 were true objects': seed 2's chair_01, its
-            back against a wall, IoU 0.77 -> 0.92).
+            3 cm, precision 1.000 at both (none of the 9 made a false object; seed 2's
+            chair_01, its back against a wall: IoU 0.77 -> 0.92).
         room_strip_margin_m: The tighter margin for stripping room points from a kept
             detection [m] (objects stand on the floor and against walls).
         max_room_frac: A detection whose points the known room explains more than this
