@@ -200,21 +200,21 @@ def edge_margins(
         plane.center - plane.half_v * v + t * plane.half_u * u,
     )
     to_uv = np.stack([u, v], axis=1)  # (3, 2): world offsets -> plane coordinates
-    projected: list[np.ndarray | None] = []  # each other rectangle on the plane, if in front
-    rising = []  # whether each other rectangle rises in front of the plane at all
+    bounding: list[MeasuredPlane] = []  # the others that rise in front of the plane
+    projected: list[np.ndarray | None] = []  # each one's rectangle on the plane, if in front
     for q in others:
         corners = _rectangle_corners(q)
         height = (corners - plane.center) @ n
-        rising.append(bool(height.max() > BEHIND_TOL_M))
-        in_front = height.max() > 0.0 and height.min() < FRONT_REACH_M
+        if height.max() <= BEHIND_TOL_M:
+            continue  # behind the plane: bounds nothing (module docstring)
+        bounding.append(q)
+        in_front = height.min() < FRONT_REACH_M  # and above the plane: it rises
         projected.append((corners - plane.center) @ to_uv if in_front else None)
     grown = []
     for side in sides:
         side_uv = (side - plane.center) @ to_uv
         gap = math.inf
-        for q, q_uv, rises in zip(others, projected, rising, strict=True):
-            if not rises:
-                continue  # behind the plane: bounds nothing (module docstring)
+        for q, q_uv in zip(bounding, projected, strict=True):
             gap = min(gap, float(np.median(distance_to_rectangle(side, q))))
             if q_uv is not None:
                 gap = min(gap, float(np.median(_distance_to_polygon(side_uv, q_uv))))

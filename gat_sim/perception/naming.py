@@ -333,26 +333,31 @@ def _best_assignment(
     best: _Assignment | None = None
     # The catalog's side parts (a back, a backrest) face the object's upward parts (the seat):
     # a side plane whose normal points away from every up plane is a rear face.
-    ups = [p.center[:2] for p in planes if p.normal[2] >= NAMING_UP_MIN_COS]
+    upward = [bool(p.normal[2] >= NAMING_UP_MIN_COS) for p in planes]
+    ups = [p.center[:2] for p, up in zip(planes, upward, strict=True) if up]
     facing_away = [
         bool(ups) and all(float((c - p.center[:2]) @ p.normal[:2]) < 0 for c in ups) for p in planes
     ]
+    # Each plane's angle from the orientation it is matched in: from vertical if upward, else
+    # from horizontal.
+    tilts = []
+    for p, up in zip(planes, upward, strict=True):
+        level = math.acos(min(1.0, abs(float(p.normal[2]))))  # from vertical
+        tilts.append(level if up else 0.5 * math.pi - level)
     for slots in part_slots(category).values():
         if not slots:
             continue
         cost = np.full((len(planes), len(slots)), 1e6)
         for i, p in enumerate(planes):
-            up = p.normal[2] >= NAMING_UP_MIN_COS
+            up = upward[i]
             for j, s in enumerate(slots):
                 dz = abs(p.center[2] - s.z_m)
                 fits = not p.bar or s.half_width_m <= bar_max_radius_m
                 if up == s.up and dz <= (max_dz_up_m if up else max_dz_m) and fits:
-                    level = math.acos(min(1.0, abs(float(p.normal[2]))))  # from vertical
-                    tilt = level if up else 0.5 * math.pi - level
                     cost[i, j] = (
                         dz
                         + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
-                        + tilt_weight_m * tilt
+                        + tilt_weight_m * tilts[i]
                     )
                     if not up and facing_away[i]:
                         cost[i, j] += rear_penalty_m
