@@ -85,9 +85,15 @@ def test_a_view_cloud_knows_how_far_each_point_lies_from_the_image_edge():
     mask = np.zeros((h, w), dtype=bool)
     mask[0:3, 2:5] = True  # reaches the top row
     frame = DepthFrame(
-        0.0, depth, np.full((h, w), -1), Intrinsics.from_fovy(w, h, 45.0), np.zeros(3), np.eye(3)
+        0.0,
+        depth,
+        DepthNoiseModel().std_m(depth),
+        np.full((h, w), -1),
+        Intrinsics.from_fovy(w, h, 45.0),
+        np.zeros(3),
+        np.eye(3),
     )
-    cloud = view_cloud(frame, Detection("chair", 1.0, mask), DepthNoiseModel())
+    cloud = view_cloud(frame, Detection("chair", 1.0, mask))
     rows, cols = np.nonzero(mask & np.isfinite(depth))
     expect = np.minimum(np.minimum(rows, h - 1 - rows), np.minimum(cols, w - 1 - cols))
     assert cloud.border_px is not None

@@ -1,7 +1,8 @@
 """The vision system: from the robot's own sensors to detected objects and measured planes.
 
 Modules, in pipeline order: :mod:`~gat_sim.perception.sensing` (depth frames and their noise
-model), :mod:`~gat_sim.perception.detection` (detection and instance segmentation through an
+model), :mod:`~gat_sim.perception.depth_filter` (edge-preserving smoothing of a frame),
+:mod:`~gat_sim.perception.detection` (detection and instance segmentation through an
 error model), :mod:`~gat_sim.perception.clouds` (back-projection, fusion, one cloud per object),
 :mod:`~gat_sim.perception.planes` (RANSAC planes), :mod:`~gat_sim.perception.naming` (part names),
 :mod:`~gat_sim.perception.viewpoints` (next-best view) and :mod:`~gat_sim.perception.perceiver`
@@ -10,6 +11,7 @@ catalog's templates; the dose is judged on the true surfaces.
 """
 
 from gat_sim.perception.clouds import FusedCloud, FusionConfig, ObjectTracks, Track, ViewCloud
+from gat_sim.perception.depth_filter import DepthFilterConfig, smooth_depth
 from gat_sim.perception.detection import Detection, Detector, DetectorConfig
 from gat_sim.perception.naming import name_planes
 from gat_sim.perception.perceiver import PerceivedObject, Perceiver, PerceiverConfig
@@ -18,6 +20,7 @@ from gat_sim.perception.sensing import DepthFrame, DepthNoiseModel, DepthSensor,
 from gat_sim.perception.viewpoints import NBVConfig, NextBestView, Region, ViewPose
 
 __all__ = [
+    "DepthFilterConfig",
     "DepthFrame",
     "DepthNoiseModel",
     "DepthSensor",
@@ -42,4 +45,5 @@ __all__ = [
     "ViewPose",
     "fit_planes",
     "name_planes",
+    "smooth_depth",
 ]

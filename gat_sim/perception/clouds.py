@@ -2,7 +2,8 @@
 
 Each :class:`~gat_sim.perception.detection.Detection` of a :class:`DepthFrame` becomes a
 :class:`ViewCloud`: its mask's measured points in the world frame [m], each with the range-noise
-standard deviation of its depth (:meth:`DepthNoiseModel.std_m`) and the unit vector from the
+standard deviation of its depth (:attr:`DepthFrame.std_m`: the noise model's, as the depth filter
+left it) and the unit vector from the
 point towards the camera (which side of a surface was seen). :class:`ObjectTracks` fuses the
 clouds of all views into one :class:`Track` per object:
 
@@ -31,7 +32,7 @@ from scipy.spatial import cKDTree
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.perception.detection import Detection
-from gat_sim.perception.sensing import DepthFrame, DepthNoiseModel
+from gat_sim.perception.sensing import DepthFrame
 
 __all__ = [
     "FusedCloud",
@@ -80,8 +81,9 @@ class ViewCloud:
         )
 
 
-def view_cloud(frame: DepthFrame, detection: Detection, noise: DepthNoiseModel) -> ViewCloud:
-    """Back-project a detection's mask of ``frame`` into the world."""
+def view_cloud(frame: DepthFrame, detection: Detection) -> ViewCloud:
+    """Back-project a detection's mask of ``frame`` into the world; each point keeps its
+    pixel's noise standard deviation (:attr:`DepthFrame.std_m`)."""
     valid = detection.mask & np.isfinite(frame.depth_m)
     pts = frame.points_world(valid)
     to_cam = frame.position_m - pts
@@ -92,7 +94,7 @@ def view_cloud(frame: DepthFrame, detection: Detection, noise: DepthNoiseModel) 
     border = np.minimum(np.minimum(rows, height - 1 - rows), np.minimum(cols, width - 1 - cols))
     return ViewCloud(
         pts,
-        noise.std_m(frame.depth_m[valid]),
+        frame.std_m[valid],
         to_cam,
         detection.label,
         detection.truth_id,

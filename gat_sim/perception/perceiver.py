@@ -9,7 +9,8 @@ The stages of the paper's Fig. 3 up to the targets' surfaces:
    rasterised at ``cluster_cell_m`` and split into connected clusters: the candidate
    :class:`~gat_sim.perception.viewpoints.Region` s.
 2. **Perceive the surfaces** (:meth:`Perceiver.perceive_region`): next-best views around a
-   region; each view is rendered by the depth camera, detected and segmented through the error
+   region; each view is rendered by the depth camera, smoothed with an edge-preserving filter
+   (:mod:`~gat_sim.perception.depth_filter`), detected and segmented through the error
    model, back-projected and fused into tracks (points the known room explains, floor and walls,
    are dropped, and a detection made mostly of them is dropped as clutter); the region is re-estimated from the track it
    overlaps after each view.
@@ -44,6 +45,7 @@ from gat_sim.perception.clouds import (
     point_normals,
     view_cloud,
 )
+from gat_sim.perception.depth_filter import DepthFilterConfig, smooth_depth
 from gat_sim.perception.detection import Detector, DetectorConfig
 from gat_sim.perception.naming import known_categories, missing_part_spots, name_planes
 from gat_sim.perception.planes import MeasuredPlane, PlaneFitConfig, PlaneRejection, fit_planes
@@ -88,7 +90,7 @@ class PerceiverConfig:
             detection [m] (objects stand on the floor and against walls).
         max_room_frac: A detection whose points the known room explains more than this
             fraction of is dropped as clutter [-].
-        noise, detector, fusion, planes, nbv: The stages' settings.
+        noise, depth_filter, detector, fusion, planes, nbv: The stages' settings.
     """
 
     width: int = DEPTH_CAMERA.width
@@ -102,6 +104,7 @@ class PerceiverConfig:
     room_strip_margin_m: float = 0.015
     max_room_frac: float = 0.5
     noise: DepthNoiseModel = field(default_factory=DepthNoiseModel)
+    depth_filter: DepthFilterConfig = field(default_factory=DepthFilterConfig)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
     planes: PlaneFitConfig = field(default_factory=PlaneFitConfig)
@@ -290,12 +293,12 @@ class Perceiver:
         else:
             mujoco.mj_kinematics(self.model, data)
             mujoco.mj_camlight(self.model, data)
-        frame = self.sensor.capture(data)
+        cfg = self.config
+        frame = smooth_depth(self.sensor.capture(data), cfg.depth_filter)
         self.frames += 1
         touched = []
         for det in self.detector.detect(frame):
-            cloud = view_cloud(frame, det, self.config.noise)
-            cfg = self.config
+            cloud = view_cloud(frame, det)
             clearance = self._room_clearance(cloud.points_m, cfg.room_reject_margin_m)
             if self._room_explains(clearance):
                 self.rejected_detections += 1

@@ -136,6 +136,9 @@ class DepthFrame:
         time_s: Simulation time [s].
         depth_m: Measured depth along the optical axis [m], ``inf`` where there is no return,
             shape (height, width).
+        std_m: Noise standard deviation of each pixel's depth [m] (:meth:`DepthNoiseModel.std_m`
+            of the measured depth; less after :func:`~gat_sim.perception.depth_filter.smooth_depth`),
+            ``inf`` where there is no return, shape (height, width).
         segmentation: Geom id per pixel, -1 for background: the simulator's instance truth, read
             only by the detector's error model.
         intrinsics: The camera's pinhole intrinsics.
@@ -145,6 +148,7 @@ class DepthFrame:
 
     time_s: float
     depth_m: np.ndarray
+    std_m: np.ndarray
     segmentation: np.ndarray
     intrinsics: Intrinsics
     position_m: np.ndarray
@@ -209,9 +213,13 @@ class DepthSensor:
         seg = self.cameras.segmentation(data, DEPTH_CAMERA.name)
         cos = _cos_incidence(exact, self._rays)
         measured = self.noise.apply(exact, cos, self._rng)
+        returns = np.isfinite(measured)
+        std = np.full(measured.shape, np.inf)
+        std[returns] = self.noise.std_m(measured[returns])
         return DepthFrame(
             time_s=float(data.time),
             depth_m=measured,
+            std_m=std,
             segmentation=seg,
             intrinsics=self.intrinsics,
             position_m=data.cam_xpos[self.camera_id].copy(),
