@@ -96,3 +96,15 @@ def test_back_projected_exact_depth_lands_on_the_floor_and_the_box_top(scene):
     assert np.all(
         frame.segmentation.ravel()[np.isfinite(frame.depth_m).ravel()][on_box] == box_geom
     )
+
+
+def test_a_frame_carries_each_returns_noise_std_and_none_where_nothing_returned(scene):
+    model, data = scene
+    noise = DepthNoiseModel(dropout_prob=0.2)
+    sensor = DepthSensor(model, np.random.default_rng(0), width=56, height=43, noise=noise)
+    frame = sensor.capture(data)
+    sensor.close()
+    returns = np.isfinite(frame.depth_m)
+    assert 0 < returns.mean() < 0.95  # the dropouts left pixels with no return
+    np.testing.assert_allclose(frame.std_m[returns], 0.01 * frame.depth_m[returns])
+    assert np.isinf(frame.std_m[~returns]).all()
