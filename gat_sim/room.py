@@ -38,6 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numpy as np
 
 from gat_sim.catalog import COLLISION_GROUP, OBJECT_CONAFFINITY, OBJECT_CONTYPE, VISUAL_GROUP
 from gat_sim.footprints import Footprint, FootprintKind, Rect
@@ -136,6 +137,28 @@ class Room:
         The margin is applied per region, so near a door gap it is conservative.
         """
         return any(r.contains(x, y, margin) for r in self.walkable)
+
+    def wall_between(
+        self,
+        a_xy: tuple[float, float],
+        b_xy: tuple[float, float],
+        height_m: float = 1.0,
+        step_m: float = 0.05,
+    ) -> bool:
+        """Whether a wall box stands across the floor segment from ``a_xy`` to ``b_xy`` [m] at
+        ``height_m`` above the floor (sampled every ``step_m``, less than the walls' 0.15 m
+        thickness): what stands on one side is not seen from the other at that height, but
+        through a door, the lounge opening or a window, where the only wall boxes are above or
+        below it. The default 1 m lies between the depth camera's heights (0.5-1.6 m) and the
+        catalog's surfaces (0.3-1.05 m)."""
+        a, b = np.asarray(a_xy, dtype=float), np.asarray(b_xy, dtype=float)
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step_m)) + 1)
+        pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        walls = [w for w in self.walls if abs(height_m - w.center[2]) <= w.half[2]]
+        centre = np.array([w.center[:2] for w in walls])
+        half = np.array([w.half[:2] for w in walls])
+        inside = np.all(np.abs(pts[:, None, :] - centre[None]) <= half[None], axis=2)
+        return bool(inside.any())
 
     def footprints(self) -> tuple[Footprint, ...]:
         """Walls and the door leaf as footprints (see :class:`gat_sim.footprints.Footprint`)."""

@@ -121,6 +121,23 @@ def test_candidate_camera_poses_are_the_robots_forward_kinematics():
         np.testing.assert_allclose(v.camera_rot, rot, atol=1e-9)
 
 
+def test_no_candidate_looks_at_a_region_through_a_wall():
+    from gat_sim.perception.viewpoints import _Kinematics, candidate_views
+
+    scene = sample_scene(0, n_objects=1, n_bystanders=0)
+    model = scene.compile()
+    room = default_room()
+    # A chair against the training room's east wall: the rings reach into the lounge behind it.
+    region = Region((9.7, 4.0), (0.25, 0.25), 0.0, 1.0)
+    views = candidate_views(model, region, np.zeros((0, 2)), room, NBVConfig(), _Kinematics(model))
+    bases = np.array([v.q[:2] for v in views])
+    assert len(views) and np.all(bases[:, 0] < room.training_room.xmax)
+    assert not any(room.wall_between(tuple(b), region.center_xy) for b in bases)
+    # Without the wall test, bases on the rings' lounge side are walkable.
+    r = math.hypot(*region.half_xy) + NBVConfig().ring_gaps_m[0] + LIMITS.footprint_radius_m
+    assert room.is_walkable(9.7 + r, 4.0, margin=LIMITS.footprint_radius_m + NBVConfig().margin_m)
+
+
 def _camera_along_x() -> ViewPose:
     # Camera at the origin looking along world +x (camera x = -y, camera y = +z).
     rot = np.array([[0, 0, -1], [-1, 0, 0], [0, 1, 0]], float)

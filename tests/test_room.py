@@ -34,6 +34,19 @@ def test_walls_separate_the_rooms_everywhere_else(room):
     assert any(f.contains(x, y) for f in room.footprints())
 
 
+def test_a_wall_stands_between_two_rooms_but_not_across_a_door_or_within_one(room):
+    assert room.wall_between((9.0, 3.6), (10.8, 3.6))  # training room -> lounge, through the wall
+    assert room.wall_between((10.8, 3.6), (9.0, 3.6))
+    assert not room.wall_between((2.0, 2.0), (9.5, 7.5))  # across the training room
+    door = next(o for o in room.openings if o.name == "door_0").rect.center
+    assert not room.wall_between((door[0], 7.0), (door[0], 9.5))  # through the door
+    assert room.wall_between((door[0] + 1.5, 7.0), (door[0] + 1.5, 9.5))  # beside it
+    assert room.wall_between((door[0], 7.0), (door[0], 9.5), height_m=2.5)  # the lintel
+    # A point-like segment inside a wall is across it; the sampling cannot step over a wall.
+    assert room.wall_between((10.07, 4.0), (10.07, 4.0))
+    assert room.wall_between((9.9, 1.0), (10.25, 1.3), step_m=0.14)
+
+
 def test_windows_leave_wall_below_the_sill_so_the_floor_plan_stays_closed(room):
     windows = [o for o in room.openings if o.kind == "window"]
     assert len(windows) == 5

@@ -10,7 +10,13 @@ Candidates (:func:`candidate_views`): the base on rings around the region (``azi
 arm at each of ``lifts_m`` and the lamp pitched so that the depth camera's axis passes through
 the region's vertical axis at each of ``aim_fracs`` of its top. A candidate is kept if the base's footprint (radius
 :data:`gat_sim.robot.LIMITS` ``.footprint_radius_m`` plus ``margin_m``) stays clear of every
-obstacle point measured so far and inside the room's walkable area.
+obstacle point measured so far and inside the room's walkable area, with no wall of the known
+room between it and the region's centre (:meth:`gat_sim.room.Room.wall_between`): the walkable
+area is the whole venue, and zero-shot seed 1 took three of a chair's six views from the lounge
+behind the training room's east wall, which it stands against: the detector found nothing of
+the chair in them, and the top 8 cm of its back were never measured. Over
+``benchmarks/bench_scenarios.py --seeds 0..11`` 175 of the 179 views the robot could not reach
+(``skipped_views``) were such views.
 
 Greedy selection (:class:`NextBestView`): a hull point is *seen* from a camera when it is in the
 field of view, within the depth camera's range, and faces the camera within ``max_view_deg``;
@@ -278,6 +284,8 @@ def candidate_views(
             a = 2 * math.pi * k / config.azimuths
             xy = np.array(region.center_xy) + r * np.array([math.cos(a), math.sin(a)])
             if not room.is_walkable(float(xy[0]), float(xy[1]), margin=clear):
+                continue
+            if room.wall_between((float(xy[0]), float(xy[1])), region.center_xy):
                 continue
             if len(obstacles_xy) and np.min(np.linalg.norm(obstacles_xy - xy, axis=1)) < clear:
                 continue
