@@ -15,8 +15,8 @@ room between it and the region's centre (:meth:`gat_sim.room.Room.wall_between`)
 area is the whole venue, and zero-shot seed 1 took three of a chair's six views from the lounge
 behind the training room's east wall, which it stands against: the detector found nothing of
 the chair in them, and the top 8 cm of its back were never measured. Over
-``benchmarks/bench_scenarios.py --seeds 0..11`` 175 of the 179 views the robot could not reach
-(``skipped_views``) were such views.
+``benchmarks/bench_scenarios.py --seeds 0..11`` the views the robot could not reach
+(``skipped_views``) went from 179 to 9 with this test.
 
 Greedy selection (:class:`NextBestView`): a hull point is *seen* from a camera when it is in the
 field of view, within the depth camera's range, and faces the camera within ``max_view_deg``;
