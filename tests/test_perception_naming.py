@@ -169,3 +169,19 @@ def test_of_two_planes_at_one_part_the_one_nearer_its_orientation_takes_the_name
     assert name_planes("leg_trainer", planes) == ["console", "pedal_left", "plane_0", "pedal_right"]
     untilted = name_planes("leg_trainer", planes, tilt_weight_m=0.0)
     assert untilted == ["console", "pedal_left", "pedal_right", "plane_0"]  # 1 cm of height
+
+
+def test_a_crank_arm_beside_one_handle_does_not_take_the_other_handles_name():
+    # An arm-crank trainer facing +x (no-prior seed 1's, in its own frame): the head's top at
+    # 1.15 m, the handles' tops at 1.066 m at (0.18, +-0.21), a crank arm's top at 1.07 m at
+    # (0.08, -0.14): a bar nearer a handle's area than the left handle's plane, which the fit
+    # made 15 x 7 cm. By cost alone both handle names go to the two bars on the right; the
+    # template registered to the three puts neither handle near a plane.
+    head = _plane((0.0, 0.0, 1.15), UP, 0.14, 0.11)
+    crank_arm = _bar((0.08, -0.17, 1.069), 0.104, 0.019)
+    handle_right = _bar((0.16, -0.24, 1.067), 0.049, 0.014)
+    handle_left = _plane((0.18, 0.18, 1.064), (0.09, -0.01, 1.0), 0.076, 0.034)
+    names = name_planes("hand_trainer", [head, crank_arm, handle_right, handle_left])
+    assert names[0] == "head"
+    assert names[2:] == ["handle_right", "handle_left"]
+    assert names[1].startswith("plane_")

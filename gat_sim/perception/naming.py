@@ -22,6 +22,10 @@ to their planes' centres; the parts with no side fix the yaw where they can, a s
 else the left/right pairs join, each tried both ways; pairs beyond their part's reach are left
 out of a refit), and the assignment is made again with the distance of each plane to where the
 registered template puts the part added to the cost, a plane beyond the part's reach excluded.
+Where the first assignment's parts with no side are a single part (an arm-crank trainer's head,
+a pedal trainer's console), its errors decide the yaw, so the layout is also tried in the pose
+that part fixes with each plane a sided part may be named after (:func:`_pose_hypotheses`), and
+the pose that names the most parts at the least cost is kept.
 A part's reach is its larger half extent (a piece of a large plane seen alone has its centre
 off the part's) plus ``max_layout_m`` (the registration's error). ``benchmarks/
 bench_scenarios.py --seeds 0 1 2 3 4 5``: 150 -> 151 of 178 requested surfaces at Φ_target in
@@ -362,20 +366,52 @@ def _best_assignment(
                     if not up and facing_away[i]:
                         cost[i, j] += rear_penalty_m
         match, total = _assign(cost, slots)
-        pose = _layout_pose(planes, match, max_layout_m)
-        if pose is not None:
+        found = _Assignment(slots, match, total, None)
+        centres = np.array([p.center[:2] for p in planes])
+        reach = max_layout_m + np.array([s.half_length_m for s in slots])
+        for pose in _pose_hypotheses(planes, match, cost, slots, max_layout_m):
             # Where the registered template puts each part: a plane far from it is another part.
             rot, shift = pose
             at = np.array([s.xy_m for s in slots]) @ rot.T + shift
-            off = np.linalg.norm(
-                np.array([p.center[:2] for p in planes])[:, None, :] - at[None, :, :], axis=2
-            )
-            reach = max_layout_m + np.array([s.half_length_m for s in slots])
-            cost = np.where((cost < 1e6) & (off <= reach[None, :]), cost + off, 1e6)
-            match, total = _assign(cost, slots)
-        if best is None or (len(match), -total) > (len(best.match), -best.total):
-            best = _Assignment(slots, match, total, pose)
+            off = np.linalg.norm(centres[:, None, :] - at[None, :, :], axis=2)
+            laid = np.where((cost < 1e6) & (off <= reach[None, :]), cost + off, 1e6)
+            m, t = _assign(laid, slots)
+            if found.pose is None or (len(m), -t) > (len(found.match), -found.total):
+                found = _Assignment(slots, m, t, pose)
+        if best is None or (len(found.match), -found.total) > (len(best.match), -best.total):
+            best = found
     return best
+
+
+def _pose_hypotheses(
+    planes: Sequence[MeasuredPlane],
+    match: dict[int, PartSlot],
+    cost: np.ndarray,
+    slots: Sequence[PartSlot],
+    max_layout_m: float,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The template poses the layout is tried in: the one registered to the first assignment
+    (:func:`_layout_pose`) and, when that assignment's parts with no side fix a position but no
+    yaw (one such part: an arm-crank trainer's head, a pedal trainer's console), the pose that
+    part fixes with each plane a sided part may be named after (cost below the exclusion), in
+    that part's place. No-prior seed 1: the first assignment gave both handle names to two bars
+    on one side of an arm-crank trainer's head (one of them a crank arm, a bar at the handles'
+    height), the pose fitted to the three put the handles' spots 20 cm from both, and the head
+    alone was named; with the head and the true right handle the left one is named too."""
+    first = _layout_pose(planes, match, max_layout_m)
+    poses = [] if first is None else [first]
+    core = [(i, s) for i, s in sorted(match.items()) if not s.side]
+    if len(core) != 1:
+        return poses
+    for j, slot in enumerate(slots):
+        if not slot.side:
+            continue
+        for i in np.flatnonzero(cost[:, j] < 1e6).tolist():
+            if i != core[0][0]:
+                pose = _fit_pose(planes, [*core, (i, slot)], flip=False)
+                if pose is not None:
+                    poses.append(pose)
+    return poses
 
 
 def _assign(cost: np.ndarray, slots: Sequence[PartSlot]) -> tuple[dict[int, PartSlot], float]:
