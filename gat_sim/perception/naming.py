@@ -201,9 +201,7 @@ def name_planes(
         max_layout_m: Farthest a plane may lie from where the registered template puts its part,
             beyond the part's larger half extent [m] (module docstring: the layout).
     """
-    best = _best_assignment(
-        category,
-        planes,
+    rules = _Rules(
         max_dz_m,
         max_dz_up_m,
         area_weight_m,
@@ -212,7 +210,7 @@ def name_planes(
         bar_max_radius_m,
         max_layout_m,
     )
-    return _names(planes, best, camera_dir_xy)
+    return _names(planes, _best_assignment(category, planes, rules), camera_dir_xy)
 
 
 def _names(
@@ -265,17 +263,8 @@ def missing_part_spots(
     unknown. Where to look next, never geometry: a part is measured only from the points a
     view then takes.
     """
-    best = _best_assignment(
-        category,
-        planes,
-        MAX_DZ_M,
-        MAX_DZ_UP_M,
-        AREA_WEIGHT_M,
-        TILT_WEIGHT_M,
-        REAR_PENALTY_M,
-        bar_max_radius_m,
-        MAX_LAYOUT_M,
-    )
+    rules = _Rules(bar_max_radius_m=bar_max_radius_m)
+    best = _best_assignment(category, planes, rules)
     if best is None or best.pose is None:
         return []
     names = _names(planes, best, camera_dir_xy)
@@ -300,7 +289,7 @@ def missing_part_spots(
         if flip is not None:
             origin, along = flip
             spots += [origin + 2 * ((q - origin) @ along) * along - (q - origin) for q in spots]
-        reach = slot.half_length_m + MAX_LAYOUT_M
+        reach = slot.half_length_m + rules.max_layout_m
         for xy in spots:
             at = np.array([xy[0], xy[1], slot.z_m])
             if all(np.linalg.norm(at - c) > reach for c in seen) and all(
@@ -321,16 +310,22 @@ class _Assignment:
     pose: tuple[np.ndarray, np.ndarray] | None
 
 
+@dataclass(frozen=True)
+class _Rules:
+    """:func:`name_planes`' keyword arguments (its docstring says what each is), with its
+    defaults, as :func:`missing_part_spots` names the planes too."""
+
+    max_dz_m: float = MAX_DZ_M
+    max_dz_up_m: float = MAX_DZ_UP_M
+    area_weight_m: float = AREA_WEIGHT_M
+    tilt_weight_m: float = TILT_WEIGHT_M
+    rear_penalty_m: float = REAR_PENALTY_M
+    bar_max_radius_m: float = PlaneFitConfig.bar_max_radius_m
+    max_layout_m: float = MAX_LAYOUT_M
+
+
 def _best_assignment(
-    category: str,
-    planes: Sequence[MeasuredPlane],
-    max_dz_m: float,
-    max_dz_up_m: float,
-    area_weight_m: float,
-    tilt_weight_m: float,
-    rear_penalty_m: float,
-    bar_max_radius_m: float,
-    max_layout_m: float,
+    category: str, planes: Sequence[MeasuredPlane], rules: _Rules
 ) -> _Assignment | None:
     """:func:`name_planes`' assignment (its arguments), before the left/right pairs are told
     apart; None for an unknown category."""
@@ -348,6 +343,7 @@ def _best_assignment(
     for p, up in zip(planes, upward, strict=True):
         level = math.acos(min(1.0, abs(float(p.normal[2]))))  # from vertical
         tilts.append(level if up else 0.5 * math.pi - level)
+    centres = np.array([p.center[:2] for p in planes]).reshape(-1, 2)
     for slots in part_slots(category).values():
         if not slots:
             continue
@@ -356,20 +352,21 @@ def _best_assignment(
             up = upward[i]
             for j, s in enumerate(slots):
                 dz = abs(p.center[2] - s.z_m)
-                fits = not p.bar or s.half_width_m <= bar_max_radius_m
-                if up == s.up and dz <= (max_dz_up_m if up else max_dz_m) and fits:
+                fits = not p.bar or s.half_width_m <= rules.bar_max_radius_m
+                if up == s.up and dz <= (rules.max_dz_up_m if up else rules.max_dz_m) and fits:
                     cost[i, j] = (
                         dz
-                        + area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
-                        + tilt_weight_m * tilts[i]
+                        + rules.area_weight_m * abs(math.log(p.area_m2 / s.area_m2))
+                        + rules.tilt_weight_m * tilts[i]
                     )
                     if not up and facing_away[i]:
-                        cost[i, j] += rear_penalty_m
+                        cost[i, j] += rules.rear_penalty_m
         match, total = _assign(cost, slots)
+        # Without a pose the first assignment stands; the first pose's layout replaces it
+        # whatever it names (the layout rejects names), the other poses only if they do better.
         found = _Assignment(slots, match, total, None)
-        centres = np.array([p.center[:2] for p in planes])
-        reach = max_layout_m + np.array([s.half_length_m for s in slots])
-        for pose in _pose_hypotheses(planes, match, cost, slots, max_layout_m):
+        reach = rules.max_layout_m + np.array([s.half_length_m for s in slots])
+        for pose in _pose_hypotheses(planes, match, cost, slots, rules.max_layout_m):
             # Where the registered template puts each part: a plane far from it is another part.
             rot, shift = pose
             at = np.array([s.xy_m for s in slots]) @ rot.T + shift
