@@ -19,6 +19,10 @@ how many requested true surfaces reached Φ_target, and why the others did not:
   surface's minimum dose stayed below Φ_target: the measured plane is off the true one, or a
   part shades it.
 
+Per scenario it also sums what the people cost (:data:`PEOPLE_FIGURES`: the interlock's stops,
+the lamp's exposure, the time paused for people, the task time). ``--scenarios with_prior`` runs
+the default demo's scenario (no perception report: nothing is unmeasured or unnamed).
+
 Targets (issue 11): at least 95 % of the requested true surfaces at Φ_target. ``--reference
 FILE`` (this script's ``--json`` of an earlier run) prints the reference's totals beside.
 Simulated results do not depend on the machine's load; the wall time does.
@@ -40,11 +44,15 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 from gat_sim.perception.naming import UNNAMED_PREFIX
 from gat_sim.sweep import DWELL_ALLOCATIONS
 
 TARGET_FRACTION = 0.95
 REASONS = ("unmeasured", "unnamed", "unplanned", "not swept", "under-dosed")
+#: What the people cost, summed over a scenario's runs: the interlock's stops, the lamp's time
+#: on a person beyond its reaction time [s], the time paused for people [min], the task time.
+PEOPLE_FIGURES = ("safety_stops", "lamp_exposure_s", "paused_min", "task_time_min")
 
 
 def _run(scenario: str, seed: int, out: Path, demo_args: list[str]) -> dict[str, Any]:
@@ -59,8 +67,18 @@ def _run(scenario: str, seed: int, out: Path, demo_args: list[str]) -> dict[str,
 
 
 def classify(summary: dict[str, Any]) -> dict[str, Any]:
-    """Requested true surfaces, how many reached Φ_target, and the others by reason."""
-    perception = summary["perception"]
+    """Requested true surfaces, how many reached Φ_target, and the others by reason.
+
+    A ``with_prior`` run has no perception report: its planner's objects are the true ones
+    (an object the prior map lacks is perceived into them under its own id), so nothing is
+    unmeasured or unnamed, and its perception figures are 0."""
+    perception = summary["perception"] or {
+        "unmeasured": [],
+        "objects": [],
+        "perception_time_s": 0.0,
+        "views": 0,
+        "glanced_regions": 0,
+    }
     unmeasured = {u["id"] for u in perception["unmeasured"]}
     perceived_of = {o["truth_id"]: o["id"] for o in perception["objects"] if o.get("truth_id")}
     unplanned = {u["id"] for u in summary["unplanned"]}
@@ -70,20 +88,21 @@ def classify(summary: dict[str, Any]) -> dict[str, Any]:
         if t["subtask"]["op"] == "DISINFECT" and t["completed"]
     }
     swept_objects = {sid.split("/", 1)[0] for sid in swept}
-    planned = set(summary["planned_surfaces"]) | unplanned
+    # The first plan's surfaces (with_prior writes them as its request).
+    planned = set(summary.get("planned_surfaces", summary.get("requested", []))) | unplanned
     requested = [s for s in summary["surfaces"] if s["requested"]]
     failed: dict[str, list[str]] = {r: [] for r in REASONS}
     for s in requested:
         if s["disinfected"]:
             continue
         obj, part = s["id"].split("/", 1)
-        perceived = perceived_of.get(obj)
+        perceived = perceived_of.get(obj, None if summary["perception"] else obj)
         measured_as = f"{perceived}/{part}"
         names = {p.split("/", 1)[1] for p in planned if p.split("/", 1)[0] == perceived}
         generic = bool(names) and all(n.startswith(UNNAMED_PREFIX) for n in names)
         if s["id"] in unmeasured:
             failed["unmeasured"].append(s["id"])
-        elif not generic and measured_as not in planned:
+        elif summary["perception"] and not generic and measured_as not in planned:
             failed["unnamed"].append(s["id"])
         elif measured_as in unplanned:
             failed["unplanned"].append(s["id"])
@@ -96,6 +115,8 @@ def classify(summary: dict[str, Any]) -> dict[str, Any]:
         "disinfected": sum(bool(s["disinfected"]) for s in requested),
         "failed": failed,
         "safety_stops": summary["safety_stops"],
+        "lamp_exposure_s": summary["lamp_exposure_s"],
+        "paused_min": (summary.get("planned_vs_executed_s") or {}).get("paused", 0.0) / 60.0,
         "rule_violations": summary["rule_violation_count"],
         "task_time_min": summary["task_time_min"],
         "perception_time_min": perception["perception_time_s"] / 60.0,
@@ -115,12 +136,18 @@ def _totals(runs: list[dict[str, Any]], scenario: str) -> dict[str, Any]:
         "disinfected": done,
         "fraction": done / requested if requested else None,
         **{r: sum(len(x["failed"][r]) for x in mine) for r in REASONS},
+        **{k: sum(x[k] for x in mine) for k in PEOPLE_FIGURES},
     }
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenarios", nargs="+", default=["no_prior", "zero_shot"])
+    parser.add_argument(
+        "--scenarios",
+        nargs="+",
+        choices=[s.value for s in Scenario],
+        default=[s.value for s in PERCEPTION_SCENARIOS],
+    )
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4, 5])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
@@ -164,7 +191,10 @@ def main() -> int:
     for sc, t in totals.items():
         line = (
             f"{sc:9s} total: {t['disinfected']}/{t['requested']} = {t['fraction']:.3f} "
-            f"(target {TARGET_FRACTION}); " + ", ".join(f"{r} {t[r]}" for r in REASONS)
+            f"(target {TARGET_FRACTION}); "
+            + ", ".join(f"{r} {t[r]}" for r in REASONS)
+            + "; "
+            + ", ".join(f"{k} {t[k]:.6g}" for k in PEOPLE_FIGURES)
         )
         ref = (reference or {}).get("totals", {}).get(sc)
         if ref:

@@ -57,6 +57,8 @@ def _summary():
         ],
         "dropped": [{"object_id": "table_p02"}],
         "safety_stops": 2,
+        "lamp_exposure_s": 0.5,
+        "planned_vs_executed_s": {"planned": 3000.0, "executed": 3300.0, "paused": 120.0},
         "rule_violation_count": 1,
         "task_time_min": 60.0,
         "end_reason": "time budget: time budget 3588.00 s exceeded",
@@ -81,3 +83,23 @@ def test_an_unknown_objects_surface_is_not_swept_when_none_of_its_planes_was():
     summary = _summary()
     summary["subtask_times"] = [t for t in summary["subtask_times"] if "walker" not in str(t)]
     assert "walker_00/seat" in bench_scenarios.classify(summary)["failed"]["not swept"]
+
+
+def test_a_with_prior_run_has_nothing_unmeasured_and_its_people_figures_are_summed():
+    """No perception report: the request is the plan's (``requested``), the true ids."""
+    summary = _summary()
+    summary["perception"] = None
+    summary["requested"] = ["chair_00/seat", "chair_00/armrest_right", "table_00/top"]
+    del summary["planned_surfaces"]
+    summary["unplanned"] = [{"id": "chair_00/armrest_left"}]
+    summary["subtask_times"] = [_disinfect("chair_00/seat", True)]
+    r = bench_scenarios.classify(summary)
+    assert r["failed"]["unmeasured"] == r["failed"]["unnamed"] == []
+    assert r["failed"]["unplanned"] == ["chair_00/armrest_left"]
+    assert r["failed"]["under-dosed"] == ["chair_00/seat"]
+    assert "chair_00/armrest_right" in r["failed"]["not swept"]
+    assert (r["views"], r["perception_time_min"]) == (0, 0.0)
+    runs = [{"scenario": "with_prior", **r}, {"scenario": "with_prior", **r}]
+    totals = bench_scenarios._totals(runs, "with_prior")
+    people = tuple(totals[k] for k in ("safety_stops", "lamp_exposure_s", "paused_min"))
+    assert people == (4, 1.0, 4.0)
