@@ -133,6 +133,7 @@ class Track:
     _array: tuple[Any, np.ndarray] | None = field(
         default=None, init=False, repr=False, compare=False
     )
+    _walked: tuple[Any, bool] | None = field(default=None, init=False, repr=False, compare=False)
 
     def history_array(self) -> np.ndarray:
         """:attr:`history` as an (n, 3) array, made again only when the history has changed.
@@ -173,10 +174,16 @@ class Track:
     def walking(self, config: TrackerConfig) -> bool:
         """Whether its positions ever spread over more than ``min_travel_m`` (a person walking,
         not an unmapped static obstacle)."""
-        if len(self.history) < 2:
+        h = self.history
+        if len(h) < 2:
             return False
-        h = self.history_array()[:, 1:]
-        return bool(np.max(np.ptp(h, axis=0)) > config.min_travel_m)
+        # Asked of every track at every refresh of a dwell's hold: kept until the history or
+        # the threshold changes (the key :meth:`history_array` uses, and the threshold).
+        key = (len(h), h[0], h[-1], config.min_travel_m)
+        if self._walked is None or self._walked[0] != key:
+            xy = self.history_array()[:, 1:]
+            self._walked = (key, bool(np.max(np.ptp(xy, axis=0)) > config.min_travel_m))
+        return self._walked[1]
 
     def period_s(self, config: TrackerConfig) -> float | None:
         """The loop period [s]: the latest earlier time (at least ``min_period_s`` ago) the track
@@ -242,18 +249,19 @@ class PeopleTracker:
         n = len(xy)
         if n == 0:
             return []
-        label, k = _components(xy, cfg.cluster_gap_m)
-        # The points of each cluster in their order, from one stable sort (not a boolean index
-        # per cluster).
+        label, _ = _components(xy, cfg.cluster_gap_m)
+        # The points of each cluster in their order, from one stable sort, and every cluster's
+        # extent from reductions at the runs' starts (not a slice and a ptp per cluster); the
+        # mean of a kept cluster is its rows' mean (a sum by reduceat adds them in another
+        # order, a few 1e-16 m off).
         grouped = xy.take(np.argsort(label, kind="stable"), axis=0)
-        ends = np.cumsum(np.bincount(label, minlength=k))
-        out = []
-        for c in range(k):
-            pts = grouped[(ends[c - 1] if c else 0) : ends[c]]
-            extent = float(np.max(np.ptp(pts, axis=0))) if len(pts) > 1 else 0.0
-            if len(pts) >= cfg.min_points and extent <= cfg.max_extent_m:
-                out.append(pts.mean(axis=0))
-        return out
+        counts = np.bincount(label)
+        starts = np.cumsum(counts) - counts
+        extent = np.max(
+            np.maximum.reduceat(grouped, starts) - np.minimum.reduceat(grouped, starts), axis=1
+        )
+        keep = np.flatnonzero((counts >= cfg.min_points) & (extent <= cfg.max_extent_m))
+        return [grouped[starts[c] : starts[c] + counts[c]].mean(axis=0) for c in keep.tolist()]
 
     def update(self, points_world: np.ndarray, t_s: float) -> list[Track]:
         """One scan's returns (world frame, (N, 3) [m]) at time ``t_s`` [s]; the live tracks."""
