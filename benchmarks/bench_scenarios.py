@@ -46,6 +46,7 @@ from typing import Any
 
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 from gat_sim.perception.naming import UNNAMED_PREFIX
+from gat_sim.raycast import RAY_THREADS_ENV
 from gat_sim.sweep import DWELL_ALLOCATIONS
 
 TARGET_FRACTION = 0.95
@@ -166,6 +167,8 @@ def main() -> int:
         [] if args.dwell_allocation is None else ["--dwell-allocation", args.dwell_allocation]
     )
     reference = json.loads(args.reference.read_text()) if args.reference else None
+    if args.workers > 1:  # the runs fill the cores: each casts its rays in one thread
+        os.environ.setdefault(RAY_THREADS_ENV, "1")
     started = time.perf_counter()
     cells = [(sc, seed) for sc in args.scenarios for seed in args.seeds]
     with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(args.workers) as pool:

@@ -6,7 +6,8 @@ still to do, and the client (this process) appends each cell's records to the su
 JSONL as the cell finishes. :func:`cell_map` is that one loop, whatever runs the cells:
 
 - ``workers == 1`` and no Dask: in this process, in order;
-- ``workers > 1``: a local :class:`concurrent.futures.ProcessPoolExecutor`;
+- ``workers > 1``: a local :class:`concurrent.futures.ProcessPoolExecutor`, its workers (and a
+  Dask cluster's) casting rays in one thread each (:func:`gat_sim.raycast.set_ray_threads`);
 - ``dask="local:N"``: a :class:`distributed.LocalCluster` of N single-threaded worker processes
   on this machine;
 - ``dask="tcp://HOST:PORT"`` (or ``HOST:PORT``): a running Dask scheduler, with workers on as
@@ -169,6 +170,15 @@ def _failed(cell: Any, err: Exception, done: int) -> CellFailedError:
     )
 
 
+def _one_ray_thread(fn: Callable[..., Result], *args: Any, **kwargs: Any) -> Result:
+    """``fn(*args, **kwargs)`` in a worker process that casts its rays in one thread: the
+    workers already fill the cores (:mod:`gat_sim.raycast`; the results are the same)."""
+    from gat_sim.raycast import set_ray_threads  # here: importing it imports mujoco
+
+    set_ray_threads(1)
+    return fn(*args, **kwargs)
+
+
 def _args(cell: Any) -> tuple[Any, ...]:
     return tuple(cell) if isinstance(cell, tuple) else (cell,)
 
@@ -181,7 +191,7 @@ def _drain(
     kwargs: dict[str, Any],
 ) -> None:
     futures: dict[Future[Any], Any] = {
-        executor.submit(fn, *_args(cell), **kwargs): cell for cell in cells
+        executor.submit(_one_ray_thread, fn, *_args(cell), **kwargs): cell for cell in cells
     }
     done = 0
     try:

@@ -50,6 +50,7 @@ from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.lamp import BeamProfile, LampModel
 from gat_sim.patches import SurfacePatches
 from gat_sim.pathogens import DoseCriterion
+from gat_sim.raycast import RayCaster
 from gat_sim.tasks import object_of
 
 __all__ = [
@@ -158,6 +159,7 @@ class DoseIntegrator:
         n = len(patches)
         self._geomid = np.empty(n, dtype=np.int32)
         self._dist = np.empty(n, dtype=np.float64)
+        self._rays = RayCaster(model)
         self.reset()
 
     @classmethod
@@ -332,18 +334,15 @@ class DoseIntegrator:
         m = len(targets)
         geomid = self._geomid[:m]
         dist = self._dist[:m]
-        mujoco.mj_multiRay(
-            self.model,
+        self._rays.cast(  # split over the cores when there are many patches
             data,
             origin,
             vec.ravel(),
             self._geomgroup,
-            1,
+            True,
             self.lamp_body_id,
             geomid,
             dist,
-            None,
-            m,
             float(length.max()) + 1.0,
         )
         blocked = (geomid >= 0) & (dist < length)

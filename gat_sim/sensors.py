@@ -51,6 +51,7 @@ import numpy as np
 
 from gat_sim.catalog import VISUAL_GROUP
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from gat_sim.raycast import RayCaster
 from gat_sim.robot import CAMERAS, LIDAR
 
 __all__ = [
@@ -206,6 +207,7 @@ class Lidar:
         self._geomid = np.empty(n, dtype=np.int32)
         self._dist = np.empty(n, dtype=np.float64)
         self._vec = np.empty(3 * n, dtype=np.float64)
+        self._rays = RayCaster(model)
         # Geoms a beam can hit (its groups, not the sensor's own body): only their poses matter.
         self._castable = np.flatnonzero(
             self._geomgroup[model.geom_group].astype(bool) & (model.geom_bodyid != self.body_id)
@@ -297,8 +299,11 @@ class Lidar:
                 gap2 = np.einsum("ij,ij->i", centres, centres) - r * r
                 near = np.sqrt(np.maximum(gap2, 0.0)) * (1 - 1e-9) - 1e-9
                 near[gap2 <= 0] = -np.inf
-                along = self._vec.reshape(-1, 3) @ centres.T  # (rays, spheres)
-                rays = np.flatnonzero(np.any(along >= near, axis=1))
+                # (spheres, rays): a beam is kept when any row reaches it; reducing over the
+                # rows of this layout is several times faster than over the columns of its
+                # transpose, the same beams.
+                along = centres @ self._vec.reshape(-1, 3).T
+                rays = np.flatnonzero(np.logical_or.reduce(along >= near[:, None], axis=0))
         if rays is None:
             rot = site_mat.reshape(3, 3)
             self._vec[:] = (self._dirs_local @ rot.T).ravel()
@@ -318,19 +323,17 @@ class Lidar:
     def _multi_ray(
         self, data: mujoco.MjData, vec: np.ndarray, geomid: np.ndarray, dist: np.ndarray
     ) -> None:
-        """One ``mj_multiRay`` of the beams ``vec`` (flat world directions) from the site."""
-        mujoco.mj_multiRay(
-            self.model,
+        """One ``mj_multiRay`` of the beams ``vec`` (flat world directions) from the site (a
+        full scan's split over the cores, :mod:`gat_sim.raycast`)."""
+        self._rays.cast(
             data,
             data.site_xpos[self.site_id].copy(),
             vec,
             self._geomgroup,
-            1,
+            True,
             self.body_id,
             geomid,
             dist,
-            None,
-            len(geomid),
             self.config.max_range_m,
         )
 
