@@ -9,7 +9,8 @@
   real-time factor of the env, observation assembly included), the surfaces disinfected and the
   violations.
 
-Wall times are of this process on this machine, single thread: with other jobs on the machine
+Wall times are of this process on this machine (one thread, but for the ray casts a scan or an
+occlusion test splits over the cores, :mod:`gat_sim.raycast`): with other jobs on the machine
 they are noisy. Usage (from the repository root)::
 
     python benchmarks/bench_envs.py [--waypoints 51 125] [--seeds 0 1] [--objects 6]

@@ -11,7 +11,9 @@ factor to the issue's aim (physics 50x, kinematic 500x), and in physics mode the
 execution loop over a replay of the same ``mj_step`` calls with the same controls, bare, in the
 same run (``overhead vs bare mj_step``), by wall time and by this process's CPU time (the
 steadier one when other jobs share the machine: a loaded machine stretches wall times unevenly).
-Wall times are of this process on this machine, single thread.
+Wall times are of this process on this machine: one thread, but for the batches of rays (the
+dose's occlusion tests, the LiDAR's scans) that :mod:`gat_sim.raycast` splits over the cores
+(``GAT_SIM_RAY_THREADS``; the CPU time counts every thread's).
 
 Usage (from the repository root)::
 

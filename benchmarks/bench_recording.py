@@ -5,7 +5,8 @@ twice per repeat, recorded and not, alternating so that the machine's load falls
 and prints the wall time of each run, the median of each and their ratio (the issue's target:
 recording <= 1.3x a run without it). It also checks that the two summaries agree apart from the
 wall-clock fields and the file names (a recording must not change the run), and prints the
-recording's size. Wall times are of this process on this machine, single thread: with other
+recording's size. Wall times are of this process on this machine (one thread, but for the ray casts a scan or an
+occlusion test splits over the cores, :mod:`gat_sim.raycast`): with other
 jobs on the machine they are noisy (the load average is printed).
 
 Usage (from the repository root)::

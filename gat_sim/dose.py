@@ -154,6 +154,11 @@ class DoseIntegrator:
         self._geomgroup = self.config.geomgroup()
         self._period_s = 1.0 / self.config.rate_hz
         self._patch_body: np.ndarray | None = None
+        self._patch_bodies = np.zeros(0, dtype=np.intp)
+        #: The patch bodies' poses (xpos, xmat) and the patches' world (centres, normals) then.
+        self._patch_cache: (
+            tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None
+        ) = None
         self._local_centers = np.empty((0, 3))
         self._local_normals = np.empty((0, 3))
         n = len(patches)
@@ -274,9 +279,22 @@ class DoseIntegrator:
         following their bodies after :meth:`track_bodies`."""
         if self._patch_body is None:
             return self.patches.centers_m, self.patches.normals
+        # Kept while the patches' bodies stand where they stood (objects move only at events):
+        # the same arrays the transform gives, without it at every dose sample. Read-only.
+        bodies = self._patch_bodies
+        pose = (data.xpos[bodies], data.xmat[bodies])
+        cached = self._patch_cache
+        if (
+            cached is not None
+            and np.array_equal(pose[0], cached[0][0])
+            and np.array_equal(pose[1], cached[0][1])
+        ):
+            return cached[1]
         rot = data.xmat[self._patch_body].reshape(-1, 3, 3)
         centers = data.xpos[self._patch_body] + np.einsum("nij,nj->ni", rot, self._local_centers)
         normals = np.einsum("nij,nj->ni", rot, self._local_normals)
+        centers.flags.writeable = normals.flags.writeable = False
+        self._patch_cache = ((pose[0].copy(), pose[1].copy()), (centers, normals))
         return centers, normals
 
     def track_bodies(self, data: mujoco.MjData, body_ids: Sequence[int] | None = None) -> None:
@@ -318,6 +336,8 @@ class DoseIntegrator:
         self._local_centers = np.einsum("nji,nj->ni", rot, rel)
         self._local_normals = np.einsum("nji,nj->ni", rot, self.patches.normals)
         self._patch_body = patch_body
+        self._patch_bodies = np.unique(patch_body)
+        self._patch_cache = None
 
     def irradiance_mw_per_cm2(self, data: mujoco.MjData) -> np.ndarray:
         """Irradiance [mW/cm²] per patch now, from the lamp site's pose in ``data`` (lamp on or

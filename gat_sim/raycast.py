@@ -47,8 +47,9 @@ RAY_THREADS_ENV = "GAT_SIM_RAY_THREADS"
 #: Most threads a batch is split over by default (a LiDAR scan's 2,880 rays in four chunks of
 #: 720 already cost little more than the per-chunk setup).
 MAX_THREADS = 4
-#: Fewest rays per chunk (module docstring).
-MIN_RAYS_PER_CHUNK = 512
+#: Fewest rays per chunk (module docstring). Measured in the demo's room, from one point, on two
+#: cores: 600 rays 407 µs in one call, 311 µs as two chunks; 2,000 rays 1,514 and 763 µs.
+MIN_RAYS_PER_CHUNK = 256
 #: The ``MjData`` fields ``mj_multiRay`` reads of a model of primitives and meshes (MuJoCo 4.1):
 #: each body's bounding box, which rides on its inertial frame (``xipos``, ``ximat``), and each
 #: geom's frame. Found by casting on a fresh data with fields copied in: without ``ximat``, 196 of
