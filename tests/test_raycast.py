@@ -69,7 +69,7 @@ def test_the_thread_count_is_checked(monkeypatch):
         with pytest.raises(InvalidArgumentError, match="whole number >= 1"):
             raycast.set_ray_threads(bad)
     monkeypatch.setenv(raycast.RAY_THREADS_ENV, "two")
-    with pytest.raises(InvalidArgumentError, match="GAT_SIM_RAY_THREADS.*'two'"):
+    with pytest.raises(InvalidArgumentError, match=r"GAT_SIM_RAY_THREADS.*'two'"):
         raycast._default_threads()
     monkeypatch.setenv(raycast.RAY_THREADS_ENV, "3")
     assert raycast._default_threads() == 3
