@@ -133,78 +133,38 @@ class RayCaster:
         ``vec`` (flat, 3 per ray) into ``geomid`` (int32) and ``dist`` (float64), the same
         whatever the number of threads."""
         n = len(geomid)
+        rays = np.ascontiguousarray(vec, dtype=np.float64).reshape(-1, 3)
+
+        def cast_part(on: mujoco.MjData, a: int, b: int) -> None:  # rays a..b-1, on ``on``
+            mujoco.mj_multiRay(
+                self.model,
+                on,
+                pnt,
+                rays[a:b].ravel(),
+                geomgroup,
+                flg_static,
+                bodyexclude,
+                geomid[a:b],
+                dist[a:b],
+                None,
+                b - a,
+                cutoff,
+            )
+
         chunks = min(ray_threads(), n // MIN_RAYS_PER_CHUNK) if self._splittable else 1
         if chunks <= 1:
-            _cast(
-                self.model, data, pnt, vec, geomgroup, flg_static, bodyexclude, geomid, dist, cutoff
-            )
+            cast_part(data, 0, n)
             return
         while len(self._datas) < chunks - 1:
             self._datas.append(mujoco.MjData(self.model))
         bounds = np.linspace(0, n, chunks + 1).round().astype(int).tolist()
-        rays = np.ascontiguousarray(vec, dtype=np.float64).reshape(-1, 3)
         pool = _thread_pool(ray_threads() - 1)
         futures = []
         for k in range(1, chunks):
             own = self._datas[k - 1]
             for name in POSE_FIELDS:
                 getattr(own, name)[:] = getattr(data, name)
-            part = slice(bounds[k], bounds[k + 1])
-            futures.append(
-                pool.submit(
-                    _cast,
-                    self.model,
-                    own,
-                    pnt,
-                    rays[part].ravel(),
-                    geomgroup,
-                    flg_static,
-                    bodyexclude,
-                    geomid[part],
-                    dist[part],
-                    cutoff,
-                )
-            )
-        part = slice(0, bounds[1])
-        _cast(
-            self.model,
-            data,
-            pnt,
-            rays[part].ravel(),
-            geomgroup,
-            flg_static,
-            bodyexclude,
-            geomid[part],
-            dist[part],
-            cutoff,
-        )
+            futures.append(pool.submit(cast_part, own, bounds[k], bounds[k + 1]))
+        cast_part(data, 0, bounds[1])
         for f in futures:
             f.result()
-
-
-def _cast(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    pnt: np.ndarray,
-    vec: np.ndarray,
-    geomgroup: np.ndarray | None,
-    flg_static: bool,
-    bodyexclude: int,
-    geomid: np.ndarray,
-    dist: np.ndarray,
-    cutoff: float,
-) -> None:
-    mujoco.mj_multiRay(
-        model,
-        data,
-        pnt,
-        vec,
-        geomgroup,
-        flg_static,
-        bodyexclude,
-        geomid,
-        dist,
-        None,
-        len(geomid),
-        cutoff,
-    )
