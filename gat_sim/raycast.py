@@ -97,6 +97,16 @@ def set_ray_threads(n: int) -> None:
     _threads = n
 
 
+def _forget_pool_in_child() -> None:
+    """After a fork: the pool's threads are the parent's and do not run here; a child that
+    splits a batch starts a pool of its own (without this it would wait on them for ever)."""
+    global _pool
+    _pool = None
+
+
+os.register_at_fork(after_in_child=_forget_pool_in_child)
+
+
 def _thread_pool(workers: int) -> ThreadPoolExecutor:
     global _pool
     if _pool is None:

@@ -1,5 +1,7 @@
 """gat_sim.raycast: a batch of rays split over threads hits what one mj_multiRay call hits."""
 
+import multiprocessing
+
 import mujoco
 import numpy as np
 import pytest
@@ -75,3 +77,25 @@ def test_the_thread_count_is_checked(monkeypatch):
     assert raycast._default_threads() == 3
     monkeypatch.delenv(raycast.RAY_THREADS_ENV)
     assert 1 <= raycast._default_threads() <= raycast.MAX_THREADS
+
+
+def test_a_forked_child_splits_its_own_casts(room):
+    """A process forked after a split cast (a user's fork-based pool) casts with threads of its
+    own: the parent's pool threads do not exist in the child."""
+    model, data = room
+    raycast.set_ray_threads(2)
+    caster = raycast.RayCaster(model)
+    rays = np.tile([0.6, 0.8, 0.0], (4 * raycast.MIN_RAYS_PER_CHUNK, 1))
+    pnt = np.array([4.0, 3.0, 0.5])
+    want = _cast(caster, data, pnt, rays)
+    queue = multiprocessing.get_context("fork").SimpleQueue()
+
+    def child():
+        queue.put(np.array_equal(_cast(caster, data, pnt, rays)[1], want[1]))
+
+    proc = multiprocessing.get_context("fork").Process(target=child)
+    proc.start()
+    proc.join(timeout=60)
+    if proc.is_alive():
+        proc.kill()
+    assert proc.exitcode == 0 and queue.get() is True
