@@ -253,7 +253,7 @@ class TrajectoryFollower:
                 and self.hold(t, d.site_xpos[self._lamp_site, :2])
             )
             plan_on = fsm.lamp_on and in_interval and not held
-            q_ref, v_ref, _ = traj.sample(tau)
+            q_ref, v_ref = traj.position_velocity(tau)
             moving = paused_since is None and tau < end
             # sqrt(v . v): what np.linalg.norm computes, bit for bit, without its overhead.
             base_speed = math.sqrt(v_ref[BASE_XY].dot(v_ref[BASE_XY])) if moving else 0.0
@@ -320,7 +320,7 @@ class TrajectoryFollower:
                 self._physics_step(cfg, q_ref, v_ref, paused_since is not None, calls)
             else:
                 if paused_since is None:
-                    d.qpos[self._qadr] = traj.sample(tau + step)[0]
+                    d.qpos[self._qadr] = traj.position(tau + step)
                 d.time += step
                 if not static:
                     mujoco.mj_kinematics(m, d)

@@ -134,8 +134,10 @@ def nearest_distance_m(
     the time for a handful of people."""
     x, y = float(xy[0]), float(xy[1])
     nearest = math.inf
-    for px, py in np.asarray(people_xy, dtype=float).reshape(-1, 2).tolist():
-        dx, dy = px - x, py - y
+    # The control loop's list of float pairs as it is; anything else through numpy.
+    pairs = people_xy if isinstance(people_xy, list) else np.asarray(people_xy, dtype=float)
+    for px, py in pairs if isinstance(pairs, list) else pairs.reshape(-1, 2).tolist():
+        dx, dy = float(px) - x, float(py) - y
         nearest = min(nearest, math.sqrt(dx * dx + dy * dy))
     return nearest
 

@@ -377,7 +377,7 @@ def _move_collides(ik: LampIK, qpos: np.ndarray, traj: PiecewiseTrajectory, dt: 
     q = qpos.copy()
     n = max(2, math.ceil(traj.duration_s / dt) + 1)
     for t in np.linspace(0.0, traj.duration_s, n):
-        q[adr] = traj.sample(t)[0]
+        q[adr] = traj.position(t)
         if ik.collides(q):
             return True
     return False

@@ -156,7 +156,7 @@ class SweepPlanner:
             if found is None:
                 raise
         _, path, plan = found
-        start = plan.trajectory.sample(0.0)[0]
+        start = plan.trajectory.position(0.0)
         drive = base_trajectory(path.waypoints, float(pose[2]), float(start[2]), ex.base_limits)
         turns = float(start[2] - drive.final[2])
         if abs(turns) > 1e-6:  # whole turns: start the estimate that many turns off

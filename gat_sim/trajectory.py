@@ -186,15 +186,35 @@ class PiecewiseTrajectory:
 
     def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at time ``t_s`` [s] (clamped to [0, duration])."""
-        t = min(max(float(t_s), 0.0), self.duration_s)
-        k = max(0, bisect.bisect_right(self._starts, t) - 1)
-        seg = self._segments[k]
+        seg, tau = self._locate(t_s)
         if seg.traj is None:
             return seg.offset.copy(), np.zeros(self.dofs), np.zeros(self.dofs)
-        tau = min(max(t - seg.t0, 0.0), seg.duration)
         p, v, a = seg.traj.at_time(tau)
         m = seg.matrix
         return seg.offset + m @ np.asarray(p), m @ np.asarray(v), m @ np.asarray(a)
+
+    def position_velocity(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`sample`'s position and velocity, without the acceleration (the control loop
+        asks for them at every step; the same values bit for bit)."""
+        seg, tau = self._locate(t_s)
+        if seg.traj is None:
+            return seg.offset.copy(), np.zeros(self.dofs)
+        p, v, _ = seg.traj.at_time(tau)
+        m = seg.matrix
+        return seg.offset + m @ np.asarray(p), m @ np.asarray(v)
+
+    def position(self, t_s: float) -> np.ndarray:
+        """:meth:`sample`'s position alone."""
+        seg, tau = self._locate(t_s)
+        if seg.traj is None:
+            return seg.offset.copy()
+        return seg.offset + seg.matrix @ np.asarray(seg.traj.at_time(tau)[0])
+
+    def _locate(self, t_s: float) -> tuple[_Segment, float]:
+        """The segment running at ``t_s`` [s] (clamped to [0, duration]) and the time into it."""
+        t = min(max(float(t_s), 0.0), self.duration_s)
+        seg = self._segments[max(0, bisect.bisect_right(self._starts, t) - 1)]
+        return seg, min(max(t - seg.t0, 0.0), seg.duration)
 
     def sample_many(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities, accelerations at each time, arrays of shape (len(times), dofs)."""
@@ -229,7 +249,7 @@ class PiecewiseTrajectory:
     @property
     def final(self) -> np.ndarray:
         """The final position."""
-        return self.sample(self.duration_s)[0]
+        return self.position(self.duration_s)
 
     def then(self, other: PiecewiseTrajectory) -> PiecewiseTrajectory:
         """This trajectory followed by ``other`` (which must start where this one ends)."""
@@ -237,7 +257,7 @@ class PiecewiseTrajectory:
             raise InvalidArgumentError(
                 f"cannot chain {self.dofs} and {other.dofs} DOF trajectories"
             )
-        gap = float(np.max(np.abs(other.sample(0.0)[0] - self.final)))
+        gap = float(np.max(np.abs(other.position(0.0) - self.final)))
         if gap > 1e-6:
             raise InvalidArgumentError(f"trajectories do not meet: gap {gap:.3g}")
         shifted = [

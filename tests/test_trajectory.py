@@ -132,3 +132,17 @@ def test_path_poses_are_the_base_trajectorys_corners():
     traj = base_trajectory(pts, 0.2, 1.4)
     ends = [traj.sample(t)[0] for t in traj.segment_end_times_s]
     np.testing.assert_allclose(np.array(ends), poses[1:], atol=1e-9)
+
+
+def test_position_and_velocity_alone_are_samples_first_two_bit_for_bit():
+    """The control loop's cheaper reads give what sample gives, in holds, moves and at the
+    joins, and clamp alike outside [0, duration]."""
+    q = [0.1, 0.2, 0.0]
+    traj = hold(q, 1.0).then(joint_trajectory([q, [0.4, 0.3, -0.1], q], ARM))
+    ends = traj.segment_end_times_s
+    times = [-1.0, 0.0, 0.5, *ends, *np.linspace(0.0, traj.duration_s, 97), traj.duration_s + 1]
+    for t in times:
+        p, v, _ = traj.sample(t)
+        p2, v2 = traj.position_velocity(t)
+        assert np.array_equal(p2, p) and np.array_equal(v2, v)
+        assert np.array_equal(traj.position(t), p)
