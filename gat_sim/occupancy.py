@@ -12,6 +12,7 @@ gives it back. Paths on it are :mod:`gat_sim.navigation`'s.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -41,6 +42,9 @@ GRID_MOVE_COSTS = (1.0, 1.0, 1.0, 1.0, _SQRT2, _SQRT2, _SQRT2, _SQRT2)
 #: Clearances beyond this are stored as this value [m]: planning only needs small clearances,
 #: and the cap lets each obstacle update only the cells near it.
 MAX_CLEARANCE_M = 2.0
+#: Footprints whose cells near them a grid build keeps (:func:`_footprint_near`): the demo's
+#: 175 distinct footprints take 11.4 MB, so 512 (about three scenes) stay under 35 MB.
+_FOOTPRINT_CACHE_SIZE = 512
 #: Default occupancy grid cell [m] of the executor's, the planner's and the patrol's grids (the
 #: robot's 0.30 m footprint radius is 6 cells).
 DEFAULT_GRID_RESOLUTION_M = 0.05
@@ -117,19 +121,12 @@ class OccupancyGrid:
         x, y = centers[..., 0], centers[..., 1]
         clearance = np.minimum.reduce([x - xmin, xmax - x, y - ymin, ymax - y])
         clearance = np.minimum(clearance, MAX_CLEARANCE_M)
-        nx, ny = clearance.shape
         for fp in footprints:
-            # Only cells within MAX_CLEARANCE_M of the footprint's bounding box can change.
-            r = fp.bounding_radius_m + MAX_CLEARANCE_M
-            cx, cy = fp.center_xy
-            i0 = max(0, math.floor((cx - r - xmin) / resolution_m))
-            i1 = min(nx, math.ceil((cx + r - xmin) / resolution_m) + 1)
-            j0 = max(0, math.floor((cy - r - ymin) / resolution_m))
-            j1 = min(ny, math.ceil((cy + r - ymin) / resolution_m) + 1)
-            if i0 >= i1 or j0 >= j1:
-                continue
-            window = clearance[i0:i1, j0:j1]
-            np.minimum(window, fp.signed_distance(centers[i0:i1, j0:j1]), out=window)
+            near = _footprint_near(fp, tuple(bounds), resolution_m)
+            if near is not None:
+                i0, i1, j0, j1, distance = near
+                window = clearance[i0:i1, j0:j1]
+                np.minimum(window, distance, out=window)
         return cls(origin, resolution_m, clearance, robot_radius_m)
 
     @classmethod
@@ -351,3 +348,32 @@ def room_grid(
 #: plan, re-plan and tracker map), and building one takes 0.1-0.2 s. A handful are kept.
 _ROOM_GRIDS: dict[tuple, OccupancyGrid] = {}
 _ROOM_GRIDS_KEPT = 8
+
+
+@functools.lru_cache(maxsize=_FOOTPRINT_CACHE_SIZE)
+def _footprint_near(
+    fp: Footprint, bounds: tuple[float, float, float, float], resolution_m: float
+) -> tuple[int, int, int, int, np.ndarray] | None:
+    """The cells of the grid over ``bounds`` whose clearance ``fp`` can lower (those within
+    :data:`MAX_CLEARANCE_M` of its bounding circle: rows i0:i1, columns j0:j1) and their signed
+    distance [m] to it (read-only); None when there are none.
+
+    Kept per footprint (:data:`_FOOTPRINT_CACHE_SIZE` of them): an episode builds the grid of
+    the same room several times (the believed map after every re-plan, the true room), and
+    between two of them few footprints change (the demo: 6 grids of 139-150 footprints, 32 new
+    after the first; its grids took 0.77 s, 0.22 s with this, the same cells).
+    """
+    _, centers = OccupancyGrid._cell_centers(bounds, resolution_m)
+    nx, ny = centers.shape[:2]
+    xmin, ymin = bounds[0], bounds[1]
+    r = fp.bounding_radius_m + MAX_CLEARANCE_M
+    cx, cy = fp.center_xy
+    i0 = max(0, math.floor((cx - r - xmin) / resolution_m))
+    i1 = min(nx, math.ceil((cx + r - xmin) / resolution_m) + 1)
+    j0 = max(0, math.floor((cy - r - ymin) / resolution_m))
+    j1 = min(ny, math.ceil((cy + r - ymin) / resolution_m) + 1)
+    if i0 >= i1 or j0 >= j1:
+        return None
+    distance = fp.signed_distance(centers[i0:i1, j0:j1])
+    distance.flags.writeable = False
+    return i0, i1, j0, j1, distance

@@ -46,6 +46,26 @@ def test_clearance_is_the_exact_distance_to_a_rotated_rectangle():
     assert grid.clearance_m[grid.cell_of((3.55, 2.05))] == pytest.approx(0.35)
 
 
+def test_a_grid_built_again_with_one_footprint_moved_is_the_grid_built_from_scratch():
+    """Grid builds keep each footprint's cells near it (occupancy._footprint_near): a second
+    build with one obstacle moved gives, cell for cell, what an empty memo gives."""
+    from gat_sim import occupancy
+
+    fps = [Footprint.circle((1.0 + 0.8 * k, 2.0), 0.2) for k in range(6)]
+    OccupancyGrid.from_footprints(fps, BOUNDS, R)  # fills the memo
+    moved = [*fps[:3], Footprint.rect((3.4, 1.1), (0.4, 0.2), 0.5), *fps[4:]]
+    again = OccupancyGrid.from_footprints(moved, BOUNDS, R)
+    assert occupancy._footprint_near.cache_info().hits >= 5
+    occupancy._footprint_near.cache_clear()
+    fresh = OccupancyGrid.from_footprints(moved, BOUNDS, R)
+    assert np.array_equal(again.clearance_m, fresh.clearance_m)
+    assert not np.array_equal(
+        again.clearance_m, OccupancyGrid.from_footprints(fps, BOUNDS, R).clearance_m
+    )
+    kept = occupancy._footprint_near(fps[0], BOUNDS, 0.05)
+    assert kept is not None and not kept[4].flags.writeable
+
+
 def test_cells_within_robot_radius_of_an_obstacle_or_wall_are_not_free():
     grid = OccupancyGrid.from_footprints([Footprint.circle((3.0, 2.0), 0.2)], BOUNDS, R)
     assert not grid.is_free((3.0, 2.0 + 0.2 + R - 0.01))
