@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from scipy.sparse import csr_matrix
 
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.footprints import Footprint
+from gat_sim.footprints import Footprint, FootprintKind
 from gat_sim.robot import LIMITS
 from gat_sim.room import Room
 
@@ -42,8 +42,8 @@ GRID_MOVE_COSTS = (1.0, 1.0, 1.0, 1.0, _SQRT2, _SQRT2, _SQRT2, _SQRT2)
 #: Clearances beyond this are stored as this value [m]: planning only needs small clearances,
 #: and the cap lets each obstacle update only the cells near it.
 MAX_CLEARANCE_M = 2.0
-#: Footprints whose cells near them a grid build keeps (:func:`_footprint_near`): the demo's
-#: 175 distinct footprints take 11.4 MB, so 512 (about three scenes) stay under 35 MB.
+#: Footprint shapes whose nearby cells a grid build keeps (:func:`_footprint_near`): the demo's
+#: 163 distinct shapes take 10.5 MB, so 512 (about three scenes) stay under 35 MB.
 _FOOTPRINT_CACHE_SIZE = 512
 #: Default occupancy grid cell [m] of the executor's, the planner's and the patrol's grids (the
 #: robot's 0.30 m footprint radius is 6 cells).
@@ -121,8 +121,12 @@ class OccupancyGrid:
         x, y = centers[..., 0], centers[..., 1]
         clearance = np.minimum.reduce([x - xmin, xmax - x, y - ymin, ymax - y])
         clearance = np.minimum(clearance, MAX_CLEARANCE_M)
+        key = (float(xmin), float(ymin), float(xmax), float(ymax))
         for fp in footprints:
-            near = _footprint_near(fp, tuple(bounds), resolution_m)
+            # Its shape alone, as plain floats (a footprint may hold arrays; names do not count).
+            c, h = fp.center_xy, fp.half_xy
+            shape = (fp.kind, (float(c[0]), float(c[1])), (float(h[0]), float(h[1])), float(fp.yaw))
+            near = _footprint_near(*shape, key, resolution_m)
             if near is not None:
                 i0, i1, j0, j1, distance = near
                 window = clearance[i0:i1, j0:j1]
@@ -352,17 +356,23 @@ _ROOM_GRIDS_KEPT = 8
 
 @functools.lru_cache(maxsize=_FOOTPRINT_CACHE_SIZE)
 def _footprint_near(
-    fp: Footprint, bounds: tuple[float, float, float, float], resolution_m: float
+    kind: FootprintKind,
+    center_xy: tuple[float, float],
+    half_xy: tuple[float, float],
+    yaw: float,
+    bounds: tuple[float, float, float, float],
+    resolution_m: float,
 ) -> tuple[int, int, int, int, np.ndarray] | None:
-    """The cells of the grid over ``bounds`` whose clearance ``fp`` can lower (those within
-    :data:`MAX_CLEARANCE_M` of its bounding circle: rows i0:i1, columns j0:j1) and their signed
-    distance [m] to it (read-only); None when there are none.
+    """The cells of the grid over ``bounds`` whose clearance a footprint of this shape can lower
+    (those within :data:`MAX_CLEARANCE_M` of its bounding circle: rows i0:i1, columns j0:j1) and
+    their signed distance [m] to it (read-only); None when there are none.
 
-    Kept per footprint (:data:`_FOOTPRINT_CACHE_SIZE` of them): an episode builds the grid of
+    Kept per shape (:data:`_FOOTPRINT_CACHE_SIZE` of them): an episode builds the grid of
     the same room several times (the believed map after every re-plan, the true room), and
     between two of them few footprints change (the demo: 6 grids of 139-150 footprints, 32 new
     after the first; its grids took 0.77 s, 0.22 s with this, the same cells).
     """
+    fp = Footprint("", kind, center_xy, half_xy, yaw, 0.0, 0.0, "")
     _, centers = OccupancyGrid._cell_centers(bounds, resolution_m)
     nx, ny = centers.shape[:2]
     xmin, ymin = bounds[0], bounds[1]

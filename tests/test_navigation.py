@@ -62,7 +62,8 @@ def test_a_grid_built_again_with_one_footprint_moved_is_the_grid_built_from_scra
     assert not np.array_equal(
         again.clearance_m, OccupancyGrid.from_footprints(fps, BOUNDS, R).clearance_m
     )
-    kept = occupancy._footprint_near(fps[0], BOUNDS, 0.05)
+    fp = fps[0]
+    kept = occupancy._footprint_near(fp.kind, fp.center_xy, fp.half_xy, fp.yaw, BOUNDS, 0.05)
     assert kept is not None and not kept[4].flags.writeable
 
 
