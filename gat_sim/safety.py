@@ -134,9 +134,11 @@ def nearest_distance_m(
     the time for a handful of people."""
     x, y = float(xy[0]), float(xy[1])
     nearest = math.inf
-    # The control loop's list of float pairs as it is; anything else through numpy.
-    pairs = people_xy if isinstance(people_xy, list) else np.asarray(people_xy, dtype=float)
-    for px, py in pairs if isinstance(pairs, list) else pairs.reshape(-1, 2).tolist():
+    # The control loop's list of float pairs is read as it is; anything else through numpy.
+    pairs: Sequence[Sequence[float]] | np.ndarray = people_xy
+    if not isinstance(pairs, list):
+        pairs = np.asarray(people_xy, dtype=float).reshape(-1, 2).tolist()
+    for px, py in pairs:
         dx, dy = float(px) - x, float(py) - y
         nearest = min(nearest, math.sqrt(dx * dx + dy * dy))
     return nearest
