@@ -349,7 +349,9 @@ def room_grid(
 
 #: The grids :func:`room_grid` made last, by their footprints, bounds, radius and resolution:
 #: an episode asks again and again for the grid of a believed map that has not changed (each
-#: plan, re-plan and tracker map), and building one takes 0.1-0.2 s. A handful are kept.
+#: plan, re-plan and tracker map). A handful are kept. Building one whose footprints
+#: :func:`_footprint_near` keeps still costs about 30 ms (the demo: 14 asks, 8 of them kept
+#: here, 6 builds in 0.21 s), so this memo of whole grids stays beside that one of footprints.
 _ROOM_GRIDS: dict[tuple, OccupancyGrid] = {}
 _ROOM_GRIDS_KEPT = 8
 

@@ -144,7 +144,7 @@ class Track:
         is up to ``history_s`` of scans, and converting all of it on every scan was most of
         the tracker's update)."""
         h = self.history
-        key = (len(h), h[0], h[-1]) if h else None
+        key = self._history_key()
         cached = self._array
         if cached is not None and cached[0] == key:
             return cached[1]
@@ -167,6 +167,14 @@ class Track:
         self._array = (key, array)
         return array
 
+    def _history_key(
+        self,
+    ) -> tuple[int, tuple[float, float, float], tuple[float, float, float]] | None:
+        """What identifies the history (:meth:`history_array`): its length and its first and
+        last entries (it grows at its end and loses its oldest entries); None when empty."""
+        h = self.history
+        return (len(h), h[0], h[-1]) if h else None
+
     def predicted_xy(self, t_s: float) -> np.ndarray:
         """Constant-velocity position at ``t_s`` [s]."""
         return self.xy + self.v_xy * (t_s - self.t_s)
@@ -178,8 +186,8 @@ class Track:
         if len(h) < 2:
             return False
         # Asked of every track at every refresh of a dwell's hold: kept until the history or
-        # the threshold changes (the key :meth:`history_array` uses, and the threshold).
-        key = (len(h), h[0], h[-1], config.min_travel_m)
+        # the threshold changes.
+        key = (self._history_key(), config.min_travel_m)
         if self._walked is None or self._walked[0] != key:
             xy = self.history_array()[:, 1:]
             self._walked = (key, bool(np.max(np.ptp(xy, axis=0)) > config.min_travel_m))
