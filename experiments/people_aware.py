@@ -66,6 +66,9 @@ HOLD_MAX_UNSEEN_S = 1.0
 #: Fewest updates of a track before the hold trusts its velocity (the alpha-beta filter starts
 #: at rest and needs a few scans to pick up a walker's speed).
 HOLD_MIN_UPDATES = 3
+# The hold skips the distances while the lamp stays this much inside what its last distances
+# left clear [m] (a nanometre: far above the rounding of distances of metres).
+_CLEAR_MARGIN_M = 1e-9
 
 
 def lamp_reach_xy(surfaces: Sequence[SemanticSurface], standoff_m: float) -> np.ndarray:
@@ -150,6 +153,9 @@ class DwellHold:
         self.lookahead_s = lookahead_s
         self._at_s = -math.inf
         self._points = np.zeros((0, 2))
+        # (x, y, slack) [m]: where the lamp was when the points were last measured, and how far
+        # beyond the radius the nearest lay (less the margin); None: measure.
+        self._clear: tuple[float, float, float] | None = None
         #: Control steps on which it held.
         self.held_steps = 0
 
@@ -166,11 +172,20 @@ class DwellHold:
                     pts.append(tr.xy[None, :])  # a walker who stopped or turns: where they are
             self._points = np.concatenate(pts) if pts else np.zeros((0, 2))
             self._at_s = t_s
+            self._clear = None
         if not len(self._points):
             return False
         x, y = float(lamp_xy[0]), float(lamp_xy[1])
+        clear = self._clear
+        # The lamp is still nearer where the points were last measured from than they were
+        # beyond the radius: by the triangle inequality none is inside it (the margin covers
+        # the rounding of both distances), the answer the distances would give.
+        if clear is not None and math.hypot(x - clear[0], y - clear[1]) < clear[2]:
+            return False
         d = np.hypot(self._points[:, 0] - x, self._points[:, 1] - y)
-        held = bool(d.min() < self.radius_m)  # the method: half the time of np.min here
+        nearest = float(d.min())  # the method: half the time of np.min here
+        held = nearest < self.radius_m
+        self._clear = (x, y, nearest - self.radius_m - _CLEAR_MARGIN_M) if not held else None
         self.held_steps += held
         return held
 

@@ -63,6 +63,22 @@ def test_the_hold_is_on_while_the_walker_is_predicted_near_the_lamp_within_its_l
     assert hold.held_steps == 1
 
 
+def test_a_lamp_creeping_towards_the_predicted_walker_is_held_from_the_step_it_comes_inside():
+    # Between refreshes the hold skips the distances while the lamp stays inside what the last
+    # ones left clear; its answers are still those of the distances, at every step.
+    tracker = walker(2.0, 1.0)  # predicted from (2, 5) to (4, 5) over the look-ahead
+    hold = DwellHold(tracker, radius_m=1.0, lookahead_s=2.0)
+    points = tracker.tracks[0].xy + np.outer(np.arange(0.0, 2.0 + 1e-9, 0.25), [1.0, 0.0])
+    answers, expected = [], []
+    for x in np.linspace(7.0, 4.5, 201):  # 1.25 cm a step, all at t = 0 (no refresh)
+        lamp = np.array([x, 5.0])
+        answers.append(hold(0.0, lamp))
+        expected.append(bool(np.min(np.hypot(*(points - lamp).T)) < 1.0))
+    assert answers == expected
+    assert answers.index(True) == 161  # x = 4.9875: 0.9875 m from (4, 5)
+    assert hold.held_steps == 40
+
+
 def test_a_walker_who_stopped_near_the_lamp_holds_it_and_an_unmapped_object_does_not():
     tracker = walker(2.0, 1.0)  # walked from x = -8 to x = 2 ...
     tracker.tracks[0].v_xy = np.array([0.05, 0.0])  # ... and stands at x = 2 now
