@@ -189,8 +189,12 @@ class Track:
         # the threshold changes.
         key = (self._history_key(), config.min_travel_m)
         if self._walked is None or self._walked[0] != key:
-            xy = self.history_array()[:, 1:]
-            self._walked = (key, bool(np.max(np.ptp(xy, axis=0)) > config.min_travel_m))
+            h_xy = self.history_array()
+            # Each column's extent on its own: a reduction over the rows of an (n, 3) array
+            # (np.ptp(axis=0)) takes ten times as long for the same values.
+            x, y = h_xy[:, 1], h_xy[:, 2]
+            spread = max(x.max() - x.min(), y.max() - y.min())
+            self._walked = (key, bool(spread > config.min_travel_m))
         return self._walked[1]
 
     def period_s(self, config: TrackerConfig) -> float | None:
