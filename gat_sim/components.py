@@ -7,13 +7,27 @@ dozen points, where building a sparse matrix for ``scipy.sparse.csgraph`` cost t
 search itself: up to :data:`DENSE_MAX_POINTS` points the search runs over the dense linkage
 matrix in whole-array steps (:func:`linked_components`), above it in ``scipy``. Both number the
 components alike, so which one ran never shows.
+
+Points in the plane linked within a gap (the tracker's returns) have a search of their own,
+:func:`planar_components`: over the dense matrix when few, binned in cells when many (a person
+beside the LiDAR is 1,500 returns within half a metre, hundreds of thousands of linked pairs).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["DENSE_MAX_POINTS", "linked_components", "pair_components"]
+from gat_sim.errors import InvalidArgumentError
+
+__all__ = [
+    "CELL_MIN_POINTS",
+    "DENSE_MAX_POINTS",
+    "linked_components",
+    "pair_components",
+    "planar_components",
+]
 
 #: Most points searched over a dense linkage matrix; above it, ``scipy.sparse.csgraph``. The bar
 #: search's clusters of bench_perception seeds 0-2 (2,489 calls, median 28 points): 0.78 s
@@ -21,6 +35,14 @@ __all__ = ["DENSE_MAX_POINTS", "linked_components", "pair_components"]
 #: median 20 points): 84 µs a call. On three random walks, 1.6 ms at 300 points against
 #: scipy's 1.2 ms, 64 ms at 1,800 against 12 ms.
 DENSE_MAX_POINTS = 300
+#: Fewest points :func:`planar_components` bins in cells; below, the dense matrix. The demo's
+#: 6,321 LiDAR clouds (seed 0): 100-300 points 620 µs a call dense, 300 µs in cells; over 300
+#: points 13.5 ms from a k-d tree's pairs, 1.0 ms in cells; under 100 points the dense matrix
+#: is two to three times faster.
+CELL_MIN_POINTS = 100
+# The cells' 12 neighbours ahead (each pair of cells once) that may hold a linked pair: cells
+# of side gap / sqrt(2) two apart on both axes are still that side's diagonal apart at least.
+_CELL_NEIGHBOURS = tuple((dx, dy) for dx in range(3) for dy in range(-2, 3) if dx > 0 or dy > 0)
 
 
 def linked_components(near: np.ndarray) -> tuple[np.ndarray, int]:
@@ -63,3 +85,65 @@ def pair_components(n: int, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, i
     rank = np.empty(len(order), dtype=np.intp)
     rank[order] = np.arange(len(order))
     return rank[raw], len(order)
+
+
+def planar_components(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
+    """Single-linkage components of the points ``xy`` ((n, 2) [m]) linked where
+    ``np.hypot(dx, dy) <= gap_m``: (label per point, number of components), numbered in the order
+    of their first point, as :func:`linked_components` numbers the dense matrix's.
+
+    Below :data:`CELL_MIN_POINTS` points, the dense matrix. From there, the points are binned in
+    square cells of side ``gap_m / sqrt(2)`` (less a millionth, for the rounding of the binning),
+    so that any two points of one cell are linked; two cells are joined (union-find) when a pair
+    of their points is linked by the same test, and a pair of cells already joined through
+    others is not tested. The links found are a subset of the dense matrix's and every link of
+    the dense matrix joins cells that end up joined, so the components are the same
+    (``tests/test_components.py`` checks them against the dense matrix).
+    """
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    n = len(xy)
+    if not (math.isfinite(gap_m) and gap_m > 0):
+        raise InvalidArgumentError(f"gap_m must be finite and > 0, got {gap_m!r}")
+    if n < CELL_MIN_POINTS:
+        x, y = xy[:, 0], xy[:, 1]
+        return linked_components(
+            np.hypot(x[None, :] - x[:, None], y[None, :] - y[:, None]) <= gap_m
+        )
+    side = gap_m / math.sqrt(2.0) * (1.0 - 1e-6)
+    x, y = xy[:, 0], xy[:, 1]
+    cx = np.floor((x - x.min()) / side).astype(np.int64)
+    cy = np.floor((y - y.min()) / side).astype(np.int64)
+    # A cell's number; a neighbour two rows beyond either edge maps to no occupied cell.
+    width = int(cy.max()) + 5
+    cells, cell_of = np.unique(cx * width + cy, return_inverse=True)
+    m = len(cells)
+    counts = np.bincount(cell_of, minlength=m)
+    starts = np.concatenate([[0], np.cumsum(counts)]).tolist()
+    grouped = xy.take(np.argsort(cell_of, kind="stable"), axis=0)
+    number = {int(c): k for k, c in enumerate(cells.tolist())}
+    parent = list(range(m))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for a, cell in enumerate(cells.tolist()):
+        for dx, dy in _CELL_NEIGHBOURS:
+            b = number.get(cell + dx * width + dy)
+            if b is None:
+                continue
+            ra, rb = root(a), root(b)
+            if ra == rb:
+                continue
+            pa, pb = grouped[starts[a] : starts[a + 1]], grouped[starts[b] : starts[b + 1]]
+            d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1])
+            if np.any(d <= gap_m):
+                parent[ra] = rb
+    roots = np.array([root(k) for k in range(m)]).take(cell_of)
+    _, first = np.unique(roots, return_index=True)
+    ordered = roots.take(np.sort(first))  # each component's root, by its first point
+    label = np.empty(m, dtype=np.intp)
+    label[ordered] = np.arange(len(ordered))
+    return label.take(roots), len(ordered)

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from gat_sim.components import DENSE_MAX_POINTS, linked_components, pair_components
+from gat_sim.components import planar_components
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.navigation import OccupancyGrid
 
@@ -261,7 +261,7 @@ class PeopleTracker:
         n = len(xy)
         if n == 0:
             return []
-        label, _ = _components(xy, cfg.cluster_gap_m)
+        label, _ = planar_components(xy, cfg.cluster_gap_m)
         # The points of each cluster in their order, from one stable sort, and every cluster's
         # extent from reductions at the runs' starts (not a slice and a ptp per cluster); the
         # mean of a kept cluster is its rows' mean (a sum by reduceat adds them in another
@@ -370,20 +370,3 @@ class PeopleTracker:
             len(pred) and float(np.min(np.hypot(*(pred - p).T))) < radius_m
             for pred in self.predict(t0_s, t1_s)
         )
-
-
-def _components(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
-    """Single-linkage components of ``xy`` within ``gap_m`` [m] (``hypot <= gap_m``), numbered
-    by their first point (:mod:`gat_sim.components`): over the dense distance matrix up to
-    :data:`~gat_sim.components.DENSE_MAX_POINTS` points, else from the pairs a k-d tree finds
-    within a hair more than ``gap_m``, kept by the same test, so the graph is the same."""
-    n = len(xy)
-    if n <= DENSE_MAX_POINTS:
-        dx, dy = xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1]
-        return linked_components(np.hypot(dx, dy) <= gap_m)
-    from scipy.spatial import cKDTree
-
-    pairs = cKDTree(xy).query_pairs(gap_m * (1 + 1e-9) + 1e-12, output_type="ndarray")
-    i, j = pairs[:, 0], pairs[:, 1]
-    keep = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]) <= gap_m
-    return pair_components(n, i[keep], j[keep])

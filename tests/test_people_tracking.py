@@ -148,20 +148,3 @@ def test_a_tracks_history_array_follows_its_history_as_it_grows_and_forgets():
         (track,) = tracker.tracks
         assert np.array_equal(track.history_array(), np.asarray(track.history))
     assert track.history[0][0] == pytest.approx(3.5)  # 5.5 s - 2 s: it forgot
-
-
-def test_the_k_d_tree_components_of_a_large_cloud_are_the_dense_ones():
-    from gat_sim.components import DENSE_MAX_POINTS, linked_components
-    from gat_sim.people_tracking import _components
-
-    rng = np.random.default_rng(3)
-    walks = [np.cumsum(rng.normal(0, 0.05, (200, 2)), 0) + rng.uniform(0, 10, 2) for _ in range(3)]
-    spaced = np.stack([np.arange(20) * 0.3, np.full(20, 9.5)], axis=1)  # pairs exactly 0.3 apart
-    xy = np.concatenate([*walks, spaced, rng.uniform(0, 10, (150, 2))])
-    xy = xy[rng.permutation(len(xy))]
-    assert len(xy) > DENSE_MAX_POINTS  # the k-d tree's path
-    sparse = _components(xy, 0.3)
-    dx, dy = xy[None, :, 0] - xy[:, None, 0], xy[None, :, 1] - xy[:, None, 1]
-    dense = linked_components(np.hypot(dx, dy) <= 0.3)
-    assert sparse[1] == dense[1] > 3
-    assert np.array_equal(sparse[0], dense[0])  # same components, numbered alike
