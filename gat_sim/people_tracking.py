@@ -245,13 +245,14 @@ class PeopleTracker:
         """The (n, 2) horizontal positions of the returns off the static map, at person height."""
         cfg = self.config
         p = np.asarray(points_world, dtype=float).reshape(-1, 3)
-        # Row numbers and take, not boolean indexes of (n, 3) arrays (several times faster).
+        # Row numbers and take, not boolean indexes of (n, 3) arrays (several times faster), and
+        # whole rows taken before their x and y are cut out (a take of the rows of the (n, 2)
+        # view of x and y takes four times as long).
         rows = np.flatnonzero((p[:, 2] >= cfg.min_z_m) & (p[:, 2] <= cfg.max_z_m))
         if not len(rows):
             return np.zeros((0, 2))
-        xy = p[:, :2].take(rows, axis=0)
-        off = self.static_map.clearance_at(xy) > cfg.static_margin_m
-        return xy.take(np.flatnonzero(off), axis=0)
+        off = self.static_map.clearance_at(p.take(rows, axis=0)[:, :2]) > cfg.static_margin_m
+        return np.ascontiguousarray(p.take(rows.take(np.flatnonzero(off)), axis=0)[:, :2])
 
     def clusters(self, xy: np.ndarray) -> list[np.ndarray]:
         """Person-sized clusters of points (single linkage within ``cluster_gap_m``): centroids,
