@@ -4,13 +4,12 @@ Single linkage is how the testbed groups points: the people tracker's LiDAR retu
 (:mod:`gat_sim.people_tracking`) and the perception's left-over points before the bar search
 (:mod:`gat_sim.perception.bars`). Both ask it thousands of times an episode, mostly of a few
 dozen points, where building a sparse matrix for ``scipy.sparse.csgraph`` cost ten times the
-search itself: up to :data:`DENSE_MAX_POINTS` points the search runs over the dense linkage
-matrix in whole-array steps (:func:`linked_components`), above it in ``scipy``. Both number the
-components alike, so which one ran never shows.
-
-Points in the plane linked within a gap (the tracker's returns) have a search of their own,
-:func:`planar_components`: over the dense matrix when few, binned in cells when many (a person
-beside the LiDAR is 1,500 returns within half a metre, hundreds of thousands of linked pairs).
+search itself: the search runs over the dense linkage matrix in whole-array steps
+(:func:`linked_components`). The bar search's links come as pairs (:func:`pair_components`:
+dense up to :data:`DENSE_MAX_POINTS` points, above in ``scipy``); the tracker's are points in
+the plane within a gap (:func:`planar_components`: dense when few, binned in cells when many, a
+person beside the LiDAR being 1,500 returns within half a metre, hundreds of thousands of linked
+pairs). All number the components alike, so which search ran never shows.
 """
 
 from __future__ import annotations
@@ -40,8 +39,9 @@ DENSE_MAX_POINTS = 300
 #: points 13.5 ms from a k-d tree's pairs, 1.0 ms in cells; under 100 points the dense matrix
 #: is two to three times faster.
 CELL_MIN_POINTS = 100
-# The cells' 12 neighbours ahead (each pair of cells once) that may hold a linked pair: cells
-# of side gap / sqrt(2) two apart on both axes are still that side's diagonal apart at least.
+# The cells' 12 neighbours ahead (each pair of cells once) that may hold a linked pair: of cells
+# of side gap / sqrt(2), two apart on both axes may (their nearest corners are a side's diagonal,
+# just under the gap, apart); three apart on either axis are two sides, over the gap, apart.
 _CELL_NEIGHBOURS = tuple((dx, dy) for dx in range(3) for dy in range(-2, 3) if dx > 0 or dy > 0)
 
 
