@@ -30,8 +30,8 @@ __all__ = [
 
 #: Most points searched over a dense linkage matrix; above it, ``scipy.sparse.csgraph``. The bar
 #: search's clusters of bench_perception seeds 0-2 (2,489 calls, median 28 points): 0.78 s
-#: against 1.09 s in scipy, the k-d tree's pairs included; the demo's LiDAR clouds (6,283,
-#: median 20 points): 84 µs a call. On three random walks, 1.6 ms at 300 points against
+#: against 1.09 s in scipy, the k-d tree's pairs included; the demo's LiDAR clouds over the
+#: dense matrix (6,283, median 20 points; now :func:`planar_components`'): 84 µs a call. On three random walks, 1.6 ms at 300 points against
 #: scipy's 1.2 ms, 64 ms at 1,800 against 12 ms.
 DENSE_MAX_POINTS = 300
 #: Fewest points :func:`planar_components` bins in cells; below, the dense matrix. The demo's
@@ -104,13 +104,12 @@ def planar_components(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
     n = len(xy)
     if not (math.isfinite(gap_m) and gap_m > 0):
         raise InvalidArgumentError(f"gap_m must be finite and > 0, got {gap_m!r}")
+    x, y = xy[:, 0], xy[:, 1]
     if n < CELL_MIN_POINTS:
-        x, y = xy[:, 0], xy[:, 1]
         return linked_components(
             np.hypot(x[None, :] - x[:, None], y[None, :] - y[:, None]) <= gap_m
         )
     side = gap_m / math.sqrt(2.0) * (1.0 - 1e-6)
-    x, y = xy[:, 0], xy[:, 1]
     cx = np.floor((x - x.min()) / side).astype(np.int64)
     cy = np.floor((y - y.min()) / side).astype(np.int64)
     # A cell's number; a neighbour two rows beyond either edge maps to no occupied cell.
