@@ -99,11 +99,19 @@ def planar_components(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
     others is not tested. The links found are a subset of the dense matrix's and every link of
     the dense matrix joins cells that end up joined, so the components are the same
     (``tests/test_components.py`` checks them against the dense matrix).
+
+    Raises:
+        InvalidArgumentError: ``gap_m`` is not finite and positive, or a point is not finite.
     """
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     n = len(xy)
     if not (math.isfinite(gap_m) and gap_m > 0):
         raise InvalidArgumentError(f"gap_m must be finite and > 0, got {gap_m!r}")
+    if not np.isfinite(xy).all():
+        bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
+        raise InvalidArgumentError(
+            f"points must be finite: {len(bad)} of {n} are not, the first row {int(bad[0])}"
+        )
     x, y = xy[:, 0], xy[:, 1]
     if n < CELL_MIN_POINTS:
         return linked_components(

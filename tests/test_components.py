@@ -96,3 +96,8 @@ def test_few_points_and_bad_gaps() -> None:
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(InvalidArgumentError, match="gap_m"):
             planar_components(np.zeros((3, 2)), bad)
+    for n in (3, CELL_MIN_POINTS + 1):  # both branches
+        xy = np.zeros((n, 2))
+        xy[2, 1] = math.nan
+        with pytest.raises(InvalidArgumentError, match=r"1 of \d+ are not, the first row 2"):
+            planar_components(xy, 0.3)
