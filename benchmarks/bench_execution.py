@@ -10,7 +10,12 @@ DISINFECT, during execution), the surfaces disinfected, the subtasks that failed
 factor to the issue's aim (physics 50x, kinematic 500x), and in physics mode the overhead of the
 execution loop over a replay of the same ``mj_step`` calls with the same controls, bare, in the
 same run (``overhead vs bare mj_step``), by wall time and by this process's CPU time (the
-steadier one when other jobs share the machine: a loaded machine stretches wall times unevenly).
+steadier one when other jobs share the machine: a loaded machine stretches wall times unevenly),
+and beside them the wall time of the same ``mj_step`` calls timed inside the loop as it ran:
+the replay runs after the execution, so a machine that speeds up or slows down between the two
+moves the overhead, while the loop's own ``mj_step`` time is taken over the same minutes as the
+execution (it also pays for what the Python between the steps does to the caches, which the
+bare replay does not).
 Wall times are of this process on this machine: one thread, but for the batches of rays (the
 dose's occlusion tests, the LiDAR's scans) that :mod:`gat_sim.raycast` splits over the cores
 (``GAT_SIM_RAY_THREADS``; the CPU time counts every thread's).
@@ -145,6 +150,12 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
             f"           CPU time: execution {exec_cpu:.2f} s, bare replay {bare_cpu:.2f} s;"
             f" overhead vs bare mj_step (CPU): {exec_cpu / bare_cpu:.2f}"
             f"  (load average {os.getloadavg()[0]:.1f})"
+        )
+        inside = ex.control.step_wall_s
+        print(
+            f"           the same mj_step calls inside the loop: {inside:.2f} s"
+            f" ({inside / bare:.2f} x the replay); execution / them:"
+            f" {(wall - planning) / inside:.2f}"
         )
 
 

@@ -25,6 +25,7 @@ scene event the caller's ``tick`` reports) raises :class:`ControlAbort` with the
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from enum import Enum
 from typing import TYPE_CHECKING, Protocol
@@ -150,8 +151,11 @@ class TrajectoryFollower:
         #: :meth:`follow` is asked to record it.
         self.trace: list[tuple[float, bool, float, float]] = []
         #: When a list: every physics-mode control call is appended as (ctrl copy, substeps), so a
-        #: benchmark can replay the same ``mj_step`` calls bare (``benchmarks/bench_execution.py``).
+        #: benchmark can replay the same ``mj_step`` calls bare (``benchmarks/bench_execution.py``),
+        #: and :attr:`step_wall_s` sums the wall time of those calls' ``mj_step`` in the loop.
         self.ctrl_log: list[tuple[np.ndarray, int]] | None = None
+        #: Wall time [s] of the loop's own ``mj_step`` calls while :attr:`ctrl_log` is a list.
+        self.step_wall_s = 0.0
         #: Lamp-on time with a person inside the safety radius beyond the interlock's reaction
         #: time, measured apart from the interlock (:class:`gat_sim.safety.ExposureMeter`).
         self.exposure = ExposureMeter(interlock.config.radius_m, reaction_time_s(control_dt_s))
@@ -399,9 +403,13 @@ class TrajectoryFollower:
         ctrl[a[2]] = wyaw
         for k, value in zip(a[ARM], arm, strict=True):
             ctrl[k] = value
-        if self.ctrl_log is not None:
+        if self.ctrl_log is None:
+            mujoco.mj_step(m, d, self._n_sub * calls)
+        else:
             self.ctrl_log.append((ctrl.copy(), self._n_sub * calls))
-        mujoco.mj_step(m, d, self._n_sub * calls)
+            t0 = time.perf_counter()
+            mujoco.mj_step(m, d, self._n_sub * calls)
+            self.step_wall_s += time.perf_counter() - t0
         self.check_physics()
 
     def check_physics(self) -> None:

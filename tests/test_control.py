@@ -42,6 +42,8 @@ def test_a_hold_with_nobody_near_runs_as_few_merged_steps_with_the_same_dose(mon
     assert len(merged.control.ctrl_log) < 0.5 * len(single.control.ctrl_log)
     # The same simulated substeps, the same time, and the dose the same to the servo's jitter.
     assert sum(n for _, n in merged.control.ctrl_log) == sum(n for _, n in single.control.ctrl_log)
+    # The loop timed its own mj_step calls for the benchmark (bench_execution's concurrent figure).
+    assert merged.control.step_wall_s > 0 and single.control.step_wall_s > 0
     assert merged.time_s == pytest.approx(single.time_s, abs=1e-9)
     a = merged.dose.surface_min_dose_mj_per_cm2()["chair_00/seat"]
     b = single.dose.surface_min_dose_mj_per_cm2()["chair_00/seat"]
