@@ -25,8 +25,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from experiments.cmd_demo import DEFAULT_INSTRUCTION
-from experiments.rollout import DEMO_DYNAMICS, RolloutOptions, run_rollout
+from experiments.cmd_demo import demo_options
+from experiments.rollout import run_rollout
 
 #: Summary fields that are wall-clock measurements or output paths, not results of the run.
 WALL_FIELDS = ("planning_wall_s", "recording", "overview", "timings_s")
@@ -43,17 +43,9 @@ def comparable(summary: dict[str, Any]) -> dict[str, Any]:
 
 def run_once(seed: int, out: Path, *, record: bool, replan: bool) -> tuple[float, float, dict]:
     """One rollout: (wall time [s], CPU time of this process, all threads [s], summary)."""
-    options = RolloutOptions(
-        seed=seed,
-        out=out,
-        instruction=DEFAULT_INSTRUCTION,
-        record=record,
-        progress=False,
-        replan=replan,
-        prior_moved=DEMO_DYNAMICS["prior_moved"],
-        prior_added=DEMO_DYNAMICS["prior_added"],
-        prior_removed=DEMO_DYNAMICS["prior_removed"],
-        move_events=DEMO_DYNAMICS["move_events"],
+    argv = ["--seed", str(seed), "--out", str(out), "--no-progress"]
+    options = demo_options(
+        argv + ([] if record else ["--no-record"]) + ([] if replan else ["--open-loop"])
     )
     t0, c0 = time.perf_counter(), time.process_time()
     summary = run_rollout(options, plan_path=None)

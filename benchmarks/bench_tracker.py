@@ -35,9 +35,9 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cmd_demo import DEFAULT_INSTRUCTION
+from experiments.cmd_demo import demo_options
 from experiments.people_aware import HOLD_LOOKAHEAD_S, DwellHold
-from experiments.rollout import DEMO_DYNAMICS, RolloutOptions, run_rollout
+from experiments.rollout import run_rollout
 from gat_sim.navigation import OccupancyGrid
 from gat_sim.people_tracking import PeopleTracker, Track
 
@@ -64,17 +64,7 @@ def digest_tracks(h: Any, tracks: list[Track]) -> None:
 
 def demo_run(seed: int, out: Path) -> Callable[[], object]:
     """The demo's rollout of ``seed`` without recording, writing into ``out``."""
-    options = RolloutOptions(
-        seed=seed,
-        out=out,
-        instruction=DEFAULT_INSTRUCTION,
-        record=False,
-        progress=False,
-        prior_moved=DEMO_DYNAMICS["prior_moved"],
-        prior_added=DEMO_DYNAMICS["prior_added"],
-        prior_removed=DEMO_DYNAMICS["prior_removed"],
-        move_events=DEMO_DYNAMICS["move_events"],
-    )
+    options = demo_options(["--seed", str(seed), "--out", str(out), "--no-record", "--no-progress"])
     return lambda: run_rollout(options, plan_path=None)
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from collections.abc import Sequence
 from pathlib import Path
 
 from experiments.arguments import instruction_text
@@ -43,10 +44,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_rollout_arguments(parser, DEMO_DYNAMICS)
 
 
-def run(args: argparse.Namespace) -> int:
+def options_of(args: argparse.Namespace) -> RolloutOptions:
+    """The rollout the demo runs for its parsed arguments."""
     options = RolloutOptions.from_args(args)
     if options.scenario == "zero_shot" and options.instruction == DEFAULT_INSTRUCTION:
         options = dataclasses.replace(options, instruction=ZERO_SHOT_INSTRUCTION)
-    summary = run_rollout(options, plan_path=None)
+    return options
+
+
+def demo_options(argv: Sequence[str] = ()) -> RolloutOptions:
+    """The rollout ``gat-sim demo ARGV`` runs (for benchmarks that time the demo itself)."""
+    parser = argparse.ArgumentParser(prog="gat-sim demo")
+    add_arguments(parser)
+    return options_of(parser.parse_args(list(argv)))
+
+
+def run(args: argparse.Namespace) -> int:
+    summary = run_rollout(options_of(args), plan_path=None)
     del summary  # the outcome is in summary.json and the printed summary; the demo itself ran
     return 0
