@@ -89,16 +89,31 @@ class OccupancyGrid:
     # ----------------------------------------------------------------- construction
     @staticmethod
     def _cell_centers(
-        bounds: tuple[float, float, float, float], resolution_m: float
+        bounds: tuple[float, float, float, float],
+        resolution_m: float,
+        window: tuple[int, int, int, int] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
+        """The grid's origin and its cells' centres [m], (nx, ny, 2), or those of the cells
+        ``window`` = (i0, i1, j0, j1) alone (rows i0:i1, columns j0:j1: the same values)."""
+        xmin, ymin = bounds[0], bounds[1]
+        nx, ny = OccupancyGrid._cell_counts(bounds, resolution_m)
+        i0, i1, j0, j1 = (0, nx, 0, ny) if window is None else window
+        xs = xmin + (np.arange(i0, i1) + 0.5) * resolution_m
+        ys = ymin + (np.arange(j0, j1) + 0.5) * resolution_m
+        return np.asarray([xmin, ymin]), np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+
+    @staticmethod
+    def _cell_counts(
+        bounds: tuple[float, float, float, float], resolution_m: float
+    ) -> tuple[int, int]:
+        """Rows and columns (nx, ny) of the grid over ``bounds``."""
         xmin, ymin, xmax, ymax = bounds
         if not (xmax > xmin and ymax > ymin):
             raise InvalidArgumentError(f"bounds must be (xmin, ymin, xmax, ymax), got {bounds}")
-        nx = max(2, math.ceil((xmax - xmin) / resolution_m))
-        ny = max(2, math.ceil((ymax - ymin) / resolution_m))
-        xs = xmin + (np.arange(nx) + 0.5) * resolution_m
-        ys = ymin + (np.arange(ny) + 0.5) * resolution_m
-        return np.asarray([xmin, ymin]), np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+        return (
+            max(2, math.ceil((xmax - xmin) / resolution_m)),
+            max(2, math.ceil((ymax - ymin) / resolution_m)),
+        )
 
     @classmethod
     def from_footprints(
@@ -377,8 +392,7 @@ def _footprint_near(
     after the first; its grids took 0.77 s, 0.22 s with this, the same cells).
     """
     fp = Footprint("", kind, center_xy, half_xy, yaw, 0.0, 0.0, "")
-    _, centers = OccupancyGrid._cell_centers(bounds, resolution_m)
-    nx, ny = centers.shape[:2]
+    nx, ny = OccupancyGrid._cell_counts(bounds, resolution_m)
     xmin, ymin = bounds[0], bounds[1]
     r = fp.bounding_radius_m + MAX_CLEARANCE_M
     cx, cy = fp.center_xy
@@ -388,6 +402,8 @@ def _footprint_near(
     j1 = min(ny, math.ceil((cy + r - ymin) / resolution_m) + 1)
     if i0 >= i1 or j0 >= j1:
         return None
-    distance = fp.signed_distance(centers[i0:i1, j0:j1])
+    # The window's cell centres alone, not the whole grid's for every new shape.
+    _, centers = OccupancyGrid._cell_centers(bounds, resolution_m, (i0, i1, j0, j1))
+    distance = fp.signed_distance(centers)
     distance.flags.writeable = False
     return i0, i1, j0, j1, distance
