@@ -212,9 +212,15 @@ class PiecewiseTrajectory:
 
     def _locate(self, t_s: float) -> tuple[_Segment, float]:
         """The segment running at ``t_s`` [s] (clamped to [0, duration]) and the time into it."""
-        t = min(max(float(t_s), 0.0), self.duration_s)
-        seg = self._segments[max(0, bisect.bisect_right(self._starts, t) - 1)]
+        k, t = self._index(t_s)
+        seg = self._segments[k]
         return seg, min(max(t - seg.t0, 0.0), seg.duration)
+
+    def _index(self, t_s: float) -> tuple[int, float]:
+        """The number of the segment running at ``t_s`` [s], and ``t_s`` clamped to
+        [0, duration]."""
+        t = min(max(float(t_s), 0.0), self.duration_s)
+        return max(0, bisect.bisect_right(self._starts, t) - 1), t
 
     def sample_many(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities, accelerations at each time, arrays of shape (len(times), dofs)."""
@@ -227,8 +233,7 @@ class PiecewiseTrajectory:
 
     def segment_at(self, t_s: float) -> tuple[float, float, bool]:
         """(start [s], end [s], is_hold) of the segment running at time ``t_s``."""
-        t = min(max(float(t_s), 0.0), self.duration_s)
-        k = max(0, bisect.bisect_right(self._starts, t) - 1)
+        k, t = self._index(t_s)
         seg = self._segments[k]
         if t >= seg.t0 + seg.duration and k + 1 < len(self._segments):
             seg = self._segments[k + 1]
