@@ -73,6 +73,7 @@ def classify(summary: dict[str, Any]) -> dict[str, Any]:
     A ``with_prior`` run has no perception report: its planner's objects are the true ones
     (an object the prior map lacks is perceived into them under its own id), so nothing is
     unmeasured or unnamed, and its perception figures are 0."""
+    measured = summary["perception"] is not None  # the perception scenarios
     perception = summary["perception"] or {
         "unmeasured": [],
         "objects": [],
@@ -97,13 +98,13 @@ def classify(summary: dict[str, Any]) -> dict[str, Any]:
         if s["disinfected"]:
             continue
         obj, part = s["id"].split("/", 1)
-        perceived = perceived_of.get(obj, None if summary["perception"] else obj)
+        perceived = perceived_of.get(obj) if measured else obj
         measured_as = f"{perceived}/{part}"
         names = {p.split("/", 1)[1] for p in planned if p.split("/", 1)[0] == perceived}
         generic = bool(names) and all(n.startswith(UNNAMED_PREFIX) for n in names)
         if s["id"] in unmeasured:
             failed["unmeasured"].append(s["id"])
-        elif summary["perception"] and not generic and measured_as not in planned:
+        elif measured and not generic and measured_as not in planned:
             failed["unnamed"].append(s["id"])
         elif measured_as in unplanned:
             failed["unplanned"].append(s["id"])
