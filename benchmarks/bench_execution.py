@@ -10,12 +10,13 @@ DISINFECT, during execution), the surfaces disinfected, the subtasks that failed
 factor to the issue's aim (physics 50x, kinematic 500x), and in physics mode the overhead of the
 execution loop over a replay of the same ``mj_step`` calls with the same controls, bare, in the
 same run (``overhead vs bare mj_step``), by wall time and by this process's CPU time (the
-steadier one when other jobs share the machine: a loaded machine stretches wall times unevenly),
-and beside them the wall time of the same ``mj_step`` calls timed inside the loop as it ran:
-the replay runs after the execution, so a machine that speeds up or slows down between the two
-moves the overhead, while the loop's own ``mj_step`` time is taken over the same minutes as the
-execution (it also pays for what the Python between the steps does to the caches, which the
-bare replay does not).
+steadier one when other jobs share the machine: a loaded machine stretches wall times unevenly).
+Each subtask's calls are replayed right after the subtask, from a copy of the state it started
+in: a machine whose speed drifts over the minute of a run moves both sides alike (one replay of
+the whole log after the execution read 1.07-1.25 times the loop's own ``mj_step`` time on this
+machine, so its overhead moved by as much). Beside them, the wall time of the same ``mj_step``
+calls timed inside the loop as it ran (which also pays for what the Python between the steps
+does to the caches, which the bare replay does not).
 Wall times are of this process on this machine: one thread, but for the batches of rays (the
 dose's occlusion tests, the LiDAR's scans) that :mod:`gat_sim.raycast` splits over the cores
 (``GAT_SIM_RAY_THREADS``; the CPU time counts every thread's).
@@ -37,7 +38,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig
+from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, SubtaskResult
 from gat_sim.fsm import ExecState
 from gat_sim.scene import sample_scene
 from gat_sim.tasks import Op, Subtask
@@ -80,18 +81,37 @@ def full_plan(ex: Executor) -> list[Subtask]:
     return seq
 
 
-def bare_replay_s(ex: Executor, log: list[tuple[np.ndarray, int]]) -> tuple[float, float]:
-    """Wall and CPU time [s] of the same ``mj_step`` calls with the same controls on a fresh ``MjData``
-    of the same model, from the ``home`` keyframe, with no Python around them."""
-    m = ex.model
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
-    mujoco.mj_forward(m, d)
-    t0, c0 = time.perf_counter(), time.process_time()
-    for ctrl, n in log:
-        d.ctrl[:] = ctrl
-        mujoco.mj_step(m, d, n)
-    return time.perf_counter() - t0, time.process_time() - c0
+class InterleavedReplay:
+    """Times each subtask's ``mj_step`` calls bare, right after the subtask ran.
+
+    Before a subtask, the state is copied into a scratch ``MjData``; after it, the subtask's
+    slice of the control log is replayed there (the same controls, the same ``mj_step`` calls,
+    with no Python around them). Sums wall and CPU time [s] of the execution (less the sweep
+    planning inside it) and of the replays.
+    """
+
+    def __init__(self, ex: Executor, log: list[tuple[np.ndarray, int]]) -> None:
+        self.ex, self.log = ex, log
+        self.scratch = mujoco.MjData(ex.model)
+        self.exec_s = self.exec_cpu_s = self.bare_s = self.bare_cpu_s = 0.0
+
+    def execute(self, sub: Subtask, step: int, planning_cpu: list[float]) -> SubtaskResult:
+        ex, m, d = self.ex, self.ex.model, self.scratch
+        mujoco.mj_copyData(d, m, ex.data)
+        first = len(self.log)
+        plan_wall, plan_cpu = ex.sweeps.planning_wall_s, planning_cpu[0]
+        t0, c0 = time.perf_counter(), time.process_time()
+        result = ex.execute(sub, step)
+        self.exec_s += time.perf_counter() - t0 - (ex.sweeps.planning_wall_s - plan_wall)
+        self.exec_cpu_s += time.process_time() - c0 - (planning_cpu[0] - plan_cpu)
+        calls = self.log[first:]
+        t0, c0 = time.perf_counter(), time.process_time()
+        for ctrl, n in calls:
+            d.ctrl[:] = ctrl
+            mujoco.mj_step(m, d, n)
+        self.bare_s += time.perf_counter() - t0
+        self.bare_cpu_s += time.process_time() - c0
+        return result
 
 
 def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> None:
@@ -114,10 +134,18 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
             planning_cpu[0] += time.process_time() - c
 
     ex.sweeps.plan = timed_planning  # type: ignore[method-assign]
-    t1, c1 = time.perf_counter(), time.process_time()
-    results = ex.run(plan)
-    wall = time.perf_counter() - t1
-    cpu = time.process_time() - c1
+    replay = InterleavedReplay(ex, log)
+    t1 = time.perf_counter()
+    results = []
+    for k, sub in enumerate(plan):  # Executor.run, one subtask at a time
+        if mode is ExecutionMode.PHYSICS:
+            results.append(replay.execute(sub, k, planning_cpu))
+        else:
+            results.append(ex.execute(sub, k))
+        if ex.fsm.terminal:
+            break
+    ex.finish()
+    wall = time.perf_counter() - t1 - replay.bare_s
     planning = ex.sweeps.planning_wall_s
     sim = ex.time_s
     done = ex.dose.disinfected()
@@ -138,24 +166,23 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
         f" violations {len(ex.fsm.violations)}, final state {ex.fsm.state.value}"
     )
     if log:
-        bare, bare_cpu = bare_replay_s(ex, log)
         calls = sum(n for _, n in log)
-        exec_cpu = cpu - planning_cpu[0]
+        execution, bare = replay.exec_s, replay.bare_s
         print(
             f"           {len(log)} control calls ({calls} mj_step substeps): execution"
-            f" {wall - planning:.2f} s, bare mj_step replay {bare:.2f} s;"
-            f" overhead vs bare mj_step: {(wall - planning) / bare:.2f}"
+            f" {execution:.2f} s, bare mj_step replays {bare:.2f} s;"
+            f" overhead vs bare mj_step: {execution / bare:.2f}"
         )
         print(
-            f"           CPU time: execution {exec_cpu:.2f} s, bare replay {bare_cpu:.2f} s;"
-            f" overhead vs bare mj_step (CPU): {exec_cpu / bare_cpu:.2f}"
+            f"           CPU time: execution {replay.exec_cpu_s:.2f} s, bare replays"
+            f" {replay.bare_cpu_s:.2f} s; overhead vs bare mj_step (CPU):"
+            f" {replay.exec_cpu_s / replay.bare_cpu_s:.2f}"
             f"  (load average {os.getloadavg()[0]:.1f})"
         )
         inside = ex.control.step_wall_s
         print(
             f"           the same mj_step calls inside the loop: {inside:.2f} s"
-            f" ({inside / bare:.2f} x the replay); execution / them:"
-            f" {(wall - planning) / inside:.2f}"
+            f" ({inside / bare:.2f} x the replays); execution / them: {execution / inside:.2f}"
         )
 
 
