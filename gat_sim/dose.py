@@ -16,11 +16,14 @@ a point ``ray_offset_m`` out along the patch normal; the patch is lit by that em
 hits nothing closer than that target. The ray then meets the patch's own geom at
 ray_offset / cos(incidence) beyond the target, never before it. Rays ignore the lamp house body
 (``bodyexclude``), so the lamp's own housing does not shadow. Occluding geom groups default to
-0-3: collision geoms (group 3), visual geoms (group 2), and group 0/1 where scene elements without a
-class live (bystanders' geoms occlude like everything else). Geoms with zero alpha are invisible
-to MuJoCo's ray casting and do not occlude. Assumption: a semantic surface lies on (or within
-``ray_offset_m`` outside) the outermost of its object's visual and collision geoms; a surface
-buried deeper inside a collision primitive is reported as shadowed.
+:data:`gat_sim.catalog.SEEN_GROUPS` (0-2): the visual geoms (group 2) and group 0/1 where scene
+elements without a class live (bystanders' geoms occlude like everything else). The collision
+geoms (group 3) are twins of the visual ones, so they shadow the same patches; casting them too
+tested every surface twice for the same first hit (the same irradiance, bit for bit, and a
+third less time a sample, ``tests/test_dose.py``). Geoms with zero alpha are invisible to
+MuJoCo's ray casting and do not occlude. Assumption: a semantic surface lies on (or within
+``ray_offset_m`` outside) its object's geoms; a surface buried deeper inside a part is reported
+as shadowed.
 
 Not modelled (stated, not hidden): reflections from walls and objects (UVC reflectance of most
 indoor materials is a few percent), air absorption (negligible over metres), lamp warm-up and
@@ -39,6 +42,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
+from gat_sim.catalog import SEEN_GROUPS
 from gat_sim.dwell import (
     DwellResult,
     analytic_dwell,
@@ -88,7 +92,7 @@ class DoseConfig:
     rate_hz: float = 20.0
     occlusion: bool = True
     ray_offset_m: float = 0.005
-    occluder_groups: tuple[int, ...] = (0, 1, 2, 3)
+    occluder_groups: tuple[int, ...] = SEEN_GROUPS
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):

@@ -35,14 +35,13 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
+from gat_sim.catalog import COLLISION_GROUP
 from gat_sim.errors import InvalidArgumentError, ModelError, UnreachableError
 from gat_sim.robot import RobotIndex
 
 __all__ = ["IKConfig", "IKSolution", "LampIK", "lamp_target"]
 
 logger = logging.getLogger(__name__)
-
-_COLLISION_GROUP = 3
 
 
 @dataclass(frozen=True)
@@ -162,7 +161,7 @@ class LampIK:
         robot = set(int(g) for g in idx.robot_geom_ids)
         collidable = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
         self.robot_collision_geoms = [
-            g for g in sorted(robot) if collidable[g] and model.geom_group[g] == _COLLISION_GROUP
+            g for g in sorted(robot) if collidable[g] and model.geom_group[g] == COLLISION_GROUP
         ]
         if obstacle_geoms is None:
             obstacle_geoms = [g for g in range(model.ngeom) if collidable[g] and g not in robot]

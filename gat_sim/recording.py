@@ -53,6 +53,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from gat_sim.catalog import COLLISION_GROUP
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.recording_geometry import geom_archetype
 from gat_sim.recording_layout import (
@@ -81,7 +82,6 @@ __all__ = ["UNREQUESTED_RGBA", "RolloutRecorder", "dose_colors"]
 
 logger = logging.getLogger(__name__)
 
-_COLLISION_GROUP = 3
 _SURFACE_THICKNESS_M = 0.004  # drawn 4 mm thick, lifted 3 mm off the part so it is not z-fighting
 _SURFACE_LIFT_M = 0.003
 _POSE_EPS = 1e-6  # [m] and quaternion units: a body that moved less is not logged again
@@ -182,7 +182,7 @@ class RolloutRecorder:
         drawn = (m.geom_rgba[:, 3] > 0) | (m.geom_matid >= 0)
         for body in range(m.nbody):
             geoms = np.flatnonzero((m.geom_bodyid == body) & drawn).tolist()
-            visual = [g for g in geoms if m.geom_group[g] != _COLLISION_GROUP]
+            visual = [g for g in geoms if m.geom_group[g] != COLLISION_GROUP]
             shown.extend(visual if visual else geoms)
         return shown
 

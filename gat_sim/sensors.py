@@ -19,12 +19,11 @@ batched ``mujoco.mj_multiRay`` per scan from ``lidar_site`` (channels × azimuth
   robot (the kinematic tree the site belongs to) dropped as no return when ``self_filter`` is on,
   like the self-filter of a real driver stack (the arm still blocks what is behind it);
 - its own rate: :meth:`Lidar.maybe_scan` returns a new scan only when ``1 / rate_hz`` has passed;
-- the beams hit what the cameras see, geom groups 0-2 (MuJoCo's default visibility; visual geoms
-  are :data:`gat_sim.catalog.VISUAL_GROUP`), not the group-3 collision geoms: every object
-  part, wall and person has a collision twin of the same shape there, so casting both tested
-  each surface twice for the same first hit (the ranges are identical,
-  ``tests/test_sensors.py``; a scan costs about a quarter less). A model whose geoms are only in
-  group 3 is invisible to the default LiDAR: pass ``geom_groups`` to see them.
+- the beams hit what the cameras see, :data:`gat_sim.catalog.SEEN_GROUPS` (geom groups 0-2),
+  not the group-3 collision geoms, which are twins of the visual ones: casting both tested each
+  surface twice for the same first hit (the ranges are identical, ``tests/test_sensors.py``; a
+  scan costs about a quarter less). A model whose geoms are only in group 3 is invisible to the
+  default LiDAR: pass ``geom_groups`` to see them.
 
 Points are returned in the LiDAR site frame (x forward, z up): the robot frame of the sensor.
 
@@ -49,7 +48,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from gat_sim.catalog import VISUAL_GROUP
+from gat_sim.catalog import SEEN_GROUPS
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.raycast import RayCaster
 from gat_sim.robot import CAMERAS, LIDAR
@@ -106,7 +105,7 @@ class LidarConfig:
     max_range_m: float = LIDAR.range_m[1]
     noise_std_m: float = 0.03
     rate_hz: float = LIDAR.rate_hz
-    geom_groups: tuple[int, ...] = (0, 1, VISUAL_GROUP)
+    geom_groups: tuple[int, ...] = SEEN_GROUPS
     self_filter: bool = True
 
     def __post_init__(self) -> None:

@@ -17,7 +17,7 @@ XML = """
   <option timestep="0.01"/>
   <worldbody>
     <body name="lamp_house" mocap="true" pos="0 0 0.3">
-      <geom name="lamp_shell" type="cylinder" size="0.05 0.03" pos="0 0 0.02" group="3"/>
+      <geom name="lamp_shell" type="cylinder" size="0.05 0.03" pos="0 0 0.02" group="2"/>
       <site name="lamp_site" zaxis="0 0 -1"/>
     </body>
     <body name="table_01">
@@ -296,3 +296,43 @@ def test_tracking_needs_a_body_per_object():
         dose.track_bodies(data)
     with pytest.raises(InvalidArgumentError, match="body_ids must be 1 ids"):
         dose.track_bodies(data, [0, 1])
+
+
+def test_the_seen_groups_shadow_a_sampled_room_as_all_four_groups_do():
+    """The default occluders (SEEN_GROUPS, groups 0-2) give the irradiance of casting the
+    group-3 collision twins too, patch for patch, with the lamp over the room's surfaces, the
+    arm and the people in the scene."""
+    import dataclasses
+
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the env)
+
+    env = gym.make("gat_sim/Disinfection-v0", lidar=False)
+    env.reset(seed=2, options={"n_bystanders": 2})
+    ex = env.unwrapped.executor
+    m, d = ex.model, ex.data
+    site, body = ex.dose.lamp_site_id, ex.dose.lamp_body_id
+
+    def dose(**config):
+        cfg = dataclasses.replace(ex.dose.config, **config)
+        return DoseIntegrator(m, ex.dose.patches, lamp_site_id=site, lamp_body_id=body, config=cfg)
+
+    default, every, free = dose(), dose(occluder_groups=(0, 1, 2, 3)), dose(occlusion=False)
+    rng = np.random.default_rng(0)
+    shadowed = 0
+    for s in rng.choice(ex.scene.surfaces(), 10, replace=False):
+        # The lamp 0.5 m off the surface, aimed at it from 40 degrees off its normal.
+        n = np.asarray(s.normal, float)
+        side = np.cross(n, [0.0, 0.0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0.0, 0.0])
+        side /= np.linalg.norm(side)
+        axis = -(np.cos(0.7) * n + np.sin(0.7) * side)
+        pos = np.asarray(s.center, float) - 0.5 * axis
+        x = np.cross([0.0, 0.0, 1.0], axis) if abs(axis[2]) < 0.9 else np.array([1.0, 0, 0])
+        x /= np.linalg.norm(x)
+        rot = np.column_stack([x, np.cross(axis, x), axis])
+        a = default.irradiance_at_pose_mw_per_cm2(d, pos, rot)
+        np.testing.assert_array_equal(a, every.irradiance_at_pose_mw_per_cm2(d, pos, rot))
+        shadowed += int(np.sum((a == 0) & (free.irradiance_at_pose_mw_per_cm2(d, pos, rot) > 0)))
+    assert shadowed > 100  # the rays did shadow patches
+    env.close()

@@ -40,7 +40,7 @@ def robot_world():
         name="panel_01/face",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[0.1, 0.1, 0.01],
-        group=2,  # visual: cameras render groups 0-2, and it occludes UV like every group 0-3
+        group=2,  # visual: cameras render it, the LiDAR sees it and it occludes UV (SEEN_GROUPS)
     )
     wall = spec.worldbody.add_body(name="wall", pos=[WALL_FACE_X_M + 0.05, 0, 0])
     # Group 0, like the room's floor: seen by the cameras and the LiDAR, and it collides.

@@ -8,7 +8,8 @@ import pytest
 
 import gat_sim.placement as placement
 from gat_sim.bystanders import PERSON_RADIUS_M
-from gat_sim.catalog import Category
+from gat_sim.catalog import COLLISION_GROUP, SEEN_GROUPS, Category
+from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.errors import InvalidArgumentError, ModelError, SamplingError, UnknownNameError
 from gat_sim.footprints import Pose2D, obb_gap_ok, obb_overlap
 from gat_sim.placement import CLEARANCE_M
@@ -332,3 +333,37 @@ def test_the_robot_collides_with_objects_while_objects_touch_nothing_else(scenes
         assert (g1 in robot) != (g2 in robot), "every contact is robot vs world"
         other = model.geom(g2 if g1 in robot else g1).name
         assert other.startswith(target.id + "/"), other
+
+
+def _twin_key(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> tuple:
+    return (
+        int(model.geom_type[g]),
+        tuple(model.geom_size[g]),
+        tuple(data.geom_xpos[g]),
+        tuple(data.geom_xmat[g]),
+    )
+
+
+@pytest.mark.parametrize("zero_shot", [False, True])
+def test_every_collision_geom_is_the_twin_of_a_geom_rays_see(scenes, zero_shot):
+    """What lets the LiDAR and the dose cast only SEEN_GROUPS: every group-3 geom (parts,
+    walls, people, the robot) has a geom of the same type and size at the same pose among them,
+    and none of those is invisible to rays (zero alpha)."""
+    scene = scenes[4]
+    if zero_shot:
+        scene = with_zero_shot_objects(scene)
+    model = scene.compile()
+    data = mujoco.MjData(model)
+    reset_data(model, data)
+    data.qpos[3:] += 0.2  # the lift, shoulder and wrist out of their home pose
+    mujoco.mj_kinematics(model, data)
+    seen = np.flatnonzero(np.isin(model.geom_group, SEEN_GROUPS))
+    assert np.all(model.geom_rgba[seen, 3] > 0)
+    twins = {_twin_key(model, data, int(g)) for g in seen}
+    collision = np.flatnonzero(model.geom_group == COLLISION_GROUP)
+    assert len(collision) > 100
+    lone = [
+        model.geom(int(g)).name for g in collision if _twin_key(model, data, int(g)) not in twins
+    ]
+    assert lone == []
+    assert set(model.geom_group.tolist()) <= {*SEEN_GROUPS, COLLISION_GROUP}
