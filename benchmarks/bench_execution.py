@@ -12,11 +12,12 @@ execution loop over a replay of the same ``mj_step`` calls with the same control
 same run (``overhead vs bare mj_step``), by wall time and by this process's CPU time (the
 steadier one when other jobs share the machine: a loaded machine stretches wall times unevenly).
 Each subtask's calls are replayed right after the subtask, from a copy of the state it started
-in: a machine whose speed drifts over the minute of a run moves both sides alike (one replay of
-the whole log after the execution read 1.07-1.25 times the loop's own ``mj_step`` time on this
-machine, so its overhead moved by as much). Beside them, the wall time of the same ``mj_step``
-calls timed inside the loop as it ran (which also pays for what the Python between the steps
-does to the caches, which the bare replay does not).
+in: a machine whose speed drifts over the minute of a run moves both sides alike. (With one
+replay of the whole log after the execution, the loop's own ``mj_step`` calls took 1.07-1.25
+times as long as the replay's, and the overhead moved by as much from run to run.) Beside them,
+the wall time of the same ``mj_step`` calls timed inside the loop as it ran: 1.04-1.11 times
+the interleaved replays' on this machine (likely what the Python between the steps does to the
+caches, which the bare replay does not pay; not measured apart).
 Wall times are of this process on this machine: one thread, but for the batches of rays (the
 dose's occlusion tests, the LiDAR's scans) that :mod:`gat_sim.raycast` splits over the cores
 (``GAT_SIM_RAY_THREADS``; the CPU time counts every thread's).
