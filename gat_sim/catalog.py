@@ -75,7 +75,7 @@ COLLISION_GROUP = 3
 #: Geom groups a ray sees (the LiDAR's beams, the dose's occlusion rays): MuJoCo's default visible
 #: groups 0-2, what the cameras render. Every collision geom (group 3) of an object part, a wall,
 #: a person and the robot is the twin of a visual geom of the same shape at the same pose
-#: (``tests/test_catalog.py`` checks sampled rooms), so a ray's first hit over these groups is at
+#: (``tests/test_scene.py`` checks sampled rooms), so a ray's first hit over these groups is at
 #: its first hit over all four, and casting group 3 too tests each surface twice.
 SEEN_GROUPS: tuple[int, ...] = (0, 1, VISUAL_GROUP)
 

@@ -19,9 +19,10 @@ ray_offset / cos(incidence) beyond the target, never before it. Rays ignore the 
 :data:`gat_sim.catalog.SEEN_GROUPS` (0-2): the visual geoms (group 2) and group 0/1 where scene
 elements without a class live (bystanders' geoms occlude like everything else). The collision
 geoms (group 3) are twins of the visual ones, so they shadow the same patches; casting them too
-tested every surface twice for the same first hit (the same irradiance, bit for bit, and a
-third less time a sample, ``tests/test_dose.py``). Geoms with zero alpha are invisible to
-MuJoCo's ray casting and do not occlude. Assumption: a semantic surface lies on (or within
+tested every surface twice for the same first hit (the same irradiance bit for bit,
+``tests/test_dose.py``, in a third less time a sample). A model whose occluders are only in
+group 3 casts no shadow by default: pass ``occluder_groups``. Geoms with zero alpha are
+invisible to MuJoCo's ray casting and do not occlude. Assumption: a semantic surface lies on (or within
 ``ray_offset_m`` outside) its object's geoms; a surface buried deeper inside a part is reported
 as shadowed.
 
