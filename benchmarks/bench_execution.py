@@ -85,29 +85,33 @@ def full_plan(ex: Executor) -> list[Subtask]:
 class InterleavedReplay:
     """Times each subtask's ``mj_step`` calls bare, right after the subtask ran.
 
-    Before a subtask, the state is copied into a scratch ``MjData``; after it, the subtask's
+    Installed as the executor's ``execute`` (which :meth:`Executor.run` calls for each subtask):
+    before a subtask, the state is copied into a scratch ``MjData``; after it, the subtask's
     slice of the control log is replayed there (the same controls, the same ``mj_step`` calls,
     with no Python around them). Sums wall and CPU time [s] of the execution (less the sweep
-    planning inside it) and of the replays.
+    planning inside it, whose CPU time ``planning_cpu[0]`` sums) and of the replays.
     """
 
-    def __init__(self, ex: Executor, log: list[tuple[np.ndarray, int]]) -> None:
-        self.ex, self.log = ex, log
+    def __init__(
+        self, ex: Executor, log: list[tuple[np.ndarray, int]], planning_cpu: list[float]
+    ) -> None:
+        self.ex, self.log, self.planning_cpu = ex, log, planning_cpu
         self.scratch = mujoco.MjData(ex.model)
         self.exec_s = self.exec_cpu_s = self.bare_s = self.bare_cpu_s = 0.0
+        self._execute = ex.execute
+        ex.execute = self.execute  # type: ignore[method-assign]
 
-    def execute(self, sub: Subtask, step: int, planning_cpu: list[float]) -> SubtaskResult:
+    def execute(self, subtask: Subtask, step: int) -> SubtaskResult:
         ex, m, d = self.ex, self.ex.model, self.scratch
         mujoco.mj_copyData(d, m, ex.data)
         first = len(self.log)
-        plan_wall, plan_cpu = ex.sweeps.planning_wall_s, planning_cpu[0]
+        plan_wall, plan_cpu = ex.sweeps.planning_wall_s, self.planning_cpu[0]
         t0, c0 = time.perf_counter(), time.process_time()
-        result = ex.execute(sub, step)
+        result = self._execute(subtask, step)
         self.exec_s += time.perf_counter() - t0 - (ex.sweeps.planning_wall_s - plan_wall)
-        self.exec_cpu_s += time.process_time() - c0 - (planning_cpu[0] - plan_cpu)
-        calls = self.log[first:]
+        self.exec_cpu_s += time.process_time() - c0 - (self.planning_cpu[0] - plan_cpu)
         t0, c0 = time.perf_counter(), time.process_time()
-        for ctrl, n in calls:
+        for ctrl, n in self.log[first:]:
             d.ctrl[:] = ctrl
             mujoco.mj_step(m, d, n)
         self.bare_s += time.perf_counter() - t0
@@ -135,18 +139,10 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
             planning_cpu[0] += time.process_time() - c
 
     ex.sweeps.plan = timed_planning  # type: ignore[method-assign]
-    replay = InterleavedReplay(ex, log)
+    replay = InterleavedReplay(ex, log, planning_cpu) if mode is ExecutionMode.PHYSICS else None
     t1 = time.perf_counter()
-    results = []
-    for k, sub in enumerate(plan):  # Executor.run, one subtask at a time
-        if mode is ExecutionMode.PHYSICS:
-            results.append(replay.execute(sub, k, planning_cpu))
-        else:
-            results.append(ex.execute(sub, k))
-        if ex.fsm.terminal:
-            break
-    ex.finish()
-    wall = time.perf_counter() - t1 - replay.bare_s
+    results = ex.run(plan)
+    wall = time.perf_counter() - t1 - (replay.bare_s if replay is not None else 0.0)
     planning = ex.sweeps.planning_wall_s
     sim = ex.time_s
     done = ex.dose.disinfected()
@@ -166,7 +162,7 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
         f" surfaces disinfected {sum(done.values())}/{n_dis},"
         f" violations {len(ex.fsm.violations)}, final state {ex.fsm.state.value}"
     )
-    if log:
+    if replay is not None:
         calls = sum(n for _, n in log)
         execution, bare = replay.exec_s, replay.bare_s
         print(
