@@ -15,7 +15,7 @@ Each subtask's calls are replayed right after the subtask, from a copy of the st
 in: a machine whose speed drifts over the minute of a run moves both sides alike. (With one
 replay of the whole log after the execution, the loop's own ``mj_step`` calls took 1.07-1.25
 times as long as the replay's, and the overhead moved by as much from run to run.) Beside them,
-the wall time of the same ``mj_step`` calls timed inside the loop as it ran: 1.04-1.11 times
+the wall time of the same ``mj_step`` calls timed inside the loop as it ran: 0.97-1.11 times
 the interleaved replays' on this machine (likely what the Python between the steps does to the
 caches, which the bare replay does not pay; not measured apart).
 Wall times are of this process on this machine: one thread, but for the batches of rays (the
