@@ -28,11 +28,10 @@ __all__ = [
     "planar_components",
 ]
 
-#: Most points searched over a dense linkage matrix; above it, ``scipy.sparse.csgraph``. The bar
-#: search's clusters of bench_perception seeds 0-2 (2,489 calls, median 28 points): 0.78 s
-#: against 1.09 s in scipy, the k-d tree's pairs included; the demo's LiDAR clouds over the
-#: dense matrix (6,283, median 20 points; now :func:`planar_components`'): 84 µs a call. On three random walks, 1.6 ms at 300 points against
-#: scipy's 1.2 ms, 64 ms at 1,800 against 12 ms.
+#: Most points :func:`pair_components` searches over a dense linkage matrix; above it,
+#: ``scipy.sparse.csgraph``. The bar search's clusters of bench_perception seeds 0-2 (2,489
+#: calls, median 28 points): 0.78 s against 1.09 s in scipy, the k-d tree's pairs included. On
+#: three random walks, 1.6 ms at 300 points against scipy's 1.2 ms, 64 ms at 1,800 against 12 ms.
 DENSE_MAX_POINTS = 300
 #: Fewest points :func:`planar_components` bins in cells; below, the dense matrix. The demo's
 #: 6,321 LiDAR clouds (seed 0): 100-300 points 620 µs a call dense, 300 µs in cells; over 300
@@ -79,12 +78,16 @@ def pair_components(n: int, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, i
 
     graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
     _, raw = connected_components(graph, directed=False)
-    # Renumber in the order of each component's first point, as the dense search numbers them.
-    _, first = np.unique(raw, return_index=True)
-    order = np.argsort(first)
-    rank = np.empty(len(order), dtype=np.intp)
-    rank[order] = np.arange(len(order))
-    return rank[raw], len(order)
+    return _numbered_by_first_point(raw)
+
+
+def _numbered_by_first_point(raw: np.ndarray) -> tuple[np.ndarray, int]:
+    """Components given as any integer per point, numbered 0, 1, ... in the order of their first
+    point, as :func:`linked_components` numbers them: (label per point, number of components)."""
+    _, first, inverse = np.unique(raw, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.intp)
+    rank[np.argsort(first)] = np.arange(len(first))
+    return rank.take(inverse.reshape(-1)), len(first)
 
 
 def planar_components(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
@@ -148,9 +151,4 @@ def planar_components(xy: np.ndarray, gap_m: float) -> tuple[np.ndarray, int]:
             d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1])
             if np.any(d <= gap_m):
                 parent[ra] = rb
-    roots = np.array([root(k) for k in range(m)]).take(cell_of)
-    _, first = np.unique(roots, return_index=True)
-    ordered = roots.take(np.sort(first))  # each component's root, by its first point
-    label = np.empty(m, dtype=np.intp)
-    label[ordered] = np.arange(len(ordered))
-    return label.take(roots), len(ordered)
+    return _numbered_by_first_point(np.array([root(k) for k in range(m)]).take(cell_of))
