@@ -29,7 +29,7 @@ from experiments.cmd_demo import demo_options
 from experiments.rollout import run_rollout
 
 #: Summary fields that are wall-clock measurements or output paths, not results of the run.
-WALL_FIELDS = ("planning_wall_s", "recording", "overview", "timings_s")
+WALL_FIELDS = ("planning_wall_s", "recording", "overview")
 
 
 def comparable(summary: dict[str, Any]) -> dict[str, Any]:
