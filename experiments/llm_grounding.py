@@ -42,30 +42,14 @@ def _grounder(folder: Path, record: bool, threads: int | None) -> Any:
 
 
 def _scene_inputs(seed: int) -> tuple[list[Any], dict[str, list[tuple[float, float]]], Any]:
-    """The grounding objects, landmarks and room box of scene ``seed``'s prior map (as
-    :func:`experiments.problems.ground_on_objects` builds them)."""
+    """The grounding objects, landmarks and room box of scene ``seed``'s prior map
+    (:func:`experiments.problems.grounding_inputs`)."""
+    from experiments.problems import grounding_inputs
     from gat_sim.knowledge import knowledge_from_prior
     from gat_sim.scene import sample_scene
-    from planners.interaction import GroundingObject
 
     view = knowledge_from_prior(sample_scene(seed), "with_prior")
-    objects = [
-        GroundingObject(
-            o.id,
-            o.category.value,
-            tuple(s.id.split("/", 1)[1] for s in o.surfaces()),
-            (float(o.pose.x), float(o.pose.y)),
-            o.variant,
-            o.usage.mean_per_day,
-        )
-        for o in (k.instance for k in view.objects)
-    ]
-    landmarks: dict[str, list[tuple[float, float]]] = {}
-    for op in view.room.openings:
-        r = op.rect
-        landmarks.setdefault(op.kind, []).append((0.5 * (r.xmin + r.xmax), 0.5 * (r.ymin + r.ymax)))
-    t = view.room.training_room
-    return objects, landmarks, (t.xmin, t.ymin, t.xmax, t.ymax)
+    return grounding_inputs([k.instance for k in view.objects], view.room)
 
 
 def evaluate(

@@ -60,6 +60,7 @@ __all__ = [
     "check_pause_reserve",
     "executor_pose",
     "ground_on_objects",
+    "grounding_inputs",
     "open_problem",
     "planning_budget_s",
     "problem_from_scene",
@@ -171,12 +172,16 @@ def open_problem(
     )
 
 
-def ground_on_objects(
-    instruction: str | None, objects: Sequence[ObjectInstance], room: Room
-) -> TaskSpec:
-    """Ground an instruction on known objects (``planners.interaction``), with the room's doors
-    and windows as the landmarks of relations, the training room as the room a region divides,
-    and each object's variant and mean daily usage."""
+def grounding_inputs(
+    objects: Sequence[ObjectInstance], room: Room
+) -> tuple[
+    list[GroundingObject], dict[str, list[tuple[float, float]]], tuple[float, float, float, float]
+]:
+    """What grounding reads of known objects in their room: each object as a
+    :class:`~planners.interaction.GroundingObject` (id, category, part names, position [m],
+    variant, mean daily usage), the centres [m] of the doors and windows by kind (the landmarks
+    of relations) and the training room's box (xmin, ymin, xmax, ymax) [m] (the room a region
+    divides)."""
     grounding = [
         GroundingObject(
             o.id,
@@ -193,9 +198,16 @@ def ground_on_objects(
         r = op.rect
         landmarks.setdefault(op.kind, []).append((0.5 * (r.xmin + r.xmax), 0.5 * (r.ymin + r.ymax)))
     t = room.training_room
-    return ground_instruction(
-        instruction, grounding, landmarks=landmarks, room_xy=(t.xmin, t.ymin, t.xmax, t.ymax)
-    )
+    return grounding, landmarks, (t.xmin, t.ymin, t.xmax, t.ymax)
+
+
+def ground_on_objects(
+    instruction: str | None, objects: Sequence[ObjectInstance], room: Room
+) -> TaskSpec:
+    """Ground an instruction on known objects (``planners.interaction``) and their room
+    (:func:`grounding_inputs`)."""
+    grounding, landmarks, room_xy = grounding_inputs(objects, room)
+    return ground_instruction(instruction, grounding, landmarks=landmarks, room_xy=room_xy)
 
 
 def problem_from_scene(
