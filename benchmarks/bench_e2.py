@@ -217,7 +217,10 @@ def main() -> None:
     parser.add_argument("--instructions", nargs="+", default=["i01", "i04", "i08"])
     parser.add_argument("--seeds", nargs="+", type=int, default=[0])
     parser.add_argument(
-        "--demo", action="store_true", help="time `gat-sim demo` (recorded) instead of trials"
+        "--demo",
+        action="store_true",
+        help="time `gat-sim demo` (recorded) on each seed instead of trials (no methods, no "
+        "instructions)",
     )
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
