@@ -1,5 +1,5 @@
-"""Wall time of E2 trials, broken down by stage: grounding, perception, planning, sweeps,
-execution, recording.
+"""Wall time of E2 trials (or of the demo), broken down by stage: grounding, perception,
+planning, sweeps, the people tracker, execution, recording.
 
 Runs a few trials of :func:`experiments.e2.run_trial` (kinematic, no recording, as the suite
 runs them) in this process, one after another, with timers wrapped around the stages:
