@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from gat_sim.executor import ExecutorConfig
 
 __all__ = [
+    "add_llm_threads_argument",
     "add_pathogen_argument",
     "add_scenario_argument",
     "finite_positive_float",
@@ -109,6 +110,18 @@ def add_pathogen_argument(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_PRESET,
         metavar="NAME",
         help=f"pathogen preset giving the target dose: {', '.join(sorted(PATHOGEN_PRESETS))}",
+    )
+
+
+def add_llm_threads_argument(parser: argparse.ArgumentParser, *, records_with: str) -> None:
+    """``--llm-threads N``: the CPU threads of the local model (default: llama.cpp's choice), for
+    a command that records replies with it when given ``records_with`` (the flag, for the
+    help)."""
+    parser.add_argument(
+        "--llm-threads",
+        type=positive_int,
+        default=None,
+        help=f"CPU threads of the local model with {records_with} (None: llama.cpp's choice)",
     )
 
 

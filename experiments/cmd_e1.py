@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.arguments import positive_int
+from experiments.arguments import add_llm_threads_argument
 from experiments.e1 import ARMS, run_suite, write_summary
 
 
@@ -51,12 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="LLM replay folder (default: the committed experiments/data/llm_replays/e1)",
     )
-    parser.add_argument(
-        "--llm-threads",
-        type=positive_int,
-        default=None,
-        help="CPU threads of the local model with --record-llm (None: llama.cpp's choice)",
-    )
+    add_llm_threads_argument(parser, records_with="--record-llm")
 
 
 def run(args: argparse.Namespace) -> int:

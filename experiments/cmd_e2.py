@@ -11,7 +11,7 @@ import argparse
 import logging
 from pathlib import Path
 
-from experiments.arguments import non_negative_int, positive_int
+from experiments.arguments import add_llm_threads_argument, non_negative_int
 from gat_sim.errors import GatSimError, InvalidArgumentError
 
 #: Seeds when none are given: 2 per instruction, 30 trials per method and scenario.
@@ -119,12 +119,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="LLM replay folder (default: the committed experiments/data/llm_replays/e2)",
     )
-    parser.add_argument(
-        "--llm-threads",
-        type=positive_int,
-        default=None,
-        help="CPU threads of the local model with --llm-source record (None: llama.cpp's choice)",
-    )
+    add_llm_threads_argument(parser, records_with="--llm-source record")
     parser.add_argument(
         "--recorded-only",
         action="store_true",

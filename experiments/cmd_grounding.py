@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.arguments import non_negative_int, positive_int
+from experiments.arguments import add_llm_threads_argument, non_negative_int
 from experiments.llm_grounding import DEFAULT_SEEDS, REPLAY_DIR, evaluate, write_summary
 
 
@@ -32,12 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--llm-replays", type=Path, default=REPLAY_DIR, help="the grounding replay folder"
     )
-    parser.add_argument(
-        "--llm-threads",
-        type=positive_int,
-        default=None,
-        help="CPU threads of the local model with --record-llm (None: llama.cpp's choice)",
-    )
+    add_llm_threads_argument(parser, records_with="--record-llm")
 
 
 def run(args: argparse.Namespace) -> int:
