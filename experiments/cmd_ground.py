@@ -1,10 +1,12 @@
 """``gat-sim ground``: ground an instruction on a sampled scene and write the task it names.
 
 The scene is ``gat-sim scene --seed S``'s; the grounding sees what the scenario lets the planner
-know (``gat_sim.knowledge``: the prior map in ``with_prior``; the scenarios that need perception
-are refused until it exists) and reads the instruction with the offline grounding
-(``planners.interaction``, through ``experiments.problems.ground_on_objects``). The JSON written
-by ``--json OUT`` (``-``: stdout)::
+know (``gat_sim.knowledge``: the prior map in ``with_prior``) and reads the instruction with the
+offline grounding (``planners.interaction``, through ``experiments.problems.ground_on_objects``).
+The perception scenarios (``no_prior``, ``zero_shot``) are refused with what to run instead: there
+the planner knows no object until it perceives, which this command does not do (``gat-sim plan
+--scenario no_prior`` perceives, then grounds and plans). The JSON written by ``--json OUT``
+(``-``: stdout)::
 
     {"instruction": ..., "surface_ids": [...], "time_budget_s": ... | null, "notes": [...],
      "object_ids": [...], "priority": [...], "seed": S, "scenario": ...}
@@ -20,10 +22,10 @@ import json
 import sys
 from pathlib import Path
 
-from experiments.arguments import instruction_text, non_negative_int
+from experiments.arguments import add_scenario_argument, instruction_text, non_negative_int
 from experiments.results import output_dir, write_json_atomic
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.knowledge import Scenario
+from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 
 __all__ = ["add_arguments", "run"]
 
@@ -31,12 +33,7 @@ __all__ = ["add_arguments", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The command's arguments."""
     parser.add_argument("--seed", type=non_negative_int, required=True, help="scene seed (>= 0)")
-    parser.add_argument(
-        "--scenario",
-        choices=[s.value for s in Scenario],
-        default=Scenario.WITH_PRIOR.value,
-        help="what the planner knows (no_prior and zero_shot need perception)",
-    )
+    add_scenario_argument(parser)
     parser.add_argument(
         "--instruction", type=instruction_text, required=True, help="the text to ground"
     )
@@ -54,6 +51,12 @@ def run(args: argparse.Namespace) -> int:
     from gat_sim.knowledge import knowledge_from_prior
     from gat_sim.scene import sample_scene
 
+    if Scenario(args.scenario) in PERCEPTION_SCENARIOS:
+        raise InvalidArgumentError(
+            f"--scenario {args.scenario}: the planner knows no object before it perceives, and "
+            "ground does not perceive; `gat-sim plan --seed S --scenario "
+            f"{args.scenario} --instruction TEXT` perceives, then grounds and plans"
+        )
     to_stdout = args.json is not None and str(args.json) == "-"
     if args.json is not None and not to_stdout and args.json.is_dir():
         raise InvalidArgumentError(f"cannot write --json {args.json}: it is a folder")

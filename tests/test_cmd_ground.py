@@ -23,7 +23,10 @@ def test_ground_refuses_with_one_line_and_exit_2(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_ground_without_a_prior_knows_no_object_to_ground_on(capsys):
-    code = main(["ground", "--seed", "0", "--scenario", "no_prior", "--instruction", "chairs"])
-    err = capsys.readouterr().err
-    assert code == 2 and err.count("\n") == 1 and "selects no surface of the known objects" in err
+def test_ground_refuses_the_perception_scenarios_and_names_the_command_that_perceives(capsys):
+    for scenario in ("no_prior", "zero_shot"):
+        argv = ["ground", "--seed", "0", "--scenario", scenario, "--instruction", "chairs"]
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--scenario {scenario}: the planner knows no object" in err
+        assert f"gat-sim plan --seed S --scenario {scenario}" in err
