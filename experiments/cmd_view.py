@@ -98,10 +98,20 @@ def _rerun_executable() -> str:
 
 
 def _check_file(path: Path) -> None:
+    """A readable Rerun recording at ``path``, or a typed error that says what it is instead.
+
+    The SDK's reader opens it and reads its first chunk: ``rerun rrd verify`` passes a file that
+    is not a recording at all ("0 files verified without error")."""
     if not path.is_file():
         raise InvalidArgumentError(f"no such recording: {path}")
     if path.suffix != ".rrd":
         raise InvalidArgumentError(f"expected a .rrd file, got {path.name!r}")
+    from rerun.chunk import RrdReader
+
+    try:
+        next(iter(RrdReader(path).stream()), None)
+    except (RuntimeError, OSError, ValueError) as err:
+        raise InvalidArgumentError(f"{path} is not a Rerun recording: {err}") from None
 
 
 def sim_time_span_s(path: Path) -> tuple[float, float]:

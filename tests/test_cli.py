@@ -18,6 +18,16 @@ def test_view_of_a_missing_file_is_a_clear_error(tmp_path, capsys):
     assert "no such recording" in capsys.readouterr().err
 
 
+def test_view_of_a_file_that_is_no_recording_is_a_clear_error(tmp_path, capsys):
+    fake = tmp_path / "notes.rrd"
+    fake.write_text("not a recording\n")
+    for extra in ([], ["--screenshot", str(tmp_path / "shots")]):
+        assert main(["view", str(fake), *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"{fake} is not a Rerun recording" in err
+    assert not (tmp_path / "shots").exists()
+
+
 def test_view_headless_verifies_the_file_and_says_how_to_watch_it(tmp_path, capsys, monkeypatch):
     import mujoco
 
