@@ -84,3 +84,16 @@ def test_scene_dynamics_flags_refuse_negative_counts(capsys):
         main(["demo", "--prior-moved", "-1"])
     assert exc.value.code == 2
     assert "expected a non-negative integer, got -1" in capsys.readouterr().err
+
+
+def test_a_folder_for_json_is_refused_before_any_planning(tmp_path, capsys, monkeypatch):
+    import experiments.cmd_plan as cmd_plan
+
+    def no_planning(*args, **kwargs):
+        raise AssertionError("planned before refusing --json")
+
+    monkeypatch.setattr(cmd_plan, "load_problem", no_planning)
+    monkeypatch.setattr(cmd_plan, "run_gat", no_planning)
+    assert main(["plan", "--seed", "0", "--json", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == f"gat-sim plan: error: cannot write --json {tmp_path}: it is a folder"
