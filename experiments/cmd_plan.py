@@ -254,8 +254,10 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
 def run(args: argparse.Namespace) -> int:
     """Plan and report."""
     config = GATConfig(k_max=args.k_max, seed=args.seed)  # checked before the problem is built
-    if args.json is not None and args.json.is_dir():  # before the work, not after it
-        raise InvalidArgumentError(f"cannot write --json {args.json}: it is a folder")
+    if args.json is not None:  # where the plan goes is checked before the work, not after it
+        if args.json.is_dir():
+            raise InvalidArgumentError(f"cannot write --json {args.json}: it is a folder")
+        output_dir(args.json.parent)
     from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 
     if Scenario(args.scenario) in PERCEPTION_SCENARIOS:
@@ -294,7 +296,6 @@ def run(args: argparse.Namespace) -> int:
     if result.dropped:
         summary += f"; dropped {[d.object_id for d in result.dropped]}"
     if args.json is not None:
-        output_dir(args.json.parent)
         write_json_atomic(args.json, doc, indent=1)
         summary += f"; wrote {args.json}"
     print(summary, file=sys.stdout)

@@ -86,7 +86,9 @@ def test_scene_dynamics_flags_refuse_negative_counts(capsys):
     assert "expected a non-negative integer, got -1" in capsys.readouterr().err
 
 
-def test_a_folder_for_json_is_refused_before_any_planning(tmp_path, capsys, monkeypatch):
+def test_a_json_path_that_cannot_be_written_is_refused_before_any_planning(
+    tmp_path, capsys, monkeypatch
+):
     import experiments.cmd_plan as cmd_plan
 
     def no_planning(*args, **kwargs):
@@ -97,3 +99,7 @@ def test_a_folder_for_json_is_refused_before_any_planning(tmp_path, capsys, monk
     assert main(["plan", "--seed", "0", "--json", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.strip() == f"gat-sim plan: error: cannot write --json {tmp_path}: it is a folder"
+    (tmp_path / "a_file").write_text("")
+    # A parent that cannot be a folder (a file stands there): refused before planning too.
+    assert main(["plan", "--seed", "0", "--json", str(tmp_path / "a_file" / "plan.json")]) == 2
+    assert "cannot create output folder" in capsys.readouterr().err
