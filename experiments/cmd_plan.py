@@ -63,7 +63,7 @@ from experiments.rollout import add_scene_dynamics_arguments
 from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.pathogens import DEFAULT_PRESET
-from planners.gat import GATConfig, run_gat, run_generator_only
+from planners.gat import GATConfig, GATResult, IterationRecord, run_gat, run_generator_only
 from planners.generators.registry import GENERATOR_NAMES, make_generator
 from planners.problem import PlanningProblem, problem_from_json
 
@@ -127,6 +127,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baseline", action="store_true", help="also run the generator alone")
     parser.add_argument(
         "--json", type=Path, default=None, help="write the plan JSON here (None: print only)"
+    )
+    parser.add_argument(
+        "--no-progress",
+        dest="progress",
+        action="store_false",
+        help="no progress bar of GAT's iterations",
     )
 
 
@@ -251,6 +257,24 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
     return result, doc
 
 
+def _run_gat_with_progress(
+    problem: PlanningProblem, args: argparse.Namespace, config: GATConfig
+) -> GATResult:
+    """GAT on ``problem`` with a bar of its iterations (at most K_max + 1; a large patrol's take
+    seconds each), ``L_am`` [m] beside it."""
+    from tqdm import tqdm
+
+    with tqdm(
+        total=config.k_max + 1, desc="GAT iterations", unit="it", disable=not args.progress
+    ) as bar:
+
+        def advance(record: IterationRecord) -> None:
+            bar.set_postfix(L_am=f"{record.L_am:.1f} m", refresh=False)
+            bar.update(1)
+
+        return run_gat(problem, make_generator(args.generator), config, on_iteration=advance)
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan and report."""
     config = GATConfig(k_max=args.k_max, seed=args.seed)  # checked before the problem is built
@@ -269,7 +293,7 @@ def run(args: argparse.Namespace) -> int:
         problem = None
     else:
         problem = load_problem(args)
-        result = run_gat(problem, make_generator(args.generator), config)
+        result = _run_gat_with_progress(problem, args, config)
         doc = result.to_json()
         doc["dwell_basis_s"] = problem.surface_dwell_s()
     if args.baseline:

@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import logging
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -254,11 +254,14 @@ def run_gat(
     *,
     solver: SpatialSolver | None = None,
     warm_start: Sequence[Subtask] = (),
+    on_iteration: Callable[[IterationRecord], None] | None = None,
 ) -> GATResult:
     """Algorithm 1 (see the module docstring).
 
     ``warm_start``: a re-plan's current plan; S_0 (line 4) visits the problem's targets in its
     object order (those it lacks last, in random order) instead of a random permutation.
+    ``on_iteration``: called with each iteration's record as the iteration ends (at most
+    ``config.k_max + 1`` times; a progress bar), which it must not change.
     """
     config = config or GATConfig()
     rng = np.random.default_rng(config.seed)
@@ -331,6 +334,8 @@ def run_gat(
                 dropped=tuple(d.object_id for d in res.dropped),
             )
         )
+        if on_iteration is not None:
+            on_iteration(history[-1])
         log.debug(
             "GAT k=%d L_nn=%.2f L_am=%.2f eps=%.2f grad=%.3f loss=%s",
             k,

@@ -64,6 +64,16 @@ def test_lambda_falls_by_theta_to_its_floor_and_epsilon_follows_algorithm_1():
         )
 
 
+def test_on_iteration_sees_each_record_as_it_ends_and_changes_nothing():
+    p = _patrol(30, 4)
+    cfg = GATConfig(k_max=5, grad_min=-1e9)  # cannot converge: K_max + 1 iterations
+    seen = []
+    res = run_gat(p, NNGenerator.pretrained(), cfg, on_iteration=seen.append)
+    assert seen == res.history and len(seen) == cfg.k_max + 1
+    plain = run_gat(p, NNGenerator.pretrained(), cfg)
+    assert plain.sequence == res.sequence and plain.path_length_m == res.path_length_m
+
+
 def test_the_target_never_asks_for_less_than_the_am_has_reached():
     # Waypoints on a circle: Christofides' tour is the optimal one, so L_c = L_approx and a
     # target λ_K L_approx < L_c could never be met; the floor keeps λ_K at 1 and GAT converges.
