@@ -212,11 +212,12 @@ def load_problem(args: argparse.Namespace) -> PlanningProblem:
 def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, dict[str, Any]]:
     """``--scenario no_prior|zero_shot``: perceive, then plan (module docstring)."""
     import gymnasium as gym
+    from tqdm import tqdm
 
     from envs.disinfection import DisinfectionEnv
     from envs.perceived import perception_report
     from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
-    from gat_sim.tasks import sequence_to_json
+    from gat_sim.tasks import Subtask, sequence_to_json
 
     if args.problem is not None or args.patrol is not None:
         raise InvalidArgumentError(
@@ -232,13 +233,21 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
     u.reset(seed=args.seed, options=options)
     truth = requested_true_surfaces(u, args.instruction)
     u.set_requested(truth.surface_ids)
-    stage = perceive_and_plan(
-        u,
-        make_generator(args.generator),
-        instruction=args.instruction,
-        config=config,
-        pause_reserve=args.pause_reserve,
-    )
+    # The perception's steps (how many depends on what it finds), then GAT on what it found.
+    with tqdm(desc="perceiving", unit="step", disable=not args.progress) as bar:
+
+        def perceived(k: int, subtask: Subtask, info: dict[str, Any]) -> None:
+            bar.set_postfix_str(" ".join(filter(None, (subtask.op.value, subtask.target))))
+            bar.update(1)
+
+        stage = perceive_and_plan(
+            u,
+            make_generator(args.generator),
+            instruction=args.instruction,
+            config=config,
+            pause_reserve=args.pause_reserve,
+            on_step=perceived,
+        )
     if stage.planned is None:
         env.close()
         raise InvalidArgumentError(f"nothing to plan after perception: {stage.message}")
