@@ -103,3 +103,26 @@ def test_a_json_path_that_cannot_be_written_is_refused_before_any_planning(
     # A parent that cannot be a folder (a file stands there): refused before planning too.
     assert main(["plan", "--seed", "0", "--json", str(tmp_path / "a_file" / "plan.json")]) == 2
     assert "cannot create output folder" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_plan_in_a_perception_scenario_perceives_then_plans(tmp_path):
+    out = tmp_path / "plan.json"
+    argv = [
+        "plan",
+        "--seed",
+        "0",
+        "--scenario",
+        "no_prior",
+        "--instruction",
+        "disinfect all chairs",
+    ]
+    assert main([*argv, "--json", str(out), "--no-progress"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["scenario"] == "no_prior" and doc["perception"]["detected"] > 0
+    sequence = sequence_from_json(doc)
+    assert (sequence[0].op.value, sequence[0].target) == ("PERCEIVE", "room")
+    # The plan's targets are perceived objects (ids <label>_p<kk>), the request the true chairs.
+    disinfected = {s.target.split("/")[0] for s in sequence if s.op.value == "DISINFECT"}
+    assert disinfected and all("_p" in t for t in disinfected)
+    assert doc["requested"] and all(s.startswith("chair_") for s in doc["requested"])
