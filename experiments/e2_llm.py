@@ -101,10 +101,13 @@ class E2LLM:
     def open(
         cls, source: str = "replay", folder: str | Path | None = None, threads: int | None = None
     ) -> E2LLM:
-        """Check the source: a replay needs the manifest, a recording the local model.
+        """Check the source: a replay needs the manifest, a recording the local model, the
+        environment's endpoint its settings (read from this process's environment, as each
+        trial reads its own: on Dask workers of other machines, theirs must say the same).
 
         Raises:
             InvalidArgumentError: an unknown source, or a replay folder without a manifest.
+            LLMConfigError: ``env`` with settings that name no model or no endpoint.
             LLMDependencyError: recording without ``llama_cpp`` or the weights.
         """
         if source not in LLM_SOURCES:
@@ -113,6 +116,9 @@ class E2LLM:
             )
         where = Path(folder) if folder is not None else REPLAY_DIR
         if source == "env":
+            from planners.generators.llm_config import LLMConfig
+
+            LLMConfig.from_env()  # before any trial: a missing setting is one error, not a cell's
             return cls("env", where, threads, None)
         identity, local = open_model(
             where, record=source == "record", threads=threads, record_command=RECORD_COMMAND

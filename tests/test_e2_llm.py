@@ -12,6 +12,7 @@ from experiments.e2_llm import E2LLM, REPLAYED_FIELDS
 from experiments.instructions import Instruction, load_instructions
 from experiments.llm_replays import LLM_K_MAX, ModelIdentity, read_manifest
 from gat_sim.errors import InvalidArgumentError
+from planners.generators.llm_config import LLMConfigError
 from tests.test_e2 import _fake_trial
 
 IDENTITY = ModelIdentity("SmolLM2-135M-Instruct.Q4_1", "ab" * 32)
@@ -24,6 +25,16 @@ def test_a_replay_folder_without_a_manifest_is_refused_with_the_command_that_rec
         E2LLM.open("replay", tmp_path / "empty")
     with pytest.raises(InvalidArgumentError, match="unknown LLM source 'gpt'; valid: replay"):
         E2LLM.open("gpt")
+
+
+def test_the_environment_source_without_its_settings_is_refused_before_any_trial(monkeypatch):
+    for name in ("GAT_SIM_LLM_MODEL", "OPENAI_MODEL", "GAT_SIM_LLM_BASE_URL", "OPENAI_BASE_URL"):
+        monkeypatch.delenv(name, raising=False)
+    with pytest.raises(LLMConfigError, match="set GAT_SIM_LLM_MODEL"):
+        E2LLM.open("env")
+    monkeypatch.setenv("GAT_SIM_LLM_MODEL", "some-model")
+    monkeypatch.setenv("GAT_SIM_LLM_BASE_URL", "http://127.0.0.1:9/v1")
+    assert E2LLM.open("env").source == "env"
 
 
 def test_an_unrecorded_trial_is_refused_before_any_trial_runs(tmp_path, monkeypatch):
