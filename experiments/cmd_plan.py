@@ -132,7 +132,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-progress",
         dest="progress",
         action="store_false",
-        help="no progress bar of GAT's iterations",
+        help="no progress bars (GAT's iterations, the perception's steps)",
     )
 
 
