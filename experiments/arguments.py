@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 __all__ = [
     "add_llm_threads_argument",
     "add_pathogen_argument",
+    "add_progress_argument",
     "add_scenario_argument",
     "finite_positive_float",
     "instruction_text",
@@ -111,6 +112,11 @@ def add_pathogen_argument(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help=f"pathogen preset giving the target dose: {', '.join(sorted(PATHOGEN_PRESETS))}",
     )
+
+
+def add_progress_argument(parser: argparse.ArgumentParser) -> None:
+    """``--no-progress``: no progress bars (``args.no_progress``; bars go to stderr)."""
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def add_llm_threads_argument(parser: argparse.ArgumentParser, *, records_with: str) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.arguments import add_llm_threads_argument
+from experiments.arguments import add_llm_threads_argument, add_progress_argument
 from experiments.e1 import ARMS, run_suite, write_summary
 
 
@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--k-max", type=int, default=None, help="override gat_nn's K_max (None: GAT's default)"
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_argument(parser)
     parser.add_argument(
         "--arms",
         nargs="+",

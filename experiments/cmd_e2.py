@@ -11,7 +11,7 @@ import argparse
 import logging
 from pathlib import Path
 
-from experiments.arguments import add_llm_threads_argument, non_negative_int
+from experiments.arguments import add_llm_threads_argument, add_progress_argument, non_negative_int
 from gat_sim.errors import GatSimError, InvalidArgumentError
 
 #: Seeds when none are given: 2 per instruction, 30 trials per method and scenario.
@@ -132,7 +132,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="kinematic",
         help="execution mode",
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:

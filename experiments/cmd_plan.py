@@ -49,6 +49,7 @@ import numpy as np
 
 from experiments.arguments import (
     add_pathogen_argument,
+    add_progress_argument,
     add_scenario_argument,
     finite_positive_float,
     instruction_text,
@@ -128,12 +129,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--json", type=Path, default=None, help="write the plan JSON here (None: print only)"
     )
-    parser.add_argument(
-        "--no-progress",
-        dest="progress",
-        action="store_false",
-        help="no progress bars (GAT's iterations, the perception's steps)",
-    )
+    add_progress_argument(parser)
 
 
 def load_problem(args: argparse.Namespace) -> PlanningProblem:
@@ -234,7 +230,7 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
     truth = requested_true_surfaces(u, args.instruction)
     u.set_requested(truth.surface_ids)
     # The perception's steps (how many depends on what it finds), then GAT on what it found.
-    with tqdm(desc="perceiving", unit="step", disable=not args.progress) as bar:
+    with tqdm(desc="perceiving", unit="step", disable=args.no_progress) as bar:
 
         def perceived(k: int, subtask: Subtask, info: dict[str, Any]) -> None:
             bar.set_postfix_str(" ".join(filter(None, (subtask.op.value, subtask.target))))
@@ -274,7 +270,7 @@ def _run_gat_with_progress(
     from tqdm import tqdm
 
     with tqdm(
-        total=config.k_max + 1, desc="GAT iterations", unit="it", disable=not args.progress
+        total=config.k_max + 1, desc="GAT iterations", unit="it", disable=args.no_progress
     ) as bar:
 
         def advance(record: IterationRecord) -> None:

@@ -38,6 +38,7 @@ from envs.perceived import perception_report
 from experiments.agent import check_plan, episode_summary, plan_episode, run_plan
 from experiments.arguments import (
     add_pathogen_argument,
+    add_progress_argument,
     add_scenario_argument,
     finite_positive_float,
     non_negative_int,
@@ -242,7 +243,7 @@ def add_rollout_arguments(
         help="least simulated seconds between recorded camera frames (taken as subtasks begin)",
     )
     parser.add_argument("--no-record", action="store_true", help="do not write rollout.rrd")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_progress_argument(parser)
 
 
 def load_plan(path: Path) -> tuple[list[Subtask], dict[str, Any]]:
