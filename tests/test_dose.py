@@ -6,6 +6,7 @@ import pytest
 
 from gat_sim.dose import DoseConfig, DoseIntegrator, LampModel, analytic_dwell
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
+from gat_sim.lamp import frame_from_axis
 from gat_sim.patches import SurfacePatches
 from gat_sim.pathogens import DoseCriterion
 from gat_sim.surfaces import SemanticSurface
@@ -328,9 +329,7 @@ def test_the_seen_groups_shadow_a_sampled_room_as_all_four_groups_do():
         side /= np.linalg.norm(side)
         axis = -(np.cos(0.7) * n + np.sin(0.7) * side)
         pos = np.asarray(s.center, float) - 0.5 * axis
-        x = np.cross([0.0, 0.0, 1.0], axis) if abs(axis[2]) < 0.9 else np.array([1.0, 0, 0])
-        x /= np.linalg.norm(x)
-        rot = np.column_stack([x, np.cross(axis, x), axis])
+        rot = frame_from_axis(axis)
         a = default.irradiance_at_pose_mw_per_cm2(d, pos, rot)
         np.testing.assert_array_equal(a, every.irradiance_at_pose_mw_per_cm2(d, pos, rot))
         shadowed += int(np.sum((a == 0) & (free.irradiance_at_pose_mw_per_cm2(d, pos, rot) > 0)))
