@@ -686,10 +686,10 @@ def _human_summary(summary: dict[str, Any], out: Path) -> str:
             f"the episode ended after subtask {summary['executed_subtasks'] - 1} of {n} "
             f"({summary['ended_early']}): {len(summary['not_executed'])} subtask(s) not executed"
         )
-    lines.append(
-        f"wrote {out / 'summary.json'}"
-        + (f" and {summary['recording']}" if "recording" in summary else "")
-    )
+    wrote = [str(out / "summary.json"), summary["overview"]]
+    if "recording" in summary:
+        wrote.append(summary["recording"])
+    lines.append(f"wrote {', '.join(wrote[:-1])} and {wrote[-1]}")
     return "\n".join(lines)
 
 

@@ -72,10 +72,25 @@ def test_a_malformed_plan_is_a_clear_error(tmp_path, capsys):
     assert "unknown op 'FLY'" in capsys.readouterr().err
 
 
+def _readme_demo_block() -> list[str]:
+    """The lines of the README's "What the demo prints" block."""
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    section = text.split("## What the demo prints", 1)[1]
+    return section.split("```", 2)[1].strip().splitlines()
+
+
 @pytest.mark.slow
-def test_the_demo_plans_executes_and_writes_the_summary(tmp_path):
+def test_the_demo_plans_executes_and_writes_the_summary(tmp_path, capsys):
     out = tmp_path / "demo"
     main(["demo", "--seed", "0", "--out", str(out), "--no-record", "--no-progress"])
+    printed = capsys.readouterr().out.strip().splitlines()
+    # What the README says the demo prints, but for the recording this run leaves out.
+    readme = _readme_demo_block()
+    assert printed[:-1] == readme[:-1]
+    assert readme[-1] == (
+        "wrote out/demo/summary.json, out/demo/overview.png and out/demo/rollout.rrd"
+    )
+    assert printed[-1] == f"wrote {out / 'summary.json'} and {out / 'overview.png'}"
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) >= {
         "success",
