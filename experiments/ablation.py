@@ -32,7 +32,8 @@ The arms (:data:`ABLATION_ARMS`):
   the per-call budget times the measured wall-time ratio of ``gat_nn`` to ``am_christofides``
   (its own wall time is reported; this arm alone depends on the machine).
 
-Records go to ``OUT/ablation.jsonl`` (key: waypoints, seed, budget, arm; resumable) and the table
+Records go to ``OUT/ablation.jsonl`` (key: waypoints, seed, budget, arm; resumable; a run recorded
+with another ``iterations`` is refused, :class:`experiments.results.ResultsLog`) and the table
 to ``OUT/ablation.md`` (:func:`write_summary`); ``gat-sim ablation`` runs both.
 """
 
@@ -168,6 +169,7 @@ def run_instance(
         "waypoints": n_waypoints,
         "seed": seed,
         "budget": moves_per_node,
+        "iterations": iterations,
         "instance": kind,
         "reference_length_m": reference_length_m(dist, seed),
     }
@@ -222,7 +224,14 @@ def run_suite(
         raise InvalidArgumentError(
             f"unknown ablation arms {bad or '(none)'}; valid: {', '.join(ABLATION_ARMS)}"
         )
-    results = ResultsLog(output_dir(out_dir) / "ablation.jsonl", _key)
+
+    def settings(record: Mapping[str, Any]) -> dict[str, Any]:
+        # What this invocation would record for the run: its AM calls, of the runs it asks for.
+        n, s, b, arm = _key(record)
+        asked = n in sizes and s in seeds and b in map(float, budgets) and arm in chosen
+        return {"iterations": iterations} if asked else {}
+
+    results = ResultsLog(output_dir(out_dir) / "ablation.jsonl", _key, settings=settings)
     done = results.done()
     for n in sizes:
         for s in seeds:

@@ -16,9 +16,10 @@ robot starts, and a patrol is a closed tour over all N. The arms (:data:`ARMS`) 
 - ``random``: the best of as many random permutations as ``gat_nn`` made generator calls.
 
 Each run is one line of ``e1.jsonl`` carrying its ``arm`` (and ``model``, the model's name, and
-``weights_sha256`` for the LLM arms), written as the instance finishes; the resume key is
-(waypoints, seed, arm), so a suite resumes where it stopped and new arms can be added to a
-finished suite. :func:`write_summary` turns the file into ``e1.md`` and ``fig4.png``. The reference
+``weights_sha256`` for the LLM arms, and the ``k_max`` its GAT run had), written as the instance
+finishes; the resume key is (waypoints, seed, arm), so a suite resumes where it stopped and new
+arms can be added to a finished suite, and a run recorded with another K_max is refused
+(:data:`K_MAX_ARMS`, :class:`experiments.results.ResultsLog`). :func:`write_summary` turns the file into ``e1.md`` and ``fig4.png``. The reference
 column is the best tour :func:`planners.spatial.solve_tour` finds with a long budget
 (:data:`REFERENCE_KICKS_PER_NODE` kicks per node), a near-optimal yardstick (within 0.2 % of the
 TSPLIB optima on average, ``benchmarks/bench_tsp.py``).
@@ -56,6 +57,7 @@ from planners.spatial import LocalSearchConfig, solve_tour
 
 __all__ = [
     "ARMS",
+    "K_MAX_ARMS",
     "LLM_ARMS",
     "PAPER_LENGTHS_M",
     "default_arms",
@@ -72,6 +74,9 @@ log = logging.getLogger(__name__)
 ARMS = ("random", "llm_only", "nn_only", "am_only", "gat_nn", "gat_llm")
 #: The arms that call the LLM (replayed unless recording).
 LLM_ARMS = ("llm_only", "gat_llm")
+#: The arms whose result depends on ``--k-max`` (GAT's, and the baselines that take their call
+#: count from it); the LLM arms run at :data:`experiments.llm_replays.LLM_K_MAX` whatever it is.
+K_MAX_ARMS = ("random", "nn_only", "gat_nn")
 #: Records written before arms existed: their ``method`` -> arm.
 _LEGACY_METHODS = {"gat": "gat_nn", "generator_only": "nn_only"}
 #: The paper's path lengths (Sec. III-C 1, Fig. 4) [m]: waypoints -> arm -> length. The paper ran
@@ -210,7 +215,7 @@ def run_instance(
         return result
 
     want = set(arms)
-    if want & {"gat_nn", "nn_only", "random"}:
+    if want & set(K_MAX_ARMS):
         gat = timed("gat_nn", lambda: run_gat(problem, NNGenerator.pretrained(), config))
         out["gat_nn"].update(_gat_record(gat, problem, dist))
         calls = gat.generator_calls
@@ -225,6 +230,8 @@ def run_instance(
             out["random"].update(
                 {"order": rnd, "length_m": _closed_length(dist, rnd), "generator_calls": calls}
             )
+    for arm in set(K_MAX_ARMS) & want:
+        out[arm]["k_max"] = config.k_max
     if "am_only" in want:
         am = timed("am_only", lambda: _am_only(problem, seed))
         out["am_only"].update({"order": am, "length_m": _closed_length(dist, am)})
@@ -398,7 +405,15 @@ def run_suite(
     if record_llm and (workers > 1 or dask is not None):
         raise InvalidArgumentError("--record-llm runs one local model: use --workers 1, no --dask")
     out = output_dir(out_dir)
-    results = ResultsLog(out / "e1.jsonl", _key)
+    effective_k_max = GATConfig().k_max if k_max is None else k_max
+
+    def settings(record: Mapping[str, Any]) -> dict[str, Any]:
+        # What this invocation would record for the run: K_max, of the runs it asks for.
+        n, s, arm = _key(record)
+        asked = n in sizes and s in seeds and arm in arms_of(n, s)
+        return {"k_max": effective_k_max} if asked and arm in K_MAX_ARMS else {}
+
+    results = ResultsLog(out / "e1.jsonl", _key, settings=settings)
     done = results.done()
     todo = [
         (n, s, left)

@@ -24,7 +24,8 @@ A record's ``given_up`` lists the requested surfaces the agent gave up on, never
 :func:`run_suite` maps the trials still to do over :func:`experiments.parallel.cell_map` (local
 pool or Dask) and appends each record to ``e2.jsonl`` (:class:`experiments.results.ResultsLog`:
 the key is method x scenario x instruction x seed, so a resume redoes a torn last line and
-nothing else) with a progress bar, scenario by scenario and seed by seed with the methods
+nothing else; a trial recorded with another instruction text, generator or mode is refused,
+:func:`trial_settings`) with a progress bar, scenario by scenario and seed by seed with the methods
 innermost (so a stopped run holds paired trials); :mod:`experiments.e2_report` writes ``table1.md`` and
 ``fig5.png`` from the file.
 """
@@ -55,6 +56,7 @@ __all__ = [
     "run_suite",
     "run_trial",
     "trial_key",
+    "trial_settings",
 ]
 
 log = logging.getLogger(__name__)
@@ -143,6 +145,21 @@ def trial_key(record: Mapping[str, Any]) -> Hashable:
     return (record["method"], record["scenario"], record["instruction_id"], int(record["seed"]))
 
 
+def trial_settings(
+    options: E2Options, text: Mapping[str, str], record: Mapping[str, Any]
+) -> dict[str, Any]:
+    """What a suite run with ``options`` writes into the record of ``record``'s trial, of the
+    settings its key leaves out (:class:`experiments.results.ResultsLog`): the instruction's
+    text, the generator and the execution mode; nothing for a trial the suite does not run."""
+    if record["instruction_id"] not in text:
+        return {}
+    return {
+        "instruction": text[record["instruction_id"]],
+        "generator": options.generator,
+        "mode": options.mode,
+    }
+
+
 def run_trial(
     method: str,
     scenario: str,
@@ -181,6 +198,8 @@ def run_trial(
         "seed": int(seed),
         "generator": generator,
         "planning": policy.planning.value,
+        "instruction": text,
+        "mode": mode,
     }
     llm = (llm or E2LLM.open()) if generator == "llm" else None
     perceiving = check_scenario(scenario) in PERCEPTION_SCENARIOS
@@ -337,10 +356,12 @@ def run_suite(options: E2Options) -> Path:
     else:
         make_generator(options.generator)  # a generator that cannot be made fails here, once
     out = output_dir(options.out)
-    results = ResultsLog(out / E2_JSONL, trial_key)
+    text = {ins.id: ins.text for ins in options.instructions}
+    results = ResultsLog(
+        out / E2_JSONL, trial_key, settings=lambda r: trial_settings(options, text, r)
+    )
     done = results.done()
     keys = options.trials()
-    text = {ins.id: ins.text for ins in options.instructions}
     cells = [(m, s, i, text[i], seed) for m, s, i, seed in keys if (m, s, i, seed) not in done]
     total = len(keys)
     if llm is not None:  # a trial that was never recorded is refused before any runs

@@ -4,9 +4,18 @@ A suite calls :meth:`ResultsLog.done` to skip the runs an interrupted earlier in
 and :meth:`ResultsLog.append` (or :meth:`ResultsLog.append_many`) after each run. Every write is
 flushed and fsync'ed before the next run starts, so a kill at any moment loses at most the run in
 flight; a torn last line (killed mid-write) is ignored on reading and overwritten on the next
-append. A whole line in the middle that is not JSON is skipped with a warning and left in place:
-the records after it still count, and nothing after it is ever truncated. The key of a record must name everything that identifies its run (the method included):
-a run whose record is torn is then redone, never taken for done because a sibling record is whole.
+append. A whole line in the middle that is not a record (not JSON, not a JSON object, or without
+the fields its key reads) is skipped with a warning and left in place: the records after it still
+count, and nothing after it is ever truncated. The key of a record must name everything that
+identifies its run (the method included): a run whose record is torn is then redone, never taken
+for done because a sibling record is whole.
+
+A resume must not take a run made with other settings for done (another instruction text under
+the same id, another execution mode, another K_max). A suite names, per record, the settings its
+own invocation would write into that run's record (``settings``); :meth:`ResultsLog.done` refuses
+a record that holds another value with :class:`~gat_sim.errors.InvalidArgumentError`, naming the
+run, the field and both values. A record without the field (written before the suite recorded
+it) is taken for done unchecked, with one warning.
 
 Every summary, table and figure a command writes goes through :func:`write_atomic` (a temporary
 file in the same folder, fsync'ed, then ``os.replace``): a reader, or a rerun after a kill, sees
@@ -118,11 +127,20 @@ class ResultsLog:
     Args:
         path: The ``.jsonl`` file; created with its folder on the first append.
         key: Function of a record that identifies its run (e.g. ``(method, size, seed)``).
+        settings: Function of a record: the fields, with their values, that this invocation
+            writes into the record of that run (module docstring); None: nothing is checked.
     """
 
-    def __init__(self, path: str | Path, key: Callable[[Mapping[str, Any]], Hashable]) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        key: Callable[[Mapping[str, Any]], Hashable],
+        *,
+        settings: Callable[[Mapping[str, Any]], Mapping[str, Any]] | None = None,
+    ) -> None:
         self.path = Path(path)
         self.key = key
+        self.settings = settings
         self._valid_bytes = 0  # length of the prefix made of complete, parseable lines
 
     def records(self) -> Iterator[dict[str, Any]]:
@@ -137,19 +155,57 @@ class ResultsLog:
                     log.warning("%s: ignoring a torn last line (%d bytes)", self.path, len(raw))
                     break
                 start, offset = offset, offset + len(raw)
+                # A whole line that is no record (edited by hand, a disk error, another file) is
+                # skipped and kept: the records after it are still read, nothing is truncated.
                 try:
                     record = json.loads(raw)
                 except json.JSONDecodeError:
-                    # A whole line that is not JSON (edited by hand, a disk error) is skipped and
-                    # kept: the records after it are still read, and nothing is truncated.
                     log.warning("%s: skipping an unreadable line at byte %d", self.path, start)
+                    continue
+                try:
+                    if not isinstance(record, dict):
+                        raise TypeError(f"a JSON {type(record).__name__}, not an object")
+                    self.key(record)
+                except (KeyError, TypeError, ValueError) as err:
+                    log.warning(
+                        "%s: skipping the line at byte %d, not a record of this log: %s",
+                        self.path,
+                        start,
+                        f"no field {err}" if isinstance(err, KeyError) else err,
+                    )
                     continue
                 yield record
         self._valid_bytes = offset
 
     def done(self) -> set[Hashable]:
-        """Keys of the runs already recorded."""
-        return {self.key(r) for r in self.records()}
+        """Keys of the runs already recorded.
+
+        Raises:
+            InvalidArgumentError: a record holds another value of a setting than this invocation
+                would write for its run (module docstring).
+        """
+        keys: set[Hashable] = set()
+        unchecked: set[str] = set()
+        for r in self.records():
+            key = self.key(r)
+            for field, value in (self.settings(r) if self.settings else {}).items():
+                if field not in r:
+                    unchecked.add(field)
+                elif r[field] != value:
+                    raise InvalidArgumentError(
+                        f"{self.path} holds the run {key} made with {field}={r[field]!r}, and "
+                        f"this run asks for {field}={value!r}: write to another --out, or "
+                        "delete the file to run everything again"
+                    )
+            keys.add(key)
+        if unchecked:
+            log.warning(
+                "%s: records without %s (written before it was recorded) are taken for done "
+                "unchecked",
+                self.path,
+                ", ".join(sorted(unchecked)),
+            )
+        return keys
 
     def append(self, record: Mapping[str, Any]) -> None:
         """Write one record durably (after dropping any torn tail left by a crash)."""

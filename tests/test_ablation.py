@@ -36,6 +36,10 @@ def test_every_arm_makes_the_same_number_of_am_calls_and_the_records_resume(tmp_
     before = path.read_text()
     ab.run_suite([12], [0], [0.5], tmp_path, iterations=3, arms=arms)  # all done: nothing runs
     assert path.read_text() == before
+    assert {r["iterations"] for r in records} == {3}
+    with pytest.raises(InvalidArgumentError, match="made with iterations=3, and this run asks"):
+        ab.run_suite([12], [0], [0.5], tmp_path, iterations=4, arms=arms)
+    assert path.read_text() == before
     md = ab.write_summary(path, tmp_path).read_text()
     rows = [line for line in md.splitlines() if line.startswith("| 12 |")]
     assert [row.split(" | ")[3] for row in rows] == list(arms)

@@ -75,6 +75,18 @@ def test_a_new_arm_on_a_finished_suite_runs_only_that_arm(tmp_path, monkeypatch)
     assert [r["arm"] for r in read(tmp_path / "e1.jsonl")] == ["gat_nn", "am_only"]
 
 
+def test_a_resume_with_another_k_max_is_refused_for_the_arms_it_changes(tmp_path):
+    e1.run_suite([10], [0], tmp_path, progress=False, arms=("gat_nn", "am_only"), k_max=2)
+    records = read(tmp_path / "e1.jsonl")
+    assert [(r["arm"], r.get("k_max")) for r in records] == [("am_only", None), ("gat_nn", 2)]
+    with pytest.raises(InvalidArgumentError, match=r"made with k_max=2, and this run asks for"):
+        e1.run_suite([10], [0], tmp_path, progress=False, arms=("gat_nn",), k_max=3)
+    # The AM alone does not depend on K_max: its record is taken for done (and GAT's record is
+    # not part of this run).
+    e1.run_suite([10], [0], tmp_path, progress=False, arms=("am_only",), k_max=3)
+    assert read(tmp_path / "e1.jsonl") == records
+
+
 def test_records_written_before_arms_resume_under_their_arm():
     assert e1._key({"waypoints": 51, "seed": 2, "method": "gat"}) == (51, 2, "gat_nn")
     assert e1._key({"waypoints": 51, "seed": 2, "method": "generator_only"}) == (51, 2, "nn_only")

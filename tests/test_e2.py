@@ -24,6 +24,9 @@ def _fake_trial(calls):
             "scenario": scenario,
             "instruction_id": instruction_id,
             "seed": seed,
+            "instruction": text,
+            "generator": kwargs["generator"],
+            "mode": kwargs["mode"],
             "success": seed % 2 == 0,
             "task_time_min": 10.0 + seed,
             "rule_violation_count": seed,
@@ -71,6 +74,38 @@ def test_a_new_seed_runs_only_its_trials(tmp_path, monkeypatch):
     assert sorted(calls) == sorted(
         (m, "with_prior", i, 2) for m in ("gat", "rule_based") for i in ("a", "b")
     )
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"instructions": (Instruction("a", "Disinfect all tables."),)}, "instruction"),
+        ({"mode": "physics"}, "mode"),
+    ],
+)
+def test_a_resume_with_another_instruction_text_or_mode_is_refused(
+    tmp_path, monkeypatch, change, field
+):
+    calls: list = []
+    monkeypatch.setattr(e2, "run_trial", _fake_trial(calls))
+    path = run_suite(_options(tmp_path))
+    before = path.read_bytes()
+    calls.clear()
+    with pytest.raises(InvalidArgumentError, match=f"made with {field}=.*this run asks for"):
+        run_suite(_options(tmp_path, **change))
+    assert calls == [] and path.read_bytes() == before
+
+
+def test_the_real_trial_records_what_a_resume_checks():
+    record = {"method": "gat", "scenario": "with_prior", "instruction_id": "a", "seed": 0}
+    options = _options("/tmp/unused", mode="physics")
+    settings = e2.trial_settings(options, {"a": "Disinfect all chairs."}, record)
+    assert settings == {
+        "instruction": "Disinfect all chairs.",
+        "generator": "nn",
+        "mode": "physics",
+    }
+    assert e2.trial_settings(options, {"b": "x"}, record) == {}  # not a trial of this run
 
 
 def test_bad_options_are_refused_with_the_valid_values(tmp_path):
@@ -153,6 +188,16 @@ def test_one_real_trial_end_to_end_writes_the_record_table_and_figure(tmp_path, 
     assert "| rule_based | 1 | 0.0 |" in table
     assert (tmp_path / "fig5.png").stat().st_size > 1000
     assert "wrote" in capsys.readouterr().out
+    # What a resume checks is in the record: the same trial id under another text is refused.
+    assert (r["instruction"], r["generator"], r["mode"]) == (
+        "Disinfect the chair closest to the rack.",
+        "nn",
+        "kinematic",
+    )
+    ins.write_text(json.dumps([{"id": "i05", "text": "Disinfect all tables."}]))
+    assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "made with instruction=" in err
 
 
 @pytest.mark.slow

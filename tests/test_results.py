@@ -95,3 +95,44 @@ def test_an_atomic_write_has_the_mode_a_plain_write_would_have(tmp_path):
         assert path.stat().st_mode & 0o777 == 0o644
     finally:
         os.umask(umask)
+
+
+@pytest.mark.parametrize("line", ["{}", "[1, 2]", '"text"', '{"method": "gat"}'])
+def test_a_line_of_json_that_is_no_record_is_skipped_and_kept(tmp_path, line, caplog):
+    path = tmp_path / "r.jsonl"
+    log = ResultsLog(path, _key)
+    log.append({"method": "gat", "seed": 0})
+    with path.open("a") as fh:
+        fh.write(line + "\n")
+    log.append({"method": "gat", "seed": 1})
+    assert log.done() == {("gat", 0), ("gat", 1)}
+    assert [r["seed"] for r in log.records()] == [0, 1]
+    assert "not a record of this log" in caplog.text
+    assert path.read_text().splitlines()[1] == line
+
+
+def _settings_log(path, mode):
+    return ResultsLog(path, _key, settings=lambda r: {"mode": mode} if r["seed"] < 5 else {})
+
+
+def test_a_run_recorded_with_other_settings_is_refused_naming_the_field_and_both_values(tmp_path):
+    from gat_sim.errors import InvalidArgumentError
+
+    path = tmp_path / "r.jsonl"
+    _settings_log(path, "kinematic").append({"method": "gat", "seed": 0, "mode": "kinematic"})
+    assert _settings_log(path, "kinematic").done() == {("gat", 0)}
+    with pytest.raises(InvalidArgumentError) as err:
+        _settings_log(path, "physics").done()
+    assert str(err.value) == (
+        f"{path} holds the run ('gat', 0) made with mode='kinematic', and this run asks for "
+        "mode='physics': write to another --out, or delete the file to run everything again"
+    )
+
+
+def test_a_record_without_a_setting_or_outside_the_run_is_done_unchecked(tmp_path, caplog):
+    path = tmp_path / "r.jsonl"
+    ResultsLog(path, _key).append_many(
+        [{"method": "gat", "seed": 0}, {"method": "gat", "seed": 7, "mode": "kinematic"}]
+    )
+    assert _settings_log(path, "physics").done() == {("gat", 0), ("gat", 7)}
+    assert "records without mode" in caplog.text
