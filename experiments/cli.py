@@ -41,12 +41,25 @@ COMMANDS: dict[str, str] = {
 }
 
 
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in ``--help``, once: an option whose help already says its default
+    in words (``(default: the shipped fifteen)``, ``(default 2)``) or that has none to show
+    (``None``: required, or worked out when it runs) gets no ``(default: ...)`` appended."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if "(default" in text or action.default is None:
+            return text
+        return super()._get_help_string(action)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (``gat-sim demo: error: ...``, exit 2), as the README
-    promises for every command, and every option's default shown in ``--help``."""
+    promises for every command, and every option's default shown in ``--help``
+    (:class:`_DefaultsFormatter`)."""
 
     def __init__(self, **kwargs: Any) -> None:
-        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        kwargs.setdefault("formatter_class", _DefaultsFormatter)
         super().__init__(**kwargs)
 
     def error(self, message: str) -> NoReturn:

@@ -3,7 +3,7 @@ import sys
 
 import pytest
 
-from experiments.cli import main
+from experiments.cli import COMMANDS, main
 
 
 def test_unknown_commands_are_refused_by_argparse(capsys):
@@ -101,7 +101,7 @@ def _one_line(err: str) -> str:
     return err.strip()
 
 
-@pytest.mark.parametrize("command", ["demo", "rollout", "plan", "scene", "e1", "view"])
+@pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_every_commands_help_lists_its_options_with_their_defaults(command, capsys):
     # Issue 10.1: `gat-sim demo --help` listed only -h.
     from experiments.cli import build_parser
@@ -109,14 +109,21 @@ def test_every_commands_help_lists_its_options_with_their_defaults(command, caps
     with pytest.raises(SystemExit) as info:
         main([command, "--help"])
     assert info.value.code == 0
-    text = " ".join(capsys.readouterr().out.split())
+    out = capsys.readouterr().out
+    text = " ".join(out.split())
+    packed = "".join(out.split())  # argparse wraps at hyphens too
     sub = build_parser([command])._subparsers._group_actions[0].choices[command]  # type: ignore[union-attr]
     options = [a for a in sub._actions if a.option_strings and a.dest not in ("help", "verbose")]
     assert options or command == "view"
+    assert "(default: None)" not in text  # a default of None has nothing to show
     for action in options:
         assert action.option_strings[-1] in text
-        if not action.required:
-            assert f"(default: {action.default})" in text, action.option_strings
+        help_text = "".join((action.help or "").split())
+        if action.default is not None and "(default" not in help_text:
+            default = "".join(str(action.default).split())
+            assert f"{help_text}(default:{default})" in packed, action.option_strings
+        else:  # the help says its default in words, once
+            assert f"{help_text}(default:" not in packed, action.option_strings
 
 
 def test_an_unknown_pathogen_is_a_one_line_error_listing_the_presets(capsys):
