@@ -76,7 +76,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="write the scene description as JSON ('-' for stdout)",
     )
     parser.add_argument(
-        "--xml", type=Path, default=None, metavar="PATH", help="write the compiled scene as MJCF"
+        "--xml",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="write the compiled scene as MJCF ('-' for stdout)",
     )
 
 
@@ -87,11 +91,17 @@ def _check_writable(path: Path, flag: str) -> None:
         raise InvalidArgumentError(f"{flag} {path}: directory {path.parent} does not exist")
 
 
+def _to_stdout(path: Path | None) -> bool:
+    return path is not None and str(path) == "-"
+
+
 def run(args: argparse.Namespace) -> int:
-    json_to_stdout = args.json is not None and str(args.json) == "-"
+    json_to_stdout, xml_to_stdout = _to_stdout(args.json), _to_stdout(args.xml)
+    if json_to_stdout and xml_to_stdout:
+        raise InvalidArgumentError("--json - and --xml - both write to stdout: give one a file")
     if args.json is not None and not json_to_stdout:
         _check_writable(args.json, "--json")
-    if args.xml is not None:
+    if args.xml is not None and not xml_to_stdout:
         _check_writable(args.xml, "--xml")
     scene = sample_scene(
         args.seed,
@@ -109,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
     if json_to_stdout:
         json.dump(scene.to_json(), sys.stdout, indent=1)
         sys.stdout.write("\n")
+    elif xml_to_stdout:
+        sys.stdout.write(scene.to_xml())
     else:
         print(scene.describe())
         print(
@@ -118,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json is not None and not json_to_stdout:
         write_atomic(args.json, json.dumps(scene.to_json(), indent=1) + "\n")
         log.info("wrote %s", args.json)
-    if args.xml is not None:
+    if args.xml is not None and not xml_to_stdout:
         write_atomic(args.xml, scene.to_xml())
         log.info("wrote %s", args.xml)
     return 0

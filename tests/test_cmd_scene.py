@@ -51,3 +51,17 @@ def test_an_output_path_in_a_missing_directory_is_a_clear_error(tmp_path, capsys
     target = tmp_path / "missing" / "s.json"
     assert main(["scene", "--seed", "0", "--json", str(target)]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_xml_dash_writes_the_mjcf_to_stdout_not_to_a_file_named_dash(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["scene", "--seed", "3", "--objects", "11", "--xml", "-"]) == 0
+    out = capsys.readouterr().out
+    assert not (tmp_path / "-").exists()
+    model = mujoco.MjModel.from_xml_string(out)
+    assert model.body("chair_00").id > 0
+
+
+def test_json_and_xml_both_to_stdout_is_refused(capsys):
+    assert main(["scene", "--seed", "0", "--json", "-", "--xml", "-"]) == 2
+    assert "both write to stdout" in capsys.readouterr().err
