@@ -356,7 +356,8 @@ def run_suite(
     Raises:
         InvalidArgumentError: empty sizes or seeds, a size below 3 or above
             :func:`max_waypoints`, a bad seed, worker count, Dask address, arm or K_max, an
-            unrecorded LLM instance (before anything runs).
+            unrecorded LLM instance, an LLM setting for arms that hold no LLM arm (before
+            anything runs).
 
     Args:
         arms: Arms to run (:data:`ARMS`); None for :func:`default_arms` per instance (the LLM
@@ -389,6 +390,21 @@ def run_suite(
     bad = [a for a in chosen or () if a not in ARMS]
     if bad or chosen == ():
         raise InvalidArgumentError(f"unknown E1 arms {bad or '(none)'}; valid: {', '.join(ARMS)}")
+
+    llm_flags = [
+        flag
+        for flag, value in (
+            ("--record-llm", record_llm or None),
+            ("--llm-replays", llm_replays),
+            ("--llm-threads", llm_threads),
+        )
+        if value is not None
+    ]
+    if llm_flags and chosen is not None and not set(chosen) & set(LLM_ARMS):
+        raise InvalidArgumentError(
+            f"{', '.join(llm_flags)} {'is' if len(llm_flags) == 1 else 'are'} for the LLM arms "
+            f"({', '.join(LLM_ARMS)}), and --arms has none of them"
+        )
 
     def arms_of(n: int, s: int) -> tuple[str, ...]:
         # No --arms: every arm that runs offline on this instance (LLM arms where recorded).

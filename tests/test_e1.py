@@ -87,6 +87,19 @@ def test_a_resume_with_another_k_max_is_refused_for_the_arms_it_changes(tmp_path
     assert read(tmp_path / "e1.jsonl") == records
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"llm_replays": "/nonexistent"}, "--llm-replays is for the LLM arms"),
+        ({"record_llm": True, "llm_threads": 2}, "--record-llm, --llm-threads are for the LLM"),
+    ],
+)
+def test_llm_settings_for_arms_without_an_llm_arm_are_refused(tmp_path, kwargs, message):
+    with pytest.raises(InvalidArgumentError, match=message):
+        e1.run_suite([10], [0], tmp_path, progress=False, arms=("am_only",), **kwargs)
+    assert not (tmp_path / "e1.jsonl").exists()
+
+
 def test_records_written_before_arms_resume_under_their_arm():
     assert e1._key({"waypoints": 51, "seed": 2, "method": "gat"}) == (51, 2, "gat_nn")
     assert e1._key({"waypoints": 51, "seed": 2, "method": "generator_only"}) == (51, 2, "nn_only")
