@@ -24,8 +24,8 @@ A record's ``given_up`` lists the requested surfaces the agent gave up on, never
 :func:`run_suite` maps the trials still to do over :func:`experiments.parallel.cell_map` (local
 pool or Dask) and appends each record to ``e2.jsonl`` (:class:`experiments.results.ResultsLog`:
 the key is method x scenario x instruction x seed, so a resume redoes a torn last line and
-nothing else; a trial recorded with another instruction text, generator or mode is refused,
-:func:`trial_settings`) with a progress bar, scenario by scenario and seed by seed with the methods
+nothing else; a trial recorded with another instruction text, generator, mode or LLM is
+refused, :func:`trial_settings`) with a progress bar, scenario by scenario and seed by seed with the methods
 innermost (so a stopped run holds paired trials); :mod:`experiments.e2_report` writes ``table1.md`` and
 ``fig5.png`` from the file.
 """
@@ -146,18 +146,24 @@ def trial_key(record: Mapping[str, Any]) -> Hashable:
 
 
 def trial_settings(
-    options: E2Options, text: Mapping[str, str], record: Mapping[str, Any]
+    options: E2Options,
+    text: Mapping[str, str],
+    record: Mapping[str, Any],
+    *,
+    model: str | None = None,
 ) -> dict[str, Any]:
     """What a suite run with ``options`` writes into the record of ``record``'s trial, of the
     settings its key leaves out (:class:`experiments.results.ResultsLog`): the instruction's
-    text, the generator and the execution mode; nothing for a trial the suite does not run."""
+    text, the generator, the execution mode and, with the LLM, its ``model``; nothing for a
+    trial the suite does not run."""
     if record["instruction_id"] not in text:
         return {}
-    return {
+    settings = {
         "instruction": text[record["instruction_id"]],
         "generator": options.generator,
         "mode": options.mode,
     }
+    return settings if model is None else {**settings, "model": model}
 
 
 def run_trial(
@@ -357,8 +363,9 @@ def run_suite(options: E2Options) -> Path:
         make_generator(options.generator)  # a generator that cannot be made fails here, once
     out = output_dir(options.out)
     text = {ins.id: ins.text for ins in options.instructions}
+    model = None if llm is None else llm.model
     results = ResultsLog(
-        out / E2_JSONL, trial_key, settings=lambda r: trial_settings(options, text, r)
+        out / E2_JSONL, trial_key, settings=lambda r: trial_settings(options, text, r, model=model)
     )
     done = results.done()
     keys = options.trials()

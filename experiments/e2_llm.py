@@ -182,6 +182,15 @@ class E2LLM:
             )
         return kept
 
+    @property
+    def model(self) -> str:
+        """The model's name, as a trial's record names it."""
+        if self.identity is not None:
+            return self.identity.model
+        from planners.generators.llm_config import LLMConfig
+
+        return LLMConfig.from_env().model
+
     def generator(self) -> Any:
         """A fresh generator for one trial (no in-context examples)."""
         from planners.generators.llm import CacheMode, LLMConfig, LLMGenerator

@@ -106,6 +106,8 @@ def test_the_real_trial_records_what_a_resume_checks():
         "mode": "physics",
     }
     assert e2.trial_settings(options, {"b": "x"}, record) == {}  # not a trial of this run
+    with_llm = e2.trial_settings(options, {"a": "x"}, record, model="smollm2")
+    assert with_llm["model"] == "smollm2"
 
 
 def test_bad_options_are_refused_with_the_valid_values(tmp_path):

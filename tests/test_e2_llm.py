@@ -27,7 +27,9 @@ def test_a_replay_folder_without_a_manifest_is_refused_with_the_command_that_rec
         E2LLM.open("gpt")
 
 
-def test_the_environment_source_without_its_settings_is_refused_before_any_trial(monkeypatch):
+def test_the_environment_source_without_its_settings_is_refused_before_any_trial(
+    monkeypatch, tmp_path
+):
     for name in ("GAT_SIM_LLM_MODEL", "OPENAI_MODEL", "GAT_SIM_LLM_BASE_URL", "OPENAI_BASE_URL"):
         monkeypatch.delenv(name, raising=False)
     with pytest.raises(LLMConfigError, match="set GAT_SIM_LLM_MODEL"):
@@ -35,6 +37,8 @@ def test_the_environment_source_without_its_settings_is_refused_before_any_trial
     monkeypatch.setenv("GAT_SIM_LLM_MODEL", "some-model")
     monkeypatch.setenv("GAT_SIM_LLM_BASE_URL", "http://127.0.0.1:9/v1")
     assert E2LLM.open("env").source == "env"
+    assert E2LLM.open("env").model == "some-model"  # what a resume checks the records against
+    assert E2LLM("replay", tmp_path, None, IDENTITY).model == IDENTITY.model
 
 
 def test_an_unrecorded_trial_is_refused_before_any_trial_runs(tmp_path, monkeypatch):
