@@ -16,7 +16,7 @@ recording (refusing to mix two models' weights in one folder), from the manifest
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,7 @@ from gat_sim.errors import InvalidArgumentError
 __all__ = [
     "LLM_K_MAX",
     "MANIFEST",
+    "MANIFEST_KEYS",
     "REPLAYS_ROOT",
     "ModelIdentity",
     "open_model",
@@ -52,12 +53,42 @@ class ModelIdentity:
     weights_sha256: str
 
 
+#: The keys every manifest has, each a non-empty string: the model's identity (the fields of
+#: :class:`ModelIdentity`), part of every request's cache key.
+MANIFEST_KEYS = tuple(f.name for f in fields(ModelIdentity))
+
+
 def read_manifest(folder: str | Path) -> dict[str, Any] | None:
-    """The manifest of ``folder``, None when there is none."""
+    """The manifest of ``folder``, None when there is none.
+
+    Raises:
+        InvalidArgumentError: the manifest cannot be read, is not UTF-8 JSON, is not a JSON
+            object, or lacks one of :data:`MANIFEST_KEYS` (or has one that is not a string);
+            the message names the file.
+    """
     path = Path(folder) / MANIFEST
     if not path.is_file():
         return None
-    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    try:
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as err:
+        raise InvalidArgumentError(f"cannot read {path}: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise InvalidArgumentError(f"{path}: not UTF-8 text (byte {err.start})") from None
+    except (json.JSONDecodeError, RecursionError) as err:
+        raise InvalidArgumentError(f"{path}: not valid JSON: {err}") from None
+    needs = ", ".join(repr(k) for k in MANIFEST_KEYS)
+    if not isinstance(data, dict):
+        raise InvalidArgumentError(
+            f"{path}: a manifest is a JSON object with keys {needs}, got {type(data).__name__}"
+        )
+    for key in MANIFEST_KEYS:
+        if key not in data:
+            raise InvalidArgumentError(f"{path}: missing key {key!r}; a manifest needs {needs}")
+        if not isinstance(data[key], str) or not data[key]:
+            raise InvalidArgumentError(
+                f"{path}: {key!r} must be a non-empty string, got {data[key]!r}"
+            )
     return data
 
 
@@ -85,8 +116,8 @@ def open_model(
         ``(identity, local)``: ``local`` is the loaded model when recording, else None.
 
     Raises:
-        InvalidArgumentError: replaying a folder without a manifest, or recording into a folder
-            recorded with other weights.
+        InvalidArgumentError: replaying a folder without a manifest, a malformed manifest
+            (:func:`read_manifest`), or recording into a folder recorded with other weights.
         LLMDependencyError: recording without ``llama_cpp`` or the weights.
     """
     folder = Path(folder)
@@ -106,4 +137,4 @@ def open_model(
             f"no LLM replays in {folder} (no {MANIFEST}); record them with "
             f"`{record_command}` (llm-local extra, docs/llm.md)"
         )
-    return ModelIdentity(str(manifest["model"]), str(manifest["weights_sha256"])), None
+    return ModelIdentity(**{key: manifest[key] for key in MANIFEST_KEYS}), None
