@@ -474,18 +474,143 @@ def problem_to_json(problem: PlanningProblem) -> dict[str, object]:
     }
 
 
+# The JSON schema of a problem (:func:`problem_to_json` writes it, :func:`problem_from_json` reads
+# it): the keys of the problem, of each target and of each surface.
 _PROBLEM_KEYS = {
     "kind", "start_pose", "closed", "base_speed_m_per_s", "perception_time_s",
     "lamp_switch_time_s", "time_budget_s", "targets", "distance_m", "travel_time_s",
 }  # fmt: skip
+_TARGET_KEYS = {"id", "approach_pose", "known", "usage_history", "surfaces"}
+_SURFACE_KEYS = {"id", "dwell_s", "arm_time_s"}
+
+
+def _brief(value: object) -> str:
+    """``repr(value)``, cut to a readable length for an error message."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(value: object) -> bool:
+    """A JSON number (``true``/``false`` are not numbers)."""
+    return not isinstance(value, bool) and isinstance(value, (int, float))
+
+
+def _json_object(where: str, value: object, keys: set[str]) -> dict[str, Any]:
+    """``value`` checked to be a JSON object whose keys are among ``keys``."""
+    if not isinstance(value, Mapping):
+        raise InvalidArgumentError(
+            f"{where} must be an object with keys {sorted(keys)}, got {_brief(value)}"
+        )
+    extra = set(value) - keys
+    if extra:
+        raise InvalidArgumentError(f"{where}: unknown keys {sorted(extra)}; valid: {sorted(keys)}")
+    return dict(value)
+
+
+def _json_id(where: str, value: object) -> str:
+    if not isinstance(value, str):
+        raise InvalidArgumentError(f"{where}: id must be a string, got {_brief(value)}")
+    return value
+
+
+def _json_bool(where: str, value: object) -> bool:
+    if not isinstance(value, bool):
+        raise InvalidArgumentError(
+            f"{where} must be a JSON boolean (true or false), got {_brief(value)}"
+        )
+    return value
+
+
+def _json_list(where: str, value: object, what: str) -> list[Any]:
+    if not isinstance(value, list):
+        raise InvalidArgumentError(f"{where} must be a list of {what}, got {_brief(value)}")
+    return value
+
+
+def _json_pose(where: str, value: object) -> tuple[float, float, float]:
+    """A JSON pose: a list of three numbers (their finiteness is the dataclasses' check)."""
+    if not isinstance(value, list) or len(value) != 3 or not all(_is_number(v) for v in value):
+        raise InvalidArgumentError(
+            f"{where} must be a list of three numbers [x (m), y (m), yaw (rad)], got "
+            f"{_brief(value)}"
+        )
+    return (float(value[0]), float(value[1]), float(value[2]))
+
+
+def _json_matrix(name: str, value: object, n: int) -> np.ndarray:
+    """A JSON ``n`` x ``n`` matrix: ``n`` lists of ``n`` finite numbers (node 0 the start)."""
+    shape = f"{n} lists of {n} finite numbers ({n - 1} targets + the start)"
+    if not isinstance(value, list):
+        raise InvalidArgumentError(f"{name} must be {shape}, got {_brief(value)}")
+    if len(value) != n:
+        raise InvalidArgumentError(f"{name} must be {shape}, got {len(value)} rows")
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != n:
+            got = f"{len(row)} numbers" if isinstance(row, list) else _brief(row)
+            raise InvalidArgumentError(f"{name} must be {shape}; row {i} has {got}")
+        for j, x in enumerate(row):
+            if not _is_number(x) or not math.isfinite(x):
+                raise InvalidArgumentError(
+                    f"{name}[{i}][{j}] must be a finite number, got {_brief(x)}"
+                )
+    return np.asarray(value, dtype=float)
+
+
+def _label(where: str, data: object) -> str:
+    """``where`` with the entry's id when it has a string one (``targets[2] 'chair_03'``)."""
+    oid = data.get("id") if isinstance(data, Mapping) else None
+    return f"{where} {oid!r}" if isinstance(oid, str) else where
+
+
+def _within(where: str, oid: str, err: InvalidArgumentError) -> InvalidArgumentError:
+    """A dataclass's error located at ``where`` (its own ``oid: `` prefix dropped)."""
+    message = str(err).removeprefix(f"{oid}: ")
+    return InvalidArgumentError(message if message.startswith(where) else f"{where}: {message}")
+
+
+def _surface_from_json(where: str, data: object) -> SurfaceTask:
+    where = _label(where, data)
+    d = _json_object(where, data, _SURFACE_KEYS)
+    if "id" not in d or "dwell_s" not in d:
+        raise InvalidArgumentError(f"{where} needs 'id' and 'dwell_s', got keys {sorted(d)}")
+    sid = _json_id(where, d["id"])
+    try:
+        return SurfaceTask(sid, d["dwell_s"], d.get("arm_time_s", 0.0))
+    except InvalidArgumentError as err:
+        raise _within(where, sid, err) from None
+
+
+def _target_from_json(i: int, data: object) -> TargetObject:
+    where = _label(f"targets[{i}]", data)
+    d = _json_object(where, data, _TARGET_KEYS)
+    if "id" not in d or "approach_pose" not in d:
+        raise InvalidArgumentError(f"{where} needs 'id' and 'approach_pose', got keys {sorted(d)}")
+    oid = _json_id(where, d["id"])
+    surfaces = _json_list(f"{where}: surfaces", d.get("surfaces", []), "surface objects")
+    history = _json_list(f"{where}: usage_history", d.get("usage_history", []), "counts >= 0")
+    try:
+        return TargetObject(
+            oid,
+            _json_pose(f"{where}: approach_pose", d["approach_pose"]),
+            tuple(_surface_from_json(f"{where}: surfaces[{k}]", s) for k, s in enumerate(surfaces)),
+            known=_json_bool(f"{where}: known", d.get("known", True)),
+            usage_history=tuple(history),
+        )
+    except InvalidArgumentError as err:
+        raise _within(where, oid, err) from None
 
 
 def problem_from_json(data: Mapping[str, object]) -> PlanningProblem:
     """Parse :func:`problem_to_json`'s form. Without ``distance_m`` the Euclidean fallback is used
     (and logged as a warning: it ignores obstacles).
 
+    Every field is checked as JSON: booleans must be ``true``/``false``, ids strings, poses lists
+    of three numbers, ``distance_m`` and ``travel_time_s`` square lists of finite numbers of the
+    size ``len(targets) + 1``; unknown keys are refused at every level (problem, target, surface).
+
     Raises:
-        InvalidArgumentError: unknown keys, missing fields or bad values, naming them.
+        InvalidArgumentError: unknown keys, missing fields or bad values, naming the field (and
+            the target's index and id), the value and what is valid.
     """
     if not isinstance(data, Mapping):
         raise InvalidArgumentError(f"a problem is a JSON object, got {type(data).__name__}")
@@ -495,38 +620,33 @@ def problem_from_json(data: Mapping[str, object]) -> PlanningProblem:
             f"unknown problem keys {sorted(extra)}; valid: {sorted(_PROBLEM_KEYS)}"
         )
     d: dict[str, Any] = dict(data)
-    try:
-        targets = tuple(
-            TargetObject(
-                str(t["id"]),
-                tuple(t["approach_pose"]),
-                tuple(
-                    SurfaceTask(str(s["id"]), s["dwell_s"], s.get("arm_time_s", 0.0))
-                    for s in t.get("surfaces", ())
-                ),
-                known=t.get("known", True),
-                usage_history=tuple(t.get("usage_history", ())),
-            )
-            for t in d["targets"]
+    if "targets" not in d:
+        raise InvalidArgumentError("a problem needs 'targets' (a list of target objects)")
+    entries = _json_list("targets", d["targets"], "target objects")
+    targets = tuple(_target_from_json(i, t) for i, t in enumerate(entries))
+    n = len(targets) + 1
+    start = _pose("start_pose", _json_pose("start_pose", d.get("start_pose", [0.0, 0.0, 0.0])))
+    kind = d.get("kind", ProblemKind.DISINFECTION.value)
+    if not isinstance(kind, str):
+        raise InvalidArgumentError(
+            f"kind must be one of {[k.value for k in ProblemKind]}, got {_brief(kind)}"
         )
-    except (KeyError, TypeError, AttributeError) as err:
-        raise InvalidArgumentError(f"bad target entry: missing or malformed {err}") from None
-    start = _pose("start_pose", d.get("start_pose", (0.0, 0.0, 0.0)))
     dist = d.get("distance_m")
     if dist is None:
         log.warning("problem has no distance_m: using straight-line distances (ignores obstacles)")
-        dist = euclidean_distance_matrix(start, [t.approach_pose for t in targets])
+        dist_m = euclidean_distance_matrix(start, [t.approach_pose for t in targets])
+    else:
+        dist_m = _json_matrix("distance_m", dist, n)
+    travel = d.get("travel_time_s")
     return PlanningProblem(
         targets=targets,
-        distance_m=np.asarray(dist, dtype=float),
+        distance_m=dist_m,
         start_pose=start,
         base_speed_m_per_s=d.get("base_speed_m_per_s", DEFAULT_BASE_SPEED_M_PER_S),
         perception_time_s=d.get("perception_time_s", DEFAULT_PERCEPTION_TIME_S),
         lamp_switch_time_s=d.get("lamp_switch_time_s", 0.0),
         time_budget_s=d.get("time_budget_s"),
-        closed=bool(d.get("closed", False)),
-        kind=d.get("kind", ProblemKind.DISINFECTION.value),
-        travel_time_s=(
-            None if d.get("travel_time_s") is None else np.asarray(d["travel_time_s"], dtype=float)
-        ),
+        closed=_json_bool("closed", d.get("closed", False)),
+        kind=kind,  # type: ignore[arg-type]
+        travel_time_s=None if travel is None else _json_matrix("travel_time_s", travel, n),
     )

@@ -122,3 +122,107 @@ def test_travel_times_replace_length_over_speed_and_survive_drops_and_json():
 def test_bad_travel_times_are_refused_with_what_is_wrong(travel, message):
     with pytest.raises(InvalidArgumentError, match=message):
         _timed(travel)
+
+
+def _patrol_json(**extra):
+    """Two waypoints as problem JSON, with ``extra`` top-level fields."""
+    targets = [
+        {"id": "wp_000", "approach_pose": [1, 2, 0]},
+        {"id": "wp_001", "approach_pose": [3, 2, 0]},
+    ]
+    return {"targets": targets, "kind": "patrol", **extra}
+
+
+def _chair_json(**fields):
+    """One chair with one surface as problem JSON, ``fields`` set on its target entry."""
+    target = {"id": "c", "approach_pose": [1, 1, 0], "surfaces": [{"id": "c/seat", "dwell_s": 5}]}
+    return {"targets": [{**target, **fields}]}
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (
+            _patrol_json(distance_m=[["a", "b", "c"], [1, 2, 3], [1, 2, 3]]),
+            "distance_m[0][0] must be a finite number, got 'a'",
+        ),
+        (
+            _patrol_json(distance_m=[[0, 1], [1]]),
+            "distance_m must be 3 lists of 3 finite numbers (2 targets + the start), got 2 rows",
+        ),
+        (
+            _patrol_json(distance_m=[[0, 1, 1], [1, 0], [1, 1, 0]]),
+            "distance_m must be 3 lists of 3 finite numbers (2 targets + the start); row 1 has "
+            "2 numbers",
+        ),
+        (
+            _patrol_json(distance_m=[[0, 1, 1], [1, 0, True], [1, 1, 0]]),
+            "distance_m[1][2] must be a finite number, got True",
+        ),
+        (
+            _patrol_json(travel_time_s="x"),
+            "travel_time_s must be 3 lists of 3 finite numbers (2 targets + the start), got 'x'",
+        ),
+        (
+            _patrol_json(closed="false"),
+            "closed must be a JSON boolean (true or false), got 'false'",
+        ),
+        (_patrol_json(kind=1), "kind must be one of ['disinfection', 'patrol'], got 1"),
+        (_patrol_json(start_pose="123"), "start_pose must be a list of three numbers"),
+        (
+            _chair_json(known="no"),
+            "targets[0] 'c': known must be a JSON boolean (true or false), got 'no'",
+        ),
+        (
+            _chair_json(colour="red"),
+            "targets[0] 'c': unknown keys ['colour']; valid: ['approach_pose', 'id', 'known', "
+            "'surfaces', 'usage_history']",
+        ),
+        (
+            _chair_json(surfaces=[{"id": "c/seat", "dwell_s": 5, "lamp": 1}]),
+            "targets[0] 'c': surfaces[0] 'c/seat': unknown keys ['lamp']; valid: ['arm_time_s', "
+            "'dwell_s', 'id']",
+        ),
+        (
+            _chair_json(surfaces=[{"id": "c/seat", "dwell_s": "5"}]),
+            "targets[0] 'c': surfaces[0] 'c/seat': dwell_s must be a finite number, got '5'",
+        ),
+        (
+            _chair_json(surfaces=[{"id": "c/seat"}]),
+            "targets[0] 'c': surfaces[0] 'c/seat' needs 'id' and 'dwell_s', got keys ['id']",
+        ),
+        (_chair_json(approach_pose=[True, 0, 0]), "targets[0] 'c': approach_pose must be a list"),
+        (
+            _chair_json(approach_pose=[float("nan"), 0, 0]),
+            "targets[0] 'c': approach_pose must be three finite numbers (x, y, yaw), got (nan,",
+        ),
+        (_chair_json(usage_history="12"), "targets[0] 'c': usage_history must be a list of counts"),
+        (_chair_json(usage_history=[1, 2.5]), "targets[0] 'c': usage_history must be counts >= 0"),
+        (
+            {"targets": [{"id": 5, "approach_pose": [1, 1, 0]}]},
+            "targets[0]: id must be a string, got 5",
+        ),
+        ({"targets": ["chair"]}, "targets[0] must be an object with keys ['approach_pose', 'id',"),
+        (
+            {"targets": [{"id": "c"}]},
+            "targets[0] 'c' needs 'id' and 'approach_pose', got keys ['id']",
+        ),
+        ({"targets": {"id": "c"}}, "targets must be a list of target objects, got {'id': 'c'}"),
+        ({"kind": "patrol"}, "a problem needs 'targets' (a list of target objects)"),
+    ],
+)
+def test_a_problem_file_is_checked_field_by_field_naming_the_field_and_the_value(data, message):
+    from planners.problem import problem_from_json
+
+    with pytest.raises(InvalidArgumentError) as err:
+        problem_from_json(data)
+    assert str(err.value).startswith(message)
+
+
+def test_json_booleans_and_string_ids_are_read_as_given():
+    from planners.problem import problem_from_json
+
+    closed = problem_from_json(_patrol_json(closed=False))
+    assert closed.closed is False and closed.target_ids == ("wp_000", "wp_001")
+    unknown = problem_from_json(_chair_json(known=False, usage_history=[0, 3]))
+    assert unknown.targets[0].known is False and unknown.targets[0].usage_history == (0, 3)
