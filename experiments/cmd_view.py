@@ -6,7 +6,8 @@ opens the Rerun viewer; headless, it verifies the file and prints how to watch i
 With ``--screenshot DIR``: it starts the real Rerun viewer headless (on Mesa's software Vulkan,
 lavapipe: ``apt-get install -y --no-install-recommends mesa-vulkan-drivers libvulkan1``), opens
 the recording with the layout sent in it, and for each time ``T`` [s] on ``sim_time`` writes
-``DIR/shot_t<T>.png``. It prints every view with what it reported, and exits 1 when a view
+``DIR/shot_t<T>.png`` (``DIR`` is made if missing; a file standing there is refused before the
+viewer starts). It prints every view with what it reported, and exits 1 when a view
 reported an error or a screenshot is a single flat colour (nothing drawn). The default times are
 5 %, 50 % and 95 % of the recording's ``sim_time`` span. The viewer's OpenGL path does not work on
 Mesa's software renderer ("R32Float unsupported"); its Vulkan path does.
@@ -27,6 +28,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from experiments.results import output_dir
 from gat_sim.errors import GatSimError, InvalidArgumentError
 from gat_sim.recording_layout import SIM_TIMELINE
 
@@ -178,7 +180,7 @@ def screenshots(
             "--no-install-recommends mesa-vulkan-drivers libvulkan1"
         )
     executable = _rerun_executable()
-    out.mkdir(parents=True, exist_ok=True)
+    output_dir(out)  # before the viewer starts: a folder that cannot be made is one line
     result = Screenshots()
     with _viewer_environment():
         viewer = rr.Viewer.spawn(
@@ -237,6 +239,10 @@ def run(args: argparse.Namespace) -> int:
     path: Path = args.file
     _check_file(path)
     if args.screenshot is not None:
+        if args.screenshot.exists() and not args.screenshot.is_dir():
+            raise InvalidArgumentError(
+                f"cannot write --screenshot {args.screenshot}: it is a file, not a folder"
+            )
         size = _size(args.size)
         if args.times is not None:
             bad = [t for t in args.times if not (t >= 0 and t < float("inf"))]

@@ -11,6 +11,7 @@ import pytest
 
 from experiments import cmd_view
 from experiments.cli import main
+from gat_sim.errors import InvalidArgumentError
 from gat_sim.recording import RolloutRecorder
 from gat_sim.recording_observer import attach_recorder
 
@@ -60,6 +61,40 @@ def test_without_lavapipe_the_screenshot_error_says_what_to_install(tmp_path, ca
     err = capsys.readouterr().err.strip()
     assert err.startswith("gat-sim view: error: no software Vulkan driver at ")
     assert err.endswith("apt-get install -y --no-install-recommends mesa-vulkan-drivers libvulkan1")
+
+
+def test_a_screenshot_folder_that_is_a_file_is_refused_before_the_viewer_starts(
+    tmp_path, capsys, monkeypatch
+):
+    def no_viewer(*args, **kwargs):
+        raise AssertionError("the viewer started before --screenshot was refused")
+
+    monkeypatch.setattr(cmd_view, "screenshots", no_viewer)
+    rrd = _tiny(tmp_path / "r.rrd")
+    a_file = tmp_path / "afile"
+    a_file.write_text("keep me")
+    assert main(["view", str(rrd), "--screenshot", str(a_file)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"gat-sim view: error: cannot write --screenshot {a_file}: it is a file, not a folder"
+    )
+    assert a_file.read_text() == "keep me"
+
+
+def test_the_screenshot_folder_is_made_before_the_viewer_or_refused_in_one_line(
+    tmp_path, monkeypatch
+):
+    import rerun as rr
+
+    def no_viewer(*args, **kwargs):
+        raise AssertionError("the viewer started")
+
+    monkeypatch.setattr(cmd_view, "LAVAPIPE_ICD", tmp_path / "r.rrd")  # any file: "installed"
+    monkeypatch.setattr(cmd_view, "_rerun_executable", lambda: "rerun")
+    monkeypatch.setattr(rr.Viewer, "spawn", no_viewer)
+    rrd = _tiny(tmp_path / "r.rrd")
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(InvalidArgumentError, match="cannot create output folder"):
+        cmd_view.screenshots(rrd, tmp_path / "afile" / "shots", [1.0])
 
 
 @pytest.fixture(scope="module")
