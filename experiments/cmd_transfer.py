@@ -1,8 +1,9 @@
 """``gat-sim transfer``: keep the NN's fine-tuned weights over GAT runs, measure it alone on
 held-out patrols (:mod:`experiments.transfer`).
 
-Writes ``OUT/transfer.json`` and ``OUT/learning_curve.png``; ``--save-weights PATH`` keeps the
-weights (``NNGenerator.load(PATH)`` reads them).
+Writes ``OUT/transfer.json`` and ``OUT/learning_curve.png``; ``--save-weights FILE.npz`` keeps the
+weights (``NNGenerator.load(FILE.npz)`` reads them): a folder or a name without ``.npz`` is refused,
+and a missing folder made, before any training.
 """
 
 from __future__ import annotations
@@ -24,7 +25,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--test-seeds", type=int, nargs="+", default=[0, 1, 2], help="held-out instances"
     )
     parser.add_argument("--out", type=Path, default=Path("out/transfer"), help="output folder")
-    parser.add_argument("--save-weights", type=Path, default=None, help="write the weights here")
+    parser.add_argument(
+        "--save-weights",
+        type=Path,
+        default=None,
+        metavar="FILE.npz",
+        help="write the fine-tuned weights to this .npz file (default: not kept)",
+    )
     parser.add_argument(
         "--fit",
         choices=FITS,

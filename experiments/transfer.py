@@ -49,7 +49,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 
 from experiments.e1 import _problem, patrol_instance, reference_length_m
-from experiments.results import output_dir
+from experiments.results import output_dir, write_atomic
 from gat_sim.errors import InvalidArgumentError
 from planners.gat import GATConfig, random_permutation_sequence, run_gat, run_generator_only
 from planners.generators.nn import NNGenerator, stack_replays
@@ -63,6 +63,7 @@ __all__ = [
     "FITS",
     "NN_ALONE_CALLS",
     "REPLAY_BATCH",
+    "WEIGHTS_SUFFIX",
     "FeatureSet",
     "Fit",
     "held_out_instance",
@@ -83,6 +84,9 @@ FEATURE_SETS: tuple[str, ...] = get_args(FeatureSet)
 DEFAULT_FEATURES: FeatureSet = "tour"
 #: Sequences per Adam step of the ``tours`` fit.
 REPLAY_BATCH = 8
+
+#: The file type of ``--save-weights`` (``NNGenerator.save`` writes ``np.savez`` archives).
+WEIGHTS_SUFFIX = ".npz"
 
 #: Generator calls of the NN-alone measurement (GAT's call count at 51 waypoints, E1 seed 0).
 NN_ALONE_CALLS = 8
@@ -145,11 +149,14 @@ def run_transfer(
     1, ... training runs), ``train_lengths_m`` (GAT's length per training run), ``wall_s``.
 
     Writes ``out_dir/transfer.json`` and ``out_dir/learning_curve.png``; with ``save_weights``
-    the fine-tuned weights too (``NNGenerator.load`` reads them).
+    (a ``.npz`` file; its folder is made if missing) the fine-tuned weights too, atomically
+    (``NNGenerator.load`` reads them), and ``transfer.json``'s ``weights`` names that file.
 
     Raises:
         InvalidArgumentError: fewer than 3 waypoints, no seeds, negative or repeated seeds, or a
-            seed in both sets, or an unknown ``fit`` or ``features``.
+            seed in both sets, an unknown ``fit`` or ``features``, or a ``save_weights`` that is
+            a folder, lacks the ``.npz`` suffix or whose folder cannot be made: all before any
+            training.
     """
     if fit not in FITS:
         raise InvalidArgumentError(f"fit must be one of {', '.join(FITS)}, got {fit!r}")
@@ -169,6 +176,7 @@ def run_transfer(
     both = sorted(set(train_seeds) & set(test_seeds))
     if both:
         raise InvalidArgumentError(f"held-out seeds must not be trained on; in both sets: {both}")
+    weights = None if save_weights is None else _weights_path(save_weights)
     out = output_dir(out_dir)
     t0 = time.perf_counter()
     tests = [held_out_instance(n_waypoints, s) for s in test_seeds]
@@ -209,12 +217,40 @@ def run_transfer(
         features=features,
         wall_s=time.perf_counter() - t0,
     )
-    if save_weights is not None:
-        nn.save(save_weights, waypoints=n_waypoints, train_seeds=list(train_seeds))
-        result_doc["weights"] = str(save_weights)
+    if weights is not None:
+
+        def save(tmp: Path) -> None:
+            # np.savez appends ".npz" to a name without it, as the temporary one is.
+            staged = tmp.with_name(tmp.name + WEIGHTS_SUFFIX)
+            try:
+                nn.save(staged, waypoints=n_waypoints, train_seeds=list(train_seeds))
+                staged.replace(tmp)
+            finally:
+                staged.unlink(missing_ok=True)
+
+        result_doc["weights"] = str(write_atomic(weights, save))
     (out / "transfer.json").write_text(json.dumps(result_doc, indent=1) + "\n")
     _plot(curve, before, after, out / "learning_curve.png")
     return result_doc
+
+
+def _weights_path(path: str | Path) -> Path:
+    """``--save-weights`` checked before any training: a ``.npz`` file path (what ``np.savez``
+    writes, so the path recorded is the file written) whose folder exists or can be made.
+
+    Raises:
+        InvalidArgumentError: a folder, a name without ``.npz``, or a folder that cannot be made.
+    """
+    weights = Path(path)
+    if weights.is_dir():
+        raise InvalidArgumentError(f"cannot write --save-weights {weights}: it is a folder")
+    if weights.suffix != WEIGHTS_SUFFIX:
+        raise InvalidArgumentError(
+            f"--save-weights must name a {WEIGHTS_SUFFIX} file, got {weights} (e.g. "
+            f"{weights.with_name(weights.name + WEIGHTS_SUFFIX)})"
+        )
+    output_dir(weights.parent)
+    return weights
 
 
 def _plot(

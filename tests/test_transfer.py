@@ -80,3 +80,49 @@ def test_an_unknown_fit_or_feature_set_is_refused_naming_the_valid_ones(tmp_path
         transfer.run_transfer(8, [5], [1], tmp_path, fit="lkh")
     with pytest.raises(InvalidArgumentError, match="features must be one of tour, base, got 'x'"):
         transfer.run_transfer(8, [5], [1], tmp_path, features="x")
+
+
+@pytest.mark.slow
+def test_saved_weights_go_into_a_new_folder_and_the_record_names_the_file_written(tmp_path):
+    weights = tmp_path / "nodir" / "sub" / "w.npz"
+    doc = transfer.run_transfer(8, [5], [1], tmp_path / "out", save_weights=weights)
+    on_disk = json.loads((tmp_path / "out" / "transfer.json").read_text())
+    assert on_disk["weights"] == doc["weights"] == str(weights)
+    assert sorted(p.name for p in weights.parent.iterdir()) == ["w.npz"]  # no temporary left
+    problem, best = transfer.held_out_instance(8, 1)
+    assert transfer.nn_alone_gap(NNGenerator.load(weights), problem, best, 1) == pytest.approx(
+        doc["nn_gap_after"][0], abs=1e-6
+    )
+
+
+def _no_training(monkeypatch):
+    def trained(*args, **kwargs):
+        raise AssertionError("trained before refusing --save-weights")
+
+    monkeypatch.setattr(transfer, "held_out_instance", trained)
+    monkeypatch.setattr(transfer, "run_gat", trained)
+
+
+@pytest.mark.parametrize(
+    ("where", "message"),
+    [
+        (".", "cannot write --save-weights {tmp}: it is a folder"),
+        ("w", "--save-weights must name a .npz file, got {tmp}/w (e.g. {tmp}/w.npz)"),
+        ("w.npy", "--save-weights must name a .npz file, got {tmp}/w.npy (e.g. {tmp}/w.npy.npz)"),
+        ("a_file/w.npz", "cannot create output folder {tmp}/a_file: "),
+    ],
+)
+def test_a_weights_path_that_cannot_be_written_is_refused_before_any_training(
+    tmp_path, monkeypatch, capsys, where, message
+):
+    _no_training(monkeypatch)
+    (tmp_path / "a_file").write_text("")
+    out = tmp_path / "out"
+    weights = tmp_path / where if where != "." else tmp_path
+    argv = ["transfer", "--train-seeds", "5", "--test-seeds", "1", "--out", str(out)]
+    assert main([*argv, "--save-weights", str(weights)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith(f"gat-sim transfer: error: {message.format(tmp=tmp_path)}")
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
