@@ -31,7 +31,14 @@ The JSON written by ``--json OUT``::
      "dwell_basis_s": {surface id: the lamp-on time [s] its dwell was estimated with},
      "history": [{"k", "L_nn", "L_am", "violations": {"logic", "spatial", "temporal"},
                   "nn_loss", ...}, ...],
+     "seed": S, "scenario": ..., "pathogen": ...,
+     "prior_moved": N, "prior_added": N, "prior_removed": N,   (a sampled scene only)
      "baseline": {...}}            (only with --baseline)
+
+The scene fields (:data:`experiments.rollout.PLAN_SCENE_KEYS`) say which room the plan is for:
+``rollout --plan`` refuses the file when its own flags name another (a plan file without them is
+executed unchecked). Nothing left to plan is an error, and no file is written: a problem without
+targets, or a time budget that the temporal level meets only by dropping every target.
 """
 
 from __future__ import annotations
@@ -60,9 +67,9 @@ from experiments.arguments import (
 )
 from experiments.problems import OPEN_LOOP_PAUSE_RESERVE_FRACTION
 from experiments.results import output_dir, write_json_atomic
-from experiments.rollout import add_scene_dynamics_arguments
+from experiments.rollout import add_scene_dynamics_arguments, plan_scene
 from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
-from gat_sim.errors import InvalidArgumentError
+from gat_sim.errors import InvalidArgumentError, PlanningError
 from gat_sim.pathogens import DEFAULT_PRESET
 from planners.gat import GATConfig, GATResult, IterationRecord, run_gat, run_generator_only
 from planners.generators.registry import GENERATOR_NAMES, make_generator
@@ -251,7 +258,7 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
     doc = result.to_json()
     doc["sequence"] = sequence_to_json([*stage.steps, *result.sequence])
     doc.update(
-        scenario=args.scenario,
+        plan_scene(args),
         requested=list(truth.surface_ids),
         planned_surfaces=list(stage.planned.spec.surface_ids),
         dwell_basis_s=stage.planned.problem.surface_dwell_s(),
@@ -280,8 +287,40 @@ def _run_gat_with_progress(
         return run_gat(problem, make_generator(args.generator), config, on_iteration=advance)
 
 
+def _source(args: argparse.Namespace) -> str:
+    """Where the problem comes from, for a message."""
+    if args.problem is not None:
+        return f"the problem {args.problem}"
+    if args.patrol is not None:
+        return f"the patrol of {args.patrol} waypoints"
+    return f"the scene of --seed {args.seed}" + (
+        f" with --instruction {args.instruction!r}" if args.instruction is not None else ""
+    )
+
+
+def _budget(args: argparse.Namespace, problem: PlanningProblem) -> str:
+    """The time budget a problem was planned against and where it comes from, for a message."""
+    t_max = f"the time budget T_max {problem.time_budget_s:.3g} s"
+    if args.problem is not None:
+        return f"{t_max} (time_budget_s of {args.problem}); give a larger one"
+    asked = (
+        f"--time-budget {args.time_budget:g} min"
+        if args.time_budget is not None
+        else "the instruction's or the default time budget"
+    )
+    return (
+        f"{t_max} ({asked} less --pause-reserve {args.pause_reserve:g} of it); give a larger "
+        "--time-budget"
+    )
+
+
 def run(args: argparse.Namespace) -> int:
-    """Plan and report."""
+    """Plan and report.
+
+    Raises:
+        PlanningError: nothing to plan (no targets, or every target dropped by the budget); no
+            file is written.
+    """
     config = GATConfig(k_max=args.k_max, seed=args.seed)  # checked before the problem is built
     if args.json is not None:  # where the plan goes is checked before the work, not after it
         if args.json.is_dir():
@@ -298,9 +337,20 @@ def run(args: argparse.Namespace) -> int:
         problem = None
     else:
         problem = load_problem(args)
+        if problem.n_targets == 0:
+            raise PlanningError(f"nothing to plan: {_source(args)} has no targets")
         result = _run_gat_with_progress(problem, args, config)
+        if not result.sequence:
+            n = problem.n_targets
+            dropped = "its only target" if n == 1 else f"all {n} targets"
+            raise PlanningError(
+                f"nothing to plan: the temporal level dropped {dropped} to meet "
+                f"{_budget(args, problem)}"
+            )
         doc = result.to_json()
         doc["dwell_basis_s"] = problem.surface_dwell_s()
+        if args.problem is None and args.patrol is None:
+            doc.update(plan_scene(args))
     if args.baseline:
         assert problem is not None
         base = run_generator_only(

@@ -8,8 +8,10 @@ the episode fails; a crash in the middle leaves the recording readable up to tha
 recorder streams to the file; body poses and paths go out in batches of a few thousand rows).
 
 Before anything runs, the plan is checked whole: an empty plan, a plan that requests no known
-surface, or a subtask anywhere in it that cannot be an action (a dwell above the action's
-maximum) is a one-line error, and the output folder is left as it was. Once the plan is accepted,
+surface, a subtask anywhere in it that cannot be an action (a dwell above the action's
+maximum), or a plan file made on another scene (:data:`PLAN_SCENE_KEYS`: its recorded seed,
+scenario, pathogen or prior-map changes differ from the rollout's) is a one-line error, and the
+output folder is left as it was. Once the plan is accepted,
 the previous run's ``summary.json`` and ``overview.png`` (and, with recording off, its
 ``rollout.rrd``) are removed
 before the new recording starts, and the new summary is written atomically, so a folder never
@@ -65,11 +67,14 @@ if TYPE_CHECKING:  # imported when recording (rerun takes about 1 s to import)
 
 __all__ = [
     "DEMO_DYNAMICS",
+    "PLAN_SCENE_KEYS",
     "STATIC_ROOM",
     "RolloutOptions",
     "add_rollout_arguments",
     "add_scene_dynamics_arguments",
+    "check_plan_scene",
     "load_plan",
+    "plan_scene",
     "run_rollout",
 ]
 
@@ -246,6 +251,64 @@ def add_rollout_arguments(
     add_progress_argument(parser)
 
 
+# The scene-dynamics fields that change the prior map (the map a plan is made on).
+_PRIOR_MAP_KEYS = ("prior_moved", "prior_added", "prior_removed")
+#: What a plan file records of the scene it was planned on: ``gat-sim plan --json`` on a sampled
+#: scene writes them (:func:`plan_scene`), ``rollout --plan`` refuses a plan whose values differ
+#: from its own (:func:`check_plan_scene`). The scene seed and the scenario name the room and what
+#: the planner knew of it, the pathogen its Φ_target (so the dwell times), the prior map's changes
+#: the map the plan was made on. Not the moves during the episode: a plan cannot depend on them.
+#: Each is also the ``rollout`` flag that sets it (``prior_moved`` → ``--prior-moved``).
+PLAN_SCENE_KEYS = ("seed", "scenario", "pathogen", *_PRIOR_MAP_KEYS)
+
+
+def plan_scene(source: Any) -> dict[str, Any]:
+    """The record of :data:`PLAN_SCENE_KEYS` for a plan file.
+
+    Args:
+        source: Anything with those attributes: ``gat-sim plan``'s arguments, or the
+            :class:`RolloutOptions` of a rollout. In the perception scenarios the room is static
+            (the prior map's changes are 0 whatever the flags say), as :func:`run_rollout` runs it.
+    """
+    static = Scenario(source.scenario) in PERCEPTION_SCENARIOS
+    record: dict[str, Any] = {
+        "seed": int(source.seed),
+        "scenario": str(source.scenario),
+        "pathogen": str(source.pathogen),
+    }
+    for key in _PRIOR_MAP_KEYS:
+        record[key] = 0 if static else int(getattr(source, key))
+    return record
+
+
+def check_plan_scene(plan_file: dict[str, Any], options: RolloutOptions, plan_path: Path) -> None:
+    """Refuse a plan file planned on another scene than this rollout's.
+
+    A key of :data:`PLAN_SCENE_KEYS` the file lacks is not checked: a bare subtask list, a
+    hand-written plan, or a plan written before ``gat-sim plan`` recorded its scene is accepted
+    as it is.
+
+    Raises:
+        SequenceFormatError: a recorded value of the wrong type.
+        InvalidArgumentError: a recorded value that differs from the rollout's; the message names
+            both values and the flag to pass.
+    """
+    ours = plan_scene(options)
+    for key in PLAN_SCENE_KEYS:
+        if key not in plan_file:
+            continue
+        planned, here = plan_file[key], ours[key]
+        if type(planned) is not type(here):  # bool is no int here
+            what = "an integer" if isinstance(here, int) else "a string"
+            raise SequenceFormatError(f"{plan_path}: {key!r} must be {what}, got {planned!r}")
+        if planned != here:
+            flag = "--" + key.replace("_", "-")
+            raise InvalidArgumentError(
+                f"{plan_path} was planned with {flag} {planned}, this rollout has {flag} {here}: "
+                f"pass {flag} {planned} (or plan again)"
+            )
+
+
 def load_plan(path: Path) -> tuple[list[Subtask], dict[str, Any]]:
     """A plan file: the subtask JSON list, or the whole output of ``gat-sim plan``.
 
@@ -300,6 +363,7 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     plan_doc: tuple[list[Subtask], dict[str, Any]] | None = None
     if plan_path is not None:
         plan_doc = load_plan(plan_path)  # before the (slow) environment: a bad file fails at once
+        check_plan_scene(plan_doc[1], options, plan_path)
     env = gym.make(
         "gat_sim/Disinfection-v0",
         mode=options.mode,

@@ -126,3 +126,71 @@ def test_plan_in_a_perception_scenario_perceives_then_plans(tmp_path):
     disinfected = {s.target.split("/")[0] for s in sequence if s.op.value == "DISINFECT"}
     assert disinfected and all("_p" in t for t in disinfected)
     assert doc["requested"] and all(s.startswith("chair_") for s in doc["requested"])
+
+
+def _one_line(capsys) -> str:
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    return err.strip()
+
+
+def test_a_problem_without_targets_is_refused_and_no_plan_is_written(tmp_path, capsys):
+    problem = tmp_path / "p.json"
+    problem.write_text(json.dumps({"targets": [], "kind": "patrol"}))
+    out = tmp_path / "plan.json"
+    assert main(["plan", "--problem", str(problem), "--json", str(out)]) == 2
+    assert _one_line(capsys) == (
+        f"gat-sim plan: error: nothing to plan: the problem {problem} has no targets"
+    )
+    assert not out.exists()
+
+
+def test_a_budget_that_drops_every_target_is_refused_naming_it_and_no_plan_is_written(
+    tmp_path, capsys
+):
+    target = {"id": "c", "approach_pose": [1, 1, 0], "surfaces": [{"id": "c/seat", "dwell_s": 50}]}
+    problem = tmp_path / "p.json"
+    problem.write_text(json.dumps({"targets": [target], "time_budget_s": 1}))
+    out = tmp_path / "plan.json"
+    assert main(["plan", "--problem", str(problem), "--json", str(out), "--no-progress"]) == 2
+    assert _one_line(capsys) == (
+        "gat-sim plan: error: nothing to plan: the temporal level dropped its only target to "
+        f"meet the time budget T_max 1 s (time_budget_s of {problem}); give a larger one"
+    )
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_scene_plan_whose_budget_drops_every_target_names_the_time_budget(tmp_path, capsys):
+    out = tmp_path / "tb.json"
+    argv = ["plan", "--seed", "0", "--time-budget", "1e-9", "--analytic-sweeps", "--json", str(out)]
+    assert main([*argv, "--pause-reserve", "0.5", "--no-progress"]) == 2
+    assert _one_line(capsys) == (
+        "gat-sim plan: error: nothing to plan: the temporal level dropped all 15 targets to meet "
+        "the time budget T_max 3e-08 s (--time-budget 1e-09 min less --pause-reserve 0.5 of it); "
+        "give a larger --time-budget"
+    )
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_scene_plan_records_the_scene_it_was_made_on_and_a_problem_plan_none(tmp_path):
+    from experiments.rollout import PLAN_SCENE_KEYS
+
+    out = tmp_path / "plan.json"
+    argv = ["plan", "--seed", "3", "--analytic-sweeps", "--pathogen", "e_coli", "--json", str(out)]
+    assert main([*argv, "--prior-moved", "1", "--no-progress"]) == 0
+    doc = json.loads(out.read_text())
+    assert {k: doc[k] for k in PLAN_SCENE_KEYS} == {
+        "seed": 3,
+        "scenario": "with_prior",
+        "pathogen": "e_coli",
+        "prior_moved": 1,
+        "prior_added": 0,
+        "prior_removed": 0,
+    }
+    # A problem file or a patrol is no sampled scene: nothing to record, nothing to compare.
+    problem = tmp_path / "p.json"
+    problem.write_text(json.dumps(problem_to_json(PlanningProblem.patrol([(1.0, 0.0)]))))
+    assert main(["plan", "--problem", str(problem), "--json", str(out), "--no-progress"]) == 0
+    assert not set(PLAN_SCENE_KEYS) & set(json.loads(out.read_text()))

@@ -195,3 +195,74 @@ def test_a_plan_file_that_is_not_utf8_is_a_one_line_error(tmp_path, capsys):
     argv = ["rollout", "--seed", "0", "--plan", str(plan_file), "--out", str(tmp_path / "o")]
     assert main([*argv, "--no-progress"]) == 2
     assert "not UTF-8 text (byte 24" in _one_line_error(capsys)
+
+
+#: What ``gat-sim plan --seed 0`` records of its scene (``experiments.rollout.PLAN_SCENE_KEYS``).
+SEED_0_SCENE = {
+    "seed": 0,
+    "scenario": "with_prior",
+    "pathogen": "sars_cov_2",
+    "prior_moved": 0,
+    "prior_added": 0,
+    "prior_removed": 0,
+}
+
+
+@pytest.mark.parametrize(
+    ("recorded", "message"),
+    [
+        ({"seed": 5}, "was planned with --seed 5, this rollout has --seed 0: pass --seed 5"),
+        (
+            {"scenario": "no_prior"},
+            "was planned with --scenario no_prior, this rollout has --scenario with_prior: pass "
+            "--scenario no_prior",
+        ),
+        (
+            {"pathogen": "e_coli"},
+            "was planned with --pathogen e_coli, this rollout has --pathogen sars_cov_2: pass "
+            "--pathogen e_coli",
+        ),
+        (
+            {"prior_moved": 2},
+            "was planned with --prior-moved 2, this rollout has --prior-moved 0: pass "
+            "--prior-moved 2",
+        ),
+    ],
+)
+def test_a_plan_made_on_another_scene_is_refused_naming_both_values_and_the_flag(
+    tmp_path, capsys, recorded, message
+):
+    code, summary = _rollout(tmp_path, {"sequence": CHAIR_PLAN, **SEED_0_SCENE, **recorded})
+    assert code == 2 and summary == {}
+    err = _one_line_error(capsys)
+    assert err == f"gat-sim rollout: error: {tmp_path / 'plan.json'} {message} (or plan again)"
+
+
+def test_a_recorded_scene_value_of_the_wrong_type_is_a_format_error(tmp_path, capsys):
+    code, _ = _rollout(tmp_path, {"sequence": CHAIR_PLAN, **SEED_0_SCENE, "seed": "0"})
+    assert code == 2
+    assert _one_line_error(capsys).endswith("plan.json: 'seed' must be an integer, got '0'")
+
+
+@pytest.mark.slow
+def test_a_plan_of_seed_0_is_refused_by_a_rollout_of_seed_5_before_anything_runs(tmp_path, capsys):
+    plan = tmp_path / "p0.json"
+    argv = ["plan", "--seed", "0", "--analytic-sweeps", "--json", str(plan), "--no-progress"]
+    assert main(argv) == 0
+    assert {k: json.loads(plan.read_text())[k] for k in SEED_0_SCENE} == SEED_0_SCENE
+    capsys.readouterr()
+    out = tmp_path / "o"
+    argv = ["rollout", "--seed", "5", "--plan", str(plan), "--out", str(out), "--no-progress"]
+    assert main(argv) == 2
+    assert _one_line_error(capsys) == (
+        f"gat-sim rollout: error: {plan} was planned with --seed 0, this rollout has --seed 5: "
+        "pass --seed 0 (or plan again)"
+    )
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("recorded", [SEED_0_SCENE, {}], ids=["same_scene", "no_record"])
+def test_a_plan_of_the_same_scene_or_without_a_record_is_executed(tmp_path, recorded):
+    code, summary = _rollout(tmp_path, {"sequence": CHAIR_PLAN, **recorded}, "--no-record")
+    assert code == 0 and summary["success"] is True
+    assert summary["plan"] == CHAIR_PLAN
