@@ -20,11 +20,13 @@ trip to float32's resolution, :data:`ACTION_RESOLUTION` relative to :data:`MAX_D
 the venue's half extent (about 0.2 ms and 0.5 µm); ``DisinfectionEnv.step`` executes a
 :class:`~gat_sim.tasks.Subtask` given directly at full precision.
 
-An action that is not of the space's form (a missing key, a ``dwell`` or ``pose`` of the wrong
-shape, a value that is not a finite number) is refused with
-:class:`~gat_sim.errors.InvalidArgumentError` naming the bad value; an action of the right form
-that names no subtask (an empty slot, DISINFECT of an object) raises :class:`UnknownNameError` or
-:class:`SequenceFormatError`, which the env counts as rule violations.
+An action that is not of the space's form (a missing or an unknown key, a ``dwell`` or ``pose``
+of the wrong shape or outside its ``Box``, a value that is not a finite number; nothing is
+clipped) is refused with :class:`~gat_sim.errors.InvalidArgumentError` naming the field, the bad
+value and the valid ones; an action of the right form that names no subtask (an ``op`` or
+``target`` integer outside its ``Discrete`` range, an empty slot, DISINFECT of an object) raises
+:class:`UnknownNameError` or :class:`SequenceFormatError`, which the env counts as rule
+violations (``known_target``, ``subtask_form``).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from gymnasium import spaces
@@ -133,6 +135,10 @@ def action_space() -> spaces.Dict:
     )
 
 
+#: The action space, whose keys and Box bounds :func:`_check_action` judges actions by.
+_SPACE = action_space()
+
+
 class ActionCodec:
     """Subtask <-> action for one episode's target table and venue bounds.
 
@@ -167,8 +173,7 @@ class ActionCodec:
             .astype(np.float32)
         )
 
-    def _unit_to_pose(self, unit: np.ndarray) -> tuple[float, float, float]:
-        u = np.clip(unit, -1.0, 1.0)
+    def _unit_to_pose(self, u: np.ndarray) -> tuple[float, float, float]:
         b = self.bounds
         return (
             float(b.xmin + (u[0] + 1) / 2 * (b.xmax - b.xmin)),
@@ -241,7 +246,8 @@ class ActionCodec:
 
         Raises:
             InvalidArgumentError: the action is not of the action space's form (see the module
-                docstring), e.g. a ``pose`` of shape (7,).
+                docstring), e.g. a ``pose`` of shape (7,), a ``dwell`` outside ``Box(0, 1)``, an
+                unknown key.
             UnknownNameError: the target slot is empty (rule ``known_target``).
             SequenceFormatError: the op and target do not make a subtask (rule
                 ``subtask_form``), e.g. DISINFECT of an object, PERCEIVE with no target.
@@ -267,16 +273,21 @@ class ActionCodec:
             raise SequenceFormatError(
                 f"DISINFECT target must be a surface 'object/part', slot {slot} is {target!r}"
             )
-        dwell_s = min(max(dwell, 0.0), 1.0) * MAX_DWELL_S
+        dwell_s = dwell * MAX_DWELL_S
         return Subtask(op, target=target, dwell_s=dwell_s if dwell_s > 0 else None)
 
 
 def _check_action(action: object) -> tuple[int, int, float, np.ndarray]:
     """``(op index, target slot, dwell fraction, unit pose (3,))`` of an action of the space's form.
 
+    ``op`` and ``target`` are any integers here (out of their ``Discrete`` range they make no
+    subtask: :meth:`ActionCodec.decode` says so); ``dwell`` and ``pose`` must lie in their
+    ``Box``, judged on the values as given (a float64 entry is not rounded to float32 first).
+
     Raises:
-        InvalidArgumentError: not a mapping with the keys op, target, dwell and pose; op or
-            target not an integer; dwell or pose of the wrong shape or not finite numbers.
+        InvalidArgumentError: not a mapping with exactly the keys op, target, dwell and pose; op
+            or target not an integer; dwell or pose of the wrong shape, not finite numbers, or
+            outside the action space's Box.
     """
     form = "an action is a dict with op, target (integers), dwell (1,) and pose (3,)"
     if not isinstance(action, Mapping):
@@ -284,6 +295,11 @@ def _check_action(action: object) -> tuple[int, int, float, np.ndarray]:
     missing = [k for k in ("op", "target", *_BOX_SHAPES) if k not in action]
     if missing:
         raise InvalidArgumentError(f"{form}; {action!r} lacks {missing}")
+    unknown = [k for k in action if k not in _SPACE.spaces]
+    if unknown:
+        raise InvalidArgumentError(
+            f"{form}; unknown key(s) {unknown} in {action!r}; valid: {sorted(_SPACE.spaces)}"
+        )
     ints = []
     for key in ("op", "target"):
         try:
@@ -309,5 +325,10 @@ def _check_action(action: object) -> tuple[int, int, float, np.ndarray]:
             )
         if not np.all(np.isfinite(v)):
             raise InvalidArgumentError(f"action[{key!r}] must be finite, got {action[key]!r}")
+        box = cast(spaces.Box, _SPACE[key])
+        if np.any(v < box.low) or np.any(v > box.high):
+            raise InvalidArgumentError(
+                f"action[{key!r}] must lie in the action space's {box}, got {action[key]!r}"
+            )
         boxes.append(v)
     return ints[0], ints[1], float(boxes[0][0]), boxes[1]

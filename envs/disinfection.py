@@ -122,8 +122,10 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     accepts a ``Subtask`` or its JSON object directly: it is judged as its action would be and
     executed as given, with its float64 dwell and pose (an action carries them to float32's
     resolution, :data:`envs.actions.ACTION_RESOLUTION`). An action not of the space's form (a
-    ``pose`` of shape (7,), a missing key, a NaN) raises
-    :class:`~gat_sim.errors.InvalidArgumentError` and takes no step.
+    ``pose`` of shape (7,), a missing or unknown key, a NaN, a ``dwell`` or ``pose`` outside its
+    ``Box``: nothing is clipped) raises :class:`~gat_sim.errors.InvalidArgumentError` and takes
+    no step; an ``op`` or ``target`` outside its ``Discrete`` range is a step that records a
+    ``subtask_form`` or ``known_target`` violation.
 
     ## Observation Space
 
@@ -206,9 +208,11 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     dynamics ``n_bystanders`` (default 0), ``prior_moved``, ``prior_added``, ``prior_removed``
     (the prior map out of date), ``n_events`` (objects moving during the episode, at times
     drawn over the expected task span, :data:`envs.options.MOVE_EVENT_SPAN_FRACTION` of the
-    budget; all default 0), ``instruction`` (plain text, stored and passed on: grounding is the planner's job),
-    ``surfaces`` (requested surface ids, from the knowledge view; default every known surface;
-    ``env.unwrapped.set_requested(ids)`` before the first step sets them after grounding),
+    budget; all default 0), ``instruction`` (plain text, stored and passed on: grounding is the
+    planner's job; a string with a word in it, or "" or None for no instruction, the default),
+    ``surfaces`` (requested surface ids, from the knowledge view, at least one; default every
+    known surface; ``env.unwrapped.set_requested(ids)`` before the first step sets them after
+    grounding),
     ``time_budget_min`` (default 60), ``planning_time_s`` (planning before the first step [s]);
     a bad value raises :class:`gat_sim.errors.InvalidArgumentError` naming it
     (:class:`envs.options.ResetOptions`).
@@ -232,8 +236,11 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     - v0: first version. Since then, without a change to observations or rewards (so the id
       stands): ``info`` has one schema at reset and at every step (:mod:`envs.info`), the
       action's ``Box``es are float32, and malformed actions and reset options raise
-      :class:`gat_sim.errors.InvalidArgumentError`; the ``no_prior`` and ``zero_shot`` scenarios
-      run (perception through PERCEIVE; the target table grows as objects are perceived).
+      :class:`gat_sim.errors.InvalidArgumentError` (also a ``dwell`` or ``pose`` outside its
+      ``Box``, which was clipped into it before, an unknown action key, which was ignored, and
+      an empty ``surfaces``, which was a request met before the first step); the ``no_prior``
+      and ``zero_shot`` scenarios run (perception through PERCEIVE; the target table grows as
+      objects are perceived).
     """
 
     # Gymnasium declares metadata on Env as a plain class attribute; it is not mutated.

@@ -77,7 +77,8 @@ class RequestedSurfaces:
         the ids in the target table (:meth:`visible`; a discovered object's surfaces join it).
 
         Raises:
-            InvalidArgumentError: ``surfaces`` is a string.
+            InvalidArgumentError: ``surfaces`` is a string, or empty (a request of no surface
+                would be met before the first step: success would be vacuous).
             UnknownNameError: a surface not in the knowledge view (lists the known ones).
         """
         on_truth = knowledge.scenario in PERCEPTION_SCENARIOS
@@ -92,6 +93,11 @@ class RequestedSurfaces:
             if isinstance(surfaces, str):
                 raise InvalidArgumentError("surfaces must be a list of surface ids, not a string")
             ids = tuple(dict.fromkeys(str(s) for s in surfaces))
+            if not ids:
+                raise InvalidArgumentError(
+                    f"surfaces {surfaces!r} is empty: a request needs at least one surface (an "
+                    "empty one would succeed at once, vacuously); None requests every known surface"
+                )
             for s in ids:
                 if s not in known:
                     raise UnknownNameError("known surface", s, known)

@@ -58,7 +58,8 @@ RESET_OPTIONS = (
 
 @dataclass(frozen=True)
 class ResetOptions:
-    """Checked reset options (None: the env's default; counts default to 0)."""
+    """Checked reset options (None: the env's default; counts default to 0; ``instruction`` ""
+    for none)."""
 
     scenario: Scenario
     scene_seed: int | None
@@ -109,7 +110,7 @@ class ResetOptions:
             prior_added=_count(opts, "prior_added"),
             prior_removed=_count(opts, "prior_removed"),
             n_events=_count(opts, "n_events"),
-            instruction=str(opts.get("instruction", "")),
+            instruction=_instruction(opts.get("instruction")),
             surfaces=opts.get("surfaces"),
             time_budget_min=float(budget_min),
             planning_time_s=float(planning_s),
@@ -134,6 +135,19 @@ def _seed(value: object) -> int | None:
             f"options['scene_seed'] must be a non-negative integer, got {value!r}"
         )
     return int(value)
+
+
+def _instruction(value: object) -> str:
+    """The instruction: "" for none (the default, also given as None or ""), else a string with
+    a word in it; another type, or a string of blanks only, is refused, not stored as text."""
+    if value is None or value == "":
+        return ""
+    if not isinstance(value, str) or not value.strip():
+        raise InvalidArgumentError(
+            "options['instruction'] must be a non-empty string (or None or '' for no "
+            f"instruction), got {value!r}"
+        )
+    return value
 
 
 def _count(options: Mapping[str, Any], name: str) -> int:

@@ -1,6 +1,7 @@
 """Tests of envs.actions: the subtask <-> action encoding."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -91,6 +92,50 @@ def test_an_action_not_of_the_space_form_is_refused_naming_the_bad_value(
 ):
     action = {**codec.encode(Subtask(Op.UVC_ON)), field: value}
     with pytest.raises(InvalidArgumentError, match=message):
+        codec.decode(action)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("dwell", np.array([50.0])),  # once clipped to a dwell of MAX_DWELL_S
+        ("dwell", np.array([-3.0])),  # once clipped to 0: the executor's default dwell
+        ("dwell", np.array([np.nextafter(1.0, 2.0)])),  # float64 just above the bound
+        ("pose", np.array([50.0, 50.0, 0.0])),  # once clipped to the venue's corner
+        ("pose", np.array([0.0, 0.0, -1.5], dtype=np.float32)),
+    ],
+)
+def test_a_dwell_or_pose_outside_its_box_is_refused_naming_the_box_not_clipped(codec, field, value):
+    space = action_space()[field]
+    action = {**codec.encode(Subtask(Op.DISINFECT, target="chair_00/seat")), field: value}
+    message = rf"action\['{field}'\] must lie in the action space's {re.escape(str(space))}"
+    with pytest.raises(InvalidArgumentError, match=message + rf", got {re.escape(repr(value))}"):
+        codec.decode(action)
+
+
+def test_a_dwell_and_a_pose_are_judged_on_the_box_bounds_exactly(codec):
+    space = action_space()
+    high = {"dwell": space["dwell"].high, "pose": space["pose"].high}
+    action = {**codec.encode(Subtask(Op.DISINFECT, target="chair_00/seat")), **high}
+    assert action in space
+    assert codec.decode(action).dwell_s == MAX_DWELL_S
+    nav = {**codec.encode(Subtask(Op.NAVIGATE, pose=(5.0, 4.0, 0.0))), "pose": space["pose"].low}
+    b = codec.bounds
+    assert codec.decode(nav).pose == (b.xmin, b.ymin, -math.pi)
+    # The next float64 beyond a bound is outside the Box (once clipped back onto it).
+    below = np.nextafter(space["pose"].low.astype(np.float64), -2.0)
+    with pytest.raises(InvalidArgumentError, match=r"action\['pose'\] must lie in"):
+        codec.decode({**nav, "pose": below})
+
+
+def test_an_action_with_an_unknown_key_is_refused_naming_it_and_the_valid_ones(codec):
+    action = {**codec.encode(Subtask(Op.UVC_ON)), "foo": 1}
+    with pytest.raises(
+        InvalidArgumentError,
+        match=re.escape("unknown key(s) ['foo']")
+        + ".*"
+        + re.escape(f"valid: {sorted(action_space().spaces)}"),
+    ):
         codec.decode(action)
 
 

@@ -1,6 +1,7 @@
 """Tests of gat_sim/Disinfection-v0."""
 
 import dataclasses
+import re
 import warnings
 
 import gymnasium as gym
@@ -584,13 +585,56 @@ def test_sweep_estimates_come_from_the_believed_room():
     env.close()
 
 
-def test_an_empty_request_ends_once_the_lamp_is_off():
+@pytest.mark.parametrize("empty", [[], ()])
+def test_an_empty_request_is_refused_at_reset_and_after_grounding(empty):
     env = make()
-    env.reset(seed=0, options={**SMALL, "surfaces": []})
-    _, _, terminated, _, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_ON)))
-    assert not terminated and info["dose_map"] == {}
-    _, reward, terminated, _, info = env.step(env.unwrapped.encode(Subtask(Op.UVC_OFF)))
-    assert terminated and info["metrics"]["success"] and reward == pytest.approx(10.0)
+    with pytest.raises(InvalidArgumentError, match=r"surfaces .* needs at least one surface"):
+        env.reset(seed=0, options={**SMALL, "surfaces": empty})
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR})
+    with pytest.raises(InvalidArgumentError, match="needs at least one surface"):
+        env.unwrapped.set_requested(empty)
+    assert env.unwrapped.requested == tuple(CHAIR)  # the request stands
+    env.close()
+
+
+@pytest.mark.parametrize("instruction", [123, ["disinfect the chairs"], "   ", b"chairs"])
+def test_an_instruction_that_is_not_text_is_refused_not_stored_as_its_repr(instruction):
+    env = make()
+    with pytest.raises(
+        InvalidArgumentError,
+        match=rf"options\['instruction'\] .* got {re.escape(repr(instruction))}",
+    ):
+        env.reset(seed=0, options={**SMALL, "instruction": instruction})
+    env.close()
+
+
+def test_none_or_an_empty_instruction_means_no_instruction_not_the_text_none():
+    env = make()
+    for none in (None, ""):
+        _, info = env.reset(seed=0, options={**SMALL, "instruction": none})
+        assert info["instruction"] == "" and env.unwrapped.knowledge.instruction == ""
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("dwell", np.array([50.0])),
+        ("dwell", np.array([-3.0])),
+        ("pose", np.array([50.0, 50.0, 0.0])),
+        ("foo", 1),
+    ],
+)
+def test_an_action_outside_the_space_is_refused_and_takes_no_step(field, value):
+    env = make()
+    env.reset(seed=0, options={**SMALL, "surfaces": CHAIR})
+    u = env.unwrapped
+    good = u.encode(Subtask(Op.DISINFECT, target=CHAIR[0]))
+    with pytest.raises(InvalidArgumentError, match=rf"{field}.*{re.escape(repr(value))}"):
+        env.step({**good, field: value})
+    _, _, _, _, info = env.step(u.encode(Subtask(Op.UVC_ON)))
+    assert info["step"] == 1 and info["accepted"] and info["rule_violation_count"] == 0
+    assert info["task_time_min"] == pytest.approx(0.0)
     env.close()
 
 

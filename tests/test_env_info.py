@@ -131,16 +131,16 @@ def test_the_vector_wrappers_record_the_episode_return():
 
 def test_a_single_env_wrapped_flat_with_statistics_reports_its_return():
     env = gym.wrappers.RecordEpisodeStatistics(gym.wrappers.FlattenObservation(make()))
-    obs, _ = env.reset(seed=0, options={**SMALL, "surfaces": []})
+    obs, _ = env.reset(seed=0, options=SMALL)
     assert obs in env.observation_space
     u = env.unwrapped
     total = 0.0
-    for sub in (Subtask(Op.UVC_ON), Subtask(Op.UVC_OFF)):
+    for sub in (Subtask(Op.UVC_ON), Subtask(Op.UVC_OFF), None):  # None: END
         obs, reward, terminated, _, info = env.step(u.encode(sub))
         total += reward
     env.close()
     assert terminated and obs in env.observation_space
-    assert info["episode"]["r"] == pytest.approx(total) and info["episode"]["l"] == 2
+    assert info["episode"]["r"] == pytest.approx(total) and info["episode"]["l"] == 3
 
 
 def test_info_knowledge_is_the_view_now_and_each_info_has_its_own_copy():
