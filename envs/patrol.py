@@ -25,6 +25,7 @@ from gat_sim.patrol import (
     DEFAULT_MIN_SPACING_M,
     GeodesicPaths,
     geodesic_paths,
+    max_patrol_waypoints,
     sample_patrol_waypoints,
 )
 from gat_sim.robot import HOME_ARM, LIMITS, RobotIndex, base_limits_of
@@ -37,6 +38,13 @@ __all__ = ["PatrolEnv", "venue_scene"]
 _WAYPOINT_MARKER_RADIUS_M = 0.08
 _VISITED_RGBA = (0.1, 0.8, 0.2, 1.0)
 _TODO_RGBA = (0.9, 0.15, 0.1, 1.0)
+
+
+def _is_real(value: object) -> bool:
+    """A real number (int or float, numpy's too), not a bool."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
 
 
 def venue_scene(seed: int = 0) -> Scene:
@@ -52,6 +60,19 @@ def venue_scene(seed: int = 0) -> Scene:
         events=(),
         history_days=1,
     )
+
+
+def _check_distinct(waypoints: np.ndarray) -> None:
+    """Refuse given waypoints of which two are the same point (one stop, not two)."""
+    _, first, inverse = np.unique(waypoints, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    for k, group in enumerate(inverse):
+        if first[group] != k:
+            x, y = (float(v) for v in waypoints[k])
+            raise InvalidArgumentError(
+                f"options['waypoints'] must be distinct points: waypoints {int(first[group])} "
+                f"and {k} are both at ({x:g}, {y:g}) m"
+            )
 
 
 class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
@@ -108,21 +129,28 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
 
     Terminated when every waypoint has been visited and, if ``return_to_start`` (default True:
     a closed tour, as in E1's tour lengths), the robot is back at the start waypoint. Truncated
-    after ``max_steps`` actions (default ``4 · n_waypoints``).
+    after ``max_steps`` actions (default ``4 · n_waypoints``). A step after the end raises
+    :class:`~gat_sim.errors.InvalidArgumentError` (call ``reset()``): the metrics stay those of
+    the episode that ended.
 
     ## Arguments
 
-    - ``n_waypoints`` (int, default 51): N.
-    - ``min_spacing_m`` (float, default 0.30): minimum distance between waypoints [m].
+    - ``n_waypoints`` (int, default 51): N, at least 2 and at most what the sampler can place
+      (:func:`gat_sim.patrol.max_patrol_waypoints`).
+    - ``min_spacing_m`` (float >= 0, default 0.30): minimum distance between sampled
+      waypoints [m].
     - ``return_to_start`` (bool, default True): the tour is closed.
-    - ``max_steps`` (int | None): truncation; default ``4 · n_waypoints``.
-    - ``grid_resolution_m`` (float, default 0.05): occupancy grid cell [m].
+    - ``max_steps`` (int >= 1 | None): truncation; default ``4 · n_waypoints``.
+    - ``grid_resolution_m`` (float > 0, default 0.05): occupancy grid cell [m].
     - ``render_mode`` (None | "rgb_array"), ``render_camera`` ("overview" | "top" | "lamp"),
       ``render_size`` ((width, height) [px], default (320, 240)): rendering, shadows off;
       waypoints are drawn as spheres, green once visited, red before.
 
-    Reset options: ``waypoints`` ((N, 2) array [m], used instead of sampling; must be free and
-    connected), ``start_index`` (int).
+    A bad argument raises :class:`~gat_sim.errors.InvalidArgumentError` naming it and what is
+    allowed.
+
+    Reset options: ``waypoints`` ((N, 2) array [m], used instead of sampling; must be distinct,
+    free and connected), ``start_index`` (int).
 
     ``info`` (every step): ``path_length_m`` (this step), ``total_path_length_m``,
     ``sim_time_s`` (simulated time of the drives so far [s]), ``order`` (waypoint indices in
@@ -133,7 +161,9 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
 
     ## Version History
 
-    - v0: first version.
+    - v0: first version. Since then, without a change to observations or rewards: bad
+      arguments, duplicate ``waypoints`` and a step after the end raise
+      :class:`~gat_sim.errors.InvalidArgumentError`.
     """
 
     # Gymnasium declares metadata on Env as a plain class attribute; it is not mutated.
@@ -155,12 +185,41 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
             raise InvalidArgumentError(f"n_waypoints must be an integer >= 2, got {n_waypoints!r}")
         if n_waypoints < 2:
             raise InvalidArgumentError(f"n_waypoints must be an integer >= 2, got {n_waypoints!r}")
+        if not (_is_real(min_spacing_m) and math.isfinite(min_spacing_m) and min_spacing_m >= 0):
+            raise InvalidArgumentError(
+                f"min_spacing_m must be a finite number >= 0 [m], got {min_spacing_m!r}"
+            )
+        if not (
+            _is_real(grid_resolution_m)
+            and math.isfinite(grid_resolution_m)
+            and grid_resolution_m > 0
+        ):
+            raise InvalidArgumentError(
+                f"grid_resolution_m must be a finite number > 0 [m], got {grid_resolution_m!r}"
+            )
+        if not isinstance(return_to_start, (bool, np.bool_)):
+            raise InvalidArgumentError(
+                f"return_to_start must be True or False, got {return_to_start!r}"
+            )
+        if max_steps is not None and (
+            isinstance(max_steps, bool)
+            or not isinstance(max_steps, (int, np.integer))
+            or max_steps < 1
+        ):
+            raise InvalidArgumentError(
+                f"max_steps must be an integer >= 1 or None (4 · n_waypoints), got {max_steps!r}"
+            )
+        limit = max_patrol_waypoints(float(min_spacing_m))
+        if limit is not None and n_waypoints > limit:
+            raise InvalidArgumentError(
+                f"n_waypoints {n_waypoints} exceeds {limit}, the most the sampler can place "
+                f"{float(min_spacing_m):g} m apart in the venue's public area (random packing: "
+                "gat_sim.patrol.max_patrol_waypoints); ask for fewer or a smaller min_spacing_m"
+            )
         self.n_waypoints = n = int(n_waypoints)
         self.min_spacing_m = float(min_spacing_m)
         self.return_to_start = bool(return_to_start)
         self.max_steps = 4 * n if max_steps is None else int(max_steps)
-        if self.max_steps < 1:
-            raise InvalidArgumentError(f"max_steps must be >= 1, got {max_steps!r}")
         self._render_size = check_render_args(
             render_mode, render_camera, render_size, self.metadata["render_modes"]
         )
@@ -207,6 +266,7 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
         self._time_s = 0.0
         self._steps = 0
         self._revisits = 0
+        self._ended = False
         self._renderer: SceneRenderer | None = None
 
     # ------------------------------------------------------------------ gym API
@@ -233,6 +293,7 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
                 raise InvalidArgumentError(
                     f"options['waypoints'] must have shape ({n}, 2), got {wp.shape}"
                 )
+            _check_distinct(wp)
         else:
             wp = sample_patrol_waypoints(
                 self.room, n, self.np_random, self.grid, min_spacing_m=self.min_spacing_m
@@ -254,6 +315,7 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
         self._time_s = 0.0
         self._steps = 0
         self._revisits = 0
+        self._ended = False
         reset_data(self.model, self.data)
         self._place_robot()
         info = self._info(0.0)
@@ -264,8 +326,8 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
     def step(
         self, action: int | np.integer
     ) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        if self.geodesic is None:
-            raise InvalidArgumentError("call reset() before step()")
+        if self.geodesic is None or self._ended:
+            raise InvalidArgumentError("the episode has ended (or never began): call reset()")
         if not self.action_space.contains(action):
             raise InvalidArgumentError(
                 f"action must be a waypoint index in [0, {self.n_waypoints}), got {action!r}"
@@ -296,6 +358,7 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
         info = self._info(length)
         info["reward_terms"] = {"path_length": reward}
         if terminated or truncated:
+            self._ended = True
             info["metrics"] = self.metrics()
         return self._obs(), reward, terminated, truncated, info
 

@@ -14,7 +14,7 @@ suite takes that literally and asks where the generator then matters:
   arms spend the same search budget;
 - patrols of up to :data:`VENUE_MAX_WAYPOINTS` waypoints are E1's instances (the venue's
   geodesic distances: 51 and 125 are E1's own); 500 and 1,000 waypoints do not fit the venue
-  (:func:`experiments.e1.max_waypoints`) and are uniform random points at
+  (:func:`gat_sim.patrol.max_patrol_waypoints`) and are uniform random points at
   :data:`UNIFORM_DENSITY_PER_M2` with Euclidean distances.
 
 The arms (:data:`ABLATION_ARMS`):
@@ -89,7 +89,7 @@ DEFAULT_MOVES_PER_NODE = (0.5,)
 #: holds about 500 waypoints on 65 m² of free public area at its packing limit).
 UNIFORM_DENSITY_PER_M2 = 1.0
 #: Largest patrol drawn in the venue: its sampler slows down well before its packing limit
-#: (:func:`experiments.e1.max_waypoints`: 400 waypoints take about 110 s to place and measure).
+#: (:func:`gat_sim.patrol.max_patrol_waypoints`: 400 waypoints take about 110 s to place and measure).
 VENUE_MAX_WAYPOINTS = 200
 
 _GENERATOR_OF = {

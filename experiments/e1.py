@@ -27,7 +27,6 @@ TSPLIB optima on average, ``benchmarks/bench_tsp.py``).
 
 from __future__ import annotations
 
-import functools
 import logging
 import math
 import time
@@ -61,7 +60,6 @@ __all__ = [
     "LLM_ARMS",
     "PAPER_LENGTHS_M",
     "default_arms",
-    "max_waypoints",
     "patrol_instance",
     "run_instance",
     "run_suite",
@@ -288,43 +286,6 @@ def _key(record: Mapping[str, Any]) -> tuple[int, int, str]:
     return (int(record["waypoints"]), int(record["seed"]), _arm_of(record))
 
 
-#: Random sequential addition of disks jams at 54.7 % coverage (Feder, J. Theor. Biol. 87 (1980)
-#: 237-254), the limit of :func:`gat_sim.patrol.sample_patrol_waypoints`' rejection sampling.
-RSA_JAMMING_COVERAGE = 0.547
-
-
-@functools.lru_cache(maxsize=1)
-def max_waypoints() -> int:
-    """The most waypoints the E1 sampler can place in the default venue's public area.
-
-    Disks of diameter :data:`gat_sim.patrol.DEFAULT_MIN_SPACING_M` (two waypoints closer than
-    that are refused) on the free public area (grid cells of :attr:`Room.patrol_area` where the
-    robot's footprint fits) cover at most :data:`RSA_JAMMING_COVERAGE` of it when placed at
-    random: about 500 on the default venue (65 m² free, 0.30 m spacing). Beyond this count the
-    sampler spends its 200 proposals per waypoint and fails; below it, a suite's time grows
-    faster than N² (here: 125 waypoints about 23 s per instance, 400 about 110 s).
-    """
-    from gat_sim.navigation import room_grid
-    from gat_sim.patrol import DEFAULT_MIN_SPACING_M
-    from gat_sim.room import default_room
-
-    room = default_room()
-    grid = room_grid(room)
-    ix, iy = np.nonzero(grid.free)
-    centers = grid.origin_xy + (np.stack([ix, iy], axis=1) + 0.5) * grid.resolution_m
-    inside = np.zeros(len(centers), dtype=bool)
-    for r in room.patrol_area:
-        inside |= (
-            (centers[:, 0] >= r.xmin)
-            & (centers[:, 0] <= r.xmax)
-            & (centers[:, 1] >= r.ymin)
-            & (centers[:, 1] <= r.ymax)
-        )
-    free_m2 = float(inside.sum()) * grid.resolution_m**2
-    disk_m2 = math.pi * (DEFAULT_MIN_SPACING_M / 2) ** 2
-    return int(RSA_JAMMING_COVERAGE * free_m2 / disk_m2)
-
-
 def _run_cell(n: int, seed: int, arms: tuple[str, ...], **kwargs: Any) -> list[dict[str, Any]]:
     """One E1 cell: the arms ``arms`` of instance (n, seed) (top-level, so that it pickles)."""
     return run_instance(n, seed, arms=arms, **kwargs)
@@ -355,9 +316,9 @@ def run_suite(
 
     Raises:
         InvalidArgumentError: empty sizes or seeds, a size below 3 or above
-            :func:`max_waypoints`, a bad seed, worker count, Dask address, arm or K_max, an
-            unrecorded LLM instance, an LLM setting for arms that hold no LLM arm (before
-            anything runs).
+            :func:`gat_sim.patrol.max_patrol_waypoints`, a bad seed, worker count, Dask address,
+            arm or K_max, an unrecorded LLM instance, an LLM setting for arms that hold no LLM
+            arm (before anything runs).
 
     Args:
         arms: Arms to run (:data:`ARMS`); None for :func:`default_arms` per instance (the LLM
@@ -367,14 +328,17 @@ def run_suite(
         dask: ``local:N`` or a Dask scheduler address (:mod:`experiments.parallel`).
         llm_threads: CPU threads of the local model when recording (None: llama.cpp's choice).
     """
+    from gat_sim.patrol import max_patrol_waypoints
+
     if not sizes or not seeds:
         raise InvalidArgumentError("E1 needs at least one waypoint count and one seed")
     for n in sizes:
         if isinstance(n, bool) or not isinstance(n, int) or n < 3:
             raise InvalidArgumentError(f"waypoint counts must be integers >= 3, got {n!r}")
-        if n > max_waypoints():
+        limit = max_patrol_waypoints()
+        if limit is not None and n > limit:
             raise InvalidArgumentError(
-                f"waypoint count {n} exceeds {max_waypoints()}, the most the sampler can place "
+                f"waypoint count {n} exceeds {limit}, the most the sampler can place "
                 "in the venue's public area (random packing at 0.30 m spacing)"
             )
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:

@@ -199,7 +199,9 @@ def test_a_torn_baseline_record_is_redone_not_taken_for_done(tmp_path, monkeypat
 
 
 def test_a_size_beyond_the_samplers_packing_limit_is_refused_naming_the_limit(tmp_path):
-    limit = e1.max_waypoints()
+    from gat_sim.patrol import max_patrol_waypoints
+
+    limit = max_patrol_waypoints()
     # 0.547 of the ~58 m² free public area in 0.30 m disks (gat_sim.patrol's default spacing).
     assert 300 < limit < 600
     with pytest.raises(InvalidArgumentError, match=f"waypoint count 100000 exceeds {limit}"):

@@ -10,7 +10,7 @@ from gymnasium.utils.env_checker import check_env
 import envs  # noqa: F401  (registers the ids)
 from envs.patrol import PatrolEnv
 from gat_sim.errors import InvalidArgumentError
-from gat_sim.patrol import tour_length_m
+from gat_sim.patrol import DEFAULT_MIN_SPACING_M, max_patrol_waypoints, tour_length_m
 
 N = 8
 
@@ -182,4 +182,71 @@ def test_the_robot_top_camera_moves_with_the_robot():
     env.step(5)
     b = env.render()
     assert not np.array_equal(a, b)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("argument", "value"),
+    [
+        ("grid_resolution_m", 0.0),  # once a ZeroDivisionError
+        ("grid_resolution_m", float("nan")),  # once a ValueError
+        ("grid_resolution_m", -0.1),
+        ("grid_resolution_m", "0.05"),
+        ("max_steps", "x"),  # once a ValueError
+        ("max_steps", 2.7),  # once truncated to 2
+        ("max_steps", True),
+        ("return_to_start", "no"),  # once taken as True
+        ("return_to_start", 1),
+        ("min_spacing_m", -1.0),
+        ("min_spacing_m", float("inf")),
+    ],
+)
+def test_a_bad_constructor_argument_is_refused_naming_it_and_the_value(argument, value):
+    with pytest.raises(InvalidArgumentError, match=rf"{argument} must be .*, got {value!r}"):
+        PatrolEnv(4, **{argument: value})
+
+
+def test_more_waypoints_than_the_sampler_can_place_are_refused_at_construction():
+    limit = max_patrol_waypoints(DEFAULT_MIN_SPACING_M)
+    assert limit is not None and limit == max_patrol_waypoints()  # E1's bound, the same owner
+    with pytest.raises(InvalidArgumentError, match=rf"n_waypoints {limit + 1} exceeds {limit}"):
+        PatrolEnv(limit + 1)
+    # Twice the spacing: a quarter of the disks fit.
+    wide = max_patrol_waypoints(2 * DEFAULT_MIN_SPACING_M)
+    assert wide == int(limit / 4)
+    with pytest.raises(InvalidArgumentError, match=rf"exceeds {wide}"):
+        PatrolEnv(wide + 1, min_spacing_m=2 * DEFAULT_MIN_SPACING_M)
+    assert max_patrol_waypoints(0.0) is None  # no spacing: no packing bound
+
+
+def test_duplicate_explicit_waypoints_are_refused_naming_them():
+    env = PatrolEnv(3)
+    wp = [[2.0, 9.3], [4.0, 9.3], [2.0, 9.3]]
+    with pytest.raises(InvalidArgumentError, match=r"distinct.*waypoints 0 and 2 .*\(2, 9\.3\) m"):
+        env.reset(options={"waypoints": wp})
+    env.close()
+
+
+def test_a_step_after_the_episode_ended_is_refused_and_the_metrics_stand():
+    env = make(return_to_start=True)
+    env.reset(seed=0)
+    for a in [*range(1, N), 0]:
+        _, _, terminated, _, info = env.step(a)
+    assert terminated and info["metrics"]["complete"]
+    with pytest.raises(InvalidArgumentError, match=r"the episode has ended .*call reset\(\)"):
+        env.step(1)
+    assert env.unwrapped.metrics() == info["metrics"]
+    env.reset(seed=0)  # a new episode steps again
+    _, reward, _, _, _ = env.step(1)
+    assert reward < 0
+    env.close()
+
+
+def test_a_step_after_truncation_is_refused():
+    env = make(max_steps=1)
+    env.reset(seed=0)
+    _, _, _, truncated, _ = env.step(1)
+    assert truncated
+    with pytest.raises(InvalidArgumentError, match="the episode has ended"):
+        env.step(2)
     env.close()
