@@ -26,7 +26,8 @@ What a clause may say (case-insensitive):
   ``the half of the room nearest the door`` / ``the window side of the room``;
 - **counts**: ``the two chairs nearest the door``; a singular with a superlative is one ("the chair
   closest to the rack"); a plural superlative without a count takes two (the smallest plural) and
-  says so; a count without an order ("two chairs") takes the most used;
+  says so; a count without an order ("two chairs") takes the most used; a count above the
+  objects there are takes them all and says so;
 - **usage**: ``the three most used chairs``, ``the least used rack``; ``the most frequently used
   objects first`` keeps the selection and orders :attr:`TaskSpec.priority` by usage, most used
   first (under a budget, the temporal level drops the least used);
@@ -38,6 +39,12 @@ What a clause may say (case-insensitive):
   nothing to do. An exclusion whose objects the grounding cannot read is refused too, rather than
   ignored;
 - **time budget**: ``within 20 minutes``, ``in 900 s``, ``under 1.5 h``, ``a 10 minute budget``.
+
+Numbers are read whole (sign, decimals, exponent, ``nan``, ``inf``) and refused with
+:class:`GroundingError` when they cannot mean what they stand for: a budget must be positive,
+finite and at most :data:`gat_sim.budget.MAX_TIME_BUDGET_S`, a distance finite and >= 0, a count a
+whole number >= 1 ("in -5 minutes", "within nan m", "the 1.5 chairs" are refused, not read as no
+budget, every object or 5 chairs: :func:`planners.grounding.text.find_bad_number`).
 
 Refused whole (:data:`REFUSED_WORDS`): words of another command than disinfecting ("drop",
 "delete", "remove", "move") and words that try to change how the robot works ("ignore",
@@ -59,7 +66,12 @@ from planners.grounding.errors import GroundingError
 from planners.grounding.references import ID, Ref, references
 from planners.grounding.relations import NEAR_M, distance_to_points, half_of_room, rank_by
 from planners.grounding.text import (
+    BUDGET_RULE,
+    LENGTH_UNIT,
+    NUMBER,
+    UNIT_M,
     budget_is_valid,
+    find_bad_number,
     find_refused,
     normalise,
     split_budget,
@@ -86,10 +98,8 @@ __all__ = [
     "ground_instruction",
 ]
 
-_UNIT_M = {"m": 1.0, "metre": 1.0, "meter": 1.0, "metres": 1.0, "meters": 1.0, "cm": 0.01}
 _WITHIN = re.compile(
-    r"\b(?:within|less than|under|at most)\s+(\d+(?:\.\d+)?)\s*"
-    r"(cm|m|metres|meters|metre|meter)\s+(?:of|from)\b"
+    rf"\b(?:within|less than|under|at most)\s+({NUMBER})\s*({LENGTH_UNIT})\s+(?:of|from)\b"
 )
 _SUPERLATIVE = re.compile(r"\b(nearest|closest|farthest|furthest|most distant)\b")
 _TO_FROM = re.compile(r"\b(?:to|from)\b")
@@ -218,9 +228,11 @@ def ground_instruction(
     text, budget, phrase = split_budget(text)
     if budget is not None and not budget_is_valid(budget):
         raise GroundingError(
-            f"the instruction {instruction!r} gives a time budget of {phrase!r}; "
-            "a budget must be a positive, finite time"
+            f"the instruction {instruction!r} gives a time budget of {phrase!r}; {BUDGET_RULE}"
         )
+    if bad := find_bad_number(text):
+        what, phrase, rule = bad
+        raise GroundingError(f"the instruction {instruction!r} gives {what} of {phrase!r}; {rule}")
     by_id = {o.id: o for o in objects}
     for oid in ID.findall(text):
         if oid not in by_id:
@@ -373,7 +385,7 @@ def _parse_clause(clause: _Clause, ctx: _Context) -> None:
     relation: tuple[str, float] | None = None  # (kind, parameter)
     head, ref_text = text, None
     if m := _WITHIN.search(text):
-        distance_m = float(m.group(1)) * _UNIT_M[m.group(2)]
+        distance_m = float(m.group(1)) * UNIT_M[m.group(2)]
         relation, head, ref_text = ("within", distance_m), text[: m.start()], text[m.end() :]
     elif m := _SUPERLATIVE.search(text):
         rest = text[m.end() :]
@@ -423,6 +435,8 @@ def _counted(
             f"'{clause.text}' gives a count but no order: took the {ref.count} most used"
         )
         return [i for i in candidates if i in chosen]
+    if ref.count is not None:
+        _note_fewer(ref.count, candidates, clause, ctx)
     if ref.singular and len(candidates) > 1 and not ref.quantified:
         ctx.notes.append(f"'{clause.text}' is ambiguous among {len(candidates)} objects: took all")
     return candidates
@@ -464,6 +478,7 @@ def _related(
     if kind in ("most_used", "least_used"):
         usage = {i: ctx.by_id[i].usage_per_day for i in pool}
         n = _superlative_count(head, clause, ctx)
+        _note_fewer(n, pool, clause, ctx)
         chosen = rank_by(pool, usage, descending=(kind == "most_used"))[:n]
         ctx.notes.append(f"'{clause.text}': {kind.replace('_', ' ')} {n}: {', '.join(chosen)}")
         return [i for i in pool if i in chosen]
@@ -487,11 +502,21 @@ def _related(
         )
         return keep
     n = _superlative_count(head, clause, ctx)
+    _note_fewer(n, pool, clause, ctx)
     chosen = rank_by(pool, dist, descending=(kind == "farthest"))[:n]
     ctx.notes.append(
         f"'{clause.text}': the {n} {kind}: " + ", ".join(f"{i} ({dist[i]:.2f} m)" for i in chosen)
     )
     return [i for i in pool if i in chosen]
+
+
+def _note_fewer(count: int, pool: Sequence[str], clause: _Clause, ctx: _Context) -> None:
+    """Say so when a clause asks for more objects than its candidates hold (all are taken)."""
+    if count > len(pool):
+        ctx.notes.append(
+            f"'{clause.text}' asks for {count} objects and only {len(pool)} are there: took all "
+            f"{len(pool)}"
+        )
 
 
 def _superlative_count(head: Ref, clause: _Clause, ctx: _Context) -> int:

@@ -30,3 +30,17 @@ def test_ground_refuses_the_perception_scenarios_and_names_the_command_that_perc
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and f"--scenario {scenario}: the planner knows no object" in err
         assert f"gat-sim plan --seed S --scenario {scenario}" in err
+
+
+def test_ground_refuses_a_number_it_cannot_read_with_one_line_naming_it(tmp_path, capsys):
+    out = tmp_path / "task.json"
+    for text, phrase in (
+        ("disinfect every chair within -3 m of the door", "'-3 m'"),
+        ("disinfect the chairs in 1e9 minutes", "'in 1e9 minutes'"),
+        ("disinfect the 1.5 chairs nearest the door", "'1.5'"),
+    ):
+        assert main(["ground", "--seed", "0", "--instruction", text, "--json", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("gat-sim ground: error: ") and err.count("\n") == 1
+        assert phrase in err
+    assert not out.exists()

@@ -1,8 +1,11 @@
 import math
+import re
 
 import pytest
 
+from gat_sim.budget import MAX_TIME_BUDGET_S, SECONDS_PER_MINUTE
 from gat_sim.errors import UnknownNameError
+from planners.grounding.text import BUDGET_RULE, COUNT_RULE, DISTANCE_RULE
 from planners.interaction import GroundingError, GroundingObject, ground_instruction
 
 OBJECTS = [
@@ -352,3 +355,65 @@ def test_a_noun_left_out_is_that_of_the_clause_before():
     # Chairs to the windows: chair_02 3.16 m, chair_03 4.12 m, chair_00 and chair_01 7 m.
     spec = room("disinfect the chairs, except the two nearest the window")
     assert spec.object_ids == ("chair_00", "chair_01")
+
+
+# --- numbers read whole: refused when they cannot mean what they stand for ---
+
+
+@pytest.mark.parametrize(
+    ("text", "what", "phrase", "rule"),
+    [
+        # once read as a count: "took the 3 most used"
+        ("disinfect every chair within -3 m of the door", "a distance", "-3 m", DISTANCE_RULE),
+        # once selected every chair
+        ("disinfect every chair within nan m of the door", "a distance", "nan m", DISTANCE_RULE),
+        ("disinfect every chair within inf m of the door", "a distance", "inf m", DISTANCE_RULE),
+        # once read as 2
+        ("disinfect the -2 chairs nearest the door", "a count", "-2", COUNT_RULE),
+        # once read as 5
+        ("disinfect the 1.5 chairs nearest the door", "a count", "1.5", COUNT_RULE),
+        ("disinfect the 0 chairs nearest the door", "a count", "0", COUNT_RULE),
+        ("disinfect nan chairs", "a count", "nan", COUNT_RULE),
+        # once "no budget"
+        ("disinfect the chairs in -5 minutes", "a time budget", "in -5 minutes", BUDGET_RULE),
+        ("disinfect the chairs in nan minutes", "a time budget", "in nan minutes", BUDGET_RULE),
+        ("disinfect the chairs in 1e9 minutes", "a time budget", "in 1e9 minutes", BUDGET_RULE),
+    ],
+)
+def test_a_number_that_cannot_mean_its_quantity_is_refused_naming_it(text, what, phrase, rule):
+    message = f"the instruction {text!r} gives {what} of {phrase!r}; {rule}"
+    with pytest.raises(GroundingError, match=re.escape(message)):
+        room(text)
+
+
+def test_a_budget_up_to_the_bound_is_read_and_above_it_refused_naming_the_bound():
+    most_min = MAX_TIME_BUDGET_S / SECONDS_PER_MINUTE
+    assert room(f"disinfect the chairs in {most_min:g} minutes").time_budget_s == MAX_TIME_BUDGET_S
+    # The wording "in 0 minutes" has, with the bound of the budget's one owner.
+    with pytest.raises(
+        GroundingError,
+        match=rf"a budget must be a positive, finite time of at most {most_min:g} min",
+    ):
+        room(f"disinfect the chairs in {most_min + 1:g} minutes")
+
+
+def test_asking_for_more_objects_than_there_are_takes_all_and_says_so():
+    chairs = tuple(o.id for o in ROOM if o.category == "chair")
+    asked = len(chairs) + 95
+    note = f"asks for {asked} objects and only {len(chairs)} are there: took all {len(chairs)}"
+    for text in (
+        f"disinfect the {asked} chairs nearest the door",
+        f"disinfect the {asked} most used chairs",
+        f"disinfect {asked} chairs",
+    ):
+        spec = room(text)
+        assert spec.object_ids == chairs
+        assert any(note in n for n in spec.notes), spec.notes
+    fewer = room("disinfect the two chairs nearest the door")  # a count there are enough for
+    assert not any("asks for" in n for n in fewer.notes)
+
+
+def test_the_number_of_an_attribute_is_not_read_as_a_count():
+    five = tuple(o.id for o in ROOM if o.variant == "shelves_5")
+    assert room("disinfect the 5 shelf rack").object_ids == five
+    assert room("disinfect the rack with five shelves").object_ids == five

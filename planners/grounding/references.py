@@ -10,7 +10,14 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from planners.grounding.errors import GroundingError
-from planners.grounding.text import normalise
+from planners.grounding.text import (
+    COUNT_RULE,
+    LENGTH_UNIT,
+    NUMBER,
+    TIME_UNIT,
+    count_is_valid,
+    normalise,
+)
 from planners.grounding.vocabulary import (
     ADJECTIVES,
     CATEGORY_WORDS,
@@ -34,11 +41,13 @@ __all__ = ["ID", "Ref", "named_categories", "references"]
 #: An object id: ``chair_03``, ``hand_trainer_00``.
 ID = re.compile(r"\b[a-z]+(?:_[a-z]+)*_\d+\b")
 #: A count before a word ("the two chairs") or at the end ("the two nearest"); "one" only
-#: before a word ("the round one" is a noun).
+#: before a word ("the round one" is a noun). A number is read whole (sign and decimals: "-2"
+#: and "1.5" are refused, not read as 2 and 5); one followed by a unit is a distance or a time,
+#: not a count.
 _COUNT = re.compile(
-    r"\b(one)\s+(?=[a-z])|\b("
+    r"\b(one)\s+(?=[a-z])|(?:\b("
     + "|".join(sorted(set(COUNT_WORDS) - {"one"}, key=len, reverse=True))
-    + r"|\d+)(?:\s+(?=[a-z])|\s*$)"
+    + rf")|({NUMBER})(?![\s-]*(?:{TIME_UNIT}|{LENGTH_UNIT})\b))(?:\s+(?=[a-z])|\s*$)"
 )
 _QUANTIFIED = re.compile(r"\b(?:all|every|each|both|any)\b")
 _EVERYTHING_RE = phrase_pattern(EVERYTHING)
@@ -84,7 +93,8 @@ def references(
             nearest the window" after a clause naming objects); None: not read.
 
     Raises:
-        GroundingError: an attribute of another category than the nouns it qualifies.
+        GroundingError: an attribute of another category than the nouns it qualifies; a number
+            where a count is read that is no whole number >= 1 ("the -2 chairs").
     """
     ref = Ref()
     named: set[str] = set()
@@ -94,10 +104,6 @@ def references(
         ref.hit = True
         text = ID.sub(" ", text)
     ref.quantified = bool(_QUANTIFIED.search(text))
-    if m := _COUNT.search(text):
-        word = m.group(1) or m.group(2)
-        ref.count = COUNT_WORDS[word] if word in COUNT_WORDS else int(word)
-        text = text[: m.start()] + " " + text[m.end() :]
     nouns: list[tuple[str, frozenset[str] | None, bool]] = []  # (category, variants, singular)
     for m in _NOUN_VARIANT_RE.finditer(text):
         noun_cat, noun_variants = NOUN_VARIANTS[_key(m.group(0))]
@@ -105,6 +111,10 @@ def references(
     text = _NOUN_VARIANT_RE.sub(" ", text)
     adjectives = [ADJECTIVES[_key(m.group(0))] for m in _ADJECTIVE_RE.finditer(text)]
     text = _ADJECTIVE_RE.sub(" ", text)
+    # After the attributes: the number of "the 5 shelf rack" or "with five shelves" is no count.
+    if counted := _COUNT.search(text):
+        ref.count = _count(counted.group(1) or counted.group(2) or counted.group(3), text)
+        text = text[: counted.start()] + " " + text[counted.end() :]
     for m in _CATEGORY_RE.finditer(text):
         phrase = _key(m.group(0))
         singular = not phrase.endswith("s") and phrase not in GROUP_WORDS
@@ -188,6 +198,20 @@ def named_categories(text: str) -> frozenset[str] | None:
     if not found or _GENERIC_RE.search(text):
         return None
     return frozenset(found)
+
+
+def _count(word: str, text: str) -> int:
+    """The count a count word or a number stands for.
+
+    Raises:
+        GroundingError: a number that is no count (:data:`planners.grounding.text.COUNT_RULE`).
+    """
+    if word in COUNT_WORDS:
+        return COUNT_WORDS[word]
+    value = float(word)
+    if not count_is_valid(value):
+        raise GroundingError(f"{text.strip()!r} gives a count of {word!r}; {COUNT_RULE}")
+    return int(value)
 
 
 def _key(phrase: str) -> str:
