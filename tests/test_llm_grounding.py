@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from experiments.llm_grounding import DEFAULT_SEEDS, REPLAY_DIR, evaluate
+from gat_sim.budget import MAX_TIME_BUDGET_S, SECONDS_PER_MINUTE
 from planners.generators.llm_config import LLMCacheMissError, LLMConfigError
 from planners.generators.llm_local import LocalReply
 from planners.grounding.errors import GroundingError
@@ -20,6 +21,9 @@ from planners.grounding.llm import (
     spec_from_reply,
 )
 from planners.interaction import GroundingObject, ground_instruction
+
+#: The longest budget any input may give [min].
+MAX_MIN = MAX_TIME_BUDGET_S / SECONDS_PER_MINUTE
 
 OBJECTS = [
     GroundingObject("chair_00", "chair", ("seat", "back"), (1.0, 1.0), "low_back", 2.0),
@@ -87,7 +91,11 @@ def test_a_reply_naming_an_unknown_object_is_a_typed_error_listing_the_known_one
         ),
         (
             reply([{"object": "table_00", "parts": []}], -5),
-            "positive number of minutes or null; got -5",
+            r"number of minutes or null \(a budget must be a positive.*\); got -5",
+        ),
+        (  # a minute beyond the budget every other input is held to
+            reply([{"object": "table_00", "parts": []}], MAX_MIN + 1),
+            rf"of at most {MAX_MIN:g} min\); got {MAX_MIN + 1:g}",
         ),
         (reply([]), "names no target"),
     ],

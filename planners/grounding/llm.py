@@ -31,17 +31,18 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
+from gat_sim.budget import SECONDS_PER_MINUTE
 from gat_sim.errors import InvalidArgumentError
 from planners.generators.llm_cache import CacheEntry, LLMCache, request_key
 from planners.generators.llm_config import LLMCacheMissError, LLMConfigError
 from planners.grounding.errors import GroundingError
+from planners.grounding.text import BUDGET_RULE, budget_is_valid
 
 if TYPE_CHECKING:
     from planners.interaction import TaskSpec
@@ -204,13 +205,13 @@ def spec_from_reply(
         if (
             isinstance(budget_min, bool)
             or not isinstance(budget_min, int | float)
-            or not (math.isfinite(budget_min) and budget_min > 0)
+            or not budget_is_valid(SECONDS_PER_MINUTE * float(budget_min))
         ):
             raise LLMGroundingError(
-                f"the LLM's time budget must be a positive number of minutes or null; got "
-                f"{budget_min!r}"
+                f"the LLM's time budget must be a number of minutes or null ({BUDGET_RULE}); "
+                f"got {budget_min!r}"
             )
-        budget_s = 60.0 * float(budget_min)
+        budget_s = SECONDS_PER_MINUTE * float(budget_min)
     surfaces = tuple(
         f"{o.id}/{p}" for o in objects if o.id in wanted for p in o.parts if p in wanted[o.id]
     )
