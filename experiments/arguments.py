@@ -14,19 +14,24 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from gat_sim.budget import MAX_TIME_BUDGET_S, SECONDS_PER_MINUTE
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.pathogens import DEFAULT_PRESET, PATHOGEN_PRESETS, DoseCriterion
+from gat_sim.streams import MAX_SEED
 
 if TYPE_CHECKING:
     from gat_sim.executor import ExecutorConfig
 
 __all__ = [
+    "MAX_TIME_BUDGET_MINUTES",
     "add_llm_threads_argument",
     "add_pathogen_argument",
     "add_progress_argument",
     "add_scenario_argument",
+    "bounded_int",
     "finite_positive_float",
     "instruction_text",
     "non_negative_int",
@@ -36,6 +41,8 @@ __all__ = [
     "pathogen_name",
     "positive_int",
     "scenario_name",
+    "seed_value",
+    "time_budget_minutes",
 ]
 
 
@@ -48,6 +55,28 @@ def non_negative_int(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
     return value
+
+
+def bounded_int(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer in [low, high] (a count with a limit, a seed)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected an integer in [{low}, {high}], got {text!r}"
+            ) from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{low}, {high}], got {value}")
+        return value
+
+    return parse
+
+
+def seed_value(text: str) -> int:
+    """A scene seed: an integer in [0, :data:`gat_sim.streams.MAX_SEED`]."""
+    return bounded_int(0, MAX_SEED)(text)
 
 
 def positive_int(text: str) -> int:
@@ -66,6 +95,20 @@ def finite_positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+#: The longest time budget a command takes [min] (:data:`gat_sim.budget.MAX_TIME_BUDGET_S`).
+MAX_TIME_BUDGET_MINUTES = MAX_TIME_BUDGET_S / SECONDS_PER_MINUTE
+
+
+def time_budget_minutes(text: str) -> float:
+    """A time budget [min]: a finite number in (0, :data:`MAX_TIME_BUDGET_MINUTES`]."""
+    value = finite_positive_float(text)
+    if value > MAX_TIME_BUDGET_MINUTES:
+        raise argparse.ArgumentTypeError(
+            f"expected at most {MAX_TIME_BUDGET_MINUTES:g} min, got {text!r}"
+        )
     return value
 
 

@@ -14,7 +14,7 @@ import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
 
-from experiments.arguments import instruction_text
+from experiments.arguments import instruction_text, seed_value
 from experiments.rollout import DEMO_DYNAMICS, RolloutOptions, add_rollout_arguments, run_rollout
 
 #: The demo's instruction: the kinds of target the paper's E2 instructions name (chairs and
@@ -33,7 +33,7 @@ ZERO_SHOT_INSTRUCTION = DEFAULT_INSTRUCTION + ", the walker and the bedside cabi
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0, help="scene and planner seed")
+    parser.add_argument("--seed", type=seed_value, default=0, help="scene and planner seed")
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     parser.add_argument(
         "--instruction",

@@ -22,7 +22,7 @@ import json
 import sys
 from pathlib import Path
 
-from experiments.arguments import add_scenario_argument, instruction_text, non_negative_int
+from experiments.arguments import add_scenario_argument, instruction_text, seed_value
 from experiments.results import output_dir, write_json_atomic
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
@@ -32,7 +32,7 @@ __all__ = ["add_arguments", "run"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The command's arguments."""
-    parser.add_argument("--seed", type=non_negative_int, required=True, help="scene seed (>= 0)")
+    parser.add_argument("--seed", type=seed_value, required=True, help="scene seed (>= 0)")
     add_scenario_argument(parser)
     parser.add_argument(
         "--instruction", type=instruction_text, required=True, help="the text to ground"

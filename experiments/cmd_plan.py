@@ -55,15 +55,17 @@ from typing import Any, cast
 import numpy as np
 
 from experiments.arguments import (
+    MAX_TIME_BUDGET_MINUTES,
     add_pathogen_argument,
     add_progress_argument,
     add_scenario_argument,
     finite_positive_float,
     instruction_text,
-    non_negative_int,
     pathogen_criterion,
     pathogen_executor_config,
     pause_reserve_fraction,
+    seed_value,
+    time_budget_minutes,
 )
 from experiments.problems import OPEN_LOOP_PAUSE_RESERVE_FRACTION
 from experiments.results import output_dir, write_json_atomic
@@ -82,9 +84,7 @@ log = logging.getLogger(__name__)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The command's arguments."""
-    parser.add_argument(
-        "--seed", type=non_negative_int, default=0, help="scene / patrol / planner seed"
-    )
+    parser.add_argument("--seed", type=seed_value, default=0, help="scene / patrol / planner seed")
     src = parser.add_mutually_exclusive_group()
     src.add_argument("--problem", type=Path, help="planning problem JSON file")
     src.add_argument("--patrol", type=int, metavar="N", help="random E1 patrol of N waypoints")
@@ -114,9 +114,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(analytic_sweeps=False)
     parser.add_argument(
         "--time-budget",
-        type=finite_positive_float,
+        type=time_budget_minutes,
         default=None,
-        help="scene: the time budget T_max [min] the temporal level enforces (default: the "
+        help="scene: the time budget T_max [min] the temporal level enforces, at most "
+        f"{MAX_TIME_BUDGET_MINUTES:g} (default: the "
         f"instruction's limit, else {DEFAULT_TIME_BUDGET_S / SECONDS_PER_MINUTE:g} min)",
     )
     parser.add_argument(

@@ -16,11 +16,12 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+from experiments.arguments import seed_value
 from experiments.rollout import RolloutOptions, add_rollout_arguments, run_rollout
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, required=True, help="scene seed")
+    parser.add_argument("--seed", type=seed_value, required=True, help="scene seed")
     parser.add_argument("--plan", type=Path, required=True, help="plan JSON file")
     parser.add_argument("--out", type=Path, default=Path("out/rollout"), help="output folder")
     parser.add_argument(

@@ -8,13 +8,18 @@ import logging
 import sys
 from pathlib import Path
 
-from experiments.arguments import add_scenario_argument
-from experiments.arguments import non_negative_int as _non_negative_int
+from experiments.arguments import add_scenario_argument, bounded_int, non_negative_int, seed_value
 from experiments.results import write_atomic
 from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.knowledge import Scenario
-from gat_sim.scene import MAX_OBJECTS, sample_scene
+from gat_sim.scene import (
+    MAX_BYSTANDERS,
+    MAX_MOVE_EVENTS,
+    MAX_OBJECTS,
+    MAX_PRIOR_REMOVED,
+    sample_scene,
+)
 
 __all__ = ["add_arguments", "run"]
 
@@ -22,50 +27,50 @@ log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=_non_negative_int, required=True, help="scene seed (>= 0)")
+    parser.add_argument("--seed", type=seed_value, required=True, help="scene seed (>= 0)")
     parser.add_argument(
         "--objects",
-        type=_non_negative_int,
+        type=bounded_int(1, MAX_OBJECTS),
         default=None,
         metavar="N",
         help=f"number of objects, 1-{MAX_OBJECTS} (default: drawn from 10-16)",
     )
     parser.add_argument(
         "--bystanders",
-        type=_non_negative_int,
+        type=bounded_int(0, MAX_BYSTANDERS),
         default=2,
         metavar="N",
-        help="people walking around, 0-8 (default 2)",
+        help=f"people walking around, 0-{MAX_BYSTANDERS} (default 2)",
     )
     parser.add_argument(
         "--prior-moved",
-        type=_non_negative_int,
+        type=non_negative_int,
         default=0,
         metavar="N",
         help="objects whose pose in the prior map is outdated",
     )
     parser.add_argument(
         "--prior-added",
-        type=_non_negative_int,
+        type=non_negative_int,
         default=0,
         metavar="N",
         help="true objects missing from the prior map",
     )
     parser.add_argument(
         "--prior-removed",
-        type=_non_negative_int,
+        type=bounded_int(0, MAX_PRIOR_REMOVED),
         default=0,
         metavar="N",
-        help="prior-map objects that no longer exist",
+        help=f"prior-map objects that no longer exist, 0-{MAX_PRIOR_REMOVED}",
     )
     parser.add_argument(
         "--events",
         "--move-events",
         dest="events",
-        type=_non_negative_int,
+        type=bounded_int(0, MAX_MOVE_EVENTS),
         default=0,
         metavar="N",
-        help="objects moving during the episode, 0-20",
+        help=f"objects moving during the episode, 0-{MAX_MOVE_EVENTS}",
     )
     add_scenario_argument(parser)
     parser.add_argument(

@@ -35,7 +35,14 @@ from typing import Any
 
 from gat_sim.errors import InvalidArgumentError
 
-__all__ = ["ResultsLog", "output_dir", "remove_stale", "write_atomic", "write_json_atomic"]
+__all__ = [
+    "ResultsLog",
+    "check_output_dir",
+    "output_dir",
+    "remove_stale",
+    "write_atomic",
+    "write_json_atomic",
+]
 
 log = logging.getLogger(__name__)
 
@@ -52,6 +59,32 @@ def output_dir(path: str | Path) -> Path:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise InvalidArgumentError(f"cannot create output folder {out}: {err.strerror}") from None
+    return out
+
+
+def check_output_dir(path: str | Path) -> Path:
+    """Check, creating nothing, that :func:`output_dir` could create ``path``: its nearest
+    existing ancestor is a folder this process may write in (or ``path`` is one already).
+
+    A command checks its ``--out`` this way before its slow work, and creates it only once its
+    input is accepted, so a refused input leaves no empty folder behind.
+
+    Raises:
+        InvalidArgumentError: a file in the way, or a folder this process may not write in; the
+            message names the path, as :func:`output_dir`'s does.
+    """
+    out = Path(path)
+    if out.is_dir():
+        return out
+    parent = out
+    while not parent.exists():
+        if parent.parent == parent:
+            break
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InvalidArgumentError(f"cannot create output folder {out}: Not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InvalidArgumentError(f"cannot create output folder {out}: Permission denied")
     return out
 
 

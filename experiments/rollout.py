@@ -39,22 +39,26 @@ from envs.disinfection import DEFAULT_TIME_BUDGET_MIN, DisinfectionEnv
 from envs.perceived import perception_report
 from experiments.agent import check_plan, episode_summary, plan_episode, run_plan
 from experiments.arguments import (
+    MAX_TIME_BUDGET_MINUTES,
     add_pathogen_argument,
     add_progress_argument,
     add_scenario_argument,
+    bounded_int,
     finite_positive_float,
     non_negative_int,
     pathogen_criterion,
     pathogen_env_kwargs,
+    time_budget_minutes,
 )
 from experiments.closed_loop import LoopRun, end_reason, on_measured_objects, run_closed_loop
 from experiments.overview import write_overview
 from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
-from experiments.results import output_dir, remove_stale, write_json_atomic
+from experiments.results import check_output_dir, output_dir, remove_stale, write_json_atomic
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.executor import ExecutionMode
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 from gat_sim.pathogens import DEFAULT_PRESET
+from gat_sim.scene import MAX_BYSTANDERS, MAX_MOVE_EVENTS, MAX_PRIOR_REMOVED
 from gat_sim.sensors import CameraConfig, Cameras, Lidar
 from gat_sim.sweep import DEFAULT_DWELL_ALLOCATION, DWELL_ALLOCATIONS, DwellAllocationName
 from gat_sim.tasks import Op, Subtask, sequence_from_json, sequence_to_json
@@ -179,15 +183,23 @@ def add_scene_dynamics_arguments(
     """``--prior-moved N --prior-added N --prior-removed N --move-events N`` (default
     :data:`STATIC_ROOM`; the demo passes :data:`DEMO_DYNAMICS`)."""
     d = STATIC_ROOM if defaults is None else defaults
-    for name, what in (
-        ("prior_moved", "objects the prior map has at an old pose"),
-        ("prior_added", "objects in the room that the prior map lacks"),
-        ("prior_removed", "objects in the prior map that are no longer in the room"),
-        ("move_events", "objects that move during the episode"),
+    for name, what, kind in (
+        ("prior_moved", "objects the prior map has at an old pose", non_negative_int),
+        ("prior_added", "objects in the room that the prior map lacks", non_negative_int),
+        (
+            "prior_removed",
+            f"objects in the prior map that are no longer in the room, 0-{MAX_PRIOR_REMOVED}",
+            bounded_int(0, MAX_PRIOR_REMOVED),
+        ),
+        (
+            "move_events",
+            f"objects that move during the episode, 0-{MAX_MOVE_EVENTS}",
+            bounded_int(0, MAX_MOVE_EVENTS),
+        ),
     ):
         parser.add_argument(
             "--" + name.replace("_", "-"),
-            type=non_negative_int,
+            type=kind,
             default=d[name],
             metavar="N",
             help=f"{what} (default {d[name]})",
@@ -214,15 +226,15 @@ def add_rollout_arguments(
     )
     parser.add_argument(
         "--bystanders",
-        type=non_negative_int,
+        type=bounded_int(0, MAX_BYSTANDERS),
         default=RolloutOptions.bystanders,
-        help="people walking in the room",
+        help=f"people walking in the room, 0-{MAX_BYSTANDERS}",
     )
     parser.add_argument(
         "--time-budget",
-        type=finite_positive_float,
+        type=time_budget_minutes,
         default=DEFAULT_TIME_BUDGET_MIN,
-        help="time budget [min]",
+        help=f"time budget [min], at most {MAX_TIME_BUDGET_MINUTES:g}",
     )
     add_pathogen_argument(parser)
     parser.add_argument(
@@ -351,12 +363,14 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
             "the instruction is empty; say what to disinfect (e.g. 'disinfect everything')"
         )
     criterion = pathogen_criterion(options.pathogen)
-    out = output_dir(options.out)
+    # The folders are checked now and made once the plan is accepted: a refused input leaves
+    # no empty folder behind.
+    out = check_output_dir(options.out)
     rrd = Path(options.recording or out / "rollout.rrd")
     if options.record:
         if rrd.is_dir():
             raise InvalidArgumentError(f"recording {rrd} is a directory; give a .rrd file path")
-        output_dir(rrd.parent)
+        check_output_dir(rrd.parent)
     config = GATConfig(seed=options.seed)
     if options.k_max is not None:
         config = GATConfig(seed=options.seed, k_max=options.k_max)
@@ -455,6 +469,9 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     if u.codec is None:
         raise InvalidArgumentError("the environment did not reset: no target table")
     unknown_targets = check_plan(u.codec, sequence)
+    output_dir(out)
+    if options.record:
+        output_dir(rrd.parent)
     stale = [out / "summary.json", out / "overview.png"]
     if not options.record and options.recording is None:
         stale.append(out / "rollout.rrd")

@@ -77,11 +77,14 @@ from gat_sim.placement import (
 from gat_sim.robot import CAMERAS, HOME_ARM, LIDAR, LIMITS, robot_xml_path
 from gat_sim.room import Room, default_room
 from gat_sim.rotations import yaw_to_quat_wxyz
-from gat_sim.streams import Stream, stream_rng
+from gat_sim.streams import MAX_SEED, Stream, stream_rng
 from gat_sim.surfaces import SemanticSurface
 
 __all__ = [
+    "MAX_BYSTANDERS",
+    "MAX_MOVE_EVENTS",
     "MAX_OBJECTS",
+    "MAX_PRIOR_REMOVED",
     "ROBOT_START",
     "MoveEvent",
     "PriorMap",
@@ -97,6 +100,12 @@ log = logging.getLogger(__name__)
 MAX_EVENT_CANDIDATES = 8
 DEFAULT_N_OBJECTS = (10, 16)
 MAX_OBJECTS = 20  # 20 placed for every seed tried (0-19); 24 failed for 1 seed in 4
+#: Most people walking in a scene (each a loop of waypoints in the free floor).
+MAX_BYSTANDERS = 8
+#: Most prior-map objects that no longer exist in the room.
+MAX_PRIOR_REMOVED = 8
+#: Most objects moving during an episode.
+MAX_MOVE_EVENTS = 20
 #: Robot start: in front of the training-room door, facing into the room.
 ROBOT_START = Pose2D(9.0, 7.2, -math.pi / 2)
 _PERSON_RGB = (0.8, 0.55, 0.45)  # skin-like colour of the bystander geoms
@@ -520,11 +529,11 @@ def sample_scene(
     Args:
         seed: Non-negative integer seed.
         n_objects: Number of true objects (1-20); default uniform in 10-16.
-        n_bystanders: People walking around (0-8).
+        n_bystanders: People walking around (0 to :data:`MAX_BYSTANDERS`).
         prior_moved: Objects whose prior pose is wrong (≤ n_objects - prior_added).
         prior_added: True objects missing from the prior (≤ n_objects).
-        prior_removed: Prior objects that no longer exist (0-8).
-        n_events: Objects moving during the episode (0-20).
+        prior_removed: Prior objects that no longer exist (0 to :data:`MAX_PRIOR_REMOVED`).
+        n_events: Objects moving during the episode (0 to :data:`MAX_MOVE_EVENTS`).
         episode_s: Horizon over which event times are drawn [s] (> 0).
         history_days: Length of the usage history [days] (1-365).
 
@@ -532,12 +541,12 @@ def sample_scene(
         InvalidArgumentError: an argument out of range (the message gives the range).
         SamplingError: placement failed within the capped attempts.
     """
-    _check_count("seed", seed, 0, 2**63 - 1)
+    _check_count("seed", seed, 0, MAX_SEED)
     if n_objects is not None:
         _check_count("n_objects", n_objects, 1, MAX_OBJECTS)
-    _check_count("n_bystanders", n_bystanders, 0, 8)
-    _check_count("prior_removed", prior_removed, 0, 8)
-    _check_count("n_events", n_events, 0, 20)
+    _check_count("n_bystanders", n_bystanders, 0, MAX_BYSTANDERS)
+    _check_count("prior_removed", prior_removed, 0, MAX_PRIOR_REMOVED)
+    _check_count("n_events", n_events, 0, MAX_MOVE_EVENTS)
     _check_count("history_days", history_days, 1, 365)
     if not (isinstance(episode_s, (int, float)) and math.isfinite(episode_s) and episode_s > 0):
         raise InvalidArgumentError(f"episode_s must be a finite number > 0 s, got {episode_s!r}")

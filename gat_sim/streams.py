@@ -13,7 +13,11 @@ from enum import IntEnum
 
 import numpy as np
 
-__all__ = ["Stream", "stream_rng"]
+__all__ = ["MAX_SEED", "Stream", "stream_rng"]
+
+#: Largest scene seed: a design bound, not NumPy's (its streams take any integer >= 0), so that a
+#: seed fits the signed 64-bit integers of the tools that read the summaries and result logs.
+MAX_SEED = 2**63 - 1
 
 
 class Stream(IntEnum):

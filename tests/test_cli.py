@@ -62,20 +62,54 @@ def test_an_output_path_under_a_file_is_a_one_line_error_naming_it(tmp_path, cap
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
+def _limits():
+    from experiments.arguments import MAX_TIME_BUDGET_MINUTES
+    from gat_sim.scene import MAX_BYSTANDERS, MAX_MOVE_EVENTS, MAX_PRIOR_REMOVED
+    from gat_sim.streams import MAX_SEED
+
+    return [
+        ("--seed", "-1", f"expected an integer in [0, {MAX_SEED}], got -1"),
+        (
+            "--seed",
+            str(MAX_SEED + 1),
+            f"expected an integer in [0, {MAX_SEED}], got {MAX_SEED + 1}",
+        ),
+        ("--bystanders", "99", f"expected an integer in [0, {MAX_BYSTANDERS}], got 99"),
+        ("--prior-removed", "9", f"expected an integer in [0, {MAX_PRIOR_REMOVED}], got 9"),
+        ("--move-events", "21", f"expected an integer in [0, {MAX_MOVE_EVENTS}], got 21"),
+        ("--time-budget", "1e9", f"expected at most {MAX_TIME_BUDGET_MINUTES:g} min, got '1e9'"),
+    ]
+
+
+@pytest.mark.parametrize(("flag", "value", "message"), _limits())
 @pytest.mark.parametrize("command", [["demo"], ["rollout", "--plan", "plan.json"]])
-def test_a_negative_seed_is_a_one_line_error_naming_it(tmp_path, capsys, command):
-    argv = [*command, "--seed", "-1", "--no-progress", "--out", str(tmp_path)]
-    assert main(argv) == 2
-    assert capsys.readouterr().err.strip() == (
-        f"gat-sim {command[0]}: error: --seed must be a non-negative integer, got -1"
-    )
+def test_a_value_beyond_its_flags_limit_is_refused_naming_the_flag_and_no_folder_is_made(
+    tmp_path, capsys, command, flag, value, message
+):
+    out = tmp_path / "out"
+    argv = [*command, flag, value, "--no-progress", "--out", str(out)]
+    if command[0] == "rollout" and flag != "--seed":
+        argv += ["--seed", "0"]
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert f"argument {flag}: {message}" in _one_line(capsys.readouterr().err)
+    assert not out.exists()
+
+
+def test_a_refused_plan_file_leaves_no_output_folder(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["rollout", "--seed", "0", "--plan", str(tmp_path / "none.json"), "--no-progress"]
+    assert main([*argv, "--out", str(out)]) == 2
+    assert "none.json" in _one_line(capsys.readouterr().err)
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(
     "argv",
     [
         ["plan", "--seed", "0", "--k-max", "-3"],
-        ["demo", "--k-max", "-3", "--no-progress", "--out", "{tmp}"],
+        ["demo", "--k-max", "-3", "--no-progress", "--out", "{tmp}/out"],
         ["e1", "--waypoints", "5", "--k-max", "-3", "--no-progress", "--out", "{tmp}"],
     ],
 )
@@ -85,6 +119,7 @@ def test_a_negative_k_max_is_refused_before_any_planning(tmp_path, capsys, argv)
     assert "error: k_max must be an int >= 0, got -3" in err
     assert "Traceback" not in err
     assert not (tmp_path / "summary.json").exists() and not (tmp_path / "e1.jsonl").exists()
+    assert not (tmp_path / "out").exists()  # a refused input leaves no empty folder
 
 
 def test_a_recording_path_that_is_a_folder_is_refused_before_the_episode(tmp_path, capsys):

@@ -4,7 +4,7 @@ import mujoco
 import pytest
 
 from experiments.cli import main
-from gat_sim.scene import sample_scene
+from gat_sim.scene import MAX_BYSTANDERS, MAX_MOVE_EVENTS, MAX_OBJECTS, sample_scene
 
 
 def test_scene_prints_a_short_description(capsys):
@@ -34,9 +34,17 @@ def test_scene_passes_the_prior_and_event_options_through(tmp_path):
     assert len(doc["events"]) == 2
 
 
-def test_too_many_objects_is_a_clear_error(capsys):
-    assert main(["scene", "--seed", "0", "--objects", "99"]) == 2
-    assert "n_objects must be an integer in [1, 20], got 99" in capsys.readouterr().err
+@pytest.mark.parametrize(
+    ("flag", "limit"),
+    [("--objects", MAX_OBJECTS), ("--bystanders", MAX_BYSTANDERS), ("--events", MAX_MOVE_EVENTS)],
+)
+def test_a_count_beyond_its_limit_is_a_clear_error_naming_the_flag(capsys, flag, limit):
+    with pytest.raises(SystemExit) as info:
+        main(["scene", "--seed", "0", flag, "99"])
+    assert info.value.code == 2
+    low = 1 if flag == "--objects" else 0
+    err = capsys.readouterr().err  # "argument --events/--move-events: ..." for an alias
+    assert f"argument {flag}" in err and f": expected an integer in [{low}, {limit}], got 99" in err
 
 
 @pytest.mark.parametrize("bad", [["--seed", "abc"], ["--seed", "-1"], []])

@@ -258,7 +258,7 @@ def test_a_plan_of_seed_0_is_refused_by_a_rollout_of_seed_5_before_anything_runs
         f"gat-sim rollout: error: {plan} was planned with --seed 0, this rollout has --seed 5: "
         "pass --seed 0 (or plan again)"
     )
-    assert list(out.iterdir()) == []
+    assert not out.exists()  # refused before its output folder is made
 
 
 @pytest.mark.parametrize("recorded", [SEED_0_SCENE, {}], ids=["same_scene", "no_record"])
