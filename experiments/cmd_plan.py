@@ -72,7 +72,6 @@ from experiments.results import output_dir, write_json_atomic
 from experiments.rollout import add_scene_dynamics_arguments, plan_scene
 from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
 from gat_sim.errors import InvalidArgumentError, PlanningError
-from gat_sim.pathogens import DEFAULT_PRESET
 from planners.gat import GATConfig, GATResult, IterationRecord, run_gat, run_generator_only
 from planners.generators.registry import GENERATOR_NAMES, make_generator
 from planners.problem import PlanningProblem, problem_from_json
@@ -140,21 +139,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_progress_argument(parser)
 
 
+#: The options that describe a sampled scene (dest -> flag, what it does there): with
+#: ``--problem`` or ``--patrol`` they would be ignored, so a value other than the default is
+#: refused.
+_SCENE_OPTIONS = {
+    "instruction": ("--instruction", "narrows a sampled scene's targets"),
+    "pathogen": ("--pathogen", "sets the dwell times of a sampled scene's surfaces"),
+    "time_budget": ("--time-budget", "sets a sampled scene's T_max"),
+    "pause_reserve": ("--pause-reserve", "keeps part of a sampled scene's budget for pauses"),
+    "analytic_sweeps": ("--analytic-sweeps", "estimates a sampled scene's dwell times"),
+    "prior_moved": ("--prior-moved", "changes a sampled scene's prior map"),
+    "prior_added": ("--prior-added", "changes a sampled scene's prior map"),
+    "prior_removed": ("--prior-removed", "changes a sampled scene's prior map"),
+    "move_events": ("--move-events", "moves a sampled scene's objects"),
+    "scenario": ("--scenario", "sets what the planner knows of a sampled scene"),
+}
+
+
+def _check_scene_options(args: argparse.Namespace) -> None:
+    """Refuse an option of a sampled scene given with ``--problem`` or ``--patrol``."""
+    if args.problem is None and args.patrol is None:
+        return
+    defaults = argparse.ArgumentParser()
+    add_arguments(defaults)
+    for dest, (flag, what) in _SCENE_OPTIONS.items():
+        if getattr(args, dest) != defaults.get_default(dest):
+            source = "--problem file" if args.problem is not None else "--patrol"
+            raise InvalidArgumentError(f"{flag} {what}; it does nothing with a {source}")
+
+
 def load_problem(args: argparse.Namespace) -> PlanningProblem:
     """The planning problem the arguments name."""
-    if args.instruction is not None and (args.problem is not None or args.patrol is not None):
-        raise InvalidArgumentError(
-            "--instruction narrows a sampled scene's targets, not a --problem file or a --patrol"
-        )
-    if args.pathogen != DEFAULT_PRESET and (args.problem is not None or args.patrol is not None):
-        raise InvalidArgumentError(
-            "--pathogen sets the dwell times of a sampled scene's surfaces, not of a --problem "
-            "file or a --patrol"
-        )
-    if args.time_budget is not None and (args.problem is not None or args.patrol is not None):
-        raise InvalidArgumentError(
-            "--time-budget sets a sampled scene's T_max, not a --problem file's or a --patrol's"
-        )
+    _check_scene_options(args)
     if args.problem is not None:
         try:
             data = json.loads(Path(args.problem).read_bytes().decode("utf-8"))
@@ -223,10 +239,7 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
     from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
     from gat_sim.tasks import Subtask, sequence_to_json
 
-    if args.problem is not None or args.patrol is not None:
-        raise InvalidArgumentError(
-            "--scenario applies to a sampled scene, not a --problem or --patrol"
-        )
+    _check_scene_options(args)
     env = gym.make(
         "gat_sim/Disinfection-v0", lidar=False, track_all_surfaces=True, pathogen=args.pathogen
     )

@@ -73,9 +73,23 @@ def test_plan_refuses_a_pause_reserve_outside_zero_to_one(bad, capsys):
     assert "--pause-reserve" in capsys.readouterr().err
 
 
-def test_plan_refuses_a_time_budget_for_a_patrol(capsys):
-    assert main(["plan", "--patrol", "5", "--time-budget", "10"]) == 2
-    assert "--time-budget" in capsys.readouterr().err
+@pytest.mark.parametrize(
+    "option",
+    [
+        ["--time-budget", "10"],
+        ["--instruction", "disinfect the chairs"],
+        ["--pathogen", "e_coli"],
+        ["--pause-reserve", "0.5"],
+        ["--analytic-sweeps"],
+        ["--prior-moved", "3"],
+        ["--move-events", "1"],
+        ["--scenario", "no_prior"],
+    ],
+)
+def test_plan_refuses_an_option_of_a_sampled_scene_for_a_patrol(capsys, option):
+    assert main(["plan", "--patrol", "5", *option]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"error: {option[0]} " in err and err.endswith("it does nothing with a --patrol")
 
 
 @pytest.mark.slow
