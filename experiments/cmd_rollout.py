@@ -18,6 +18,7 @@ from pathlib import Path
 
 from experiments.arguments import seed_value
 from experiments.rollout import RolloutOptions, add_rollout_arguments, run_rollout
+from gat_sim.errors import InvalidArgumentError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,6 +38,12 @@ def run(args: argparse.Namespace) -> int:
     args.instruction = None
     options = RolloutOptions.from_args(args)
     if args.record is not None:
+        if args.no_record:
+            raise InvalidArgumentError("--record FILE and --no-record contradict: give one")
+        if args.record.suffix != ".rrd" and not args.record.is_dir():  # a folder: run_rollout says
+            raise InvalidArgumentError(
+                f"--record {args.record}: a recording is a .rrd file (gat-sim view reads no other)"
+            )
         options = dataclasses.replace(options, recording=args.record)
     summary = run_rollout(options, plan_path=args.plan)
     return 0 if summary["success"] else 1

@@ -40,6 +40,7 @@ LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
 DEFAULT_TIME_FRACTIONS = (0.05, 0.5, 0.95)
 _START_TIMEOUT_S = 30.0
 _LOAD_TIMEOUT_S = 180.0
+_SIZE = "1600x1000"  # the viewer's window for screenshots, WIDTHxHEIGHT [px]
 _SETTLE_S = 2.0  # let the viewer draw the new time before the screenshot
 _FLAT_SIZE = (64, 40)  # a screenshot shrunk to this many pixels with <= 2 colours is flat
 
@@ -86,7 +87,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="T",
         help="sim_time of each screenshot [s] (default: 5 %%, 50 %%, 95 %% of the recording)",
     )
-    parser.add_argument("--size", default="1600x1000", help="viewer window size WIDTHxHEIGHT [px]")
+    parser.add_argument(
+        "--size", default=_SIZE, help="viewer window size WIDTHxHEIGHT [px] of the screenshots"
+    )
 
 
 def _rerun_executable() -> str:
@@ -238,6 +241,15 @@ def _size(text: str) -> str:
 def run(args: argparse.Namespace) -> int:
     path: Path = args.file
     _check_file(path)
+    if args.screenshot is None:
+        given = [
+            f for f, v, d in (("--times", args.times, None), ("--size", args.size, _SIZE)) if v != d
+        ]
+        if given:
+            raise InvalidArgumentError(
+                f"{' and '.join(given)} {'sets' if len(given) == 1 else 'set'} the screenshots: "
+                "give --screenshot DIR too"
+            )
     if args.screenshot is not None:
         if args.screenshot.exists() and not args.screenshot.is_dir():
             raise InvalidArgumentError(
@@ -264,8 +276,8 @@ def run(args: argparse.Namespace) -> int:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         check = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True)
         if check.returncode != 0:
-            print(check.stderr, file=sys.stderr)
-            return 1
+            reason = (check.stderr.strip().splitlines() or ["rerun rrd verify failed"])[-1]
+            raise InvalidArgumentError(f"{path} is not a valid Rerun recording: {reason}")
         print(f"{path}: a valid Rerun recording ({path.stat().st_size / 1e6:.1f} MB).")
         print("No display here. To watch it, copy it to a machine with a screen and run:")
         print(f"    rerun {path.name}        (pip install rerun-sdk)")

@@ -122,6 +122,19 @@ def test_a_negative_k_max_is_refused_before_any_planning(tmp_path, capsys, argv)
     assert not (tmp_path / "out").exists()  # a refused input leaves no empty folder
 
 
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--record", "r.rrd", "--no-record"], "--record FILE and --no-record contradict"),
+        (["--record", "r.txt"], "--record r.txt: a recording is a .rrd file"),
+    ],
+)
+def test_a_recording_flag_that_cannot_be_met_is_refused(tmp_path, capsys, extra, message):
+    argv = ["rollout", "--seed", "0", "--plan", "plan.json", "--no-progress"]
+    assert main([*argv, "--out", str(tmp_path), *extra]) == 2
+    assert message in _one_line(capsys.readouterr().err)
+
+
 def test_a_recording_path_that_is_a_folder_is_refused_before_the_episode(tmp_path, capsys):
     argv = ["rollout", "--seed", "0", "--plan", "plan.json", "--no-progress"]
     assert main([*argv, "--out", str(tmp_path), "--record", str(tmp_path)]) == 2

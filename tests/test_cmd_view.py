@@ -54,6 +54,33 @@ def test_bad_screenshot_arguments_are_one_line_errors(tmp_path, capsys, extra, m
     assert capsys.readouterr().err.strip() == f"gat-sim view: error: {message}"
 
 
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--times", "1"], "--times sets the screenshots: give --screenshot DIR too"),
+        (["--size", "800x600"], "--size sets the screenshots: give --screenshot DIR too"),
+        (["--times", "1", "--size", "800x600"], "--times and --size set the screenshots"),
+    ],
+)
+def test_screenshot_options_without_screenshot_are_refused_not_ignored(
+    tmp_path, capsys, extra, message
+):
+    rrd = _tiny(tmp_path / "r.rrd")
+    assert main(["view", str(rrd), *extra]) == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # rerun says so too, as it reads
+def test_a_truncated_recording_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    rrd = _tiny(tmp_path / "r.rrd")
+    rrd.write_bytes(rrd.read_bytes()[:-40])
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", str(rrd)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "is not a" in err and str(rrd) in err
+
+
 def test_without_lavapipe_the_screenshot_error_says_what_to_install(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(cmd_view, "LAVAPIPE_ICD", tmp_path / "none.json")
     rrd = _tiny(tmp_path / "r.rrd")
