@@ -100,7 +100,7 @@ class RequestedSurfaces:
                 )
             for s in ids:
                 if s not in known:
-                    raise UnknownNameError("known surface", s, known)
+                    raise UnknownNameError("surface", s, known)
         true_ids = {s.id for s in scene.surfaces()}
         existing = tuple(s for s in ids if s in true_ids)
         tracked = tuple(s.id for s in scene.surfaces()) if track_all else existing

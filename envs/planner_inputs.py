@@ -79,7 +79,7 @@ def sweep_estimates(
     ids = [s for s in ep.requested if s in known] if surface_ids is None else list(surface_ids)
     for sid in ids:
         if sid not in known:
-            raise UnknownNameError("known surface", sid, sorted(known))
+            raise UnknownNameError("surface", sid, sorted(known))
     if ep.believed is None or ep.believed.view is not view:
         scene = view.believed_scene()
         # Dose is not integrated there; the executor wants one surface to hold patches.

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MAX_TIME_BUDGET_MINUTES",
+    "STDOUT",
     "add_llm_threads_argument",
     "add_pathogen_argument",
     "add_progress_argument",
@@ -43,7 +44,17 @@ __all__ = [
     "scenario_name",
     "seed_value",
     "time_budget_minutes",
+    "writes_to_stdout",
 ]
+
+
+#: The output path that means standard output (``--json -``, ``--xml -``).
+STDOUT = "-"
+
+
+def writes_to_stdout(path: object) -> bool:
+    """Whether an output option names standard output (:data:`STDOUT`) rather than a file."""
+    return path is not None and str(path) == STDOUT
 
 
 def non_negative_int(text: str) -> int:

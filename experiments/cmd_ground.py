@@ -22,7 +22,12 @@ import json
 import sys
 from pathlib import Path
 
-from experiments.arguments import add_scenario_argument, instruction_text, seed_value
+from experiments.arguments import (
+    add_scenario_argument,
+    instruction_text,
+    seed_value,
+    writes_to_stdout,
+)
 from experiments.results import output_dir, write_json_atomic
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
@@ -57,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
             "ground does not perceive; `gat-sim plan --seed S --scenario "
             f"{args.scenario} --instruction TEXT` perceives, then grounds and plans"
         )
-    to_stdout = args.json is not None and str(args.json) == "-"
+    to_stdout = writes_to_stdout(args.json)
     if args.json is not None and not to_stdout and args.json.is_dir():
         raise InvalidArgumentError(f"cannot write --json {args.json}: it is a folder")
     view = knowledge_from_prior(sample_scene(args.seed), args.scenario)

@@ -66,6 +66,7 @@ from experiments.arguments import (
     pause_reserve_fraction,
     seed_value,
     time_budget_minutes,
+    writes_to_stdout,
 )
 from experiments.problems import OPEN_LOOP_PAUSE_RESERVE_FRACTION
 from experiments.results import output_dir, write_json_atomic
@@ -134,7 +135,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--k-max", type=int, default=GATConfig().k_max, help="K_max")
     parser.add_argument("--baseline", action="store_true", help="also run the generator alone")
     parser.add_argument(
-        "--json", type=Path, default=None, help="write the plan JSON here (None: print only)"
+        "--json",
+        type=Path,
+        default=None,
+        help="write the plan JSON here ('-' for stdout, in place of the summary; None: print "
+        "only the summary)",
     )
     add_progress_argument(parser)
 
@@ -336,7 +341,8 @@ def run(args: argparse.Namespace) -> int:
             file is written.
     """
     config = GATConfig(k_max=args.k_max, seed=args.seed)  # checked before the problem is built
-    if args.json is not None:  # where the plan goes is checked before the work, not after it
+    to_stdout = writes_to_stdout(args.json)
+    if args.json is not None and not to_stdout:  # checked before the work, not after it
         if args.json.is_dir():
             raise InvalidArgumentError(f"cannot write --json {args.json}: it is a folder")
         output_dir(args.json.parent)
@@ -388,6 +394,10 @@ def run(args: argparse.Namespace) -> int:
         summary += f"; generator alone: {doc['baseline']['path_length_m']:.2f} m"
     if result.dropped:
         summary += f"; dropped {[d.object_id for d in result.dropped]}"
+    if to_stdout:
+        json.dump(doc, sys.stdout, indent=1, allow_nan=False)
+        sys.stdout.write("\n")
+        return 0
     if args.json is not None:
         write_json_atomic(args.json, doc, indent=1)
         summary += f"; wrote {args.json}"

@@ -8,7 +8,13 @@ import logging
 import sys
 from pathlib import Path
 
-from experiments.arguments import add_scenario_argument, bounded_int, non_negative_int, seed_value
+from experiments.arguments import (
+    add_scenario_argument,
+    bounded_int,
+    non_negative_int,
+    seed_value,
+    writes_to_stdout,
+)
 from experiments.results import write_atomic
 from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.errors import InvalidArgumentError
@@ -96,12 +102,8 @@ def _check_writable(path: Path, flag: str) -> None:
         raise InvalidArgumentError(f"{flag} {path}: directory {path.parent} does not exist")
 
 
-def _to_stdout(path: Path | None) -> bool:
-    return path is not None and str(path) == "-"
-
-
 def run(args: argparse.Namespace) -> int:
-    json_to_stdout, xml_to_stdout = _to_stdout(args.json), _to_stdout(args.xml)
+    json_to_stdout, xml_to_stdout = writes_to_stdout(args.json), writes_to_stdout(args.xml)
     if json_to_stdout and xml_to_stdout:
         raise InvalidArgumentError("--json - and --xml - both write to stdout: give one a file")
     if args.json is not None and not json_to_stdout:

@@ -208,3 +208,13 @@ def test_a_scene_plan_records_the_scene_it_was_made_on_and_a_problem_plan_none(t
     problem.write_text(json.dumps(problem_to_json(PlanningProblem.patrol([(1.0, 0.0)]))))
     assert main(["plan", "--problem", str(problem), "--json", str(out), "--no-progress"]) == 0
     assert not set(PLAN_SCENE_KEYS) & set(json.loads(out.read_text()))
+
+
+def test_json_dash_writes_the_plan_to_stdout_not_to_a_file_named_dash(
+    tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    assert main(["plan", "--patrol", "5", "--k-max", "1", "--json", "-", "--no-progress"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["sequence"]) > 0 and "history" in doc
+    assert not (tmp_path / "-").exists()
