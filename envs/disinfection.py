@@ -308,7 +308,7 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         for c in cams:
             if c not in CAMERA_NAMES:
                 raise UnknownNameError("camera", c, CAMERA_NAMES)
-        size = check_render_args(None, "overview", camera_size, ())
+        size = check_render_args(None, "overview", camera_size, (), size_name="camera_size")
         self._camera_names = cams
         self._camera_configs = camera_configs(cams, size)
         # The spaces are fixed: the venue and the robot are the same in every scene.

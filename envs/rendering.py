@@ -73,9 +73,15 @@ def update_poses(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 
 def check_render_args(
-    render_mode: str | None, camera: str, size: Sequence[int], modes: Sequence[str]
+    render_mode: str | None,
+    camera: str,
+    size: Sequence[int],
+    modes: Sequence[str],
+    *,
+    size_name: str = "render_size",
 ) -> tuple[int, int]:
-    """Validate the render arguments of an env; returns (width, height)."""
+    """Validate the render arguments of an env; returns (width, height). ``size_name``: the
+    argument the size came in (named in the error)."""
     if render_mode is not None and render_mode not in modes:
         raise InvalidArgumentError(
             f"render_mode must be None or one of {list(modes)}, got {render_mode!r}"
@@ -84,8 +90,14 @@ def check_render_args(
         raise InvalidArgumentError(
             f"render_camera must be one of {list(RENDER_CAMERAS)}, got {camera!r}"
         )
-    if len(size) != 2 or not all(isinstance(v, (int, np.integer)) and v >= 1 for v in size):
-        raise InvalidArgumentError(f"render_size must be (width, height) >= 1 px, got {size!r}")
+    if (
+        not isinstance(size, (tuple, list, np.ndarray))
+        or len(size) != 2
+        or not all(
+            isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1 for v in size
+        )
+    ):
+        raise InvalidArgumentError(f"{size_name} must be (width, height) >= 1 px, got {size!r}")
     return int(size[0]), int(size[1])
 
 

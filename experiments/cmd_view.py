@@ -107,6 +107,10 @@ def _check_file(path: Path) -> None:
 
     The SDK's reader opens it and reads its first chunk: ``rerun rrd verify`` passes a file that
     is not a recording at all ("0 files verified without error")."""
+    if path.is_dir():
+        raise InvalidArgumentError(
+            f"{path} is a folder; give its .rrd file (e.g. {path}/rollout.rrd)"
+        )
     if not path.is_file():
         raise InvalidArgumentError(f"no such recording: {path}")
     if path.suffix != ".rrd":

@@ -463,7 +463,10 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
         basis = plan_file.get("dwell_basis_s", {})
         if not isinstance(basis, dict):
             raise SequenceFormatError(f"{plan_path}: 'dwell_basis_s' must be an object")
-        u.set_dwell_basis(basis)
+        try:
+            u.set_dwell_basis(basis)
+        except InvalidArgumentError as err:
+            raise SequenceFormatError(f"{plan_path}: 'dwell_basis_s': {err}") from None
         extra.update(plan_file=str(plan_path), requested=list(requested))
     # The whole plan must be executable before anything runs (or is removed).
     if u.codec is None:
@@ -618,9 +621,14 @@ def _requested(
     else:
         requested = _disinfect_targets(sequence, knowledge)
     if not requested:
+        why = (
+            "its 'requested' list is empty"
+            if listed is not None
+            else "no 'requested' list and no DISINFECT of a known surface"
+        )
         raise SequenceFormatError(
-            f"{plan_path}: the plan requests no surface of this scene (no 'requested' list and no "
-            "DISINFECT of a known surface), so its success would be vacuous; nothing was run"
+            f"{plan_path}: the plan requests no surface of this scene ({why}), so its success "
+            "would be vacuous; nothing was run"
         )
     return requested
 

@@ -192,3 +192,8 @@ def test_the_shared_screenshot_tool_sees_the_layout_with_no_view_reports(execute
     assert len(views) >= 8 and all(line.endswith("reports=[]") for line in views), views
     assert not [line for line in result.stdout.splitlines() if line.startswith("LOG ERROR")]
     assert _colours(out / "shot_t0020.png") > 50
+
+
+def test_a_folder_given_as_the_recording_names_the_file_to_give(tmp_path, capsys):
+    assert main(["view", str(tmp_path)]) == 2
+    assert f"{tmp_path} is a folder; give its .rrd file" in capsys.readouterr().err

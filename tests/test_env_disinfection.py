@@ -753,3 +753,9 @@ def test_a_plan_files_dwell_basis_is_what_its_dwell_is_scaled_from():
         with pytest.raises(InvalidArgumentError, match="dwell basis of"):
             u.set_dwell_basis({CHAIR[0]: bad})
     env.close()
+
+
+@pytest.mark.parametrize("size", [5, (-5, 10), (True, 3)])
+def test_a_bad_camera_size_is_refused_naming_camera_size(size):
+    with pytest.raises(InvalidArgumentError, match=r"^camera_size must be \(width, height\)"):
+        make(cameras=("top_camera",), camera_size=size)

@@ -266,3 +266,18 @@ def test_a_plan_of_the_same_scene_or_without_a_record_is_executed(tmp_path, reco
     code, summary = _rollout(tmp_path, {"sequence": CHAIR_PLAN, **recorded}, "--no-record")
     assert code == 0 and summary["success"] is True
     assert summary["plan"] == CHAIR_PLAN
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        ({"requested": []}, "requests no surface of this scene (its 'requested' list is empty)"),
+        ({"dwell_basis_s": {"chair_00/back": -1}}, "plan.json: 'dwell_basis_s': dwell basis of"),
+    ],
+)
+def test_a_plan_files_bad_request_or_dwell_basis_is_refused_naming_the_file(
+    tmp_path, capsys, extra, message
+):
+    code, _ = _rollout(tmp_path, {"sequence": CHAIR_PLAN, **extra}, "--no-record")
+    assert code == 2
+    assert message in _one_line_error(capsys)
