@@ -39,7 +39,6 @@ best tour, with the tour features 9 %).
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from collections.abc import Sequence
@@ -49,7 +48,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 
 from experiments.e1 import _problem, patrol_instance, reference_length_m
-from experiments.results import output_dir, write_atomic
+from experiments.results import output_dir, write_atomic, write_json_atomic
 from gat_sim.errors import InvalidArgumentError
 from planners.gat import GATConfig, random_permutation_sequence, run_gat, run_generator_only
 from planners.generators.nn import NNGenerator, stack_replays
@@ -229,7 +228,7 @@ def run_transfer(
                 staged.unlink(missing_ok=True)
 
         result_doc["weights"] = str(write_atomic(weights, save))
-    (out / "transfer.json").write_text(json.dumps(result_doc, indent=1) + "\n")
+    write_json_atomic(out / "transfer.json", result_doc, indent=1)
     _plot(curve, before, after, out / "learning_curve.png")
     return result_doc
 
@@ -272,5 +271,5 @@ def _plot(
     )
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
