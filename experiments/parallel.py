@@ -157,8 +157,35 @@ def cell_map(
         with _dask_executor(dask) as executor:
             _drain(executor, fn, cells, on_result, kwargs)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts)
+    try:
         _drain(pool, fn, cells, on_result, kwargs)
+    except BaseException:
+        _stop(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _ignore_interrupts() -> None:
+    """In a pool worker: leave Ctrl-C to the client. A terminal sends SIGINT to the whole
+    process group, and a worker that takes it fails its cell and goes on to the next one it
+    holds; the client stops the workers instead (:func:`_stop`)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop a local pool now: the cells not started are dropped and the running ones killed
+    (a suite that stops, on Ctrl-C or on a failed cell, throws their results away; the cells
+    finished before are in its log). Waiting for them took up to a whole cell (23 s of E2)."""
+    # CPython's pid -> Process map (Python 3.14 has pool.terminate_workers() for this).
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        proc.join(timeout=5.0)
 
 
 def _failed(cell: Any, err: Exception, done: int) -> CellFailedError:

@@ -95,3 +95,33 @@ def test_a_cell_that_raises_stops_the_suite_names_the_cell_and_runs_no_more_cell
     # few to its workers' queue ahead; those run).
     assert ran <= 8
     assert all(r != [1] for r in got)
+
+
+def sleep_and_note_pid(seconds: float, *, folder: str) -> int:
+    """A cell that writes its worker's pid, then sleeps."""
+    import time
+    from pathlib import Path
+
+    Path(folder, f"pid_{os.getpid()}").write_text("")
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def _interrupt(cell, result):
+    raise KeyboardInterrupt  # as Ctrl-C lands in the client while it hands out a result
+
+
+def test_ctrl_c_stops_a_local_pools_running_cells_at_once(tmp_path):
+    import time
+
+    cells = [(0.0,), (60.0,), (60.0,), (60.0,)]
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        cell_map(sleep_and_note_pid, cells, _interrupt, workers=2, folder=str(tmp_path))
+    # Not a timing target: the two 60 s cells are not waited for, their workers are gone.
+    assert time.perf_counter() - t0 < 30.0
+    pids = [int(p.name.split("_")[1]) for p in tmp_path.glob("pid_*")]
+    assert pids
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
