@@ -138,8 +138,8 @@ def cell_map(
         **kwargs: Passed to every call of ``fn``.
 
     Raises:
-        CellFailedError: a cell raised (the cells not started are dropped; those finished were
-            handed to ``on_result``).
+        CellFailedError: a cell raised (the cells not started are dropped and, in a local pool,
+            the running ones killed; those finished were handed to ``on_result``).
         InvalidArgumentError: a bad ``workers`` or ``dask``, a missing dask extra, an
             unreachable scheduler.
     """
