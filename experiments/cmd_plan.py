@@ -162,11 +162,14 @@ _SCENE_OPTIONS = {
 
 
 def _check_scene_options(args: argparse.Namespace) -> None:
-    """Refuse an option of a sampled scene given with ``--problem`` or ``--patrol``."""
-    if args.problem is None and args.patrol is None:
-        return
+    """Refuse an option of a sampled scene given with ``--problem`` or ``--patrol``, and
+    ``--room`` without ``--patrol``."""
     defaults = argparse.ArgumentParser()
     add_arguments(defaults)
+    if args.patrol is None and args.room != defaults.get_default("room"):
+        raise InvalidArgumentError("--room sets a --patrol's area; it does nothing without one")
+    if args.problem is None and args.patrol is None:
+        return
     for dest, (flag, what) in _SCENE_OPTIONS.items():
         if getattr(args, dest) != defaults.get_default(dest):
             source = "--problem file" if args.problem is not None else "--patrol"
@@ -175,7 +178,6 @@ def _check_scene_options(args: argparse.Namespace) -> None:
 
 def load_problem(args: argparse.Namespace) -> PlanningProblem:
     """The planning problem the arguments name."""
-    _check_scene_options(args)
     if args.problem is not None:
         try:
             data = json.loads(Path(args.problem).read_bytes().decode("utf-8"))
@@ -244,7 +246,6 @@ def _plan_perceived(args: argparse.Namespace, config: GATConfig) -> tuple[Any, d
     from experiments.perception_stage import perceive_and_plan, requested_true_surfaces
     from gat_sim.tasks import Subtask, sequence_to_json
 
-    _check_scene_options(args)
     env = gym.make(
         "gat_sim/Disinfection-v0", lidar=False, track_all_surfaces=True, pathogen=args.pathogen
     )
@@ -341,6 +342,7 @@ def run(args: argparse.Namespace) -> int:
             file is written.
     """
     config = GATConfig(k_max=args.k_max, seed=args.seed)  # checked before the problem is built
+    _check_scene_options(args)
     to_stdout = writes_to_stdout(args.json)
     if args.json is not None and not to_stdout:  # checked before the work, not after it
         if args.json.is_dir():

@@ -218,3 +218,8 @@ def test_json_dash_writes_the_plan_to_stdout_not_to_a_file_named_dash(
     doc = json.loads(capsys.readouterr().out)
     assert len(doc["sequence"]) > 0 and "history" in doc
     assert not (tmp_path / "-").exists()
+
+
+def test_room_without_a_patrol_is_refused_not_ignored(capsys):
+    assert main(["plan", "--room", "2"]) == 2
+    assert "--room sets a --patrol's area; it does nothing without one" in capsys.readouterr().err
