@@ -22,6 +22,7 @@ from collections.abc import Hashable
 from pathlib import Path
 from typing import Any
 
+from experiments.arguments import non_negative_int, positive_int
 from experiments.e2 import E2Options, run_suite, trial_key
 from experiments.instructions import load_instructions
 from experiments.results import ResultsLog
@@ -46,9 +47,11 @@ def timed(options: E2Options) -> tuple[float, dict[Hashable, dict[str, Any]]]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=2, help="Dask workers N to compare")
-    parser.add_argument("--instructions", type=int, default=6, help="the first K instructions")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--workers", type=positive_int, default=2, help="Dask workers N to compare")
+    parser.add_argument(
+        "--instructions", type=positive_int, default=6, help="the first K instructions"
+    )
+    parser.add_argument("--seeds", type=non_negative_int, nargs="+", default=[0])
     parser.add_argument("--methods", nargs="+", default=["gat", "llm_dyn"])
     args = parser.parse_args()
     instructions = tuple(load_instructions()[: args.instructions])

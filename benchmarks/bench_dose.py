@@ -19,6 +19,7 @@ import time
 import mujoco
 import numpy as np
 
+from experiments.arguments import non_negative_int, positive_int
 from gat_sim.dose import DoseConfig, DoseIntegrator, LampModel, lamp_pose_along_normal
 from gat_sim.lamp import frame_from_axis
 from gat_sim.patches import SurfacePatches
@@ -34,8 +35,8 @@ def sweep(dose: DoseIntegrator, data: mujoco.MjData, poses) -> float:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=positive_int, default=5)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     args = parser.parse_args()
     scene = sample_scene(args.seed, n_bystanders=2)
     model = scene.compile()

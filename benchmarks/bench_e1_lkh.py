@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments.arguments import positive_int
+
 GAT_ARMS = ("gat_nn", "gat_llm", "am_only")
 
 
@@ -40,7 +42,7 @@ def lkh_length(dist: np.ndarray, runs: int) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--e1", type=Path, default=Path("docs/e1/e1.jsonl"))
-    parser.add_argument("--runs", type=int, nargs="+", default=[1, 10])
+    parser.add_argument("--runs", type=positive_int, nargs="+", default=[1, 10])
     args = parser.parse_args()
     try:
         import elkai  # noqa: F401

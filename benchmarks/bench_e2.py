@@ -57,6 +57,7 @@ import experiments.problems as problems
 import experiments.rollout as rollout
 import gat_sim.recording_observer as recording_observer
 from envs.disinfection import DisinfectionEnv
+from experiments.arguments import non_negative_int
 from experiments.cmd_demo import demo_options
 from experiments.e2 import run_trial
 from experiments.instructions import load_instructions
@@ -215,7 +216,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--methods", nargs="+", default=["gat", "llm_stat"])
     parser.add_argument("--instructions", nargs="+", default=["i01", "i04", "i08"])
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0])
+    parser.add_argument("--seeds", nargs="+", type=non_negative_int, default=[0])
     parser.add_argument(
         "--demo",
         action="store_true",

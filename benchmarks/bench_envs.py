@@ -27,6 +27,7 @@ import numpy as np
 
 import envs  # noqa: F401  (registers the ids)
 from envs.disinfection import DisinfectionEnv
+from experiments.arguments import non_negative_int, positive_int
 from gat_sim.tasks import Op, Subtask
 
 
@@ -94,9 +95,9 @@ def bench_disinfection(n_objects: int, seed: int) -> None:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--waypoints", type=int, nargs="*", default=[51, 125])
-    p.add_argument("--seeds", type=int, nargs="*", default=[0, 1])
-    p.add_argument("--objects", type=int, default=6)
+    p.add_argument("--waypoints", type=positive_int, nargs="*", default=[51, 125])
+    p.add_argument("--seeds", type=non_negative_int, nargs="*", default=[0, 1])
+    p.add_argument("--objects", type=positive_int, default=6)
     args = p.parse_args()
     for n in args.waypoints:
         for s in args.seeds:

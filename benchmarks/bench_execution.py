@@ -39,6 +39,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from experiments.arguments import non_negative_int, positive_int
 from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, SubtaskResult
 from gat_sim.fsm import ExecState
 from gat_sim.scene import sample_scene
@@ -185,9 +186,9 @@ def run(mode: ExecutionMode, seed: int, n_objects: int, n_bystanders: int) -> No
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--objects", type=int, default=12)
-    parser.add_argument("--bystanders", type=int, default=2)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
+    parser.add_argument("--objects", type=positive_int, default=12)
+    parser.add_argument("--bystanders", type=non_negative_int, default=2)
     parser.add_argument(
         "--modes",
         nargs="+",

@@ -32,6 +32,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
+from experiments.arguments import positive_int
 from planners.gat import GATConfig, run_gat, run_generator_only
 from planners.generators.base import Feedback
 from planners.generators.nn import NNGenerator
@@ -130,9 +131,9 @@ def learning_in_loop(n_problems: int) -> None:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--sizes", type=int, nargs="+", default=[51, 125])
-    parser.add_argument("--learning-problems", type=int, default=5)
+    parser.add_argument("--seeds", type=positive_int, default=5)
+    parser.add_argument("--sizes", type=positive_int, nargs="+", default=[51, 125])
+    parser.add_argument("--learning-problems", type=positive_int, default=5)
     args = parser.parse_args()
     e1(args.sizes, args.seeds)
     learning(args.learning_problems)

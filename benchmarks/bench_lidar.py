@@ -16,6 +16,7 @@ import time
 
 import mujoco
 
+from experiments.arguments import non_negative_int, positive_int
 from gat_sim.scene import reset_data, sample_scene
 from gat_sim.sensors import Lidar, LidarConfig
 
@@ -24,8 +25,8 @@ AIM_S = 0.010
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=50)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=positive_int, default=50)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     args = parser.parse_args()
     model = sample_scene(args.seed).compile()
     data = mujoco.MjData(model)

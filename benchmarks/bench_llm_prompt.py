@@ -10,6 +10,8 @@ tokenizers; no tokenizer is bundled, so measure with your model's own for exact 
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from gat_sim.tasks import Op, Subtask
@@ -58,7 +60,8 @@ def _disinfection(n: int, rng: np.random.Generator) -> tuple[PromptScene, list[S
     return PromptScene((pts[0, 0], pts[0, 1]), targets, d), best
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)  # --help
     rng = np.random.default_rng(0)
     cases = [
         ("patrol 51 waypoints", *_patrol(51, rng)),

@@ -27,6 +27,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices; see bench_
 
 import numpy as np
 
+from experiments.arguments import positive_int
 from experiments.transfer import held_out_instance, nn_alone_gap, patrol_problem
 from gat_sim.tasks import Op, Subtask
 from planners.gat import random_permutation_sequence
@@ -53,8 +54,8 @@ def _held_out_gaps(nn: NNGenerator, tests: list[tuple[Any, float]]) -> list[floa
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--train", type=int, default=40, help="training patrols")
-    parser.add_argument("--steps", type=int, default=1200, help="Adam steps")
+    parser.add_argument("--train", type=positive_int, default=40, help="training patrols")
+    parser.add_argument("--steps", type=positive_int, default=1200, help="Adam steps")
     args = parser.parse_args()
     t0 = time.perf_counter()
     tests = [held_out_instance(51, s) for s in TEST_SEEDS]

@@ -30,6 +30,7 @@ import gymnasium as gym
 import envs  # noqa: F401  (registers gat_sim/Disinfection-v0)
 from envs.disinfection import DEFAULT_TIME_BUDGET_MIN, DisinfectionEnv
 from experiments.agent import plan_episode
+from experiments.arguments import non_negative_int
 from experiments.closed_loop import run_closed_loop
 from experiments.problems import OPEN_LOOP_PAUSE_RESERVE_FRACTION
 from experiments.rollout import RolloutOptions
@@ -72,7 +73,7 @@ def measure(seed: int) -> dict[str, Any]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(10)))
+    parser.add_argument("--seeds", type=non_negative_int, nargs="+", default=list(range(10)))
     parser.add_argument("--json", type=Path, default=None, help="write the rows here")
     args = parser.parse_args()
     rows = []

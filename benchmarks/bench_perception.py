@@ -32,6 +32,7 @@ from typing import cast
 
 import mujoco
 
+from experiments.arguments import non_negative_int, positive_int
 from gat_sim.catalog_zero_shot import with_zero_shot_objects
 from gat_sim.executor import Executor
 from gat_sim.knowledge import ROOM_TARGET, region_id
@@ -114,8 +115,8 @@ def run_seed(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), default=None)
+    parser.add_argument("--seeds", type=non_negative_int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--size", type=positive_int, nargs=2, metavar=("W", "H"), default=None)
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument(
         "--driven",

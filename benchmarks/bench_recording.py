@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from experiments.arguments import non_negative_int, positive_int
 from experiments.cmd_demo import demo_options
 from experiments.rollout import run_rollout
 
@@ -54,8 +55,8 @@ def run_once(seed: int, out: Path, *, record: bool, replan: bool) -> tuple[float
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
+    parser.add_argument("--repeats", type=positive_int, default=1)
     parser.add_argument("--open-loop", action="store_true", help="execute the first plan as is")
     parser.add_argument("--out", type=Path, default=Path("/tmp/bench_recording"))
     args = parser.parse_args()

@@ -44,6 +44,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from experiments.arguments import non_negative_int, positive_int
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, Scenario
 from gat_sim.perception.naming import UNNAMED_PREFIX
 from gat_sim.raycast import RAY_THREADS_ENV
@@ -150,8 +151,8 @@ def main() -> int:
         choices=[s.value for s in Scenario],
         default=[s.value for s in PERCEPTION_SCENARIOS],
     )
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4, 5])
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seeds", nargs="+", type=non_negative_int, default=[0, 1, 2, 3, 4, 5])
+    parser.add_argument("--workers", type=positive_int, default=2)
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--reference", type=Path, default=None, help="an earlier --json")
     parser.add_argument(

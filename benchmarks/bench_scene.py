@@ -12,6 +12,7 @@ import argparse
 import statistics
 import time
 
+from experiments.arguments import positive_int
 from gat_sim.scene import sample_scene
 
 TARGET_MS = 50.0
@@ -19,7 +20,7 @@ TARGET_MS = 50.0
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=30, help="number of seeds to time")
+    parser.add_argument("--seeds", type=positive_int, default=30, help="number of seeds to time")
     args = parser.parse_args()
     sample_scene(0).compile()  # warm-up
     sample_ms, compile_ms, objects = [], [], []

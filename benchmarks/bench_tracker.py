@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.arguments import non_negative_int, positive_int
 from experiments.cmd_demo import demo_options
 from experiments.people_aware import HOLD_LOOKAHEAD_S, DwellHold
 from experiments.rollout import run_rollout
@@ -147,8 +148,8 @@ def replay(cap: Capture) -> tuple[float, float, str]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
+    parser.add_argument("--repeats", type=positive_int, default=3)
     parser.add_argument("--out", type=Path, default=Path("/tmp/bench_tracker"))
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")

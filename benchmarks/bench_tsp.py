@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments.arguments import non_negative_int, positive_int
 from planners.christofides import christofides
 from planners.local_search import BACKENDS, resolve_backend
 from planners.spatial import LocalSearchConfig, solve_tour, tour_length
@@ -65,13 +66,20 @@ def load_instances(folder: Path, names: list[str] | None) -> list[dict]:
     if not files:
         raise SystemExit(f"no TSPLIB *.json files in {folder} (use --tsplib DIR)")
     out = []
+    available = []
     for f in files:
         inst = json.loads(f.read_text())
         if inst.get("edge_weight_type") != "EUC_2D":
             continue
+        available.append(inst["name"])
         if names and inst["name"] not in names:
             continue
         out.append(inst)
+    unknown = sorted(set(names or ()) - set(available))
+    if unknown:
+        raise SystemExit(
+            f"unknown TSPLIB instances {unknown} in {folder}; valid: {', '.join(sorted(available))}"
+        )
     return sorted(out, key=lambda i: (i["dimension"], i["name"]))
 
 
@@ -254,30 +262,38 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--tsplib", type=Path, default=DEFAULT_TSPLIB, help="folder of TSPLIB JSON")
     ap.add_argument("--instances", nargs="*", help="instance names (default: all)")
-    ap.add_argument("--seed", type=int, default=0, help="seed of solve_tour's kicks")
+    ap.add_argument("--seed", type=non_negative_int, default=0, help="seed of solve_tour's kicks")
     ap.add_argument("--kicks-per-node", type=float, default=None, help="kick budget per node")
-    ap.add_argument("--repeat", type=int, default=1, help="timing repeats (best time shown)")
+    ap.add_argument(
+        "--repeat", type=positive_int, default=1, help="timing repeats (best time shown)"
+    )
     ap.add_argument(
         "--open",
         action="store_true",
         help="open path from node 0 (free end); gaps are then to LKH-3's path, not an optimum",
     )
     ap.add_argument("--no-reference", action="store_true", help="skip elkai, OR-Tools, fast-tsp")
-    ap.add_argument("--elkai-runs", type=int, default=1, help="LKH runs per instance")
-    ap.add_argument("--ortools-time-s", type=int, default=1, help="OR-Tools time limit [s]")
+    ap.add_argument("--elkai-runs", type=positive_int, default=1, help="LKH runs per instance")
+    ap.add_argument(
+        "--ortools-time-s", type=positive_int, default=1, help="OR-Tools time limit [s]"
+    )
     ap.add_argument("--no-tsplib", action="store_true", help="skip the TSPLIB table")
     ap.add_argument(
         "--backend", choices=BACKENDS, default="auto", help="local-search inner loop (same tours)"
     )
     ap.add_argument(
         "--random-sizes",
-        type=int,
+        type=positive_int,
         nargs="*",
         default=list(RANDOM_SIZES),
         help="sizes of the random-instance table (none: skip it)",
     )
     ap.add_argument(
-        "--random-seeds", type=int, nargs="+", default=[0], help="random instances per size"
+        "--random-seeds",
+        type=non_negative_int,
+        nargs="+",
+        default=[0],
+        help="random instances per size",
     )
     args = ap.parse_args(argv)
     cfg = (

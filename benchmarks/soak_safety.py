@@ -45,6 +45,7 @@ import numpy as np
 import envs  # noqa: F401  (registers the environments)
 from envs.actions import MAX_DWELL_S
 from envs.disinfection import DisinfectionEnv
+from experiments.arguments import non_negative_int, positive_int
 from gat_sim.executor import ExecutionMode, Executor
 from gat_sim.tasks import Op, Subtask
 
@@ -193,9 +194,11 @@ def run_episode(env: gym.Env[Any, Any], episode: int, seed: int, stats: SoakStat
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=20, help="episodes to run")
+    parser.add_argument("--episodes", type=positive_int, default=20, help="episodes to run")
     parser.add_argument("--minutes", type=float, default=None, help="wall-time cap [min]")
-    parser.add_argument("--seed", type=int, default=0, help="base seed of the episodes")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="base seed of the episodes"
+    )
     parser.add_argument(
         "--mode", choices=[m.value for m in ExecutionMode], default="kinematic", help="execution"
     )

@@ -91,8 +91,11 @@ def seed_value(text: str) -> int:
 
 
 def positive_int(text: str) -> int:
-    """An integer >= 1 (threads, sizes)."""
-    value = non_negative_int(text)
+    """An integer >= 1 (threads, sizes, repeats)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
     return value
