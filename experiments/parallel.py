@@ -64,8 +64,21 @@ def check_dask_address(text: str) -> str:
     return text
 
 
+def _local_workers(asked: int, cells: int, flag: str) -> int:
+    """How many local worker processes to start: no more than there are cells (a worker with
+    no cell is a process forked for nothing), with a warning when they outnumber the CPUs this
+    process may use (they then share the cores)."""
+    import os
+
+    n = max(1, min(asked, cells))
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    if cpus and n > cpus:
+        log.warning("%s %d: %d worker processes on %d CPU(s) share the cores", flag, asked, n, cpus)
+    return n
+
+
 @contextmanager
-def _dask_executor(address: str) -> Iterator[Executor]:
+def _dask_executor(address: str, cells: int) -> Iterator[Executor]:
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -98,7 +111,7 @@ def _dask_executor(address: str) -> Iterator[Executor]:
         }
         with dask.config.set(settings):
             cluster = LocalCluster(
-                n_workers=int(m.group(1)),
+                n_workers=_local_workers(int(m.group(1)), cells, "--dask local:N"),
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=None,
@@ -154,10 +167,13 @@ def cell_map(
             on_result(cell, result)
         return
     if dask is not None:
-        with _dask_executor(dask) as executor:
+        with _dask_executor(dask, len(cells)) as executor:
             _drain(executor, fn, cells, on_result, kwargs)
         return
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts)
+    pool = ProcessPoolExecutor(
+        max_workers=_local_workers(workers, len(cells), "--workers"),
+        initializer=_ignore_interrupts,
+    )
     try:
         _drain(pool, fn, cells, on_result, kwargs)
     except BaseException:

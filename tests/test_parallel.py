@@ -125,3 +125,17 @@ def test_ctrl_c_stops_a_local_pools_running_cells_at_once(tmp_path):
     for pid in pids:
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
+
+
+def worker_pid(x: int) -> list[int]:
+    return [os.getpid()]
+
+
+def test_a_pool_starts_no_more_workers_than_cells_and_warns_beyond_the_cpus(caplog):
+    pids: set = set()
+    cell_map(worker_pid, [(1,), (2,)], lambda cell, r: pids.update(r), workers=12)
+    assert 1 <= len(pids) <= 2  # two cells: at most two workers, not twelve
+    cpus = len(os.sched_getaffinity(0))
+    caplog.clear()
+    cell_map(worker_pid, [(k,) for k in range(cpus + 1)], lambda c, r: None, workers=cpus + 1)
+    assert f"{cpus + 1} worker processes on {cpus} CPU(s) share the cores" in caplog.text
