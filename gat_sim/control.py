@@ -14,7 +14,7 @@ Two modes (:class:`ExecutionMode`), same plan, same dose model:
   position error, the arm's position servos get the reference, and ``mj_step`` runs
   ``control_dt_s / timestep`` times. A pause brakes to a stop (a velocity step, outside the jerk
   limit: an emergency stop). NaN/Inf or a MuJoCo instability warning raises
-  :class:`~gat_sim.errors.PhysicsError`.
+  :class:`~gat_sim.errors.PhysicsError` (:meth:`TrajectoryFollower.check_physics`).
 * ``kinematic``: ``qpos`` is set exactly along the trajectory and ``mj_kinematics`` run at
   ``kinematic_dt_s``.
 
@@ -57,6 +57,34 @@ _INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
 )
+# The quantity each warning's ``lastinfo`` indexes (a qpos address for BADQPOS, a DOF otherwise).
+_WARNING_QUANTITY = {
+    mujoco.mjtWarning.mjWARN_BADQACC: "qacc",
+    mujoco.mjtWarning.mjWARN_BADQPOS: "qpos",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
+}
+#: Most non-finite entries a :class:`~gat_sim.errors.PhysicsError` message names one by one.
+_MAX_NAMED_ENTRIES = 6
+
+
+def _joint_of(model: mujoco.MjModel, quantity: str, i: int) -> str:
+    """The name of the joint that entry ``i`` of ``qpos`` or of a DOF-sized vector belongs to."""
+    if quantity == "qpos":
+        # jnt_qposadr increases with the joint id: the joint is the last one starting at or before i.
+        jnt = int(np.searchsorted(model.jnt_qposadr, i, side="right")) - 1
+    else:
+        jnt = int(model.dof_jntid[i])
+    return model.joint(jnt).name or f"joint {jnt}"
+
+
+def _nonfinite_entries(model: mujoco.MjModel, data: mujoco.MjData) -> list[str]:
+    """The entries of ``qpos`` and ``qvel`` that are NaN or Inf, as ``"qvel[3] (lift_joint) =
+    nan"`` (empty when the state is finite)."""
+    out = []
+    for quantity, values in (("qpos", data.qpos), ("qvel", data.qvel)):
+        for i in np.flatnonzero(~np.isfinite(values)).tolist():
+            out.append(f"{quantity}[{i}] ({_joint_of(model, quantity, i)}) = {values[i]}")
+    return out
 
 
 #: Longest stretch of a physics-mode hold run as one ``mj_step`` call [s] (see
@@ -321,7 +349,7 @@ class TrajectoryFollower:
                         last_hold_sample + cfg.hold_dose_period_s - t if self.lamp_on else math.inf,
                     )
                     step = calls * dt
-                self._physics_step(cfg, q_ref, v_ref, paused_since is not None, calls)
+                self._physics_step(cfg, q_ref, v_ref, paused_since is not None, calls, t)
             else:
                 if paused_since is None:
                     d.qpos[self._qadr] = traj.position(tau + step)
@@ -384,8 +412,11 @@ class TrajectoryFollower:
         q_ref: np.ndarray,
         v_ref: np.ndarray,
         paused: bool,
-        calls: int = 1,
+        calls: int,
+        t_s: float,
     ) -> None:
+        """One control call: set the controls, run ``calls`` control periods of ``mj_step`` as
+        one call from episode time ``t_s`` [s], then :meth:`check_physics`."""
         d, m = self.data, self.model
         # Plain floats, the same operations as on the arrays (so the same controls, bit for bit).
         qpos, i = self._qpos, self._qadr_ints
@@ -403,25 +434,75 @@ class TrajectoryFollower:
         ctrl[a[2]] = wyaw
         for k, value in zip(a[ARM], arm, strict=True):
             ctrl[k] = value
+        n = self._n_sub * calls
         if self.ctrl_log is None:
-            mujoco.mj_step(m, d, self._n_sub * calls)
+            mujoco.mj_step(m, d, n)
         else:
-            self.ctrl_log.append((ctrl.copy(), self._n_sub * calls))
+            self.ctrl_log.append((ctrl.copy(), n))
             t0 = time.perf_counter()
-            mujoco.mj_step(m, d, self._n_sub * calls)
+            mujoco.mj_step(m, d, n)
             self.step_wall_s += time.perf_counter() - t0
-        self.check_physics()
+        self.check_physics(t_s, n)
 
-    def check_physics(self) -> None:
+    def check_physics(self, call_t_s: float | None = None, substeps: int = 0) -> None:
         """Raise :class:`PhysicsError` on NaN/Inf in the state or a MuJoCo instability warning.
 
-        Runs after every control step, so it costs two dot products and three reads: a NaN or
-        an Inf anywhere in ``qpos`` / ``qvel`` makes their squared norm non-finite.
+        Runs after every control call, so its cost on a good state is two dot products and three
+        reads: a NaN or an Inf anywhere in ``qpos`` / ``qvel`` makes their squared norm
+        non-finite, and the warning counters are read as they are. Everything else is done only
+        on the way to the error, which names what went bad:
+
+        * NaN/Inf in the state: the entries of ``qpos`` / ``qvel`` and their joints, at the time
+          of ``data`` now.
+        * A MuJoCo warning (``mjWARN_BADQPOS``, ``mjWARN_BADQVEL``, ``mjWARN_BADQACC``): MuJoCo
+          met a NaN or a value over ``mjMAXVAL`` in that quantity in a substep (``qpos`` and
+          ``qvel`` are checked at its start, ``qacc`` after its forward dynamics; the warning's
+          ``lastinfo`` is the ``qpos`` address or the DOF, named with its joint) and reset
+          ``data`` (``qpos0``, time 0), and a merged call went on stepping the reset model. With ``call_t_s`` and ``substeps`` (the call just made, as
+          :meth:`follow` passes them) the fault's time is the start of the substep that reset:
+          the call's start plus the substeps before it, which are the call's substeps less those
+          run after the reset (``data.time / timestep``); ``data.time`` is put back there, so the
+          episode's clock never runs backwards and ends at the fault (the state stays MuJoCo's
+          reset one). Were the reset state to fault again within the same call, that is the
+          last reset's time; the message gives the call's start too.
+
+        Args:
+            call_t_s: Episode time [s] when the ``mj_step`` call just made began; None: no call
+                (a check of the state as it is).
+            substeps: The substeps (``mj_step`` timesteps) of that call.
         """
         # q . q is NaN or Inf when any element is (MuJoCo keeps |q| far below 1e154).
         if not math.isfinite(self._qpos.dot(self._qpos) + self._qvel.dot(self._qvel)):
-            raise PhysicsError(f"NaN/Inf in the state at t = {self.data.time:.3f} s")
+            bad = _nonfinite_entries(self.model, self.data)
+            shown = ", ".join(bad[:_MAX_NAMED_ENTRIES]) + (
+                " ..." if len(bad) > _MAX_NAMED_ENTRIES else ""
+            )
+            raise PhysicsError(f"NaN/Inf in the state at t = {self.data.time:.3f} s: {shown}")
         counts = self._warnings
         for k, w in zip(self._warning_ids, _INSTABILITY_WARNINGS, strict=True):
             if counts[k]:
-                raise PhysicsError(f"MuJoCo warning {w.name} at t = {self.data.time:.3f} s")
+                raise self._reset_error(w, call_t_s, substeps)
+
+    def _reset_error(
+        self, warning: mujoco.mjtWarning, call_t_s: float | None, substeps: int
+    ) -> PhysicsError:
+        """The error for an instability warning (see :meth:`check_physics`); puts ``data.time``
+        back at the fault when the call is known."""
+        d, m = self.data, self.model
+        quantity = _WARNING_QUANTITY[warning]
+        i = int(d.warning[int(warning)].lastinfo)
+        what = f"{quantity}[{i}] ({_joint_of(m, quantity, i)}) NaN, Inf or over mjMAXVAL"
+        reset = "MuJoCo reset the state (qpos0) and the episode cannot go on"
+        if call_t_s is None or substeps < 1:
+            return PhysicsError(
+                f"MuJoCo warning {warning.name} at t = {d.time:.3f} s: {what}; {reset}"
+            )
+        dt = m.opt.timestep
+        start = call_t_s + self._t0
+        before = min(max(substeps - round(d.time / dt), 0), substeps - 1)
+        fault = start + before * dt
+        d.time = fault
+        return PhysicsError(
+            f"MuJoCo warning {warning.name} at t = {fault:.3f} s: {what} in substep {before + 1} "
+            f"of the {substeps}-substep step call from t = {start:.3f} s; {reset}"
+        )

@@ -36,7 +36,8 @@ trajectories):
   ``control_dt_s / timestep`` times; dose is sampled at the dose integrator's rate while the lamp
   is on and the robot moves, and every ``hold_dose_period_s`` (1 s) while the servos hold a
   viewpoint. A pause brakes to a stop (a velocity step, outside the jerk limit: an emergency
-  stop). NaN/Inf or a MuJoCo instability warning raises :class:`~gat_sim.errors.PhysicsError`.
+  stop). NaN/Inf or a MuJoCo instability warning raises :class:`~gat_sim.errors.PhysicsError`
+  at the time of the fault (:meth:`gat_sim.control.TrajectoryFollower.check_physics`).
 * ``kinematic``: ``qpos`` is set exactly along the trajectory and ``mj_kinematics`` run at
   ``kinematic_dt_s``; dose (with occlusion) is sampled at the integrator's rate while the lamp is
   on *and the robot moves*, and at both ends of every static hold (the irradiance of a static lamp
@@ -47,6 +48,10 @@ trajectories):
 Bad targets: a subtask naming an object or surface the scene does not have is rejected with a
 ``known_target`` violation (logic level), like the FSM's own precondition checks.
 
+Bad state: in either mode, a NaN/Inf in ``qpos`` / ``qvel`` when an accepted subtask starts raises
+:class:`~gat_sim.errors.PhysicsError` (naming the entries and their joints) and fails the FSM
+(``PHYSICS_ERROR``), as a physics-mode instability does.
+
 Time: every subtask advances ``data.time``. Bystanders follow their seeded loops
 (``Bystander.position_at``) on their mocap bodies. The time budget is checked every control step
 (``TIME_BUDGET_EXCEEDED`` -> FAILED).
@@ -56,7 +61,8 @@ converges to); ``MapSource.PRIOR`` uses the planner's prior map, and ``PRIOR_AND
 hits of a LiDAR scan (:class:`gat_sim.sensors.Lidar`, bystanders filtered) before every drive.
 The LiDAR sits 0.40 m above the floor with ±15° beams, so it sees legs and bases but may miss an
 overhang (a table top) near the robot: the prior map covers those. Scene events (objects moved
-during the episode) are applied to the mocap bodies when their time comes, the grid is rebuilt,
+during the episode) are checked when the executor is made (an object of the scene, moved onto the
+room's floor), applied to the mocap bodies when their time comes, the grid is rebuilt,
 the moved object's patches move with it (``DoseIntegrator.track_bodies``), and a move of the
 current target object fires ``OBJECT_MOVED``.
 """
@@ -78,7 +84,12 @@ from gat_sim.approach import (
 )
 from gat_sim.control import ControlAbort, ExecutionMode, TrajectoryFollower
 from gat_sim.dose import DoseIntegrator
-from gat_sim.errors import PhysicsError, UnreachableError
+from gat_sim.errors import (
+    InvalidArgumentError,
+    PhysicsError,
+    UnknownNameError,
+    UnreachableError,
+)
 from gat_sim.execution_config import ExecutorConfig, MapSource, SubtaskResult
 from gat_sim.fsm import ExecEvent, ExecState, ExecutionFSM
 from gat_sim.ik import LampIK
@@ -100,7 +111,7 @@ from gat_sim.robot import (
 )
 from gat_sim.rules import Rule
 from gat_sim.safety import SafetyInterlock
-from gat_sim.scene import Scene, apply_object_pose
+from gat_sim.scene import MoveEvent, Scene, apply_object_pose
 from gat_sim.sensors import Lidar
 from gat_sim.streams import Stream, stream_rng
 from gat_sim.surfaces import SemanticSurface
@@ -127,6 +138,10 @@ class Executor:
         surfaces_tracked: Surface ids whose dose is integrated (default: all of the scene's).
         sweep_store: Sweep planning shared with the episode's other executors
             (:class:`~gat_sim.sweep_store.SweepStore`). Default: its own.
+
+    Raises:
+        UnknownNameError: a scene event moves an object the scene does not have.
+        InvalidArgumentError: a scene event moves an object off the room's floor.
     """
 
     def __init__(
@@ -162,7 +177,7 @@ class Executor:
         self.fsm = ExecutionFSM()
         self.interlock = SafetyInterlock(cfg.safety)
         self._qadr = self.index.qpos_adr
-        self._events = sorted(scene.events, key=lambda e: e.time_s)
+        self._events = sorted(_checked_events(scene), key=lambda e: e.time_s)
         self._next_event = 0
         self._approach: dict[str, tuple[float, float, float]] = {}
         self.perceived: set[str] = set()
@@ -344,7 +359,12 @@ class Executor:
 
     # ------------------------------------------------------------------ subtasks
     def execute(self, subtask: Subtask, step: int) -> SubtaskResult:
-        """Run one subtask to its end (or its failure event)."""
+        """Run one subtask to its end (or its failure event).
+
+        Raises:
+            PhysicsError: the state is not finite when an accepted subtask starts (either mode),
+                or physics mode went unstable during it; the FSM is FAILED (``PHYSICS_ERROR``).
+        """
         fsm = self.fsm
         n_viol = len(fsm.violations)
         n_hist = len(fsm.history)
@@ -363,6 +383,9 @@ class Executor:
         result.accepted = accepted
         if accepted:
             try:
+                # A state made non-finite between subtasks (kinematic mode never steps MuJoCo, so
+                # nothing else would see it) fails the episode here, as in physics mode.
+                self.control.check_physics()
                 if subtask.op is Op.NAVIGATE:
                     self._navigate(subtask, result)
                 elif subtask.op is Op.PERCEIVE:
@@ -587,3 +610,30 @@ class Executor:
             return self.sweeps.plan(surface_id, total_dwell_s=dwell_s)
         except UnreachableError:
             return plan
+
+
+def _checked_events(scene: Scene) -> tuple[MoveEvent, ...]:
+    """The scene's move events, each checked where it will be applied: an object of the scene
+    (each is a mocap body of the model), moved to a pose on the room's walkable floor
+    (:meth:`gat_sim.room.Room.is_walkable`).
+
+    Raises:
+        UnknownNameError: an event moves an object the scene does not have (the message lists
+            the scene's objects).
+        InvalidArgumentError: an event moves an object off the room's floor.
+    """
+    objects = set(scene.object_ids)
+    room = scene.room
+    for ev in scene.events:
+        if ev.object_id not in objects:
+            raise UnknownNameError("moving object", ev.object_id, scene.object_ids)
+        x, y = ev.after.x, ev.after.y
+        if not room.is_walkable(x, y):
+            floor = ", ".join(
+                f"[{r.xmin:g}, {r.xmax:g}] x [{r.ymin:g}, {r.ymax:g}]" for r in room.walkable
+            )
+            raise InvalidArgumentError(
+                f"move event at t = {ev.time_s:g} s puts {ev.object_id} at ({x:g}, {y:g}) m, "
+                f"off the room's floor; valid: (x, y) [m] inside one of {floor}"
+            )
+    return scene.events

@@ -142,12 +142,40 @@ class PriorMap:
 
 @dataclass(frozen=True)
 class MoveEvent:
-    """An object moving during the episode (teleported at ``time_s``)."""
+    """An object moving during the episode (teleported at ``time_s``).
+
+    Attributes:
+        time_s: Episode time of the move [s], finite and >= 0.
+        object_id: The object that moves.
+        before: Its pose before the move.
+        after: Its pose after the move (the executor checks it lies on the room's floor, where
+            it applies the events: :class:`gat_sim.executor.Executor`).
+
+    Raises:
+        InvalidArgumentError: ``time_s`` is not a finite number >= 0, ``object_id`` is not a
+            non-empty string, or a pose is not a :class:`~gat_sim.footprints.Pose2D` (whose own
+            check makes it finite).
+    """
 
     time_s: float
     object_id: str
     before: Pose2D
     after: Pose2D
+
+    def __post_init__(self) -> None:
+        t = self.time_s
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 <= t < math.inf:
+            raise InvalidArgumentError(
+                f"MoveEvent time_s must be a finite number of seconds >= 0, got {t!r}"
+            )
+        if not isinstance(self.object_id, str) or not self.object_id:
+            raise InvalidArgumentError(
+                f"MoveEvent object_id must be a non-empty object id, got {self.object_id!r}"
+            )
+        for name in ("before", "after"):
+            pose = getattr(self, name)
+            if not isinstance(pose, Pose2D):
+                raise InvalidArgumentError(f"MoveEvent {name} must be a Pose2D, got {pose!r}")
 
     def to_json(self) -> dict[str, object]:
         return {
@@ -418,7 +446,8 @@ def apply_object_pose(
     """Move an object's mocap body to ``pose`` (takes effect at the next step/forward)."""
     body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, object_id)
     if body < 0 or model.body_mocapid[body] < 0:
-        raise UnknownNameError("mocap object", object_id, [])
+        mocap = [model.body(b).name for b in range(model.nbody) if model.body_mocapid[b] >= 0]
+        raise UnknownNameError("mocap object", object_id, mocap)
     m = model.body_mocapid[body]
     data.mocap_pos[m] = (pose.x, pose.y, 0.0)
     data.mocap_quat[m] = yaw_to_quat_wxyz(pose.yaw)

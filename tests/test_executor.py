@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from gat_sim.bystanders import Bystander
-from gat_sim.errors import PhysicsError, UnreachableError
+from gat_sim.errors import (
+    InvalidArgumentError,
+    PhysicsError,
+    UnknownNameError,
+    UnreachableError,
+)
 from gat_sim.executor import ExecutionMode, Executor, ExecutorConfig, MapSource
 from gat_sim.footprints import Pose2D
 from gat_sim.fsm import ExecEvent, ExecState
@@ -140,10 +145,47 @@ def test_exceeding_the_time_budget_fails_the_episode(scene):
 
 def test_nan_in_the_physics_raises_a_physics_error(scene):
     ex = make(scene, mode=ExecutionMode.PHYSICS)
-    ex.data.qvel[ex.index.dof_adr[3]] = np.nan
-    with pytest.raises(PhysicsError, match="t ="):
+    lift = int(ex.index.dof_adr[3])
+    ex.data.qvel[lift] = np.nan
+    # Found before the first mj_step, so MuJoCo never resets the data: the state stays.
+    with pytest.raises(PhysicsError, match=rf"t = 0\.000 s: qvel\[{lift}\] \(lift_joint\) = nan"):
         ex.execute(Subtask(Op.PERCEIVE, target=CHAIR), 0)
     assert ex.fsm.state is ExecState.FAILED
+    assert ex.time_s == 0.0
+
+
+def test_a_nan_in_the_kinematic_state_fails_the_episode_with_a_physics_error(scene):
+    ex = make(scene)
+    ex.execute(SEQUENCE[0], 0)
+    ex.execute(SEQUENCE[1], 1)
+    t = ex.time_s
+    x = int(ex.index.qpos_adr[0])
+    ex.data.qpos[x] = np.nan
+    with pytest.raises(
+        PhysicsError, match=rf"NaN/Inf in the state at t = .*: qpos\[{x}\] \(base_x_joint\)"
+    ):
+        ex.execute(SEQUENCE[2], 2)
+    assert ex.fsm.state is ExecState.FAILED
+    assert ex.fsm.history[-1].event is ExecEvent.PHYSICS_ERROR
+    assert ex.time_s == t and not back_dose(ex).any()
+
+
+def test_move_events_are_checked_when_the_executor_is_made(scene):
+    chair = scene.object(CHAIR).pose
+    unknown = dataclasses.replace(scene, events=(MoveEvent(1.0, "nosuch_00", chair, chair),))
+    with pytest.raises(UnknownNameError, match="unknown moving object 'nosuch_00'") as err:
+        Executor(unknown)
+    assert err.value.valid == scene.object_ids
+    far = MoveEvent(1.0, CHAIR, chair, Pose2D(1e5, 1e5, 0.0))
+    with pytest.raises(InvalidArgumentError, match=r"chair_00 at \(100000, 100000\) m, off the"):
+        Executor(dataclasses.replace(scene, events=(far,)))
+    # The room's floor decides: a pose in the corridor is on it, one in a wall is not.
+    corridor = scene.room.corridor
+    inside = Pose2D((corridor.xmin + corridor.xmax) / 2, (corridor.ymin + corridor.ymax) / 2)
+    Executor(dataclasses.replace(scene, events=(MoveEvent(1.0, CHAIR, chair, inside),)))
+    wall = Pose2D(inside.x, corridor.ymax + 0.05)
+    with pytest.raises(InvalidArgumentError, match="off the room's floor"):
+        Executor(dataclasses.replace(scene, events=(MoveEvent(1.0, CHAIR, chair, wall),)))
 
 
 def test_kinematic_execution_is_deterministic(scene):

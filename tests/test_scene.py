@@ -15,6 +15,7 @@ from gat_sim.footprints import Pose2D, obb_gap_ok, obb_overlap
 from gat_sim.placement import CLEARANCE_M
 from gat_sim.robot import LIMITS, RobotIndex
 from gat_sim.scene import (
+    MoveEvent,
     apply_object_pose,
     reset_data,
     sample_scene,
@@ -213,8 +214,25 @@ def test_move_events_keep_clearance_and_can_be_applied_to_the_simulation():
     body = model.body(event.object_id).id
     np.testing.assert_allclose(data.xpos[body][:2], (event.after.x, event.after.y))
     assert _warnings(data) == 0
-    with pytest.raises(UnknownNameError):
+    with pytest.raises(UnknownNameError, match="unknown mocap object 'sofa_00'") as err:
         apply_object_pose(model, data, "sofa_00", Pose2D(0, 0))
+    # The valid names are the model's mocap bodies: every object and every person.
+    assert sorted(err.value.valid) == sorted([*s.object_ids, *(p.id for p in s.bystanders)])
+
+
+@pytest.mark.parametrize("time_s", [math.nan, -5.0, math.inf, True, "1.0", None])
+def test_a_move_event_needs_a_finite_time_of_at_least_zero(time_s):
+    with pytest.raises(InvalidArgumentError, match=f"time_s must be a finite number.*{time_s!r}"):
+        MoveEvent(time_s, "chair_00", Pose2D(1.0, 1.0), Pose2D(2.0, 2.0))
+
+
+def test_a_move_event_needs_an_object_id_and_two_poses():
+    pose = Pose2D(1.0, 1.0)
+    assert MoveEvent(0, "chair_00", pose, pose).time_s == 0
+    with pytest.raises(InvalidArgumentError, match="object_id must be a non-empty"):
+        MoveEvent(1.0, "", pose, pose)
+    with pytest.raises(InvalidArgumentError, match=r"after must be a Pose2D, got \(1.0, 2.0\)"):
+        MoveEvent(1.0, "chair_00", pose, (1.0, 2.0))  # type: ignore[arg-type]
 
 
 def test_footprints_cover_walls_and_every_object_part(scenes):
