@@ -8,9 +8,10 @@ must produce, is a list of objects such as::
      {"op": "DISINFECT", "target": "chair_03/back", "dwell_s": 12.5},
      {"op": "UVC_OFF"}]
 
-Parsing checks the *form* of each subtask (known op, the fields that op takes, finite positive
-dwell). Whether a target exists in the scene, and whether the order is sensible, is the logic
-level's business (``planners.logic``), so that a bad plan is reported as rule violations rather than
+Parsing checks the *form* of each subtask (known op, the fields that op takes, a dwell that is a
+number in (0, :data:`gat_sim.budget.MAX_TIME_BUDGET_S`] s: a longer dwell fits no time budget).
+Whether a target exists in the scene, and whether the order is sensible, is the logic level's
+business (``planners.logic``), so that a bad plan is reported as rule violations rather than
 refused outright.
 """
 
@@ -23,6 +24,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
+from gat_sim.budget import MAX_TIME_BUDGET_S
 from gat_sim.errors import SequenceFormatError
 
 __all__ = [
@@ -76,8 +78,10 @@ class Subtask:
         op: The operation.
         target: Object id (NAVIGATE, PERCEIVE), surface id ``object/part`` (DISINFECT), or waypoint
             id (NAVIGATE in patrols). None for UVC_ON and UVC_OFF, and for NAVIGATE to a pose.
-        dwell_s: Planned irradiation time in [s] (DISINFECT only; None lets the executor use the
-            analytic dwell time of the dose model).
+        dwell_s: Planned irradiation time in [s], in (0, :data:`~gat_sim.budget.MAX_TIME_BUDGET_S`]
+            (the longest budget any input may give, so a longer dwell could never be done); a
+            bool is refused. DISINFECT only; None lets the executor use the analytic dwell time
+            of the dose model.
         pose: Explicit navigation goal (x [m], y [m], yaw [rad]) in the world frame (NAVIGATE only,
             instead of a target).
     """
@@ -113,6 +117,11 @@ class Subtask:
                 raise SequenceFormatError(f"dwell_s must be a number, got {self.dwell_s!r}")
             if not math.isfinite(self.dwell_s) or self.dwell_s <= 0:
                 raise SequenceFormatError(f"dwell_s must be finite and > 0 s, got {self.dwell_s!r}")
+            if self.dwell_s > MAX_TIME_BUDGET_S:
+                raise SequenceFormatError(
+                    f"dwell_s must be at most {MAX_TIME_BUDGET_S:g} s, the longest time budget "
+                    f"(a longer dwell fits no plan), got {self.dwell_s!r}"
+                )
         if self.pose is not None:
             if op is not Op.NAVIGATE:
                 raise SequenceFormatError(f"pose is only for NAVIGATE, not {op.value}")

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from gat_sim.budget import MAX_TIME_BUDGET_S
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.tasks import SURFACE_SEPARATOR, object_of
 
@@ -91,7 +92,9 @@ class SurfaceTask:
 
     Attributes:
         surface_id: ``object_id/part``.
-        dwell_s: Required irradiation time in [s] from the dose model (``Φ_target / E_eff``).
+        dwell_s: Required irradiation time in [s] from the dose model (``Φ_target / E_eff``), in
+            (0, :data:`~gat_sim.budget.MAX_TIME_BUDGET_S`] like a DISINFECT's dwell
+            (:class:`gat_sim.tasks.Subtask`): a longer dwell fits no time budget.
         arm_time_s: Time in [s] to bring the lamp to the surface and back to the travel pose
             (inverse kinematics + arm trajectory), excluding the dwell itself.
     """
@@ -106,6 +109,11 @@ class SurfaceTask:
         dwell = _finite_nonneg(f"{self.surface_id}: dwell_s", self.dwell_s)
         if dwell <= 0:
             raise InvalidArgumentError(f"{self.surface_id}: dwell_s must be > 0 s, got {dwell!r}")
+        if dwell > MAX_TIME_BUDGET_S:
+            raise InvalidArgumentError(
+                f"{self.surface_id}: dwell_s must be at most {MAX_TIME_BUDGET_S:g} s, the longest "
+                f"time budget (a longer dwell fits no plan), got {dwell!r}"
+            )
         object.__setattr__(self, "dwell_s", dwell)
         object.__setattr__(
             self, "arm_time_s", _finite_nonneg(f"{self.surface_id}: arm_time_s", self.arm_time_s)

@@ -688,9 +688,13 @@ def test_subtasks_given_directly_that_name_nothing_are_counted_not_raised():
     assert reward == pytest.approx(-1.0) and info["subtask"] == {}
     _, _, _, _, info = env.step({"op": "FLY"})
     assert [v["rule"] for v in info["violations"]] == ["subtask_form"]
-    _, _, _, _, info = env.step(Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=1e6))
+    _, _, _, _, info = env.step(Subtask(Op.DISINFECT, target=CHAIR[0], dwell_s=1e4))
     assert [v["rule"] for v in info["violations"]] == ["subtask_form"]
     assert "exceeds" in info["violations"][0]["message"]
+    # Longer than any time budget: no Subtask holds it (gat_sim.tasks), the JSON form is counted.
+    _, _, _, _, info = env.step({"op": "DISINFECT", "target": CHAIR[0], "dwell_s": 1e7})
+    assert [v["rule"] for v in info["violations"]] == ["subtask_form"]
+    assert "dwell_s must be at most 86400 s" in info["violations"][0]["message"]
     env.close()
 
 

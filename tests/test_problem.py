@@ -60,6 +60,10 @@ def test_unknown_names_list_the_valid_ones():
         (lambda: PlanningProblem.euclidean([_chair()], time_budget_s=-5.0), ">= 0"),
         (lambda: SurfaceTask("seat", 1.0), "object/part"),
         (lambda: SurfaceTask("a/seat", 0.0), "dwell_s must be > 0"),
+        (  # the bound a DISINFECT's dwell is held to (gat_sim.tasks), so the plan can hold it
+            lambda: SurfaceTask("a/seat", 1e308),
+            r"a/seat: dwell_s must be at most 86400 s, the longest time budget .*, got 1e\+308",
+        ),
         (lambda: TargetObject("a", (0, 0, 0), (SurfaceTask("b/seat", 1.0),)), "another object"),
         (lambda: TargetObject("a", (0, 0)), "three finite numbers"),
         (lambda: TargetObject("a", (0, 0, 0), usage_history=(1, -2)), "counts >= 0"),

@@ -51,3 +51,29 @@ def test_errors_name_the_position_of_the_bad_subtask():
 def test_object_of_strips_the_part():
     assert object_of("rack_01/shelf_2") == "rack_01"
     assert object_of("rack_01") == "rack_01"
+
+
+def test_a_dwell_up_to_the_longest_time_budget_is_kept_and_a_longer_one_is_refused():
+    from gat_sim.budget import MAX_TIME_BUDGET_S
+
+    at_bound = Subtask(Op.DISINFECT, target="a/b", dwell_s=MAX_TIME_BUDGET_S)
+    assert at_bound.dwell_s == 86400.0
+    for dwell in (MAX_TIME_BUDGET_S * (1 + 1e-12), 1e6, 1e308):
+        with pytest.raises(SequenceFormatError) as info:
+            Subtask(Op.DISINFECT, target="a/b", dwell_s=dwell)
+        assert str(info.value) == (
+            "dwell_s must be at most 86400 s, the longest time budget (a longer dwell fits no "
+            f"plan), got {dwell!r}"
+        )
+
+
+def test_a_plan_file_with_an_over_long_dwell_is_refused_naming_the_subtask():
+    text = '[{"op": "UVC_ON"}, {"op": "DISINFECT", "target": "a/b", "dwell_s": 1e7}]'
+    with pytest.raises(SequenceFormatError, match=r"^subtask 1: dwell_s must be at most 86400 s"):
+        parse_sequence(text)
+
+
+@pytest.mark.parametrize("dwell", [True, "5"])
+def test_a_dwell_that_is_not_a_number_is_refused(dwell):
+    with pytest.raises(SequenceFormatError, match="dwell_s must be a number"):
+        Subtask(Op.DISINFECT, target="a/b", dwell_s=dwell)
