@@ -593,3 +593,23 @@ def test_a_short_reply_after_a_cut_one_is_accepted(stub):
     proposal = generator(server, max_reprompts=1).plan(SCENE)
     assert list(proposal.sequence) == GOOD and proposal.reprompts == 1
     assert len(proposal.raw_replies[0]) == MAX_REPLY_CHARS  # the documented default
+
+
+def test_the_gat_loop_re_prompts_a_reply_the_decoder_refuses_and_one_with_an_over_long_dwell(stub):
+    from planners.gat import GATConfig, run_gat
+
+    deep = "[" * 20_000 + "]" * 20_000  # RecursionError inside json.loads
+    huge = GOOD_TEXT.replace("12.5", "1e308")  # planned as inf s before the bound
+    server = stub([reply(deep), reply(huge), reply(GOOD_TEXT)])
+    result = run_gat(
+        problem_of_scene(), generator(server, max_reprompts=2), GATConfig(k_max=3, seed=0),
+        solver=ExactSolver(),
+    )  # fmt: skip
+    told = [r["messages"][-1]["content"] for r in server.requests[1:]]
+    assert "the reply is not valid JSON (arrays or objects nested too deeply)" in told[0]
+    assert "subtask 2: dwell_s must be at most 86400 s, the longest time budget" in told[1]
+    assert len(server.requests) == 3 and len(result.history) == 1
+    assert result.history[0].violations["logic"] == 0
+    assert [s.dwell_s for s in result.sequence if s.op is Op.DISINFECT] == [12.5, 8.0, 20.0]
+    doc = json.dumps(result.to_json(), allow_nan=False)  # a finite plan: valid JSON
+    assert json.loads(doc)["planned_time_s"] == result.time.total_s < 100.0

@@ -2,6 +2,7 @@
 record/replay cache and the committed measurement on the E2 instruction set."""
 
 import json
+import sys
 from pathlib import Path
 
 import pytest
@@ -103,6 +104,69 @@ def test_a_reply_naming_an_unknown_object_is_a_typed_error_listing_the_known_one
 def test_replies_that_do_not_fit_the_known_objects_are_rejected_saying_why(content, message):
     with pytest.raises(LLMGroundingError, match=message):
         spec_from_reply(content, "t", OBJECTS, model="m")
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (  # without "parts" the reply would mean every part of chair_00
+            '{"targets": [{"object": "chair_00"}], "time_budget_min": null}',
+            "the LLM's target 'chair_00' must have exactly the keys 'object', 'parts'; "
+            "missing 'parts'",
+        ),
+        (  # a key the schema does not have would be ignored: "exclude" would mean its opposite
+            '{"targets": [{"object": "chair_00", "parts": [], "exclude": true}], '
+            '"time_budget_min": null}',
+            "the LLM's target 'chair_00' must have exactly the keys 'object', 'parts'; "
+            "unknown 'exclude'",
+        ),
+        (
+            '{"targets": [{"object": "chair_00", "parts": ["seat"]}]}',
+            "the LLM's grounding reply must have exactly the keys 'targets', 'time_budget_min'; "
+            "missing 'time_budget_min'",
+        ),
+        (
+            '{"targets": [{"object": "chair_00", "parts": []}], "time_budget_min": 5, "why": ""}',
+            "the LLM's grounding reply must have exactly the keys 'targets', 'time_budget_min'; "
+            "unknown 'why'",
+        ),
+    ],
+)
+def test_a_reply_is_held_to_the_keys_of_the_schema_it_was_sent(content, message):
+    with pytest.raises(LLMGroundingError) as err:
+        spec_from_reply(content, "t", OBJECTS, model="m")
+    assert str(err.value) == message
+
+
+@pytest.mark.parametrize(
+    ("content", "reason"),
+    [
+        ("[" * 20_000 + "]" * 20_000, "arrays or objects nested too deeply"),
+        (
+            '{"targets": [{"object": "chair_00", "parts": []}], "time_budget_min": '
+            + "9" * 5000
+            + "}",
+            f"a number of more than {sys.get_int_max_str_digits()} digits",
+        ),
+        (None, "no text, got NoneType"),  # a transport that returned no content
+    ],
+)
+def test_a_reply_the_json_decoder_refuses_falls_back_to_the_grammar(tmp_path, content, reason):
+    with pytest.raises(LLMGroundingError) as err:
+        spec_from_reply(content, "t", OBJECTS, model="m")
+    assert str(err.value) == f"the LLM's grounding reply is not JSON ({reason})"
+    grounder = LLMGrounder(tmp_path, "fake", SHA, FakeModel(content))
+    text = "Disinfect all chairs."
+    spec, rejection = ground_with_llm(text, OBJECTS, grounder)
+    assert str(rejection) == str(err.value)
+    assert (
+        spec.surface_ids
+        == ground_instruction(text, OBJECTS).surface_ids
+        == (
+            "chair_00/seat",
+            "chair_00/back",
+        )
+    )
 
 
 def test_a_rejected_reply_falls_back_to_the_grammar_and_says_so(tmp_path):

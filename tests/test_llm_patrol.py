@@ -1,5 +1,7 @@
 """The compact patrol protocol: numbered waypoints, a bounded order schema, order replies."""
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,9 @@ from planners.generators.llm_patrol import (
     patrol_user_prompt,
 )
 from planners.generators.llm_prompt import PromptFeedback, PromptScene, ReplyError, SceneTarget
+
+#: The decoder's limit on an integer's digits (4300 unless the interpreter was told otherwise).
+MAX_DIGITS = sys.get_int_max_str_digits()
 
 
 def patrol(n: int) -> PromptScene:
@@ -84,3 +89,20 @@ def test_the_scene_comes_first_and_is_the_same_on_every_call():
     assert later.startswith(scene_text + "\n\n")
     assert "Best order so far (length 42.0 m): 5 4 3 2 1" in later
     assert "length 50.0 m, 2 rule violations" in later
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ("[" * 20_000 + "]" * 20_000, "arrays or objects nested too deeply"),
+        ('{"order": [' + "9" * 5000 + "]}", f"a number of more than {MAX_DIGITS} digits"),
+        (None, "no text, got NoneType"),
+    ],
+)
+def test_order_replies_the_json_decoder_itself_refuses_are_reply_errors(text, reason):
+    with pytest.raises(ReplyError) as info:
+        parse_order_reply(text, patrol(3))
+    assert str(info.value) == (
+        f"the reply is not valid JSON ({reason}); "
+        'answer with one JSON object {"order": [...]} and nothing else'
+    )

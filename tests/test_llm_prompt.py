@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -262,4 +263,64 @@ def test_the_bound_on_a_plan_is_the_length_of_the_logic_levels_canonical_plan():
     waypoints = PlanningProblem.patrol(np.array([[1.0, 0.0], [2.0, 0.0]]))
     assert plan_length(prompt_scene(waypoints)) == len(
         sequence_for_order(waypoints, [t.object_id for t in waypoints.targets])
+    )
+
+
+def _disinfect(dwell_json: str) -> str:
+    return (
+        '{"sequence": [{"op": "DISINFECT", "target": "chair_03/back", "dwell_s": '
+        + dwell_json
+        + "}]}"
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (  # 1e308 planned as inf s, 1e6 a plan the budget empties: both longer than any budget
+            _disinfect("1e308"),
+            "the reply is not a valid task sequence: subtask 0: dwell_s must be at most 86400 s",
+        ),
+        (_disinfect("1e6"), "subtask 0: dwell_s must be at most 86400 s, the longest time budget"),
+        (_disinfect("true"), "sequence.0.DISINFECT.dwell_s: Input should be a valid number"),
+        (_disinfect('"5"'), "sequence.0.DISINFECT.dwell_s: Input should be a valid number"),
+    ],
+)
+def test_a_dwell_that_is_no_number_or_longer_than_any_budget_is_a_reply_error(text, message):
+    with pytest.raises(ReplyError) as info:
+        parse_reply(text, SCENE)
+    assert message in str(info.value)
+
+
+def test_a_dwell_at_the_longest_budget_is_accepted_as_given():
+    (step,) = parse_reply(_disinfect("86400"), SCENE)
+    assert step == Subtask(Op.DISINFECT, target="chair_03/back", dwell_s=86400.0)
+
+
+@pytest.mark.parametrize(
+    ("content", "reason"),
+    [
+        ("[" * 20_000 + "]" * 20_000, "arrays or objects nested too deeply"),
+        (_disinfect("9" * 5000), f"a number of more than {sys.get_int_max_str_digits()} digits"),
+        (None, "no text, got NoneType"),
+    ],
+)
+def test_replies_the_json_decoder_itself_refuses_are_reply_errors(content, reason):
+    with pytest.raises(ReplyError) as info:
+        parse_reply(content, SCENE)
+    assert str(info.value) == (
+        f"the reply is not valid JSON ({reason}); "
+        'answer with one JSON object {"sequence": [...]} and nothing else'
+    )
+
+
+def test_a_navigate_to_a_surface_is_told_the_object_it_takes():
+    text = (
+        '[{"op": "NAVIGATE", "target": "chair_03/back"}, {"op": "PERCEIVE", "target": "tabel_01"}]'
+    )
+    with pytest.raises(ReplyError) as info:
+        parse_reply(text, SCENE)
+    assert str(info.value).startswith(
+        "unknown targets: chair_03/back, tabel_01 (did you mean: chair_03/back is a surface, "
+        "NAVIGATE takes the object chair_03; tabel_01 -> table_01?); use only the ids"
     )

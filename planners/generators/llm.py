@@ -628,7 +628,9 @@ class LLMGenerator:
         t0 = time.perf_counter()
         out = self._local.complete(material)
         latency = time.perf_counter() - t0
-        return self._entry(key, material, out.content, latency, out.finish_reason, out.usage)
+        # As for a server's message: no content is an empty reply, which the parser re-prompts.
+        content = out.content or ""
+        return self._entry(key, material, content, latency, out.finish_reason, out.usage)
 
     def _entry(
         self,

@@ -19,7 +19,6 @@ for any other generator.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from typing import Any
 
@@ -32,6 +31,7 @@ from planners.generators.llm_prompt import (
     PromptScene,
     ReplyError,
 )
+from planners.generators.reply_json import ReplyJSONError, loads_reply
 
 __all__ = [
     "order_of",
@@ -163,21 +163,25 @@ def patrol_user_prompt(
     return "\n\n".join(parts)
 
 
-def parse_order_reply(content: str, scene: PromptScene) -> list[Subtask]:
+def parse_order_reply(content: object, scene: PromptScene) -> list[Subtask]:
     """A patrol reply ``{"order": [numbers]}`` as NAVIGATE subtasks.
 
     Raises:
-        ReplyError: not JSON, not an object with an ``order`` list of integers, or a number outside
-            1..N (then ``unknown_targets`` names it and ``sequence`` holds the valid visits).
+        ReplyError: not text or not JSON (whatever the decoder refuses:
+            :mod:`planners.generators.reply_json`), not an object with an ``order`` list of
+            integers, or a number outside 1..N (then ``unknown_targets`` names it and
+            ``sequence`` holds the valid visits).
     """
-    text = content.strip()
-    if not text:
-        raise ReplyError('the reply was empty; answer with {"order": [...]} only')
+    text = content
+    if isinstance(text, str):  # Anything else is refused by loads_reply.
+        text = text.strip()
+        if not text:
+            raise ReplyError('the reply was empty; answer with {"order": [...]} only')
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
+        data = loads_reply(text)
+    except ReplyJSONError as err:
         raise ReplyError(
-            f"the reply is not valid JSON ({err.msg} at line {err.lineno} column {err.colno}); "
+            f"the reply is not valid JSON ({err.reason}{err.position}); "
             'answer with one JSON object {"order": [...]} and nothing else'
         ) from None
     order = data.get("order") if isinstance(data, dict) else data

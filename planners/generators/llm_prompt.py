@@ -29,7 +29,6 @@ prompt): the wording of rules and objective is ours; the model is told the numer
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -40,7 +39,8 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError, SequenceFormatError
 from gat_sim.rules import Rule
-from gat_sim.tasks import Op, Subtask, sequence_from_json
+from gat_sim.tasks import Op, Subtask, object_of, sequence_from_json
+from planners.generators.reply_json import ReplyJSONError, loads_reply
 
 __all__ = [
     "LOCAL_TOKENS_OVERHEAD",
@@ -347,8 +347,10 @@ def _reply_model() -> Any:
     class Disinfect(_Strict):
         op: Literal["DISINFECT"]
         target: Annotated[str, Field(min_length=1)]
-        # None lets the executor use the dose model's analytic dwell time (gat_sim.tasks).
-        dwell_s: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+        # None lets the executor use the dose model's analytic dwell time (gat_sim.tasks). Strict:
+        # a bool or a string is no dwell (the lax mode would read true as 1.0 and "5" as 5.0);
+        # the upper bound is gat_sim.tasks.Subtask's, checked by sequence_from_json.
+        dwell_s: Annotated[float, Field(gt=0, allow_inf_nan=False, strict=True)] | None = None
 
     Item = Annotated[
         Union[Navigate, Perceive, UvcOn, UvcOff, Disinfect],  # noqa: UP007 (runtime union of classes)
@@ -366,18 +368,20 @@ def _reply_model() -> Any:
 _FENCE = re.compile(r"^\s*```(?:json)?\s*\n?(.*?)\n?\s*```\s*$", re.DOTALL)
 
 
-def _decode(content: str) -> Any:
-    text = content.strip()
-    fenced = _FENCE.match(text)
-    if fenced:  # Models in text or json_object mode like Markdown fences; the JSON is inside.
-        text = fenced.group(1).strip()
-    if not text:
-        raise ReplyError("the reply was empty; answer with the JSON object only")
+def _decode(content: object) -> Any:
+    text = content
+    if isinstance(text, str):  # Anything else is refused by loads_reply.
+        text = text.strip()
+        fenced = _FENCE.match(text)
+        if fenced:  # Models in text or json_object mode like Markdown fences; the JSON is inside.
+            text = fenced.group(1).strip()
+        if not text:
+            raise ReplyError("the reply was empty; answer with the JSON object only")
     try:
-        return json.loads(text)
-    except json.JSONDecodeError as err:
+        return loads_reply(text)
+    except ReplyJSONError as err:
         raise ReplyError(
-            f"the reply is not valid JSON ({err.msg} at line {err.lineno} column {err.colno}); "
+            f"the reply is not valid JSON ({err.reason}{err.position}); "
             'answer with one JSON object {"sequence": [...]} and nothing else'
         ) from None
 
@@ -402,7 +406,7 @@ def _pydantic_message(err: Any, limit: int = 8) -> str:
     return "; ".join(parts)
 
 
-def parse_reply(content: str, scene: PromptScene) -> list[Subtask]:
+def parse_reply(content: object, scene: PromptScene) -> list[Subtask]:
     """Validate a model reply against the output format and the scene.
 
     Args:
@@ -413,10 +417,14 @@ def parse_reply(content: str, scene: PromptScene) -> list[Subtask]:
         The task sequence.
 
     Raises:
-        ReplyError: the reply is not JSON, does not match the schema, fails
-            :func:`gat_sim.tasks.sequence_from_json`, or names targets the scene does not have (then
-            ``unknown_targets`` lists them and ``sequence`` holds the parsed sequence). The message
-            is written for the model, to be sent back in a re-prompt.
+        ReplyError: the reply is not text or not JSON (whatever the decoder refuses: bad syntax,
+            nesting too deep, an integer too long; :mod:`planners.generators.reply_json`), does
+            not match the schema (a ``dwell_s`` that is not a JSON number included), fails
+            :func:`gat_sim.tasks.sequence_from_json` (a dwell above
+            :data:`gat_sim.budget.MAX_TIME_BUDGET_S` included), or names targets the scene does
+            not have (then ``unknown_targets`` lists them, with a hint of the id meant, and
+            ``sequence`` holds the parsed sequence). The message is written for the model, to be
+            sent back in a re-prompt.
     """
     from pydantic import ValidationError
 
@@ -437,15 +445,15 @@ def parse_reply(content: str, scene: PromptScene) -> list[Subtask]:
         raise ReplyError(f"the reply is not a valid task sequence: {err}") from None
 
     places, surfaces = scene.place_ids, scene.surface_ids
-    unknown: list[str] = []
+    unknown: dict[str, Op] = {}  # Each unknown target, with the op it was first given to.
     for s in sequence:
         if s.target is None:
             continue
         valid = surfaces if s.op is Op.DISINFECT else places
         if s.target not in valid and s.target not in unknown:
-            unknown.append(s.target)
+            unknown[s.target] = s.op
     if unknown:
-        hint = _closest_hints(unknown, places | surfaces)
+        hint = _closest_hints(unknown, places, surfaces)
         raise ReplyError(
             f"unknown targets: {', '.join(unknown)}{hint}; use only the ids listed in the scene "
             "(objects and waypoints for NAVIGATE/PERCEIVE, object/part surfaces for DISINFECT)",
@@ -455,15 +463,24 @@ def parse_reply(content: str, scene: PromptScene) -> list[Subtask]:
     return sequence
 
 
-def _closest_hints(unknown: Sequence[str], valid: frozenset[str], limit: int = 5) -> str:
+def _closest_hints(
+    unknown: Mapping[str, Op], places: frozenset[str], surfaces: frozenset[str], limit: int = 5
+) -> str:
+    """Per unknown target (the first ``limit``), the valid id of its op it was likely meant as: a
+    surface given to NAVIGATE/PERCEIVE names the object they take, anything else its closest id
+    of the kind its op takes."""
     import difflib
 
     hints = []
-    for name in unknown[:limit]:
+    for name, op in list(unknown.items())[:limit]:
+        if op is not Op.DISINFECT and name in surfaces:
+            hints.append(f"{name} is a surface, {op.value} takes the object {object_of(name)}")
+            continue
+        valid = surfaces if op is Op.DISINFECT else places
         match = difflib.get_close_matches(name, sorted(valid), n=1)
         if match:
             hints.append(f"{name} -> {match[0]}?")
-    return f" (did you mean: {', '.join(hints)})" if hints else ""
+    return f" (did you mean: {'; '.join(hints)})" if hints else ""
 
 
 # --------------------------------------------------------------------------- prompts

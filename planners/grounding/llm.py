@@ -15,10 +15,12 @@ record/replay cache as the LLM generator (:mod:`planners.generators.llm_cache`),
   with an unbounded array never closes it (``docs/llm.md``). A local model decodes under the
   schema's grammar; an endpoint may not, so the reply is validated all the same.
 - **Validation** against the known objects (:func:`spec_from_reply`): a reply that is not JSON
-  of that shape, names an object that is not known (:class:`UnknownObjectInReplyError`, which
-  names it and the valid ids), a part the object lacks, or a budget that is not a positive
-  finite time, raises an :class:`LLMGroundingError`. Targets keep the order of the known
-  objects, as the grammar's do.
+  of that shape (exactly the schema's keys, none missing, none added: the schema sent says
+  nothing of other keys, and adding ``additionalProperties`` to it would change the key of
+  every recorded request), names an object that is not known
+  (:class:`UnknownObjectInReplyError`, which names it and the valid ids), a part the object
+  lacks, or a budget that is not a positive finite time, raises an :class:`LLMGroundingError`.
+  Targets keep the order of the known objects, as the grammar's do.
 - **Fallback**: :func:`ground_with_llm` grounds by the grammar when the reply is rejected (the
   TaskSpec's notes say so and why). Refusals are the grammar's in both paths: an instruction with
   a refused word ("ignore", "lamp", "drop", ...) is refused before any model is asked.
@@ -30,7 +32,6 @@ weights, so a replay of a recording made with other weights misses.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -41,6 +42,7 @@ from gat_sim.budget import SECONDS_PER_MINUTE
 from gat_sim.errors import InvalidArgumentError
 from planners.generators.llm_cache import CacheEntry, LLMCache, request_key
 from planners.generators.llm_config import LLMCacheMissError, LLMConfigError
+from planners.generators.reply_json import ReplyJSONError, loads_reply
 from planners.grounding.errors import GroundingError
 from planners.grounding.text import BUDGET_RULE, budget_is_valid
 
@@ -65,6 +67,11 @@ GROUNDING_TEMPERATURE = 0.0
 GROUNDING_MAX_TOKENS = 384
 #: The seed sent with every grounding request (llama.cpp's sampler; irrelevant at temperature 0).
 _SEED = 0
+#: The keys of a reply and of each of its targets: the schema requires them all and the parser
+#: accepts no other (a reply is held to the schema it was sent, whether or not it was decoded
+#: under it).
+_REPLY_KEYS = ("targets", "time_budget_min")
+_TARGET_KEYS = ("object", "parts")
 
 _SYSTEM = (
     "You turn a cleaning instruction for a UV disinfection robot into JSON. "
@@ -127,12 +134,12 @@ def grounding_schema(objects: Sequence[Any]) -> dict[str, Any]:
                             "items": {"type": "string", "enum": parts},
                         },
                     },
-                    "required": ["object", "parts"],
+                    "required": list(_TARGET_KEYS),
                 },
             },
             "time_budget_min": {"type": ["number", "null"]},
         },
-        "required": ["targets", "time_budget_min"],
+        "required": list(_REPLY_KEYS),
     }
 
 
@@ -159,35 +166,43 @@ def grounding_messages(
 
 
 def spec_from_reply(
-    content: str, instruction: str, objects: Sequence[Any], *, model: str
+    content: object, instruction: str, objects: Sequence[Any], *, model: str
 ) -> TaskSpec:
     """Validate a grounding reply against the known objects and build its TaskSpec.
 
+    The reply is held to :func:`grounding_schema`'s keys: the object has exactly ``targets``
+    and ``time_budget_min`` (null for no budget), each target exactly ``object`` and ``parts``
+    (an empty list means every part of the object).
+
     Raises:
         UnknownObjectInReplyError: a target names an object that is not known.
-        LLMGroundingError: not JSON of the schema's shape, a part the object lacks, a budget that
-            is not a positive finite time, or no target.
+        LLMGroundingError: not text, not JSON (whatever the decoder refuses:
+            :mod:`planners.generators.reply_json`), not of the schema's shape (a key missing or
+            one it does not have), a part the object lacks, a budget that is not a positive
+            finite time, or no target.
     """
     from planners.interaction import TaskSpec
 
     try:
-        data = json.loads(content)
-    except json.JSONDecodeError as err:
-        raise LLMGroundingError(f"the LLM's grounding reply is not JSON ({err.msg})") from None
+        data = loads_reply(content)
+    except ReplyJSONError as err:
+        raise LLMGroundingError(f"the LLM's grounding reply is not JSON ({err.reason})") from None
     if not isinstance(data, dict) or not isinstance(data.get("targets"), list):
         raise LLMGroundingError(
             "the LLM's grounding reply must be an object with a list 'targets'; got "
-            f"{content[:200]!r}"
+            f"{str(content)[:200]!r}"
         )
+    _check_keys("the LLM's grounding reply", data, _REPLY_KEYS)
     by_id = {o.id: o for o in objects}
     wanted: dict[str, set[str]] = {}
     for t in data["targets"]:
         if not isinstance(t, dict) or not isinstance(t.get("object"), str):
             raise LLMGroundingError(f"a target must be {{'object': id, 'parts': [...]}}; got {t!r}")
+        _check_keys(f"the LLM's target {t['object']!r}", t, _TARGET_KEYS)
         oid = t["object"]
         if oid not in by_id:
             raise UnknownObjectInReplyError(oid, list(by_id))
-        parts = t.get("parts", [])
+        parts = t["parts"]
         if not isinstance(parts, list) or not all(isinstance(p, str) for p in parts):
             raise LLMGroundingError(f"the parts of {oid} must be a list of names; got {parts!r}")
         bad = [p for p in parts if p not in by_id[oid].parts]
@@ -199,7 +214,7 @@ def spec_from_reply(
         wanted.setdefault(oid, set()).update(parts or by_id[oid].parts)
     if not wanted:
         raise LLMGroundingError("the LLM's grounding names no target")
-    budget_min = data.get("time_budget_min")
+    budget_min = data["time_budget_min"]
     budget_s: float | None = None
     if budget_min is not None:
         if (
@@ -216,6 +231,18 @@ def spec_from_reply(
         f"{o.id}/{p}" for o in objects if o.id in wanted for p in o.parts if p in wanted[o.id]
     )
     return TaskSpec(instruction, surfaces, budget_s, notes=(f"grounded by the LLM {model}",))
+
+
+def _check_keys(what: str, data: Mapping[str, Any], keys: Sequence[str]) -> None:
+    """Refuse an object of a reply that lacks one of ``keys`` or has another key."""
+    missing = [k for k in keys if k not in data]
+    extra = sorted(str(k) for k in data if k not in keys)
+    if missing or extra:
+        raise LLMGroundingError(
+            f"{what} must have exactly the keys {', '.join(map(repr, keys))}"
+            + (f"; missing {', '.join(map(repr, missing))}" if missing else "")
+            + (f"; unknown {', '.join(map(repr, extra))}" if extra else "")
+        )
 
 
 @dataclass
