@@ -33,6 +33,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Subtask
+from planners._validation import check_real
 from planners.logic import (
     LogicConfig,
     Violation,
@@ -138,12 +139,13 @@ class AMConfig:
     Attributes:
         logic: Logic level options.
         temporal: Temporal level constants (I_max, usage prior).
-        kicks_per_node: Local-search kicks per node in each AM call. The paper favours "rapid
-            iterations between the AM and NN" over one exhaustive search; 1 kick per node per
-            call (the spatial module's own default is 8 for a one-shot solve) keeps an AM call
-            on 125 targets to a fraction of a second, and the search effort accumulates over the
-            GAT iterations because each call starts from the generator's order (or Christofides'
-            when shorter) and the generator, shown the AM's best S_c, proposes near it.
+        kicks_per_node: Local-search kicks per node in each AM call (a finite number >= 0). The
+            paper favours "rapid iterations between the AM and NN" over one exhaustive search; 1
+            kick per node per call (the spatial module's own default is 8 for a one-shot solve)
+            keeps an AM call on 125 targets to a fraction of a second, and the search effort
+            accumulates over the GAT iterations because each call starts from the generator's
+            order (or Christofides' when shorter) and the generator, shown the AM's best S_c,
+            proposes near it.
         max_moves_per_node: The per-call move budget of the ablation (the paper's "rapid
             iterations" taken literally): each AM call's local search may apply at most
             ``ceil(max_moves_per_node · n)`` improving moves, descents included. None (the
@@ -161,8 +163,7 @@ class AMConfig:
     spatial_start: SpatialStart = "algorithm2"
 
     def __post_init__(self) -> None:
-        if not self.kicks_per_node >= 0:
-            raise InvalidArgumentError(f"kicks_per_node must be >= 0, got {self.kicks_per_node!r}")
+        check_real("kicks_per_node", self.kicks_per_node, 0.0)
         if self.max_moves_per_node is not None and not (
             math.isfinite(self.max_moves_per_node) and self.max_moves_per_node > 0
         ):

@@ -50,6 +50,7 @@ Choices the paper leaves open (each a field of :class:`GATConfig`):
 from __future__ import annotations
 
 import logging
+import math
 import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -59,6 +60,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Subtask, sequence_to_json
+from planners._validation import check_int, check_real, check_seed
 from planners.analytical_model import AMConfig, AnalyticalModel, SpatialSolver
 from planners.generators.base import Feedback, Generator
 from planners.logic import (
@@ -90,23 +92,25 @@ class GATConfig:
     """Constants of Algorithm 1 (the paper gives no values; each choice is explained).
 
     Attributes:
-        k_max: K_max. The paper's Fig. 4 converges within 10-15 iterations and keeps going; 40
-            leaves room for a 125-target problem.
-        theta: θ, the step by which λ_K falls per iteration (see the module docstring).
-        lambda_min: Lowest floor of λ_K: 0.95 asks for a path up to 5 % shorter than
+        k_max: K_max, an integer >= 0. The paper's Fig. 4 converges within 10-15 iterations and
+            keeps going; 40 leaves room for a 125-target problem.
+        theta: θ, the step by which λ_K falls per iteration (see the module docstring), in [0, 1).
+        lambda_min: Lowest floor of λ_K, in (0, 1]: 0.95 asks for a path up to 5 % shorter than
             Christofides', about what local search gains on it on random Euclidean instances of
             50-125 nodes (measured: 5-11 %); the floor is raised to L_c / L_approx when the AM's
             best is longer than that.
-        epsilon_min_rel: ε_min / L_approx. 0.02: converge once the generator's own path is within
-            2 % of the target λ_K L_approx.
-        alpha: α, weight of ∇L_logic [1/violation].
-        beta: β, weight of ε_K / L_approx [-].
-        gamma: γ, weight of ∇L_temporal [1/s]: one minute over T_max weighs one violation.
-        grad_min: ∇L_min: 0.5, i.e. no logic violation left and the spatial and temporal terms
-            together under half a violation (see the module docstring).
+        epsilon_min_rel: ε_min / L_approx, >= 0. 0.02: converge once the generator's own path is
+            within 2 % of the target λ_K L_approx.
+        alpha: α, weight of ∇L_logic [1/violation], >= 0.
+        beta: β, weight of ε_K / L_approx [-], >= 0.
+        gamma: γ, weight of ∇L_temporal [1/s], >= 0: one minute over T_max weighs one violation.
+        grad_min: ∇L_min, any number but NaN: 0.5, i.e. no logic violation left and the spatial
+            and temporal terms together under half a violation (see the module docstring).
+            ∇L_GAT is never below −β (ε_K ≥ −λ_K L_approx), so a value below that (−inf, as the
+            ablation uses) switches the criterion off and the loop runs K_max + 1 iterations.
         learn: Fine-tune the generator on the AM's sequence each iteration (expert-knowledge
             transfer). False gives the ablation "AM without feedback to the NN".
-        seed: Seed of S_0 and of the generator's sampling.
+        seed: Seed of S_0 and of the generator's sampling, an integer >= 0.
         am: The analytical model's configuration (logic options, I_max and the usage prior,
             local-search kicks per AM call).
     """
@@ -124,17 +128,17 @@ class GATConfig:
     am: AMConfig = field(default_factory=AMConfig)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.k_max, int) or self.k_max < 0:
-            raise InvalidArgumentError(f"k_max must be an int >= 0, got {self.k_max!r}")
-        if not 0.0 <= self.theta < 1.0:
-            raise InvalidArgumentError(
-                f"theta must be in [0, 1) as in Algorithm 1, got {self.theta!r}"
-            )
-        if not 0.0 < self.lambda_min <= 1.0:
-            raise InvalidArgumentError(f"lambda_min must be in (0, 1], got {self.lambda_min!r}")
+        check_int("k_max", self.k_max, 0)
+        check_real("theta (as in Algorithm 1)", self.theta, 0.0, 1.0, hi_open=True)
+        check_real("lambda_min", self.lambda_min, 0.0, 1.0, lo_open=True)
         for name in ("epsilon_min_rel", "alpha", "beta", "gamma"):
-            if getattr(self, name) < 0:
-                raise InvalidArgumentError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+            check_real(name, getattr(self, name), 0.0)
+        check_real("grad_min", self.grad_min, -math.inf, math.inf, finite=False)
+        if not isinstance(self.learn, bool):
+            raise InvalidArgumentError(f"learn must be a bool, got {self.learn!r}")
+        check_seed("seed", self.seed)
+        if not isinstance(self.am, AMConfig):
+            raise InvalidArgumentError(f"am must be an AMConfig, got {type(self.am).__name__}")
 
 
 @dataclass(frozen=True)
@@ -401,8 +405,8 @@ def run_generator_only(
     forgotten ones inserted where they cost least; the generator's own order is kept); its raw
     violations are reported.
     """
-    if not isinstance(n_calls, int) or n_calls < 1:
-        raise InvalidArgumentError(f"n_calls must be an int >= 1, got {n_calls!r}")
+    check_int("n_calls", n_calls, 1)
+    check_seed("seed", seed)
     rng = np.random.default_rng(seed)
     s0 = random_permutation_sequence(problem, rng)
     L0 = sequence_path_length_m(s0, problem)

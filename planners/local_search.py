@@ -51,6 +51,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 from planners import _ls_kernel as _kernel
+from planners._validation import check_int, check_real, check_seed
 from planners.tour import tour_length, validate_distance_matrix, validate_order, validate_start
 
 __all__ = ["BACKENDS", "LocalSearchConfig", "local_search", "numba_available", "resolve_backend"]
@@ -68,19 +69,21 @@ class LocalSearchConfig:
     """Budget and knobs of the iterated local search.
 
     Attributes:
-        max_kicks: Number of double-bridge kicks after the first descent; ``None`` uses
-            :meth:`kick_budget`. 0 gives a plain 2-opt + Or-opt descent. This move budget, not
-            wall time, ends the search, so results do not depend on the machine.
-        kicks_per_node: Kicks per node of a small problem, when ``max_kicks`` is None.
+        max_kicks: Number of double-bridge kicks after the first descent, an integer >= 0;
+            ``None`` uses :meth:`kick_budget`. 0 gives a plain 2-opt + Or-opt descent. This move
+            budget, not wall time, ends the search, so results do not depend on the machine.
+        kicks_per_node: Kicks per node of a small problem, when ``max_kicks`` is None (a finite
+            number >= 0).
         kick_growth_n: The kicks per node grow by ``kicks_per_node`` every ``kick_growth_n``
-            nodes: ``n_kicks = kicks_per_node · n · (1 + n / kick_growth_n)``; ``None`` keeps
-            the budget linear (``kicks_per_node · n``). A kick changes a window of the tour,
-            so a larger tour needs more kicks per node for the same gap: measured on random
-            uniform instances, the linear budget of 15 per node leaves 0.42 % to LKH-3 at
-            n = 1000 while 30 per node leaves 0.36 % (``benchmarks/bench_tsp.py``).
-        neighbours: K, the neighbour-list length (nearest nodes by distance).
-        max_segment: Longest segment Or-opt moves.
-        kick_window: Positions spanned by a kick's cut points.
+            nodes (a finite number > 0): ``n_kicks = kicks_per_node · n · (1 + n /
+            kick_growth_n)``; ``None`` keeps the budget linear (``kicks_per_node · n``). A kick
+            changes a window of the tour, so a larger tour needs more kicks per node for the
+            same gap: measured on random uniform instances, the linear budget of 15 per node
+            leaves 0.42 % to LKH-3 at n = 1000 while 30 per node leaves 0.36 %
+            (``benchmarks/bench_tsp.py``).
+        neighbours: K, the neighbour-list length (nearest nodes by distance), an integer >= 1.
+        max_segment: Longest segment Or-opt moves, an integer in [1, 10].
+        kick_window: Positions spanned by a kick's cut points, an integer >= 4.
         max_moves: Improving moves (2-opt or Or-opt applications) the whole search may apply,
             descents after kicks included; the search stops when they are spent (a kick whose
             descent was cut is still kept only if the tour is no longer). ``None``: no limit
@@ -99,20 +102,12 @@ class LocalSearchConfig:
     backend: str = "auto"
 
     def __post_init__(self) -> None:
-        if self.max_kicks is not None and self.max_kicks < 0:
-            raise InvalidArgumentError(f"max_kicks must be ≥ 0 or None; got {self.max_kicks}")
-        if self.kicks_per_node < 0:
-            raise InvalidArgumentError(f"kicks_per_node must be ≥ 0; got {self.kicks_per_node}")
-        if self.kick_growth_n is not None and not self.kick_growth_n > 0:
-            raise InvalidArgumentError(
-                f"kick_growth_n must be > 0 or None; got {self.kick_growth_n}"
-            )
-        if self.neighbours < 1:
-            raise InvalidArgumentError(f"neighbours must be ≥ 1; got {self.neighbours}")
-        if not 1 <= self.max_segment <= 10:
-            raise InvalidArgumentError(f"max_segment must be in [1, 10]; got {self.max_segment}")
-        if self.kick_window < 4:
-            raise InvalidArgumentError(f"kick_window must be ≥ 4; got {self.kick_window}")
+        check_int("max_kicks", self.max_kicks, 0, or_none=True)
+        check_real("kicks_per_node", self.kicks_per_node, 0.0)
+        check_real("kick_growth_n", self.kick_growth_n, 0.0, lo_open=True, or_none=True)
+        check_int("neighbours", self.neighbours, 1)
+        check_int("max_segment", self.max_segment, 1, 10)
+        check_int("kick_window", self.kick_window, 4)
         if self.max_moves is not None and (
             isinstance(self.max_moves, bool)
             or not isinstance(self.max_moves, int)
@@ -121,7 +116,7 @@ class LocalSearchConfig:
             raise InvalidArgumentError(
                 f"max_moves must be an integer >= 1 or None; got {self.max_moves!r}"
             )
-        if self.backend not in BACKENDS:
+        if not isinstance(self.backend, str) or self.backend not in BACKENDS:
             raise InvalidArgumentError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
 
     def kick_budget(self, n: int) -> int:
@@ -217,7 +212,7 @@ def local_search(
             accepted; for an open path it must begin at ``start``.
         start: Node the result begins at.
         closed: Closed tour (True) or open path from ``start`` with a free end (False).
-        seed: Seed of the kicks' random generator.
+        seed: Seed of the kicks' random generator, an integer >= 0.
         config: Budget and knobs; defaults to :class:`LocalSearchConfig()`.
 
     Returns:
@@ -226,10 +221,11 @@ def local_search(
         The same for the same inputs on every machine and with either backend.
 
     Raises:
-        InvalidArgumentError: Bad matrix, order, start or backend.
+        InvalidArgumentError: Bad matrix, order, start, seed or backend.
     """
     cfg = config if config is not None else LocalSearchConfig()
     backend = resolve_backend(cfg.backend)
+    check_seed("seed", seed)
     d = validate_distance_matrix(dist)
     n = d.shape[0]
     start = validate_start(start, n)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from planners._validation import check_seed
 from planners.christofides import christofides
 from planners.local_search import LocalSearchConfig, local_search
 from planners.tour import (
@@ -59,7 +60,8 @@ def solve_tour(
         start: Node the tour begins at (the robot's start).
         closed: True for a closed tour back to ``start``; False for an open path from ``start``
             whose end is free.
-        seed: Seed of the local search's kicks; same seed and budget, same result.
+        seed: Seed of the local search's kicks, an integer >= 0; same seed and budget, same
+            result.
         config: Local-search budget; defaults to :class:`LocalSearchConfig()`.
 
     Returns:
@@ -68,12 +70,14 @@ def solve_tour(
         [unit of ``dist``]. Never longer than Christofides' tour.
 
     Raises:
-        InvalidArgumentError: The matrix is not square, finite, non-negative, symmetric with a
-            zero diagonal, or ``start`` is not a node.
+        InvalidArgumentError: The matrix is not square, finite (its sum included), non-negative,
+            symmetric with a zero diagonal, ``start`` is not a node, or ``seed`` is not an
+            integer >= 0.
     """
     d = validate_distance_matrix(dist)
     n = d.shape[0]
     start = validate_start(start, n)
+    check_seed("seed", seed)  # also where Held-Karp leaves it unused: one rule for every size
     if n <= EXACT_MAX_N:
         return held_karp(d, start=start, closed=closed)
     init, _ = christofides(d, start, closed=closed)
@@ -104,10 +108,14 @@ def improve_tour(
 
     Returns:
         ``(order, length)`` as for :func:`solve_tour`.
+
+    Raises:
+        InvalidArgumentError: As for :func:`solve_tour`, or ``order`` is not a permutation.
     """
     d = validate_distance_matrix(dist)
     n = d.shape[0]
     start = validate_start(start, n)
+    check_seed("seed", seed)
     current = validate_order(order, n)
     current_len = tour_length(d, current, closed=closed)
     chris, chris_len = christofides(d, start, closed=closed)

@@ -36,7 +36,8 @@ def validate_distance_matrix(dist: object) -> np.ndarray:
 
     Args:
         dist: Square (n×n, n ≥ 1) array-like of finite, non-negative, symmetric distances with a
-            zero diagonal.
+            zero diagonal, whose sum is finite too (every length computed from them is a partial
+            sum of the matrix, so none then overflows).
 
     Returns:
         The matrix as ``np.float64``.
@@ -58,6 +59,15 @@ def validate_distance_matrix(dist: object) -> np.ndarray:
     if np.any(d < 0.0):
         i, j = np.argwhere(d < 0.0)[0]
         raise InvalidArgumentError(f"distances must be non-negative; entry [{i}, {j}] is {d[i, j]}")
+    with np.errstate(over="ignore"):
+        total = float(d.sum())
+    if not np.isfinite(total):
+        i, j = np.unravel_index(int(np.argmax(d)), d.shape)
+        raise InvalidArgumentError(
+            f"distance matrix entries must have a finite sum (tour lengths, the matching and the "
+            f"local search's gains are sums of them); they overflow float64, the largest entry "
+            f"[{i}, {j}] is {d[i, j]:g}"
+        )
     diag = np.diagonal(d)
     if np.any(diag != 0.0):
         i = int(np.flatnonzero(diag != 0.0)[0])

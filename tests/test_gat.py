@@ -115,6 +115,44 @@ def test_bad_constants_are_refused(kw, message):
         GATConfig(**kw)
 
 
+NAN, INF = float("nan"), float("inf")
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("k_max", True, "k_max must be an int >= 0, got True"),
+        ("k_max", 1.0, "k_max must be an int >= 0, got 1.0"),
+        ("theta", "x", "theta (as in Algorithm 1) must be a finite number in [0, 1), got 'x'"),
+        ("theta", NAN, "theta (as in Algorithm 1) must be a finite number in [0, 1), got nan"),
+        ("lambda_min", NAN, "lambda_min must be a finite number in (0, 1], got nan"),
+        ("epsilon_min_rel", NAN, "epsilon_min_rel must be a finite number >= 0, got nan"),
+        ("alpha", NAN, "alpha must be a finite number >= 0, got nan"),  # made every ∇L_GAT NaN
+        ("beta", -1.0, "beta must be a finite number >= 0, got -1.0"),
+        ("gamma", INF, "gamma must be a finite number >= 0, got inf"),
+        ("grad_min", NAN, "grad_min must be a number (not NaN) in [-inf, inf], got nan"),
+        ("grad_min", "0.5", "grad_min must be a number (not NaN) in [-inf, inf], got '0.5'"),
+        ("learn", 1, "learn must be a bool, got 1"),
+        ("seed", -1, "seed must be an int >= 0, got -1"),  # numpy's ValueError at run time
+        ("seed", "a", "seed must be an int >= 0, got 'a'"),
+        ("seed", 1.5, "seed must be an int >= 0, got 1.5"),
+        ("am", None, "am must be an AMConfig, got NoneType"),
+    ],
+)
+def test_every_constant_is_checked_at_construction_naming_it_and_its_range(field, value, message):
+    with pytest.raises(InvalidArgumentError) as err:
+        GATConfig(**{field: value})
+    assert str(err.value) == message
+
+
+def test_the_generator_only_baseline_checks_its_seed_and_call_count():
+    p = _patrol(5, 0)
+    with pytest.raises(InvalidArgumentError, match=r"^seed must be an int >= 0, got -1$"):
+        run_generator_only(p, NNGenerator.pretrained(), 2, seed=-1)
+    with pytest.raises(InvalidArgumentError, match=r"^n_calls must be an int >= 1, got True$"):
+        run_generator_only(p, NNGenerator.pretrained(), True)
+
+
 @pytest.mark.slow
 def test_an_untrained_generator_learns_the_rules_from_the_am_inside_the_loop():
     p = random_problem(np.random.default_rng(0), ProblemKind.DISINFECTION, n_targets=10)

@@ -62,7 +62,8 @@ def test_a_bad_move_budget_is_refused_naming_the_value(bad):
         ({"max_moves_per_node": 0.0}, "max_moves_per_node must be a finite number > 0 or None"),
         ({"max_moves_per_node": float("inf")}, "max_moves_per_node must be a finite number > 0"),
         ({"spatial_start": "lkh"}, r"spatial_start must be one of \('algorithm2', 'candidate'\)"),
-        ({"kicks_per_node": -1.0}, "kicks_per_node must be >= 0"),
+        ({"kicks_per_node": -1.0}, "kicks_per_node must be a finite number >= 0"),
+        ({"kicks_per_node": float("inf")}, "kicks_per_node must be a finite number >= 0, got inf"),
     ],
 )
 def test_bad_am_budgets_and_starts_are_refused(kwargs, message):

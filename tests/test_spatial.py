@@ -206,6 +206,91 @@ def test_bad_start_and_order_raise_typed_errors():
         LocalSearchConfig(max_kicks=-1)
 
 
+def _off_diagonal(n: int, value: float) -> np.ndarray:
+    d = np.full((n, n), value)
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+@pytest.mark.parametrize(
+    ("n", "value"),
+    [(3, 1e308), (20, 1e307)],  # Held-Karp returned ([0], 0.0); the matching LP failed (status 4)
+)
+def test_a_matrix_whose_entries_sum_past_the_largest_float_is_refused(n, value):
+    with pytest.raises(InvalidArgumentError) as err:
+        solve_tour(_off_diagonal(n, value))
+    assert str(err.value) == (
+        "distance matrix entries must have a finite sum (tour lengths, the matching and the local "
+        f"search's gains are sums of them); they overflow float64, the largest entry [0, 1] is "
+        f"{value:g}"
+    )
+    with pytest.raises(InvalidArgumentError, match="finite sum"):
+        local_search(_off_diagonal(n, value), list(range(n)))
+
+
+def test_a_matrix_of_large_entries_with_a_finite_sum_is_solved():
+    order, length = solve_tour(_off_diagonal(3, 1e307))
+    assert sorted(order) == [0, 1, 2] and length == 3e307
+
+
+@pytest.mark.parametrize("seed", [-1, "x", 1.5, True, None])
+def test_a_seed_that_is_no_integer_at_least_zero_is_refused_by_every_entry_point(seed):
+    d = random_matrix(12, 0)  # above Held-Karp's size: the local search draws kicks
+    message = f"seed must be an int >= 0, got {seed!r}"
+    for call in (
+        lambda: solve_tour(d, seed=seed),
+        lambda: solve_tour(d[:4, :4], seed=seed),  # Held-Karp: the same rule
+        lambda: improve_tour(d, list(range(12)), seed=seed),
+        lambda: local_search(d, list(range(12)), seed=seed),
+    ):
+        with pytest.raises(InvalidArgumentError) as err:
+            call()
+        assert str(err.value) == message
+    assert solve_tour(d, seed=np.int64(3), config=FAST) == solve_tour(d, seed=3, config=FAST)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("max_kicks", 1.5, "max_kicks must be an int >= 0 or None, got 1.5"),
+        ("max_kicks", True, "max_kicks must be an int >= 0 or None, got True"),
+        ("max_kicks", -1, "max_kicks must be an int >= 0 or None, got -1"),
+        ("kicks_per_node", float("nan"), "kicks_per_node must be a finite number >= 0, got nan"),
+        ("kicks_per_node", float("inf"), "kicks_per_node must be a finite number >= 0, got inf"),
+        ("kicks_per_node", "6", "kicks_per_node must be a finite number >= 0, got '6'"),
+        ("kick_growth_n", 0.0, "kick_growth_n must be a finite number > 0 or None, got 0.0"),
+        (
+            "kick_growth_n",
+            float("inf"),
+            "kick_growth_n must be a finite number > 0 or None, got inf",
+        ),
+        ("neighbours", 2.5, "neighbours must be an int >= 1, got 2.5"),
+        ("neighbours", 0, "neighbours must be an int >= 1, got 0"),
+        ("max_segment", 11, "max_segment must be an int in [1, 10], got 11"),
+        ("max_segment", 2.0, "max_segment must be an int in [1, 10], got 2.0"),
+        ("kick_window", float("nan"), "kick_window must be an int >= 4, got nan"),
+        ("kick_window", 3, "kick_window must be an int >= 4, got 3"),
+        (
+            "backend",
+            ["python"],
+            "backend must be one of ('auto', 'python', 'numba'); got ['python']",
+        ),
+    ],
+)
+def test_every_local_search_field_is_checked_at_construction(field, value, message):
+    with pytest.raises(InvalidArgumentError) as err:
+        LocalSearchConfig(**{field: value})
+    assert str(err.value) == message
+
+
+def test_local_search_fields_accept_numpy_numbers_and_none_where_documented():
+    cfg = LocalSearchConfig(
+        max_kicks=np.int64(2), kicks_per_node=np.float64(1.0), neighbours=np.int32(4)
+    )
+    assert cfg.kick_budget(10) == 2
+    assert LocalSearchConfig(kick_growth_n=None).kick_budget(10) == 60
+
+
 @settings(max_examples=30, deadline=None)
 @given(problems)
 def test_local_search_from_a_random_order_returns_a_valid_no_longer_tour(p):
