@@ -1,5 +1,6 @@
 """The benchmark scripts refuse bad counts in one line (exit 2) and answer --help, from any folder."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -35,6 +36,14 @@ def _run(tmp_path: Path, script: str, *argv: str) -> subprocess.CompletedProcess
     ],
 )
 def test_a_bad_count_or_name_is_a_one_line_error(tmp_path, script, argv, message):
+    if script == "bench_tsp.py":  # a folder of one instance, not ../shared (absent in a clone)
+        (tmp_path / "tiny.json").write_text(
+            json.dumps(
+                {"name": "tiny4", "dimension": 4, "edge_weight_type": "EUC_2D",
+                 "best_known_cost": 4.0, "coords": [[0, 0], [1, 0], [1, 1], [0, 1]]}
+            )
+        )  # fmt: skip
+        argv = [*argv, "--tsplib", str(tmp_path)]
     done = _run(tmp_path, script, *argv)
     assert done.returncode in (1, 2) and "Traceback" not in done.stderr
     assert message in done.stderr
