@@ -35,7 +35,7 @@ The JSON written by ``--json OUT``::
      "prior_moved": N, "prior_added": N, "prior_removed": N,   (a sampled scene only)
      "baseline": {...}}            (only with --baseline)
 
-The scene fields (:data:`experiments.rollout.PLAN_SCENE_KEYS`) say which room the plan is for:
+The scene fields (:data:`experiments.plan_files.PLAN_SCENE_KEYS`) say which room the plan is for:
 ``rollout --plan`` refuses the file when its own flags name another (a plan file without them is
 executed unchecked). Nothing left to plan is an error, and no file is written: a problem without
 targets, or a time budget that the temporal level meets only by dropping every target.
@@ -68,9 +68,10 @@ from experiments.arguments import (
     time_budget_minutes,
     writes_to_stdout,
 )
+from experiments.plan_files import plan_scene
 from experiments.problems import OPEN_LOOP_PAUSE_RESERVE_FRACTION
 from experiments.results import output_dir, write_json_atomic
-from experiments.rollout import add_scene_dynamics_arguments, plan_scene
+from experiments.rollout import add_scene_dynamics_arguments
 from gat_sim.budget import DEFAULT_TIME_BUDGET_S, SECONDS_PER_MINUTE, check_time_budget_s
 from gat_sim.errors import InvalidArgumentError, PlanningError
 from planners.gat import GATConfig, GATResult, IterationRecord, run_gat, run_generator_only

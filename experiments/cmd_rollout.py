@@ -5,7 +5,7 @@ requested surfaces are the plan file's ``requested`` list when it has one, else 
 its DISINFECT subtasks name. Writes ``DIR/summary.json`` and the recording.
 
 A ``gat-sim plan`` file records the scene it was planned on
-(:data:`experiments.rollout.PLAN_SCENE_KEYS`: seed, scenario, pathogen, prior-map changes); a
+(:data:`experiments.plan_files.PLAN_SCENE_KEYS`: seed, scenario, pathogen, prior-map changes); a
 rollout whose flags name another is refused with the flag to pass, before anything runs. A file
 without that record (a bare subtask list, a hand-written or older plan) is executed unchecked.
 """

@@ -189,7 +189,7 @@ def test_a_scene_plan_whose_budget_drops_every_target_names_the_time_budget(tmp_
 
 @pytest.mark.slow
 def test_a_scene_plan_records_the_scene_it_was_made_on_and_a_problem_plan_none(tmp_path):
-    from experiments.rollout import PLAN_SCENE_KEYS
+    from experiments.plan_files import PLAN_SCENE_KEYS
 
     out = tmp_path / "plan.json"
     argv = ["plan", "--seed", "3", "--analytic-sweeps", "--pathogen", "e_coli", "--json", str(out)]

@@ -1,6 +1,6 @@
 """Property tests over random and hostile inputs: each gives a typed error or a valid result.
 
-The plan loader (``experiments.rollout.load_plan``, the JSON sequence parser behind it), the
+The plan loader (``experiments.plan_files.load_plan``, the JSON sequence parser behind it), the
 environment's action decoder (``envs.actions.ActionCodec.decode``) and the
 offline grounding (``planners.interaction.ground_instruction``).
 """
@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from experiments.rollout import load_plan
+from experiments.plan_files import load_plan
 from gat_sim.errors import GatSimError
 from gat_sim.tasks import Op, Subtask
 from planners.interaction import REFUSED_WORDS, GroundingObject, TaskSpec, ground_instruction

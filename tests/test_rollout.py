@@ -197,7 +197,7 @@ def test_a_plan_file_that_is_not_utf8_is_a_one_line_error(tmp_path, capsys):
     assert "not UTF-8 text (byte 24" in _one_line_error(capsys)
 
 
-#: What ``gat-sim plan --seed 0`` records of its scene (``experiments.rollout.PLAN_SCENE_KEYS``).
+#: What ``gat-sim plan --seed 0`` records of its scene (``experiments.plan_files.PLAN_SCENE_KEYS``).
 SEED_0_SCENE = {
     "seed": 0,
     "scenario": "with_prior",
