@@ -22,7 +22,7 @@ from envs.actions import ActionCodec, TargetTable, action_space
 from envs.episode import Episode
 from envs.execution import execute, scene_events
 from envs.info import episode_info
-from envs.ledger import DoseUpdate, EpisodeLedger, RequestedSurfaces
+from envs.ledger import EpisodeLedger, RequestedSurfaces
 from envs.observations import (
     build_sensors,
     camera_configs,
@@ -45,7 +45,8 @@ from envs.rendering import (
     dose_markers,
     update_poses,
 )
-from envs.rewards import RewardConfig, reward_terms
+from envs.rewards import RewardConfig, step_reward
+from envs.termination import step_end
 from gat_sim.approach import PlanningGraph
 from gat_sim.budget import SECONDS_PER_MINUTE
 from gat_sim.catalog_zero_shot import with_zero_shot_objects
@@ -60,7 +61,6 @@ from gat_sim.executor import (
     ExecutorConfig,
     MapSource,
 )
-from gat_sim.fsm import ExecState
 from gat_sim.knowledge import PERCEPTION_SCENARIOS, KnowledgeView, Scenario, knowledge_from_prior
 from gat_sim.pathogens import DEFAULT_PRESET, DoseCriterion
 from gat_sim.perception.perceiver import PerceiverConfig
@@ -164,8 +164,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     Terminated when every requested surface that exists is disinfected and the lamp is off, when
     the FSM fails (physics error), or on END. Truncated when the task time reaches the budget
-    (a ``time_budget`` violation) or after ``max_subtasks`` steps. At the end the FSM's
-    end-of-task check runs (``lamp_off_at_end``) and ``info["metrics"]`` holds the episode's
+    (a ``time_budget`` violation) or after ``max_subtasks`` steps
+    (:func:`envs.termination.step_end`). At the end the FSM's end-of-task check runs (``lamp_off_at_end``) and ``info["metrics"]`` holds the episode's
     metrics: ``success`` (every requested existing surface at Φ_target, no safety violation, within
     the budget), ``task_time_min`` (execution + planning), ``execution_time_min``,
     ``planning_time_min``, ``rule_violation_count``, ``violations_by_rule``,
@@ -593,9 +593,11 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         events.extend(scene_events(ep))
         dose = ep.ledger.update_dose(ep.executor)
         # Termination (and the end-of-task checks, whose violations count in this step).
-        terminated, truncated = self._termination(ep, step, n_viol, end, truncated, dose)
+        terminated, truncated = step_end(ep, step, n_viol, end, truncated, dose, self.max_subtasks)
         # Reward terms.
-        reward, reward_info = self._get_rew(ep, dose, n_viol, terminated or truncated)
+        reward, reward_info = step_reward(
+            self.reward_config, ep, dose, n_viol, terminated or truncated
+        )
         accepted = bool(result.accepted) if result is not None else end
         info = episode_info(
             ep,
@@ -625,53 +627,6 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         except SequenceFormatError as err:
             ep.ledger.record(Rule.SUBTASK_FORM.value, step, str(err), ep.executor.time_s)
         return None, False
-
-    def _termination(
-        self, ep: Episode, step: int, n_viol: int, end: bool, truncated: bool, dose: DoseUpdate
-    ) -> tuple[bool, bool]:
-        """(terminated, truncated) after a step; runs the end-of-task checks at an end."""
-        ex, ledger = ep.executor, ep.ledger
-        if ex.fsm.state is ExecState.FAILED and not truncated:
-            ledger.failed = True
-        if ledger.over_budget(ex) and not ledger.failed:
-            truncated = True
-        if truncated and not any(
-            v["rule"] == Rule.TIME_BUDGET.value for v in ledger.violations[n_viol:]
-        ):
-            ledger.record(
-                Rule.TIME_BUDGET.value,
-                step,
-                f"task time {ep.task_time_s() / 60:.2f} min reached the budget "
-                f"{ledger.time_budget_s / 60:.2f} min",
-                ex.time_s,
-            )
-        terminated = (
-            end
-            or ledger.failed
-            or (dose.all_done and not ex.fsm.lamp_on and ex.fsm.state is ExecState.IDLE)
-        )
-        if not terminated and not truncated and ep.steps >= self.max_subtasks:
-            truncated = True
-        if terminated or truncated:
-            # End-of-sequence checks sit at position len(sequence), as in the planner's logic.
-            ledger.finish(ex, ep.steps - 1 if end else ep.steps)
-        return bool(terminated), bool(truncated)
-
-    def _get_rew(
-        self, ep: Episode, dose: DoseUpdate, n_viol: int, ended: bool
-    ) -> tuple[float, dict[str, float]]:
-        """The step's reward and its terms (:func:`envs.rewards.reward_terms`; they sum to it)."""
-        task_s = ep.task_time_s()
-        terms = reward_terms(
-            self.reward_config,
-            dose_progress=dose.progress,
-            surfaces_done=dose.newly_done,
-            task_time_spent_s=task_s - ep.last_task_s,
-            violations=len(ep.ledger.violations) - n_viol,
-            success=ended and ep.ledger.success(ep.executor),
-        )
-        ep.last_task_s = task_s
-        return float(sum(terms.values())), terms
 
     # ================================================================== metrics / obs / info
     def metrics(self) -> dict[str, Any]:

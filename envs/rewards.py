@@ -15,10 +15,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from gat_sim.errors import InvalidArgumentError
 
-__all__ = ["REWARD_TERMS", "RewardConfig", "reward_terms"]
+if TYPE_CHECKING:
+    from envs.episode import Episode
+    from envs.ledger import DoseUpdate
+
+__all__ = ["REWARD_TERMS", "RewardConfig", "reward_terms", "step_reward"]
 
 #: The names of the reward terms, in the order ``info["reward_terms"]`` lists them.
 REWARD_TERMS = ("dose_progress", "surface_done", "time", "violations", "success")
@@ -77,3 +82,22 @@ def reward_terms(
         "violations": 0.0 - config.violation * violations,
         "success": config.success if success else 0.0,
     }
+
+
+def step_reward(
+    config: RewardConfig, ep: Episode, dose: DoseUpdate, n_viol: int, ended: bool
+) -> tuple[float, dict[str, float]]:
+    """One step's reward and its terms (:func:`reward_terms`; they sum to it), from the episode:
+    its dose update ``dose``, the violations recorded since ``n_viol``, the task time since the
+    last step (kept in ``ep.last_task_s``), and success when the step ``ended`` the episode."""
+    task_s = ep.task_time_s()
+    terms = reward_terms(
+        config,
+        dose_progress=dose.progress,
+        surfaces_done=dose.newly_done,
+        task_time_spent_s=task_s - ep.last_task_s,
+        violations=len(ep.ledger.violations) - n_viol,
+        success=ended and ep.ledger.success(ep.executor),
+    )
+    ep.last_task_s = task_s
+    return float(sum(terms.values())), terms
