@@ -165,8 +165,8 @@ class DisinfectionEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     Terminated when every requested surface that exists is disinfected and the lamp is off, when
     the FSM fails (physics error), or on END. Truncated when the task time reaches the budget
     (a ``time_budget`` violation) or after ``max_subtasks`` steps
-    (:func:`envs.termination.step_end`). At the end the FSM's end-of-task check runs (``lamp_off_at_end``) and ``info["metrics"]`` holds the episode's
-    metrics: ``success`` (every requested existing surface at Φ_target, no safety violation, within
+    (:func:`envs.termination.step_end`). At the end the FSM's end-of-task check runs
+    (``lamp_off_at_end``) and ``info["metrics"]`` holds the episode's metrics: ``success`` (every requested existing surface at Φ_target, no safety violation, within
     the budget), ``task_time_min`` (execution + planning), ``execution_time_min``,
     ``planning_time_min``, ``rule_violation_count``, ``violations_by_rule``,
     ``violations_by_level``, ``violations`` (rule, level, step, message, time_s), ``surfaces``
