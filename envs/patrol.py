@@ -32,19 +32,13 @@ from gat_sim.robot import HOME_ARM, LIMITS, RobotIndex, base_limits_of
 from gat_sim.room import default_room
 from gat_sim.scene import ROBOT_START, PriorMap, Scene, reset_data
 from gat_sim.trajectory import base_trajectory
+from gat_sim.validation import check_int, check_real
 
 __all__ = ["PatrolEnv", "venue_scene"]
 
 _WAYPOINT_MARKER_RADIUS_M = 0.08
 _VISITED_RGBA = (0.1, 0.8, 0.2, 1.0)
 _TODO_RGBA = (0.9, 0.15, 0.1, 1.0)
-
-
-def _is_real(value: object) -> bool:
-    """A real number (int or float, numpy's too), not a bool."""
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
-        value, (bool, np.bool_)
-    )
 
 
 def venue_scene(seed: int = 0) -> Scene:
@@ -185,30 +179,13 @@ class PatrolEnv(gym.Env[dict[str, Any], np.int64]):
             raise InvalidArgumentError(f"n_waypoints must be an integer >= 2, got {n_waypoints!r}")
         if n_waypoints < 2:
             raise InvalidArgumentError(f"n_waypoints must be an integer >= 2, got {n_waypoints!r}")
-        if not (_is_real(min_spacing_m) and math.isfinite(min_spacing_m) and min_spacing_m >= 0):
-            raise InvalidArgumentError(
-                f"min_spacing_m must be a finite number >= 0 [m], got {min_spacing_m!r}"
-            )
-        if not (
-            _is_real(grid_resolution_m)
-            and math.isfinite(grid_resolution_m)
-            and grid_resolution_m > 0
-        ):
-            raise InvalidArgumentError(
-                f"grid_resolution_m must be a finite number > 0 [m], got {grid_resolution_m!r}"
-            )
+        check_real("min_spacing_m", min_spacing_m, 0.0)
+        check_real("grid_resolution_m", grid_resolution_m, 0.0, lo_open=True)
         if not isinstance(return_to_start, (bool, np.bool_)):
             raise InvalidArgumentError(
                 f"return_to_start must be True or False, got {return_to_start!r}"
             )
-        if max_steps is not None and (
-            isinstance(max_steps, bool)
-            or not isinstance(max_steps, (int, np.integer))
-            or max_steps < 1
-        ):
-            raise InvalidArgumentError(
-                f"max_steps must be an integer >= 1 or None (4 · n_waypoints), got {max_steps!r}"
-            )
+        check_int("max_steps", max_steps, 1, or_none=True)
         limit = max_patrol_waypoints(float(min_spacing_m))
         if limit is not None and n_waypoints > limit:
             raise InvalidArgumentError(

@@ -33,7 +33,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Subtask
-from planners._validation import check_real
+from gat_sim.validation import check_real
 from planners.logic import (
     LogicConfig,
     Violation,

@@ -60,7 +60,7 @@ import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
 from gat_sim.tasks import Subtask, sequence_to_json
-from planners._validation import check_int, check_real, check_seed
+from gat_sim.validation import check_int, check_real, check_seed
 from planners.analytical_model import AMConfig, AnalyticalModel, SpatialSolver
 from planners.generators.base import Feedback, Generator
 from planners.logic import (

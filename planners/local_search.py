@@ -50,8 +50,8 @@ from types import ModuleType
 import numpy as np
 
 from gat_sim.errors import InvalidArgumentError
+from gat_sim.validation import check_int, check_real, check_seed
 from planners import _ls_kernel as _kernel
-from planners._validation import check_int, check_real, check_seed
 from planners.tour import tour_length, validate_distance_matrix, validate_order, validate_start
 
 __all__ = ["BACKENDS", "LocalSearchConfig", "local_search", "numba_available", "resolve_backend"]

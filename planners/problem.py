@@ -31,6 +31,7 @@ import numpy as np
 from gat_sim.budget import MAX_TIME_BUDGET_S
 from gat_sim.errors import InvalidArgumentError, UnknownNameError
 from gat_sim.tasks import SURFACE_SEPARATOR, object_of
+from gat_sim.validation import is_real
 
 __all__ = [
     "DEFAULT_BASE_SPEED_M_PER_S",
@@ -498,11 +499,6 @@ def _brief(value: object) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _is_number(value: object) -> bool:
-    """A JSON number (``true``/``false`` are not numbers)."""
-    return not isinstance(value, bool) and isinstance(value, (int, float))
-
-
 def _json_object(where: str, value: object, keys: set[str]) -> dict[str, Any]:
     """``value`` checked to be a JSON object whose keys are among ``keys``."""
     if not isinstance(value, Mapping):
@@ -537,7 +533,7 @@ def _json_list(where: str, value: object, what: str) -> list[Any]:
 
 def _json_pose(where: str, value: object) -> tuple[float, float, float]:
     """A JSON pose: a list of three numbers (their finiteness is the dataclasses' check)."""
-    if not isinstance(value, list) or len(value) != 3 or not all(_is_number(v) for v in value):
+    if not isinstance(value, list) or len(value) != 3 or not all(is_real(v) for v in value):
         raise InvalidArgumentError(
             f"{where} must be a list of three numbers [x (m), y (m), yaw (rad)], got "
             f"{_brief(value)}"
@@ -557,7 +553,7 @@ def _json_matrix(name: str, value: object, n: int) -> np.ndarray:
             got = f"{len(row)} numbers" if isinstance(row, list) else _brief(row)
             raise InvalidArgumentError(f"{name} must be {shape}; row {i} has {got}")
         for j, x in enumerate(row):
-            if not _is_number(x) or not math.isfinite(x):
+            if not is_real(x) or not math.isfinite(x):
                 raise InvalidArgumentError(
                     f"{name}[{i}][{j}] must be a finite number, got {_brief(x)}"
                 )

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from planners._validation import check_seed
+from gat_sim.validation import check_seed
 from planners.christofides import christofides
 from planners.local_search import LocalSearchConfig, local_search
 from planners.tour import (

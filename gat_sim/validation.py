@@ -1,4 +1,5 @@
-"""Argument checks shared by the planners' configs: one helper per kind of value.
+"""Argument checks of numbers, one helper per kind of value: the planners' configs, the problem
+file's fields and the environments' arguments share them (a bool is never a number here).
 
 Each raises :class:`~gat_sim.errors.InvalidArgumentError` naming the field, the value and the
 valid range, and returns the value unchanged (a config keeps what it was given).
@@ -12,7 +13,12 @@ from typing import Literal, overload
 
 from gat_sim.errors import InvalidArgumentError
 
-__all__ = ["check_int", "check_real", "check_seed"]
+__all__ = ["check_int", "check_real", "check_seed", "is_real"]
+
+
+def is_real(value: object) -> bool:
+    """A real number: a Python or numpy int or float (numbers.Real), not a bool."""
+    return isinstance(value, Real) and not isinstance(value, bool)
 
 
 def _is_int(value: object) -> bool:
@@ -61,8 +67,8 @@ def check_real(
     ``finite`` is False. None passes when ``or_none``."""
     if value is None and or_none:
         return None
-    if isinstance(value, Real) and not isinstance(value, bool):
-        v = float(value)
+    if is_real(value):
+        v = float(value)  # type: ignore[arg-type]
         above = v > lo if lo_open else v >= lo
         below = hi is None or (v < hi if hi_open else v <= hi)
         if (math.isfinite(v) or not finite) and above and below:  # NaN is neither above nor below
