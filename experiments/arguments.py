@@ -85,9 +85,8 @@ def bounded_int(low: int, high: int) -> Callable[[str], int]:
     return parse
 
 
-def seed_value(text: str) -> int:
-    """A scene seed: an integer in [0, :data:`gat_sim.streams.MAX_SEED`]."""
-    return bounded_int(0, MAX_SEED)(text)
+#: A scene seed: an integer in [0, :data:`gat_sim.streams.MAX_SEED`].
+seed_value = bounded_int(0, MAX_SEED)
 
 
 def positive_int(text: str) -> int:

@@ -40,10 +40,6 @@ def run(args: argparse.Namespace) -> int:
     if args.record is not None:
         if args.no_record:
             raise InvalidArgumentError("--record FILE and --no-record contradict: give one")
-        if args.record.suffix != ".rrd" and not args.record.is_dir():  # a folder: run_rollout says
-            raise InvalidArgumentError(
-                f"--record {args.record}: a recording is a .rrd file (gat-sim view reads no other)"
-            )
         options = dataclasses.replace(options, recording=args.record)
     summary = run_rollout(options, plan_path=args.plan)
     return 0 if summary["success"] else 1

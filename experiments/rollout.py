@@ -279,6 +279,10 @@ def run_rollout(options: RolloutOptions, *, plan_path: Path | None) -> dict[str,
     if options.record:
         if rrd.is_dir():
             raise InvalidArgumentError(f"recording {rrd} is a directory; give a .rrd file path")
+        if rrd.suffix != ".rrd":
+            raise InvalidArgumentError(
+                f"--record {rrd}: a recording is a .rrd file (gat-sim view reads no other)"
+            )
         check_output_dir(rrd.parent)
     config = GATConfig(seed=options.seed)
     if options.k_max is not None:
